@@ -1,0 +1,347 @@
+"""Hull resistance curves R(u): force [N] against surge speed [m/s].
+
+Three kinds are accepted everywhere a curve is expected:
+
+* :class:`PowerLaw`, ``R(u) = coefficient * |u|**(exponent - 1) * u`` (eq. 1.2 of the
+  paper, extended to astern speeds so that R is odd and resists motion both ways);
+* :class:`TabulatedResistance`, measured or estimated points joined by a
+  shape-preserving monotone (PCHIP) interpolant;
+* any plain callable ``R(u)``, wrapped by :func:`as_curve` into
+  :class:`CallableResistance`.
+
+Each curve can report the extreme values of ``R(u) - slope*u`` on an interval
+(:meth:`ResistanceCurve.line_extrema`): the two supporting lines of
+:mod:`fuzzyship.linearize` are built from them. Power laws and tables do this exactly;
+a plain callable is searched numerically.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import interpolate, optimize
+
+from .errors import DomainError, ParameterError, check_finite, check_positive
+
+__all__ = [
+    "ResistanceCurve",
+    "PowerLaw",
+    "TabulatedResistance",
+    "CallableResistance",
+    "as_curve",
+    "PowerLawFit",
+    "fit_power_law",
+]
+
+
+@dataclass(frozen=True)
+class LineExtrema:
+    """Extremes of ``g(u) = R(u) - slope*u`` on ``[u_a, u_b]``."""
+
+    argmax: float  # [m/s]
+    max: float  # [N]
+    argmin: float  # [m/s]
+    min: float  # [N]
+
+
+def _extrema_from_candidates(curve, slope, candidates) -> LineExtrema:
+    u = np.unique(np.asarray(candidates, dtype=float))
+    g = curve(u) - slope * u
+    i, j = int(np.argmax(g)), int(np.argmin(g))
+    return LineExtrema(float(u[i]), float(g[i]), float(u[j]), float(g[j]))
+
+
+class ResistanceCurve:
+    """Base class: a vectorised resistance curve ``R(u)`` [N] of speed ``u`` [m/s].
+
+    Subclasses implement :meth:`__call__`, :meth:`derivative` and, where they can do
+    better than a numerical search, :meth:`line_extrema`.
+    """
+
+    #: Speeds [m/s] on which the curve is defined, ``(low, high)``.
+    domain: tuple[float, float] = (-math.inf, math.inf)
+
+    def __call__(self, u):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def derivative(self, u):
+        """dR/du [N s/m], by central differences unless a subclass knows better."""
+        u = np.asarray(u, dtype=float)
+        h = 1e-6 * np.maximum(1.0, np.abs(u))
+        lo, hi = self.domain
+        up = np.minimum(u + h, hi)
+        dn = np.maximum(u - h, lo)
+        return (self(up) - self(dn)) / (up - dn)
+
+    def check_interval(self, u_a: float, u_b: float) -> None:
+        """Raise :class:`DomainError` unless ``[u_a, u_b]`` lies inside :attr:`domain`."""
+        lo, hi = self.domain
+        if u_a < lo or u_b > hi:
+            raise DomainError(
+                f"interval [{u_a!r}, {u_b!r}] m/s leaves the curve's domain [{lo!r}, {hi!r}] m/s"
+            )
+
+    def line_extrema(self, u_a: float, u_b: float, slope: float) -> LineExtrema:
+        """Max and min of ``R(u) - slope*u`` on ``[u_a, u_b]``, found numerically.
+
+        A dense grid locates every local extremum, each of which is then polished by
+        bounded Brent search; the ends of the interval are always candidates.
+        """
+        self.check_interval(u_a, u_b)
+        u = np.linspace(u_a, u_b, 2049)
+        g = self(u) - slope * u
+        candidates = [u_a, u_b]
+        interior = np.arange(1, len(u) - 1)
+        for sign in (1.0, -1.0):
+            s = sign * g
+            peaks = interior[(s[1:-1] >= s[:-2]) & (s[1:-1] >= s[2:])]
+            # polish the few best local extrema; the rest cannot win
+            for k in peaks[np.argsort(s[peaks])[::-1][:8]]:
+                res = optimize.minimize_scalar(
+                    lambda x, sign=sign: -sign * (float(self(x)) - slope * x),
+                    bounds=(u[k - 1], u[k + 1]),
+                    method="bounded",
+                    options={"xatol": 1e-12 * max(1.0, abs(u[k]))},
+                )
+                candidates += [u[k], float(res.x)]
+        return _extrema_from_candidates(self, slope, candidates)
+
+
+def _power_law_check(coefficient, exponent):
+    c = check_positive("coefficient", coefficient)
+    n = check_positive("exponent", exponent)
+    return c, n
+
+
+@dataclass(frozen=True)
+class PowerLaw(ResistanceCurve):
+    """Power-law resistance ``R(u) = coefficient * |u|**(exponent-1) * u`` [N].
+
+    Parameters
+    ----------
+    coefficient : float
+        ``d`` of eq. (1.2) [N s**exponent / m**exponent]; must be > 0.
+    exponent : float
+        ``l`` of eq. (1.2) [-]; any value > 0. 2 is the classical quadratic hull
+        resistance; higher or lower values model other sea states.
+
+    Notes
+    -----
+    The form ``|u|**(l-1)*u`` makes R odd, so astern speeds (u < 0) are resisted too.
+    For u >= 0 it is eq. (1.2) of Mielewczyk (2013).
+    """
+
+    coefficient: float
+    exponent: float
+
+    def __post_init__(self):
+        c, n = _power_law_check(self.coefficient, self.exponent)
+        object.__setattr__(self, "coefficient", c)
+        object.__setattr__(self, "exponent", n)
+
+    def __call__(self, u):
+        u = np.asarray(u, dtype=float)
+        return self.coefficient * np.abs(u) ** (self.exponent - 1.0) * u
+
+    def derivative(self, u):
+        u = np.asarray(u, dtype=float)
+        with np.errstate(divide="ignore"):
+            return self.coefficient * self.exponent * np.abs(u) ** (self.exponent - 1.0)
+
+    def touch_speeds(self, slope: float) -> tuple[float, ...]:
+        """Speeds where dR/du equals ``slope``: ``±(slope/(l d))**(1/(l-1))``, eq. (1.7)."""
+        if self.exponent == 1.0 or slope <= 0:
+            return ()
+        ys = (slope / (self.exponent * self.coefficient)) ** (1.0 / (self.exponent - 1.0))
+        return (ys, -ys)
+
+    def line_extrema(self, u_a, u_b, slope):
+        # R - slope*u is smooth except at u = 0; its stationary points are the touch
+        # speeds of eq. (1.7), so the extremes are among those, 0 and the two ends.
+        cands = [u_a, u_b] + [y for y in self.touch_speeds(slope) if u_a < y < u_b]
+        if u_a < 0.0 < u_b:
+            cands.append(0.0)
+        return _extrema_from_candidates(self, slope, cands)
+
+
+@dataclass(frozen=True, eq=False)
+class TabulatedResistance(ResistanceCurve):
+    """Resistance from tabulated points, joined by a monotone PCHIP interpolant.
+
+    Parameters
+    ----------
+    speed : array_like
+        Speeds [m/s], strictly increasing, at least 3 points.
+    force : array_like
+        Resistance [N] at those speeds, strictly increasing (a resistance that fell
+        with speed would give the surge equation several equilibria).
+
+    Notes
+    -----
+    PCHIP (Fritsch-Carlson) keeps the interpolant monotone between the points and adds
+    no overshoot, so humps in measured curves are followed, not invented. The curve is
+    defined on ``[speed[0], speed[-1]]`` only; evaluating outside raises
+    :class:`~fuzzyship.errors.DomainError` rather than extrapolating.
+    """
+
+    speed: np.ndarray
+    force: np.ndarray
+    _pchip: interpolate.PchipInterpolator = field(init=False, repr=False)
+
+    def __post_init__(self):
+        u = check_finite("speed", self.speed)
+        r = check_finite("force", self.force)
+        if u.ndim != 1 or r.ndim != 1 or u.shape != r.shape:
+            raise ParameterError(
+                f"speed and force must be 1-D arrays of equal length, got shapes "
+                f"{u.shape} and {r.shape}"
+            )
+        if len(u) < 3:
+            raise ParameterError(
+                f"a resistance table needs at least 3 points, got {len(u)} (speed={u.tolist()})"
+            )
+        for name, arr in (("speed", u), ("force", r)):
+            steps = np.diff(arr)
+            if np.any(steps <= 0):
+                k = int(np.argmax(steps <= 0))
+                raise ParameterError(
+                    f"{name} must be strictly increasing, but {name}[{k + 1}] = {arr[k + 1]!r} "
+                    f"follows {name}[{k}] = {arr[k]!r}"
+                )
+        u.flags.writeable = False
+        r.flags.writeable = False
+        object.__setattr__(self, "speed", u)
+        object.__setattr__(self, "force", r)
+        object.__setattr__(self, "_pchip", interpolate.PchipInterpolator(u, r, extrapolate=False))
+        object.__setattr__(self, "domain", (float(u[0]), float(u[-1])))
+
+    def __eq__(self, other):
+        return (
+            isinstance(other, TabulatedResistance)
+            and np.array_equal(self.speed, other.speed)
+            and np.array_equal(self.force, other.force)
+        )
+
+    def __hash__(self):
+        return hash((self.speed.tobytes(), self.force.tobytes()))
+
+    def __repr__(self):
+        return f"TabulatedResistance(speed={self.speed.tolist()}, force={self.force.tolist()})"
+
+    def _checked(self, u):
+        u = np.asarray(u, dtype=float)
+        lo, hi = self.domain
+        if np.any((u < lo) | (u > hi)):
+            bad = u[(u < lo) | (u > hi)].ravel()[0]
+            raise DomainError(
+                f"speed {float(bad)!r} m/s is outside the table's range [{lo!r}, {hi!r}] m/s; "
+                "tables are not extrapolated"
+            )
+        return u
+
+    def __call__(self, u):
+        return self._pchip(self._checked(u))
+
+    def derivative(self, u):
+        return self._pchip(self._checked(u), 1)
+
+    def line_extrema(self, u_a, u_b, slope):
+        # On each cubic piece the stationary points of R - slope*u are roots of a
+        # quadratic; PPoly finds them exactly.
+        self.check_interval(u_a, u_b)
+        dp = self._pchip.derivative()
+        coeffs = dp.c.copy()
+        coeffs[-1] -= slope
+        roots = interpolate.PPoly(coeffs, dp.x, extrapolate=False).roots(extrapolate=False)
+        roots = roots[np.isfinite(roots) & (roots > u_a) & (roots < u_b)]
+        knots = self.speed[(self.speed > u_a) & (self.speed < u_b)]
+        return _extrema_from_candidates(self, slope, np.concatenate([[u_a, u_b], roots, knots]))
+
+
+@dataclass(frozen=True)
+class CallableResistance(ResistanceCurve):
+    """Any user function ``R(u)`` [N] of speed [m/s], made vectorised and checked."""
+
+    function: Callable
+    domain: tuple[float, float] = (-math.inf, math.inf)
+
+    def __post_init__(self):
+        if not callable(self.function):
+            raise ParameterError(f"resistance must be callable, got {self.function!r}")
+
+    def __call__(self, u):
+        u = np.asarray(u, dtype=float)
+        try:
+            r = np.asarray(self.function(u), dtype=float)
+            if r.shape != u.shape:
+                raise ValueError
+        except (TypeError, ValueError):
+            # a scalar-only function (math.exp, if-statements): evaluate point by point
+            r = np.array([float(self.function(float(x))) for x in u.ravel()]).reshape(u.shape)
+        if not np.all(np.isfinite(r)):
+            bad = u[~np.isfinite(r)].ravel()[0] if u.ndim else u
+            raise ParameterError(f"resistance function returned a non-finite value at u={bad!r}")
+        return r
+
+
+def as_curve(curve) -> ResistanceCurve:
+    """Return ``curve`` as a :class:`ResistanceCurve`; wrap plain callables."""
+    if isinstance(curve, ResistanceCurve):
+        return curve
+    if callable(curve):
+        return CallableResistance(curve)
+    raise ParameterError(
+        f"curve must be a PowerLaw, TabulatedResistance or callable R(u), got {curve!r}"
+    )
+
+
+@dataclass(frozen=True)
+class PowerLawFit:
+    """Result of :func:`fit_power_law`."""
+
+    coefficient: float  # [N s^l / m^l]
+    exponent: float  # [-]
+    residual: float  # root-mean-square force residual [N]
+    relative_residual: float  # residual / rms(force) [-]
+
+    @property
+    def curve(self) -> PowerLaw:
+        return PowerLaw(self.coefficient, self.exponent)
+
+
+def fit_power_law(speed, force) -> PowerLawFit:
+    """Least-squares fit of ``R = coefficient * u**exponent`` to points with u, R > 0.
+
+    A straight-line fit in log-log coordinates gives the start; a non-linear least
+    squares fit on the force itself [N] then refines it, so the residual is in newtons.
+
+    Parameters
+    ----------
+    speed : array_like
+        Speeds [m/s], all > 0, at least 2 distinct values.
+    force : array_like
+        Resistance [N] at those speeds, all > 0.
+    """
+    u = check_finite("speed", speed).ravel()
+    r = check_finite("force", force).ravel()
+    if u.shape != r.shape or len(u) < 2:
+        raise ParameterError(
+            f"speed and force need equal lengths >= 2, got {len(u)} and {len(r)}"
+        )
+    if np.any(u <= 0) or np.any(r <= 0):
+        raise ParameterError("fit_power_law needs speed > 0 and force > 0 at every point")
+    if np.ptp(u) == 0:
+        raise ParameterError(f"speed needs at least 2 distinct values, got {u.tolist()}")
+    n0, logc0 = np.polyfit(np.log(u), np.log(r), 1)
+    scale = float(np.sqrt(np.mean(r**2)))
+
+    def residuals(p):
+        return (p[0] * np.exp(logc0) * u ** p[1] - r) / scale
+
+    sol = optimize.least_squares(residuals, x0=[1.0, n0], method="lm", xtol=1e-14, ftol=1e-14)
+    c, n = float(sol.x[0] * np.exp(logc0)), float(sol.x[1])
+    rms = float(np.sqrt(np.mean((c * u**n - r) ** 2)))
+    return PowerLawFit(c, n, rms, rms / scale)

@@ -1,0 +1,86 @@
+"""The fuzzyship exception family.
+
+Every error a user can provoke is a :class:`ValueError` subclass, so ``except
+ValueError`` catches them all, while the subclasses let callers catch what they mean
+(the pattern of python-control's ``exception.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+__all__ = [
+    "FuzzyshipError",
+    "ParameterError",
+    "ConfigError",
+    "DomainError",
+    "DomainWarning",
+    "check_finite",
+    "check_positive",
+]
+
+
+class FuzzyshipError(ValueError):
+    """Base class of every error raised by fuzzyship."""
+
+
+class ParameterError(FuzzyshipError):
+    """An argument of the public API has a bad value."""
+
+
+class ConfigError(FuzzyshipError):
+    """A YAML config is invalid. The message names the file, key path and value."""
+
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None):
+        self.file = file
+        self.key = key
+        where = ", ".join(p for p in (file and f"file {file!r}", key and f"key {key!r}") if p)
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+class DomainError(FuzzyshipError):
+    """A speed lies outside the range where the linear bounds are valid."""
+
+
+class DomainWarning(UserWarning):
+    """A bounding trajectory left the speed range where its lines bound R(u)."""
+
+
+def _describe(value) -> str:
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return repr(value)
+    return f"array of shape {arr.shape}"
+
+
+def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
+    """Return ``value`` as a float array, refusing NaN, inf and non-numbers."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{name} must be a real number or array of numbers, got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].ravel()[0] if arr.ndim else arr
+        raise error(f"{name} must be finite, got {_describe(value)} containing {float(bad)!r}")
+    return arr
+
+
+def check_positive(name: str, value, *, error=ParameterError, allow_zero: bool = False) -> float:
+    """Return ``value`` as a finite float that is > 0 (or >= 0)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise error(f"{name} must be a real number, got {value!r} of type {type(value).__name__}")
+    v = float(value)
+    ok = math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
+    if not ok:
+        allowed = ">= 0" if allow_zero else "> 0"
+        raise error(f"{name} must be finite and {allowed}, got {value!r}")
+    return v
+
+
+def join(items: Iterable[str]) -> str:
+    """``'a', 'b' or 'c'`` for error messages."""
+    items = [repr(i) for i in items]
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]

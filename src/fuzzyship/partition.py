@@ -1,0 +1,154 @@
+"""Partitions of a speed range into sub-intervals whose speed band meets a tolerance.
+
+Narrowing the interval shrinks the band ``(b - B)/a`` of eq. (1.17); the paper splits
+``[1, 4]`` into sub-intervals (2.10) for that reason. :func:`partition` finds the
+*fewest* sub-intervals for a tolerance, :func:`uniform_partition` the equal-width
+alternative it is compared with.
+
+Why the greedy construction is minimal
+--------------------------------------
+Call an interval *feasible* when its speed band is <= tolerance. For a power law (and
+any curve whose band grows as an interval grows) every sub-interval of a feasible
+interval is feasible. The greedy partition starts at ``lower`` and makes every
+sub-interval as long as feasibility allows: ``p[k+1] = reach(p[k])``, the largest
+feasible right end. Take any feasible partition ``q`` with ``q[0] = p[0]``. If
+``q[k] <= p[k]`` then ``[p[k], q[k+1]]`` is a sub-interval of the feasible
+``[q[k], q[k+1]]``, hence feasible, so ``q[k+1] <= reach(p[k]) = p[k+1]``. By
+induction the greedy partition is never behind, so it reaches ``upper`` in no more
+sub-intervals than ``q`` does. ``tests/test_partition.py`` checks this against an
+exhaustive search on a grid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .curves import as_curve
+from .errors import ParameterError, check_finite, check_positive
+from .linearize import linearize
+
+__all__ = ["partition", "uniform_partition", "reach", "rule_nodes"]
+
+MAX_INTERVALS = 10_000
+
+
+def _check(lower, upper, tolerance):
+    lo = float(check_finite("lower", lower))
+    hi = float(check_finite("upper", upper))
+    if not lo < hi:
+        raise ParameterError(f"lower must be < upper, got lower={lower!r}, upper={upper!r} [m/s]")
+    tol = check_positive("tolerance", tolerance)
+    return lo, hi, tol
+
+
+def _band(curve, u_a, u_b) -> float:
+    return linearize(curve, u_a, u_b).speed_band
+
+
+def reach(curve, start: float, upper: float, tolerance: float) -> float:
+    """Largest ``u <= upper`` with ``speed_band([start, u]) <= tolerance`` [m/s].
+
+    Found by bisection, so it assumes the band grows with the right end (true for
+    power laws); the returned end is always feasible.
+    """
+    if _band(curve, start, upper) <= tolerance:
+        return upper
+    good, bad = start, upper
+    # bisect until the bracket is at round-off level of the speeds involved
+    while bad - good > 4e-15 * max(1.0, abs(bad), abs(good)):
+        mid = 0.5 * (good + bad)
+        if mid <= good or mid >= bad:
+            break
+        if _band(curve, start, mid) <= tolerance:
+            good = mid
+        else:
+            bad = mid
+    if good <= start:
+        raise ParameterError(
+            f"no interval starting at {start!r} m/s meets tolerance {tolerance!r} m/s"
+        )
+    return good
+
+
+def partition(curve, lower: float, upper: float, tolerance: float) -> np.ndarray:
+    """Breakpoints of the fewest sub-intervals whose speed bands are all <= tolerance.
+
+    Parameters
+    ----------
+    curve : ResistanceCurve or callable
+        Resistance R(u) [N] of speed [m/s].
+    lower, upper : float
+        The speed range [m/s], ``lower < upper``.
+    tolerance : float
+        Largest speed band ``(upper - lower intercept)/slope`` allowed [m/s], > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Increasing breakpoints [m/s]; the first is ``lower``, the last ``upper``.
+        Sub-interval ``k`` is ``[p[k], p[k+1]]``.
+
+    Notes
+    -----
+    Greedy farthest reach; the module docstring proves it minimal for curves whose
+    band grows with the interval.
+    """
+    curve = as_curve(curve)
+    lo, hi, tol = _check(lower, upper, tolerance)
+    points = [lo]
+    while points[-1] < hi:
+        if len(points) > MAX_INTERVALS:
+            raise ParameterError(
+                f"tolerance {tolerance!r} m/s needs more than {MAX_INTERVALS} sub-intervals "
+                f"on [{lo!r}, {hi!r}] m/s; choose a larger tolerance"
+            )
+        points.append(reach(curve, points[-1], hi, tol))
+    return np.array(points)
+
+
+def uniform_partition(
+    curve, lower: float, upper: float, tolerance: float | None = None, *, count: int | None = None
+) -> np.ndarray:
+    """Equal-width breakpoints: ``count`` sub-intervals, or the fewest that meet ``tolerance``.
+
+    Give exactly one of ``tolerance`` [m/s] and ``count``.
+    """
+    curve = as_curve(curve)
+    if (tolerance is None) == (count is None):
+        raise ParameterError("give exactly one of tolerance and count")
+    if count is not None:
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+            raise ParameterError(f"count must be an integer >= 1, got {count!r}")
+        lo, hi, _ = _check(lower, upper, 1.0)
+        return np.linspace(lo, hi, int(count) + 1)
+    lo, hi, tol = _check(lower, upper, tolerance)
+    for n in range(1, MAX_INTERVALS + 1):
+        p = np.linspace(lo, hi, n + 1)
+        if all(_band(curve, p[k], p[k + 1]) <= tol for k in range(n)):
+            return p
+    raise ParameterError(f"tolerance {tolerance!r} m/s needs more than {MAX_INTERVALS} intervals")
+
+
+def rule_nodes(curve, lower: float, upper: float, tolerance: float) -> np.ndarray:
+    """Nodes of triangular rule weights on ``[lower, upper]`` that meet ``tolerance``.
+
+    The weight of node ``k`` is the hat ``trimf(p[k-1], p[k], p[k+1])``; its support
+    ``[p[k-1], p[k+1]]`` is the rule's linearization interval, so *two* neighbouring
+    cells must together meet the tolerance. Staggered greedy reach achieves that:
+    ``p[k+1] = reach(p[k-1])`` with ``p[1]`` midway to ``reach(p[0])``. A range that
+    meets the tolerance as a whole returns just ``[lower, upper]`` (one rule).
+    """
+    curve = as_curve(curve)
+    lo, hi, tol = _check(lower, upper, tolerance)
+    first = reach(curve, lo, hi, tol)
+    if first >= hi:
+        return np.array([lo, hi])
+    p = [lo, 0.5 * (lo + first), first]
+    while p[-1] < hi:
+        if len(p) > MAX_INTERVALS:
+            raise ParameterError(
+                f"tolerance {tolerance!r} m/s needs more than {MAX_INTERVALS} rules "
+                f"on [{lo!r}, {hi!r}] m/s; choose a larger tolerance"
+            )
+        p.append(reach(curve, p[-2], hi, tol))
+    return np.array(p)
