@@ -29,6 +29,7 @@ from .errors import DomainError, ParameterError, check_finite, check_positive
 __all__ = [
     "ResistanceCurve",
     "PowerLaw",
+    "PolynomialResistance",
     "TabulatedResistance",
     "CallableResistance",
     "as_curve",
@@ -144,7 +145,8 @@ class PowerLaw(ResistanceCurve):
 
     def __call__(self, u):
         u = np.asarray(u, dtype=float)
-        return self.coefficient * np.abs(u) ** (self.exponent - 1.0) * u
+        # sign(u)*|u|**l, not |u|**(l-1)*u: the latter is inf*0 = nan at u = 0 when l < 1
+        return self.coefficient * np.sign(u) * np.abs(u) ** self.exponent
 
     def derivative(self, u):
         u = np.asarray(u, dtype=float)
@@ -164,6 +166,57 @@ class PowerLaw(ResistanceCurve):
         cands = [u_a, u_b] + [y for y in self.touch_speeds(slope) if u_a < y < u_b]
         if u_a < 0.0 < u_b:
             cands.append(0.0)
+        return _extrema_from_candidates(self, slope, cands)
+
+
+@dataclass(frozen=True)
+class PolynomialResistance(ResistanceCurve):
+    """Odd polynomial resistance ``R(u) = sum_k c_k |u|**(k-1) * u``, k = 1, 2, ... [N].
+
+    The form of manoeuvring models with linear, quadratic and cubic surge damping,
+    ``-X_u u - X_|u|u |u| u - X_uuu u**3`` (e.g. CyberShip II).
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        ``(c_1, c_2, ...)``: ``c_k`` in [N s^k/m^k], all >= 0 and at least one > 0, so
+        that R increases with speed.
+    """
+
+    coefficients: tuple[float, ...]
+
+    def __post_init__(self):
+        c = check_finite("coefficients", self.coefficients)
+        if c.ndim != 1 or len(c) == 0:
+            raise ParameterError(f"coefficients must be a non-empty list, got {self.coefficients!r}")
+        if np.any(c < 0) or not np.any(c > 0):
+            raise ParameterError(
+                f"coefficients must all be >= 0 with at least one > 0, got {c.tolist()!r}"
+            )
+        object.__setattr__(self, "coefficients", tuple(float(x) for x in c))
+
+    def __call__(self, u):
+        u = np.asarray(u, dtype=float)
+        a = np.abs(u)
+        total = np.zeros_like(a)
+        for c in reversed(self.coefficients):  # Horner in |u|
+            total = (total + c) * a
+        return np.sign(u) * total
+
+    def derivative(self, u):
+        a = np.abs(np.asarray(u, dtype=float))
+        total = np.zeros_like(a)
+        for k in range(len(self.coefficients), 0, -1):
+            total = total * a + k * self.coefficients[k - 1]
+        return total
+
+    def line_extrema(self, u_a, u_b, slope):
+        # stationary points of R - slope*u: roots of sum k c_k |u|**(k-1) = slope
+        p = np.polynomial.Polynomial([k * c for k, c in enumerate(self.coefficients, 1)]) - slope
+        cands = [u_a, u_b, 0.0] if u_a < 0.0 < u_b else [u_a, u_b]
+        for r in p.roots() if p.degree() > 0 else []:
+            if abs(r.imag) <= 1e-12 * max(1.0, abs(r.real)) and r.real > 0:
+                cands += [y for y in (r.real, -r.real) if u_a < y < u_b]
         return _extrema_from_candidates(self, slope, cands)
 
 
@@ -192,8 +245,9 @@ class TabulatedResistance(ResistanceCurve):
     _pchip: interpolate.PchipInterpolator = field(init=False, repr=False)
 
     def __post_init__(self):
-        u = check_finite("speed", self.speed)
-        r = check_finite("force", self.force)
+        # copies: the arrays are made read-only below, and must not be the caller's
+        u = check_finite("speed", self.speed).copy()
+        r = check_finite("force", self.force).copy()
         if u.ndim != 1 or r.ndim != 1 or u.shape != r.shape:
             raise ParameterError(
                 f"speed and force must be 1-D arrays of equal length, got shapes "
@@ -207,9 +261,10 @@ class TabulatedResistance(ResistanceCurve):
             steps = np.diff(arr)
             if np.any(steps <= 0):
                 k = int(np.argmax(steps <= 0))
+                later, earlier = float(arr[k + 1]), float(arr[k])
                 raise ParameterError(
-                    f"{name} must be strictly increasing, but {name}[{k + 1}] = {arr[k + 1]!r} "
-                    f"follows {name}[{k}] = {arr[k]!r}"
+                    f"{name} must be strictly increasing, but {name}[{k + 1}] = {later!r} "
+                    f"follows {name}[{k}] = {earlier!r}"
                 )
         u.flags.writeable = False
         r.flags.writeable = False
@@ -282,7 +337,7 @@ class CallableResistance(ResistanceCurve):
             # a scalar-only function (math.exp, if-statements): evaluate point by point
             r = np.array([float(self.function(float(x))) for x in u.ravel()]).reshape(u.shape)
         if not np.all(np.isfinite(r)):
-            bad = u[~np.isfinite(r)].ravel()[0] if u.ndim else u
+            bad = float(u[~np.isfinite(r)].ravel()[0] if u.ndim else u)
             raise ParameterError(f"resistance function returned a non-finite value at u={bad!r}")
         return r
 
@@ -331,8 +386,13 @@ def fit_power_law(speed, force) -> PowerLawFit:
         raise ParameterError(
             f"speed and force need equal lengths >= 2, got {len(u)} and {len(r)}"
         )
-    if np.any(u <= 0) or np.any(r <= 0):
-        raise ParameterError("fit_power_law needs speed > 0 and force > 0 at every point")
+    for name, arr in (("speed", u), ("force", r)):
+        if np.any(arr <= 0):
+            k = int(np.argmax(arr <= 0))
+            raise ParameterError(
+                f"fit_power_law needs {name} > 0 at every point, "
+                f"got {name}[{k}] = {float(arr[k])!r}"
+            )
     if np.ptp(u) == 0:
         raise ParameterError(f"speed needs at least 2 distinct values, got {u.tolist()}")
     n0, logc0 = np.polyfit(np.log(u), np.log(r), 1)

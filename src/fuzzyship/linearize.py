@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .curves import PowerLaw, ResistanceCurve, as_curve
+from .curves import PowerLaw, as_curve
 from .errors import ParameterError, check_finite, check_positive
 
 __all__ = ["Linearization", "linearize", "exponential_band"]
@@ -137,14 +137,14 @@ def _check_interval(u_a, u_b) -> tuple[float, float]:
 
 def _power_law_closed_form(curve: PowerLaw, u_a: float, u_b: float) -> Linearization:
     """Eqs. (1.4), (1.5), (1.7) and (1.9) for ``0 <= u_a < u_b``."""
-    d, l = curve.coefficient, curve.exponent
-    a = (d * u_b**l - d * u_a**l) / (u_b - u_a)  # (1.4)
-    b = d * u_a**l - a * u_a  # (1.5)
-    if l == 1.0:  # a straight line is its own secant and tangent
+    d, ell = curve.coefficient, curve.exponent  # the paper's d and l
+    a = (d * u_b**ell - d * u_a**ell) / (u_b - u_a)  # (1.4)
+    b = d * u_a**ell - a * u_a  # (1.5)
+    if ell == 1.0:  # a straight line is its own secant and tangent
         return Linearization(u_a, u_b, a, b, b, u_a, b, b)
-    ys = (a / (l * d)) ** (1.0 / (l - 1.0))  # (1.7)
-    big_b = d * ys**l * (1.0 - l)  # (1.9)
-    upper, lower = (b, big_b) if l > 1.0 else (big_b, b)
+    ys = (a / (ell * d)) ** (1.0 / (ell - 1.0))  # (1.7)
+    big_b = d * ys**ell * (1.0 - ell)  # (1.9)
+    upper, lower = (b, big_b) if ell > 1.0 else (big_b, b)
     return Linearization(u_a, u_b, a, b, big_b, ys, upper, lower)
 
 
