@@ -1,0 +1,732 @@
+"""The Takagi-Sugeno surge model ``m du/dt = T - R(u)`` with guaranteed speed bounds.
+
+Structure
+---------
+* Each *regime* (``manoeuvring``, ``sea``, ``astern``, ...) has a membership function
+  ``mu_r(u)`` in a scikit-fuzzy shape.
+* Each regime's support (clipped to the speed range) is split into *rules*: triangular
+  weights ``h_k(u)`` on nodes ``p`` from :func:`~fuzzyship.partition.rule_nodes`. The
+  linearization interval of rule ``k`` is the support ``[p[k-1], p[k+1]]`` of its
+  weight, and its speed band is <= the tolerance.
+* Rule ``k`` of regime ``r`` fires with weight ``mu_r(u) * h_k(u)``; weights are
+  normalised by ``sum_r mu_r(u)``, which is > 0 everywhere on the range (checked when
+  the model is built).
+
+Every rule carries three parallel lines of slope ``a_k`` (method.md Sect. 4): the upper
+and lower supporting lines and the midline between them. Blending each family gives
+
+    R_lo(u) <= R(u) <= R_hi(u)   and the nominal   R_nom(u) = (R_lo + R_hi)/2,
+
+because every weight that is non-zero at ``u`` belongs to a rule whose interval
+contains ``u``. By the comparison principle the speeds of ``m du/dt = T - R_hi(u)`` and
+``m du/dt = T - R_lo(u)`` enclose the true speed, also with state feedback
+``T = f(t, u)``, while both stay in the speed range.
+
+This module holds the model and its evaluation; time integration lives in
+:mod:`fuzzyship.simulate`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from .curves import ResistanceCurve, as_curve
+from .errors import DomainError, ParameterError, check_finite, check_positive
+from .linearize import Linearization, exponential_band, linearize
+from .membership import Membership
+from .partition import rule_nodes
+
+__all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES"]
+
+#: The three line families of every rule, in the order used internally.
+LINES = ("nominal", "upper", "lower")
+_LINE_INDEX = {name: i for i, name in enumerate(LINES)}
+
+# Smallest total firing strength accepted on the range: below it normalisation would
+# divide by (almost) zero.
+_MIN_FIRING = 1e-9
+
+
+@dataclass(frozen=True)
+class Regime:
+    """A named speed regime with its membership function.
+
+    Parameters
+    ----------
+    name : str
+        For example ``"manoeuvring"``, ``"sea"`` or ``"astern"``.
+    membership : Membership
+        Its membership over speed [m/s] (a scikit-fuzzy shape).
+    nodes : sequence of float, optional
+        Rule nodes [m/s] inside the regime; by default they come from
+        :func:`~fuzzyship.partition.rule_nodes` for the model's tolerance. Given
+        nodes must start and end at the regime's support (clipped to the range).
+    """
+
+    name: str
+    membership: Membership
+    nodes: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ParameterError(f"regime name must be a non-empty string, got {self.name!r}")
+        if not isinstance(self.membership, Membership):
+            raise ParameterError(
+                f"regime {self.name!r}: membership must be a fuzzyship.Membership, "
+                f"got {self.membership!r}"
+            )
+        if self.nodes is not None:
+            nodes = check_finite(f"regime {self.name!r} nodes", self.nodes)
+            if nodes.ndim != 1 or len(nodes) < 2 or np.any(np.diff(nodes) <= 0):
+                raise ParameterError(
+                    f"regime {self.name!r}: nodes must be >= 2 strictly increasing speeds, "
+                    f"got {list(self.nodes)!r}"
+                )
+            object.__setattr__(self, "nodes", tuple(float(x) for x in nodes))
+
+
+@dataclass(frozen=True)
+class Rule:
+    """One Takagi-Sugeno rule: *if u is <regime> and near <peak> then R ~ a*u + c*.
+
+    Attributes
+    ----------
+    regime : str
+        Name of the regime the rule belongs to.
+    index : int
+        Position of the rule within its regime.
+    interval : tuple of float
+        Linearization interval ``(u_a, u_b)`` [m/s]; it covers the support of the
+        rule's weight.
+    hat : tuple of float or None
+        ``(left, peak, right)`` of the triangular weight ``trimf`` inside the regime
+        [m/s]; ``None`` when the regime is a single rule (weight 1).
+    membership : Membership
+        The regime's membership; the rule's weight is ``membership(u) * hat(u)``.
+    linearization : Linearization
+        Secant, tangent and supporting lines of R on :attr:`interval`.
+    """
+
+    regime: str
+    index: int
+    interval: tuple[float, float]
+    hat: tuple[float, float, float] | None
+    membership: Membership
+    linearization: Linearization
+
+    @property
+    def slope(self) -> float:
+        """Slope ``a`` of all three lines [N s/m]."""
+        return self.linearization.slope
+
+    @property
+    def upper_intercept(self) -> float:
+        """Intercept of the upper line [N]: the *lower* speed bound uses it."""
+        return self.linearization.upper_intercept
+
+    @property
+    def lower_intercept(self) -> float:
+        """Intercept of the lower line [N]: the *upper* speed bound uses it."""
+        return self.linearization.lower_intercept
+
+    @property
+    def nominal_intercept(self) -> float:
+        """Intercept of the midline [N], the minimax fit for convex R."""
+        return self.linearization.midline_intercept
+
+    @property
+    def speed_band(self) -> float:
+        """``(upper - lower)/slope`` [m/s], the rule's steady band, eq. (1.17)."""
+        return self.linearization.speed_band
+
+    def weight(self, u) -> np.ndarray:
+        """Un-normalised firing strength ``mu_regime(u) * hat(u)`` [-]."""
+        u = np.asarray(u, dtype=float)
+        w = self.membership(u)
+        if self.hat is not None:
+            left, peak, right = self.hat
+            rise = (u - left) / (peak - left) if peak > left else np.ones_like(u)
+            fall = (right - u) / (right - peak) if right > peak else np.ones_like(u)
+            w = w * np.clip(np.minimum(rise, fall), 0.0, 1.0)
+        return w
+
+
+@dataclass(frozen=True)
+class LocalModel:
+    """Affine local model of one rule, ``du/dt = A u + B T + affine`` (SI units).
+
+    ``A = -a/m`` [1/s], ``B = 1/m`` [1/kg], ``affine = -c/m`` [m/s^2] with ``c`` the
+    nominal intercept; ``affine_lower_speed`` and ``affine_upper_speed`` use the upper
+    and lower intercepts, giving the models whose speeds bound the true one. Output
+    ``y = C u + D T`` with ``C = 1``, ``D = 0``.
+    """
+
+    regime: str
+    interval: tuple[float, float]
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    affine: float
+    affine_lower_speed: float
+    affine_upper_speed: float
+
+
+@dataclass(frozen=True)
+class _CompiledRegime:
+    """A regime's rules as per-cell quadratics in u: evaluation costs O(1) in rules."""
+
+    membership: Membership
+    nodes: np.ndarray  # (K+1,) cell edges [m/s]
+    coef: np.ndarray  # (3 lines, K cells, 3) coefficients q0 + q1 u + q2 u^2 [N]
+    cell_rules: tuple[tuple[int, int], ...]  # (rule at left node, rule at right node)
+    # the same as plain Python lists, for the scalar fast path
+    nodes_list: list = field(repr=False)
+    coef_lists: list = field(repr=False)
+
+
+def _compile_regime(membership, nodes, node_lines, cell_rules) -> _CompiledRegime:
+    """Blend the lines of neighbouring nodes linearly across each cell.
+
+    ``node_lines[i] = (slope, nominal, upper, lower)`` of the rule whose hat peaks at
+    node ``i``. Across cell ``j`` the weights are ``1 - lam`` and ``lam`` with
+    ``lam = (u - p_j)/(p_{j+1} - p_j)``, so slope and intercept are linear in u and the
+    blended line is a quadratic.
+    """
+    nodes = np.asarray(nodes, dtype=float)
+    lines = np.asarray(node_lines, dtype=float)  # (K+1, 4)
+    k = len(nodes) - 1
+    coef = np.empty((3, k, 3))
+    for j in range(k):
+        h = nodes[j + 1] - nodes[j]
+        da = (lines[j + 1, 0] - lines[j, 0]) / h
+        a0 = lines[j, 0] - da * nodes[j]
+        for line in range(3):
+            dc = (lines[j + 1, 1 + line] - lines[j, 1 + line]) / h
+            c0 = lines[j, 1 + line] - dc * nodes[j]
+            coef[line, j] = (c0, a0 + dc, da)
+    coef.flags.writeable = False
+    nodes.flags.writeable = False
+    return _CompiledRegime(
+        membership, nodes, coef, tuple(cell_rules), nodes.tolist(), [c.tolist() for c in coef]
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SurgeModel:
+    """Takagi-Sugeno surge model ``(mass + added_mass) du/dt = T - R(u)``.
+
+    Parameters
+    ----------
+    mass : float
+        Rigid-body mass [kg], > 0.
+    curve : ResistanceCurve or callable
+        Hull resistance R(u) [N] of surge speed u [m/s]: a
+        :class:`~fuzzyship.curves.PowerLaw`, :class:`~fuzzyship.curves.PolynomialResistance`,
+        :class:`~fuzzyship.curves.TabulatedResistance` or any callable. (The model's
+        own :meth:`resistance` is the Takagi-Sugeno blend that approximates it.)
+    speed_range : (float, float)
+        Speeds [m/s] on which the model is defined and its bounds are valid.
+    tolerance : float
+        Largest speed band ``(upper - lower)/slope`` a rule may carry [m/s].
+    regimes : sequence of Regime, or mapping name -> Membership
+        At least one; their memberships must cover the speed range without gaps.
+    added_mass : float, optional
+        Surge added mass [kg], >= 0 (default 0).
+    name : str, optional
+        A label for plots and reports.
+    propeller : Propeller, optional
+        Turns shaft speed into thrust, so the model can be driven by rpm.
+    """
+
+    mass: float
+    curve: ResistanceCurve
+    speed_range: tuple[float, float]
+    tolerance: float
+    regimes: tuple[Regime, ...]
+    added_mass: float = 0.0
+    name: str = "ship"
+    propeller: object | None = None
+    rules: tuple[Rule, ...] = field(init=False)
+    _compiled: tuple[_CompiledRegime, ...] = field(init=False, repr=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "mass", check_positive("mass", self.mass))
+        set_(self, "added_mass", check_positive("added_mass", self.added_mass, allow_zero=True))
+        set_(self, "curve", as_curve(self.curve))
+        set_(self, "tolerance", check_positive("tolerance", self.tolerance))
+        set_(self, "speed_range", self._checked_range(self.speed_range))
+        set_(self, "regimes", self._checked_regimes(self.regimes))
+        if self.propeller is not None and not hasattr(self.propeller, "net_thrust"):
+            raise ParameterError(f"propeller must be a fuzzyship.Propeller, got {self.propeller!r}")
+        self._check_coverage()
+        rules, compiled = self._build_rules()
+        set_(self, "rules", rules)
+        set_(self, "_compiled", compiled)
+
+    # -- construction -------------------------------------------------------------
+
+    def _checked_range(self, speed_range):
+        try:
+            lo, hi = speed_range
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"speed_range must be a pair (low, high) [m/s], got {speed_range!r}"
+            ) from None
+        lo = float(check_finite("speed_range[0]", lo))
+        hi = float(check_finite("speed_range[1]", hi))
+        if not lo < hi:
+            raise ParameterError(f"speed_range must have low < high, got {speed_range!r}")
+        dlo, dhi = self.curve.domain
+        if lo < dlo or hi > dhi:
+            raise ParameterError(
+                f"speed_range {[lo, hi]!r} m/s leaves the resistance curve's domain "
+                f"[{dlo!r}, {dhi!r}] m/s"
+            )
+        return (lo, hi)
+
+    def _checked_regimes(self, regimes):
+        if isinstance(regimes, Mapping):
+            regimes = [Regime(name, mf) for name, mf in regimes.items()]
+        if isinstance(regimes, (str, bytes)) or not isinstance(regimes, Sequence):
+            raise ParameterError(f"regimes must be a sequence of Regime, got {regimes!r}")
+        regimes = tuple(regimes)
+        if not regimes:
+            raise ParameterError("regimes must hold at least one regime")
+        seen = set()
+        for r in regimes:
+            if not isinstance(r, Regime):
+                raise ParameterError(f"regimes must hold Regime objects, got {r!r}")
+            if r.name in seen:
+                raise ParameterError(f"regime name {r.name!r} is used twice")
+            seen.add(r.name)
+            self._regime_interval(r)  # validates the support
+        return regimes
+
+    def _regime_interval(self, regime: Regime) -> tuple[float, float]:
+        """The regime's support clipped to the range; compact supports must fit in it."""
+        lo, hi = self.speed_range
+        s0, s1 = regime.membership.support
+        tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+        if (math.isfinite(s0) and s0 < lo - tol) or (math.isfinite(s1) and s1 > hi + tol):
+            raise ParameterError(
+                f"regime {regime.name!r}: membership support [{s0!r}, {s1!r}] m/s leaves "
+                f"speed_range [{lo!r}, {hi!r}] m/s; rules outside the range cannot be bounded"
+            )
+        a, b = max(s0, lo), min(s1, hi)
+        if not a < b:
+            raise ParameterError(
+                f"regime {regime.name!r}: membership support [{s0!r}, {s1!r}] m/s does not "
+                f"overlap speed_range [{lo!r}, {hi!r}] m/s"
+            )
+        return (a, b)
+
+    def _check_coverage(self):
+        """Refuse a speed at which no regime fires (a division by zero later)."""
+        lo, hi = self.speed_range
+        probe = [np.linspace(lo, hi, 4001)]
+        for r in self.regimes:
+            # the firing total of piecewise-linear shapes is smallest at a kink
+            probe.append(np.asarray(r.membership.breakpoints, dtype=float))
+            probe.append(np.asarray(self._regime_interval(r)))
+        u = np.unique(np.clip(np.concatenate(probe), lo, hi))
+        total = self.firing_strengths(u).sum(axis=0)
+        k = int(np.argmin(total))
+        if total[k] < _MIN_FIRING:
+            raise ParameterError(
+                f"no rule fires at u = {u[k]!r} m/s: the memberships of regimes "
+                f"{[r.name for r in self.regimes]} sum to {total[k]!r} there; every speed in "
+                f"speed_range {list(self.speed_range)!r} needs a regime"
+            )
+
+    def _build_rules(self):
+        rules: list[Rule] = []
+        compiled = []
+        for regime in self.regimes:
+            a, b = self._regime_interval(regime)
+            if regime.nodes is None:
+                nodes = rule_nodes(self.curve, a, b, self.tolerance)
+            else:
+                nodes = np.asarray(regime.nodes)
+                if abs(nodes[0] - a) > 1e-9 * max(1, abs(a)) or abs(nodes[-1] - b) > 1e-9 * max(
+                    1, abs(b)
+                ):
+                    raise ParameterError(
+                        f"regime {regime.name!r}: nodes must run from {a!r} to {b!r} m/s "
+                        f"(its support within the range), got {list(regime.nodes)!r}"
+                    )
+                nodes = nodes.copy()
+                nodes[0], nodes[-1] = a, b
+            regime_rules = []
+            if len(nodes) == 2:  # the whole regime is one rule of weight 1
+                lin = linearize(self.curve, a, b)
+                regime_rules.append(Rule(regime.name, 0, (a, b), None, regime.membership, lin))
+                node_rule = [0, 0]
+            else:
+                for k in range(len(nodes)):
+                    left = nodes[max(k - 1, 0)]
+                    right = nodes[min(k + 1, len(nodes) - 1)]
+                    lin = linearize(self.curve, left, right)
+                    hat = (float(left), float(nodes[k]), float(right))
+                    regime_rules.append(
+                        Rule(regime.name, k, (float(left), float(right)), hat, regime.membership, lin)
+                    )
+                node_rule = list(range(len(nodes)))
+            for rule in regime_rules:
+                if rule.speed_band > self.tolerance * (1 + 1e-9):
+                    raise ParameterError(
+                        f"regime {regime.name!r}: rule on [{rule.interval[0]!r}, "
+                        f"{rule.interval[1]!r}] m/s has speed band {rule.speed_band!r} m/s, "
+                        f"above tolerance {self.tolerance!r} m/s; move or add nodes"
+                    )
+            node_lines = [
+                (
+                    regime_rules[i].slope,
+                    regime_rules[i].nominal_intercept,
+                    regime_rules[i].upper_intercept,
+                    regime_rules[i].lower_intercept,
+                )
+                for i in node_rule
+            ]
+            cells = [
+                (node_rule[j] + len(rules), node_rule[j + 1] + len(rules))
+                for j in range(len(nodes) - 1)
+            ]
+            compiled.append(_compile_regime(regime.membership, nodes, node_lines, cells))
+            rules.extend(regime_rules)
+        return tuple(rules), tuple(compiled)
+
+    # -- derived figures ----------------------------------------------------------
+
+    @property
+    def total_mass(self) -> float:
+        """``mass + added_mass`` [kg], the ``m`` of ``m du/dt = T - R(u)``."""
+        return self.mass + self.added_mass
+
+    @property
+    def worst_band(self) -> float:
+        """Largest speed band of any rule [m/s] (<= tolerance)."""
+        return max(r.speed_band for r in self.rules)
+
+    @property
+    def force_gap(self) -> float:
+        """``g = sup(R_hi - R_lo)`` over the range [N].
+
+        ``R_hi - R_lo`` is a convex combination of the rules' force bands, so the
+        largest rule band bounds it; this is what the a-priori band uses.
+        """
+        return max(r.linearization.force_band for r in self.rules)
+
+    @property
+    def contraction_rate(self) -> float:
+        """``s`` [N s/m] of the a-priori band (method.md Sect. 4).
+
+        The gap ``e = u_hi - u_lo`` obeys ``m de/dt <= g - s e`` with ``s`` the
+        infimum of the slope of either blended bound, ``R_lo`` or ``R_hi`` (the larger
+        of the two is used). It is evaluated from the analytic derivative on a dense
+        grid that includes every node and kink, then reduced by 0.1 % so that the
+        band stays on the safe side (a smaller ``s`` gives a wider band). It may be
+        <= 0 near zero speed, where the resistance barely changes; the band then grows
+        without a limit.
+        """
+        if len(self.rules) == 1:  # one straight line: its slope, exactly
+            return self.rules[0].slope
+        lo, hi = self.speed_range
+        u = [np.linspace(lo, hi, 20001)]
+        for c in self._compiled:
+            u.append(c.nodes)
+            u.append(np.asarray(c.membership.breakpoints, dtype=float))
+        u = np.unique(np.clip(np.concatenate(u), lo, hi))
+        s = max(float(np.min(self.resistance_derivative(u, line=line)))
+                for line in ("lower", "upper"))
+        return s * (1 - 1e-3) if s > 0 else s
+
+    @property
+    def a_priori_band(self) -> float:
+        """Limit ``g/s`` [m/s] of the blended speed band as t -> inf (``inf`` if s <= 0)."""
+        s = self.contraction_rate
+        return self.force_gap / s if s > 0 else math.inf
+
+    def band(self, t, t0: float = 0.0):
+        """A-priori gap ``u_upper - u_lower`` [m/s] at times ``t`` [s].
+
+        ``g/s * (1 - exp(-s (t - t0) / m))``: eq. (1.17) for the blend (method.md
+        Sect. 4). Valid for thrust that does not grow with speed (open loop, a
+        propeller, a speed controller that cuts thrust as speed rises).
+        """
+        return exponential_band(t, self.force_gap, self.contraction_rate, t0, self.total_mass)
+
+    # -- evaluation ---------------------------------------------------------------
+
+    def _check_speed(self, u, name="u"):
+        u = check_finite(name, u)
+        lo, hi = self.speed_range
+        if np.any((u < lo) | (u > hi)):
+            bad = float(u[(u < lo) | (u > hi)].ravel()[0])
+            raise DomainError(
+                f"{name} = {bad!r} m/s is outside the model's speed_range [{lo!r}, {hi!r}] m/s"
+            )
+        return u
+
+    def firing_strengths(self, u) -> np.ndarray:
+        """Regime memberships ``mu_r(u)``, shape ``(n_regimes, *u.shape)`` [-]."""
+        u = np.asarray(u, dtype=float)
+        return np.stack([r.membership(u) for r in self.regimes])
+
+    def regime_weights(self, u) -> np.ndarray:
+        """Normalised regime weights, shape ``(n_regimes, *u.shape)``; they sum to 1."""
+        u = self._check_speed(u)
+        mu = self.firing_strengths(u)
+        return mu / mu.sum(axis=0)
+
+    def rule_weights(self, u) -> np.ndarray:
+        """Normalised rule weights, shape ``(n_rules, *u.shape)``; they sum to 1."""
+        u = self._check_speed(u)
+        w = np.stack([r.weight(u) for r in self.rules])
+        return w / w.sum(axis=0)
+
+    def _blend(self, u, line_index, derivative=False):
+        """Blend of one line family at speeds ``u`` (any shape), no range check.
+
+        Memberships are evaluated at ``u`` clipped to the range, the lines at ``u``
+        itself: outside the range this extrapolates the edge rules, which
+        :mod:`fuzzyship.simulate` reports as a domain exit.
+        """
+        lo, hi = self.speed_range
+        uc = np.clip(u, lo, hi)
+        num = np.zeros_like(u)
+        den = np.zeros_like(u)
+        dnum = np.zeros_like(u) if derivative else None
+        dden = np.zeros_like(u) if derivative else None
+        for comp in self._compiled:
+            mu = comp.membership(uc)
+            j = np.clip(np.searchsorted(comp.nodes, uc, side="right") - 1, 0, len(comp.nodes) - 2)
+            q = comp.coef[line_index, j]  # (..., 3)
+            line = q[..., 0] + u * (q[..., 1] + u * q[..., 2])
+            num += mu * line
+            den += mu
+            if derivative:
+                dmu = comp.membership.derivative(uc) * ((u >= lo) & (u <= hi))
+                dnum += dmu * line + mu * (q[..., 1] + 2.0 * u * q[..., 2])
+                dden += dmu
+        value = num / den
+        if not derivative:
+            return value
+        return value, (dnum - value * dden) / den
+
+    def resistance(self, u):
+        """Nominal Takagi-Sugeno resistance [N] at speeds ``u`` [m/s] in the range."""
+        u = self._check_speed(u)
+        return self._blend(u, _LINE_INDEX["nominal"])
+
+    def resistance_bounds(self, u):
+        """``(lower, upper)`` resistance [N]: ``lower <= R(u) <= upper`` on the range."""
+        u = self._check_speed(u)
+        return self._blend(u, _LINE_INDEX["lower"]), self._blend(u, _LINE_INDEX["upper"])
+
+    def resistance_derivative(self, u, line: str = "nominal"):
+        """Analytic dR/du [N s/m] of the blended ``line`` ('nominal', 'upper', 'lower')."""
+        if line not in _LINE_INDEX:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        u = self._check_speed(u)
+        return self._blend(u, _LINE_INDEX[line], derivative=True)[1]
+
+    def _thrust_value(self, thrust, t, u):
+        if callable(thrust):
+            value = thrust(t, u)
+        else:
+            value = thrust
+        value = np.asarray(value, dtype=float)
+        if not np.all(np.isfinite(value)):
+            raise ParameterError(f"thrust must be finite, got {value!r} at t = {t!r} s")
+        return value
+
+    def derivative(self, t, u, thrust, line: str = "nominal"):
+        """``du/dt = (T - R_line(u))/m`` [m/s^2].
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (passed to a callable thrust).
+        u : float or array_like
+            Speed [m/s], inside the speed range.
+        thrust : float, array_like or callable ``f(t, u)``
+            Net surge force [N].
+        line : {'nominal', 'upper', 'lower'}
+            Which blended resistance: 'upper' resistance gives the lower speed bound.
+        """
+        if line not in _LINE_INDEX:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        if np.ndim(u) == 0 and not callable(thrust) and np.ndim(thrust) == 0:
+            return self._scalar_derivative(float(u), float(thrust), _LINE_INDEX[line])
+        u = self._check_speed(u)
+        return (self._thrust_value(thrust, t, u) - self._blend(u, _LINE_INDEX[line])) / self.total_mass
+
+    # -- the scalar fast path: plain floats, no numpy on the way ------------------
+
+    def _scalar_resistance(self, u: float, line_index: int) -> float:
+        lo, hi = self.speed_range
+        uc = lo if u < lo else hi if u > hi else u
+        num = den = 0.0
+        for comp in self._compiled:
+            mu = comp.membership.scalar(uc)
+            if mu == 0.0:
+                continue
+            nodes = comp.nodes_list
+            j = bisect.bisect_right(nodes, uc) - 1
+            j = 0 if j < 0 else len(nodes) - 2 if j > len(nodes) - 2 else j
+            q0, q1, q2 = comp.coef_lists[line_index][j]
+            num += mu * (q0 + u * (q1 + u * q2))
+            den += mu
+        return num / den
+
+    def _scalar_derivative(self, u: float, thrust: float, line_index: int) -> float:
+        if not (math.isfinite(u) and math.isfinite(thrust)):
+            raise ParameterError(f"u and thrust must be finite, got u={u!r}, thrust={thrust!r}")
+        lo, hi = self.speed_range
+        if not lo <= u <= hi:
+            raise DomainError(
+                f"u = {u!r} m/s is outside the model's speed_range [{lo!r}, {hi!r}] m/s"
+            )
+        return (thrust - self._scalar_resistance(u, line_index)) / self.total_mass
+
+    # -- plant interface ----------------------------------------------------------
+
+    def step(self, u, thrust, dt: float, line: str = "nominal"):
+        """Advance speed ``u`` [m/s] by ``dt`` [s] under constant ``thrust`` [N] (RK4).
+
+        Side-effect free and vectorised over ``u`` and ``thrust`` (broadcast). A step
+        that would need more accuracy than one RK4 stage allows (``dt*a/m > 0.1``) is
+        split into equal sub-steps.
+        """
+        from .simulate import rk4_step
+
+        dt = check_positive("dt", dt)
+        if line not in _LINE_INDEX:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        return rk4_step(self, u, thrust, dt, _LINE_INDEX[line])
+
+    def local_models(self) -> tuple[LocalModel, ...]:
+        """Affine state-space model of each rule, in the order of :attr:`rules`.
+
+        For PDC/LMI design: ``du/dt = A_i u + B_i T + affine_i`` holds exactly for
+        rule ``i``'s midline, and the TS model is their weighted blend.
+        """
+        m = self.total_mass
+        out = []
+        for r in self.rules:
+            out.append(
+                LocalModel(
+                    regime=r.regime,
+                    interval=r.interval,
+                    A=np.array([[-r.slope / m]]),
+                    B=np.array([[1.0 / m]]),
+                    C=np.array([[1.0]]),
+                    D=np.array([[0.0]]),
+                    affine=-r.nominal_intercept / m,
+                    affine_lower_speed=-r.upper_intercept / m,
+                    affine_upper_speed=-r.lower_intercept / m,
+                )
+            )
+        return tuple(out)
+
+    def linearize(self, u0: float, line: str = "nominal") -> LocalModel:
+        """Jacobian linearization of the blended model at speed ``u0`` [m/s].
+
+        ``d(du)/dt = A du + B dT`` about the equilibrium ``T0 = R_line(u0)``, with
+        ``A = -R_line'(u0)/m`` from the analytic derivative of the blend.
+        The affine term is ``A*(-u0) ...``: ``du/dt = A u + B T + affine`` matches the
+        blend to first order at ``u0``.
+        """
+        u0 = float(self._check_speed(u0, "u0"))
+        m = self.total_mass
+        r0 = float(self._blend(np.array(u0), _LINE_INDEX[line]))
+        dr = float(self.resistance_derivative(u0, line))
+        affine = (-r0 + dr * u0) / m
+        return LocalModel(
+            regime=self.dominant_regime(u0),
+            interval=(u0, u0),
+            A=np.array([[-dr / m]]),
+            B=np.array([[1.0 / m]]),
+            C=np.array([[1.0]]),
+            D=np.array([[0.0]]),
+            affine=affine,
+            affine_lower_speed=affine,
+            affine_upper_speed=affine,
+        )
+
+    def regime_nodes(self, name: str) -> tuple[float, ...]:
+        """Rule nodes [m/s] of regime ``name`` (its rules' hats peak there)."""
+        for r, comp in zip(self.regimes, self._compiled):
+            if r.name == name:
+                return tuple(comp.nodes.tolist())
+        raise ParameterError(f"no regime {name!r}; the model has {[r.name for r in self.regimes]}")
+
+    def dominant_regime(self, u: float) -> str:
+        """Name of the regime with the largest weight at speed ``u`` [m/s]."""
+        w = self.regime_weights(np.array([u]))[:, 0]
+        return self.regimes[int(np.argmax(w))].name
+
+    def thrust_for_speed(self, u, line: str = "nominal"):
+        """Steady thrust [N] that holds speed ``u`` [m/s]: ``R_line(u)``."""
+        if line not in _LINE_INDEX:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        return self._blend(self._check_speed(u), _LINE_INDEX[line])
+
+    def equilibrium_speed(self, thrust: float, line: str = "nominal") -> float:
+        """Steady speed [m/s] at constant ``thrust`` [N]: the root of ``R_line(u) = T``.
+
+        ``line='upper'`` (more resistance) gives the lower bound of the true steady
+        speed, ``line='lower'`` the upper bound.
+        """
+        if line not in _LINE_INDEX:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        thrust = float(check_finite("thrust", thrust))
+        lo, hi = self.speed_range
+        i = _LINE_INDEX[line]
+
+        def f(u):
+            return float(self._blend(np.array(u), i)) - thrust
+
+        f_lo, f_hi = f(lo), f(hi)
+        if f_lo > 0 or f_hi < 0:
+            raise DomainError(
+                f"thrust {thrust!r} N has no steady speed in speed_range {list(self.speed_range)}"
+                f" m/s: the {line} resistance spans [{f_lo + thrust!r}, {f_hi + thrust!r}] N"
+            )
+        return float(optimize.brentq(f, lo, hi, xtol=1e-13, rtol=1e-15))
+
+    # -- propulsion ---------------------------------------------------------------
+
+    def shaft_speed_thrust(self, shaft_speed):
+        """Thrust callable ``f(t, u)`` [N] from a shaft-speed programme [rev/s].
+
+        ``shaft_speed`` is a constant or a callable ``t -> n``; needs a propeller.
+        """
+        if self.propeller is None:
+            raise ParameterError(
+                f"model {self.name!r} has no propeller; give thrust instead of shaft speed"
+            )
+        return self.propeller.thrust_function(shaft_speed)
+
+    # -- simulation (see fuzzyship.simulate) -------------------------------------
+
+    def simulate(self, thrust=None, t=None, u0=None, **kwargs):
+        """Nominal speed with guaranteed lower/upper bounds; see :func:`fuzzyship.simulate.simulate`."""
+        from .simulate import simulate
+
+        return simulate(self, thrust, t, u0, **kwargs)
+
+    def __repr__(self):
+        return (
+            f"SurgeModel(name={self.name!r}, mass={self.mass!r}, added_mass={self.added_mass!r}, "
+            f"speed_range={self.speed_range!r}, tolerance={self.tolerance!r}, "
+            f"regimes={[r.name for r in self.regimes]}, rules={len(self.rules)})"
+        )
