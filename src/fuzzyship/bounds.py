@@ -1,0 +1,1057 @@
+"""Bounding solutions of the linearized surge equations, eqs. (1.10)-(1.17).
+
+Replacing R(u) in ``m du/dt = F(t) - R(u)`` by the two parallel lines of
+:mod:`fuzzyship.linearize` gives two linear equations,
+
+* ``m dy/dt = F(t) - a*y - b_hi``  (upper resistance line, eq. 1.10: the *lower* speed),
+* ``m dY/dt = F(t) - a*Y - b_lo``  (lower resistance line, eq. 1.11: the *upper* speed),
+
+whose solutions bracket the true speed by the comparison principle while each stays
+where its line bounds R (for a convex R, ``b_hi`` is the secant's ``b`` and ``b_lo``
+the tangent's ``B``). Each is solved
+
+* in closed form when F is a polynomial: ``y = d*exp(-a t/m) + Q(t)`` with the
+  particular solution ``Q = sum_k (-m)**k D**k (F - b) / a**(k+1)`` and the constant
+  ``d`` of eqs. (1.14)-(1.15), found from ``y(t0) = y0``;
+* numerically (:func:`scipy.integrate.solve_ivp`, dense output) for any callable F.
+
+With a partition of the speed range into sub-intervals (the paper's eq. 2.10) each
+bound uses the lines of the sub-interval it is in and switches to the neighbour's
+lines at its *own* crossing time, found as an event: in closed form by bracketing the
+roots of the exponential polynomial ``y(t) - level`` between the roots of its
+derivatives (so no crossing is missed), numerically by ``solve_ivp`` events. A bound
+that leaves the whole range is reported (exit times and a
+:class:`~fuzzyship.errors.DomainWarning`); it is continued only on request.
+
+Functions do the work (:func:`particular_solution`, :func:`integration_constant`,
+:func:`linear_solution`, :func:`track_bounds`, :func:`subinterval_bounds`,
+:func:`bounding_solutions`); :class:`LinearSolution`, :class:`Segment` and
+:class:`BoundsResult` are thin immutable records of what they computed.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.polynomial import Polynomial
+from scipy import integrate, optimize
+
+from .curves import as_curve
+from .errors import (
+    DomainError,
+    DomainWarning,
+    FuzzyshipError,
+    ParameterError,
+    check_finite,
+    check_positive,
+    join,
+)
+from .linearize import Linearization, linearize
+
+__all__ = [
+    "LinearSolution",
+    "Segment",
+    "BoundsResult",
+    "as_forcing",
+    "particular_solution",
+    "integration_constant",
+    "linear_solution",
+    "bounding_solutions",
+    "subinterval_bounds",
+    "track_bounds",
+]
+
+METHODS = ("auto", "closed", "numerical")
+BOUNDS = ("lower", "upper")
+#: Most segments one bound may have before tracking gives up (guards against chatter).
+MAX_SEGMENTS = 10_000
+_XTOL = 1e-15  # absolute time tolerance of the root finders [s]
+
+
+# -- forcing --------------------------------------------------------------------------
+
+
+def as_forcing(forcing) -> Polynomial | Callable:
+    """Return ``forcing`` as a :class:`~numpy.polynomial.Polynomial` or a callable.
+
+    Parameters
+    ----------
+    forcing : Polynomial, numpy.poly1d, float, sequence of float or callable
+        The force F(t) [N]. A number is a constant force; a sequence holds polynomial
+        coefficients in *increasing* order (``[1, 0, 1]`` is ``1 + t**2``, the
+        forcing of eq. 2.1), as :class:`numpy.polynomial.Polynomial` takes them. Any
+        other callable ``F(t) -> float`` is used as it is.
+
+    Returns
+    -------
+    Polynomial or callable
+        Polynomials (closed form possible) in the default domain and window.
+    """
+    if isinstance(forcing, Polynomial):
+        coef = check_finite("forcing coefficients", forcing.convert().coef)
+        return Polynomial(coef)
+    if isinstance(forcing, np.poly1d):
+        coef = check_finite("forcing coefficients", forcing.coeffs[::-1])
+        return Polynomial(coef)
+    if callable(forcing):
+        return forcing
+    if isinstance(forcing, (str, bytes, bool)):
+        raise ParameterError(
+            f"forcing must be a polynomial, its coefficients or a callable F(t), got {forcing!r}"
+        )
+    coef = check_finite("forcing", forcing)
+    if coef.ndim == 0:
+        coef = coef.reshape(1)
+    if coef.ndim != 1 or coef.size == 0:
+        raise ParameterError(
+            f"forcing coefficients must be a non-empty 1-D sequence, got shape {coef.shape}"
+        )
+    return Polynomial(coef)
+
+
+def _force(forcing, t: float) -> float:
+    """F(t) [N] as a finite float."""
+    value = forcing(t)
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"forcing(t) must return a real number, got {value!r} at t={t!r} s"
+        ) from None
+    if not math.isfinite(f):
+        raise ParameterError(f"forcing returned the non-finite value {f!r} at t={t!r} s")
+    return f
+
+
+# -- closed form ----------------------------------------------------------------------
+
+
+def _check_line(slope, intercept, mass):
+    a = float(check_finite("slope", slope))
+    if not a > 0.0:
+        raise ParameterError(f"slope must be > 0 N s/m, got {slope!r}")
+    c = float(check_finite("intercept", intercept))
+    m = check_positive("mass", mass)
+    return a, c, m
+
+
+def _polynomial_forcing(forcing, what: str) -> Polynomial:
+    p = as_forcing(forcing)
+    if not isinstance(p, Polynomial):
+        raise ParameterError(f"{what} needs a polynomial forcing, got the callable {forcing!r}")
+    return p
+
+
+def particular_solution(forcing, slope: float, intercept: float, mass: float = 1.0) -> Polynomial:
+    """Polynomial solution Q of ``m Q' + a Q = F - c`` for a polynomial force F.
+
+    Parameters
+    ----------
+    forcing : Polynomial or coefficient sequence
+        Force F(t) [N]; see :func:`as_forcing`.
+    slope : float
+        ``a`` of the resistance line [N s/m], > 0.
+    intercept : float
+        ``c`` of the resistance line [N] (``b`` for eq. 1.10, ``B`` for eq. 1.11).
+    mass : float, default 1
+        ``m`` [kg]; the paper's unit mass is 1.
+
+    Returns
+    -------
+    Polynomial
+        ``Q(t) = sum_k (-m)**k * D**k (F - c) / a**(k+1)`` [m/s]; the series stops
+        after ``deg F`` terms, so Q is exact.
+
+    Notes
+    -----
+    This is the term ``exp(-a t) Int[F exp(a t)] dt - c/a`` of eqs. (1.12)-(1.13)
+    evaluated for a polynomial F (repeated integration by parts). For eq. (2.5),
+    ``F = t**2 + 1`` and ``a*y + b = 5y - 4``:
+    ``Q = t (t - 2/5)/5 + 2/125 + 1/5 + 4/5``, eq. (2.7).
+    """
+    a, c, m = _check_line(slope, intercept, mass)
+    rhs = _polynomial_forcing(forcing, "particular_solution") - c
+    q = Polynomial([0.0])
+    term = rhs
+    for k in range(len(rhs.coef)):
+        q = q + term * ((-m / a) ** k / a)
+        term = term.deriv()
+    return q
+
+
+def integration_constant(
+    forcing, slope: float, intercept: float, t0: float, y0: float, mass: float = 1.0
+) -> float:
+    """The constant ``d`` of ``y = d exp(-a t/m) + Q(t)`` with ``y(t0) = y0``, eq. (1.14).
+
+    Parameters
+    ----------
+    forcing, slope, intercept, mass
+        As in :func:`particular_solution`.
+    t0 : float
+        Initial time [s].
+    y0 : float
+        Initial speed [m/s].
+
+    Returns
+    -------
+    float
+        ``(y0 - Q(t0)) * exp(a t0 / m)`` [m/s]; the paper's d (secant) or D (tangent),
+        e.g. ``d = 2.984`` and ``D = 2.534`` of eqs. (2.7)-(2.8).
+    """
+    q = particular_solution(forcing, slope, intercept, mass)
+    a, _, m = _check_line(slope, intercept, mass)
+    t0 = float(check_finite("t0", t0))
+    y0 = float(check_finite("y0", y0))
+    return (y0 - q(t0)) * math.exp(a * t0 / m)
+
+
+@dataclass(frozen=True)
+class LinearSolution:
+    """Solution of ``m dy/dt = F(t) - slope*y - intercept`` from ``y(t_start) = y_start``.
+
+    Build it with :func:`linear_solution`. Closed-form solutions (``particular`` set)
+    can be evaluated at any time, before ``t_start`` too (the paper's tables do that);
+    numerical ones (``ode`` set) only on ``[t_start, t_stop]``.
+
+    Attributes
+    ----------
+    slope : float
+        ``a`` [N s/m].
+    intercept : float
+        ``c`` [N].
+    mass : float
+        ``m`` [kg].
+    t_start, y_start : float
+        Initial time [s] and speed [m/s].
+    particular : Polynomial or None
+        Particular solution Q [m/s] (closed form).
+    ode : scipy.integrate.OdeSolution or None
+        Dense output (numerical).
+    t_stop : float
+        End of the time span [s] a numerical solution covers (inf for closed form).
+    """
+
+    slope: float
+    intercept: float
+    mass: float
+    t_start: float
+    y_start: float
+    particular: Polynomial | None = None
+    ode: object | None = field(default=None, repr=False)
+    t_stop: float = math.inf
+
+    @property
+    def is_closed_form(self) -> bool:
+        return self.particular is not None
+
+    @property
+    def rate(self) -> float:
+        """``a/m`` [1/s], the decay rate of the homogeneous solution."""
+        return self.slope / self.mass
+
+    @property
+    def constant(self) -> float | None:
+        """The paper's d (or D) [m/s], eqs. (1.14)-(1.15); None for numerical solutions.
+
+        Note that it grows like ``exp(a t0/m)``: the paper's ``D3 = -27520`` of
+        eq. (2.28) is one of these.
+        """
+        if self.particular is None:
+            return None
+        with np.errstate(over="ignore"):
+            growth = np.exp(self.rate * self.t_start)
+        return float((self.y_start - self.particular(self.t_start)) * growth)
+
+    def __call__(self, t):
+        """Speed y(t) [m/s] at times ``t`` [s]."""
+        t = np.asarray(t, dtype=float)
+        if self.particular is not None:
+            c = self.y_start - self.particular(self.t_start)
+            return c * np.exp(-self.rate * (t - self.t_start)) + self.particular(t)
+        slack = 1e-12 * max(1.0, abs(self.t_start), abs(self.t_stop))
+        if np.any((t < self.t_start - slack) | (t > self.t_stop + slack)):
+            raise DomainError(
+                f"this numerical solution covers [{self.t_start!r}, {self.t_stop!r}] s only, "
+                f"got t in [{float(np.min(t))!r}, {float(np.max(t))!r}] s"
+            )
+        if self.ode is None:  # zero-length span
+            return np.full(t.shape, self.y_start)
+        return np.asarray(self.ode(np.clip(t, self.t_start, self.t_stop)))[0]
+
+    def crossings(self, level: float, t_end: float) -> list[tuple[float, int]]:
+        """Every time in ``[t_start, t_end]`` [s] where y crosses ``level`` [m/s].
+
+        Closed form only. Returns ``(time, direction)`` pairs, direction +1 upward and
+        -1 downward. Between consecutive roots of its derivatives the exponential
+        polynomial ``y - level`` is monotone, so each root is bracketed and none is
+        missed (touching without crossing is not a crossing).
+        """
+        if self.particular is None:
+            raise ParameterError("crossings() needs a closed-form (polynomial forcing) solution")
+        level = float(check_finite("level", level))
+        t_end = float(check_finite("t_end", t_end))
+        if t_end < self.t_start:
+            raise ParameterError(f"t_end must be >= t_start = {self.t_start!r}, got {t_end!r}")
+        at_level = abs(self.y_start - level) <= 1e-12 * max(1.0, abs(level))
+        return _closed_form_crossings(self, level, self.t_start, t_end, skip_start=at_level)
+
+
+def _closed_form_derivative(sol: LinearSolution, j: int, level: float):
+    """j-th time derivative of ``y(t) - level`` for a closed-form solution."""
+    lam = sol.rate
+    c = (sol.y_start - sol.particular(sol.t_start)) * (-lam) ** j
+    qj = sol.particular.deriv(j) if j else sol.particular - level
+    t_s = sol.t_start
+    return lambda t: c * math.exp(-lam * (t - t_s)) + qj(t)
+
+
+def _bracketed_roots(f, edges, skip_first: bool = False) -> list[tuple[float, int]]:
+    """Roots of f, monotone on each ``[edges[i], edges[i+1]]``, with their directions."""
+    out = []
+    for i in range(len(edges) - 1):
+        a, b = edges[i], edges[i + 1]
+        if b <= a or (i == 0 and skip_first):
+            continue
+        fa, fb = f(a), f(b)
+        if fa * fb < 0.0:
+            r = optimize.brentq(f, a, b, xtol=_XTOL, rtol=4 * np.finfo(float).eps)
+            out.append((r, 1 if fa < 0.0 else -1))
+        elif fb == 0.0 and fa != 0.0:
+            out.append((b, 1 if fa < 0.0 else -1))
+    return out
+
+
+def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
+    # The (deg Q + 1)-th derivative is c (-lam)^K exp(...), which has no roots; each
+    # lower derivative is monotone between the roots of the next one.
+    order = len(sol.particular.coef)
+    edges = [lo, hi]
+    for j in range(order - 1, 0, -1):
+        roots = [r for r, _ in _bracketed_roots(_closed_form_derivative(sol, j, level), edges)]
+        edges = sorted({lo, hi, *roots})
+    return _bracketed_roots(_closed_form_derivative(sol, 0, level), edges, skip_first=skip_start)
+
+
+# -- numerical ------------------------------------------------------------------------
+
+
+def _numerical(forcing, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step):
+    """solve_ivp on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None)."""
+    if t_end <= t_s:
+        return LinearSolution(a, c, m, t_s, y_s, None, None, t_s), None
+
+    def rhs(t, y):
+        return [(_force(forcing, t) - a * y[0] - c) / m]
+
+    funcs = []
+    for level, direction in events:
+        def ev(t, y, level=level):
+            return y[0] - level
+
+        ev.terminal = True
+        ev.direction = direction
+        funcs.append(ev)
+    res = integrate.solve_ivp(
+        rhs, (t_s, t_end), [y_s], method="DOP853", rtol=rtol, atol=atol,
+        dense_output=True, events=funcs or None, max_step=max_step,
+    )
+    if res.status < 0:
+        raise FuzzyshipError(f"solve_ivp failed on [{t_s!r}, {t_end!r}] s: {res.message}")
+    hit = None
+    if res.status == 1:
+        hits = [(float(te[0]), i) for i, te in enumerate(res.t_events) if len(te)]
+        hit = min(hits)
+    t_stop = hit[0] if hit else t_end
+    return LinearSolution(a, c, m, t_s, y_s, None, res.sol, t_stop), hit
+
+
+def linear_solution(
+    forcing,
+    slope: float,
+    intercept: float,
+    t0: float,
+    y0: float,
+    *,
+    mass: float = 1.0,
+    t_end: float | None = None,
+    method: str = "auto",
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+) -> LinearSolution:
+    """Solve ``m dy/dt = F(t) - slope*y - intercept``, ``y(t0) = y0``, eqs. (1.10)-(1.15).
+
+    Parameters
+    ----------
+    forcing : Polynomial, coefficient sequence, float or callable
+        Force F(t) [N]; see :func:`as_forcing`.
+    slope : float
+        ``a`` [N s/m], > 0.
+    intercept : float
+        ``c`` [N].
+    t0 : float
+        Initial time [s].
+    y0 : float
+        Initial speed [m/s].
+    mass : float, default 1
+        ``m`` [kg].
+    t_end : float, optional
+        End of the time span [s]; required by the numerical method.
+    method : {"auto", "closed", "numerical"}
+        ``"auto"`` uses the closed form for polynomial forcing, ``solve_ivp`` otherwise.
+    rtol, atol : float
+        Tolerances of ``solve_ivp`` (DOP853) [-, m/s].
+    max_step : float
+        Largest step of ``solve_ivp`` [s].
+
+    Returns
+    -------
+    LinearSolution
+    """
+    a, c, m = _check_line(slope, intercept, mass)
+    t0 = float(check_finite("t0", t0))
+    y0 = float(check_finite("y0", y0))
+    f, closed = _forcing_and_method(forcing, method)
+    if closed:
+        return LinearSolution(a, c, m, t0, y0, particular_solution(f, a, c, m))
+    if t_end is None:
+        raise ParameterError("the numerical method needs t_end, the end of the time span [s]")
+    t_end = float(check_finite("t_end", t_end))
+    if t_end < t0:
+        raise ParameterError(f"t_end must be >= t0 = {t0!r}, got {t_end!r}")
+    rtol, atol = _check_tolerances(rtol, atol, max_step)
+    return _numerical(f, a, c, m, t0, y0, t_end, [], rtol, atol, max_step)[0]
+
+
+def _forcing_and_method(forcing, method):
+    if method not in METHODS:
+        raise ParameterError(f"method must be {join(METHODS)}, got {method!r}")
+    f = as_forcing(forcing)
+    is_poly = isinstance(f, Polynomial)
+    if method == "closed" and not is_poly:
+        raise ParameterError(
+            f"method='closed' needs a polynomial forcing, got the callable {forcing!r}"
+        )
+    if method == "numerical" and is_poly:
+        return (lambda t, p=f: float(p(t))), False
+    return f, is_poly
+
+
+def _check_tolerances(rtol, atol, max_step):
+    rtol = check_positive("rtol", rtol)
+    atol = check_positive("atol", atol)
+    if not (isinstance(max_step, (int, float)) and max_step > 0):
+        raise ParameterError(f"max_step must be > 0 s, got {max_step!r}")
+    return rtol, atol
+
+
+# -- tracking through sub-intervals ---------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A time span on which one bound follows one pair of lines (or slides on a breakpoint).
+
+    Attributes
+    ----------
+    bound : {"lower", "upper"}
+        Which bounding solution.
+    index : int
+        Sub-interval whose lines are used, ``[breakpoints[index], breakpoints[index+1]]``.
+    kind : {"inside", "outside", "sliding"}
+        ``"inside"``: the bound is in its sub-interval; ``"outside"``: it left the
+        whole range and is extrapolated with the edge lines (``extrapolate=True``
+        only); ``"sliding"``: it is held on a breakpoint whose two neighbouring lines
+        push it back from both sides (a Filippov sliding mode).
+    t_start, t_stop : float
+        The span [s].
+    visit_start : float
+        When the bound entered this sub-interval in its current visit [s].
+    solution : LinearSolution or None
+        The linear solution followed (None while sliding).
+    hold_speed : float
+        Speed [m/s] held while sliding (NaN otherwise).
+    """
+
+    bound: str
+    index: int
+    kind: str
+    t_start: float
+    t_stop: float
+    visit_start: float
+    solution: LinearSolution | None
+    hold_speed: float = math.nan
+
+    @property
+    def constant(self) -> float | None:
+        """The paper's d or D of this segment [m/s] (closed form only)."""
+        return None if self.solution is None else self.solution.constant
+
+    def __call__(self, t):
+        """Speed [m/s] at times ``t`` [s] (closed forms extend beyond the span)."""
+        if self.solution is None:
+            return np.full(np.shape(t), self.hold_speed)
+        return self.solution(t)
+
+
+@dataclass(frozen=True)
+class _State:
+    kind: str  # "inside", "outside", "sliding", "stopped"
+    index: int
+    t: float
+    y: float
+    visit_start: float
+
+
+def _line(lin: Linearization, bound: str) -> tuple[float, float]:
+    # the lower speed follows the upper resistance line and vice versa (eqs. 1.10-1.11)
+    return lin.slope, lin.upper_intercept if bound == "lower" else lin.lower_intercept
+
+
+def _velocity(forcing, lin, bound, t, y, mass) -> float:
+    a, c = _line(lin, bound)
+    return (_force(forcing, t) - a * y - c) / mass
+
+
+def _state_at_breakpoint(forcing, lins, bound, j, t, mass, visit_start, came_from):
+    """Where a bound at breakpoint ``j`` goes next: sub-interval j (above), j-1 or sliding."""
+    p = lins[j].u_a
+    v_up = _velocity(forcing, lins[j], bound, t, p, mass)  # with the lines above
+    v_dn = _velocity(forcing, lins[j - 1], bound, t, p, mass)  # with the lines below
+    if v_up > 0.0 and v_dn < 0.0:  # repelling: take the tighter side
+        k = j if bound == "lower" else j - 1
+    elif v_up > 0.0:
+        k = j
+    elif v_dn < 0.0:
+        k = j - 1
+    else:  # both push towards p
+        k = came_from if came_from in (j - 1, j) else j
+        return _State("sliding", k, t, p, visit_start if k == came_from else t)
+    return _State("inside", k, t, p, visit_start if k == came_from else t)
+
+
+def _initial_state(forcing, lins, p, bound, t0, y0, mass):
+    n = len(lins)
+    j = int(np.searchsorted(p, y0))
+    if j < len(p) and p[j] == y0:  # on a breakpoint
+        if j == 0:
+            k = 0
+            ok = _velocity(forcing, lins[0], bound, t0, y0, mass) >= 0.0
+            return _State("inside" if ok else "exit-down", k, t0, y0, t0)
+        if j == n:
+            ok = _velocity(forcing, lins[-1], bound, t0, y0, mass) <= 0.0
+            return _State("inside" if ok else "exit-up", n - 1, t0, y0, t0)
+        return _state_at_breakpoint(forcing, lins, bound, j, t0, mass, t0, None)
+    return _State("inside", j - 1, t0, y0, t0)
+
+
+def _nudge(h, r, t_end):
+    """Smallest ``r' >= r`` (within ~1e-9 s) with ``h(r') > 0``, or None.
+
+    Used at the end of a sliding mode: the new segment must start where its lines
+    strictly push the bound off the breakpoint, or it would slide straight back.
+    """
+    step = 4 * np.finfo(float).eps * max(1.0, abs(r))
+    x = r
+    for _ in range(24):
+        if h(x) > 0.0:
+            return x
+        if x >= t_end:
+            return None
+        x = min(r + step, t_end)
+        step *= 2.0
+    return None
+
+
+def _first_positive(h, t_s, t_end, forcing, level_poly, scan):
+    """First time in (t_s, t_end] with ``h(t) > 0``, h = +-(F - line value)."""
+    if isinstance(forcing, Polynomial):
+        roots = level_poly.roots()
+        roots = np.sort(roots.real[(np.abs(roots.imag) <= 1e-9 * (1 + np.abs(roots.real)))])
+        for r in [t_s, *roots[(roots > t_s) & (roots <= t_end)]]:
+            x = _nudge(h, float(r), t_end)
+            if x is not None:
+                return x
+        return None
+    grid = np.linspace(t_s, t_end, scan + 1)
+    prev = t_s
+    for x in grid[1:]:
+        if h(x) > 0.0:
+            lo, hi = prev, x
+            while hi - lo > _XTOL * max(1.0, abs(hi)) * 10:
+                mid = 0.5 * (lo + hi)
+                if mid in (lo, hi):
+                    break
+                lo, hi = (lo, mid) if h(mid) > 0.0 else (mid, hi)
+            return hi
+        prev = x
+    return None
+
+
+def _slide(forcing, lins, bound, state, t_end, scan):
+    """End of a sliding mode on breakpoint p: (time, new sub-interval) or None."""
+    j = state.index if lins[state.index].u_a == state.y else state.index + 1
+    p = lins[j].u_a
+    a_up, c_up = _line(lins[j], bound)
+    a_dn, c_dn = _line(lins[j - 1], bound)
+    high, low = a_up * p + c_up, a_dn * p + c_dn  # slide while low <= F <= high
+    f = forcing
+
+    def h_up(t):
+        return _force(f, t) - high
+
+    def h_dn(t):
+        return low - _force(f, t)
+
+    poly = isinstance(f, Polynomial)
+    t_up = _first_positive(h_up, state.t, t_end, f, f - high if poly else None, scan)
+    t_dn = _first_positive(h_dn, state.t, t_end, f, f - low if poly else None, scan)
+    candidates = [(t, k) for t, k in ((t_up, j), (t_dn, j - 1)) if t is not None]
+    return min(candidates) if candidates else None
+
+
+def _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass, extrapolate, opts):
+    """Segments and exit times of one bound on [t0, t_end]."""
+    n = len(lins)
+    segments: list[Segment] = []
+    exits: list[float] = []
+    state = _initial_state(forcing, lins, p, bound, t0, y0, mass)
+    if state.kind.startswith("exit"):
+        exits.append(t0)
+        if not extrapolate:
+            return segments, exits
+        state = _State("outside", state.index, t0, y0, t0)
+    while len(segments) < MAX_SEGMENTS:
+        if state.kind == "sliding":
+            end = _slide(forcing, lins, bound, state, t_end, opts["scan"])
+            t_stop = end[0] if end else t_end
+            segments.append(Segment(bound, state.index, "sliding", state.t, t_stop,
+                                    state.visit_start, None, state.y))
+            if end is None:
+                return segments, exits
+            k = end[1]
+            visit = state.visit_start if k == state.index else end[0]
+            state = _State("inside", k, end[0], state.y, visit)
+            continue
+
+        k = state.index
+        a, c = _line(lins[k], bound)
+        if state.kind == "inside":
+            events = [(p[k], -1), (p[k + 1], 1)]
+        elif state.y <= p[0]:  # outside below the range: watch for re-entry
+            events = [(p[0], 1)]
+        else:
+            events = [(p[-1], -1)]
+        if closed:
+            sol = LinearSolution(a, c, mass, state.t, state.y,
+                                 particular_solution(forcing, a, c, mass))
+            hit = None
+            for i, (level, direction) in enumerate(events):
+                at = abs(state.y - level) <= 1e-12 * max(1.0, abs(level))
+                for r, d in _closed_form_crossings(sol, level, state.t, t_end, skip_start=at):
+                    if d == direction and r > state.t:
+                        hit = min(hit, (r, i)) if hit else (r, i)
+                        break
+        else:
+            sol, hit = _numerical(forcing, a, c, mass, state.t, state.y, t_end, events,
+                                  opts["rtol"], opts["atol"], opts["max_step"])
+        t_stop = hit[0] if hit else t_end
+        segments.append(Segment(bound, k, state.kind, state.t, t_stop, state.visit_start, sol))
+        if hit is None:
+            return segments, exits
+        level, direction = events[hit[1]]
+        t_hit = hit[0]
+        if state.kind == "outside":  # back into the range, same edge sub-interval
+            state = _State("inside", k, t_hit, level, state.visit_start)
+        elif (direction < 0 and k == 0) or (direction > 0 and k == n - 1):
+            exits.append(t_hit)
+            if not extrapolate:
+                return segments, exits
+            state = _State("outside", k, t_hit, level, state.visit_start)
+        else:
+            j = k if direction < 0 else k + 1
+            state = _state_at_breakpoint(forcing, lins, bound, j, t_hit, mass,
+                                         state.visit_start, k)
+    raise FuzzyshipError(
+        f"the {bound} bound needed more than {MAX_SEGMENTS} segments before t={t_end!r} s; "
+        "it chatters between sub-intervals"
+    )
+
+
+def _evaluate(segments, t):
+    """Values [m/s] and segment numbers (-1 where no segment covers t)."""
+    y = np.full(t.shape, np.nan)
+    which = np.full(t.shape, -1)
+    for i, seg in enumerate(segments):
+        mask = (t >= seg.t_start) & (t <= seg.t_stop)
+        if np.any(mask):
+            y[mask] = seg(t[mask])
+            which[mask] = i
+    return y, which
+
+
+# -- results --------------------------------------------------------------------------
+
+
+def _readonly(x):
+    x = np.asarray(x, dtype=float)
+    x.flags.writeable = False
+    return x
+
+
+@dataclass(frozen=True, eq=False)
+class BoundsResult:
+    """Lower and upper bounding speeds over time, with the paper's band and estimate.
+
+    Built by :func:`bounding_solutions`, :func:`subinterval_bounds` and
+    :func:`track_bounds`. All arrays are read-only and have the shape of ``t``; they
+    hold NaN where a bound has left the range (unless ``extrapolate=True``).
+
+    Attributes
+    ----------
+    t : ndarray
+        Times [s].
+    lower, upper : ndarray
+        Bounding speeds y (eq. 1.10) and Y (eq. 1.11) [m/s].
+    band : ndarray
+        ``2Δ`` of eq. (1.17) [m/s]: ``(b - B)/a (1 - exp(-a (t - t0)/m))`` with the lines
+        of the sub-interval the lower bound is in and ``t0`` the earliest time either
+        bound entered it in the current visit (the paper's Tables 2.1-2.4).
+    estimate : ndarray
+        ``y + Δ`` [m/s], the paper's ``y_śr``.
+    beta_percent : ndarray
+        ``Δ / (y + Δ) * 100`` [%], the paper's β.
+    difference : ndarray
+        ``Y - y`` [m/s], the actual gap. It equals ``band`` for a single interval from a
+        common t0; after switching the two bounds no longer share a t0 and it differs.
+    breakpoints : ndarray
+        The partition [m/s]; sub-interval k is ``[breakpoints[k], breakpoints[k+1]]``.
+    linearizations : tuple of Linearization
+        Lines of each sub-interval.
+    lower_segments, upper_segments : tuple of Segment
+        How each bound was followed.
+    lower_exits, upper_exits : tuple of float
+        Times [s] at which each bound left the whole range.
+    mass : float
+        [kg].
+    """
+
+    t: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    band: np.ndarray
+    estimate: np.ndarray
+    beta_percent: np.ndarray
+    difference: np.ndarray
+    breakpoints: np.ndarray
+    linearizations: tuple[Linearization, ...]
+    lower_segments: tuple[Segment, ...]
+    upper_segments: tuple[Segment, ...]
+    lower_exits: tuple[float, ...]
+    upper_exits: tuple[float, ...]
+    mass: float
+
+    @staticmethod
+    def _switches(segments) -> tuple[float, ...]:
+        pairs = zip(segments[:-1], segments[1:], strict=True)
+        return tuple(s.t_start for prev, s in pairs if s.index != prev.index)
+
+    @property
+    def lower_switch_times(self) -> tuple[float, ...]:
+        """Times [s] at which the lower bound moved to a neighbouring sub-interval."""
+        return self._switches(self.lower_segments)
+
+    @property
+    def upper_switch_times(self) -> tuple[float, ...]:
+        """Times [s] at which the upper bound moved to a neighbouring sub-interval."""
+        return self._switches(self.upper_segments)
+
+    @property
+    def lower_constants(self) -> tuple[float | None, ...]:
+        """The paper's d of each lower segment [m/s] (d, d1, d2, d3 of eqs. 2.7-2.27)."""
+        return tuple(s.constant for s in self.lower_segments)
+
+    @property
+    def upper_constants(self) -> tuple[float | None, ...]:
+        """The paper's D of each upper segment [m/s] (D, D1, D2, D3)."""
+        return tuple(s.constant for s in self.upper_segments)
+
+    @property
+    def left_range(self) -> bool:
+        """True if either bound left the partitioned range."""
+        return bool(self.lower_exits or self.upper_exits)
+
+    @property
+    def valid(self) -> np.ndarray:
+        """True before either bound first left the range: there the enclosure is guaranteed.
+
+        (A bound extrapolated past an exit is no longer guaranteed, even after it
+        re-enters the range.)
+        """
+        ok = np.isfinite(self.lower) & np.isfinite(self.upper)
+        for exits in (self.lower_exits, self.upper_exits):
+            if exits:
+                ok &= self.t < exits[0]
+        return ok
+
+    def plot(self, ax=None, **kwargs):
+        """Plot the bounds; see :func:`fuzzyship.plot.plot_bounds`."""
+        from .plot import plot_bounds
+
+        return plot_bounds(self, ax=ax, **kwargs)
+
+
+def _band(lins, lo_segs, lo_which, up_segs, up_which, t, mass):
+    band = np.full(t.shape, np.nan)
+    for i in np.flatnonzero(lo_which >= 0):
+        seg = lo_segs[lo_which[i]]
+        t0 = seg.visit_start
+        if up_which[i] >= 0 and up_segs[up_which[i]].index == seg.index:
+            t0 = min(t0, up_segs[up_which[i]].visit_start)
+        lin = lins[seg.index]
+        band[i] = lin.force_band / lin.slope * -math.expm1(-lin.slope * (t[i] - t0) / mass)
+    return band
+
+
+def _check_times(t, t0):
+    t = check_finite("t", t)
+    if t.ndim > 1:
+        raise ParameterError(f"t must be a scalar or 1-D array of times [s], got shape {t.shape}")
+    t = np.atleast_1d(t)
+    if t.size == 0:
+        raise ParameterError("t must hold at least one time [s]")
+    if np.any(t < t0):
+        raise ParameterError(f"t must be >= t0 = {t0!r} s, got min(t) = {float(np.min(t))!r}")
+    return t
+
+
+def track_bounds(
+    linearizations: Sequence[Linearization],
+    forcing,
+    t,
+    initial_speed: float,
+    *,
+    t0: float = 0.0,
+    mass: float = 1.0,
+    method: str = "auto",
+    extrapolate: bool = False,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+    scan: int = 2000,
+) -> BoundsResult:
+    """Bounding solutions through contiguous sub-intervals with given lines.
+
+    The workhorse behind :func:`bounding_solutions` and :func:`subinterval_bounds`;
+    see :func:`subinterval_bounds` for the parameters. ``linearizations`` must be
+    contiguous (``lins[k].u_b == lins[k+1].u_a``). ``scan`` is the number of grid
+    points used to locate the end of a sliding mode for a callable forcing.
+    """
+    lins = tuple(linearizations)
+    if not lins or not all(isinstance(lin, Linearization) for lin in lins):
+        raise ParameterError(
+            f"linearizations must be a non-empty sequence of Linearization, got {linearizations!r}"
+        )
+    for k, lin in enumerate(lins):
+        # Linearization does not validate itself; a hand-built one must still make sense
+        if not (lin.slope > 0.0 and lin.upper_intercept >= lin.lower_intercept
+                and lin.u_a < lin.u_b):
+            raise ParameterError(
+                f"linearization {k} must have slope > 0, upper_intercept >= lower_intercept "
+                f"and u_a < u_b, got {lin!r}"
+            )
+    for k in range(len(lins) - 1):
+        if lins[k].u_b != lins[k + 1].u_a:
+            raise ParameterError(
+                f"linearizations must be contiguous, but sub-interval {k} ends at "
+                f"{lins[k].u_b!r} m/s and sub-interval {k + 1} starts at {lins[k + 1].u_a!r} m/s"
+            )
+    p = np.array([lins[0].u_a] + [lin.u_b for lin in lins])
+    t0 = float(check_finite("t0", t0))
+    t = _check_times(t, t0)
+    y0 = float(check_finite("initial_speed", initial_speed))
+    if not p[0] <= y0 <= p[-1]:
+        raise ParameterError(
+            f"initial_speed {initial_speed!r} m/s is outside the range "
+            f"[{float(p[0])!r}, {float(p[-1])!r}] m/s of the linearization"
+        )
+    mass = check_positive("mass", mass)
+    if not isinstance(extrapolate, bool):
+        raise ParameterError(f"extrapolate must be True or False, got {extrapolate!r}")
+    if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
+        raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
+    rtol, atol = _check_tolerances(rtol, atol, max_step)
+    forcing, closed = _forcing_and_method(forcing, method)
+    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan)}
+
+    t_end = float(np.max(t))
+    tracked = {}
+    for bound in BOUNDS:
+        segs, exits = _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass,
+                                 extrapolate, opts)
+        tracked[bound] = (tuple(segs), tuple(exits))
+        for te in exits:
+            what = ("values after it continue with the edge lines and are not guaranteed"
+                    if extrapolate else "values after it are NaN")
+            warnings.warn(
+                f"the {bound} bound left the range [{float(p[0])!r}, {float(p[-1])!r}] m/s "
+                f"at t={te:.6g} s; "
+                f"{what}",
+                DomainWarning,
+                stacklevel=3,
+            )
+    lo_segs, lo_exits = tracked["lower"]
+    up_segs, up_exits = tracked["upper"]
+    lower, lo_which = _evaluate(lo_segs, t)
+    upper, up_which = _evaluate(up_segs, t)
+    band = _band(lins, lo_segs, lo_which, up_segs, up_which, t, mass)
+    estimate = lower + band / 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        beta = band / 2 / estimate * 100.0
+    bp = p.copy()
+    bp.flags.writeable = False
+    return BoundsResult(
+        _readonly(t), _readonly(lower), _readonly(upper), _readonly(band), _readonly(estimate),
+        _readonly(beta), _readonly(upper - lower), bp, lins, lo_segs, up_segs, lo_exits,
+        up_exits, mass,
+    )
+
+
+def bounding_solutions(
+    linearization: Linearization,
+    forcing,
+    t,
+    initial_speed: float,
+    *,
+    t0: float = 0.0,
+    mass: float = 1.0,
+    method: str = "auto",
+    extrapolate: bool = False,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+) -> BoundsResult:
+    """Lower and upper speeds from one secant/tangent pair, eqs. (1.10)-(1.17).
+
+    Parameters
+    ----------
+    linearization : Linearization
+        Lines on ``[u_a, u_b]`` from :func:`fuzzyship.linearize.linearize`. The lower
+        speed uses ``upper_intercept`` (the secant for convex R), the upper speed
+        ``lower_intercept`` (the tangent).
+    forcing : Polynomial, coefficient sequence, float or callable
+        Force F(t) [N]; see :func:`as_forcing`.
+    t : array_like
+        Output times [s], each >= ``t0``.
+    initial_speed : float
+        ``y(t0) = Y(t0)`` [m/s], inside ``[u_a, u_b]``.
+    t0 : float, default 0
+        Initial time [s].
+    mass : float, default 1
+        ``m`` [kg] of ``m dy/dt = F - a y - b``.
+    method : {"auto", "closed", "numerical"}
+        Closed form for polynomial forcing, ``solve_ivp`` otherwise (``"auto"``).
+    extrapolate : bool, default False
+        What happens after a bound leaves ``[u_a, u_b]`` (always reported with a
+        :class:`~fuzzyship.errors.DomainWarning` and in ``lower_exits``/``upper_exits``):
+        False gives NaN, True continues with the same lines, as the paper's Table 2.1
+        does for Y at t = 4 s.
+    rtol, atol, max_step
+        ``solve_ivp`` settings of the numerical method.
+
+    Returns
+    -------
+    BoundsResult
+        With ``band`` exactly eq. (1.17), ``estimate = y + Δ`` and β; the constants
+        d and D of eqs. (1.14)-(1.15) are ``lower_constants[0]`` and
+        ``upper_constants[0]``.
+
+    Examples
+    --------
+    The worked example (2.1)-(2.8): d = 2.984, D = 2.534.
+
+    >>> from fuzzyship import PowerLaw, linearize
+    >>> res = bounding_solutions(linearize(PowerLaw(1, 2), 1, 4), [1, 0, 1], [0.5], 4.0)
+    >>> round(res.lower_constants[0], 6), round(res.upper_constants[0], 6)
+    (2.984, 2.534)
+    """
+    if not isinstance(linearization, Linearization):
+        raise ParameterError(
+            f"linearization must be a Linearization (see fuzzyship.linearize), "
+            f"got {linearization!r}"
+        )
+    return track_bounds(
+        [linearization], forcing, t, initial_speed, t0=t0, mass=mass, method=method,
+        extrapolate=extrapolate, rtol=rtol, atol=atol, max_step=max_step,
+    )
+
+
+def subinterval_bounds(
+    curve,
+    breakpoints,
+    forcing,
+    t,
+    initial_speed: float,
+    *,
+    t0: float = 0.0,
+    mass: float = 1.0,
+    method: str = "auto",
+    extrapolate: bool = False,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_step: float = math.inf,
+) -> BoundsResult:
+    """Bounds that switch lines as they cross sub-interval boundaries (eqs. 2.10-2.30).
+
+    Parameters
+    ----------
+    curve : ResistanceCurve or callable
+        Resistance R(u) [N] of speed [m/s].
+    breakpoints : array_like
+        Strictly increasing speeds [m/s], at least two; sub-interval k is
+        ``[breakpoints[k], breakpoints[k+1]]``. The paper's (2.10) is ``[1.2, 2, 4]``
+        (visited as [2, 4] -> [1.2, 2] -> [2, 4]).
+    forcing, t, initial_speed, t0, mass, method, rtol, atol, max_step
+        As in :func:`bounding_solutions`; ``initial_speed`` must lie in the range.
+    extrapolate : bool, default False
+        After a bound leaves ``[breakpoints[0], breakpoints[-1]]``: NaN (False) or the
+        edge sub-interval's lines (True). Either way the exit is reported.
+
+    Returns
+    -------
+    BoundsResult
+        Switching times in ``lower_switch_times``/``upper_switch_times``, per-segment
+        constants in ``lower_constants``/``upper_constants``.
+
+    Notes
+    -----
+    Each bound switches at its own crossing time: the paper's secant solution leaves
+    [2, 4] at t = 0.269766 s, its tangent solution at 0.328201 s (eq. 2.22). A bound at a
+    breakpoint moves to the side its new lines push it to. If the lines on both sides
+    push it back onto the breakpoint (possible when the lines jump there, e.g. the
+    tangents of a convex curve), it is held on the breakpoint, a sliding mode that
+    remains a valid bound, until the force lets it leave.
+    """
+    curve = as_curve(curve)
+    p = check_finite("breakpoints", breakpoints)
+    if p.ndim != 1 or p.size < 2:
+        raise ParameterError(
+            f"breakpoints must be a 1-D array of at least 2 speeds [m/s], got {breakpoints!r}"
+        )
+    steps = np.diff(p)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0))
+        raise ParameterError(
+            f"breakpoints must be strictly increasing, but breakpoints[{k + 1}] = "
+            f"{float(p[k + 1])!r} follows breakpoints[{k}] = {float(p[k])!r}"
+        )
+    lins = [linearize(curve, p[k], p[k + 1]) for k in range(p.size - 1)]
+    return track_bounds(
+        lins, forcing, t, initial_speed, t0=t0, mass=mass, method=method,
+        extrapolate=extrapolate, rtol=rtol, atol=atol, max_step=max_step,
+    )

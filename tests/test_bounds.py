@@ -1,0 +1,422 @@
+"""Tests of fuzzyship.bounds: closed forms, numerical solutions, switching, exits.
+
+Reference: A. Mielewczyk, "Linearization of the ship equations of motion", Journal of
+KONES Powertrain and Transport 20(2), 2013, pp. 269-275 (eqs. 1.10-1.17, 2.1-2.30).
+The paper's tables themselves are checked in test_paper.py.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from numpy.polynomial import Polynomial
+from scipy.integrate import solve_ivp
+
+from fuzzyship import DomainWarning, Linearization, ParameterError, PowerLaw, linearize
+from fuzzyship.bounds import (
+    BoundsResult,
+    LinearSolution,
+    as_forcing,
+    bounding_solutions,
+    integration_constant,
+    linear_solution,
+    particular_solution,
+    subinterval_bounds,
+    track_bounds,
+)
+from fuzzyship.errors import DomainError
+
+SQUARE = PowerLaw(1.0, 2.0)  # R = y**2 of eq. (2.1)
+PAPER_FORCE = Polynomial([1.0, 0.0, 1.0])  # F = t**2 + 1 of eq. (2.1)
+
+
+def exact_speed(curve, forcing, t, y0, mass=1.0, t0=0.0):
+    """Reference solution of ``m dy/dt = F(t) - R(y)``: solve_ivp, rtol 1e-10, atol 1e-13."""
+    f = forcing if callable(forcing) else Polynomial(forcing)
+    sol = solve_ivp(lambda s, y: [(f(s) - curve(y[0])) / mass], (t0, float(np.max(t))), [y0],
+                    method="DOP853", rtol=1e-10, atol=1e-13, dense_output=True)
+    assert sol.success
+    return sol.sol(t)[0]
+
+
+def quiet(func, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)
+        return func(*args, **kwargs)
+
+
+# -- closed form: the paper's constants ----------------------------------------------
+
+
+class TestPaperConstants:
+    """Eqs. (2.3)-(2.8) and (2.13)-(2.16): lines and constants of the worked example."""
+
+    def test_eq_2_7_2_8_d_and_D(self):
+        lin = linearize(SQUARE, 1.0, 4.0)  # Sc = 5y - 4, St = 5Y - 6.25 (2.3, 2.4)
+        res = bounding_solutions(lin, PAPER_FORCE, [0.5], 4.0)
+        assert res.lower_constants[0] == pytest.approx(2.984, abs=1e-12)  # d, eq. (2.7)
+        assert res.upper_constants[0] == pytest.approx(2.534, abs=1e-12)  # D, eq. (2.8)
+        assert integration_constant(PAPER_FORCE, 5.0, -4.0, 0.0, 4.0) == pytest.approx(2.984)
+
+    def test_eq_2_7_particular_solution(self):
+        # y = d e^{-5t} + t (t - 2/5)/5 + 2/125 + 1/5 + 4/5
+        q = particular_solution(PAPER_FORCE, 5.0, -4.0)
+        expected = Polynomial([2 / 125 + 1 / 5 + 4 / 5, -2 / 25, 1 / 5])
+        np.testing.assert_allclose(q.coef, expected.coef, atol=1e-15)
+
+    def test_eq_2_15_2_16_d1_D1(self):
+        lin = linearize(SQUARE, 2.0, 4.0)  # Sc1 = 6y - 8, St1 = 6Y - 9 (2.11, 2.12)
+        res = bounding_solutions(lin, [1, 0, 1], [0.1], 4.0)
+        assert round(res.lower_constants[0], 4) == 2.4907  # d1, eq. (2.15)
+        assert round(res.upper_constants[0], 4) == 2.3241  # D1, eq. (2.16)
+        # exactly 4 - (9/6 + 2/216) and 4 - (10/6 + 2/216)
+        assert res.lower_constants[0] == pytest.approx(4 - 1.5 - 2 / 216, abs=1e-14)
+        assert res.upper_constants[0] == pytest.approx(4 - 10 / 6 - 2 / 216, abs=1e-14)
+
+    def test_eq_2_23_2_28_later_constants_follow_the_switching_times(self):
+        res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, [4.0], 4.0,
+                    extrapolate=True)
+        d = res.lower_constants
+        big_d = res.upper_constants
+        # The exact switching times give D2 = 2.449376 (printed 2.449332 for the printed,
+        # 5.7e-6 s early, time 0.328201) and D3 = -27519.96 (printed -27520).
+        assert big_d[1] == pytest.approx(2.449332, abs=5e-5)
+        assert round(big_d[2]) == -27520
+        assert d[1] == pytest.approx(2.148972, abs=3e-5)
+        assert d[2] == pytest.approx(-12791, abs=1.0)
+        # each constant is (2 - Q(t_switch)) exp(a t_switch), eqs. (2.23), (2.24), (2.27)
+        for seg in res.lower_segments[1:] + res.upper_segments[1:3]:
+            a, c = seg.solution.slope, seg.solution.intercept
+            expect = integration_constant(PAPER_FORCE, a, c, seg.t_start, 2.0)
+            assert seg.constant == pytest.approx(expect, rel=1e-12)
+
+
+# -- particular solution, closed vs numerical ----------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_particular_solution_solves_the_ode(seed):
+    rng = np.random.default_rng(seed)
+    p = Polynomial(rng.normal(size=rng.integers(1, 6)))
+    a, c, m = rng.uniform(0.2, 8), rng.normal(), rng.uniform(0.1, 10)
+    q = particular_solution(p, a, c, m)
+    residual = m * q.deriv() + a * q - (p - c)
+    scale = max(np.abs(a * q.coef).max(), np.abs(p.coef).max(), 1.0)  # cancellation level
+    np.testing.assert_allclose(residual.coef, 0.0, atol=1e-13 * scale)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_closed_form_matches_numerical(seed):
+    rng = np.random.default_rng(100 + seed)
+    n = rng.integers(1, 5)
+    p = Polynomial(rng.normal(size=n) * np.array([1, 0.5, 0.2, 0.05])[:n])
+    a, c, m = rng.uniform(0.3, 6), rng.normal(), rng.uniform(0.2, 5)
+    t0, y0 = rng.uniform(-1, 1), rng.normal()
+    t = np.linspace(t0, t0 + 3, 31)
+    closed = linear_solution(p, a, c, t0, y0, mass=m)
+    numeric = linear_solution(p, a, c, t0, y0, mass=m, t_end=t[-1], method="numerical")
+    assert closed.is_closed_form and not numeric.is_closed_form
+    np.testing.assert_allclose(closed(t), numeric(t), atol=1e-9, rtol=0)
+    assert closed(t0) == pytest.approx(y0, abs=1e-13)
+
+
+def test_closed_form_matches_numerical_with_switching():
+    t = np.linspace(0, 4, 81)
+    closed = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, t, 4.0,
+                   extrapolate=True)
+    numeric = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], lambda s: s * s + 1, t, 4.0,
+                    extrapolate=True)
+    np.testing.assert_allclose(numeric.lower, closed.lower, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(numeric.upper, closed.upper, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(numeric.lower_switch_times, closed.lower_switch_times, atol=1e-9)
+    np.testing.assert_allclose(numeric.upper_switch_times, closed.upper_switch_times, atol=1e-9)
+
+
+def test_crossings_bracket_every_root():
+    # y = c e^{-t} + cubic: compare with the sign changes on a very fine grid
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        sol = LinearSolution(1.0, 0.0, 1.0, 0.0, rng.normal(),
+                             Polynomial(rng.normal(size=4) * [1, 3, 2, 0.4]))
+        t = np.linspace(0, 6, 600_001)
+        g = sol(t) - 0.3
+        expected = t[1:][np.sign(g[1:]) != np.sign(g[:-1])]
+        found = sol.crossings(0.3, 6.0)
+        assert len(found) == len(expected)
+        np.testing.assert_allclose([r for r, _ in found], expected, atol=2e-5)
+        for r, direction in found:
+            assert sol(r + 1e-6) - 0.3 == pytest.approx(0, abs=1e-4)
+            assert np.sign(sol(r + 1e-4) - sol(r - 1e-4)) == direction
+
+
+# -- the band (1.17) -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mass", [0.5, 1.0, 7.0])
+def test_band_is_eq_1_17_and_tends_to_b_minus_B_over_a(mass):
+    lin = linearize(PowerLaw(0.8, 2.6), 1.0, 3.0)
+    t = np.linspace(0.0, 60.0 * mass, 400)
+    force = lambda s: 0.8 * 2.0**2.6 * (1 + 0.05 * math.sin(s))  # noqa: E731
+    res = quiet(bounding_solutions, lin, force, t, 2.0, mass=mass, extrapolate=True)
+    np.testing.assert_allclose(res.band, lin.band(t, 0.0, mass), atol=1e-13)
+    # for one interval from a common t0 the band is the actual gap Y - y, eq. (1.16)
+    np.testing.assert_allclose(res.difference, res.band, atol=1e-8)
+    assert res.band[-1] == pytest.approx(lin.speed_band, rel=1e-12)
+    assert lin.speed_band == pytest.approx(
+        (lin.secant_intercept - lin.tangent_intercept) / lin.slope)
+    np.testing.assert_allclose(res.estimate, res.lower + res.band / 2)
+    np.testing.assert_allclose(res.beta_percent, res.band / 2 / res.estimate * 100)
+
+
+def test_band_uses_the_earliest_entry_into_the_sub_interval():
+    # Tables 2.3/2.4: t0 of 2Δ2 is the secant's crossing, of 2Δ3 the tangent's
+    t = np.array([0.5, 1.0, 2.5, 3.0])
+    res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, t, 4.0,
+                extrapolate=True)
+    (s_dn, s_up), (t_dn, t_up) = res.lower_switch_times, res.upper_switch_times
+    lo, hi = res.linearizations
+    np.testing.assert_allclose(res.band[:2], lo.band(t[:2], s_dn), atol=1e-14)
+    np.testing.assert_allclose(res.band[2:], hi.band(t[2:], t_up), atol=1e-14)
+    assert t_up < s_up and s_dn < t_dn
+
+
+# -- the comparison principle ---------------------------------------------------------
+
+
+def _random_case(rng, callable_force):
+    curve = PowerLaw(rng.uniform(0.3, 3.0), rng.uniform(1.2, 3.5))
+    u_a = rng.uniform(0.3, 2.0)
+    u_b = u_a + rng.uniform(0.5, 3.0)
+    mass = rng.uniform(0.3, 5.0)
+    y0 = rng.uniform(u_a, u_b)
+    r_mid = float(curve(rng.uniform(u_a, u_b)))
+    if callable_force:
+        amp, w, phase = rng.uniform(0, 0.4), rng.uniform(0.2, 3), rng.uniform(0, 6)
+        force = lambda s: r_mid * (1 + amp * math.sin(w * s + phase))  # noqa: E731
+    else:
+        force = Polynomial([r_mid, rng.normal() * 0.2 * r_mid, rng.normal() * 0.05 * r_mid])
+    horizon = 4.0 * mass / linearize(curve, u_a, u_b).slope + 1.0
+    return curve, u_a, u_b, mass, y0, force, np.linspace(0, horizon, 61)
+
+
+def _assert_enclosed(res, exact, tol=1e-8):
+    lo, up = np.isfinite(res.lower), np.isfinite(res.upper)
+    assert np.all(res.lower[lo] <= exact[lo] + tol), np.max(res.lower[lo] - exact[lo])
+    assert np.all(exact[up] <= res.upper[up] + tol), np.max(exact[up] - res.upper[up])
+    both = lo & up
+    assert np.all(res.lower[both] <= res.upper[both] + tol)
+
+
+@pytest.mark.parametrize("callable_force", [False, True], ids=["polynomial", "callable"])
+def test_comparison_principle_single_interval(callable_force):
+    rng = np.random.default_rng(2013 + callable_force)
+    for _ in range(25 if not callable_force else 10):
+        curve, u_a, u_b, mass, y0, force, t = _random_case(rng, callable_force)
+        lin = linearize(curve, u_a, u_b)
+        res = quiet(bounding_solutions, lin, force, t, y0, mass=mass)
+        exact = exact_speed(curve, force, t, y0, mass)
+        _assert_enclosed(res, exact)
+        # NaN exactly after the recorded exits, never before
+        for vals, exits in ((res.lower, res.lower_exits), (res.upper, res.upper_exits)):
+            if exits:
+                assert np.all(np.isnan(vals[t > exits[0]]))
+                assert np.all(np.isfinite(vals[t < exits[0]]))
+            else:
+                assert np.all(np.isfinite(vals))
+
+
+@pytest.mark.parametrize("callable_force", [False, True], ids=["polynomial", "callable"])
+def test_comparison_principle_sub_intervals(callable_force):
+    rng = np.random.default_rng(77 + callable_force)
+    switched = 0
+    for _ in range(25 if not callable_force else 8):
+        curve, u_a, u_b, mass, y0, force, t = _random_case(rng, callable_force)
+        inner = np.sort(rng.uniform(u_a, u_b, size=rng.integers(1, 4)))
+        bp = np.concatenate([[u_a], inner, [u_b]])
+        res = quiet(subinterval_bounds, curve, bp, force, t, y0, mass=mass)
+        exact = exact_speed(curve, force, t, y0, mass)
+        _assert_enclosed(res, exact)
+        switched += len(res.lower_switch_times) + len(res.upper_switch_times)
+        for segs in (res.lower_segments, res.upper_segments):
+            for prev, seg in zip(segs[:-1], segs[1:], strict=True):
+                # continuous at each switch, and the switch happens on a breakpoint
+                assert prev.t_stop == seg.t_start
+                y_prev, y_next = float(prev(seg.t_start)), float(seg(seg.t_start))
+                assert y_prev == pytest.approx(y_next, abs=1e-9)
+                assert np.min(np.abs(bp - y_next)) < 1e-9
+    assert switched > 10  # the random cases do exercise switching
+
+
+def test_sub_intervals_tighter_than_single_interval():
+    t = np.linspace(0, 3.5, 71)
+    one = quiet(bounding_solutions, linearize(SQUARE, 1, 4), PAPER_FORCE, t, 4.0)
+    sub = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, t, 4.0)
+    exact = exact_speed(SQUARE, [1, 0, 1], t, 4.0)
+    _assert_enclosed(sub, exact)
+    assert np.all(sub.difference <= one.difference + 1e-12)
+    assert np.max(sub.difference) < 0.17 < np.max(one.difference)
+
+
+def test_paper_trajectory_falls_and_rises_through_the_sub_intervals():
+    res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, [4.0], 4.0,
+                extrapolate=True)
+    assert [s.index for s in res.lower_segments] == [1, 0, 1]  # [2,4] -> [1.2,2] -> [2,4]
+    assert [s.index for s in res.upper_segments] == [1, 0, 1, 1]
+    assert [s.kind for s in res.upper_segments][-1] == "outside"  # Y > 4 after 3.90 s
+    np.testing.assert_allclose(res.lower_switch_times, [0.269766, 2.012910], atol=1e-5)
+    np.testing.assert_allclose(res.upper_switch_times, [0.328201, 1.964085], atol=1e-5)
+    assert res.upper_exits[0] == pytest.approx(3.9046, abs=1e-4)
+    assert res.lower_exits == ()
+
+
+# -- exits and sliding -----------------------------------------------------------------
+
+
+def test_exit_is_reported_and_not_extrapolated():
+    lin = linearize(SQUARE, 1.0, 4.0)
+    t = np.linspace(0, 4, 41)
+    with pytest.warns(DomainWarning, match=r"upper bound left the range \[1.0, 4.0\] m/s"):
+        res = bounding_solutions(lin, PAPER_FORCE, t, 4.0)
+    assert res.left_range and len(res.upper_exits) == 1
+    t_exit = res.upper_exits[0]
+    assert float(res.upper_segments[0](t_exit)) == pytest.approx(4.0, abs=1e-12)
+    assert np.all(np.isnan(res.upper[t > t_exit])) and np.all(np.isfinite(res.lower))
+    assert not np.any(res.valid[t > t_exit]) and np.all(res.valid[t < t_exit])
+    with pytest.warns(DomainWarning, match="continue with the edge lines"):
+        ext = bounding_solutions(lin, PAPER_FORCE, t, 4.0, extrapolate=True)
+    assert ext.upper_exits == res.upper_exits
+    np.testing.assert_allclose(ext.upper, linear_solution(PAPER_FORCE, 5, -6.25, 0, 4)(t),
+                               atol=1e-12)
+
+
+def test_extrapolated_bound_re_enters():
+    # force drops: Y leaves [1, 2] through the top? no - through the bottom, then returns
+    lin = linearize(SQUARE, 1.0, 2.0)
+    force = Polynomial([2.25, -3.0, 1.0])  # 2.25 at t=0, minimum 0 at t=1.5, then rises
+    t = np.linspace(0, 4, 81)
+    res = quiet(bounding_solutions, lin, force, t, 1.5, extrapolate=True)
+    kinds = [s.kind for s in res.lower_segments]
+    assert kinds[:3] == ["inside", "outside", "inside"]
+    assert len(res.lower_exits) >= 1
+
+
+def test_initial_speed_on_edge_moving_out_exits_at_t0():
+    lin = linearize(SQUARE, 1.0, 4.0)
+    with pytest.warns(DomainWarning):
+        res = bounding_solutions(lin, 100.0, [0.0, 0.1], 4.0)
+    assert res.lower_exits == (0.0,) and res.upper_exits == (0.0,)
+    assert np.all(np.isnan(res.lower)) and np.all(np.isnan(res.upper))
+
+
+def test_initial_speed_on_interior_breakpoint():
+    t = np.linspace(0, 2, 11)
+    res = subinterval_bounds(SQUARE, [1, 2, 3], 1.0, t, 2.0)  # falls towards 1
+    assert res.lower_segments[0].index == 0 and res.upper_segments[0].index == 0
+    res = subinterval_bounds(SQUARE, [1, 2, 3], 8.0, t, 2.0)  # rises towards sqrt 8
+    assert res.lower_segments[0].index == 1 and res.upper_segments[0].index == 1
+
+
+@pytest.mark.parametrize("kind", ["polynomial", "callable"])
+def test_sliding_mode_on_a_tangent_jump(kind):
+    # [0.5, 3] has a far larger band than [3, 3.2]: at 3 m/s the lower interval's tangent
+    # is 7.4375 N and the upper one's 8.99 N. With 7.4375 < F < 8.99 both push Y onto 3.
+    bp = [0.5, 3.0, 3.2]
+    lo, hi = linearize(SQUARE, 0.5, 3.0), linearize(SQUARE, 3.0, 3.2)
+    assert lo.tangent(3.0) == pytest.approx(7.4375) and hi.tangent(3.0) == pytest.approx(8.99)
+    force = Polynomial([8.5, -1.0]) if kind == "polynomial" else (lambda s: 8.5 - s)
+    t = np.linspace(0, 3, 301)
+    res = subinterval_bounds(SQUARE, bp, force, t, 3.1)
+    kinds = [s.kind for s in res.upper_segments]
+    assert kinds == ["inside", "sliding", "inside"]
+    slide = res.upper_segments[1]
+    assert slide.hold_speed == 3.0
+    assert slide.t_stop == pytest.approx(8.5 - 7.4375, abs=1e-9)  # F drops below 7.4375
+    held = (t > slide.t_start) & (t < slide.t_stop)
+    assert np.all(res.upper[held] == 3.0)
+    _assert_enclosed(res, exact_speed(SQUARE, force if callable(force) else force.coef, t, 3.1))
+
+
+# -- inputs ---------------------------------------------------------------------------
+
+
+def test_as_forcing_accepts_polynomials_sequences_and_callables():
+    assert as_forcing([1, 0, 1]) == Polynomial([1, 0, 1])
+    assert as_forcing(np.poly1d([1, 0, 1])) == Polynomial([1, 0, 1])
+    assert as_forcing(3.0) == Polynomial([3.0])
+    # 1 + 2 x' with x' = x - 1 mapping the domain [0, 2] to the window [-1, 1]
+    assert as_forcing(Polynomial([1, 2], domain=[0, 2])) == Polynomial([-1, 2])
+
+    def f(s):
+        return s
+
+    assert as_forcing(f) is f
+
+
+def test_result_is_immutable():
+    res = bounding_solutions(linearize(SQUARE, 1, 4), PAPER_FORCE, [0.5, 1.0], 4.0)
+    assert isinstance(res, BoundsResult)
+    with pytest.raises(ValueError, match="read-only"):
+        res.lower[0] = 0.0
+    with pytest.raises(AttributeError):
+        res.mass = 2.0
+
+
+LIN = linearize(SQUARE, 1.0, 4.0)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: bounding_solutions(LIN, "t**2", [1], 2.0), "forcing must be a polynomial"),
+        (lambda: bounding_solutions(LIN, [1, np.nan], [1], 2.0), "forcing must be finite"),
+        (lambda: bounding_solutions(LIN, [[1, 2]], [1], 2.0), "non-empty 1-D sequence"),
+        (lambda: bounding_solutions(LIN, [1], [1], 2.0, method="euler"),
+         "method must be 'auto', 'closed' or 'numerical', got 'euler'"),
+        (lambda: bounding_solutions(LIN, math.cos, [1], 2.0, method="closed"),
+         "method='closed' needs a polynomial forcing"),
+        (lambda: bounding_solutions(LIN, [1], [-1.0], 2.0), r"t must be >= t0 = 0.0 s"),
+        (lambda: bounding_solutions(LIN, [1], [[1.0]], 2.0), "scalar or 1-D array"),
+        (lambda: bounding_solutions(LIN, [1], [], 2.0), "at least one time"),
+        (lambda: bounding_solutions(LIN, [1], [1], 5.0),
+         r"initial_speed 5.0 m/s is outside the range \[1.0, 4.0\]"),
+        (lambda: bounding_solutions(LIN, [1], [1], 2.0, mass=0.0), "mass must be finite and > 0"),
+        (lambda: bounding_solutions(LIN, [1], [1], 2.0, rtol=-1.0), "rtol must be finite"),
+        (lambda: bounding_solutions(LIN, [1], [1], 2.0, extrapolate="yes"),
+         "extrapolate must be True or False"),
+        (lambda: bounding_solutions((5.0, -4.0), [1], [1], 2.0),
+         "linearization must be a Linearization"),
+        (lambda: bounding_solutions(LIN, lambda s: math.nan, [1], 2.0),
+         "forcing returned the non-finite value nan at t=0.0"),
+        (lambda: bounding_solutions(LIN, lambda s: "x", [1], 2.0),
+         "forcing.t. must return a real number"),
+        (lambda: subinterval_bounds(SQUARE, [1, 3, 2], [1], [1], 2.0),
+         r"breakpoints must be strictly increasing, but breakpoints\[2\] = 2.0 follows"),
+        (lambda: subinterval_bounds(SQUARE, [1], [1], [1], 2.0), "at least 2 speeds"),
+        (lambda: track_bounds([LIN, linearize(SQUARE, 5, 6)], [1], [1], 2.0),
+         "must be contiguous, but sub-interval 0 ends at 4.0 m/s"),
+        (lambda: track_bounds([], [1], [1], 2.0), "non-empty sequence of Linearization"),
+        (lambda: track_bounds([Linearization(1, 4, 5, -6.25, -4, 2.5, -6.25, -4)], [1], [1], 2),
+         "linearization 0 must have slope > 0, upper_intercept >= lower_intercept"),
+        (lambda: linear_solution(math.cos, 1.0, 0.0, 0.0, 1.0), "needs t_end"),
+        (lambda: linear_solution([1], 0.0, 0.0, 0.0, 1.0), "slope must be > 0"),
+        (lambda: particular_solution(math.cos, 1.0, 0.0),
+         "particular_solution needs a polynomial forcing"),
+        (lambda: linear_solution(math.cos, 1, 0, 0, 1, t_end=1).crossings(0.5, 1.0),
+         "needs a closed-form"),
+        (lambda: linear_solution([1], 1, 0, 1.0, 1).crossings(0.5, 0.0),
+         "t_end must be >= t_start = 1.0"),
+    ],
+)
+def test_bad_inputs_raise_parameter_error(call, match):
+    with pytest.raises(ParameterError, match=match):
+        call()
+
+
+def test_numerical_solution_refuses_times_outside_its_span():
+    sol = linear_solution(math.cos, 1.0, 0.0, 0.0, 1.0, t_end=2.0)
+    assert np.isfinite(sol(np.array([0.0, 1.0, 2.0]))).all()
+    with pytest.raises(DomainError, match=r"covers \[0.0, 2.0\] s only"):
+        sol(3.0)
