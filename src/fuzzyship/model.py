@@ -48,6 +48,9 @@ __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES"]
 LINES = ("nominal", "upper", "lower")
 _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 
+# Types that take the pure-Python scalar path of derivative() and step().
+_SCALARS = (float, int, np.float64)
+
 # Smallest total firing strength accepted on the range: below it normalisation would
 # divide by (almost) zero.
 _MIN_FIRING = 1e-9
@@ -189,6 +192,23 @@ class _CompiledRegime:
     # the same as plain Python lists, for the scalar fast path
     nodes_list: list = field(repr=False)
     coef_lists: list = field(repr=False)
+    # flat (3 lines * K cells,) coefficient arrays for np.take in the batch path
+    flat: tuple = field(repr=False)
+    # uniform lookup table from speed to cell, finer than the narrowest cell
+    lut: np.ndarray | None = field(repr=False)
+    lut_step: float = field(repr=False)
+
+    def cells(self, uc):
+        """Cell index of each speed ``uc`` (already clipped to the model's range)."""
+        k = len(self.nodes) - 1
+        if self.lut is None:
+            return np.clip(np.searchsorted(self.nodes, uc, side="right") - 1, 0, k - 1)
+        g = np.asarray((uc - self.nodes[0]) * (1.0 / self.lut_step)).astype(np.intp)
+        np.clip(g, 0, len(self.lut) - 1, out=g)
+        j = self.lut[g]
+        # a grid step holds at most one node, so the cell is j or j + 1
+        j += uc >= self.nodes[np.minimum(j + 1, k)]
+        return np.minimum(j, k - 1)
 
 
 def _compile_regime(membership, nodes, node_lines, cell_rules) -> _CompiledRegime:
@@ -213,8 +233,16 @@ def _compile_regime(membership, nodes, node_lines, cell_rules) -> _CompiledRegim
             coef[line, j] = (c0, a0 + dc, da)
     coef.flags.writeable = False
     nodes.flags.writeable = False
+    flat = tuple(np.ascontiguousarray(coef[..., i].ravel()) for i in range(3))
+    step = float(np.min(np.diff(nodes))) / 2.0
+    size = (nodes[-1] - nodes[0]) / step
+    lut = None
+    if size < 1e6:
+        grid = nodes[0] + step * np.arange(int(size) + 2)
+        lut = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, k - 1).astype(np.intp)
     return _CompiledRegime(
-        membership, nodes, coef, tuple(cell_rules), nodes.tolist(), [c.tolist() for c in coef]
+        membership, nodes, coef, tuple(cell_rules), nodes.tolist(), [c.tolist() for c in coef],
+        flat, lut, step,
     )
 
 
@@ -255,6 +283,7 @@ class SurgeModel:
     propeller: object | None = None
     rules: tuple[Rule, ...] = field(init=False)
     _compiled: tuple[_CompiledRegime, ...] = field(init=False, repr=False)
+    _max_slope: float = field(init=False, repr=False)  # fastest rate is _max_slope/m
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -270,6 +299,7 @@ class SurgeModel:
         rules, compiled = self._build_rules()
         set_(self, "rules", rules)
         set_(self, "_compiled", compiled)
+        set_(self, "_max_slope", max(r.slope for r in rules))
 
     # -- construction -------------------------------------------------------------
 
@@ -500,22 +530,20 @@ class SurgeModel:
         :mod:`fuzzyship.simulate` reports as a domain exit.
         """
         lo, hi = self.speed_range
-        uc = np.clip(u, lo, hi)
-        num = np.zeros_like(u)
-        den = np.zeros_like(u)
-        dnum = np.zeros_like(u) if derivative else None
-        dden = np.zeros_like(u) if derivative else None
+        uc = np.minimum(np.maximum(u, lo), hi)
+        num = den = dnum = dden = 0.0
         for comp in self._compiled:
             mu = comp.membership(uc)
-            j = np.clip(np.searchsorted(comp.nodes, uc, side="right") - 1, 0, len(comp.nodes) - 2)
-            q = comp.coef[line_index, j]  # (..., 3)
-            line = q[..., 0] + u * (q[..., 1] + u * q[..., 2])
-            num += mu * line
-            den += mu
+            k = len(comp.nodes) - 1
+            idx = comp.cells(uc) + np.asarray(line_index) * k
+            q0, q1, q2 = (c.take(idx) for c in comp.flat)
+            line = q0 + u * (q1 + u * q2)
+            num = num + mu * line
+            den = den + mu
             if derivative:
                 dmu = comp.membership.derivative(uc) * ((u >= lo) & (u <= hi))
-                dnum += dmu * line + mu * (q[..., 1] + 2.0 * u * q[..., 2])
-                dden += dmu
+                dnum = dnum + dmu * line + mu * (q1 + 2.0 * u * q2)
+                dden = dden + dmu
         value = num / den
         if not derivative:
             return value
@@ -561,13 +589,19 @@ class SurgeModel:
             Net surge force [N].
         line : {'nominal', 'upper', 'lower'}
             Which blended resistance: 'upper' resistance gives the lower speed bound.
+
+        Notes
+        -----
+        Plain-float ``u`` and ``thrust`` take a pure-Python path (no numpy), for use
+        inside control loops.
         """
-        if line not in _LINE_INDEX:
+        li = _LINE_INDEX.get(line)
+        if li is None:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        if np.ndim(u) == 0 and not callable(thrust) and np.ndim(thrust) == 0:
-            return self._scalar_derivative(float(u), float(thrust), _LINE_INDEX[line])
+        if type(u) in _SCALARS and type(thrust) in _SCALARS:
+            return self._scalar_derivative(u, thrust, li)
         u = self._check_speed(u)
-        return (self._thrust_value(thrust, t, u) - self._blend(u, _LINE_INDEX[line])) / self.total_mass
+        return (self._thrust_value(thrust, t, u) - self._blend(u, li)) / self.total_mass
 
     # -- the scalar fast path: plain floats, no numpy on the way ------------------
 
@@ -587,7 +621,7 @@ class SurgeModel:
             den += mu
         return num / den
 
-    def _scalar_derivative(self, u: float, thrust: float, line_index: int) -> float:
+    def _check_scalar(self, u: float, thrust: float) -> None:
         if not (math.isfinite(u) and math.isfinite(thrust)):
             raise ParameterError(f"u and thrust must be finite, got u={u!r}, thrust={thrust!r}")
         lo, hi = self.speed_range
@@ -595,6 +629,9 @@ class SurgeModel:
             raise DomainError(
                 f"u = {u!r} m/s is outside the model's speed_range [{lo!r}, {hi!r}] m/s"
             )
+
+    def _scalar_derivative(self, u: float, thrust: float, line_index: int) -> float:
+        self._check_scalar(u, thrust)
         return (thrust - self._scalar_resistance(u, line_index)) / self.total_mass
 
     # -- plant interface ----------------------------------------------------------
@@ -602,16 +639,34 @@ class SurgeModel:
     def step(self, u, thrust, dt: float, line: str = "nominal"):
         """Advance speed ``u`` [m/s] by ``dt`` [s] under constant ``thrust`` [N] (RK4).
 
-        Side-effect free and vectorised over ``u`` and ``thrust`` (broadcast). A step
-        that would need more accuracy than one RK4 stage allows (``dt*a/m > 0.1``) is
-        split into equal sub-steps.
+        Side-effect free and vectorised over ``u`` and ``thrust`` (broadcast); plain
+        floats take a pure-Python path. A step longer than ``0.1 m / a_max`` is split
+        into equal sub-steps so that RK4 stays accurate.
         """
+        li = _LINE_INDEX.get(line)
+        if li is None:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        if type(u) in _SCALARS and type(thrust) in _SCALARS and type(dt) in _SCALARS:
+            return self._scalar_step(u, thrust, dt, li)
         from .simulate import rk4_step
 
-        dt = check_positive("dt", dt)
-        if line not in _LINE_INDEX:
-            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        return rk4_step(self, u, thrust, dt, _LINE_INDEX[line])
+        return rk4_step(self, u, thrust, check_positive("dt", dt), li)
+
+    def _scalar_step(self, u, thrust, dt, li):
+        if not dt > 0 or not math.isfinite(dt):
+            raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
+        self._check_scalar(u, thrust)
+        m = self.total_mass
+        ns = 1 if dt * self._max_slope <= 0.1 * m else math.ceil(dt * self._max_slope / (0.1 * m))
+        h = dt / ns
+        res = self._scalar_resistance
+        for _ in range(ns):
+            k1 = thrust - res(u, li)
+            k2 = thrust - res(u + 0.5 * h * k1 / m, li)
+            k3 = thrust - res(u + 0.5 * h * k2 / m, li)
+            k4 = thrust - res(u + h * k3 / m, li)
+            u = u + h / (6.0 * m) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return u
 
     def local_models(self) -> tuple[LocalModel, ...]:
         """Affine state-space model of each rule, in the order of :attr:`rules`.
@@ -645,6 +700,8 @@ class SurgeModel:
         The affine term is ``A*(-u0) ...``: ``du/dt = A u + B T + affine`` matches the
         blend to first order at ``u0``.
         """
+        if line not in _LINE_INDEX:
+            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
         u0 = float(self._check_speed(u0, "u0"))
         m = self.total_mass
         r0 = float(self._blend(np.array(u0), _LINE_INDEX[line]))

@@ -172,79 +172,114 @@ def _check_times(t) -> np.ndarray:
     return t
 
 
-def _thrust_callable(thrust, t: np.ndarray, n: int | None) -> Callable:
-    """Turn a constant, a sampled programme or a callable into ``f(t, u) -> T``.
+class _Forcing:
+    """Thrust [N] as the integrator needs it: ``forcing(t, u)`` with ``u`` of shape
+    ``(k, n)`` (k trajectories of n scenarios) returns shape ``(k, n)``.
+
+    ``kinks`` are times at which the thrust's time derivative may jump (corners of a
+    sampled programme); integration steps end there so that no step straddles one.
+    """
+
+    def __init__(self, *, const=None, samples=None, t=None, fn=None, scalar=False, kinks=()):
+        self.const, self.samples, self.t, self.fn = const, samples, t, fn
+        self.scalar = scalar
+        self.kinks = np.asarray(kinks, dtype=float)
+
+    def sample(self, tt):
+        t, arr = self.t, self.samples
+        k = int(np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2))
+        lam = (tt - t[k]) / (t[k + 1] - t[k])
+        a, b = arr[..., k], arr[..., k + 1]
+        # clipped to the two samples: rounding must not overshoot (e.g. past max rpm)
+        return np.clip((1 - lam) * a + lam * b, np.minimum(a, b), np.maximum(a, b))
+
+    def __call__(self, tt, uu):
+        if self.const is not None:
+            return np.broadcast_to(self.const, uu.shape)
+        if self.fn is None:
+            return np.broadcast_to(self.sample(tt), uu.shape)
+        out = np.empty_like(uu)
+        for i, row in enumerate(uu):
+            out[i] = _evaluate_thrust(self.fn, tt, float(row[0]) if self.scalar else row,
+                                      () if self.scalar else row.shape)
+        return out
+
+
+def _kinks(t, arr) -> np.ndarray:
+    """Sample times where a piecewise-linear programme changes slope."""
+    arr = np.atleast_2d(arr)
+    if arr.shape[-1] < 3:
+        return np.empty(0)
+    slope = np.diff(arr, axis=-1) / np.diff(t)
+    jump = np.abs(np.diff(slope, axis=-1))
+    scale = np.max(np.abs(slope)) + 1e-300
+    return t[1:-1][np.any(jump > 1e-12 * scale, axis=0)]
+
+
+def _thrust_forcing(thrust, t: np.ndarray, n: int | None) -> _Forcing:
+    """Turn a constant, a sampled programme or a callable into a :class:`_Forcing`.
 
     Samples over ``t`` are joined linearly in time.
     """
     if callable(thrust):
-        return thrust
+        return _Forcing(fn=thrust, scalar=n is None)
     if thrust is None:
         raise ParameterError("give thrust [N] (constant, array over t or callable f(t, u))")
     arr = check_finite("thrust", thrust)
     nt = len(t)
     if arr.ndim == 0:
-        value = float(arr)
-        return lambda tt, u: value
+        return _Forcing(const=float(arr))
     if n is None:
         if arr.shape == (nt,):
-            return lambda tt, u: np.interp(tt, t, arr)
+            return _Forcing(samples=arr, t=t, kinks=_kinks(t, arr))
         raise ParameterError(
             f"thrust for a scalar u0 must be a number or have shape ({nt},) like t, "
             f"got shape {arr.shape}"
         )
     if arr.shape == (n,):
-        return lambda tt, u: arr
+        return _Forcing(const=arr)
     if arr.ndim == 2 and arr.shape[1] == nt and arr.shape[0] in (1, n):
-        def sampled(tt, u):
-            k = int(np.clip(np.searchsorted(t, tt, side="right") - 1, 0, nt - 2))
-            lam = (tt - t[k]) / (t[k + 1] - t[k])
-            return (1 - lam) * arr[:, k] + lam * arr[:, k + 1]
-
-        return sampled
+        return _Forcing(samples=arr, t=t, kinks=_kinks(t, arr))
     raise ParameterError(
         f"thrust for u0 of shape ({n},) must be a number, shape ({n},) or ({n}, {nt}) "
         f"(or (1, {nt}) for one programme shared by all), got shape {arr.shape}"
     )
 
 
-def _shaft_thrust(model, rpm, t):
+def _shaft_forcing(model, rpm, t, n: int | None) -> _Forcing:
+    """Propeller thrust from a shaft-speed programme [rev/min] (state feedback in u)."""
     if model.propeller is None:
         raise ParameterError(f"model {model.name!r} has no propeller, so it cannot take rpm")
+    prop = model.propeller
+    kinks = ()
     if callable(rpm):
         def n_of_t(tt):
             return np.asarray(rpm(tt), dtype=float) / 60.0
     else:
         arr = check_finite("rpm", rpm)
-        if arr.ndim == 0:
-            n_const = float(arr) / 60.0
+        if arr.ndim == 0 or (n is not None and arr.shape == (n,)):
+            n_const = arr / 60.0
 
             def n_of_t(tt):
                 return n_const
-        elif arr.shape[-1] == len(t):
-            def n_of_t(tt):
-                k = int(np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2))
-                lam = (tt - t[k]) / (t[k + 1] - t[k])
-                return ((1 - lam) * arr[..., k] + lam * arr[..., k + 1]) / 60.0
+        elif arr.shape[-1] == len(t) and arr.ndim <= 2:
+            rev = _Forcing(samples=arr / 60.0, t=t)
+            kinks = _kinks(t, arr)
+            n_of_t = rev.sample
         else:
             raise ParameterError(
                 f"rpm must be a number, an array over t (last axis {len(t)}) or a callable, "
                 f"got shape {arr.shape}"
             )
-    prop = model.propeller
 
     def thrust(tt, u):
         return prop.net_thrust(u, n_of_t(tt))
 
-    return thrust
+    return _Forcing(fn=thrust, scalar=n is None, kinks=kinks)
 
 
 def _evaluate_thrust(f, tt, u, shape):
-    try:
-        value = f(tt, u)
-    except (DomainError, ParameterError):
-        raise
-    value = np.asarray(value, dtype=float)
+    value = np.asarray(f(tt, u), dtype=float)
     try:
         value = np.broadcast_to(value, shape)
     except ValueError:
@@ -262,12 +297,8 @@ def _evaluate_thrust(f, tt, u, shape):
 # -- integration ----------------------------------------------------------------
 
 
-def _max_rate(model) -> float:
-    return max(r.slope for r in model.rules) / model.total_mass
-
-
 def _substeps(model, dt: float) -> int:
-    return max(1, math.ceil(dt * _max_rate(model) / STEP_RATE))
+    return max(1, math.ceil(dt * model._max_slope / model.total_mass / STEP_RATE))
 
 
 def rk4_step(model, u, thrust, dt: float, line_index: int):
@@ -281,7 +312,7 @@ def rk4_step(model, u, thrust, dt: float, line_index: int):
     h = dt / ns
     if np.ndim(u) == 0 and np.ndim(thrust) == 0:
         uu, T = float(u), float(thrust)
-        model._scalar_derivative(uu, T, line_index)  # validates u and thrust
+        model._check_scalar(uu, T)
         res = model._scalar_resistance
         for _ in range(ns):
             k1 = (T - res(uu, line_index)) / m
@@ -304,36 +335,36 @@ def rk4_step(model, u, thrust, dt: float, line_index: int):
     return uu
 
 
-def _reference(model, f, t, u0, scalar):
-    """Exact non-linear speeds by solve_ivp (DOP853, rtol 1e-11), one scenario at a time."""
+def _reference(model, forcing: _Forcing, t, u0):
+    """Exact non-linear speeds by solve_ivp (DOP853, rtol 1e-11), all scenarios at once.
+
+    The scenarios are decoupled, so one system of ``n`` equations is solved; the error
+    control then follows the most demanding scenario.
+    """
     curve = model.curve
     m = model.total_mass
     lo, hi = curve.domain
-    out = np.empty((len(u0), len(t)))
     scale = max(1.0, *(abs(x) for x in model.speed_range))
-    for i, ui in enumerate(u0):
-        def rhs(tt, y, i=i):
-            uu = y[0] if scalar else np.full(len(u0), y[0])
-            thrust = _evaluate_thrust(f, tt, uu, np.shape(uu))
-            thrust = float(thrust) if scalar else float(thrust[i])
-            return [(thrust - float(curve(y[0]))) / m]
 
-        def leave(tt, y):
-            return min(y[0] - lo, hi - y[0])
+    def rhs(tt, y):
+        return (forcing(tt, y[None, :])[0] - curve(y)) / m
 
-        leave.terminal = True
-        sol = integrate.solve_ivp(
-            rhs, (t[0], t[-1]), [ui], method="DOP853", t_eval=t,
-            rtol=1e-11, atol=1e-13 * scale,
-            events=leave if (math.isfinite(lo) or math.isfinite(hi)) else None,
+    def leave(tt, y):
+        return float(np.min(np.minimum(y - lo, hi - y)))
+
+    leave.terminal = True
+    bounded = math.isfinite(lo) or math.isfinite(hi)
+    sol = integrate.solve_ivp(
+        rhs, (t[0], t[-1]), u0, method="DOP853", t_eval=t,
+        rtol=1e-11, atol=1e-13 * scale, events=leave if bounded else None,
+    )
+    if sol.status != 0 or sol.y.shape[1] != len(t):
+        raise DomainError(
+            f"the exact reference left the resistance curve's domain [{lo!r}, {hi!r}] m/s "
+            f"at t = {sol.t[-1]!r} s ({sol.message}); tables are not extrapolated, so shorten "
+            "t or change the thrust"
         )
-        if sol.status != 0 or sol.y.shape[1] != len(t):
-            raise DomainError(
-                f"the exact reference of scenario {i} left the resistance curve's domain "
-                f"[{lo!r}, {hi!r}] m/s (or failed: {sol.message}); shorten t or lower thrust"
-            )
-        out[i] = sol.y[0]
-    return out
+    return sol.y
 
 
 def _find_exits(t, arrays: dict, speed_range) -> list[DomainExit]:
@@ -399,23 +430,19 @@ def simulate(
     if rpm is not None:
         if thrust is not None:
             raise ParameterError("give either thrust or rpm, not both")
-        f = _shaft_thrust(model, rpm, t)
+        forcing = _shaft_forcing(model, rpm, t, n)
     else:
-        f = _thrust_callable(thrust, t, n)
+        forcing = _thrust_forcing(thrust, t, n)
     u_start = np.atleast_1d(u0).astype(float)
-
-    # scalar runs hand the callable plain numbers, batch runs arrays of shape (n,)
-    def f_shaped(tt, u):
-        return f(tt, u[0] if scalar else u)
 
     u3 = np.stack([u_start] * 3)
     lines = [line for _, line in _TRAJECTORIES]
-    speeds, errs = _dp45_run(model, f_shaped, t, u3, lines)
+    speeds, errs = _integrate(model, forcing, t, u3, lines)
     nominal, lower, upper = speeds
     margin = np.maximum(errs[1], errs[2])
     lower = lower - margin
     upper = upper + margin
-    ref = _reference(model, f, t, u_start, scalar) if reference else None
+    ref = _reference(model, forcing, t, u_start) if reference else None
     arrays = {"lower": lower, "upper": upper, "nominal": nominal}
     exits = _find_exits(t, arrays, model.speed_range)
     if exits:
@@ -448,67 +475,115 @@ def simulate(
     )
 
 
-def _dp45_run(model, f, t, u0, lines):
-    """Integrate ``m du/dt = f(t, u) - R_line(u)`` for each row of ``u0``.
+#: Relative and absolute (per m/s of the range) error tolerances of the integrator.
+RTOL = 1e-9
+ATOL = 1e-12
+#: Most integration steps one run may take before it is refused as too stiff or long.
+MAX_STEPS = 200_000
 
-    ``u0`` has shape ``(k, n)``, row ``i`` driven by line family ``lines[i]``; the
-    thrust callable sees one row (shape ``(n,)``) at a time. Returns the speeds and the
-    accumulated embedded error estimates, both of shape ``(k, n, len(t))``.
+# Shampine's continuous extension of Dormand-Prince (as in scipy's RK45): the dense
+# output over a step is u + h * sum_i k_i * (P[i] @ [x, x^2, x^3, x^4]).
+_P = np.array([
+    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0, 0, 0, 0],
+    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+
+
+def _integrate(model, forcing: _Forcing, t, u0, lines):
+    """Adaptive Dormand-Prince 5(4) for ``m du/dt = T(t, u) - R_line(u)``, batched.
+
+    ``u0`` has shape ``(k, n)``; row ``i`` uses line family ``lines[i]``. One step size
+    serves the whole batch, controlled by the worst element (``RTOL``, ``ATOL``);
+    steps end at every kink of the thrust programme and outputs come from the
+    continuous extension. Returns the speeds ``(k, n, len(t))`` and the accumulated
+    absolute embedded error estimates of the same shape.
     """
     m = model.total_mass
     k, n = u0.shape
-    out = np.empty((k, n, len(t)))
-    err = np.zeros((k, n, len(t)))
-    out[..., 0] = u0
-    u = u0.copy()
-    acc = np.zeros_like(u)
-    rate = _max_rate(model)
+    nt = len(t)
+    line_index = np.asarray(lines)[:, None]
     blend = model._blend
+    lo, hi = model.speed_range
+    atol = ATOL * max(1.0, abs(lo), abs(hi))
 
     def rhs(tt, uu):
-        du = np.empty_like(uu)
-        for i, line in enumerate(lines):
-            thrust = _evaluate_thrust(f, tt, uu[i], (n,))
-            du[i] = (thrust - blend(uu[i], line)) / m
-        return du
+        return (forcing(tt, uu) - blend(uu, line_index)) / m
 
-    k1 = rhs(t[0], u)
-    for j in range(len(t) - 1):
-        dt = t[j + 1] - t[j]
-        ns = max(1, math.ceil(dt * rate / STEP_RATE))
-        h = dt / ns
-        for s in range(ns):
-            t0 = t[j] + s * h
-            ks = [k1]
-            for stage in range(1, 7):
-                ui = u
-                for a, kk in zip(_A[stage], ks):
-                    if a:
-                        ui = ui + (h * a) * kk
-                ks.append(rhs(t0 + _C[stage] * h, ui))
-            # the last stage is evaluated at the new solution (FSAL): reuse it
-            u = ui
-            k1 = ks[6]
-            acc = acc + np.abs(h * sum(e * kk for e, kk in zip(_E, ks) if e))
-        out[..., j + 1] = u
-        err[..., j + 1] = acc
-    return out, err
+    out = np.empty((k, n, nt))
+    err_out = np.zeros((k, n, nt))
+    out[..., 0] = u0
+    u = u0.astype(float).copy()
+    acc = np.zeros_like(u)
+    t_end = float(t[-1])
+    stops = np.unique(np.concatenate([forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)],
+                                      [t_end]]))
+    tc = float(t[0])
+    h = min(STEP_RATE * m / model._max_slope, t_end - tc)
+    k1 = rhs(tc, u)
+    j, stop, steps = 1, 0, 0
+    while tc < t_end:
+        steps += 1
+        if steps > MAX_STEPS:
+            raise ParameterError(
+                f"integration needed more than {MAX_STEPS} steps by t = {tc!r} s of "
+                f"[{t[0]!r}, {t_end!r}] s: the dynamics are too fast for this horizon "
+                f"(time constant about {m / model._max_slope:.3g} s). Shorten t or check "
+                "the mass"
+            )
+        while stops[stop] <= tc:
+            stop += 1
+        t_stop = float(stops[stop])
+        if tc + h >= t_stop - 1e-12 * max(1.0, abs(t_stop)):
+            h, t_new = t_stop - tc, t_stop
+        else:
+            t_new = tc + h
+        ks = [k1]
+        for stage in range(1, 7):
+            ui = u
+            for a, kk in zip(_A[stage], ks):
+                if a:
+                    ui = ui + (h * a) * kk
+            ks.append(rhs(tc + _C[stage] * h, ui))
+        u_new = ui  # the last stage is evaluated at the new solution (FSAL)
+        err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks) if e))
+        scale = atol + RTOL * np.maximum(np.abs(u), np.abs(u_new))
+        ratio = float(np.max(err / scale))
+        if ratio <= 1.0:
+            jj = int(np.searchsorted(t, t_new, side="right"))
+            if t_new >= t_end:
+                jj = nt
+            if jj > j:
+                x = (t[j:jj] - tc) / h
+                powers = np.stack([x, x**2, x**3, x**4])  # (4, p)
+                q = np.tensordot(_P, np.stack(ks), axes=(0, 0))  # (4, k, n)
+                out[..., j:jj] = u[..., None] + h * np.tensordot(q, powers, axes=(0, 0))
+                out[..., jj - 1] = u_new if t[jj - 1] == t_new else out[..., jj - 1]
+                err_out[..., j:jj] = (acc + err)[..., None]
+                j = jj
+            acc += err
+            u, k1, tc = u_new, ks[6], t_new
+            factor = 5.0 if ratio == 0 else min(5.0, 0.9 * ratio**-0.2)
+        else:
+            factor = max(0.2, 0.9 * ratio**-0.2)
+        h *= factor
+    return out, err_out
 
 
 def nominal_only(model, thrust=None, t=None, u0=None, *, rpm=None) -> np.ndarray:
     """The nominal speed [m/s] alone, without bounds, checks or reference.
 
     For inner loops (tuning, optimisation) where only the nominal is wanted; it uses
-    the same integrator as :func:`simulate`, so the two agree exactly.
+    the same integrator as :func:`simulate`.
     """
     t = _check_times(t)
     u0 = model._check_speed(u0, "u0")
-    scalar = u0.ndim == 0
-    f = _shaft_thrust(model, rpm, t) if rpm is not None else _thrust_callable(
-        thrust, t, None if scalar else len(u0))
-
-    def f_shaped(tt, u):
-        return f(tt, u[0] if scalar else u)
-
-    speeds, _ = _dp45_run(model, f_shaped, t, np.atleast_1d(u0).astype(float)[None, :], [0])
-    return speeds[0, 0] if scalar else speeds[0]
+    n = None if u0.ndim == 0 else len(u0)
+    forcing = _shaft_forcing(model, rpm, t, n) if rpm is not None else _thrust_forcing(
+        thrust, t, n)
+    speeds, _ = _integrate(model, forcing, t, np.atleast_1d(u0).astype(float)[None, :], [0])
+    return speeds[0, 0] if n is None else speeds[0]
