@@ -388,6 +388,7 @@ def simulate(
     rpm=None,
     reference: bool = False,
     on_exit: str = "warn",
+    rtol: float = None,
 ) -> SimulationResult:
     """Simulate the surge model: nominal speed with guaranteed lower/upper bounds.
 
@@ -408,6 +409,10 @@ def simulate(
         Shaft speed [rev/min] instead of ``thrust``; needs ``model.propeller``.
     reference : bool
         Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11).
+    rtol : float, optional
+        Relative tolerance of the integrator (default :data:`RTOL`, 1e-9). The bounds
+        stay guaranteed at any value, since they are widened by the accumulated error
+        estimate; a looser tolerance is faster and widens them a little.
     on_exit : {'warn', 'raise'}
         What to do when a bound leaves the speed range: a
         :class:`~fuzzyship.errors.DomainWarning` plus ``result.exits``, or a
@@ -437,7 +442,7 @@ def simulate(
 
     u3 = np.stack([u_start] * 3)
     lines = [line for _, line in _TRAJECTORIES]
-    speeds, errs = _integrate(model, forcing, t, u3, lines)
+    speeds, errs = _integrate(model, forcing, t, u3, lines, _check_rtol(rtol))
     nominal, lower, upper = speeds
     margin = np.maximum(errs[1], errs[2])
     lower = lower - margin
@@ -494,11 +499,19 @@ _P = np.array([
 ])
 
 
-def _integrate(model, forcing: _Forcing, t, u0, lines):
+def _check_rtol(rtol):
+    if rtol is None:
+        return RTOL
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-13 <= rtol <= 1e-3:
+        raise ParameterError(f"rtol must be a number in [1e-13, 1e-3], got {rtol!r}")
+    return float(rtol)
+
+
+def _integrate(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     """Adaptive Dormand-Prince 5(4) for ``m du/dt = T(t, u) - R_line(u)``, batched.
 
     ``u0`` has shape ``(k, n)``; row ``i`` uses line family ``lines[i]``. One step size
-    serves the whole batch, controlled by the worst element (``RTOL``, ``ATOL``);
+    serves the whole batch, controlled by the worst element (``rtol``, ``ATOL``);
     steps end at every kink of the thrust programme and outputs come from the
     continuous extension. Returns the speeds ``(k, n, len(t))`` and the accumulated
     absolute embedded error estimates of the same shape.
@@ -551,7 +564,7 @@ def _integrate(model, forcing: _Forcing, t, u0, lines):
             ks.append(rhs(tc + _C[stage] * h, ui))
         u_new = ui  # the last stage is evaluated at the new solution (FSAL)
         err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks) if e))
-        scale = atol + RTOL * np.maximum(np.abs(u), np.abs(u_new))
+        scale = atol + rtol * np.maximum(np.abs(u), np.abs(u_new))
         ratio = float(np.max(err / scale))
         if ratio <= 1.0:
             jj = int(np.searchsorted(t, t_new, side="right"))
