@@ -2,11 +2,26 @@
 
 The hull resistance R(u) of ``m du/dt = T - R(u)`` is replaced, on each speed
 interval, by a secant and a parallel tangent (Mielewczyk 2013). Their linear models
-bracket the true speed, with an error band known in closed form.
+bracket the true speed, with an error band known in closed form before simulating.
+:class:`SurgeModel` blends such rules for the manoeuvring and sea-speed regimes with
+scikit-fuzzy membership shapes and returns, for every simulation, a nominal speed and
+guaranteed lower/upper bounds.
+
+Modules, top to bottom (each imports only those above it): ``curves``, ``linearize``,
+``partition``, ``bounds``, ``paper``, ``membership``, ``model``, ``simulate``,
+``propulsion``, ``manoeuvres``, ``config``, ``tune``, ``control`` (optional extra),
+``plot`` (matplotlib) and ``cli``. ``fuzzyship.plot`` and ``fuzzyship.control`` are
+imported on first use, so ``import fuzzyship`` does not load matplotlib.
 """
 
+import importlib
+
+from . import paper
+from .bounds import BoundsResult, bounding_solutions, subinterval_bounds
+from .config import load_model, save_model
 from .curves import (
     CallableResistance,
+    PolynomialResistance,
     PowerLaw,
     PowerLawFit,
     ResistanceCurve,
@@ -16,26 +31,63 @@ from .curves import (
 )
 from .errors import ConfigError, DomainError, DomainWarning, FuzzyshipError, ParameterError
 from .linearize import Linearization, linearize
+from .manoeuvres import Manoeuvre, standard_manoeuvres
+from .membership import SHAPES, Membership
+from .model import LocalModel, Regime, Rule, SurgeModel
 from .partition import partition, rule_nodes, uniform_partition
+from .propulsion import Propeller, container_ship_propeller
+from .simulate import SimulationResult
+from .tune import FreeParameters, TuneReport, tune
 
 __version__ = "0.1.0"
 
+_LAZY = ("plot", "control")
+
+
+def __getattr__(name):
+    # matplotlib and python-control load only when these modules are first used
+    if name in _LAZY:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'fuzzyship' has no attribute {name!r}")
+
+
 __all__ = [
+    "BoundsResult",
     "CallableResistance",
     "ConfigError",
     "DomainError",
     "DomainWarning",
+    "FreeParameters",
     "FuzzyshipError",
     "Linearization",
+    "LocalModel",
+    "Manoeuvre",
+    "Membership",
     "ParameterError",
+    "PolynomialResistance",
     "PowerLaw",
     "PowerLawFit",
+    "Propeller",
+    "Regime",
     "ResistanceCurve",
+    "Rule",
+    "SHAPES",
+    "SimulationResult",
+    "SurgeModel",
     "TabulatedResistance",
+    "TuneReport",
     "as_curve",
+    "bounding_solutions",
+    "container_ship_propeller",
     "fit_power_law",
     "linearize",
+    "load_model",
+    "paper",
     "partition",
     "rule_nodes",
+    "save_model",
+    "standard_manoeuvres",
+    "subinterval_bounds",
+    "tune",
     "uniform_partition",
 ]
