@@ -1,0 +1,326 @@
+"""Adapter to python-control: the surge model as an ``nlsys`` or ``ss`` plant.
+
+python-control is an optional dependency (``pip install fuzzyship[control]``); it is
+imported only when one of these functions is called, so the rest of fuzzyship works
+without it.
+
+* :func:`to_nlsys` wraps the model as a ``NonlinearIOSystem`` for simulation and
+  interconnection: the nominal Takagi-Sugeno speed, the nominal speed with its two
+  bounds, or the exact non-linear ship (``model.curve``).
+* :func:`to_statesp` is the Jacobian linearization at a speed, with its operating point.
+* :func:`local_statesp` gives the linear part of every rule's local model, for
+  gain-scheduled and PDC designs.
+* :func:`controller_nlsys` wraps a :class:`~fuzzyship.controllers.ScheduledPI` so it
+  can be interconnected with the plant.
+
+Signal names
+------------
+=============  =================================================  =========
+``thrust``     net surge force on the hull (input)                [N]
+``rpm``        shaft speed (input, needs ``model.propeller``)     [rev/min]
+``u``          surge speed (state and output)                     [m/s]
+``u_nominal``  nominal TS speed (``which="bounds"``)              [m/s]
+``u_lower``    guaranteed lower speed bound (``which="bounds"``)  [m/s]
+``u_upper``    guaranteed upper speed bound (``which="bounds"``)  [m/s]
+``offset``     constant-1 input carrying a rule's affine term     [-]
+``u_ref``      speed reference (controller input)                 [m/s]
+``z``          integral of ``u_ref - u`` (controller state)       [m]
+=============  =================================================  =========
+
+The plant functions handed to python-control have no side effects: they evaluate the
+model and return, so the same system can be simulated many times.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import ParameterError, check_finite, join
+from .model import LINES
+
+__all__ = ["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys", "OperatingPoint"]
+
+_WHICH = ("nominal", "bounds", "exact")
+_INPUTS = ("thrust", "rpm")
+
+# State order of which="bounds" and the line family that drives each state: more
+# resistance ('upper' line) gives the lower speed, as in fuzzyship.simulate.
+_BOUND_STATES = ("u_nominal", "u_lower", "u_upper")
+_BOUND_LINES = np.array([LINES.index("nominal"), LINES.index("upper"), LINES.index("lower")])
+
+
+class OperatingPoint(NamedTuple):
+    """The equilibrium a linearization is taken about.
+
+    Attributes
+    ----------
+    speed : float
+        Surge speed ``u0`` [m/s].
+    thrust : float
+        Net thrust ``T0 = R_nom(u0)`` [N] that holds it.
+    rpm : float or None
+        Shaft speed [rev/min] that gives ``T0`` at ``u0``; None without a propeller.
+    """
+
+    speed: float
+    thrust: float
+    rpm: float | None
+
+
+def _import_control():
+    """Import python-control, or say how to install it."""
+    try:
+        import control
+    except ImportError as exc:
+        raise ImportError(
+            "fuzzyship.control needs python-control >= 0.10.1, which is not installed; "
+            "install it with: pip install fuzzyship[control]"
+        ) from exc
+    if not hasattr(control, "nlsys"):
+        raise ImportError(
+            f"fuzzyship.control needs python-control >= 0.10.1 (for control.nlsys), found "
+            f"{getattr(control, '__version__', 'unknown')}; upgrade with: "
+            "pip install -U fuzzyship[control]"
+        )
+    return control
+
+
+def _check_choice(name, value, allowed):
+    if value not in allowed:
+        raise ParameterError(f"{name} must be {join(allowed)}, got {value!r}")
+    return value
+
+
+def _propeller(model):
+    if model.propeller is None:
+        raise ParameterError(
+            f"model {model.name!r} has no propeller, so it cannot take input='rpm'; "
+            "use input='thrust' or give the model a propeller"
+        )
+    return model.propeller
+
+
+def to_nlsys(model, *, which: str = "nominal", input: str = "thrust", name: str | None = None):
+    """The surge model as a python-control non-linear I/O system.
+
+    Parameters
+    ----------
+    model : SurgeModel
+        The plant.
+    which : {'nominal', 'bounds', 'exact'}
+        * ``'nominal'``: one state ``u``, ``m du/dt = T - R_nom(u)`` (the TS blend);
+        * ``'bounds'``: states ``u_nominal``, ``u_lower``, ``u_upper`` driven by the
+          nominal, upper and lower blended resistance, as in
+          :func:`fuzzyship.simulate.simulate`;
+        * ``'exact'``: one state ``u``, ``m du/dt = T - R(u)`` with the hull resistance
+          ``model.curve`` itself (no approximation), for closed-loop checks.
+    input : {'thrust', 'rpm'}
+        The one input: net thrust ``thrust`` [N], or shaft speed ``rpm`` [rev/min]
+        turned into net thrust by ``model.propeller`` at each state's own speed.
+    name : str, optional
+        System name; python-control makes one up when it is None.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Continuous time; the outputs equal the states and carry the same names.
+
+    Raises
+    ------
+    ImportError
+        If python-control is missing (``pip install fuzzyship[control]``).
+    ParameterError
+        For an unknown ``which`` or ``input``, or ``input='rpm'`` without a propeller.
+
+    Notes
+    -----
+    The update function evaluates the blend without a range check (trial stages of an
+    adaptive solver may step just past an edge; the edge rules are then extrapolated,
+    as in :mod:`fuzzyship.simulate`). A speed outside ``model.speed_range`` is not
+    bounded: check the response against the range before trusting the bounds.
+
+    The bounds enclose the true speed for an *exogenous* thrust input. With feedback,
+    each bound must see the thrust evaluated at its own speed (comparison principle):
+    ``input='rpm'`` does this for the propeller, and :func:`fuzzyship.simulate.simulate`
+    with a thrust callable ``f(t, u)`` does it for a static controller, whereas a
+    controller wired to ``u_nominal`` alone feeds all three the same thrust and gives no
+    guarantee.
+
+    A shaft speed beyond the propeller's ``max_shaft_speed`` raises
+    :class:`~fuzzyship.errors.DomainError` from inside the simulation, as in
+    :func:`fuzzyship.simulate.simulate`; saturate the command first.
+    """
+    _check_choice("which", which, _WHICH)
+    _check_choice("input", input, _INPUTS)
+    prop = _propeller(model) if input == "rpm" else None
+    ct = _import_control()
+    m = model.total_mass
+    if prop is not None:
+
+        def force(x, inputs):  # net thrust at each state's own speed [N]
+            return prop.net_thrust(x, inputs[0] / 60.0)
+    else:
+        def force(x, inputs):
+            return inputs[0]
+
+    if which == "bounds":
+        states = list(_BOUND_STATES)
+        lines = _BOUND_LINES
+
+        def resistance(x):
+            return model._blend(x, lines)  # one line family per state, vectorised
+    elif which == "nominal":
+        states = ["u"]
+        nominal = LINES.index("nominal")
+
+        def resistance(x):
+            return model._blend(x, nominal)
+    else:
+        states = ["u"]
+        curve = model.curve
+
+        def resistance(x):
+            return np.asarray(curve(x), dtype=float)
+
+    def update(t, x, inputs, params):
+        x = np.asarray(x, dtype=float)
+        return (force(x, np.atleast_1d(inputs)) - resistance(x)) / m
+
+    def output(t, x, inputs, params):
+        return np.asarray(x, dtype=float)
+
+    return ct.nlsys(
+        update, output, inputs=[input], states=states, outputs=list(states), name=name
+    )
+
+
+def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = None):
+    """Jacobian linearization of the nominal TS model at speed ``u0``, as a ``control.ss``.
+
+    Parameters
+    ----------
+    model : SurgeModel
+        The plant.
+    u0 : float
+        Operating speed [m/s], inside ``model.speed_range``.
+    input : {'thrust', 'rpm'}
+        Linearize in net thrust [N] or in shaft speed [rev/min] (needs a propeller).
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    system : control.StateSpace
+        ``d(du)/dt = A du + B dv``, ``dy = du`` in deviations ``du = u - u0`` and
+        ``dv`` of the input from the operating point; state and output ``u``, input
+        ``thrust`` or ``rpm``.
+    operating_point : OperatingPoint
+        ``(speed, thrust, rpm)`` about which the system holds.
+
+    Notes
+    -----
+    With thrust input, ``A = -R_nom'(u0)/m`` and ``B = 1/m`` come from
+    :meth:`SurgeModel.linearize`. With shaft speed ``n`` the net thrust ``T(u, n)`` adds
+    its own speed dependence: ``A = (dT/du - R_nom'(u0))/m`` and ``B = (dT/dn)/(60 m)``
+    per rpm, at the ``n0`` with ``T(u0, n0) = R_nom(u0)``.
+    """
+    _check_choice("input", input, _INPUTS)
+    if input == "rpm":
+        _propeller(model)
+    u0 = float(check_finite("u0", u0))
+    ct = _import_control()
+    local = model.linearize(u0)
+    thrust0 = float(model.thrust_for_speed(u0))
+    A = np.array(local.A, dtype=float)  # (1, 1) dynamics matrix [1/s]
+    B = np.array(local.B, dtype=float)  # (1, 1) input matrix [1/kg]
+    rpm0 = None
+    if model.propeller is not None:
+        rpm0 = 60.0 * float(model.propeller.shaft_speed_for(u0, thrust0))
+    if input == "rpm":
+        prop = _propeller(model)
+        n0 = rpm0 / 60.0
+        A = A + float(prop.dthrust_du(u0, n0)) / model.total_mass
+        B = np.array([[float(prop.dthrust_dn(u0, n0)) / 60.0 / model.total_mass]])
+    system = ct.ss(
+        A, B, local.C, local.D, inputs=[input], states=["u"], outputs=["u"], name=name
+    )
+    return system, OperatingPoint(u0, thrust0, rpm0)
+
+
+def local_statesp(model, *, affine: bool = False) -> tuple:
+    """The local model of every rule as a ``control.ss``, in the order of ``model.rules``.
+
+    Parameters
+    ----------
+    model : SurgeModel
+        The plant.
+    affine : bool
+        If False (default), the linear part ``du/dt = A_i u + B_i T`` with input
+        ``thrust``. If True, a second input ``offset`` with ``B = affine_i`` carries the
+        rule's affine term: fed a constant 1, the system is the rule's midline model
+        ``m du/dt = T - (a_i u + c_i)`` exactly.
+
+    Returns
+    -------
+    tuple of control.StateSpace
+        Named ``'<regime>[<index>]'``; state and output ``u`` [m/s].
+
+    Notes
+    -----
+    ``A_i = -a_i/m`` and ``B_i = 1/m`` (:meth:`SurgeModel.local_models`); the TS model is
+    their blend with the normalised rule weights ``model.rule_weights(u)``.
+    """
+    ct = _import_control()
+    systems = []
+    for rule, local in zip(model.rules, model.local_models(), strict=True):
+        B = np.array(local.B, dtype=float)  # (1, 1) thrust column
+        D = np.array(local.D, dtype=float)
+        inputs = ["thrust"]
+        if affine:
+            B = np.hstack([B, [[local.affine]]])  # (1, 2) thrust and offset
+            D = np.hstack([D, [[0.0]]])
+            inputs.append("offset")
+        systems.append(
+            ct.ss(
+                local.A, B, local.C, D, inputs=inputs, states=["u"], outputs=["u"],
+                name=f"{rule.regime}[{rule.index}]",
+            )
+        )
+    return tuple(systems)
+
+
+def controller_nlsys(controller, *, name: str | None = None):
+    """A :class:`~fuzzyship.controllers.ScheduledPI` as a python-control I/O system.
+
+    Parameters
+    ----------
+    controller : ScheduledPI
+        The controller; its methods give the update and output functions.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``u_ref`` and ``u`` [m/s], state ``z`` [m], output ``thrust`` [N]
+        (with direct feedthrough of ``u``). ``control.interconnect`` joins it with
+        :func:`to_nlsys` by these names.
+    """
+    for attr in ("thrust", "integrator_rate"):
+        if not callable(getattr(controller, attr, None)):
+            raise ParameterError(
+                f"controller must be a fuzzyship.controllers.ScheduledPI, got {controller!r}"
+            )
+    ct = _import_control()
+
+    def update(t, x, inputs, params):
+        return np.atleast_1d(controller.integrator_rate(inputs[0], inputs[1], x[0]))
+
+    def output(t, x, inputs, params):
+        return np.atleast_1d(controller.thrust(inputs[0], inputs[1], x[0]))
+
+    return ct.nlsys(
+        update, output, inputs=["u_ref", "u"], states=["z"], outputs=["thrust"], name=name
+    )

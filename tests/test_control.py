@@ -1,0 +1,320 @@
+"""The python-control adapter: nlsys and ss plants agree with the model itself."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzyship import control as fc
+from fuzzyship.config import load_model
+from fuzzyship.controllers import ScheduledPI
+from fuzzyship.errors import DomainError, ParameterError
+from fuzzyship.model import LINES
+
+try:
+    import control as ct
+except ImportError:  # the tests of the missing-extra message still run
+    ct = None
+
+needs_control = pytest.mark.skipif(ct is None, reason="python-control is not installed")
+
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml"
+
+# Tight solver settings for input_output_response, so that the comparison measures
+# the adapter and not python-control's default rtol = 1e-3.
+TIGHT = {"rtol": 1e-10, "atol": 1e-12}
+SPEED_ATOL = 1e-6  # [m/s] agreement of two integrations of the same ODE
+
+
+@pytest.fixture(scope="module")
+def ship():
+    """Son & Nomoto container ship with its propeller (configs/container_ship.yaml)."""
+    return load_model(CONFIG)
+
+
+@pytest.fixture(scope="module")
+def bare_ship(ship):
+    """The same hull without a propeller."""
+    return dataclasses.replace(ship, propeller=None)
+
+
+def _respond(system, t, inputs, x0):
+    return ct.input_output_response(
+        system, t, inputs, initial_state=x0, solve_ivp_kwargs=TIGHT
+    )
+
+
+# -- names ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("which", "states"),
+    [
+        ("nominal", ["u"]),
+        ("exact", ["u"]),
+        ("bounds", ["u_nominal", "u_lower", "u_upper"]),
+    ],
+)
+@pytest.mark.parametrize("signal", ["thrust", "rpm"])
+@needs_control
+def test_nlsys_signal_names(ship, which, states, signal):
+    system = fc.to_nlsys(ship, which=which, input=signal, name="plant")
+    assert isinstance(system, ct.NonlinearIOSystem)
+    assert system.name == "plant"
+    assert system.input_labels == [signal]
+    assert system.state_labels == states
+    assert system.output_labels == states
+    assert system.isctime()
+
+
+@needs_control
+def test_statesp_and_local_names(ship):
+    system, _ = fc.to_statesp(ship, 10.0, name="lin")
+    assert (system.name, system.input_labels, system.state_labels, system.output_labels) == (
+        "lin", ["thrust"], ["u"], ["u"]
+    )
+    rpm_system, _ = fc.to_statesp(ship, 10.0, input="rpm")
+    assert rpm_system.input_labels == ["rpm"]
+    local = fc.local_statesp(ship)
+    assert [s.name for s in local] == [f"{r.regime}[{r.index}]" for r in ship.rules]
+    assert fc.local_statesp(ship, affine=True)[0].input_labels == ["thrust", "offset"]
+
+
+# -- nlsys against model.simulate --------------------------------------------------------
+
+
+def test_vectorised_blend_matches_each_line(ship):
+    # to_nlsys(which='bounds') evaluates three line families in one _blend call
+    u = np.array([0.3, 6.2, 16.9])
+    together = ship._blend(u, fc._BOUND_LINES)
+    for k, line in enumerate(fc._BOUND_LINES):
+        assert together[k] == pytest.approx(float(ship._blend(u[k:k + 1], int(line))[0]),
+                                            rel=1e-15)
+    assert [LINES[i] for i in fc._BOUND_LINES] == ["nominal", "upper", "lower"]
+
+
+@pytest.mark.parametrize(
+    ("thrust", "u0"),
+    [
+        (1.2e6, 2.0),  # acceleration through both regimes
+        (0.0, 12.5),  # coasting stop
+    ],
+)
+@needs_control
+def test_nominal_nlsys_matches_simulate(ship, thrust, u0):
+    t = np.linspace(0.0, 1500.0, 301)
+    ref = ship.simulate(thrust, t, u0)
+    resp = _respond(fc.to_nlsys(ship), t, thrust, [u0])
+    np.testing.assert_allclose(resp.outputs, ref.nominal, rtol=0, atol=SPEED_ATOL,
+                               err_msg="nlsys nominal vs simulate nominal [m/s]")
+
+
+@needs_control
+def test_bounds_nlsys_matches_simulate(ship):
+    t = np.linspace(0.0, 1500.0, 301)
+    # a sampled programme: both join the samples linearly in time
+    thrust = np.interp(t, [0.0, 300.0, 600.0, 1500.0], [5e5, 1.6e6, 1.6e6, 2e5])
+    ref = ship.simulate(thrust, t, 3.0)
+    assert ref.ok
+    resp = _respond(fc.to_nlsys(ship, which="bounds"), t, thrust, [3.0] * 3)
+    nominal, lower, upper = resp.outputs
+    margin = ref.numerical_margin
+    np.testing.assert_allclose(nominal, ref.nominal, rtol=0, atol=SPEED_ATOL,
+                               err_msg="u_nominal [m/s]")
+    # simulate widens its bounds outward by its integration-error estimate
+    np.testing.assert_allclose(lower, ref.lower + margin, rtol=0, atol=SPEED_ATOL,
+                               err_msg="u_lower [m/s]")
+    np.testing.assert_allclose(upper, ref.upper - margin, rtol=0, atol=SPEED_ATOL,
+                               err_msg="u_upper [m/s]")
+    assert np.all(lower <= nominal) and np.all(nominal <= upper)
+
+
+@needs_control
+def test_rpm_bounds_nlsys_matches_simulate(ship):
+    t = np.linspace(0.0, 1500.0, 301)
+    rpm = np.interp(t, [0.0, 100.0, 160.0, 1500.0], [70.0, 70.0, 160.0, 160.0])
+    ref = ship.simulate(t=t, u0=7.3, rpm=rpm)
+    resp = _respond(fc.to_nlsys(ship, which="bounds", input="rpm"), t, rpm, [7.3] * 3)
+    margin = ref.numerical_margin
+    np.testing.assert_allclose(resp.outputs[0], ref.nominal, rtol=0, atol=SPEED_ATOL)
+    np.testing.assert_allclose(resp.outputs[1], ref.lower + margin, rtol=0, atol=SPEED_ATOL)
+    np.testing.assert_allclose(resp.outputs[2], ref.upper - margin, rtol=0, atol=SPEED_ATOL)
+
+
+@needs_control
+def test_exact_nlsys_matches_reference(ship):
+    t = np.linspace(0.0, 1500.0, 151)
+    ref = ship.simulate(1.2e6, t, 2.0, reference=True)
+    resp = _respond(fc.to_nlsys(ship, which="exact"), t, 1.2e6, [2.0])
+    np.testing.assert_allclose(resp.outputs, ref.reference, rtol=0, atol=SPEED_ATOL,
+                               err_msg="exact nlsys vs solve_ivp reference [m/s]")
+
+
+@needs_control
+def test_nlsys_is_side_effect_free(ship):
+    system = fc.to_nlsys(ship, which="bounds")
+    t = np.linspace(0.0, 200.0, 21)
+    first = _respond(system, t, 1e6, [5.0] * 3).outputs
+    second = _respond(system, t, 1e6, [5.0] * 3).outputs
+    np.testing.assert_array_equal(first, second)
+
+
+# -- linearization -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("u0", [0.5, 6.5, 12.0, 16.5])
+@needs_control
+def test_statesp_matches_finite_differences(ship, u0):
+    system, op = fc.to_statesp(ship, u0)
+    assert op.speed == u0
+    assert op.thrust == pytest.approx(float(ship.thrust_for_speed(u0)), rel=1e-15)
+    # the operating point is an equilibrium of the nominal model
+    assert abs(ship.derivative(0.0, u0, op.thrust)) < 1e-15
+    h = 1e-5
+    dfdu = (ship.derivative(0.0, u0 + h, op.thrust)
+            - ship.derivative(0.0, u0 - h, op.thrust)) / (2 * h)
+    np.testing.assert_allclose(system.A, [[dfdu]], rtol=1e-6, err_msg="A [1/s]")
+    np.testing.assert_allclose(system.B, [[1.0 / ship.total_mass]], rtol=1e-15)
+    np.testing.assert_array_equal(system.C, [[1.0]])
+    np.testing.assert_array_equal(system.D, [[0.0]])
+
+
+@needs_control
+def test_statesp_round_trip_with_control_linearize(ship):
+    # python-control's own numerical linearization of the nlsys gives it back
+    u0 = 9.0
+    system, op = fc.to_statesp(ship, u0)
+    numeric = ct.linearize(fc.to_nlsys(ship), [u0], [op.thrust], eps=1e-4)
+    # python-control uses forward differences: an O(eps) error in A
+    np.testing.assert_allclose(numeric.A, system.A, rtol=1e-4)
+    np.testing.assert_allclose(numeric.B, system.B, rtol=1e-6)
+
+
+@needs_control
+def test_rpm_statesp_matches_finite_differences(ship):
+    u0 = 12.0
+    system, op = fc.to_statesp(ship, u0, input="rpm")
+    prop, m = ship.propeller, ship.total_mass
+
+    def f(u, rpm):  # du/dt of the nominal model driven by rpm
+        return (float(prop.net_thrust(u, rpm / 60.0)) - float(ship.thrust_for_speed(u))) / m
+
+    assert abs(f(u0, op.rpm)) < 1e-12
+    h_u, h_n = 1e-5, 1e-4
+    dfdu = (f(u0 + h_u, op.rpm) - f(u0 - h_u, op.rpm)) / (2 * h_u)
+    dfdn = (f(u0, op.rpm + h_n) - f(u0, op.rpm - h_n)) / (2 * h_n)
+    np.testing.assert_allclose(system.A, [[dfdu]], rtol=1e-6, err_msg="A [1/s]")
+    np.testing.assert_allclose(system.B, [[dfdn]], rtol=1e-6, err_msg="B [m/s^2 per rpm]")
+    numeric = ct.linearize(fc.to_nlsys(ship, input="rpm"), [u0], [op.rpm], eps=1e-4)
+    np.testing.assert_allclose(numeric.A, system.A, rtol=1e-4)  # forward differences
+    np.testing.assert_allclose(numeric.B, system.B, rtol=1e-4)
+
+
+@needs_control
+def test_operating_point_without_propeller(bare_ship):
+    _, op = fc.to_statesp(bare_ship, 10.0)
+    assert op.rpm is None
+
+
+@needs_control
+def test_local_statesp_matches_local_models(ship):
+    systems = fc.local_statesp(ship)
+    assert len(systems) == len(ship.rules)
+    for system, local in zip(systems, ship.local_models(), strict=True):
+        np.testing.assert_array_equal(system.A, local.A)
+        np.testing.assert_array_equal(system.B, local.B)
+
+
+@needs_control
+def test_local_statesp_affine_is_the_rule_midline(ship):
+    # fed offset = 1, rule k's system is m du/dt = T - (a u + c) exactly
+    k = 20
+    rule = ship.rules[k]
+    system = fc.local_statesp(ship, affine=True)[k]
+    m, a, c = ship.total_mass, rule.slope, rule.nominal_intercept
+    thrust, u0 = 1.0e6, 9.0
+    t = np.linspace(0.0, 600.0, 61)
+    resp = _respond(system, t, [np.full_like(t, thrust), np.ones_like(t)], [u0])
+    u_inf = (thrust - c) / a
+    exact = u_inf + (u0 - u_inf) * np.exp(-a * t / m)
+    np.testing.assert_allclose(np.ravel(resp.outputs), exact, rtol=0, atol=SPEED_ATOL)
+
+
+# -- controller wrapper -----------------------------------------------------------------
+
+
+@needs_control
+def test_controller_nlsys_closes_the_loop(ship):
+    pi = ScheduledPI.from_poles(ship, 0.02, 1.0)
+    controller = fc.controller_nlsys(pi, name="pi")
+    assert controller.input_labels == ["u_ref", "u"]
+    assert controller.state_labels == ["z"]
+    assert controller.output_labels == ["thrust"]
+    loop = ct.interconnect([fc.to_nlsys(ship, name="ship"), controller],
+                           inputs=["u_ref"], outputs=["u", "thrust"])
+    t = np.linspace(0.0, 1200.0, 121)
+    resp = ct.input_output_response(loop, t, 10.0, initial_state=[8.0, 0.0])
+    assert resp.outputs[0, -1] == pytest.approx(10.0, abs=1e-3)
+    assert resp.outputs[1, -1] == pytest.approx(float(ship.thrust_for_speed(10.0)), rel=1e-3)
+
+
+def test_controller_nlsys_refuses_other_objects():
+    with pytest.raises(ParameterError, match="must be a fuzzyship.controllers.ScheduledPI"):
+        fc.controller_nlsys(object())
+
+
+# -- errors --------------------------------------------------------------------------
+
+
+def test_unknown_which_and_input(ship):
+    with pytest.raises(ParameterError, match="which must be 'nominal', 'bounds' or 'exact', "
+                                             "got 'upper'"):
+        fc.to_nlsys(ship, which="upper")
+    with pytest.raises(ParameterError, match="input must be 'thrust' or 'rpm', got 'force'"):
+        fc.to_nlsys(ship, input="force")
+    with pytest.raises(ParameterError, match="input must be 'thrust' or 'rpm'"):
+        fc.to_statesp(ship, 5.0, input="force")
+
+
+def test_rpm_needs_a_propeller(bare_ship):
+    with pytest.raises(ParameterError, match="has no propeller, so it cannot take input='rpm'"):
+        fc.to_nlsys(bare_ship, input="rpm")
+    with pytest.raises(ParameterError, match="has no propeller"):
+        fc.to_statesp(bare_ship, 5.0, input="rpm")
+
+
+@needs_control
+def test_statesp_outside_range(ship):
+    with pytest.raises(DomainError, match="outside the model's speed_range"):
+        fc.to_statesp(ship, 18.0)
+    with pytest.raises(ParameterError, match="u0 must be finite"):
+        fc.to_statesp(ship, float("nan"))
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda m: fc.to_nlsys(m),
+        lambda m: fc.to_statesp(m, 5.0),
+        lambda m: fc.local_statesp(m),
+        lambda m: fc.controller_nlsys(ScheduledPI.from_poles(m, 0.02)),
+    ],
+    ids=["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys"],
+)
+def test_missing_extra_says_how_to_install(ship, monkeypatch, call):
+    monkeypatch.setitem(sys.modules, "control", None)  # makes `import control` fail
+    with pytest.raises(ImportError, match=r"pip install fuzzyship\[control\]"):
+        call(ship)
+
+
+def test_too_old_control_says_how_to_upgrade(ship, monkeypatch):
+    old = types.ModuleType("control")
+    old.__version__ = "0.9.4"  # before nlsys
+    monkeypatch.setitem(sys.modules, "control", old)
+    with pytest.raises(ImportError, match=r"found 0\.9\.4.*pip install -U fuzzyship\[control\]"):
+        fc.to_nlsys(ship)

@@ -1,0 +1,208 @@
+"""Speed controllers from the local models: pole placement, scheduling, PDC, bounds."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzyship.config import load_model
+from fuzzyship.controllers import (
+    PropellerLimits,
+    ScheduledPI,
+    SpeedFeedback,
+    pdc_gains,
+    pi_gains,
+)
+from fuzzyship.errors import DomainError, ParameterError
+
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml"
+
+
+@pytest.fixture(scope="module")
+def ship():
+    """Son & Nomoto container ship with its propeller (configs/container_ship.yaml)."""
+    return load_model(CONFIG)
+
+
+def _pi_loop_matrix(local, kp, ki):
+    """State matrix of ``[u, z]`` under ``T = kp (r - u) + ki z``, ``z' = r - u``."""
+    a, b = float(local.A[0, 0]), float(local.B[0, 0])
+    return np.array([[a - b * kp, b * ki], [-1.0, 0.0]])
+
+
+# -- pole placement ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("w", "zeta"), [(0.02, 1.0), (0.05, 0.7)])
+def test_pi_gains_place_the_poles(ship, w, zeta):
+    for local in ship.local_models()[::5]:
+        kp, ki = pi_gains(local, w, zeta)
+        poles = np.sort_complex(np.linalg.eigvals(_pi_loop_matrix(local, kp, ki)))
+        wanted = np.sort_complex(np.roots([1.0, 2 * zeta * w, w * w]))
+        np.testing.assert_allclose(poles, wanted, atol=1e-9 * w)
+
+
+def test_pi_gains_closed_form(ship):
+    # k_p = 2 zeta w m - a and k_i = w^2 m for A = -a/m, B = 1/m
+    rule, local = ship.rules[10], ship.local_models()[10]
+    kp, ki = pi_gains(local, 0.03, 0.9)
+    m = ship.total_mass
+    assert kp == pytest.approx(2 * 0.9 * 0.03 * m - rule.slope, rel=1e-12)
+    assert ki == pytest.approx(0.03**2 * m, rel=1e-12)
+
+
+def test_pi_gains_refuses_bad_arguments(ship):
+    local = ship.local_models()[0]
+    with pytest.raises(ParameterError, match="natural_frequency must be finite and > 0"):
+        pi_gains(local, 0.0)
+    with pytest.raises(ParameterError, match="damping must be finite and > 0"):
+        pi_gains(local, 0.1, -1.0)
+
+    class TwoStates:
+        A = np.eye(2)
+        B = np.ones((2, 1))
+
+    with pytest.raises(ParameterError, match=r"expected A of shape \(1, 1\)"):
+        pi_gains(TwoStates(), 0.1)
+
+
+# -- scheduling ----------------------------------------------------------------------
+
+
+def test_scheduled_gains_are_the_rule_weight_blend(ship):
+    rng = np.random.default_rng(3)
+    pi = ScheduledPI(ship, rng.normal(size=len(ship.rules)), rng.normal(size=len(ship.rules)))
+    u = np.linspace(*ship.speed_range, 4001)
+    h = ship.rule_weights(u)
+    kp, ki = pi.gains(u)
+    np.testing.assert_allclose(kp, pi.proportional @ h, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ki, pi.integral @ h, rtol=0, atol=1e-12)
+    # the scalar fast path agrees with the array path
+    for x in (0.0, 5.5, 6.5, 7.9, 17.0):
+        assert pi.gains(x) == pytest.approx(tuple(g[0] for g in pi.gains(np.array([x]))),
+                                            abs=1e-12)
+
+
+def test_from_poles_schedules_per_rule_gains(ship):
+    pi = ScheduledPI.from_poles(ship, 0.02, 1.0)
+    for k, local in enumerate(ship.local_models()):
+        assert (pi.proportional[k], pi.integral[k]) == pytest.approx(pi_gains(local, 0.02))
+    assert not pi.proportional.flags.writeable
+
+
+def test_pi_holds_the_reference_at_equilibrium(ship):
+    pi = ScheduledPI.from_poles(ship, 0.02, 1.0, thrust_limits=PropellerLimits(ship.propeller),
+                                tracking_time=50.0)
+    assert pi.thrust(10.0, 10.0, 0.0) == pytest.approx(float(ship.thrust_for_speed(10.0)))
+    assert pi.integrator_rate(10.0, 10.0, 0.0) == 0.0
+
+
+def test_anti_windup_bleeds_the_integrator_when_saturated(ship):
+    limits = (0.0, 2.0e6)
+    free = ScheduledPI.from_poles(ship, 0.02, thrust_limits=limits)
+    aw = ScheduledPI.from_poles(ship, 0.02, thrust_limits=limits, tracking_time=20.0)
+    # far below the reference: the demand saturates high
+    assert aw.thrust(15.0, 5.0, 0.0) == 2.0e6
+    assert free.integrator_rate(15.0, 5.0, 0.0) == pytest.approx(10.0)
+    assert aw.integrator_rate(15.0, 5.0, 0.0) < 10.0
+
+
+def test_scheduled_pi_refuses_bad_arguments(ship):
+    n = len(ship.rules)
+    with pytest.raises(ParameterError, match=f"expected {n} values, received 3"):
+        ScheduledPI(ship, [1.0, 2.0, 3.0], np.ones(n))
+    with pytest.raises(ParameterError, match="needs every integral gain > 0"):
+        ScheduledPI(ship, np.ones(n), np.zeros(n), tracking_time=10.0)
+    with pytest.raises(ParameterError, match="thrust_limits must be finite with low < high"):
+        ScheduledPI(ship, np.ones(n), np.ones(n), thrust_limits=(1.0, -1.0))
+    with pytest.raises(ParameterError, match="thrust_limits must be None, a pair"):
+        ScheduledPI(ship, np.ones(n), np.ones(n), thrust_limits="full ahead")
+
+
+# -- static feedback and guaranteed closed-loop bounds --------------------------------
+
+
+def test_speed_feedback_law(ship):
+    fb = SpeedFeedback(ship, 12.0, 4.0e5)
+    r12 = float(ship.thrust_for_speed(12.0))
+    assert fb(0.0, 12.0) == pytest.approx(r12, rel=1e-15)
+    np.testing.assert_allclose(fb(0.0, np.array([11.0, 13.0])), [r12 + 4e5, r12 - 4e5])
+    limited = SpeedFeedback(ship, 12.0, 4.0e5, thrust_limits=PropellerLimits(ship.propeller))
+    top = float(ship.propeller.net_thrust(0.0, ship.propeller.max_shaft_speed))
+    assert limited(0.0, 0.0) == pytest.approx(min(r12 + 12 * 4e5, top))
+    moving = SpeedFeedback(ship, lambda t: 8.0 + t / 100.0, 1.0e5)
+    assert moving(200.0, 10.0) == pytest.approx(float(ship.thrust_for_speed(10.0)))
+
+
+def test_speed_feedback_time_constant(ship):
+    fb = SpeedFeedback.from_time_constant(ship, 12.0, 40.0)
+    # closed loop linearized at u_ref: du/dt = -(R_nom' + K)/m du
+    rate = (float(ship.resistance_derivative(12.0)) + fb.gain) / ship.total_mass
+    assert 1.0 / rate == pytest.approx(40.0, rel=1e-12)
+    with pytest.raises(ParameterError, match="slower than the open-loop time constant"):
+        SpeedFeedback.from_time_constant(ship, 12.0, 1e4)
+
+
+def test_speed_feedback_refuses_bad_arguments(ship):
+    with pytest.raises(ParameterError, match="gain must be finite and >= 0"):
+        SpeedFeedback(ship, 12.0, -1.0)
+    with pytest.raises(DomainError, match="reference = 20.0 m/s is outside"):
+        SpeedFeedback(ship, 20.0, 1.0)
+
+
+def test_feedback_bounds_enclose_the_true_ship_and_shrink(ship):
+    # comparison principle with state feedback T = f(t, u): bounds stay rigorous
+    t = np.linspace(0.0, 1200.0, 1201)
+    fb = SpeedFeedback.from_time_constant(ship, 12.0, 40.0,
+                                          thrust_limits=PropellerLimits(ship.propeller))
+    closed = ship.simulate(fb, t, 4.0, reference=True)
+    assert closed.ok
+    assert np.all(closed.lower <= closed.reference) and np.all(closed.reference <= closed.upper)
+    assert np.all(closed.width <= closed.band + 1e-9)  # within the a-priori band
+    opened = ship.simulate(float(ship.thrust_for_speed(12.0)), t, 4.0, reference=True)
+    # feedback adds K to the contraction rate, so the steady band is narrower
+    assert closed.width[-1] < 0.5 * opened.width[-1]
+    assert abs(closed.reference[-1] - 12.0) < closed.width[-1]
+
+
+# -- PDC by LMIs ---------------------------------------------------------------------
+
+
+def test_pdc_gains_satisfy_the_lmis(ship):
+    pytest.importorskip("cvxpy")
+    alpha = 0.01
+    design = pdc_gains(ship, decay_rate=alpha, initial_error=8.0)
+    assert design.status in ("optimal", "optimal_inaccurate")
+    P, F = design.lyapunov, design.gains
+    assert np.all(np.linalg.eigvalsh(P) > 0)
+    m = ship.total_mass
+    B = np.array([[1.0 / m], [0.0]])
+    scale = np.diag([1.0, 1.0 / 100.0])  # the LMIs' time unit, for a relative check
+    for i, rule in enumerate(ship.rules):
+        A = np.array([[-rule.slope / m, 0.0], [1.0, 0.0]])
+        Acl = A - B @ F[i : i + 1]
+        # decay: Acl' P + P Acl + 2 alpha P <= 0 (up to solver accuracy)
+        G = Acl.T @ P + P @ Acl + 2 * alpha * P
+        Gs = np.linalg.inv(scale) @ G @ np.linalg.inv(scale)
+        Ps = np.linalg.inv(scale) @ P @ np.linalg.inv(scale)
+        assert np.max(np.linalg.eigvalsh(Gs)) <= 1e-6 * np.max(np.linalg.eigvalsh(Ps))
+        assert np.max(np.linalg.eigvals(Acl).real) < -alpha * 0.99
+    # the controller is the same law as T = R_nom(r) - F(u) x
+    np.testing.assert_array_equal(design.controller.proportional, F[:, 0])
+    np.testing.assert_array_equal(design.controller.integral, F[:, 1])
+    assert design.input_bound > 0
+
+
+def test_pdc_infeasible_decay_rate(ship):
+    pytest.importorskip("cvxpy")
+    with pytest.raises(ParameterError, match="PDC LMIs are .* lower the decay rate"):
+        pdc_gains(ship, decay_rate=1e3, initial_error=1.0)
+
+
+def test_pdc_without_cvxpy(ship, monkeypatch):
+    monkeypatch.setitem(sys.modules, "cvxpy", None)
+    with pytest.raises(ImportError, match=r"pip install fuzzyship\[lmi\]"):
+        pdc_gains(ship, decay_rate=0.01, initial_error=1.0)
