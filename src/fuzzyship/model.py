@@ -284,6 +284,8 @@ class SurgeModel:
     rules: tuple[Rule, ...] = field(init=False)
     _compiled: tuple[_CompiledRegime, ...] = field(init=False, repr=False)
     _max_slope: float = field(init=False, repr=False)  # fastest rate is _max_slope/m
+    # speeds where the blend has a kink (nodes, membership corners): steps end there
+    _kink_speeds: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -300,6 +302,13 @@ class SurgeModel:
         set_(self, "rules", rules)
         set_(self, "_compiled", compiled)
         set_(self, "_max_slope", max(r.slope for r in rules))
+        lo, hi = self.speed_range
+        kinks = np.unique(np.concatenate(
+            [c.nodes for c in compiled]
+            + [np.asarray(r.membership.breakpoints, dtype=float) for r in self.regimes]))
+        kinks = kinks[(kinks > lo) & (kinks < hi)]
+        kinks.flags.writeable = False
+        set_(self, "_kink_speeds", kinks)
 
     # -- construction -------------------------------------------------------------
 
@@ -371,9 +380,9 @@ class SurgeModel:
         k = int(np.argmin(total))
         if total[k] < _MIN_FIRING:
             raise ParameterError(
-                f"no rule fires at u = {u[k]!r} m/s: the memberships of regimes "
-                f"{[r.name for r in self.regimes]} sum to {total[k]!r} there; every speed in "
-                f"speed_range {list(self.speed_range)!r} needs a regime"
+                f"no rule fires at u = {float(u[k])!r} m/s: the memberships of regimes "
+                f"{[r.name for r in self.regimes]} sum to {float(total[k])!r} there; every "
+                f"speed in speed_range {list(self.speed_range)!r} needs a regime"
             )
 
     def _build_rules(self):
@@ -383,6 +392,14 @@ class SurgeModel:
             a, b = self._regime_interval(regime)
             if regime.nodes is None:
                 nodes = rule_nodes(self.curve, a, b, self.tolerance)
+                if np.any(np.diff(nodes) <= 0):
+                    # greedy reach assumes the band grows with the interval; a table
+                    # with humps can break that, and unsorted nodes break every lookup
+                    raise ParameterError(
+                        f"regime {regime.name!r}: automatic rule nodes {nodes.tolist()!r} m/s "
+                        f"are not increasing (the speed band of R does not grow with the "
+                        f"interval here); give the regime explicit nodes or another tolerance"
+                    )
             else:
                 nodes = np.asarray(regime.nodes)
                 if abs(nodes[0] - a) > 1e-9 * max(1, abs(a)) or abs(nodes[-1] - b) > 1e-9 * max(
@@ -470,9 +487,11 @@ class SurgeModel:
             return self.rules[0].slope
         lo, hi = self.speed_range
         u = [np.linspace(lo, hi, 20001)]
+        eps = 1e-9 * (hi - lo)
         for c in self._compiled:
-            u.append(c.nodes)
-            u.append(np.asarray(c.membership.breakpoints, dtype=float))
+            for k in (c.nodes, np.asarray(c.membership.breakpoints, dtype=float)):
+                # the slope jumps at a kink: probe both one-sided limits, not just the mean
+                u += [k, k - eps, k + eps]
         u = np.unique(np.clip(np.concatenate(u), lo, hi))
         s = max(float(np.min(self.resistance_derivative(u, line=line)))
                 for line in ("lower", "upper"))
@@ -627,7 +646,7 @@ class SurgeModel:
         lo, hi = self.speed_range
         if not lo <= u <= hi:
             raise DomainError(
-                f"u = {u!r} m/s is outside the model's speed_range [{lo!r}, {hi!r}] m/s"
+                f"u = {float(u)!r} m/s is outside the model's speed_range [{lo!r}, {hi!r}] m/s"
             )
 
     def _scalar_derivative(self, u: float, thrust: float, line_index: int) -> float:

@@ -180,10 +180,39 @@ class _Forcing:
     sampled programme); integration steps end there so that no step straddles one.
     """
 
-    def __init__(self, *, const=None, samples=None, t=None, fn=None, scalar=False, kinks=()):
+    def __init__(self, *, const=None, samples=None, t=None, fn=None, scalar=False, kinks=(),
+                 propeller=None, shaft=None):
         self.const, self.samples, self.t, self.fn = const, samples, t, fn
         self.scalar = scalar
         self.kinks = np.asarray(kinks, dtype=float)
+        # propeller thrust from a shaft-speed programme that is itself a _Forcing
+        self.propeller, self.shaft = propeller, shaft
+
+    @property
+    def per_scenario(self) -> bool:
+        """True when the thrust can be evaluated at a different time per scenario."""
+        if self.propeller is not None:
+            return self.shaft.per_scenario
+        return self.fn is None
+
+    def values_at(self, tt, rows):
+        """Programme values at per-scenario times ``tt`` for scenarios ``rows``."""
+        if self.const is not None:
+            c = np.asarray(self.const, dtype=float)
+            return np.broadcast_to(c if c.ndim == 0 else c[rows], np.shape(rows))
+        t = self.t
+        arr = np.atleast_2d(self.samples)
+        r = rows if arr.shape[0] > 1 else 0
+        k = np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2)
+        lam = (tt - t[k]) / (t[k + 1] - t[k])
+        a, b = arr[r, k], arr[r, k + 1]
+        return np.clip((1 - lam) * a + lam * b, np.minimum(a, b), np.maximum(a, b))
+
+    def at(self, tt, uu, rows):
+        """Thrust [N], shape ``uu.shape``, at times ``tt`` (one per scenario in ``rows``)."""
+        if self.propeller is not None:
+            return self.propeller.net_thrust(uu, self.shaft.values_at(tt, rows))
+        return np.broadcast_to(self.values_at(tt, rows), uu.shape)
 
     def sample(self, tt):
         t, arr = self.t, self.samples
@@ -251,31 +280,31 @@ def _shaft_forcing(model, rpm, t, n: int | None) -> _Forcing:
     if model.propeller is None:
         raise ParameterError(f"model {model.name!r} has no propeller, so it cannot take rpm")
     prop = model.propeller
-    kinks = ()
     if callable(rpm):
         def n_of_t(tt):
             return np.asarray(rpm(tt), dtype=float) / 60.0
-    else:
-        arr = check_finite("rpm", rpm)
-        if arr.ndim == 0 or (n is not None and arr.shape == (n,)):
-            n_const = arr / 60.0
 
-            def n_of_t(tt):
-                return n_const
-        elif arr.shape[-1] == len(t) and arr.ndim <= 2:
-            rev = _Forcing(samples=arr / 60.0, t=t)
-            kinks = _kinks(t, arr)
-            n_of_t = rev.sample
-        else:
-            raise ParameterError(
-                f"rpm must be a number, an array over t (last axis {len(t)}) or a callable, "
-                f"got shape {arr.shape}"
-            )
+        def thrust(tt, u):
+            return prop.net_thrust(u, n_of_t(tt))
+
+        shaft = _Forcing(fn=n_of_t)
+        return _Forcing(fn=thrust, scalar=n is None, propeller=prop, shaft=shaft)
+    arr = check_finite("rpm", rpm)
+    if arr.ndim == 0 or (n is not None and arr.shape == (n,)):
+        shaft = _Forcing(const=arr / 60.0)
+    elif arr.shape[-1] == len(t) and (arr.ndim == 1 if n is None else arr.ndim == 2):
+        shaft = _Forcing(samples=arr / 60.0, t=t, kinks=_kinks(t, arr))
+    else:
+        raise ParameterError(
+            f"rpm must be a number, an array over t (last axis {len(t)}) or a callable, "
+            f"got shape {arr.shape}"
+        )
+    n_of_t = shaft.sample if shaft.const is None else (lambda tt: shaft.const)
 
     def thrust(tt, u):
         return prop.net_thrust(u, n_of_t(tt))
 
-    return _Forcing(fn=thrust, scalar=n is None, kinks=kinks)
+    return _Forcing(fn=thrust, scalar=n is None, kinks=shaft.kinks, propeller=prop, shaft=shaft)
 
 
 def _evaluate_thrust(f, tt, u, shape):
@@ -507,7 +536,126 @@ def _check_rtol(rtol):
     return float(rtol)
 
 
+def _kink_fraction(kinks, u_old, u_new):
+    """Fraction of a step at which each trajectory first reaches a kink speed of the
+    blend (a node or membership corner), or 1 where it crosses none.
+
+    A step that straddles such a kink loses its order and its embedded error estimate
+    becomes unreliable, so steps are cut to end at the kink. Kinks within 1 % of either
+    end of a step are let through: the straddled part is then negligible.
+    """
+    up = u_new > u_old
+    i = np.searchsorted(kinks, u_old, side="right")
+    j = np.searchsorted(kinks, u_old, side="left") - 1
+    kap = np.where(up, kinks[np.minimum(i, kinks.size - 1)], kinks[np.maximum(j, 0)])
+    valid = np.where(up, i < kinks.size, j >= 0)
+    du = u_new - u_old
+    with np.errstate(divide="ignore", invalid="ignore"):
+        theta = np.where(valid & (du != 0), (kap - u_old) / du, np.inf)
+    theta = np.where((theta > 0.01) & (theta < 0.99), theta, 1.0)
+    return theta
+
+
 def _integrate(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
+    """Dispatch: per-scenario steps when the thrust allows it, one common step else."""
+    if forcing.per_scenario:
+        return _integrate_per_scenario(model, forcing, t, u0, lines, rtol)
+    return _integrate_common(model, forcing, t, u0, lines, rtol)
+
+
+def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
+    """Adaptive Dormand-Prince 5(4) with a step size and a clock for every scenario.
+
+    The k trajectories of one scenario (nominal, lower, upper) share its step; each
+    scenario's steps depend on it alone, so a batch run gives exactly the speeds of the
+    same scenarios run one by one. Steps end at the thrust programme's corners, and
+    outputs come from the continuous extension. Only thrust given as constants or
+    samples (or rpm so given) can be evaluated at a different time per scenario;
+    callables go through :func:`_integrate_common`.
+    """
+    m = model.total_mass
+    k, n = u0.shape
+    nt = len(t)
+    line_index = np.asarray(lines)[:, None]
+    blend = model._blend
+    lo, hi = model.speed_range
+    atol = ATOL * max(1.0, abs(lo), abs(hi))
+    t_end = float(t[-1])
+    stops = np.unique(np.concatenate(
+        [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)], [t_end]]))
+
+    out = np.empty((k, n, nt))
+    err_out = np.zeros((k, n, nt))
+    out[..., 0] = u0
+    u = u0.astype(float).copy()
+    acc = np.zeros_like(u)
+    tc = np.full(n, float(t[0]))
+    h = np.full(n, min(STEP_RATE * m / model._max_slope, t_end - t[0]))
+    nxt = np.ones(n, dtype=np.intp)  # next output index of each scenario
+    rows_all = np.arange(n)
+    k1 = (forcing.at(tc, u, rows_all) - blend(u, line_index)) / m
+    active = rows_all
+    steps = 0
+    while active.size:
+        steps += 1
+        if steps > MAX_STEPS:
+            raise ParameterError(
+                f"integration needed more than {MAX_STEPS} steps before t = {t_end!r} s: the "
+                f"dynamics are too fast for this horizon (time constant about "
+                f"{m / model._max_slope:.3g} s). Shorten t or check the mass"
+            )
+        ua, ta, ha, k1a = u[:, active], tc[active], h[active], k1[:, active]
+        t_stop = stops[np.searchsorted(stops, ta, side="right")]
+        hit = ta + ha >= t_stop - 1e-12 * np.maximum(1.0, np.abs(t_stop))
+        ha = np.where(hit, t_stop - ta, ha)
+        ks = [k1a]
+        for stage in range(1, 7):
+            ui = ua
+            for a, kk in zip(_A[stage], ks):
+                if a:
+                    ui = ui + (ha * a) * kk
+            ks.append((forcing.at(ta + _C[stage] * ha, ui, active) - blend(ui, line_index)) / m)
+        u_new = ui  # FSAL: the last stage is at the new solution
+        err = np.abs(ha * sum(e * kk for e, kk in zip(_E, ks) if e))
+        scale = atol + rtol * np.maximum(np.abs(ua), np.abs(u_new))
+        ratio = np.max(err / scale, axis=0)  # one step size per scenario
+        cut = np.min(_kink_fraction(model._kink_speeds, ua, u_new), axis=0)
+        ok = (ratio <= 1.0) & (cut >= 1.0)
+        if np.any(ok):
+            sel = active[ok]
+            t_new = np.where(hit[ok], t_stop[ok], ta[ok] + ha[ok])
+            last = np.searchsorted(t, t_new, side="right")
+            last[t_new >= t_end] = nt
+            count = last - nxt[sel]
+            if np.any(count > 0):
+                # every (scenario, output time) pair inside its accepted step, at once
+                which = np.repeat(np.arange(sel.size), count)
+                first = np.repeat(nxt[sel], count)
+                offset = np.arange(which.size) - np.repeat(np.cumsum(count) - count, count)
+                idx = first + offset
+                hh = ha[ok][which]
+                x = (t[idx] - ta[ok][which]) / hh
+                q = np.tensordot(_P, np.stack([kk[:, ok] for kk in ks]), axes=(0, 0))
+                qs = q[:, :, which]  # (4, k, pairs)
+                dense = ua[:, ok][:, which] + hh * x * (
+                    qs[0] + x * (qs[1] + x * (qs[2] + x * qs[3])))
+                out[:, sel[which], idx] = dense
+                err_out[:, sel[which], idx] = (acc[:, sel] + err[:, ok])[:, which]
+            nxt[sel] = np.maximum(nxt[sel], last)
+            acc[:, sel] += err[:, ok]
+            u[:, sel] = u_new[:, ok]
+            k1[:, sel] = ks[6][:, ok]
+            tc[sel] = t_new
+        factor = np.where(ratio == 0, 5.0,
+                          np.clip(0.9 * np.maximum(ratio, 1e-300) ** -0.2, 0.2, 5.0))
+        # a step cut at a kink is retried to end just past it
+        factor = np.where(cut < 1.0, np.minimum(factor, cut * 1.001), factor)
+        h[active] = ha * factor
+        active = active[tc[active] < t_end]
+    return out, err_out
+
+
+def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     """Adaptive Dormand-Prince 5(4) for ``m du/dt = T(t, u) - R_line(u)``, batched.
 
     ``u0`` has shape ``(k, n)``; row ``i`` uses line family ``lines[i]``. One step size
@@ -566,7 +714,8 @@ def _integrate(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
         err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks) if e))
         scale = atol + rtol * np.maximum(np.abs(u), np.abs(u_new))
         ratio = float(np.max(err / scale))
-        if ratio <= 1.0:
+        cut = float(np.min(_kink_fraction(model._kink_speeds, u, u_new)))
+        if ratio <= 1.0 and cut >= 1.0:
             jj = int(np.searchsorted(t, t_new, side="right"))
             if t_new >= t_end:
                 jj = nt
@@ -581,8 +730,12 @@ def _integrate(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
             acc += err
             u, k1, tc = u_new, ks[6], t_new
             factor = 5.0 if ratio == 0 else min(5.0, 0.9 * ratio**-0.2)
-        else:
+        elif ratio > 1.0:
             factor = max(0.2, 0.9 * ratio**-0.2)
+            if cut < 1.0:
+                factor = min(factor, cut * 1.001)
+        else:  # retry to end just past the kink
+            factor = cut * 1.001
         h *= factor
     return out, err_out
 
