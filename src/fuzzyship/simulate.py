@@ -187,6 +187,11 @@ class _Forcing:
         self.kinks = np.asarray(kinks, dtype=float)
         # propeller thrust from a shaft-speed programme that is itself a _Forcing
         self.propeller, self.shaft = propeller, shaft
+        self._uniform = False
+        if t is not None and len(t) > 2:
+            dt = np.diff(t)
+            self._uniform = bool(np.all(np.abs(dt - dt[0]) <= 1e-12 * abs(dt[0])))
+            self._inv_dt = 1.0 / dt[0]
 
     @property
     def per_scenario(self) -> bool:
@@ -203,7 +208,12 @@ class _Forcing:
         t = self.t
         arr = np.atleast_2d(self.samples)
         r = rows if arr.shape[0] > 1 else 0
-        k = np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2)
+        if self._uniform:  # index by arithmetic: searchsorted dominated batch runs
+            k = np.clip(((tt - t[0]) * self._inv_dt).astype(np.intp), 0, len(t) - 2)
+            k -= tt < t[k]  # round-off at a sample time
+            k = np.maximum(k, 0)
+        else:
+            k = np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2)
         lam = (tt - t[k]) / (t[k + 1] - t[k])
         a, b = arr[r, k], arr[r, k + 1]
         return np.clip((1 - lam) * a + lam * b, np.minimum(a, b), np.maximum(a, b))
@@ -556,45 +566,77 @@ def _kink_fraction(kinks, u_old, u_new):
     return theta
 
 
+#: Real-axis stability limit of explicit Dormand-Prince 5(4): ``h * |lambda| <= 3.3``.
+_STABILITY = 3.3
+
+
+def _check_stiffness(model, t) -> None:
+    """Refuse up front a horizon the explicit integrator cannot cover in MAX_STEPS.
+
+    Near the fastest rule the step is capped by stability at ``3.3 m / a_max``, so
+    ``horizon * a_max / (3.3 m)`` steps estimate the cost. Without this check a stiff
+    model (a tiny mass) would grind through MAX_STEPS steps, minutes, before refusing.
+    """
+    m = model.total_mass
+    horizon = float(t[-1] - t[0])
+    estimate = horizon * model._max_slope / (_STABILITY * m)
+    if estimate > MAX_STEPS:
+        raise ParameterError(
+            f"integration would need more than {MAX_STEPS} steps (about {estimate:.3g}) over "
+            f"[{float(t[0])!r}, {float(t[-1])!r}] s: the dynamics are too fast for this "
+            f"horizon (time constant about {m / model._max_slope:.3g} s, mass {m!r} kg). "
+            f"Shorten t to at most {_STABILITY * MAX_STEPS * m / model._max_slope:.3g} s or "
+            "check the mass"
+        )
+
+
 def _integrate(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     """Dispatch: per-scenario steps when the thrust allows it, one common step else."""
+    _check_stiffness(model, t)
     if forcing.per_scenario:
         return _integrate_per_scenario(model, forcing, t, u0, lines, rtol)
     return _integrate_common(model, forcing, t, u0, lines, rtol)
 
 
 def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
-    """Adaptive Dormand-Prince 5(4) with a step size and a clock for every scenario.
+    """Adaptive Dormand-Prince 5(4) with a clock and a step size for every trajectory.
 
-    The k trajectories of one scenario (nominal, lower, upper) share its step; each
-    scenario's steps depend on it alone, so a batch run gives exactly the speeds of the
-    same scenarios run one by one. Steps end at the thrust programme's corners, and
-    outputs come from the continuous extension. Only thrust given as constants or
-    samples (or rpm so given) can be evaluated at a different time per scenario;
+    All ``k * n`` trajectories (k line families of n scenarios) are independent
+    equations and are integrated as such: each one's steps depend on it alone, so a
+    batch gives exactly the speeds of the same scenarios run one by one. Steps end at
+    the thrust programme's corners, and are aimed just past the next kink of the blend
+    in the direction of motion (so they do not straddle it; see :func:`_kink_fraction`).
+    Outputs come from the continuous extension. Only thrust given as constants or
+    samples (or rpm so given) can be evaluated at a different time per trajectory;
     callables go through :func:`_integrate_common`.
     """
     m = model.total_mass
     k, n = u0.shape
     nt = len(t)
-    line_index = np.asarray(lines)[:, None]
+    size = k * n
+    line_of = np.repeat(np.asarray(lines, dtype=np.intp), n)  # line family of element e
+    scenario_of = np.tile(np.arange(n), k)  # scenario of element e
     blend = model._blend
+    kinks = model._kink_speeds
     lo, hi = model.speed_range
     atol = ATOL * max(1.0, abs(lo), abs(hi))
     t_end = float(t[-1])
     stops = np.unique(np.concatenate(
         [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)], [t_end]]))
 
-    out = np.empty((k, n, nt))
-    err_out = np.zeros((k, n, nt))
-    out[..., 0] = u0
-    u = u0.astype(float).copy()
-    acc = np.zeros_like(u)
-    tc = np.full(n, float(t[0]))
-    h = np.full(n, min(STEP_RATE * m / model._max_slope, t_end - t[0]))
-    nxt = np.ones(n, dtype=np.intp)  # next output index of each scenario
-    rows_all = np.arange(n)
-    k1 = (forcing.at(tc, u, rows_all) - blend(u, line_index)) / m
-    active = rows_all
+    def rhs(tt, uu, e):
+        return (forcing.at(tt, uu, scenario_of[e]) - blend(uu, line_of[e])) / m
+
+    out = np.empty((size, nt))
+    err_out = np.zeros((size, nt))
+    u = u0.astype(float).reshape(size).copy()
+    out[:, 0] = u
+    acc = np.zeros(size)
+    tc = np.full(size, float(t[0]))
+    h = np.full(size, min(STEP_RATE * m / model._max_slope, t_end - t[0]))
+    nxt = np.ones(size, dtype=np.intp)  # next output index of each trajectory
+    active = np.arange(size)
+    k1 = rhs(tc, u, active)
     steps = 0
     while active.size:
         steps += 1
@@ -604,7 +646,7 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
                 f"dynamics are too fast for this horizon (time constant about "
                 f"{m / model._max_slope:.3g} s). Shorten t or check the mass"
             )
-        ua, ta, ha, k1a = u[:, active], tc[active], h[active], k1[:, active]
+        ua, ta, ha, k1a = u[active], tc[active], h[active], k1[active]
         t_stop = stops[np.searchsorted(stops, ta, side="right")]
         hit = ta + ha >= t_stop - 1e-12 * np.maximum(1.0, np.abs(t_stop))
         ha = np.where(hit, t_stop - ta, ha)
@@ -614,13 +656,16 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
             for a, kk in zip(_A[stage], ks):
                 if a:
                     ui = ui + (ha * a) * kk
-            ks.append((forcing.at(ta + _C[stage] * ha, ui, active) - blend(ui, line_index)) / m)
+            ks.append(rhs(ta + _C[stage] * ha, ui, active))
         u_new = ui  # FSAL: the last stage is at the new solution
         err = np.abs(ha * sum(e * kk for e, kk in zip(_E, ks) if e))
-        scale = atol + rtol * np.maximum(np.abs(ua), np.abs(u_new))
-        ratio = np.max(err / scale, axis=0)  # one step size per scenario
-        cut = np.min(_kink_fraction(model._kink_speeds, ua, u_new), axis=0)
+        ratio = err / (atol + rtol * np.maximum(np.abs(ua), np.abs(u_new)))
+        cut = _kink_fraction(kinks, ua, u_new) if kinks.size else np.ones_like(ua)
         ok = (ratio <= 1.0) & (cut >= 1.0)
+        factor = np.where(ratio == 0, 5.0,
+                          np.clip(0.9 * np.maximum(ratio, 1e-300) ** -0.2, 0.2, 5.0))
+        factor = np.where(cut < 1.0, np.minimum(factor, cut * 1.001), factor)
+        h_next = ha * factor
         if np.any(ok):
             sel = active[ok]
             t_new = np.where(hit[ok], t_stop[ok], ta[ok] + ha[ok])
@@ -628,31 +673,39 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
             last[t_new >= t_end] = nt
             count = last - nxt[sel]
             if np.any(count > 0):
-                # every (scenario, output time) pair inside its accepted step, at once
+                # every (trajectory, output time) pair inside its accepted step, at once
                 which = np.repeat(np.arange(sel.size), count)
-                first = np.repeat(nxt[sel], count)
                 offset = np.arange(which.size) - np.repeat(np.cumsum(count) - count, count)
-                idx = first + offset
+                idx = nxt[sel][which] + offset
                 hh = ha[ok][which]
                 x = (t[idx] - ta[ok][which]) / hh
-                q = np.tensordot(_P, np.stack([kk[:, ok] for kk in ks]), axes=(0, 0))
-                qs = q[:, :, which]  # (4, k, pairs)
-                dense = ua[:, ok][:, which] + hh * x * (
+                q = _P.T @ np.stack([kk[ok] for kk in ks])  # (4, accepted)
+                qs = q[:, which]
+                flat = sel[which] * nt + idx
+                out.ravel()[flat] = ua[ok][which] + hh * x * (
                     qs[0] + x * (qs[1] + x * (qs[2] + x * qs[3])))
-                out[:, sel[which], idx] = dense
-                err_out[:, sel[which], idx] = (acc[:, sel] + err[:, ok])[:, which]
+                err_out.ravel()[flat] = (acc[sel] + err[ok])[which]
             nxt[sel] = np.maximum(nxt[sel], last)
-            acc[:, sel] += err[:, ok]
-            u[:, sel] = u_new[:, ok]
-            k1[:, sel] = ks[6][:, ok]
+            acc[sel] += err[ok]
+            u[sel] = u_new[ok]
+            k1[sel] = ks[6][ok]
             tc[sel] = t_new
-        factor = np.where(ratio == 0, 5.0,
-                          np.clip(0.9 * np.maximum(ratio, 1e-300) ** -0.2, 0.2, 5.0))
-        # a step cut at a kink is retried to end just past it
-        factor = np.where(cut < 1.0, np.minimum(factor, cut * 1.001), factor)
-        h[active] = ha * factor
+            if kinks.size:
+                # aim the next step just past the next kink ahead, rather than
+                # discovering it by a rejected step
+                k_new = k1[sel]
+                up = k_new > 0
+                i = np.searchsorted(kinks, u[sel], side="right")
+                j = np.searchsorted(kinks, u[sel], side="left") - 1
+                has = np.where(up, i < kinks.size, j >= 0) & (k_new != 0)
+                kap = np.where(up, kinks[np.minimum(i, kinks.size - 1)], kinks[np.maximum(j, 0)])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    reach = np.where(has, (kap - u[sel]) / k_new * 1.001, np.inf)
+                h_sel = h_next[ok]
+                h_next[ok] = np.where((reach > 0) & (reach < h_sel), reach, h_sel)
+        h[active] = h_next
         active = active[tc[active] < t_end]
-    return out, err_out
+    return out.reshape(k, n, nt), err_out.reshape(k, n, nt)
 
 
 def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
