@@ -2,27 +2,64 @@
 
 Each ``plot_*`` function takes ``ax=None`` (then draws on the current axes of
 :mod:`matplotlib.pyplot`), draws, and returns a dict of the artists it made, so callers
-can restyle them. :func:`new_figure` and :func:`save_figure` write files without a
-GUI backend (they use :class:`matplotlib.figure.Figure` directly).
+can restyle them. :func:`new_figure`, :func:`save_figure` and
+:func:`save_simulation_figure` write files without a GUI backend (they use
+:class:`matplotlib.figure.Figure` directly, never pyplot).
+
+No other module of fuzzyship imports matplotlib; result objects reach this module
+through lazy ``.plot()`` methods (:meth:`SimulationResult.plot
+<fuzzyship.simulate.SimulationResult.plot>`, :meth:`TuneReport.plot
+<fuzzyship.tune.TuneReport.plot>`, :meth:`BoundsResult.plot
+<fuzzyship.bounds.BoundsResult.plot>`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .curves import as_curve
 from .errors import ParameterError
+from .linearize import linearize
+from .partition import partition, reach, uniform_partition
 
-__all__ = ["new_figure", "save_figure", "plot_linearization", "plot_bounds"]
+__all__ = [
+    "REGIME_COLORS",
+    "new_figure",
+    "save_figure",
+    "regime_color",
+    "plot_linearization",
+    "plot_bounds",
+    "plot_memberships",
+    "plot_resistance",
+    "plot_simulation",
+    "save_simulation_figure",
+    "plot_band_vs_rules",
+    "plot_tuning",
+]
+
+#: Colours of the regimes, by their position in ``model.regimes``: the same in the
+#: membership plot, the resistance plot and the regime shading of a simulation.
+#: Simulations draw blue (nominal and band), black (exact) and red (domain exits).
+REGIME_COLORS = ("tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:pink",
+                 "tab:olive", "tab:cyan", "tab:gray")
 
 
-def new_figure(width: float = 6.4, height: float = 4.2):
-    """A figure with one axes, independent of pyplot's state: ``(fig, ax)``."""
+def new_figure(width: float = 6.4, height: float = 4.2, *, nrows: int = 1, ncols: int = 1,
+               sharex: bool = False):
+    """A figure independent of pyplot's state: ``(fig, ax)``.
+
+    ``ax`` is one Axes for the default single panel, else the ``(nrows, ncols)`` array
+    of :meth:`matplotlib.figure.Figure.subplots` (squeezed). Size in inches.
+    """
     fig = Figure(figsize=(width, height), layout="constrained")
-    return fig, fig.add_subplot()
+    if nrows == 1 and ncols == 1:
+        return fig, fig.add_subplot()
+    return fig, fig.subplots(nrows, ncols, sharex=sharex)
 
 
 def save_figure(fig, path, dpi: int = 150) -> Path:
@@ -37,7 +74,30 @@ def _axes(ax):
         import matplotlib.pyplot as plt
 
         ax = plt.gca()
+    elif not isinstance(ax, Axes):
+        raise ParameterError(f"ax must be a matplotlib Axes or None, got {ax!r}")
     return ax
+
+
+def regime_color(index: int) -> str:
+    """Colour of regime ``index`` (its position in ``model.regimes``); see
+    :data:`REGIME_COLORS`."""
+    return REGIME_COLORS[index % len(REGIME_COLORS)]
+
+
+def _speed_grid(model, num: int) -> np.ndarray:
+    """``num`` speeds over the model's range [m/s], plus every kink of the memberships
+    and every rule node, so that piecewise-linear shapes are drawn exactly."""
+    lo, hi = model.speed_range
+    parts = [np.linspace(lo, hi, num)]
+    for regime in model.regimes:
+        parts.append(np.asarray(regime.membership.breakpoints, dtype=float))
+    for rule in model.rules:
+        parts.append(np.asarray(rule.interval, dtype=float))
+        if rule.hat is not None:
+            parts.append(np.asarray(rule.hat, dtype=float))
+    u = np.concatenate(parts)
+    return np.unique(np.clip(u[np.isfinite(u)], lo, hi))
 
 
 def plot_linearization(curve, lin, ax=None, *, margin: float = 0.15, points: bool = True,
@@ -131,9 +191,467 @@ def plot_bounds(result, exact=None, ax=None, *, label: str | None = None,
     art["breakpoints"] = []
     if show_breakpoints:
         art["breakpoints"] = [
-            ax.axhline(p, color="0.6", linewidth=0.8, linestyle=":") for p in result.breakpoints
+            ax.axhline(p, color="0.6", linewidth=0.8, linestyle=":",
+                       label="sub-interval ends" if k == 0 else None)
+            for k, p in enumerate(result.breakpoints)
         ]
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("speed [m/s]")
     ax.legend(loc="best", fontsize="small")
+    return art
+
+
+# -- the Takagi-Sugeno model -------------------------------------------------------------
+
+
+def plot_memberships(model, ax=None, *, rules: bool = True, hats: bool = False,
+                     num: int = 801):
+    """Regime memberships over the speed range, with each rule's linearization interval.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    ax : matplotlib.axes.Axes, optional
+    rules : bool
+        Draw the linearization interval ``[u_a, u_b]`` [m/s] of every rule as a bracket
+        below zero, two alternating rows per regime (neighbouring intervals overlap).
+    hats : bool
+        Also draw each rule's un-normalised weight ``mu_regime(u) * hat(u)`` [-] as a
+        thin line.
+    num : int
+        Samples over the speed range (kinks and nodes are added).
+
+    Returns
+    -------
+    dict
+        ``memberships`` (list of Line2D, one per regime); with ``rules``, ``intervals``
+        (list of LineCollection, one per regime); with ``hats``, ``hats`` (list of
+        LineCollection, one per regime).
+    """
+    from matplotlib.collections import LineCollection
+
+    ax = _axes(ax)
+    u = _speed_grid(model, num)
+    mu = model.firing_strengths(u)  # (n_regimes, len(u))
+    art = {
+        "memberships": [
+            ax.plot(u, mu[i], color=regime_color(i), linewidth=2, label=r.name)[0]
+            for i, r in enumerate(model.regimes)
+        ]
+    }
+    if hats:
+        art["hats"] = []
+        for i, regime in enumerate(model.regimes):
+            lines = [np.column_stack([u, rule.weight(u)])
+                     for rule in model.rules if rule.regime == regime.name]
+            lc = LineCollection(lines, colors=regime_color(i), linewidths=0.7, alpha=0.7,
+                                label="rule weights" if i == 0 else None)
+            art["hats"].append(ax.add_collection(lc))
+    bottom = -0.02
+    if rules:
+        art["intervals"] = []
+        row_height, cap = 0.055, 0.018
+        for i, regime in enumerate(model.regimes):
+            brackets = []
+            for rule in (r for r in model.rules if r.regime == regime.name):
+                y = -(0.06 + row_height * (2 * i + rule.index % 2))
+                a, b = rule.interval
+                brackets.append([(a, y + cap), (a, y), (b, y), (b, y + cap)])
+                bottom = min(bottom, y - 0.03)
+            lc = LineCollection(brackets, colors=regime_color(i), linewidths=1.4,
+                                label="rule intervals" if i == 0 else None)
+            art["intervals"].append(ax.add_collection(lc))
+    lo, hi = model.speed_range
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(bottom, 1.08)
+    ax.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
+    ax.set_xlabel("speed u [m/s]")
+    ax.set_ylabel("membership μ [-]")
+    # outside the axes: the curves and the interval rows fill the whole box
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    return art
+
+
+def plot_resistance(model, ax=None, *, deviation: bool = False, num: int = 801):
+    """The resistance curve R(u), the TS nominal blend and its guaranteed bounds.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    ax : matplotlib.axes.Axes, optional
+    deviation : bool
+        Plot everything minus R(u), so that the band (a few per mille of R for a real
+        ship) becomes visible: ``R_nom - R`` and ``[R_lo - R, R_hi - R]`` [N].
+    num : int
+        Samples over the speed range (kinks and nodes are added).
+
+    Returns
+    -------
+    dict
+        ``band`` (PolyCollection of ``R_lo <= R <= R_hi``), ``curve`` (Line2D of R, a
+        zero line with ``deviation``), ``nominal`` (Line2D).
+    """
+    ax = _axes(ax)
+    u = _speed_grid(model, num)
+    exact = model.curve(u)
+    nominal = model.resistance(u)
+    r_lo, r_hi = model.resistance_bounds(u)
+    base = exact if deviation else 0.0
+    art = {
+        "band": ax.fill_between(u, r_lo - base, r_hi - base, color="tab:blue", alpha=0.25,
+                                linewidth=0, label="TS bounds R_lo ... R_hi"),
+        "curve": ax.plot(u, exact - base, color="k", linewidth=1.2,
+                         label="R(u), the curve" + (" (zero)" if deviation else ""))[0],
+        "nominal": ax.plot(u, nominal - base, color="tab:blue", linestyle="--",
+                           label="TS nominal R_nom(u)")[0],
+    }
+    ax.set_xlim(*model.speed_range)
+    ax.set_xlabel("speed u [m/s]")
+    ax.set_ylabel("resistance minus R(u) [N]" if deviation else "resistance R [N]")
+    ax.legend(loc="best", fontsize="small")
+    return art
+
+
+# -- simulations -------------------------------------------------------------------------
+
+
+def _scenario(result, scenario):
+    """Index and a picker of one scenario of a scalar (1-D) or batch (2-D) result."""
+    nominal = np.asarray(result.nominal)
+    if nominal.ndim == 1:
+        if scenario not in (None, 0):
+            raise ParameterError(
+                f"scenario {scenario!r} does not exist: the result is a scalar run "
+                "(1-D arrays), whose only scenario is 0"
+            )
+        return 0, (lambda a: np.asarray(a))
+    n = nominal.shape[0]
+    index = 0 if scenario is None else scenario
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \
+            or not 0 <= index < n:
+        raise ParameterError(
+            f"scenario must be an integer in 0..{n - 1} for this batch of {n} runs, "
+            f"got {scenario!r}"
+        )
+    index = int(index)
+    return index, (lambda a: np.asarray(a)[index])
+
+
+def _regime_runs(model, speed):
+    """``(regime index, first sample, last sample)`` of each stretch with one dominant
+    regime; the regime at sample j holds on ``[t_j, t_{j+1}]``."""
+    lo, hi = model.speed_range
+    weights = model.regime_weights(np.clip(speed, lo, hi))
+    dominant = np.argmax(weights, axis=0)
+    change = np.flatnonzero(np.diff(dominant)) + 1
+    starts = np.concatenate([[0], change])
+    ends = np.concatenate([change, [len(speed) - 1]])
+    return [(int(dominant[s]), int(s), int(e)) for s, e in zip(starts, ends, strict=True)]
+
+
+def plot_simulation(result, ax=None, *, scenario: int | None = None,
+                    shade_regimes: bool = True, exits: bool = True, deviation: bool = False):
+    """Nominal speed with its guaranteed band, the exact reference and the regimes.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        From :func:`fuzzyship.simulate.simulate`, a scalar run (1-D arrays) or a batch
+        (2-D arrays, one row per scenario).
+    ax : matplotlib.axes.Axes, optional
+    scenario : int, optional
+        Row of a batch to draw (default 0); a scalar run accepts only 0.
+    shade_regimes : bool
+        Shade the time axis by the dominant regime of the nominal speed (largest
+        ``model.regime_weights``), in the colours of :func:`plot_memberships`.
+    exits : bool
+        Mark every domain exit of the scenario (``result.exits``) with a red cross and
+        draw the speed-range limit it crossed.
+    deviation : bool
+        Plot every speed minus the exact reference (minus the nominal when the result
+        has no reference), so that a band of centimetres per second stays visible
+        next to speeds of metres per second.
+
+    Returns
+    -------
+    dict
+        ``band`` (PolyCollection between lower and upper), ``lower``, ``upper``,
+        ``nominal`` (Line2D); ``reference`` (Line2D) if the result has one;
+        ``regimes`` (list of patches, one per stretch); ``exits`` (Line2D of markers,
+        if any) and ``limits`` (list of Line2D).
+    """
+    ax = _axes(ax)
+    index, pick = _scenario(result, scenario)
+    t = np.asarray(result.t)
+    nominal, lower, upper = pick(result.nominal), pick(result.lower), pick(result.upper)
+    reference = None if result.reference is None else pick(result.reference)
+    model = result.model
+    base = 0.0
+    if deviation:
+        base = nominal if reference is None else reference
+    art = {
+        "band": ax.fill_between(t, lower - base, upper - base, color="tab:blue", alpha=0.25,
+                                linewidth=0, label="guaranteed band [lower, upper]", zorder=1),
+        "lower": ax.plot(t, lower - base, color="tab:blue", linewidth=0.7, zorder=2)[0],
+        "upper": ax.plot(t, upper - base, color="tab:blue", linewidth=0.7, zorder=2)[0],
+        "nominal": ax.plot(t, nominal - base, color="tab:blue", linewidth=1.8,
+                           label="TS nominal", zorder=3)[0],
+    }
+    if reference is not None:
+        art["reference"] = ax.plot(t, reference - base, color="k", linestyle="--",
+                                   linewidth=1.2, label="exact (non-linear)", zorder=4)[0]
+    art["regimes"] = []
+    if shade_regimes:
+        seen = set()
+        for i, start, end in _regime_runs(model, nominal):
+            name = model.regimes[i].name
+            art["regimes"].append(ax.axvspan(
+                t[start], t[end], color=regime_color(i), alpha=0.13, linewidth=0, zorder=0,
+                label=None if i in seen else f"regime: {name}"))
+            seen.add(i)
+    art["limits"] = []
+    mine = [e for e in result.exits if e.scenario == index] if exits else []
+    if mine:
+        times = np.array([e.time for e in mine])
+        speeds = np.array([e.speed for e in mine])
+        if deviation:
+            speeds = speeds - np.interp(times, t, base)
+        art["exits"] = ax.plot(times, speeds, "x", color="tab:red", markersize=9,
+                               markeredgewidth=2, linestyle="none",
+                               label="left the speed range", zorder=5)[0]
+        if not deviation:  # the limits are speeds, not deviations
+            lo, hi = model.speed_range
+            crossed = sorted({lo if e.speed < lo else hi for e in mine})
+            art["limits"] = [ax.axhline(v, color="tab:red", linestyle=":", linewidth=1)
+                             for v in crossed]
+    ax.set_xlim(t[0], t[-1])
+    ax.set_xlabel("time t [s]")
+    if deviation:
+        what = "nominal" if reference is None else "exact"
+        ax.set_ylabel(f"speed minus {what} [m/s]")
+    else:
+        ax.set_ylabel("speed u [m/s]")
+    ax.legend(loc="best", fontsize="small")
+    return art
+
+
+def save_simulation_figure(named_results, path, *, deviation: bool = True, dpi: int = 150,
+                           **plot_kw) -> Path:
+    """One PNG with a row of panels per ``(name, SimulationResult)``; returns ``path``.
+
+    Parameters
+    ----------
+    named_results : sequence of (str, SimulationResult) or mapping name -> result
+        The rows, top to bottom; ``name`` is the row's title.
+    path : str or Path
+        Output file; the format follows the suffix.
+    deviation : bool
+        Add a right-hand column with every speed minus the exact one (minus the nominal
+        without a reference): at full scale a band of centimetres per second is
+        invisible next to speeds of metres per second.
+    dpi : int
+        Resolution of the written image [dots per inch].
+    **plot_kw
+        Passed to :func:`plot_simulation` for every panel.
+    """
+    items = list(named_results.items()) if isinstance(named_results, Mapping) \
+        else list(named_results)
+    if not items:
+        raise ParameterError("named_results is empty: give at least one (name, result) pair")
+    for k, item in enumerate(items):
+        if not (isinstance(item, Sequence) and len(item) == 2):
+            raise ParameterError(
+                f"named_results[{k}] must be a (name, SimulationResult) pair, got {item!r}"
+            )
+    columns = 2 if deviation else 1
+    fig = Figure(figsize=(6.5 * columns, 0.5 + 2.9 * len(items)), layout="constrained")
+    axes = fig.subplots(len(items), columns, squeeze=False)
+    for row, (name, result) in zip(axes, items, strict=True):
+        plot_simulation(result, ax=row[0], **plot_kw)
+        row[0].set_title(str(name))
+        if deviation:
+            plot_simulation(result, ax=row[1], **{**plot_kw, "deviation": True})
+            row[1].get_legend().remove()  # the same entries as on the left
+            what = "nominal" if result.reference is None else "exact"
+            row[1].set_title(f"{name}: minus the {what} speed")
+    fig.suptitle(f"{items[0][1].model.name}: TS nominal speed with guaranteed bounds")
+    return save_figure(fig, path, dpi=dpi)
+
+
+# -- partitions --------------------------------------------------------------------------
+
+
+def _worst_band(curve, points) -> float:
+    pairs = zip(points[:-1], points[1:], strict=True)
+    return max(linearize(curve, a, b).speed_band for a, b in pairs)
+
+
+def _fits(curve, lower, upper, tolerance, count) -> bool:
+    """True if ``count`` sub-intervals with bands <= ``tolerance`` cover the range."""
+    p = lower
+    for _ in range(count):
+        try:
+            p = reach(curve, p, upper, tolerance)
+        except ParameterError:  # not even a tiny interval meets the tolerance
+            return False
+        if p >= upper:
+            return True
+    return False
+
+
+def _minimax_band(curve, lower, upper, count, feasible, rtol=1e-3) -> float:
+    """Smallest worst band [m/s] of any ``count`` sub-intervals, by bisection.
+
+    The greedy partition is minimal for every tolerance (:mod:`fuzzyship.partition`),
+    so ``count`` sub-intervals meet a tolerance exactly when the greedy one does;
+    ``feasible`` is a tolerance known to be met (the uniform partition's band).
+    """
+    good, bad = feasible, 0.0
+    while good - bad > rtol * good:
+        mid = 0.5 * (good + bad)
+        if _fits(curve, lower, upper, mid, count):
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+def plot_band_vs_rules(curve, lower: float, upper: float, tolerances, ax=None):
+    """Worst speed band against the number of sub-intervals: minimal vs uniform.
+
+    For each tolerance the fewest sub-intervals that meet it are found, both free
+    (:func:`fuzzyship.partition.partition`) and of equal width
+    (:func:`~fuzzyship.partition.uniform_partition`). At each of those counts ``n`` the
+    plot shows the worst band ``(b - B)/a`` (eq. 1.17) of the ``n`` equal sub-intervals
+    and the smallest worst band any ``n`` sub-intervals can reach (the greedy
+    partition at the tolerance found by bisection, to 1e-3 relative). Both axes are
+    logarithmic; the minimal curve is never above the uniform one.
+
+    Parameters
+    ----------
+    curve : ResistanceCurve or callable
+        R(u) [N] of speed [m/s].
+    lower, upper : float
+        The speed range [m/s].
+    tolerances : array_like
+        Speed-band tolerances [m/s], > 0; they choose the counts shown.
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    dict
+        ``minimal``, ``uniform`` (Line2D with markers, x = number of sub-intervals,
+        y = worst band [m/s]).
+    """
+    curve = as_curve(curve)
+    tol = np.asarray(tolerances, dtype=float)
+    if tol.ndim != 1 or tol.size == 0 or not np.all(np.isfinite(tol) & (tol > 0)):
+        raise ParameterError(
+            f"tolerances must be a non-empty 1-D array of positive speeds [m/s], got {tolerances!r}"
+        )
+    ax = _axes(ax)
+    counts = set()
+    for value in tol:
+        counts.add(len(partition(curve, lower, upper, value)) - 1)
+        counts.add(len(uniform_partition(curve, lower, upper, value)) - 1)
+    counts = np.array(sorted(counts))
+    uniform = np.array([_worst_band(curve, uniform_partition(curve, lower, upper, count=int(n)))
+                        for n in counts])
+    minimal = np.array([_minimax_band(curve, lower, upper, int(n), band)
+                        for n, band in zip(counts, uniform, strict=True)])
+    art = {
+        "minimal": ax.plot(counts, minimal, "o-", color="tab:blue",
+                           label="best n sub-intervals (greedy partition)")[0],
+        "uniform": ax.plot(counts, uniform, "s--", color="tab:orange",
+                           label="n equal sub-intervals")[0],
+    }
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("number of sub-intervals n [-]")
+    ax.set_ylabel("worst speed band (b - B)/a [m/s]")
+    ax.grid(True, which="both", linewidth=0.4, alpha=0.5)
+    ax.legend(loc="best", fontsize="small")
+    return art
+
+
+# -- tuning ------------------------------------------------------------------------------
+
+
+def _tuning_axes(ax):
+    """``(membership axes, error axes)`` from None, one Axes (error on a twin) or two."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.gcf()
+        if len(fig.axes) == 2:
+            return tuple(fig.axes)
+        fig.clear()
+        return tuple(fig.subplots(2, 1, sharex=True))
+    if isinstance(ax, Axes):
+        return ax, ax.twinx()
+    axes = tuple(np.ravel(np.asarray(ax, dtype=object)))
+    if len(axes) != 2 or not all(isinstance(a, Axes) for a in axes):
+        raise ParameterError(
+            f"ax must be None, one Axes or two Axes (memberships, resistance error), got {ax!r}"
+        )
+    return axes
+
+
+def plot_tuning(report, ax=None, *, num: int = 801):
+    """Before/after of a tuning run: memberships and nominal resistance error.
+
+    Parameters
+    ----------
+    report : TuneReport
+        From :func:`fuzzyship.tune.tune`.
+    ax : None, Axes or pair of Axes
+        Two Axes: memberships on the first, the error ``R_nom(u) - R(u)`` [N] on the
+        second. One Axes: the error goes on a twin y-axis. None: the current pyplot
+        figure gets two stacked panels.
+    num : int
+        Samples over the speed range.
+
+    Returns
+    -------
+    dict
+        ``before``, ``after`` (lists of Line2D, one per regime), ``error_before``,
+        ``error_after`` (Line2D) and ``axes`` (the two Axes drawn on).
+    """
+    ax_mf, ax_err = _tuning_axes(ax)
+    before, after = report.model_before, report.model_after
+    u = np.union1d(_speed_grid(before, num), _speed_grid(after, num))
+    art = {"before": [], "after": []}
+    for i, (rb, ra) in enumerate(zip(before.regimes, after.regimes, strict=True)):
+        art["before"].append(ax_mf.plot(u, rb.membership(u), color=regime_color(i),
+                                        linestyle="--", linewidth=1.2,
+                                        label=f"{rb.name}, before")[0])
+        art["after"].append(ax_mf.plot(u, ra.membership(u), color=regime_color(i),
+                                       linewidth=2.2, label=f"{ra.name}, after")[0])
+    err_b = before.resistance(u) - before.curve(u)
+    err_a = after.resistance(u) - after.curve(u)
+    art["error_before"] = ax_err.plot(
+        u, err_b, color="0.5", linestyle="--", linewidth=1.0,
+        label=f"error before (max |e| {np.max(np.abs(err_b)):.4g} N)")[0]
+    art["error_after"] = ax_err.plot(
+        u, err_a, color="k", linewidth=1.0,
+        label=f"error after (max |e| {np.max(np.abs(err_a)):.4g} N)")[0]
+    ax_err.axhline(0.0, color="0.7", linewidth=0.6)
+    ax_mf.set_xlim(*before.speed_range)
+    ax_mf.set_ylabel("membership μ [-]")
+    ax_err.set_ylabel("R_nom(u) - R(u) [N]")
+    ax_err.set_xlabel("speed u [m/s]")
+    ax_mf.set_title(f"tuning, objective {report.objective!r}: worst error "
+                    f"{report.before:.4g} → {report.after:.4g} {report.unit}",
+                    fontsize="medium")
+    if isinstance(ax, Axes):  # twin axes: one legend for both
+        handles, labels = ax_mf.get_legend_handles_labels()
+        more_handles, more_labels = ax_err.get_legend_handles_labels()
+        ax_mf.legend(handles + more_handles, labels + more_labels, loc="best",
+                     fontsize="x-small")
+    else:
+        if not ax_mf.get_shared_x_axes().joined(ax_mf, ax_err):
+            ax_mf.set_xlabel("speed u [m/s]")
+        ax_mf.legend(loc="best", fontsize="small", ncols=2)
+        ax_err.legend(loc="best", fontsize="small")
+    art["axes"] = (ax_mf, ax_err)
     return art

@@ -1,0 +1,70 @@
+"""Every notebook in ``notebooks/`` runs from top to bottom without an error.
+
+As python-control does for its examples: each ``notebooks/*.ipynb`` is executed with
+:mod:`nbclient` in a fresh ``python3`` kernel (ipykernel, from the ``test`` extra), with
+``notebooks/`` as the working folder and ``MPLBACKEND=Agg``. A notebook added later is
+picked up by the glob. Notebooks are committed without outputs, which is checked too.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat", reason="install the test extra: pip install -e .[test]")
+nbclient = pytest.importorskip("nbclient", reason="install the test extra: pip install -e .[test]")
+
+NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
+NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
+KERNEL = "python3"
+CELL_TIMEOUT = 300  # [s] per cell
+# Each notebook is meant to run in well under 60 s; twice that (kernel start included)
+# catches a notebook that has become slow without failing on a busy CI machine.
+RUN_BUDGET = 120.0  # [s]
+
+
+def _kernel_available() -> None:
+    from jupyter_client.kernelspec import KernelSpecManager, NoSuchKernel
+
+    try:
+        KernelSpecManager().get_kernel_spec(KERNEL)
+    except NoSuchKernel:
+        pytest.fail(f"no Jupyter kernel {KERNEL!r}: install ipykernel (pip install -e .[test]) "
+                    "or run `python -m ipykernel install --user`")
+
+
+def test_notebooks_exist():
+    assert NOTEBOOKS, f"no notebooks found in {NOTEBOOK_DIR}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_runs(path):
+    _kernel_available()
+    nb = nbformat.read(path, as_version=4)
+    client = nbclient.NotebookClient(
+        nb, timeout=CELL_TIMEOUT, kernel_name=KERNEL,
+        resources={"metadata": {"path": str(path.parent)}},  # the kernel's working folder
+    )
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    start = time.perf_counter()
+    client.execute(env=env)  # raises CellExecutionError naming the cell that failed
+    elapsed = time.perf_counter() - start
+    errors = [out for cell in nb.cells if cell.cell_type == "code"
+              for out in cell.get("outputs", []) if out.get("output_type") == "error"]
+    assert not errors, f"{path.name}: {errors[0]['ename']}: {errors[0]['evalue']}"
+    assert elapsed < RUN_BUDGET, f"{path.name} took {elapsed:.1f} s (budget {RUN_BUDGET} s)"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebook_is_committed_without_outputs(path):
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    stored = [i for i, cell in enumerate(nb.cells) if cell.cell_type == "code"
+              and (cell.get("outputs") or cell.get("execution_count") is not None)]
+    assert not stored, (f"{path.name}: code cells {stored} hold outputs; clear them "
+                        "(jupyter nbconvert --clear-output --inplace) before committing")
+    assert nb.metadata.get("kernelspec", {}).get("name") == KERNEL, (
+        f"{path.name}: kernelspec must be {KERNEL!r}")

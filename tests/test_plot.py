@@ -1,0 +1,380 @@
+"""Tests of fuzzyship.plot: every function draws what it says, on the axes it is given,
+and returns its artists; result objects plot through lazy ``.plot()`` methods; no
+computation module imports matplotlib."""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # before pyplot: tests never open a window
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
+from matplotlib.colors import to_rgba  # noqa: E402
+
+from fuzzyship import paper, plot  # noqa: E402
+from fuzzyship.curves import PowerLaw  # noqa: E402
+from fuzzyship.errors import DomainWarning, ParameterError  # noqa: E402
+from fuzzyship.membership import Membership  # noqa: E402
+from fuzzyship.model import SurgeModel  # noqa: E402
+from fuzzyship.partition import partition  # noqa: E402
+from fuzzyship.tune import FreeParameters, tune  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "fuzzyship"
+
+
+@pytest.fixture(autouse=True)
+def _close_pyplot():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def two_regimes():
+    """A small two-regime ship: R = 10 u^2 on [0, 5] m/s."""
+    return SurgeModel(
+        mass=1000.0, curve=PowerLaw(10.0, 2.0), speed_range=(0.0, 5.0), tolerance=0.1,
+        regimes={"slow": Membership("trapmf", (0.0, 0.0, 2.0, 3.0)),
+                 "fast": Membership("trapmf", (2.0, 3.0, 5.0, 5.0))},
+        name="test ship",
+    )
+
+
+@pytest.fixture(scope="module")
+def crossing_run(two_regimes):
+    """From rest to 4 m/s: the dominant regime changes from 'slow' to 'fast'."""
+    m = two_regimes
+    t = np.linspace(0.0, 300.0, 301)
+    return m.simulate(float(m.thrust_for_speed(4.0)), t, u0=0.0, reference=True)
+
+
+@pytest.fixture(scope="module")
+def report(two_regimes):
+    free = [FreeParameters("slow", (3,), ((2.5, 4.0),)),
+            FreeParameters("fast", (0,), ((1.0, 2.5),))]
+    return tune(two_regimes, "resistance", free=free, maxiter=1)[1]
+
+
+def _ax():
+    return plot.new_figure()[1]
+
+
+# -- memberships ---------------------------------------------------------------------
+
+
+def test_memberships_draw_one_line_per_regime_and_every_rule_interval(two_regimes):
+    m, ax = two_regimes, _ax()
+    art = plot.plot_memberships(m, ax=ax)
+    assert set(art) == {"memberships", "intervals"}
+    assert len(art["memberships"]) == len(ax.lines) == len(m.regimes)
+    assert len(art["intervals"]) == len(ax.collections) == len(m.regimes)
+    assert all(isinstance(c, LineCollection) for c in art["intervals"])
+    assert sum(len(c.get_segments()) for c in art["intervals"]) == len(m.rules)
+    for i, (line, regime) in enumerate(zip(art["memberships"], m.regimes, strict=True)):
+        u = line.get_xdata()
+        np.testing.assert_allclose(line.get_ydata(), regime.membership(u), atol=1e-15)
+        assert line.get_label() == regime.name
+        assert to_rgba(line.get_color()) == to_rgba(plot.regime_color(i))
+    # each bracket spans its rule's interval
+    ends = sorted((seg[0, 0], seg[-1, 0]) for c in art["intervals"] for seg in c.get_segments())
+    np.testing.assert_allclose(ends, sorted(r.interval for r in m.rules))
+    assert ax.get_xlim() == pytest.approx(m.speed_range)
+    assert ax.get_xlabel() == "speed u [m/s]" and "[-]" in ax.get_ylabel()
+
+
+def test_memberships_hats_and_no_rules(two_regimes):
+    m, ax = two_regimes, _ax()
+    art = plot.plot_memberships(m, ax=ax, rules=False, hats=True)
+    assert "intervals" not in art
+    assert len(art["hats"]) == len(ax.collections) == len(m.regimes)
+    assert sum(len(c.get_segments()) for c in art["hats"]) == len(m.rules)
+    rule = m.rules[1]
+    seg = art["hats"][0].get_segments()[1]
+    np.testing.assert_allclose(seg[:, 1], rule.weight(seg[:, 0]))
+
+
+def test_memberships_on_pyplot_current_axes(two_regimes):
+    plt.figure()
+    ax = plt.gca()
+    art = plot.plot_memberships(two_regimes)
+    assert art["memberships"][0].axes is ax
+
+
+def test_plot_functions_refuse_what_is_not_axes(two_regimes):
+    with pytest.raises(ParameterError, match="ax must be a matplotlib Axes or None, got 3"):
+        plot.plot_memberships(two_regimes, ax=3)
+
+
+# -- resistance ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("deviation", [False, True])
+def test_resistance_curve_nominal_and_band(two_regimes, deviation):
+    m, ax = two_regimes, _ax()
+    art = plot.plot_resistance(m, ax=ax, deviation=deviation)
+    assert set(art) == {"band", "curve", "nominal"}
+    assert isinstance(art["band"], PolyCollection)
+    assert len(ax.lines) == 2 and len(ax.collections) == 1
+    u = art["curve"].get_xdata()
+    base = m.curve(u) if deviation else 0.0
+    np.testing.assert_allclose(art["curve"].get_ydata(), m.curve(u) - base, atol=1e-9)
+    np.testing.assert_allclose(art["nominal"].get_ydata(), m.resistance(u) - base, atol=1e-9)
+    # the shaded band contains the curve: its polygon spans [R_lo, R_hi]
+    r_lo, r_hi = m.resistance_bounds(u)
+    verts = art["band"].get_paths()[0].vertices
+    assert verts[:, 1].min() == pytest.approx(np.min(r_lo - base))
+    assert verts[:, 1].max() == pytest.approx(np.max(r_hi - base))
+    assert "[N]" in ax.get_ylabel()
+
+
+# -- simulations ---------------------------------------------------------------------
+
+
+def test_simulation_scalar_run(crossing_run):
+    res, ax = crossing_run, _ax()
+    art = plot.plot_simulation(res, ax=ax)
+    assert {"band", "lower", "upper", "nominal", "reference", "regimes", "limits"} <= set(art)
+    assert "exits" not in art and art["limits"] == []
+    assert len(ax.lines) == 4  # lower, upper, nominal, reference
+    assert len(ax.collections) == 1 and isinstance(art["band"], PolyCollection)
+    np.testing.assert_array_equal(art["nominal"].get_ydata(), res.nominal)
+    np.testing.assert_array_equal(art["reference"].get_ydata(), res.reference)
+    # slow first, then fast, each shaded in its membership colour
+    assert len(art["regimes"]) == 2
+    labels = [p.get_label() for p in art["regimes"]]
+    assert labels == ["regime: slow", "regime: fast"]
+    for i, patch in enumerate(art["regimes"]):
+        assert to_rgba(patch.get_facecolor())[:3] == to_rgba(plot.regime_color(i))[:3]
+    x0 = art["regimes"][1].get_extents().x0  # the switch lies where nominal passes 2.5 m/s
+    t_switch = ax.transData.inverted().transform((x0, 0))[0]
+    k = np.searchsorted(res.t, t_switch - 1e-9)
+    assert res.nominal[k - 1] < 2.5 <= res.nominal[k] + 1e-9
+    assert ax.get_xlabel() == "time t [s]" and ax.get_ylabel() == "speed u [m/s]"
+
+
+def test_simulation_without_shading_or_reference(two_regimes):
+    m = two_regimes
+    res = m.simulate(float(m.thrust_for_speed(1.0)), np.linspace(0, 50, 51), u0=1.0)
+    ax = _ax()
+    art = plot.plot_simulation(res, ax=ax, shade_regimes=False)
+    assert "reference" not in art and art["regimes"] == [] and not ax.patches
+    assert len(ax.lines) == 3
+
+
+def test_simulation_deviation_is_relative_to_the_exact_speed(crossing_run):
+    art = plot.plot_simulation(crossing_run, ax=_ax(), deviation=True)
+    np.testing.assert_array_equal(art["reference"].get_ydata(), 0.0)
+    lower = art["lower"].get_ydata()
+    upper = art["upper"].get_ydata()
+    assert np.all(lower <= 0) and np.all(upper >= 0)  # the enclosure, seen as deviations
+    assert "minus exact" in art["nominal"].axes.get_ylabel()
+
+
+def test_simulation_batch_picks_a_scenario(two_regimes):
+    m = two_regimes
+    t = np.linspace(0.0, 100.0, 101)
+    res = m.simulate(float(m.thrust_for_speed(3.0)), t, u0=np.array([0.5, 4.5]))
+    assert res.nominal.ndim == 2
+    art0 = plot.plot_simulation(res, ax=_ax())
+    np.testing.assert_array_equal(art0["nominal"].get_ydata(), res.nominal[0])
+    art1 = plot.plot_simulation(res, ax=_ax(), scenario=1)
+    np.testing.assert_array_equal(art1["nominal"].get_ydata(), res.nominal[1])
+    np.testing.assert_array_equal(art1["upper"].get_ydata(), res.upper[1])
+    with pytest.raises(ParameterError, match=r"scenario must be an integer in 0..1 for this "
+                                             r"batch of 2 runs, got 2"):
+        plot.plot_simulation(res, ax=_ax(), scenario=2)
+    with pytest.raises(ParameterError, match="got True"):
+        plot.plot_simulation(res, ax=_ax(), scenario=True)
+
+
+def test_simulation_scalar_run_has_only_scenario_zero(crossing_run):
+    plot.plot_simulation(crossing_run, ax=_ax(), scenario=0)
+    with pytest.raises(ParameterError, match="scenario 1 does not exist: the result is a "
+                                             "scalar run"):
+        plot.plot_simulation(crossing_run, ax=_ax(), scenario=1)
+
+
+def test_simulation_marks_domain_exits(two_regimes):
+    m = two_regimes
+    t = np.linspace(0.0, 400.0, 401)
+    with pytest.warns(DomainWarning):  # pushed past the top of the range
+        res = m.simulate(float(m.thrust_for_speed(5.0)) * 1.5, t, u0=4.0)
+    assert res.exits
+    ax = _ax()
+    art = plot.plot_simulation(res, ax=ax)
+    times, speeds = art["exits"].get_data()
+    assert len(times) == len(res.exits)
+    np.testing.assert_allclose(times, [e.time for e in res.exits])
+    np.testing.assert_allclose(speeds, [e.speed for e in res.exits])
+    assert [line.get_ydata()[0] for line in art["limits"]] == [m.speed_range[1]]
+    assert "exits" not in plot.plot_simulation(res, ax=_ax(), exits=False)
+
+
+def test_simulation_result_plot_method(crossing_run):
+    ax = _ax()
+    art = crossing_run.plot(ax=ax, shade_regimes=False)
+    assert art["nominal"].axes is ax and art["regimes"] == []
+
+
+def test_save_simulation_figure(tmp_path, crossing_run, two_regimes):
+    path = plot.save_simulation_figure([("one", crossing_run), ("two", crossing_run)],
+                                       tmp_path / "sim.png")
+    assert path == tmp_path / "sim.png"
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    path = plot.save_simulation_figure({"only": crossing_run}, tmp_path / "one.png", dpi=50,
+                                       deviation=False, shade_regimes=False)
+    assert path.stat().st_size > 0
+    with pytest.raises(ParameterError, match="named_results is empty"):
+        plot.save_simulation_figure([], tmp_path / "none.png")
+    with pytest.raises(ParameterError, match=r"named_results\[0\] must be a \(name, "
+                                             r"SimulationResult\) pair"):
+        plot.save_simulation_figure([crossing_run], tmp_path / "bad.png")
+
+
+# -- partitions ----------------------------------------------------------------------
+
+
+def test_band_vs_rules_minimal_never_above_uniform():
+    ax = _ax()
+    art = plot.plot_band_vs_rules(paper.CURVE, 1.0, 4.0, [0.45, 0.05, 0.01], ax=ax)
+    assert set(art) == {"minimal", "uniform"} and len(ax.lines) == 2
+    n_min, band_min = art["minimal"].get_data()
+    n_uni, band_uni = art["uniform"].get_data()
+    np.testing.assert_array_equal(n_min, n_uni)
+    assert n_min[0] == 1 and band_min[0] == pytest.approx(0.45) == band_uni[0]  # Table 2.1
+    assert np.all(band_min <= band_uni * (1 + 1e-12))
+    assert np.all(np.diff(band_min) < 0)
+    # the plotted minimal band is reachable with that many sub-intervals
+    for n, band in zip(n_min, band_min, strict=True):
+        assert len(partition(paper.CURVE, 1.0, 4.0, band)) - 1 <= n
+    assert ax.get_xscale() == ax.get_yscale() == "log"
+    assert "[m/s]" in ax.get_ylabel()
+
+
+@pytest.mark.parametrize("bad", [[], [0.1, -0.1], [[0.1]], [np.nan]])
+def test_band_vs_rules_refuses_bad_tolerances(bad):
+    with pytest.raises(ParameterError, match="tolerances must be a non-empty 1-D array of "
+                                             "positive speeds"):
+        plot.plot_band_vs_rules(paper.CURVE, 1.0, 4.0, bad, ax=_ax())
+
+
+# -- tuning --------------------------------------------------------------------------
+
+
+def test_tuning_on_two_axes(report):
+    fig, axes = plot.new_figure(nrows=2, sharex=True)
+    art = report.plot(ax=axes)
+    n = len(report.model_before.regimes)
+    assert len(art["before"]) == len(art["after"]) == n
+    assert art["axes"] == tuple(axes)
+    assert len(axes[0].lines) == 2 * n and len(axes[1].lines) == 3  # before, after, zero
+    u = art["error_after"].get_xdata()
+    after = report.model_after
+    np.testing.assert_allclose(art["error_after"].get_ydata(),
+                               after.resistance(u) - after.curve(u), atol=1e-9)
+    np.testing.assert_allclose(art["after"][0].get_ydata(), after.regimes[0].membership(u))
+    assert art["before"][0].get_linestyle() == "--"
+    assert report.objective in axes[0].get_title()
+
+
+def test_tuning_on_one_axes_uses_a_twin(report):
+    fig, ax = plot.new_figure()
+    art = plot.plot_tuning(report, ax=ax)
+    assert art["axes"][0] is ax and len(fig.axes) == 2
+    assert art["error_before"].axes is art["axes"][1]
+
+
+def test_tuning_on_the_pyplot_figure(report):
+    fig = plt.figure()
+    art = plot.plot_tuning(report)
+    assert len(fig.axes) == 2 and set(art["axes"]) == set(fig.axes)
+
+
+def test_tuning_refuses_three_axes(report):
+    fig, axes = plot.new_figure(nrows=3)
+    with pytest.raises(ParameterError, match="ax must be None, one Axes or two Axes"):
+        plot.plot_tuning(report, ax=axes)
+
+
+# -- paper figures and the bounds' .plot() ---------------------------------------------
+
+
+def test_bounds_result_plot_labels_breakpoints():
+    res = paper.subinterval_result(np.linspace(0.0, 4.0, 41))
+    art = res.plot(ax=_ax())
+    assert art["breakpoints"][0].get_label() == "sub-interval ends"
+    assert all(b.get_label().startswith("_") for b in art["breakpoints"][1:])
+
+
+def test_new_figure_grid():
+    fig, ax = plot.new_figure()
+    assert len(fig.axes) == 1
+    fig, axes = plot.new_figure(nrows=2, ncols=2)
+    assert axes.shape == (2, 2)
+
+
+# -- separation of plotting and computation ------------------------------------------
+
+COMPUTATION_MODULES = [
+    "fuzzyship", "fuzzyship.curves", "fuzzyship.linearize", "fuzzyship.partition",
+    "fuzzyship.bounds", "fuzzyship.paper", "fuzzyship.membership", "fuzzyship.model",
+    "fuzzyship.simulate", "fuzzyship.propulsion", "fuzzyship.manoeuvres",
+    "fuzzyship.config", "fuzzyship.tune", "fuzzyship.cli",
+]
+
+
+def test_computation_modules_do_not_load_matplotlib():
+    present = [m for m in COMPUTATION_MODULES if importlib.util.find_spec(m) is not None]
+    code = ("import importlib, sys\n"
+            f"for name in {present!r}:\n"
+            "    importlib.import_module(name)\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib')[:3])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]", f"importing {present} loaded {out.stdout.strip()}"
+
+
+def _imports_matplotlib(source: str) -> list[int]:
+    lines = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            names = [node.module or ""]
+        else:
+            continue
+        if any(n == "matplotlib" or n.startswith("matplotlib.") for n in names):
+            lines.append(node.lineno)
+    return lines
+
+
+def test_only_plot_module_imports_matplotlib():
+    offenders = {p.name: _imports_matplotlib(p.read_text(encoding="utf-8"))
+                 for p in sorted(SRC.glob("*.py")) if p.name != "plot.py"}
+    offenders = {k: v for k, v in offenders.items() if v}
+    assert not offenders, f"matplotlib imported outside plot.py (file: lines): {offenders}"
+
+
+# -- the gallery -----------------------------------------------------------------------
+
+
+def test_gallery_script_writes_every_figure(tmp_path):
+    spec = importlib.util.spec_from_file_location("make_gallery", ROOT / "docs" / "make_gallery.py")
+    gallery = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gallery)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DomainWarning)
+        paths = gallery.main(tmp_path)
+    assert sorted(p.stem for p in paths) == sorted(gallery.NAMES)
+    for p in paths:
+        assert p.parent == tmp_path and p.read_bytes()[:4] == b"\x89PNG"
