@@ -14,12 +14,14 @@ Exit codes: 0 success, 1 a guarantee did not hold (a bound left the speed range)
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .errors import DomainWarning, FuzzyshipError
 
 EXIT_OK, EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -31,19 +33,23 @@ class Progress:
 
     def __init__(self, total: int, label: str, enabled: bool | None = None):
         self.total, self.label, self.count = max(total, 1), label, 0
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        if enabled is None:
+            isatty = getattr(sys.stderr, "isatty", None)
+            enabled = bool(isatty and isatty())
+        self.enabled = enabled
 
     def update(self, n: int = 1):
         self.count += n
         if self.enabled:
-            done = int(30 * self.count / self.total)
+            done = min(30, int(30 * self.count / self.total))
             sys.stderr.write(f"\r{self.label} [{'#' * done}{'.' * (30 - done)}] "
                              f"{self.count}/{self.total}")
             sys.stderr.flush()
 
     def close(self):
-        if self.enabled:
+        if self.enabled and self.count:
             sys.stderr.write("\n")
+            sys.stderr.flush()
 
 
 def _table(rows, headers) -> str:
@@ -58,14 +64,26 @@ def _table(rows, headers) -> str:
 # -- commands -------------------------------------------------------------------------
 
 
-def cmd_check(args) -> int:
-    from .config import load_config, model_from_dict
+def _load(path):
+    from .config import load
 
-    loaded = model_from_dict(load_config(args.config), file=args.config)
+    return load(path)
+
+
+def cmd_check(args) -> int:
+    loaded = _load(args.config)
     model = loaded.model
-    print(f"{args.config}: OK - {model!r}")
-    print(f"total mass {model.total_mass:.6g} kg, speed range {list(model.speed_range)} m/s, "
+    units = ", ".join(f"{q} [{u}]" for q, u in loaded.units.items())
+    print(f"{args.config}: OK - {model.name}, {len(model.regimes)} regimes, "
+          f"{len(model.rules)} rules (file units: {units})")
+    print(f"total mass {model.total_mass:.6g} kg, speed range "
+          f"[{model.speed_range[0]:.6g}, {model.speed_range[1]:.6g}] m/s, "
           f"tolerance {model.tolerance:g} m/s")
+    print(_table(
+        [(r.name, r.membership.shape, "[" + ", ".join(f"{p:.6g}" for p in r.membership.params)
+          + "]", sum(1 for x in model.rules if x.regime == r.name)) for r in model.regimes],
+        ["regime", "shape", "params [SI]", "rules"],
+    ))
     rows = [
         (i, r.regime, f"[{r.interval[0]:.4g}, {r.interval[1]:.4g}]", f"{r.slope:.6g}",
          f"{r.lower_intercept:.6g}", f"{r.nominal_intercept:.6g}", f"{r.upper_intercept:.6g}",
@@ -77,49 +95,68 @@ def cmd_check(args) -> int:
     band = model.a_priori_band
     print(f"worst rule band {model.worst_band:.4g} m/s; a-priori blended band "
           f"{band:.4g} m/s (g = {model.force_gap:.4g} N, s = {model.contraction_rate:.4g} N s/m)")
+    if loaded.tune:
+        print("tunable: " + "; ".join(f"{s.regime} params {list(s.free)}" for s in loaded.tune))
+    if loaded.manoeuvres:
+        print("manoeuvres: " + ", ".join(m.name for m in loaded.manoeuvres))
     return EXIT_OK
 
 
-def _manoeuvre_inputs(model, manoeuvre, steps):
-    t = np.linspace(0.0, manoeuvre.duration, steps)
-    values = np.interp(t, manoeuvre.times, manoeuvre.values)
-    if manoeuvre.kind == "thrust":
-        return {"thrust": values}, t
-    return {"rpm": values}, t
+def _check_steps(steps):
+    if steps < 2:
+        raise FuzzyshipError(f"--steps must be >= 2, got {steps}")
 
 
 def cmd_simulate(args) -> int:
-    from .config import load_config, model_from_dict
     from .manoeuvres import standard_manoeuvres
 
-    loaded = model_from_dict(load_config(args.config), file=args.config)
+    _check_steps(args.steps)
+    loaded = _load(args.config)
     model = loaded.model
     manoeuvres = loaded.manoeuvres or standard_manoeuvres(model)
     if args.manoeuvre:
-        wanted = set(args.manoeuvre)
-        unknown = wanted - {m.name for m in manoeuvres}
+        names = [m.name for m in manoeuvres]
+        unknown = [w for w in args.manoeuvre if w not in names]
         if unknown:
-            names = [m.name for m in manoeuvres]
-            raise FuzzyshipError(f"unknown manoeuvre(s) {sorted(unknown)}; available: {names}")
-        manoeuvres = tuple(m for m in manoeuvres if m.name in wanted)
+            raise FuzzyshipError(f"unknown manoeuvre(s) {unknown}; available: {names}")
+        manoeuvres = tuple(m for m in manoeuvres if m.name in args.manoeuvre)
     out = Path(args.output or Path(args.config).stem + "_simulation")
     out.mkdir(parents=True, exist_ok=True)
     results = []
     progress = Progress(len(manoeuvres), "simulating", enabled=args.progress)
     broken = False
     for m in manoeuvres:
-        inputs, t = _manoeuvre_inputs(model, m, args.steps)
+        t, inputs = m.inputs(args.steps)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", DomainWarning)
             res = model.simulate(t=t, u0=m.u0, reference=True, **inputs)
         for w in caught:
-            print(f"warning: {m.name}: {w.message}", file=sys.stderr)
+            if issubclass(w.category, DomainWarning):
+                print(f"warning: {m.name}: {w.message}", file=sys.stderr)
         broken |= not res.ok
         enclosed = bool(np.all((res.lower <= res.reference) & (res.reference <= res.upper)))
         results.append((m, res, enclosed))
         progress.update()
     progress.close()
 
+    # the files first, so that a closed stdout (`| head`) cannot lose them
+    csv = out / "simulation.csv"
+    with csv.open("w", encoding="utf-8") as fh:
+        fh.write("manoeuvre,t_s,nominal_m_s,lower_m_s,upper_m_s,exact_m_s,a_priori_band_m_s\n")
+        for m, res, _ in results:
+            name = '"' + m.name.replace('"', '""') + '"' if "," in m.name else m.name
+            for row in zip(res.t, res.nominal, res.lower, res.upper, res.reference, res.band,
+                           strict=True):
+                fh.write(name + "," + ",".join(f"{x:.10g}" for x in row) + "\n")
+    written = [csv]
+    try:
+        from .plot import save_simulation_figure
+    except ImportError as exc:  # plotting is optional: the numbers are what matter
+        print(f"warning: no figure written ({exc})", file=sys.stderr)
+    else:
+        png = out / "simulation.png"
+        save_simulation_figure([(m.name, res) for m, res, _ in results], png)
+        written.append(png)
     rows = []
     for m, res, enclosed in results:
         times = res.regime_time()
@@ -132,31 +169,27 @@ def cmd_simulate(args) -> int:
         ))
     print(f"{model.name}: {len(model.rules)} rules, worst rule band {model.worst_band:.4g} m/s, "
           f"a-priori band {model.a_priori_band:.4g} m/s")
-    print(_table(rows, ["manoeuvre", "max band [m/s]", "max |nominal - exact| [m/s]",
+    print(_table(rows, ["manoeuvre", "worst band [m/s]", "worst |nominal - exact| [m/s]",
                         "enclosed", "time in regime [s]"]))
-
-    csv = out / "simulation.csv"
-    with csv.open("w", encoding="utf-8") as fh:
-        fh.write("manoeuvre,t_s,nominal_m_s,lower_m_s,upper_m_s,exact_m_s,a_priori_band_m_s\n")
-        for m, res, _ in results:
-            for row in zip(res.t, res.nominal, res.lower, res.upper, res.reference, res.band):
-                fh.write(m.name + "," + ",".join(f"{x:.10g}" for x in row) + "\n")
-    png = out / "simulation.png"
-    from .plot import save_simulation_figure
-
-    save_simulation_figure([(m.name, res) for m, res, _ in results], png)
-    print(f"wrote {csv} and {png}")
+    print("wrote " + " and ".join(str(p) for p in written))
     return EXIT_GUARANTEE if broken else EXIT_OK
 
 
 def cmd_tune(args) -> int:
     from .tune import tune_file
 
+    _check_steps(args.steps)
+    if Path(args.output).resolve() == Path(args.config).resolve():
+        raise FuzzyshipError(f"-o {args.output} is the input file; write the tuned config "
+                             "elsewhere and compare before replacing it")
     progress = Progress(args.maxiter, "tuning", enabled=args.progress)
-    report = tune_file(args.config, args.output, objective=args.objective,
-                       tune_nodes=args.nodes, maxiter=args.maxiter,
-                       callback=lambda *_: progress.update())
-    progress.close()
+    try:
+        report = tune_file(args.config, args.output, objective=args.objective,
+                           tune_nodes=args.nodes, maxiter=args.maxiter, steps=args.steps,
+                           max_evaluations=args.max_evaluations,
+                           callback=lambda *_: progress.update())
+    finally:
+        progress.close()
     print(report.summary())
     print(f"wrote {args.output}")
     return EXIT_OK
@@ -180,51 +213,81 @@ def build_parser() -> argparse.ArgumentParser:
         description="Takagi-Sugeno ship surge model with guaranteed secant/tangent speed bounds.",
         epilog="Exit codes: 0 ok, 1 a bound left the speed range, 2 bad input, 3 internal error.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    progress_help = "show a progress bar on stderr (default: when stderr is a terminal)"
 
-    p = sub.add_parser("simulate", help="run a manoeuvre set; print a summary, write CSV and PNG")
+    p = sub.add_parser("simulate", help="run a manoeuvre set; print a summary, write CSV and PNG",
+                       description="Simulate the config's manoeuvres (or the standard set: "
+                                   "acceleration from rest, regime steps, zero-thrust stop) "
+                                   "with guaranteed bounds and the exact non-linear reference.")
     p.add_argument("config", help="YAML model config")
     p.add_argument("-o", "--output", help="output folder (default: <config>_simulation)")
     p.add_argument("-m", "--manoeuvre", action="append",
                    help="run only this manoeuvre (repeatable)")
     p.add_argument("--steps", type=int, default=801, help="output samples per manoeuvre")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show a progress bar (default: when stderr is a terminal)")
+                   help=progress_help)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("tune", help="tune membership parameters; write a tuned YAML")
+    p = sub.add_parser("tune", help="tune membership parameters; write a tuned YAML",
+                       description="Tune the parameters marked with 'tune:' (all, if none "
+                                   "is marked) and write the config with only those numbers "
+                                   "changed; comments, key order and units are kept.")
     p.add_argument("config", help="YAML model config")
     p.add_argument("-o", "--output", required=True, help="where to write the tuned YAML")
     p.add_argument("--objective", choices=["resistance", "speed"], default="resistance",
-                   help="worst-case nominal resistance error, or speed error on manoeuvres")
+                   help="worst-case nominal resistance error [N], or worst speed error [m/s] "
+                        "against the exact model on the manoeuvres")
     p.add_argument("--nodes", action="store_true", help="also move the rule nodes")
-    p.add_argument("--maxiter", type=int, default=60, help="optimizer iterations")
+    p.add_argument("--maxiter", type=int, default=20, help="optimizer iterations (default 20)")
+    p.add_argument("--max-evaluations", type=int, default=None,
+                   help="cap on objective evaluations (default 100 per variable + 200)")
+    p.add_argument("--steps", type=int, default=201,
+                   help="samples per manoeuvre for --objective speed (default 201)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="show a progress bar (default: when stderr is a terminal)")
+                   help=progress_help)
     p.set_defaults(func=cmd_tune)
 
-    p = sub.add_parser("check", help="validate a config; list its rules and bands")
+    p = sub.add_parser("check", help="validate a config; list its rules and bands",
+                       description="Validate a config and list its regimes, rules and bands.")
     p.add_argument("config", help="YAML model config")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("paper", help="reproduce the paper's tables and figures")
+    p = sub.add_parser("paper", help="reproduce the paper's tables and figures",
+                       description="Reproduce the tables and figures of Mielewczyk (2013).")
     p.add_argument("-o", "--output", default="figures", help="folder for the figures")
     p.set_defaults(func=cmd_paper)
     return parser
 
 
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run the console script with ``argv`` (default ``sys.argv[1:]``); return the exit
+    code instead of exiting, so that it can be called from Python and tests."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version and usage errors (exit 2)
+        return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     try:
         return args.func(args)
     except FuzzyshipError as exc:
-        print(f"fuzzyship {args.command}: error: {exc}", file=sys.stderr)
+        print(f"fuzzyship {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
+        print(f"fuzzyship {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `fuzzyship check x.yaml | head`: the reader left
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes
+        return 141
     except Exception as exc:  # noqa: BLE001 - the last line of defence for a CLI
-        print(f"fuzzyship {args.command}: internal error: {type(exc).__name__}: {exc}\n"
-              "Please report this with the config that caused it.", file=sys.stderr)
+        print(f"fuzzyship {args.command}: internal error: {type(exc).__name__}: "
+              f"{_one_line(exc)}. Please report this with the config that caused it.",
+              file=sys.stderr)
         return EXIT_INTERNAL
 
 

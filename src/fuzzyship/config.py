@@ -2,49 +2,63 @@
 
 This is the only module that sees a file or a dict from one (the pattern of pvlib's
 ``iotools``): it maps file keys to API names and reports every problem as a
-:class:`~fuzzyship.errors.ConfigError` naming the file, the key path, the value and
-what is allowed. Unknown keys are refused, since an unknown key is usually a typo.
+:class:`~fuzzyship.errors.ConfigError` naming the file, the key path (such as
+``regimes[1].membership.params``), the value and what is allowed. Unknown keys are
+refused with a did-you-mean hint, since an unknown key is usually a typo, and so are
+duplicate keys (PyYAML would silently keep the last one).
 
 Schema (units in brackets are the defaults; see ``units`` to change them)::
 
     name: Container ship (Son & Nomoto)   # optional label
     source: Fossen MSS container.m        # optional citation
     units:                                # optional; SI if absent
-      speed: m/s                          # or knots
-      mass: kg                            # or tonnes
+      speed: m/s                          # or knots (kn)
+      mass: kg                            # or tonnes (t)
       force: N                            # or kN
-    mass: 21753716.0                      # [kg] rigid-body mass
-    added_mass: 653697.0                  # [kg] surge added mass (optional, default 0)
+    mass: 21753716.0                      # [kg] rigid-body mass, > 0
+    added_mass: 653697.0                  # [kg] surge added mass, >= 0 (default 0)
     resistance:
       law: power                          # R = coefficient*|u|**(exponent-1)*u
-      coefficient: 6632.8                 # [N s^l/m^l] in SI; in force/speed**l units
-      exponent: 2.0
-      # or: law: table, speed: [...], force: [...]
+      coefficient: 6632.8                 # [force / speed**exponent], > 0
+      exponent: 2.0                       # > 0
+      # or: law: table, speed: [...], force: [...]   (>= 3 points, both increasing)
       # or: law: polynomial, coefficients: [c1, c2, ...]  R = sum c_k |u|**(k-1) u
-    speed_range: [0.0, 17.0]              # [m/s]
-    tolerance: 0.05                       # [m/s] largest speed band of a rule
+    speed_range: [0.0, 17.0]              # [speed] low < high
+    tolerance: 0.05                       # [speed] largest speed band of a rule, > 0
     regimes:
       - name: manoeuvring
         membership: {shape: trapmf, params: [0.0, 0.0, 5.0, 8.0]}
-        nodes: [...]                      # optional rule nodes [m/s]
+        nodes: [...]                      # optional rule nodes [speed]
         tune: {free: [2, 3], bounds: [[4, 6], [7, 9]]}   # optional, for fuzzyship tune
       - name: sea
         membership: {shape: trapmf, params: [5.0, 8.0, 17.0, 17.0]}
-    propeller:                            # optional
+    propeller:                            # optional; always SI
       diameter: 6.533                     # [m]
       kt: [0.527, -0.455]                 # K_T(J) coefficients, increasing powers
-      wake_fraction: 0.184
-      thrust_deduction: 0.175
+      wake_fraction: 0.184                # [-] in [0, 1)
+      thrust_deduction: 0.175             # [-] in [0, 1)
       water_density: 1025.0               # [kg/m^3]
       max_rpm: 160.0                      # [rev/min]
-    manoeuvres: [...]                     # optional, for fuzzyship simulate
+    manoeuvres:                           # optional, for fuzzyship simulate and tune
+      - {name: accelerate, rpm: [120.0], times: [0.0], u0: 0.0, duration: 1500.0}
+      - {name: push, thrust: [1.0e5, 2.0e5], times: [0.0, 60.0], u0: 2.0, duration: 600.0}
+
+Times are in seconds and shaft speeds in rev/min whatever ``units`` says.
+
+Unit conversions (``s``, ``f`` the speed and force factors to SI): speeds, speed
+ranges, tolerances, nodes, ``u0`` and the speed-like membership parameters are
+multiplied by ``s``; the sigmoid slopes ``c`` [1/speed] are divided by ``s``; table
+forces and manoeuvre thrusts are multiplied by ``f``; a power-law coefficient becomes
+``coefficient * f / s**exponent`` and a polynomial's ``c_k * f / s**k``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -57,29 +71,34 @@ from .membership import SHAPES, Membership
 from .model import Regime, SurgeModel
 
 __all__ = [
+    "load",
     "load_model",
     "save_model",
     "load_config",
     "model_from_dict",
     "model_to_dict",
+    "write_tuned",
+    "LoadedConfig",
     "Manoeuvre",
     "TuneSpec",
     "KNOT",
     "UNITS",
+    "PARAM_KIND",
 ]
 
 #: One international knot [m/s].
 KNOT = 1852.0 / 3600.0
 
-#: Accepted units and their factor to SI, by quantity.
+#: Accepted units and their factor to SI, by quantity (the first is the default).
 UNITS = {
     "speed": {"m/s": 1.0, "knots": KNOT, "kn": KNOT},
     "mass": {"kg": 1.0, "tonnes": 1000.0, "t": 1000.0},
     "force": {"N": 1.0, "kN": 1000.0},
 }
 
-# What each membership parameter measures, so that knots convert correctly.
-_PARAM_KIND = {
+#: What each membership parameter measures, so that units convert correctly:
+#: ``speed`` [speed], ``inverse`` [1/speed] (sigmoid slopes) or ``none`` [-].
+PARAM_KIND = {
     "trimf": ("speed",) * 3,
     "trapmf": ("speed",) * 4,
     "pimf": ("speed",) * 4,
@@ -93,30 +112,104 @@ _PARAM_KIND = {
     "psigmf": ("speed", "inverse", "speed", "inverse"),
 }
 
-_TOP_KEYS = {
+_TOP_KEYS = (
     "name", "source", "units", "mass", "added_mass", "resistance", "speed_range",
     "tolerance", "regimes", "propeller", "manoeuvres",
-}
+)
 _REQUIRED = ("mass", "resistance", "speed_range", "tolerance", "regimes")
+_LAWS = {
+    "power": (("law", "coefficient", "exponent"), ("coefficient", "exponent")),
+    "table": (("law", "speed", "force"), ("speed", "force")),
+    "polynomial": (("law", "coefficients"), ("coefficients",)),
+}
+_REGIME_KEYS = ("name", "membership", "nodes", "tune")
+_PROPELLER_KEYS = (
+    "diameter", "kt", "wake_fraction", "thrust_deduction", "water_density", "max_rpm",
+)
+_MANOEUVRE_KEYS = ("name", "thrust", "rpm", "times", "u0", "duration")
+# smallest summed membership accepted on the range (the model's own threshold)
+_MIN_FIRING = 1e-9
 
 
 @dataclass(frozen=True)
 class TuneSpec:
-    """Which membership parameters of a regime the tuner may move, and their bounds."""
+    """Which membership parameters of a regime the tuner may move, and their bounds.
+
+    ``free`` are indices into the regime's ``params``; ``bounds`` (one ``(low, high)``
+    per free index, SI units like the parameters) or None for the tuner's defaults.
+    :func:`fuzzyship.tune.tune` accepts these as its ``free`` argument.
+    """
 
     regime: str
     free: tuple[int, ...]
-    bounds: tuple[tuple[float, float], ...] | None
+    bounds: tuple[tuple[float, float], ...] | None = None
+
+
+@dataclass(frozen=True)
+class LoadedConfig:
+    """Everything a config file holds, in SI units.
+
+    Attributes
+    ----------
+    model : SurgeModel
+    tune : tuple of TuneSpec
+        From the regimes' ``tune:`` keys (empty if none).
+    manoeuvres : tuple of Manoeuvre
+        From ``manoeuvres:`` (empty if absent).
+    source : str or None
+        The ``source:`` citation.
+    units : dict
+        The unit names the file declared, e.g. ``{'speed': 'knots', ...}``.
+    file : str or None
+    """
+
+    model: SurgeModel
+    tune: tuple[TuneSpec, ...] = ()
+    manoeuvres: tuple[Manoeuvre, ...] = ()
+    source: str | None = None
+    units: dict = field(default_factory=lambda: {q: next(iter(t)) for q, t in UNITS.items()})
+    file: str | None = None
 
 
 class _Context:
-    """Carries the file name so every error can name it."""
+    """The file name and units, so that every error can name them."""
 
     def __init__(self, file):
         self.file = None if file is None else str(file)
+        self.units = {q: next(iter(t)) for q, t in UNITS.items()}
+        self.factor = {q: 1.0 for q in UNITS}
 
-    def error(self, key, message):
-        return ConfigError(message, file=self.file, key=key)
+    def error(self, key, message) -> ConfigError:
+        return ConfigError(message, file=self.file, key=key or None)
+
+    def speed(self, value_si: float) -> str:
+        """A speed [m/s] as the file writes it, with its unit."""
+        return f"{value_si / self.factor['speed']:.10g} {self.units['speed']}"
+
+    @property
+    def si_note(self) -> str:
+        return "" if self.factor["speed"] == 1.0 else (
+            f" (speeds in this message are in m/s; the file uses {self.units['speed']})"
+        )
+
+    @contextlib.contextmanager
+    def at(self, key):
+        """Re-raise an error of a deeper layer as a ConfigError at ``key``."""
+        try:
+            yield
+        except ConfigError:
+            raise
+        except FuzzyshipError as exc:
+            raise self.error(key, str(exc)) from None
+
+
+# -- YAML with duplicate keys refused ----------------------------------------------
+
+
+class _DuplicateKey(yaml.constructor.ConstructorError):
+    def __init__(self, key, first_line, mark):
+        super().__init__(None, None, f"duplicate key {key!r}", mark)
+        self.key, self.first_line = key, first_line
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -124,14 +217,15 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader, node, deep=False):
-    seen = set()
+    seen = {}
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
-        seen.add(key)
+        try:
+            if key in seen:
+                raise _DuplicateKey(key, seen[key], key_node.start_mark)
+            seen[key] = key_node.start_mark.line + 1
+        except TypeError:  # an unhashable key: SafeLoader reports it below
+            pass
     return yaml.SafeLoader.construct_mapping(loader, node, deep)
 
 
@@ -140,30 +234,96 @@ _UniqueKeyLoader.add_constructor(
 )
 
 
+def _parse(text: str, ctx: _Context):
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader
+    except _DuplicateKey as exc:
+        line = exc.problem_mark.line + 1
+        raise ctx.error(
+            str(exc.key),
+            f"is given twice, at line {exc.first_line} and again at line {line}; "
+            "each key may appear once per mapping",
+        ) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ctx.error(None, f"is not valid YAML{where}: {problem}") from None
+
+
+def _read_text(path, ctx: _Context) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ctx.error(None, "file not found") from None
+    except IsADirectoryError:
+        raise ctx.error(None, "is a directory, not a YAML file") from None
+    except UnicodeDecodeError as exc:
+        raise ctx.error(None, f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise ctx.error(None, f"cannot be read: {exc.strerror}") from None
+
+
+def load_config(path) -> dict:
+    """Read a YAML file into a plain mapping (no validation), with clear parse errors.
+
+    Raises
+    ------
+    ConfigError
+        File missing or unreadable, invalid YAML (with line and column), a duplicate
+        key, or a file that does not hold a mapping.
+    """
+    ctx = _Context(path)
+    data = _parse(_read_text(path, ctx), ctx)
+    if data is None:
+        raise ctx.error(None, "is empty; a config needs at least the keys "
+                              f"{', '.join(_REQUIRED)}")
+    if not isinstance(data, dict):
+        raise ctx.error(None, f"must hold a mapping of keys at the top, got a "
+                              f"{type(data).__name__}: {data!r}")
+    return data
+
+
 # -- small validators -------------------------------------------------------------
+
+
+def _join(key, sub) -> str:
+    return f"{key}.{sub}" if key else str(sub)
 
 
 def _check_keys(ctx, key, mapping, allowed, required=()):
     if not isinstance(mapping, dict):
-        raise ctx.error(key or "<top>", f"must be a mapping, got {mapping!r}")
+        raise ctx.error(key, f"must be a mapping of keys {list(allowed)}, got "
+                             f"{type(mapping).__name__} {mapping!r}")
     for k in mapping:
         if k not in allowed:
-            close = difflib.get_close_matches(str(k), sorted(allowed), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            path = f"{key}.{k}" if key else str(k)
-            raise ctx.error(path, f"unknown key{hint} Allowed keys: {sorted(allowed)}")
+            close = difflib.get_close_matches(str(k), allowed, n=1, cutoff=0.6)
+            hint = f"; did you mean {close[0]!r}?" if close else "."
+            raise ctx.error(_join(key, k), f"unknown key {k!r}{hint} Allowed keys: "
+                                           f"{', '.join(allowed)}")
     for k in required:
         if k not in mapping:
-            path = f"{key}.{k}" if key else k
-            raise ctx.error(path, "is required but missing")
+            raise ctx.error(_join(key, k), "is required but missing")
 
 
-def _number(ctx, key, value, *, positive=False, nonneg=False):
+_NUMBER_LIKE = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
+    """A finite float from YAML; ``positive`` (> 0) or ``nonneg`` (>= 0) if asked."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ctx.error(key, f"must be a number, got {value!r} ({type(value).__name__})")
-    v = float(value)
+        hint = ""
+        if isinstance(value, str) and _NUMBER_LIKE.match(value.strip()):
+            hint = (f"; YAML 1.1 reads {value!r} as text, write it with a dot and a signed "
+                    f"exponent such as {float(value):.1e}")
+        raise ctx.error(key, f"must be a number, got {value!r} "
+                             f"({type(value).__name__}){hint}")
+    try:
+        v = float(value)
+    except OverflowError:
+        v = math.inf
     if not math.isfinite(v):
-        raise ctx.error(key, f"must be finite, got {value!r}")
+        raise ctx.error(key, f"must be a finite number, got {value!r}")
     if positive and not v > 0:
         raise ctx.error(key, f"must be > 0, got {value!r}")
     if nonneg and not v >= 0:
@@ -171,184 +331,284 @@ def _number(ctx, key, value, *, positive=False, nonneg=False):
     return v
 
 
-def _numbers(ctx, key, value, *, length=None, min_length=None):
-    if not isinstance(value, (list, tuple)):
-        raise ctx.error(key, f"must be a list of numbers, got {value!r}")
+def _count(n: int) -> str:
+    return f"{n} number" if n == 1 else f"{n} numbers"
+
+
+def _numbers(ctx, key, value, *, length=None, min_length=None) -> list[float]:
+    if not isinstance(value, list):
+        what = (f"exactly {_count(length)}" if length is not None
+                else f"at least {_count(min_length)}" if min_length else "numbers")
+        raise ctx.error(key, f"must be a list of {what} such as [1.0, 2.0], got "
+                             f"{type(value).__name__} {value!r}")
     if length is not None and len(value) != length:
-        raise ctx.error(key, f"must hold exactly {length} numbers, got {len(value)}: {value!r}")
+        raise ctx.error(key, f"must hold exactly {_count(length)}, got {len(value)}: {value!r}")
     if min_length is not None and len(value) < min_length:
-        raise ctx.error(key, f"must hold at least {min_length} numbers, got {len(value)}")
+        raise ctx.error(key, f"must hold at least {_count(min_length)}, got {len(value)}: "
+                             f"{value!r}")
     return [_number(ctx, f"{key}[{i}]", v) for i, v in enumerate(value)]
 
 
-def _string(ctx, key, value):
+def _increasing(ctx, key, values, raw, what="increase strictly"):
+    for i in range(1, len(values)):
+        if not values[i] > values[i - 1]:
+            raise ctx.error(f"{key}[{i}]", f"must {what}, but {key}[{i}] = {raw[i]!r} "
+                                           f"follows {key}[{i - 1}] = {raw[i - 1]!r}")
+
+
+def _string(ctx, key, value) -> str:
     if not isinstance(value, str) or not value.strip():
         raise ctx.error(key, f"must be a non-empty string, got {value!r}")
     return value
 
 
-# -- reading ------------------------------------------------------------------------
-
-
-def load_config(path) -> dict:
-    """Read a YAML file into a plain dict (no validation), with clear parse errors."""
-    ctx = _Context(path)
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError("file not found", file=str(path)) from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read: {exc.strerror}", file=str(path)) from None
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ctx.error(None, f"is not valid YAML{where}: {problem}") from None
-    if not isinstance(data, dict):
-        raise ctx.error(None, f"must hold a mapping of keys at the top, got {type(data).__name__}")
-    return data
+# -- sections ----------------------------------------------------------------------
 
 
 def _units(ctx, data):
-    raw = data.get("units", {}) or {}
-    _check_keys(ctx, "units", raw, set(UNITS))
-    factors = {}
+    raw = data.get("units")
+    if raw is None:
+        return
+    _check_keys(ctx, "units", raw, tuple(UNITS))
     for quantity, table in UNITS.items():
         unit = raw.get(quantity, next(iter(table)))
-        if unit not in table:
-            raise ctx.error(
-                f"units.{quantity}", f"unknown unit {unit!r}; allowed: {sorted(table)}"
-            )
-        factors[quantity] = table[unit]
-    return factors
+        if not isinstance(unit, str) or unit not in table:
+            close = difflib.get_close_matches(str(unit), list(table), n=1, cutoff=0.5)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ctx.error(f"units.{quantity}", f"unknown unit {unit!r}{hint}; allowed: "
+                                                 f"{', '.join(table)}")
+        ctx.units[quantity] = unit
+        ctx.factor[quantity] = table[unit]
 
 
-def _resistance(ctx, raw, units):
+def _resistance(ctx, raw):
     key = "resistance"
     if not isinstance(raw, dict):
-        raise ctx.error(key, f"must be a mapping with a 'law' key, got {raw!r}")
-    law = raw.get("law")
-    speed, force = units["speed"], units["force"]
-    try:
-        if law == "power":
-            _check_keys(ctx, key, raw, {"law", "coefficient", "exponent"},
-                        ("coefficient", "exponent"))
-            exponent = _number(ctx, f"{key}.exponent", raw["exponent"], positive=True)
-            coefficient = _number(ctx, f"{key}.coefficient", raw["coefficient"], positive=True)
-            # R[force unit] = c' u[speed unit]**l  ->  SI coefficient
-            return PowerLaw(coefficient * force / speed**exponent, exponent)
-        if law == "table":
-            _check_keys(ctx, key, raw, {"law", "speed", "force"}, ("speed", "force"))
-            u = _numbers(ctx, f"{key}.speed", raw["speed"], min_length=3)
-            r = _numbers(ctx, f"{key}.force", raw["force"], min_length=3)
-            if len(u) != len(r):
-                raise ctx.error(
-                    key, f"speed and force must have equal lengths, got {len(u)} and {len(r)}"
-                )
-            return TabulatedResistance(np.array(u) * speed, np.array(r) * force)
-        if law == "polynomial":
-            _check_keys(ctx, key, raw, {"law", "coefficients"}, ("coefficients",))
-            c = _numbers(ctx, f"{key}.coefficients", raw["coefficients"], min_length=1)
-            # c_k [force unit / speed unit**k] -> SI
-            return PolynomialResistance(
-                tuple(ck * force / speed**k for k, ck in enumerate(c, 1))
-            )
-    except ConfigError:
-        raise
-    except FuzzyshipError as exc:
-        raise ctx.error(key, str(exc)) from None
-    raise ctx.error(f"{key}.law", f"must be 'power', 'polynomial' or 'table', got {law!r}")
-
-
-def _membership(ctx, key, raw, speed_factor):
-    _check_keys(ctx, key, raw, {"shape", "params"}, ("shape", "params"))
-    shape = raw["shape"]
-    if shape not in SHAPES:
-        close = difflib.get_close_matches(str(shape), sorted(SHAPES), n=1)
+        raise ctx.error(key, f"must be a mapping with a 'law' key ({', '.join(_LAWS)}), got "
+                             f"{raw!r}")
+    if "law" not in raw:
+        raise ctx.error(f"{key}.law", f"is required but missing; one of {', '.join(_LAWS)}")
+    law = raw["law"]
+    if not isinstance(law, str) or law not in _LAWS:
+        close = difflib.get_close_matches(str(law), list(_LAWS), n=1, cutoff=0.5)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ctx.error(f"{key}.shape", f"unknown shape {shape!r}{hint}; allowed: {sorted(SHAPES)}")
+        raise ctx.error(f"{key}.law", f"unknown law {law!r}{hint}; allowed: "
+                                      f"{', '.join(_LAWS)}")
+    allowed, required = _LAWS[law]
+    _check_keys(ctx, key, raw, allowed, required)
+    s, f = ctx.factor["speed"], ctx.factor["force"]
+    if law == "power":
+        exponent = _number(ctx, f"{key}.exponent", raw["exponent"], positive=True)
+        coefficient = _number(ctx, f"{key}.coefficient", raw["coefficient"], positive=True)
+        # R [f] = c' * u[s]**l with u[s] = u/s  ->  R [N] = (c' f / s**l) u**l
+        with ctx.at(f"{key}.coefficient"):
+            return PowerLaw(coefficient * f / s**exponent, exponent)
+    if law == "table":
+        u = _numbers(ctx, f"{key}.speed", raw["speed"], min_length=3)
+        r = _numbers(ctx, f"{key}.force", raw["force"], min_length=3)
+        if len(u) != len(r):
+            raise ctx.error(f"{key}.force", f"must hold one force per speed: {len(u)} speeds "
+                                            f"but {len(r)} forces")
+        _increasing(ctx, f"{key}.speed", u, raw["speed"])
+        _increasing(ctx, f"{key}.force", r, raw["force"],
+                    "increase strictly with speed (a falling resistance has several "
+                    "equilibria)")
+        with ctx.at(key):
+            return TabulatedResistance(np.array(u) * s, np.array(r) * f)
+    c = _numbers(ctx, f"{key}.coefficients", raw["coefficients"], min_length=1)
+    for i, ck in enumerate(c):
+        if ck < 0:
+            raise ctx.error(f"{key}.coefficients[{i}]", f"must be >= 0 so that R rises with "
+                                                        f"speed, got {raw['coefficients'][i]!r}")
+    if not any(ck > 0 for ck in c):
+        raise ctx.error(f"{key}.coefficients", f"needs at least one coefficient > 0, got "
+                                               f"{raw['coefficients']!r}")
+    # c_k [f / s**k] -> SI
+    with ctx.at(f"{key}.coefficients"):
+        return PolynomialResistance(tuple(ck * f / s**k for k, ck in enumerate(c, 1)))
+
+
+def _speed_range(ctx, raw, curve):
+    lo, hi = _numbers(ctx, "speed_range", raw, length=2)
+    if not lo < hi:
+        raise ctx.error("speed_range", f"must be [low, high] with low < high, got {raw!r}")
+    s = ctx.factor["speed"]
+    lo, hi = lo * s, hi * s
+    dlo, dhi = curve.domain
+    if lo < dlo or hi > dhi:
+        raise ctx.error("speed_range", f"{raw!r} leaves the resistance table's speeds "
+                                       f"[{ctx.speed(dlo)}, {ctx.speed(dhi)}]; tables are "
+                                       "not extrapolated")
+    return lo, hi
+
+
+def _to_si(values, kinds, s):
+    return [p * s if k == "speed" else p / s if k == "inverse" else p
+            for p, k in zip(values, kinds, strict=True)]
+
+
+def _membership(ctx, key, raw):
+    _check_keys(ctx, key, raw, ("shape", "params"), ("shape", "params"))
+    shape = raw["shape"]
+    if not isinstance(shape, str) or shape not in SHAPES:
+        close = difflib.get_close_matches(str(shape), sorted(SHAPES), n=1, cutoff=0.5)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ctx.error(f"{key}.shape", f"unknown shape {shape!r}{hint}; allowed: "
+                                        f"{', '.join(sorted(SHAPES))}")
+    names = SHAPES[shape].param_names
     params = _numbers(ctx, f"{key}.params", raw["params"])
-    kinds = _PARAM_KIND.get(shape, ())
-    if len(params) == len(kinds):
-        params = [
-            p * speed_factor if k == "speed" else p / speed_factor if k == "inverse" else p
-            for p, k in zip(params, kinds)
-        ]
-    try:
-        return Membership(shape, tuple(params))
-    except FuzzyshipError as exc:
-        raise ctx.error(f"{key}.params", str(exc)) from None
+    if len(params) != len(names):
+        raise ctx.error(f"{key}.params", f"{shape} needs {len(names)} parameters "
+                                         f"({', '.join(names)}), got {len(params)}: "
+                                         f"{raw['params']!r}")
+    with ctx.at(f"{key}.params"):
+        return Membership(shape, tuple(_to_si(params, PARAM_KIND[shape], ctx.factor["speed"])))
 
 
-def _tune_spec(ctx, key, raw, name, n_params):
-    _check_keys(ctx, key, raw, {"free", "bounds"}, ("free",))
+def _support_in_range(ctx, key, mf, speed_range):
+    """The regime's support clipped to the range; a compact support must fit in it."""
+    lo, hi = speed_range
+    s0, s1 = mf.support
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    if (math.isfinite(s0) and s0 < lo - tol) or (math.isfinite(s1) and s1 > hi + tol):
+        raise ctx.error(f"{key}.params", f"support [{ctx.speed(s0)}, {ctx.speed(s1)}] leaves "
+                                         f"speed_range [{ctx.speed(lo)}, {ctx.speed(hi)}]; "
+                                         "rules outside the range cannot be bounded")
+    a, b = max(s0, lo), min(s1, hi)
+    if not a < b:
+        raise ctx.error(f"{key}.params", f"support [{ctx.speed(s0)}, {ctx.speed(s1)}] does "
+                                         f"not overlap speed_range [{ctx.speed(lo)}, "
+                                         f"{ctx.speed(hi)}]")
+    return a, b
+
+
+def _tune_spec(ctx, key, raw, name, mf):
+    _check_keys(ctx, key, raw, ("free", "bounds"), ("free",))
+    n_params = len(mf.params)
     free = raw["free"]
     if not isinstance(free, list) or not free:
-        raise ctx.error(f"{key}.free", f"must be a non-empty list of parameter indices, got {free!r}")
+        raise ctx.error(f"{key}.free", f"must be a non-empty list of indices 0..{n_params - 1} "
+                                       f"into params, got {free!r}")
     out = []
     for i, f in enumerate(free):
         if isinstance(f, bool) or not isinstance(f, int) or not 0 <= f < n_params:
-            raise ctx.error(
-                f"{key}.free[{i}]", f"must be an index 0..{n_params - 1} of params, got {f!r}"
-            )
+            raise ctx.error(f"{key}.free[{i}]", f"must be an index 0..{n_params - 1} into "
+                                                f"params {list(mf.param_names)}, got {f!r}")
+        if f in out:
+            raise ctx.error(f"{key}.free[{i}]", f"repeats index {f}: {free!r}")
         out.append(f)
-    if len(set(out)) != len(out):
-        raise ctx.error(f"{key}.free", f"lists an index twice: {free!r}")
     bounds = raw.get("bounds")
-    if bounds is not None:
-        if not isinstance(bounds, list) or len(bounds) != len(out):
-            raise ctx.error(
-                f"{key}.bounds", f"must hold one [low, high] pair per free index, got {bounds!r}"
-            )
-        pairs = []
-        for i, pair in enumerate(bounds):
-            lo, hi = _numbers(ctx, f"{key}.bounds[{i}]", pair, length=2)
-            if not lo < hi:
-                raise ctx.error(f"{key}.bounds[{i}]", f"must have low < high, got {pair!r}")
-            pairs.append((lo, hi))
-        bounds = tuple(pairs)
-    return TuneSpec(name, tuple(out), bounds)
+    if bounds is None:
+        return TuneSpec(name, tuple(out), None)
+    if not isinstance(bounds, list) or len(bounds) != len(out):
+        raise ctx.error(f"{key}.bounds", f"must hold one [low, high] pair per free index "
+                                         f"({len(out)}), got {bounds!r}")
+    kinds = PARAM_KIND[mf.shape]
+    s = ctx.factor["speed"]
+    pairs = []
+    for j, (idx, pair) in enumerate(zip(out, bounds, strict=True)):
+        k = f"{key}.bounds[{j}]"
+        lo, hi = _numbers(ctx, k, pair, length=2)
+        if not lo < hi:
+            raise ctx.error(k, f"must be [low, high] with low < high, got {pair!r}")
+        lo, hi = _to_si([lo, hi], [kinds[idx]] * 2, s)
+        value = mf.params[idx]
+        if not lo <= value <= hi:
+            shown = _to_file(value, kinds[idx], s)
+            raise ctx.error(k, f"{pair!r} must contain the current value of params[{idx}] "
+                               f"({mf.param_names[idx]} = {shown!r}), so that tuning "
+                               "starts from the model as written")
+        pairs.append((lo, hi))
+    return TuneSpec(name, tuple(out), tuple(pairs))
 
 
-def _regimes(ctx, raw, units):
+def _regimes(ctx, raw, speed_range):
     key = "regimes"
     if not isinstance(raw, list) or not raw:
-        raise ctx.error(key, f"must be a non-empty list of regimes, got {raw!r}")
-    regimes, specs = [], []
+        raise ctx.error(key, f"must be a non-empty list of regimes "
+                             f"(each with {', '.join(_REGIME_KEYS[:2])}), got {raw!r}")
+    regimes, specs, names = [], [], {}
+    s = ctx.factor["speed"]
     for i, item in enumerate(raw):
         k = f"{key}[{i}]"
-        _check_keys(ctx, k, item, {"name", "membership", "nodes", "tune"}, ("name", "membership"))
+        _check_keys(ctx, k, item, _REGIME_KEYS, ("name", "membership"))
         name = _string(ctx, f"{k}.name", item["name"])
-        mf = _membership(ctx, f"{k}.membership", item["membership"], units["speed"])
+        if name in names:
+            raise ctx.error(f"{k}.name", f"{name!r} is already the name of regimes"
+                                         f"[{names[name]}]; regime names must be unique")
+        names[name] = i
+        mf = _membership(ctx, f"{k}.membership", item["membership"])
+        a, b = _support_in_range(ctx, f"{k}.membership", mf, speed_range)
         nodes = None
         if item.get("nodes") is not None:
-            nodes = tuple(x * units["speed"] for x in _numbers(ctx, f"{k}.nodes", item["nodes"],
-                                                               min_length=2))
-        try:
+            given = _numbers(ctx, f"{k}.nodes", item["nodes"], min_length=2)
+            _increasing(ctx, f"{k}.nodes", given, item["nodes"])
+            nodes = tuple(x * s for x in given)
+            ends_ok = (abs(nodes[0] - a) <= 1e-9 * max(1.0, abs(a))
+                       and abs(nodes[-1] - b) <= 1e-9 * max(1.0, abs(b)))
+            if not ends_ok:
+                raise ctx.error(f"{k}.nodes", f"must run from {ctx.speed(a)} to {ctx.speed(b)}"
+                                              f" (the membership's support within the "
+                                              f"range), got {item['nodes']!r}")
+        with ctx.at(k):
             regimes.append(Regime(name, mf, nodes))
-        except FuzzyshipError as exc:
-            raise ctx.error(k, str(exc)) from None
         if item.get("tune") is not None:
-            specs.append(_tune_spec(ctx, f"{k}.tune", item["tune"], name, len(mf.params)))
+            specs.append(_tune_spec(ctx, f"{k}.tune", item["tune"], name, mf))
+    _check_coverage(ctx, regimes, speed_range)
     return regimes, specs
+
+
+def _check_coverage(ctx, regimes, speed_range):
+    """Refuse a speed where no membership fires, naming the regimes on either side."""
+    lo, hi = speed_range
+    probe = [np.linspace(lo, hi, 4001)]
+    for r in regimes:
+        probe.append(np.asarray(r.membership.breakpoints, dtype=float))
+        probe.append(np.asarray(r.membership.support, dtype=float))
+    u = np.unique(np.clip(np.concatenate([p[np.isfinite(p)] for p in probe]), lo, hi))
+    total = sum(r.membership(u) for r in regimes)
+    j = int(np.argmin(total))
+    if total[j] >= _MIN_FIRING:
+        return
+    gap = float(u[j])
+    left = [(r.membership.support[1], i) for i, r in enumerate(regimes)
+            if r.membership.support[1] <= gap]
+    right = [(r.membership.support[0], i) for i, r in enumerate(regimes)
+             if r.membership.support[0] >= gap]
+    sides = []
+    if left:
+        end, i = max(left)
+        sides.append(f"{regimes[i].name!r} (regimes[{i}]) ends at {ctx.speed(end)}")
+    if right:
+        start, i = min(right)
+        sides.append(f"{regimes[i].name!r} (regimes[{i}]) starts at {ctx.speed(start)}")
+    culprit = max(left)[1] if left else min(right)[1] if right else 0
+    detail = "; ".join(sides) if sides else "no membership is positive there"
+    raise ctx.error(
+        f"regimes[{culprit}].membership.params",
+        f"no regime fires at u = {ctx.speed(gap)} (the memberships sum to {total[j]:.3g}): "
+        f"{detail}. Every speed of speed_range [{ctx.speed(lo)}, {ctx.speed(hi)}] needs a "
+        "regime, so neighbouring memberships must overlap",
+    )
 
 
 def _propeller(ctx, raw):
     from .propulsion import Propeller
 
     key = "propeller"
-    allowed = {"diameter", "kt", "wake_fraction", "thrust_deduction", "water_density", "max_rpm"}
-    _check_keys(ctx, key, raw, allowed, ("diameter", "kt"))
-    kwargs = {
-        "diameter": _number(ctx, f"{key}.diameter", raw["diameter"], positive=True),
-        "kt": tuple(_numbers(ctx, f"{key}.kt", raw["kt"], min_length=1)),
-    }
+    _check_keys(ctx, key, raw, _PROPELLER_KEYS, ("diameter", "kt"))
+    kwargs = {"diameter": _number(ctx, f"{key}.diameter", raw["diameter"], positive=True)}
+    kt = _numbers(ctx, f"{key}.kt", raw["kt"], min_length=1)
+    if not kt[0] > 0:
+        raise ctx.error(f"{key}.kt[0]", f"K_T(0), the bollard thrust coefficient, must be > 0,"
+                                        f" got {raw['kt'][0]!r}")
+    kwargs["kt"] = tuple(kt)
     for name in ("wake_fraction", "thrust_deduction"):
         if name in raw:
-            kwargs[name] = _number(ctx, f"{key}.{name}", raw[name])
+            v = _number(ctx, f"{key}.{name}", raw[name])
+            if not 0.0 <= v < 1.0:
+                raise ctx.error(f"{key}.{name}", f"must be in [0, 1), got {raw[name]!r}")
+            kwargs[name] = v
     if "water_density" in raw:
         kwargs["water_density"] = _number(ctx, f"{key}.water_density", raw["water_density"],
                                           positive=True)
@@ -356,70 +616,105 @@ def _propeller(ctx, raw):
         kwargs["max_shaft_speed"] = (
             _number(ctx, f"{key}.max_rpm", raw["max_rpm"], positive=True) / 60.0
         )
-    try:
+    with ctx.at(key):
         return Propeller(**kwargs)
-    except FuzzyshipError as exc:
-        raise ctx.error(key, str(exc)) from None
 
 
-def _manoeuvres(ctx, raw, units, has_propeller):
+def _manoeuvres(ctx, raw, model):
     key = "manoeuvres"
     if not isinstance(raw, list) or not raw:
-        raise ctx.error(key, f"must be a non-empty list, got {raw!r}")
-    out = []
+        raise ctx.error(key, f"must be a non-empty list of manoeuvres (each with name, thrust "
+                             f"or rpm, times, u0, duration), got {raw!r}")
+    out, names = [], {}
+    lo, hi = model.speed_range
     for i, item in enumerate(raw):
         k = f"{key}[{i}]"
-        _check_keys(ctx, k, item, {"name", "thrust", "rpm", "times", "u0", "duration"},
-                    ("name", "times", "u0"))
+        _check_keys(ctx, k, item, _MANOEUVRE_KEYS, ("name", "times", "u0", "duration"))
         name = _string(ctx, f"{k}.name", item["name"])
+        if name in names:
+            raise ctx.error(f"{k}.name", f"{name!r} is already the name of manoeuvres"
+                                         f"[{names[name]}]; names must be unique")
+        names[name] = i
         if ("thrust" in item) == ("rpm" in item):
-            raise ctx.error(k, "needs exactly one of 'thrust' [force unit] and 'rpm' [rev/min]")
+            raise ctx.error(k, f"needs exactly one of 'thrust' [{ctx.units['force']}] and "
+                               f"'rpm' [rev/min], got keys {list(item)}")
         kind = "thrust" if "thrust" in item else "rpm"
-        if kind == "rpm" and not has_propeller:
-            raise ctx.error(f"{k}.rpm", "needs a 'propeller' section")
+        if kind == "rpm" and model.propeller is None:
+            raise ctx.error(f"{k}.rpm", "needs a 'propeller' section to turn rpm into thrust;"
+                                        " give 'thrust' instead or add a propeller")
         times = _numbers(ctx, f"{k}.times", item["times"], min_length=1)
+        if times[0] < 0:
+            raise ctx.error(f"{k}.times[0]", f"must be >= 0 s, got {item['times'][0]!r}")
+        _increasing(ctx, f"{k}.times", times, item["times"])
         values = _numbers(ctx, f"{k}.{kind}", item[kind], length=len(times))
-        if any(b <= a for a, b in zip(times, times[1:])) or times[0] < 0:
-            raise ctx.error(f"{k}.times", f"must start >= 0 and increase strictly, got {times!r}")
-        factor = units["force"] if kind == "thrust" else 1.0
-        duration = _number(ctx, f"{k}.duration", item.get("duration", max(times[-1], 1.0)),
-                           positive=True)
-        u0 = _number(ctx, f"{k}.u0", item["u0"]) * units["speed"]
-        out.append(Manoeuvre(name, kind, tuple(times), tuple(v * factor for v in values),
-                             u0, duration))
+        if kind == "rpm" and model.propeller.max_shaft_speed is not None:
+            top = model.propeller.max_shaft_speed * 60.0
+            for j, v in enumerate(values):
+                if abs(v) > top * (1 + 1e-12):
+                    raise ctx.error(f"{k}.rpm[{j}]", f"{item['rpm'][j]!r} rev/min exceeds "
+                                                     f"propeller.max_rpm = {top:.10g}")
+        factor = ctx.factor["force"] if kind == "thrust" else 1.0
+        duration = _number(ctx, f"{k}.duration", item["duration"], positive=True)
+        u0 = _number(ctx, f"{k}.u0", item["u0"]) * ctx.factor["speed"]
+        if not lo <= u0 <= hi:
+            raise ctx.error(f"{k}.u0", f"{item['u0']!r} is outside speed_range "
+                                       f"[{ctx.speed(lo)}, {ctx.speed(hi)}]")
+        with ctx.at(k):
+            out.append(Manoeuvre(name, kind, tuple(times), tuple(v * factor for v in values),
+                                 u0, duration))
     return tuple(out)
 
 
-@dataclass(frozen=True)
-class _Loaded:
-    model: SurgeModel
-    tune: tuple[TuneSpec, ...]
-    manoeuvres: tuple[Manoeuvre, ...]
-    source: str | None
+def _model_error_key(message: str, regimes) -> str:
+    """The key path an error of :class:`SurgeModel` belongs to (checks not done above)."""
+    for i, r in enumerate(regimes):
+        if f"regime {r.name!r}" in message:
+            if "nodes" in message and r.nodes is not None:
+                return f"regimes[{i}].nodes"
+            if "support" in message or "membership" in message:
+                return f"regimes[{i}].membership.params"
+            if "tolerance" in message:
+                return "tolerance"
+            return f"regimes[{i}]"
+    for word in ("tolerance", "speed_range", "added_mass", "mass", "propeller"):
+        if word in message:
+            return word
+    if "no rule fires" in message:
+        return "regimes"
+    return "regimes"
 
 
-def model_from_dict(data: dict, *, file=None) -> _Loaded:
-    """Validate a config mapping and build the model (``file`` only names errors)."""
+def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
+    """Validate a config mapping and build the model; ``file`` only names errors.
+
+    Returns
+    -------
+    LoadedConfig
+        The model with the file's tune specs and manoeuvres, all in SI units.
+
+    Raises
+    ------
+    ConfigError
+        For every problem, naming the file, the key path, the value and what is allowed.
+    """
     ctx = _Context(file)
     _check_keys(ctx, None, data, _TOP_KEYS, _REQUIRED)
-    units = _units(ctx, data)
+    _units(ctx, data)
     name = _string(ctx, "name", data["name"]) if "name" in data else "ship"
     source = _string(ctx, "source", data["source"]) if "source" in data else None
-    mass = _number(ctx, "mass", data["mass"], positive=True) * units["mass"]
-    added = _number(ctx, "added_mass", data.get("added_mass", 0.0), nonneg=True) * units["mass"]
-    curve = _resistance(ctx, data["resistance"], units)
-    lo, hi = _numbers(ctx, "speed_range", data["speed_range"], length=2)
-    if not lo < hi:
-        raise ctx.error("speed_range", f"must have low < high, got {data['speed_range']!r}")
-    tol = _number(ctx, "tolerance", data["tolerance"], positive=True) * units["speed"]
-    regimes, specs = _regimes(ctx, data["regimes"], units)
+    mass = _number(ctx, "mass", data["mass"], positive=True) * ctx.factor["mass"]
+    added = _number(ctx, "added_mass", data.get("added_mass", 0.0), nonneg=True)
+    curve = _resistance(ctx, data["resistance"])
+    speed_range = _speed_range(ctx, data["speed_range"], curve)
+    tol = _number(ctx, "tolerance", data["tolerance"], positive=True) * ctx.factor["speed"]
+    regimes, specs = _regimes(ctx, data["regimes"], speed_range)
     propeller = _propeller(ctx, data["propeller"]) if data.get("propeller") is not None else None
     try:
         model = SurgeModel(
             mass=mass,
-            added_mass=added,
+            added_mass=added * ctx.factor["mass"],
             curve=curve,
-            speed_range=(lo * units["speed"], hi * units["speed"]),
+            speed_range=speed_range,
             tolerance=tol,
             regimes=regimes,
             name=name,
@@ -427,24 +722,17 @@ def model_from_dict(data: dict, *, file=None) -> _Loaded:
         )
     except FuzzyshipError as exc:
         msg = str(exc)
-        key = "regimes"
-        if "speed_range" in msg and "regime" not in msg:
-            key = "speed_range"
-        for i, r in enumerate(regimes):
-            if f"regime {r.name!r}" in msg:
-                key = f"regimes[{i}]"
-        raise ctx.error(key, msg) from None
+        raise ctx.error(_model_error_key(msg, regimes), msg + ctx.si_note) from None
     manoeuvres = (
-        _manoeuvres(ctx, data["manoeuvres"], units, propeller is not None)
-        if data.get("manoeuvres") is not None
+        _manoeuvres(ctx, data["manoeuvres"], model) if data.get("manoeuvres") is not None
         else ()
     )
-    for m in manoeuvres:
-        if not model.speed_range[0] <= m.u0 <= model.speed_range[1]:
-            raise ctx.error(
-                "manoeuvres", f"{m.name!r}: u0 = {m.u0!r} m/s is outside speed_range"
-            )
-    return _Loaded(model, tuple(specs), manoeuvres, source)
+    return LoadedConfig(model, tuple(specs), manoeuvres, source, dict(ctx.units), ctx.file)
+
+
+def load(path) -> LoadedConfig:
+    """Load and validate a YAML config: the model, its tune specs and manoeuvres."""
+    return model_from_dict(load_config(path), file=path)
 
 
 def load_model(path) -> SurgeModel:
@@ -455,61 +743,97 @@ def load_model(path) -> SurgeModel:
     ConfigError
         Naming the file, the key path, the value and what is allowed.
     """
-    return model_from_dict(load_config(path), file=path).model
+    return load(path).model
 
 
 # -- writing --------------------------------------------------------------------------
 
 
+def _exact_inverse(x: float, value: float, forward) -> float:
+    """``x``, or a float a few ulps from it, with ``forward(result) == value`` if there
+    is one, so that a written file reads back bit for bit (else ``x`` itself)."""
+    x = float(x)
+    if forward(x) == value:
+        return x
+    for direction in (math.inf, -math.inf):
+        y = x
+        for _ in range(4):
+            y = math.nextafter(y, direction)
+            if forward(y) == value:
+                return y
+    return x
+
+
+def _to_file(value: float, kind: str, s: float) -> float:
+    """A value in SI as the file writes it: the inverse of :func:`_to_si`."""
+    value = float(value)
+    if s == 1.0 or kind == "none":
+        return value
+    if kind == "speed":
+        return _exact_inverse(value / s, value, lambda y: y * s)
+    return _exact_inverse(value * s, value, lambda y: y / s)
+
+
 def model_to_dict(model: SurgeModel, *, source: str | None = None) -> dict:
-    """The config mapping of ``model``, in SI units (floats written exactly)."""
+    """The config mapping of ``model`` in SI units, of plain Python objects.
+
+    Floats are written with ``repr``, so :func:`model_from_dict` rebuilds the same
+    numbers. Raises :class:`ConfigError` for a curve that has no YAML form (a plain
+    callable).
+    """
     curve = model.curve
     if isinstance(curve, PowerLaw):
-        resistance = {"law": "power", "coefficient": curve.coefficient, "exponent": curve.exponent}
+        resistance = {"law": "power", "coefficient": float(curve.coefficient),
+                      "exponent": float(curve.exponent)}
     elif isinstance(curve, PolynomialResistance):
-        resistance = {"law": "polynomial", "coefficients": list(curve.coefficients)}
+        resistance = {"law": "polynomial", "coefficients": [float(c) for c in curve.coefficients]}
     elif isinstance(curve, TabulatedResistance):
         resistance = {"law": "table", "speed": curve.speed.tolist(), "force": curve.force.tolist()}
     else:
         raise ConfigError(
-            f"a {type(curve).__name__} cannot be written to YAML; use a power law or a table"
+            f"a {type(curve).__name__} cannot be written to YAML; use a power law, a "
+            "polynomial or a table", key="resistance",
         )
     data = {"name": model.name}
     if source:
         data["source"] = source
     data.update(
         {
-            "mass": model.mass,
-            "added_mass": model.added_mass,
+            "mass": float(model.mass),
+            "added_mass": float(model.added_mass),
             "resistance": resistance,
-            "speed_range": list(model.speed_range),
-            "tolerance": model.tolerance,
+            "speed_range": [float(x) for x in model.speed_range],
+            "tolerance": float(model.tolerance),
             "regimes": [],
         }
     )
     for r in model.regimes:
-        item = {"name": r.name, "membership": r.membership.to_dict()}
+        item = {"name": r.name, "membership": {"shape": r.membership.shape,
+                                               "params": [float(p) for p in r.membership.params]}}
         if r.nodes is not None:
-            item["nodes"] = list(r.nodes)
+            item["nodes"] = [float(x) for x in r.nodes]
         data["regimes"].append(item)
     p = model.propeller
     if p is not None:
         data["propeller"] = {
-            "diameter": p.diameter,
-            "kt": list(p.kt),
-            "wake_fraction": p.wake_fraction,
-            "thrust_deduction": p.thrust_deduction,
-            "water_density": p.water_density,
+            "diameter": float(p.diameter),
+            "kt": [float(k) for k in p.kt],
+            "wake_fraction": float(p.wake_fraction),
+            "thrust_deduction": float(p.thrust_deduction),
+            "water_density": float(p.water_density),
         }
         if p.max_shaft_speed is not None:
-            data["propeller"]["max_rpm"] = p.max_shaft_speed * 60.0
+            n = float(p.max_shaft_speed)
+            data["propeller"]["max_rpm"] = _exact_inverse(n * 60.0, n, lambda x: x / 60.0)
     return data
 
 
-def save_model(model: SurgeModel, path) -> Path:
-    """Write ``model`` as a YAML config in SI units; :func:`load_model` reads it back."""
+def save_model(model: SurgeModel, path, *, source: str | None = None) -> Path:
+    """Write ``model`` as a YAML config in SI units; :func:`load_model` reads it back
+    to the same model (same floats, memberships, nodes, curve and propeller)."""
     path = Path(path)
-    text = yaml.safe_dump(model_to_dict(model), sort_keys=False, default_flow_style=None)
+    text = yaml.safe_dump(model_to_dict(model, source=source), sort_keys=False,
+                          default_flow_style=None, allow_unicode=True)
     path.write_text(
         "# fuzzyship surge model, SI units: speeds [m/s], mass [kg], force [N]\n" + text,
         encoding="utf-8",
@@ -520,60 +844,120 @@ def save_model(model: SurgeModel, path) -> Path:
 # -- tuned files: the user's text with only the tuned numbers replaced ------------------
 
 
-def _format_list(values) -> str:
-    return "[" + ", ".join(repr(float(v)) for v in values) + "]"
-
-
 def _mapping_get(node, key):
+    if not isinstance(node, yaml.MappingNode):
+        return None, None
     for k, v in node.value:
-        if k.value == key:
+        if isinstance(k, yaml.ScalarNode) and k.value == key:
             return k, v
     return None, None
 
 
+def _last_leaf(node):
+    """The last scalar or flow collection under ``node``: its end mark is where its
+    text ends (a block collection's end mark is the start of the next token)."""
+    while isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and not node.flow_style:
+        if not node.value:
+            break
+        last = node.value[-1]
+        node = last[1] if isinstance(node, yaml.MappingNode) else last
+    return node
+
+
+def _format(x: float) -> str:
+    return repr(float(x))
+
+
+def _sequence_edits(ctx, key, seq_node, new_values, old_values):
+    """Edits that replace the numbers of a YAML sequence item by item (any style)."""
+    if not isinstance(seq_node, yaml.SequenceNode):
+        raise ctx.error(key, "must be a list to be rewritten")
+    if len(seq_node.value) != len(new_values):
+        if seq_node.flow_style:
+            text = "[" + ", ".join(_format(v) for v in new_values) + "]"
+            return [(seq_node.start_mark.index, seq_node.end_mark.index, text)]
+        raise ctx.error(key, f"holds {len(seq_node.value)} items in block style but the tuned"
+                             f" model has {len(new_values)}; write it as [a, b, ...] first")
+    edits = []
+    for item, new, old in zip(seq_node.value, new_values, old_values, strict=True):
+        if new != old:  # untouched numbers keep the user's spelling
+            edits.append((item.start_mark.index, item.end_mark.index, _format(new)))
+    return edits
+
+
 def write_tuned(source, output, tuned: SurgeModel) -> Path:
-    """Write ``tuned`` as an edit of the YAML file ``source``: comments, key order and
-    units stay; only membership ``params`` (and rule ``nodes``, when the tuned model
-    has them) are replaced, converted back to the file's units."""
+    """Write ``tuned`` as an edit of the YAML file ``source``.
+
+    Comments, key order, spelling of untouched numbers and units stay as the user
+    wrote them; only membership ``params`` (and rule ``nodes``, when the tuned model
+    has them) that changed are replaced, converted back to the file's units. The new
+    text is checked to load back to ``tuned`` before it is written.
+
+    Raises
+    ------
+    ConfigError
+        If ``source`` does not describe the regimes of ``tuned`` (names, shapes), or
+        the edited text would not load back to ``tuned``.
+    """
     ctx = _Context(source)
-    text = Path(source).read_text(encoding="utf-8")
-    data = load_config(source)
-    units = _units(ctx, data)
+    text = _read_text(source, ctx)
+    original = model_from_dict(load_config(source), file=source)
+    s = ctx.factor["speed"] = UNITS["speed"][original.units["speed"]]
     root = yaml.compose(text, Loader=_UniqueKeyLoader)
     _, regimes_node = _mapping_get(root, "regimes")
-    if regimes_node is None or len(regimes_node.value) != len(tuned.regimes):
-        raise ctx.error("regimes", "does not match the tuned model's regimes")
+    old_regimes = original.model.regimes
+    if (not isinstance(regimes_node, yaml.SequenceNode)
+            or len(regimes_node.value) != len(tuned.regimes)):
+        raise ctx.error("regimes", f"has {len(old_regimes)} regimes but the tuned model has "
+                                   f"{len(tuned.regimes)}")
     edits = []  # (start, end, replacement)
-    for i, (node, regime) in enumerate(zip(regimes_node.value, tuned.regimes)):
-        _, name_node = _mapping_get(node, "name")
-        if name_node is None or name_node.value != regime.name:
-            raise ctx.error(f"regimes[{i}].name", f"expected {regime.name!r}")
+    pairs = zip(regimes_node.value, old_regimes, tuned.regimes, strict=True)
+    for i, (node, old, new) in enumerate(pairs):
+        k = f"regimes[{i}]"
+        if old.name != new.name or old.membership.shape != new.membership.shape:
+            raise ctx.error(k, f"is {old.name!r} ({old.membership.shape}) in the file but "
+                               f"{new.name!r} ({new.membership.shape}) in the tuned model")
         _, mf_node = _mapping_get(node, "membership")
         _, params_node = _mapping_get(mf_node, "params")
-        kinds = _PARAM_KIND.get(regime.membership.shape, ())
-        s = units["speed"]
-        values = [
-            p / s if k == "speed" else p * s if k == "inverse" else p
-            for p, k in zip(regime.membership.params, kinds)
-        ]
-        edits.append((params_node.start_mark.index, params_node.end_mark.index,
-                      _format_list(values)))
-        if regime.nodes is not None:
-            nodes_text = _format_list(x / s for x in regime.nodes)
-            key_node, nodes_node = _mapping_get(node, "nodes")
-            if nodes_node is not None:
-                edits.append((nodes_node.start_mark.index, nodes_node.end_mark.index, nodes_text))
-            else:
-                # a new key, after the membership, at the regime's own indentation
-                mf_key, _ = _mapping_get(node, "membership")
-                line_end = text.find("\n", mf_node.end_mark.index)
-                line_end = len(text) if line_end < 0 else line_end
-                indent = " " * mf_key.start_mark.column
-                edits.append((line_end, line_end, f"\n{indent}nodes: {nodes_text}"))
-    for start, end, new in sorted(edits, reverse=True):
-        text = text[:start] + new + text[end:]
+        kinds = PARAM_KIND[new.membership.shape]
+        edits += _sequence_edits(
+            ctx, f"{k}.membership.params", params_node,
+            [_to_file(p, kd, s) for p, kd in zip(new.membership.params, kinds, strict=True)],
+            [_to_file(p, kd, s) for p, kd in zip(old.membership.params, kinds, strict=True)],
+        )
+        if new.nodes is None:
+            if old.nodes is not None:
+                raise ctx.error(f"{k}.nodes", "is in the file but the tuned model has none")
+            continue
+        nodes = [_to_file(x, "speed", s) for x in new.nodes]
+        _, nodes_node = _mapping_get(node, "nodes")
+        if nodes_node is not None and old.nodes is not None:
+            edits += _sequence_edits(ctx, f"{k}.nodes", nodes_node, nodes,
+                                     [_to_file(x, "speed", s) for x in old.nodes])
+        elif node.flow_style:  # {name: ..., membership: {...}}: one more key inside
+            text_nodes = f", nodes: [{', '.join(_format(x) for x in nodes)}]"
+            edits.append((node.end_mark.index - 1, node.end_mark.index - 1, text_nodes))
+        else:
+            # a new key on its own line after the regime's last line, at its indentation
+            first_key = node.value[0][0]
+            end = _last_leaf(node).end_mark.index
+            line_end = text.find("\n", end)
+            line_end = len(text) if line_end < 0 else line_end
+            indent = " " * first_key.start_mark.column
+            new_line = f"\n{indent}nodes: [{', '.join(_format(x) for x in nodes)}]"
+            edits.append((line_end, line_end, new_line))
+    for start, end, new_text in sorted(edits, reverse=True):
+        text = text[:start] + new_text + text[end:]
     output = Path(output)
+    check = _Context(output)
+    written = model_from_dict(_parse(text, check), file=output).model
+    for i, (a, b) in enumerate(zip(written.regimes, tuned.regimes, strict=True)):
+        same = np.allclose(a.membership.params, b.membership.params, rtol=1e-12, atol=1e-15)
+        if a.nodes is not None or b.nodes is not None:
+            same &= (a.nodes is not None and b.nodes is not None
+                     and np.allclose(a.nodes, b.nodes, rtol=1e-12, atol=1e-15))
+        if not same:  # pragma: no cover - a bug, not a user error
+            raise check.error(f"regimes[{i}]", "the edited file does not read back to the "
+                                               "tuned model; nothing was written")
     output.write_text(text, encoding="utf-8")
-    # the written file must load back to the tuned model
-    model_from_dict(load_config(output), file=output)
     return output

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import ParameterError, check_finite, check_positive
 
 __all__ = ["Manoeuvre", "standard_manoeuvres", "time_constant"]
 
@@ -44,17 +44,55 @@ class Manoeuvre:
     duration: float
 
     def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ParameterError(f"manoeuvre name must be a non-empty string, got {self.name!r}")
         if self.kind not in ("thrust", "rpm"):
-            raise ParameterError(f"manoeuvre kind must be 'thrust' or 'rpm', got {self.kind!r}")
-        if len(self.times) != len(self.values) or not self.times:
             raise ParameterError(
-                f"manoeuvre {self.name!r}: times and values need equal, non-zero lengths"
+                f"manoeuvre {self.name!r}: kind must be 'thrust' or 'rpm', got {self.kind!r}"
             )
+        times = check_finite(f"manoeuvre {self.name!r} times", self.times)
+        values = check_finite(f"manoeuvre {self.name!r} values", self.values)
+        if times.ndim != 1 or times.shape != values.shape or times.size == 0:
+            raise ParameterError(
+                f"manoeuvre {self.name!r}: times and values need equal, non-zero lengths, "
+                f"got {len(self.times)} and {len(self.values)}"
+            )
+        if times[0] < 0 or np.any(np.diff(times) <= 0):
+            raise ParameterError(
+                f"manoeuvre {self.name!r}: times must start >= 0 s and increase strictly, "
+                f"got {list(self.times)!r}"
+            )
+        u0 = float(check_finite(f"manoeuvre {self.name!r} u0", self.u0))
+        duration = check_positive(f"manoeuvre {self.name!r} duration", self.duration)
+        object.__setattr__(self, "times", tuple(times.tolist()))
+        object.__setattr__(self, "values", tuple(values.tolist()))
+        object.__setattr__(self, "u0", u0)
+        object.__setattr__(self, "duration", duration)
+
+    def programme(self, t):
+        """The programme value (thrust [N] or shaft speed [rev/min]) at times ``t`` [s]:
+        linear between the corners, held before the first and after the last."""
+        return np.interp(t, self.times, self.values)
+
+    @property
+    def corners(self) -> tuple[float, ...]:
+        """Corner times strictly inside ``(0, duration)`` [s], where the programme kinks."""
+        return tuple(x for x in self.times if 0.0 < x < self.duration)
+
+    def grid(self, steps: int = 801) -> np.ndarray:
+        """``steps`` uniform times over ``[0, duration]`` [s] plus every corner time, so
+        that a piecewise-linear interpolation of the samples is the programme itself."""
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 2:
+            raise ParameterError(f"steps must be an integer >= 2, got {steps!r}")
+        return np.union1d(np.linspace(0.0, self.duration, int(steps)), self.corners)
 
     def inputs(self, steps: int = 801):
-        """``(t, {kind: samples})`` ready for ``model.simulate(t=t, u0=..., **inputs)``."""
-        t = np.linspace(0.0, self.duration, steps)
-        return t, {self.kind: np.interp(t, self.times, self.values)}
+        """``(t, {kind: samples})`` ready for ``model.simulate(t=t, u0=..., **inputs)``.
+
+        ``t`` is :meth:`grid`: uniform, plus the corner times.
+        """
+        t = self.grid(steps)
+        return t, {self.kind: self.programme(t)}
 
 
 def time_constant(model, speed: float) -> float:
@@ -67,7 +105,10 @@ def standard_manoeuvres(model) -> tuple[Manoeuvre, ...]:
     """Acceleration from rest, regime steps and a zero-thrust stop for ``model``.
 
     Speeds are chosen inside the range so that the guaranteed bounds stay in it:
-    the manoeuvring speed at 35 % and the sea speed at 85 % of the top speed.
+    the manoeuvring speed at 35 % and the sea speed at 85 % of the way from rest
+    (``max(low, 0)``) to the top speed. Each runs for six time constants at the sea
+    speed. A range that does not include zero speed cannot hold a stop; there the
+    third manoeuvre is a "slow down" from the sea to the manoeuvring speed instead.
     """
     lo, hi = model.speed_range
     rest = min(max(lo, 0.0), hi)
@@ -80,5 +121,6 @@ def standard_manoeuvres(model) -> tuple[Manoeuvre, ...]:
         Manoeuvre("acceleration", "thrust", (0.0,), (t_fast,), rest, dur),
         Manoeuvre("regime steps", "thrust", (0.0, dur / 2, dur / 2 + 1e-9 * dur),
                   (t_fast, t_fast, t_slow), slow, dur),
-        Manoeuvre("stop", "thrust", (0.0,), (0.0,), fast, dur),
+        Manoeuvre("stop", "thrust", (0.0,), (0.0,), fast, dur) if rest <= 0.0
+        else Manoeuvre("slow down", "thrust", (0.0,), (t_slow,), fast, dur),
     )

@@ -8,47 +8,143 @@ Objectives (``objective=``):
 ``"speed"``
     Worst-case speed error ``max_t |u_nom(t) - u_exact(t)|`` [m/s] over a set of
     manoeuvres (by default :func:`~fuzzyship.manoeuvres.standard_manoeuvres`:
-    acceleration from rest, steps between the regimes and a zero-thrust stop). The
-    exact non-linear responses do not depend on the memberships and are computed once.
+    acceleration from rest, steps between the regimes and a zero-thrust stop).
 
 Every candidate is built through :class:`~fuzzyship.model.SurgeModel` itself, so a
 tuned model passes the same checks as a hand-written one: valid memberships, weights
 that sum to one, rule intervals that cover the supports of their weights, and bands
-within the tolerance. Candidates that fail those checks are simply infeasible.
-The optimizer is bounded Powell (derivative-free, since both objectives are maxima).
+within the tolerance (hence bounds that enclose the curve). Candidates that fail
+those checks are simply infeasible. The optimizer is Powell's conjugate-direction
+method (derivative-free, since both objectives are maxima) in the box of the bounds,
+with line searches that only ever accept an improvement, so the current point stays
+feasible and the tuned objective is never worse than the starting one.
+
+Speed of the ``"speed"`` objective
+----------------------------------
+The optimizer evaluates it hundreds of times, so everything that does not depend on
+the memberships is done once: the exact non-linear responses (``solve_ivp``, DOP853,
+restarted at every corner of the thrust programme), the time grid, and the thrust at
+every integration stage. A propeller's net thrust at a fixed shaft speed is a
+polynomial in ``u`` (:mod:`fuzzyship.propulsion`), so it is stored as polynomial
+coefficients per stage. Each evaluation then runs a fixed-step classical RK4 of the
+nominal model in plain Python floats (steps with ``h a_max / m <= 0.1``, ending at
+every corner and crossing about one kink of the blend each): a few milliseconds for
+the container ship, some hundred times faster than the general simulator, and within
+1e-4 m/s of it. Candidate rule nodes come from memoised reaches of
+:func:`~fuzzyship.partition.reach`, so moving a support end costs almost nothing.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
+from scipy import integrate, optimize
 
-from .errors import FuzzyshipError, ParameterError
+from .errors import DomainError, FuzzyshipError, ParameterError
 from .model import Regime, SurgeModel
+from .partition import MAX_INTERVALS, reach
 
-__all__ = ["tune", "TuneReport", "FreeParameters", "objective_function", "OBJECTIVES"]
+__all__ = [
+    "tune",
+    "tune_file",
+    "TuneReport",
+    "FreeParameters",
+    "objective_function",
+    "default_bounds",
+    "OBJECTIVES",
+]
 
 OBJECTIVES = ("resistance", "speed")
 _INFEASIBLE = 1e30
+#: Largest ``h * a_max / m`` of one RK4 step of the speed objective.
+_STEP_RATE = 0.1
+
+# What each membership parameter is, for default bounds: a position on the speed axis,
+# a width (> 0) [m/s], a sigmoid slope [s/m] (sign kept) or a bell exponent (> 0).
+_PARAM_ROLE = {
+    "trimf": ("position",) * 3,
+    "trapmf": ("position",) * 4,
+    "pimf": ("position",) * 4,
+    "smf": ("position",) * 2,
+    "zmf": ("position",) * 2,
+    "gaussmf": ("position", "width"),
+    "gauss2mf": ("position", "width", "position", "width"),
+    "gbellmf": ("width", "exponent", "position"),
+    "sigmf": ("position", "slope"),
+    "dsigmf": ("position", "slope", "position", "slope"),
+    "psigmf": ("position", "slope", "position", "slope"),
+}
 
 
 @dataclass(frozen=True)
 class FreeParameters:
-    """Which membership parameters of one regime may move, within which bounds."""
+    """Which membership parameters of one regime may move, within which bounds.
+
+    Parameters
+    ----------
+    regime : str
+        Regime name.
+    free : tuple of int
+        Indices into the regime membership's ``params``.
+    bounds : tuple of (low, high), optional
+        One pair per free index, in the parameters' units (SI); by default
+        :func:`default_bounds`. :class:`fuzzyship.config.TuneSpec` has the same fields
+        and is accepted wherever this is.
+    """
 
     regime: str
     free: tuple[int, ...]
     bounds: tuple[tuple[float, float], ...] | None = None
 
 
+def default_bounds(membership, index: int, speed_range) -> tuple[float, float]:
+    """Default tuning bounds of ``membership.params[index]``.
+
+    Positions on the speed axis may move over the speed range, widths (Gaussian
+    sigma, bell width) between 0.1 % of the range and the range, and sigmoid slopes
+    and bell exponents by a factor of ten either way with their sign kept. The
+    current value always lies inside.
+    """
+    lo, hi = speed_range
+    v = float(membership.params[index])
+    role = _PARAM_ROLE[membership.shape][index]
+    if role == "position":
+        return (min(lo, v), max(hi, v))
+    if role == "width":
+        span = hi - lo
+        return (min(1e-3 * span, v), max(span, v))
+    a, b = v / 10.0, v * 10.0
+    return (min(a, b), max(a, b))
+
+
 @dataclass(frozen=True, eq=False)
 class TuneReport:
-    """Before/after figures of :func:`tune`."""
+    """Before/after figures of :func:`tune`.
+
+    Attributes
+    ----------
+    objective : str
+    unit : str
+        Unit of :attr:`before` and :attr:`after` ('N' or 'm/s').
+    before, after : float
+        Objective of the model given and of the tuned one; ``after <= before``.
+    parameters_before, parameters_after : dict
+        ``{regime: [params...]}`` [SI].
+    nodes_before, nodes_after : dict
+        ``{regime: [nodes...]}`` [m/s].
+    evaluations : int
+        Objective evaluations (including infeasible candidates).
+    infeasible : int
+        Candidates refused by the model's checks.
+    iterations : int
+        Powell sweeps done.
+    message : str
+        Why the search stopped.
+    model_before, model_after : SurgeModel
+    """
 
     objective: str
     unit: str
@@ -56,8 +152,11 @@ class TuneReport:
     after: float
     parameters_before: dict
     parameters_after: dict
+    nodes_before: dict
+    nodes_after: dict
     evaluations: int
-    success: bool
+    infeasible: int
+    iterations: int
     message: str
     model_before: SurgeModel
     model_after: SurgeModel
@@ -68,16 +167,25 @@ class TuneReport:
         return 1.0 - self.after / self.before if self.before else 0.0
 
     def summary(self) -> str:
+        """A few lines for a terminal: objective, worst band, changed parameters."""
+
+        def fmt(values):
+            return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+
         lines = [
             f"objective: {self.objective} [{self.unit}]",
             f"  before {self.before:.6g}, after {self.after:.6g} "
-            f"({100 * self.improvement:.1f} % lower), {self.evaluations} evaluations",
+            f"({100 * self.improvement:.1f} % lower), {self.evaluations} evaluations "
+            f"({self.infeasible} infeasible)",
             f"  worst rule band before {self.model_before.worst_band:.4g} m/s, "
-            f"after {self.model_after.worst_band:.4g} m/s",
+            f"after {self.model_after.worst_band:.4g} m/s; rules "
+            f"{len(self.model_before.rules)} -> {len(self.model_after.rules)}",
         ]
+        lines.append("  membership params (SI: speeds in m/s, sigmoid slopes in s/m):")
         for name, before in self.parameters_before.items():
             after = self.parameters_after[name]
-            lines.append(f"  {name}: {list(np.round(before, 6))} -> {list(np.round(after, 6))}")
+            mark = "" if list(before) != list(after) else " (unchanged)"
+            lines.append(f"    {name}: {fmt(before)} -> {fmt(after)}{mark}")
         return "\n".join(lines)
 
     def plot(self, ax=None, **kwargs):
@@ -87,103 +195,466 @@ class TuneReport:
         return plot_tuning(self, ax=ax, **kwargs)
 
 
-def _resistance_objective(model_grid):
-    grid, exact = model_grid
+# -- objectives -------------------------------------------------------------------
 
-    def f(model: SurgeModel) -> float:
-        return float(np.max(np.abs(model.resistance(grid) - exact)))
+
+def _resistance_objective(model: SurgeModel) -> Callable[[SurgeModel], float]:
+    lo, hi = model.speed_range
+    grid = np.linspace(lo, hi, 2001)
+    exact = model.curve(grid)
+
+    def f(candidate: SurgeModel) -> float:
+        # the error peaks at the rule nodes (where a single rule's midline is half its
+        # force band away from R), so they are evaluated as well as the grid
+        nodes = candidate._kink_speeds
+        worst_grid = np.max(np.abs(candidate.resistance(grid) - exact))
+        worst_nodes = np.max(np.abs(candidate.resistance(nodes) - candidate.curve(nodes)),
+                             initial=0.0)
+        return float(max(worst_grid, worst_nodes))
 
     return f
 
 
-def _speed_objective(model: SurgeModel, manoeuvres, steps):
+@dataclass(frozen=True)
+class _Case:
+    """One manoeuvre prepared for fast repeated RK4 runs of the nominal model.
+
+    ``thrust[i]`` holds, for step ``i``, the thrust polynomials in ``u`` (increasing
+    powers) at the step's start, midpoint and end; ``reference[i]`` the exact speed
+    at the step's end.
+    """
+
+    name: str
+    u0: float
+    t: np.ndarray
+    h: tuple[float, ...]
+    thrust: tuple[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]], ...]
+    reference: tuple[float, ...]
+
+
+def _kinks(model: SurgeModel) -> np.ndarray:
+    """Speeds [m/s] where the blended resistance may kink: rule nodes and the
+    memberships' breakpoints."""
+    pts = [np.asarray(model.regime_nodes(r.name)) for r in model.regimes]
+    pts += [np.asarray(r.membership.breakpoints, dtype=float) for r in model.regimes]
+    return np.unique(np.concatenate(pts))
+
+
+def _integration_grid(model: SurgeModel, manoeuvre, steps: int, speed=None) -> np.ndarray:
+    """Output grid with every corner, each interval split so that ``h a / m <= 0.1``.
+
+    With ``speed`` (a callable ``t -> u``, the exact response) an interval is also
+    split so that each step crosses about one kink of the blend, where RK4 loses its
+    order.
+    """
+    t_out = manoeuvre.grid(steps)
+    rate = max(r.slope for r in model.rules) / model.total_mass  # fastest decay [1/s]
+    ns = np.maximum(1, np.ceil(np.diff(t_out) * rate / _STEP_RATE)).astype(int)
+    if speed is not None:
+        u = speed(t_out)
+        kinks = _kinks(model)
+        lo, hi = np.minimum(u[:-1], u[1:]), np.maximum(u[:-1], u[1:])
+        crossed = np.searchsorted(kinks, hi, side="left") - np.searchsorted(kinks, lo,
+                                                                            side="right")
+        ns = np.maximum(ns, crossed + 1)
+    pieces = [np.linspace(a, b, k + 1)[:-1]
+              for a, b, k in zip(t_out[:-1], t_out[1:], ns, strict=True)]
+    pieces.append(t_out[-1:])
+    return np.concatenate(pieces)
+
+
+def _thrust_polynomials(model: SurgeModel, manoeuvre, times: np.ndarray) -> np.ndarray:
+    """Net thrust [N] at ``times`` as polynomials in ``u``: shape ``times.shape + (d+1,)``.
+
+    A thrust programme does not depend on ``u`` (degree 0). A propeller's net thrust at
+    a fixed shaft speed is a polynomial in ``u`` of the degree of its ``K_T(J)``; it is
+    recovered exactly by interpolation at ``d + 1`` speeds.
+    """
+    values = np.clip(manoeuvre.programme(times), min(manoeuvre.values), max(manoeuvre.values))
+    if manoeuvre.kind == "thrust":
+        return values[..., None]
+    prop = model.propeller
+    degree = prop.degree
+    lo, hi = model.speed_range
+    # Chebyshev points of the speed range: a well-conditioned interpolation
+    k = np.arange(degree + 1)
+    speeds = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (k + 0.5) / (degree + 1))
+    forces = prop.net_thrust(speeds.reshape((-1,) + (1,) * times.ndim), values / 60.0)
+    vandermonde = np.vander(speeds, degree + 1, increasing=True)
+    coef = np.linalg.solve(vandermonde, forces.reshape(degree + 1, -1))  # (d+1, n)
+    return np.moveaxis(coef.reshape((degree + 1,) + times.shape), 0, -1)
+
+
+def _exact_speed(model: SurgeModel, manoeuvre):
+    """Exact non-linear speed [m/s] as a callable of time [s] over the manoeuvre.
+
+    DOP853 (rtol 1e-11) restarted at every corner of the programme, with its dense
+    output (7th order) between the steps.
+    """
+    curve, m = model.curve, model.total_mass
+    vmin, vmax = min(manoeuvre.values), max(manoeuvre.values)
+    if manoeuvre.kind == "thrust":
+        def thrust(tt, u):
+            return float(manoeuvre.programme(tt))
+    else:
+        prop = model.propeller
+
+        def thrust(tt, u):
+            n = min(max(float(manoeuvre.programme(tt)), vmin), vmax) / 60.0
+            return float(prop.net_thrust(u, n))
+
+    def rhs(tt, y):
+        return [(thrust(tt, y[0]) - float(curve(y[0]))) / m]
+
+    scale = max(1.0, *(abs(x) for x in model.speed_range))
+    edges = [0.0, *manoeuvre.corners, manoeuvre.duration]
+    pieces = []
+    u = manoeuvre.u0
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        try:
+            sol = integrate.solve_ivp(rhs, (a, b), [u], method="DOP853", dense_output=True,
+                                      rtol=1e-11, atol=1e-13 * scale)
+        except DomainError as exc:
+            raise DomainError(f"manoeuvre {manoeuvre.name!r}: the exact speed leaves the "
+                              f"resistance curve's domain: {exc}") from None
+        if sol.status != 0:
+            raise DomainError(f"manoeuvre {manoeuvre.name!r}: exact solution failed on "
+                              f"[{a!r}, {b!r}] s: {sol.message}")
+        pieces.append(sol.sol)
+        u = float(sol.y[0, -1])
+    starts = np.array(edges[:-1])
+
+    def speed(t):
+        t = np.asarray(t, dtype=float)
+        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
+        out = np.empty(t.shape)
+        for i, piece in enumerate(pieces):
+            sel = k == i
+            if np.any(sel):
+                out[sel] = piece(t[sel])[0]
+        return out
+
+    return speed
+
+
+def _prepare_case(model: SurgeModel, manoeuvre, steps: int) -> _Case:
+    if manoeuvre.kind == "rpm" and model.propeller is None:
+        raise ParameterError(
+            f"manoeuvre {manoeuvre.name!r} gives rpm but model {model.name!r} has no propeller"
+        )
+    speed = _exact_speed(model, manoeuvre)
+    t = _integration_grid(model, manoeuvre, steps, speed)
+    h = np.diff(t)
+    stages = np.stack([t[:-1], t[:-1] + 0.5 * h, t[1:]], axis=-1)  # (n, 3)
+    poly = _thrust_polynomials(model, manoeuvre, stages)  # (n, 3, d+1)
+    thrust = tuple(tuple(tuple(c) for c in step) for step in poly.tolist())
+    reference = speed(t)
+    reference[0] = manoeuvre.u0
+    return _Case(manoeuvre.name, float(manoeuvre.u0), t, tuple(h.tolist()), thrust,
+                 tuple(reference[1:].tolist()))
+
+
+def _horner(c, u: float) -> float:
+    v = 0.0
+    for ck in reversed(c):
+        v = v * u + ck
+    return v
+
+
+def nominal_response(candidate: SurgeModel, case: _Case) -> np.ndarray:
+    """Nominal speed [m/s] of ``candidate`` over ``case.t`` by the tuner's fixed-step RK4."""
+    out = [case.u0]
+    _rk4_run(candidate, case, out)
+    return np.array(out)
+
+
+def _rk4_run(candidate: SurgeModel, case: _Case, out=None) -> float:
+    """Worst ``|u_nom - u_exact|`` over the case; appends the speeds to ``out`` if given.
+
+    Plain floats throughout: ``_scalar_resistance`` is the model's numpy-free blend.
+    """
+    res = candidate._scalar_resistance
+    inv_m = 1.0 / candidate.total_mass
+    u = case.u0
+    worst = 0.0
+    for h, (c0, c1, c2), ref in zip(case.h, case.thrust, case.reference, strict=True):
+        k1 = (_horner(c0, u) - res(u, 0)) * inv_m
+        v = u + 0.5 * h * k1
+        k2 = (_horner(c1, v) - res(v, 0)) * inv_m
+        v = u + 0.5 * h * k2
+        k3 = (_horner(c1, v) - res(v, 0)) * inv_m
+        v = u + h * k3
+        k4 = (_horner(c2, v) - res(v, 0)) * inv_m
+        u = u + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        e = abs(u - ref)
+        if not e <= worst:  # also catches NaN
+            if not math.isfinite(e):
+                return math.inf
+            worst = e
+        if out is not None:
+            out.append(u)
+    return worst
+
+
+def _speed_objective(model: SurgeModel, manoeuvres, steps: int):
     from .manoeuvres import standard_manoeuvres
 
     manoeuvres = tuple(manoeuvres) if manoeuvres is not None else standard_manoeuvres(model)
-    cases = []
-    for m in manoeuvres:
-        t, inputs = m.inputs(steps)
-        ref = model.simulate(t=t, u0=m.u0, reference=True, **inputs).reference
-        cases.append((t, m.u0, inputs, ref))
+    if not manoeuvres:
+        raise ParameterError("the speed objective needs at least one manoeuvre")
+    cases = [_prepare_case(model, m, steps) for m in manoeuvres]
 
     def f(candidate: SurgeModel) -> float:
-        from .simulate import nominal_only
+        return max(_rk4_run(candidate, case) for case in cases)
 
-        worst = 0.0
-        for t, u0, inputs, ref in cases:
-            nominal = nominal_only(candidate, t=t, u0=u0, **inputs)
-            worst = max(worst, float(np.max(np.abs(nominal - ref))))
-        return worst
-
+    f.cases = cases
     return f
 
 
 def objective_function(model: SurgeModel, objective: str = "resistance", *,
-                       manoeuvres=None, steps: int = 301) -> Callable[[SurgeModel], float]:
-    """The objective as a function of a candidate model (see the module docstring)."""
+                       manoeuvres=None, steps: int = 201) -> Callable[[SurgeModel], float]:
+    """The objective as a function of a candidate model (see the module docstring).
+
+    Parameters
+    ----------
+    model : SurgeModel
+        Fixes the grid, the exact curve and (for ``'speed'``) the exact responses.
+    objective : {'resistance', 'speed'}
+    manoeuvres : sequence of Manoeuvre, optional
+        For ``'speed'``; default :func:`~fuzzyship.manoeuvres.standard_manoeuvres`.
+    steps : int
+        For ``'speed'``: output samples per manoeuvre (plus corners); the RK4 steps
+        are finer where the dynamics need it.
+    """
     if objective == "resistance":
-        lo, hi = model.speed_range
-        grid = np.linspace(lo, hi, 2001)
-        return _resistance_objective((grid, model.curve(grid)))
+        return _resistance_objective(model)
     if objective == "speed":
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 2:
+            raise ParameterError(f"steps must be an integer >= 2, got {steps!r}")
         return _speed_objective(model, manoeuvres, steps)
     raise ParameterError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+
+
+# -- the search space ---------------------------------------------------------------
 
 
 def _default_free(model: SurgeModel) -> list[FreeParameters]:
     return [FreeParameters(r.name, tuple(range(len(r.membership.params)))) for r in model.regimes]
 
 
-def _layout(model: SurgeModel, free: Sequence[FreeParameters], tune_nodes: bool):
-    """Start vector, bounds and a decoder from vector to candidate regimes."""
-    by_name = {r.name: r for r in model.regimes}
-    lo, hi = model.speed_range
-    x0, bounds, slots = [], [], []
-    for spec in free:
-        if spec.regime not in by_name:
-            raise ParameterError(
-                f"free parameters name regime {spec.regime!r}; the model has {list(by_name)}"
-            )
-        params = by_name[spec.regime].membership.params
-        for j, idx in enumerate(spec.free):
-            if not 0 <= idx < len(params):
-                raise ParameterError(
-                    f"regime {spec.regime!r}: free index {idx} is outside 0..{len(params) - 1}"
-                )
-            b = spec.bounds[j] if spec.bounds else (lo, hi)
-            x0.append(min(max(params[idx], b[0]), b[1]))
-            bounds.append(b)
-            slots.append(("param", spec.regime, idx))
-    if tune_nodes:
-        for rule_regime in model.regimes:
-            nodes = model.regime_nodes(rule_regime.name)
-            for k in range(1, len(nodes) - 1):
-                x0.append(nodes[k])
-                bounds.append((nodes[k - 1], nodes[k + 1]))
-                slots.append(("node", rule_regime.name, k))
-    if not x0:
-        raise ParameterError("nothing to tune: no free parameters and tune_nodes is False")
+class _Space:
+    """Start vector, bounds and the decoder from a vector to candidate regimes."""
 
-    def decode(x) -> list[Regime]:
+    def __init__(self, model: SurgeModel, free: Sequence, tune_nodes: bool):
+        self.model = model
+        self.tune_nodes = tune_nodes
+        by_name = {r.name: r for r in model.regimes}
+        x0, bounds, slots = [], [], []
+        seen = set()
+        for spec in free:
+            name = getattr(spec, "regime", None)
+            if name not in by_name:
+                raise ParameterError(
+                    f"free parameters name regime {name!r}; the model has {list(by_name)}"
+                )
+            if name in seen:
+                raise ParameterError(f"free parameters name regime {name!r} twice")
+            seen.add(name)
+            mf = by_name[name].membership
+            indices = tuple(spec.free)
+            if spec.bounds is not None and len(spec.bounds) != len(indices):
+                raise ParameterError(
+                    f"regime {name!r}: {len(indices)} free indices but {len(spec.bounds)} "
+                    "bounds; give one (low, high) per free index"
+                )
+            for j, idx in enumerate(indices):
+                if isinstance(idx, bool) or not isinstance(idx, (int, np.integer)) or not (
+                        0 <= idx < len(mf.params)):
+                    raise ParameterError(
+                        f"regime {name!r}: free index {idx!r} is outside "
+                        f"0..{len(mf.params) - 1} ({', '.join(mf.param_names)})"
+                    )
+                if spec.bounds is not None:
+                    lo, hi = (float(b) for b in spec.bounds[j])
+                else:
+                    lo, hi = default_bounds(mf, idx, model.speed_range)
+                value = mf.params[idx]
+                if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                    raise ParameterError(
+                        f"regime {name!r}: bounds of params[{idx}] must be finite with "
+                        f"low < high, got {(lo, hi)!r}"
+                    )
+                if not lo <= value <= hi:
+                    raise ParameterError(
+                        f"regime {name!r}: bounds {(lo, hi)!r} of params[{idx}] "
+                        f"({mf.param_names[idx]}) must contain its value {value!r}"
+                    )
+                x0.append(value)
+                bounds.append((lo, hi))
+                slots.append(("param", name, int(idx)))
+        if tune_nodes:
+            for r in model.regimes:
+                nodes = model.regime_nodes(r.name)
+                for k in range(1, len(nodes) - 1):
+                    x0.append(nodes[k])
+                    bounds.append((nodes[k - 1], nodes[k + 1]))
+                    slots.append(("node", r.name, k))
+        if not x0:
+            raise ParameterError("nothing to tune: no free parameters and tune_nodes is False")
+        self.x0 = np.array(x0, dtype=float)
+        self.bounds = bounds
+        self.slots = slots
+        self._reach_memo: dict = {}
+
+    def _reach(self, start: float, upper: float) -> float:
+        """:func:`~fuzzyship.partition.reach` from ``start``, memoised against the top of
+        the range: the band grows with the right end, so the reach below ``upper`` is
+        ``min(reach to the top, upper)`` (equal to round-off)."""
+        r = self._reach_memo.get(start)
+        if r is None:
+            if len(self._reach_memo) > 20_000:
+                self._reach_memo.clear()
+            m = self.model
+            r = reach(m.curve, start, m.speed_range[1], m.tolerance)
+            self._reach_memo[start] = r
+        return min(r, upper)
+
+    def _rule_nodes(self, lo: float, hi: float) -> tuple[float, ...]:
+        """:func:`~fuzzyship.partition.rule_nodes` on ``[lo, hi]`` with memoised reaches
+        (the same staggered construction), so that moving one end of a support costs
+        almost nothing."""
+        first = self._reach(lo, hi)
+        if first >= hi:
+            return (lo, hi)
+        p = [lo, 0.5 * (lo + first), first]
+        while p[-1] < hi:
+            if len(p) > MAX_INTERVALS:
+                raise ParameterError(f"tolerance {self.model.tolerance!r} m/s needs more than "
+                                     f"{MAX_INTERVALS} rules on [{lo!r}, {hi!r}] m/s")
+            p.append(self._reach(p[-2], hi))
+        return tuple(p)
+
+    def _nodes(self, regime: Regime, membership) -> tuple[float, ...] | None:
+        """Rule nodes of a candidate regime (the model's own when none were given)."""
+        if regime.nodes is not None:
+            return regime.nodes  # the user's nodes stay; a moved support is infeasible
+        lo, hi = self.model.speed_range
+        s0, s1 = membership.support
+        a, b = max(s0, lo), min(s1, hi)
+        if not a < b:
+            return None  # SurgeModel reports it
+        return self._rule_nodes(a, b)
+
+    def regimes(self, x, *, final: bool = False) -> list[Regime]:
+        model = self.model
         params = {r.name: list(r.membership.params) for r in model.regimes}
-        nodes = {r.name: (list(model.regime_nodes(r.name)) if tune_nodes else None)
-                 for r in model.regimes}
-        for value, (kind, name, idx) in zip(x, slots):
+        nodes = {r.name: list(model.regime_nodes(r.name)) for r in model.regimes}
+        for value, (kind, name, idx) in zip(x, self.slots, strict=True):
             (params if kind == "param" else nodes)[name][idx] = float(value)
         out = []
+        lo, hi = model.speed_range
         for r in model.regimes:
             mf = r.membership.with_params(tuple(params[r.name]))
-            node_list = nodes[r.name]
-            if node_list is not None:
-                node_list = tuple(sorted(node_list))
-            out.append(Regime(r.name, mf, node_list if tune_nodes else None))
+            if self.tune_nodes:
+                s0, s1 = mf.support
+                node_list = sorted(nodes[r.name])
+                node_list[0], node_list[-1] = max(s0, lo), min(s1, hi)  # follow the support
+                regime_nodes = tuple(node_list)
+                if final and r.nodes is None and regime_nodes == model.regime_nodes(r.name):
+                    regime_nodes = None  # unchanged: leave the choice to the model
+            elif final:
+                regime_nodes = r.nodes  # as given: None means "the model chooses"
+            else:
+                regime_nodes = self._nodes(r, mf)
+            out.append(Regime(r.name, mf, regime_nodes))
         return out
 
-    return np.array(x0, dtype=float), bounds, decode
+    def candidate(self, x, *, final: bool = False) -> SurgeModel:
+        m = self.model
+        return SurgeModel(
+            mass=m.mass, curve=m.curve, speed_range=m.speed_range, tolerance=m.tolerance,
+            regimes=self.regimes(x, final=final), added_mass=m.added_mass, name=m.name,
+            propeller=m.propeller,
+        )
 
 
-def _candidate(model: SurgeModel, regimes) -> SurgeModel:
-    return dataclasses.replace(model, regimes=tuple(regimes))
+# -- the optimizer -------------------------------------------------------------------
+
+
+class _Budget(Exception):
+    """The evaluation budget is spent."""
+
+
+def _line_limits(z, d):
+    """``(a_min, a_max)`` with ``z + a d`` inside the unit box."""
+    lo, hi = -math.inf, math.inf
+    for zi, di in zip(z, d, strict=True):
+        if di > 0:
+            lo, hi = max(lo, -zi / di), min(hi, (1.0 - zi) / di)
+        elif di < 0:
+            lo, hi = max(lo, (1.0 - zi) / di), min(hi, -zi / di)
+    return lo, hi
+
+
+def _safe_powell(value, z0, *, maxiter, ftol=1e-6, xtol=1e-4, callback=None):
+    """Powell's conjugate-direction method in the unit box, with safeguarded lines.
+
+    ``value(z)`` returns the objective or None for an infeasible point. scipy's
+    bounded Powell moves to its line minimum even when that is worse than the start
+    (it never compares with the current point), which strands it in an infeasible
+    region of the membership parameters. Here a line step is taken only if it
+    improves, and an infeasible point along a line counts as ``huge * (1 + |a|)``, so
+    that the bounded Brent search of :func:`scipy.optimize.minimize_scalar` closes in
+    on the current, feasible point rather than wandering. The current point is thus
+    always feasible and the objective never rises.
+
+    Returns ``(z, f, iterations, message)``.
+    """
+    z = np.array(z0, dtype=float)
+    fz = value(z)
+    n = len(z)
+    directions = [np.eye(n)[i] for i in range(n)]
+
+    def line(z, d, fz):
+        a_min, a_max = _line_limits(z, d)
+        if not a_min < a_max:
+            return z, fz
+
+        def g(a):
+            v = value(z + a * d)
+            return _INFEASIBLE * (1.0 + abs(a)) if v is None else v
+
+        res = optimize.minimize_scalar(g, bounds=(a_min, a_max), method="bounded",
+                                       options={"xatol": xtol})
+        if res.fun < fz:
+            return np.clip(z + res.x * d, 0.0, 1.0), float(res.fun)
+        return z, fz
+
+    iterations = 0
+    message = f"stopped after maxiter = {maxiter} iterations"
+    try:
+        for iterations in range(1, maxiter + 1):
+            z_start, f_start = z.copy(), fz
+            drop, biggest = 0.0, 0
+            for i, d in enumerate(directions):
+                f_before = fz
+                z, fz = line(z, d, fz)
+                if f_before - fz > drop:
+                    drop, biggest = f_before - fz, i
+            # the step of the whole sweep as a new direction (Powell 1964)
+            step = z - z_start
+            if np.any(step):
+                z, fz = line(z, step, fz)
+                directions.pop(biggest)
+                directions.append(step / np.max(np.abs(step)))
+            if callback is not None:
+                callback(iterations, fz)
+            if 2.0 * (f_start - fz) <= ftol * (abs(f_start) + abs(fz)) + 1e-300:
+                message = "converged: the last sweep changed the objective by < ftol"
+                break
+    except _Budget:
+        message = "stopped: the evaluation budget is spent"
+    return z, fz, iterations, message
 
 
 def tune(
@@ -193,8 +664,10 @@ def tune(
     free: Sequence[FreeParameters] | None = None,
     tune_nodes: bool = False,
     manoeuvres=None,
-    maxiter: int = 60,
-    callback: Callable | None = None,
+    steps: int = 201,
+    maxiter: int = 20,
+    max_evaluations: int | None = None,
+    callback: Callable[[int, float], None] | None = None,
 ) -> tuple[SurgeModel, TuneReport]:
     """Tune membership parameters of ``model``; return the tuned model and a report.
 
@@ -203,80 +676,114 @@ def tune(
     model : SurgeModel
     objective : {'resistance', 'speed'}
         What to minimise; see the module docstring.
-    free : sequence of FreeParameters, optional
+    free : sequence of FreeParameters (or config.TuneSpec), optional
         Which parameters may move (indices into each regime's ``params``) and their
-        bounds [m/s]; by default every parameter, bounded by the speed range.
+        bounds [SI]; by default every parameter of every regime, within
+        :func:`default_bounds`. Parameters not listed never change.
     tune_nodes : bool
-        Also move the interior rule nodes (each between its neighbours). Candidates
-        whose rules break the tolerance are infeasible.
+        Also move the interior rule nodes, each between its neighbours; the end nodes
+        follow the regime's support. Candidates whose rules break the tolerance are
+        infeasible. The tuned regimes then carry explicit nodes.
     manoeuvres : sequence of Manoeuvre, optional
         For ``objective='speed'``; default the standard set.
+    steps : int
+        For ``objective='speed'``: samples per manoeuvre (see :func:`objective_function`).
     maxiter : int
-        Powell iterations.
+        Powell iterations (each is one line search per free variable).
+    max_evaluations : int, optional
+        Cap on objective evaluations; default ``100 * (number of variables) + 200``.
     callback : callable, optional
-        Called after each iteration (for progress bars).
+        ``callback(iteration, best_objective)`` after each Powell iteration (progress).
+
+    Returns
+    -------
+    tuned : SurgeModel
+        Never worse than ``model`` in the objective.
+    report : TuneReport
     """
     if objective not in OBJECTIVES:
         raise ParameterError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
         raise ParameterError(f"maxiter must be an integer >= 1, got {maxiter!r}")
+    if max_evaluations is not None and (
+            isinstance(max_evaluations, bool) or not isinstance(max_evaluations, int)
+            or max_evaluations < 1):
+        raise ParameterError(f"max_evaluations must be an integer >= 1, got {max_evaluations!r}")
     free = list(free) if free is not None else _default_free(model)
-    x0, bounds, decode = _layout(model, free, tune_nodes)
-    f_model = objective_function(model, objective, manoeuvres=manoeuvres)
-    evaluations = 0
-    best = {"x": x0, "f": f_model(model)}
+    space = _Space(model, free, tune_nodes)
+    f_model = objective_function(model, objective, manoeuvres=manoeuvres, steps=steps)
+    before = f_model(model)
+    best = {"x": space.x0.copy(), "f": before}
+    counts = {"evaluations": 0, "infeasible": 0}
 
-    def f(x):
-        nonlocal evaluations
-        evaluations += 1
+    lower = np.array([b[0] for b in space.bounds])
+    upper = np.array([b[1] for b in space.bounds])
+    width = upper - lower
+    budget = max_evaluations or 100 * len(space.x0) + 200
+
+    def value(z):
+        """Objective at unit-box point ``z``; None where the model refuses it."""
+        if counts["evaluations"] >= budget:
+            raise _Budget
+        counts["evaluations"] += 1
+        x = np.clip(lower + np.clip(z, 0.0, 1.0) * width, lower, upper)
         try:
-            value = f_model(_candidate(model, decode(x)))
+            v = f_model(space.candidate(x))
         except FuzzyshipError:
-            return _INFEASIBLE
-        if not math.isfinite(value):
-            return _INFEASIBLE
-        if value < best["f"]:
-            best.update(x=np.array(x), f=value)
-        return value
+            v = math.nan
+        if not math.isfinite(v):
+            counts["infeasible"] += 1
+            return None
+        if v < best["f"]:
+            best.update(x=x, f=v)
+        return v
 
-    res = optimize.minimize(
-        f, x0, method="Powell", bounds=bounds,
-        options={"maxiter": maxiter, "xtol": 1e-6, "ftol": 1e-9},
-        callback=(lambda xk: callback(xk)) if callback else None,
-    )
-    tuned = _candidate(model, decode(best["x"]))
-    before = {r.name: list(r.membership.params) for r in model.regimes}
-    after = {r.name: list(r.membership.params) for r in tuned.regimes}
+    z0 = (space.x0 - lower) / width
+    _, _, iterations, message = _safe_powell(
+        lambda z: before if np.array_equal(z, z0) else value(z), z0, maxiter=maxiter,
+        callback=callback)
+    if best["f"] < before:
+        tuned = space.candidate(best["x"], final=True)
+        after = f_model(tuned)
+        if not after <= before:  # pragma: no cover - guards the never-worse promise
+            tuned, after = model, before
+    else:
+        tuned, after = model, before
     report = TuneReport(
         objective=objective,
         unit="N" if objective == "resistance" else "m/s",
-        before=f_model(model),
-        after=best["f"],
-        parameters_before=before,
-        parameters_after=after,
-        evaluations=evaluations,
-        success=bool(res.success),
-        message=str(res.message),
+        before=before,
+        after=after,
+        parameters_before={r.name: list(r.membership.params) for r in model.regimes},
+        parameters_after={r.name: list(r.membership.params) for r in tuned.regimes},
+        nodes_before={r.name: list(model.regime_nodes(r.name)) for r in model.regimes},
+        nodes_after={r.name: list(tuned.regime_nodes(r.name)) for r in tuned.regimes},
+        evaluations=counts["evaluations"],
+        infeasible=counts["infeasible"],
+        iterations=iterations,
+        message=message,
         model_before=model,
         model_after=tuned,
     )
     return tuned, report
 
 
-def tune_file(config, output, *, objective="resistance", tune_nodes=False, maxiter=60,
-              callback=None) -> TuneReport:
+def tune_file(config, output, *, objective="resistance", tune_nodes=False, maxiter=20,
+              steps=201, max_evaluations=None, callback=None) -> TuneReport:
     """Tune the regimes a YAML file marks with ``tune:`` and write ``output``.
 
-    The tuned file is the input file with only the tuned numbers replaced, so its
-    comments and key order stay as the user wrote them.
+    Without any ``tune:`` key every membership parameter is free (within
+    :func:`default_bounds`). For ``objective='speed'`` the file's ``manoeuvres`` are
+    used when it has them. The tuned file is the input file with only the tuned
+    numbers replaced (:func:`fuzzyship.config.write_tuned`), so its comments, key
+    order and units stay as the user wrote them.
     """
-    from .config import load_config, model_from_dict, write_tuned
+    from .config import load, write_tuned
 
-    data = load_config(config)
-    loaded = model_from_dict(data, file=config)
-    free = [FreeParameters(s.regime, s.free, s.bounds) for s in loaded.tune] or None
-    tuned, report = tune(loaded.model, objective, free=free, tune_nodes=tune_nodes,
-                         manoeuvres=loaded.manoeuvres or None, maxiter=maxiter,
+    loaded = load(config)
+    tuned, report = tune(loaded.model, objective, free=list(loaded.tune) or None,
+                         tune_nodes=tune_nodes, manoeuvres=loaded.manoeuvres or None,
+                         steps=steps, maxiter=maxiter, max_evaluations=max_evaluations,
                          callback=callback)
     write_tuned(config, output, tuned)
     return report

@@ -1,0 +1,298 @@
+"""Tests of the ``fuzzyship`` console script (fuzzyship.cli)."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from fuzzyship import cli
+from fuzzyship.cli import EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL, EXIT_OK, main
+from fuzzyship.config import load_model
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+PAPER = CONFIGS / "paper_example.yaml"
+
+SMALL = {
+    "name": "small ship",
+    "mass": 1000.0,
+    "resistance": {"law": "power", "coefficient": 50.0, "exponent": 2.0},
+    "speed_range": [0.0, 10.0],
+    "tolerance": 0.2,
+    "regimes": [
+        {"name": "slow", "membership": {"shape": "trapmf", "params": [0.0, 0.0, 4.0, 6.0]},
+         "tune": {"free": [2, 3], "bounds": [[3.0, 5.5], [5.5, 8.0]]}},
+        {"name": "fast", "membership": {"shape": "trapmf", "params": [4.0, 6.0, 10.0, 10.0]}},
+    ],
+    "manoeuvres": [{"name": "push", "thrust": [1500.0], "times": [0.0], "u0": 1.0,
+                    "duration": 30.0}],
+}
+
+
+def write(tmp_path, data, name="small.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text("# a small test ship\n" + yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(err, *needles):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+# --- help and usage -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["simulate", "--help"], ["tune", "--help"],
+                                  ["check", "--help"], ["paper", "--help"]])
+def test_every_command_has_help(capsys, argv):
+    code, out, err = run(capsys, *argv)
+    assert code == EXIT_OK
+    assert out.startswith("usage: fuzzyship")
+    assert err == ""
+
+
+def test_top_level_help_lists_commands_and_exit_codes(capsys):
+    _, out, _ = run(capsys, "--help")
+    for word in ("simulate", "tune", "check", "paper", "Exit codes"):
+        assert word in out
+
+
+def test_version(capsys):
+    code, out, _ = run(capsys, "--version")
+    assert code == EXIT_OK and out.startswith("fuzzyship 0.")
+
+
+@pytest.mark.parametrize("argv", [[], ["fly"], ["check"], ["tune", str(PAPER)],
+                                  ["simulate", str(PAPER), "--steps", "many"]])
+def test_usage_errors_exit_2(capsys, argv):
+    code, out, err = run(capsys, *argv)
+    assert code == EXIT_INPUT
+    assert "usage: fuzzyship" in err and "Traceback" not in err
+
+
+# --- check ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", sorted(CONFIGS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_check_lists_rules_and_bands(capsys, path):
+    code, out, err = run(capsys, "check", path)
+    assert code == EXIT_OK, err
+    model = load_model(path)
+    assert f"{path}: OK - {model.name}" in out
+    assert "band [m/s]" in out and "worst rule band" in out
+    for r in model.regimes:
+        assert r.name in out
+    rule_lines = [line for line in out.splitlines() if line.split()[:1] and
+                  line.split()[0].isdigit()]
+    assert len(rule_lines) == len(model.rules)
+    assert err == ""
+
+
+def test_check_shows_tune_specs_and_manoeuvres(capsys):
+    _, out, _ = run(capsys, "check", CONFIGS / "container_ship.yaml")
+    assert "tunable: manoeuvring params [2, 3]; sea params [0, 1]" in out
+    assert "manoeuvres: accelerate to 120 rpm, 70 to 160 rpm, stop engine" in out
+
+
+@pytest.mark.parametrize("command", ["check", "simulate", "tune"])
+def test_bad_config_exits_2_with_one_clear_line(capsys, tmp_path, command):
+    data = dict(SMALL, mass=-3.0)
+    path = write(tmp_path, data, "broken.yaml")
+    extra = ["-o", tmp_path / "out.yaml"] if command == "tune" else []
+    code, out, err = run(capsys, command, path, *extra)
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, f"fuzzyship {command}: error:", "broken.yaml", "key 'mass'",
+                          "must be > 0, got -3.0")
+    assert out == ""
+
+
+def test_missing_and_invalid_files_exit_2(capsys, tmp_path):
+    code, _, err = run(capsys, "check", tmp_path / "nope.yaml")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "nope.yaml", "file not found")
+    bad = tmp_path / "syntax.yaml"
+    bad.write_text("mass: [1.0,\n  tolerance: :\n")
+    code, _, err = run(capsys, "check", bad)
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "syntax.yaml", "not valid YAML at line")
+
+
+def test_internal_errors_exit_3_without_traceback(capsys, monkeypatch):
+    def boom(args):
+        raise RuntimeError("something broke\nbadly")
+
+    monkeypatch.setattr(cli, "cmd_check", boom)
+    code, _, err = run(capsys, "check", PAPER)
+    assert code == EXIT_INTERNAL
+    assert_one_line_error(err, "internal error: RuntimeError: something broke badly")
+
+
+def test_subprocess_python_m_and_exit_codes(tmp_path):
+    """One real process: ``python -m fuzzyship`` with a bad config."""
+    bad = write(tmp_path, dict(SMALL, tolerance=".inf"), "bad.yaml")
+    proc = subprocess.run([sys.executable, "-m", "fuzzyship", "check", str(bad)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == EXIT_INPUT
+    assert proc.stdout == ""
+    assert_one_line_error(proc.stderr, "bad.yaml", "key 'tolerance'", "must be a number")
+
+
+@pytest.mark.skipif(shutil.which("fuzzyship") is None, reason="console script not installed")
+def test_console_script_is_installed():
+    assert Path(shutil.which("fuzzyship")).name.startswith("fuzzyship")
+
+
+# --- simulate ---------------------------------------------------------------------------------
+
+
+def test_simulate_prints_summary_and_writes_csv_and_png(capsys, tmp_path):
+    out_dir = tmp_path / "sim"
+    code, out, err = run(capsys, "simulate", PAPER, "-o", out_dir, "--steps", "101")
+    assert code == EXIT_OK, err
+    header = next(line for line in out.splitlines() if line.startswith("manoeuvre"))
+    for column in ("worst band [m/s]", "worst |nominal - exact| [m/s]", "enclosed",
+                   "time in regime [s]"):
+        assert column in header
+    for name in ("acceleration", "regime steps", "slow down"):
+        assert any(line.startswith(name) for line in out.splitlines())
+    assert "whole range" in out  # time spent in the single regime
+    assert "\r" not in out and "\r" not in err  # no progress bar when not a terminal
+    with (out_dir / "simulation.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert set(rows[0]) == {"manoeuvre", "t_s", "nominal_m_s", "lower_m_s", "upper_m_s",
+                            "exact_m_s", "a_priori_band_m_s"}
+    assert {r["manoeuvre"] for r in rows} == {"acceleration", "regime steps", "slow down"}
+    for r in rows:
+        assert float(r["lower_m_s"]) <= float(r["exact_m_s"]) <= float(r["upper_m_s"])
+    try:
+        from fuzzyship.plot import save_simulation_figure  # noqa: F401
+    except ImportError:
+        pytest.skip("fuzzyship.plot.save_simulation_figure is not there yet")
+    png = out_dir / "simulation.png"
+    assert png.exists() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"wrote {out_dir / 'simulation.csv'} and {png}" in out
+
+
+def test_simulate_one_manoeuvre_from_the_config(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    code, out, err = run(capsys, "simulate", path, "-o", tmp_path / "s", "-m", "push",
+                         "--steps", "51")
+    assert code == EXIT_OK, err
+    assert any(line.startswith("push ") for line in out.splitlines())
+
+
+def test_simulate_unknown_manoeuvre_and_bad_steps_exit_2(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    code, _, err = run(capsys, "simulate", path, "-o", tmp_path / "s", "-m", "pull")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "unknown manoeuvre(s) ['pull']; available: ['push']")
+    code, _, err = run(capsys, "simulate", path, "--steps", "1")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "--steps must be >= 2, got 1")
+
+
+def test_simulate_exits_1_when_a_bound_leaves_the_range(capsys, tmp_path):
+    data = dict(SMALL, manoeuvres=[{"name": "flat out", "thrust": [6000.0], "times": [0.0],
+                                    "u0": 8.0, "duration": 30.0}])
+    code, out, err = run(capsys, "simulate", write(tmp_path, data), "-o", tmp_path / "s",
+                         "--steps", "51")
+    assert code == EXIT_GUARANTEE
+    assert "warning: flat out:" in err and "left the speed range" in err
+    row = next(line for line in out.splitlines() if line.startswith("flat out"))
+    assert " NO " in row
+
+
+def test_progress_bar_goes_to_stderr_only_when_asked(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    code, out, err = run(capsys, "simulate", path, "-o", tmp_path / "s", "--steps", "31",
+                         "--progress")
+    assert code == EXIT_OK
+    assert "\rsimulating [" in err and "\r" not in out
+    code, out, err = run(capsys, "simulate", path, "-o", tmp_path / "s", "--steps", "31")
+    assert err == ""
+
+
+# --- tune -------------------------------------------------------------------------------------
+
+
+def test_tune_writes_a_tuned_yaml_keeping_comments(capsys, tmp_path):
+    source = CONFIGS / "container_ship.yaml"
+    target = tmp_path / "tuned.yaml"
+    code, out, err = run(capsys, "tune", source, "-o", target)
+    assert code == EXIT_OK, err
+    assert out.startswith("objective: resistance [N]")
+    assert f"wrote {target}" in out
+    text = target.read_text()
+    for comment in ("# Son & Nomoto container ship", "# [kg] rigid-body mass",
+                    "# K_T(J) = 0.527 - 0.455 J"):
+        assert comment in text
+    assert err == ""
+    load_model(target)
+
+
+def test_tune_speed_objective_with_progress(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    target = tmp_path / "tuned.yaml"
+    code, out, err = run(capsys, "tune", path, "-o", target, "--objective", "speed",
+                         "--steps", "31", "--maxiter", "2", "--max-evaluations", "300",
+                         "--progress")
+    assert code == EXIT_OK, err
+    assert "objective: speed [m/s]" in out and "\r" not in out
+    assert "\rtuning [" in err
+    text = target.read_text()
+    assert text.startswith("# a small test ship")
+    tuned = load_model(target)
+    c, d = tuned.regimes[0].membership.params[2:]
+    assert 3.0 <= c <= 5.5 and 5.5 <= d <= 8.0
+
+
+def test_tune_refuses_to_overwrite_its_input_and_bad_options(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    code, _, err = run(capsys, "tune", path, "-o", path)
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "is the input file")
+    code, _, err = run(capsys, "tune", path, "-o", tmp_path / "t.yaml", "--maxiter", "0")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "maxiter must be an integer >= 1, got 0")
+    code, _, err = run(capsys, "tune", path, "-o", tmp_path / "t.yaml", "--objective", "x")
+    assert code == EXIT_INPUT and "invalid choice" in err
+
+
+# --- paper ------------------------------------------------------------------------------------
+
+
+def test_paper_runs(capsys, tmp_path):
+    paper = pytest.importorskip("fuzzyship.paper")
+    if not hasattr(paper, "main"):
+        pytest.skip("fuzzyship.paper.main is not there yet")
+    code, out, err = run(capsys, "paper", "-o", tmp_path / "figures")
+    assert code == EXIT_OK, err
+    written = [line[len("wrote "):] for line in out.splitlines() if line.startswith("wrote ")]
+    assert written and all(Path(p).exists() for p in written)
+
+
+def test_simulate_without_the_figure_function_still_writes_the_csv(capsys, tmp_path,
+                                                                   monkeypatch):
+    plot = pytest.importorskip("fuzzyship.plot")
+    monkeypatch.delattr(plot, "save_simulation_figure", raising=False)
+    code, out, err = run(capsys, "simulate", write(tmp_path, SMALL), "-o", tmp_path / "s",
+                         "--steps", "31")
+    assert code == EXIT_OK
+    assert "warning: no figure written" in err
+    assert (tmp_path / "s" / "simulation.csv").exists()
+    assert not (tmp_path / "s" / "simulation.png").exists()

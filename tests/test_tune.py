@@ -1,0 +1,421 @@
+"""Tests of fuzzyship.tune: objectives, guarantees after tuning, free parameters, files."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from fuzzyship import ParameterError
+from fuzzyship.config import KNOT, load, load_model
+from fuzzyship.curves import PowerLaw
+from fuzzyship.manoeuvres import Manoeuvre, standard_manoeuvres
+from fuzzyship.membership import Membership
+from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.partition import rule_nodes
+from fuzzyship.simulate import nominal_only
+from fuzzyship.tune import (
+    FreeParameters,
+    default_bounds,
+    nominal_response,
+    objective_function,
+    tune,
+    tune_file,
+)
+
+# ``fuzzyship.tune`` the attribute is the function (re-exported by the package)
+tune_module = sys.modules["fuzzyship.tune"]
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+FAST = {"steps": 41, "maxiter": 2, "max_evaluations": 60}  # keeps every tuning test quick
+
+
+def small_model(nodes=None, tolerance=0.2) -> SurgeModel:
+    """Two trapezoidal regimes over [0, 10] m/s and a quadratic hull: cheap to build."""
+    return SurgeModel(
+        mass=1000.0, added_mass=100.0, curve=PowerLaw(50.0, 2.0), speed_range=(0.0, 10.0),
+        tolerance=tolerance, name="small",
+        regimes=[Regime("slow", Membership("trapmf", (0.0, 0.0, 4.0, 6.0)), nodes=nodes),
+                 Regime("fast", Membership("trapmf", (4.0, 6.0, 10.0, 10.0)))],
+    )
+
+
+SMALL_FREE = [FreeParameters("slow", (2, 3), ((3.0, 5.5), (5.5, 8.0))),
+              FreeParameters("fast", (0, 1), ((3.0, 5.5), (5.5, 8.0)))]
+
+
+def assert_guarantees(model: SurgeModel) -> None:
+    """Every promise a tuned model must keep."""
+    lo, hi = model.speed_range
+    u = np.unique(np.concatenate([np.linspace(lo, hi, 4001),
+                                  *[model.regime_nodes(r.name) for r in model.regimes]]))
+    # memberships valid (rebuilding them validates), values in [0, 1]
+    for r in model.regimes:
+        assert Membership(r.membership.shape, r.membership.params) == r.membership
+        mu = r.membership(u)
+        assert np.all((mu >= 0) & (mu <= 1))
+    # weights sum to one on the whole range
+    assert_allclose(model.regime_weights(u).sum(axis=0), 1.0, rtol=1e-12)
+    assert_allclose(model.rule_weights(u).sum(axis=0), 1.0, rtol=1e-12)
+    # each rule's weight is zero outside its linearization interval
+    for rule in model.rules:
+        a, b = rule.interval
+        fires = rule.weight(u) > 0
+        assert np.all((u[fires] >= a - 1e-12) & (u[fires] <= b + 1e-12)), rule
+        assert rule.speed_band <= model.tolerance * (1 + 1e-9)
+    # the blended lines enclose the curve
+    r_lo, r_hi = model.resistance_bounds(u)
+    exact = model.curve(u)
+    slack = 1e-9 * np.max(np.abs(exact))
+    assert np.all(r_lo <= exact + slack) and np.all(exact <= r_hi + slack)
+
+
+def params(model, name):
+    return next(r for r in model.regimes if r.name == name).membership.params
+
+
+# --- the objectives ------------------------------------------------------------------------
+
+
+def test_resistance_objective_is_the_worst_nominal_error():
+    model = small_model()
+    f = objective_function(model, "resistance")
+    grid = np.linspace(0.0, 10.0, 2001)
+    # the worst error sits at a rule node, so the objective must see the nodes
+    u = np.union1d(grid, model._kink_speeds)
+    assert f(model) == np.max(np.abs(model.resistance(u) - model.curve(u)))
+    assert f(model) >= np.max(np.abs(model.resistance(grid) - model.curve(grid)))
+    dense = np.linspace(0.0, 10.0, 200_001)
+    assert f(model) >= np.max(np.abs(model.resistance(dense) - model.curve(dense))) * (1 - 1e-9)
+
+
+def test_speed_objective_matches_the_simulator():
+    """The tuner's fast RK4 agrees with the general integrator and exact solver."""
+    loaded = load(CONFIGS / "container_ship.yaml")
+    model = loaded.model
+    f = objective_function(model, "speed", manoeuvres=loaded.manoeuvres, steps=101)
+    worst = 0.0
+    for case, man in zip(f.cases, loaded.manoeuvres, strict=True):
+        fast = nominal_response(model, case)
+        general = nominal_only(model, t=case.t, u0=man.u0, rpm=man.programme(case.t))
+        # integration error of the tuner is far below the model error it measures
+        assert np.max(np.abs(fast - general)) < 1e-4
+        exact = model.simulate(t=case.t, u0=man.u0, rpm=man.programme(case.t),
+                               reference=True).reference
+        assert_allclose(case.reference, exact[1:], atol=1e-6)
+        worst = max(worst, np.max(np.abs(general - exact)))
+    assert f(model) == pytest.approx(worst, rel=1e-2)
+
+
+def test_speed_objective_thrust_manoeuvres_and_standard_set():
+    model = small_model()
+    f = objective_function(model, "speed", steps=41)
+    assert [c.name for c in f.cases] == [m.name for m in standard_manoeuvres(model)]
+    push = Manoeuvre("push", "thrust", (0.0, 5.0), (800.0, 2500.0), 1.0, 20.0)
+    g = objective_function(model, "speed", manoeuvres=[push], steps=41)
+    (case,) = g.cases
+    assert 5.0 in case.t  # corners are on the grid
+    general = nominal_only(model, t=case.t, u0=1.0, thrust=push.programme(case.t))
+    assert np.max(np.abs(nominal_response(model, case) - general)) < 1e-4
+    assert 0 < g(model) < 0.2
+
+
+def test_propeller_thrust_is_stored_exactly_as_a_polynomial_in_speed():
+    loaded = load(CONFIGS / "container_ship.yaml")
+    model, man = loaded.model, loaded.manoeuvres[1]
+    times = np.array([0.0, 50.0, 130.0, 400.0])
+    coef = tune_module._thrust_polynomials(model, man, times)
+    for u in (0.0, 3.3, 11.0, 17.0):
+        poly = sum(c * u**k for k, c in enumerate(np.moveaxis(coef, -1, 0)))
+        assert_allclose(poly, model.propeller.net_thrust(u, man.programme(times) / 60.0),
+                        rtol=1e-10)
+
+
+def test_speed_objective_evaluation_is_fast():
+    loaded = load(CONFIGS / "container_ship.yaml")
+    f = objective_function(loaded.model, "speed", manoeuvres=loaded.manoeuvres)
+    f(loaded.model)
+    start = time.perf_counter()
+    for _ in range(5):
+        f(loaded.model)
+    assert (time.perf_counter() - start) / 5 < 0.05  # about 3 ms on a laptop
+
+
+def test_memoised_nodes_equal_rule_nodes():
+    for model in (small_model(), load_model(CONFIGS / "cybership2.yaml")):
+        space = tune_module._Space(model, [], True)
+        for r in model.regimes:
+            lo, hi = model.speed_range
+            a, b = max(r.membership.support[0], lo), min(r.membership.support[1], hi)
+            assert_allclose(space._rule_nodes(a, b), rule_nodes(model.curve, a, b,
+                                                                model.tolerance), atol=1e-12)
+
+
+# --- tuning: never worse, every guarantee kept ---------------------------------------------
+
+
+@pytest.mark.parametrize("objective", ["resistance", "speed"])
+def test_tuning_improves_and_keeps_guarantees(objective):
+    model = small_model()
+    tuned, report = tune(model, objective, free=SMALL_FREE, **FAST)
+    assert report.after <= report.before
+    assert report.after < report.before  # there is something to gain on this model
+    assert report.objective == objective
+    assert report.unit == ("N" if objective == "resistance" else "m/s")
+    assert report.model_before is model and report.model_after is tuned
+    assert 0 < report.evaluations <= FAST["max_evaluations"]
+    assert report.after == pytest.approx(objective_function(model, objective, steps=41)(tuned))
+    assert_guarantees(tuned)
+
+
+@pytest.mark.parametrize("objective", ["resistance", "speed"])
+def test_free_parameters_and_bounds_are_respected(objective):
+    model = small_model()
+    tuned, report = tune(model, objective, free=SMALL_FREE, **FAST)
+    for spec in SMALL_FREE:
+        before, after = params(model, spec.regime), params(tuned, spec.regime)
+        for i in range(len(before)):
+            if i not in spec.free:
+                assert after[i] == before[i]  # bit for bit
+        for idx, (lo, hi) in zip(spec.free, spec.bounds, strict=True):
+            assert lo <= after[idx] <= hi
+    assert report.parameters_before["slow"] == list(params(model, "slow"))
+    assert report.parameters_after["fast"] == list(params(tuned, "fast"))
+
+
+def test_only_listed_regimes_move():
+    model = small_model()
+    tuned, _ = tune(model, "resistance", free=[FreeParameters("fast", (0,), ((3.0, 5.9),))],
+                    **FAST)
+    assert params(tuned, "slow") == params(model, "slow")
+    assert params(tuned, "fast")[1:] == params(model, "fast")[1:]
+
+
+def test_all_parameters_free_by_default():
+    model = small_model()
+    tuned, report = tune(model, "resistance", maxiter=2, max_evaluations=150)
+    assert report.after < report.before
+    assert report.infeasible > 0  # much of the default box breaks the ordering
+    assert_guarantees(tuned)
+    for r in tuned.regimes:  # default bounds: the speed range
+        assert all(0.0 <= p <= 10.0 for p in r.membership.params)
+
+
+def test_nothing_to_gain_returns_the_model_itself():
+    model = load_model(CONFIGS / "paper_example.yaml")  # one rule: nothing to move
+    tuned, report = tune(model, "resistance", maxiter=2, max_evaluations=30)
+    assert tuned is model
+    assert report.after == report.before
+    assert "unchanged" in report.summary()
+
+
+def test_yaml_tune_specs_are_used(tmp_path):
+    loaded = load(CONFIGS / "container_ship.yaml")
+    tuned, report = tune(loaded.model, "speed", free=loaded.tune,
+                         manoeuvres=loaded.manoeuvres, **FAST)
+    assert report.after <= report.before
+    man_b, man_a = params(loaded.model, "manoeuvring"), params(tuned, "manoeuvring")
+    sea_b, sea_a = params(loaded.model, "sea"), params(tuned, "sea")
+    assert man_a[:2] == man_b[:2] and sea_a[2:] == sea_b[2:]
+    assert 3.0 <= man_a[2] <= 6.5 and 6.5 <= man_a[3] <= 10.0
+    assert 3.0 <= sea_a[0] <= 6.5 and 6.5 <= sea_a[1] <= 10.0
+    assert_guarantees(tuned)
+
+
+def test_tune_nodes_moves_interior_nodes_only():
+    nodes = (0.0, 1.5, 3.0, 4.5, 6.0)  # slack: the tolerance allows other nodes
+    model = small_model(nodes=nodes, tolerance=1.0)
+    tuned, report = tune(model, "speed", free=[], tune_nodes=True, **FAST)
+    assert report.after < report.before
+    new = next(r for r in tuned.regimes if r.name == "slow").nodes
+    assert new[0] == 0.0 and new[-1] == 6.0 and len(new) == len(nodes)
+    assert np.all(np.diff(new) > 0)
+    for k in range(1, len(nodes) - 1):
+        assert nodes[k - 1] <= new[k] <= nodes[k + 1]
+    assert new != nodes
+    # a regime whose nodes did not change keeps letting the model choose them
+    assert next(r for r in tuned.regimes if r.name == "fast").nodes is None
+    assert params(tuned, "slow") == params(model, "slow")
+    assert report.nodes_after["slow"] == list(new)
+    assert_guarantees(tuned)
+
+
+def test_tune_nodes_with_membership_parameters():
+    model = small_model(tolerance=0.2)
+    tuned, report = tune(model, "resistance", free=SMALL_FREE[1:], tune_nodes=True, **FAST)
+    assert report.after <= report.before
+    assert_guarantees(tuned)
+
+
+def test_explicit_nodes_are_kept_without_tune_nodes():
+    nodes = (0.0, 1.5, 3.0, 4.5, 6.0)
+    model = small_model(nodes=nodes, tolerance=1.0)
+    tuned, _ = tune(model, "resistance", free=SMALL_FREE, **FAST)
+    assert next(r for r in tuned.regimes if r.name == "slow").nodes == nodes
+    assert params(tuned, "slow")[3] == 6.0  # moving the support end would break the nodes
+    assert_guarantees(tuned)
+
+
+def test_report_summary_and_callback():
+    calls = []
+    model = small_model()
+    _, report = tune(model, "resistance", free=SMALL_FREE, steps=41, maxiter=3,
+                     max_evaluations=80, callback=lambda i, f: calls.append((i, f)))
+    assert [i for i, _ in calls] == list(range(1, len(calls) + 1))
+    assert all(f >= report.after for _, f in calls)
+    assert [f for _, f in calls] == sorted((f for _, f in calls), reverse=True)
+    text = report.summary()
+    assert "objective: resistance [N]" in text and "% lower" in text
+    assert "slow: [0, 0, 4, 6] -> [" in text and "(SI: speeds in m/s" in text
+    assert "np.float64" not in text
+    assert 0.0 < report.improvement < 1.0
+    assert report.iterations >= 1 and report.message
+
+
+def test_default_bounds():
+    rng = (0.0, 10.0)
+    assert default_bounds(Membership("trapmf", (0, 0, 4, 6)), 2, rng) == (0.0, 10.0)
+    assert default_bounds(Membership("gaussmf", (5.0, 2.0)), 1, rng) == (0.01, 10.0)
+    assert default_bounds(Membership("sigmf", (5.0, 2.0)), 1, rng) == (0.2, 20.0)
+    assert default_bounds(Membership("sigmf", (5.0, -2.0)), 1, rng) == (-20.0, -0.2)
+    assert default_bounds(Membership("gbellmf", (2.0, 3.0, 5.0)), 1, rng) == (0.3, 30.0)
+    assert default_bounds(Membership("gaussmf", (12.0, 2.0)), 0, rng) == (0.0, 12.0)
+
+
+def test_tuning_sigmoid_and_gaussian_shapes():
+    model = SurgeModel(
+        mass=1000.0, curve=PowerLaw(50.0, 2.0), speed_range=(0.0, 10.0), tolerance=0.3,
+        regimes=[Regime("slow", Membership("zmf", (3.0, 7.0))),
+                 Regime("fast", Membership("sigmf", (5.0, 1.5)))],
+    )
+    tuned, report = tune(model, "resistance", **FAST)
+    assert report.after <= report.before
+    assert params(tuned, "fast")[1] > 0  # the slope kept its sign
+    assert_guarantees(tuned)
+
+
+# --- bad arguments ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"objective": "power"}, "objective must be one of \\('resistance', 'speed'\\)"),
+    ({"maxiter": 0}, "maxiter must be an integer >= 1, got 0"),
+    ({"maxiter": 2.5}, "maxiter must be an integer"),
+    ({"max_evaluations": 0}, "max_evaluations must be an integer >= 1"),
+    ({"objective": "speed", "steps": 1}, "steps must be an integer >= 2, got 1"),
+    ({"free": [FreeParameters("medium", (0,))]}, "regime 'medium'; the model has"),
+    ({"free": [FreeParameters("slow", (4,))]}, "free index 4 is outside 0..3"),
+    ({"free": [FreeParameters("slow", (2,), ((5.0, 6.0),))]},
+     r"bounds \(5.0, 6.0\) of params\[2\] \(c\) must contain its value 4.0"),
+    ({"free": [FreeParameters("slow", (2,), ((5.0, 5.0),))]}, "low < high"),
+    ({"free": [FreeParameters("slow", (2, 3), ((3.0, 5.0),))]}, "2 free indices but 1 bounds"),
+    ({"free": [FreeParameters("slow", (2,)), FreeParameters("slow", (3,))]}, "twice"),
+    ({"free": []}, "nothing to tune"),
+    ({"objective": "speed", "manoeuvres": []}, "at least one manoeuvre"),
+])
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        tune(small_model(), **kwargs)
+
+
+# --- files ------------------------------------------------------------------------------------
+
+
+def test_tune_file_on_the_container_ship_is_fast_and_keeps_the_text(tmp_path):
+    source = CONFIGS / "container_ship.yaml"
+    start = time.perf_counter()
+    report = tune_file(source, tmp_path / "tuned.yaml")  # default settings
+    assert time.perf_counter() - start < 30.0  # about 1 s
+    assert report.after <= report.before
+    text = (tmp_path / "tuned.yaml").read_text()
+    assert text.splitlines()[0] == source.read_text().splitlines()[0]
+    assert "# [kg] rigid-body mass" in text and "tune: {free: [2, 3]" in text
+    assert_guarantees(load_model(tmp_path / "tuned.yaml"))
+
+
+def test_tune_file_speed_objective_knots_file_stays_in_knots(tmp_path):
+    text = """\
+# a ship in knots
+units: {speed: knots, force: kN}
+mass: 1000.0
+resistance: {law: power, coefficient: 0.0134, exponent: 2.0}   # kN/kn^2
+speed_range: [0.0, 20.0]   # knots
+tolerance: 0.4             # knots
+regimes:
+  - name: slow   # manoeuvring
+    membership: {shape: trapmf, params: [0.0, 0.0, 8.0, 12.0]}
+    tune: {free: [2, 3], bounds: [[6.0, 10.0], [10.0, 14.0]]}
+  - name: fast
+    membership: {shape: trapmf, params: [8.0, 12.0, 20.0, 20.0]}
+manoeuvres:
+  - {name: push, thrust: [2.0], times: [0.0], u0: 1.0, duration: 60.0}
+"""
+    source = tmp_path / "knots.yaml"
+    source.write_text(text)
+    report = tune_file(source, tmp_path / "tuned.yaml", objective="speed", steps=41,
+                       maxiter=2, max_evaluations=60)
+    assert report.after < report.before
+    out = (tmp_path / "tuned.yaml").read_text()
+    assert "# a ship in knots" in out and "# manoeuvring" in out and "# kN/kn^2" in out
+    assert "units: {speed: knots, force: kN}" in out
+    assert "speed_range: [0.0, 20.0]   # knots" in out
+    tuned = load_model(tmp_path / "tuned.yaml")
+    c, d = params(tuned, "slow")[2:]
+    assert 6.0 * KNOT <= c <= 10.0 * KNOT and 10.0 * KNOT <= d <= 14.0 * KNOT
+    assert_allclose([c, d], report.parameters_after["slow"][2:], rtol=1e-14)
+    # the file holds knots: values between the knots bounds, not m/s
+    import yaml
+
+    written = yaml.safe_load(out)["regimes"][0]["membership"]["params"]
+    assert 6.0 <= written[2] <= 10.0 and 10.0 <= written[3] <= 14.0
+    assert_allclose(written[2:], np.array([c, d]) / KNOT, rtol=1e-14)
+    assert_guarantees(tuned)
+
+
+# --- manoeuvres and failure modes of the speed objective --------------------------------------
+
+
+@pytest.mark.parametrize("args, match", [
+    (("", "thrust", (0.0,), (1.0,), 0.0, 1.0), "name must be a non-empty string"),
+    (("m", "torque", (0.0,), (1.0,), 0.0, 1.0), "kind must be 'thrust' or 'rpm'"),
+    (("m", "thrust", (0.0, 1.0), (1.0,), 0.0, 1.0), "equal, non-zero lengths, got 2 and 1"),
+    (("m", "thrust", (2.0, 1.0), (1.0, 2.0), 0.0, 1.0), "increase strictly"),
+    (("m", "thrust", (0.0,), (float("nan"),), 0.0, 1.0), "must be finite"),
+    (("m", "thrust", (0.0,), (1.0,), 0.0, 0.0), "duration must be finite and > 0"),
+])
+def test_manoeuvre_validation(args, match):
+    with pytest.raises(ParameterError, match=match):
+        Manoeuvre(*args)
+
+
+def test_manoeuvre_grid_holds_the_corners():
+    m = Manoeuvre("ramp", "rpm", (0.0, 3.3, 7.1), (10.0, 50.0, 50.0), 0.0, 10.0)
+    t, inputs = m.inputs(11)
+    assert {3.3, 7.1} <= set(t.tolist()) and t[0] == 0.0 and t[-1] == 10.0
+    assert_allclose(inputs["rpm"], np.interp(t, m.times, m.values))
+    with pytest.raises(ParameterError, match="steps must be an integer >= 2, got 1"):
+        m.grid(1)
+
+
+def test_speed_objective_needs_a_propeller_for_rpm():
+    spin = Manoeuvre("spin", "rpm", (0.0,), (100.0,), 0.0, 10.0)
+    with pytest.raises(ParameterError, match="gives rpm but model 'small' has no propeller"):
+        objective_function(small_model(), "speed", manoeuvres=[spin])
+
+
+def test_speed_objective_reports_a_table_left_behind():
+    from fuzzyship import DomainError
+    from fuzzyship.curves import TabulatedResistance
+
+    model = SurgeModel(mass=100.0, curve=TabulatedResistance([0, 2, 4], [0, 40, 160]),
+                       speed_range=(0.0, 4.0), tolerance=0.5,
+                       regimes=[Regime("all", Membership("trapmf", (0, 0, 4, 4)))])
+    flat_out = Manoeuvre("flat out", "thrust", (0.0,), (500.0,), 1.0, 30.0)
+    with pytest.raises(DomainError, match="manoeuvre 'flat out': the exact speed leaves"):
+        objective_function(model, "speed", manoeuvres=[flat_out])
+    with pytest.raises(ParameterError, match="objective must be one of"):
+        objective_function(model, "fuel")
