@@ -211,12 +211,20 @@ class PolynomialResistance(ResistanceCurve):
         return total
 
     def line_extrema(self, u_a, u_b, slope):
-        # stationary points of R - slope*u: roots of sum k c_k |u|**(k-1) = slope
-        p = np.polynomial.Polynomial([k * c for k, c in enumerate(self.coefficients, 1)]) - slope
+        # dR/du = sum k c_k |u|**(k-1) never decreases in |u| (all c_k >= 0), so
+        # R'(u) = slope has at most one root on each side of zero: bracket it and
+        # find it by Brent's method (polynomial root finders are ill-conditioned when
+        # a top coefficient is negligible)
         cands = [u_a, u_b, 0.0] if u_a < 0.0 < u_b else [u_a, u_b]
-        for r in p.roots() if p.degree() > 0 else []:
-            if abs(r.imag) <= 1e-12 * max(1.0, abs(r.real)) and r.real > 0:
-                cands += [y for y in (r.real, -r.real) if u_a < y < u_b]
+        for lo, hi, sign in ((max(u_a, 0.0), u_b, 1.0), (max(-u_b, 0.0), -u_a, -1.0)):
+            if hi <= lo:
+                continue
+            f_lo = float(self.derivative(lo)) - slope
+            f_hi = float(self.derivative(hi)) - slope
+            if f_lo < 0.0 < f_hi:
+                root = optimize.brentq(lambda x: float(self.derivative(x)) - slope, lo, hi,
+                                       xtol=1e-15 * max(1.0, hi), rtol=4 * np.finfo(float).eps)
+                cands.append(sign * root)
         return _extrema_from_candidates(self, slope, cands)
 
 

@@ -138,11 +138,26 @@ def _check_interval(u_a, u_b) -> tuple[float, float]:
 def _power_law_closed_form(curve: PowerLaw, u_a: float, u_b: float) -> Linearization:
     """Eqs. (1.4), (1.5), (1.7) and (1.9) for ``0 <= u_a < u_b``."""
     d, ell = curve.coefficient, curve.exponent  # the paper's d and l
-    a = (d * u_b**ell - d * u_a**ell) / (u_b - u_a)  # (1.4)
+    try:
+        a = (d * u_b**ell - d * u_a**ell) / (u_b - u_a)  # (1.4)
+    except OverflowError:  # Python floats raise rather than return inf
+        a = math.inf
+    if not (math.isfinite(a) and a > 0.0):
+        raise ParameterError(
+            f"the secant slope of R on [{u_a!r}, {u_b!r}] m/s is {a!r} N s/m: R(u) "
+            "under- or overflows there; choose speeds of a floating-point friendly size"
+        )
     b = d * u_a**ell - a * u_a  # (1.5)
     if ell == 1.0:  # a straight line is its own secant and tangent
         return Linearization(u_a, u_b, a, b, b, u_a, b, b)
-    ys = (a / (ell * d)) ** (1.0 / (ell - 1.0))  # (1.7)
+    try:
+        ys = (a / (ell * d)) ** (1.0 / (ell - 1.0))  # (1.7)
+    except OverflowError:
+        ys = math.inf
+    if not u_a <= ys <= u_b:
+        # (1.7) amplifies the rounding of a by 1/|l - 1| (l -> 1, or a tiny interval);
+        # Ys lies inside mathematically, so R is straight here to rounding
+        return Linearization(u_a, u_b, a, b, b, u_a, b, b)
     big_b = d * ys**ell * (1.0 - ell)  # (1.9)
     upper, lower = (b, big_b) if ell > 1.0 else (big_b, b)
     return Linearization(u_a, u_b, a, b, big_b, ys, upper, lower)

@@ -166,8 +166,8 @@ def _check_times(t) -> np.ndarray:
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0))
         raise ParameterError(
-            f"t must be strictly increasing, but t[{k + 1}] = {t[k + 1]!r} follows "
-            f"t[{k}] = {t[k]!r}"
+            f"t must be strictly increasing, but t[{k + 1}] = {float(t[k + 1])!r} follows "
+            f"t[{k}] = {float(t[k])!r}"
         )
     return t
 
@@ -484,8 +484,12 @@ def simulate(
     speeds, errs = _integrate(model, forcing, t, u3, lines, _check_rtol(rtol))
     nominal, lower, upper = speeds
     margin = np.maximum(errs[1], errs[2])
-    lower = lower - margin
-    upper = upper + margin
+    # The common margin must not push a bound out of the range when its own error keeps
+    # it inside (u0 = lo at rest, say): the exact bounding speed, and with it the true
+    # speed, then lies in the range, so the range's end is itself a rigorous bound.
+    lo, hi = model.speed_range
+    lower = np.where(lower - errs[1] >= lo, np.maximum(lower - margin, lo), lower - margin)
+    upper = np.where(upper + errs[2] <= hi, np.minimum(upper + margin, hi), upper + margin)
     ref = _reference(model, forcing, t, u_start) if reference else None
     arrays = {"lower": lower, "upper": upper, "nominal": nominal}
     exits = _find_exits(t, arrays, model.speed_range)
@@ -554,6 +558,8 @@ def _kink_fraction(kinks, u_old, u_new):
     becomes unreliable, so steps are cut to end at the kink. Kinks within 1 % of either
     end of a step are let through: the straddled part is then negligible.
     """
+    if kinks.size == 0:  # e.g. one rule: the blend is a single line
+        return np.ones(np.shape(u_old))
     up = u_new > u_old
     i = np.searchsorted(kinks, u_old, side="right")
     j = np.searchsorted(kinks, u_old, side="left") - 1
@@ -621,8 +627,10 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     lo, hi = model.speed_range
     atol = ATOL * max(1.0, abs(lo), abs(hi))
     t_end = float(t[-1])
+    # every output time ends a step: the continuous extension between step ends has an
+    # error the embedded estimate (the margin) does not cover (up to 100x, measured)
     stops = np.unique(np.concatenate(
-        [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)], [t_end]]))
+        [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)], t[1:]]))
 
     def rhs(tt, uu, e):
         return (forcing.at(tt, uu, scenario_of[e]) - blend(uu, line_of[e])) / m
@@ -648,7 +656,10 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
             )
         ua, ta, ha, k1a = u[active], tc[active], h[active], k1[active]
         t_stop = stops[np.searchsorted(stops, ta, side="right")]
-        hit = ta + ha >= t_stop - 1e-12 * np.maximum(1.0, np.abs(t_stop))
+        # snap to the stop when the sliver left would be tiny against the step or
+        # below the time's resolution; never by an absolute 1e-12 s, which would pin
+        # the step at a stop nearer than that and livelock on rejection
+        hit = ta + ha * (1.0 + 1e-9) >= t_stop - 1e-15 * np.abs(t_stop)
         ha = np.where(hit, t_stop - ta, ha)
         ks = [k1a]
         for stage in range(1, 7):
@@ -734,8 +745,9 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     u = u0.astype(float).copy()
     acc = np.zeros_like(u)
     t_end = float(t[-1])
+    # every output time ends a step (see _integrate_per_scenario)
     stops = np.unique(np.concatenate([forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)],
-                                      [t_end]]))
+                                      t[1:]]))
     tc = float(t[0])
     h = min(STEP_RATE * m / model._max_slope, t_end - tc)
     k1 = rhs(tc, u)
@@ -752,7 +764,7 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
         while stops[stop] <= tc:
             stop += 1
         t_stop = float(stops[stop])
-        if tc + h >= t_stop - 1e-12 * max(1.0, abs(t_stop)):
+        if tc + h * (1.0 + 1e-9) >= t_stop - 1e-15 * abs(t_stop):  # as per scenario
             h, t_new = t_stop - tc, t_stop
         else:
             t_new = tc + h
