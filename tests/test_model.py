@@ -1,0 +1,688 @@
+"""Tests of fuzzyship.model: the Takagi-Sugeno surge model and its guarantees.
+
+The invariants come from /work/shared/method.md, Sect. 4: every rule's weight vanishes
+outside the interval its lines were fitted on, normalised weights sum to one, so the
+blended upper and lower lines enclose R(u) on the whole speed range; the blend's
+derivative, linearization, local models, steady states and RK4 step agree with what
+they are built from. The container-ship figures (7.33, 12.57 and 16.75 m/s at 70, 120
+and 160 rpm) are those quoted for Fossen's MSS ``container.m`` (Son & Nomoto 1981).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy import optimize
+from scipy.integrate import solve_ivp
+
+from fuzzyship.config import load_model
+from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
+from fuzzyship.errors import DomainError, ParameterError
+from fuzzyship.membership import Membership
+from fuzzyship.model import LINES, Regime, SurgeModel
+from fuzzyship.propulsion import rpm_to_rev_per_s
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def trap(*p):
+    return Membership("trapmf", p)
+
+
+def tri(*p):
+    return Membership("trimf", p)
+
+
+def gauss(mean, sigma):
+    return Membership("gaussmf", (mean, sigma))
+
+
+def two_regimes(lo, hi, a, b):
+    """Manoeuvring up to ``b``, sea from ``a``: trapezoids overlapping on [a, b]."""
+    return [Regime("manoeuvring", trap(lo, lo, a, b)), Regime("sea", trap(a, b, hi, hi))]
+
+
+# A zoo of models: (curve, speed range, tolerance, regimes). Kept small so that every
+# test can run over all of them.
+ZOO = {
+    "power-1.2": (PowerLaw(50.0, 1.2), (0.5, 6.0), 0.02, two_regimes(0.5, 6.0, 2.0, 3.5)),
+    "power-2": (PowerLaw(1.0, 2.0), (1.0, 4.0), 0.05, two_regimes(1.0, 4.0, 2.0, 2.5)),
+    "power-3.5-from-rest": (PowerLaw(0.2, 3.5), (0.0, 5.0), 0.05,
+                            two_regimes(0.0, 5.0, 1.5, 3.0)),
+    "power-astern": (PowerLaw(100.0, 2.0), (-3.0, 8.0), 0.05, [
+        Regime("astern", trap(-3.0, -3.0, -0.5, 0.5)),
+        Regime("manoeuvring", tri(-0.5, 2.0, 4.5)),
+        Regime("sea", trap(3.0, 4.5, 8.0, 8.0)),
+    ]),
+    "polynomial-astern": (PolynomialResistance((0.7225, 1.3274, 5.8664)), (-0.3, 1.0), 0.01, [
+        Regime("astern", trap(-0.3, -0.3, -0.1, 0.0)),
+        Regime("manoeuvring", tri(-0.1, 0.15, 0.5)),
+        Regime("sea", trap(0.15, 0.5, 1.0, 1.0)),
+    ]),
+    # a hump: steep, then nearly flat from 1 to 3 m/s, then steep again
+    "table-hump": (TabulatedResistance([0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
+                                       [0.0, 5.0, 6.0, 6.5, 12.0, 30.0]), (0.0, 5.0), 0.2,
+                   two_regimes(0.0, 5.0, 2.0, 3.0)),
+    # concave, then convex: an inflection near 2 m/s
+    "table-inflection": (TabulatedResistance([0.0, 0.5, 1.0, 2.0, 3.0, 3.5],
+                                             [0.0, 3.0, 4.5, 5.5, 8.0, 12.0]), (0.0, 3.5), 0.05,
+                         two_regimes(0.0, 3.5, 1.0, 2.0)),
+    "table-astern": (TabulatedResistance([-2.0, -1.0, -0.3, 0.0, 0.5, 1.5, 3.0, 4.0],
+                                         [-9.0, -2.5, -0.4, 0.0, 0.6, 2.0, 8.0, 16.0]),
+                     (-2.0, 4.0), 0.05, [
+                         Regime("astern", trap(-2.0, -2.0, -0.5, 0.2)),
+                         Regime("ahead", trap(-0.5, 0.2, 4.0, 4.0)),
+                     ]),
+    "gaussian": (PowerLaw(2.0, 2.5), (0.5, 5.0), 0.02,
+                 [Regime("slow", gauss(0.5, 1.5)), Regime("fast", gauss(5.0, 1.5))]),
+    "mixed": (PowerLaw(3.0, 1.8), (0.0, 6.0), 0.03,
+              [*two_regimes(0.0, 6.0, 2.0, 4.0), Regime("cruise", gauss(3.0, 0.5))]),
+}
+
+_CACHE: dict[str, SurgeModel] = {}
+
+
+def zoo_model(name: str, mass: float = 250.0) -> SurgeModel:
+    if name not in _CACHE:
+        curve, rng, tol, regimes = ZOO[name]
+        _CACHE[name] = SurgeModel(mass=mass, added_mass=0.2 * mass, curve=curve,
+                                  speed_range=rng, tolerance=tol, regimes=regimes, name=name)
+    return _CACHE[name]
+
+
+@pytest.fixture(params=sorted(ZOO))
+def model(request):
+    return zoo_model(request.param)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    """The one-rule model of the worked example (2.1)-(2.4): R = y**2 on [1, 4]."""
+    return load_model(CONFIGS / "paper_example.yaml")
+
+
+@pytest.fixture(scope="module")
+def container():
+    return load_model(CONFIGS / "container_ship.yaml")
+
+
+def grid(model, n=4001):
+    """A dense grid of the range with every node and membership breakpoint on it."""
+    lo, hi = model.speed_range
+    pts = [np.linspace(lo, hi, n)]
+    for r in model.regimes:
+        pts.append(np.asarray(model.regime_nodes(r.name)))
+        pts.append(np.asarray(r.membership.breakpoints, dtype=float))
+    return np.unique(np.clip(np.concatenate(pts), lo, hi))
+
+
+def kinks(model):
+    """Speeds where the blend may have a kink: nodes and membership breakpoints."""
+    out = []
+    for r in model.regimes:
+        out += list(model.regime_nodes(r.name)) + list(r.membership.breakpoints)
+    return np.array(out)
+
+
+def force_scale(model):
+    lo, hi = model.speed_range
+    return float(np.max(np.abs(model.curve(np.array([lo, hi])))))
+
+
+# -- construction ----------------------------------------------------------------------
+
+
+def test_rules_per_regime(model):
+    names = [r.name for r in model.regimes]
+    assert [r.regime for r in model.rules] == sorted(
+        (r.regime for r in model.rules), key=names.index
+    ), "rules are grouped by regime, in regime order"
+    for regime in model.regimes:
+        nodes = model.regime_nodes(regime.name)
+        rules = [r for r in model.rules if r.regime == regime.name]
+        assert np.all(np.diff(nodes) > 0)
+        # one rule of weight 1 for a regime that meets the tolerance whole, else a hat per node
+        assert len(rules) == (1 if len(nodes) == 2 else len(nodes))
+        assert [r.index for r in rules] == list(range(len(rules)))
+        if len(rules) > 1:
+            assert [r.hat[1] for r in rules] == pytest.approx(list(nodes), abs=0)
+
+
+def test_every_rule_band_within_tolerance(model):
+    bands = [r.speed_band for r in model.rules]
+    assert max(bands) <= model.tolerance * (1 + 1e-9)
+    assert model.worst_band == max(bands)
+    for r in model.rules:
+        lin = r.linearization
+        assert (lin.u_a, lin.u_b) == r.interval
+        assert r.slope > 0 and r.lower_intercept <= r.nominal_intercept <= r.upper_intercept
+
+
+def test_rule_interval_covers_the_support_of_its_weight(model):
+    u = grid(model, 20001)
+    for r in model.rules:
+        a, b = r.interval
+        w = r.weight(u)
+        outside = (u < a) | (u > b)
+        assert np.all(w[outside] == 0.0), f"rule {r.regime}[{r.index}] fires outside {r.interval}"
+        assert np.all(w >= 0.0) and np.any(w > 0.0)
+        # just outside the ends (on the range) the weight is exactly 0 too
+        lo, hi = model.speed_range
+        eps = 1e-9 * max(1.0, abs(a), abs(b))
+        probe = np.array([x for x in (a - eps, b + eps) if lo <= x <= hi])
+        assert np.all(r.weight(probe) == 0.0)
+
+
+def test_normalised_weights_sum_to_one(model):
+    u = grid(model)
+    for weights in (model.rule_weights(u), model.regime_weights(u)):
+        assert np.all(weights >= 0.0)
+        assert_allclose(weights.sum(axis=0), 1.0, rtol=0, atol=1e-12)
+    assert model.rule_weights(u).shape == (len(model.rules), len(u))
+    assert model.regime_weights(u.reshape(1, -1)).shape == (len(model.regimes), 1, len(u))
+
+
+def test_resistance_bounds_enclose_the_curve(model):
+    u = grid(model, 20001)
+    r = model.curve(u)
+    lower, upper = model.resistance_bounds(u)
+    nominal = model.resistance(u)
+    tol = 1e-12 * force_scale(model)  # rounding of the blend
+    assert np.all(lower <= r + tol), f"min(R - lower) = {np.min(r - lower)!r} N"
+    assert np.all(r <= upper + tol), f"min(upper - R) = {np.min(upper - r)!r} N"
+    assert np.all((lower <= nominal + tol) & (nominal <= upper + tol))
+    assert_allclose(nominal, 0.5 * (lower + upper), rtol=0, atol=tol)
+
+
+def test_blend_equals_rule_weights_times_rule_lines(model):
+    """The compiled per-cell quadratics are the weighted rule lines, built two ways."""
+    u = grid(model, 3001)
+    w = model.rule_weights(u)
+    lower, upper = model.resistance_bounds(u)
+    tol = 1e-12 * force_scale(model)
+    for value, line in ((model.resistance(u), "midline"), (lower, "lower"), (upper, "upper")):
+        direct = sum(wi * getattr(r.linearization, line)(u) for wi, r in zip(w, model.rules,
+                                                                             strict=True))
+        assert_allclose(value, direct, rtol=0, atol=tol, err_msg=line)
+
+
+def test_derived_figures(model):
+    rules = model.rules
+    assert model.force_gap == max(r.linearization.force_band for r in rules)
+    u = grid(model, 20001)
+    lower, upper = model.resistance_bounds(u)
+    assert np.max(upper - lower) <= model.force_gap * (1 + 1e-12)
+    s = model.contraction_rate
+    # s may not exceed the smallest difference quotient of the bound it is taken from
+    q = [np.min(np.diff(f) / np.diff(u)) for f in (lower, upper)]
+    assert s <= max(q) * (1 + 1e-9) + 1e-12
+    if s > 0:
+        assert model.a_priori_band == pytest.approx(model.force_gap / s, rel=1e-15)
+    else:
+        assert model.a_priori_band == math.inf
+    t = np.linspace(0.0, 50.0 * model.total_mass / max(r.slope for r in rules), 200)
+    band = model.band(t)
+    assert band[0] == 0.0 and np.all(np.diff(band) >= 0)
+    if s > 0:
+        assert np.all(band <= model.a_priori_band * (1 + 1e-12))
+
+
+def test_one_rule_figures_are_the_papers(paper):
+    """Range [1, 4] of y**2: a = 5, b = -4, B = -6.25, band (b - B)/a = 0.45 (2.3)-(2.4)."""
+    (rule,) = paper.rules
+    assert rule.slope == pytest.approx(5.0, rel=1e-15)
+    assert rule.upper_intercept == pytest.approx(-4.0, rel=1e-15)
+    assert rule.lower_intercept == pytest.approx(-6.25, rel=1e-15)
+    assert paper.worst_band == pytest.approx(0.45, rel=1e-15)
+    assert paper.contraction_rate == rule.slope  # one straight line: exactly its slope
+    assert paper.a_priori_band == pytest.approx(0.45, rel=1e-15)
+    t = np.array([0.0, 0.1, 1.0, 4.0])
+    assert_allclose(paper.band(t), 0.45 * -np.expm1(-5.0 * t), rtol=1e-14)
+
+
+# -- derivative, linearization, local models --------------------------------------------
+
+
+@pytest.mark.parametrize("line", LINES)
+def test_analytic_derivative_matches_finite_differences(model, line):
+    lo, hi = model.speed_range
+    h = 1e-5 * (hi - lo)
+    u = np.linspace(lo + 2 * h, hi - 2 * h, 1501)
+    k = kinks(model)
+    smooth = np.min(np.abs(u[:, None] - k[None, :]), axis=1) > 3 * h
+    u = u[smooth]
+    if line == "nominal":
+        def f(x):
+            return model.resistance(x)
+    else:
+        def f(x):
+            return model.resistance_bounds(x)[line == "upper"]
+    fd = (f(u + h) - f(u - h)) / (2 * h)
+    d = model.resistance_derivative(u, line=line)
+    scale = float(np.max(np.abs(d)))
+    assert_allclose(d, fd, rtol=0, atol=1e-6 * scale, err_msg=f"{model.name} {line}")
+
+
+@pytest.mark.parametrize("line", LINES)
+def test_linearize_is_the_jacobian_of_the_blend(model, line):
+    lo, hi = model.speed_range
+    m = model.total_mass
+    for u0 in np.linspace(lo, hi, 7):
+        lin = model.linearize(float(u0), line=line)
+        dr = float(model.resistance_derivative(u0, line=line))
+        r0 = float(model.thrust_for_speed(u0, line=line))
+        assert lin.A[0, 0] == pytest.approx(-dr / m, rel=1e-12, abs=1e-300)
+        assert lin.B[0, 0] == 1.0 / m and lin.C[0, 0] == 1.0 and lin.D[0, 0] == 0.0
+        # the equilibrium thrust T0 = R_line(u0) makes the affine model stationary at u0
+        assert lin.A[0, 0] * u0 + lin.B[0, 0] * r0 + lin.affine == pytest.approx(
+            0.0, abs=1e-12 * abs(r0 / m) + 1e-300)
+        assert lin.regime == model.dominant_regime(float(u0))
+
+
+def test_linearize_rejects_an_unknown_line(paper):
+    with pytest.raises(ParameterError, match="line must be one of"):
+        paper.linearize(2.0, line="secant")
+    with pytest.raises(DomainError, match="outside the model's speed_range"):
+        paper.linearize(4.5)
+
+
+def test_linearizing_a_line_gives_it_back(paper):
+    """One rule: the blend is the midline 5y - 5.125 itself, so A and affine are exact."""
+    (local,) = paper.local_models()
+    for u0 in (1.0, 2.5, 4.0):
+        lin = paper.linearize(u0)
+        assert lin.A[0, 0] == pytest.approx(local.A[0, 0], rel=1e-14)
+        assert lin.affine == pytest.approx(local.affine, rel=1e-14)
+    assert local.affine == pytest.approx(5.125, rel=1e-15)  # -(b + B)/2 of (2.3)-(2.4)
+
+
+def test_local_models_match_the_rule_lines(model):
+    m = model.total_mass
+    rng = np.random.default_rng(3)
+    locals_ = model.local_models()
+    assert len(locals_) == len(model.rules)
+    for loc, r in zip(locals_, model.rules, strict=True):
+        assert (loc.regime, loc.interval) == (r.regime, r.interval)
+        assert loc.A[0, 0] == -r.slope / m and loc.B[0, 0] == 1.0 / m
+        u = rng.uniform(*r.interval, 5)
+        T = rng.uniform(-1.0, 1.0, 5) * force_scale(model)
+        lin = r.linearization
+        for affine, line in ((loc.affine, lin.midline), (loc.affine_lower_speed, lin.upper),
+                             (loc.affine_upper_speed, lin.lower)):
+            assert_allclose(loc.A[0, 0] * u + loc.B[0, 0] * T + affine, (T - line(u)) / m,
+                            rtol=1e-12, atol=1e-12 * force_scale(model) / m)
+
+
+def test_local_model_is_the_blend_where_one_rule_fires_alone(model):
+    """At a node where a single rule has weight 1, the TS derivative is that rule's."""
+    w_nodes = grid(model, 11)
+    w = model.rule_weights(w_nodes)
+    locals_ = model.local_models()
+    checked = 0
+    for j, u in enumerate(w_nodes):
+        i = int(np.argmax(w[:, j]))
+        if w[i, j] == 1.0:
+            loc = locals_[i]
+            T = 0.3 * force_scale(model)
+            expect = loc.A[0, 0] * u + loc.B[0, 0] * T + loc.affine
+            assert model.derivative(0.0, float(u), T) == pytest.approx(expect, rel=1e-12,
+                                                                       abs=1e-12)
+            checked += 1
+    if checked == 0:
+        assert any(r.membership.core is None or r.membership.support == (-math.inf, math.inf)
+                   for r in model.regimes)
+        pytest.skip("overlapping Gaussian regimes: no speed where one rule fires alone")
+
+
+# -- steady states ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("line", LINES)
+def test_equilibrium_and_thrust_for_speed_round_trip(model, line):
+    """``equilibrium_speed(thrust_for_speed(u)) == u`` where that thrust is met only once.
+
+    A blend of lines need not be monotone: near rest for a flat power law, or on the
+    flat stretch of a hump, it may dip by a hair, and a thrust then has several steady
+    speeds. There any root is acceptable; its thrust must still be the one asked for.
+    """
+    lo, hi = model.speed_range
+    u_grid = grid(model, 4001)
+    r_grid = model.thrust_for_speed(u_grid, line=line)
+    for u in np.linspace(lo, hi, 9):
+        thrust = float(model.thrust_for_speed(u, line=line))
+        root = model.equilibrium_speed(thrust, line=line)
+        assert float(model.thrust_for_speed(root, line=line)) == pytest.approx(
+            thrust, abs=1e-12 * force_scale(model))
+        crossings = np.count_nonzero(np.diff(np.sign(r_grid - thrust)) != 0)
+        if crossings <= 1:
+            assert root == pytest.approx(u, abs=1e-9 * max(1.0, abs(u)))
+
+
+def test_equilibrium_bounds_enclose_the_true_steady_speed(model):
+    lo, hi = model.speed_range
+    r_lo, r_hi = (float(x) for x in model.curve(np.array([lo, hi])))
+    u_hi_line, u_lo_line = model.thrust_for_speed(np.array([lo, hi]), "upper")
+    u_lo_l, u_hi_l = model.thrust_for_speed(np.array([lo, hi]), "lower")
+    # thrusts with a steady speed inside the range on every line
+    t_min = max(r_lo, u_hi_line, u_lo_l)
+    t_max = min(r_hi, u_lo_line, u_hi_l)
+    u = grid(model, 4001)
+    monotone = all(np.all(np.diff(model.thrust_for_speed(u, line)) > 0)
+                   for line in ("upper", "lower"))
+    for thrust in np.linspace(t_min, t_max, 25):
+        true = optimize.brentq(lambda u, T=thrust: float(model.curve(u)) - T, lo, hi,
+                               xtol=1e-14)
+        slow = model.equilibrium_speed(thrust, line="upper")
+        fast = model.equilibrium_speed(thrust, line="lower")
+        nominal = model.equilibrium_speed(thrust)
+        # R_lo <= R <= R_hi and R increasing: *every* root of R_hi = T lies at or below
+        # the true steady speed and every root of R_lo = T above it, monotone blend or not
+        tol = 1e-10 * max(1.0, abs(true))
+        assert slow <= true + tol <= fast + 2 * tol, (thrust, slow, true, fast)
+        if monotone:  # then R_lo <= R_nom <= R_hi orders the roots of the nominal too
+            assert slow - tol <= nominal <= fast + tol
+
+
+def test_equilibrium_out_of_range_thrust(paper):
+    with pytest.raises(DomainError, match="has no steady speed in speed_range"):
+        paper.equilibrium_speed(20.0)
+    with pytest.raises(ParameterError, match="line must be one of"):
+        paper.equilibrium_speed(9.0, line="middle")
+
+
+# -- the plant interface: derivative and step ---------------------------------------------
+
+
+@pytest.mark.parametrize("line", LINES)
+def test_scalar_derivative_equals_vector_path(model, line):
+    u = grid(model, 1001)
+    thrust = 0.4 * force_scale(model)
+    vec = model.derivative(0.0, u, thrust, line=line)
+    one = np.array([model.derivative(0.0, float(x), thrust, line=line) for x in u])
+    scale = force_scale(model) / model.total_mass
+    assert_allclose(one, vec, rtol=0, atol=1e-12 * scale)
+    assert_allclose(vec, (thrust - model._blend(u, LINES.index(line))) / model.total_mass,
+                    rtol=0, atol=1e-12 * scale)
+
+
+def test_derivative_with_feedback_thrust(model):
+    u = grid(model, 101)
+
+    def thrust(t, v):
+        return 0.5 * force_scale(model) - 0.1 * v * force_scale(model)
+
+    expect = (thrust(1.0, u) - model.resistance(u)) / model.total_mass
+    assert_allclose(model.derivative(1.0, u, thrust), expect, rtol=1e-13, atol=1e-300)
+
+
+def _fine_reference(model, u0, thrust, t_end, line="nominal"):
+    """solve_ivp on the blended model itself (DOP853, rtol 1e-12)."""
+    li = LINES.index(line)
+
+    def rhs(_t, y):
+        return (thrust - model._blend(y, li)) / model.total_mass
+
+    sol = solve_ivp(rhs, (0.0, t_end), [u0], method="DOP853", rtol=1e-12,
+                    atol=1e-14 * max(1.0, abs(u0)))
+    return sol.y[0, -1]
+
+
+def test_step_matches_simulate_nominal_and_a_fine_reference(model):
+    lo, hi = model.speed_range
+    m = model.total_mass
+    tau = m / max(r.slope for r in model.rules)
+    thrust = float(model.curve(lo + 0.6 * (hi - lo)))
+    u0 = lo + 0.1 * (hi - lo)
+    dt = 0.25 * tau
+    t = dt * np.arange(41)
+    u, path = u0, [u0]
+    for _ in t[1:]:
+        u = model.step(u, thrust, dt)
+        path.append(u)
+    nominal = model.simulate(thrust, t, u0).nominal
+    ref = _fine_reference(model, u0, thrust, t[-1])
+    # simulate's adaptive Dormand-Prince (rtol 1e-10) is close to the fine reference
+    assert nominal[-1] == pytest.approx(ref, abs=1e-8 * (hi - lo))
+    # RK4 with h a/m <= 0.1 is only second order across a kink of the blend (a node or
+    # a membership corner): measured errors are 2e-7 to 2.4e-6 of the range
+    assert_allclose(path, nominal, rtol=0, atol=5e-6 * (hi - lo))
+    assert path[-1] == pytest.approx(ref, abs=5e-6 * (hi - lo))
+
+
+def test_step_converges_to_the_fine_reference(model):
+    lo, hi = model.speed_range
+    tau = model.total_mass / max(r.slope for r in model.rules)
+    thrust = float(model.curve(lo + 0.6 * (hi - lo)))
+    u0 = lo + 0.1 * (hi - lo)
+    ref = _fine_reference(model, u0, thrust, 3 * tau)
+    errors = []
+    for dt in (0.1 * tau, 0.01 * tau):
+        u = u0
+        for _ in range(round(3 * tau / dt)):
+            u = model.step(u, thrust, dt)
+        errors.append(abs(u - ref))
+    assert errors[1] <= max(1e-7 * (hi - lo), 0.1 * errors[0]), errors
+
+
+@pytest.mark.parametrize("line", ["upper", "lower"])
+def test_step_of_the_bounding_lines(model, line):
+    lo, hi = model.speed_range
+    tau = model.total_mass / max(r.slope for r in model.rules)
+    thrust = float(model.curve(lo + 0.5 * (hi - lo)))
+    u0 = lo + 0.3 * (hi - lo)
+    u = u0
+    for _ in range(20):
+        u = model.step(u, thrust, 0.5 * tau, line=line)
+    assert u == pytest.approx(_fine_reference(model, u0, thrust, 10 * tau, line),
+                              abs=1e-6 * (hi - lo))
+
+
+def test_step_is_side_effect_free(model):
+    before = {f.name: getattr(model, f.name) for f in dataclasses.fields(model)}
+    u = np.linspace(*model.speed_range, 5)
+    u_copy = u.copy()
+    thrust = np.full(5, 0.3 * force_scale(model))
+    a = model.step(u, thrust, 0.1)
+    b = model.step(u, thrust, 0.1)
+    assert np.array_equal(a, b)
+    assert np.array_equal(u, u_copy)
+    for name, value in before.items():
+        assert getattr(model, name) is value, name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        model.mass = 1.0
+
+
+def test_step_broadcasts_and_agrees_with_the_scalar_path(model):
+    lo, hi = model.speed_range
+    f = force_scale(model)
+    dt = 0.3 * model.total_mass / max(r.slope for r in model.rules)
+    u = np.linspace(lo, hi, 3)
+    T = np.array([0.1, 0.5, 0.9]) * f
+    cases = [
+        (u, 0.5 * f, (3,)),
+        (float(u[1]), T, (3,)),
+        (u.reshape(3, 1), T.reshape(1, 3), (3, 3)),
+        (u.reshape(3, 1, 1), T.reshape(1, 1, 3), (3, 1, 3)),
+    ]
+    for uu, tt, shape in cases:
+        out = model.step(uu, tt, dt)
+        assert np.shape(out) == shape
+        bu, bt = np.broadcast_arrays(uu, tt)
+        scalar = np.array([model.step(float(x), float(y), dt) for x, y in
+                           zip(bu.ravel(), bt.ravel(), strict=True)]).reshape(shape)
+        assert_allclose(out, scalar, rtol=0, atol=1e-12 * max(1.0, abs(lo), abs(hi)))
+    assert isinstance(model.step(float(u[0]), float(T[0]), dt), float)
+
+
+def test_step_rejects_bad_input(paper):
+    with pytest.raises(ParameterError, match="dt must be"):
+        paper.step(2.0, 1.0, 0.0)
+    with pytest.raises(ParameterError, match="dt must be"):
+        paper.step(np.array([2.0]), 1.0, -1.0)
+    with pytest.raises(DomainError, match="outside the model's speed_range"):
+        paper.step(5.0, 1.0, 0.1)
+    with pytest.raises(ParameterError, match="must be finite"):
+        paper.step(2.0, math.nan, 0.1)
+    with pytest.raises(ParameterError, match="line must be one of"):
+        paper.step(2.0, 1.0, 0.1, line="tangent")
+
+
+# -- the container ship --------------------------------------------------------------------
+
+
+QUOTED_STEADY_SPEEDS = {70.0: 7.33, 120.0: 12.57, 160.0: 16.75}  # [rpm -> m/s], 2 decimals
+
+
+@pytest.mark.parametrize("rpm", sorted(QUOTED_STEADY_SPEEDS))
+def test_container_ship_steady_speeds(container, rpm):
+    prop = container.propeller
+    n = rpm_to_rev_per_s(rpm)
+    lo, hi = container.speed_range
+
+    def steady(resistance):
+        return optimize.brentq(lambda u: float(prop.net_thrust(u, n) - resistance(u)), lo, hi,
+                               xtol=1e-13)
+
+    exact = steady(container.curve)
+    slow = steady(lambda u: container.thrust_for_speed(u, "upper"))
+    fast = steady(lambda u: container.thrust_for_speed(u, "lower"))
+    assert exact == pytest.approx(QUOTED_STEADY_SPEEDS[rpm], abs=0.01)
+    assert slow <= exact <= fast
+    assert fast - slow <= container.worst_band
+
+    # by simulation: from rest (or near the top speed), 40 time constants of ~120 s
+    t = np.linspace(0.0, 5000.0, 51)
+    res = container.simulate(rpm=rpm, t=t, u0=0.5 * QUOTED_STEADY_SPEEDS[rpm], reference=True)
+    assert res.ok
+    assert res.reference[-1] == pytest.approx(exact, abs=1e-8)
+    assert res.lower[-1] <= exact <= res.upper[-1]
+    assert res.lower[-1] == pytest.approx(slow, abs=1e-6)
+    assert res.upper[-1] == pytest.approx(fast, abs=1e-6)
+
+
+# -- errors at construction -----------------------------------------------------------------
+
+
+def build(**changes):
+    kwargs = dict(mass=100.0, curve=PowerLaw(1.0, 2.0), speed_range=(0.0, 10.0), tolerance=0.1,
+                  regimes=two_regimes(0.0, 10.0, 3.0, 5.0))
+    kwargs.update(changes)
+    return SurgeModel(**kwargs)
+
+
+def test_errors_are_value_errors():
+    assert issubclass(ParameterError, ValueError) and issubclass(DomainError, ValueError)
+
+
+@pytest.mark.parametrize("regimes, match", [
+    ([Regime("slow", trap(0.0, 0.0, 2.0, 3.0)), Regime("fast", trap(4.0, 5.0, 10.0, 10.0))],
+     r"no rule fires at u = 3\.0 m/s: the memberships of regimes \['slow', 'fast'\] sum to 0\.0"),
+    ([Regime("slow", trap(-1.0, 0.0, 5.0, 8.0)), Regime("fast", trap(5.0, 8.0, 10.0, 10.0))],
+     r"regime 'slow': membership support \[-1\.0, 8\.0\] m/s leaves speed_range"),
+    ([Regime("slow", trap(0.0, 0.0, 5.0, 8.0)), Regime("fast", trap(5.0, 8.0, 10.0, 12.0))],
+     r"regime 'fast': membership support .* leaves speed_range"),
+    ([Regime("sea", trap(0.0, 0.0, 5.0, 8.0)), Regime("sea", trap(5.0, 8.0, 10.0, 10.0))],
+     r"regime name 'sea' is used twice"),
+    ([], "regimes must hold at least one regime"),
+    ("sea", "regimes must be a sequence of Regime"),
+    ([trap(0.0, 0.0, 10.0, 10.0)], "regimes must hold Regime objects"),
+    ([Regime("slow", trap(0.0, 0.0, 10.0, 10.0), nodes=(0.0, 5.0, 9.0))],
+     r"regime 'slow': nodes must run from 0\.0 to 10\.0"),
+    ([Regime("slow", trap(0.0, 0.0, 10.0, 10.0), nodes=(0.0, 10.0))],
+     r"regime 'slow': rule on \[0\.0, 10\.0\] m/s has speed band .* above tolerance"),
+])
+def test_construction_errors_in_regimes(regimes, match):
+    with pytest.raises(ParameterError, match=match):
+        build(regimes=regimes)
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"mass": 0.0}, "mass must be finite and > 0, got 0.0"),
+    ({"mass": -5.0}, "mass must be finite and > 0"),
+    ({"mass": math.nan}, "mass must be finite and > 0"),
+    ({"mass": "heavy"}, "mass must be a real number"),
+    ({"added_mass": -1.0}, "added_mass must be finite and >= 0"),
+    ({"tolerance": 0.0}, "tolerance must be finite and > 0"),
+    ({"tolerance": math.inf}, "tolerance must be finite and > 0"),
+    ({"speed_range": (5.0, 1.0)}, "speed_range must have low < high"),
+    ({"speed_range": (2.0, 2.0)}, "speed_range must have low < high"),
+    ({"speed_range": (1.0,)}, r"speed_range must be a pair \(low, high\)"),
+    ({"speed_range": (math.nan, 10.0)}, r"speed_range\[0\] must be finite"),
+    ({"curve": TabulatedResistance([0.0, 5.0, 8.0], [0.0, 25.0, 64.0])},
+     r"speed_range \[0\.0, 10\.0\] m/s leaves the resistance curve's domain \[0\.0, 8\.0\]"),
+    ({"propeller": "screw"}, "propeller must be a fuzzyship.Propeller"),
+])
+def test_construction_errors_in_parameters(changes, match):
+    with pytest.raises(ParameterError, match=match):
+        build(**changes)
+
+
+@pytest.mark.parametrize("name, params, match", [
+    ("", trap(0, 0, 1, 1), "regime name must be a non-empty string"),
+    ("sea", (0, 0, 1, 1), "membership must be a fuzzyship.Membership"),
+])
+def test_regime_errors(name, params, match):
+    with pytest.raises(ParameterError, match=match):
+        Regime(name, params)
+    with pytest.raises(ParameterError, match="nodes must be >= 2 strictly increasing"):
+        Regime("sea", trap(0, 0, 1, 1), nodes=(0.0, 0.5, 0.5, 1.0))
+
+
+def test_evaluation_outside_the_range_is_refused(paper):
+    for f in (paper.resistance, paper.resistance_bounds, paper.rule_weights,
+              paper.regime_weights, paper.resistance_derivative, paper.thrust_for_speed):
+        with pytest.raises(DomainError, match=r"u = 0\.5 m/s is outside the model's speed_range"):
+            f(np.array([2.0, 0.5]))
+    with pytest.raises(DomainError, match="outside the model's speed_range"):
+        paper.derivative(0.0, 4.0001, 1.0)
+    with pytest.raises(ParameterError, match="line must be one of"):
+        paper.resistance_derivative(2.0, line="secant")
+
+
+def test_mapping_of_regimes_is_accepted():
+    m = build(regimes={"slow": trap(0.0, 0.0, 3.0, 5.0), "fast": trap(3.0, 5.0, 10.0, 10.0)})
+    assert [r.name for r in m.regimes] == ["slow", "fast"]
+
+
+def test_hump_table_never_yields_unsorted_rule_nodes():
+    """A table whose band does not grow with the interval (found by benchmarks/stress.py).
+
+    Greedy reach then proposed nodes out of order; the model must either build with
+    increasing nodes (and keep its enclosure) or refuse with a clear message, never
+    break later with an index error.
+    """
+    speed = [0.030010022, 0.033304378, 0.047150730, 0.077156043, 0.131810047, 0.212950266,
+             0.495179091, 0.505685531, 0.534060077]
+    force = [0.0, 0.000295615, 0.004986693, 0.005674706, 0.008077602, 0.050927460,
+             0.187844536, 0.194132558, 0.237789250]
+    curve = TabulatedResistance(speed, force)
+    lo, hi = speed[0], speed[-1]
+    try:
+        m = SurgeModel(mass=1e4, curve=curve, speed_range=(lo, hi), tolerance=0.021374428756,
+                       regimes=[Regime("all", gauss(0.3, 0.3))])
+    except ParameterError as exc:
+        assert "not increasing" in str(exc)
+        return
+    assert np.all(np.diff(m.regime_nodes("all")) > 0)
+    u = np.linspace(lo, hi, 5001)
+    lower, upper = m.resistance_bounds(u)
+    assert np.all(lower <= curve(u) + 1e-15) and np.all(curve(u) <= upper + 1e-15)
+
+
+# found by tests/test_properties.py: polynomial root finding lost the touch speed when
+# the top coefficient was negligible; line_extrema now brackets the root instead
+@pytest.mark.parametrize("cubic", [1e-16, 1e-30])
+def test_polynomial_with_a_negligible_top_coefficient_is_still_enclosed(cubic):
+    """R = 0.1 u|u| + cubic u^3 is, for all practical purposes, 0.1 u|u|: its bounding
+    lines must still enclose it (with cubic = 1e-8 they do, to 1e-12 N)."""
+    curve = PolynomialResistance((0.0, 0.1, cubic))
+    m = SurgeModel(mass=1.0, curve=curve, speed_range=(-0.5, 1.0), tolerance=0.2,
+                   regimes=[Regime("astern", gauss(-0.5, 1.5)), Regime("ahead", gauss(1.0, 1.5))])
+    u = np.linspace(-0.5, 1.0, 10001)
+    lower, upper = m.resistance_bounds(u)
+    assert np.all(lower <= curve(u) + 1e-12) and np.all(curve(u) <= upper + 1e-12)

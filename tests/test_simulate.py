@@ -1,0 +1,463 @@
+"""Tests of fuzzyship.simulate: trajectories with guaranteed bounds.
+
+The guarantee under test (method.md, Sect. 4, comparison principle): while both bounds
+stay in the speed range, ``lower <= u_exact <= upper`` for any thrust ``T(t, u)``,
+open loop or state feedback. ``u_exact`` is computed here, independently of
+``simulate``, by ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-12) on ``model.curve``.
+Its error is of the order of 1e-12 per unit speed, so the enclosure is asserted with a
+slack of ``SLACK * max(1, |u|)`` = 100 times that, and nothing wider.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from fuzzyship.config import load_model
+from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
+from fuzzyship.errors import DomainError, DomainWarning, ParameterError
+from fuzzyship.linearize import linearize
+from fuzzyship.membership import Membership
+from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.propulsion import Propeller
+from fuzzyship.simulate import SimulationResult, simulate
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+REF_RTOL = 1e-12
+SLACK = 1e-10
+
+
+def exact_speed(model, thrust, t, u0):
+    """Independent reference: ``m du/dt = thrust(t, u) - R(u)`` on ``model.curve``.
+
+    ``thrust`` takes and returns plain floats. The curve is evaluated at ``u`` clipped to
+    its domain: a stage of the integrator may poke past the end of a table when ``u0``
+    sits on it, the true speed (kept in range by the programmes below) never does.
+    """
+    curve, m = model.curve, model.total_mass
+    dlo, dhi = curve.domain
+    scale = max(1.0, *(abs(x) for x in model.speed_range))
+
+    def rhs(tt, y):
+        u = min(max(y[0], dlo), dhi)
+        return [(thrust(tt, y[0]) - float(curve(u))) / m]
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), [u0], method="DOP853", t_eval=t, rtol=REF_RTOL,
+                    atol=1e-14 * scale)
+    assert sol.status == 0, sol.message
+    return sol.y[0]
+
+
+def assert_encloses(res, exact, label=""):
+    """``lower <= exact <= upper`` where ``res.valid``; also the nominal, which obeys
+    ``R_lo <= R_nom <= R_hi`` and so lies between the bounds too."""
+    valid = res.valid
+    slack = SLACK * np.maximum(1.0, np.abs(exact))
+    below = np.where(valid, res.lower - exact, -np.inf)
+    above = np.where(valid, exact - res.upper, -np.inf)
+    assert np.all(below <= slack), f"{label}: lower above exact by {np.max(below)!r} m/s"
+    assert np.all(above <= slack), f"{label}: exact above upper by {np.max(above)!r} m/s"
+    inside = (res.nominal >= res.lower - slack) & (res.nominal <= res.upper + slack)
+    assert np.all(inside | ~valid), f"{label}: nominal outside its bounds"
+    return int(valid.sum())
+
+
+# -- random models and thrust programmes ------------------------------------------------
+
+
+def trap(*p):
+    return Membership("trapmf", p)
+
+
+def random_curve(rng, kind, lo, hi):
+    if kind == "power":
+        return PowerLaw(10 ** rng.uniform(0, 3), rng.uniform(1.2, 3.5))
+    if kind == "polynomial":
+        return PolynomialResistance(tuple(10 ** rng.uniform(-1, 1.5, 3)))
+    # PCHIP table on exactly [lo, hi]; random scaling of the increments makes humps
+    # (nearly flat stretches) and inflections
+    speed = np.unique(np.concatenate([[lo, hi], rng.uniform(lo, hi, 6)]))
+    base = 10 ** rng.uniform(0, 2) * speed * np.abs(speed)
+    steps = np.diff(base) * np.exp(rng.uniform(-2.5, 1.0, len(speed) - 1))
+    force = np.concatenate([[0.0], np.cumsum(steps)])
+    if lo < 0:
+        force -= np.interp(0.0, speed, force)
+    return TabulatedResistance(speed, force)
+
+
+def random_model(seed):
+    """A seeded random model: curve, range (some astern), 1-3 regimes, tolerance."""
+    rng = np.random.default_rng(seed)
+    kind = ("power", "table", "polynomial")[seed % 3]
+    astern = seed in (1, 3, 5)  # a table, a power law and a polynomial astern
+    hi = 10 ** rng.uniform(0, 1.2)
+    lo = -hi * rng.uniform(0.2, 0.5) if astern else hi * rng.uniform(0.0, 0.3)
+    curve = random_curve(rng, kind, lo, hi)
+    k = int(rng.integers(1, 4))
+    cuts = np.sort(rng.uniform(lo + 0.2 * (hi - lo), hi - 0.2 * (hi - lo), k - 1))
+    half = 0.08 * (hi - lo)
+    regimes = []
+    for i in range(k):
+        a, b = (lo, lo) if i == 0 else (cuts[i - 1] - half, cuts[i - 1] + half)
+        c, d = (hi, hi) if i == k - 1 else (cuts[i] - half, cuts[i] + half)
+        regimes.append(Regime(f"r{i}", trap(a, b, max(b, c), d)))
+    tol = linearize(curve, lo, hi).speed_band * 10 ** rng.uniform(-1.2, 0.0)
+    prop = Propeller(diameter=(float(curve(hi)) / 2000.0) ** 0.25, kt=(0.5, -0.4),
+                     wake_fraction=0.2, thrust_deduction=0.15)
+    return SurgeModel(mass=10 ** rng.uniform(0, 5), curve=curve, speed_range=(lo, hi),
+                      tolerance=tol, regimes=regimes, propeller=prop, name=f"random-{seed}")
+
+
+PROGRAMMES = ("constant", "samples", "time", "controller", "rpm")
+
+
+def programme(model, kind, t, n, rng):
+    """``simulate`` keyword arguments and each scenario's plain-float ``T(t, u)``.
+
+    Thrust stays between R(low) and R(high) of the range at its ends, so the exact
+    speed cannot leave the range (a bound still may: that is reported, not checked).
+    """
+    lo, hi = model.speed_range
+    curve = model.curve
+    prop = model.propeller
+
+    def speeds(size):
+        return rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), size)
+
+    if kind == "constant":
+        values = curve(speeds(n))
+        return {"thrust": values}, [lambda tt, u, v=v: float(v) for v in values]
+    if kind == "samples":
+        levels = curve(speeds((n, 3)))
+        corners = np.sort(rng.uniform(t[0], t[-1], (n, 2)), axis=1)
+        values = np.stack([np.interp(t, [t[0], *c], lv) for c, lv in
+                           zip(corners, levels, strict=True)])
+        return {"thrust": values}, [lambda tt, u, v=v: float(np.interp(tt, t, v))
+                                    for v in values]
+    if kind == "time":
+        ua, ub = np.sort(speeds((2, n)), axis=0)
+        base, amp = curve(ua), curve(ub) - curve(ua)
+        omega = rng.uniform(1.0, 5.0, n) * 2 * np.pi / (t[-1] - t[0])
+
+        def thrust(tt, u):
+            return base + amp * (0.5 + 0.5 * np.sin(omega * tt))
+
+        return {"thrust": thrust}, [lambda tt, u, i=i: float(thrust(tt, u)[i]) for i in range(n)]
+    if kind == "controller":
+        # saturated proportional speed controller: thrust falls as speed rises
+        u_ref = speeds(n)
+        t_min, t_max = np.sort(curve(speeds((2, n))), axis=0)
+        t_min, t_max = np.minimum(t_min, curve(u_ref)), np.maximum(t_max, curve(u_ref))
+        gain = 10 ** rng.uniform(0, 1, n) * (curve(hi) - curve(lo)) / (hi - lo)
+
+        def thrust(tt, u):
+            return np.clip(curve(u_ref) + gain * (u_ref - u), t_min, t_max)
+
+        return {"thrust": thrust}, [
+            lambda tt, u, i=i: float(np.clip(curve(u_ref[i]) + gain[i] * (u_ref[i] - u),
+                                             t_min[i], t_max[i])) for i in range(n)]
+    # propeller by shaft speed: steady at one target speed, then a ramp to another
+    targets = speeds((n, 2))
+    rev = prop.shaft_speed_for(targets, curve(targets))
+    t_ramp = t[0] + np.array([0.3, 0.5]) * (t[-1] - t[0])
+    rpm = 60.0 * np.stack([np.interp(t, t_ramp, r) for r in rev])
+    return {"rpm": rpm}, [
+        lambda tt, u, r=r: float(prop.net_thrust(u, np.interp(tt, t, r) / 60.0)) for r in rpm]
+
+
+def horizon(model, rng, n_t=60):
+    tau = model.total_mass / float(np.median([r.slope for r in model.rules]))
+    return np.linspace(0.0, tau * rng.uniform(2.0, 5.0), n_t)
+
+
+@pytest.mark.parametrize("kind", PROGRAMMES)
+@pytest.mark.parametrize("seed", range(8))
+def test_enclosure_against_an_independent_reference(seed, kind):
+    model = random_model(seed)
+    rng = np.random.default_rng(1000 + seed)
+    lo, hi = model.speed_range
+    t = horizon(model, rng)
+    n = 3
+    u0 = np.array([lo, rng.uniform(lo, hi), hi])
+    kwargs, per_scenario = programme(model, kind, t, n, rng)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)  # exits are allowed, not checked
+        res = model.simulate(t=t, u0=u0, **kwargs)
+    assert res.lower.shape == res.upper.shape == res.nominal.shape == (n, len(t))
+    checked = 0
+    for i in range(n):
+        exact = exact_speed(model, per_scenario[i], t, u0[i])
+        one = SimulationResult(t, res.nominal[i], res.lower[i], res.upper[i], res.band, None,
+                               (), res.numerical_margin[i], model)
+        checked += assert_encloses(one, exact, f"{model.name} {kind} scenario {i}")
+    assert checked >= len(t), "most of the run must be checked"
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 5])
+def test_tight_enclosure_where_a_bound_touches_the_curve(seed):
+    """Steady thrust at the speed where a blended bound comes closest to R: the bound
+    and the exact speed then converge to (nearly) the same steady state."""
+    model = random_model(seed)
+    lo, hi = model.speed_range
+    u = np.linspace(lo, hi, 4001)[20:-20]
+    r = model.curve(u)
+    r_lo, r_hi = model.resistance_bounds(u)
+    targets = [u[np.argmin(r - r_lo)], u[np.argmin(r_hi - r)]]
+    t = horizon(model, np.random.default_rng(seed), 80)
+    for u_star in targets:
+        thrust = float(model.curve(u_star))
+        for u0 in (lo, hi):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DomainWarning)
+                res = model.simulate(thrust, t, u0)
+            exact = exact_speed(model, lambda tt, uu, T=thrust: T, t, u0)
+            assert_encloses(res, exact, f"{model.name} u* = {u_star}")
+
+
+def test_simulate_reference_agrees_with_the_independent_one():
+    model = random_model(3)
+    rng = np.random.default_rng(7)
+    t = horizon(model, rng)
+    kwargs, per = programme(model, "controller", t, 1, rng)
+    f = kwargs["thrust"]
+    res = model.simulate(lambda tt, u: float(f(tt, np.array([u]))[0]), t, 0.5 * sum(
+        model.speed_range), reference=True)
+    exact = exact_speed(model, per[0], t, 0.5 * sum(model.speed_range))
+    assert_allclose(res.reference, exact, rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(exact))))
+
+
+def test_astern_with_negative_thrust():
+    """CyberShip II backing down: thrust reversed from ahead to astern."""
+    model = load_model(CONFIGS / "cybership2.yaml")
+    t = np.linspace(0.0, 120.0, 241)
+    ahead, astern = float(model.curve(0.6)), float(model.curve(-0.2))
+    assert astern < 0
+    thrust = np.where(t < 40.0, ahead, astern)
+    res = model.simulate(thrust, t, 0.0, reference=True)
+    assert res.ok and np.all(res.valid)
+    exact = exact_speed(model, lambda tt, u: float(np.interp(tt, t, thrust)), t, 0.0)
+    assert_encloses(res, exact, "cybership2 astern")
+    assert res.lower[-1] < -0.15 and res.upper[-1] < -0.15  # going astern at the end
+    assert np.any(res.nominal > 0.5)  # it was ahead before
+
+
+def test_vectorised_runs_equal_scalar_runs():
+    model = load_model(CONFIGS / "cybership2.yaml")
+    lo, hi = model.speed_range
+    t = np.linspace(0.0, 40.0, 81)
+    u0 = np.array([-0.3, 0.0, 0.4, 1.0])
+    n = len(u0)
+    levels = model.curve(np.array([-0.2, 0.1, 0.5, 0.9]))
+    samples = levels[:, None] * (1.0 + 0.3 * np.sin(t / 5.0))[None, :]
+    for thrust in (levels, samples, samples[1:2]):
+        res = model.simulate(thrust, t, u0)
+        assert res.nominal.shape == res.lower.shape == res.upper.shape == (n, len(t))
+        assert res.numerical_margin.shape == (n, len(t))
+        for i in range(n):
+            one = thrust[i] if thrust.ndim == 1 else thrust[min(i, len(thrust) - 1)]
+            single = model.simulate(float(one) if one.ndim == 0 else one, t, float(u0[i]))
+            assert single.nominal.shape == (len(t),)
+            for name in ("nominal", "lower", "upper"):
+                assert_allclose(getattr(res, name)[i], getattr(single, name), rtol=0,
+                                atol=1e-12, err_msg=f"{name} scenario {i} thrust {thrust.shape}")
+
+
+def test_vectorised_feedback_matches_scalar_runs_to_integration_accuracy():
+    """A callable sees all scenarios at one time, so they share steps: agreement is to
+    the integrator's tolerance, not to the last bit."""
+    model = load_model(CONFIGS / "container_ship.yaml")
+    t = np.linspace(0.0, 1500.0, 61)
+    u0 = np.array([0.0, 8.0, 15.0])
+    res = model.simulate(rpm=120.0, t=t, u0=u0)
+    for i, start in enumerate(u0):
+        single = model.simulate(rpm=120.0, t=t, u0=float(start))
+        assert_allclose(res.nominal[i], single.nominal, rtol=1e-8, atol=1e-8)
+        assert_allclose(res.lower[i], single.lower, rtol=1e-8, atol=1e-8)
+
+
+# -- domain exits ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_model(CONFIGS / "paper_example.yaml")
+
+
+def test_leaving_the_range_is_reported(paper):
+    t = np.linspace(0.0, 1.0, 21)
+    with pytest.warns(DomainWarning, match=r"upper speed of scenario 0 left the speed range"):
+        res = paper.simulate(20.0, t, 3.9)  # R(4) = 16 < 20: the ship speeds out of [1, 4]
+    assert not res.ok
+    upper = [e for e in res.exits if e.trajectory == "upper"]
+    assert upper and upper[0].time > 0 and upper[0].speed > 4.0
+    k = int(np.searchsorted(t, upper[0].time))
+    assert res.upper[k] > 4.0 and not res.valid[k:].any() and res.valid[:k].all()
+    with pytest.raises(DomainError, match=r"left the speed range at t = .* are not bounded"):
+        paper.simulate(20.0, t, 3.9, on_exit="raise")
+
+
+def test_leaving_through_the_bottom_and_vectorised_exit_indices(paper):
+    t = np.linspace(0.0, 2.0, 41)
+    with pytest.warns(DomainWarning, match="lower speed of scenario 1"):
+        res = paper.simulate(np.array([9.0, 0.5]), t, np.array([3.0, 1.5]))
+    assert {(e.scenario, e.trajectory) for e in res.exits} >= {(1, "lower")}
+    assert res.valid[0].all() and not res.valid[1, -1]
+    assert all(e.scenario == 1 for e in res.exits)
+
+
+def test_no_warning_inside_the_range(paper):
+    t = np.linspace(0.0, 2.0, 41)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DomainWarning)
+        res = paper.simulate(9.0, t, 3.0, on_exit="raise")
+    assert res.ok and res.exits == () and res.valid.all()
+
+
+# -- the a-priori band and the nominal error -------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_priori_band_bounds_the_width_for_open_loop_thrust(seed):
+    model = random_model(seed)
+    if not math.isfinite(model.a_priori_band):
+        pytest.skip("contraction rate <= 0: no finite a-priori band")
+    rng = np.random.default_rng(seed)
+    t = horizon(model, rng)
+    lo, hi = model.speed_range
+    for kind in ("constant", "samples", "time"):
+        kwargs, _ = programme(model, kind, t, 3, rng)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DomainWarning)
+            res = model.simulate(t=t, u0=np.linspace(lo, hi, 3), **kwargs)
+        # the bounds are widened by the integration margin on each side
+        width = res.width - 2 * res.numerical_margin
+        excess = np.where(res.valid, width - res.band, -np.inf)
+        assert np.max(excess) <= 1e-9 * max(1.0, abs(lo), abs(hi)), (kind, np.max(excess))
+
+
+def test_one_rule_bounds_are_the_closed_form_linear_solutions(paper):
+    """One rule: the bounds solve y' + 5y = t^2 + 1 + 4 (secant, 2.3) and
+    Y' + 5Y = t^2 + 1 + 6.25 (tangent, 2.4) from 4, in closed form (1.12)-(1.15); their
+    gap is the band (1.17). The margin must cover the integration error of each bound."""
+    t = np.linspace(0.0, 1.0, 101)
+    res = paper.simulate(lambda tt, u: tt**2 + 1, t, 4.0)
+
+    def linear(c):  # y' + 5 y = t^2 + 1 - c, y(0) = 4
+        def particular(tt):
+            return tt**2 / 5 - 2 * tt / 25 + 2 / 125 + (1 - c) / 5
+
+        return particular(t) + (4.0 - particular(0.0)) * np.exp(-5.0 * t)
+
+    secant, tangent = linear(-4.0), linear(-6.25)
+    assert_allclose(tangent - secant, res.band, rtol=0, atol=1e-14)
+    assert_allclose(res.band, 0.45 * -np.expm1(-5.0 * t), rtol=1e-14)
+    assert np.all(res.lower <= secant) and np.all(tangent <= res.upper)
+    assert np.all(secant - res.lower <= 2 * res.numerical_margin)
+    assert np.all(res.upper - tangent <= 2 * res.numerical_margin)
+
+
+NOMINAL_ERROR_CASES = {
+    # config, thrust or rpm programme, t, u0
+    "container_ship": ({"rpm": lambda tt: np.interp(tt, [0, 100, 160], [70, 70, 160])},
+                       np.linspace(0.0, 1500.0, 301), 7.3),
+    "cybership2": ({"thrust": "steps"}, np.linspace(0.0, 120.0, 241), 0.0),
+    "paper_example": ({"thrust": lambda tt, u: tt**2 + 1}, np.linspace(0.0, 3.0, 301), 4.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOMINAL_ERROR_CASES))
+def test_nominal_error_is_reported_and_within_the_width(name):
+    model = load_model(CONFIGS / f"{name}.yaml")
+    kwargs, t, u0 = NOMINAL_ERROR_CASES[name]
+    if kwargs.get("thrust") == "steps":  # ahead, harder ahead, then astern
+        ahead, full, astern = (float(model.curve(u)) for u in (0.4, 0.9, -0.2))
+        kwargs = {"thrust": np.select([t < 30, t < 70], [ahead, full], astern)}
+    res = model.simulate(t=t, u0=u0, reference=True, **kwargs)
+    assert res.ok
+    err = np.abs(res.nominal_error)
+    k = int(np.argmax(err))
+    print(f"\n{name}: max |nominal - reference| = {err[k]:.3e} m/s at t = {t[k]:.4g} s "
+          f"(width there {res.width[k]:.3e}, max width {np.max(res.width):.3e}, "
+          f"tolerance {model.tolerance:g}, worst rule band {model.worst_band:.3e} m/s)")
+    # nominal and exact speed both lie in [lower, upper], so they differ by <= the width
+    assert np.all(err <= res.width + SLACK * np.maximum(1.0, np.abs(res.reference)))
+    assert err[k] < model.tolerance
+
+
+def test_reference_reproduces_the_papers_exact_solution(paper):
+    """Eq. (2.9): yd = t + 4 exp(-t^2) / (1 + 2 sqrt(pi) erf(t)) for (2.1), y(0) = 4."""
+    from scipy.special import erf
+
+    t = np.linspace(0.0, 3.0, 31)
+    exact = t + 4 * np.exp(-t**2) / (1 + 2 * np.sqrt(np.pi) * erf(t))
+    assert_allclose(exact_speed(paper, lambda tt, u: tt**2 + 1, t, 4.0), exact, rtol=0,
+                    atol=1e-10)
+    res = paper.simulate(lambda tt, u: tt**2 + 1, t, 4.0, reference=True)
+    assert_allclose(res.reference, exact, rtol=0, atol=1e-9)
+    assert np.all(res.lower <= exact) and np.all(exact <= res.upper)
+
+
+# -- bad input ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"thrust": 9.0, "t": [0.0, 1.0, 1.0], "u0": 2.0}, ParameterError,
+     r"t must be strictly increasing, but t\[2\] = 1\.0 follows t\[1\] = 1\.0"),
+    ({"thrust": 9.0, "t": [0.0, 2.0, 1.0], "u0": 2.0}, ParameterError, "strictly increasing"),
+    ({"thrust": 9.0, "t": [0.0], "u0": 2.0}, ParameterError, "at least 2 times"),
+    ({"thrust": 9.0, "t": None, "u0": 2.0}, ParameterError, "t is required"),
+    ({"thrust": 9.0, "t": [0.0, math.nan], "u0": 2.0}, ParameterError, "t must be finite"),
+    ({"thrust": 9.0, "t": [0.0, 1.0], "u0": 4.5}, DomainError,
+     r"u0 = 4\.5 m/s is outside the model's speed_range \[1\.0, 4\.0\]"),
+    ({"thrust": 9.0, "t": [0.0, 1.0], "u0": [2.0, 0.5]}, DomainError, r"u0 = 0\.5 m/s"),
+    ({"thrust": 9.0, "t": [0.0, 1.0], "u0": None}, ParameterError, "u0 is required"),
+    ({"thrust": None, "t": [0.0, 1.0], "u0": 2.0}, ParameterError, "give thrust"),
+    ({"thrust": lambda t, u: math.nan, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     "thrust callable returned a non-finite value at t = 0.0 s"),
+    ({"thrust": lambda t, u: np.ones(3), "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     r"thrust callable returned shape \(3,\)"),
+    ({"thrust": lambda t, u: np.ones(3), "t": [0.0, 1.0], "u0": [2.0, 3.0]}, ParameterError,
+     r"thrust callable returned shape \(3,\) at t = 0\.0 s; expected a number or shape \(2,\)"),
+    ({"thrust": [1.0, 2.0, 3.0], "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     r"thrust for a scalar u0 must be a number or have shape \(2,\)"),
+    ({"thrust": np.ones((3, 2)), "t": [0.0, 1.0], "u0": [2.0, 3.0]}, ParameterError,
+     r"thrust for u0 of shape \(2,\) must be"),
+    ({"thrust": math.inf, "t": [0.0, 1.0], "u0": 2.0}, ParameterError, "thrust must be finite"),
+    ({"thrust": 9.0, "rpm": 60.0, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     "give either thrust or rpm, not both"),
+    ({"rpm": 60.0, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     "has no propeller, so it cannot take rpm"),
+    ({"thrust": 9.0, "t": [0.0, 1.0], "u0": 2.0, "on_exit": "ignore"}, ParameterError,
+     "on_exit must be 'warn' or 'raise'"),
+    ({"thrust": 9.0, "t": [0.0, 1.0], "u0": [[2.0]]}, ParameterError,
+     "u0 must be a number or a 1-D array"),
+])
+def test_bad_input(paper, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        simulate(paper, **kwargs)
+
+
+def test_nominal_error_needs_the_reference(paper):
+    res = paper.simulate(9.0, [0.0, 1.0], 2.0)
+    with pytest.raises(ParameterError, match="reference=True"):
+        res.nominal_error  # noqa: B018
+
+
+def test_thrust_callable_sees_floats_for_a_scalar_run_and_arrays_for_a_batch(paper):
+    seen = []
+
+    def thrust(tt, u):
+        seen.append(np.shape(u))
+        return 9.0 + 0.0 * u
+
+    paper.simulate(thrust, [0.0, 0.5], 2.0)
+    assert set(seen) == {()}
+    seen.clear()
+    paper.simulate(thrust, [0.0, 0.5], np.array([2.0, 3.0]))
+    assert set(seen) == {(2,)}
