@@ -66,7 +66,7 @@ def main():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             result = {}
-            elapsed = timed(lambda rtol=rtol: result.update(
+            elapsed = timed(lambda rtol=rtol, result=result: result.update(
                 r=model.simulate(thrust, t, u0, rtol=rtol)))
         runs[rtol] = (elapsed, result["r"])
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -230,6 +231,18 @@ def test_derived_figures(model):
     assert band[0] == 0.0 and np.all(np.diff(band) >= 0)
     if s > 0:
         assert np.all(band <= model.a_priori_band * (1 + 1e-12))
+
+
+def test_band_without_contraction_grows_to_inf_quietly():
+    """A hump can make the blend's slope negative somewhere (s < 0): the a-priori band
+    then has no limit and overflows to inf, without a numpy warning."""
+    model = zoo_model("table-hump")
+    assert model.contraction_rate < 0 and model.a_priori_band == math.inf
+    t = np.array([0.0, 1.0, 1e4, 1e9])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        band = model.band(t)
+    assert band[0] == 0.0 and np.all(np.diff(band) > 0) and band[-1] == math.inf
 
 
 def test_one_rule_figures_are_the_papers(paper):
@@ -561,8 +574,12 @@ def test_container_ship_steady_speeds(container, rpm):
     assert res.ok
     assert res.reference[-1] == pytest.approx(exact, abs=1e-8)
     assert res.lower[-1] <= exact <= res.upper[-1]
-    assert res.lower[-1] == pytest.approx(slow, abs=1e-6)
-    assert res.upper[-1] == pytest.approx(fast, abs=1e-6)
+    # settled on the bounding models' own equilibria, up to the (widened) margin
+    margin = res.numerical_margin[-1]
+    assert margin < 1e-4
+    assert res.lower[-1] == pytest.approx(slow, abs=1e-6 + margin)
+    assert res.upper[-1] == pytest.approx(fast, abs=1e-6 + margin)
+    assert res.lower[-1] <= slow + 1e-6 and res.upper[-1] >= fast - 1e-6
 
 
 # -- errors at construction -----------------------------------------------------------------
@@ -649,29 +666,46 @@ def test_mapping_of_regimes_is_accepted():
     assert [r.name for r in m.regimes] == ["slow", "fast"]
 
 
-def test_hump_table_never_yields_unsorted_rule_nodes():
-    """A table whose band does not grow with the interval (found by benchmarks/stress.py).
+HUMP_TABLES = {
+    # greedy reach proposed nodes out of order (band does not grow with the interval)
+    "unsorted": ([0.030010022, 0.033304378, 0.047150730, 0.077156043, 0.131810047,
+                  0.212950266, 0.495179091, 0.505685531, 0.534060077],
+                 [0.0, 0.000295615, 0.004986693, 0.005674706, 0.008077602, 0.050927460,
+                  0.187844536, 0.194132558, 0.237789250], 0.021374428756),
+    # a flat start: [lo, reach(lo)] meets the tolerance, its first half does not (its
+    # secant is flatter, so its speed band is wider)
+    "half-too-wide": ([0.3220410673165183, 0.35203403298258373, 0.3770330363038054,
+                       0.40400038521487863, 0.456302775687473, 0.5210283493034271,
+                       0.5899745940945259, 0.7713692397352732, 0.7830835868961976,
+                       0.8156877839328788, 0.9040866495707836, 0.9482685643428723],
+                      [0.0, 0.09292417814220885, 0.7909171006542763, 1.0211362965007034,
+                       1.7178779990191275, 3.2050917809541923, 5.556905072939067,
+                       21.0953728359837, 21.289585932755756, 24.910241681336043,
+                       43.11241410718212, 43.664366550826344], 0.030520433101060153),
+}
 
-    Greedy reach then proposed nodes out of order; the model must either build with
-    increasing nodes (and keep its enclosure) or refuse with a clear message, never
-    break later with an index error.
+
+@pytest.mark.parametrize("name", sorted(HUMP_TABLES))
+def test_hump_tables_build_a_valid_model_or_refuse_clearly(name):
+    """Tables found by benchmarks/stress.py whose speed band does not grow with the
+    interval, which partition.rule_nodes assumes. The model must either build with
+    increasing nodes, every band within tolerance and its enclosure, or refuse with a
+    ParameterError that says why; never break later (an index error, a wrong blend).
     """
-    speed = [0.030010022, 0.033304378, 0.047150730, 0.077156043, 0.131810047, 0.212950266,
-             0.495179091, 0.505685531, 0.534060077]
-    force = [0.0, 0.000295615, 0.004986693, 0.005674706, 0.008077602, 0.050927460,
-             0.187844536, 0.194132558, 0.237789250]
+    speed, force, tol = HUMP_TABLES[name]
     curve = TabulatedResistance(speed, force)
     lo, hi = speed[0], speed[-1]
     try:
-        m = SurgeModel(mass=1e4, curve=curve, speed_range=(lo, hi), tolerance=0.021374428756,
-                       regimes=[Regime("all", gauss(0.3, 0.3))])
+        m = SurgeModel(mass=1e4, curve=curve, speed_range=(lo, hi), tolerance=tol,
+                       regimes=[Regime("all", gauss(0.5 * (lo + hi), hi - lo))])
     except ParameterError as exc:
-        assert "not increasing" in str(exc)
+        assert "not increasing" in str(exc) or "above tolerance" in str(exc), str(exc)
         return
     assert np.all(np.diff(m.regime_nodes("all")) > 0)
+    assert m.worst_band <= tol * (1 + 1e-9)
     u = np.linspace(lo, hi, 5001)
     lower, upper = m.resistance_bounds(u)
-    assert np.all(lower <= curve(u) + 1e-15) and np.all(curve(u) <= upper + 1e-15)
+    assert np.all(lower <= curve(u) + 1e-12) and np.all(curve(u) <= upper + 1e-12)
 
 
 # found by tests/test_properties.py: polynomial root finding lost the touch speed when

@@ -180,13 +180,13 @@ def scenarios(draw):
     if kind == "constant":
         values = np.array([float(curve(speed())), float(curve(speed()))])
         per = [lambda tt, u, v=v: float(v) for v in values]
-        return model, t, u0, {"thrust": values}, per
+        return model, t, u0, {"thrust": values}, per, ()
     if kind == "samples":
-        values = np.stack([np.interp(t, np.linspace(t[0], t[-1], 4),
-                                     curve(np.array([speed() for _ in range(4)])))
+        # corners on output times, so the programme sampled on t is exactly this one
+        values = np.stack([np.interp(t, t[::7], curve(np.array([speed() for _ in t[::7]])))
                            for _ in range(2)])
         per = [lambda tt, u, v=v: float(np.interp(tt, t, v)) for v in values]
-        return model, t, u0, {"thrust": values}, per
+        return model, t, u0, {"thrust": values}, per, t[::7]
     if kind == "time":
         a, b = sorted([float(curve(speed())), float(curve(speed()))])
         omega = 2 * np.pi * draw(st.floats(0.5, 4.0)) / t[-1]
@@ -194,7 +194,7 @@ def scenarios(draw):
         def f_time(tt, u):
             return a + (b - a) * (0.5 + 0.5 * math.sin(omega * tt)) + 0.0 * u
 
-        return model, t, u0, {"thrust": f_time}, [f_time, f_time]
+        return model, t, u0, {"thrust": f_time}, [f_time, f_time], ()
     if kind == "controller":
         # saturated P speed controller: state feedback T(u)
         u_ref = speed()
@@ -206,16 +206,17 @@ def scenarios(draw):
             return np.clip(float(curve(u_ref)) + gain * (u_ref - np.asarray(u)), t_min, t_max)
 
         per = [lambda tt, u: float(f_ctrl(tt, u))] * 2
-        return model, t, u0, {"thrust": f_ctrl}, per
+        return model, t, u0, {"thrust": f_ctrl}, per, ()
     # propeller at a shaft speed that is steady at a speed in the range
     prop = model.propeller
     target = speed()
     n = float(prop.shaft_speed_for(target, float(curve(target))))
     per = [lambda tt, u: float(prop.net_thrust(u, n))] * 2
-    return model, t, u0, {"rpm": 60.0 * n}, per
+    return model, t, u0, {"rpm": 60.0 * n}, per, ()
 
 
-def exact(model, thrust, t, u0):
+def exact(model, thrust, t, u0, breaks=()):
+    """solve_ivp on ``model.curve``, restarted at the thrust's corners ``breaks``."""
     curve, m = model.curve, model.total_mass
     dlo, dhi = curve.domain
     scale = max(1.0, *(abs(x) for x in model.speed_range))
@@ -223,16 +224,22 @@ def exact(model, thrust, t, u0):
     def rhs(tt, y):
         return [(thrust(tt, y[0]) - float(curve(min(max(y[0], dlo), dhi)))) / m]
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), [u0], method="DOP853", t_eval=t, rtol=REF_RTOL,
-                    atol=1e-14 * scale)
-    assert sol.status == 0, sol.message
-    return sol.y[0]
+    edges = np.unique(np.concatenate([[t[0], t[-1]], [b for b in breaks if t[0] < b < t[-1]]]))
+    out, y0 = np.empty(len(t)), u0
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        sel = (t >= a) & (t <= b)
+        sol = solve_ivp(rhs, (a, b), [y0], method="DOP853", t_eval=t[sel], rtol=REF_RTOL,
+                        atol=1e-14 * scale, dense_output=True)
+        assert sol.status == 0, sol.message
+        out[sel] = sol.y[0]
+        y0 = float(sol.sol(b)[0])
+    return out
 
 
 @settings(SETTINGS, max_examples=40)
 @given(scenarios())
 def test_simulated_bounds_enclose_the_exact_speed(case):
-    model, t, u0, kwargs, per = case
+    model, t, u0, kwargs, per, breaks = case
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainWarning)
         res = model.simulate(t=t, u0=u0, **kwargs)
@@ -240,7 +247,7 @@ def test_simulated_bounds_enclose_the_exact_speed(case):
         assert not np.isnan(a).any()
     exits = {e.scenario for e in res.exits if e.trajectory in ("lower", "upper")}
     for i in range(len(u0)):
-        ref = exact(model, per[i], t, u0[i])
+        ref = exact(model, per[i], t, u0[i], breaks)
         valid = res.valid[i]
         if i in exits:
             assert not valid.all()

@@ -132,9 +132,12 @@ def test_mass_scaling_is_time_scaling():
     t = np.linspace(0.0, 1500.0, 151)
     heavy_res = ship.simulate(thrust, t, 0.0)
     light_res = light.simulate(thrust, t * 1e-13, 0.0)
-    for name in ("nominal", "lower", "upper"):
+    np.testing.assert_allclose(light_res.nominal, heavy_res.nominal, rtol=0, atol=1e-7)
+    # the bounds are widened by their (scaled) error estimates, which may differ a little
+    margin = max(np.max(light_res.numerical_margin), np.max(heavy_res.numerical_margin))
+    for name in ("lower", "upper"):
         np.testing.assert_allclose(getattr(light_res, name), getattr(heavy_res, name),
-                                   rtol=0, atol=1e-7, err_msg=name)
+                                   rtol=0, atol=1e-7 + margin, err_msg=name)
 
 
 # -- very long horizons ----------------------------------------------------------------
@@ -155,7 +158,9 @@ def test_long_horizon_encloses_and_settles(monkeypatch):
     eq_lower = model.equilibrium_speed(thrust, line="upper")  # more resistance: slower
     eq_upper = model.equilibrium_speed(thrust, line="lower")
     margin = res.numerical_margin[-1]
-    assert margin < 1e-4, "the integration margin must stay small over 1e6 s"
+    # the margin sums the step error estimates (times MARGIN_SAFETY) over 1e6 s; it
+    # must stay a small part of the band
+    assert margin < 0.01 * res.width[-1], "the integration margin must stay small over 1e6 s"
     # (the integrator's own error, ~rtol * u, on top of the margin)
     np.testing.assert_allclose(res.lower[-1], eq_lower, rtol=0, atol=margin + 1e-7)
     np.testing.assert_allclose(res.upper[-1], eq_upper, rtol=0, atol=margin + 1e-7)

@@ -33,12 +33,15 @@ REF_RTOL = 1e-12
 SLACK = 1e-10
 
 
-def exact_speed(model, thrust, t, u0):
+def exact_speed(model, thrust, t, u0, piecewise=False):
     """Independent reference: ``m du/dt = thrust(t, u) - R(u)`` on ``model.curve``.
 
     ``thrust`` takes and returns plain floats. The curve is evaluated at ``u`` clipped to
     its domain: a stage of the integrator may poke past the end of a table when ``u0``
     sits on it, the true speed (kept in range by the programmes below) never does.
+    ``piecewise`` restarts the integration at every time of ``t``: thrust sampled on
+    ``t`` has a corner there, and integrating through corners costs accuracy (400 of
+    them cost DOP853 ~1e-8 m/s, measured).
     """
     curve, m = model.curve, model.total_mass
     dlo, dhi = curve.domain
@@ -48,10 +51,18 @@ def exact_speed(model, thrust, t, u0):
         u = min(max(y[0], dlo), dhi)
         return [(thrust(tt, y[0]) - float(curve(u))) / m]
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), [u0], method="DOP853", t_eval=t, rtol=REF_RTOL,
-                    atol=1e-14 * scale)
-    assert sol.status == 0, sol.message
-    return sol.y[0]
+    def solve(span, y0, t_eval):
+        sol = solve_ivp(rhs, span, [y0], method="DOP853", t_eval=t_eval, rtol=REF_RTOL,
+                        atol=1e-14 * scale)
+        assert sol.status == 0, sol.message
+        return sol.y[0]
+
+    if not piecewise:
+        return solve((t[0], t[-1]), u0, t)
+    out = [u0]
+    for a, b in zip(t[:-1], t[1:], strict=True):
+        out.append(solve((a, b), out[-1], [b])[-1])
+    return np.array(out)
 
 
 def assert_encloses(res, exact, label=""):
@@ -192,7 +203,8 @@ def test_enclosure_against_an_independent_reference(seed, kind):
     assert res.lower.shape == res.upper.shape == res.nominal.shape == (n, len(t))
     checked = 0
     for i in range(n):
-        exact = exact_speed(model, per_scenario[i], t, u0[i])
+        exact = exact_speed(model, per_scenario[i], t, u0[i],
+                            piecewise=kind in ("samples", "rpm"))
         one = SimulationResult(t, res.nominal[i], res.lower[i], res.upper[i], res.band, None,
                                (), res.numerical_margin[i], model)
         checked += assert_encloses(one, exact, f"{model.name} {kind} scenario {i}")
@@ -241,7 +253,8 @@ def test_astern_with_negative_thrust():
     thrust = np.where(t < 40.0, ahead, astern)
     res = model.simulate(thrust, t, 0.0, reference=True)
     assert res.ok and np.all(res.valid)
-    exact = exact_speed(model, lambda tt, u: float(np.interp(tt, t, thrust)), t, 0.0)
+    exact = exact_speed(model, lambda tt, u: float(np.interp(tt, t, thrust)), t, 0.0,
+                        piecewise=True)
     assert_encloses(res, exact, "cybership2 astern")
     assert res.lower[-1] < -0.15 and res.upper[-1] < -0.15  # going astern at the end
     assert np.any(res.nominal > 0.5)  # it was ahead before
@@ -279,6 +292,25 @@ def test_vectorised_feedback_matches_scalar_runs_to_integration_accuracy():
         single = model.simulate(rpm=120.0, t=t, u0=float(start))
         assert_allclose(res.nominal[i], single.nominal, rtol=1e-8, atol=1e-8)
         assert_allclose(res.lower[i], single.lower, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize("n_t", [2, 11, 50, 400])
+def test_margin_covers_the_error_at_every_output_time(n_t):
+    """Linear R (found by tests/test_properties.py): the band is 0, so lower = upper =
+    exact up to integration error, and only the margin keeps the enclosure. Outputs
+    interpolated inside a step once had errors up to 100x the step's embedded estimate.
+    """
+    model = SurgeModel(mass=1.0, curve=PolynomialResistance((0.1,)), speed_range=(-0.5, 1.0),
+                       tolerance=0.015, regimes=[Regime("astern", Membership("gaussmf", (
+                           -0.5, 1.5))), Regime("ahead", Membership("gaussmf", (1.0, 1.5)))])
+    assert model.worst_band == 0.0
+
+    def thrust(tt, u):
+        return -0.05 + 0.15 * (0.5 + 0.5 * math.sin(0.2 * math.pi * tt))
+
+    t = np.linspace(0.0, 10.0, n_t)
+    res = model.simulate(thrust, t, -0.5)
+    assert_encloses(res, exact_speed(model, thrust, t, -0.5), f"{n_t} outputs")
 
 
 # -- domain exits ---------------------------------------------------------------------------

@@ -188,7 +188,9 @@ class PolynomialResistance(ResistanceCurve):
     def __post_init__(self):
         c = check_finite("coefficients", self.coefficients)
         if c.ndim != 1 or len(c) == 0:
-            raise ParameterError(f"coefficients must be a non-empty list, got {self.coefficients!r}")
+            raise ParameterError(
+                f"coefficients must be a non-empty list, got {self.coefficients!r}"
+            )
         if np.any(c < 0) or not np.any(c > 0):
             raise ParameterError(
                 f"coefficients must all be >= 0 with at least one > 0, got {c.tolist()!r}"

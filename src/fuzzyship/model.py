@@ -423,7 +423,8 @@ class SurgeModel:
                     lin = linearize(self.curve, left, right)
                     hat = (float(left), float(nodes[k]), float(right))
                     regime_rules.append(
-                        Rule(regime.name, k, (float(left), float(right)), hat, regime.membership, lin)
+                        Rule(regime.name, k, (float(left), float(right)), hat,
+                             regime.membership, lin)
                     )
                 node_rule = list(range(len(nodes)))
             for rule in regime_rules:
@@ -510,7 +511,9 @@ class SurgeModel:
         Sect. 4). Valid for thrust that does not grow with speed (open loop, a
         propeller, a speed controller that cuts thrust as speed rises).
         """
-        return exponential_band(t, self.force_gap, self.contraction_rate, t0, self.total_mass)
+        with np.errstate(over="ignore"):  # s < 0: the band grows without limit, inf is right
+            return exponential_band(t, self.force_gap, self.contraction_rate, t0,
+                                    self.total_mass)
 
     # -- evaluation ---------------------------------------------------------------
 
@@ -740,7 +743,7 @@ class SurgeModel:
 
     def regime_nodes(self, name: str) -> tuple[float, ...]:
         """Rule nodes [m/s] of regime ``name`` (its rules' hats peak there)."""
-        for r, comp in zip(self.regimes, self._compiled):
+        for r, comp in zip(self.regimes, self._compiled, strict=True):
             if r.name == name:
                 return tuple(comp.nodes.tolist())
         raise ParameterError(f"no regime {name!r}; the model has {[r.name for r in self.regimes]}")
@@ -795,7 +798,10 @@ class SurgeModel:
     # -- simulation (see fuzzyship.simulate) -------------------------------------
 
     def simulate(self, thrust=None, t=None, u0=None, **kwargs):
-        """Nominal speed with guaranteed lower/upper bounds; see :func:`fuzzyship.simulate.simulate`."""
+        """Nominal speed with guaranteed lower/upper bounds.
+
+        See :func:`fuzzyship.simulate.simulate` for the parameters.
+        """
         from .simulate import simulate
 
         return simulate(self, thrust, t, u0, **kwargs)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,7 +49,7 @@ _A = (
 )
 _B5 = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0)
 _B4 = (5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40)
-_E = tuple(b5 - b4 for b5, b4 in zip(_B5, _B4))
+_E = tuple(b5 - b4 for b5, b4 in zip(_B5, _B4, strict=True))
 
 #: Which blended resistance drives each trajectory (see fuzzyship.model.LINES).
 _TRAJECTORIES = (("nominal", 0), ("lower", 1), ("upper", 2))
@@ -483,6 +482,9 @@ def simulate(
     lines = [line for _, line in _TRAJECTORIES]
     speeds, errs = _integrate(model, forcing, t, u3, lines, _check_rtol(rtol))
     nominal, lower, upper = speeds
+    # error estimates are estimates: widen by a safety factor (measured worst excess of
+    # the true error over the unscaled estimate: about 3x, at the 1e-10 m/s level)
+    errs = MARGIN_SAFETY * errs
     margin = np.maximum(errs[1], errs[2])
     # The common margin must not push a bound out of the range when its own error keeps
     # it inside (u0 = lo at rest, say): the exact bounding speed, and with it the true
@@ -526,6 +528,13 @@ def simulate(
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
 RTOL = 1e-9
 ATOL = 1e-12
+# End an integration step at every output time (slower on fine grids; the margin then
+# needs no interpolation term). Off: outputs come from the continuous extension.
+_STOP_AT_OUTPUTS = False
+
+#: Factor on the accumulated error estimates that widen the bounds.
+MARGIN_SAFETY = 10.0
+
 #: Most integration steps one run may take before it is refused as too stiff or long.
 MAX_STEPS = 200_000
 
@@ -627,10 +636,12 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     lo, hi = model.speed_range
     atol = ATOL * max(1.0, abs(lo), abs(hi))
     t_end = float(t[-1])
-    # every output time ends a step: the continuous extension between step ends has an
-    # error the embedded estimate (the margin) does not cover (up to 100x, measured)
+    # Steps end at the programme's corners and at t_end; outputs between step ends come
+    # from the continuous extension, whose own error the step's embedded estimate does
+    # not cover, so each output's margin adds |dense - cubic Hermite| (see below).
     stops = np.unique(np.concatenate(
-        [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)], t[1:]]))
+        [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)],
+         t[1:] if _STOP_AT_OUTPUTS else [t_end]]))
 
     def rhs(tt, uu, e):
         return (forcing.at(tt, uu, scenario_of[e]) - blend(uu, line_of[e])) / m
@@ -664,12 +675,12 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
         ks = [k1a]
         for stage in range(1, 7):
             ui = ua
-            for a, kk in zip(_A[stage], ks):
+            for a, kk in zip(_A[stage], ks, strict=True):
                 if a:
                     ui = ui + (ha * a) * kk
             ks.append(rhs(ta + _C[stage] * ha, ui, active))
         u_new = ui  # FSAL: the last stage is at the new solution
-        err = np.abs(ha * sum(e * kk for e, kk in zip(_E, ks) if e))
+        err = np.abs(ha * sum(e * kk for e, kk in zip(_E, ks, strict=True) if e))
         ratio = err / (atol + rtol * np.maximum(np.abs(ua), np.abs(u_new)))
         cut = _kink_fraction(kinks, ua, u_new) if kinks.size else np.ones_like(ua)
         ok = (ratio <= 1.0) & (cut >= 1.0)
@@ -693,9 +704,15 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
                 q = _P.T @ np.stack([kk[ok] for kk in ks])  # (4, accepted)
                 qs = q[:, which]
                 flat = sel[which] * nt + idx
-                out.ravel()[flat] = ua[ok][which] + hh * x * (
-                    qs[0] + x * (qs[1] + x * (qs[2] + x * qs[3])))
-                err_out.ravel()[flat] = (acc[sel] + err[ok])[which]
+                u0w, u1w = ua[ok][which], u_new[ok][which]
+                dense = u0w + hh * x * (qs[0] + x * (qs[1] + x * (qs[2] + x * qs[3])))
+                # a cubic Hermite interpolant through both ends is an order lower than
+                # the continuous extension; their difference bounds its error
+                x2, x3 = x * x, x * x * x
+                hermite = ((2 * x3 - 3 * x2 + 1) * u0w + (x3 - 2 * x2 + x) * hh * ks[0][ok][which]
+                           + (3 * x2 - 2 * x3) * u1w + (x3 - x2) * hh * ks[6][ok][which])
+                out.ravel()[flat] = dense
+                err_out.ravel()[flat] = (acc[sel] + err[ok])[which] + np.abs(dense - hermite)
             nxt[sel] = np.maximum(nxt[sel], last)
             acc[sel] += err[ok]
             u[sel] = u_new[ok]
@@ -746,7 +763,8 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     acc = np.zeros_like(u)
     t_end = float(t[-1])
     # every output time ends a step (see _integrate_per_scenario)
-    stops = np.unique(np.concatenate([forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)],
+    corners = forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)]
+    stops = np.unique(np.concatenate([corners,
                                       t[1:]]))
     tc = float(t[0])
     h = min(STEP_RATE * m / model._max_slope, t_end - tc)
@@ -771,12 +789,12 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
         ks = [k1]
         for stage in range(1, 7):
             ui = u
-            for a, kk in zip(_A[stage], ks):
+            for a, kk in zip(_A[stage], ks, strict=True):
                 if a:
                     ui = ui + (h * a) * kk
             ks.append(rhs(tc + _C[stage] * h, ui))
         u_new = ui  # the last stage is evaluated at the new solution (FSAL)
-        err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks) if e))
+        err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks, strict=True) if e))
         scale = atol + rtol * np.maximum(np.abs(u), np.abs(u_new))
         ratio = float(np.max(err / scale))
         cut = float(np.min(_kink_fraction(model._kink_speeds, u, u_new)))
