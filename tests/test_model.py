@@ -686,21 +686,17 @@ HUMP_TABLES = {
 
 
 @pytest.mark.parametrize("name", sorted(HUMP_TABLES))
-def test_hump_tables_build_a_valid_model_or_refuse_clearly(name):
+def test_hump_tables_build_a_valid_model(name):
     """Tables found by benchmarks/stress.py whose speed band does not grow with the
-    interval, which partition.rule_nodes assumes. The model must either build with
-    increasing nodes, every band within tolerance and its enclosure, or refuse with a
-    ParameterError that says why; never break later (an index error, a wrong blend).
+    interval, which the staggered reach of partition.rule_nodes assumes; its repair
+    step must still give increasing nodes, every band within tolerance and the
+    enclosure (these two were refused before the repair existed).
     """
     speed, force, tol = HUMP_TABLES[name]
     curve = TabulatedResistance(speed, force)
     lo, hi = speed[0], speed[-1]
-    try:
-        m = SurgeModel(mass=1e4, curve=curve, speed_range=(lo, hi), tolerance=tol,
-                       regimes=[Regime("all", gauss(0.5 * (lo + hi), hi - lo))])
-    except ParameterError as exc:
-        assert "not increasing" in str(exc) or "above tolerance" in str(exc), str(exc)
-        return
+    m = SurgeModel(mass=1e4, curve=curve, speed_range=(lo, hi), tolerance=tol,
+                   regimes=[Regime("all", gauss(0.5 * (lo + hi), hi - lo))])
     assert np.all(np.diff(m.regime_nodes("all")) > 0)
     assert m.worst_band <= tol * (1 + 1e-9)
     u = np.linspace(lo, hi, 5001)

@@ -129,6 +129,14 @@ def uniform_partition(
     raise ParameterError(f"tolerance {tolerance!r} m/s needs more than {MAX_INTERVALS} intervals")
 
 
+def _windows_ok(curve, p, tol):
+    """Which nodes' windows ``[p[k-1], p[k+1]]`` (clipped at the ends) meet ``tol``."""
+    n = len(p)
+    return np.array([
+        _band(curve, p[max(k - 1, 0)], p[min(k + 1, n - 1)]) <= tol for k in range(n)
+    ])
+
+
 def rule_nodes(curve, lower: float, upper: float, tolerance: float) -> np.ndarray:
     """Nodes of triangular rule weights on ``[lower, upper]`` that meet ``tolerance``.
 
@@ -137,6 +145,11 @@ def rule_nodes(curve, lower: float, upper: float, tolerance: float) -> np.ndarra
     cells must together meet the tolerance. Staggered greedy reach achieves that:
     ``p[k+1] = reach(p[k-1])`` with ``p[1]`` midway to ``reach(p[0])``. A range that
     meets the tolerance as a whole returns just ``[lower, upper]`` (one rule).
+
+    For curves whose band does not grow with the interval (tables with flat stretches)
+    the staggered construction can leave a window over the tolerance; such windows are
+    then split until every one meets it, so the result is always valid (though not
+    always the fewest nodes).
     """
     curve = as_curve(curve)
     lo, hi, tol = _check(lower, upper, tolerance)
@@ -150,5 +163,22 @@ def rule_nodes(curve, lower: float, upper: float, tolerance: float) -> np.ndarra
                 f"tolerance {tolerance!r} m/s needs more than {MAX_INTERVALS} rules "
                 f"on [{lo!r}, {hi!r}] m/s; choose a larger tolerance"
             )
-        p.append(reach(curve, p[-2], hi, tol))
-    return np.array(p)
+        nxt = reach(curve, p[-2], hi, tol)
+        if nxt <= p[-1]:  # the band is not monotone in the start: reach from p[-1]
+            nxt = reach(curve, p[-1], hi, tol)
+        p.append(nxt)
+    nodes = np.unique(np.array(p))
+    for _ in range(60):  # repair: split the cells around any window over tolerance
+        ok = _windows_ok(curve, nodes, tol)
+        if ok.all():
+            return nodes
+        bad = np.flatnonzero(~ok)
+        mids = [0.5 * (nodes[k] + nodes[k + 1]) for k in bad if k + 1 < len(nodes)]
+        mids += [0.5 * (nodes[k - 1] + nodes[k]) for k in bad if k > 0]
+        nodes = np.unique(np.concatenate([nodes, mids]))
+        if len(nodes) > MAX_INTERVALS:
+            break
+    raise ParameterError(
+        f"could not place rule nodes meeting tolerance {tolerance!r} m/s on "
+        f"[{lo!r}, {hi!r}] m/s; choose a larger tolerance"
+    )
