@@ -679,6 +679,7 @@ class SurgeModel:
             raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
         self._check_scalar(u, thrust)
         m = self.total_mass
+        # the same sub-step rule as fuzzyship.simulate.rk4_step: h * a_max / m <= 0.1
         ns = 1 if dt * self._max_slope <= 0.1 * m else math.ceil(dt * self._max_slope / (0.1 * m))
         h = dt / ns
         res = self._scalar_resistance

@@ -14,10 +14,16 @@ depends on speed too (a propeller, a speed controller), since all three see the 
 :class:`~fuzzyship.errors.DomainError` with ``on_exit="raise"``); it is never
 extrapolated silently.
 
-Integration uses fixed steps of the Dormand-Prince 5(4) pair: every output interval is
-split so that ``h * a_max / m <= 0.1``. The embedded error estimate of each step is
-accumulated into ``result.numerical_margin`` and the bounds are widened outward by it,
-so integration error cannot eat into the enclosure.
+Integration is adaptive Dormand-Prince 5(4) (:data:`RTOL`, or ``rtol=``). Thrust
+given as constants or samples lets every trajectory keep its own clock and step size
+(:func:`_integrate_per_scenario`); callables share one step across the batch
+(:func:`_integrate_common`). Steps end at the corners of sampled programmes and at the
+kinks of the blend (rule nodes, membership corners), where a straddling step would
+lose its order. The embedded error estimates, plus an interpolation term for outputs
+between step ends, are accumulated, scaled by :data:`MARGIN_SAFETY` and reported as
+``result.numerical_margin``; the bounds are widened outward by it. It is an estimate,
+not an interval-arithmetic proof: the enclosure is checked against tight ``solve_ivp``
+references in the tests and in ``benchmarks/stress.py``.
 """
 
 from __future__ import annotations
@@ -345,20 +351,11 @@ def rk4_step(model, u, thrust, dt: float, line_index: int):
     ``thrust`` [N] is held constant over the step. Scalar inputs take a pure-Python
     path; arrays are vectorised (broadcast).
     """
+    if np.ndim(u) == 0 and np.ndim(thrust) == 0:
+        return model._scalar_step(float(u), float(thrust), float(dt), line_index)
     m = model.total_mass
     ns = _substeps(model, dt)
     h = dt / ns
-    if np.ndim(u) == 0 and np.ndim(thrust) == 0:
-        uu, T = float(u), float(thrust)
-        model._check_scalar(uu, T)
-        res = model._scalar_resistance
-        for _ in range(ns):
-            k1 = (T - res(uu, line_index)) / m
-            k2 = (T - res(uu + 0.5 * h * k1, line_index)) / m
-            k3 = (T - res(uu + 0.5 * h * k2, line_index)) / m
-            k4 = (T - res(uu + h * k3, line_index)) / m
-            uu = uu + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return uu
     uu = model._check_speed(u)
     T = check_finite("thrust", thrust)
     uu, T = np.broadcast_arrays(uu, T)

@@ -46,6 +46,7 @@ from scipy import integrate, optimize
 from .errors import DomainError, FuzzyshipError, ParameterError
 from .model import Regime, SurgeModel
 from .partition import MAX_INTERVALS, reach
+from .simulate import STEP_RATE
 
 __all__ = [
     "tune",
@@ -59,8 +60,8 @@ __all__ = [
 
 OBJECTIVES = ("resistance", "speed")
 _INFEASIBLE = 1e30
-#: Largest ``h * a_max / m`` of one RK4 step of the speed objective.
-_STEP_RATE = 0.1
+# Largest h * a_max / m of one RK4 step of the speed objective: the simulator's rule.
+_STEP_RATE = STEP_RATE
 
 # What each membership parameter is, for default bounds: a position on the speed axis,
 # a width (> 0) [m/s], a sigmoid slope [s/m] (sign kept) or a bell exponent (> 0).
