@@ -196,6 +196,34 @@ def test_simulate_one_manoeuvre_from_the_config(capsys, tmp_path):
     assert any(line.startswith("push ") for line in out.splitlines())
 
 
+def test_simulate_a_programme_given_on_the_command_line(capsys, tmp_path):
+    code, out, err = run(capsys, "simulate", CONFIGS / "container_ship.yaml", "-o",
+                         tmp_path / "c", "--rpm", "70", "120", "--times", "0", "100",
+                         "--u0", "5", "--duration", "800", "--steps", "81")
+    assert code == EXIT_OK, err
+    row = next(line for line in out.splitlines() if line.startswith("command line"))
+    assert " yes " in row
+    with (tmp_path / "c" / "simulation.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 81 and float(rows[-1]["t_s"]) == 800.0
+    # the programme reached 120 rpm: the ship ends near its 120 rpm speed, 12.57 m/s
+    assert abs(float(rows[-1]["exact_m_s"]) - 12.57) < 0.05
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--thrust", "1e5", "--u0", "1"], "--thrust needs --u0 [m/s] and --duration [s] too"),
+    (["--thrust", "1e5", "2e5", "--u0", "1", "--duration", "9"],
+     "--times needs one time [s] per --thrust value: got 1 times for 2 values"),
+    (["--thrust", "1e5", "--rpm", "60", "--u0", "1", "--duration", "9"],
+     "give either --thrust or --rpm, not both"),
+])
+def test_command_line_programme_errors_exit_2(capsys, tmp_path, argv, message):
+    code, _, err = run(capsys, "simulate", CONFIGS / "container_ship.yaml", "-o",
+                       tmp_path / "c", *argv)
+    assert code == EXIT_INPUT
+    assert message in err
+
+
 def test_simulate_unknown_manoeuvre_and_bad_steps_exit_2(capsys, tmp_path):
     path = write(tmp_path, SMALL)
     code, _, err = run(capsys, "simulate", path, "-o", tmp_path / "s", "-m", "pull")

@@ -107,6 +107,31 @@ def _check_steps(steps):
         raise FuzzyshipError(f"--steps must be >= 2, got {steps}")
 
 
+def _command_line_manoeuvre(args, loaded):
+    """The manoeuvre given by --thrust/--rpm, --times, --u0 and --duration."""
+    from .manoeuvres import Manoeuvre
+
+    if args.thrust is not None and args.rpm is not None:
+        raise FuzzyshipError("give either --thrust or --rpm, not both")
+    kind = "thrust" if args.thrust is not None else "rpm"
+    values = args.thrust if kind == "thrust" else args.rpm
+    times = args.times if args.times is not None else [0.0]
+    if len(times) != len(values):
+        raise FuzzyshipError(
+            f"--times needs one time [s] per --{kind} value: got {len(times)} times for "
+            f"{len(values)} values"
+        )
+    if args.u0 is None or args.duration is None:
+        raise FuzzyshipError(f"--{kind} needs --u0 [m/s] and --duration [s] too")
+    from .config import UNITS
+
+    factor = {q: UNITS[q][name] for q, name in loaded.units.items()}
+    if kind == "thrust":  # in the file's force unit, like the config's manoeuvres
+        values = [v * factor["force"] for v in values]
+    u0 = args.u0 * factor["speed"]
+    return Manoeuvre("command line", kind, tuple(times), tuple(values), u0, args.duration)
+
+
 def cmd_simulate(args) -> int:
     from .manoeuvres import standard_manoeuvres
 
@@ -114,6 +139,8 @@ def cmd_simulate(args) -> int:
     loaded = _load(args.config)
     model = loaded.model
     manoeuvres = loaded.manoeuvres or standard_manoeuvres(model)
+    if args.thrust is not None or args.rpm is not None:
+        manoeuvres = (_command_line_manoeuvre(args, loaded),)
     if args.manoeuvre:
         names = [m.name for m in manoeuvres]
         unknown = [w for w in args.manoeuvre if w not in names]
@@ -225,6 +252,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="output folder (default: <config>_simulation)")
     p.add_argument("-m", "--manoeuvre", action="append",
                    help="run only this manoeuvre (repeatable)")
+    p.add_argument("--thrust", type=float, nargs="+", metavar="T",
+                   help="simulate this thrust programme instead [config force unit, N by "
+                        "default]: values at --times, joined linearly")
+    p.add_argument("--rpm", type=float, nargs="+", metavar="N",
+                   help="simulate this shaft-speed programme instead [rev/min]; needs a "
+                        "propeller")
+    p.add_argument("--times", type=float, nargs="+", metavar="S",
+                   help="corner times [s] of --thrust/--rpm (default: 0)")
+    p.add_argument("--u0", type=float, help="start speed for --thrust/--rpm [config speed "
+                                           "unit, m/s by default]")
+    p.add_argument("--duration", type=float, help="simulated time for --thrust/--rpm [s]")
     p.add_argument("--steps", type=int, default=801, help="output samples per manoeuvre")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help=progress_help)
