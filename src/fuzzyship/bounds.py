@@ -47,6 +47,7 @@ from .errors import (
     FuzzyshipError,
     ParameterError,
     check_finite,
+    check_increasing,
     check_positive,
     join,
 )
@@ -1043,13 +1044,7 @@ def subinterval_bounds(
         raise ParameterError(
             f"breakpoints must be a 1-D array of at least 2 speeds [m/s], got {breakpoints!r}"
         )
-    steps = np.diff(p)
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0))
-        raise ParameterError(
-            f"breakpoints must be strictly increasing, but breakpoints[{k + 1}] = "
-            f"{float(p[k + 1])!r} follows breakpoints[{k}] = {float(p[k])!r}"
-        )
+    check_increasing("breakpoints", p)
     lins = [linearize(curve, p[k], p[k + 1]) for k in range(p.size - 1)]
     return track_bounds(
         lins, forcing, t, initial_speed, t0=t0, mass=mass, method=method,

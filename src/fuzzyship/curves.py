@@ -24,7 +24,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import interpolate, optimize
 
-from .errors import DomainError, ParameterError, check_finite, check_positive
+from .errors import (
+    DomainError,
+    ParameterError,
+    check_finite,
+    check_increasing,
+    check_positive,
+)
 
 __all__ = [
     "ResistanceCurve",
@@ -267,15 +273,8 @@ class TabulatedResistance(ResistanceCurve):
             raise ParameterError(
                 f"a resistance table needs at least 3 points, got {len(u)} (speed={u.tolist()})"
             )
-        for name, arr in (("speed", u), ("force", r)):
-            steps = np.diff(arr)
-            if np.any(steps <= 0):
-                k = int(np.argmax(steps <= 0))
-                later, earlier = float(arr[k + 1]), float(arr[k])
-                raise ParameterError(
-                    f"{name} must be strictly increasing, but {name}[{k + 1}] = {later!r} "
-                    f"follows {name}[{k}] = {earlier!r}"
-                )
+        check_increasing("speed", u)
+        check_increasing("force", r)
         u.flags.writeable = False
         r.flags.writeable = False
         object.__setattr__(self, "speed", u)

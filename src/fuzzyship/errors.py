@@ -20,6 +20,7 @@ __all__ = [
     "DomainWarning",
     "check_finite",
     "check_positive",
+    "check_increasing",
 ]
 
 
@@ -78,6 +79,17 @@ def check_positive(name: str, value, *, error=ParameterError, allow_zero: bool =
         allowed = ">= 0" if allow_zero else "> 0"
         raise error(f"{name} must be finite and {allowed}, got {value!r}")
     return v
+
+
+def check_increasing(name: str, arr, *, error=ParameterError) -> None:
+    """Refuse a 1-D array that is not strictly increasing, naming the first offender."""
+    steps = np.diff(arr)
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0))
+        raise error(
+            f"{name} must be strictly increasing, but {name}[{k + 1}] = {float(arr[k + 1])!r} "
+            f"follows {name}[{k}] = {float(arr[k])!r}"
+        )
 
 
 def join(items: Iterable[str]) -> str:

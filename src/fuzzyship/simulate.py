@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import integrate
 
-from .errors import DomainError, DomainWarning, ParameterError, check_finite
+from .errors import DomainError, DomainWarning, ParameterError, check_finite, check_increasing
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "rk4_step", "STEP_RATE"]
 
@@ -167,13 +167,7 @@ def _check_times(t) -> np.ndarray:
     t = check_finite("t", t)
     if t.ndim != 1 or len(t) < 2:
         raise ParameterError(f"t must be a 1-D array of at least 2 times [s], got shape {t.shape}")
-    steps = np.diff(t)
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0))
-        raise ParameterError(
-            f"t must be strictly increasing, but t[{k + 1}] = {float(t[k + 1])!r} follows "
-            f"t[{k}] = {float(t[k])!r}"
-        )
+    check_increasing("t", t)
     return t
 
 
