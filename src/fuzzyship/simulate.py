@@ -550,6 +550,24 @@ def _check_rtol(rtol):
     return float(rtol)
 
 
+def _dp_step(rhs, t0, u, h, k1):
+    """One Dormand-Prince 5(4) step from ``(t0, u)`` with ``k1 = rhs(t0, u)``.
+
+    ``t0`` and ``h`` may be arrays (one clock per trajectory). Returns the seven
+    stage derivatives, the 5th-order solution (the last stage is evaluated there:
+    first same as last) and the absolute embedded error estimate.
+    """
+    ks = [k1]
+    for stage in range(1, 7):
+        ui = u
+        for a, kk in zip(_A[stage], ks, strict=True):
+            if a:
+                ui = ui + (h * a) * kk
+        ks.append(rhs(t0 + _C[stage] * h, ui))
+    err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks, strict=True) if e))
+    return ks, ui, err
+
+
 def _kink_fraction(kinks, u_old, u_new):
     """Fraction of a step at which each trajectory first reaches a kink speed of the
     blend (a node or membership corner), or 1 where it crosses none.
@@ -663,15 +681,7 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
         # the step at a stop nearer than that and livelock on rejection
         hit = ta + ha * (1.0 + 1e-9) >= t_stop - 1e-15 * np.abs(t_stop)
         ha = np.where(hit, t_stop - ta, ha)
-        ks = [k1a]
-        for stage in range(1, 7):
-            ui = ua
-            for a, kk in zip(_A[stage], ks, strict=True):
-                if a:
-                    ui = ui + (ha * a) * kk
-            ks.append(rhs(ta + _C[stage] * ha, ui, active))
-        u_new = ui  # FSAL: the last stage is at the new solution
-        err = np.abs(ha * sum(e * kk for e, kk in zip(_E, ks, strict=True) if e))
+        ks, u_new, err = _dp_step(lambda tt, uu, e=active: rhs(tt, uu, e), ta, ua, ha, k1a)
         ratio = err / (atol + rtol * np.maximum(np.abs(ua), np.abs(u_new)))
         cut = _kink_fraction(kinks, ua, u_new) if kinks.size else np.ones_like(ua)
         ok = (ratio <= 1.0) & (cut >= 1.0)
@@ -777,15 +787,7 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
             h, t_new = t_stop - tc, t_stop
         else:
             t_new = tc + h
-        ks = [k1]
-        for stage in range(1, 7):
-            ui = u
-            for a, kk in zip(_A[stage], ks, strict=True):
-                if a:
-                    ui = ui + (h * a) * kk
-            ks.append(rhs(tc + _C[stage] * h, ui))
-        u_new = ui  # the last stage is evaluated at the new solution (FSAL)
-        err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks, strict=True) if e))
+        ks, u_new, err = _dp_step(rhs, tc, u, h, k1)
         scale = atol + rtol * np.maximum(np.abs(u), np.abs(u_new))
         ratio = float(np.max(err / scale))
         cut = float(np.min(_kink_fraction(model._kink_speeds, u, u_new)))
