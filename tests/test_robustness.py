@@ -321,12 +321,15 @@ def test_exit_is_reported_with_a_warning():
     kinds = {e.trajectory: e for e in res.exits}
     assert {"lower", "upper", "nominal"} <= set(kinds)
     assert not res.ok
-    # the faster upper bound leaves first; each exit names the first time outside
+    # the faster upper bound leaves first; each exit names when it crossed the end,
+    # found inside the integration step, so no later than the first output outside
     assert kinds["upper"].time <= kinds["nominal"].time <= kinds["lower"].time
     for e in res.exits:
-        k = int(np.searchsorted(t, e.time))
         arr = getattr(res, e.trajectory)
-        assert e.speed == arr[k] and e.speed > hi and np.all(arr[:k] <= hi + 1e-9)
+        first_out = int(np.argmax(arr > hi))
+        assert arr[first_out] > hi and e.speed > hi
+        assert t[first_out - 1] <= e.time <= t[first_out]
+        assert np.all(arr[t < e.time] <= hi + 1e-9)
     # valid until the first exit, never again after it
     first = min(kinds["upper"].time, kinds["lower"].time)
     np.testing.assert_array_equal(res.valid, t < first)

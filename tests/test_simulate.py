@@ -493,3 +493,22 @@ def test_thrust_callable_sees_floats_for_a_scalar_run_and_arrays_for_a_batch(pap
     seen.clear()
     paper.simulate(thrust, [0.0, 0.5], np.array([2.0, 3.0]))
     assert set(seen) == {(2,)}
+
+
+def test_table_ship_reference_from_rest_and_through_a_step_down():
+    """Found in review: the exact reference of a table ship failed when it started at
+    the table's end (its range event fired at t = 0) and when solver trial stages
+    stepped past the table on a thrust step-down."""
+    from fuzzyship import Membership, PowerLaw, Regime, SurgeModel, TabulatedResistance
+
+    speed = np.array([0.0, 2.5, 5.0, 7.5, 10.0, 12.86])
+    table = TabulatedResistance(speed, PowerLaw(1200.0, 2.1)(speed))
+    model = SurgeModel(mass=1.2e5, curve=table, speed_range=(0.0, 12.86), tolerance=0.1,
+                       regimes=[Regime("slow", Membership("trapmf", (0, 0, 4, 6))),
+                                Regime("fast", Membership("trapmf", (4, 6, 12.86, 12.86)))])
+    t = np.linspace(0.0, 300.0, 301)
+    thrust = np.where(t < 150.0, float(table(10.8)), float(table(3.9)))
+    res = model.simulate(thrust, t, 0.0, reference=True)
+    assert res.ok and np.all(np.isfinite(res.reference))
+    assert np.all(res.lower <= res.reference + 1e-9) and np.all(res.reference <= res.upper + 1e-9)
+    assert abs(res.reference[149] - 10.8) < 0.05 and abs(res.reference[-1] - 3.9) < 0.1

@@ -286,6 +286,8 @@ class SurgeModel:
     _max_slope: float = field(init=False, repr=False)  # fastest rate is _max_slope/m
     # speeds where the blend has a kink (nodes, membership corners): steps end there
     _kink_speeds: np.ndarray = field(init=False, repr=False)
+    # (3 lines, 2 ends) slopes [N s/m] that continue the blend beyond the range
+    _edge_slopes: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -309,6 +311,7 @@ class SurgeModel:
         kinks = kinks[(kinks > lo) & (kinks < hi)]
         kinks.flags.writeable = False
         set_(self, "_kink_speeds", kinks)
+        set_(self, "_edge_slopes", self._end_slopes())
 
     # -- construction -------------------------------------------------------------
 
@@ -451,6 +454,21 @@ class SurgeModel:
             rules.extend(regime_rules)
         return tuple(rules), tuple(compiled)
 
+    def _end_slopes(self) -> np.ndarray:
+        """Slope of the rule(s) at each end of the range, per line family.
+
+        The slope of the rules firing at an end, weighted as the blend weights them;
+        positive, since every rule's secant slope is.
+        """
+        lo, hi = self.speed_range
+        ends = np.array([lo, hi])
+        w = np.stack([r.weight(ends) for r in self.rules])  # (rules, 2)
+        w = w / w.sum(axis=0)
+        slopes = np.array([r.slope for r in self.rules]) @ w  # (2,)
+        out = np.tile(slopes, (len(LINES), 1))
+        out.flags.writeable = False
+        return out
+
     # -- derived figures ----------------------------------------------------------
 
     @property
@@ -547,9 +565,10 @@ class SurgeModel:
     def _blend(self, u, line_index, derivative=False):
         """Blend of one line family at speeds ``u`` (any shape), no range check.
 
-        Memberships are evaluated at ``u`` clipped to the range, the lines at ``u``
-        itself: outside the range this extrapolates the edge rules, which
-        :mod:`fuzzyship.simulate` reports as a domain exit.
+        Outside the range the blend continues as a straight line with the slope of the
+        rule at that end (:attr:`_edge_slopes`). Nothing is bounded there;
+        :mod:`fuzzyship.simulate` reports a trajectory that goes there as a domain exit,
+        and the straight continuation keeps it from blowing up meanwhile.
         """
         lo, hi = self.speed_range
         uc = np.minimum(np.maximum(u, lo), hi)
@@ -559,17 +578,23 @@ class SurgeModel:
             k = len(comp.nodes) - 1
             idx = comp.cells(uc) + np.asarray(line_index) * k
             q0, q1, q2 = (c.take(idx) for c in comp.flat)
-            line = q0 + u * (q1 + u * q2)
+            line = q0 + uc * (q1 + uc * q2)
             num = num + mu * line
             den = den + mu
             if derivative:
-                dmu = comp.membership.derivative(uc) * ((u >= lo) & (u <= hi))
-                dnum = dnum + dmu * line + mu * (q1 + 2.0 * u * q2)
+                dmu = comp.membership.derivative(uc)
+                dnum = dnum + dmu * line + mu * (q1 + 2.0 * uc * q2)
                 dden = dden + dmu
         value = num / den
+        beyond = u - uc
+        if np.any(beyond):
+            edge = self._edge_slopes[np.asarray(line_index), (beyond > 0).astype(np.intp)]
+            value = value + edge * beyond
         if not derivative:
             return value
-        return value, (dnum - value * dden) / den
+        slope = (dnum - value * dden) / den if not np.any(beyond) else np.where(
+            beyond != 0, edge, (dnum - (value - edge * beyond) * dden) / den)
+        return value, slope
 
     def resistance(self, u):
         """Nominal Takagi-Sugeno resistance [N] at speeds ``u`` [m/s] in the range."""

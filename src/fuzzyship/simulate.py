@@ -66,9 +66,11 @@ class DomainExit:
     """A trajectory left the speed range where its lines bound R(u)."""
 
     scenario: int  # index into u0 (0 for a scalar run)
-    trajectory: str  # 'lower', 'upper', 'nominal' or 'reference'
-    time: float  # first output time outside the range [s]
-    speed: float  # speed there [m/s]
+    trajectory: str  # 'lower', 'upper' or 'nominal'
+    # when it crossed the range's end [s]: interpolated within the integration step
+    # that left, which may lie between two output times
+    time: float
+    speed: float  # the first computed speed outside the range [m/s]
 
     def __str__(self):
         return (
@@ -122,6 +124,13 @@ class SimulationResult:
         """Boolean mask, same shape as :attr:`nominal`: True where both bounds hold."""
         lo, hi = self.model.speed_range
         inside = (self.lower >= lo) & (self.upper <= hi) & (self.lower <= hi) & (self.upper >= lo)
+        # a bound may leave and come back between two output times: the integrator
+        # reports that in exits, and nothing from then on is guaranteed
+        inside = np.atleast_2d(inside).copy()
+        for e in self.exits:
+            if e.trajectory in ("lower", "upper"):
+                inside[e.scenario, self.t > e.time] = False
+        inside = inside.reshape(np.shape(self.lower))
         # once a bound has left, later points are not guaranteed even if it came back
         return np.logical_and.accumulate(inside, axis=-1)
 
@@ -301,7 +310,8 @@ def _shaft_forcing(model, rpm, t, n: int | None) -> _Forcing:
     arr = check_finite("rpm", rpm)
     if arr.ndim == 0 or (n is not None and arr.shape == (n,)):
         shaft = _Forcing(const=arr / 60.0)
-    elif arr.shape[-1] == len(t) and (arr.ndim == 1 if n is None else arr.ndim == 2):
+    elif arr.shape[-1] == len(t) and (arr.ndim == 1 if n is None else
+                                      arr.ndim == 2 and arr.shape[0] in (1, n)):
         shaft = _Forcing(samples=arr / 60.0, t=t, kinks=_kinks(t, arr))
     else:
         raise ParameterError(
@@ -368,44 +378,84 @@ def _reference(model, forcing: _Forcing, t, u0):
     """Exact non-linear speeds by solve_ivp (DOP853, rtol 1e-11), all scenarios at once.
 
     The scenarios are decoupled, so one system of ``n`` equations is solved; the error
-    control then follows the most demanding scenario.
+    control then follows the most demanding scenario. The solve restarts at every
+    corner of a sampled thrust programme, so no step straddles one.
     """
     curve = model.curve
     m = model.total_mass
     lo, hi = curve.domain
     scale = max(1.0, *(abs(x) for x in model.speed_range))
-
+    # trial stages may step a little past a table's end: evaluate R at the end there,
+    # and let the event below decide whether the solution itself left
     def rhs(tt, y):
-        return (forcing(tt, y[None, :])[0] - curve(y)) / m
+        return (forcing(tt, y[None, :])[0] - curve(np.clip(y, lo, hi))) / m
+
+    slack = 1e-9 * scale  # a start exactly at the end is inside
 
     def leave(tt, y):
-        return float(np.min(np.minimum(y - lo, hi - y)))
+        return float(np.min(np.minimum(y - lo, hi - y))) + slack
 
     leave.terminal = True
+    leave.direction = -1
     bounded = math.isfinite(lo) or math.isfinite(hi)
-    sol = integrate.solve_ivp(
-        rhs, (t[0], t[-1]), u0, method="DOP853", t_eval=t,
-        rtol=1e-11, atol=1e-13 * scale, events=leave if bounded else None,
-    )
-    if sol.status != 0 or sol.y.shape[1] != len(t):
-        raise DomainError(
-            f"the exact reference left the resistance curve's domain [{lo!r}, {hi!r}] m/s "
-            f"at t = {sol.t[-1]!r} s ({sol.message}); tables are not extrapolated, so shorten "
-            "t or change the thrust"
+    corners = forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t[-1])]
+    edges = np.concatenate([[t[0]], np.unique(corners), [t[-1]]])
+    out = np.empty((len(u0), len(t)))
+    out[:, 0] = u0
+    y0 = np.asarray(u0, dtype=float)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        inside = (t > a) & (t <= b)
+        sol = integrate.solve_ivp(
+            rhs, (a, b), y0, method="DOP853", t_eval=t[inside] if inside.any() else None,
+            rtol=1e-11, atol=1e-13 * scale, events=leave if bounded else None,
+            dense_output=not inside.any(),
         )
-    return sol.y
+        if sol.status != 0 or (inside.any() and sol.y.shape[1] != int(inside.sum())):
+            fired = sol.t_events[0] if sol.t_events else []
+            when = float(fired[0]) if len(fired) else float(sol.t[-1]) if len(sol.t) else a
+            raise DomainError(
+                f"the exact reference left the resistance curve's domain [{lo!r}, {hi!r}] "
+                f"m/s at t = {when!r} s; tables are not extrapolated, so shorten t or "
+                "change the thrust"
+            )
+        if inside.any():
+            out[:, inside] = sol.y
+        y0 = sol.y[:, -1] if inside.any() and sol.t[-1] == b else sol.sol(b)
+    return out
 
 
-def _find_exits(t, arrays: dict, speed_range) -> list[DomainExit]:
+def _find_exits(t, arrays: dict, speed_range, step_exits=None) -> list[DomainExit]:
+    """First time each trajectory is outside the range: at an output time, or at an
+    integration step's end between outputs (``step_exits[name] = (times, speeds)``)."""
     lo, hi = speed_range
-    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    tol = _range_tolerance(speed_range)
     exits = []
     for name, arr in arrays.items():
         outside = (arr < lo - tol) | (arr > hi + tol)
+        first = {}
         for i in np.flatnonzero(outside.any(axis=1)):
             k = int(np.argmax(outside[i]))
-            exits.append(DomainExit(int(i), name, float(t[k]), float(arr[i, k])))
+            first[int(i)] = (float(t[k]), float(arr[i, k]))
+        if step_exits is not None and name in step_exits:
+            times, speeds = step_exits[name]
+            for i in np.flatnonzero(np.isfinite(times)):
+                if int(i) not in first or times[i] < first[int(i)][0]:
+                    first[int(i)] = (float(times[i]), float(speeds[i]))
+        exits += [DomainExit(i, name, tt, uu) for i, (tt, uu) in sorted(first.items())]
     return exits
+
+
+def _crossing_time(t0, h, u_old, u_new, lo, hi):
+    """When a step from ``u_old`` (inside) to ``u_new`` (outside) crossed the range's
+    end, by linear interpolation within the step [s]."""
+    edge = np.where(u_new > hi, hi, lo)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        frac = np.clip(np.nan_to_num((edge - u_old) / (u_new - u_old), nan=1.0), 0.0, 1.0)
+    return t0 + h * frac
+
+
+def _range_tolerance(speed_range) -> float:
+    return 1e-12 * max(1.0, *(abs(x) for x in speed_range))
 
 
 def simulate(
@@ -439,9 +489,9 @@ def simulate(
     reference : bool
         Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11).
     rtol : float, optional
-        Relative tolerance of the integrator (default :data:`RTOL`, 1e-9). The bounds
-        stay guaranteed at any value, since they are widened by the accumulated error
-        estimate; a looser tolerance is faster and widens them a little.
+        Relative tolerance of the integrator (default :data:`RTOL`, 1e-9). At any value
+        the bounds are widened by the accumulated error estimate (times
+        :data:`MARGIN_SAFETY`); a looser tolerance is faster and widens them a little.
     on_exit : {'warn', 'raise'}
         What to do when a bound leaves the speed range: a
         :class:`~fuzzyship.errors.DomainWarning` plus ``result.exits``, or a
@@ -471,7 +521,7 @@ def simulate(
 
     u3 = np.stack([u_start] * 3)
     lines = [line for _, line in _TRAJECTORIES]
-    speeds, errs = _integrate(model, forcing, t, u3, lines, _check_rtol(rtol))
+    speeds, errs, (exit_t, exit_u) = _integrate(model, forcing, t, u3, lines, _check_rtol(rtol))
     nominal, lower, upper = speeds
     # error estimates are estimates: widen by a safety factor (measured worst excess of
     # the true error over the unscaled estimate: about 3x, at the 1e-10 m/s level)
@@ -485,7 +535,8 @@ def simulate(
     upper = np.where(upper + errs[2] <= hi, np.minimum(upper + margin, hi), upper + margin)
     ref = _reference(model, forcing, t, u_start) if reference else None
     arrays = {"lower": lower, "upper": upper, "nominal": nominal}
-    exits = _find_exits(t, arrays, model.speed_range)
+    step_exits = {name: (exit_t[i], exit_u[i]) for i, (name, _) in enumerate(_TRAJECTORIES)}
+    exits = _find_exits(t, arrays, model.speed_range, step_exits)
     if exits:
         bound_exits = [e for e in exits if e.trajectory != "nominal"]
         message = "; ".join(str(e) for e in exits[:3]) + (
@@ -660,6 +711,9 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     u = u0.astype(float).reshape(size).copy()
     out[:, 0] = u
     acc = np.zeros(size)
+    # first step end outside the range, per trajectory (exits between output times)
+    tol = _range_tolerance(model.speed_range)
+    exit_t, exit_u = np.full(size, np.inf), np.zeros(size)
     tc = np.full(size, float(t[0]))
     h = np.full(size, min(STEP_RATE * m / model._max_slope, t_end - t[0]))
     nxt = np.ones(size, dtype=np.intp)  # next output index of each trajectory
@@ -716,6 +770,11 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
                 err_out.ravel()[flat] = (acc[sel] + err[ok])[which] + np.abs(dense - hermite)
             nxt[sel] = np.maximum(nxt[sel], last)
             acc[sel] += err[ok]
+            gone = ((u_new[ok] < lo - tol) | (u_new[ok] > hi + tol)) & np.isinf(exit_t[sel])
+            if np.any(gone):
+                exit_t[sel[gone]] = _crossing_time(ta[ok][gone], ha[ok][gone], ua[ok][gone],
+                                                   u_new[ok][gone], lo, hi)
+                exit_u[sel[gone]] = u_new[ok][gone]
             u[sel] = u_new[ok]
             k1[sel] = ks[6][ok]
             tc[sel] = t_new
@@ -734,7 +793,8 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
                 h_next[ok] = np.where((reach > 0) & (reach < h_sel), reach, h_sel)
         h[active] = h_next
         active = active[tc[active] < t_end]
-    return out.reshape(k, n, nt), err_out.reshape(k, n, nt)
+    return (out.reshape(k, n, nt), err_out.reshape(k, n, nt),
+            (exit_t.reshape(k, n), exit_u.reshape(k, n)))
 
 
 def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
@@ -762,6 +822,8 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     out[..., 0] = u0
     u = u0.astype(float).copy()
     acc = np.zeros_like(u)
+    tol = _range_tolerance(model.speed_range)
+    exit_t, exit_u = np.full(u.shape, np.inf), np.zeros(u.shape)
     t_end = float(t[-1])
     # every output time ends a step (see _integrate_per_scenario)
     corners = forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)]
@@ -804,6 +866,10 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
                 err_out[..., j:jj] = (acc + err)[..., None]
                 j = jj
             acc += err
+            gone = ((u_new < lo - tol) | (u_new > hi + tol)) & np.isinf(exit_t)
+            if np.any(gone):
+                exit_t[gone] = _crossing_time(tc, h, u[gone], u_new[gone], lo, hi)
+                exit_u[gone] = u_new[gone]
             u, k1, tc = u_new, ks[6], t_new
             factor = 5.0 if ratio == 0 else min(5.0, 0.9 * ratio**-0.2)
         elif ratio > 1.0:
@@ -813,7 +879,7 @@ def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
         else:  # retry to end just past the kink
             factor = cut * 1.001
         h *= factor
-    return out, err_out
+    return out, err_out, (exit_t, exit_u)
 
 
 def nominal_only(model, thrust=None, t=None, u0=None, *, rpm=None) -> np.ndarray:
@@ -827,5 +893,5 @@ def nominal_only(model, thrust=None, t=None, u0=None, *, rpm=None) -> np.ndarray
     n = None if u0.ndim == 0 else len(u0)
     forcing = _shaft_forcing(model, rpm, t, n) if rpm is not None else _thrust_forcing(
         thrust, t, n)
-    speeds, _ = _integrate(model, forcing, t, np.atleast_1d(u0).astype(float)[None, :], [0])
+    speeds, _, _ = _integrate(model, forcing, t, np.atleast_1d(u0).astype(float)[None, :], [0])
     return speeds[0, 0] if n is None else speeds[0]
