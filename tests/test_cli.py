@@ -175,7 +175,8 @@ def test_simulate_prints_summary_and_writes_csv_and_png(capsys, tmp_path):
     with (out_dir / "simulation.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert set(rows[0]) == {"manoeuvre", "t_s", "nominal_m_s", "lower_m_s", "upper_m_s",
-                            "exact_m_s", "a_priori_band_m_s"}
+                            "exact_m_s", "a_priori_band_m_s", "bounds_valid"}
+    assert all(r["bounds_valid"] == "1" for r in rows)
     assert {r["manoeuvre"] for r in rows} == {"acceleration", "regime steps", "slow down"}
     for r in rows:
         assert float(r["lower_m_s"]) <= float(r["exact_m_s"]) <= float(r["upper_m_s"])
@@ -241,6 +242,9 @@ def test_simulate_exits_1_when_a_bound_leaves_the_range(capsys, tmp_path):
                          "--steps", "51")
     assert code == EXIT_GUARANTEE
     assert "warning: flat out:" in err and "left the speed range" in err
+    with (tmp_path / "s" / "simulation.csv").open() as fh:
+        flags = [r["bounds_valid"] for r in csv.DictReader(fh)]
+    assert flags[0] == "1" and flags[-1] == "0"
     row = next(line for line in out.splitlines() if line.startswith("flat out"))
     assert " NO " in row
 

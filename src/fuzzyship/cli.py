@@ -169,12 +169,15 @@ def cmd_simulate(args) -> int:
     # the files first, so that a closed stdout (`| head`) cannot lose them
     csv = out / "simulation.csv"
     with csv.open("w", encoding="utf-8") as fh:
-        fh.write("manoeuvre,t_s,nominal_m_s,lower_m_s,upper_m_s,exact_m_s,a_priori_band_m_s\n")
+        # bounds_valid is 0 from the first time a bound left the speed range on: the
+        # bounds after it are not guaranteed
+        fh.write("manoeuvre,t_s,nominal_m_s,lower_m_s,upper_m_s,exact_m_s,a_priori_band_m_s,"
+                 "bounds_valid\n")
         for m, res, _ in results:
             name = '"' + m.name.replace('"', '""') + '"' if "," in m.name else m.name
-            for row in zip(res.t, res.nominal, res.lower, res.upper, res.reference, res.band,
-                           strict=True):
-                fh.write(name + "," + ",".join(f"{x:.10g}" for x in row) + "\n")
+            for *row, ok in zip(res.t, res.nominal, res.lower, res.upper, res.reference,
+                                res.band, res.valid, strict=True):
+                fh.write(name + "," + ",".join(f"{x:.10g}" for x in row) + f",{int(ok)}\n")
     written = [csv]
     try:
         from .plot import save_simulation_figure

@@ -29,6 +29,7 @@ This module holds the model and its evaluation; time integration lives in
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -490,7 +491,7 @@ class SurgeModel:
         """
         return max(r.linearization.force_band for r in self.rules)
 
-    @property
+    @functools.cached_property  # a frozen model: computed once (about 3 ms), on first use
     def contraction_rate(self) -> float:
         """``s`` [N s/m] of the a-priori band (method.md Sect. 4).
 

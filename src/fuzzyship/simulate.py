@@ -332,12 +332,14 @@ def _evaluate_thrust(f, tt, u, shape):
         value = np.broadcast_to(value, shape)
     except ValueError:
         raise ParameterError(
-            f"thrust callable returned shape {value.shape} at t = {tt!r} s; expected a number "
+            f"thrust callable returned shape {value.shape} at t = {float(tt)!r} s; expected a "
+            "number "
             f"or shape {shape} like u"
         ) from None
     if not np.all(np.isfinite(value)):
         raise ParameterError(
-            f"thrust callable returned a non-finite value at t = {tt!r} s: {value.ravel()[:3]!r}"
+            f"thrust callable returned a non-finite value at t = {float(tt)!r} s: "
+            f"{value.ravel()[:3].tolist()!r}"
         )
     return value
 
@@ -570,9 +572,6 @@ def simulate(
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
 RTOL = 1e-9
 ATOL = 1e-12
-# End an integration step at every output time (slower on fine grids; the margin then
-# needs no interpolation term). Off: outputs come from the continuous extension.
-_STOP_AT_OUTPUTS = False
 
 #: Factor on the accumulated error estimates that widen the bounds.
 MARGIN_SAFETY = 10.0
@@ -701,7 +700,7 @@ def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
     # not cover, so each output's margin adds |dense - cubic Hermite| (see below).
     stops = np.unique(np.concatenate(
         [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)],
-         t[1:] if _STOP_AT_OUTPUTS else [t_end]]))
+         [t_end]]))
 
     def rhs(tt, uu, e):
         return (forcing.at(tt, uu, scenario_of[e]) - blend(uu, line_of[e])) / m
