@@ -462,6 +462,9 @@ def _membership(ctx, key, raw):
                                          f"({', '.join(names)}), got {len(params)}: "
                                          f"{raw['params']!r}")
     with ctx.at(f"{key}.params"):
+        # validate in the file's own units first, so that an error quotes the numbers
+        # the user wrote (order and widths do not depend on the unit)
+        Membership(shape, tuple(params))
         return Membership(shape, tuple(_to_si(params, PARAM_KIND[shape], ctx.factor["speed"])))
 
 
