@@ -291,14 +291,19 @@ def _join(key, sub) -> str:
     return f"{key}.{sub}" if key else str(sub)
 
 
+def _did_you_mean(value, choices, *, cutoff=0.5, style=" (did you mean {!r}?)") -> str:
+    """A hint naming the closest allowed choice to a misspelt ``value``, or ''."""
+    close = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=cutoff)
+    return style.format(close[0]) if close else ""
+
+
 def _check_keys(ctx, key, mapping, allowed, required=()):
     if not isinstance(mapping, dict):
         raise ctx.error(key, f"must be a mapping of keys {list(allowed)}, got "
                              f"{type(mapping).__name__} {mapping!r}")
     for k in mapping:
         if k not in allowed:
-            close = difflib.get_close_matches(str(k), allowed, n=1, cutoff=0.6)
-            hint = f"; did you mean {close[0]!r}?" if close else "."
+            hint = _did_you_mean(k, allowed, cutoff=0.6, style="; did you mean {!r}?") or "."
             raise ctx.error(_join(key, k), f"unknown key {k!r}{hint} Allowed keys: "
                                            f"{', '.join(allowed)}")
     for k in required:
@@ -373,8 +378,7 @@ def _units(ctx, data):
     for quantity, table in UNITS.items():
         unit = raw.get(quantity, next(iter(table)))
         if not isinstance(unit, str) or unit not in table:
-            close = difflib.get_close_matches(str(unit), list(table), n=1, cutoff=0.5)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            hint = _did_you_mean(unit, table)
             raise ctx.error(f"units.{quantity}", f"unknown unit {unit!r}{hint}; allowed: "
                                                  f"{', '.join(table)}")
         ctx.units[quantity] = unit
@@ -390,8 +394,7 @@ def _resistance(ctx, raw):
         raise ctx.error(f"{key}.law", f"is required but missing; one of {', '.join(_LAWS)}")
     law = raw["law"]
     if not isinstance(law, str) or law not in _LAWS:
-        close = difflib.get_close_matches(str(law), list(_LAWS), n=1, cutoff=0.5)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        hint = _did_you_mean(law, _LAWS)
         raise ctx.error(f"{key}.law", f"unknown law {law!r}{hint}; allowed: "
                                       f"{', '.join(_LAWS)}")
     allowed, required = _LAWS[law]
@@ -451,8 +454,7 @@ def _membership(ctx, key, raw):
     _check_keys(ctx, key, raw, ("shape", "params"), ("shape", "params"))
     shape = raw["shape"]
     if not isinstance(shape, str) or shape not in SHAPES:
-        close = difflib.get_close_matches(str(shape), sorted(SHAPES), n=1, cutoff=0.5)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        hint = _did_you_mean(shape, sorted(SHAPES))
         raise ctx.error(f"{key}.shape", f"unknown shape {shape!r}{hint}; allowed: "
                                         f"{', '.join(sorted(SHAPES))}")
     names = SHAPES[shape].param_names
