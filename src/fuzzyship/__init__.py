@@ -8,8 +8,8 @@ scikit-fuzzy membership shapes and returns, for every simulation, a nominal spee
 guaranteed lower/upper bounds.
 
 Modules, top to bottom (each imports only those above it): ``curves``, ``linearize``,
-``partition``, ``bounds``, ``paper``, ``membership``, ``model``, ``simulate``,
-``propulsion``, ``manoeuvres``, ``config``, ``tune``, ``control`` (optional extra),
+``partition``, ``bounds``, ``paper``, ``membership``, ``model``, ``propulsion``,
+``simulate``, ``manoeuvres``, ``config``, ``tune``, ``control`` (optional extra),
 ``plot`` (matplotlib) and ``cli``. ``fuzzyship.plot`` and ``fuzzyship.control`` are
 imported on first use, so ``import fuzzyship`` does not load matplotlib.
 """

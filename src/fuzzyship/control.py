@@ -39,6 +39,7 @@ import numpy as np
 
 from .errors import ParameterError, check_finite, join
 from .model import LINES
+from .propulsion import rpm_to_rev_per_s
 
 __all__ = ["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys", "OperatingPoint"]
 
@@ -160,7 +161,7 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust", name: str 
     if prop is not None:
 
         def force(x, inputs):  # net thrust at each state's own speed [N]
-            return prop.net_thrust(x, inputs[0] / 60.0)
+            return prop.net_thrust(x, rpm_to_rev_per_s(inputs[0]))
     else:
         def force(x, inputs):
             return inputs[0]
@@ -240,9 +241,11 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
         rpm0 = 60.0 * float(model.propeller.shaft_speed_for(u0, thrust0))
     if input == "rpm":
         prop = _propeller(model)
-        n0 = rpm0 / 60.0
+        n0 = rpm_to_rev_per_s(rpm0)
         A = A + float(prop.dthrust_du(u0, n0)) / model.total_mass
-        B = np.array([[float(prop.dthrust_dn(u0, n0)) / 60.0 / model.total_mass]])
+        # dT/d(rpm) = dT/dn * dn/d(rpm), with dn/d(rpm) = 1/60
+        B = np.array([[float(prop.dthrust_dn(u0, n0)) * rpm_to_rev_per_s(1.0)
+                       / model.total_mass]])
     system = ct.ss(
         A, B, local.C, local.D, inputs=[input], states=["u"], outputs=["u"], name=name
     )

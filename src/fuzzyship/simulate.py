@@ -36,6 +36,7 @@ import numpy as np
 from scipy import integrate
 
 from .errors import DomainError, DomainWarning, ParameterError, check_finite, check_increasing
+from .propulsion import rpm_to_rev_per_s
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "rk4_step", "STEP_RATE"]
 
@@ -300,7 +301,7 @@ def _shaft_forcing(model, rpm, t, n: int | None) -> _Forcing:
     prop = model.propeller
     if callable(rpm):
         def n_of_t(tt):
-            return np.asarray(rpm(tt), dtype=float) / 60.0
+            return rpm_to_rev_per_s(np.asarray(rpm(tt), dtype=float))
 
         def thrust(tt, u):
             return prop.net_thrust(u, n_of_t(tt))
@@ -309,10 +310,10 @@ def _shaft_forcing(model, rpm, t, n: int | None) -> _Forcing:
         return _Forcing(fn=thrust, scalar=n is None, propeller=prop, shaft=shaft)
     arr = check_finite("rpm", rpm)
     if arr.ndim == 0 or (n is not None and arr.shape == (n,)):
-        shaft = _Forcing(const=arr / 60.0)
+        shaft = _Forcing(const=rpm_to_rev_per_s(arr))
     elif arr.shape[-1] == len(t) and (arr.ndim == 1 if n is None else
                                       arr.ndim == 2 and arr.shape[0] in (1, n)):
-        shaft = _Forcing(samples=arr / 60.0, t=t, kinks=_kinks(t, arr))
+        shaft = _Forcing(samples=rpm_to_rev_per_s(arr), t=t, kinks=_kinks(t, arr))
     else:
         raise ParameterError(
             f"rpm must be a number, an array over t (last axis {len(t)}) or a callable, "

@@ -46,6 +46,7 @@ from scipy import integrate, optimize
 from .errors import DomainError, FuzzyshipError, ParameterError
 from .model import Regime, SurgeModel
 from .partition import MAX_INTERVALS, reach
+from .propulsion import rpm_to_rev_per_s
 from .simulate import STEP_RATE
 
 __all__ = [
@@ -280,7 +281,8 @@ def _thrust_polynomials(model: SurgeModel, manoeuvre, times: np.ndarray) -> np.n
     # Chebyshev points of the speed range: a well-conditioned interpolation
     k = np.arange(degree + 1)
     speeds = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (k + 0.5) / (degree + 1))
-    forces = prop.net_thrust(speeds.reshape((-1,) + (1,) * times.ndim), values / 60.0)
+    forces = prop.net_thrust(speeds.reshape((-1,) + (1,) * times.ndim),
+                             rpm_to_rev_per_s(values))
     vandermonde = np.vander(speeds, degree + 1, increasing=True)
     coef = np.linalg.solve(vandermonde, forces.reshape(degree + 1, -1))  # (d+1, n)
     return np.moveaxis(coef.reshape((degree + 1,) + times.shape), 0, -1)
@@ -301,7 +303,7 @@ def _exact_speed(model: SurgeModel, manoeuvre):
         prop = model.propeller
 
         def thrust(tt, u):
-            n = min(max(float(manoeuvre.programme(tt)), vmin), vmax) / 60.0
+            n = rpm_to_rev_per_s(min(max(float(manoeuvre.programme(tt)), vmin), vmax))
             return float(prop.net_thrust(u, n))
 
     def rhs(tt, y):
