@@ -1,9 +1,10 @@
 """Tests of fuzzyship.membership against scikit-fuzzy 0.5.0 and its own invariants.
 
 Tolerances: values are membership degrees in [0, 1], so all comparisons are absolute:
-1e-12 against scikit-fuzzy (the brief; in practice the values are bit for bit the same),
-1e-15 between the numpy and the pure-Python path (``math.exp`` and numpy's ``exp`` may
-differ by one ulp).
+1e-12 against scikit-fuzzy (the brief; in practice the piecewise shapes are bit for bit
+the same and the others within a few ulp, libm's ``exp``/``pow`` against numpy's), 1e-15
+between the array and the scalar path (both call the same compiled kernel, so they are
+in fact identical).
 """
 
 from __future__ import annotations
@@ -22,7 +23,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzyship.errors import ParameterError
-from fuzzyship.membership import SHAPES, Membership, ShapeSpec, membership
+from fuzzyship.membership import (
+    SHAPE_CODES,
+    SHAPES,
+    Membership,
+    ShapeSpec,
+    membership,
+    membership_eval,
+    membership_eval_array,
+)
 
 ALL_SHAPES = sorted(SHAPES)
 N_PARAM_SETS = 150
@@ -136,10 +145,11 @@ def test_values_in_unit_interval_without_nan(shape):
         assert np.all((y >= 0.0) & (y <= 1.0)), f"{mu!r}"
 
 
-def test_scalar_path_uses_no_numpy_arrays():
+def test_scalar_path_returns_python_floats():
     mu = Membership("trapmf", (0.0, 1.0, 5.0, 8.0))
     assert type(mu.scalar(3.0)) is float
     assert mu.scalar(3) == 1.0  # ints work too
+    assert type(mu.scalar(np.float32(3.0))) is float
 
 
 @given(
@@ -373,6 +383,174 @@ def test_derivative_at_kinks_is_mean_of_one_sided_slopes():
     assert np.all(Membership("gaussmf", (0, 1)).derivative([np.inf, -np.inf, 1e300]) == 0)
 
 
+# -- the compiled kernel, called directly ----------------------------------------------------
+
+
+def kernel(mu, u):
+    """``(mu, dmu)`` from :func:`membership_eval`, one call per speed."""
+    out = [membership_eval(mu.code, mu.param_array, float(v)) for v in np.ravel(u)]
+    return np.array([o[0] for o in out]), np.array([o[1] for o in out])
+
+
+def dense_grid(mu):
+    """A dense grid over the interesting range plus the switch points and the extremes."""
+    return np.concatenate([np.linspace(-30.0, 30.0, 1201), switch_points(mu), EXTREMES])
+
+
+@pytest.mark.parametrize("shape", ALL_SHAPES)
+def test_kernel_agrees_with_skfuzzy_on_dense_grids(shape):
+    for mu, _ in cases(shape, seed=7, n=25):
+        u = dense_grid(mu)
+        y, _ = kernel(mu, u)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ref = mu.reference(u)
+        np.testing.assert_allclose(y, ref, rtol=0, atol=1e-12, err_msg=f"{mu!r}")
+        assert np.all((y >= 0.0) & (y <= 1.0)), f"{mu!r}"
+        assert all(type(v) is float for v in membership_eval(mu.code, mu.param_array, 0.5))
+
+
+@pytest.mark.parametrize("shape", ALL_SHAPES)
+def test_kernel_array_loop_and_methods_match_the_scalar_kernel(shape):
+    for mu, u in cases(shape, seed=8, n=20):
+        u = np.concatenate([u, [np.nan]])
+        y, d = kernel(mu, u)
+        ya, da = np.empty_like(u), np.empty_like(u)
+        membership_eval_array(mu.code, mu.param_array, u, ya, da)
+        for got in (ya, mu(u), np.array([mu.scalar(v) for v in u])):
+            np.testing.assert_array_equal(got, y, err_msg=f"{mu!r}")
+        np.testing.assert_array_equal(da, d, err_msg=f"{mu!r}")
+        np.testing.assert_array_equal(mu.derivative(u), d, err_msg=f"{mu!r}")
+
+
+def kinks(mu):
+    """Where the one-sided slopes may differ: breakpoints, and the bell's centre."""
+    return np.array(mu.breakpoints + ((mu.params[2],) if mu.shape == "gbellmf" else ()))
+
+
+@pytest.mark.parametrize("shape", ALL_SHAPES)
+def test_kernel_derivative_matches_central_differences(shape):
+    rng = np.random.default_rng(9)
+    for mu, _ in cases(shape, seed=9, n=40):
+        u = rng.uniform(-15, 15, 80)
+        k = kinks(mu)
+        if k.size:
+            u = u[np.min(np.abs(u[:, None] - k[None, :]), axis=1) > 1e-3]
+        h = 1e-6
+        fd = (kernel(mu, u + h)[0] - kernel(mu, u - h)[0]) / (2 * h)
+        np.testing.assert_allclose(kernel(mu, u)[1], fd, rtol=1e-4, atol=1e-6, err_msg=f"{mu!r}")
+
+
+def one_sided_slopes(mu, x, h):
+    """``(left, right)`` slopes at ``x`` from points strictly on each side.
+
+    Quadratic extrapolation from ``x -+ h, 2h, 3h``: exact for the linear and quadratic
+    pieces, and blind to a jump at ``x`` itself (which by convention adds nothing).
+    """
+    f = lambda v: kernel(mu, np.array([v]))[0][0]  # noqa: E731
+    left = (5 * f(x - h) - 8 * f(x - 2 * h) + 3 * f(x - 3 * h)) / (2 * h)
+    right = -(5 * f(x + h) - 8 * f(x + 2 * h) + 3 * f(x + 3 * h)) / (2 * h)
+    return left, right
+
+
+SPLINES = ("smf", "zmf", "pimf")
+
+
+@pytest.mark.parametrize("shape", ["trimf", "trapmf", "gauss2mf", *SPLINES])
+def test_kernel_derivative_at_kinks_is_mean_of_one_sided_slopes(shape):
+    for mu, _ in cases(shape, seed=10, n=40):
+        k = kinks(mu)
+        # stay within one piece on either side: mind the spline midpoints too
+        p = mu.params
+        mids = [(p[i] + p[i + 1]) / 2 for i in range(0, len(p), 2)] if shape in SPLINES else []
+        ends = np.unique(np.concatenate([k, mids]))
+        gap = np.min(np.diff(ends)) if ends.size > 1 else 1.0
+        if gap < 1e-3:
+            continue  # too close for finite differences; the example tests cover these
+        h = min(1e-5, gap / 8)
+        if shape == "gauss2mf":  # the extrapolation's error is ~ h**3 / sigma**4
+            h = min(h, 1e-4 * p[1], 1e-4 * p[3])
+        for x in k:
+            left, right = one_sided_slopes(mu, x, h)
+            d = membership_eval(mu.code, mu.param_array, float(x))[1]
+            np.testing.assert_allclose(
+                d, 0.5 * (left + right), rtol=1e-6, atol=1e-7, err_msg=f"{mu!r} at {x!r}"
+            )
+
+
+@pytest.mark.parametrize("b", [0.1, 0.5, 1.0, 3.0])
+def test_kernel_bell_centre_slope_is_zero(b):
+    mu = Membership("gbellmf", (2.0, b, 1.5))
+    assert membership_eval(mu.code, mu.param_array, 1.5) == (1.0, 0.0)
+
+
+def limits(mu):
+    """``(mu(-inf), mu(+inf))`` from the shape's definition."""
+    p = mu.params
+    if mu.shape == "smf":
+        return 0.0, 1.0
+    if mu.shape == "zmf":
+        return 1.0, 0.0
+    if mu.shape == "sigmf":
+        return (0.0, 1.0) if p[1] > 0 else (1.0, 0.0)
+    if mu.shape == "psigmf":
+        at_inf = [(c > 0, c < 0) for c in (p[1], p[3])]  # (s_i(inf) == 1, s_i(-inf) == 1)
+        return float(at_inf[0][1] and at_inf[1][1]), float(at_inf[0][0] and at_inf[1][0])
+    return 0.0, 0.0
+
+
+@pytest.mark.parametrize("shape", ALL_SHAPES)
+def test_kernel_nan_and_infinite_speeds(shape):
+    for mu, _ in cases(shape, seed=11, n=30):
+        y, d = membership_eval(mu.code, mu.param_array, math.nan)
+        assert math.isnan(y) and math.isnan(d), f"{mu!r}"
+        lo, hi = limits(mu)
+        assert membership_eval(mu.code, mu.param_array, -math.inf) == (lo, 0.0), f"{mu!r}"
+        assert membership_eval(mu.code, mu.param_array, math.inf) == (hi, 0.0), f"{mu!r}"
+        # huge finite speeds: no overflow into NaN, values already at the limits
+        for u, lim in ((-1e308, lo), (1e308, hi)):
+            y, d = membership_eval(mu.code, mu.param_array, u)
+            assert abs(y - lim) < 1e-12 and math.isfinite(d), f"{mu!r} at {u}"
+        np.testing.assert_array_equal(mu([-np.inf, np.inf]), [lo, hi])
+
+
+def test_kernel_unknown_code_gives_nan():
+    y, d = membership_eval(len(SHAPES), np.zeros(4), 0.5)
+    assert math.isnan(y) and math.isnan(d)
+
+
+@pytest.mark.parametrize("shape", ALL_SHAPES)
+def test_code_and_param_array_round_trip(shape):
+    mu, _ = next(cases(shape, seed=12))
+    n = len(mu.params)
+    assert mu.code == SHAPE_CODES[shape] == SHAPES[shape].code == list(SHAPES).index(shape)
+    assert type(mu.code) is int
+    p = mu.param_array
+    assert isinstance(p, np.ndarray) and p.dtype == np.float64 and p.shape == (4,)
+    assert p.flags.c_contiguous and not p.flags.writeable
+    assert tuple(p[:n].tolist()) == mu.params and np.all(p[n:] == 0.0)
+    with pytest.raises(ValueError):
+        p[0] = 1.0
+    # back from (code, param_array) to an equal Membership
+    names = list(SHAPE_CODES)
+    assert Membership(names[mu.code], p[:n]) == mu
+    for other in (pickle.loads(pickle.dumps(mu)), copy.deepcopy(mu)):
+        assert other.code == mu.code
+        np.testing.assert_array_equal(other.param_array, p)
+
+
+def test_methods_take_read_only_and_strided_speeds():
+    mu = Membership("trapmf", (0.0, 1.0, 5.0, 8.0))
+    u = np.linspace(-2.0, 10.0, 24).reshape(4, 6)
+    ro = u.copy()
+    ro.flags.writeable = False
+    strided = u[:, ::2]
+    np.testing.assert_array_equal(mu(ro), mu(u))
+    np.testing.assert_array_equal(mu.derivative(ro), mu.derivative(u))
+    np.testing.assert_array_equal(mu(strided), mu(u)[:, ::2])
+    np.testing.assert_array_equal(mu(np.asfortranarray(u)), mu(u))
+
+
 # -- validation ----------------------------------------------------------------------------
 
 
@@ -564,9 +742,12 @@ def test_registry_covers_the_skfuzzy_shapes():
         assert callable(getattr(skm, name))
         mu, _ = next(cases(name))
         assert spec.support(*mu.params) == mu.support
-        f = spec.make_scalar(*mu.params)
-        assert f(0.25) == mu.scalar(0.25)
-        np.testing.assert_array_equal(spec.evaluate(np.array([0.25]), *mu.params), mu([0.25]))
+        assert spec.code == SHAPE_CODES[name] == mu.code
+        assert membership_eval(spec.code, mu.param_array, 0.25)[0] == mu.scalar(0.25)
+        assert mu.scalar(0.25) == float(mu([0.25])[0])
+    # the kernel's codes are the positions in SHAPES, in its order
+    assert list(SHAPE_CODES) == list(SHAPES)
+    assert list(SHAPE_CODES.values()) == list(range(len(SHAPES)))
 
 
 # -- scikit-fuzzy 0.5.0 quirks the validation guards against (documentation as tests) ----------

@@ -8,15 +8,21 @@ this module
 
 * validates every parameter set *before* anything is evaluated, raising
   :class:`~fuzzyship.errors.ParameterError` with the shape, parameter and value;
-* evaluates with its own numpy code, :meth:`Membership.__call__`, which uses the very
-  formulas of scikit-fuzzy (agreement to 1e-12 is tested, most values are bit for bit
-  the same) but never warns, takes any array shape and propagates NaN;
-* has a pure-Python path, :meth:`Membership.scalar`, for one float (no numpy);
+* evaluates with one compiled (numba) kernel, :func:`membership_eval`, which returns
+  ``mu`` and ``d mu/du`` at one speed with the very formulas of scikit-fuzzy
+  (agreement to 1e-12 is tested; the piecewise shapes are bit for bit the same, the
+  others within a few ulp), never warns, never overflows into NaN and propagates NaN.
+  :meth:`Membership.__call__`, :meth:`Membership.derivative` (any array shape, through
+  :func:`membership_eval_array`) and :meth:`Membership.scalar` (one float) all call it,
+  and compiled callers can call it directly with :attr:`Membership.code` and
+  :attr:`Membership.param_array`;
 * keeps :meth:`Membership.reference`, the evaluation through scikit-fuzzy itself, for
   cross-checks.
 
-The mathematics lives in plain functions, collected per shape in the registry
-:data:`SHAPES`; :class:`Membership` is a thin, immutable wrapper around them.
+The kernel selects the shape by an integer code (:data:`SHAPE_CODES`, the position in
+the registry :data:`SHAPES`, which also holds each shape's validation and geometry);
+:class:`Membership` is a thin, immutable wrapper around both. The kernel is compiled
+on first use and cached on disk (numba ``cache=True``).
 
 Boundary conventions (those of scikit-fuzzy 0.5.0)
 --------------------------------------------------
@@ -32,7 +38,7 @@ Boundary conventions (those of scikit-fuzzy 0.5.0)
 * ``dsigmf`` is accepted only with equal slopes ``c1 == c2`` (otherwise ``f1 - f2``
   is negative somewhere). Where both sigmoids exceed 1/2, scikit-fuzzy's ``f1 - f2``
   cancels (exactly 0 once both round to 1); fuzzyship evaluates
-  ``(1 - f2) - (1 - f1)`` there instead (within 3e-16 of scikit-fuzzy).
+  ``(1 - f2) - (1 - f1)`` there instead (within 4e-16 of scikit-fuzzy).
 
 Symbols: ``u`` surge speed [m/s]; the parameters are speeds [m/s] except the sigmoid
 slopes ``c`` [s/m] and the bell exponent ``b`` [-].
@@ -47,11 +53,20 @@ import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from .errors import ParameterError, join
 
-__all__ = ["SHAPES", "ShapeSpec", "Membership", "membership"]
+__all__ = [
+    "SHAPES",
+    "SHAPE_CODES",
+    "ShapeSpec",
+    "Membership",
+    "membership",
+    "membership_eval",
+    "membership_eval_array",
+]
 
 _INF = math.inf
 _NAN = math.nan
@@ -59,382 +74,198 @@ _MIN_NORMAL = sys.float_info.min  # smallest positive normal float
 
 
 # ---------------------------------------------------------------------------------
-# Building blocks of the numpy path
+# The compiled kernel
 # ---------------------------------------------------------------------------------
+# One function for all shapes, selected by an integer code, so that numba compiles a
+# single small function (and caches it) instead of one per shape. The codes follow
+# the order of SHAPES; ShapeSpec.code and SHAPE_CODES carry them.
+
+_TRIMF, _TRAPMF, _GAUSSMF, _GAUSS2MF, _GBELLMF = 0, 1, 2, 3, 4
+_SIGMF, _DSIGMF, _PSIGMF, _PIMF, _SMF, _ZMF = 5, 6, 7, 8, 9, 10
 
 
-def _clip(u, lo, hi):
-    # np.minimum/np.maximum propagate NaN and are faster than np.clip on tiny arrays
-    return np.minimum(np.maximum(u, lo), hi)
+@numba.njit(cache=True)
+def membership_eval(code, p, u):
+    """``(mu(u), d mu/du)`` of one shape at one speed: the compiled kernel.
 
+    Parameters
+    ----------
+    code : int
+        The shape, ``SHAPE_CODES[shape]`` (``Membership.code``).
+    p : ndarray of float64, shape (4,)
+        The parameters in scikit-fuzzy's order, padded with 0.0
+        (``Membership.param_array``). They are not validated here: build a
+        :class:`Membership` for that.
+    u : float
+        Surge speed [m/s].
 
-def _ramp_up(u, a, b):
-    """0 for ``u <= a``, ``(u - a)/(b - a)`` on ``[a, b]``, 1 above; a step if a == b."""
-    if a < b:
-        return (_clip(u, a, b) - a) / (b - a)  # in [0, 1]: no overflow, no warning
-    return (u >= a).astype(float)
+    Returns
+    -------
+    mu : float
+        Membership degree [-] in ``[0, 1]``.
+    dmu_du : float
+        Its derivative [1/(m/s)]. At a kink of ``trimf``/``trapmf`` the mean of the two
+        one-sided slopes; a shoulder's jump adds nothing; 0 at the centre of a
+        ``gbellmf``.
 
-
-def _ramp_down(u, c, d):
-    """1 for ``u <= c``, ``(d - u)/(d - c)`` on ``[c, d]``, 0 above; a step if c == d."""
-    if c < d:
-        return (d - _clip(u, c, d)) / (d - c)
-    return (u <= d).astype(float)
-
-
-def _piecewise_linear_slope(u, a, pieces):
-    """Slope of a piecewise-linear function, 0 outside ``[a, last knot]``.
-
-    ``pieces`` is ``[(lo, hi, slope), ...]`` from left to right; empty pieces
-    (shoulders) are dropped. At a knot the mean of the two one-sided slopes is
-    returned (the convention of :mod:`fuzzyship.propulsion`); a jump counts as 0.
+    Notes
+    -----
+    The values are scikit-fuzzy's formulas, with its choice of branch at the
+    breakpoints. NaN gives ``(nan, nan)``, ``u = +-inf`` the limits, and nothing
+    overflows into NaN (exponentials of ``-|z|`` only). An unknown code gives
+    ``(nan, nan)``.
     """
-    knots, slopes = [a], [0.0]
-    for lo, hi, s in pieces:
-        if hi > lo:
-            knots.append(hi)
-            slopes.append(s)
-    slopes.append(0.0)
-    k, s = np.asarray(knots), np.asarray(slopes)
-    d = 0.5 * (s[np.searchsorted(k, u, side="left")] + s[np.searchsorted(k, u, side="right")])
-    return np.where(np.isnan(u), np.nan, d)
+    if u != u:  # NaN: some formulas below are comparisons only and would drop it
+        return _NAN, _NAN
 
-
-def _sigmoid(u, b, c):
-    """``1/(1 + exp(-c (u - b)))`` exactly as scikit-fuzzy writes it (overflow -> 0)."""
-    with np.errstate(over="ignore"):
-        return 1.0 / (1.0 + np.exp(-c * (u - b)))
-
-
-def _sigmoid_and_slope(u, b, c):
-    """Sigmoid ``s`` and its derivative ``c s (1 - s)``, overflow-free."""
-    with np.errstate(over="ignore"):
-        z = c * (u - b)
-    e = np.exp(-np.abs(z))  # in [0, 1]
-    s = np.where(z >= 0, 1.0 / (1.0 + e), e / (1.0 + e))
-    return s, c * e / (1.0 + e) ** 2
-
-
-def _gauss(u, mean, sigma):
-    """scikit-fuzzy's ``exp(-(u - mean)**2 / (2 sigma**2))``; ``(u - mean)**2`` may be inf."""
-    with np.errstate(over="ignore"):
-        return np.exp(-((u - mean) ** 2.0) / (2 * sigma**2.0))
-
-
-def _gauss_slope(u, mean, sigma):
-    uc = _clip(u, mean - 40.0 * sigma, mean + 40.0 * sigma)  # exp(-800) == 0: no inf*0
-    with np.errstate(over="ignore"):
-        return -(uc - mean) / sigma**2 * np.exp(-((uc - mean) ** 2.0) / (2 * sigma**2))
-
-
-# ---------------------------------------------------------------------------------
-# Shapes: numpy value, numpy derivative, pure-Python value
-# ---------------------------------------------------------------------------------
-# Each numpy function takes a float array ``u`` and the parameters in scikit-fuzzy's
-# order. The branch conditions reproduce scikit-fuzzy's at the breakpoints (which
-# formula wins at u == midpoint, which value at u == a) so that the two agree there.
-
-
-def _trimf(u, a, b, c):
-    return np.minimum(_ramp_up(u, a, b), _ramp_down(u, b, c))
-
-
-def _trimf_slope(u, a, b, c):
-    pieces = [(a, b, 1.0 / (b - a) if b > a else 0.0), (b, c, -1.0 / (c - b) if c > b else 0.0)]
-    return _piecewise_linear_slope(u, a, pieces)
-
-
-def _trimf_scalar(a, b, c):
-    wl, wr = b - a, c - b
-
-    def mu(u):
-        if u < b:
-            return (u - a) / wl if u > a else 0.0
-        if u <= b:
-            return 1.0
-        if u < c:
-            return (c - u) / wr
-        return 0.0 if u >= c else _NAN
-
-    return mu
-
-
-def _trapmf(u, a, b, c, d):
-    y = np.minimum(_ramp_up(u, a, b), _ramp_down(u, c, d))
-    if a == b and c == d:  # a rectangle: only comparisons, so put NaN back
-        y = np.where(np.isnan(u), np.nan, y)
-    return y
-
-
-def _trapmf_slope(u, a, b, c, d):
-    pieces = [
-        (a, b, 1.0 / (b - a) if b > a else 0.0),
-        (b, c, 0.0),
-        (c, d, -1.0 / (d - c) if d > c else 0.0),
-    ]
-    return _piecewise_linear_slope(u, a, pieces)
-
-
-def _trapmf_scalar(a, b, c, d):
-    wl, wr = b - a, d - c
-
-    def mu(u):
-        if u < b:
-            return (u - a) / wl if u > a else 0.0
-        if u <= c:
-            return 1.0
-        if u < d:
-            return (d - u) / wr
-        return 0.0 if u >= d else _NAN
-
-    return mu
-
-
-def _smf(u, a, b):
-    w, m = b - a, (a + b) / 2.0
-    uc = _clip(u, a, b)
-    # Eq. of skfuzzy.smf; at u == m its second branch wins
-    return np.where(uc < m, 2.0 * ((uc - a) / w) ** 2.0, 1.0 - 2.0 * ((uc - b) / w) ** 2.0)
-
-
-def _smf_slope(u, a, b):
-    w, m = b - a, (a + b) / 2.0
-    uc = _clip(u, a, b)
-    return np.where(uc < m, 4.0 * (uc - a), 4.0 * (b - uc)) / (w * w)
-
-
-def _smf_scalar(a, b):
-    w, m = b - a, (a + b) / 2.0
-
-    def mu(u):
+    if code == _TRIMF or code == _TRAPMF:
+        # a triangle is a trapezoid with an empty plateau [b, b]
+        a, b = p[0], p[1]
+        if code == _TRIMF:
+            c, d = p[1], p[2]
+        else:
+            c, d = p[2], p[3]
+        # ramps clipped to [0, 1]; a shoulder (zero-width ramp) is a step
+        if a < b:
+            up = (min(max(u, a), b) - a) / (b - a)
+        else:
+            up = 1.0 if u >= a else 0.0
+        if c < d:
+            down = (d - min(max(u, c), d)) / (d - c)
+        else:
+            down = 1.0 if u <= d else 0.0
+        # one-sided slopes; empty pieces are skipped, so a shoulder's jump adds nothing
+        rise = 1.0 / (b - a) if b > a else 0.0
+        fall = -1.0 / (d - c) if d > c else 0.0
         if u <= a:
-            return 0.0
-        if u >= b:
-            return 1.0
-        if u < m:
-            t = (u - a) / w
-            return 2.0 * t * t
-        t = (u - b) / w  # also NaN
-        return 1.0 - 2.0 * t * t
+            left = 0.0
+        elif u <= b:
+            left = rise
+        elif u <= c:
+            left = 0.0
+        elif u <= d:
+            left = fall
+        else:
+            left = 0.0
+        if u < a:
+            right = 0.0
+        elif u < b:
+            right = rise
+        elif u < c:
+            right = 0.0
+        elif u < d:
+            right = fall
+        else:
+            right = 0.0
+        return min(up, down), 0.5 * (left + right)
 
-    return mu
+    if code == _SMF or code == _ZMF or code == _PIMF:
+        # quadratic splines on [a, b] (and falling on [c, d] for pimf), 0.5 at the
+        # midpoints; clipping u keeps the formulas bounded for any u
+        a, b = p[0], p[1]
+        w, m = b - a, (a + b) / 2.0
+        uc = min(max(u, a), b)
+        ta, tb = (uc - a) / w, (uc - b) / w
+        slope = (4.0 * (uc - a) if uc < m else 4.0 * (b - uc)) / (w * w)
+        if code == _SMF:  # scikit-fuzzy takes the second branch at u == m
+            return (2.0 * ta * ta if uc < m else 1.0 - 2.0 * tb * tb), slope
+        if code == _ZMF:
+            return (1.0 - 2.0 * ta * ta if uc < m else 2.0 * tb * tb), -slope
+        # pimf: unlike smf, the rising half takes its first branch at u == m1
+        rise = 2.0 * ta * ta if uc <= m else 1.0 - 2.0 * tb * tb
+        c, d = p[2], p[3]
+        w2, m2 = d - c, (c + d) / 2.0
+        ur = min(max(u, c), d)
+        tc, td = (ur - c) / w2, (ur - d) / w2
+        fall = 1.0 - 2.0 * tc * tc if ur < m2 else 2.0 * td * td
+        slope2 = (4.0 * (ur - c) if ur < m2 else 4.0 * (d - ur)) / (w2 * w2)
+        # rise == 1 right of b and fall == 1 left of c; each slope is 0 outside its half
+        return min(rise, fall), slope - slope2
 
-
-def _zmf(u, a, b):
-    w, m = b - a, (a + b) / 2.0
-    uc = _clip(u, a, b)
-    # Eq. of skfuzzy.zmf; at u == m its second branch wins
-    return np.where(uc < m, 1.0 - 2.0 * ((uc - a) / w) ** 2.0, 2.0 * ((uc - b) / w) ** 2.0)
-
-
-def _zmf_slope(u, a, b):
-    return -_smf_slope(u, a, b)
-
-
-def _zmf_scalar(a, b):
-    w, m = b - a, (a + b) / 2.0
-
-    def mu(u):
-        if u <= a:
-            return 1.0
-        if u >= b:
-            return 0.0
-        if u < m:
-            t = (u - a) / w
-            return 1.0 - 2.0 * t * t
-        t = (u - b) / w  # also NaN
-        return 2.0 * t * t
-
-    return mu
-
-
-def _pimf(u, a, b, c, d):
-    w1, m1, w2, m2 = b - a, (a + b) / 2.0, d - c, (c + d) / 2.0
-    ul, ur = _clip(u, a, b), _clip(u, c, d)
-    # Eq. of skfuzzy.pimf: unlike smf, the rising half uses its first branch at u == m1
-    rise = np.where(ul <= m1, 2.0 * ((ul - a) / w1) ** 2.0, 1.0 - 2.0 * ((ul - b) / w1) ** 2.0)
-    fall = np.where(ur < m2, 1.0 - 2.0 * ((ur - c) / w2) ** 2.0, 2.0 * ((ur - d) / w2) ** 2.0)
-    return np.minimum(rise, fall)  # rise == 1 right of b, fall == 1 left of c
-
-
-def _pimf_slope(u, a, b, c, d):
-    return _smf_slope(u, a, b) + _zmf_slope(u, c, d)  # each is 0 outside its own half
-
-
-def _pimf_scalar(a, b, c, d):
-    w1, m1, w2, m2 = b - a, (a + b) / 2.0, d - c, (c + d) / 2.0
-
-    def mu(u):
-        if u <= a or u >= d:
-            return 0.0
-        if u < b:
-            if u <= m1:
-                t = (u - a) / w1
-                return 2.0 * t * t
-            t = (u - b) / w1
-            return 1.0 - 2.0 * t * t
-        if u <= c:
-            return 1.0
-        if u < m2:
-            t = (u - c) / w2
-            return 1.0 - 2.0 * t * t
-        t = (u - d) / w2  # also NaN
-        return 2.0 * t * t
-
-    return mu
-
-
-def _gaussmf(u, mean, sigma):
-    return _gauss(u, mean, sigma)
-
-
-def _gaussmf_slope(u, mean, sigma):
-    return _gauss_slope(u, mean, sigma)
-
-
-def _gaussmf_scalar(mean, sigma):
-    den = 2 * sigma**2.0
-
-    def mu(u):
+    if code == _GAUSSMF or code == _GAUSS2MF:
+        # gaussmf: (mean, sigma) = p[0:2]; gauss2mf: left Gaussian (p[0], p[1]) up to
+        # mean1, 1 on [mean1, mean2], right Gaussian (p[2], p[3]) above mean2
+        if code == _GAUSSMF:
+            mean, sigma = p[0], p[1]
+        elif u <= p[0]:
+            mean, sigma = p[0], p[1]
+        elif u > p[2]:
+            mean, sigma = p[2], p[3]
+        else:
+            return 1.0, 0.0
         e = u - mean
-        return math.exp(-(e * e) / den)  # e*e may be inf, never raises
+        mu = math.exp(-(e * e) / (2.0 * (sigma * sigma)))  # e*e may be inf: exp(-inf) = 0
+        # slope from a clipped u: exp(-800) == 0 already, and inf * 0 would be NaN
+        ec = min(max(u, mean - 40.0 * sigma), mean + 40.0 * sigma) - mean
+        dmu = -ec / (sigma * sigma) * math.exp(-(ec * ec) / (2.0 * (sigma * sigma)))
+        return mu, dmu
 
-    return mu
-
-
-def _gauss2mf(u, mean1, sigma1, mean2, sigma2):
-    # left Gaussian up to mean1, 1 on [mean1, mean2], right Gaussian above mean2
-    return _gauss(np.minimum(u, mean1), mean1, sigma1) * _gauss(np.maximum(u, mean2), mean2, sigma2)
-
-
-def _gauss2mf_slope(u, mean1, sigma1, mean2, sigma2):
-    return _gauss_slope(np.minimum(u, mean1), mean1, sigma1) + _gauss_slope(
-        np.maximum(u, mean2), mean2, sigma2
-    )
-
-
-def _gauss2mf_scalar(mean1, sigma1, mean2, sigma2):
-    den1, den2 = 2 * sigma1**2.0, 2 * sigma2**2.0
-
-    def mu(u):
-        if u <= mean1:
-            e = u - mean1
-            return math.exp(-(e * e) / den1)
-        if u > mean2:
-            e = u - mean2
-            return math.exp(-(e * e) / den2)
-        return 1.0 if u == u else _NAN
-
-    return mu
-
-
-def _gbellmf(u, a, b, c):
-    with np.errstate(over="ignore"):
-        return 1.0 / (1.0 + np.abs((u - c) / a) ** (2 * b))
-
-
-def _gbellmf_slope(u, a, b, c):
-    # d mu/du = -2b mu (1 - mu) / (u - c); mu (1 - mu) = R/(1 + R)**2 with
-    # R = min(t, 1/t)**(2b), t = |u - c|/a, which never overflows
-    p = 2.0 * b
-    with np.errstate(over="ignore"):
-        t = np.abs(u - c) / a
-        r = np.divide(1.0, t, out=np.array(t, dtype=float), where=t > 1.0)
-        big_r = r**p
-        num = -p * big_r / (1.0 + big_r) ** 2
+    if code == _GBELLMF:
+        a, pw, c = p[0], 2.0 * p[1], p[2]
+        t = abs((u - c) / a)
+        big_t = t**pw  # may overflow to inf: mu = 0
+        mu = 1.0 / (1.0 + big_t)
+        # d mu/du = -2b mu (1 - mu)/(u - c) with mu (1 - mu) = r/(1 + r)**2 and
+        # r = min(t, 1/t)**(2b) <= 1, which never overflows (r = 0 where t**(2b) does,
+        # as r < 6e-309 there); 0 at the centre (a cusp if b < 1/2)
+        r = 1.0 / big_t if t > 1.0 else big_t
         den = u - c
-    out = np.zeros(np.shape(num))
-    # 0 at the centre (mean of the one-sided slopes; a cusp when b < 1/2)
-    return np.divide(num, den, out=out, where=den != 0.0)
+        dmu = -pw * r / ((1.0 + r) * (1.0 + r)) / den if den != 0.0 else 0.0
+        return mu, dmu
+
+    if code == _SIGMF or code == _DSIGMF or code == _PSIGMF:
+        # sigmoids s = 1/(1 + exp(-z)), z = c (u - b), from e = exp(-|z|) in [0, 1]:
+        # s and its complement q = 1 - s are 1/(1 + e) and e/(1 + e), never inf/inf
+        z1 = p[1] * (u - p[0])
+        e1 = math.exp(-abs(z1))
+        s1 = 1.0 / (1.0 + e1) if z1 >= 0.0 else e1 / (1.0 + e1)
+        q1 = e1 / (1.0 + e1) if z1 >= 0.0 else 1.0 / (1.0 + e1)
+        d1 = p[1] * e1 / ((1.0 + e1) * (1.0 + e1))  # c s (1 - s)
+        if code == _SIGMF:
+            return s1, d1
+        z2 = p[3] * (u - p[2])
+        e2 = math.exp(-abs(z2))
+        s2 = 1.0 / (1.0 + e2) if z2 >= 0.0 else e2 / (1.0 + e2)
+        q2 = e2 / (1.0 + e2) if z2 >= 0.0 else 1.0 / (1.0 + e2)
+        d2 = p[3] * e2 / ((1.0 + e2) * (1.0 + e2))
+        if code == _PSIGMF:
+            return s1 * s2, d1 * s2 + s1 * d2
+        # dsigmf, z1 > z2 (validation: c1 == c2, b1 before b2). Where both sigmoids
+        # exceed 1/2, s1 - s2 cancels; (1 - s2) - (1 - s1) = q2 - q1 does not
+        y = q2 - q1 if z2 > 0.0 else s1 - s2
+        return max(y, 0.0), d1 - d2  # clipped at 0 against rounding: s1 > s2 exactly
+
+    return _NAN, _NAN
 
 
-def _gbellmf_scalar(a, b, c):
-    p = 2 * b
+@numba.njit(cache=True)
+def membership_eval_array(code, p, u, mu_out, dmu_out):
+    """:func:`membership_eval` over a 1-d array of speeds, written into two outputs.
 
-    def mu(u):
-        try:
-            return 1.0 / (1.0 + abs((u - c) / a) ** p)
-        except OverflowError:  # t**p beyond the float range: mu underflows to 0
-            return 0.0
-
-    return mu
-
-
-def _sigmf(u, b, c):
-    return _sigmoid(u, b, c)
-
-
-def _sigmf_slope(u, b, c):
-    return _sigmoid_and_slope(u, b, c)[1]
-
-
-def _logistic(z):
-    """``1/(1 + exp(-z))`` for one float, as scikit-fuzzy writes it (overflow -> 0)."""
-    try:
-        return 1.0 / (1.0 + math.exp(-z))
-    except OverflowError:
-        return 0.0
+    Parameters
+    ----------
+    code : int
+        The shape, ``SHAPE_CODES[shape]``.
+    p : ndarray of float64, shape (4,)
+        Parameters padded with 0.0 (``Membership.param_array``).
+    u : ndarray of float64, shape (n,)
+        Surge speeds [m/s], C-contiguous.
+    mu_out, dmu_out : ndarray of float64, shape (n,)
+        Receive ``mu(u)`` [-] and ``d mu/du`` [1/(m/s)].
+    """
+    for i in range(u.shape[0]):
+        mu_out[i], dmu_out[i] = membership_eval(code, p, u[i])
 
 
-def _sigmoid_scalar(nc, b):
-    # one sigmoid 1/(1 + exp(-c (u - b))) with nc = -c, inlined for speed
-    def s(u):
-        try:
-            return 1.0 / (1.0 + math.exp(nc * (u - b)))
-        except OverflowError:
-            return 0.0
-
-    return s
-
-
-def _sigmf_scalar(b, c):
-    return _sigmoid_scalar(-c, b)
-
-
-def _dsigmf(u, b1, c1, b2, c2):
-    # f1 - f2 with z1 = c (u - b1) > z2 = c (u - b2) (validation makes c1 == c2 = c).
-    # Where both sigmoids exceed 1/2, scikit-fuzzy's f1 - f2 cancels (to exactly 0 once
-    # both round to 1); there use the identity f1 - f2 = (1 - f2) - (1 - f1).
-    with np.errstate(over="ignore"):
-        z1, z2 = c1 * (u - b1), c2 * (u - b2)
-        direct = 1.0 / (1.0 + np.exp(-z1)) - 1.0 / (1.0 + np.exp(-z2))
-        upper = 1.0 / (1.0 + np.exp(z2)) - 1.0 / (1.0 + np.exp(z1))
-    # clipped at 0 against rounding: f1 > f2 mathematically
-    return np.maximum(np.where(z2 > 0.0, upper, direct), 0.0)
-
-
-def _dsigmf_slope(u, b1, c1, b2, c2):
-    return _sigmoid_and_slope(u, b1, c1)[1] - _sigmoid_and_slope(u, b2, c2)[1]
-
-
-def _dsigmf_scalar(b1, c1, b2, c2):
-    s = _logistic
-
-    def mu(u):
-        z1, z2 = c1 * (u - b1), c2 * (u - b2)
-        y = s(-z2) - s(-z1) if z2 > 0.0 else s(z1) - s(z2)  # see _dsigmf
-        return 0.0 if y < 0.0 else y
-
-    return mu
-
-
-def _psigmf(u, b1, c1, b2, c2):
-    return _sigmoid(u, b1, c1) * _sigmoid(u, b2, c2)
-
-
-def _psigmf_slope(u, b1, c1, b2, c2):
-    s1, d1 = _sigmoid_and_slope(u, b1, c1)
-    s2, d2 = _sigmoid_and_slope(u, b2, c2)
-    return d1 * s2 + s1 * d2
-
-
-def _psigmf_scalar(b1, c1, b2, c2):
-    s1, s2 = _sigmoid_scalar(-c1, b1), _sigmoid_scalar(-c2, b2)
-
-    def mu(u):
-        return s1(u) * s2(u)
-
-    return mu
+def _evaluate(code: int, p: np.ndarray, u) -> tuple[np.ndarray, np.ndarray]:
+    """``(mu, d mu/du)`` at speeds ``u`` [m/s] of any shape, as float arrays of that shape."""
+    x = _as_speed(u)
+    flat = np.ascontiguousarray(x).reshape(-1)
+    if not flat.flags.writeable:  # one array type for the kernel: no extra compilation
+        flat = flat.copy()
+    mu, dmu = np.empty(flat.shape), np.empty(flat.shape)
+    membership_eval_array(code, p, flat, mu, dmu)
+    return mu.reshape(x.shape), dmu.reshape(x.shape)
 
 
 # ---------------------------------------------------------------------------------
@@ -642,6 +473,8 @@ class ShapeSpec:
     ----------
     name : str
         scikit-fuzzy's function name, e.g. ``'trapmf'``.
+    code : int
+        The shape's code for :func:`membership_eval`: its position in :data:`SHAPES`.
     param_names : tuple of str
         Parameter names as in scikit-fuzzy's signature.
     description : str
@@ -649,23 +482,15 @@ class ShapeSpec:
     check : callable
         ``check(params)`` raises :class:`ParameterError` for a parameter set that is not
         a membership function (order, widths, signs); run after the generic checks.
-    evaluate : callable
-        ``evaluate(u, *params)``: the numpy path on a float array ``u``.
-    derivative : callable
-        ``derivative(u, *params)``: ``d mu/du`` [1/(m/s)] on a float array ``u``.
-    make_scalar : callable
-        ``make_scalar(*params)`` returns ``mu(u: float) -> float`` (``math`` only).
     support, core, breakpoints : callable
         ``f(*params)``, see the properties of :class:`Membership`.
     """
 
     name: str
+    code: int
     param_names: tuple[str, ...]
     description: str
     check: Callable[[tuple[float, ...]], None]
-    evaluate: Callable[..., np.ndarray]
-    derivative: Callable[..., np.ndarray]
-    make_scalar: Callable[..., Callable[[float], float]]
     support: Callable[..., tuple[float, float]]
     core: Callable[..., tuple[float, float] | None]
     breakpoints: Callable[..., tuple[float, ...]]
@@ -682,138 +507,119 @@ SHAPES: dict[str, ShapeSpec] = {
     for s in [
         ShapeSpec(
             "trimf",
+            _TRIMF,
             ("a", "b", "c"),
             "triangle: feet a and c, peak b; a <= b <= c, a < c",
             _trimf_check,
-            _trimf,
-            _trimf_slope,
-            _trimf_scalar,
             lambda a, b, c: (a, c),
             lambda a, b, c: (b, b),
             lambda a, b, c: _unique(a, b, c),
         ),
         ShapeSpec(
             "trapmf",
+            _TRAPMF,
             ("a", "b", "c", "d"),
             "trapezoid: feet a and d, plateau [b, c]; a <= b <= c <= d, a < d",
             _trapmf_check,
-            _trapmf,
-            _trapmf_slope,
-            _trapmf_scalar,
             lambda a, b, c, d: (a, d),
             lambda a, b, c, d: (b, c),
             lambda a, b, c, d: _unique(a, b, c, d),
         ),
         ShapeSpec(
             "gaussmf",
+            _GAUSSMF,
             ("mean", "sigma"),
             "Gaussian: centre mean, standard deviation sigma > 0",
             _gaussmf_check,
-            _gaussmf,
-            _gaussmf_slope,
-            _gaussmf_scalar,
             lambda mean, sigma: _LINE,
             lambda mean, sigma: (mean, mean),
             lambda mean, sigma: (),
         ),
         ShapeSpec(
             "gauss2mf",
+            _GAUSS2MF,
             ("mean1", "sigma1", "mean2", "sigma2"),
             "Gaussian left of mean1, 1 on [mean1, mean2], Gaussian right of mean2",
             _gauss2mf_check,
-            _gauss2mf,
-            _gauss2mf_slope,
-            _gauss2mf_scalar,
             lambda m1, s1, m2, s2: _LINE,
             lambda m1, s1, m2, s2: (m1, m2),
             lambda m1, s1, m2, s2: _unique(m1, m2),
         ),
         ShapeSpec(
             "gbellmf",
+            _GBELLMF,
             ("a", "b", "c"),
             "generalised bell 1/(1 + |(u - c)/a|**(2b)): width a > 0, exponent b > 0, centre c",
             _gbellmf_check,
-            _gbellmf,
-            _gbellmf_slope,
-            _gbellmf_scalar,
             lambda a, b, c: _LINE,
             lambda a, b, c: (c, c),
             lambda a, b, c: (),
         ),
         ShapeSpec(
             "sigmf",
+            _SIGMF,
             ("b", "c"),
             "sigmoid 1/(1 + exp(-c (u - b))): centre b, slope c != 0 (c > 0 opens right)",
             _sigmf_check,
-            _sigmf,
-            _sigmf_slope,
-            _sigmf_scalar,
             lambda b, c: _LINE,
             lambda b, c: None,
             lambda b, c: (),
         ),
         ShapeSpec(
             "dsigmf",
+            _DSIGMF,
             ("b1", "c1", "b2", "c2"),
             "difference of sigmoids f1 - f2: equal slopes c1 == c2 != 0, b1 before b2",
             _dsigmf_check,
-            _dsigmf,
-            _dsigmf_slope,
-            _dsigmf_scalar,
             lambda b1, c1, b2, c2: _LINE,
             lambda b1, c1, b2, c2: None,
             lambda b1, c1, b2, c2: (),
         ),
         ShapeSpec(
             "psigmf",
+            _PSIGMF,
             ("b1", "c1", "b2", "c2"),
             "product of sigmoids f1 * f2: centres b1, b2, slopes c1, c2 != 0",
             _psigmf_check,
-            _psigmf,
-            _psigmf_slope,
-            _psigmf_scalar,
             lambda b1, c1, b2, c2: _LINE,
             lambda b1, c1, b2, c2: None,
             lambda b1, c1, b2, c2: (),
         ),
         ShapeSpec(
             "pimf",
+            _PIMF,
             ("a", "b", "c", "d"),
             "pi spline: rises on [a, b], 1 on [b, c], falls on [c, d]; a < b <= c < d",
             _pimf_check,
-            _pimf,
-            _pimf_slope,
-            _pimf_scalar,
             lambda a, b, c, d: (a, d),
             lambda a, b, c, d: (b, c),
             lambda a, b, c, d: _unique(a, b, c, d),
         ),
         ShapeSpec(
             "smf",
+            _SMF,
             ("a", "b"),
             "S spline: 0 up to foot a, 1 from ceiling b on; a < b",
             _s_check("smf"),
-            _smf,
-            _smf_slope,
-            _smf_scalar,
             lambda a, b: (a, _INF),
             lambda a, b: (b, _INF),
             lambda a, b: (a, b),
         ),
         ShapeSpec(
             "zmf",
+            _ZMF,
             ("a", "b"),
             "Z spline: 1 up to ceiling a, 0 from foot b on; a < b",
             _s_check("zmf"),
-            _zmf,
-            _zmf_slope,
-            _zmf_scalar,
             lambda a, b: (-_INF, b),
             lambda a, b: (-_INF, a),
             lambda a, b: (a, b),
         ),
     ]
 }
+
+#: Shape name -> its code for :func:`membership_eval`: the position in :data:`SHAPES`.
+SHAPE_CODES: dict[str, int] = {name: spec.code for name, spec in SHAPES.items()}
 
 
 # ---------------------------------------------------------------------------------
@@ -921,38 +727,57 @@ class Membership:
     shape: str
     params: tuple[float, ...]
     _spec: ShapeSpec = field(init=False, repr=False, compare=False)
-    _scalar: Callable[[float], float] = field(init=False, repr=False, compare=False)
+    _code: int = field(init=False, repr=False, compare=False)
+    # the kernel's parameter array; private and writable so that the kernel sees the
+    # same array type as callers' own (writable) parameter tables
+    _p: np.ndarray = field(init=False, repr=False, compare=False)
+    _p_view: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         spec = _spec_for(self.shape)
         params = _as_params(spec, self.params)
         spec.check(params)
+        p = np.zeros(4)
+        p[: len(params)] = params
+        view = p.view()
+        view.flags.writeable = False
         object.__setattr__(self, "params", params)
         object.__setattr__(self, "_spec", spec)
-        object.__setattr__(self, "_scalar", spec.make_scalar(*params))
+        object.__setattr__(self, "_code", spec.code)
+        object.__setattr__(self, "_p", p)
+        object.__setattr__(self, "_p_view", view)
 
     def __reduce__(self):
-        # the compiled scalar closure cannot be pickled; rebuild from the fields
+        # rebuild (and revalidate) from the public fields, not the cached arrays
         return (type(self), (self.shape, self.params))
 
     # -- evaluation ----------------------------------------------------------------
 
+    @property
+    def code(self) -> int:
+        """The shape's code for :func:`membership_eval` (``SHAPE_CODES[shape]``)."""
+        return self._code
+
+    @property
+    def param_array(self) -> np.ndarray:
+        """:attr:`params` as a read-only float64 array of length 4, padded with 0.0."""
+        return self._p_view
+
     def __call__(self, u) -> np.ndarray:
         """``mu(u)`` [-] at speeds ``u`` [m/s] of any shape; a float array of that shape.
 
-        Uses numpy only (no scikit-fuzzy call) and never emits numpy warnings;
-        ``u = +-inf`` gives the limits, NaN gives NaN.
+        Evaluated by the compiled kernel :func:`membership_eval` (no scikit-fuzzy
+        call, no numpy warnings); ``u = +-inf`` gives the limits, NaN gives NaN.
         """
-        x = _as_speed(u)
-        return np.asarray(self._spec.evaluate(x, *self.params), dtype=float)
+        return _evaluate(self._code, self._p, u)[0]
 
     def scalar(self, u: float) -> float:
-        """``mu(u)`` for a single real ``u`` [m/s], in plain Python (``math`` only).
+        """``mu(u)`` [-] for a single real ``u`` [m/s], as a Python float.
 
-        No validation and no numpy: pass a float (or int), not an array. Agrees with
-        :meth:`__call__` to rounding (1e-15).
+        No validation: pass a float (or int), not an array. The same kernel as
+        :meth:`__call__`, so the two agree bit for bit.
         """
-        return self._scalar(u)
+        return membership_eval(self._code, self._p, float(u))[0]
 
     def derivative(self, u) -> np.ndarray:
         """``d mu/du`` [1/(m/s)] at speeds ``u`` [m/s] of any shape.
@@ -963,8 +788,7 @@ class Membership:
         ``gbellmf`` gives 0, also for ``b < 1/2`` where it is a cusp. The splines and
         Gaussians are C1, so there is no ambiguity. NaN gives NaN.
         """
-        x = _as_speed(u)
-        return np.asarray(self._spec.derivative(x, *self.params), dtype=float)
+        return _evaluate(self._code, self._p, u)[1]
 
     def reference(self, u) -> np.ndarray:
         """``mu(u)`` evaluated by :mod:`skfuzzy.membership` itself, for cross-checks.
