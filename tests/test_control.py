@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fuzzyship import blend
 from fuzzyship import control as fc
 from fuzzyship.config import load_model
 from fuzzyship.controllers import ScheduledPI
@@ -89,12 +90,12 @@ def test_statesp_and_local_names(ship):
 
 
 def test_vectorised_blend_matches_each_line(ship):
-    # to_nlsys(which='bounds') evaluates three line families in one _blend call
+    # to_nlsys(which='bounds') evaluates three line families in one blend.evaluate call
     u = np.array([0.3, 6.2, 16.9])
-    together = ship._blend(u, fc._BOUND_LINES)
+    together = blend.evaluate(ship.table, u, fc._BOUND_LINES)
     for k, line in enumerate(fc._BOUND_LINES):
-        assert together[k] == pytest.approx(float(ship._blend(u[k:k + 1], int(line))[0]),
-                                            rel=1e-15)
+        alone = float(blend.evaluate(ship.table, u[k:k + 1], int(line))[0])
+        assert together[k] == pytest.approx(alone, rel=1e-15)
     assert [LINES[i] for i in fc._BOUND_LINES] == ["nominal", "upper", "lower"]
 
 

@@ -21,6 +21,7 @@ from numpy.testing import assert_allclose
 from scipy import optimize
 from scipy.integrate import solve_ivp
 
+from fuzzyship import blend
 from fuzzyship.config import load_model
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
 from fuzzyship.errors import DomainError, ParameterError
@@ -419,8 +420,8 @@ def test_scalar_derivative_equals_vector_path(model, line):
     one = np.array([model.derivative(0.0, float(x), thrust, line=line) for x in u])
     scale = force_scale(model) / model.total_mass
     assert_allclose(one, vec, rtol=0, atol=1e-12 * scale)
-    assert_allclose(vec, (thrust - model._blend(u, LINES.index(line))) / model.total_mass,
-                    rtol=0, atol=1e-12 * scale)
+    direct = blend.evaluate(model.table, u, LINES.index(line))
+    assert_allclose(vec, (thrust - direct) / model.total_mass, rtol=0, atol=1e-12 * scale)
 
 
 def test_derivative_with_feedback_thrust(model):
@@ -438,7 +439,7 @@ def _fine_reference(model, u0, thrust, t_end, line="nominal"):
     li = LINES.index(line)
 
     def rhs(_t, y):
-        return (thrust - model._blend(y, li)) / model.total_mass
+        return (thrust - blend.evaluate(model.table, y, li)) / model.total_mass
 
     sol = solve_ivp(rhs, (0.0, t_end), [u0], method="DOP853", rtol=1e-12,
                     atol=1e-14 * max(1.0, abs(u0)))

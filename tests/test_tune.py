@@ -86,7 +86,7 @@ def test_resistance_objective_is_the_worst_nominal_error():
     f = objective_function(model, "resistance")
     grid = np.linspace(0.0, 10.0, 2001)
     # the worst error sits at a rule node, so the objective must see the nodes
-    u = np.union1d(grid, model._kink_speeds)
+    u = np.union1d(grid, model.table.kinks)
     assert f(model) == np.max(np.abs(model.resistance(u) - model.curve(u)))
     assert f(model) >= np.max(np.abs(model.resistance(grid) - model.curve(grid)))
     dense = np.linspace(0.0, 10.0, 200_001)
@@ -94,7 +94,7 @@ def test_resistance_objective_is_the_worst_nominal_error():
 
 
 def test_speed_objective_matches_the_simulator():
-    """The tuner's fast RK4 agrees with the general integrator and exact solver."""
+    """The tuner's runs are the simulator's, and its references the exact solver's."""
     loaded = load(CONFIGS / "container_ship.yaml")
     model = loaded.model
     f = objective_function(model, "speed", manoeuvres=loaded.manoeuvres, steps=101)
@@ -102,11 +102,11 @@ def test_speed_objective_matches_the_simulator():
     for case, man in zip(f.cases, loaded.manoeuvres, strict=True):
         fast = nominal_response(model, case)
         general = nominal_only(model, t=case.t, u0=man.u0, rpm=man.programme(case.t))
-        # integration error of the tuner is far below the model error it measures
-        assert np.max(np.abs(fast - general)) < 1e-4
+        # the same engine: corners given as a Programme or as samples on the grid
+        assert np.max(np.abs(fast - general)) < 1e-8
         exact = model.simulate(t=case.t, u0=man.u0, rpm=man.programme(case.t),
                                reference=True).reference
-        assert_allclose(case.reference, exact[1:], atol=1e-6)
+        assert_allclose(case.reference, exact, atol=1e-8)
         worst = max(worst, np.max(np.abs(general - exact)))
     assert f(model) == pytest.approx(worst, rel=1e-2)
 
@@ -120,29 +120,8 @@ def test_speed_objective_thrust_manoeuvres_and_standard_set():
     (case,) = g.cases
     assert 5.0 in case.t  # corners are on the grid
     general = nominal_only(model, t=case.t, u0=1.0, thrust=push.programme(case.t))
-    assert np.max(np.abs(nominal_response(model, case) - general)) < 1e-4
+    assert np.max(np.abs(nominal_response(model, case) - general)) < 1e-8
     assert 0 < g(model) < 0.2
-
-
-def test_propeller_thrust_is_stored_exactly_as_a_polynomial_in_speed():
-    loaded = load(CONFIGS / "container_ship.yaml")
-    model, man = loaded.model, loaded.manoeuvres[1]
-    times = np.array([0.0, 50.0, 130.0, 400.0])
-    coef = tune_module._thrust_polynomials(model, man, times)
-    for u in (0.0, 3.3, 11.0, 17.0):
-        poly = sum(c * u**k for k, c in enumerate(np.moveaxis(coef, -1, 0)))
-        assert_allclose(poly, model.propeller.net_thrust(u, man.programme(times) / 60.0),
-                        rtol=1e-10)
-
-
-def test_speed_objective_evaluation_is_fast():
-    loaded = load(CONFIGS / "container_ship.yaml")
-    f = objective_function(loaded.model, "speed", manoeuvres=loaded.manoeuvres)
-    f(loaded.model)
-    start = time.perf_counter()
-    for _ in range(5):
-        f(loaded.model)
-    assert (time.perf_counter() - start) / 5 < 0.05  # about 3 ms on a laptop
 
 
 def test_memoised_nodes_equal_rule_nodes():

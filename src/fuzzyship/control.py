@@ -37,6 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import blend
 from .errors import ParameterError, check_finite, join
 from .model import LINES
 from .propulsion import rpm_to_rev_per_s
@@ -168,16 +169,17 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust", name: str 
 
     if which == "bounds":
         states = list(_BOUND_STATES)
-        lines = _BOUND_LINES
+        table_lines = _BOUND_LINES
 
         def resistance(x):
-            return model._blend(x, lines)  # one line family per state, vectorised
+            # one line family per state, in one vectorised call
+            return blend.evaluate(model.table, x, table_lines)
     elif which == "nominal":
         states = ["u"]
         nominal = LINES.index("nominal")
 
         def resistance(x):
-            return model._blend(x, nominal)
+            return blend.evaluate(model.table, x, nominal)
     else:
         states = ["u"]
         curve = model.curve

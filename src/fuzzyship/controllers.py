@@ -141,11 +141,9 @@ def _saturate(limits, u, demand):
 
 
 def _feedforward(model, u_ref):
-    """``R_nom(u_ref)`` [N]; plain floats take the model's scalar path."""
+    """``R_nom(u_ref)`` [N]; refuses a reference outside the speed range."""
     if np.ndim(u_ref) == 0:
-        r = float(u_ref)
-        model._scalar_derivative(r, 0.0, 0)  # checks that u_ref is in the range
-        return model._scalar_resistance(r, 0)
+        return float(model.thrust_for_speed(float(u_ref)))
     return model.thrust_for_speed(u_ref)
 
 
@@ -189,9 +187,11 @@ class SpeedFeedback:
     ----------
     model : SurgeModel
         Gives the feedforward ``R_nom(u_ref)`` [N].
-    reference : float or callable
-        Speed reference ``u_ref`` [m/s], a constant or a function of time [s]; it must
-        stay in ``model.speed_range``.
+    reference : float, Programme or callable
+        Speed reference ``u_ref`` [m/s]: a constant, a
+        :class:`~fuzzyship.programme.Programme` of corners, or a function of time [s];
+        it must stay in ``model.speed_range``. With a constant or a Programme and
+        constant ``thrust_limits`` the law runs inside the compiled simulation loop.
     gain : float
         Proportional gain ``K`` [N s/m], >= 0.
     thrust_limits : None, (float, float) or callable
@@ -216,7 +216,7 @@ class SpeedFeedback:
         object.__setattr__(self, "gain", check_positive("gain", self.gain, allow_zero=True))
         if not callable(self.reference):
             object.__setattr__(
-                self, "reference", float(self.model._check_speed(self.reference, "reference"))
+                self, "reference", float(self.model.check_speed(self.reference, "reference"))
             )
         object.__setattr__(self, "thrust_limits", _check_limits(self.thrust_limits))
 

@@ -16,6 +16,7 @@ __all__ = [
     "FuzzyshipError",
     "ParameterError",
     "ConfigError",
+    "PerformanceWarning",
     "DomainError",
     "DomainWarning",
     "check_finite",
@@ -48,6 +49,10 @@ class DomainError(FuzzyshipError):
 
 class DomainWarning(UserWarning):
     """A bounding trajectory left the speed range where its lines bound R(u)."""
+
+
+class PerformanceWarning(UserWarning):
+    """A slow path was taken; the message says how to get the fast one."""
 
 
 def _describe(value) -> str:

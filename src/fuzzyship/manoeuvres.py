@@ -69,6 +69,15 @@ class Manoeuvre:
         object.__setattr__(self, "u0", u0)
         object.__setattr__(self, "duration", duration)
 
+    def as_programme(self):
+        """The programme as a :class:`~fuzzyship.programme.Programme` of its corners.
+
+        Give it as ``thrust=`` or, for ``kind == 'rpm'``, as ``rpm=`` [rev/min].
+        """
+        from .programme import Programme
+
+        return Programme(self.times, self.values)
+
     def programme(self, t):
         """The programme value (thrust [N] or shaft speed [rev/min]) at times ``t`` [s]:
         linear between the corners, held before the first and after the last."""

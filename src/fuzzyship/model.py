@@ -28,7 +28,6 @@ This module holds the model and its evaluation; time integration lives in
 
 from __future__ import annotations
 
-import bisect
 import functools
 import math
 from collections.abc import Mapping, Sequence
@@ -37,6 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
+from . import blend, engine
+from .blend import BlendTable
 from .curves import ResistanceCurve, as_curve
 from .errors import DomainError, ParameterError, check_finite, check_positive
 from .linearize import Linearization, exponential_band, linearize
@@ -45,11 +46,13 @@ from .partition import rule_nodes
 
 __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES"]
 
-#: The three line families of every rule, in the order used internally.
+#: The three resistance lines of every rule: the midline and the upper and lower
+#: supporting lines. Index ``i`` is the blend table's line ``i``, which gives the
+#: nominal, the lower and the upper *speed* (:data:`fuzzyship.blend.LINE_NAMES`).
 LINES = ("nominal", "upper", "lower")
 _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 
-# Types that take the pure-Python scalar path of derivative() and step().
+# Types that take the scalar path of derivative() and step().
 _SCALARS = (float, int, np.float64)
 
 # Smallest total firing strength accepted on the range: below it normalisation would
@@ -182,71 +185,6 @@ class LocalModel:
     affine_upper_speed: float
 
 
-@dataclass(frozen=True)
-class _CompiledRegime:
-    """A regime's rules as per-cell quadratics in u: evaluation costs O(1) in rules."""
-
-    membership: Membership
-    nodes: np.ndarray  # (K+1,) cell edges [m/s]
-    coef: np.ndarray  # (3 lines, K cells, 3) coefficients q0 + q1 u + q2 u^2 [N]
-    cell_rules: tuple[tuple[int, int], ...]  # (rule at left node, rule at right node)
-    # the same as plain Python lists, for the scalar fast path
-    nodes_list: list = field(repr=False)
-    coef_lists: list = field(repr=False)
-    # flat (3 lines * K cells,) coefficient arrays for np.take in the batch path
-    flat: tuple = field(repr=False)
-    # uniform lookup table from speed to cell, finer than the narrowest cell
-    lut: np.ndarray | None = field(repr=False)
-    lut_step: float = field(repr=False)
-
-    def cells(self, uc):
-        """Cell index of each speed ``uc`` (already clipped to the model's range)."""
-        k = len(self.nodes) - 1
-        if self.lut is None:
-            return np.clip(np.searchsorted(self.nodes, uc, side="right") - 1, 0, k - 1)
-        g = np.asarray((uc - self.nodes[0]) * (1.0 / self.lut_step)).astype(np.intp)
-        np.clip(g, 0, len(self.lut) - 1, out=g)
-        j = self.lut[g]
-        # a grid step holds at most one node, so the cell is j or j + 1
-        j += uc >= self.nodes[np.minimum(j + 1, k)]
-        return np.minimum(j, k - 1)
-
-
-def _compile_regime(membership, nodes, node_lines, cell_rules) -> _CompiledRegime:
-    """Blend the lines of neighbouring nodes linearly across each cell.
-
-    ``node_lines[i] = (slope, nominal, upper, lower)`` of the rule whose hat peaks at
-    node ``i``. Across cell ``j`` the weights are ``1 - lam`` and ``lam`` with
-    ``lam = (u - p_j)/(p_{j+1} - p_j)``, so slope and intercept are linear in u and the
-    blended line is a quadratic.
-    """
-    nodes = np.asarray(nodes, dtype=float)
-    lines = np.asarray(node_lines, dtype=float)  # (K+1, 4)
-    k = len(nodes) - 1
-    coef = np.empty((3, k, 3))
-    for j in range(k):
-        h = nodes[j + 1] - nodes[j]
-        da = (lines[j + 1, 0] - lines[j, 0]) / h
-        a0 = lines[j, 0] - da * nodes[j]
-        for line in range(3):
-            dc = (lines[j + 1, 1 + line] - lines[j, 1 + line]) / h
-            c0 = lines[j, 1 + line] - dc * nodes[j]
-            coef[line, j] = (c0, a0 + dc, da)
-    coef.flags.writeable = False
-    nodes.flags.writeable = False
-    flat = tuple(np.ascontiguousarray(coef[..., i].ravel()) for i in range(3))
-    step = float(np.min(np.diff(nodes))) / 2.0
-    size = (nodes[-1] - nodes[0]) / step
-    lut = None
-    if size < 1e6:
-        grid = nodes[0] + step * np.arange(int(size) + 2)
-        lut = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, k - 1).astype(np.intp)
-    return _CompiledRegime(
-        membership, nodes, coef, tuple(cell_rules), nodes.tolist(), [c.tolist() for c in coef],
-        flat, lut, step,
-    )
-
-
 @dataclass(frozen=True, eq=False)
 class SurgeModel:
     """Takagi-Sugeno surge model ``(mass + added_mass) du/dt = T - R(u)``.
@@ -283,12 +221,8 @@ class SurgeModel:
     name: str = "ship"
     propeller: object | None = None
     rules: tuple[Rule, ...] = field(init=False)
-    _compiled: tuple[_CompiledRegime, ...] = field(init=False, repr=False)
-    _max_slope: float = field(init=False, repr=False)  # fastest rate is _max_slope/m
-    # speeds where the blend has a kink (nodes, membership corners): steps end there
-    _kink_speeds: np.ndarray = field(init=False, repr=False)
-    # (3 lines, 2 ends) slopes [N s/m] that continue the blend beyond the range
-    _edge_slopes: np.ndarray = field(init=False, repr=False)
+    #: The blended lines as compiled tables (:class:`~fuzzyship.blend.BlendTable`).
+    table: BlendTable = field(init=False, repr=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -301,18 +235,15 @@ class SurgeModel:
         if self.propeller is not None and not hasattr(self.propeller, "net_thrust"):
             raise ParameterError(f"propeller must be a fuzzyship.Propeller, got {self.propeller!r}")
         self._check_coverage()
-        rules, compiled = self._build_rules()
+        rules, packed = self._build_rules()
         set_(self, "rules", rules)
-        set_(self, "_compiled", compiled)
-        set_(self, "_max_slope", max(r.slope for r in rules))
         lo, hi = self.speed_range
         kinks = np.unique(np.concatenate(
-            [c.nodes for c in compiled]
+            [nodes for _, nodes, _ in packed]
             + [np.asarray(r.membership.breakpoints, dtype=float) for r in self.regimes]))
         kinks = kinks[(kinks > lo) & (kinks < hi)]
-        kinks.flags.writeable = False
-        set_(self, "_kink_speeds", kinks)
-        set_(self, "_edge_slopes", self._end_slopes())
+        set_(self, "table", BlendTable.build(self.speed_range, packed, self._end_slopes(),
+                                             kinks, max(r.slope for r in rules)))
 
     # -- construction -------------------------------------------------------------
 
@@ -390,8 +321,9 @@ class SurgeModel:
             )
 
     def _build_rules(self):
+        """The rules, and per regime ``(membership, nodes, node_lines)`` for the table."""
         rules: list[Rule] = []
-        compiled = []
+        packed = []
         for regime in self.regimes:
             a, b = self._regime_interval(regime)
             if regime.nodes is None:
@@ -447,28 +379,22 @@ class SurgeModel:
                 )
                 for i in node_rule
             ]
-            cells = [
-                (node_rule[j] + len(rules), node_rule[j + 1] + len(rules))
-                for j in range(len(nodes) - 1)
-            ]
-            compiled.append(_compile_regime(regime.membership, nodes, node_lines, cells))
+            packed.append((regime.membership, np.asarray(nodes, dtype=float), node_lines))
             rules.extend(regime_rules)
-        return tuple(rules), tuple(compiled)
+        return tuple(rules), tuple(packed)
 
     def _end_slopes(self) -> np.ndarray:
-        """Slope of the rule(s) at each end of the range, per line family.
+        """Slope [N s/m] of the rule(s) at each end of the range, ``(low, high)``.
 
         The slope of the rules firing at an end, weighted as the blend weights them;
-        positive, since every rule's secant slope is.
+        positive, since every rule's secant slope is. The blend continues beyond the
+        range as a straight line of this slope (nothing is bounded there).
         """
         lo, hi = self.speed_range
         ends = np.array([lo, hi])
         w = np.stack([r.weight(ends) for r in self.rules])  # (rules, 2)
         w = w / w.sum(axis=0)
-        slopes = np.array([r.slope for r in self.rules]) @ w  # (2,)
-        out = np.tile(slopes, (len(LINES), 1))
-        out.flags.writeable = False
-        return out
+        return np.array([r.slope for r in self.rules]) @ w
 
     # -- derived figures ----------------------------------------------------------
 
@@ -508,10 +434,9 @@ class SurgeModel:
         lo, hi = self.speed_range
         u = [np.linspace(lo, hi, 20001)]
         eps = 1e-9 * (hi - lo)
-        for c in self._compiled:
-            for k in (c.nodes, np.asarray(c.membership.breakpoints, dtype=float)):
-                # the slope jumps at a kink: probe both one-sided limits, not just the mean
-                u += [k, k - eps, k + eps]
+        k = self.table.kinks
+        # the slope jumps at a kink: probe both one-sided limits, not just the mean
+        u += [k, k - eps, k + eps]
         u = np.unique(np.clip(np.concatenate(u), lo, hi))
         s = max(float(np.min(self.resistance_derivative(u, line=line)))
                 for line in ("lower", "upper"))
@@ -536,7 +461,16 @@ class SurgeModel:
 
     # -- evaluation ---------------------------------------------------------------
 
-    def _check_speed(self, u, name="u"):
+    def check_speed(self, u, name: str = "u") -> np.ndarray:
+        """``u`` [m/s] as a float array, refused unless finite and inside the range.
+
+        Raises
+        ------
+        ParameterError
+            For NaN, inf or a non-number.
+        DomainError
+            For a speed outside :attr:`speed_range`, naming the first such value.
+        """
         u = check_finite(name, u)
         lo, hi = self.speed_range
         if np.any((u < lo) | (u > hi)):
@@ -553,66 +487,33 @@ class SurgeModel:
 
     def regime_weights(self, u) -> np.ndarray:
         """Normalised regime weights, shape ``(n_regimes, *u.shape)``; they sum to 1."""
-        u = self._check_speed(u)
+        u = self.check_speed(u)
         mu = self.firing_strengths(u)
         return mu / mu.sum(axis=0)
 
     def rule_weights(self, u) -> np.ndarray:
         """Normalised rule weights, shape ``(n_rules, *u.shape)``; they sum to 1."""
-        u = self._check_speed(u)
+        u = self.check_speed(u)
         w = np.stack([r.weight(u) for r in self.rules])
         return w / w.sum(axis=0)
 
-    def _blend(self, u, line_index, derivative=False):
-        """Blend of one line family at speeds ``u`` (any shape), no range check.
-
-        Outside the range the blend continues as a straight line with the slope of the
-        rule at that end (:attr:`_edge_slopes`). Nothing is bounded there;
-        :mod:`fuzzyship.simulate` reports a trajectory that goes there as a domain exit,
-        and the straight continuation keeps it from blowing up meanwhile.
-        """
-        lo, hi = self.speed_range
-        uc = np.minimum(np.maximum(u, lo), hi)
-        num = den = dnum = dden = 0.0
-        for comp in self._compiled:
-            mu = comp.membership(uc)
-            k = len(comp.nodes) - 1
-            idx = comp.cells(uc) + np.asarray(line_index) * k
-            q0, q1, q2 = (c.take(idx) for c in comp.flat)
-            line = q0 + uc * (q1 + uc * q2)
-            num = num + mu * line
-            den = den + mu
-            if derivative:
-                dmu = comp.membership.derivative(uc)
-                dnum = dnum + dmu * line + mu * (q1 + 2.0 * uc * q2)
-                dden = dden + dmu
-        value = num / den
-        beyond = u - uc
-        if np.any(beyond):
-            edge = self._edge_slopes[np.asarray(line_index), (beyond > 0).astype(np.intp)]
-            value = value + edge * beyond
-        if not derivative:
-            return value
-        slope = (dnum - value * dden) / den if not np.any(beyond) else np.where(
-            beyond != 0, edge, (dnum - (value - edge * beyond) * dden) / den)
-        return value, slope
-
     def resistance(self, u):
         """Nominal Takagi-Sugeno resistance [N] at speeds ``u`` [m/s] in the range."""
-        u = self._check_speed(u)
-        return self._blend(u, _LINE_INDEX["nominal"])
+        u = self.check_speed(u)
+        return blend.evaluate(self.table, u, _LINE_INDEX["nominal"])
 
     def resistance_bounds(self, u):
         """``(lower, upper)`` resistance [N]: ``lower <= R(u) <= upper`` on the range."""
-        u = self._check_speed(u)
-        return self._blend(u, _LINE_INDEX["lower"]), self._blend(u, _LINE_INDEX["upper"])
+        u = self.check_speed(u)
+        return (blend.evaluate(self.table, u, _LINE_INDEX["lower"]),
+                blend.evaluate(self.table, u, _LINE_INDEX["upper"]))
 
     def resistance_derivative(self, u, line: str = "nominal"):
         """Analytic dR/du [N s/m] of the blended ``line`` ('nominal', 'upper', 'lower')."""
         if line not in _LINE_INDEX:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        u = self._check_speed(u)
-        return self._blend(u, _LINE_INDEX[line], derivative=True)[1]
+        u = self.check_speed(u)
+        return blend.evaluate(self.table, u, _LINE_INDEX[line], slope=True)[1]
 
     def _thrust_value(self, thrust, t, u):
         if callable(thrust):
@@ -647,27 +548,12 @@ class SurgeModel:
         if li is None:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
         if type(u) in _SCALARS and type(thrust) in _SCALARS:
-            return self._scalar_derivative(u, thrust, li)
-        u = self._check_speed(u)
-        return (self._thrust_value(thrust, t, u) - self._blend(u, li)) / self.total_mass
-
-    # -- the scalar fast path: plain floats, no numpy on the way ------------------
-
-    def _scalar_resistance(self, u: float, line_index: int) -> float:
-        lo, hi = self.speed_range
-        uc = lo if u < lo else hi if u > hi else u
-        num = den = 0.0
-        for comp in self._compiled:
-            mu = comp.membership.scalar(uc)
-            if mu == 0.0:
-                continue
-            nodes = comp.nodes_list
-            j = bisect.bisect_right(nodes, uc) - 1
-            j = 0 if j < 0 else len(nodes) - 2 if j > len(nodes) - 2 else j
-            q0, q1, q2 = comp.coef_lists[line_index][j]
-            num += mu * (q0 + u * (q1 + u * q2))
-            den += mu
-        return num / den
+            self._check_scalar(u, thrust)
+            table = self.table
+            return (thrust - blend.blend_eval(table.data, table.index, li, u)[0]) / self.total_mass
+        u = self.check_speed(u)
+        return ((self._thrust_value(thrust, t, u) - blend.evaluate(self.table, u, li))
+                / self.total_mass)
 
     def _check_scalar(self, u: float, thrust: float) -> None:
         if not (math.isfinite(u) and math.isfinite(thrust)):
@@ -678,44 +564,53 @@ class SurgeModel:
                 f"u = {float(u)!r} m/s is outside the model's speed_range [{lo!r}, {hi!r}] m/s"
             )
 
-    def _scalar_derivative(self, u: float, thrust: float, line_index: int) -> float:
-        self._check_scalar(u, thrust)
-        return (thrust - self._scalar_resistance(u, line_index)) / self.total_mass
-
     # -- plant interface ----------------------------------------------------------
 
     def step(self, u, thrust, dt: float, line: str = "nominal"):
-        """Advance speed ``u`` [m/s] by ``dt`` [s] under constant ``thrust`` [N] (RK4).
+        """Advance speed ``u`` [m/s] by ``dt`` [s] under constant ``thrust`` [N].
 
-        Side-effect free and vectorised over ``u`` and ``thrust`` (broadcast); plain
-        floats take a pure-Python path. A step longer than ``0.1 m / a_max`` is split
-        into equal sub-steps so that RK4 stays accurate.
+        Side-effect free and vectorised over ``u`` and ``thrust`` (broadcast). It is
+        one run of :mod:`fuzzyship.engine`'s adaptive Dormand-Prince 5(4) from 0 to
+        ``dt`` (rtol :data:`fuzzyship.simulate.RTOL`), so any ``dt`` costs only the steps
+        the dynamics need, and a step agrees with :func:`fuzzyship.simulate` at that
+        time. Plain floats skip numpy, for use inside control loops.
         """
         li = _LINE_INDEX.get(line)
         if li is None:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        from .simulate import ATOL, MAX_STEPS, RTOL, first_step
+
+        table = self.table
         if type(u) in _SCALARS and type(thrust) in _SCALARS and type(dt) in _SCALARS:
-            return self._scalar_step(u, thrust, dt, li)
-        from .simulate import rk4_step
+            if not dt > 0 or not math.isfinite(dt):
+                raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
+            self._check_scalar(u, thrust)
+            speed, status = engine.step_one(
+                table.data, table.index, li, self.total_mass, thrust, dt,
+                first_step(self, dt), RTOL, ATOL * self._speed_scale, MAX_STEPS, u,
+                engine.no_user_force)
+        else:
+            dt = check_positive("dt", dt)
+            uu, tt = np.broadcast_arrays(self.check_speed(u), check_finite("thrust", thrust))
+            out = np.empty(uu.shape)
+            status = engine.step_many(
+                table.data, table.index, li, self.total_mass,
+                np.ascontiguousarray(tt, dtype=float).reshape(-1), dt, first_step(self, dt),
+                RTOL, ATOL * self._speed_scale, MAX_STEPS,
+                np.ascontiguousarray(uu, dtype=float).reshape(-1), out.reshape(-1),
+                engine.no_user_force)
+            speed = out
+        if status:
+            raise ParameterError(
+                f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check the mass "
+                "and the thrust"
+            )
+        return speed
 
-        return rk4_step(self, u, thrust, check_positive("dt", dt), li)
-
-    def _scalar_step(self, u, thrust, dt, li):
-        if not dt > 0 or not math.isfinite(dt):
-            raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
-        self._check_scalar(u, thrust)
-        m = self.total_mass
-        # the same sub-step rule as fuzzyship.simulate.rk4_step: h * a_max / m <= 0.1
-        ns = 1 if dt * self._max_slope <= 0.1 * m else math.ceil(dt * self._max_slope / (0.1 * m))
-        h = dt / ns
-        res = self._scalar_resistance
-        for _ in range(ns):
-            k1 = thrust - res(u, li)
-            k2 = thrust - res(u + 0.5 * h * k1 / m, li)
-            k3 = thrust - res(u + 0.5 * h * k2 / m, li)
-            k4 = thrust - res(u + h * k3 / m, li)
-            u = u + h / (6.0 * m) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return u
+    @functools.cached_property
+    def _speed_scale(self) -> float:
+        """``max(1, |lo|, |hi|)`` [m/s]: absolute tolerances scale with it."""
+        return max(1.0, *(abs(x) for x in self.speed_range))
 
     def local_models(self) -> tuple[LocalModel, ...]:
         """Affine state-space model of each rule, in the order of :attr:`rules`.
@@ -751,9 +646,9 @@ class SurgeModel:
         """
         if line not in _LINE_INDEX:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        u0 = float(self._check_speed(u0, "u0"))
+        u0 = float(self.check_speed(u0, "u0"))
         m = self.total_mass
-        r0 = float(self._blend(np.array(u0), _LINE_INDEX[line]))
+        r0 = float(blend.evaluate(self.table, u0, _LINE_INDEX[line]))
         dr = float(self.resistance_derivative(u0, line))
         affine = (-r0 + dr * u0) / m
         return LocalModel(
@@ -770,9 +665,9 @@ class SurgeModel:
 
     def regime_nodes(self, name: str) -> tuple[float, ...]:
         """Rule nodes [m/s] of regime ``name`` (its rules' hats peak there)."""
-        for r, comp in zip(self.regimes, self._compiled, strict=True):
+        for r, nodes in zip(self.regimes, self.table.nodes, strict=True):
             if r.name == name:
-                return tuple(comp.nodes.tolist())
+                return tuple(nodes.tolist())
         raise ParameterError(f"no regime {name!r}; the model has {[r.name for r in self.regimes]}")
 
     def dominant_regime(self, u: float) -> str:
@@ -784,7 +679,7 @@ class SurgeModel:
         """Steady thrust [N] that holds speed ``u`` [m/s]: ``R_line(u)``."""
         if line not in _LINE_INDEX:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        return self._blend(self._check_speed(u), _LINE_INDEX[line])
+        return blend.evaluate(self.table, self.check_speed(u), _LINE_INDEX[line])
 
     def equilibrium_speed(self, thrust: float, line: str = "nominal") -> float:
         """Steady speed [m/s] at constant ``thrust`` [N]: the root of ``R_line(u) = T``.
@@ -799,7 +694,7 @@ class SurgeModel:
         i = _LINE_INDEX[line]
 
         def f(u):
-            return float(self._blend(np.array(u), i)) - thrust
+            return float(blend.evaluate(self.table, u, i)) - thrust
 
         f_lo, f_hi = f(lo), f(hi)
         if f_lo > 0 or f_hi < 0:

@@ -84,6 +84,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy import optimize
 
@@ -93,6 +94,7 @@ __all__ = [
     "Propeller",
     "PropellerThrust",
     "container_ship_propeller",
+    "net_thrust_kernel",
     "rev_per_s_to_rpm",
     "rpm_to_rev_per_s",
 ]
@@ -194,6 +196,33 @@ def _open_water(u, n, diameter, kt, wake_fraction, density):
     return scale * T, scale * dT_du, scale * dT_dn
 
 
+@numba.njit(cache=True)
+def net_thrust_kernel(params, u, n):
+    """Net thrust ``(1 - t) rho D^4 K_T(J) n|n|`` [N] at one speed and shaft speed.
+
+    The compiled twin of :meth:`Propeller.net_thrust` for the simulation engine, in
+    the same expanded form (see :func:`_open_water`). ``params`` is
+    :attr:`Propeller.kernel_params`: ``(D, 1 - w, 1 - t, rho, k_0, k_1, ...)``;
+    ``u`` [m/s], ``n`` [1/s].
+    """
+    d = params[0]
+    a = params[1] * u / d
+    m = abs(n)
+    s = 1.0 if n > 0 else -1.0 if n < 0 else 0.0
+    total = 0.0
+    for j in range(params.size - 4):
+        k = params[4 + j]
+        if k == 0.0:
+            continue
+        if j == 0:
+            total += k * n * m
+        elif j == 1:
+            total += k * a * m
+        elif n != 0.0:
+            total += k * a**j * s ** (j - 1) * m ** (2 - j)
+    return params[2] * params[3] * d**4 * total
+
+
 @dataclass(frozen=True)
 class Propeller:
     """A fixed-pitch propeller with an open-water ``K_T(J)`` polynomial.
@@ -263,6 +292,14 @@ class Propeller:
     def degree(self) -> int:
         """Degree of the ``K_T`` polynomial, ignoring trailing zero coefficients."""
         return max((j for j, k in enumerate(self.kt) if k != 0.0), default=0)
+
+    @property
+    def kernel_params(self) -> np.ndarray:
+        """``(D, 1 - w, 1 - t, rho, k_0, k_1, ...)``, read by :func:`net_thrust_kernel`."""
+        arr = np.array([self.diameter, 1.0 - self.wake_fraction, 1.0 - self.thrust_deduction,
+                        self.water_density, *self.kt])
+        arr.flags.writeable = False
+        return arr
 
     def kt_at(self, J):
         """Open-water thrust coefficient ``K_T(J)`` [-] at advance ratios ``J`` [-]."""

@@ -14,16 +14,14 @@ depends on speed too (a propeller, a speed controller), since all three see the 
 :class:`~fuzzyship.errors.DomainError` with ``on_exit="raise"``); it is never
 extrapolated silently.
 
-Integration is adaptive Dormand-Prince 5(4) (:data:`RTOL`, or ``rtol=``). Thrust
-given as constants or samples lets every trajectory keep its own clock and step size
-(:func:`_integrate_per_scenario`); callables share one step across the batch
-(:func:`_integrate_common`). Steps end at the corners of sampled programmes and at the
-kinks of the blend (rule nodes, membership corners), where a straddling step would
-lose its order. The embedded error estimates, plus an interpolation term for outputs
-between step ends, are accumulated, scaled by :data:`MARGIN_SAFETY` and reported as
-``result.numerical_margin``; the bounds are widened outward by it. It is an estimate,
-not an interval-arithmetic proof: the enclosure is checked against tight ``solve_ivp``
-references in the tests and in ``benchmarks/stress.py``.
+The integration is :mod:`fuzzyship.engine`'s compiled adaptive Dormand-Prince 5(4)
+(:data:`RTOL`, or ``rtol=``), one clock per trajectory; the thrust is turned into what
+the engine needs by :mod:`fuzzyship.programme`. The embedded error estimates, plus an
+interpolation term for outputs between step ends, are accumulated, scaled by
+:data:`MARGIN_SAFETY` and reported as ``result.numerical_margin``; both bounds are
+widened outward by the larger of their two margins. It is an estimate, not an
+interval-arithmetic proof: the enclosure is checked against tight ``solve_ivp``
+references in the tests and in ``benchmarks/stress.py`` (``docs/engine.md``).
 """
 
 from __future__ import annotations
@@ -31,35 +29,50 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy import integrate
 
-from .errors import DomainError, DomainWarning, ParameterError, check_finite, check_increasing
-from .propulsion import rpm_to_rev_per_s
+from . import engine
+from .blend import LINE_NAMES
+from .errors import (
+    DomainError,
+    DomainWarning,
+    ParameterError,
+    PerformanceWarning,
+    check_finite,
+    check_increasing,
+)
+from .programme import Drive, as_drive, evaluate
 
-__all__ = ["simulate", "SimulationResult", "DomainExit", "rk4_step", "STEP_RATE"]
+__all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
+           "nominal_only", "run_lines", "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY",
+           "MAX_STEPS", "OUTPUTS"]
 
-#: Largest ``h * a_max / m`` of one integration step.
+#: Largest ``h * a_max / m`` of the first integration step.
 STEP_RATE = 0.1
 
-# Dormand-Prince 5(4) tableau (Hairer, Norsett & Wanner, Table 5.2).
-_C = (0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0)
-_A = (
-    (),
-    (1 / 5,),
-    (3 / 40, 9 / 40),
-    (44 / 45, -56 / 15, 32 / 9),
-    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
-    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
-    (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
-)
-_B5 = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0)
-_B4 = (5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40)
-_E = tuple(b5 - b4 for b5, b4 in zip(_B5, _B4, strict=True))
+#: Relative and absolute (per m/s of the range) error tolerances of the integrator.
+RTOL = 1e-9
+ATOL = 1e-12
 
-#: Which blended resistance drives each trajectory (see fuzzyship.model.LINES).
-_TRAJECTORIES = (("nominal", 0), ("lower", 1), ("upper", 2))
+#: Factor on the accumulated error estimates that widen the bounds.
+MARGIN_SAFETY = 10.0
+
+#: Most integration steps one trajectory may take before it is refused.
+MAX_STEPS = 200_000
+
+#: What :func:`simulate` keeps: every output, the summary per scenario, or the final value.
+OUTPUTS = {"all": engine.OUT_ALL, "summary": engine.OUT_SUMMARY, "final": engine.OUT_FINAL}
+
+
+class Lines(NamedTuple):
+    """One value per line: the nominal speed and its guaranteed bounds [m/s]."""
+
+    nominal: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -85,7 +98,9 @@ class SimulationResult:
     """Speeds [m/s] over time [s] with guaranteed bounds.
 
     Arrays have shape ``(len(t),)`` for a scalar ``u0`` and ``(n, len(t))`` for
-    ``u0`` of shape ``(n,)``.
+    ``u0`` of shape ``(n,)``. With ``outputs="final"`` or ``"summary"`` the trajectory
+    arrays are None and only :attr:`final` (and :attr:`minimum`, :attr:`maximum`) are
+    kept, one value per scenario.
 
     Attributes
     ----------
@@ -102,7 +117,19 @@ class SimulationResult:
     exits : tuple of DomainExit
         Every trajectory that left the speed range; empty when all bounds hold.
     numerical_margin : ndarray
-        Accumulated integration-error estimate [m/s] by which the bounds were widened.
+        Accumulated integration-error estimate [m/s] by which both bounds were widened
+        (the larger of the two bounds' own). For ``outputs="final"`` and ``"summary"``
+        one value per scenario: the largest over the run, by which :attr:`final`,
+        :attr:`minimum` and :attr:`maximum` are widened.
+    outputs : str
+        ``"all"``, ``"summary"`` or ``"final"``: what was kept.
+    final : Lines
+        Speeds [m/s] at ``t[-1]``: nominal and the (widened) bounds.
+    minimum, maximum : Lines or None
+        Smallest and largest value [m/s] of each line over the output times and the
+        integration's step ends (None for ``outputs="final"``).
+    steps : ndarray
+        Integration steps taken, per line and scenario, shape ``(3, n)`` (``(3,)``).
     """
 
     t: np.ndarray
@@ -114,6 +141,18 @@ class SimulationResult:
     exits: tuple[DomainExit, ...]
     numerical_margin: np.ndarray
     model: object
+    outputs: str = "all"
+    final: Lines | None = None
+    minimum: Lines | None = None
+    maximum: Lines | None = None
+    steps: np.ndarray | None = None
+
+    def _trajectories(self, what: str):
+        if self.nominal is None:
+            raise ParameterError(
+                f"{what} needs the trajectories: run simulate(..., outputs='all'), not "
+                f"outputs={self.outputs!r}"
+            )
 
     @property
     def ok(self) -> bool:
@@ -123,6 +162,7 @@ class SimulationResult:
     @property
     def valid(self) -> np.ndarray:
         """Boolean mask, same shape as :attr:`nominal`: True where both bounds hold."""
+        self._trajectories("valid")
         lo, hi = self.model.speed_range
         inside = (self.lower >= lo) & (self.upper <= hi) & (self.lower <= hi) & (self.upper >= lo)
         # a bound may leave and come back between two output times: the integrator
@@ -138,6 +178,7 @@ class SimulationResult:
     @property
     def width(self) -> np.ndarray:
         """``upper - lower`` [m/s]."""
+        self._trajectories("width")
         return self.upper - self.lower
 
     @property
@@ -149,6 +190,7 @@ class SimulationResult:
 
     def regime_time(self) -> dict[str, float]:
         """Seconds the nominal speed spends in each regime (largest weight) [s]."""
+        self._trajectories("regime_time")
         model = self.model
         lo, hi = model.speed_range
         u = np.clip(np.atleast_2d(self.nominal), lo, hi)
@@ -168,6 +210,8 @@ class SimulationResult:
         return plot_simulation(self, ax=ax, **kwargs)
 
 
+
+
 # -- inputs ---------------------------------------------------------------------
 
 
@@ -181,217 +225,243 @@ def _check_times(t) -> np.ndarray:
     return t
 
 
-class _Forcing:
-    """Thrust [N] as the integrator needs it: ``forcing(t, u)`` with ``u`` of shape
-    ``(k, n)`` (k trajectories of n scenarios) returns shape ``(k, n)``.
+def _check_rtol(rtol):
+    if rtol is None:
+        return RTOL
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-13 <= rtol <= 1e-3:
+        raise ParameterError(f"rtol must be a number in [1e-13, 1e-3], got {rtol!r}")
+    return float(rtol)
 
-    ``kinks`` are times at which the thrust's time derivative may jump (corners of a
-    sampled programme); integration steps end there so that no step straddles one.
+
+#: Real-axis stability limit of explicit Dormand-Prince 5(4): ``h * |lambda| <= 3.3``.
+_STABILITY = 3.3
+
+
+def _check_stiffness(model, t) -> None:
+    """Refuse up front a horizon the explicit integrator cannot cover in MAX_STEPS.
+
+    Near the fastest rule the step is capped by stability at ``3.3 m / a_max``, so
+    ``horizon * a_max / (3.3 m)`` steps estimate the cost. Without this check a stiff
+    model (a tiny mass) would grind through MAX_STEPS steps before refusing.
     """
+    m = model.total_mass
+    a_max = model.table.max_slope
+    horizon = float(t[-1] - t[0])
+    estimate = horizon * a_max / (_STABILITY * m)
+    if estimate > MAX_STEPS:
+        raise ParameterError(
+            f"integration would need more than {MAX_STEPS} steps (about {estimate:.3g}) over "
+            f"[{float(t[0])!r}, {float(t[-1])!r}] s: the dynamics are too fast for this "
+            f"horizon (time constant about {m / a_max:.3g} s, mass {m!r} kg). "
+            f"Shorten t to at most {_STABILITY * MAX_STEPS * m / a_max:.3g} s or "
+            "check the mass"
+        )
 
-    def __init__(self, *, const=None, samples=None, t=None, fn=None, scalar=False, kinks=(),
-                 propeller=None, shaft=None):
-        self.const, self.samples, self.t, self.fn = const, samples, t, fn
-        self.scalar = scalar
-        self.kinks = np.asarray(kinks, dtype=float)
-        # propeller thrust from a shaft-speed programme that is itself a _Forcing
-        self.propeller, self.shaft = propeller, shaft
-        self._uniform = False
-        if t is not None and len(t) > 2:
-            dt = np.diff(t)
-            self._uniform = bool(np.all(np.abs(dt - dt[0]) <= 1e-12 * abs(dt[0])))
-            self._inv_dt = 1.0 / dt[0]
 
-    @property
-    def per_scenario(self) -> bool:
-        """True when the thrust can be evaluated at a different time per scenario."""
-        if self.propeller is not None:
-            return self.shaft.per_scenario
-        return self.fn is None
+def first_step(model, horizon: float) -> float:
+    """The engine's first trial step [s]: ``STEP_RATE * m / a_max``, at most ``horizon``."""
+    return min(STEP_RATE * model.total_mass / model.table.max_slope, horizon)
 
-    def values_at(self, tt, rows):
-        """Programme values at per-scenario times ``tt`` for scenarios ``rows``."""
-        if self.const is not None:
-            c = np.asarray(self.const, dtype=float)
-            return np.broadcast_to(c if c.ndim == 0 else c[rows], np.shape(rows))
-        t = self.t
-        arr = np.atleast_2d(self.samples)
-        r = rows if arr.shape[0] > 1 else 0
-        if self._uniform:  # index by arithmetic: searchsorted dominated batch runs
-            k = np.clip(((tt - t[0]) * self._inv_dt).astype(np.intp), 0, len(t) - 2)
-            k -= tt < t[k]  # round-off at a sample time
-            k = np.maximum(k, 0)
-        else:
-            k = np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2)
-        lam = (tt - t[k]) / (t[k + 1] - t[k])
-        a, b = arr[r, k], arr[r, k + 1]
-        return np.clip((1 - lam) * a + lam * b, np.minimum(a, b), np.maximum(a, b))
 
-    def at(self, tt, uu, rows):
-        """Thrust [N], shape ``uu.shape``, at times ``tt`` (one per scenario in ``rows``)."""
-        if self.propeller is not None:
-            return self.propeller.net_thrust(uu, self.shaft.values_at(tt, rows))
-        return np.broadcast_to(self.values_at(tt, rows), uu.shape)
+# -- Python callables -------------------------------------------------------------
 
-    def sample(self, tt):
-        t, arr = self.t, self.samples
-        k = int(np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2))
-        lam = (tt - t[k]) / (t[k + 1] - t[k])
-        a, b = arr[..., k], arr[..., k + 1]
-        # clipped to the two samples: rounding must not overshoot (e.g. past max rpm)
-        return np.clip((1 - lam) * a + lam * b, np.minimum(a, b), np.maximum(a, b))
 
-    def __call__(self, tt, uu):
-        if self.const is not None:
-            return np.broadcast_to(self.const, uu.shape)
-        if self.fn is None:
-            return np.broadcast_to(self.sample(tt), uu.shape)
-        out = np.empty_like(uu)
-        for i, row in enumerate(uu):
-            out[i] = _evaluate_thrust(self.fn, tt, float(row[0]) if self.scalar else row,
-                                      () if self.scalar else row.shape)
+def _first(x) -> float:
+    return float(np.ravel(x)[0])
+
+
+def _python_force(drive: Drive, k: int, n: int):
+    """``force(t, u, members)`` for :func:`fuzzyship.engine.integrate_lockstep`.
+
+    Batch runs call the user's ``f(t, u)`` once per stage and line with ``t`` and ``u``
+    arrays of shape ``(n,)``, one time per scenario since each trajectory keeps its own
+    clock; scalar runs call it with floats. A callable that only takes a scalar time
+    is then called per trajectory, with a :class:`PerformanceWarning`.
+    """
+    f = drive.python
+    label, name = drive.label, drive.name
+    state = {"per_trajectory": drive.scalar}
+
+    def fail(exc, tt, uu):
+        return ParameterError(
+            f"{label} {name} raised {type(exc).__name__}: {exc} at t = {_first(tt)!r} s, "
+            f"u = {_first(uu)!r} m/s"
+        )
+
+    def checked(value, tt, shape):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"{label} returned {value!r} at t = {_first(tt)!r} s, not a number [N] "
+                f"({name})"
+            ) from None
+        try:
+            arr = np.broadcast_to(arr, shape)
+        except ValueError:
+            raise ParameterError(
+                f"{label} returned shape {arr.shape} at t = {_first(tt)!r} s; expected a "
+                f"number or shape {shape} like u ({name})"
+            ) from None
+        if not np.all(np.isfinite(arr)):
+            raise ParameterError(
+                f"{label} returned a non-finite value at t = {_first(tt)!r} s: "
+                f"{arr.ravel()[:3].tolist()!r} [N] ({name})"
+            )
+        return arr
+
+    def one_by_one(tt, uu, members):
+        out = np.zeros(tt.size)
+        for e in members:
+            te, ue = float(tt[e]), float(uu[e])
+            try:
+                value = f(te, ue)
+            except Exception as exc:  # the user's code: say which callable and when
+                raise fail(exc, te, ue) from exc
+            out[e] = float(checked(value, te, ()))
         return out
 
+    def force(tt, uu, members):
+        if state["per_trajectory"]:
+            return one_by_one(tt, uu, members)
+        T, U = tt.reshape(k, n), uu.reshape(k, n)
+        out = np.empty((k, n))
+        for line in range(k):
+            try:
+                value = f(T[line], U[line])
+            except (TypeError, ValueError):
+                # e.g. ``1e5 if t < 50 else 0``: it needs one time at a time
+                warnings.warn(
+                    f"{label} {name} fails on arrays of times and speeds; calling it once "
+                    "per trajectory and stage instead, which is slow. Write it with numpy "
+                    "(np.where instead of if), or as a numba.njit function f(t, u) for "
+                    "the compiled path",
+                    PerformanceWarning, stacklevel=6,
+                )
+                state["per_trajectory"] = True
+                return one_by_one(tt, uu, members)
+            except Exception as exc:
+                raise fail(exc, T[line], U[line]) from exc
+            out[line] = checked(value, T[line], (n,))
+        return out.reshape(-1)
 
-def _kinks(t, arr) -> np.ndarray:
-    """Sample times where a piecewise-linear programme changes slope."""
-    arr = np.atleast_2d(arr)
-    if arr.shape[-1] < 3:
-        return np.empty(0)
-    slope = np.diff(arr, axis=-1) / np.diff(t)
-    jump = np.abs(np.diff(slope, axis=-1))
-    scale = np.max(np.abs(slope)) + 1e-300
-    return t[1:-1][np.any(jump > 1e-12 * scale, axis=0)]
+    return force
 
 
-def _thrust_forcing(thrust, t: np.ndarray, n: int | None) -> _Forcing:
-    """Turn a constant, a sampled programme or a callable into a :class:`_Forcing`.
+# -- running the engine --------------------------------------------------------------
 
-    Samples over ``t`` are joined linearly in time.
+
+def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=engine.OUT_ALL):
+    """Integrate the given lines for every scenario: the one entry to the engine.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    drive : Drive
+        From :func:`fuzzyship.programme.as_drive`.
+    t : ndarray
+        Output times [s].
+    u0 : ndarray, shape (n,)
+        Initial speeds [m/s].
+    lines : sequence of int
+        Line indices (:data:`fuzzyship.blend.LINE_NAMES`). For ``OUT_ALL`` the lower
+        line's outputs are widened down and the upper line's up, both by the larger of
+        their numerical margins; the per-trajectory values in ``res`` are unwidened.
+    rtol : float
+    mode : int
+        ``engine.OUT_ALL``, ``OUT_SUMMARY`` or ``OUT_FINAL``.
+
+    Returns
+    -------
+    speeds : ndarray
+        ``(len(lines), n, len(t))`` for ``OUT_ALL``, else None.
+    margin : ndarray
+        ``(n, len(t))`` larger margin of the bounds for ``OUT_ALL``, else None.
+    res : ndarray
+        ``(len(lines), n, len(engine.RESULT_FIELDS))`` per-trajectory summary.
     """
-    if callable(thrust):
-        return _Forcing(fn=thrust, scalar=n is None)
-    if thrust is None:
-        raise ParameterError("give thrust [N] (constant, array over t or callable f(t, u))")
-    arr = check_finite("thrust", thrust)
-    nt = len(t)
-    if arr.ndim == 0:
-        return _Forcing(const=float(arr))
-    if n is None:
-        if arr.shape == (nt,):
-            return _Forcing(samples=arr, t=t, kinks=_kinks(t, arr))
+    _check_stiffness(model, t)
+    table = model.table
+    lines = np.asarray(lines, dtype=np.int64)
+    widens = np.array([{0: 0.0, 1: -1.0, 2: 1.0}[int(k)] for k in lines])
+    ops = np.zeros(lines.size, dtype=np.int64)
+    first = True
+    for i, k in enumerate(lines):
+        if k != 0:
+            ops[i] = 1 if first else 2
+            first = False
+    n, nt, k = u0.size, t.size, lines.size
+    # fresh writable copies: a read-only array would be another signature to compile
+    t = np.array(t, dtype=float)
+    u0 = np.array(u0, dtype=float)
+    h0 = first_step(model, float(t[-1] - t[0]))
+    atol = ATOL * max(1.0, *(abs(x) for x in model.speed_range))
+    if mode == engine.OUT_ALL:
+        out = np.empty((k, n, nt))
+        margin = np.zeros((n, nt))
+    else:
+        out, margin = np.empty((1, 1, 1)), np.empty((1, 1))
+    if drive.python is None:
+        res = np.empty((k, n, len(engine.RESULT_FIELDS)))
+        if n:
+            engine.integrate_batch(
+                table.data, table.index, model.total_mass, lines, widens, ops, drive.kind,
+                drive.times, drive.values, drive.params, drive.user, drive.stops, t, u0, h0,
+                rtol, atol, MAX_STEPS, mode, MARGIN_SAFETY, out, margin, res)
+    else:
+        res = np.empty((k * n, len(engine.RESULT_FIELDS)))
+        if n:
+            engine.integrate_lockstep(
+                table.data, table.index, model.total_mass, lines, widens, ops,
+                _python_force(drive, k, n), drive.stops, t, u0, h0, rtol, atol, MAX_STEPS,
+                mode, MARGIN_SAFETY, out, margin, res)
+        res = res.reshape(k, n, -1)
+    _raise_on_status(model, res, drive, lines)
+    if mode != engine.OUT_ALL:
+        out = margin = None
+    elif not ops.any():
+        margin = np.zeros((n, nt))
+    return out, margin, res
+
+
+def _raise_on_status(model, res, drive, lines) -> None:
+    status = res[..., 6]
+    if not np.any(status):
+        return
+    k, i = (int(x[0]) for x in np.nonzero(status))
+    code = int(status[k, i])
+    where = f"the {LINE_NAMES[int(lines[k])]} speed of scenario {i}"
+    if code == 1:
+        m, a = model.total_mass, model.table.max_slope
         raise ParameterError(
-            f"thrust for a scalar u0 must be a number or have shape ({nt},) like t, "
-            f"got shape {arr.shape}"
+            f"integration of {where} needed more than {MAX_STEPS} steps: the dynamics are too "
+            f"fast for this horizon (time constant about {m / a:.3g} s), or the thrust "
+            "switches faster than the ship responds (chattering feedback). Shorten t, "
+            "check the mass, or smooth the thrust"
         )
-    if arr.shape == (n,):
-        return _Forcing(const=arr)
-    if arr.ndim == 2 and arr.shape[1] == nt and arr.shape[0] in (1, n):
-        return _Forcing(samples=arr, t=t, kinks=_kinks(t, arr))
     raise ParameterError(
-        f"thrust for u0 of shape ({n},) must be a number, shape ({n},) or ({n}, {nt}) "
-        f"(or (1, {nt}) for one programme shared by all), got shape {arr.shape}"
+        f"{where} became non-finite: {drive.label} gave a non-finite force [N] or the "
+        "speed overflowed"
     )
 
 
-def _shaft_forcing(model, rpm, t, n: int | None) -> _Forcing:
-    """Propeller thrust from a shaft-speed programme [rev/min] (state feedback in u)."""
-    if model.propeller is None:
-        raise ParameterError(f"model {model.name!r} has no propeller, so it cannot take rpm")
-    prop = model.propeller
-    if callable(rpm):
-        def n_of_t(tt):
-            return rpm_to_rev_per_s(np.asarray(rpm(tt), dtype=float))
-
-        def thrust(tt, u):
-            return prop.net_thrust(u, n_of_t(tt))
-
-        shaft = _Forcing(fn=n_of_t)
-        return _Forcing(fn=thrust, scalar=n is None, propeller=prop, shaft=shaft)
-    arr = check_finite("rpm", rpm)
-    if arr.ndim == 0 or (n is not None and arr.shape == (n,)):
-        shaft = _Forcing(const=rpm_to_rev_per_s(arr))
-    elif arr.shape[-1] == len(t) and (arr.ndim == 1 if n is None else
-                                      arr.ndim == 2 and arr.shape[0] in (1, n)):
-        shaft = _Forcing(samples=rpm_to_rev_per_s(arr), t=t, kinks=_kinks(t, arr))
-    else:
-        raise ParameterError(
-            f"rpm must be a number, an array over t (last axis {len(t)}) or a callable, "
-            f"got shape {arr.shape}"
-        )
-    n_of_t = shaft.sample if shaft.const is None else (lambda tt: shaft.const)
-
-    def thrust(tt, u):
-        return prop.net_thrust(u, n_of_t(tt))
-
-    return _Forcing(fn=thrust, scalar=n is None, kinks=shaft.kinks, propeller=prop, shaft=shaft)
-
-
-def _evaluate_thrust(f, tt, u, shape):
-    value = np.asarray(f(tt, u), dtype=float)
-    try:
-        value = np.broadcast_to(value, shape)
-    except ValueError:
-        raise ParameterError(
-            f"thrust callable returned shape {value.shape} at t = {float(tt)!r} s; expected a "
-            "number "
-            f"or shape {shape} like u"
-        ) from None
-    if not np.all(np.isfinite(value)):
-        raise ParameterError(
-            f"thrust callable returned a non-finite value at t = {float(tt)!r} s: "
-            f"{value.ravel()[:3].tolist()!r}"
-        )
-    return value
-
-
-# -- integration ----------------------------------------------------------------
-
-
-def _substeps(model, dt: float) -> int:
-    return max(1, math.ceil(dt * model._max_slope / model.total_mass / STEP_RATE))
-
-
-def rk4_step(model, u, thrust, dt: float, line_index: int):
-    """One side-effect-free step of ``m du/dt = T - R_line(u)`` by classical RK4.
-
-    ``thrust`` [N] is held constant over the step. Scalar inputs take a pure-Python
-    path; arrays are vectorised (broadcast).
-    """
-    if np.ndim(u) == 0 and np.ndim(thrust) == 0:
-        return model._scalar_step(float(u), float(thrust), float(dt), line_index)
-    m = model.total_mass
-    ns = _substeps(model, dt)
-    h = dt / ns
-    uu = model._check_speed(u)
-    T = check_finite("thrust", thrust)
-    uu, T = np.broadcast_arrays(uu, T)
-    uu = uu.astype(float)
-    blend = model._blend
-    for _ in range(ns):
-        k1 = (T - blend(uu, line_index)) / m
-        k2 = (T - blend(uu + 0.5 * h * k1, line_index)) / m
-        k3 = (T - blend(uu + 0.5 * h * k2, line_index)) / m
-        k4 = (T - blend(uu + h * k3, line_index)) / m
-        uu = uu + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return uu
-
-
-def _reference(model, forcing: _Forcing, t, u0):
+def reference_speed(model, drive: Drive, t, u0) -> np.ndarray:
     """Exact non-linear speeds by solve_ivp (DOP853, rtol 1e-11), all scenarios at once.
 
+    Independent of the engine on purpose: it is what the engine is checked against.
     The scenarios are decoupled, so one system of ``n`` equations is solved; the error
     control then follows the most demanding scenario. The solve restarts at every
-    corner of a sampled thrust programme, so no step straddles one.
+    corner of the thrust programme, so no step straddles one. Returns ``(n, len(t))``.
     """
     curve = model.curve
     m = model.total_mass
     lo, hi = curve.domain
     scale = max(1.0, *(abs(x) for x in model.speed_range))
+
     # trial stages may step a little past a table's end: evaluate R at the end there,
     # and let the event below decide whether the solution itself left
-    def rhs(tt, y):
-        return (forcing(tt, y[None, :])[0] - curve(np.clip(y, lo, hi))) / m
+    def rhs(tt, y, within):
+        return (evaluate(drive, model, tt, y, within) - curve(np.clip(y, lo, hi))) / m
 
     slack = 1e-9 * scale  # a start exactly at the end is inside
 
@@ -401,15 +471,19 @@ def _reference(model, forcing: _Forcing, t, u0):
     leave.terminal = True
     leave.direction = -1
     bounded = math.isfinite(lo) or math.isfinite(hi)
-    corners = forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t[-1])]
+    corners = drive.stops[(drive.stops > t[0]) & (drive.stops < t[-1])]
     edges = np.concatenate([[t[0]], np.unique(corners), [t[-1]]])
     out = np.empty((len(u0), len(t)))
     out[:, 0] = u0
     y0 = np.asarray(u0, dtype=float)
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         inside = (t > a) & (t <= b)
+        # each piece evaluates the programme on its own segment, one-sided at its ends
+        def piece(tt, y, mid=0.5 * (a + b)):
+            return rhs(tt, y, mid)
+
         sol = integrate.solve_ivp(
-            rhs, (a, b), y0, method="DOP853", t_eval=t[inside] if inside.any() else None,
+            piece, (a, b), y0, method="DOP853", t_eval=t[inside] if inside.any() else None,
             rtol=1e-11, atol=1e-13 * scale, events=leave if bounded else None,
             dense_output=not inside.any(),
         )
@@ -427,38 +501,25 @@ def _reference(model, forcing: _Forcing, t, u0):
     return out
 
 
-def _find_exits(t, arrays: dict, speed_range, step_exits=None) -> list[DomainExit]:
-    """First time each trajectory is outside the range: at an output time, or at an
-    integration step's end between outputs (``step_exits[name] = (times, speeds)``)."""
-    lo, hi = speed_range
-    tol = _range_tolerance(speed_range)
+def _exits(res, names) -> list[DomainExit]:
     exits = []
-    for name, arr in arrays.items():
-        outside = (arr < lo - tol) | (arr > hi + tol)
-        first = {}
-        for i in np.flatnonzero(outside.any(axis=1)):
-            k = int(np.argmax(outside[i]))
-            first[int(i)] = (float(t[k]), float(arr[i, k]))
-        if step_exits is not None and name in step_exits:
-            times, speeds = step_exits[name]
-            for i in np.flatnonzero(np.isfinite(times)):
-                if int(i) not in first or times[i] < first[int(i)][0]:
-                    first[int(i)] = (float(times[i]), float(speeds[i]))
-        exits += [DomainExit(i, name, tt, uu) for i, (tt, uu) in sorted(first.items())]
-    return exits
+    for k, name in enumerate(names):
+        for i in np.flatnonzero(np.isfinite(res[k, :, 4])):
+            exits.append(DomainExit(int(i), name, float(res[k, i, 4]), float(res[k, i, 5])))
+    order = {"lower": 0, "upper": 1, "nominal": 2}
+    return sorted(exits, key=lambda e: (order[e.trajectory], e.scenario))
 
 
-def _crossing_time(t0, h, u_old, u_new, lo, hi):
-    """When a step from ``u_old`` (inside) to ``u_new`` (outside) crossed the range's
-    end, by linear interpolation within the step [s]."""
-    edge = np.where(u_new > hi, hi, lo)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        frac = np.clip(np.nan_to_num((edge - u_old) / (u_new - u_old), nan=1.0), 0.0, 1.0)
-    return t0 + h * frac
-
-
-def _range_tolerance(speed_range) -> float:
-    return 1e-12 * max(1.0, *(abs(x) for x in speed_range))
+def _prepare(model, thrust, t, u0, rpm):
+    t = _check_times(t)
+    if u0 is None:
+        raise ParameterError("u0 is required: the initial speed(s) [m/s]")
+    u0 = model.check_speed(u0, "u0")
+    if u0.ndim > 1:
+        raise ParameterError(f"u0 must be a number or a 1-D array, got shape {u0.shape}")
+    n = None if u0.ndim == 0 else len(u0)
+    drive = as_drive(model, thrust, rpm, t, n)
+    return t, u0, n, drive
 
 
 def simulate(
@@ -471,23 +532,31 @@ def simulate(
     reference: bool = False,
     on_exit: str = "warn",
     rtol: float = None,
+    outputs: str = "all",
 ) -> SimulationResult:
     """Simulate the surge model: nominal speed with guaranteed lower/upper bounds.
 
     Parameters
     ----------
     model : SurgeModel
-    thrust : float, array_like or callable ``f(t, u)``
-        Net surge force [N]: a constant; samples over ``t`` (shape ``(len(t),)``, or
-        ``(n, len(t))`` / ``(1, len(t))`` for ``n`` scenarios), joined linearly; a
-        constant per scenario (shape ``(n,)``); or a callable of time [s] and speed
-        [m/s] for state feedback, returning a number or an array shaped like ``u``.
+    thrust : float, array_like, Programme, SpeedFeedback or callable ``f(t, u)``
+        Net surge force [N]: a constant; one per scenario (shape ``(n,)``); samples over
+        ``t`` (shape ``(len(t),)``, or ``(n, len(t))`` / ``(1, len(t))`` for ``n``
+        scenarios), joined linearly; a :class:`~fuzzyship.programme.Programme` of
+        corners, where a repeated time is a jump; the built-in
+        :class:`~fuzzyship.controllers.SpeedFeedback`; a ``numba.njit`` function
+        ``f(t, u)`` of two floats, run compiled; or any callable of time [s] and speed
+        [m/s] for state feedback. A Python callable of a batch run is called once per
+        integration stage and line (nominal, lower, upper) for all scenarios, with
+        ``t`` and ``u`` arrays of shape ``(n,)`` (one time per scenario: each
+        trajectory keeps its own clock), and returns a number or an array of that
+        shape; a scalar run calls it with floats.
     t : array_like
         Output times [s], strictly increasing.
     u0 : float or array_like
         Initial speed(s) [m/s], inside the speed range; shape ``(n,)`` runs ``n``
         scenarios at once.
-    rpm : float, array_like or callable, optional
+    rpm : float, array_like, Programme or callable, optional
         Shaft speed [rev/min] instead of ``thrust``; needs ``model.propeller``.
     reference : bool
         Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11).
@@ -499,6 +568,10 @@ def simulate(
         What to do when a bound leaves the speed range: a
         :class:`~fuzzyship.errors.DomainWarning` plus ``result.exits``, or a
         :class:`~fuzzyship.errors.DomainError`.
+    outputs : {'all', 'summary', 'final'}
+        Keep every output time (default); only the final value, minimum and maximum of
+        each line per scenario; or only the final value. The last two allocate nothing
+        per output time, so memory is O(scenarios).
 
     Returns
     -------
@@ -506,40 +579,16 @@ def simulate(
     """
     if on_exit not in ("warn", "raise"):
         raise ParameterError(f"on_exit must be 'warn' or 'raise', got {on_exit!r}")
-    t = _check_times(t)
-    if u0 is None:
-        raise ParameterError("u0 is required: the initial speed(s) [m/s]")
-    u0 = model._check_speed(u0, "u0")
-    scalar = u0.ndim == 0
-    if u0.ndim > 1:
-        raise ParameterError(f"u0 must be a number or a 1-D array, got shape {u0.shape}")
-    n = None if scalar else len(u0)
-    if rpm is not None:
-        if thrust is not None:
-            raise ParameterError("give either thrust or rpm, not both")
-        forcing = _shaft_forcing(model, rpm, t, n)
-    else:
-        forcing = _thrust_forcing(thrust, t, n)
+    if outputs not in OUTPUTS:
+        raise ParameterError(f"outputs must be one of {list(OUTPUTS)}, got {outputs!r}")
+    t, u0, n, drive = _prepare(model, thrust, t, u0, rpm)
+    scalar = n is None
     u_start = np.atleast_1d(u0).astype(float)
-
-    u3 = np.stack([u_start] * 3)
-    lines = [line for _, line in _TRAJECTORIES]
-    speeds, errs, (exit_t, exit_u) = _integrate(model, forcing, t, u3, lines, _check_rtol(rtol))
-    nominal, lower, upper = speeds
-    # error estimates are estimates: widen by a safety factor (measured worst excess of
-    # the true error over the unscaled estimate: about 3x, at the 1e-10 m/s level)
-    errs = MARGIN_SAFETY * errs
-    margin = np.maximum(errs[1], errs[2])
-    # The common margin must not push a bound out of the range when its own error keeps
-    # it inside (u0 = lo at rest, say): the exact bounding speed, and with it the true
-    # speed, then lies in the range, so the range's end is itself a rigorous bound.
-    lo, hi = model.speed_range
-    lower = np.where(lower - errs[1] >= lo, np.maximum(lower - margin, lo), lower - margin)
-    upper = np.where(upper + errs[2] <= hi, np.minimum(upper + margin, hi), upper + margin)
-    ref = _reference(model, forcing, t, u_start) if reference else None
-    arrays = {"lower": lower, "upper": upper, "nominal": nominal}
-    step_exits = {name: (exit_t[i], exit_u[i]) for i, (name, _) in enumerate(_TRAJECTORIES)}
-    exits = _find_exits(t, arrays, model.speed_range, step_exits)
+    mode = OUTPUTS[outputs]
+    speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
+                                    mode=mode)
+    ref = reference_speed(model, drive, t, u_start) if reference else None
+    exits = _exits(res, LINE_NAMES)
     if exits:
         bound_exits = [e for e in exits if e.trajectory != "nominal"]
         message = "; ".join(str(e) for e in exits[:3]) + (
@@ -555,8 +604,26 @@ def simulate(
     band = model.band(t, t0=t[0])
 
     def shape(a):
-        return a[0] if scalar else a
+        return None if a is None else a[0] if scalar else a
 
+    # the engine's per-trajectory values are unwidened: widen them by the largest
+    # common margin of the run, which covers the margin at every time (clipped to the
+    # range where a bound's own margin keeps it inside, as the engine does)
+    largest = np.maximum(res[1, :, 1], res[2, :, 1])
+    lo, hi = model.speed_range
+
+    def lines(field):
+        low, high = res[1, :, field], res[2, :, field]
+        low = np.where(low - res[1, :, 1] >= lo, np.maximum(low - largest, lo), low - largest)
+        high = np.where(high + res[2, :, 1] <= hi, np.minimum(high + largest, hi),
+                        high + largest)
+        return Lines(shape(res[0, :, field]), shape(low), shape(high))
+
+    nominal = lower = upper = None
+    if speeds is not None:
+        nominal, lower, upper = speeds
+    summary = mode != engine.OUT_FINAL
+    final = lines(0) if speeds is None else Lines(*(shape(a[:, -1]) for a in speeds))
     return SimulationResult(
         t=t,
         nominal=shape(nominal),
@@ -565,333 +632,23 @@ def simulate(
         band=band,
         reference=None if ref is None else shape(ref),
         exits=tuple(exits),
-        numerical_margin=shape(margin),
+        numerical_margin=shape(margin) if margin is not None else shape(largest),
         model=model,
+        outputs=outputs,
+        final=final,
+        minimum=lines(2) if summary else None,
+        maximum=lines(3) if summary else None,
+        steps=shape(res[:, :, 7].astype(np.int64).T).T if not scalar
+        else res[:, 0, 7].astype(np.int64),
     )
-
-
-#: Relative and absolute (per m/s of the range) error tolerances of the integrator.
-RTOL = 1e-9
-ATOL = 1e-12
-
-#: Factor on the accumulated error estimates that widen the bounds.
-MARGIN_SAFETY = 10.0
-
-#: Most integration steps one run may take before it is refused as too stiff or long.
-MAX_STEPS = 200_000
-
-# Shampine's continuous extension of Dormand-Prince (as in scipy's RK45): the dense
-# output over a step is u + h * sum_i k_i * (P[i] @ [x, x^2, x^3, x^4]).
-_P = np.array([
-    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-    [0, 0, 0, 0],
-    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-])
-
-
-def _check_rtol(rtol):
-    if rtol is None:
-        return RTOL
-    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 1e-13 <= rtol <= 1e-3:
-        raise ParameterError(f"rtol must be a number in [1e-13, 1e-3], got {rtol!r}")
-    return float(rtol)
-
-
-def _dp_step(rhs, t0, u, h, k1):
-    """One Dormand-Prince 5(4) step from ``(t0, u)`` with ``k1 = rhs(t0, u)``.
-
-    ``t0`` and ``h`` may be arrays (one clock per trajectory). Returns the seven
-    stage derivatives, the 5th-order solution (the last stage is evaluated there:
-    first same as last) and the absolute embedded error estimate.
-    """
-    ks = [k1]
-    for stage in range(1, 7):
-        ui = u
-        for a, kk in zip(_A[stage], ks, strict=True):
-            if a:
-                ui = ui + (h * a) * kk
-        ks.append(rhs(t0 + _C[stage] * h, ui))
-    err = np.abs(h * sum(e * kk for e, kk in zip(_E, ks, strict=True) if e))
-    return ks, ui, err
-
-
-def _kink_fraction(kinks, u_old, u_new):
-    """Fraction of a step at which each trajectory first reaches a kink speed of the
-    blend (a node or membership corner), or 1 where it crosses none.
-
-    A step that straddles such a kink loses its order and its embedded error estimate
-    becomes unreliable, so steps are cut to end at the kink. Kinks within 1 % of either
-    end of a step are let through: the straddled part is then negligible.
-    """
-    if kinks.size == 0:  # e.g. one rule: the blend is a single line
-        return np.ones(np.shape(u_old))
-    up = u_new > u_old
-    i = np.searchsorted(kinks, u_old, side="right")
-    j = np.searchsorted(kinks, u_old, side="left") - 1
-    kap = np.where(up, kinks[np.minimum(i, kinks.size - 1)], kinks[np.maximum(j, 0)])
-    valid = np.where(up, i < kinks.size, j >= 0)
-    du = u_new - u_old
-    with np.errstate(divide="ignore", invalid="ignore"):
-        theta = np.where(valid & (du != 0), (kap - u_old) / du, np.inf)
-    theta = np.where((theta > 0.01) & (theta < 0.99), theta, 1.0)
-    return theta
-
-
-#: Real-axis stability limit of explicit Dormand-Prince 5(4): ``h * |lambda| <= 3.3``.
-_STABILITY = 3.3
-
-
-def _check_stiffness(model, t) -> None:
-    """Refuse up front a horizon the explicit integrator cannot cover in MAX_STEPS.
-
-    Near the fastest rule the step is capped by stability at ``3.3 m / a_max``, so
-    ``horizon * a_max / (3.3 m)`` steps estimate the cost. Without this check a stiff
-    model (a tiny mass) would grind through MAX_STEPS steps, minutes, before refusing.
-    """
-    m = model.total_mass
-    horizon = float(t[-1] - t[0])
-    estimate = horizon * model._max_slope / (_STABILITY * m)
-    if estimate > MAX_STEPS:
-        raise ParameterError(
-            f"integration would need more than {MAX_STEPS} steps (about {estimate:.3g}) over "
-            f"[{float(t[0])!r}, {float(t[-1])!r}] s: the dynamics are too fast for this "
-            f"horizon (time constant about {m / model._max_slope:.3g} s, mass {m!r} kg). "
-            f"Shorten t to at most {_STABILITY * MAX_STEPS * m / model._max_slope:.3g} s or "
-            "check the mass"
-        )
-
-
-def _integrate(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
-    """Dispatch: per-scenario steps when the thrust allows it, one common step else."""
-    _check_stiffness(model, t)
-    if forcing.per_scenario:
-        return _integrate_per_scenario(model, forcing, t, u0, lines, rtol)
-    return _integrate_common(model, forcing, t, u0, lines, rtol)
-
-
-def _integrate_per_scenario(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
-    """Adaptive Dormand-Prince 5(4) with a clock and a step size for every trajectory.
-
-    All ``k * n`` trajectories (k line families of n scenarios) are independent
-    equations and are integrated as such: each one's steps depend on it alone, so a
-    batch gives exactly the speeds of the same scenarios run one by one. Steps end at
-    the thrust programme's corners, and are aimed just past the next kink of the blend
-    in the direction of motion (so they do not straddle it; see :func:`_kink_fraction`).
-    Outputs come from the continuous extension. Only thrust given as constants or
-    samples (or rpm so given) can be evaluated at a different time per trajectory;
-    callables go through :func:`_integrate_common`.
-    """
-    m = model.total_mass
-    k, n = u0.shape
-    nt = len(t)
-    size = k * n
-    line_of = np.repeat(np.asarray(lines, dtype=np.intp), n)  # line family of element e
-    scenario_of = np.tile(np.arange(n), k)  # scenario of element e
-    blend = model._blend
-    kinks = model._kink_speeds
-    lo, hi = model.speed_range
-    atol = ATOL * max(1.0, abs(lo), abs(hi))
-    t_end = float(t[-1])
-    # Steps end at the programme's corners and at t_end; outputs between step ends come
-    # from the continuous extension, whose own error the step's embedded estimate does
-    # not cover, so each output's margin adds |dense - cubic Hermite| (see below).
-    stops = np.unique(np.concatenate(
-        [forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)],
-         [t_end]]))
-
-    def rhs(tt, uu, e):
-        return (forcing.at(tt, uu, scenario_of[e]) - blend(uu, line_of[e])) / m
-
-    out = np.empty((size, nt))
-    err_out = np.zeros((size, nt))
-    u = u0.astype(float).reshape(size).copy()
-    out[:, 0] = u
-    acc = np.zeros(size)
-    # first step end outside the range, per trajectory (exits between output times)
-    tol = _range_tolerance(model.speed_range)
-    exit_t, exit_u = np.full(size, np.inf), np.zeros(size)
-    tc = np.full(size, float(t[0]))
-    h = np.full(size, min(STEP_RATE * m / model._max_slope, t_end - t[0]))
-    nxt = np.ones(size, dtype=np.intp)  # next output index of each trajectory
-    active = np.arange(size)
-    k1 = rhs(tc, u, active)
-    steps = 0
-    while active.size:
-        steps += 1
-        if steps > MAX_STEPS:
-            raise ParameterError(
-                f"integration needed more than {MAX_STEPS} steps before t = {t_end!r} s: the "
-                f"dynamics are too fast for this horizon (time constant about "
-                f"{m / model._max_slope:.3g} s). Shorten t or check the mass"
-            )
-        ua, ta, ha, k1a = u[active], tc[active], h[active], k1[active]
-        t_stop = stops[np.searchsorted(stops, ta, side="right")]
-        # snap to the stop when the sliver left would be tiny against the step or
-        # below the time's resolution; never by an absolute 1e-12 s, which would pin
-        # the step at a stop nearer than that and livelock on rejection
-        hit = ta + ha * (1.0 + 1e-9) >= t_stop - 1e-15 * np.abs(t_stop)
-        ha = np.where(hit, t_stop - ta, ha)
-        ks, u_new, err = _dp_step(lambda tt, uu, e=active: rhs(tt, uu, e), ta, ua, ha, k1a)
-        ratio = err / (atol + rtol * np.maximum(np.abs(ua), np.abs(u_new)))
-        cut = _kink_fraction(kinks, ua, u_new) if kinks.size else np.ones_like(ua)
-        ok = (ratio <= 1.0) & (cut >= 1.0)
-        factor = np.where(ratio == 0, 5.0,
-                          np.clip(0.9 * np.maximum(ratio, 1e-300) ** -0.2, 0.2, 5.0))
-        factor = np.where(cut < 1.0, np.minimum(factor, cut * 1.001), factor)
-        h_next = ha * factor
-        if np.any(ok):
-            sel = active[ok]
-            t_new = np.where(hit[ok], t_stop[ok], ta[ok] + ha[ok])
-            last = np.searchsorted(t, t_new, side="right")
-            last[t_new >= t_end] = nt
-            count = last - nxt[sel]
-            if np.any(count > 0):
-                # every (trajectory, output time) pair inside its accepted step, at once
-                which = np.repeat(np.arange(sel.size), count)
-                offset = np.arange(which.size) - np.repeat(np.cumsum(count) - count, count)
-                idx = nxt[sel][which] + offset
-                hh = ha[ok][which]
-                x = (t[idx] - ta[ok][which]) / hh
-                q = _P.T @ np.stack([kk[ok] for kk in ks])  # (4, accepted)
-                qs = q[:, which]
-                flat = sel[which] * nt + idx
-                u0w, u1w = ua[ok][which], u_new[ok][which]
-                dense = u0w + hh * x * (qs[0] + x * (qs[1] + x * (qs[2] + x * qs[3])))
-                # a cubic Hermite interpolant through both ends is an order lower than
-                # the continuous extension; their difference bounds its error
-                x2, x3 = x * x, x * x * x
-                hermite = ((2 * x3 - 3 * x2 + 1) * u0w + (x3 - 2 * x2 + x) * hh * ks[0][ok][which]
-                           + (3 * x2 - 2 * x3) * u1w + (x3 - x2) * hh * ks[6][ok][which])
-                out.ravel()[flat] = dense
-                err_out.ravel()[flat] = (acc[sel] + err[ok])[which] + np.abs(dense - hermite)
-            nxt[sel] = np.maximum(nxt[sel], last)
-            acc[sel] += err[ok]
-            gone = ((u_new[ok] < lo - tol) | (u_new[ok] > hi + tol)) & np.isinf(exit_t[sel])
-            if np.any(gone):
-                exit_t[sel[gone]] = _crossing_time(ta[ok][gone], ha[ok][gone], ua[ok][gone],
-                                                   u_new[ok][gone], lo, hi)
-                exit_u[sel[gone]] = u_new[ok][gone]
-            u[sel] = u_new[ok]
-            k1[sel] = ks[6][ok]
-            tc[sel] = t_new
-            if kinks.size:
-                # aim the next step just past the next kink ahead, rather than
-                # discovering it by a rejected step
-                k_new = k1[sel]
-                up = k_new > 0
-                i = np.searchsorted(kinks, u[sel], side="right")
-                j = np.searchsorted(kinks, u[sel], side="left") - 1
-                has = np.where(up, i < kinks.size, j >= 0) & (k_new != 0)
-                kap = np.where(up, kinks[np.minimum(i, kinks.size - 1)], kinks[np.maximum(j, 0)])
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    reach = np.where(has, (kap - u[sel]) / k_new * 1.001, np.inf)
-                h_sel = h_next[ok]
-                h_next[ok] = np.where((reach > 0) & (reach < h_sel), reach, h_sel)
-        h[active] = h_next
-        active = active[tc[active] < t_end]
-    return (out.reshape(k, n, nt), err_out.reshape(k, n, nt),
-            (exit_t.reshape(k, n), exit_u.reshape(k, n)))
-
-
-def _integrate_common(model, forcing: _Forcing, t, u0, lines, rtol=RTOL):
-    """Adaptive Dormand-Prince 5(4) for ``m du/dt = T(t, u) - R_line(u)``, batched.
-
-    ``u0`` has shape ``(k, n)``; row ``i`` uses line family ``lines[i]``. One step size
-    serves the whole batch, controlled by the worst element (``rtol``, ``ATOL``);
-    steps end at every kink of the thrust programme and outputs come from the
-    continuous extension. Returns the speeds ``(k, n, len(t))`` and the accumulated
-    absolute embedded error estimates of the same shape.
-    """
-    m = model.total_mass
-    k, n = u0.shape
-    nt = len(t)
-    line_index = np.asarray(lines)[:, None]
-    blend = model._blend
-    lo, hi = model.speed_range
-    atol = ATOL * max(1.0, abs(lo), abs(hi))
-
-    def rhs(tt, uu):
-        return (forcing(tt, uu) - blend(uu, line_index)) / m
-
-    out = np.empty((k, n, nt))
-    err_out = np.zeros((k, n, nt))
-    out[..., 0] = u0
-    u = u0.astype(float).copy()
-    acc = np.zeros_like(u)
-    tol = _range_tolerance(model.speed_range)
-    exit_t, exit_u = np.full(u.shape, np.inf), np.zeros(u.shape)
-    t_end = float(t[-1])
-    # every output time ends a step (see _integrate_per_scenario)
-    corners = forcing.kinks[(forcing.kinks > t[0]) & (forcing.kinks < t_end)]
-    stops = np.unique(np.concatenate([corners,
-                                      t[1:]]))
-    tc = float(t[0])
-    h = min(STEP_RATE * m / model._max_slope, t_end - tc)
-    k1 = rhs(tc, u)
-    j, stop, steps = 1, 0, 0
-    while tc < t_end:
-        steps += 1
-        if steps > MAX_STEPS:
-            raise ParameterError(
-                f"integration needed more than {MAX_STEPS} steps by t = {tc!r} s of "
-                f"[{t[0]!r}, {t_end!r}] s: the dynamics are too fast for this horizon "
-                f"(time constant about {m / model._max_slope:.3g} s). Shorten t or check "
-                "the mass"
-            )
-        while stops[stop] <= tc:
-            stop += 1
-        t_stop = float(stops[stop])
-        if tc + h * (1.0 + 1e-9) >= t_stop - 1e-15 * abs(t_stop):  # as per scenario
-            h, t_new = t_stop - tc, t_stop
-        else:
-            t_new = tc + h
-        ks, u_new, err = _dp_step(rhs, tc, u, h, k1)
-        scale = atol + rtol * np.maximum(np.abs(u), np.abs(u_new))
-        ratio = float(np.max(err / scale))
-        cut = float(np.min(_kink_fraction(model._kink_speeds, u, u_new)))
-        if ratio <= 1.0 and cut >= 1.0:
-            jj = int(np.searchsorted(t, t_new, side="right"))
-            if t_new >= t_end:
-                jj = nt
-            if jj > j:
-                x = (t[j:jj] - tc) / h
-                powers = np.stack([x, x**2, x**3, x**4])  # (4, p)
-                q = np.tensordot(_P, np.stack(ks), axes=(0, 0))  # (4, k, n)
-                out[..., j:jj] = u[..., None] + h * np.tensordot(q, powers, axes=(0, 0))
-                out[..., jj - 1] = u_new if t[jj - 1] == t_new else out[..., jj - 1]
-                err_out[..., j:jj] = (acc + err)[..., None]
-                j = jj
-            acc += err
-            gone = ((u_new < lo - tol) | (u_new > hi + tol)) & np.isinf(exit_t)
-            if np.any(gone):
-                exit_t[gone] = _crossing_time(tc, h, u[gone], u_new[gone], lo, hi)
-                exit_u[gone] = u_new[gone]
-            u, k1, tc = u_new, ks[6], t_new
-            factor = 5.0 if ratio == 0 else min(5.0, 0.9 * ratio**-0.2)
-        elif ratio > 1.0:
-            factor = max(0.2, 0.9 * ratio**-0.2)
-            if cut < 1.0:
-                factor = min(factor, cut * 1.001)
-        else:  # retry to end just past the kink
-            factor = cut * 1.001
-        h *= factor
-    return out, err_out, (exit_t, exit_u)
 
 
 def nominal_only(model, thrust=None, t=None, u0=None, *, rpm=None) -> np.ndarray:
     """The nominal speed [m/s] alone, without bounds, checks or reference.
 
     For inner loops (tuning, optimisation) where only the nominal is wanted; it uses
-    the same integrator as :func:`simulate`.
+    the same engine as :func:`simulate`.
     """
-    t = _check_times(t)
-    u0 = model._check_speed(u0, "u0")
-    n = None if u0.ndim == 0 else len(u0)
-    forcing = _shaft_forcing(model, rpm, t, n) if rpm is not None else _thrust_forcing(
-        thrust, t, n)
-    speeds, _, _ = _integrate(model, forcing, t, np.atleast_1d(u0).astype(float)[None, :], [0])
+    t, u0, n, drive = _prepare(model, thrust, t, u0, rpm)
+    speeds, _, _ = run_lines(model, drive, t, np.atleast_1d(u0).astype(float), (0,))
     return speeds[0, 0] if n is None else speeds[0]

@@ -22,15 +22,11 @@ feasible and the tuned objective is never worse than the starting one.
 Speed of the ``"speed"`` objective
 ----------------------------------
 The optimizer evaluates it hundreds of times, so everything that does not depend on
-the memberships is done once: the exact non-linear responses (``solve_ivp``, DOP853,
-restarted at every corner of the thrust programme), the time grid, and the thrust at
-every integration stage. A propeller's net thrust at a fixed shaft speed is a
-polynomial in ``u`` (:mod:`fuzzyship.propulsion`), so it is stored as polynomial
-coefficients per stage. Each evaluation then runs a fixed-step classical RK4 of the
-nominal model in plain Python floats (steps with ``h a_max / m <= 0.1``, ending at
-every corner and crossing about one kink of the blend each): a few milliseconds for
-the container ship, some hundred times faster than the general simulator, and within
-1e-4 m/s of it. Candidate rule nodes come from memoised reaches of
+the memberships is done once: the exact non-linear responses
+(:func:`fuzzyship.simulate.reference_speed`), the time grid and the manoeuvre's
+drive. Each evaluation is one run of the nominal line by the compiled simulation
+engine (:func:`fuzzyship.simulate.run_lines`), the same integrator as
+:func:`fuzzyship.simulate`. Candidate rule nodes come from memoised reaches of
 :func:`~fuzzyship.partition.reach`, so moving a support end costs almost nothing.
 """
 
@@ -41,13 +37,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate, optimize
+from scipy import optimize
 
 from .errors import DomainError, FuzzyshipError, ParameterError
 from .model import Regime, SurgeModel
 from .partition import MAX_INTERVALS, reach
-from .propulsion import rpm_to_rev_per_s
-from .simulate import STEP_RATE
+from .programme import Drive, as_drive
+from .simulate import reference_speed, run_lines
 
 __all__ = [
     "tune",
@@ -61,8 +57,6 @@ __all__ = [
 
 OBJECTIVES = ("resistance", "speed")
 _INFEASIBLE = 1e30
-# Largest h * a_max / m of one RK4 step of the speed objective: the simulator's rule.
-_STEP_RATE = STEP_RATE
 
 # What each membership parameter is, for default bounds: a position on the speed axis,
 # a width (> 0) [m/s], a sigmoid slope [s/m] (sign kept) or a bell exponent (> 0).
@@ -208,7 +202,7 @@ def _resistance_objective(model: SurgeModel) -> Callable[[SurgeModel], float]:
     def f(candidate: SurgeModel) -> float:
         # the error peaks at the rule nodes (where a single rule's midline is half its
         # force band away from R), so they are evaluated as well as the grid
-        nodes = candidate._kink_speeds
+        nodes = candidate.table.kinks
         worst_grid = np.max(np.abs(candidate.resistance(grid) - exact))
         worst_nodes = np.max(np.abs(candidate.resistance(nodes) - candidate.curve(nodes)),
                              initial=0.0)
@@ -217,127 +211,16 @@ def _resistance_objective(model: SurgeModel) -> Callable[[SurgeModel], float]:
     return f
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Case:
-    """One manoeuvre prepared for fast repeated RK4 runs of the nominal model.
-
-    ``thrust[i]`` holds, for step ``i``, the thrust polynomials in ``u`` (increasing
-    powers) at the step's start, midpoint and end; ``reference[i]`` the exact speed
-    at the step's end.
-    """
+    """One manoeuvre prepared for repeated runs of candidate models: its output grid,
+    its drive and the exact speed there."""
 
     name: str
     u0: float
     t: np.ndarray
-    h: tuple[float, ...]
-    thrust: tuple[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]], ...]
-    reference: tuple[float, ...]
-
-
-def _kinks(model: SurgeModel) -> np.ndarray:
-    """Speeds [m/s] where the blended resistance may kink: rule nodes and the
-    memberships' breakpoints."""
-    pts = [np.asarray(model.regime_nodes(r.name)) for r in model.regimes]
-    pts += [np.asarray(r.membership.breakpoints, dtype=float) for r in model.regimes]
-    return np.unique(np.concatenate(pts))
-
-
-def _integration_grid(model: SurgeModel, manoeuvre, steps: int, speed=None) -> np.ndarray:
-    """Output grid with every corner, each interval split so that ``h a / m <= 0.1``.
-
-    With ``speed`` (a callable ``t -> u``, the exact response) an interval is also
-    split so that each step crosses about one kink of the blend, where RK4 loses its
-    order.
-    """
-    t_out = manoeuvre.grid(steps)
-    rate = max(r.slope for r in model.rules) / model.total_mass  # fastest decay [1/s]
-    ns = np.maximum(1, np.ceil(np.diff(t_out) * rate / _STEP_RATE)).astype(int)
-    if speed is not None:
-        u = speed(t_out)
-        kinks = _kinks(model)
-        lo, hi = np.minimum(u[:-1], u[1:]), np.maximum(u[:-1], u[1:])
-        crossed = np.searchsorted(kinks, hi, side="left") - np.searchsorted(kinks, lo,
-                                                                            side="right")
-        ns = np.maximum(ns, crossed + 1)
-    pieces = [np.linspace(a, b, k + 1)[:-1]
-              for a, b, k in zip(t_out[:-1], t_out[1:], ns, strict=True)]
-    pieces.append(t_out[-1:])
-    return np.concatenate(pieces)
-
-
-def _thrust_polynomials(model: SurgeModel, manoeuvre, times: np.ndarray) -> np.ndarray:
-    """Net thrust [N] at ``times`` as polynomials in ``u``: shape ``times.shape + (d+1,)``.
-
-    A thrust programme does not depend on ``u`` (degree 0). A propeller's net thrust at
-    a fixed shaft speed is a polynomial in ``u`` of the degree of its ``K_T(J)``; it is
-    recovered exactly by interpolation at ``d + 1`` speeds.
-    """
-    values = np.clip(manoeuvre.programme(times), min(manoeuvre.values), max(manoeuvre.values))
-    if manoeuvre.kind == "thrust":
-        return values[..., None]
-    prop = model.propeller
-    degree = prop.degree
-    lo, hi = model.speed_range
-    # Chebyshev points of the speed range: a well-conditioned interpolation
-    k = np.arange(degree + 1)
-    speeds = 0.5 * (lo + hi) + 0.5 * (hi - lo) * np.cos(np.pi * (k + 0.5) / (degree + 1))
-    forces = prop.net_thrust(speeds.reshape((-1,) + (1,) * times.ndim),
-                             rpm_to_rev_per_s(values))
-    vandermonde = np.vander(speeds, degree + 1, increasing=True)
-    coef = np.linalg.solve(vandermonde, forces.reshape(degree + 1, -1))  # (d+1, n)
-    return np.moveaxis(coef.reshape((degree + 1,) + times.shape), 0, -1)
-
-
-def _exact_speed(model: SurgeModel, manoeuvre):
-    """Exact non-linear speed [m/s] as a callable of time [s] over the manoeuvre.
-
-    DOP853 (rtol 1e-11) restarted at every corner of the programme, with its dense
-    output (7th order) between the steps.
-    """
-    curve, m = model.curve, model.total_mass
-    vmin, vmax = min(manoeuvre.values), max(manoeuvre.values)
-    if manoeuvre.kind == "thrust":
-        def thrust(tt, u):
-            return float(manoeuvre.programme(tt))
-    else:
-        prop = model.propeller
-
-        def thrust(tt, u):
-            n = rpm_to_rev_per_s(min(max(float(manoeuvre.programme(tt)), vmin), vmax))
-            return float(prop.net_thrust(u, n))
-
-    def rhs(tt, y):
-        return [(thrust(tt, y[0]) - float(curve(y[0]))) / m]
-
-    scale = max(1.0, *(abs(x) for x in model.speed_range))
-    edges = [0.0, *manoeuvre.corners, manoeuvre.duration]
-    pieces = []
-    u = manoeuvre.u0
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        try:
-            sol = integrate.solve_ivp(rhs, (a, b), [u], method="DOP853", dense_output=True,
-                                      rtol=1e-11, atol=1e-13 * scale)
-        except DomainError as exc:
-            raise DomainError(f"manoeuvre {manoeuvre.name!r}: the exact speed leaves the "
-                              f"resistance curve's domain: {exc}") from None
-        if sol.status != 0:
-            raise DomainError(f"manoeuvre {manoeuvre.name!r}: exact solution failed on "
-                              f"[{a!r}, {b!r}] s: {sol.message}")
-        pieces.append(sol.sol)
-        u = float(sol.y[0, -1])
-    starts = np.array(edges[:-1])
-
-    def speed(t):
-        t = np.asarray(t, dtype=float)
-        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(pieces) - 1)
-        out = np.empty(t.shape)
-        for i, piece in enumerate(pieces):
-            sel = k == i
-            if np.any(sel):
-                out[sel] = piece(t[sel])[0]
-        return out
-
-    return speed
+    drive: Drive
+    reference: np.ndarray
 
 
 def _prepare_case(model: SurgeModel, manoeuvre, steps: int) -> _Case:
@@ -345,58 +228,32 @@ def _prepare_case(model: SurgeModel, manoeuvre, steps: int) -> _Case:
         raise ParameterError(
             f"manoeuvre {manoeuvre.name!r} gives rpm but model {model.name!r} has no propeller"
         )
-    speed = _exact_speed(model, manoeuvre)
-    t = _integration_grid(model, manoeuvre, steps, speed)
-    h = np.diff(t)
-    stages = np.stack([t[:-1], t[:-1] + 0.5 * h, t[1:]], axis=-1)  # (n, 3)
-    poly = _thrust_polynomials(model, manoeuvre, stages)  # (n, 3, d+1)
-    thrust = tuple(tuple(tuple(c) for c in step) for step in poly.tolist())
-    reference = speed(t)
-    reference[0] = manoeuvre.u0
-    return _Case(manoeuvre.name, float(manoeuvre.u0), t, tuple(h.tolist()), thrust,
-                 tuple(reference[1:].tolist()))
-
-
-def _horner(c, u: float) -> float:
-    v = 0.0
-    for ck in reversed(c):
-        v = v * u + ck
-    return v
+    t = manoeuvre.grid(steps)
+    programme = manoeuvre.as_programme()
+    given = {manoeuvre.kind: programme}
+    drive = as_drive(model, given.get("thrust"), given.get("rpm"), t, None)
+    u0 = np.array([manoeuvre.u0])
+    try:
+        reference = reference_speed(model, drive, t, u0)[0]
+    except DomainError as exc:
+        raise DomainError(f"manoeuvre {manoeuvre.name!r}: the exact speed leaves the "
+                          f"resistance curve's domain: {exc}") from None
+    return _Case(manoeuvre.name, float(manoeuvre.u0), t, drive, reference)
 
 
 def nominal_response(candidate: SurgeModel, case: _Case) -> np.ndarray:
-    """Nominal speed [m/s] of ``candidate`` over ``case.t`` by the tuner's fixed-step RK4."""
-    out = [case.u0]
-    _rk4_run(candidate, case, out)
-    return np.array(out)
+    """Nominal speed [m/s] of ``candidate`` over ``case.t``, by the simulation engine."""
+    speeds, _, _ = run_lines(candidate, case.drive, case.t, np.array([case.u0]), (0,))
+    return speeds[0, 0]
 
 
-def _rk4_run(candidate: SurgeModel, case: _Case, out=None) -> float:
-    """Worst ``|u_nom - u_exact|`` over the case; appends the speeds to ``out`` if given.
-
-    Plain floats throughout: ``_scalar_resistance`` is the model's numpy-free blend.
-    """
-    res = candidate._scalar_resistance
-    inv_m = 1.0 / candidate.total_mass
-    u = case.u0
-    worst = 0.0
-    for h, (c0, c1, c2), ref in zip(case.h, case.thrust, case.reference, strict=True):
-        k1 = (_horner(c0, u) - res(u, 0)) * inv_m
-        v = u + 0.5 * h * k1
-        k2 = (_horner(c1, v) - res(v, 0)) * inv_m
-        v = u + 0.5 * h * k2
-        k3 = (_horner(c1, v) - res(v, 0)) * inv_m
-        v = u + h * k3
-        k4 = (_horner(c2, v) - res(v, 0)) * inv_m
-        u = u + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
-        e = abs(u - ref)
-        if not e <= worst:  # also catches NaN
-            if not math.isfinite(e):
-                return math.inf
-            worst = e
-        if out is not None:
-            out.append(u)
-    return worst
+def _speed_error(candidate: SurgeModel, case: _Case) -> float:
+    """Worst ``|u_nom - u_exact|`` [m/s] over the case; inf if the run fails."""
+    try:
+        worst = float(np.max(np.abs(nominal_response(candidate, case) - case.reference)))
+    except FuzzyshipError:
+        return math.inf
+    return worst if math.isfinite(worst) else math.inf
 
 
 def _speed_objective(model: SurgeModel, manoeuvres, steps: int):
@@ -408,7 +265,7 @@ def _speed_objective(model: SurgeModel, manoeuvres, steps: int):
     cases = [_prepare_case(model, m, steps) for m in manoeuvres]
 
     def f(candidate: SurgeModel) -> float:
-        return max(_rk4_run(candidate, case) for case in cases)
+        return max(_speed_error(candidate, case) for case in cases)
 
     f.cases = cases
     return f
@@ -426,8 +283,8 @@ def objective_function(model: SurgeModel, objective: str = "resistance", *,
     manoeuvres : sequence of Manoeuvre, optional
         For ``'speed'``; default :func:`~fuzzyship.manoeuvres.standard_manoeuvres`.
     steps : int
-        For ``'speed'``: output samples per manoeuvre (plus corners); the RK4 steps
-        are finer where the dynamics need it.
+        For ``'speed'``: output samples per manoeuvre (plus corners); the integration
+        steps are chosen by the engine's error control.
     """
     if objective == "resistance":
         return _resistance_objective(model)

@@ -1,0 +1,708 @@
+"""The one integrator: compiled adaptive Dormand-Prince 5(4) for ``m du/dt = F - R_line(u)``.
+
+Every trajectory fuzzyship computes goes through this module: :func:`fuzzyship.simulate`
+(nominal, lower and upper, one or many scenarios), :meth:`SurgeModel.step`, the tuner,
+the exact references and the paper's bounding solutions. ``docs/engine.md`` describes
+the method; in short:
+
+* **One clock per trajectory.** Each (line, scenario) pair is an independent scalar
+  ODE with its own adaptive step (Hairer, Norsett & Wanner's Dormand-Prince 5(4) with
+  Shampine's continuous extension, as scipy's RK45). Batches run in parallel
+  (``numba.prange`` over scenarios) and agree exactly with the same scenarios run
+  one by one.
+* **Steps end at kinks.** A step never straddles a corner of the force programme (it
+  is cut to end there; a repeated time is a jump, and the step on each side sees its
+  own one-sided values), and is cut to end just past a kink speed of the blend (rule
+  nodes, membership corners), where the right-hand side loses smoothness.
+* **Forces** (:data:`FORCE_KINDS`): a programme of time (constant or piecewise
+  linear), a propeller at a shaft-speed programme, the built-in speed feedback, or a
+  ``numba.njit`` function ``f(t, u)`` — all inside the compiled loop. A Python
+  callable is served by :func:`integrate_lockstep`, which advances all trajectories
+  one step at a time (each still on its own clock) and calls it once per stage for all
+  of them.
+* **Margins.** The absolute embedded error estimates are accumulated along each
+  trajectory, plus, at an output between step ends, the distance between the
+  continuous extension and a cubic Hermite interpolant (an order lower). Times
+  ``safety`` this is each bound's numerical margin; both bounds of a scenario are
+  widened outward by the larger of the two.
+* **Outputs you don't pay for.** ``OUT_ALL`` writes every output time, ``OUT_SUMMARY``
+  only tracks the final value, minimum and maximum, ``OUT_FINAL`` only the final
+  value; the last two use O(1) memory per trajectory.
+
+The kernels report problems as status codes (:data:`STATUS`); the Python layer in
+:mod:`fuzzyship.simulate` turns them into exceptions with messages.
+"""
+
+from __future__ import annotations
+
+import numba
+import numba.extending
+import numpy as np
+
+from .blend import blend_eval
+from .propulsion import net_thrust_kernel
+
+__all__ = [
+    "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
+    "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
+    "integrate_batch", "integrate_lockstep", "step_one", "step_many", "no_user_force",
+]
+
+# -- what drives a trajectory -------------------------------------------------------
+
+#: Force kinds: ``F = p(t)``; ``F = T_net(u, n = p(t))``; ``F = sat(R_nom(r) + K (r - u))``
+#: with ``r = p(t)``; ``F = f(t, u)`` for a compiled user function ``f``.
+FORCE_PROGRAMME, FORCE_PROPELLER, FORCE_FEEDBACK, FORCE_NJIT = 0, 1, 2, 3
+FORCE_KINDS = ("programme", "propeller", "feedback", "njit")
+
+#: Output modes.
+OUT_ALL, OUT_SUMMARY, OUT_FINAL = 0, 1, 2
+
+#: Kernel status codes.
+STATUS = {0: "ok", 1: "too many steps", 2: "non-finite force or speed"}
+
+#: Per-trajectory scalars the kernels return, in this order along the last axis: the
+#: final, smallest and largest value of the *unwidened* line, the largest numerical
+#: margin over the run, the first exit (time [s] and speed [m/s]; inf if none), the
+#: status code and the number of accepted and rejected steps.
+RESULT_FIELDS = ("final", "max_margin", "minimum", "maximum", "exit_time", "exit_speed",
+                 "status", "steps")
+_NRES = len(RESULT_FIELDS)
+
+# -- Dormand-Prince 5(4) (Hairer, Norsett & Wanner, Table 5.2) ------------------------
+
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = np.array([
+    [0, 0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+    [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+])
+# 5th minus 4th order weights: the embedded error estimate is h * sum E_i k_i
+_E = np.array([35 / 384 - 5179 / 57600, 0.0, 500 / 1113 - 7571 / 16695,
+               125 / 192 - 393 / 640, -2187 / 6784 + 92097 / 339200, 11 / 84 - 187 / 2100,
+               -1 / 40])
+# Shampine's continuous extension: u(t0 + x h) = u0 + h sum_i k_i (P[i] . [x, x^2, x^3, x^4])
+_P = np.array([
+    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0, 0, 0, 0],
+    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+])
+
+
+#: What fills the user-function slot when the force is built in. ``None`` keeps the
+#: kernels' signatures free of a function type, so they are cached across processes
+#: (a compiled user function is compiled into them on its first use instead).
+no_user_force = None
+
+
+def _call_user(user, t, u):  # pragma: no cover - replaced by the overload below
+    raise NotImplementedError
+
+
+@numba.extending.overload(_call_user, jit_options={"cache": True})
+def _call_user_impl(user, t, u):
+    if isinstance(user, numba.types.NoneType):
+        return lambda user, t, u: 0.0
+    return lambda user, t, u: user(t, u)
+
+
+# -- programmes of time -----------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _segment(times, t):
+    """Segment of the piecewise-linear programme in force just after time ``t``:
+    ``-1`` before the first corner, ``len - 1`` from the last on, else ``k`` with
+    ``times[k] <= t < times[k + 1]`` (a repeated time is a jump: the later copy wins).
+    """
+    k = np.searchsorted(times, t, side="right") - 1
+    return k
+
+
+@numba.njit(cache=True)
+def _programme(times, values, row, seg, t):
+    """Programme value at ``t`` on segment ``seg`` (one-sided at the segment's ends)."""
+    if seg < 0:
+        return values[row, 0]
+    if seg >= times.size - 1:
+        return values[row, times.size - 1]
+    t0 = times[seg]
+    t1 = times[seg + 1]
+    a = values[row, seg]
+    b = values[row, seg + 1]
+    lam = (t - t0) / (t1 - t0)
+    lam = min(max(lam, 0.0), 1.0)
+    v = a + lam * (b - a)
+    # never overshoot the two samples through rounding (e.g. past the highest rpm)
+    return min(max(v, min(a, b)), max(a, b))
+
+
+@numba.njit(cache=True)
+def _force(kind, times, values, row, seg, params, user, data, index, t, u):
+    """The force ``F(t, u)`` [N] of one trajectory."""
+    if kind == FORCE_NJIT:
+        return _call_user(user, t, u)
+    p = _programme(times, values, row, seg, t)
+    if kind == FORCE_PROGRAMME:
+        return p
+    if kind == FORCE_PROPELLER:
+        return net_thrust_kernel(params, u, p)
+    # FORCE_FEEDBACK: params = (gain, low, high) with +-inf for no limit
+    f = blend_eval(data, index, 0, p)[0] + params[0] * (p - u)
+    return min(max(f, params[1]), params[2])
+
+
+# -- the shared step machinery ----------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _kink_fraction(kinks, u_old, u_new):
+    """Fraction of a step at which it first reaches a kink speed, or 1 for none.
+
+    Kinks within 1 % of either end of the step are let through: the straddled part
+    is then negligible (and it stops a step that starts at a kink from being cut).
+    """
+    if kinks.size == 0 or u_new == u_old:
+        return 1.0
+    if u_new > u_old:
+        i = np.searchsorted(kinks, u_old, side="right")
+        if i >= kinks.size:
+            return 1.0
+        kap = kinks[i]
+    else:
+        i = np.searchsorted(kinks, u_old, side="left") - 1
+        if i < 0:
+            return 1.0
+        kap = kinks[i]
+    theta = (kap - u_old) / (u_new - u_old)
+    if 0.01 < theta < 0.99:
+        return theta
+    return 1.0
+
+
+@numba.njit(cache=True)
+def _reach_next_kink(kinks, u, du):
+    """Time [s] to the next kink ahead at rate ``du``, slightly past it; inf if none."""
+    if kinks.size == 0 or du == 0.0:
+        return np.inf
+    if du > 0:
+        i = np.searchsorted(kinks, u, side="right")
+        if i >= kinks.size:
+            return np.inf
+    else:
+        i = np.searchsorted(kinks, u, side="left") - 1
+        if i < 0:
+            return np.inf
+    return (kinks[i] - u) / du * 1.001
+
+
+@numba.njit(cache=True)
+def _new_step(h, ratio, cut):
+    """Next step size from the error ratio (``<= 1`` accepts) and the kink cut."""
+    if ratio == 0.0:
+        factor = 5.0
+    else:
+        factor = min(5.0, max(0.2, 0.9 * ratio ** -0.2))
+    if cut < 1.0:
+        factor = min(factor, cut * 1.001)
+    return h * factor
+
+
+@numba.njit(cache=True)
+def _dense(u0, h, ks, x):
+    """Continuous extension at fraction ``x`` of the step, and the cubic Hermite
+    interpolant through both ends (an order lower: their gap bounds its error)."""
+    x2 = x * x
+    x3 = x2 * x
+    x4 = x3 * x
+    acc = 0.0
+    for i in range(7):
+        acc += ks[i] * (_P[i, 0] * x + _P[i, 1] * x2 + _P[i, 2] * x3 + _P[i, 3] * x4)
+    return u0 + h * acc
+
+
+@numba.njit(cache=True)
+def _hermite(u0, u1, k0, k1, h, x):
+    x2 = x * x
+    x3 = x2 * x
+    return ((2 * x3 - 3 * x2 + 1) * u0 + (x3 - 2 * x2 + x) * h * k0
+            + (3 * x2 - 2 * x3) * u1 + (x3 - x2) * h * k1)
+
+
+@numba.njit(cache=True)
+def _stage_speed(u, h, ks, stage):
+    """Speed at which stage ``stage`` (1..6) evaluates the right-hand side."""
+    v = u
+    for j in range(stage):
+        a = _A[stage, j]
+        if a != 0.0:
+            v += h * a * ks[j]
+    return v
+
+
+@numba.njit(cache=True)
+def _error(h, ks):
+    e = 0.0
+    for i in range(7):
+        e += _E[i] * ks[i]
+    return abs(h * e)
+
+
+@numba.njit(cache=True)
+def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, out_row,
+             marg_row, margin_op, res, lo, hi, tol):
+    """Write (or track) every output time in ``(t_a, t_b]``; return the next index.
+
+    ``res`` holds the running minimum and maximum of the widened line, and its first
+    exit: a widened bound outside ``[lo, hi]`` at an output is not guaranteed there.
+    """
+    nt = t_out.size
+    while j < nt and t_out[j] <= t_b:
+        if t_out[j] == t_b:
+            value = u1
+            e = acc + err
+        else:
+            x = (t_out[j] - t_a) / h
+            value = _dense(u0, h, ks, x)
+            e = acc + err + abs(value - _hermite(u0, u1, ks[0], ks[6], h, x))
+        m = safety * e
+        if mode == OUT_ALL:
+            out_row[j] = value
+            if margin_op:
+                marg_row[j] = m
+        _track(res, value, m)
+        w = value + widen * m
+        if (w < lo - tol or w > hi + tol) and t_out[j] < res[4]:
+            res[4] = t_out[j]
+            res[5] = w
+        j += 1
+    return j
+
+
+@numba.njit(cache=True)
+def _track(res, value, margin):
+    """Running minimum and maximum of the unwidened line, and the largest margin."""
+    if value < res[2]:
+        res[2] = value
+    if value > res[3]:
+        res[3] = value
+    if margin > res[1]:
+        res[1] = margin
+
+
+@numba.njit(cache=True)
+def _note_exit(res, lo, hi, tol, t_a, h, u_old, u_new, widened):
+    """Record the first time a step end leaves ``[lo, hi]``: the trajectory itself
+    (crossing time interpolated within the step) or its widened bound (at the end)."""
+    if u_new < lo - tol or u_new > hi + tol:
+        edge = hi if u_new > hi else lo
+        frac = 1.0
+        if u_new != u_old:
+            frac = min(max((edge - u_old) / (u_new - u_old), 0.0), 1.0)
+        when = t_a + h * frac
+        if when < res[4]:
+            res[4] = when
+            res[5] = u_new
+    elif (widened < lo - tol or widened > hi + tol) and t_a + h < res[4]:
+        res[4] = t_a + h
+        res[5] = widened
+
+
+# -- one trajectory, entirely compiled ------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _trajectory(data, index, line, mass, kind, times, values, row, params, user, stops,
+                t_out, u0, h0, rtol, atol, max_steps, mode, widen, safety, out_row,
+                marg_row, margin_op, res):
+    """Integrate one trajectory from ``t_out[0]`` to ``t_out[-1]``; fill ``res``.
+
+    ``stops`` are the sorted corner times of the force programme (steps end there).
+    """
+    lo = data[0]
+    hi = data[1]
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    kinks = data[index[2]:index[2] + index[1]]
+    t = t_out[0]
+    t_end = t_out[-1]
+    u = u0
+    res[0] = u0
+    res[1] = 0.0
+    res[4] = np.inf
+    res[5] = 0.0
+    res[6] = 0.0
+    res[7] = 0.0
+    j = 1
+    if mode == OUT_ALL:
+        out_row[0] = u0
+        if margin_op:
+            marg_row[0] = 0.0
+    res[2] = u0
+    res[3] = u0
+    if t_end <= t:
+        return
+    ks = np.empty(7)
+    seg = _segment(times, t)
+    ks[0] = (_force(kind, times, values, row, seg, params, user, data, index, t, u)
+             - blend_eval(data, index, line, u)[0]) / mass
+    h = min(h0, t_end - t)
+    acc = 0.0
+    steps = 0
+    istop = np.searchsorted(stops, t, side="right")
+    while t < t_end:
+        steps += 1
+        if steps > max_steps:
+            res[6] = 1.0
+            break
+        t_stop = stops[istop] if istop < stops.size and stops[istop] < t_end else t_end
+        hit = t + h * (1.0 + 1e-9) >= t_stop - 1e-15 * abs(t_stop)
+        if hit:
+            h = t_stop - t
+        for s in range(1, 7):
+            v = _stage_speed(u, h, ks, s)
+            ts = t + _C[s] * h
+            ks[s] = (_force(kind, times, values, row, seg, params, user, data, index, ts, v)
+                     - blend_eval(data, index, line, v)[0]) / mass
+        u_new = u + h * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
+                         + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
+        if not np.isfinite(u_new) or not np.isfinite(ks[6]):
+            res[6] = 2.0
+            break
+        err = _error(h, ks)
+        ratio = err / (atol + rtol * max(abs(u), abs(u_new)))
+        cut = _kink_fraction(kinks, u, u_new)
+        h_next = _new_step(h, ratio, cut)
+        if ratio <= 1.0 and cut >= 1.0:
+            t_new = t_stop if hit else t + h
+            if mode != OUT_FINAL:
+                j = _outputs(t_out, j, t, h, t_new, u, u_new, ks, acc, err, safety, widen,
+                             mode, out_row, marg_row, margin_op, res, lo, hi, tol)
+            acc += err
+            _note_exit(res, lo, hi, tol, t, h, u, u_new, u_new + widen * safety * acc)
+            _track(res, u_new, safety * acc)
+            u = u_new
+            t = t_new
+            if hit:
+                # past a corner: the programme's next segment, one-sided from here
+                seg = _segment(times, t)
+                while istop < stops.size and stops[istop] <= t:
+                    istop += 1
+                ks[0] = (_force(kind, times, values, row, seg, params, user, data, index,
+                                t, u) - blend_eval(data, index, line, u)[0]) / mass
+            else:
+                ks[0] = ks[6]
+            reach = _reach_next_kink(kinks, u, ks[0])
+            if 0.0 < reach < h_next:
+                h_next = reach
+        h = h_next
+    res[0] = u
+    res[7] = steps
+
+
+@numba.njit(cache=True, parallel=True)
+def integrate_batch(data, index, mass, lines, widens, margin_ops, kind, times, values,
+                    params, user, stops, t_out, u0, h0, rtol, atol, max_steps, mode, safety,
+                    out, margin, res):
+    """Integrate ``len(lines)`` lines for each of ``len(u0)`` scenarios, in parallel.
+
+    ``out`` has shape ``(lines, n, nt)`` and ``margin`` ``(n, nt)`` for ``OUT_ALL``
+    (any shape otherwise); ``res`` is ``(lines, n, len(RESULT_FIELDS))``. Line ``k``
+    is a bound to widen in the direction ``widens[k]`` (-1 lower, +1 upper, 0 for the
+    nominal), whose margin is kept as the first (``margin_ops[k] == 1``) or the second
+    (2) bound's; the outputs of both are widened by the larger (:func:`_widen`), which
+    ``margin`` then holds. ``values`` has one row, or one per scenario.
+    """
+    n = u0.size
+    nt = t_out.size if mode == OUT_ALL else 1
+    shared = values.shape[0] == 1
+    for i in numba.prange(n):
+        # prange's index is unsigned; mixing it with a signed 0 would give a float
+        row = np.int64(0) if shared else np.int64(i)
+        scratch = np.zeros(nt)  # the first bound's own margins
+        for k in range(lines.size):
+            if mode == OUT_ALL:
+                out_row = out[k, i]
+                marg_row = scratch if margin_ops[k] == 1 else margin[i]
+            else:
+                out_row = out[0, 0]
+                marg_row = margin[0]
+            _trajectory(data, index, lines[k], mass, kind, times, values, row, params, user,
+                        stops, t_out, u0[i], h0, rtol, atol, max_steps, mode, widens[k],
+                        safety, out_row, marg_row, margin_ops[k], res[k, i])
+        if mode == OUT_ALL:
+            _widen(data, widens, margin_ops, out[:, i], scratch, margin[i])
+
+
+@numba.njit(cache=True)
+def _widen(data, widens, margin_ops, rows, first, second):
+    """Widen each bound's outputs outward by the common margin, the larger of the two
+    bounds' own (``first``: the line with margin op 1, ``second``: op 2), and leave
+    that common margin in ``second``.
+
+    A bound whose own margin keeps it inside the range is clipped to the range's end:
+    its exact bounding speed, and so the true speed, is then inside, and the end is
+    itself a bound (a ship at rest at the bottom of the range stays there exactly).
+    """
+    lo = data[0]
+    hi = data[1]
+    has_first = False
+    has_second = False
+    for k in range(widens.size):
+        if margin_ops[k] == 1:
+            has_first = True
+        elif margin_ops[k] == 2:
+            has_second = True
+    nt = second.size
+    for j in range(nt):
+        m1 = first[j] if has_first else 0.0
+        m2 = second[j] if has_second else 0.0
+        common = max(m1, m2)
+        for k in range(widens.size):
+            w = widens[k]
+            if w == 0.0 or margin_ops[k] == 0:
+                continue
+            own = m1 if margin_ops[k] == 1 else m2
+            raw = rows[k, j]
+            v = raw + w * common
+            if w < 0 and raw - own >= lo:
+                v = max(v, lo)
+            elif w > 0 and raw + own <= hi:
+                v = min(v, hi)
+            rows[k, j] = v
+        second[j] = common
+
+
+@numba.njit(cache=True)
+def step_one(data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0,
+             user=no_user_force):
+    """Speed [m/s] after ``dt`` [s] under constant ``thrust`` [N]; the engine's scalar
+    entry for :meth:`SurgeModel.step`. Returns ``(speed, status)``. (``user`` is only
+    the empty slot for a user force, passed in so the function can be cached.)"""
+    times = np.zeros(1)
+    values = np.full((1, 1), thrust)
+    t_out = np.array([0.0, dt])
+    res = np.empty(_NRES)
+    dummy = np.empty(1)
+    _trajectory(data, index, line, mass, FORCE_PROGRAMME, times, values, 0, times,
+                user, times[:0], t_out, u0, h0, rtol, atol, max_steps, OUT_FINAL,
+                0.0, 0.0, dummy, dummy, 0, res)
+    return res[0], int(res[6])
+
+
+@numba.njit(cache=True)
+def step_many(data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0, out, user):
+    """:func:`step_one` over arrays ``u0`` and ``thrust`` (same size) into ``out``;
+    returns the first non-zero status, or 0."""
+    status = 0
+    for i in range(u0.size):
+        out[i], s = step_one(data, index, line, mass, thrust[i], dt, h0, rtol, atol,
+                             max_steps, u0[i], user)
+        if s and not status:
+            status = s
+    return status
+
+
+# -- Python callables: all trajectories one step at a time --------------------------------
+
+
+@numba.njit(cache=True)
+def _lockstep_stage(data, index, mass, lines, active, u, h, t, ks, stage, t_stage, u_stage):
+    """Times and speeds at which ``stage`` evaluates, for the active trajectories."""
+    for e in active:
+        if stage == 0:
+            t_stage[e] = t[e]
+            u_stage[e] = u[e]
+        else:
+            t_stage[e] = t[e] + _C[stage] * h[e]
+            u_stage[e] = _stage_speed(u[e], h[e], ks[:, e], stage)
+
+
+@numba.njit(cache=True)
+def _lockstep_derivs(data, index, mass, lines, active, force, u_stage, ks, stage):
+    bad = False
+    for e in active:
+        f = force[e]
+        if not np.isfinite(f):
+            bad = True
+        ks[stage, e] = (f - blend_eval(data, index, lines[e], u_stage[e])[0]) / mass
+    return bad
+
+
+@numba.njit(cache=True)
+def _lockstep_prepare(active, t, h, stops, istop, t_end, hit, target):
+    """Snap each active trajectory's trial step to its next stop."""
+    for e in active:
+        t_stop = t_end
+        if istop[e] < stops.size and stops[istop[e]] < t_end:
+            t_stop = stops[istop[e]]
+        if t[e] + h[e] * (1.0 + 1e-9) >= t_stop - 1e-15 * abs(t_stop):
+            h[e] = t_stop - t[e]
+            hit[e] = True
+            target[e] = t_stop
+        else:
+            hit[e] = False
+            target[e] = t[e] + h[e]
+
+
+@numba.njit(cache=True)
+def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnext, acc, rtol,
+                     atol, safety, widens, margin_ops, mode, out, first, margin, res, rows,
+                     t_end, hit, target, steps, max_steps):
+    """Accept or reject each active trajectory's step; return those still running.
+
+    Trajectories that pass a programme corner need a fresh first stage: they are
+    flagged by ``hit`` and their ``ks[0]`` is recomputed by the caller.
+    """
+    lo = data[0]
+    hi = data[1]
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    kinks = data[index[2]:index[2] + index[1]]
+    keep = np.empty(active.size, dtype=np.int64)
+    nk = 0
+    for e in active:
+        steps[e] += 1
+        r = res[e]
+        ke = ks[:, e]
+        u_new = u[e] + h[e] * (_A[6, 0] * ke[0] + _A[6, 2] * ke[2] + _A[6, 3] * ke[3]
+                               + _A[6, 4] * ke[4] + _A[6, 5] * ke[5])
+        if not np.isfinite(u_new) or not np.isfinite(ke[6]):
+            r[6] = 2.0
+            continue
+        if steps[e] > max_steps:
+            r[6] = 1.0
+            continue
+        err = _error(h[e], ke)
+        ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
+        cut = _kink_fraction(kinks, u[e], u_new)
+        h_next = _new_step(h[e], ratio, cut)
+        passed = False
+        if ratio <= 1.0 and cut >= 1.0:
+            t_new = target[e]
+            if mode == OUT_ALL:
+                out_row = out[rows[e, 0], rows[e, 1]]
+                marg_row = first[rows[e, 1]] if margin_ops[e] == 1 else margin[rows[e, 1]]
+            else:
+                out_row = out[0, 0]
+                marg_row = margin[0]
+            if mode != OUT_FINAL:
+                jnext[e] = _outputs(t_out, jnext[e], t[e], h[e], t_new, u[e], u_new, ke,
+                                    acc[e], err, safety, widens[e], mode, out_row, marg_row,
+                                    margin_ops[e], r, lo, hi, tol)
+            acc[e] += err
+            _note_exit(r, lo, hi, tol, t[e], h[e], u[e], u_new,
+                       u_new + widens[e] * safety * acc[e])
+            _track(r, u_new, safety * acc[e])
+            u[e] = u_new
+            t[e] = t_new
+            if hit[e]:
+                while istop[e] < stops.size and stops[istop[e]] <= t[e]:
+                    istop[e] += 1
+                passed = True
+            else:
+                ke[0] = ke[6]
+                reach = _reach_next_kink(kinks, u[e], ke[0])
+                if 0.0 < reach < h_next:
+                    h_next = reach
+        hit[e] = passed
+        h[e] = h_next
+        if t[e] < t_end:
+            keep[nk] = e
+            nk += 1
+        else:
+            r[0] = u[e]
+            r[7] = steps[e]
+    return keep[:nk]
+
+
+def integrate_lockstep(data, index, mass, lines, widens, margin_ops, force, stops, t_out,
+                       u0, h0, rtol, atol, max_steps, mode, safety, out, margin, res):
+    """:func:`integrate_batch` for a force given as a Python callable.
+
+    ``force(t, u, members)`` returns the force [N] of every trajectory, shape
+    ``(lines * n,)``, at times ``t`` and speeds ``u`` of that shape; only the entries in
+    ``members`` are used (the others hold finished trajectories' last values). Every
+    trajectory keeps its own clock;
+    the loop advances all of them one step at a time, calling ``force`` once per
+    stage for all the active ones together. ``res`` is ``(lines * n, fields)``.
+    """
+    n = u0.size
+    k = lines.size
+    size = k * n
+    line_of = np.repeat(lines, n)
+    widen_of = np.repeat(widens, n).astype(float)
+    op_of = np.repeat(margin_ops, n)
+    first = np.zeros((n, t_out.size if mode == OUT_ALL else 1))
+    rows = np.stack([np.repeat(np.arange(k), n), np.tile(np.arange(n), k)], axis=1)
+    u = np.tile(u0, k).astype(float)
+    t = np.full(size, float(t_out[0]))
+    t_end = float(t_out[-1])
+    h = np.full(size, min(h0, t_end - t_out[0]))
+    ks = np.zeros((7, size))
+    acc = np.zeros(size)
+    steps = np.zeros(size, dtype=np.int64)
+    jnext = np.ones(size, dtype=np.int64)
+    istop = np.searchsorted(stops, t, side="right").astype(np.int64)
+    hit = np.zeros(size, dtype=bool)
+    target = np.zeros(size)
+    res[:, 0] = u
+    res[:, 1] = 0.0
+    res[:, 2] = u
+    res[:, 3] = u
+    res[:, 4] = np.inf
+    res[:, 5] = 0.0
+    res[:, 6] = 0.0
+    res[:, 7] = 0.0
+    if mode == OUT_ALL:
+        out[:, :, 0] = u0
+        margin[:] = 0.0
+    # stage times and speeds of every trajectory; finished ones keep their last values,
+    # so the callable always sees full arrays
+    t_stage = t.copy()
+    u_stage = u.copy()
+    active = np.arange(size, dtype=np.int64) if t_end > t_out[0] else np.empty(0, np.int64)
+    fresh = active
+
+    def derivs(members, stage):
+        f = force(t_stage, u_stage, members)
+        if _lockstep_derivs(data, index, mass, line_of, members, f, u_stage, ks, stage):
+            bad = members[~np.isfinite(f[members])]
+            res[bad, 6] = 2.0
+            return members[np.isfinite(f[members])]
+        return members
+
+    while active.size:
+        if fresh.size:  # first stage at the start or just past a corner
+            _lockstep_stage(data, index, mass, line_of, fresh, u, h, t, ks, 0, t_stage,
+                            u_stage)
+            ok = derivs(fresh, 0)
+            if ok.size != fresh.size:
+                active = np.setdiff1d(active, np.setdiff1d(fresh, ok))
+        _lockstep_prepare(active, t, h, stops, istop, t_end, hit, target)
+        for s in range(1, 7):
+            _lockstep_stage(data, index, mass, line_of, active, u, h, t, ks, s, t_stage,
+                            u_stage)
+            ok = derivs(active, s)
+            if ok.size != active.size:
+                active = ok
+        active = _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out,
+                                  jnext, acc, rtol, atol, safety, widen_of, op_of, mode, out,
+                                  first, margin, res, rows, t_end, hit, target, steps,
+                                  max_steps)
+        fresh = active[hit[active]]
+    if mode == OUT_ALL:
+        _widen_all(data, widens, margin_ops, out, first, margin)
+    return res
+
+
+@numba.njit(cache=True)
+def _widen_all(data, widens, margin_ops, out, first, margin):
+    for i in range(margin.shape[0]):
+        _widen(data, widens, margin_ops, out[:, i], first[i], margin[i])

@@ -1,0 +1,360 @@
+"""Thrust programmes: every way a user can drive the surge model, as the engine needs it.
+
+A *drive* is what :mod:`fuzzyship.engine` integrates against. :func:`as_drive` turns
+the ``thrust=`` or ``rpm=`` argument of :func:`fuzzyship.simulate` into one:
+
+======================================  =============================================
+given                                   runs as
+======================================  =============================================
+a number, or one per scenario ``(n,)``  a constant programme (compiled)
+samples over ``t`` ``(nt,)``,            a piecewise-linear programme through the
+``(n, nt)`` or ``(1, nt)``               samples, kept only at its corners (compiled)
+:class:`Programme` ``(times, values)``  a piecewise-linear programme; a repeated time
+                                        is a true jump (compiled)
+``rpm=`` any of the above               the model's propeller at that shaft speed
+                                        [rev/min, converted to rev/s] (compiled)
+:class:`~fuzzyship.controllers.         the speed feedback law, with a constant or
+SpeedFeedback`                          :class:`Programme` reference and constant
+                                        limits (compiled)
+a ``numba.njit`` function ``f(t, u)``   compiled into the engine's loop (first use of
+                                        each function compiles it)
+any other callable ``f(t, u)``          called from Python, once per integration stage
+                                        for all trajectories together
+======================================  =============================================
+
+A steps ends at every corner time of a programme, so a jump or a kink in time is
+never straddled.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from .controllers import SpeedFeedback
+from .engine import FORCE_FEEDBACK, FORCE_NJIT, FORCE_PROGRAMME, FORCE_PROPELLER, no_user_force
+from .errors import DomainError, ParameterError, check_finite
+from .propulsion import rpm_to_rev_per_s
+
+__all__ = ["Programme", "Drive", "as_drive"]
+
+
+@dataclass(frozen=True)
+class Programme:
+    """A piecewise-linear programme of time with corners and true jumps.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Corner times [s], non-decreasing. A time given twice is a jump: the value
+        switches there from the first of its two values to the second.
+    values : array_like
+        Values at the corners, shape ``(len(times),)`` for one programme or
+        ``(n, len(times))`` for one per scenario; the unit is that of what the
+        programme drives (thrust [N], shaft speed [rev/min] with ``rpm=``, or a speed
+        reference [m/s]). Before the first and after the last corner the value is
+        held.
+
+    Examples
+    --------
+    A thrust of 0.2 MN that steps to 0.5 MN at 100 s:
+
+    >>> step = Programme([0.0, 100.0, 100.0, 600.0], [2e5, 2e5, 5e5, 5e5])
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+
+    def __post_init__(self):
+        times = check_finite("Programme times", self.times)
+        values = check_finite("Programme values", self.values)
+        if times.ndim != 1 or times.size < 1:
+            raise ParameterError(
+                f"Programme times must be a 1-D sequence of at least one time [s], got shape "
+                f"{times.shape}"
+            )
+        if np.any(np.diff(times) < 0):
+            k = int(np.flatnonzero(np.diff(times) < 0)[0])
+            raise ParameterError(
+                f"Programme times must not decrease (a repeated time is a jump), got "
+                f"{float(times[k])!r} then {float(times[k + 1])!r} s"
+            )
+        if np.any(times[2:] == times[:-2]):
+            k = int(np.flatnonzero(times[2:] == times[:-2])[0])
+            raise ParameterError(
+                f"Programme time {float(times[k])!r} s appears three times; a jump repeats "
+                "a time once"
+            )
+        if values.shape[-1:] != times.shape or values.ndim > 2:
+            raise ParameterError(
+                f"Programme values must have shape ({times.size},) or (n, {times.size}) "
+                f"like times, got {values.shape}"
+            )
+        object.__setattr__(self, "times", _readonly(times))
+        object.__setattr__(self, "values", _readonly(values))
+
+    def __call__(self, t):
+        """Value at times ``t`` [s]; right-continuous at a jump."""
+        t = np.asarray(t, dtype=float)
+        rows = np.atleast_2d(self.values)
+        if self.times.size == 1:
+            out = np.broadcast_to(rows[:, :1], (rows.shape[0], t.size))
+        else:
+            k = np.clip(np.searchsorted(self.times, t.ravel(), side="right") - 1, 0,
+                        self.times.size - 2)
+            t0, t1 = self.times[k], self.times[k + 1]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                lam = np.clip(np.where(t1 > t0, (t.ravel() - t0) / (t1 - t0), 1.0), 0, 1)
+            out = rows[:, k] + lam * (rows[:, k + 1] - rows[:, k])
+        out = out.reshape(rows.shape[:1] + t.shape)
+        return out[0] if self.values.ndim == 1 else out
+
+
+def _readonly(a):
+    a = np.array(a, dtype=float, order="C")
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Drive:
+    """A force ready for :mod:`fuzzyship.engine` (build it with :func:`as_drive`).
+
+    Attributes
+    ----------
+    kind : int
+        One of the engine's ``FORCE_*`` kinds.
+    times, values : ndarray
+        The programme's corner times [s] ``(P,)`` and values ``(1 or n, P)``.
+    params : ndarray
+        Propeller (:attr:`~fuzzyship.propulsion.Propeller.kernel_params`) or feedback
+        ``(gain, low, high)`` parameters.
+    user : numba dispatcher
+        The compiled user function for ``FORCE_NJIT``.
+    python : callable or None
+        A Python callable ``f(t, u)`` [N]; then the engine's lockstep driver is used.
+    scalar : bool
+        Call ``python`` with one float time and speed at a time (scalar runs).
+    stops : ndarray
+        Sorted times [s] where steps must end (the programme's corners).
+    label : str
+        What the user gave, for messages (``"thrust callable"``, ``"rpm"``, ...).
+    name : str
+        The callable's name, for messages.
+    """
+
+    kind: int
+    times: np.ndarray
+    values: np.ndarray
+    params: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    user: object = no_user_force
+    python: Callable | None = None
+    scalar: bool = False
+    stops: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    label: str = "thrust"
+    name: str = ""
+
+    def __post_init__(self):
+        # read-only arrays throughout: the kernels are compiled for one array type
+        for name in ("times", "values", "params", "stops"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+
+    @property
+    def compiled(self) -> bool:
+        """True when the force runs inside the compiled loop."""
+        return self.python is None
+
+
+def _constant(values, label, kind=FORCE_PROGRAMME, params=None) -> Drive:
+    values = np.atleast_1d(np.asarray(values, dtype=float)).reshape(-1, 1)
+    return Drive(kind, np.zeros(1), values, np.zeros(1) if params is None else params,
+                 label=label)
+
+
+def _corners(times, values, label, kind=FORCE_PROGRAMME, params=None) -> Drive:
+    """A piecewise-linear drive kept at its corners; steps stop at every one of them.
+
+    The first and last times are corners too: the value is held outside them.
+    """
+    values = np.atleast_2d(values)
+    keep = np.ones(times.size, bool)
+    if times.size > 2:
+        keep[1:-1] = _slope_changes(times, values)
+    # a jump's two equal times are one stop: a step ends there, and the next one starts
+    # on the segment after the jump
+    stops = np.unique(times[keep])
+    return Drive(kind, np.ascontiguousarray(times[keep]),
+                 np.ascontiguousarray(values[:, keep]),
+                 np.zeros(1) if params is None else params, stops=stops, label=label)
+
+
+def _slope_changes(times, values) -> np.ndarray:
+    """Inner corners of a piecewise-linear programme where it is not a straight line."""
+    dt = np.diff(times)
+    dv = np.diff(values, axis=-1)
+    jump = dt == 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.where(jump, 0.0, dv / np.where(jump, 1.0, dt))
+    scale = np.max(np.abs(slope)) + 1e-300
+    change = np.any(np.abs(np.diff(slope, axis=-1)) > 1e-12 * scale, axis=0)
+    # both ends of a jump are corners, and so is any repeated time
+    change |= jump[1:] | jump[:-1]
+    return change
+
+
+def _samples(t, arr, n, label, convert=None) -> Drive:
+    """Constant, per-scenario constants or samples over ``t``, as a drive."""
+    nt = len(t)
+    if convert is not None:
+        arr = np.asarray(convert(arr), dtype=float)
+    if arr.ndim == 0:
+        return _constant(arr, label)
+    if n is None:
+        if arr.shape == (nt,):
+            return _corners(t, arr, label)
+        raise ParameterError(
+            f"{label} for a scalar u0 must be a number or have shape ({nt},) like t, got "
+            f"shape {arr.shape}"
+        )
+    if arr.shape == (n,):
+        return _constant(arr, label)
+    if arr.ndim == 2 and arr.shape[1] == nt and arr.shape[0] in (1, n):
+        return _corners(t, arr, label)
+    raise ParameterError(
+        f"{label} for u0 of shape ({n},) must be a number, shape ({n},) or ({n}, {nt}) (or "
+        f"(1, {nt}) for one programme shared by all), got shape {arr.shape}"
+    )
+
+
+def _from_programme(prog: Programme, n, label, convert=None) -> Drive:
+    values = np.atleast_2d(prog.values)
+    if convert is not None:
+        values = np.asarray(convert(values), dtype=float)
+    if values.shape[0] not in (1,) + (() if n is None else (n,)):
+        raise ParameterError(
+            f"{label} Programme has {values.shape[0]} rows; give one row, or one per "
+            f"scenario ({n if n is not None else 1})"
+        )
+    return _corners(prog.times, values, label)
+
+
+def _is_njit(f) -> bool:
+    return isinstance(f, numba.core.registry.CPUDispatcher)
+
+
+def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
+    lo, hi = -math.inf, math.inf
+    if law.thrust_limits is not None:
+        if callable(law.thrust_limits):
+            return _python_drive(law, n, "SpeedFeedback")
+        lo, hi = law.thrust_limits
+    params = np.array([law.gain, lo, hi])
+    ref = law.reference
+    if isinstance(ref, Programme):
+        model.check_speed(ref.values, "SpeedFeedback reference")
+        base = _from_programme(ref, n, "SpeedFeedback reference")
+    elif callable(ref):
+        return _python_drive(law, n, "SpeedFeedback")
+    else:
+        base = _constant(ref, "SpeedFeedback reference")
+    return Drive(FORCE_FEEDBACK, base.times, base.values, params, stops=base.stops,
+                 label="SpeedFeedback")
+
+
+def _python_drive(f, n, label) -> Drive:
+    return Drive(FORCE_PROGRAMME, np.zeros(1), np.zeros((1, 1)), python=f,
+                 scalar=n is None, label=label, name=_name(f))
+
+
+def as_drive(model, thrust, rpm, t, n) -> Drive:
+    """The drive for ``simulate(model, thrust, t, u0, rpm=rpm)``.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    thrust, rpm : see :func:`fuzzyship.simulate`
+        Exactly one is given.
+    t : ndarray
+        Output times [s].
+    n : int or None
+        Number of scenarios, or None for a scalar ``u0``.
+    """
+    if rpm is not None:
+        if thrust is not None:
+            raise ParameterError("give either thrust or rpm, not both")
+        prop = model.propeller
+        if prop is None:
+            raise ParameterError(
+                f"model {model.name!r} has no propeller, so it cannot take rpm"
+            )
+        if callable(rpm) and not isinstance(rpm, Programme):
+            shaft = prop.thrust_function(lambda tt: rpm_to_rev_per_s(np.asarray(rpm(tt))))
+            return _python_drive(shaft, n, "rpm")
+        if isinstance(rpm, Programme):
+            base = _from_programme(rpm, n, "rpm", rpm_to_rev_per_s)
+        else:
+            base = _samples(t, check_finite("rpm", rpm), n, "rpm", rpm_to_rev_per_s)
+        nmax = prop.max_shaft_speed
+        if nmax is not None and np.any(np.abs(base.values) > nmax * (1 + 1e-12)):
+            bad = float(base.values.ravel()[np.argmax(np.abs(base.values.ravel()))])
+            raise DomainError(
+                f"rpm programme: shaft speed {60.0 * bad!r} rpm exceeds max_shaft_speed = "
+                f"{60.0 * nmax!r} rpm; saturate the command first"
+            )
+        return Drive(FORCE_PROPELLER, base.times, base.values, prop.kernel_params,
+                     stops=base.stops, label="rpm")
+    if thrust is None:
+        raise ParameterError("give thrust [N] (constant, array over t, Programme or callable "
+                             "f(t, u)) or rpm")
+    if isinstance(thrust, Programme):
+        return _from_programme(thrust, n, "thrust")
+    if isinstance(thrust, SpeedFeedback):
+        return _feedback_drive(model, thrust, t, n)
+    if _is_njit(thrust):
+        return Drive(FORCE_NJIT, np.zeros(1), np.zeros((1, 1)), user=thrust,
+                     label="njit thrust function", name=_name(thrust))
+    if callable(thrust):
+        return _python_drive(thrust, n, "thrust callable")
+    return _samples(t, check_finite("thrust", thrust), n, "thrust")
+
+
+def _name(f) -> str:
+    return repr(getattr(f, "__name__", type(f).__name__))
+
+
+def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None = None):
+    """The drive's force [N] at time ``t`` [s] and speeds ``u`` ``(n,)`` [m/s], in numpy.
+
+    For the exact references, which solve the non-linear ODE independently of the
+    engine. The programme's segment is the one in force at time ``within`` (default
+    ``t``; at a corner the right-hand one), so a solver restarted at every corner can
+    ask for the one-sided values of the piece it integrates.
+    """
+    u = np.asarray(u, dtype=float)
+    if drive.python is not None:
+        if drive.scalar:
+            return np.array([float(np.asarray(drive.python(t, float(x)))) for x in u])
+        return np.broadcast_to(np.asarray(drive.python(t, u), dtype=float), u.shape)
+    if drive.kind == FORCE_NJIT:
+        return np.array([drive.user(float(t), float(x)) for x in u])
+    times, values = drive.times, drive.values
+    if times.size == 1:
+        p = values[:, 0]
+    else:
+        at = t if within is None else within
+        k = int(np.clip(np.searchsorted(times, at, side="right") - 1, 0, times.size - 2))
+        t0, t1 = times[k], times[k + 1]
+        lam = 1.0 if t1 == t0 else min(max((t - t0) / (t1 - t0), 0.0), 1.0)
+        a, b = values[:, k], values[:, k + 1]
+        p = np.clip(a + lam * (b - a), np.minimum(a, b), np.maximum(a, b))
+    p = np.broadcast_to(p, u.shape)
+    if drive.kind == FORCE_PROGRAMME:
+        return np.array(p)
+    if drive.kind == FORCE_PROPELLER:
+        return model.propeller.net_thrust(u, p)
+    gain, lo, hi = drive.params
+    return np.clip(model.thrust_for_speed(p) + gain * (p - u), lo, hi)
