@@ -34,7 +34,8 @@ import numpy as np
 
 from .membership import membership_eval
 
-__all__ = ["LINE_NAMES", "NOMINAL", "LOWER", "UPPER", "BlendTable", "blend_eval", "evaluate"]
+__all__ = ["LINE_NAMES", "NOMINAL", "LOWER", "UPPER", "BlendTable", "blend_eval",
+           "blend_value", "evaluate"]
 
 #: Line indices, named by the speed bound they give (see the module docstring).
 NOMINAL, LOWER, UPPER = 0, 1, 2
@@ -44,13 +45,23 @@ LINE_NAMES = ("nominal", "lower", "upper")
 #   data[0:2]   speed range lo, hi [m/s]
 #   data[2:8]   edge slopes [N s/m], line * 2 + end (0 low end, 1 high end)
 #   data[8]     largest rule slope [N s/m]
+#   data[9]     1 / grid step of the piece lookup table [s/m]
 #   index[0]    number of regimes R;  index[1] number of kink speeds K
 #   index[2]    offset of the K sorted kink speeds in data
-#   index[3 + 5 r : 8 + 5 r]  regime r: shape code, cells C, offset of its 4 membership
+#   index[3]    number of rational pieces P (0: no fast path, see _pieces)
+#   index[4:6]  offsets in data of the P + 1 piece edges and of the (P, 14) piece
+#               coefficients; index[6:8] offset and size of the lookup table in index
+#   index[8 + 5 r : 13 + 5 r]  regime r: shape code, cells C, offset of its 4 membership
 #               parameters, of its C + 1 nodes and of its (3 lines, C cells, 3) local
 #               coefficients c0 + x (c1 + x c2) [N], x = u - node [m/s]
-_HEADER = 9
+_HEADER = 10
+_FIRST_REGIME = 8
 _REGIME = 5
+_PIECE = 14  # per piece: 3 lines x 4 numerator coefficients, then 2 denominator ones
+# shapes whose memberships are piecewise linear, so the blend is a cubic over a line
+_LINEAR_SHAPES = ("trimf", "trapmf")
+# largest lookup table from speed to piece; beyond it the pieces are bisected
+_MAX_LUT = 200_000
 
 
 @numba.njit(cache=True)
@@ -68,7 +79,7 @@ def blend_eval(data, index, line, u):
     dnum = 0.0
     dden = 0.0
     for r in range(index[0]):
-        b = 3 + _REGIME * r
+        b = _FIRST_REGIME + _REGIME * r
         code = index[b]
         cells = index[b + 1]
         mu, dmu = membership_eval(code, data[index[b + 2]:index[b + 2] + 4], uc)
@@ -103,9 +114,57 @@ def blend_eval(data, index, line, u):
 
 
 @numba.njit(cache=True)
-def _blend_array(data, index, line, u, value, slope):
+def blend_value(data, index, line, u):
+    """``R_line(u)`` [N] alone: the engine's right-hand side.
+
+    With piecewise-linear memberships (trimf, trapmf) the blend is, between two kinks,
+    exactly a cubic over a linear polynomial (:func:`_pieces`): one lookup and two
+    Horner evaluations. Otherwise it is :func:`blend_eval`.
+    """
+    pieces = index[3]
+    if pieces == 0:
+        return blend_eval(data, index, line, u)[0]
+    lo = data[0]
+    hi = data[1]
+    uc = min(max(u, lo), hi)
+    edges = index[4]
+    size = index[7]
+    if size > 0:
+        g = int((uc - lo) * data[9])
+        g = min(max(g, 0), size - 1)
+        p = index[index[6] + g]
+        # a grid cell holds at most one edge: the piece is p or the next one
+        if p + 1 < pieces and uc >= data[edges + p + 1]:
+            p += 1
+    else:
+        a = 0
+        z = pieces
+        while z - a > 1:
+            mid = (a + z) // 2
+            if data[edges + mid] <= uc:
+                a = mid
+            else:
+                z = mid
+        p = a
+    x = uc - data[edges + p]
+    c = index[5] + p * _PIECE
+    n = c + 4 * line
+    value = (data[n] + x * (data[n + 1] + x * (data[n + 2] + x * data[n + 3]))) / (
+        data[c + 12] + x * data[c + 13])
+    if u > hi:
+        return value + data[2 + line * 2 + 1] * (u - hi)
+    if u < lo:
+        return value + data[2 + line * 2] * (u - lo)
+    return value
+
+
+@numba.njit(cache=True)
+def _blend_array(data, index, line, u, value, slope, with_slope):
     for i in range(u.size):
-        value[i], slope[i] = blend_eval(data, index, line[i], u[i])
+        if with_slope:
+            value[i], slope[i] = blend_eval(data, index, line[i], u[i])
+        else:
+            value[i] = blend_value(data, index, line[i], u[i])
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,22 +225,76 @@ class BlendTable:
         head[8] = float(max_slope)
         chunks = [head, kinks]
         offset = _HEADER + kinks.size
-        index = [len(regimes), kinks.size, _HEADER]
-        all_nodes = []
+        index = [len(regimes), kinks.size, _HEADER, 0, 0, 0, 0, 0]
+        all_nodes, coefs = [], []
         for membership, nodes, node_lines in regimes:
             nodes = np.array(nodes, dtype=float)
             nodes.flags.writeable = False
             all_nodes.append(nodes)
             coef = _local_coefficients(nodes, np.asarray(node_lines, dtype=float))
+            coefs.append(coef)
             cells = nodes.size - 1
             index += [membership.code, cells, offset, offset + 4, offset + 4 + nodes.size]
             chunks += [membership.param_array, nodes, coef.ravel()]
             offset += 4 + nodes.size + coef.size
+        if all(m.shape in _LINEAR_SHAPES for m, _, _ in regimes):
+            edges, coef = _pieces((lo, hi), kinks, regimes, all_nodes, coefs)
+            index[3:6] = [edges.size - 1, offset, offset + edges.size]
+            chunks += [edges, coef.ravel()]
+            step = float(np.min(np.diff(edges))) / 2.0
+            size = int((hi - lo) / step) + 2
+            if size <= _MAX_LUT:
+                grid = lo + step * np.arange(size)
+                lut = np.clip(np.searchsorted(edges, grid, side="right") - 1, 0,
+                              edges.size - 2)
+                index[6:8] = [len(index), size]
+                index += lut.tolist()
+                head[9] = 1.0 / step
         data = np.ascontiguousarray(np.concatenate(chunks))
         index = np.asarray(index, dtype=np.int64)
         for arr in (data, index, kinks):
             arr.flags.writeable = False
         return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes))
+
+
+def _pieces(speed_range, kinks, regimes, all_nodes, coefs):
+    """The blend between consecutive kinks as ``cubic(x) / linear(x)``, ``x = u - edge``.
+
+    With piecewise-linear memberships each ``mu_r`` is linear between kinks, and each
+    regime's cell quadratic ``Q_r`` too is one polynomial there, so
+    ``sum_r mu_r Q_r / sum_r mu_r`` is exactly a cubic over a linear polynomial on each
+    piece. Returns the ``P + 1`` edges and ``(P, 14)`` coefficients: per line the cubic's
+    four (increasing powers), then the denominator's two.
+    """
+    lo, hi = speed_range
+    edges = np.unique(np.concatenate([[lo, hi], kinks]))
+    coef = np.zeros((edges.size - 1, _PIECE))
+    for j, (a, b) in enumerate(zip(edges[:-1], edges[1:], strict=True)):
+        w = b - a
+        x1, x2 = w / 3.0, 2.0 * w / 3.0  # inside the piece: clear of any jump at its ends
+        for (membership, _, _), nodes, qc in zip(regimes, all_nodes, coefs, strict=True):
+            m1, m2 = (float(v) for v in membership(np.array([a + x1, a + x2])))
+            beta = (m2 - m1) / (x2 - x1)
+            alpha = m1 - beta * x1
+            if alpha == 0.0 and beta == 0.0:
+                continue
+            cell = int(np.clip(np.searchsorted(nodes, a + 0.5 * w, side="right") - 1, 0,
+                               nodes.size - 2))
+            shift = a - nodes[cell]
+            for line in range(3):
+                c0, c1, c2 = qc[line, cell]
+                # the cell's quadratic about the piece's left edge
+                a0 = c0 + shift * (c1 + shift * c2)
+                a1 = c1 + 2.0 * c2 * shift
+                a2 = c2
+                k = 4 * line
+                coef[j, k] += alpha * a0
+                coef[j, k + 1] += alpha * a1 + beta * a0
+                coef[j, k + 2] += alpha * a2 + beta * a1
+                coef[j, k + 3] += beta * a2
+            coef[j, 12] += alpha
+            coef[j, 13] += beta
+    return edges, coef
 
 
 def _local_coefficients(nodes, lines) -> np.ndarray:
@@ -233,7 +346,8 @@ def evaluate(table: BlendTable, u, line: int = NOMINAL, *, slope: bool = False):
     flat = np.array(arr.reshape(-1))
     value = np.empty_like(flat)
     deriv = np.empty_like(flat)
-    _blend_array(table.data, table.index, np.array(lines.reshape(-1)), flat, value, deriv)
+    _blend_array(table.data, table.index, np.array(lines.reshape(-1)), flat, value, deriv,
+                 bool(slope))
     value = value.reshape(arr.shape)
     if slope:
         return value, deriv.reshape(arr.shape)

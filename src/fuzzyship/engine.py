@@ -39,7 +39,7 @@ import numba
 import numba.extending
 import numpy as np
 
-from .blend import blend_eval
+from .blend import blend_value
 from .propulsion import net_thrust_kernel
 
 __all__ = [
@@ -156,7 +156,7 @@ def _force(kind, times, values, row, seg, params, user, data, index, t, u):
     if kind == FORCE_PROPELLER:
         return net_thrust_kernel(params, u, p)
     # FORCE_FEEDBACK: params = (gain, low, high) with +-inf for no limit
-    f = blend_eval(data, index, 0, p)[0] + params[0] * (p - u)
+    f = blend_value(data, index, 0, p) + params[0] * (p - u)
     return min(max(f, params[1]), params[2])
 
 
@@ -217,24 +217,22 @@ def _new_step(h, ratio, cut):
 
 
 @numba.njit(cache=True)
-def _dense(u0, h, ks, x):
-    """Continuous extension at fraction ``x`` of the step, and the cubic Hermite
-    interpolant through both ends (an order lower: their gap bounds its error)."""
-    x2 = x * x
-    x3 = x2 * x
-    x4 = x3 * x
-    acc = 0.0
-    for i in range(7):
-        acc += ks[i] * (_P[i, 0] * x + _P[i, 1] * x2 + _P[i, 2] * x3 + _P[i, 3] * x4)
-    return u0 + h * acc
-
-
-@numba.njit(cache=True)
-def _hermite(u0, u1, k0, k1, h, x):
-    x2 = x * x
-    x3 = x2 * x
-    return ((2 * x3 - 3 * x2 + 1) * u0 + (x3 - 2 * x2 + x) * h * k0
-            + (3 * x2 - 2 * x3) * u1 + (x3 - x2) * h * k1)
+def _dense_coefficients(u0, u1, h, ks, coef):
+    """Per-step coefficients of the continuous extension ``u0 + h x (q1 + x (q2 + x (q3
+    + x q4)))`` (``coef[0:4]``) and of the cubic Hermite interpolant through both ends
+    ``h0 + x (h1 + x (h2 + x h3))`` (``coef[4:8]``), an order lower: their gap at an
+    output bounds the extension's own error there."""
+    for c in range(4):
+        acc = 0.0
+        for i in range(7):
+            acc += ks[i] * _P[i, c]
+        coef[c] = h * acc
+    d0 = h * ks[0]
+    d1 = h * ks[6]
+    coef[4] = u0
+    coef[5] = d0
+    coef[6] = 3.0 * (u1 - u0) - 2.0 * d0 - d1
+    coef[7] = 2.0 * (u0 - u1) + d0 + d1
 
 
 @numba.njit(cache=True)
@@ -258,21 +256,26 @@ def _error(h, ks):
 
 @numba.njit(cache=True)
 def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, out_row,
-             marg_row, margin_op, res, lo, hi, tol):
+             marg_row, margin_op, res, lo, hi, tol, coef):
     """Write (or track) every output time in ``(t_a, t_b]``; return the next index.
 
     ``res`` holds the running minimum and maximum of the widened line, and its first
     exit: a widened bound outside ``[lo, hi]`` at an output is not guaranteed there.
     """
     nt = t_out.size
+    if j >= nt or t_out[j] > t_b:
+        return j
+    _dense_coefficients(u0, u1, h, ks, coef)
+    inv_h = 1.0 / h
     while j < nt and t_out[j] <= t_b:
         if t_out[j] == t_b:
             value = u1
             e = acc + err
         else:
-            x = (t_out[j] - t_a) / h
-            value = _dense(u0, h, ks, x)
-            e = acc + err + abs(value - _hermite(u0, u1, ks[0], ks[6], h, x))
+            x = (t_out[j] - t_a) * inv_h
+            value = u0 + x * (coef[0] + x * (coef[1] + x * (coef[2] + x * coef[3])))
+            hermite = coef[4] + x * (coef[5] + x * (coef[6] + x * coef[7]))
+            e = acc + err + abs(value - hermite)
         m = safety * e
         if mode == OUT_ALL:
             out_row[j] = value
@@ -350,9 +353,10 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
     if t_end <= t:
         return
     ks = np.empty(7)
+    coef = np.empty(8)
     seg = _segment(times, t)
     ks[0] = (_force(kind, times, values, row, seg, params, user, data, index, t, u)
-             - blend_eval(data, index, line, u)[0]) / mass
+             - blend_value(data, index, line, u)) / mass
     h = min(h0, t_end - t)
     acc = 0.0
     steps = 0
@@ -370,7 +374,7 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
             v = _stage_speed(u, h, ks, s)
             ts = t + _C[s] * h
             ks[s] = (_force(kind, times, values, row, seg, params, user, data, index, ts, v)
-                     - blend_eval(data, index, line, v)[0]) / mass
+                     - blend_value(data, index, line, v)) / mass
         u_new = u + h * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                          + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
         if not np.isfinite(u_new) or not np.isfinite(ks[6]):
@@ -384,7 +388,7 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
             t_new = t_stop if hit else t + h
             if mode != OUT_FINAL:
                 j = _outputs(t_out, j, t, h, t_new, u, u_new, ks, acc, err, safety, widen,
-                             mode, out_row, marg_row, margin_op, res, lo, hi, tol)
+                             mode, out_row, marg_row, margin_op, res, lo, hi, tol, coef)
             acc += err
             _note_exit(res, lo, hi, tol, t, h, u, u_new, u_new + widen * safety * acc)
             _track(res, u_new, safety * acc)
@@ -396,7 +400,7 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
                 while istop < stops.size and stops[istop] <= t:
                     istop += 1
                 ks[0] = (_force(kind, times, values, row, seg, params, user, data, index,
-                                t, u) - blend_eval(data, index, line, u)[0]) / mass
+                                t, u) - blend_value(data, index, line, u)) / mass
             else:
                 ks[0] = ks[6]
             reach = _reach_next_kink(kinks, u, ks[0])
@@ -532,7 +536,7 @@ def _lockstep_derivs(data, index, mass, lines, active, force, u_stage, ks, stage
         f = force[e]
         if not np.isfinite(f):
             bad = True
-        ks[stage, e] = (f - blend_eval(data, index, lines[e], u_stage[e])[0]) / mass
+        ks[stage, e] = (f - blend_value(data, index, lines[e], u_stage[e])) / mass
     return bad
 
 
@@ -566,6 +570,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
     tol = 1e-12 * max(1.0, abs(lo), abs(hi))
     kinks = data[index[2]:index[2] + index[1]]
     keep = np.empty(active.size, dtype=np.int64)
+    coef = np.empty(8)
     nk = 0
     for e in active:
         steps[e] += 1
@@ -595,7 +600,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
             if mode != OUT_FINAL:
                 jnext[e] = _outputs(t_out, jnext[e], t[e], h[e], t_new, u[e], u_new, ke,
                                     acc[e], err, safety, widens[e], mode, out_row, marg_row,
-                                    margin_ops[e], r, lo, hi, tol)
+                                    margin_ops[e], r, lo, hi, tol, coef)
             acc[e] += err
             _note_exit(r, lo, hi, tol, t[e], h[e], u[e], u_new,
                        u_new + widens[e] * safety * acc[e])

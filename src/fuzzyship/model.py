@@ -550,7 +550,7 @@ class SurgeModel:
         if type(u) in _SCALARS and type(thrust) in _SCALARS:
             self._check_scalar(u, thrust)
             table = self.table
-            return (thrust - blend.blend_eval(table.data, table.index, li, u)[0]) / self.total_mass
+            return (thrust - blend.blend_value(table.data, table.index, li, u)) / self.total_mass
         u = self.check_speed(u)
         return ((self._thrust_value(thrust, t, u) - blend.evaluate(self.table, u, li))
                 / self.total_mass)

@@ -193,17 +193,37 @@ def _corners(times, values, label, kind=FORCE_PROGRAMME, params=None) -> Drive:
 
 
 def _slope_changes(times, values) -> np.ndarray:
-    """Inner corners of a piecewise-linear programme where it is not a straight line."""
-    dt = np.diff(times)
-    dv = np.diff(values, axis=-1)
-    jump = dt == 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = np.where(jump, 0.0, dv / np.where(jump, 1.0, dt))
-    scale = np.max(np.abs(slope)) + 1e-300
-    change = np.any(np.abs(np.diff(slope, axis=-1)) > 1e-12 * scale, axis=0)
-    # both ends of a jump are corners, and so is any repeated time
-    change |= jump[1:] | jump[:-1]
+    """Inner corners of a piecewise-linear programme where it is not a straight line
+    (in any row); both ends of a jump (a repeated time) are corners."""
+    change = np.zeros(times.size - 2, dtype=np.bool_)
+    _mark_corners(np.ascontiguousarray(times, dtype=float),
+                  np.ascontiguousarray(values, dtype=float), change)
     return change
+
+
+@numba.njit(cache=True)
+def _mark_corners(times, values, change):
+    # one pass for the slope scale, one for the corners: a (n, nt) sample array of a
+    # batch run is large, and numpy's temporaries would cost more than the simulation
+    rows, nt = values.shape
+    scale = 0.0
+    for i in range(rows):
+        for j in range(nt - 1):
+            dt = times[j + 1] - times[j]
+            if dt > 0:
+                scale = max(scale, abs(values[i, j + 1] - values[i, j]) / dt)
+    threshold = 1e-12 * scale + 1e-300
+    for j in range(nt - 2):
+        if times[j + 1] == times[j] or times[j + 2] == times[j + 1]:
+            change[j] = True
+    for i in range(rows):
+        for j in range(nt - 2):
+            if change[j]:
+                continue
+            s0 = (values[i, j + 1] - values[i, j]) / (times[j + 1] - times[j])
+            s1 = (values[i, j + 2] - values[i, j + 1]) / (times[j + 2] - times[j + 1])
+            if abs(s1 - s0) > threshold:
+                change[j] = True
 
 
 def _samples(t, arr, n, label, convert=None) -> Drive:

@@ -415,7 +415,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
                 table.data, table.index, model.total_mass, lines, widens, ops,
                 _python_force(drive, k, n), drive.stops, t, u0, h0, rtol, atol, MAX_STEPS,
                 mode, MARGIN_SAFETY, out, margin, res)
-        res = res.reshape(k, n, -1)
+        res = res.reshape(k, n, len(engine.RESULT_FIELDS))
     _raise_on_status(model, res, drive, lines)
     if mode != engine.OUT_ALL:
         out = margin = None

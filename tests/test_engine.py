@@ -1,0 +1,350 @@
+"""Tests of the one compiled engine (fuzzyship.engine) through its public entries.
+
+Every input path the engine knows is checked against an independent reference:
+``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-12) on the exact curve, restarted at every
+corner and jump of the programme. The enclosure ``lower <= exact <= upper`` is asserted
+with a slack of ``SLACK * max(1, |u|)`` for the reference's own error, and nothing wider.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from scipy.integrate import solve_ivp
+
+from fuzzyship import blend, engine
+from fuzzyship.config import load_model
+from fuzzyship.controllers import SpeedFeedback
+from fuzzyship.curves import PowerLaw
+from fuzzyship.errors import ParameterError, PerformanceWarning
+from fuzzyship.membership import Membership
+from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.programme import Programme
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+SLACK = 1e-10
+
+
+@pytest.fixture(scope="module")
+def ship():
+    return load_model(CONFIGS / "container_ship.yaml")
+
+
+@pytest.fixture(scope="module")
+def small():
+    """Two overlapping trapezoids on [0, 10] m/s, R = 20 u^2 N, 1100 kg."""
+    return SurgeModel(
+        mass=1000.0, added_mass=100.0, curve=PowerLaw(20.0, 2.0), speed_range=(0.0, 10.0),
+        tolerance=0.2,
+        regimes=[Regime("slow", Membership("trapmf", (0, 0, 3, 5))),
+                 Regime("fast", Membership("trapmf", (3, 5, 10, 10)))])
+
+
+def exact(model, force, edges, t, u0):
+    """Exact speed at ``t`` for scalar ``u0``: ``force(t, u)`` of floats, restarted at
+    every time in ``edges`` (the programme's corners and jumps), each piece evaluating
+    the force one-sided (``force(t, u, piece_mid)``)."""
+    m, curve = model.total_mass, model.curve
+    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
+    out = np.empty(t.size)
+    out[0] = u0
+    y = u0
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        mid = 0.5 * (a + b)
+        inside = (t > a) & (t <= b)
+
+        def rhs(tt, yy, mid=mid):
+            return [(force(tt, yy[0], mid) - float(curve(yy[0]))) / m]
+
+        ends = t[inside]
+        with_end = ends.size == 0 or ends[-1] != b
+        t_eval = np.concatenate([ends, [b]]) if with_end else ends
+        sol = solve_ivp(rhs, (a, b), [y], method="DOP853", rtol=1e-12, atol=1e-14,
+                        t_eval=t_eval)
+        out[inside] = sol.y[0, :-1] if with_end else sol.y[0]
+        y = sol.y[0, -1]
+    return out
+
+
+def assert_encloses(res, ref, row=None):
+    lower = res.lower if row is None else res.lower[row]
+    upper = res.upper if row is None else res.upper[row]
+    slack = SLACK * np.maximum(1.0, np.abs(ref))
+    assert np.all(lower <= ref + slack), float(np.max(lower - ref))
+    assert np.all(ref <= upper + slack), float(np.max(ref - upper))
+
+
+# -- outputs you don't pay for ------------------------------------------------------------
+
+
+def test_final_and_summary_agree_with_all(ship):
+    rng = np.random.default_rng(1)
+    u0 = rng.uniform(0.0, 14.0, 50)
+    thrust = rng.uniform(0.0, 1.3e6, 50)
+    t = np.linspace(0.0, 800.0, 401)
+    full = ship.simulate(thrust, t, u0)
+    final = ship.simulate(thrust, t, u0, outputs="final")
+    summary = ship.simulate(thrust, t, u0, outputs="summary")
+    assert final.nominal is None and final.minimum is None
+    # the same clocks: identical unwidened speeds, and a margin at least as wide
+    assert_array_equal(final.final.nominal, full.nominal[:, -1])
+    assert_array_equal(summary.final.nominal, full.nominal[:, -1])
+    assert np.all(final.final.lower <= full.lower[:, -1])
+    assert np.all(final.final.upper >= full.upper[:, -1])
+    assert np.all(final.numerical_margin >= full.numerical_margin[:, -1])
+    # summary: the extremes over the run, widened outward by the largest margin
+    assert np.all(summary.minimum.lower <= full.lower.min(axis=1))
+    assert np.all(summary.maximum.upper >= full.upper.max(axis=1))
+    assert_array_equal(summary.minimum.nominal, np.minimum(full.nominal.min(axis=1),
+                                                           summary.minimum.nominal))
+    assert np.all(summary.minimum.nominal <= full.nominal.min(axis=1))
+    assert np.all(summary.maximum.nominal >= full.nominal.max(axis=1))
+    # conservative by at most the largest margin of the run, and no more
+    assert np.all(full.lower.min(axis=1) - summary.minimum.lower
+                  <= summary.numerical_margin + 1e-12)
+    assert np.all(summary.maximum.upper - full.upper.max(axis=1)
+                  <= summary.numerical_margin + 1e-12)
+    with pytest.raises(ParameterError, match="outputs='all'"):
+        final.valid  # noqa: B018
+    with pytest.raises(ParameterError, match="outputs must be one of"):
+        ship.simulate(thrust, t, u0, outputs="everything")
+
+
+def test_summary_bounds_enclose_the_exact_extremes(small):
+    t = np.linspace(0.0, 60.0, 3)  # few outputs: the extremes come from step ends
+    res = small.simulate(Programme([0, 20, 20, 60], [1500, 1500, 200, 200]), t, 1.0,
+                         outputs="summary")
+
+    def force(tt, u, mid):
+        return 1500.0 if mid < 20 else 200.0
+
+    fine = np.linspace(0.0, 60.0, 6001)
+    ref = exact(small, force, [20.0], fine, 1.0)
+    assert res.minimum.lower <= ref.min() + SLACK
+    assert res.maximum.upper >= ref.max() - SLACK
+    assert res.final.lower <= ref[-1] <= res.final.upper
+
+
+# -- one clock per trajectory --------------------------------------------------------------
+
+
+def test_a_batch_is_exactly_its_scenarios_run_one_by_one(ship):
+    rng = np.random.default_rng(2)
+    u0 = rng.uniform(0.0, 14.0, 7)
+    t = np.linspace(0.0, 600.0, 121)
+    thrust = np.where(t < 300, 1e6, 3e5)[None, :] * rng.uniform(0.5, 1.0, (7, 1))
+    batch = ship.simulate(thrust, t, u0)
+    for i in range(7):
+        one = ship.simulate(thrust[i], t, u0[i])
+        assert_array_equal(batch.nominal[i], one.nominal)
+        assert_array_equal(batch.lower[i], one.lower)
+        assert_array_equal(batch.upper[i], one.upper)
+
+
+def test_no_recompilation_for_new_inputs(ship, small):
+    """Read-only, integer and differently shaped inputs reuse one compiled kernel."""
+    t = np.linspace(0.0, 100.0, 11)
+    ship.simulate(1e6, t, 5.0)
+    before = len(engine.integrate_batch.signatures)
+    frozen = np.linspace(0.0, 100.0, 11)
+    frozen.flags.writeable = False
+    ship.simulate(np.full(11, 1e6), frozen, 5.0)
+    ship.simulate(Programme([0, 50, 50], [1e6, 1e6, 2e5]), t, [1, 2, 3])
+    small.simulate(800, [0, 1, 2], 3)
+    small.simulate(SpeedFeedback(small, 4.0, 500.0, thrust_limits=(0, 2000)), t, 1.0)
+    ship.simulate(t=t, u0=5.0, rpm=np.linspace(60.0, 120.0, 11))
+    assert len(engine.integrate_batch.signatures) == before
+
+
+# -- programmes: corners and true jumps ----------------------------------------------------
+
+
+def test_programme_jumps_are_honoured_exactly(small):
+    times = [0.0, 10.0, 10.0, 25.0, 40.0, 40.0]
+    values = [400.0, 400.0, 1800.0, 900.0, 900.0, 0.0]
+    prog = Programme(times, values)
+    t = np.linspace(0.0, 60.0, 241)
+    res = small.simulate(prog, t, 0.5, reference=True)
+
+    def force(tt, u, mid):
+        return float(np.interp(tt, [10, 25], [1800.0, 900.0])) if 10 < mid < 40 else \
+            (400.0 if mid < 10 else 0.0)
+
+    ref = exact(small, force, times, t, 0.5)
+    assert_encloses(res, ref)
+    assert_allclose(res.reference, ref, atol=1e-9)
+    # the programme's own value: right-continuous at a jump
+    assert prog(10.0) == 1800.0 and prog(9.999) == pytest.approx(400.0)
+    assert prog(40.0) == 0.0
+
+
+def test_a_short_pulse_between_outputs_is_seen(small):
+    """Outputs only at 0 and 100 s; the pulse's corners still end steps."""
+    prog = Programme([0, 50, 50, 52, 52], [300, 300, 1500, 1500, 300])
+    res = small.simulate(prog, [0.0, 100.0], 3.87)
+
+    def force(tt, u, mid):
+        return 1500.0 if 50 < mid < 52 else 300.0
+
+    ref = exact(small, force, [50.0, 52.0], np.array([0.0, 100.0]), 3.87)
+    assert_encloses(res, ref)
+    flat = small.simulate(300.0, [0.0, 100.0], 3.87)
+    assert res.nominal[-1] - flat.nominal[-1] > 1e-3  # the pulse did something
+
+
+def test_programme_per_scenario_rows_and_rpm(ship):
+    prog = Programme([0.0, 100.0, 100.0], [[70.0, 70.0, 120.0], [160.0, 160.0, 90.0]])
+    t = np.linspace(0.0, 400.0, 81)
+    res = ship.simulate(t=t, u0=[7.0, 16.0], rpm=prog, reference=True)
+    prop = ship.propeller
+    for i, (before, after) in enumerate([(70.0, 120.0), (160.0, 90.0)]):
+        def force(tt, u, mid, before=before, after=after):
+            return float(prop.net_thrust(u, (before if mid < 100 else after) / 60.0))
+
+        ref = exact(ship, force, [100.0], t, [7.0, 16.0][i])
+        assert_encloses(res, ref, row=i)
+        assert_allclose(res.reference[i], ref, atol=1e-8)
+
+
+def test_programme_refuses_bad_input():
+    with pytest.raises(ParameterError, match="must not decrease"):
+        Programme([0, 2, 1], [1, 2, 3])
+    with pytest.raises(ParameterError, match="appears three times"):
+        Programme([0, 1, 1, 1], [1, 2, 3, 4])
+    with pytest.raises(ParameterError, match=r"shape \(3,\) or \(n, 3\)"):
+        Programme([0, 1, 2], [1, 2])
+    with pytest.raises(ParameterError, match="finite"):
+        Programme([0, 1], [1, np.nan])
+
+
+# -- feedback inside the compiled loop -------------------------------------------------
+
+
+def test_njit_feedback_matches_the_python_callable_and_is_enclosed(ship):
+    @numba.njit
+    def law(t, u):
+        return min(max(2e6 * (10.0 - u), 0.0), 1.5e6)
+
+    def same(t, u):
+        return np.clip(2e6 * (10.0 - u), 0.0, 1.5e6)
+
+    t = np.linspace(0.0, 600.0, 121)
+    u0 = np.array([0.5, 6.0, 13.0])
+    compiled = ship.simulate(law, t, u0)
+    python = ship.simulate(same, t, u0)
+    assert_allclose(compiled.nominal, python.nominal, rtol=0, atol=1e-12)
+    assert_allclose(compiled.lower, python.lower, rtol=0, atol=1e-12)
+    for i, start in enumerate(u0):
+        ref = exact(ship, lambda tt, u, mid: float(same(tt, u)), [], t, start)
+        assert_encloses(compiled, ref, row=i)
+
+
+def test_speed_feedback_runs_compiled_and_matches_its_own_law(ship):
+    law = SpeedFeedback(ship, Programme([0, 200, 200], [8.0, 8.0, 12.0]), 3e6,
+                        thrust_limits=(0.0, 1.6e6))
+    t = np.linspace(0.0, 800.0, 161)
+    compiled = ship.simulate(law, t, [2.0, 14.0])
+    python = ship.simulate(lambda tt, u: law(tt, u), t, [2.0, 14.0])
+    # the Python path sees the reference's jump only through its error control
+    assert_allclose(compiled.nominal, python.nominal, rtol=0, atol=1e-6)
+    for i, start in enumerate([2.0, 14.0]):
+        ref = exact(ship, lambda tt, u, mid: float(law(mid if tt == mid else tt, u)) if
+                    (tt < 200) == (mid < 200) else float(law(mid, u)), [200.0], t, start)
+        assert_encloses(compiled, ref, row=i)
+
+
+# -- Python callables ---------------------------------------------------------------------
+
+
+def test_python_callable_sees_floats_or_one_array_per_line(small):
+    seen = []
+
+    def thrust(tt, u):
+        seen.append((np.shape(tt), np.shape(u)))
+        return 900.0 + 0.0 * u
+
+    small.simulate(thrust, [0.0, 1.0], 2.0)
+    assert set(seen) == {((), ())}
+    seen.clear()
+    small.simulate(thrust, [0.0, 1.0], [2.0, 3.0, 4.0])
+    assert set(seen) == {((3,), (3,))}
+
+
+def test_scalar_only_callable_falls_back_with_a_warning(small):
+    def thrust(tt, u):
+        return 1200.0 if tt < 5.0 else 300.0  # needs one time at a time
+
+    t = np.linspace(0.0, 10.0, 11)
+    with pytest.warns(PerformanceWarning, match="np.where"):
+        res = small.simulate(thrust, t, [1.0, 2.0])
+    one = small.simulate(thrust, t, 1.0)
+    assert_allclose(res.nominal[0], one.nominal, atol=1e-12)
+
+
+def test_callable_errors_name_the_callable_and_the_time(small):
+    def broken(tt, u):
+        raise RuntimeError("sensor offline")
+
+    with pytest.raises(ParameterError, match=r"broken.*sensor offline.*t = 0\.0 s"):
+        small.simulate(broken, [0.0, 1.0], [1.0, 2.0])
+    with pytest.raises(ParameterError, match="not a number"):
+        small.simulate(lambda tt, u: "full ahead", [0.0, 1.0], 1.0)
+
+
+def test_zero_scenarios_on_every_input_path(small):
+    t = np.linspace(0.0, 5.0, 6)
+    empty = np.array([])
+    for thrust in (500.0, np.empty(0), np.empty((0, 6)), np.ones((1, 6)) * 500.0,
+                   Programme([0, 1], [500, 900]), lambda tt, u: 500.0 + 0 * u):
+        res = small.simulate(thrust, t, empty)
+        assert res.nominal.shape == (0, 6) and res.exits == ()
+        res = small.simulate(thrust, t, empty, outputs="summary")
+        assert res.final.nominal.shape == (0,)
+
+
+# -- the blend's fast path and model.step -------------------------------------------------
+
+
+def test_piecewise_rational_blend_equals_the_generic_blend(ship, small):
+    for model in (ship, small):
+        lo, hi = model.speed_range
+        u = np.unique(np.concatenate([np.linspace(lo - 1, hi + 1, 20001), model.table.kinks]))
+        assert model.table.index[3] > 0  # trapezoids: the fast path is built
+        for line in range(3):
+            fast = blend.evaluate(model.table, u, line)
+            generic = blend.evaluate(model.table, u, line, slope=True)[0]
+            assert_allclose(fast, generic, rtol=1e-13, atol=1e-12 * np.max(np.abs(generic)))
+        low, high = model.resistance_bounds(u[(u >= lo) & (u <= hi)])
+        r = model.curve(u[(u >= lo) & (u <= hi)])
+        assert np.all(low <= r * (1 + 1e-12) + 1e-12) and np.all(r <= high * (1 + 1e-12) + 1e-12)
+
+
+def test_step_is_adaptive_and_bounded_in_work(small):
+    thrust = 800.0
+    steady = small.equilibrium_speed(thrust)
+    # 1e4 s is 2,000 time constants: the explicit method's stability, not accuracy,
+    # sets the step there, and the work stays bounded
+    assert small.step(1.0, thrust, 1e4) == pytest.approx(steady, rel=2e-9)  # rtol 1e-9
+    with pytest.raises(ParameterError, match="did not finish"):
+        small.step(1.0, thrust, 1e12)
+    res = small.simulate(thrust, [0.0, 7.0], 1.0)
+    assert small.step(1.0, thrust, 7.0) == pytest.approx(res.nominal[-1], abs=1e-9)
+    both = small.step(np.array([1.0, 2.0]), np.array([thrust, 2 * thrust]), 7.0)
+    assert both[0] == small.step(1.0, thrust, 7.0)
+    with pytest.raises(ParameterError, match="dt must be finite"):
+        small.step(1.0, thrust, 0.0)
+
+
+def test_tiny_masses_and_long_horizons_are_refused_up_front(small):
+    stiff = SurgeModel(mass=1e-6, curve=PowerLaw(20.0, 2.0), speed_range=(0.0, 10.0),
+                       tolerance=0.2,
+                       regimes=[Regime("all", Membership("trapmf", (0, 0, 10, 10)))])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(ParameterError, match="too fast for this horizon"):
+            stiff.simulate(1.0, [0.0, 1e3], 1.0)
