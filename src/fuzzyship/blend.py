@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numba
+import numba.extending
 import numpy as np
 
 from .membership import membership_eval
@@ -114,19 +115,12 @@ def blend_eval(data, index, line, u):
 
 
 @numba.njit(cache=True)
-def blend_value(data, index, line, u):
-    """``R_line(u)`` [N] alone: the engine's right-hand side.
-
-    With piecewise-linear memberships (trimf, trapmf) the blend is, between two kinks,
-    exactly a cubic over a linear polynomial (:func:`_pieces`): one lookup and two
-    Horner evaluations. Otherwise it is :func:`blend_eval`.
-    """
-    pieces = index[3]
-    if pieces == 0:
-        return blend_eval(data, index, line, u)[0]
+def _rational_value(data, index, line, u):
+    """``R_line(u)`` [N] from the rational pieces (see :func:`blend_value`)."""
     lo = data[0]
     hi = data[1]
     uc = min(max(u, lo), hi)
+    pieces = index[3]
     edges = index[4]
     size = index[7]
     if size > 0:
@@ -158,13 +152,32 @@ def blend_value(data, index, line, u):
     return value
 
 
+def blend_value(generic, data, index, line, u):  # pragma: no cover - see the overload
+    """``R_line(u)`` [N] alone: the engine's right-hand side.
+
+    With piecewise-linear memberships (trimf, trapmf) the blend is, between two kinks,
+    exactly a cubic over a linear polynomial (:func:`_pieces`): one lookup and two
+    Horner evaluations. Otherwise it is :func:`blend_eval`. Which one is decided by the
+    *type* of ``generic`` (:attr:`BlendTable.generic`: None for the pieces), so each
+    compiled kernel holds only one of them and can inline it.
+    """
+    raise NotImplementedError("blend_value runs inside compiled code only")
+
+
+@numba.extending.overload(blend_value, jit_options={"cache": True})
+def _blend_value_impl(generic, data, index, line, u):
+    if isinstance(generic, numba.types.NoneType):
+        return lambda generic, data, index, line, u: _rational_value(data, index, line, u)
+    return lambda generic, data, index, line, u: blend_eval(data, index, line, u)[0]
+
+
 @numba.njit(cache=True)
-def _blend_array(data, index, line, u, value, slope, with_slope):
+def _blend_array(generic, data, index, line, u, value, slope, with_slope):
     for i in range(u.size):
         if with_slope:
             value[i], slope[i] = blend_eval(data, index, line[i], u[i])
         else:
-            value[i] = blend_value(data, index, line[i], u[i])
+            value[i] = blend_value(generic, data, index, line[i], u[i])
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,7 +185,8 @@ class BlendTable:
     """The blended lines of a Takagi-Sugeno surge model, ready for compiled code.
 
     Build one with :meth:`build`; :class:`~fuzzyship.model.SurgeModel` does so for its
-    rules. The arrays are read-only.
+    rules. Treat the arrays as read-only (``data`` and ``index`` are not flagged so,
+    which would double the compiled code).
 
     Attributes
     ----------
@@ -188,6 +202,9 @@ class BlendTable:
         Largest rule slope [N s/m]; the fastest rate of the model is ``max_slope / m``.
     nodes : tuple of ndarray
         Each regime's rule nodes [m/s].
+    generic : None or int
+        None when the blend is evaluated from its rational pieces (piecewise-linear
+        memberships), 0 for the general path; pass it to :func:`blend_value`.
     """
 
     data: np.ndarray
@@ -196,6 +213,7 @@ class BlendTable:
     kinks: np.ndarray
     max_slope: float
     nodes: tuple[np.ndarray, ...]
+    generic: int | None = 0
 
     @classmethod
     def build(cls, speed_range, regimes, edge_slopes, kinks, max_slope) -> BlendTable:
@@ -252,9 +270,11 @@ class BlendTable:
                 head[9] = 1.0 / step
         data = np.ascontiguousarray(np.concatenate(chunks))
         index = np.asarray(index, dtype=np.int64)
-        for arr in (data, index, kinks):
-            arr.flags.writeable = False
-        return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes))
+        # data and index stay writable (never written): compiled code is then typed for
+        # the same arrays as everywhere else, instead of compiling a read-only twin
+        kinks.flags.writeable = False
+        return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes),
+                   None if index[3] > 0 else 0)
 
 
 def _pieces(speed_range, kinks, regimes, all_nodes, coefs):
@@ -346,8 +366,8 @@ def evaluate(table: BlendTable, u, line: int = NOMINAL, *, slope: bool = False):
     flat = np.array(arr.reshape(-1))
     value = np.empty_like(flat)
     deriv = np.empty_like(flat)
-    _blend_array(table.data, table.index, np.array(lines.reshape(-1)), flat, value, deriv,
-                 bool(slope))
+    _blend_array(table.generic, table.data, table.index, np.array(lines.reshape(-1)), flat,
+                 value, deriv, bool(slope))
     value = value.reshape(arr.shape)
     if slope:
         return value, deriv.reshape(arr.shape)

@@ -45,8 +45,22 @@ from .propulsion import net_thrust_kernel
 __all__ = [
     "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
     "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
+    "RTOL", "ATOL", "STEP_RATE", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "no_user_force",
 ]
+
+#: Relative and absolute (per m/s of the range) error tolerances of the integrator.
+RTOL = 1e-9
+ATOL = 1e-12
+
+#: Largest ``h * a_max / m`` of the first integration step.
+STEP_RATE = 0.1
+
+#: Factor on the accumulated error estimates that widen the bounds.
+MARGIN_SAFETY = 10.0
+
+#: Most integration steps one trajectory may take before it is refused.
+MAX_STEPS = 200_000
 
 # -- what drives a trajectory -------------------------------------------------------
 
@@ -118,12 +132,41 @@ def _call_user_impl(user, t, u):
 
 
 @numba.njit(cache=True)
+def _count_at_most(arr, x):
+    """How many of the sorted ``arr`` are ``<= x`` (numpy's searchsorted 'right');
+    a plain bisection compiles far faster than np.searchsorted."""
+    a = 0
+    z = arr.size
+    while a < z:
+        mid = (a + z) // 2
+        if arr[mid] <= x:
+            a = mid + 1
+        else:
+            z = mid
+    return a
+
+
+@numba.njit(cache=True)
+def _count_below(arr, x):
+    """How many of the sorted ``arr`` are ``< x`` (searchsorted 'left')."""
+    a = 0
+    z = arr.size
+    while a < z:
+        mid = (a + z) // 2
+        if arr[mid] < x:
+            a = mid + 1
+        else:
+            z = mid
+    return a
+
+
+@numba.njit(cache=True)
 def _segment(times, t):
     """Segment of the piecewise-linear programme in force just after time ``t``:
     ``-1`` before the first corner, ``len - 1`` from the last on, else ``k`` with
     ``times[k] <= t < times[k + 1]`` (a repeated time is a jump: the later copy wins).
     """
-    k = np.searchsorted(times, t, side="right") - 1
+    k = _count_at_most(times, t) - 1
     return k
 
 
@@ -146,7 +189,7 @@ def _programme(times, values, row, seg, t):
 
 
 @numba.njit(cache=True)
-def _force(kind, times, values, row, seg, params, user, data, index, t, u):
+def _force(kind, times, values, row, seg, params, user, generic, data, index, t, u):
     """The force ``F(t, u)`` [N] of one trajectory."""
     if kind == FORCE_NJIT:
         return _call_user(user, t, u)
@@ -156,7 +199,7 @@ def _force(kind, times, values, row, seg, params, user, data, index, t, u):
     if kind == FORCE_PROPELLER:
         return net_thrust_kernel(params, u, p)
     # FORCE_FEEDBACK: params = (gain, low, high) with +-inf for no limit
-    f = blend_value(data, index, 0, p) + params[0] * (p - u)
+    f = blend_value(generic, data, index, 0, p) + params[0] * (p - u)
     return min(max(f, params[1]), params[2])
 
 
@@ -173,12 +216,12 @@ def _kink_fraction(kinks, u_old, u_new):
     if kinks.size == 0 or u_new == u_old:
         return 1.0
     if u_new > u_old:
-        i = np.searchsorted(kinks, u_old, side="right")
+        i = _count_at_most(kinks, u_old)
         if i >= kinks.size:
             return 1.0
         kap = kinks[i]
     else:
-        i = np.searchsorted(kinks, u_old, side="left") - 1
+        i = _count_below(kinks, u_old) - 1
         if i < 0:
             return 1.0
         kap = kinks[i]
@@ -194,11 +237,11 @@ def _reach_next_kink(kinks, u, du):
     if kinks.size == 0 or du == 0.0:
         return np.inf
     if du > 0:
-        i = np.searchsorted(kinks, u, side="right")
+        i = _count_at_most(kinks, u)
         if i >= kinks.size:
             return np.inf
     else:
-        i = np.searchsorted(kinks, u, side="left") - 1
+        i = _count_below(kinks, u) - 1
         if i < 0:
             return np.inf
     return (kinks[i] - u) / du * 1.001
@@ -323,7 +366,7 @@ def _note_exit(res, lo, hi, tol, t_a, h, u_old, u_new, widened):
 
 
 @numba.njit(cache=True)
-def _trajectory(data, index, line, mass, kind, times, values, row, params, user, stops,
+def _trajectory(generic, data, index, line, mass, kind, times, values, row, params, user, stops,
                 t_out, u0, h0, rtol, atol, max_steps, mode, widen, safety, out_row,
                 marg_row, margin_op, res):
     """Integrate one trajectory from ``t_out[0]`` to ``t_out[-1]``; fill ``res``.
@@ -355,12 +398,12 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
     ks = np.empty(7)
     coef = np.empty(8)
     seg = _segment(times, t)
-    ks[0] = (_force(kind, times, values, row, seg, params, user, data, index, t, u)
-             - blend_value(data, index, line, u)) / mass
+    ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data, index, t, u)
+             - blend_value(generic, data, index, line, u)) / mass
     h = min(h0, t_end - t)
     acc = 0.0
     steps = 0
-    istop = np.searchsorted(stops, t, side="right")
+    istop = _count_at_most(stops, t)
     while t < t_end:
         steps += 1
         if steps > max_steps:
@@ -373,8 +416,9 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
         for s in range(1, 7):
             v = _stage_speed(u, h, ks, s)
             ts = t + _C[s] * h
-            ks[s] = (_force(kind, times, values, row, seg, params, user, data, index, ts, v)
-                     - blend_value(data, index, line, v)) / mass
+            force = _force(kind, times, values, row, seg, params, user, generic, data, index,
+                           ts, v)
+            ks[s] = (force - blend_value(generic, data, index, line, v)) / mass
         u_new = u + h * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                          + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
         if not np.isfinite(u_new) or not np.isfinite(ks[6]):
@@ -399,8 +443,8 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
                 seg = _segment(times, t)
                 while istop < stops.size and stops[istop] <= t:
                     istop += 1
-                ks[0] = (_force(kind, times, values, row, seg, params, user, data, index,
-                                t, u) - blend_value(data, index, line, u)) / mass
+                ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data, index,
+                                t, u) - blend_value(generic, data, index, line, u)) / mass
             else:
                 ks[0] = ks[6]
             reach = _reach_next_kink(kinks, u, ks[0])
@@ -412,7 +456,7 @@ def _trajectory(data, index, line, mass, kind, times, values, row, params, user,
 
 
 @numba.njit(cache=True, parallel=True)
-def integrate_batch(data, index, mass, lines, widens, margin_ops, kind, times, values,
+def integrate_batch(generic, data, index, mass, lines, widens, margin_ops, kind, times, values,
                     params, user, stops, t_out, u0, h0, rtol, atol, max_steps, mode, safety,
                     out, margin, res):
     """Integrate ``len(lines)`` lines for each of ``len(u0)`` scenarios, in parallel.
@@ -424,25 +468,33 @@ def integrate_batch(data, index, mass, lines, widens, margin_ops, kind, times, v
     (2) bound's; the outputs of both are widened by the larger (:func:`_widen`), which
     ``margin`` then holds. ``values`` has one row, or one per scenario.
     """
-    n = u0.size
+    for i in numba.prange(u0.size):
+        _scenario(np.int64(i), generic, data, index, mass, lines, widens, margin_ops, kind,
+                  times, values, params, user, stops, t_out, u0, h0, rtol, atol, max_steps,
+                  mode, safety, out, margin, res)
+
+
+@numba.njit(cache=True)
+def _scenario(i, generic, data, index, mass, lines, widens, margin_ops, kind, times, values,
+              params, user, stops, t_out, u0, h0, rtol, atol, max_steps, mode, safety, out,
+              margin, res):
+    """Every line of scenario ``i`` (the body of :func:`integrate_batch`'s parallel loop,
+    kept out of it so that the parallel part compiles quickly)."""
     nt = t_out.size if mode == OUT_ALL else 1
-    shared = values.shape[0] == 1
-    for i in numba.prange(n):
-        # prange's index is unsigned; mixing it with a signed 0 would give a float
-        row = np.int64(0) if shared else np.int64(i)
-        scratch = np.zeros(nt)  # the first bound's own margins
-        for k in range(lines.size):
-            if mode == OUT_ALL:
-                out_row = out[k, i]
-                marg_row = scratch if margin_ops[k] == 1 else margin[i]
-            else:
-                out_row = out[0, 0]
-                marg_row = margin[0]
-            _trajectory(data, index, lines[k], mass, kind, times, values, row, params, user,
-                        stops, t_out, u0[i], h0, rtol, atol, max_steps, mode, widens[k],
-                        safety, out_row, marg_row, margin_ops[k], res[k, i])
+    row = np.int64(0) if values.shape[0] == 1 else i
+    scratch = np.zeros(nt)  # the first bound's own margins
+    for k in range(lines.size):
         if mode == OUT_ALL:
-            _widen(data, widens, margin_ops, out[:, i], scratch, margin[i])
+            out_row = out[k, i]
+            marg_row = scratch if margin_ops[k] == 1 else margin[i]
+        else:
+            out_row = out[0, 0]
+            marg_row = margin[0]
+        _trajectory(generic, data, index, lines[k], mass, kind, times, values, row, params,
+                    user, stops, t_out, u0[i], h0, rtol, atol, max_steps, mode, widens[k],
+                    safety, out_row, marg_row, margin_ops[k], res[k, i])
+    if mode == OUT_ALL:
+        _widen(data, widens, margin_ops, out[:, i], scratch, margin[i])
 
 
 @numba.njit(cache=True)
@@ -485,29 +537,33 @@ def _widen(data, widens, margin_ops, rows, first, second):
 
 
 @numba.njit(cache=True)
-def step_one(data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0,
+def step_one(generic, data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0,
              user=no_user_force):
     """Speed [m/s] after ``dt`` [s] under constant ``thrust`` [N]; the engine's scalar
     entry for :meth:`SurgeModel.step`. Returns ``(speed, status)``. (``user`` is only
     the empty slot for a user force, passed in so the function can be cached.)"""
     times = np.zeros(1)
-    values = np.full((1, 1), thrust)
+    values = np.empty((1, 1))
+    values[0, 0] = thrust
     t_out = np.array([0.0, dt])
     res = np.empty(_NRES)
     dummy = np.empty(1)
-    _trajectory(data, index, line, mass, FORCE_PROGRAMME, times, values, 0, times,
-                user, times[:0], t_out, u0, h0, rtol, atol, max_steps, OUT_FINAL,
-                0.0, 0.0, dummy, dummy, 0, res)
+    # typed, not literal, integers: the same compiled _trajectory as integrate_batch
+    zero = np.int64(0)
+    _trajectory(generic, data, index, line, mass, np.int64(FORCE_PROGRAMME), times, values,
+                zero, times, user, times[:0], t_out, u0, h0, rtol, atol, max_steps,
+                np.int64(OUT_FINAL), 0.0, 0.0, dummy, dummy, zero, res)
     return res[0], int(res[6])
 
 
 @numba.njit(cache=True)
-def step_many(data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0, out, user):
+def step_many(generic, data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0, out,
+              user):
     """:func:`step_one` over arrays ``u0`` and ``thrust`` (same size) into ``out``;
     returns the first non-zero status, or 0."""
     status = 0
     for i in range(u0.size):
-        out[i], s = step_one(data, index, line, mass, thrust[i], dt, h0, rtol, atol,
+        out[i], s = step_one(generic, data, index, line, mass, thrust[i], dt, h0, rtol, atol,
                              max_steps, u0[i], user)
         if s and not status:
             status = s
@@ -530,13 +586,13 @@ def _lockstep_stage(data, index, mass, lines, active, u, h, t, ks, stage, t_stag
 
 
 @numba.njit(cache=True)
-def _lockstep_derivs(data, index, mass, lines, active, force, u_stage, ks, stage):
+def _lockstep_derivs(generic, data, index, mass, lines, active, force, u_stage, ks, stage):
     bad = False
     for e in active:
         f = force[e]
         if not np.isfinite(f):
             bad = True
-        ks[stage, e] = (f - blend_value(data, index, lines[e], u_stage[e])) / mass
+        ks[stage, e] = (f - blend_value(generic, data, index, lines[e], u_stage[e])) / mass
     return bad
 
 
@@ -627,7 +683,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
     return keep[:nk]
 
 
-def integrate_lockstep(data, index, mass, lines, widens, margin_ops, force, stops, t_out,
+def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, force, stops, t_out,
                        u0, h0, rtol, atol, max_steps, mode, safety, out, margin, res):
     """:func:`integrate_batch` for a force given as a Python callable.
 
@@ -677,7 +733,7 @@ def integrate_lockstep(data, index, mass, lines, widens, margin_ops, force, stop
 
     def derivs(members, stage):
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(data, index, mass, line_of, members, f, u_stage, ks, stage):
+        if _lockstep_derivs(generic, data, index, mass, line_of, members, f, u_stage, ks, stage):
             bad = members[~np.isfinite(f[members])]
             res[bad, 6] = 2.0
             return members[np.isfinite(f[members])]

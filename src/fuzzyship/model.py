@@ -550,7 +550,8 @@ class SurgeModel:
         if type(u) in _SCALARS and type(thrust) in _SCALARS:
             self._check_scalar(u, thrust)
             table = self.table
-            return (thrust - blend.blend_value(table.data, table.index, li, u)) / self.total_mass
+            value = blend.evaluate(table, u, li)
+            return (thrust - float(value)) / self.total_mass
         u = self.check_speed(u)
         return ((self._thrust_value(thrust, t, u) - blend.evaluate(self.table, u, li))
                 / self.total_mass)
@@ -578,25 +579,23 @@ class SurgeModel:
         li = _LINE_INDEX.get(line)
         if li is None:
             raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        from .simulate import ATOL, MAX_STEPS, RTOL, first_step
-
         table = self.table
         if type(u) in _SCALARS and type(thrust) in _SCALARS and type(dt) in _SCALARS:
-            if not dt > 0 or not math.isfinite(dt):
+            if not 0.0 < dt < math.inf:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             self._check_scalar(u, thrust)
             speed, status = engine.step_one(
-                table.data, table.index, li, self.total_mass, thrust, dt,
-                first_step(self, dt), RTOL, ATOL * self._speed_scale, MAX_STEPS, u,
+                table.generic, table.data, table.index, li, self.total_mass, thrust, dt,
+                min(self.first_step, dt), engine.RTOL, self._atol, engine.MAX_STEPS, u,
                 engine.no_user_force)
         else:
             dt = check_positive("dt", dt)
             uu, tt = np.broadcast_arrays(self.check_speed(u), check_finite("thrust", thrust))
             out = np.empty(uu.shape)
             status = engine.step_many(
-                table.data, table.index, li, self.total_mass,
-                np.ascontiguousarray(tt, dtype=float).reshape(-1), dt, first_step(self, dt),
-                RTOL, ATOL * self._speed_scale, MAX_STEPS,
+                table.generic, table.data, table.index, li, self.total_mass,
+                np.ascontiguousarray(tt, dtype=float).reshape(-1), dt,
+                min(self.first_step, dt), engine.RTOL, self._atol, engine.MAX_STEPS,
                 np.ascontiguousarray(uu, dtype=float).reshape(-1), out.reshape(-1),
                 engine.no_user_force)
             speed = out
@@ -608,9 +607,15 @@ class SurgeModel:
         return speed
 
     @functools.cached_property
-    def _speed_scale(self) -> float:
-        """``max(1, |lo|, |hi|)`` [m/s]: absolute tolerances scale with it."""
-        return max(1.0, *(abs(x) for x in self.speed_range))
+    def first_step(self) -> float:
+        """The engine's first trial step [s], ``STEP_RATE * m / a_max``: a tenth of the
+        fastest rule's time constant."""
+        return engine.STEP_RATE * self.total_mass / self.table.max_slope
+
+    @functools.cached_property
+    def _atol(self) -> float:
+        """The engine's absolute tolerance [m/s], scaled by the range's largest speed."""
+        return engine.ATOL * max(1.0, *(abs(x) for x in self.speed_range))
 
     def local_models(self) -> tuple[LocalModel, ...]:
         """Affine state-space model of each rule, in the order of :attr:`rules`.

@@ -159,9 +159,11 @@ class Drive:
     name: str = ""
 
     def __post_init__(self):
-        # read-only arrays throughout: the kernels are compiled for one array type
+        # fresh C-contiguous float arrays: the kernels are compiled for one array type
+        # (the same that model.step makes inside compiled code)
         for name in ("times", "values", "params", "stops"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, np.array(getattr(self, name), dtype=float,
+                                                    order="C"))
 
     @property
     def compiled(self) -> bool:

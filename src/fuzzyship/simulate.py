@@ -50,18 +50,9 @@ __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_spe
            "nominal_only", "run_lines", "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY",
            "MAX_STEPS", "OUTPUTS"]
 
-#: Largest ``h * a_max / m`` of the first integration step.
-STEP_RATE = 0.1
-
-#: Relative and absolute (per m/s of the range) error tolerances of the integrator.
-RTOL = 1e-9
-ATOL = 1e-12
-
-#: Factor on the accumulated error estimates that widen the bounds.
-MARGIN_SAFETY = 10.0
-
-#: Most integration steps one trajectory may take before it is refused.
-MAX_STEPS = 200_000
+# the integrator's settings live with it, in fuzzyship.engine
+STEP_RATE, RTOL, ATOL = engine.STEP_RATE, engine.RTOL, engine.ATOL
+MARGIN_SAFETY, MAX_STEPS = engine.MARGIN_SAFETY, engine.MAX_STEPS
 
 #: What :func:`simulate` keeps: every output, the summary per scenario, or the final value.
 OUTPUTS = {"all": engine.OUT_ALL, "summary": engine.OUT_SUMMARY, "final": engine.OUT_FINAL}
@@ -260,7 +251,7 @@ def _check_stiffness(model, t) -> None:
 
 def first_step(model, horizon: float) -> float:
     """The engine's first trial step [s]: ``STEP_RATE * m / a_max``, at most ``horizon``."""
-    return min(STEP_RATE * model.total_mass / model.table.max_slope, horizon)
+    return min(model.first_step, horizon)
 
 
 # -- Python callables -------------------------------------------------------------
@@ -405,14 +396,14 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
         res = np.empty((k, n, len(engine.RESULT_FIELDS)))
         if n:
             engine.integrate_batch(
-                table.data, table.index, model.total_mass, lines, widens, ops, drive.kind,
-                drive.times, drive.values, drive.params, drive.user, drive.stops, t, u0, h0,
-                rtol, atol, MAX_STEPS, mode, MARGIN_SAFETY, out, margin, res)
+                table.generic, table.data, table.index, model.total_mass, lines, widens, ops,
+                drive.kind, drive.times, drive.values, drive.params, drive.user, drive.stops, t,
+                u0, h0, rtol, atol, MAX_STEPS, mode, MARGIN_SAFETY, out, margin, res)
     else:
         res = np.empty((k * n, len(engine.RESULT_FIELDS)))
         if n:
             engine.integrate_lockstep(
-                table.data, table.index, model.total_mass, lines, widens, ops,
+                table.generic, table.data, table.index, model.total_mass, lines, widens, ops,
                 _python_force(drive, k, n), drive.stops, t, u0, h0, rtol, atol, MAX_STEPS,
                 mode, MARGIN_SAFETY, out, margin, res)
         res = res.reshape(k, n, len(engine.RESULT_FIELDS))
