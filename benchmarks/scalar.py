@@ -31,9 +31,7 @@ from fuzzyship.config import load_model
 
 def substeps(model, dt: float) -> int:
     """fuzzyship's sub-step count for a step of ``dt`` [s]: ``dt a_max / m <= 0.1``."""
-    a_max = getattr(model, "_max_slope", None)
-    if a_max is None:  # the steepest rule's slope, which is what _max_slope holds
-        a_max = max(rule.slope for rule in model.rules)
+    a_max = model.table.max_slope  # the steepest rule's slope
     return max(1, math.ceil(dt * a_max / (0.1 * model.total_mass)))
 
 

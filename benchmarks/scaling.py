@@ -16,7 +16,7 @@ import warnings
 import numpy as np
 from _common import machine, timed
 
-from fuzzyship import PowerLaw
+from fuzzyship import PowerLaw, blend
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 
@@ -40,7 +40,8 @@ def run(model, n, steps, horizon=1000.0):
     thrust = rng.uniform(0.0, 1.3e6, n)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return timed(lambda: model._blend(np.tile(u0, (3, 1)), np.array([[0], [1], [2]])), 5), \
+        lines = np.array([[0], [1], [2]])
+        return timed(lambda: blend.evaluate(model.table, np.tile(u0, (3, 1)), lines), 5), \
             timed(lambda: model.simulate(thrust, t, u0), 1)
 
 
