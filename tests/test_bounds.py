@@ -7,19 +7,24 @@ The paper's tables themselves are checked in test_paper.py.
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import math
+import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 from numpy.polynomial import Polynomial
 from scipy.integrate import solve_ivp
 
-from fuzzyship import DomainWarning, Linearization, ParameterError, PowerLaw, linearize
+from fuzzyship import DomainWarning, Linearization, ParameterError, PowerLaw, bounds, linearize
 from fuzzyship.bounds import (
     BoundsResult,
+    DomainExit,
     LinearSolution,
-    as_forcing,
+    as_thrust,
     bounding_solutions,
     integration_constant,
     linear_solution,
@@ -33,10 +38,10 @@ SQUARE = PowerLaw(1.0, 2.0)  # R = y**2 of eq. (2.1)
 PAPER_FORCE = Polynomial([1.0, 0.0, 1.0])  # F = t**2 + 1 of eq. (2.1)
 
 
-def exact_speed(curve, forcing, t, y0, mass=1.0, t0=0.0):
-    """Reference solution of ``m dy/dt = F(t) - R(y)``: solve_ivp, rtol 1e-10, atol 1e-13."""
-    f = forcing if callable(forcing) else Polynomial(forcing)
-    sol = solve_ivp(lambda s, y: [(f(s) - curve(y[0])) / mass], (t0, float(np.max(t))), [y0],
+def exact_speed(curve, thrust, t, u0, mass=1.0, t0=0.0):
+    """Reference solution of ``m du/dt = T(t) - R(u)``: solve_ivp, rtol 1e-10, atol 1e-13."""
+    f = thrust  # a Polynomial or a callable of t
+    sol = solve_ivp(lambda s, y: [(f(s) - curve(y[0])) / mass], (t0, float(np.max(t))), [u0],
                     method="DOP853", rtol=1e-10, atol=1e-13, dense_output=True)
     assert sol.success
     return sol.sol(t)[0]
@@ -46,6 +51,11 @@ def quiet(func, *args, **kwargs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainWarning)
         return func(*args, **kwargs)
+
+
+def exit_times(res, trajectory):
+    """Times [s] at which the ``trajectory`` bound left the range."""
+    return tuple(e.time for e in res.exits if e.trajectory == trajectory)
 
 
 # -- closed form: the paper's constants ----------------------------------------------
@@ -69,7 +79,7 @@ class TestPaperConstants:
 
     def test_eq_2_15_2_16_d1_D1(self):
         lin = linearize(SQUARE, 2.0, 4.0)  # Sc1 = 6y - 8, St1 = 6Y - 9 (2.11, 2.12)
-        res = bounding_solutions(lin, [1, 0, 1], [0.1], 4.0)
+        res = bounding_solutions(lin, PAPER_FORCE, [0.1], 4.0)
         assert round(res.lower_constants[0], 4) == 2.4907  # d1, eq. (2.15)
         assert round(res.upper_constants[0], 4) == 2.3241  # D1, eq. (2.16)
         # exactly 4 - (9/6 + 2/216) and 4 - (10/6 + 2/216)
@@ -220,7 +230,8 @@ def test_comparison_principle_single_interval(callable_force):
         exact = exact_speed(curve, force, t, y0, mass)
         _assert_enclosed(res, exact)
         # NaN exactly after the recorded exits, never before
-        for vals, exits in ((res.lower, res.lower_exits), (res.upper, res.upper_exits)):
+        for vals, exits in ((res.lower, exit_times(res, "lower")),
+                            (res.upper, exit_times(res, "upper"))):
             if exits:
                 assert np.all(np.isnan(vals[t > exits[0]]))
                 assert np.all(np.isfinite(vals[t < exits[0]]))
@@ -254,7 +265,7 @@ def test_sub_intervals_tighter_than_single_interval():
     t = np.linspace(0, 3.5, 71)
     one = quiet(bounding_solutions, linearize(SQUARE, 1, 4), PAPER_FORCE, t, 4.0)
     sub = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, t, 4.0)
-    exact = exact_speed(SQUARE, [1, 0, 1], t, 4.0)
+    exact = exact_speed(SQUARE, PAPER_FORCE, t, 4.0)
     _assert_enclosed(sub, exact)
     assert np.all(sub.difference <= one.difference + 1e-12)
     assert np.max(sub.difference) < 0.17 < np.max(one.difference)
@@ -268,8 +279,8 @@ def test_paper_trajectory_falls_and_rises_through_the_sub_intervals():
     assert [s.kind for s in res.upper_segments][-1] == "outside"  # Y > 4 after 3.90 s
     np.testing.assert_allclose(res.lower_switch_times, [0.269766, 2.012910], atol=1e-5)
     np.testing.assert_allclose(res.upper_switch_times, [0.328201, 1.964085], atol=1e-5)
-    assert res.upper_exits[0] == pytest.approx(3.9046, abs=1e-4)
-    assert res.lower_exits == ()
+    assert exit_times(res, "upper")[0] == pytest.approx(3.9046, abs=1e-4)
+    assert exit_times(res, "lower") == ()
 
 
 # -- exits and sliding -----------------------------------------------------------------
@@ -280,14 +291,16 @@ def test_exit_is_reported_and_not_extrapolated():
     t = np.linspace(0, 4, 41)
     with pytest.warns(DomainWarning, match=r"upper bound left the range \[1.0, 4.0\] m/s"):
         res = bounding_solutions(lin, PAPER_FORCE, t, 4.0)
-    assert res.left_range and len(res.upper_exits) == 1
-    t_exit = res.upper_exits[0]
+    assert res.left_range and len(res.exits) == 1
+    (leave,) = res.exits
+    assert (leave.scenario, leave.trajectory, leave.speed) == (0, "upper", 4.0)
+    t_exit = leave.time
     assert float(res.upper_segments[0](t_exit)) == pytest.approx(4.0, abs=1e-12)
     assert np.all(np.isnan(res.upper[t > t_exit])) and np.all(np.isfinite(res.lower))
     assert not np.any(res.valid[t > t_exit]) and np.all(res.valid[t < t_exit])
     with pytest.warns(DomainWarning, match="continue with the edge lines"):
         ext = bounding_solutions(lin, PAPER_FORCE, t, 4.0, extrapolate=True)
-    assert ext.upper_exits == res.upper_exits
+    assert ext.exits == res.exits
     np.testing.assert_allclose(ext.upper, linear_solution(PAPER_FORCE, 5, -6.25, 0, 4)(t),
                                atol=1e-12)
 
@@ -300,18 +313,26 @@ def test_extrapolated_bound_re_enters():
     res = quiet(bounding_solutions, lin, force, t, 1.5, extrapolate=True)
     kinds = [s.kind for s in res.lower_segments]
     assert kinds[:3] == ["inside", "outside", "inside"]
-    assert len(res.lower_exits) >= 1
+    assert len(exit_times(res, "lower")) >= 1
+    # out through the bottom (1 m/s), back in, out through the top (2 m/s) as T grows;
+    # the lower bound's exits first, each bound's in time order
+    assert [(e.trajectory, e.speed) for e in res.exits] == [
+        ("lower", 1.0), ("lower", 2.0), ("upper", 1.0), ("upper", 2.0)]
+    for which in ("lower", "upper"):
+        times = exit_times(res, which)
+        assert list(times) == sorted(times)
+        assert res.lower_segments[1].t_start == exit_times(res, "lower")[0]
 
 
-def test_initial_speed_on_edge_moving_out_exits_at_t0():
+def test_u0_on_edge_moving_out_exits_at_t0():
     lin = linearize(SQUARE, 1.0, 4.0)
     with pytest.warns(DomainWarning):
         res = bounding_solutions(lin, 100.0, [0.0, 0.1], 4.0)
-    assert res.lower_exits == (0.0,) and res.upper_exits == (0.0,)
+    assert res.exits == (DomainExit(0, "lower", 0.0, 4.0), DomainExit(0, "upper", 0.0, 4.0))
     assert np.all(np.isnan(res.lower)) and np.all(np.isnan(res.upper))
 
 
-def test_initial_speed_on_interior_breakpoint():
+def test_u0_on_interior_breakpoint():
     t = np.linspace(0, 2, 11)
     res = subinterval_bounds(SQUARE, [1, 2, 3], 1.0, t, 2.0)  # falls towards 1
     assert res.lower_segments[0].index == 0 and res.upper_segments[0].index == 0
@@ -336,23 +357,26 @@ def test_sliding_mode_on_a_tangent_jump(kind):
     assert slide.t_stop == pytest.approx(8.5 - 7.4375, abs=1e-9)  # F drops below 7.4375
     held = (t > slide.t_start) & (t < slide.t_stop)
     assert np.all(res.upper[held] == 3.0)
-    _assert_enclosed(res, exact_speed(SQUARE, force if callable(force) else force.coef, t, 3.1))
+    _assert_enclosed(res, exact_speed(SQUARE, force, t, 3.1))
 
 
 # -- inputs ---------------------------------------------------------------------------
 
 
-def test_as_forcing_accepts_polynomials_sequences_and_callables():
-    assert as_forcing([1, 0, 1]) == Polynomial([1, 0, 1])
-    assert as_forcing(np.poly1d([1, 0, 1])) == Polynomial([1, 0, 1])
-    assert as_forcing(3.0) == Polynomial([3.0])
+def test_as_thrust_accepts_polynomials_numbers_and_callables():
+    assert as_thrust(Polynomial([1, 0, 1])) == Polynomial([1, 0, 1])
+    assert as_thrust(np.poly1d([1, 0, 1])) == Polynomial([1, 0, 1])
+    assert as_thrust(3.0) == Polynomial([3.0])
+    assert as_thrust(2) == Polynomial([2.0])
+    assert as_thrust(np.float64(3.0)) == Polynomial([3.0])
+    assert as_thrust(np.array(3.0)) == Polynomial([3.0])  # a 0-d array is a number
     # 1 + 2 x' with x' = x - 1 mapping the domain [0, 2] to the window [-1, 1]
-    assert as_forcing(Polynomial([1, 2], domain=[0, 2])) == Polynomial([-1, 2])
+    assert as_thrust(Polynomial([1, 2], domain=[0, 2])) == Polynomial([-1, 2])
 
     def f(s):
         return s
 
-    assert as_forcing(f) is f
+    assert as_thrust(f) is f
 
 
 def test_result_is_immutable():
@@ -370,43 +394,49 @@ LIN = linearize(SQUARE, 1.0, 4.0)
 @pytest.mark.parametrize(
     ("call", "match"),
     [
-        (lambda: bounding_solutions(LIN, "t**2", [1], 2.0), "forcing must be a polynomial"),
-        (lambda: bounding_solutions(LIN, [1, np.nan], [1], 2.0), "forcing must be finite"),
-        (lambda: bounding_solutions(LIN, [[1, 2]], [1], 2.0), "non-empty 1-D sequence"),
-        (lambda: bounding_solutions(LIN, [1], [1], 2.0, method="euler"),
+        (lambda: bounding_solutions(LIN, "t**2", [1], 2.0),
+         "thrust must be a numpy.polynomial.Polynomial, a number or a callable T.t. .N., "
+         "got 't..2'"),
+        (lambda: bounding_solutions(LIN, Polynomial([1, np.nan]), [1], 2.0),
+         "thrust coefficients must be finite"),
+        (lambda: bounding_solutions(LIN, np.nan, [1], 2.0), "thrust must be finite"),
+        (lambda: bounding_solutions(LIN, [[1, 2]], [1], 2.0), r"got a list of shape \(1, 2\)"),
+        (lambda: bounding_solutions(LIN, 1.0, [1], 2.0, method="euler"),
          "method must be 'auto', 'closed' or 'numerical', got 'euler'"),
         (lambda: bounding_solutions(LIN, math.cos, [1], 2.0, method="closed"),
-         "method='closed' needs a polynomial forcing"),
-        (lambda: bounding_solutions(LIN, [1], [-1.0], 2.0), r"t must be >= t0 = 0.0 s"),
-        (lambda: bounding_solutions(LIN, [1], [[1.0]], 2.0), "scalar or 1-D array"),
-        (lambda: bounding_solutions(LIN, [1], [], 2.0), "at least one time"),
-        (lambda: bounding_solutions(LIN, [1], [1], 5.0),
-         r"initial_speed 5.0 m/s is outside the range \[1.0, 4.0\]"),
-        (lambda: bounding_solutions(LIN, [1], [1], 2.0, mass=0.0), "mass must be finite and > 0"),
-        (lambda: bounding_solutions(LIN, [1], [1], 2.0, rtol=-1.0), "rtol must be finite"),
-        (lambda: bounding_solutions(LIN, [1], [1], 2.0, extrapolate="yes"),
+         "method='closed' needs a polynomial thrust"),
+        (lambda: bounding_solutions(LIN, 1.0, [-1.0], 2.0), r"t must be >= t0 = 0.0 s"),
+        (lambda: bounding_solutions(LIN, 1.0, [[1.0]], 2.0), "scalar or 1-D array"),
+        (lambda: bounding_solutions(LIN, 1.0, [], 2.0), "at least one time"),
+        (lambda: bounding_solutions(LIN, 1.0, [1], 5.0),
+         r"u0 = 5.0 m/s is outside the range \[1.0, 4.0\]"),
+        (lambda: bounding_solutions(LIN, 1.0, [1], [2.0, 3.0]),
+         r"u0 must be one initial speed \[m/s\], got an array of shape \(2,\)"),
+        (lambda: bounding_solutions(LIN, 1.0, [1], 2.0, mass=0.0), "mass must be finite and > 0"),
+        (lambda: bounding_solutions(LIN, 1.0, [1], 2.0, rtol=-1.0), "rtol must be finite"),
+        (lambda: bounding_solutions(LIN, 1.0, [1], 2.0, extrapolate="yes"),
          "extrapolate must be True or False"),
-        (lambda: bounding_solutions((5.0, -4.0), [1], [1], 2.0),
+        (lambda: bounding_solutions((5.0, -4.0), 1.0, [1], 2.0),
          "linearization must be a Linearization"),
         (lambda: bounding_solutions(LIN, lambda s: math.nan, [1], 2.0),
-         "forcing returned the non-finite value nan at t=0.0"),
+         "thrust returned the non-finite value nan at t=0.0"),
         (lambda: bounding_solutions(LIN, lambda s: "x", [1], 2.0),
-         "forcing.t. must return a real number"),
-        (lambda: subinterval_bounds(SQUARE, [1, 3, 2], [1], [1], 2.0),
+         r"thrust\(t\) must return a real number \[N\]"),
+        (lambda: subinterval_bounds(SQUARE, [1, 3, 2], 1.0, [1], 2.0),
          r"breakpoints must be strictly increasing, but breakpoints\[2\] = 2.0 follows"),
-        (lambda: subinterval_bounds(SQUARE, [1], [1], [1], 2.0), "at least 2 speeds"),
-        (lambda: track_bounds([LIN, linearize(SQUARE, 5, 6)], [1], [1], 2.0),
+        (lambda: subinterval_bounds(SQUARE, [1], 1.0, [1], 2.0), "at least 2 speeds"),
+        (lambda: track_bounds([LIN, linearize(SQUARE, 5, 6)], 1.0, [1], 2.0),
          "must be contiguous, but sub-interval 0 ends at 4.0 m/s"),
-        (lambda: track_bounds([], [1], [1], 2.0), "non-empty sequence of Linearization"),
-        (lambda: track_bounds([Linearization(1, 4, 5, -6.25, -4, 2.5, -6.25, -4)], [1], [1], 2),
+        (lambda: track_bounds([], 1.0, [1], 2.0), "non-empty sequence of Linearization"),
+        (lambda: track_bounds([Linearization(1, 4, 5, -6.25, -4, 2.5, -6.25, -4)], 1.0, [1], 2),
          "linearization 0 must have slope > 0, upper_intercept >= lower_intercept"),
         (lambda: linear_solution(math.cos, 1.0, 0.0, 0.0, 1.0), "needs t_end"),
-        (lambda: linear_solution([1], 0.0, 0.0, 0.0, 1.0), "slope must be > 0"),
+        (lambda: linear_solution(1.0, 0.0, 0.0, 0.0, 1.0), "slope must be > 0"),
         (lambda: particular_solution(math.cos, 1.0, 0.0),
-         "particular_solution needs a polynomial forcing"),
+         "particular_solution needs a polynomial thrust"),
         (lambda: linear_solution(math.cos, 1, 0, 0, 1, t_end=1).crossings(0.5, 1.0),
          "needs a closed-form"),
-        (lambda: linear_solution([1], 1, 0, 1.0, 1).crossings(0.5, 0.0),
+        (lambda: linear_solution(1.0, 1, 0, 1.0, 1).crossings(0.5, 0.0),
          "t_end must be >= t_start = 1.0"),
     ],
 )
@@ -420,3 +450,205 @@ def test_numerical_solution_refuses_times_outside_its_span():
     assert np.isfinite(sol(np.array([0.0, 1.0, 2.0]))).all()
     with pytest.raises(DomainError, match=r"covers \[0.0, 2.0\] s only"):
         sol(3.0)
+
+
+# -- the vocabulary of fuzzyship.simulate: thrust, u0, exits ---------------------------
+
+
+def test_exits_are_simulates_domain_exit_records():
+    from fuzzyship.simulate import DomainExit as SimulateDomainExit
+
+    assert DomainExit is SimulateDomainExit  # one record, in fuzzyship.errors
+    names = [f.name for f in dataclasses.fields(DomainExit)]
+    assert names == ["scenario", "trajectory", "time", "speed"]
+    res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], PAPER_FORCE, [4.0], u0=4.0)
+    (leave,) = res.exits
+    assert isinstance(leave, DomainExit) and leave.trajectory == "upper"
+    assert leave.scenario == 0 and leave.speed == 4.0
+    assert leave.time == pytest.approx(3.9046, abs=1e-4)
+    assert res.left_range and not res.valid[0]  # t = 4 s is after the exit
+
+
+def test_keywords_are_those_of_simulate():
+    res = bounding_solutions(linearization=LIN, thrust=PAPER_FORCE, t=[0.5], u0=4.0)
+    assert res.lower_constants[0] == pytest.approx(2.984, abs=1e-12)
+    sol = linear_solution(thrust=PAPER_FORCE, slope=5.0, intercept=-4.0, t0=0.0, u0=4.0)
+    assert sol.constant == pytest.approx(2.984, abs=1e-12)
+    assert integration_constant(PAPER_FORCE, 5.0, -4.0, t0=0.0, u0=4.0) == pytest.approx(2.984)
+    assert particular_solution(thrust=PAPER_FORCE, slope=5.0, intercept=-4.0) == \
+        particular_solution(PAPER_FORCE, 5.0, -4.0)
+    for func in (bounding_solutions, subinterval_bounds, track_bounds):
+        params = inspect.signature(func).parameters
+        assert "thrust" in params and "u0" in params, func.__name__
+        assert "forcing" not in params and "initial_speed" not in params, func.__name__
+
+
+T = np.linspace(0.0, 4.0, 41)
+
+
+def _same(a, b):
+    """Two BoundsResults hold the same numbers, segments and exits."""
+    for name in ("t", "lower", "upper", "band", "estimate", "beta_percent", "difference"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.exits == b.exits
+
+    def spans(segments):  # numerical solutions hold distinct (equal) solve_ivp objects
+        return [(s.bound, s.index, s.kind, s.t_start, s.t_stop, s.visit_start, s.constant)
+                for s in segments]
+
+    assert spans(a.lower_segments) == spans(b.lower_segments)
+    assert spans(a.upper_segments) == spans(b.upper_segments)
+
+
+def _deprecations(record):
+    """``{old: new}`` of the deprecated keywords in the recorded warnings."""
+    out = {}
+    for w in record:
+        assert w.category is DeprecationWarning, w
+        # attributed to the caller (this file), not to fuzzyship.bounds
+        assert Path(w.filename).name == Path(__file__).name, w.filename
+        m = re.fullmatch(r"\w+\((\w+)=\.\.\.\) is deprecated and will be removed in the next "
+                         r"release; use (\w+)= \(the name fuzzyship\.simulate uses\)",
+                         str(w.message))
+        assert m, str(w.message)
+        out[m[1]] = m[2]
+    return out
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "renamed"),
+    [
+        (lambda: bounding_solutions(LIN, forcing=PAPER_FORCE, t=T, u0=4.0),
+         lambda: bounding_solutions(LIN, PAPER_FORCE, T, 4.0), {"forcing": "thrust"}),
+        (lambda: bounding_solutions(LIN, PAPER_FORCE, T, initial_speed=4.0),
+         lambda: bounding_solutions(LIN, PAPER_FORCE, T, 4.0), {"initial_speed": "u0"}),
+        (lambda: subinterval_bounds(SQUARE, [1.2, 2, 4], forcing=PAPER_FORCE, t=T,
+                                    initial_speed=4.0),
+         lambda: subinterval_bounds(SQUARE, [1.2, 2, 4], PAPER_FORCE, T, 4.0),
+         {"forcing": "thrust", "initial_speed": "u0"}),
+        (lambda: track_bounds([LIN], forcing=lambda s: s * s + 1, t=T, initial_speed=4.0),
+         lambda: track_bounds([LIN], lambda s: s * s + 1, T, 4.0),
+         {"forcing": "thrust", "initial_speed": "u0"}),
+        (lambda: track_bounds([LIN], forcing=PAPER_FORCE, t=T, initial_speed=4.0),
+         lambda: track_bounds([LIN], PAPER_FORCE, T, 4.0),
+         {"forcing": "thrust", "initial_speed": "u0"}),
+    ],
+    ids=["bounding_solutions-forcing", "bounding_solutions-initial_speed",
+         "subinterval_bounds", "track_bounds-callable", "track_bounds-polynomial"],
+)
+def test_deprecated_keywords_warn_and_give_the_same_result(old, new, renamed):
+    with pytest.warns(DeprecationWarning) as rec:
+        got = quiet(old)
+    assert _deprecations(rec) == renamed
+    _same(got, quiet(new))
+
+
+def test_deprecated_keywords_of_the_closed_form_helpers():
+    with pytest.warns(DeprecationWarning, match=r"particular_solution\(forcing=...\) .* thrust="):
+        q = particular_solution(forcing=PAPER_FORCE, slope=5.0, intercept=-4.0)
+    assert q == particular_solution(PAPER_FORCE, 5.0, -4.0)
+    with pytest.warns(DeprecationWarning, match=r"integration_constant\(y0=...\) .* use u0="):
+        d = integration_constant(PAPER_FORCE, 5.0, -4.0, 0.0, y0=4.0)
+    assert d == integration_constant(PAPER_FORCE, 5.0, -4.0, 0.0, 4.0)
+    with pytest.warns(DeprecationWarning) as rec:
+        sol = linear_solution(forcing=PAPER_FORCE, slope=5.0, intercept=-4.0, t0=0.0, y0=4.0)
+    assert _deprecations(rec) == {"forcing": "thrust", "y0": "u0"}
+    np.testing.assert_array_equal(sol(T), linear_solution(PAPER_FORCE, 5.0, -4.0, 0.0, 4.0)(T))
+
+
+def test_deprecated_and_new_keyword_together_is_a_type_error():
+    with pytest.raises(TypeError, match=r"got both forcing= \(deprecated\) and thrust="):
+        bounding_solutions(LIN, t=T, u0=4.0, forcing=PAPER_FORCE, thrust=PAPER_FORCE)
+    with pytest.raises(TypeError, match="multiple values for argument 'u0'"):
+        with pytest.warns(DeprecationWarning):
+            bounding_solutions(LIN, PAPER_FORCE, T, 4.0, initial_speed=4.0)
+
+
+def test_deprecated_as_forcing_warns_and_is_as_thrust():
+    with pytest.warns(DeprecationWarning, match="as_forcing is deprecated .* use fuzzyship."
+                                                "bounds.as_thrust"):
+        p = bounds.as_forcing(PAPER_FORCE)
+    assert p == as_thrust(PAPER_FORCE)
+
+
+def test_deprecated_exit_attributes_warn_and_match_exits():
+    res = quiet(bounding_solutions, LIN, PAPER_FORCE, T, 4.0)
+    with pytest.warns(DeprecationWarning, match=r"BoundsResult.upper_exits is deprecated.*"
+                                                r"use BoundsResult.exits"):
+        upper = res.upper_exits
+    with pytest.warns(DeprecationWarning, match=r"BoundsResult.lower_exits is deprecated"):
+        lower = res.lower_exits
+    assert upper == exit_times(res, "upper") and len(upper) == 1
+    assert upper[0] == pytest.approx(3.7651, abs=1e-4)  # Y leaves [1, 4] (Table 2.1)
+    assert lower == exit_times(res, "lower") == ()
+
+
+def test_the_package_itself_raises_no_deprecation_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)
+        warnings.simplefilter("error", DeprecationWarning)
+        res = subinterval_bounds(SQUARE, [1.2, 2, 4], PAPER_FORCE, T, 4.0, extrapolate=True)
+        bounding_solutions(LIN, lambda s: s * s + 1, T, 4.0)
+        res.exits, res.left_range, res.valid  # noqa: B018
+        linear_solution(PAPER_FORCE, 5.0, -4.0, 0.0, 4.0, t_end=4.0, method="numerical")
+        integration_constant(PAPER_FORCE, 5.0, -4.0, 0.0, 4.0)
+
+
+# -- arrays are not read as coefficients -----------------------------------------------
+
+
+REFUSAL = (r"got {kind} of 3 values, which fuzzyship.bounds does not guess at\. Polynomial "
+           r"coefficients must be given as numpy\.polynomial\.Polynomial\(\[1, 0, 1\]\) "
+           r"\(increasing powers: Polynomial\(\[1, 0, 1\]\) is 1 \+ t\*\*2\); sampled thrust "
+           r"programmes belong to fuzzyship\.simulate\.simulate, which reads an array as "
+           r"samples over t")
+
+
+@pytest.mark.parametrize(
+    ("value", "kind"),
+    [([1, 0, 1], "a list"), ((1.0, 0.0, 1.0), "a tuple"), (np.array([1.0, 0.0, 1.0]), "an array")],
+    ids=["list", "tuple", "ndarray"],
+)
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda f: as_thrust(f),
+        lambda f: bounding_solutions(LIN, f, T, 4.0),
+        lambda f: subinterval_bounds(SQUARE, [1.2, 2, 4], f, T, 4.0),
+        lambda f: track_bounds([LIN], f, T, 4.0),
+        lambda f: linear_solution(f, 5.0, -4.0, 0.0, 4.0),
+        lambda f: particular_solution(f, 5.0, -4.0),
+        lambda f: integration_constant(f, 5.0, -4.0, 0.0, 4.0),
+    ],
+    ids=["as_thrust", "bounding_solutions", "subinterval_bounds", "track_bounds",
+         "linear_solution", "particular_solution", "integration_constant"],
+)
+def test_a_bare_sequence_is_refused_not_read_as_coefficients(call, value, kind):
+    with pytest.raises(ParameterError, match=REFUSAL.format(kind=kind)):
+        call(value)
+
+
+def test_the_refusal_names_the_fix_for_samples_too():
+    samples = np.linspace(1.0, 2.0, 41)  # thrust samples over T, as simulate takes them
+    with pytest.raises(ParameterError) as info:
+        bounding_solutions(LIN, samples, T, 4.0)
+    message = str(info.value)
+    assert "got an array of 41 values" in message
+    assert "numpy.polynomial.Polynomial([...])" in message  # too long to repeat
+    assert "lambda t: np.interp(t, times, samples)" in message
+    # ... and the callable it suggests works
+    res = bounding_solutions(LIN, lambda s: np.interp(s, T, samples), T, 2.0)
+    assert np.all(np.isfinite(res.lower))
+
+
+def test_the_deprecated_keyword_refuses_a_bare_sequence_too():
+    # the old spelling of the paper's force, forcing=[1, 0, 1], fails loudly, never silently
+    with pytest.warns(DeprecationWarning, match="use thrust="):
+        with pytest.raises(ParameterError, match=r"Polynomial\(\[1, 0, 1\]\)"):
+            bounding_solutions(LIN, forcing=[1, 0, 1], t=T, u0=4.0)
+    with pytest.warns(DeprecationWarning, match="as_thrust"):
+        with pytest.raises(ParameterError, match="does not guess at"):
+            bounds.as_forcing([1, 0, 1])
+    # Polynomial, as the message says, gives the closed form of eqs. (2.7)-(2.8)
+    res = bounding_solutions(LIN, Polynomial([1, 0, 1]), [0.5], 4.0)
+    assert res.lower_constants[0] == pytest.approx(2.984, abs=1e-12)

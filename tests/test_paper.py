@@ -15,10 +15,12 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.polynomial import Polynomial
 from scipy.integrate import solve_ivp
 
 from fuzzyship import ParameterError, linearize, paper
@@ -87,8 +89,8 @@ def test_mismatches_are_exactly_the_documented_disagreements():
 def test_table_2_1_upper_is_eq_2_8_with_D_2_524():
     # the documented reason for the Y disagreements: printed Y = (2.8) with D = 2.524
     lin = linearize(paper.CURVE, 1.0, 4.0)
-    q = particular_solution(paper.FORCING, lin.slope, lin.lower_intercept)
-    wrong = linear_solution(paper.FORCING, lin.slope, lin.lower_intercept, 0.0,
+    q = particular_solution(paper.THRUST, lin.slope, lin.lower_intercept)
+    wrong = linear_solution(paper.THRUST, lin.slope, lin.lower_intercept, 0.0,
                             2.524 + q(0.0))
     printed = paper.printed_table("2.1")
     np.testing.assert_allclose(wrong(printed["t"]), printed["upper"], atol=5.1e-7)
@@ -247,6 +249,36 @@ def test_main_prints_tables_and_writes_figures(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "Table 2.4 (its headers Y3 and y3 are printed swapped)" in out
     assert "2.990883 [2.996949]" in out  # printed [computed]
+    assert "Y leaves [1, 4] at 3.7651 s (single range) and 3.9046 s (sub-intervals)" in out
+
+
+def test_the_paper_uses_no_deprecated_name(tmp_path, capsys):
+    paper._cached_visits.cache_clear()  # recompute everything under the filter
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*deprecated and will be removed",
+                                category=DeprecationWarning)
+        paper.main(tmp_path / "figs", variant="exact")
+        for variant in paper.VARIANTS:
+            paper.mismatches(variant)
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize(("old", "new"), [("FORCING", "THRUST"), ("INITIAL_SPEED", "U0")])
+def test_deprecated_constant_names_warn_and_are_the_new_ones(old, new):
+    with pytest.warns(DeprecationWarning,
+                      match=rf"fuzzyship.paper.{old} is deprecated .*; use fuzzyship.paper.{new}"):
+        value = getattr(paper, old)
+    assert value is getattr(paper, new)
+    assert old not in paper.__all__ and new in paper.__all__
+    with pytest.raises(AttributeError, match="has no attribute 'NO_SUCH_NAME'"):
+        paper.NO_SUCH_NAME  # noqa: B018
+
+
+def test_paper_thrust_and_u0_are_those_of_eq_2_1():
+    assert paper.THRUST == Polynomial([1.0, 0.0, 1.0])  # T = 1 + t**2 [N]
+    assert paper.U0 == 4.0
+    one = paper.single_range_bounds([4.0])
+    assert [(e.trajectory, e.speed) for e in one.exits] == [("upper", 4.0)]
 
 
 def test_plot_functions_return_artists():

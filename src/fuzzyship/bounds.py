@@ -1,37 +1,55 @@
 """Bounding solutions of the linearized surge equations, eqs. (1.10)-(1.17).
 
-Replacing R(u) in ``m du/dt = F(t) - R(u)`` by the two parallel lines of
+Replacing R(u) in ``m du/dt = T(t) - R(u)`` by the two parallel lines of
 :mod:`fuzzyship.linearize` gives two linear equations,
 
-* ``m dy/dt = F(t) - a*y - b_hi``  (upper resistance line, eq. 1.10: the *lower* speed),
-* ``m dY/dt = F(t) - a*Y - b_lo``  (lower resistance line, eq. 1.11: the *upper* speed),
+* ``m dy/dt = T(t) - a*y - b_hi``  (upper resistance line, eq. 1.10: the *lower* speed),
+* ``m dY/dt = T(t) - a*Y - b_lo``  (lower resistance line, eq. 1.11: the *upper* speed),
 
-whose solutions bracket the true speed by the comparison principle while each stays
+whose solutions bracket the true speed u by the comparison principle while each stays
 where its line bounds R (for a convex R, ``b_hi`` is the secant's ``b`` and ``b_lo``
-the tangent's ``B``). Each is solved
+the tangent's ``B``); both start from ``y(t0) = Y(t0) = u0``. The names are those of
+:func:`fuzzyship.simulate.simulate`: ``thrust`` is the net surge force T(t) [N] (the
+paper's F), ``u0`` the initial speed [m/s], and ``result.exits`` lists the bounds that
+left the speed range. Each bound is solved
 
-* in closed form when F is a polynomial: ``y = d*exp(-a t/m) + Q(t)`` with the
-  particular solution ``Q = sum_k (-m)**k D**k (F - b) / a**(k+1)`` and the constant
-  ``d`` of eqs. (1.14)-(1.15), found from ``y(t0) = y0``;
-* numerically (:func:`scipy.integrate.solve_ivp`, dense output) for any callable F.
+* in closed form when T is a polynomial: ``y = d*exp(-a t/m) + Q(t)`` with the
+  particular solution ``Q = sum_k (-m)**k D**k (T - b) / a**(k+1)`` and the constant
+  ``d`` of eqs. (1.14)-(1.15), found from ``y(t0) = u0``;
+* numerically (:func:`scipy.integrate.solve_ivp`, dense output) for any callable T.
+
+The thrust is a :class:`numpy.polynomial.Polynomial` (closed form), a number (a
+constant force) or a callable ``T(t)`` of time [s]. A bare array is refused: here it
+could only mean polynomial coefficients, while :func:`~fuzzyship.simulate.simulate`
+reads the same array as samples over ``t``; write ``Polynomial([1, 0, 1])`` for
+``1 + t**2``, and simulate sampled programmes with :func:`~fuzzyship.simulate.simulate`.
 
 With a partition of the speed range into sub-intervals (the paper's eq. 2.10) each
 bound uses the lines of the sub-interval it is in and switches to the neighbour's
 lines at its *own* crossing time, found as an event: in closed form by bracketing the
 roots of the exponential polynomial ``y(t) - level`` between the roots of its
 derivatives (so no crossing is missed), numerically by ``solve_ivp`` events. A bound
-that leaves the whole range is reported (exit times and a
+that leaves the whole range is reported (``result.exits`` and a
 :class:`~fuzzyship.errors.DomainWarning`); it is continued only on request.
 
-Functions do the work (:func:`particular_solution`, :func:`integration_constant`,
-:func:`linear_solution`, :func:`track_bounds`, :func:`subinterval_bounds`,
-:func:`bounding_solutions`); :class:`LinearSolution`, :class:`Segment` and
-:class:`BoundsResult` are thin immutable records of what they computed.
+Functions do the work (:func:`as_thrust`, :func:`particular_solution`,
+:func:`integration_constant`, :func:`linear_solution`, :func:`track_bounds`,
+:func:`subinterval_bounds`, :func:`bounding_solutions`); :class:`LinearSolution`,
+:class:`Segment` and :class:`BoundsResult` are thin immutable records of what they
+computed; exits are :class:`fuzzyship.errors.DomainExit` records, as in
+:func:`fuzzyship.simulate.simulate`.
+
+The earlier names (``forcing=``, ``initial_speed=``, ``y0=``, :func:`as_forcing`,
+``BoundsResult.lower_exits`` and ``upper_exits``) still work in this release and emit a
+:class:`DeprecationWarning` naming their replacement.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import numbers
+import sys
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +61,7 @@ from scipy import integrate, optimize
 from .curves import as_curve
 from .errors import (
     DomainError,
+    DomainExit,
     DomainWarning,
     FuzzyshipError,
     ParameterError,
@@ -57,7 +76,7 @@ __all__ = [
     "LinearSolution",
     "Segment",
     "BoundsResult",
-    "as_forcing",
+    "as_thrust",
     "particular_solution",
     "integration_constant",
     "linear_solution",
@@ -73,58 +92,157 @@ MAX_SEGMENTS = 10_000
 _XTOL = 1e-15  # absolute time tolerance of the root finders [s]
 
 
-# -- forcing --------------------------------------------------------------------------
+# -- deprecated names -----------------------------------------------------------------
 
 
-def as_forcing(forcing) -> Polynomial | Callable:
-    """Return ``forcing`` as a :class:`~numpy.polynomial.Polynomial` or a callable.
+def _stacklevel() -> int:
+    """``stacklevel`` that attributes a warning to the first frame outside this module.
+
+    Called by the function that calls :func:`warnings.warn`, so that the warning names
+    the user's line however many of this module's functions lie in between.
+    """
+    frame = sys._getframe(1)
+    level = 1
+    while frame is not None and frame.f_code.co_filename == __file__:
+        frame = frame.f_back
+        level += 1
+    return level
+
+
+def _deprecated(message: str) -> None:
+    warnings.warn(message, DeprecationWarning, stacklevel=_stacklevel())
+
+
+def _renamed_arguments(**renames: str):
+    """Accept the old keyword ``old=`` of each ``old="new"`` pair, with a DeprecationWarning.
+
+    The value is passed on as ``new=``; giving both names is a TypeError, as giving an
+    argument twice is.
+    """
+
+    def decorate(func):
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            for old, new in renames.items():
+                if old in kwargs:
+                    if new in kwargs:
+                        raise TypeError(
+                            f"{func.__name__}() got both {old}= (deprecated) and {new}=; "
+                            f"give only {new}="
+                        )
+                    _deprecated(
+                        f"{func.__name__}({old}=...) is deprecated and will be removed in "
+                        f"the next release; use {new}= (the name fuzzyship.simulate uses)"
+                    )
+                    kwargs[new] = kwargs.pop(old)
+            return func(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
+
+
+# -- thrust ---------------------------------------------------------------------------
+
+
+def _describe_sequence(value) -> tuple[str, str]:
+    """What a refused sequence is, and its values as coefficients to show (or ``...``)."""
+    kind = "an array" if isinstance(value, np.ndarray) else f"a {type(value).__name__}"
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return f"{kind} of {len(value)} items", "[...]"
+    if arr.ndim != 1:
+        return f"{kind} of shape {arr.shape}", "[...]"
+    shown = "[" + ", ".join(f"{x:g}" for x in arr) + "]" if arr.size <= 8 else "[...]"
+    return f"{kind} of {arr.size} values", shown
+
+
+def as_thrust(thrust) -> Polynomial | Callable:
+    """Return ``thrust`` as a :class:`~numpy.polynomial.Polynomial` or a callable.
 
     Parameters
     ----------
-    forcing : Polynomial, numpy.poly1d, float, sequence of float or callable
-        The force F(t) [N]. A number is a constant force; a sequence holds polynomial
-        coefficients in *increasing* order (``[1, 0, 1]`` is ``1 + t**2``, the
-        forcing of eq. 2.1), as :class:`numpy.polynomial.Polynomial` takes them. Any
-        other callable ``F(t) -> float`` is used as it is.
+    thrust : Polynomial, numpy.poly1d, float or callable
+        Net surge force T(t) [N] of time t [s], as ``thrust`` of
+        :func:`fuzzyship.simulate.simulate`: a :class:`numpy.polynomial.Polynomial`
+        (coefficients in *increasing* powers: ``Polynomial([1, 0, 1])`` is
+        ``1 + t**2``, the force of eq. 2.1; solved in closed form), a
+        :class:`numpy.poly1d`, a number (a constant force) or any callable
+        ``T(t) -> float`` (solved numerically).
 
     Returns
     -------
     Polynomial or callable
         Polynomials (closed form possible) in the default domain and window.
+
+    Raises
+    ------
+    ParameterError
+        For a bare list, tuple or array. It is not read as polynomial coefficients:
+        :func:`~fuzzyship.simulate.simulate` reads the same array as samples over
+        ``t``. Wrap coefficients in ``numpy.polynomial.Polynomial([...])``; simulate a
+        sampled programme with :func:`~fuzzyship.simulate.simulate`, or pass a callable
+        such as ``lambda t: np.interp(t, times, samples)``.
     """
-    if isinstance(forcing, Polynomial):
-        coef = check_finite("forcing coefficients", forcing.convert().coef)
+    if isinstance(thrust, Polynomial):
+        coef = check_finite("thrust coefficients", thrust.convert().coef)
         return Polynomial(coef)
-    if isinstance(forcing, np.poly1d):
-        coef = check_finite("forcing coefficients", forcing.coeffs[::-1])
+    if isinstance(thrust, np.poly1d):
+        coef = check_finite("thrust coefficients", thrust.coeffs[::-1])
         return Polynomial(coef)
-    if callable(forcing):
-        return forcing
-    if isinstance(forcing, (str, bytes, bool)):
+    if callable(thrust):
+        return thrust
+    if isinstance(thrust, (numbers.Real, np.ndarray)) and not isinstance(thrust, bool) \
+            and np.ndim(thrust) == 0:
+        return Polynomial(check_finite("thrust", thrust).reshape(1))
+    if not isinstance(thrust, (str, bytes)) and (
+            isinstance(thrust, (Sequence, np.ndarray)) or np.ndim(thrust) >= 1):
+        what, shown = _describe_sequence(thrust)
         raise ParameterError(
-            f"forcing must be a polynomial, its coefficients or a callable F(t), got {forcing!r}"
+            f"thrust must be a numpy.polynomial.Polynomial, a number or a callable T(t) [N], "
+            f"got {what}, which fuzzyship.bounds does not guess at. "
+            f"Polynomial coefficients must be given as numpy.polynomial.Polynomial({shown}) "
+            "(increasing powers: Polynomial([1, 0, 1]) is 1 + t**2); sampled thrust "
+            "programmes belong to fuzzyship.simulate.simulate, which reads an array as "
+            "samples over t (or pass a callable, e.g. lambda t: np.interp(t, times, samples))"
         )
-    coef = check_finite("forcing", forcing)
-    if coef.ndim == 0:
-        coef = coef.reshape(1)
-    if coef.ndim != 1 or coef.size == 0:
-        raise ParameterError(
-            f"forcing coefficients must be a non-empty 1-D sequence, got shape {coef.shape}"
-        )
-    return Polynomial(coef)
+    raise ParameterError(
+        "thrust must be a numpy.polynomial.Polynomial, a number or a callable T(t) [N], "
+        f"got {thrust!r}"
+    )
 
 
-def _force(forcing, t: float) -> float:
-    """F(t) [N] as a finite float."""
-    value = forcing(t)
+def as_forcing(forcing) -> Polynomial | Callable:
+    """Deprecated: use :func:`as_thrust`.
+
+    Parameters
+    ----------
+    forcing : Polynomial, numpy.poly1d, float or callable
+        As ``thrust`` of :func:`as_thrust`; a bare sequence is refused there too.
+
+    Returns
+    -------
+    Polynomial or callable
+    """
+    _deprecated(
+        "fuzzyship.bounds.as_forcing is deprecated and will be removed in the next release; "
+        "use fuzzyship.bounds.as_thrust"
+    )
+    return as_thrust(forcing)
+
+
+def _force(thrust, t: float) -> float:
+    """T(t) [N] as a finite float."""
+    value = thrust(t)
     try:
         f = float(value)
     except (TypeError, ValueError):
         raise ParameterError(
-            f"forcing(t) must return a real number, got {value!r} at t={t!r} s"
+            f"thrust(t) must return a real number [N], got {value!r} at t={t!r} s"
         ) from None
     if not math.isfinite(f):
-        raise ParameterError(f"forcing returned the non-finite value {f!r} at t={t!r} s")
+        raise ParameterError(f"thrust returned the non-finite value {f!r} at t={t!r} s")
     return f
 
 
@@ -140,20 +258,25 @@ def _check_line(slope, intercept, mass):
     return a, c, m
 
 
-def _polynomial_forcing(forcing, what: str) -> Polynomial:
-    p = as_forcing(forcing)
+def _polynomial_thrust(thrust, what: str) -> Polynomial:
+    p = as_thrust(thrust)
     if not isinstance(p, Polynomial):
-        raise ParameterError(f"{what} needs a polynomial forcing, got the callable {forcing!r}")
+        raise ParameterError(
+            f"{what} needs a polynomial thrust (numpy.polynomial.Polynomial or a number), "
+            f"got the callable {thrust!r}"
+        )
     return p
 
 
-def particular_solution(forcing, slope: float, intercept: float, mass: float = 1.0) -> Polynomial:
-    """Polynomial solution Q of ``m Q' + a Q = F - c`` for a polynomial force F.
+@_renamed_arguments(forcing="thrust")
+def particular_solution(thrust, slope: float, intercept: float, mass: float = 1.0) -> Polynomial:
+    """Polynomial solution Q of ``m Q' + a Q = T - c`` for a polynomial thrust T.
 
     Parameters
     ----------
-    forcing : Polynomial or coefficient sequence
-        Force F(t) [N]; see :func:`as_forcing`.
+    thrust : Polynomial, numpy.poly1d or float
+        Net surge force T(t) [N]; see :func:`as_thrust`. (``forcing=`` is a deprecated
+        alias.)
     slope : float
         ``a`` of the resistance line [N s/m], > 0.
     intercept : float
@@ -164,18 +287,18 @@ def particular_solution(forcing, slope: float, intercept: float, mass: float = 1
     Returns
     -------
     Polynomial
-        ``Q(t) = sum_k (-m)**k * D**k (F - c) / a**(k+1)`` [m/s]; the series stops
-        after ``deg F`` terms, so Q is exact.
+        ``Q(t) = sum_k (-m)**k * D**k (T - c) / a**(k+1)`` [m/s]; the series stops
+        after ``deg T`` terms, so Q is exact.
 
     Notes
     -----
     This is the term ``exp(-a t) Int[F exp(a t)] dt - c/a`` of eqs. (1.12)-(1.13)
-    evaluated for a polynomial F (repeated integration by parts). For eq. (2.5),
-    ``F = t**2 + 1`` and ``a*y + b = 5y - 4``:
+    evaluated for a polynomial force ``F = T`` (repeated integration by parts). For
+    eq. (2.5), ``T = t**2 + 1`` and ``a*y + b = 5y - 4``:
     ``Q = t (t - 2/5)/5 + 2/125 + 1/5 + 4/5``, eq. (2.7).
     """
     a, c, m = _check_line(slope, intercept, mass)
-    rhs = _polynomial_forcing(forcing, "particular_solution") - c
+    rhs = _polynomial_thrust(thrust, "particular_solution") - c
     q = Polynomial([0.0])
     term = rhs
     for k in range(len(rhs.coef)):
@@ -184,36 +307,37 @@ def particular_solution(forcing, slope: float, intercept: float, mass: float = 1
     return q
 
 
+@_renamed_arguments(forcing="thrust", y0="u0")
 def integration_constant(
-    forcing, slope: float, intercept: float, t0: float, y0: float, mass: float = 1.0
+    thrust, slope: float, intercept: float, t0: float, u0: float, mass: float = 1.0
 ) -> float:
-    """The constant ``d`` of ``y = d exp(-a t/m) + Q(t)`` with ``y(t0) = y0``, eq. (1.14).
+    """The constant ``d`` of ``y = d exp(-a t/m) + Q(t)`` with ``y(t0) = u0``, eq. (1.14).
 
     Parameters
     ----------
-    forcing, slope, intercept, mass
+    thrust, slope, intercept, mass
         As in :func:`particular_solution`.
     t0 : float
         Initial time [s].
-    y0 : float
-        Initial speed [m/s].
+    u0 : float
+        Initial speed [m/s]. (``y0=`` is a deprecated alias.)
 
     Returns
     -------
     float
-        ``(y0 - Q(t0)) * exp(a t0 / m)`` [m/s]; the paper's d (secant) or D (tangent),
+        ``(u0 - Q(t0)) * exp(a t0 / m)`` [m/s]; the paper's d (secant) or D (tangent),
         e.g. ``d = 2.984`` and ``D = 2.534`` of eqs. (2.7)-(2.8).
     """
-    q = particular_solution(forcing, slope, intercept, mass)
+    q = particular_solution(thrust, slope, intercept, mass)
     a, _, m = _check_line(slope, intercept, mass)
     t0 = float(check_finite("t0", t0))
-    y0 = float(check_finite("y0", y0))
-    return (y0 - q(t0)) * math.exp(a * t0 / m)
+    u0 = float(check_finite("u0", u0))
+    return (u0 - q(t0)) * math.exp(a * t0 / m)
 
 
 @dataclass(frozen=True)
 class LinearSolution:
-    """Solution of ``m dy/dt = F(t) - slope*y - intercept`` from ``y(t_start) = y_start``.
+    """Solution of ``m dy/dt = T(t) - slope*y - intercept`` from ``y(t_start) = y_start``.
 
     Build it with :func:`linear_solution`. Closed-form solutions (``particular`` set)
     can be evaluated at any time, before ``t_start`` too (the paper's tables do that);
@@ -293,7 +417,7 @@ class LinearSolution:
         missed (touching without crossing is not a crossing).
         """
         if self.particular is None:
-            raise ParameterError("crossings() needs a closed-form (polynomial forcing) solution")
+            raise ParameterError("crossings() needs a closed-form (polynomial thrust) solution")
         level = float(check_finite("level", level))
         t_end = float(check_finite("t_end", t_end))
         if t_end < self.t_start:
@@ -341,13 +465,13 @@ def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
 # -- numerical ------------------------------------------------------------------------
 
 
-def _numerical(forcing, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step):
+def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step):
     """solve_ivp on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None)."""
     if t_end <= t_s:
         return LinearSolution(a, c, m, t_s, y_s, None, None, t_s), None
 
     def rhs(t, y):
-        return [(_force(forcing, t) - a * y[0] - c) / m]
+        return [(_force(thrust, t) - a * y[0] - c) / m]
 
     funcs = []
     for level, direction in events:
@@ -371,12 +495,13 @@ def _numerical(forcing, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step):
     return LinearSolution(a, c, m, t_s, y_s, None, res.sol, t_stop), hit
 
 
+@_renamed_arguments(forcing="thrust", y0="u0")
 def linear_solution(
-    forcing,
+    thrust,
     slope: float,
     intercept: float,
     t0: float,
-    y0: float,
+    u0: float,
     *,
     mass: float = 1.0,
     t_end: float | None = None,
@@ -385,26 +510,27 @@ def linear_solution(
     atol: float = 1e-12,
     max_step: float = math.inf,
 ) -> LinearSolution:
-    """Solve ``m dy/dt = F(t) - slope*y - intercept``, ``y(t0) = y0``, eqs. (1.10)-(1.15).
+    """Solve ``m dy/dt = T(t) - slope*y - intercept``, ``y(t0) = u0``, eqs. (1.10)-(1.15).
 
     Parameters
     ----------
-    forcing : Polynomial, coefficient sequence, float or callable
-        Force F(t) [N]; see :func:`as_forcing`.
+    thrust : Polynomial, numpy.poly1d, float or callable
+        Net surge force T(t) [N]; see :func:`as_thrust`. (``forcing=`` is a deprecated
+        alias.)
     slope : float
         ``a`` [N s/m], > 0.
     intercept : float
         ``c`` [N].
     t0 : float
         Initial time [s].
-    y0 : float
-        Initial speed [m/s].
+    u0 : float
+        Initial speed ``y(t0)`` [m/s]. (``y0=`` is a deprecated alias.)
     mass : float, default 1
         ``m`` [kg].
     t_end : float, optional
         End of the time span [s]; required by the numerical method.
     method : {"auto", "closed", "numerical"}
-        ``"auto"`` uses the closed form for polynomial forcing, ``solve_ivp`` otherwise.
+        ``"auto"`` uses the closed form for a polynomial thrust, ``solve_ivp`` otherwise.
     rtol, atol : float
         Tolerances of ``solve_ivp`` (DOP853) [-, m/s].
     max_step : float
@@ -416,27 +542,28 @@ def linear_solution(
     """
     a, c, m = _check_line(slope, intercept, mass)
     t0 = float(check_finite("t0", t0))
-    y0 = float(check_finite("y0", y0))
-    f, closed = _forcing_and_method(forcing, method)
+    u0 = float(check_finite("u0", u0))
+    f, closed = _thrust_and_method(thrust, method)
     if closed:
-        return LinearSolution(a, c, m, t0, y0, particular_solution(f, a, c, m))
+        return LinearSolution(a, c, m, t0, u0, particular_solution(f, a, c, m))
     if t_end is None:
         raise ParameterError("the numerical method needs t_end, the end of the time span [s]")
     t_end = float(check_finite("t_end", t_end))
     if t_end < t0:
         raise ParameterError(f"t_end must be >= t0 = {t0!r}, got {t_end!r}")
     rtol, atol = _check_tolerances(rtol, atol, max_step)
-    return _numerical(f, a, c, m, t0, y0, t_end, [], rtol, atol, max_step)[0]
+    return _numerical(f, a, c, m, t0, u0, t_end, [], rtol, atol, max_step)[0]
 
 
-def _forcing_and_method(forcing, method):
+def _thrust_and_method(thrust, method):
     if method not in METHODS:
         raise ParameterError(f"method must be {join(METHODS)}, got {method!r}")
-    f = as_forcing(forcing)
+    f = as_thrust(thrust)
     is_poly = isinstance(f, Polynomial)
     if method == "closed" and not is_poly:
         raise ParameterError(
-            f"method='closed' needs a polynomial forcing, got the callable {forcing!r}"
+            "method='closed' needs a polynomial thrust (numpy.polynomial.Polynomial or a "
+            f"number), got the callable {thrust!r}"
         )
     if method == "numerical" and is_poly:
         return (lambda t, p=f: float(p(t))), False
@@ -514,16 +641,16 @@ def _line(lin: Linearization, bound: str) -> tuple[float, float]:
     return lin.slope, lin.upper_intercept if bound == "lower" else lin.lower_intercept
 
 
-def _velocity(forcing, lin, bound, t, y, mass) -> float:
+def _velocity(thrust, lin, bound, t, y, mass) -> float:
     a, c = _line(lin, bound)
-    return (_force(forcing, t) - a * y - c) / mass
+    return (_force(thrust, t) - a * y - c) / mass
 
 
-def _state_at_breakpoint(forcing, lins, bound, j, t, mass, visit_start, came_from):
+def _state_at_breakpoint(thrust, lins, bound, j, t, mass, visit_start, came_from):
     """Where a bound at breakpoint ``j`` goes next: sub-interval j (above), j-1 or sliding."""
     p = lins[j].u_a
-    v_up = _velocity(forcing, lins[j], bound, t, p, mass)  # with the lines above
-    v_dn = _velocity(forcing, lins[j - 1], bound, t, p, mass)  # with the lines below
+    v_up = _velocity(thrust, lins[j], bound, t, p, mass)  # with the lines above
+    v_dn = _velocity(thrust, lins[j - 1], bound, t, p, mass)  # with the lines below
     if v_up > 0.0 and v_dn < 0.0:  # repelling: take the tighter side
         k = j if bound == "lower" else j - 1
     elif v_up > 0.0:
@@ -536,18 +663,18 @@ def _state_at_breakpoint(forcing, lins, bound, j, t, mass, visit_start, came_fro
     return _State("inside", k, t, p, visit_start if k == came_from else t)
 
 
-def _initial_state(forcing, lins, p, bound, t0, y0, mass):
+def _initial_state(thrust, lins, p, bound, t0, y0, mass):
     n = len(lins)
     j = int(np.searchsorted(p, y0))
     if j < len(p) and p[j] == y0:  # on a breakpoint
         if j == 0:
             k = 0
-            ok = _velocity(forcing, lins[0], bound, t0, y0, mass) >= 0.0
+            ok = _velocity(thrust, lins[0], bound, t0, y0, mass) >= 0.0
             return _State("inside" if ok else "exit-down", k, t0, y0, t0)
         if j == n:
-            ok = _velocity(forcing, lins[-1], bound, t0, y0, mass) <= 0.0
+            ok = _velocity(thrust, lins[-1], bound, t0, y0, mass) <= 0.0
             return _State("inside" if ok else "exit-up", n - 1, t0, y0, t0)
-        return _state_at_breakpoint(forcing, lins, bound, j, t0, mass, t0, None)
+        return _state_at_breakpoint(thrust, lins, bound, j, t0, mass, t0, None)
     return _State("inside", j - 1, t0, y0, t0)
 
 
@@ -569,9 +696,9 @@ def _nudge(h, r, t_end):
     return None
 
 
-def _first_positive(h, t_s, t_end, forcing, level_poly, scan):
-    """First time in (t_s, t_end] with ``h(t) > 0``, h = +-(F - line value)."""
-    if isinstance(forcing, Polynomial):
+def _first_positive(h, t_s, t_end, thrust, level_poly, scan):
+    """First time in (t_s, t_end] with ``h(t) > 0``, h = +-(T - line value)."""
+    if isinstance(thrust, Polynomial):
         roots = level_poly.roots()
         roots = np.sort(roots.real[(np.abs(roots.imag) <= 1e-9 * (1 + np.abs(roots.real)))])
         for r in [t_s, *roots[(roots > t_s) & (roots <= t_end)]]:
@@ -594,14 +721,14 @@ def _first_positive(h, t_s, t_end, forcing, level_poly, scan):
     return None
 
 
-def _slide(forcing, lins, bound, state, t_end, scan):
+def _slide(thrust, lins, bound, state, t_end, scan):
     """End of a sliding mode on breakpoint p: (time, new sub-interval) or None."""
     j = state.index if lins[state.index].u_a == state.y else state.index + 1
     p = lins[j].u_a
     a_up, c_up = _line(lins[j], bound)
     a_dn, c_dn = _line(lins[j - 1], bound)
-    high, low = a_up * p + c_up, a_dn * p + c_dn  # slide while low <= F <= high
-    f = forcing
+    high, low = a_up * p + c_up, a_dn * p + c_dn  # slide while low <= T <= high
+    f = thrust
 
     def h_up(t):
         return _force(f, t) - high
@@ -616,20 +743,20 @@ def _slide(forcing, lins, bound, state, t_end, scan):
     return min(candidates) if candidates else None
 
 
-def _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass, extrapolate, opts):
-    """Segments and exit times of one bound on [t0, t_end]."""
+def _track_one(bound, lins, p, thrust, closed, t0, y0, t_end, mass, extrapolate, opts):
+    """Segments and exits ``(time [s], speed [m/s])`` of one bound on [t0, t_end]."""
     n = len(lins)
     segments: list[Segment] = []
-    exits: list[float] = []
-    state = _initial_state(forcing, lins, p, bound, t0, y0, mass)
+    exits: list[tuple[float, float]] = []
+    state = _initial_state(thrust, lins, p, bound, t0, y0, mass)
     if state.kind.startswith("exit"):
-        exits.append(t0)
+        exits.append((t0, y0))
         if not extrapolate:
             return segments, exits
         state = _State("outside", state.index, t0, y0, t0)
     while len(segments) < MAX_SEGMENTS:
         if state.kind == "sliding":
-            end = _slide(forcing, lins, bound, state, t_end, opts["scan"])
+            end = _slide(thrust, lins, bound, state, t_end, opts["scan"])
             t_stop = end[0] if end else t_end
             segments.append(Segment(bound, state.index, "sliding", state.t, t_stop,
                                     state.visit_start, None, state.y))
@@ -650,7 +777,7 @@ def _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass, extrapolate
             events = [(p[-1], -1)]
         if closed:
             sol = LinearSolution(a, c, mass, state.t, state.y,
-                                 particular_solution(forcing, a, c, mass))
+                                 particular_solution(thrust, a, c, mass))
             hit = None
             for i, (level, direction) in enumerate(events):
                 at = abs(state.y - level) <= 1e-12 * max(1.0, abs(level))
@@ -659,7 +786,7 @@ def _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass, extrapolate
                         hit = min(hit, (r, i)) if hit else (r, i)
                         break
         else:
-            sol, hit = _numerical(forcing, a, c, mass, state.t, state.y, t_end, events,
+            sol, hit = _numerical(thrust, a, c, mass, state.t, state.y, t_end, events,
                                   opts["rtol"], opts["atol"], opts["max_step"])
         t_stop = hit[0] if hit else t_end
         segments.append(Segment(bound, k, state.kind, state.t, t_stop, state.visit_start, sol))
@@ -670,13 +797,13 @@ def _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass, extrapolate
         if state.kind == "outside":  # back into the range, same edge sub-interval
             state = _State("inside", k, t_hit, level, state.visit_start)
         elif (direction < 0 and k == 0) or (direction > 0 and k == n - 1):
-            exits.append(t_hit)
+            exits.append((t_hit, level))
             if not extrapolate:
                 return segments, exits
             state = _State("outside", k, t_hit, level, state.visit_start)
         else:
             j = k if direction < 0 else k + 1
-            state = _state_at_breakpoint(forcing, lins, bound, j, t_hit, mass,
+            state = _state_at_breakpoint(thrust, lins, bound, j, t_hit, mass,
                                          state.visit_start, k)
     raise FuzzyshipError(
         f"the {bound} bound needed more than {MAX_SEGMENTS} segments before t={t_end!r} s; "
@@ -736,10 +863,18 @@ class BoundsResult:
         Lines of each sub-interval.
     lower_segments, upper_segments : tuple of Segment
         How each bound was followed.
-    lower_exits, upper_exits : tuple of float
-        Times [s] at which each bound left the whole range.
+    exits : tuple of DomainExit
+        Every time a bound left the whole range, lower bound first, each in time order;
+        empty when both stayed inside (as ``exits`` of
+        :class:`fuzzyship.simulate.SimulationResult`). A bound continued with
+        ``extrapolate=True`` may leave more than once.
     mass : float
         [kg].
+
+    Notes
+    -----
+    ``lower_exits`` and ``upper_exits`` (the exit times [s] of each bound) are
+    deprecated: use ``[e.time for e in result.exits if e.trajectory == "lower"]``.
     """
 
     t: np.ndarray
@@ -753,8 +888,7 @@ class BoundsResult:
     linearizations: tuple[Linearization, ...]
     lower_segments: tuple[Segment, ...]
     upper_segments: tuple[Segment, ...]
-    lower_exits: tuple[float, ...]
-    upper_exits: tuple[float, ...]
+    exits: tuple[DomainExit, ...]
     mass: float
 
     @staticmethod
@@ -782,10 +916,39 @@ class BoundsResult:
         """The paper's D of each upper segment [m/s] (D, D1, D2, D3)."""
         return tuple(s.constant for s in self.upper_segments)
 
+    def _exit_times(self, trajectory: str) -> tuple[float, ...]:
+        return tuple(e.time for e in self.exits if e.trajectory == trajectory)
+
+    @property
+    def lower_exits(self) -> tuple[float, ...]:
+        """Deprecated: the times [s] at which the lower bound left the range.
+
+        Use ``[e.time for e in result.exits if e.trajectory == "lower"]``.
+        """
+        _deprecated(
+            "BoundsResult.lower_exits is deprecated and will be removed in the next release; "
+            "use BoundsResult.exits (DomainExit records, as fuzzyship.simulate returns): "
+            "[e.time for e in result.exits if e.trajectory == 'lower']"
+        )
+        return self._exit_times("lower")
+
+    @property
+    def upper_exits(self) -> tuple[float, ...]:
+        """Deprecated: the times [s] at which the upper bound left the range.
+
+        Use ``[e.time for e in result.exits if e.trajectory == "upper"]``.
+        """
+        _deprecated(
+            "BoundsResult.upper_exits is deprecated and will be removed in the next release; "
+            "use BoundsResult.exits (DomainExit records, as fuzzyship.simulate returns): "
+            "[e.time for e in result.exits if e.trajectory == 'upper']"
+        )
+        return self._exit_times("upper")
+
     @property
     def left_range(self) -> bool:
-        """True if either bound left the partitioned range."""
-        return bool(self.lower_exits or self.upper_exits)
+        """True if either bound left the partitioned range (``exits`` is not empty)."""
+        return bool(self.exits)
 
     @property
     def valid(self) -> np.ndarray:
@@ -795,9 +958,8 @@ class BoundsResult:
         re-enters the range.)
         """
         ok = np.isfinite(self.lower) & np.isfinite(self.upper)
-        for exits in (self.lower_exits, self.upper_exits):
-            if exits:
-                ok &= self.t < exits[0]
+        if self.exits:
+            ok &= self.t < min(e.time for e in self.exits)
         return ok
 
     def plot(self, ax=None, **kwargs):
@@ -831,11 +993,23 @@ def _check_times(t, t0):
     return t
 
 
+def _check_u0(u0) -> float:
+    """One initial speed [m/s] as a float (this module solves a single scenario)."""
+    arr = check_finite("u0", u0)
+    if arr.ndim != 0:
+        raise ParameterError(
+            f"u0 must be one initial speed [m/s], got an array of shape {arr.shape}: "
+            "fuzzyship.bounds solves one scenario per call (simulate takes an array of u0)"
+        )
+    return float(arr)
+
+
+@_renamed_arguments(forcing="thrust", initial_speed="u0")
 def track_bounds(
     linearizations: Sequence[Linearization],
-    forcing,
+    thrust,
     t,
-    initial_speed: float,
+    u0: float,
     *,
     t0: float = 0.0,
     mass: float = 1.0,
@@ -848,10 +1022,21 @@ def track_bounds(
 ) -> BoundsResult:
     """Bounding solutions through contiguous sub-intervals with given lines.
 
-    The workhorse behind :func:`bounding_solutions` and :func:`subinterval_bounds`;
-    see :func:`subinterval_bounds` for the parameters. ``linearizations`` must be
-    contiguous (``lins[k].u_b == lins[k+1].u_a``). ``scan`` is the number of grid
-    points used to locate the end of a sliding mode for a callable forcing.
+    The workhorse behind :func:`bounding_solutions` and :func:`subinterval_bounds`.
+
+    Parameters
+    ----------
+    linearizations : sequence of Linearization
+        Lines of each sub-interval, contiguous (``lins[k].u_b == lins[k+1].u_a``).
+    thrust, t, u0, t0, mass, method, extrapolate, rtol, atol, max_step
+        As in :func:`subinterval_bounds`. (``forcing=`` and ``initial_speed=`` are
+        deprecated aliases of ``thrust=`` and ``u0=``.)
+    scan : int, default 2000
+        Grid points used to locate the end of a sliding mode for a callable thrust.
+
+    Returns
+    -------
+    BoundsResult
     """
     lins = tuple(linearizations)
     if not lins or not all(isinstance(lin, Linearization) for lin in lins):
@@ -875,10 +1060,10 @@ def track_bounds(
     p = np.array([lins[0].u_a] + [lin.u_b for lin in lins])
     t0 = float(check_finite("t0", t0))
     t = _check_times(t, t0)
-    y0 = float(check_finite("initial_speed", initial_speed))
+    y0 = _check_u0(u0)
     if not p[0] <= y0 <= p[-1]:
         raise ParameterError(
-            f"initial_speed {initial_speed!r} m/s is outside the range "
+            f"u0 = {u0!r} m/s is outside the range "
             f"[{float(p[0])!r}, {float(p[-1])!r}] m/s of the linearization"
         )
     mass = check_positive("mass", mass)
@@ -887,27 +1072,28 @@ def track_bounds(
     if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
         raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
     rtol, atol = _check_tolerances(rtol, atol, max_step)
-    forcing, closed = _forcing_and_method(forcing, method)
+    thrust, closed = _thrust_and_method(thrust, method)
     opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan)}
 
     t_end = float(np.max(t))
     tracked = {}
+    records: list[DomainExit] = []
     for bound in BOUNDS:
-        segs, exits = _track_one(bound, lins, p, forcing, closed, t0, y0, t_end, mass,
+        segs, exits = _track_one(bound, lins, p, thrust, closed, t0, y0, t_end, mass,
                                  extrapolate, opts)
-        tracked[bound] = (tuple(segs), tuple(exits))
-        for te in exits:
+        tracked[bound] = tuple(segs)
+        for te, speed in exits:
+            records.append(DomainExit(0, bound, float(te), float(speed)))
             what = ("values after it continue with the edge lines and are not guaranteed"
                     if extrapolate else "values after it are NaN")
             warnings.warn(
                 f"the {bound} bound left the range [{float(p[0])!r}, {float(p[-1])!r}] m/s "
                 f"at t={te:.6g} s; "
-                f"{what}",
+                f"{what} (see result.exits)",
                 DomainWarning,
-                stacklevel=3,
+                stacklevel=_stacklevel(),
             )
-    lo_segs, lo_exits = tracked["lower"]
-    up_segs, up_exits = tracked["upper"]
+    lo_segs, up_segs = tracked["lower"], tracked["upper"]
     lower, lo_which = _evaluate(lo_segs, t)
     upper, up_which = _evaluate(up_segs, t)
     band = _band(lins, lo_segs, lo_which, up_segs, up_which, t, mass)
@@ -918,16 +1104,17 @@ def track_bounds(
     bp.flags.writeable = False
     return BoundsResult(
         _readonly(t), _readonly(lower), _readonly(upper), _readonly(band), _readonly(estimate),
-        _readonly(beta), _readonly(upper - lower), bp, lins, lo_segs, up_segs, lo_exits,
-        up_exits, mass,
+        _readonly(beta), _readonly(upper - lower), bp, lins, lo_segs, up_segs, tuple(records),
+        mass,
     )
 
 
+@_renamed_arguments(forcing="thrust", initial_speed="u0")
 def bounding_solutions(
     linearization: Linearization,
-    forcing,
+    thrust,
     t,
-    initial_speed: float,
+    u0: float,
     *,
     t0: float = 0.0,
     mass: float = 1.0,
@@ -945,23 +1132,29 @@ def bounding_solutions(
         Lines on ``[u_a, u_b]`` from :func:`fuzzyship.linearize.linearize`. The lower
         speed uses ``upper_intercept`` (the secant for convex R), the upper speed
         ``lower_intercept`` (the tangent).
-    forcing : Polynomial, coefficient sequence, float or callable
-        Force F(t) [N]; see :func:`as_forcing`.
+    thrust : Polynomial, numpy.poly1d, float or callable
+        Net surge force T(t) [N], as in :func:`fuzzyship.simulate.simulate`: a
+        :class:`numpy.polynomial.Polynomial` (closed form; ``Polynomial([1, 0, 1])`` is
+        ``1 + t**2``), a number or a callable ``T(t)``; see :func:`as_thrust`. A bare
+        array is refused (:class:`~fuzzyship.errors.ParameterError`): simulate reads it
+        as samples, so here it would be ambiguous. (``forcing=`` is a deprecated alias.)
     t : array_like
         Output times [s], each >= ``t0``.
-    initial_speed : float
-        ``y(t0) = Y(t0)`` [m/s], inside ``[u_a, u_b]``.
+    u0 : float
+        Initial speed ``y(t0) = Y(t0)`` [m/s], inside ``[u_a, u_b]``, as ``u0`` of
+        :func:`fuzzyship.simulate.simulate` (one scenario). (``initial_speed=`` is a
+        deprecated alias.)
     t0 : float, default 0
         Initial time [s].
     mass : float, default 1
-        ``m`` [kg] of ``m dy/dt = F - a y - b``.
+        ``m`` [kg] of ``m dy/dt = T - a y - b``.
     method : {"auto", "closed", "numerical"}
-        Closed form for polynomial forcing, ``solve_ivp`` otherwise (``"auto"``).
+        Closed form for a polynomial thrust, ``solve_ivp`` otherwise (``"auto"``).
     extrapolate : bool, default False
         What happens after a bound leaves ``[u_a, u_b]`` (always reported with a
-        :class:`~fuzzyship.errors.DomainWarning` and in ``lower_exits``/``upper_exits``):
-        False gives NaN, True continues with the same lines, as the paper's Table 2.1
-        does for Y at t = 4 s.
+        :class:`~fuzzyship.errors.DomainWarning` and in ``exits``): False gives NaN,
+        True continues with the same lines, as the paper's Table 2.1 does for Y at
+        t = 4 s.
     rtol, atol, max_step
         ``solve_ivp`` settings of the numerical method.
 
@@ -976,8 +1169,10 @@ def bounding_solutions(
     --------
     The worked example (2.1)-(2.8): d = 2.984, D = 2.534.
 
+    >>> from numpy.polynomial import Polynomial
     >>> from fuzzyship import PowerLaw, linearize
-    >>> res = bounding_solutions(linearize(PowerLaw(1, 2), 1, 4), [1, 0, 1], [0.5], 4.0)
+    >>> thrust = Polynomial([1, 0, 1])  # T = 1 + t**2 [N]
+    >>> res = bounding_solutions(linearize(PowerLaw(1, 2), 1, 4), thrust, [0.5], u0=4.0)
     >>> round(res.lower_constants[0], 6), round(res.upper_constants[0], 6)
     (2.984, 2.534)
     """
@@ -987,17 +1182,18 @@ def bounding_solutions(
             f"got {linearization!r}"
         )
     return track_bounds(
-        [linearization], forcing, t, initial_speed, t0=t0, mass=mass, method=method,
+        [linearization], thrust, t, u0, t0=t0, mass=mass, method=method,
         extrapolate=extrapolate, rtol=rtol, atol=atol, max_step=max_step,
     )
 
 
+@_renamed_arguments(forcing="thrust", initial_speed="u0")
 def subinterval_bounds(
     curve,
     breakpoints,
-    forcing,
+    thrust,
     t,
-    initial_speed: float,
+    u0: float,
     *,
     t0: float = 0.0,
     mass: float = 1.0,
@@ -1017,8 +1213,10 @@ def subinterval_bounds(
         Strictly increasing speeds [m/s], at least two; sub-interval k is
         ``[breakpoints[k], breakpoints[k+1]]``. The paper's (2.10) is ``[1.2, 2, 4]``
         (visited as [2, 4] -> [1.2, 2] -> [2, 4]).
-    forcing, t, initial_speed, t0, mass, method, rtol, atol, max_step
-        As in :func:`bounding_solutions`; ``initial_speed`` must lie in the range.
+    thrust, t, u0, t0, mass, method, rtol, atol, max_step
+        As in :func:`bounding_solutions`; ``u0`` [m/s] must lie in the range.
+        (``forcing=`` and ``initial_speed=`` are deprecated aliases of ``thrust=`` and
+        ``u0=``.)
     extrapolate : bool, default False
         After a bound leaves ``[breakpoints[0], breakpoints[-1]]``: NaN (False) or the
         edge sub-interval's lines (True). Either way the exit is reported.
@@ -1047,6 +1245,6 @@ def subinterval_bounds(
     check_increasing("breakpoints", p)
     lins = [linearize(curve, p[k], p[k + 1]) for k in range(p.size - 1)]
     return track_bounds(
-        lins, forcing, t, initial_speed, t0=t0, mass=mass, method=method,
+        lins, thrust, t, u0, t0=t0, mass=mass, method=method,
         extrapolate=extrapolate, rtol=rtol, atol=atol, max_step=max_step,
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,6 +20,7 @@ __all__ = [
     "PerformanceWarning",
     "DomainError",
     "DomainWarning",
+    "DomainExit",
     "check_finite",
     "check_positive",
     "check_increasing",
@@ -53,6 +55,37 @@ class DomainWarning(UserWarning):
 
 class PerformanceWarning(UserWarning):
     """A slow path was taken; the message says how to get the fast one."""
+
+@dataclass(frozen=True)
+class DomainExit:
+    """A trajectory left the speed range where its lines bound R(u).
+
+    The record in ``result.exits`` of :func:`fuzzyship.simulate.simulate` and of
+    :mod:`fuzzyship.bounds`.
+
+    Attributes
+    ----------
+    scenario : int
+        Index into ``u0`` (0 for a scalar run).
+    trajectory : {'lower', 'upper', 'nominal'}
+        Which speed left.
+    time : float
+        When it crossed the range's end [s]; it may lie between two output times.
+    speed : float
+        The speed outside the range [m/s] that was reported for it.
+    """
+
+    scenario: int
+    trajectory: str
+    time: float
+    speed: float
+
+    def __str__(self):
+        return (
+            f"{self.trajectory} speed of scenario {self.scenario} left the speed range at "
+            f"t = {self.time:.6g} s (u = {self.speed:.6g} m/s)"
+        )
+
 
 
 def _describe(value) -> str:

@@ -2,7 +2,10 @@
 
 ``dy/dt + y**2 = t**2 + 1``, ``y(0) = 4``, on ``1 <= y <= 4`` (eqs. 2.1-2.2), a unit
 mass with ``R = y**2``. The exact solution is eq. (2.9),
-``yd = t + 4 exp(-t**2) / (1 + 2 sqrt(pi) erf(t))``.
+``yd = t + 4 exp(-t**2) / (1 + 2 sqrt(pi) erf(t))``. In the package's names the force
+``t**2 + 1`` [N] is :data:`THRUST` and ``y(0)`` [m/s] is :data:`U0`, the ``thrust`` and
+``u0`` of :mod:`fuzzyship.bounds` and :func:`fuzzyship.simulate.simulate` (``FORCING``
+and ``INITIAL_SPEED`` are deprecated aliases).
 
 Everything here is computed by :mod:`fuzzyship.bounds` and :mod:`fuzzyship.linearize`;
 only the paper's printed numbers (:data:`PRINTED_ROWS`, :data:`PRINTED_CONSTANTS`,
@@ -54,8 +57,8 @@ from .linearize import Linearization, linearize
 
 __all__ = [
     "CURVE",
-    "FORCING",
-    "INITIAL_SPEED",
+    "THRUST",
+    "U0",
     "SPEED_RANGE",
     "BREAKPOINTS",
     "TABLES",
@@ -83,8 +86,27 @@ __all__ = [
 ]
 
 CURVE = PowerLaw(1.0, 2.0)  #: R = y**2, eq. (2.1)
-FORCING = Polynomial([1.0, 0.0, 1.0])  #: F = t**2 + 1 [N], eq. (2.1)
-INITIAL_SPEED = 4.0  #: y(0) [m/s], eq. (2.1)
+THRUST = Polynomial([1.0, 0.0, 1.0])  #: the paper's force F = t**2 + 1 [N], eq. (2.1)
+U0 = 4.0  #: initial speed y(0) [m/s], eq. (2.1)
+
+#: Former names of :data:`THRUST` and :data:`U0`, deprecated (the names of
+#: :mod:`fuzzyship.bounds` and :func:`fuzzyship.simulate.simulate` are used now).
+_DEPRECATED = {"FORCING": "THRUST", "INITIAL_SPEED": "U0"}
+
+
+def __getattr__(name):
+    if name in _DEPRECATED:
+        new = _DEPRECATED[name]
+        warnings.warn(
+            f"fuzzyship.paper.{name} is deprecated and will be removed in the next release; "
+            f"use fuzzyship.paper.{new}",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return globals()[new]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 SPEED_RANGE = (1.0, 4.0)  #: eq. (2.2) [m/s]
 BREAKPOINTS = (1.2, 2.0, 4.0)  #: the sub-intervals of eq. (2.10) [m/s]
 
@@ -207,13 +229,12 @@ def _quiet(func, *args, **kwargs):
 def single_range_bounds(t) -> BoundsResult:
     """y and Y on the whole range ``[1, 4]`` (eqs. 2.3-2.8, Table 2.1), extrapolated past exits."""
     lin = linearize(CURVE, *SPEED_RANGE)
-    return _quiet(bounding_solutions, lin, FORCING, t, INITIAL_SPEED, extrapolate=True)
+    return _quiet(bounding_solutions, lin, THRUST, t, U0, extrapolate=True)
 
 
 def subinterval_result(t) -> BoundsResult:
     """y and Y switching between ``[1.2, 2]`` and ``[2, 4]`` (eqs. 2.10-2.30, Fig. 2.1)."""
-    return _quiet(subinterval_bounds, CURVE, BREAKPOINTS, FORCING, t, INITIAL_SPEED,
-                  extrapolate=True)
+    return _quiet(subinterval_bounds, CURVE, BREAKPOINTS, THRUST, t, U0, extrapolate=True)
 
 
 def _check_variant(variant):
@@ -229,7 +250,7 @@ def _lines(k: int) -> Linearization:
 def _from_constant(lin: Linearization, bound: str, constant: float) -> LinearSolution:
     """The solution ``constant*exp(-a t) + Q(t)`` of a printed constant (eqs. 2.15-2.16)."""
     c = lin.upper_intercept if bound == "lower" else lin.lower_intercept
-    q = particular_solution(FORCING, lin.slope, c)
+    q = particular_solution(THRUST, lin.slope, c)
     return LinearSolution(lin.slope, c, 1.0, 0.0, constant + q(0.0), q)
 
 
@@ -258,15 +279,15 @@ def _cached_visits(variant: str) -> dict[str, _Visit]:
     hi, lo = _lines(1), _lines(0)
     if variant == "paper":
         ts = PRINTED_SWITCHING_TIMES
-        y2 = linear_solution(FORCING, lo.slope, lo.upper_intercept, ts["secant_down"], 2.0)
-        y3 = linear_solution(FORCING, hi.slope, hi.upper_intercept, ts["secant_up"], 2.0)
+        y2 = linear_solution(THRUST, lo.slope, lo.upper_intercept, ts["secant_down"], 2.0)
+        y3 = linear_solution(THRUST, hi.slope, hi.upper_intercept, ts["secant_up"], 2.0)
         visits["2.2"] = _Visit(hi, _from_constant(hi, "lower", PRINTED_CONSTANTS["d1"]),
                                _from_constant(hi, "upper", PRINTED_CONSTANTS["D1"]), 0.0)
         visits["2.3"] = _Visit(
-            lo, y2, linear_solution(FORCING, lo.slope, lo.lower_intercept,
+            lo, y2, linear_solution(THRUST, lo.slope, lo.lower_intercept,
                                     ts["tangent_down"], 2.0), ts["secant_down"])
         visits["2.4"] = _Visit(
-            hi, y3, linear_solution(FORCING, hi.slope, hi.lower_intercept,
+            hi, y3, linear_solution(THRUST, hi.slope, hi.lower_intercept,
                                     ts["tangent_up"], 2.0), ts["tangent_up"])
         return visits
     res = subinterval_result([4.0])
@@ -597,8 +618,10 @@ def main(out_dir="figures", variant: str = "paper") -> list[Path]:
         f"{k} {times[k]:.7f} s (printed {v!r})" for k, v in PRINTED_SWITCHING_TIMES.items()))
     grid = np.linspace(0.0, 4.0, 801)
     one, sub = single_range_bounds(grid), subinterval_result(grid)
-    print(f"range exits: Y leaves [1, 4] at {one.upper_exits[0]:.4f} s (single range) and "
-          f"{sub.upper_exits[0]:.4f} s (sub-intervals); the paper evaluates past them.")
+    one_exit, sub_exit = (next(e.time for e in r.exits if e.trajectory == "upper")
+                          for r in (one, sub))
+    print(f"range exits: Y leaves [1, 4] at {one_exit:.4f} s (single range) and "
+          f"{sub_exit:.4f} s (sub-intervals); the paper evaluates past them.")
     print(f"{len(DISAGREEMENTS)} printed numbers disagree; see fuzzyship.paper.DISAGREEMENTS.")
 
     from . import plot

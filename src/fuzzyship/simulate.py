@@ -38,6 +38,7 @@ from . import engine
 from .blend import LINE_NAMES
 from .errors import (
     DomainError,
+    DomainExit,
     DomainWarning,
     ParameterError,
     PerformanceWarning,
@@ -64,24 +65,6 @@ class Lines(NamedTuple):
     nominal: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-
-
-@dataclass(frozen=True)
-class DomainExit:
-    """A trajectory left the speed range where its lines bound R(u)."""
-
-    scenario: int  # index into u0 (0 for a scalar run)
-    trajectory: str  # 'lower', 'upper' or 'nominal'
-    # when it crossed the range's end [s]: interpolated within the integration step
-    # that left, which may lie between two output times
-    time: float
-    speed: float  # the first computed speed outside the range [m/s]
-
-    def __str__(self):
-        return (
-            f"{self.trajectory} speed of scenario {self.scenario} left the speed range at "
-            f"t = {self.time:.6g} s (u = {self.speed:.6g} m/s)"
-        )
 
 
 @dataclass(frozen=True, eq=False)
