@@ -115,69 +115,81 @@ def blend_eval(data, index, line, u):
 
 
 @numba.njit(cache=True)
-def _rational_value(data, index, line, u):
-    """``R_line(u)`` [N] from the rational pieces (see :func:`blend_value`)."""
+def _rational_value(data, index, line, u, hint):
+    """``(R_line(u), piece)`` from the rational pieces (see :func:`blend_value`).
+
+    ``hint`` is a piece to try first: consecutive evaluations along a trajectory mostly
+    fall in the same piece, and checking it is cheaper than the lookup.
+    """
     lo = data[0]
     hi = data[1]
     uc = min(max(u, lo), hi)
     pieces = index[3]
     edges = index[4]
-    size = index[7]
-    if size > 0:
-        g = int((uc - lo) * data[9])
-        g = min(max(g, 0), size - 1)
-        p = index[index[6] + g]
-        # a grid cell holds at most one edge: the piece is p or the next one
-        if p + 1 < pieces and uc >= data[edges + p + 1]:
-            p += 1
-    else:
-        a = 0
-        z = pieces
-        while z - a > 1:
-            mid = (a + z) // 2
-            if data[edges + mid] <= uc:
-                a = mid
-            else:
-                z = mid
-        p = a
+    p = hint
+    if not (0 <= p < pieces and data[edges + p] <= uc
+            and (p + 1 == pieces or uc < data[edges + p + 1])):
+        size = index[7]
+        if size > 0:
+            g = int((uc - lo) * data[9])
+            g = min(max(g, 0), size - 1)
+            p = index[index[6] + g]
+            # a grid cell holds at most one edge: the piece is p or the next one
+            if p + 1 < pieces and uc >= data[edges + p + 1]:
+                p += 1
+        else:
+            a = 0
+            z = pieces
+            while z - a > 1:
+                mid = (a + z) // 2
+                if data[edges + mid] <= uc:
+                    a = mid
+                else:
+                    z = mid
+            p = a
     x = uc - data[edges + p]
     c = index[5] + p * _PIECE
     n = c + 4 * line
     value = (data[n] + x * (data[n + 1] + x * (data[n + 2] + x * data[n + 3]))) / (
         data[c + 12] + x * data[c + 13])
     if u > hi:
-        return value + data[2 + line * 2 + 1] * (u - hi)
+        return value + data[2 + line * 2 + 1] * (u - hi), p
     if u < lo:
-        return value + data[2 + line * 2] * (u - lo)
-    return value
+        return value + data[2 + line * 2] * (u - lo), p
+    return value, p
 
 
-def blend_value(generic, data, index, line, u):  # pragma: no cover - see the overload
-    """``R_line(u)`` [N] alone: the engine's right-hand side.
+def blend_value(generic, data, index, line, u, hint):  # pragma: no cover - see the overload
+    """``(R_line(u), piece)`` [N, -]: the engine's right-hand side.
 
     With piecewise-linear memberships (trimf, trapmf) the blend is, between two kinks,
     exactly a cubic over a linear polynomial (:func:`_pieces`): one lookup and two
     Horner evaluations. Otherwise it is :func:`blend_eval`. Which one is decided by the
     *type* of ``generic`` (:attr:`BlendTable.generic`: None for the pieces), so each
-    compiled kernel holds only one of them and can inline it.
+    compiled kernel holds only one of them and can inline it. ``hint`` is the piece of
+    the previous evaluation (any integer will do); the piece found is returned for the
+    next one (0 on the general path).
     """
     raise NotImplementedError("blend_value runs inside compiled code only")
 
 
 @numba.extending.overload(blend_value, jit_options={"cache": True})
-def _blend_value_impl(generic, data, index, line, u):
+def _blend_value_impl(generic, data, index, line, u, hint):
     if isinstance(generic, numba.types.NoneType):
-        return lambda generic, data, index, line, u: _rational_value(data, index, line, u)
-    return lambda generic, data, index, line, u: blend_eval(data, index, line, u)[0]
+        return lambda generic, data, index, line, u, hint: _rational_value(data, index, line,
+                                                                           u, hint)
+    return lambda generic, data, index, line, u, hint: (blend_eval(data, index, line, u)[0],
+                                                        0)
 
 
 @numba.njit(cache=True)
 def _blend_array(generic, data, index, line, u, value, slope, with_slope):
+    piece = 0
     for i in range(u.size):
         if with_slope:
             value[i], slope[i] = blend_eval(data, index, line[i], u[i])
         else:
-            value[i] = blend_value(generic, data, index, line[i], u[i])
+            value[i], piece = blend_value(generic, data, index, line[i], u[i], piece)
 
 
 @dataclass(frozen=True, eq=False)

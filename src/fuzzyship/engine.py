@@ -199,7 +199,7 @@ def _force(kind, times, values, row, seg, params, user, generic, data, index, t,
     if kind == FORCE_PROPELLER:
         return net_thrust_kernel(params, u, p)
     # FORCE_FEEDBACK: params = (gain, low, high) with +-inf for no limit
-    f = blend_value(generic, data, index, 0, p) + params[0] * (p - u)
+    f = blend_value(generic, data, index, 0, p, np.int64(0))[0] + params[0] * (p - u)
     return min(max(f, params[1]), params[2])
 
 
@@ -398,8 +398,10 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
     ks = np.empty(7)
     coef = np.empty(8)
     seg = _segment(times, t)
+    piece = np.int64(0)  # the blend's piece of the last evaluation: tried first next time
+    r, piece = blend_value(generic, data, index, line, u, piece)
     ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data, index, t, u)
-             - blend_value(generic, data, index, line, u)) / mass
+             - r) / mass
     h = min(h0, t_end - t)
     acc = 0.0
     steps = 0
@@ -418,7 +420,8 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
             ts = t + _C[s] * h
             force = _force(kind, times, values, row, seg, params, user, generic, data, index,
                            ts, v)
-            ks[s] = (force - blend_value(generic, data, index, line, v)) / mass
+            r, piece = blend_value(generic, data, index, line, v, piece)
+            ks[s] = (force - r) / mass
         u_new = u + h * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                          + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
         if not np.isfinite(u_new) or not np.isfinite(ks[6]):
@@ -443,8 +446,9 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
                 seg = _segment(times, t)
                 while istop < stops.size and stops[istop] <= t:
                     istop += 1
-                ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data, index,
-                                t, u) - blend_value(generic, data, index, line, u)) / mass
+                r, piece = blend_value(generic, data, index, line, u, piece)
+                ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data,
+                                index, t, u) - r) / mass
             else:
                 ks[0] = ks[6]
             reach = _reach_next_kink(kinks, u, ks[0])
@@ -582,17 +586,19 @@ def _lockstep_stage(data, index, mass, lines, active, u, h, t, ks, stage, t_stag
             u_stage[e] = u[e]
         else:
             t_stage[e] = t[e] + _C[stage] * h[e]
-            u_stage[e] = _stage_speed(u[e], h[e], ks[:, e], stage)
+            u_stage[e] = _stage_speed(u[e], h[e], ks[e], stage)
 
 
 @numba.njit(cache=True)
-def _lockstep_derivs(generic, data, index, mass, lines, active, force, u_stage, ks, stage):
+def _lockstep_derivs(generic, data, index, mass, lines, active, force, u_stage, ks, stage,
+                     hints):
     bad = False
     for e in active:
         f = force[e]
         if not np.isfinite(f):
             bad = True
-        ks[stage, e] = (f - blend_value(generic, data, index, lines[e], u_stage[e])) / mass
+        r, hints[e] = blend_value(generic, data, index, lines[e], u_stage[e], hints[e])
+        ks[e, stage] = (f - r) / mass
     return bad
 
 
@@ -631,7 +637,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
     for e in active:
         steps[e] += 1
         r = res[e]
-        ke = ks[:, e]
+        ke = ks[e]
         u_new = u[e] + h[e] * (_A[6, 0] * ke[0] + _A[6, 2] * ke[2] + _A[6, 3] * ke[3]
                                + _A[6, 4] * ke[4] + _A[6, 5] * ke[5])
         if not np.isfinite(u_new) or not np.isfinite(ke[6]):
@@ -706,7 +712,8 @@ def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, fo
     t = np.full(size, float(t_out[0]))
     t_end = float(t_out[-1])
     h = np.full(size, min(h0, t_end - t_out[0]))
-    ks = np.zeros((7, size))
+    ks = np.zeros((size, 7))  # one contiguous row of stage derivatives per trajectory
+    hints = np.zeros(size, dtype=np.int64)
     acc = np.zeros(size)
     steps = np.zeros(size, dtype=np.int64)
     jnext = np.ones(size, dtype=np.int64)
@@ -733,7 +740,8 @@ def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, fo
 
     def derivs(members, stage):
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(generic, data, index, mass, line_of, members, f, u_stage, ks, stage):
+        if _lockstep_derivs(generic, data, index, mass, line_of, members, f, u_stage, ks, stage,
+                            hints):
             bad = members[~np.isfinite(f[members])]
             res[bad, 6] = 2.0
             return members[np.isfinite(f[members])]
