@@ -7,8 +7,9 @@ bracket the true speed, with an error band known in closed form before simulatin
 scikit-fuzzy membership shapes and returns, for every simulation, a nominal speed and
 guaranteed lower/upper bounds.
 
-Modules, top to bottom (each imports only those above it): ``curves``, ``linearize``,
-``partition``, ``bounds``, ``paper``, ``membership``, ``model``, ``propulsion``,
+Modules, top to bottom (each imports only those above it): ``errors``, ``curves``,
+``linearize``, ``partition``, ``bounds``, ``paper``, ``membership``, ``blend``,
+``propulsion``, ``engine``, ``uncertainty``, ``model``, ``controllers``, ``programme``,
 ``simulate``, ``manoeuvres``, ``config``, ``tune``, ``control`` (optional extra),
 ``plot`` (matplotlib) and ``cli``. ``fuzzyship.plot`` and ``fuzzyship.control`` are
 imported on first use, so ``import fuzzyship`` does not load matplotlib.
@@ -29,15 +30,25 @@ from .curves import (
     as_curve,
     fit_power_law,
 )
-from .errors import ConfigError, DomainError, DomainWarning, FuzzyshipError, ParameterError
+from .errors import (
+    ConfigError,
+    DomainError,
+    DomainExit,
+    DomainWarning,
+    FuzzyshipError,
+    ParameterError,
+    PerformanceWarning,
+)
 from .linearize import Linearization, linearize
 from .manoeuvres import Manoeuvre, standard_manoeuvres
 from .membership import SHAPES, Membership
 from .model import LocalModel, Regime, Rule, SurgeModel
 from .partition import partition, rule_nodes, uniform_partition
+from .programme import Programme
 from .propulsion import Propeller, container_ship_propeller
 from .simulate import SimulationResult
 from .tune import FreeParameters, TuneReport, tune
+from .uncertainty import Uncertainty
 
 __version__ = "0.1.0"
 
@@ -56,6 +67,7 @@ __all__ = [
     "CallableResistance",
     "ConfigError",
     "DomainError",
+    "DomainExit",
     "DomainWarning",
     "FreeParameters",
     "FuzzyshipError",
@@ -64,9 +76,11 @@ __all__ = [
     "Manoeuvre",
     "Membership",
     "ParameterError",
+    "PerformanceWarning",
     "PolynomialResistance",
     "PowerLaw",
     "PowerLawFit",
+    "Programme",
     "Propeller",
     "Regime",
     "ResistanceCurve",
@@ -76,6 +90,7 @@ __all__ = [
     "SurgeModel",
     "TabulatedResistance",
     "TuneReport",
+    "Uncertainty",
     "as_curve",
     "bounding_solutions",
     "container_ship_propeller",

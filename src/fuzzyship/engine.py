@@ -40,7 +40,7 @@ import numba.extending
 import numpy as np
 
 from .blend import blend_value
-from .propulsion import net_thrust_kernel
+from .propulsion import open_water_kernel
 
 __all__ = [
     "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
@@ -68,6 +68,17 @@ MAX_STEPS = 200_000
 #: with ``r = p(t)``; ``F = f(t, u)`` for a compiled user function ``f``.
 FORCE_PROGRAMME, FORCE_PROPELLER, FORCE_FEEDBACK, FORCE_NJIT = 0, 1, 2, 3
 FORCE_KINDS = ("programme", "propeller", "feedback", "njit")
+
+#: Fields of a line's parameter row (``unc[..., line, :]``), the worst case of the
+#: uncertainty for that line (``docs/uncertainty.md``): the current shifting the speed
+#: at which R acts [m/s]; the factors on R where the line is >= 0 and < 0 [-]; the extra
+#: force [N]; the masses [kg] dividing a net force >= 0 and < 0; and for a propeller,
+#: whether to take the smallest (-1), largest (+1) or the one (0) open-water thrust over
+#: the ranges ``1 - w`` in [W1, W2] and current in [C1, C2], and ``1 - t`` for a
+#: thrust >= 0 and < 0.
+U_SHIFT, U_KPOS, U_KNEG, U_FORCE, U_MPOS, U_MNEG = 0, 1, 2, 3, 4, 5
+U_SEL, U_W1, U_W2, U_C1, U_C2, U_TPOS, U_TNEG = 6, 7, 8, 9, 10, 11, 12
+U_FIELDS = 13
 
 #: Output modes.
 OUT_ALL, OUT_SUMMARY, OUT_FINAL = 0, 1, 2
@@ -189,18 +200,59 @@ def _programme(times, values, row, seg, t):
 
 
 @numba.njit(cache=True)
-def _force(kind, times, values, row, seg, params, user, generic, data, index, t, u):
-    """The force ``F(t, u)`` [N] of one trajectory."""
+def _propeller(params, unc, u, n):
+    """Net propeller thrust [N] at speed ``u`` and shaft speed ``n``, at the line's worst
+    case over the wake fraction and the current (the inflow ``a = (1 - w)(u - c)/D``
+    ranges over a box whose extremes are its corners; the thrust of a linear ``K_T`` is
+    linear in ``a``)."""
+    d = params[0]
+    if unc[U_SEL] == 0.0:
+        thrust = open_water_kernel(params, unc[U_W1] * (u - unc[U_C1]) / d, n)
+    else:
+        lo = np.inf
+        hi = -np.inf
+        for w in (unc[U_W1], unc[U_W2]):
+            for c in (unc[U_C1], unc[U_C2]):
+                a = w * (u - c) / d
+                lo = min(lo, a)
+                hi = max(hi, a)
+        t1 = open_water_kernel(params, lo, n)
+        t2 = open_water_kernel(params, hi, n)
+        thrust = min(t1, t2) if unc[U_SEL] < 0 else max(t1, t2)
+    return thrust * (unc[U_TPOS] if thrust >= 0.0 else unc[U_TNEG])
+
+
+@numba.njit(cache=True)
+def _force(kind, times, values, row, seg, params, user, generic, data, index, unc, t, u):
+    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``)."""
     if kind == FORCE_NJIT:
         return _call_user(user, t, u)
     p = _programme(times, values, row, seg, t)
     if kind == FORCE_PROGRAMME:
         return p
     if kind == FORCE_PROPELLER:
-        return net_thrust_kernel(params, u, p)
+        return _propeller(params, unc, u, p)
     # FORCE_FEEDBACK: params = (gain, low, high) with +-inf for no limit
     f = blend_value(generic, data, index, 0, p, np.int64(0))[0] + params[0] * (p - u)
     return min(max(f, params[1]), params[2])
+
+
+@numba.njit(cache=True)
+def _acceleration(unc, force, line_value):
+    """``du/dt`` [m/s^2] from the force [N] and the line's resistance [N] at the line's
+    worst case: the factor on R and the mass chosen by sign (``docs/uncertainty.md``)."""
+    r = unc[U_KPOS] * line_value if line_value >= 0.0 else unc[U_KNEG] * line_value
+    net = force - r + unc[U_FORCE]
+    return net / unc[U_MPOS] if net >= 0.0 else net / unc[U_MNEG]
+
+
+@numba.njit(cache=True)
+def _rate(kind, times, values, row, seg, params, user, generic, data, index, line, unc, t, u,
+          piece):
+    """``(du/dt, piece)`` of one trajectory at ``(t, u)``; ``piece`` is the blend hint."""
+    x, piece = blend_value(generic, data, index, line, u - unc[U_SHIFT], piece)
+    f = _force(kind, times, values, row, seg, params, user, generic, data, index, unc, t, u)
+    return _acceleration(unc, f, x), piece
 
 
 # -- the shared step machinery ----------------------------------------------------------
@@ -366,15 +418,18 @@ def _note_exit(res, lo, hi, tol, t_a, h, u_old, u_new, widened):
 
 
 @numba.njit(cache=True)
-def _trajectory(generic, data, index, line, mass, kind, times, values, row, params, user, stops,
+def _trajectory(generic, data, index, line, unc, kind, times, values, row, params, user, stops,
                 t_out, u0, h0, rtol, atol, max_steps, mode, widen, safety, out_row,
                 marg_row, margin_op, res):
     """Integrate one trajectory from ``t_out[0]`` to ``t_out[-1]``; fill ``res``.
 
-    ``stops`` are the sorted corner times of the force programme (steps end there).
+    ``stops`` are the sorted corner times of the force programme (steps end there);
+    ``unc`` is the line's parameter row (:data:`U_FIELDS`).
     """
-    lo = data[0]
-    hi = data[1]
+    shift = unc[U_SHIFT]
+    # the lines bound R where their argument u - shift is in the range
+    lo = data[0] + shift
+    hi = data[1] + shift
     tol = 1e-12 * max(1.0, abs(lo), abs(hi))
     kinks = data[index[2]:index[2] + index[1]]
     t = t_out[0]
@@ -399,9 +454,8 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
     coef = np.empty(8)
     seg = _segment(times, t)
     piece = np.int64(0)  # the blend's piece of the last evaluation: tried first next time
-    r, piece = blend_value(generic, data, index, line, u, piece)
-    ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data, index, t, u)
-             - r) / mass
+    ks[0], piece = _rate(kind, times, values, row, seg, params, user, generic, data, index,
+                         line, unc, t, u, piece)
     h = min(h0, t_end - t)
     acc = 0.0
     steps = 0
@@ -418,10 +472,8 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
         for s in range(1, 7):
             v = _stage_speed(u, h, ks, s)
             ts = t + _C[s] * h
-            force = _force(kind, times, values, row, seg, params, user, generic, data, index,
-                           ts, v)
-            r, piece = blend_value(generic, data, index, line, v, piece)
-            ks[s] = (force - r) / mass
+            ks[s], piece = _rate(kind, times, values, row, seg, params, user, generic, data,
+                                 index, line, unc, ts, v, piece)
         u_new = u + h * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                          + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
         if not np.isfinite(u_new) or not np.isfinite(ks[6]):
@@ -429,7 +481,7 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
             break
         err = _error(h, ks)
         ratio = err / (atol + rtol * max(abs(u), abs(u_new)))
-        cut = _kink_fraction(kinks, u, u_new)
+        cut = _kink_fraction(kinks, u - shift, u_new - shift)
         h_next = _new_step(h, ratio, cut)
         if ratio <= 1.0 and cut >= 1.0:
             t_new = t_stop if hit else t + h
@@ -446,12 +498,11 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
                 seg = _segment(times, t)
                 while istop < stops.size and stops[istop] <= t:
                     istop += 1
-                r, piece = blend_value(generic, data, index, line, u, piece)
-                ks[0] = (_force(kind, times, values, row, seg, params, user, generic, data,
-                                index, t, u) - r) / mass
+                ks[0], piece = _rate(kind, times, values, row, seg, params, user, generic,
+                                     data, index, line, unc, t, u, piece)
             else:
                 ks[0] = ks[6]
-            reach = _reach_next_kink(kinks, u, ks[0])
+            reach = _reach_next_kink(kinks, u - shift, ks[0])
             if 0.0 < reach < h_next:
                 h_next = reach
         h = h_next
@@ -460,7 +511,7 @@ def _trajectory(generic, data, index, line, mass, kind, times, values, row, para
 
 
 @numba.njit(cache=True, parallel=True)
-def integrate_batch(generic, data, index, mass, lines, widens, margin_ops, kind, times, values,
+def integrate_batch(generic, data, index, unc, lines, widens, margin_ops, kind, times, values,
                     params, user, stops, t_out, u0, h0, rtol, atol, max_steps, mode, safety,
                     out, margin, res):
     """Integrate ``len(lines)`` lines for each of ``len(u0)`` scenarios, in parallel.
@@ -470,22 +521,24 @@ def integrate_batch(generic, data, index, mass, lines, widens, margin_ops, kind,
     is a bound to widen in the direction ``widens[k]`` (-1 lower, +1 upper, 0 for the
     nominal), whose margin is kept as the first (``margin_ops[k] == 1``) or the second
     (2) bound's; the outputs of both are widened by the larger (:func:`_widen`), which
-    ``margin`` then holds. ``values`` has one row, or one per scenario.
+    ``margin`` then holds. ``values`` has one row, or one per scenario, and so has
+    ``unc``, the ``(rows, 3 lines, U_FIELDS)`` parameter rows.
     """
     for i in numba.prange(u0.size):
-        _scenario(np.int64(i), generic, data, index, mass, lines, widens, margin_ops, kind,
+        _scenario(np.int64(i), generic, data, index, unc, lines, widens, margin_ops, kind,
                   times, values, params, user, stops, t_out, u0, h0, rtol, atol, max_steps,
                   mode, safety, out, margin, res)
 
 
 @numba.njit(cache=True)
-def _scenario(i, generic, data, index, mass, lines, widens, margin_ops, kind, times, values,
+def _scenario(i, generic, data, index, unc, lines, widens, margin_ops, kind, times, values,
               params, user, stops, t_out, u0, h0, rtol, atol, max_steps, mode, safety, out,
               margin, res):
     """Every line of scenario ``i`` (the body of :func:`integrate_batch`'s parallel loop,
     kept out of it so that the parallel part compiles quickly)."""
     nt = t_out.size if mode == OUT_ALL else 1
     row = np.int64(0) if values.shape[0] == 1 else i
+    urow = unc[0] if unc.shape[0] == 1 else unc[i]
     scratch = np.zeros(nt)  # the first bound's own margins
     for k in range(lines.size):
         if mode == OUT_ALL:
@@ -494,15 +547,16 @@ def _scenario(i, generic, data, index, mass, lines, widens, margin_ops, kind, ti
         else:
             out_row = out[0, 0]
             marg_row = margin[0]
-        _trajectory(generic, data, index, lines[k], mass, kind, times, values, row, params,
+        _trajectory(generic, data, index, lines[k], urow[lines[k]], kind, times, values, row,
+                    params,
                     user, stops, t_out, u0[i], h0, rtol, atol, max_steps, mode, widens[k],
                     safety, out_row, marg_row, margin_ops[k], res[k, i])
     if mode == OUT_ALL:
-        _widen(data, widens, margin_ops, out[:, i], scratch, margin[i])
+        _widen(data, widens, margin_ops, lines, urow, out[:, i], scratch, margin[i])
 
 
 @numba.njit(cache=True)
-def _widen(data, widens, margin_ops, rows, first, second):
+def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
     """Widen each bound's outputs outward by the common margin, the larger of the two
     bounds' own (``first``: the line with margin op 1, ``second``: op 2), and leave
     that common margin in ``second``.
@@ -530,18 +584,19 @@ def _widen(data, widens, margin_ops, rows, first, second):
             if w == 0.0 or margin_ops[k] == 0:
                 continue
             own = m1 if margin_ops[k] == 1 else m2
+            shift = urow[lines[k], U_SHIFT]
             raw = rows[k, j]
             v = raw + w * common
-            if w < 0 and raw - own >= lo:
-                v = max(v, lo)
-            elif w > 0 and raw + own <= hi:
-                v = min(v, hi)
+            if w < 0 and raw - own >= lo + shift:
+                v = max(v, lo + shift)
+            elif w > 0 and raw + own <= hi + shift:
+                v = min(v, hi + shift)
             rows[k, j] = v
         second[j] = common
 
 
 @numba.njit(cache=True)
-def step_one(generic, data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0,
+def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
              user=no_user_force):
     """Speed [m/s] after ``dt`` [s] under constant ``thrust`` [N]; the engine's scalar
     entry for :meth:`SurgeModel.step`. Returns ``(speed, status)``. (``user`` is only
@@ -554,20 +609,20 @@ def step_one(generic, data, index, line, mass, thrust, dt, h0, rtol, atol, max_s
     dummy = np.empty(1)
     # typed, not literal, integers: the same compiled _trajectory as integrate_batch
     zero = np.int64(0)
-    _trajectory(generic, data, index, line, mass, np.int64(FORCE_PROGRAMME), times, values,
+    _trajectory(generic, data, index, line, unc, np.int64(FORCE_PROGRAMME), times, values,
                 zero, times, user, times[:0], t_out, u0, h0, rtol, atol, max_steps,
                 np.int64(OUT_FINAL), 0.0, 0.0, dummy, dummy, zero, res)
     return res[0], int(res[6])
 
 
 @numba.njit(cache=True)
-def step_many(generic, data, index, line, mass, thrust, dt, h0, rtol, atol, max_steps, u0, out,
+def step_many(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0, out,
               user):
     """:func:`step_one` over arrays ``u0`` and ``thrust`` (same size) into ``out``;
     returns the first non-zero status, or 0."""
     status = 0
     for i in range(u0.size):
-        out[i], s = step_one(generic, data, index, line, mass, thrust[i], dt, h0, rtol, atol,
+        out[i], s = step_one(generic, data, index, line, unc, thrust[i], dt, h0, rtol, atol,
                              max_steps, u0[i], user)
         if s and not status:
             status = s
@@ -578,7 +633,7 @@ def step_many(generic, data, index, line, mass, thrust, dt, h0, rtol, atol, max_
 
 
 @numba.njit(cache=True)
-def _lockstep_stage(data, index, mass, lines, active, u, h, t, ks, stage, t_stage, u_stage):
+def _lockstep_stage(active, u, h, t, ks, stage, t_stage, u_stage):
     """Times and speeds at which ``stage`` evaluates, for the active trajectories."""
     for e in active:
         if stage == 0:
@@ -590,15 +645,17 @@ def _lockstep_stage(data, index, mass, lines, active, u, h, t, ks, stage, t_stag
 
 
 @numba.njit(cache=True)
-def _lockstep_derivs(generic, data, index, mass, lines, active, force, u_stage, ks, stage,
+def _lockstep_derivs(generic, data, index, unc_of, lines, active, force, u_stage, ks, stage,
                      hints):
     bad = False
     for e in active:
         f = force[e]
         if not np.isfinite(f):
             bad = True
-        r, hints[e] = blend_value(generic, data, index, lines[e], u_stage[e], hints[e])
-        ks[e, stage] = (f - r) / mass
+        ue = unc_of[e]
+        x, hints[e] = blend_value(generic, data, index, lines[e], u_stage[e] - ue[U_SHIFT],
+                                  hints[e])
+        ks[e, stage] = _acceleration(ue, f, x)
     return bad
 
 
@@ -619,22 +676,23 @@ def _lockstep_prepare(active, t, h, stops, istop, t_end, hit, target):
 
 
 @numba.njit(cache=True)
-def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnext, acc, rtol,
-                     atol, safety, widens, margin_ops, mode, out, first, margin, res, rows,
-                     t_end, hit, target, steps, max_steps):
+def _lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_out, jnext, acc,
+                     rtol, atol, safety, widens, margin_ops, mode, out, first, margin, res,
+                     rows, t_end, hit, target, steps, max_steps):
     """Accept or reject each active trajectory's step; return those still running.
 
     Trajectories that pass a programme corner need a fresh first stage: they are
     flagged by ``hit`` and their ``ks[0]`` is recomputed by the caller.
     """
-    lo = data[0]
-    hi = data[1]
-    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
     kinks = data[index[2]:index[2] + index[1]]
     keep = np.empty(active.size, dtype=np.int64)
     coef = np.empty(8)
     nk = 0
     for e in active:
+        shift = unc_of[e, U_SHIFT]
+        lo = data[0] + shift
+        hi = data[1] + shift
+        tol = 1e-12 * max(1.0, abs(lo), abs(hi))
         steps[e] += 1
         r = res[e]
         ke = ks[e]
@@ -648,7 +706,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
             continue
         err = _error(h[e], ke)
         ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
-        cut = _kink_fraction(kinks, u[e], u_new)
+        cut = _kink_fraction(kinks, u[e] - shift, u_new - shift)
         h_next = _new_step(h[e], ratio, cut)
         passed = False
         if ratio <= 1.0 and cut >= 1.0:
@@ -675,7 +733,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
                 passed = True
             else:
                 ke[0] = ke[6]
-                reach = _reach_next_kink(kinks, u[e], ke[0])
+                reach = _reach_next_kink(kinks, u[e] - shift, ke[0])
                 if 0.0 < reach < h_next:
                     h_next = reach
         hit[e] = passed
@@ -689,7 +747,7 @@ def _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out, jnex
     return keep[:nk]
 
 
-def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, force, stops, t_out,
+def integrate_lockstep(generic, data, index, unc, lines, widens, margin_ops, force, stops, t_out,
                        u0, h0, rtol, atol, max_steps, mode, safety, out, margin, res):
     """:func:`integrate_batch` for a force given as a Python callable.
 
@@ -704,6 +762,8 @@ def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, fo
     k = lines.size
     size = k * n
     line_of = np.repeat(lines, n)
+    scenario_of = np.tile(np.arange(n), k)
+    unc_of = np.ascontiguousarray(unc[0 if unc.shape[0] == 1 else scenario_of, line_of])
     widen_of = np.repeat(widens, n).astype(float)
     op_of = np.repeat(margin_ops, n)
     first = np.zeros((n, t_out.size if mode == OUT_ALL else 1))
@@ -740,7 +800,7 @@ def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, fo
 
     def derivs(members, stage):
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(generic, data, index, mass, line_of, members, f, u_stage, ks, stage,
+        if _lockstep_derivs(generic, data, index, unc_of, line_of, members, f, u_stage, ks, stage,
                             hints):
             bad = members[~np.isfinite(f[members])]
             res[bad, 6] = 2.0
@@ -749,29 +809,28 @@ def integrate_lockstep(generic, data, index, mass, lines, widens, margin_ops, fo
 
     while active.size:
         if fresh.size:  # first stage at the start or just past a corner
-            _lockstep_stage(data, index, mass, line_of, fresh, u, h, t, ks, 0, t_stage,
-                            u_stage)
+            _lockstep_stage(fresh, u, h, t, ks, 0, t_stage, u_stage)
             ok = derivs(fresh, 0)
             if ok.size != fresh.size:
                 active = np.setdiff1d(active, np.setdiff1d(fresh, ok))
         _lockstep_prepare(active, t, h, stops, istop, t_end, hit, target)
         for s in range(1, 7):
-            _lockstep_stage(data, index, mass, line_of, active, u, h, t, ks, s, t_stage,
-                            u_stage)
+            _lockstep_stage(active, u, h, t, ks, s, t_stage, u_stage)
             ok = derivs(active, s)
             if ok.size != active.size:
                 active = ok
-        active = _lockstep_accept(data, index, active, t, u, h, ks, stops, istop, t_out,
+        active = _lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_out,
                                   jnext, acc, rtol, atol, safety, widen_of, op_of, mode, out,
                                   first, margin, res, rows, t_end, hit, target, steps,
                                   max_steps)
         fresh = active[hit[active]]
     if mode == OUT_ALL:
-        _widen_all(data, widens, margin_ops, out, first, margin)
+        _widen_all(data, widens, margin_ops, lines, unc, out, first, margin)
     return res
 
 
 @numba.njit(cache=True)
-def _widen_all(data, widens, margin_ops, out, first, margin):
+def _widen_all(data, widens, margin_ops, lines, unc, out, first, margin):
     for i in range(margin.shape[0]):
-        _widen(data, widens, margin_ops, out[:, i], first[i], margin[i])
+        urow = unc[0] if unc.shape[0] == 1 else unc[i]
+        _widen(data, widens, margin_ops, lines, urow, out[:, i], first[i], margin[i])

@@ -43,6 +43,7 @@ from .errors import DomainError, ParameterError, check_finite, check_positive
 from .linearize import Linearization, exponential_band, linearize
 from .membership import Membership
 from .partition import rule_nodes
+from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES"]
 
@@ -210,6 +211,10 @@ class SurgeModel:
         A label for plots and reports.
     propeller : Propeller, optional
         Turns shaft speed into thrust, so the model can be driven by rpm.
+    uncertainty : Uncertainty or mapping, optional
+        Interval parameters (resistance factor, total mass, disturbance force, current,
+        wake fraction, thrust deduction; see :class:`~fuzzyship.uncertainty.Uncertainty`).
+        :meth:`simulate` then bounds the speed of every ship in the family.
     """
 
     mass: float
@@ -220,6 +225,7 @@ class SurgeModel:
     added_mass: float = 0.0
     name: str = "ship"
     propeller: object | None = None
+    uncertainty: Uncertainty | None = None
     rules: tuple[Rule, ...] = field(init=False)
     #: The blended lines as compiled tables (:class:`~fuzzyship.blend.BlendTable`).
     table: BlendTable = field(init=False, repr=False)
@@ -234,6 +240,10 @@ class SurgeModel:
         set_(self, "regimes", self._checked_regimes(self.regimes))
         if self.propeller is not None and not hasattr(self.propeller, "net_thrust"):
             raise ParameterError(f"propeller must be a fuzzyship.Propeller, got {self.propeller!r}")
+        if self.uncertainty is not None:
+            unc = Uncertainty.from_mapping(self.uncertainty)
+            unc.check(self)
+            set_(self, "uncertainty", None if unc.empty else unc)
         self._check_coverage()
         rules, packed = self._build_rules()
         set_(self, "rules", rules)
@@ -574,7 +584,8 @@ class SurgeModel:
         one run of :mod:`fuzzyship.engine`'s adaptive Dormand-Prince 5(4) from 0 to
         ``dt`` (rtol :data:`fuzzyship.simulate.RTOL`), so any ``dt`` costs only the steps
         the dynamics need, and a step agrees with :func:`fuzzyship.simulate` at that
-        time. Plain floats skip numpy, for use inside control loops.
+        time. Plain floats skip numpy, for use inside control loops. It steps the model
+        itself: :attr:`uncertainty` is for :meth:`simulate`.
         """
         li = _LINE_INDEX.get(line)
         if li is None:
@@ -585,7 +596,7 @@ class SurgeModel:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             self._check_scalar(u, thrust)
             speed, status = engine.step_one(
-                table.generic, table.data, table.index, li, self.total_mass, thrust, dt,
+                table.generic, table.data, table.index, li, self._own_rows[li], thrust, dt,
                 min(self.first_step, dt), engine.RTOL, self._atol, engine.MAX_STEPS, u,
                 engine.no_user_force)
         else:
@@ -593,7 +604,7 @@ class SurgeModel:
             uu, tt = np.broadcast_arrays(self.check_speed(u), check_finite("thrust", thrust))
             out = np.empty(uu.shape)
             status = engine.step_many(
-                table.generic, table.data, table.index, li, self.total_mass,
+                table.generic, table.data, table.index, li, self._own_rows[li],
                 np.ascontiguousarray(tt, dtype=float).reshape(-1), dt,
                 min(self.first_step, dt), engine.RTOL, self._atol, engine.MAX_STEPS,
                 np.ascontiguousarray(uu, dtype=float).reshape(-1), out.reshape(-1),
@@ -605,6 +616,12 @@ class SurgeModel:
                 "and the thrust"
             )
         return speed
+
+    @functools.cached_property
+    def _own_rows(self) -> tuple:
+        """The engine's parameter row of each line for the model itself (no intervals)."""
+        rows = line_rows(self)[0]
+        return tuple(np.array(r) for r in rows)
 
     @functools.cached_property
     def first_step(self) -> float:

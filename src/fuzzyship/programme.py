@@ -348,13 +348,15 @@ def _name(f) -> str:
     return repr(getattr(f, "__name__", type(f).__name__))
 
 
-def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None = None):
+def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None = None, *,
+             propeller=None, current=0.0):
     """The drive's force [N] at time ``t`` [s] and speeds ``u`` ``(n,)`` [m/s], in numpy.
 
     For the exact references, which solve the non-linear ODE independently of the
     engine. The programme's segment is the one in force at time ``within`` (default
     ``t``; at a corner the right-hand one), so a solver restarted at every corner can
-    ask for the one-sided values of the piece it integrates.
+    ask for the one-sided values of the piece it integrates. ``propeller`` replaces the
+    model's (another wake fraction or thrust deduction), and its inflow is ``u - current``.
     """
     u = np.asarray(u, dtype=float)
     if drive.python is not None:
@@ -377,6 +379,7 @@ def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None 
     if drive.kind == FORCE_PROGRAMME:
         return np.array(p)
     if drive.kind == FORCE_PROPELLER:
-        return model.propeller.net_thrust(u, p)
+        prop = model.propeller if propeller is None else propeller
+        return prop.net_thrust(u - current, p)
     gain, lo, hi = drive.params
     return np.clip(model.thrust_for_speed(p) + gain * (p - u), lo, hi)

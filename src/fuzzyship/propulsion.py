@@ -95,6 +95,7 @@ __all__ = [
     "PropellerThrust",
     "container_ship_propeller",
     "net_thrust_kernel",
+    "open_water_kernel",
     "rev_per_s_to_rpm",
     "rpm_to_rev_per_s",
 ]
@@ -197,16 +198,15 @@ def _open_water(u, n, diameter, kt, wake_fraction, density):
 
 
 @numba.njit(cache=True)
-def net_thrust_kernel(params, u, n):
-    """Net thrust ``(1 - t) rho D^4 K_T(J) n|n|`` [N] at one speed and shaft speed.
+def open_water_kernel(params, a, n):
+    """Open-water thrust ``rho D^4 K_T(J) n|n|`` [N] for the inflow ``a = (1 - w) v / D``.
 
-    The compiled twin of :meth:`Propeller.net_thrust` for the simulation engine, in
-    the same expanded form (see :func:`_open_water`). ``params`` is
-    :attr:`Propeller.kernel_params`: ``(D, 1 - w, 1 - t, rho, k_0, k_1, ...)``;
-    ``u`` [m/s], ``n`` [1/s].
+    ``a`` [1/s] makes ``J = a / n``; the expanded form of :func:`_open_water` keeps
+    ``n = 0`` finite. ``params`` is :attr:`Propeller.kernel_params`:
+    ``(D, 1 - w, 1 - t, rho, k_0, k_1, ...)`` (only ``D``, ``rho`` and the ``k_j`` are
+    read here); ``n`` [1/s].
     """
     d = params[0]
-    a = params[1] * u / d
     m = abs(n)
     s = 1.0 if n > 0 else -1.0 if n < 0 else 0.0
     total = 0.0
@@ -220,7 +220,19 @@ def net_thrust_kernel(params, u, n):
             total += k * a * m
         elif n != 0.0:
             total += k * a**j * s ** (j - 1) * m ** (2 - j)
-    return params[2] * params[3] * d**4 * total
+    return params[3] * d**4 * total
+
+
+@numba.njit(cache=True)
+def net_thrust_kernel(params, u, n):
+    """Net thrust ``(1 - t) rho D^4 K_T(J) n|n|`` [N] at one speed and shaft speed.
+
+    The compiled twin of :meth:`Propeller.net_thrust` for the simulation engine, in
+    the same expanded form (see :func:`_open_water`). ``params`` is
+    :attr:`Propeller.kernel_params`: ``(D, 1 - w, 1 - t, rho, k_0, k_1, ...)``;
+    ``u`` [m/s], ``n`` [1/s].
+    """
+    return params[2] * open_water_kernel(params, params[1] * u / params[0], n)
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ references in the tests and in ``benchmarks/stress.py`` (``docs/engine.md``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass
@@ -46,6 +47,7 @@ from .errors import (
     check_increasing,
 )
 from .programme import Drive, as_drive, evaluate
+from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
            "nominal_only", "run_lines", "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY",
@@ -104,6 +106,8 @@ class SimulationResult:
         integration's step ends (None for ``outputs="final"``).
     steps : ndarray
         Integration steps taken, per line and scenario, shape ``(3, n)`` (``(3,)``).
+    uncertainty : Uncertainty or None
+        The interval parameters the bounds cover.
     """
 
     t: np.ndarray
@@ -120,6 +124,9 @@ class SimulationResult:
     minimum: Lines | None = None
     maximum: Lines | None = None
     steps: np.ndarray | None = None
+    uncertainty: Uncertainty | None = None
+    # (rows, 3) current shift of each line: line k bounds R on [lo, hi] + shifts[:, k]
+    shifts: np.ndarray | None = None
 
     def _trajectories(self, what: str):
         if self.nominal is None:
@@ -138,7 +145,13 @@ class SimulationResult:
         """Boolean mask, same shape as :attr:`nominal`: True where both bounds hold."""
         self._trajectories("valid")
         lo, hi = self.model.speed_range
-        inside = (self.lower >= lo) & (self.upper <= hi) & (self.lower <= hi) & (self.upper >= lo)
+        shifts = np.zeros((1, 3)) if self.shifts is None else self.shifts
+        s_low, s_high = (shifts[:, k] if np.ndim(self.lower) == 1 and shifts.shape[0] == 1
+                         else shifts[:, k, None] for k in (1, 2))
+        if np.ndim(self.lower) == 1:
+            s_low, s_high = float(s_low[0]), float(s_high[0])
+        inside = ((self.lower >= lo + s_low) & (self.lower <= hi + s_low)
+                  & (self.upper >= lo + s_high) & (self.upper <= hi + s_high))
         # a bound may leave and come back between two output times: the integrator
         # reports that in exits, and nothing from then on is guaranteed
         inside = np.atleast_2d(inside).copy()
@@ -325,7 +338,8 @@ def _python_force(drive: Drive, k: int, n: int):
 # -- running the engine --------------------------------------------------------------
 
 
-def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=engine.OUT_ALL):
+def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=engine.OUT_ALL,
+              rows=None):
     """Integrate the given lines for every scenario: the one entry to the engine.
 
     Parameters
@@ -344,6 +358,9 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     rtol : float
     mode : int
         ``engine.OUT_ALL``, ``OUT_SUMMARY`` or ``OUT_FINAL``.
+    rows : ndarray, optional
+        The lines' parameter rows, :func:`fuzzyship.uncertainty.line_rows` (default: the
+        model's own, :attr:`SurgeModel.uncertainty` included).
 
     Returns
     -------
@@ -356,6 +373,14 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     """
     _check_stiffness(model, t)
     table = model.table
+    if rows is None:
+        rows = line_rows(model, model.uncertainty)
+    rows = np.array(rows, dtype=float, order="C")
+    if rows.shape[0] not in (1, u0.size):
+        raise ParameterError(
+            f"uncertainty intervals are given for {rows.shape[0]} scenarios, but u0 has "
+            f"{u0.size}"
+        )
     lines = np.asarray(lines, dtype=np.int64)
     widens = np.array([{0: 0.0, 1: -1.0, 2: 1.0}[int(k)] for k in lines])
     ops = np.zeros(lines.size, dtype=np.int64)
@@ -379,14 +404,14 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
         res = np.empty((k, n, len(engine.RESULT_FIELDS)))
         if n:
             engine.integrate_batch(
-                table.generic, table.data, table.index, model.total_mass, lines, widens, ops,
+                table.generic, table.data, table.index, rows, lines, widens, ops,
                 drive.kind, drive.times, drive.values, drive.params, drive.user, drive.stops, t,
                 u0, h0, rtol, atol, MAX_STEPS, mode, MARGIN_SAFETY, out, margin, res)
     else:
         res = np.empty((k * n, len(engine.RESULT_FIELDS)))
         if n:
             engine.integrate_lockstep(
-                table.generic, table.data, table.index, model.total_mass, lines, widens, ops,
+                table.generic, table.data, table.index, rows, lines, widens, ops,
                 _python_force(drive, k, n), drive.stops, t, u0, h0, rtol, atol, MAX_STEPS,
                 mode, MARGIN_SAFETY, out, margin, res)
         res = res.reshape(k, n, len(engine.RESULT_FIELDS))
@@ -419,8 +444,12 @@ def _raise_on_status(model, res, drive, lines) -> None:
     )
 
 
-def reference_speed(model, drive: Drive, t, u0) -> np.ndarray:
+def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
     """Exact non-linear speeds by solve_ivp (DOP853, rtol 1e-11), all scenarios at once.
+
+    ``nominal`` is the nominal line's parameter rows ``(rows, U_FIELDS)``
+    (:func:`fuzzyship.uncertainty.line_rows`): with uncertainty the reference is the
+    mid-parameter ship.
 
     Independent of the engine on purpose: it is what the engine is checked against.
     The scenarios are decoupled, so one system of ``n`` equations is solved; the error
@@ -428,19 +457,32 @@ def reference_speed(model, drive: Drive, t, u0) -> np.ndarray:
     corner of the thrust programme, so no step straddles one. Returns ``(n, len(t))``.
     """
     curve = model.curve
-    m = model.total_mass
+    if nominal is None:
+        nominal = line_rows(model)[:, 0]
+    par = np.broadcast_to(nominal, (len(u0), engine.U_FIELDS))
+    m, k = par[:, engine.U_MPOS], par[:, engine.U_KPOS]
+    d, c = par[:, engine.U_FORCE], par[:, engine.U_SHIFT]
+    prop = model.propeller
+    if prop is not None and drive.kind == engine.FORCE_PROPELLER:
+        w, ded = float(1 - par[0, engine.U_W1]), float(1 - par[0, engine.U_TPOS])
+        if par.shape[0] > 1 and not (np.all(par[:, engine.U_W1] == par[0, engine.U_W1])
+                                     and np.all(par[:, engine.U_TPOS] == par[0, engine.U_TPOS])):
+            raise ParameterError("the exact reference takes one wake fraction and thrust "
+                                 "deduction for all scenarios")
+        prop = dataclasses.replace(prop, wake_fraction=w, thrust_deduction=ded)
     lo, hi = curve.domain
     scale = max(1.0, *(abs(x) for x in model.speed_range))
 
     # trial stages may step a little past a table's end: evaluate R at the end there,
     # and let the event below decide whether the solution itself left
     def rhs(tt, y, within):
-        return (evaluate(drive, model, tt, y, within) - curve(np.clip(y, lo, hi))) / m
+        force = evaluate(drive, model, tt, y, within, propeller=prop, current=c)
+        return (force - k * curve(np.clip(y - c, lo, hi)) + d) / m
 
     slack = 1e-9 * scale  # a start exactly at the end is inside
 
     def leave(tt, y):
-        return float(np.min(np.minimum(y - lo, hi - y))) + slack
+        return float(np.min(np.minimum(y - c - lo, hi - y + c))) + slack
 
     leave.terminal = True
     leave.direction = -1
@@ -507,6 +549,7 @@ def simulate(
     on_exit: str = "warn",
     rtol: float = None,
     outputs: str = "all",
+    uncertainty=None,
 ) -> SimulationResult:
     """Simulate the surge model: nominal speed with guaranteed lower/upper bounds.
 
@@ -546,6 +589,12 @@ def simulate(
         Keep every output time (default); only the final value, minimum and maximum of
         each line per scenario; or only the final value. The last two allocate nothing
         per output time, so memory is O(scenarios).
+    uncertainty : Uncertainty or mapping, optional
+        Interval parameters (default: ``model.uncertainty``). The bounds then enclose
+        the speed of every ship of the family: any constant resistance factor, mass,
+        wake fraction and thrust deduction in their intervals, and any disturbance and
+        current histories within their bounds (``docs/uncertainty.md``). The nominal is
+        the mid-parameter ship, and so is the exact ``reference``.
 
     Returns
     -------
@@ -559,9 +608,16 @@ def simulate(
     scalar = n is None
     u_start = np.atleast_1d(u0).astype(float)
     mode = OUTPUTS[outputs]
+    if uncertainty is None:
+        uncertainty = model.uncertainty
+    elif not isinstance(uncertainty, Uncertainty):
+        uncertainty = Uncertainty.from_mapping(uncertainty)
+    if uncertainty is not None:
+        uncertainty.check(model)
+    rows = line_rows(model, uncertainty)
     speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
-                                    mode=mode)
-    ref = reference_speed(model, drive, t, u_start) if reference else None
+                                    mode=mode, rows=rows)
+    ref = reference_speed(model, drive, t, u_start, rows[:, 0]) if reference else None
     exits = _exits(res, LINE_NAMES)
     if exits:
         bound_exits = [e for e in exits if e.trajectory != "nominal"]
@@ -582,14 +638,18 @@ def simulate(
 
     # the engine's per-trajectory values are unwidened: widen them by the largest
     # common margin of the run, which covers the margin at every time (clipped to the
-    # range where a bound's own margin keeps it inside, as the engine does)
+    # range where a bound's own margin keeps it inside, as the engine does); a current
+    # shifts the range in which each line bounds R
     largest = np.maximum(res[1, :, 1], res[2, :, 1])
-    lo, hi = model.speed_range
+    r_lo, r_hi = model.speed_range
+    shifts = rows[:, :, engine.U_SHIFT]  # (rows, 3)
+    lo_low, hi_high = r_lo + shifts[:, 1], r_hi + shifts[:, 2]
 
     def lines(field):
         low, high = res[1, :, field], res[2, :, field]
-        low = np.where(low - res[1, :, 1] >= lo, np.maximum(low - largest, lo), low - largest)
-        high = np.where(high + res[2, :, 1] <= hi, np.minimum(high + largest, hi),
+        low = np.where(low - res[1, :, 1] >= lo_low, np.maximum(low - largest, lo_low),
+                       low - largest)
+        high = np.where(high + res[2, :, 1] <= hi_high, np.minimum(high + largest, hi_high),
                         high + largest)
         return Lines(shape(res[0, :, field]), shape(low), shape(high))
 
@@ -610,6 +670,8 @@ def simulate(
         model=model,
         outputs=outputs,
         final=final,
+        uncertainty=uncertainty,
+        shifts=shifts,
         minimum=lines(2) if summary else None,
         maximum=lines(3) if summary else None,
         steps=shape(res[:, :, 7].astype(np.int64).T).T if not scalar

@@ -1,0 +1,256 @@
+"""Interval parameters: bounds that hold for every ship of a family, not one.
+
+The true ship is ``m du/dt = T(t, u) - k R(u - u_c(t)) + d(t)``. Every parameter here is
+known only to lie in an interval:
+
+- the resistance factor ``k`` (fouling, draught, weather);
+- the total mass ``m``, added mass included;
+- any time-varying extra force ``d(t)`` (wind, waves);
+- any time-varying current ``u_c(t)``, the water's speed along the ship, on which R and
+  the propeller's inflow act;
+- with a propeller, its wake fraction ``w`` and thrust deduction ``t``.
+
+:class:`Uncertainty` holds the intervals. :func:`line_rows` turns them into each line's
+worst case for :mod:`fuzzyship.engine`. The lower speed bound uses the smallest
+right-hand side any member can have at each ``(t, u)``, the upper bound the largest, and
+the nominal the mid-parameter model. ``docs/uncertainty.md`` derives this choice from
+the monotonicity of the right-hand side in each parameter and from the comparison
+principle. It also states when the choice holds; combinations for which it does not
+are refused here.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from . import engine
+from .errors import ParameterError, join
+
+__all__ = ["Uncertainty", "line_rows", "KEYS"]
+
+#: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
+KEYS = {
+    "resistance_factor": "[-], > 0: R(u) is scaled by a factor in this interval",
+    "mass": "[kg], > 0: total mass, added mass included",
+    "disturbance_force": "[N]: any bounded, time-varying extra force",
+    "current": "[m/s]: water speed along the ship; R acts on u - u_c",
+    "wake_fraction": "[-], in [0, 1): with a propeller",
+    "thrust_deduction": "[-], in [0, 1): with a propeller",
+}
+
+
+def _interval(name, value):
+    """``(low, high)`` as float arrays (scalars, or one per scenario), checked."""
+    if value is None:
+        return None
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"uncertainty {name} must be an interval [low, high] ({KEYS[name]}), got "
+            f"{value!r}"
+        ) from None
+    try:
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"uncertainty {name} must hold numbers, got {value!r}"
+        ) from None
+    if lo.ndim > 1 or hi.ndim > 1:
+        raise ParameterError(
+            f"uncertainty {name}: each end is a number or one per scenario, got shapes "
+            f"{lo.shape} and {hi.shape}"
+        )
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise ParameterError(f"uncertainty {name} must be finite, got {value!r}")
+    if np.any(lo > hi):
+        raise ParameterError(
+            f"uncertainty {name} = {_show(value)} is inverted: low must be <= high"
+        )
+    return lo, hi
+
+
+def _show(value) -> str:
+    try:
+        lo, hi = value
+        if np.ndim(lo) == 0 and np.ndim(hi) == 0:
+            return f"[{float(lo)!r}, {float(hi)!r}]"
+    except (TypeError, ValueError):
+        pass
+    return repr(value)
+
+
+@dataclass(frozen=True, eq=False)
+class Uncertainty:
+    """Interval parameters of a ship; every argument is ``(low, high)`` or None.
+
+    Parameters
+    ----------
+    resistance_factor : (float, float), optional
+        ``k`` [-], > 0: the true resistance is ``k R(u - u_c)``.
+    mass : (float, float), optional
+        Total mass ``m`` [kg], added mass included, > 0. It replaces the model's
+        ``mass + added_mass``.
+    disturbance_force : (float, float), optional
+        Bounds [N] of any time-varying extra force ``d(t)`` on the hull.
+    current : (float, float), optional
+        Bounds [m/s] of any time-varying current ``u_c(t)`` along the ship: R and the
+        propeller's inflow act on ``u - u_c``.
+    wake_fraction, thrust_deduction : (float, float), optional
+        ``w`` and ``t`` [-] of the model's propeller, in ``[0, 1)``; they replace its own.
+
+    Notes
+    -----
+    Each end may also be an array of shape ``(n,)``, one interval per scenario (a point
+    where ``low == high``), as :func:`fuzzyship.monte_carlo` uses. The nominal line is
+    the model at every interval's midpoint.
+    """
+
+    resistance_factor: tuple | None = None
+    mass: tuple | None = None
+    disturbance_force: tuple | None = None
+    current: tuple | None = None
+    wake_fraction: tuple | None = None
+    thrust_deduction: tuple | None = None
+
+    def __post_init__(self):
+        for f in fields(self):
+            object.__setattr__(self, f.name, _interval(f.name, getattr(self, f.name)))
+        for name, low, what in (("resistance_factor", 0.0, "> 0"), ("mass", 0.0, "> 0")):
+            iv = getattr(self, name)
+            if iv is not None and np.any(iv[0] <= low):
+                raise ParameterError(
+                    f"uncertainty {name} = {_show(self._given(name))} must be {what} "
+                    f"({KEYS[name]})"
+                )
+        for name in ("wake_fraction", "thrust_deduction"):
+            iv = getattr(self, name)
+            if iv is not None and (np.any(iv[0] < 0.0) or np.any(iv[1] >= 1.0)):
+                raise ParameterError(
+                    f"uncertainty {name} = {_show(self._given(name))} must lie in [0, 1)"
+                )
+
+    def _given(self, name):
+        iv = getattr(self, name)
+        return None if iv is None else (iv[0].tolist(), iv[1].tolist())
+
+    @classmethod
+    def from_mapping(cls, mapping) -> Uncertainty:
+        """From a dict with the keys of :data:`KEYS` (an ``uncertainty:`` section)."""
+        if isinstance(mapping, Uncertainty):
+            return mapping
+        if not isinstance(mapping, dict):
+            raise ParameterError(
+                f"uncertainty must be a mapping with keys {join(KEYS)}, got {mapping!r}"
+            )
+        unknown = [k for k in mapping if k not in KEYS]
+        if unknown:
+            hints = []
+            for k in unknown:
+                close = difflib.get_close_matches(str(k), KEYS, n=1)
+                hints.append(f"{k!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+            raise ParameterError(
+                f"unknown uncertainty key {', '.join(hints)}; allowed: {join(KEYS)}"
+            )
+        return cls(**mapping)
+
+    @property
+    def empty(self) -> bool:
+        """True when no interval is given."""
+        return all(getattr(self, f.name) is None for f in fields(self))
+
+    def check(self, model) -> None:
+        """Refuse the combinations for which the worst-case argument does not hold.
+
+        Raises
+        ------
+        ParameterError
+            A propeller key on a model without a propeller; a wake-fraction or current
+            interval with a propeller whose ``K_T`` is not linear (its thrust is then
+            not monotone in the inflow); a current on a model without an astern range
+            that makes ``u - u_c`` negative; a current with a resistance curve that
+            does not increase.
+        """
+        prop = model.propeller
+        for name in ("wake_fraction", "thrust_deduction"):
+            if getattr(self, name) is not None and prop is None:
+                raise ParameterError(
+                    f"uncertainty {name} needs a propeller, but model {model.name!r} has none"
+                )
+        if prop is not None and prop.degree > 1 and (
+                self.wake_fraction is not None or self.current is not None):
+            raise ParameterError(
+                f"uncertainty in the wake fraction or the current needs a linear K_T (the "
+                f"thrust is then monotone in the inflow); model {model.name!r} has K_T of "
+                f"degree {prop.degree}"
+            )
+        if self.current is not None:
+            lo, _ = model.speed_range
+            c_lo, c_hi = self.current
+            if lo >= 0.0 and np.any(c_hi > 0.0):
+                raise ParameterError(
+                    f"uncertainty current = {_show(self._given('current'))} m/s makes the "
+                    f"speed through the water u - u_c negative near rest, but model "
+                    f"{model.name!r} has no astern range (speed_range starts at {lo!r} "
+                    "m/s): add an astern regime, or bound the current by 0 from above"
+                )
+            u = np.linspace(*model.curve.domain if all(
+                map(math.isfinite, model.curve.domain)) else model.speed_range, 2001)
+            if np.any(np.diff(model.curve(u)) < 0):
+                raise ParameterError(
+                    "uncertainty current needs a resistance curve that increases with speed "
+                    f"(R(u - u_c) is then largest at the smallest current); model "
+                    f"{model.name!r}'s does not"
+                )
+
+
+def _mid(iv, default):
+    if iv is None:
+        return np.asarray(default, dtype=float), np.asarray(default, dtype=float)
+    return iv
+
+
+def line_rows(model, uncertainty: Uncertainty | None = None) -> np.ndarray:
+    """Each line's worst-case parameters for the engine, ``(rows, 3, engine.U_FIELDS)``.
+
+    ``rows`` is 1, or ``n`` when an interval is given per scenario. Without uncertainty
+    the rows reproduce the model itself: no shift, factor 1, no extra force, its total
+    mass and its propeller's ``w`` and ``t``.
+    """
+    unc = uncertainty if uncertainty is not None else Uncertainty()
+    prop = model.propeller
+    w0 = prop.wake_fraction if prop is not None else 0.0
+    t0 = prop.thrust_deduction if prop is not None else 0.0
+    k_lo, k_hi = _mid(unc.resistance_factor, 1.0)
+    m_lo, m_hi = _mid(unc.mass, model.total_mass)
+    d_lo, d_hi = _mid(unc.disturbance_force, 0.0)
+    c_lo, c_hi = _mid(unc.current, 0.0)
+    w_lo, w_hi = _mid(unc.wake_fraction, w0)
+    t_lo, t_hi = _mid(unc.thrust_deduction, t0)
+    parts = (k_lo, k_hi, m_lo, m_hi, d_lo, d_hi, c_lo, c_hi, w_lo, w_hi, t_lo, t_hi)
+    n = max(np.size(p) for p in parts)
+    (k_lo, k_hi, m_lo, m_hi, d_lo, d_hi, c_lo, c_hi, w_lo, w_hi, t_lo, t_hi) = (
+        np.broadcast_to(p, (n,)) for p in parts)
+    spread = any(getattr(unc, f.name) is not None for f in fields(unc)
+                 if f.name in ("wake_fraction", "thrust_deduction", "current"))
+    sel = 1.0 if spread else 0.0
+    rows = np.zeros((n, 3, engine.U_FIELDS))
+    mid = [0.5 * (a + b) for a, b in ((k_lo, k_hi), (m_lo, m_hi), (d_lo, d_hi),
+                                      (c_lo, c_hi), (w_lo, w_hi), (t_lo, t_hi))]
+    k_mid, m_mid, d_mid, c_mid, w_mid, t_mid = mid
+    # nominal: the mid-parameter ship
+    rows[:, 0] = np.stack([c_mid, k_mid, k_mid, d_mid, m_mid, m_mid, 0 * k_mid, 1 - w_mid,
+                           1 - w_mid, c_mid, c_mid, 1 - t_mid, 1 - t_mid], axis=-1)
+    # lower speed: the most resistance, the least force, the heaviest ship while the net
+    # force pushes and the lightest while it brakes (docs/uncertainty.md)
+    rows[:, 1] = np.stack([c_lo, k_hi, k_lo, d_lo, m_hi, m_lo, -sel + 0 * k_lo, 1 - w_hi,
+                           1 - w_lo, c_lo, c_hi, 1 - t_hi, 1 - t_lo], axis=-1)
+    # upper speed: the mirror image
+    rows[:, 2] = np.stack([c_hi, k_lo, k_hi, d_hi, m_lo, m_hi, sel + 0 * k_lo, 1 - w_hi,
+                           1 - w_lo, c_lo, c_hi, 1 - t_lo, 1 - t_hi], axis=-1)
+    return rows

@@ -1,0 +1,229 @@
+"""Bounds under interval parameters: every member of the family is enclosed.
+
+A member is a ship ``m du/dt = T(t, u; w, t_d) - k R(u - c(t)) + d(t)`` with constant
+``k, m, w, t_d`` in their intervals and any histories ``c(t)``, ``d(t)`` inside their
+bounds. Each member's exact speed is computed independently by ``solve_ivp`` (DOP853,
+rtol 1e-12, restarted at the programme's corners) and must lie between the bounds
+wherever ``result.valid``, with a slack of ``SLACK * max(1, |u|)`` for the reference's
+own error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import fuzzyship as fs
+from fuzzyship.config import load_model
+from fuzzyship.controllers import SpeedFeedback
+from fuzzyship.errors import ParameterError
+from fuzzyship.uncertainty import Uncertainty
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+SLACK = 1e-10
+
+
+@pytest.fixture(scope="module")
+def ship():
+    return load_model(CONFIGS / "container_ship.yaml")
+
+
+@pytest.fixture(scope="module")
+def astern():
+    """A small boat with an astern range, so a current in both directions is allowed."""
+    return fs.SurgeModel(
+        mass=1000.0, added_mass=100.0, curve=fs.PowerLaw(20.0, 2.0), speed_range=(-3.0, 10.0),
+        tolerance=0.2,
+        regimes=[fs.Regime("astern", fs.Membership("trapmf", (-3, -3, -1, 0.5))),
+                 fs.Regime("slow", fs.Membership("trapmf", (-1, 0.5, 3, 5))),
+                 fs.Regime("fast", fs.Membership("trapmf", (3, 5, 10, 10)))])
+
+
+def member(model, *, k=1.0, m=None, d=lambda t: 0.0, c=lambda t: 0.0, w=None, td=None,
+           thrust=None, rpm=None, edges=(), t=None, u0=0.0):
+    """The exact speed of one member at times ``t``."""
+    m = model.total_mass if m is None else m
+    prop = model.propeller
+    if prop is not None and (w is not None or td is not None):
+        prop = dataclasses.replace(prop, wake_fraction=prop.wake_fraction if w is None else w,
+                                   thrust_deduction=prop.thrust_deduction if td is None else td)
+    curve = model.curve
+
+    def force(tt, u, mid):
+        if rpm is not None:
+            return float(prop.net_thrust(u - c(tt), rpm(mid if tt == mid else tt, mid) / 60.0))
+        return float(thrust(tt, u, mid))
+
+    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
+    out = np.empty(t.size)
+    out[0] = u0
+    y = u0
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        mid = 0.5 * (a + b)
+        inside = (t > a) & (t <= b)
+
+        def rhs(tt, yy, mid=mid):
+            u = yy[0]
+            return [(force(tt, u, mid) - k * float(curve(u - c(tt))) + d(tt)) / m]
+
+        ends = t[inside]
+        t_eval = np.concatenate([ends, [b]]) if ends.size == 0 or ends[-1] != b else ends
+        sol = solve_ivp(rhs, (a, b), [y], method="DOP853", rtol=1e-12, atol=1e-13,
+                        t_eval=t_eval, max_step=(b - a) / 50)
+        assert sol.status == 0, sol.message
+        out[inside] = sol.y[0, :ends.size]
+        y = sol.y[0, -1]
+    return out
+
+
+def assert_encloses(res, exact, row=None):
+    valid = res.valid if row is None else res.valid[row]
+    lower = res.lower if row is None else res.lower[row]
+    upper = res.upper if row is None else res.upper[row]
+    slack = SLACK * np.maximum(1.0, np.abs(exact))
+    assert np.all(~valid | (lower <= exact + slack)), float(np.max(lower - exact))
+    assert np.all(~valid | (exact <= upper + slack)), float(np.max(exact - upper))
+    return int(valid.sum())
+
+
+def histories(rng, lo, hi, horizon):
+    """A random smooth history and a random switching one, both inside [lo, hi]."""
+    f1, f2 = rng.uniform(0.01, 0.2, 2) * 2 * np.pi / 10
+    ph = rng.uniform(0, 2 * np.pi)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    smooth = lambda t: mid + half * np.sin(f1 * t + ph) * np.cos(f2 * t)  # noqa: E731
+    switch = lambda t: hi if np.sin(f1 * t + ph) > 0 else lo  # noqa: E731
+    return smooth, switch
+
+
+# -- the worst cases enclose every member ----------------------------------------------
+
+
+def test_propeller_ship_under_every_kind_of_uncertainty(ship):
+    unc = Uncertainty(resistance_factor=(0.9, 1.15), mass=(2.1e7, 2.4e7),
+                      disturbance_force=(-5e4, 5e4), wake_fraction=(0.15, 0.22),
+                      thrust_deduction=(0.15, 0.20))
+    t = np.linspace(0.0, 900.0, 181)
+    times, values = [0.0, 150.0, 150.0, 600.0], [70.0, 70.0, 150.0, 100.0]
+    prog = fs.Programme(times, values)
+    res = ship.simulate(t=t, u0=4.0, rpm=prog, uncertainty=unc)
+    assert res.ok and res.uncertainty is unc
+
+    def rpm(tt, mid):
+        return float(np.interp(tt, [0, 150], [70, 70])) if mid < 150 else \
+            float(np.interp(tt, [150, 600], [150, 100]))
+
+    rng = np.random.default_rng(3)
+    smooth, switch = histories(rng, -5e4, 5e4, 900)
+    checked = 0
+    corners = itertools.product((0.9, 1.15), (2.1e7, 2.4e7), (0.15, 0.22), (0.15, 0.20),
+                                (lambda t: -5e4, lambda t: 5e4, smooth, switch))
+    for k, m, w, td, d in list(corners)[::3]:
+        exact = member(ship, k=k, m=m, w=w, td=td, d=d, rpm=rpm, edges=[150.0], t=t, u0=4.0)
+        checked += assert_encloses(res, exact)
+    for _ in range(4):  # random interior members
+        k, m, w, td = rng.uniform([0.9, 2.1e7, 0.15, 0.15], [1.15, 2.4e7, 0.22, 0.20])
+        exact = member(ship, k=k, m=m, w=w, td=td, d=smooth, rpm=rpm, edges=[150.0], t=t,
+                       u0=4.0)
+        checked += assert_encloses(res, exact)
+    assert checked > 1000
+    # the family's spread is wider than the linearization band alone
+    plain = ship.simulate(t=t, u0=4.0, rpm=prog)
+    assert np.all(res.width >= plain.width - 1e-12)
+    assert res.width[-1] > 10 * plain.width[-1]
+
+
+def test_current_and_feedback_with_an_astern_range(astern):
+    unc = Uncertainty(current=(-0.5, 0.5), resistance_factor=(0.8, 1.2), mass=(1000, 1200),
+                      disturbance_force=(-30.0, 30.0))
+    law = SpeedFeedback(astern, 4.0, 800.0, thrust_limits=(-1500.0, 1500.0))
+    t = np.linspace(0.0, 60.0, 121)
+    res = astern.simulate(law, t, [0.0, 6.0], uncertainty=unc)
+    rng = np.random.default_rng(5)
+    smooth_c, switch_c = histories(rng, -0.5, 0.5, 60)
+    smooth_d, _ = histories(rng, -30.0, 30.0, 60)
+    for i, start in enumerate([0.0, 6.0]):
+        for c, d, k, m in [(lambda t: -0.5, lambda t: -30.0, 1.2, 1000.0),
+                           (lambda t: 0.5, lambda t: 30.0, 0.8, 1200.0),
+                           (smooth_c, smooth_d, 1.0, 1100.0), (switch_c, smooth_d, 0.9, 1050.0)]:
+            exact = member(astern, k=k, m=m, c=c, d=d,
+                           thrust=lambda tt, u, mid: float(law(tt, u)), t=t, u0=start)
+            assert assert_encloses(res, exact, row=i) > 100
+
+
+def test_nominal_is_the_mid_parameter_ship(astern):
+    t = np.linspace(0.0, 30.0, 61)
+    wide = astern.simulate(900.0, t, 1.0, uncertainty=Uncertainty(
+        resistance_factor=(0.8, 1.2), mass=(1000.0, 1200.0), current=(-0.2, 0.4)))
+    point = astern.simulate(900.0, t, 1.0, uncertainty=Uncertainty(
+        resistance_factor=(1.0, 1.0), mass=(1100.0, 1100.0), current=(0.1, 0.1)))
+    np.testing.assert_array_equal(wide.nominal, point.nominal)
+    exact = member(astern, k=1.0, m=1100.0, c=lambda t: 0.1,
+                   thrust=lambda tt, u, mid: 900.0, t=t, u0=1.0)
+    ref = astern.simulate(900.0, t, 1.0, reference=True, uncertainty=Uncertainty(
+        resistance_factor=(0.8, 1.2), mass=(1000.0, 1200.0), current=(-0.2, 0.4))).reference
+    np.testing.assert_allclose(ref, exact, atol=1e-8)
+
+
+def test_per_scenario_intervals_run_one_ship_each(astern):
+    """Point intervals per scenario: each scenario is one member, and a batch equals the
+    members run one by one."""
+    k = np.array([0.9, 1.0, 1.1])
+    m = np.array([1000.0, 1100.0, 1200.0])
+    t = np.linspace(0.0, 20.0, 41)
+    batch = astern.simulate(800.0, t, [1.0, 1.0, 1.0],
+                            uncertainty=Uncertainty(resistance_factor=(k, k), mass=(m, m)))
+    for i in range(3):
+        one = astern.simulate(800.0, t, 1.0, uncertainty=Uncertainty(
+            resistance_factor=(k[i], k[i]), mass=(m[i], m[i])))
+        np.testing.assert_array_equal(batch.nominal[i], one.nominal)
+        exact = member(astern, k=k[i], m=m[i], thrust=lambda tt, u, mid: 800.0, t=t, u0=1.0)
+        assert_encloses(batch, exact, row=i)
+    with pytest.raises(ParameterError, match="given for 3 scenarios"):
+        astern.simulate(800.0, t, [1.0, 2.0], uncertainty=Uncertainty(resistance_factor=(k, k)))
+
+
+def test_the_model_can_carry_its_uncertainty(astern):
+    boat = dataclasses.replace(astern, uncertainty={"resistance_factor": [0.9, 1.1]})
+    assert isinstance(boat.uncertainty, Uncertainty)
+    t = np.linspace(0.0, 20.0, 21)
+    a = boat.simulate(800.0, t, 1.0)
+    b = astern.simulate(800.0, t, 1.0, uncertainty={"resistance_factor": [0.9, 1.1]})
+    np.testing.assert_array_equal(a.lower, b.lower)
+    assert np.all(a.width >= astern.simulate(800.0, t, 1.0).width)
+
+
+# -- what the argument does not cover is refused ----------------------------------------
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"resistance_factor": (1.2, 0.9)}, r"resistance_factor = \[1.2, 0.9\] is inverted"),
+    ({"resistance_factor": (0.0, 1.1)}, "resistance_factor .* must be > 0"),
+    ({"mass": (-1.0, 1.0)}, "mass .* must be > 0"),
+    ({"mass": (0.0, 1.0)}, "mass .* must be > 0"),
+    ({"wake_fraction": (0.1, 1.0)}, r"wake_fraction .* must lie in \[0, 1\)"),
+    ({"current": (0.1,)}, r"current must be an interval \[low, high\]"),
+    ({"disturbance_force": (0.0, np.inf)}, "disturbance_force must be finite"),
+])
+def test_bad_intervals_are_refused(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        Uncertainty(**kwargs)
+
+
+def test_combinations_the_argument_does_not_cover_are_refused(ship, astern):
+    with pytest.raises(ParameterError, match="needs a propeller"):
+        astern.simulate(1.0, [0, 1], 1.0, uncertainty={"thrust_deduction": (0.1, 0.2)})
+    with pytest.raises(ParameterError, match="no astern range"):
+        ship.simulate(1e5, [0, 1], 1.0, uncertainty={"current": (-0.5, 0.5)})
+    # a current that only ever slows the water relative to the ship is fine
+    ship.simulate(1e5, [0, 1], 1.0, uncertainty={"current": (-0.5, 0.0)})
+    with pytest.raises(ParameterError, match="unknown uncertainty key 'mas' .*'mass'"):
+        Uncertainty.from_mapping({"mas": (1, 2)})
+    cubic = dataclasses.replace(ship.propeller, kt=(0.5, -0.3, -0.1))
+    with pytest.raises(ParameterError, match="linear K_T"):
+        dataclasses.replace(ship, propeller=cubic, uncertainty={"wake_fraction": (0.1, 0.2)})
