@@ -268,6 +268,11 @@ API_CASES = [
      ["no regime 'cruise'", "['low', 'high']"]),
     ("band-before-t0", lambda: ship().band([0.0, 1.0], t0=5.0), ParameterError,
      ["t must be >= t0 = 5.0", "min(t) = 0.0"]),
+    ("band-above-outside", lambda: ship().band_above(11.0), DomainError,
+     ["u = 11.0 m/s", "outside", "speed_range [0.0, 10.0]"]),
+    ("band-above-current-without-astern",
+     lambda: ship().band_above(5.0, {"current": (-0.5, 0.5)}), ParameterError,
+     ["current = [-0.5, 0.5] m/s", "no astern range"]),
     # -- tune --------------------------------------------------------------------------
     ("tune-unknown-objective", lambda: fs.tune(ship(), "comfort"), ParameterError,
      ["objective must be one of", "'comfort'"]),
@@ -430,6 +435,24 @@ CONFIG_CASES = [
     ("manoeuvre-times-not-increasing", edit((("manoeuvres",), [
         {**MANOEUVRE, "rpm": [100.0, 120.0], "times": [10.0, 5.0]}])),
      "manoeuvres[0].times[1]", ["must increase strictly", "5.0 follows"]),
+    ("uncertainty-unknown-key", edit((("uncertainty",), {"resistance_factr": [0.9, 1.1]})),
+     "uncertainty.resistance_factr",
+     ["unknown key 'resistance_factr'", "did you mean 'resistance_factor'?"]),
+    ("uncertainty-inverted", edit((("uncertainty",), {"resistance_factor": [1.15, 0.9]})),
+     "uncertainty.resistance_factor", ["low <= high", "[1.15, 0.9]"]),
+    ("uncertainty-factor-zero", edit((("uncertainty",), {"resistance_factor": [0.0, 1.1]})),
+     "uncertainty.resistance_factor", ["must be > 0 at both ends", "[0.0, 1.1]"]),
+    ("uncertainty-mass-negative", edit((("uncertainty",), {"mass": [-10.0, 1200.0]})),
+     "uncertainty.mass", ["must be > 0 at both ends", "total mass", "[-10.0, 1200.0]"]),
+    ("uncertainty-current-without-astern", edit((("uncertainty",), {"current": [-0.5, 0.5]})),
+     "uncertainty.current", ["[-0.5, 0.5]", "speed_range starts at 0 m/s", "no astern range"]),
+    ("uncertainty-wake-without-propeller", edit((("propeller",), _DELETE),
+                                                (("uncertainty",), {"wake_fraction": [0.1, 0.2]})),
+     "uncertainty.wake_fraction", ["needs a 'propeller' section"]),
+    ("uncertainty-one-number", edit((("uncertainty",), {"mass": [1000.0]})), "uncertainty.mass",
+     ["interval [low, high] [kg]", "exactly 2 numbers", "[1000.0]"]),
+    ("uncertainty-not-numbers", edit((("uncertainty",), {"current": ["slow", 0.0]})),
+     "uncertainty.current[0]", ["must be a number", "'slow'"]),
 ]
 
 

@@ -28,6 +28,8 @@ from fuzzyship.config import (
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
 from fuzzyship.membership import SHAPES, Membership
 from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.uncertainty import KEYS as UNCERTAINTY_KEYS
+from fuzzyship.uncertainty import Uncertainty
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 CONFIG_FILES = sorted(CONFIGS.glob("*.yaml"))
@@ -88,6 +90,13 @@ def models_equal(a: SurgeModel, b: SurgeModel) -> None:
     assert a.curve == b.curve
     assert a.regimes == b.regimes
     assert a.propeller == b.propeller
+    assert (a.uncertainty is None) == (b.uncertainty is None)
+    if a.uncertainty is not None:
+        for name in UNCERTAINTY_KEYS:
+            ia, ib = getattr(a.uncertainty, name), getattr(b.uncertainty, name)
+            assert (ia is None) == (ib is None), name
+            if ia is not None:
+                assert (float(ia[0]), float(ia[1])) == (float(ib[0]), float(ib[1])), name
     assert len(a.rules) == len(b.rules)
     for ra, rb in zip(a.rules, b.rules, strict=True):
         assert ra.interval == rb.interval and ra.hat == rb.hat
@@ -113,7 +122,39 @@ def test_shipped_configs_load(path):
 
 
 def test_shipped_configs_are_the_expected_set():
-    assert {p.stem for p in CONFIG_FILES} >= {"container_ship", "cybership2", "paper_example"}
+    assert {p.stem for p in CONFIG_FILES} >= {"container_ship", "cybership2", "paper_example",
+                                              "container_ship_uncertain"}
+
+
+def test_container_ship_uncertain_is_the_container_ship_with_intervals():
+    plain = load(CONFIGS / "container_ship.yaml")
+    loaded = load(CONFIGS / "container_ship_uncertain.yaml")
+    model = loaded.model
+    # the same ship: everything but the name, the uncertainty and one manoeuvre
+    models_equal(dataclasses.replace(plain.model, name=model.name, uncertainty=None),
+                 dataclasses.replace(model, uncertainty=None))
+    unc = model.uncertainty
+    interval = {name: tuple(float(x) for x in getattr(unc, name)) for name in UNCERTAINTY_KEYS
+                if getattr(unc, name) is not None}
+    m = plain.model.total_mass
+    assert interval == {
+        "resistance_factor": (0.85, 1.15),
+        "mass": (pytest.approx(0.95 * m, rel=1e-12), pytest.approx(1.05 * m, rel=1e-12)),
+        "current": (-0.5, 0.0),
+        "wake_fraction": (0.15, 0.22),
+        "thrust_deduction": (0.15, 0.20),
+    }
+    prop = model.propeller
+    assert interval["wake_fraction"][0] < prop.wake_fraction < interval["wake_fraction"][1]
+    assert (interval["thrust_deduction"][0] < prop.thrust_deduction
+            < interval["thrust_deduction"][1])
+    text = (CONFIGS / "container_ship_uncertain.yaml").read_text()
+    assert "ILLUSTRATIVE" in text and "22407413 kg" in text
+    assert [m.name for m in loaded.manoeuvres][1] == "70 to 140 rpm"
+    # its manoeuvres keep every bound of the family inside the speed range
+    for man in loaded.manoeuvres:
+        t, inputs = man.inputs(301)
+        assert model.simulate(t=t, u0=man.u0, **inputs).ok, man.name
 
 
 def test_container_ship_has_a_propeller_and_rpm_manoeuvres():
@@ -190,6 +231,47 @@ def test_load_save_load_is_identity(tmp_path, index):
     # and once more: the written file is a fixed point
     path2 = save_model(again, tmp_path / "saved2.yaml")
     assert path2.read_text() == path.read_text()
+
+
+def test_uncertainty_section_in_the_file_units(tmp_path):
+    data = copy.deepcopy(BASE)
+    data["units"] = {"speed": "knots", "mass": "tonnes", "force": "kN"}
+    data["speed_range"] = [0.0, 20.0]
+    data["regimes"][0]["membership"]["params"] = [0.0, 0.0, 8.0, 12.0]
+    data["regimes"][0].pop("tune")
+    data["regimes"][1]["membership"]["params"] = [8.0, 12.0, 20.0, 20.0]
+    data.pop("manoeuvres")
+    data["uncertainty"] = {"resistance_factor": [0.9, 1.15], "mass": [1.0, 1.2],
+                           "disturbance_force": [-0.05, 0.05], "current": [-1.0, 0.0],
+                           "wake_fraction": [0.05, 0.15], "thrust_deduction": [0.05, 0.2]}
+    model = load_model(write(tmp_path, data))
+    unc = model.uncertainty
+    got = {name: tuple(float(x) for x in getattr(unc, name)) for name in UNCERTAINTY_KEYS}
+    assert got == {"resistance_factor": (0.9, 1.15), "mass": (1000.0, 1200.0),
+                   "disturbance_force": (-50.0, 50.0), "current": (-KNOT, 0.0),
+                   "wake_fraction": (0.05, 0.15), "thrust_deduction": (0.05, 0.2)}
+    # written in SI, read back to the same intervals
+    again = load_model(save_model(model, tmp_path / "si.yaml"))
+    models_equal(model, again)
+    assert yaml.safe_load((tmp_path / "si.yaml").read_text())["uncertainty"]["mass"] == [
+        1000.0, 1200.0]
+    # an empty section is no uncertainty; the simulation then carries the family
+    data["uncertainty"] = {}
+    assert load_model(write(tmp_path, data)).uncertainty is None
+
+
+def test_uncertainty_is_written_after_the_propeller_and_only_its_keys(tmp_path):
+    data = copy.deepcopy(BASE)
+    data["uncertainty"] = {"current": [-0.5, 0.0], "resistance_factor": [0.9, 1.1]}
+    model = load_model(write(tmp_path, data))
+    written = model_to_dict(model)
+    assert list(written)[-2:] == ["propeller", "uncertainty"]
+    assert written["uncertainty"] == {"resistance_factor": [0.9, 1.1], "current": [-0.5, 0.0]}
+    per_scenario = dataclasses.replace(model, uncertainty=Uncertainty(
+        mass=(np.array([1000.0, 1100.0]), np.array([1200.0, 1300.0]))))
+    with pytest.raises(ConfigError, match="per-scenario intervals .* cannot be written") as info:
+        model_to_dict(per_scenario)
+    assert info.value.key == "uncertainty.mass"
 
 
 def test_save_writes_plain_si_yaml(tmp_path):
@@ -550,6 +632,45 @@ ERRORS = [
      "manoeuvres[1].name", "already the name of manoeuvres\\[0\\]"),
     ("manoeuvre unknown key", _set(["manoeuvres", 0, "thrusts"], [1.0]),
      "manoeuvres[0].thrusts", "did you mean 'thrust'"),
+    # uncertainty
+    ("uncertainty list", _set(["uncertainty"], [0.9, 1.1]), "uncertainty", "must be a mapping"),
+    ("uncertainty typo", _set(["uncertainty"], {"resistance": [0.9, 1.1]}),
+     "uncertainty.resistance", "unknown key 'resistance'; did you mean 'resistance_factor'"),
+    ("uncertainty scalar", _set(["uncertainty"], {"mass": 1000.0}), "uncertainty.mass",
+     r"must be an interval \[low, high\] \[kg\], a list of exactly 2 numbers such as "
+     r"\[1.0, 2.0\], got float 1000.0"),
+    ("uncertainty three numbers", _set(["uncertainty"], {"current": [-0.5, 0.0, 0.5]}),
+     "uncertainty.current", r"\[m/s\], a list of exactly 2 numbers .* got list \[-0.5, 0.0, 0.5\]"),
+    ("uncertainty text", _set(["uncertainty"], {"mass": [1000.0, "heavy"]}),
+     "uncertainty.mass[1]", "must be a number, got 'heavy'"),
+    ("uncertainty nan", _set(["uncertainty"], {"disturbance_force": [-1.0, math.nan]}),
+     "uncertainty.disturbance_force[1]", "must be a finite number"),
+    ("uncertainty inverted", _set(["uncertainty"], {"resistance_factor": [1.2, 0.9]}),
+     "uncertainty.resistance_factor", r"must be \[low, high\] with low <= high, got \[1.2, 0.9\]"),
+    ("uncertainty factor zero", _set(["uncertainty"], {"resistance_factor": [0.0, 1.1]}),
+     "uncertainty.resistance_factor",
+     r"must be > 0 at both ends \(a factor on the resistance R\(u\)\), got \[0.0, 1.1\]"),
+    ("uncertainty mass through zero", _set(["uncertainty"], {"mass": [-100.0, 1200.0]}),
+     "uncertainty.mass",
+     r"must be > 0 at both ends \(the total mass, added mass included\), got \[-100.0, 1200.0\]"),
+    ("uncertainty mass zero", _set(["uncertainty"], {"mass": [0, 1200.0]}), "uncertainty.mass",
+     "must be > 0 at both ends"),
+    ("uncertainty wake one", _set(["uncertainty"], {"wake_fraction": [0.1, 1.0]}),
+     "uncertainty.wake_fraction", r"must lie in \[0, 1\), got \[0.1, 1.0\]"),
+    ("uncertainty deduction negative", _set(["uncertainty"], {"thrust_deduction": [-0.1, 0.2]}),
+     "uncertainty.thrust_deduction", r"must lie in \[0, 1\)"),
+    ("uncertainty wake without propeller",
+     lambda d: (d.pop("propeller"), d.pop("manoeuvres"),
+                d.update(uncertainty={"wake_fraction": [0.1, 0.2]})),
+     "uncertainty.wake_fraction", "needs a 'propeller' section"),
+    ("uncertainty current above 0", _set(["uncertainty"], {"current": [-0.5, 0.5]}),
+     "uncertainty.current", r"\[-0.5, 0.5\] allows a current above 0, which makes the speed "
+     r"through the water u - u_c negative near rest, but speed_range starts at 0 m/s \(no "
+     r"astern range"),
+    ("uncertainty current, quadratic K_T",
+     lambda d: (d["propeller"].update(kt=[0.5, -0.4, -0.1]),
+                d.update(uncertainty={"current": [-0.5, 0.0]})),
+     "uncertainty.current", r"needs a propeller with a linear K_T .* propeller.kt has 3"),
 ]
 
 
@@ -790,6 +911,9 @@ def test_tune_spec_without_bounds(tmp_path):
     ("tolerance 1e-09 m/s needs more than 10000 rules on [0.0, 10.0] m/s", "tolerance"),
     ("speed_range [0.0, 10.0] m/s leaves the resistance curve's domain", "speed_range"),
     ("no rule fires at u = 3.5 m/s", "regimes"),
+    ("uncertainty current = [-0.5, 0.5] m/s makes ... (speed_range starts at 0.0 m/s)",
+     "uncertainty.current"),
+    ("uncertainty in the wake fraction needs a linear K_T", "uncertainty"),
     ("anything", "regimes"),
 ])
 def test_model_errors_map_to_keys(message, key):

@@ -28,6 +28,7 @@ from fuzzyship.errors import DomainError, ParameterError
 from fuzzyship.membership import Membership
 from fuzzyship.model import LINES, Regime, SurgeModel
 from fuzzyship.propulsion import rpm_to_rev_per_s
+from fuzzyship.uncertainty import Uncertainty
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -717,3 +718,188 @@ def test_polynomial_with_a_negligible_top_coefficient_is_still_enclosed(cubic):
     u = np.linspace(-0.5, 1.0, 10001)
     lower, upper = m.resistance_bounds(u)
     assert np.all(lower <= curve(u) + 1e-12) and np.all(curve(u) <= upper + 1e-12)
+
+
+# -- the a-priori band above a speed (docs/band.md) -------------------------------------
+
+
+def zoo_uncertainty(model) -> dict:
+    """Resistance factor, extra force and current intervals that suit ``model``: a
+    current of either sign with an astern range, else one that only slows the water."""
+    lo, hi = model.speed_range
+    scale = float(np.max(np.abs(model.curve(np.array([lo, hi])))))
+    span = hi - lo
+    current = (-0.04 * span, 0.04 * span) if lo < 0 else (-0.04 * span, 0.0)
+    return {"resistance_factor": (0.9, 1.1), "disturbance_force": (-0.01 * scale, 0.02 * scale),
+            "current": current}
+
+
+def worst_case_steady_pairs(model, unc: dict, n=1501):
+    """Equilibria ``(y*, Y*)`` of the two worst-case lines (docs/uncertainty.md §3-§4)
+    under a constant thrust: ``y*`` on a grid of the lower bound's valid range gives
+    the thrust, and every ``Y*`` where the upper line balances it is found by bisection.
+    """
+    k_lo, k_hi = unc.get("resistance_factor", (1.0, 1.0))
+    c_lo, c_hi = unc.get("current", (0.0, 0.0))
+    d_lo, d_hi = unc.get("disturbance_force", (0.0, 0.0))
+    lo, hi = model.speed_range
+    table = model.table
+    y = np.linspace(max(lo, lo + c_lo), hi + c_lo, n)
+    x = blend.evaluate(table, y - c_lo, blend.LOWER)
+    thrust = np.maximum(k_hi * x, k_lo * x) - d_lo
+
+    def balance(big_y, f):  # upper net force at Y with thrust f; zero at equilibrium
+        x = blend.evaluate(table, big_y - c_hi, blend.UPPER)
+        return f - np.minimum(k_lo * x, k_hi * x) + d_hi
+
+    grid_y = np.linspace(lo + c_hi, hi + c_hi, 4001)
+    values = balance(grid_y[None, :], thrust[:, None])
+    rows, cols = np.nonzero(np.sign(values[:, :-1]) * np.sign(values[:, 1:]) <= 0)
+    a, b = grid_y[cols], grid_y[cols + 1]
+    f = thrust[rows]
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        left = balance(a, f) * balance(mid, f) <= 0
+        a, b = np.where(left, a, mid), np.where(left, mid, b)
+    return y[rows], 0.5 * (a + b)
+
+
+@pytest.mark.parametrize("with_uncertainty", [False, True], ids=["alone", "uncertain"])
+def test_band_above_bounds_every_steady_width(model, with_uncertainty):
+    """docs/band.md §3 (a): every pair of steady bounds whose lower speed is >= u is at
+    most band_above(u) apart; the band does not increase with u."""
+    unc = zoo_uncertainty(model) if with_uncertainty else {}
+    lo, hi = model.speed_range
+    y_star, big_y_star = worst_case_steady_pairs(model, unc)
+    inside = (y_star >= lo) & (y_star <= hi)
+    width = big_y_star[inside] - y_star[inside]
+    band = model.band_above(y_star[inside], unc)
+    assert width.size > 500
+    excess = width - band
+    assert np.max(excess) <= 1e-9 * max(1.0, abs(lo), abs(hi)), float(np.max(excess))
+    u = np.linspace(lo, hi, 301)
+    assert np.all(np.diff(model.band_above(u, unc)) <= 0)
+
+
+def test_band_above_is_at_most_g_over_s_and_the_global_band(model):
+    """Without uncertainty band_above(u) <= g(u)/s(u): the largest gap R_hi - R_lo on
+    [u, hi] over the larger of the two bounds' smallest slopes there (the issue's form),
+    and so band_above(lo) <= a_priori_band."""
+    lo, hi = model.speed_range
+    assert model.band_above(lo) <= model.a_priori_band * (1 + 1e-12)
+    for u in np.linspace(lo, hi, 7)[:-1]:
+        v = grid(model, 20001)
+        v = v[v >= u]
+        r_lo, s_lo = blend.evaluate(model.table, v, blend.UPPER, slope=True)
+        r_hi, s_hi = blend.evaluate(model.table, v, blend.LOWER, slope=True)
+        s = max(s_lo.min(), s_hi.min())
+        if s > 0:
+            # the band's slopes carry a 0.1 % margin and its grid is a little denser
+            assert model.band_above(u) <= np.max(r_hi - r_lo) / s * (1 + 3e-3)
+        assert model.band_above(u) <= hi - u + 1e-12
+
+
+def test_band_above_for_the_container_ship_is_tight_away_from_rest(container):
+    """The issue's figures: band_above at 5, 8 and 12 m/s against the exact largest
+    steady width above each speed, with and without the illustrative uncertainty of
+    configs/container_ship_uncertain.yaml (and a disturbance force). pytest -s prints
+    them."""
+    cases = {
+        "model alone": ({}, 0.06, 1.05),
+        "k [0.85, 1.15], current [-0.5, 0]": (
+            {"resistance_factor": (0.85, 1.15), "current": (-0.5, 0.0)}, 3.5, 1.2),
+        "and d [-5e4, 5e4] N": ({"resistance_factor": (0.85, 1.15), "current": (-0.5, 0.0),
+                                 "disturbance_force": (-5e4, 5e4)}, 4.0, 1.2),
+    }
+    assert container.a_priori_band > 14.0
+    for name, (unc, largest, ratio) in cases.items():
+        y_star, big_y_star = worst_case_steady_pairs(container, unc)
+        for u in (5.0, 8.0, 12.0):
+            band = container.band_above(u, unc)
+            exact = np.max((big_y_star - y_star)[y_star >= u])
+            print(f"{name}: band_above({u:g}) = {band:.4f} m/s, exact {exact:.4f} m/s")
+            assert exact <= band <= ratio * exact
+            assert band <= largest
+    # the issue's g(u)/s(u) alone would be three times wider at 5 m/s
+    assert container.band_above(5.0) < 0.06 < 0.15
+
+
+def _container_uncertainty():
+    return Uncertainty(resistance_factor=(0.85, 1.15), current=(-0.5, 0.0),
+                       disturbance_force=(-5e4, 5e4), mass=(2.13e7, 2.35e7),
+                       wake_fraction=(0.15, 0.22), thrust_deduction=(0.15, 0.20))
+
+
+@pytest.mark.parametrize("with_uncertainty", [False, True], ids=["alone", "uncertain"])
+def test_band_above_bounds_simulated_steady_widths(container, with_uncertainty):
+    """Constant thrust, a long horizon: the simulated width (less the integration
+    margin on each side) of every valid scenario is at most band_above of the lowest
+    speed its lower bound reached."""
+    unc = _container_uncertainty() if with_uncertainty else Uncertainty()
+    lo, hi = container.speed_range
+    top = 0.85 * float(container.curve(hi)) - 6e4 if with_uncertainty else 0.98 * float(
+        container.curve(hi))
+    thrust = np.linspace(2e4 if not with_uncertainty else 2e5, top, 40)
+    u0 = np.array([container.equilibrium_speed(f) for f in thrust])
+    t = np.linspace(0.0, 4e4, 201)
+    res = container.simulate(thrust, t, u0, uncertainty=unc)
+    valid = res.valid.all(axis=1)
+    assert valid.sum() >= 35
+    raw = res.upper - res.lower - 2 * res.numerical_margin  # unwidened
+    assert np.max(np.abs(raw[:, -1] - raw[:, -20])[valid]) < 1e-6  # steady
+    width = raw[valid, -1]
+    band = container.band_above(np.clip(res.lower.min(axis=1)[valid], lo, hi), unc)
+    assert np.all(width <= band), float(np.max(width - band))
+    assert np.max(width / band) > (0.98 if not with_uncertainty else 0.9)  # and tight
+
+
+def test_band_above_holds_at_all_times_without_a_mass_interval(container):
+    """docs/band.md §3 (b): without a mass interval, bounds that start together stay
+    within band_above of the lowest lower speed so far, for a changing thrust too."""
+    unc = Uncertainty(resistance_factor=(0.85, 1.15), current=(-0.5, 0.0),
+                      disturbance_force=(-5e4, 5e4))
+    lo, hi = container.speed_range
+    rng = np.random.default_rng(11)
+    t = np.linspace(0.0, 8000.0, 801)
+    for _ in range(3):
+        times = np.concatenate([[0.0], np.sort(rng.uniform(0.0, 6000.0, 7))])
+        thrust = fs_programme(times, rng.uniform(2e5, 1.4e6, 8))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = container.simulate(thrust, t, rng.uniform(4.0, 12.0, 5), uncertainty=unc)
+        lowest = np.clip(np.minimum.accumulate(res.lower, axis=1), lo, hi)
+        width = res.upper - res.lower - 2 * res.numerical_margin
+        excess = np.where(res.valid, width - container.band_above(lowest, unc), -np.inf)
+        assert np.max(excess) <= 0.0, float(np.max(excess))
+
+
+def fs_programme(times, values):
+    from fuzzyship.programme import Programme
+
+    return Programme(times, values)
+
+
+def test_band_above_arguments(container, paper):
+    assert isinstance(container.band_above(5.0), float)
+    u = np.array([[5.0, 8.0], [12.0, 16.0]])
+    band = container.band_above(u)
+    assert band.shape == (2, 2)
+    assert_allclose(band.ravel(), [container.band_above(x) for x in u.ravel()], rtol=0)
+    # one rule, straight lines: exactly the rule's band, as a_priori_band
+    assert paper.band_above(1.0) == pytest.approx(0.45, rel=1e-12)
+    assert paper.band_above(2.5) == pytest.approx(0.45, rel=1e-12)
+    with pytest.raises(DomainError, match="u = 18.0 m/s is outside"):
+        container.band_above(18.0)
+    with pytest.raises(ParameterError, match="no astern range"):
+        container.band_above(5.0, {"current": (-0.5, 0.5)})
+    # mass, wake fraction and thrust deduction do not change a steady thrust band
+    same = {"mass": (2.0e7, 2.5e7), "wake_fraction": (0.1, 0.3), "thrust_deduction": (0.1, 0.3)}
+    assert container.band_above(8.0, same) == container.band_above(8.0)
+    # the default is the model's own uncertainty, as in simulate; {} is the model alone
+    unc = {"resistance_factor": (0.9, 1.1)}
+    carrying = dataclasses.replace(container, uncertainty=unc)
+    assert carrying.band_above(8.0) == container.band_above(8.0, unc) > 10 * (
+        carrying.band_above(8.0, {}))
+    # per-scenario intervals: their hull
+    per = Uncertainty(resistance_factor=(np.array([0.9, 1.0]), np.array([1.0, 1.1])))
+    assert container.band_above(8.0, per) == container.band_above(8.0, unc)

@@ -39,6 +39,13 @@ Schema (units in brackets are the defaults; see ``units`` to change them)::
       thrust_deduction: 0.175             # [-] in [0, 1)
       water_density: 1025.0               # [kg/m^3]
       max_rpm: 160.0                      # [rev/min]
+    uncertainty:                          # optional interval parameters, each [low, high]
+      resistance_factor: [0.85, 1.15]     # [-] > 0: the true resistance is k R(u - u_c)
+      mass: [2.13e+7, 2.35e+7]            # [mass] > 0: total mass, added mass included
+      disturbance_force: [-5.0e+4, 5.0e+4]  # [force] any time-varying extra force
+      current: [-0.5, 0.0]                # [speed] water speed along the ship
+      wake_fraction: [0.15, 0.22]         # [-] in [0, 1); needs a propeller
+      thrust_deduction: [0.15, 0.20]      # [-] in [0, 1); needs a propeller
     manoeuvres:                           # optional, for fuzzyship simulate and tune
       - {name: accelerate, rpm: [120.0], times: [0.0], u0: 0.0, duration: 1500.0}
       - {name: push, thrust: [1.0e5, 2.0e5], times: [0.0, 60.0], u0: 2.0, duration: 600.0}
@@ -49,7 +56,9 @@ Unit conversions (``s``, ``f`` the speed and force factors to SI): speeds, speed
 ranges, tolerances, nodes, ``u0`` and the speed-like membership parameters are
 multiplied by ``s``; the sigmoid slopes ``c`` [1/speed] are divided by ``s``; table
 forces and manoeuvre thrusts are multiplied by ``f``; a power-law coefficient becomes
-``coefficient * f / s**exponent`` and a polynomial's ``c_k * f / s**k``.
+``coefficient * f / s**exponent`` and a polynomial's ``c_k * f / s**k``. In
+``uncertainty``, ``current`` is a speed, ``disturbance_force`` a force and ``mass`` a
+mass; the other three intervals have no unit.
 """
 
 from __future__ import annotations
@@ -69,6 +78,8 @@ from .errors import ConfigError, FuzzyshipError
 from .manoeuvres import Manoeuvre
 from .membership import SHAPES, Membership
 from .model import Regime, SurgeModel
+from .uncertainty import KEYS as UNCERTAINTY_KEYS
+from .uncertainty import Uncertainty
 
 __all__ = [
     "load",
@@ -114,7 +125,7 @@ PARAM_KIND = {
 
 _TOP_KEYS = (
     "name", "source", "units", "mass", "added_mass", "resistance", "speed_range",
-    "tolerance", "regimes", "propeller", "manoeuvres",
+    "tolerance", "regimes", "propeller", "uncertainty", "manoeuvres",
 )
 _REQUIRED = ("mass", "resistance", "speed_range", "tolerance", "regimes")
 _LAWS = {
@@ -127,6 +138,11 @@ _PROPELLER_KEYS = (
     "diameter", "kt", "wake_fraction", "thrust_deduction", "water_density", "max_rpm",
 )
 _MANOEUVRE_KEYS = ("name", "thrust", "rpm", "times", "u0", "duration")
+# what each uncertainty interval measures, for the file's units (None: no unit)
+_UNCERTAINTY_QUANTITY = {
+    "resistance_factor": None, "mass": "mass", "disturbance_force": "force",
+    "current": "speed", "wake_fraction": None, "thrust_deduction": None,
+}
 # smallest summed membership accepted on the range (the model's own threshold)
 _MIN_FIRING = 1e-9
 
@@ -625,6 +641,57 @@ def _propeller(ctx, raw):
         return Propeller(**kwargs)
 
 
+def _uncertainty(ctx, raw, speed_range, propeller):
+    """The ``uncertainty:`` section as an :class:`~fuzzyship.uncertainty.Uncertainty` [SI].
+
+    Each key is a ``[low, high]`` list in the file's units. The combinations the
+    worst-case argument does not cover (docs/uncertainty.md §6) are refused here, with
+    the numbers the file wrote.
+    """
+    key = "uncertainty"
+    _check_keys(ctx, key, raw, tuple(UNCERTAINTY_KEYS))
+    intervals = {}
+    for name, value in raw.items():
+        k = f"{key}.{name}"
+        quantity = _UNCERTAINTY_QUANTITY[name]
+        unit = f" [{ctx.units[quantity]}]" if quantity else ""
+        if not isinstance(value, list) or len(value) != 2:
+            raise ctx.error(k, f"must be an interval [low, high]{unit}, a list of exactly 2 "
+                               f"numbers such as [1.0, 2.0], got {type(value).__name__} "
+                               f"{value!r}")
+        low, high = _numbers(ctx, k, value, length=2)
+        if not low <= high:
+            raise ctx.error(k, f"must be [low, high] with low <= high, got {value!r}")
+        if name in ("resistance_factor", "mass") and not low > 0:
+            what = ("a factor on the resistance R(u)" if name == "resistance_factor" else
+                    "the total mass, added mass included")
+            raise ctx.error(k, f"must be > 0 at both ends ({what}), got {value!r}")
+        if name in ("wake_fraction", "thrust_deduction"):
+            if propeller is None:
+                raise ctx.error(k, "needs a 'propeller' section: the wake fraction and the "
+                                   "thrust deduction act on a propeller's thrust; add one "
+                                   "or remove this key")
+            if not (0.0 <= low and high < 1.0):
+                raise ctx.error(k, f"must lie in [0, 1), got {value!r}")
+        factor = ctx.factor[quantity] if quantity else 1.0
+        intervals[name] = (low * factor, high * factor)
+    if "current" in intervals and speed_range[0] >= 0.0 and intervals["current"][1] > 0.0:
+        raise ctx.error(f"{key}.current", (
+            f"{raw['current']!r} allows a current above 0, which makes the speed through "
+            f"the water u - u_c negative near rest, but speed_range starts at "
+            f"{ctx.speed(speed_range[0])} (no astern range, where no line bounds R): bound "
+            "the current by 0 from above, or add an astern regime below 0"))
+    if propeller is not None and propeller.degree > 1:
+        for name in ("wake_fraction", "current"):
+            if name in intervals:
+                raise ctx.error(f"{key}.{name}", (
+                    f"needs a propeller with a linear K_T (propeller.kt of 2 coefficients), "
+                    f"so that the thrust is monotone in the inflow; propeller.kt has "
+                    f"{len(propeller.kt)} coefficients"))
+    with ctx.at(key):
+        return Uncertainty(**intervals)
+
+
 def _manoeuvres(ctx, raw, model):
     key = "manoeuvres"
     if not isinstance(raw, list) or not raw:
@@ -672,6 +739,11 @@ def _manoeuvres(ctx, raw, model):
 
 def _model_error_key(message: str, regimes) -> str:
     """The key path an error of :class:`SurgeModel` belongs to (checks not done above)."""
+    if message.startswith("uncertainty"):
+        for name in UNCERTAINTY_KEYS:
+            if name in message:
+                return f"uncertainty.{name}"
+        return "uncertainty"
     for i, r in enumerate(regimes):
         if f"regime {r.name!r}" in message:
             if "nodes" in message and r.nodes is not None:
@@ -714,6 +786,8 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
     tol = _number(ctx, "tolerance", data["tolerance"], positive=True) * ctx.factor["speed"]
     regimes, specs = _regimes(ctx, data["regimes"], speed_range)
     propeller = _propeller(ctx, data["propeller"]) if data.get("propeller") is not None else None
+    uncertainty = (_uncertainty(ctx, data["uncertainty"], speed_range, propeller)
+                   if data.get("uncertainty") is not None else None)
     try:
         model = SurgeModel(
             mass=mass,
@@ -724,6 +798,7 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
             regimes=regimes,
             name=name,
             propeller=propeller,
+            uncertainty=uncertainty,
         )
     except FuzzyshipError as exc:
         msg = str(exc)
@@ -830,12 +905,27 @@ def model_to_dict(model: SurgeModel, *, source: str | None = None) -> dict:
         if p.max_shaft_speed is not None:
             n = float(p.max_shaft_speed)
             data["propeller"]["max_rpm"] = _exact_inverse(n * 60.0, n, lambda x: x / 60.0)
+    unc = model.uncertainty
+    if unc is not None:
+        section = {}
+        for name in UNCERTAINTY_KEYS:
+            interval = getattr(unc, name)
+            if interval is None:
+                continue
+            if np.ndim(interval[0]) or np.ndim(interval[1]):
+                raise ConfigError(
+                    f"per-scenario intervals (one [low, high] per scenario) cannot be "
+                    f"written to YAML; give {name} as one interval", key=f"uncertainty.{name}",
+                )
+            section[name] = [float(interval[0]), float(interval[1])]
+        data["uncertainty"] = section
     return data
 
 
 def save_model(model: SurgeModel, path, *, source: str | None = None) -> Path:
     """Write ``model`` as a YAML config in SI units; :func:`load_model` reads it back
-    to the same model (same floats, memberships, nodes, curve and propeller)."""
+    to the same model (same floats, memberships, nodes, curve, propeller and
+    uncertainty intervals)."""
     path = Path(path)
     text = yaml.safe_dump(model_to_dict(model, source=source), sort_keys=False,
                           default_flow_style=None, allow_unicode=True)

@@ -60,6 +60,29 @@ _SCALARS = (float, int, np.float64)
 # divide by (almost) zero.
 _MIN_FIRING = 1e-9
 
+# band_above: grid points per interval, and the relative margin of its slopes and gaps
+# (the convention of SurgeModel.contraction_rate).
+_BAND_POINTS = 20001
+_BAND_SAFETY = 1e-3
+
+
+def _band_key(unc):
+    """``(k_lo, k_hi, c_lo, c_hi, d_hi - d_lo)`` of ``unc`` for the band, as floats.
+
+    Per-scenario intervals are replaced by their hull, which covers every scenario.
+    """
+    def hull(iv, default):
+        if iv is None:
+            return default, default
+        return float(np.min(iv[0])), float(np.max(iv[1]))
+
+    if unc is None:
+        return (1.0, 1.0, 0.0, 0.0, 0.0)
+    k_lo, k_hi = hull(unc.resistance_factor, 1.0)
+    c_lo, c_hi = hull(unc.current, 0.0)
+    d_lo, d_hi = hull(unc.disturbance_force, 0.0)
+    return (k_lo, k_hi, c_lo, c_hi, d_hi - d_lo)
+
 
 @dataclass(frozen=True)
 class Regime:
@@ -468,6 +491,138 @@ class SurgeModel:
         with np.errstate(over="ignore"):  # s < 0: the band grows without limit, inf is right
             return exponential_band(t, self.force_gap, self.contraction_rate, t0,
                                     self.total_mass)
+
+    def band_above(self, u, uncertainty=None):
+        """Steady a-priori band [m/s] for trajectories that stay at speeds ``>= u``.
+
+        A bound on ``u_upper - u_lower`` once the bounds have settled, for every pair
+        of bounds whose lower speed stays at or above ``u`` [m/s] (and both inside the
+        range), under a net force ``F(t, u)`` that is the same for every ship of the
+        family and does not grow with speed. ``docs/band.md`` derives it; without a
+        current (which shifts the speeds the lines are taken at, see there) it is
+
+            band_above(u) = min( sup_{y >= u} min(G(y) / S(y), hi - y),  g(u) / s(u) )
+
+        ``G(y)`` is the force gap between the two worst-case lines at the lower
+        speed ``y`` (``R_hi - R_lo`` without uncertainty), ``S(y)`` the smallest slope
+        of the upper speed's resistance line on ``[y, hi]``, ``hi - y`` the room left
+        for a valid upper bound, and ``g(u)/s(u)`` the largest gap on ``[u, hi]`` over
+        the smallest slope there (the form of :attr:`a_priori_band`, which is that
+        figure for the whole range; so ``band_above(lo) <= a_priori_band``). Away
+        from zero speed the first term is close to the speed band of the rules, while
+        :attr:`a_priori_band` is dominated by the small slope of R near rest.
+
+        Parameters
+        ----------
+        u : float or array_like
+            Speeds [m/s] inside :attr:`speed_range`.
+        uncertainty : Uncertainty or mapping, optional
+            Interval parameters (default: :attr:`uncertainty`, like :meth:`simulate`;
+            pass ``{}`` for the model alone). The band is then that of the worst-case
+            lines of ``docs/uncertainty.md``: the resistance factor, the current and
+            the disturbance force widen it. The mass does not change a steady band,
+            and the wake fraction and thrust deduction act only on a thrust computed
+            from rpm, which this band does not cover (``docs/band.md`` §5).
+
+        Returns
+        -------
+        float or ndarray
+            Shaped like ``u``. Where the slope of the bounds is not positive only the
+            room ``hi - y`` left for the upper bound limits the width, so that is the
+            band there.
+
+        Notes
+        -----
+        *Steady* means the force has become constant: each bound then tends to its
+        equilibrium, whatever the mass. Without a mass interval the limit superior of
+        the width is at most this band for any such force, constant or not
+        (``docs/band.md`` §3). Like :attr:`contraction_rate` the slopes come from the
+        analytic derivative on a dense grid with every kink, reduced by 0.1 %, and
+        the gaps are raised by 0.1 % (not for a single rule, whose lines are straight).
+        With ``c_lo < 0`` no lower bound stays valid above ``hi + c_lo``; a ``u`` there
+        is given the band at ``hi + c_lo``.
+        """
+        if uncertainty is None:
+            unc = self.uncertainty
+        else:
+            unc = Uncertainty.from_mapping(uncertainty)
+            unc.check(self)
+        speeds = self.check_speed(u)
+        key = _band_key(unc)
+        cache = self.__dict__.setdefault("_band_profiles", {})
+        profile = cache.get(key)
+        if profile is None:
+            if len(cache) >= 16:
+                cache.clear()
+            profile = cache[key] = self._band_profile(*key)
+        out = profile(speeds)
+        return float(out) if np.ndim(u) == 0 else out
+
+    def _band_profile(self, k_lo, k_hi, c_lo, c_hi, d_gap):
+        """The band of :meth:`band_above` as a function of ``u`` (docs/band.md §4)."""
+        lo, hi = self.speed_range
+        table = self.table
+        eps = 1e-9 * (hi - lo)
+        knots = np.concatenate([[lo, hi], table.kinks])
+        r_hi, r_lo = _LINE_INDEX["upper"], _LINE_INDEX["lower"]
+        # one rule: straight lines, whose slopes and extreme gaps the grid finds exactly
+        safety = 0.0 if len(self.rules) == 1 else _BAND_SAFETY
+
+        def grid(a, b, shifts):
+            pts = [np.linspace(a, b, _BAND_POINTS)]
+            for shift in shifts:  # both one-sided limits at every kink of every line used
+                pts += [knots + shift, knots + shift - eps, knots + shift + eps]
+            g = np.unique(np.concatenate(pts))
+            return g[(g >= a) & (g <= b)]
+
+        def slope_suffix_inf(v, line, k_pos, k_neg):
+            # exact pointwise slope of K(R_line(v)): K has slope k_pos for R >= 0 and
+            # k_neg below; the inf over [v_i, end] of it, for each grid point v_i
+            value, slope = blend.evaluate(table, v, line, slope=True)
+            sigma = slope * np.where(value >= 0.0, k_pos, k_neg)
+            inf = np.minimum.accumulate(sigma[::-1])[::-1]
+            return np.where(inf > 0.0, inf * (1.0 - safety), inf)
+
+        # lower speed y (grid x): the gap G between the worst-case lines at equal speed
+        x = grid(lo + c_lo, hi + c_hi, (c_lo, c_hi))
+        big_x = blend.evaluate(table, x - c_lo, r_hi)  # the lower speed's line
+        small_x = blend.evaluate(table, x - c_hi, r_lo)  # the upper speed's line
+        gap = (np.maximum(k_hi * big_x, k_lo * big_x) - np.minimum(k_lo * small_x,
+                                                                     k_hi * small_x) + d_gap)
+        gap = np.maximum(gap, 0.0) * (1.0 + safety)
+        if (k_lo, k_hi, c_lo, c_hi, d_gap) == _band_key(None):
+            # the model alone: R_hi - R_lo never exceeds the largest rule band
+            gap = np.minimum(gap, self.force_gap)
+        # S(y): slope of K_hi(R_lo(v)) on [y - c_hi, hi] (the upper speed's line)
+        v = grid(lo + c_lo - c_hi, hi, (0.0,))
+        s_upper = slope_suffix_inf(v, r_lo, k_lo, k_hi)
+        s_at_x = s_upper[np.searchsorted(v, x - c_hi, side="right") - 1]
+        # a cell [x_i, x_i+1] is bounded by its larger end gap over the slope at x_i
+        # (S does not decrease with y)
+        g_cell = np.append(np.maximum(gap[:-1], gap[1:]), gap[-1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(s_at_x > 0.0, g_cell / s_at_x, math.inf)
+        # a valid upper bound stays below hi + c_hi, so the width never exceeds
+        # hi + c_hi - y (docs/band.md §3)
+        ratio = np.minimum(ratio, hi + c_hi - x)
+        ratio[x > hi + c_lo] = 0.0  # no lower bound is valid there
+        local = np.maximum.accumulate(ratio[::-1])[::-1]
+        gap_sup = np.maximum.accumulate(gap[::-1])[::-1]
+        # the other decomposition: the slope of K_lo(R_hi(v)) on [u - c_lo, hi + c_hi - c_lo]
+        w = grid(lo, hi + c_hi - c_lo, (0.0,))
+        s_lower = slope_suffix_inf(w, r_hi, k_hi, k_lo)
+        top = hi + c_lo
+
+        def band(u):
+            u_eff = np.clip(u, lo + c_lo, top)
+            i = np.searchsorted(x, u_eff, side="right") - 1
+            s = s_lower[np.searchsorted(w, u_eff - c_lo, side="right") - 1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                other = np.where(s > 0.0, gap_sup[i] / s, math.inf)
+            # e <= hi + c_hi - y <= hi + c_hi - u: the room, exactly (the grid's is a cell wider)
+            return np.minimum(np.minimum(local[i], other), hi + c_hi - u_eff)
+
+        return band
 
     # -- evaluation ---------------------------------------------------------------
 
