@@ -11,7 +11,16 @@ case is one scenario of a random :class:`~fuzzyship.model.SurgeModel`:
 * thrust: per-scenario constants (random, or "touch": steady speeds where a blended
   bound nearly touches R, the tightest enclosure), sampled programmes ``(n, len(t))``, callables of
   time, a saturated proportional speed controller ``f(t, u)`` (state feedback), and a
-  propeller driven by ``rpm=`` (thrust falls with speed: feedback again).
+  propeller driven by ``rpm=`` (thrust falls with speed: feedback again);
+* the compiled input paths: a :class:`~fuzzyship.programme.Programme` with one row of
+  corners per scenario, true jumps (repeated times) and short pulses, between 2-12
+  output times ("programme"); fixed ``numba.njit`` laws ``f(t, u)`` on models scaled to
+  a range ending at 1 m/s with R(1 m/s) = 1 N, smoothly saturated ("njit") or clipped
+  ("njit-clip"); :class:`~fuzzyship.controllers.SpeedFeedback` with constant limits that
+  may bind and a constant or per-scenario Programme reference ("feedback"); and
+  ``outputs="summary"`` / ``"final"`` runs over two output times, checked against the
+  exact final value, minimum and maximum, for held programmes (steps, jumps, pulses:
+  "summary") and for programmes with ramps ("summary-ramp").
 
 Scenarios of one model run as one vectorised ``simulate`` call (``u0`` of shape
 ``(n,)``). Programmes keep the *true* speed inside the range (thrust stays between
@@ -23,8 +32,13 @@ The exact speed comes from an independent ``scipy.integrate.solve_ivp`` (DOP853)
 ``model.curve``: all scenarios of a model form one decoupled system, solved with
 ``rtol = 1e-10/sqrt(n)`` so that each scenario meets ``rtol 1e-10`` even though
 solve_ivp controls the RMS of the error over the components, and restarted at the
-corners of sampled programmes (stepping through a corner costs accuracy: 400 corners
-cost DOP853 about 1e-8 m/s in a measured case). A point is *checked*
+corners of sampled programmes and Programmes (stepping through a corner costs accuracy:
+400 corners cost DOP853 about 1e-8 m/s in a measured case), each piece evaluating the
+programme one-sided (on the segment in force at the piece's midpoint), so that a jump is
+never straddled. For the summary classes the exact speed is evaluated on a grid of 400
+times plus every corner, and its extremes over those points bound the exact extremes
+from inside; the checked values are the summary's minimum (lower), maximum (upper) and
+the final values (of ``"summary"`` and ``"final"``). A point is *checked*
 where ``result.valid``; it is a *violation* when ``lower - slack > exact`` or
 ``exact > upper + slack`` with ``slack = 1e-9 * max(1, |u|)``, ten times the
 reference's own tolerance. The worst margin is ``min(exact - lower, upper - exact)``
@@ -40,19 +54,45 @@ import os
 import time
 import warnings
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
 from fuzzyship.errors import DomainWarning, ParameterError
 from fuzzyship.linearize import linearize
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.programme import Programme as Corners
 from fuzzyship.propulsion import Propeller
 
 REF_RTOL = 1e-10
 SLACK = 1e-9
-PROGRAMMES = ("constant", "touch", "samples", "time", "controller", "rpm")
+PROGRAMMES = ("constant", "touch", "samples", "time", "controller", "rpm", "programme",
+              "njit", "njit-clip", "feedback", "summary", "summary-ramp")
+#: Classes run on a unit model (range ending at 1 m/s, R(1 m/s) = 1 N): the fixed njit laws.
+UNIT = ("njit", "njit-clip")
+SUMMARY = ("summary", "summary-ramp")
+
+
+# -- fixed compiled laws (njit functions compile once per function and process) ------------
+
+
+@numba.njit(cache=True)
+def njit_smooth(t, u):
+    """Smoothly saturated P control to a surging set point near 0.6 m/s, for a unit
+    model: about 1 N below 0.4 m/s and below 0 N at 1 m/s."""
+    return 0.45 + 0.6 * math.tanh(10.0 * (0.6 - u) + 0.5 * math.sin(0.7 * t))
+
+
+@numba.njit(cache=True)
+def njit_clip(t, u):
+    """The same law clipped to [-0.2, 1] N: a kink in T(u) where it saturates."""
+    return min(max(0.5 + 0.4 * math.sin(0.7 * t) + 5.0 * (0.6 - u), -0.2), 1.0)
+
+
+LAWS = {"njit": njit_smooth, "njit-clip": njit_clip}
 
 
 # -- random models ------------------------------------------------------------------
@@ -119,10 +159,23 @@ def random_memberships(rng, lo, hi):
     return mfs
 
 
-def random_model(rng):
-    hi = 10 ** rng.uniform(-0.5, 1.3)
+def scaled(curve, factor):
+    """``curve`` times ``factor``: the same shape at another force scale."""
+    if isinstance(curve, PowerLaw):
+        return PowerLaw(curve.coefficient * factor, curve.exponent)
+    if isinstance(curve, PolynomialResistance):
+        return PolynomialResistance(tuple(c * factor for c in curve.coefficients))
+    return TabulatedResistance(curve.speed, curve.force * factor)
+
+
+def random_model(rng, unit=False):
+    """A random model; ``unit`` puts it on a range ending at 1 m/s with R(1 m/s) = 1 N and
+    a mass of 1-100 kg, the scale of the fixed njit laws."""
+    hi = 1.0 if unit else 10 ** rng.uniform(-0.5, 1.3)
     lo = -hi * rng.uniform(0.1, 0.6) if rng.random() < 1 / 3 else hi * rng.uniform(0, 0.4)
     curve = random_curve(rng, lo, hi)
+    if unit:
+        curve = scaled(curve, 1.0 / float(curve(hi)))
     whole = linearize(curve, lo, hi).speed_band  # 0 for a linear R: one exact rule
     tol = (whole or 0.01 * (hi - lo)) * 10 ** rng.uniform(-1.3, 0.3)
     mfs = random_memberships(rng, lo, hi)
@@ -131,11 +184,54 @@ def random_model(rng):
     diameter = (r_hi / (1025.0 * 0.5 * 4.0)) ** 0.25  # ~R(hi) of bollard pull at 2 rev/s
     prop = Propeller(diameter, (0.5, -rng.uniform(0.1, 0.6)), wake_fraction=0.2,
                      thrust_deduction=0.15)
-    return SurgeModel(mass=10 ** rng.uniform(0, 6), curve=curve, speed_range=(lo, hi),
+    return SurgeModel(mass=10 ** rng.uniform(0, 2 if unit else 6), curve=curve,
+                      speed_range=(lo, hi),
                       tolerance=tol, regimes=regimes, propeller=prop)
 
 
 # -- random thrust programmes ---------------------------------------------------------
+
+
+def sided(times, values, tt, mid):
+    """Rows of the Programme ``(times, values)`` at ``tt`` on the segment in force at
+    ``mid``: one-sided at the corners and jumps of the piece that contains ``mid``."""
+    k = int(np.searchsorted(times, mid, side="right")) - 1
+    if k < 0:
+        return values[:, 0]
+    if k >= times.size - 1:
+        return values[:, -1]
+    lam = min(max((tt - times[k]) / (times[k + 1] - times[k]), 0.0), 1.0)
+    return values[:, k] + lam * (values[:, k + 1] - values[:, k])
+
+
+def corner_programme(rng, t, rows, level, flat=False):
+    """A :class:`~fuzzyship.programme.Programme` of ``rows`` rows of ``level(rows)``
+    values: 1-6 random corners (some before ``t[0]`` or after ``t[-1]``), half of them
+    true jumps (a repeated time), and 0-2 pulses of 1e-4 to 3e-2 of the span (two jumps);
+    ``flat`` holds the value between corners (every corner a jump)."""
+    t0, span = float(t[0]), float(t[-1] - t[0])
+    times, cols = [], []
+    for x in np.sort(t0 + span * rng.uniform(-0.1, 1.1, int(rng.integers(1, 7)))):
+        if flat and cols:  # hold the last value up to the jump
+            times.append(x)
+            cols.append(cols[-1])
+        times.append(x)
+        cols.append(level(rows))
+        if not flat and rng.random() < 0.5:  # twice: a jump at x
+            times.append(x)
+            cols.append(level(rows))
+    before = Corners(times, np.array(cols).T)
+    for _ in range(int(rng.integers(0, 3))):
+        start = t0 + span * rng.uniform(0.02, 0.95)
+        width = span * 10 ** rng.uniform(-4.0, -1.5)
+        height = level(rows)
+        for x, pair in ((start, (before(start), height)),
+                        (start + width, (height, before(start + width)))):
+            for value in pair:
+                times.append(x)
+                cols.append(np.reshape(value, rows))
+    order = np.argsort(times, kind="stable")
+    return Corners(np.asarray(times)[order], np.asarray(cols)[order].T)
 
 
 class Programme:
@@ -187,10 +283,32 @@ class Programme:
             self.values = 60.0 * np.stack(
                 [np.interp(t, [t[0], c, c + 0.05 * (t[-1] - t[0])], [r[0], r[0], r[1]])
                  for c, r in zip(corner, rev, strict=True)])
+        elif kind in ("programme", *SUMMARY):
+            # one row per scenario, or one shared by all
+            rows = n if rng.random() < 0.7 else 1
+            self.prog = corner_programme(rng, t, rows, lambda r: curve(speeds(r)),
+                                         flat=kind == "summary")
+        elif kind in UNIT:
+            self.law = LAWS[kind]
+        elif kind == "feedback":
+            # constant limits between R at two speeds of the range: the true speed stays in
+            # the range, and the saturation may bind
+            self.limits = tuple(float(x) for x in np.sort(curve(speeds(2))))
+            # a constant reference shared by all, or one Programme row per scenario
+            self.ref = float(speeds(1)[0]) if rng.random() < 0.4 else corner_programme(
+                rng, t, n, speeds)
+            at = np.ravel(self.ref.values if isinstance(self.ref, Corners) else self.ref)
+            slope = max(float(np.max(curve.derivative(at))), (curve(hi) - curve(lo)) / w)
+            self.gain = float(slope * 10 ** rng.uniform(-0.3, 1.3))
+            self.law = SpeedFeedback(model, self.ref, self.gain, thrust_limits=self.limits)
         else:  # pragma: no cover
             raise ValueError(kind)
 
     def kwargs(self):
+        if self.kind in ("programme", *SUMMARY):
+            return {"thrust": self.prog}
+        if self.kind in (*UNIT, "feedback"):
+            return {"thrust": self.law}
         if self.kind in ("constant", "touch", "samples"):
             return {"thrust": self.values}
         if self.kind == "rpm":
@@ -202,15 +320,32 @@ class Programme:
             self.model.curve(self.u_ref) + self.gain * (self.u_ref - u), self.t_min, self.t_max)}
 
     def corners(self):
-        """Interior sample times where a programme sampled on ``t`` changes slope."""
+        """Interior times where the programme changes slope or jumps."""
+        if self.kind in ("programme", *SUMMARY) or (
+                self.kind == "feedback" and isinstance(self.ref, Corners)):
+            times = np.unique((self.prog if self.kind != "feedback" else self.ref).times)
+            return times[(times > self.t[0]) & (times < self.t[-1])]
         if self.kind not in ("samples", "rpm"):
             return np.empty(0)
         slope = np.diff(self.values, axis=-1) / np.diff(self.t)
         jump = np.abs(np.diff(slope, axis=-1)) > 1e-12 * (np.max(np.abs(slope)) + 1e-300)
         return self.t[1:-1][np.any(jump, axis=0)]
 
-    def thrust(self, tt, u):
-        """Thrust [N] of every scenario at time ``tt`` and speeds ``u`` (shape (n,))."""
+    def thrust(self, tt, u, mid=None):
+        """Thrust [N] of every scenario at time ``tt`` and speeds ``u`` (shape (n,)); a
+        Programme on the segment in force at ``mid`` (default ``tt``)."""
+        mid = tt if mid is None else mid
+        if self.kind in ("programme", *SUMMARY):
+            values = np.asarray(self.prog.values, dtype=float).reshape(-1, self.prog.times.size)
+            return np.broadcast_to(sided(self.prog.times, values, tt, mid), u.shape)
+        if self.kind in UNIT:
+            return np.array([self.law(float(tt), float(x)) for x in u])
+        if self.kind == "feedback":
+            r = self.ref
+            if isinstance(r, Corners):
+                r = sided(r.times, np.asarray(r.values, dtype=float), tt, mid)
+            demand = self.model.thrust_for_speed(r) + self.gain * (r - u)
+            return np.clip(demand, *self.limits)
         if self.kind in ("constant", "touch"):
             return self.values
         if self.kind == "samples":
@@ -224,24 +359,26 @@ class Programme:
 def reference(model, programme, t, u0):
     """Exact speeds of all scenarios, one decoupled system (see the module notes).
 
-    Programmes sampled on ``t`` have corners at some sample times; the integration is
-    restarted there, since stepping through a corner costs accuracy.
+    Programmes sampled on ``t`` have corners at some sample times, and Programmes have
+    their corners and jumps; the integration is restarted there, since stepping through a
+    corner costs accuracy, and each piece sees the programme one-sided.
     """
     curve, m = model.curve, model.total_mass
     dlo, dhi = curve.domain
     n = len(u0)
     scale = max(1.0, *(abs(x) for x in model.speed_range))
 
-    def rhs(tt, y):
+    def rhs(tt, y, mid):
         # stages may poke past a table's end when u0 sits on it; the true speed never does
-        return (programme.thrust(tt, y) - curve(np.clip(y, dlo, dhi))) / m
+        return (programme.thrust(tt, y, mid) - curve(np.clip(y, dlo, dhi))) / m
 
     edges = np.concatenate([[t[0]], programme.corners(), [t[-1]]])
     out, y0 = np.empty((n, len(t))), np.asarray(u0, dtype=float)
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         sel = (t >= a) & (t <= b)
         sol = solve_ivp(rhs, (a, b), y0, method="DOP853", t_eval=t[sel], dense_output=True,
-                        rtol=REF_RTOL / math.sqrt(n), atol=1e-13 * scale)
+                        rtol=REF_RTOL / math.sqrt(n), atol=1e-13 * scale,
+                        args=(0.5 * (a + b),))
         if sol.status != 0:
             raise RuntimeError(sol.message)
         out[:, sel] = sol.y
@@ -252,15 +389,16 @@ def reference(model, programme, t, u0):
 # -- the run -----------------------------------------------------------------------------
 
 
-def run_batch(seed, n):
+def run_batch(seed, n, kinds=PROGRAMMES):
     """One random model with ``n`` scenarios; returns the counts of this batch."""
     rng = np.random.default_rng(seed)
+    kind = kinds[int(rng.integers(len(kinds)))]
     refused = -1
     model = None
     while model is None:
         refused += 1
         try:
-            model = random_model(rng)
+            model = random_model(rng, unit=kind in UNIT)
         except ParameterError as exc:
             # automatic rule nodes refused for a table whose band does not grow with
             # the interval (partition.rule_nodes assumes it does); nothing else may fail
@@ -270,39 +408,86 @@ def run_batch(seed, n):
     lo, hi = model.speed_range
     slopes = [r.slope for r in model.rules]
     tau = model.total_mass / float(np.median(slopes))
-    t = np.linspace(0.0, tau * rng.uniform(1.0, 6.0), int(rng.integers(30, 120)))
-    kind = PROGRAMMES[int(rng.integers(len(PROGRAMMES)))]
+    end = tau * rng.uniform(1.0, 6.0)
+    if kind in SUMMARY:
+        t = np.array([0.0, end])  # the extremes come from the integration's steps
+    elif kind == "programme":
+        t = np.linspace(0.0, end, int(rng.integers(2, 13)))  # pulses between outputs
+    else:
+        t = np.linspace(0.0, end, int(rng.integers(30, 120)))
     prog = Programme(rng, model, kind, n, t)
     u0 = rng.uniform(lo, hi, n)
     u0[rng.random(n) < 0.1] = lo
     u0[rng.random(n) < 0.1] = hi
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DomainWarning)
-        res = model.simulate(t=t, u0=u0, **prog.kwargs())
-    exact = reference(model, prog, t, u0)
-    valid = res.valid
-    slack = SLACK * np.maximum(1.0, np.abs(exact))
-    bad = valid & ((res.lower - exact > slack) | (exact - res.upper > slack))
-    # worst margin after t0 (at t0 all three speeds are u0 and the margin is 0)
-    margin = np.minimum(exact - res.lower, res.upper - exact) / np.maximum(1.0, np.abs(exact))
-    later = valid[:, 1:]
-    exited = {e.scenario for e in res.exits if e.trajectory in ("lower", "upper")}
-    inside = (res.nominal >= res.lower) & (res.nominal <= res.upper)
+        if kind in SUMMARY:
+            runs = [model.simulate(t=t, u0=u0, outputs=o, **prog.kwargs())
+                    for o in ("summary", "final")]
+        else:
+            runs = [model.simulate(t=t, u0=u0, **prog.kwargs())]
+    res = runs[0]
+    exits = [e for r in runs for e in r.exits]
+    exited = {e.scenario for e in exits if e.trajectory in ("lower", "upper")}
+    if kind in SUMMARY:
+        checked, bad, margin, inside = summary_checks(model, prog, t, u0, runs, exited)
+    else:
+        exact = reference(model, prog, t, u0)
+        valid = res.valid
+        slack = SLACK * np.maximum(1.0, np.abs(exact))
+        bad = int(np.sum(valid & ((res.lower - exact > slack) | (exact - res.upper > slack))))
+        # worst margin after t0 (at t0 all three speeds are u0 and the margin is 0)
+        rel = np.minimum(exact - res.lower, res.upper - exact) / np.maximum(1.0, np.abs(exact))
+        later = valid[:, 1:]
+        margin = float(np.min(rel[:, 1:][later])) if later.any() else math.inf
+        checked = int(valid.sum())
+        inside = bool(np.all((res.nominal >= res.lower) & (res.nominal <= res.upper) | ~valid))
+    warned = any(issubclass(w.category, DomainWarning) for w in caught)
     return {
         "seed": seed,
         "refused": refused,
         "kind": kind,
         "cases": n,
-        "checked": int(valid.sum()),
-        "violations": int(bad.sum()),
+        "checked": checked,
+        "violations": bad,
         "exits": len(exited),
-        "warned": any(issubclass(w.category, DomainWarning) for w in caught) == bool(res.exits),
+        "warned": warned == bool(exits),
         "other_warnings": sorted({f"{w.category.__name__}: {str(w.message)[:100]}"
                                   for w in caught if not issubclass(w.category, DomainWarning)}),
-        "worst": float(np.min(margin[:, 1:][later])) if later.any() else math.inf,
+        "worst": margin,
         "model": repr(model),
-        "nominal_inside": bool(np.all(inside | ~valid)),
+        "nominal_inside": inside,
     }
+
+
+def summary_checks(model, prog, t, u0, runs, exited):
+    """Checks of an ``outputs="summary"`` and an ``outputs="final"`` run: the summary's
+    minimum (lower) and maximum (upper) against the exact extremes over 400 times plus
+    every corner (which lie within the exact extremes), and both final values, for each
+    scenario whose bounds stayed in the range. Returns (checked, violations, worst
+    margin over the final values, nominal inside)."""
+    summary, final = runs
+    fine = np.unique(np.concatenate([np.linspace(t[0], t[-1], 400), prog.corners()]))
+    exact = reference(model, prog, fine, u0)
+    ok = ~np.isin(np.arange(len(u0)), list(exited))
+    scale = np.maximum(1.0, np.abs(exact))
+    low, high = np.argmin(exact, axis=1), np.argmax(exact, axis=1)
+    rows = np.arange(len(u0))
+    e_min, e_max, e_end = exact[rows, low], exact[rows, high], exact[:, -1]
+    finals = [(e_end - r.final.lower, r.final.upper - e_end) for r in (summary, final)]
+    # four checked values per scenario: the minimum, the maximum and the two final values
+    bad = [e_min - summary.minimum.lower < -SLACK * scale[rows, low],
+           summary.maximum.upper - e_max < -SLACK * scale[rows, high]]
+    bad += [np.minimum(*f) < -SLACK * scale[:, -1] for f in finals]
+    # the extremes often sit at t0, where the margin is 0: the worst margin is the finals'
+    rel = np.min([np.minimum(*f) for f in finals], axis=0) / scale[:, -1]
+    inside = all(np.all(((r.final.lower <= r.final.nominal) & (r.final.nominal <= r.final.upper))
+                        | ~ok) for r in runs)
+    inside &= bool(np.all(((summary.minimum.lower <= summary.minimum.nominal)
+                           & (summary.maximum.nominal <= summary.maximum.upper)) | ~ok))
+    violations = int(sum(int(np.sum(b & ok)) for b in bad))
+    return (4 * int(ok.sum()), violations, float(np.min(rel[ok])) if ok.any() else math.inf,
+            inside)
 
 
 def main(argv=None):
@@ -311,7 +496,12 @@ def main(argv=None):
     parser.add_argument("--batch", type=int, default=20, help="scenarios per random model")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=20130275)
+    parser.add_argument("--only", default=",".join(PROGRAMMES),
+                        help="comma-separated input classes to draw from")
     args = parser.parse_args(argv)
+    kinds = tuple(args.only.split(","))
+    if not set(kinds) <= set(PROGRAMMES):
+        parser.error(f"--only: unknown classes {sorted(set(kinds) - set(PROGRAMMES))}")
     sizes = [args.batch] * (args.cases // args.batch)
     if args.cases % args.batch:
         sizes.append(args.cases % args.batch)
@@ -319,18 +509,27 @@ def main(argv=None):
     start = time.perf_counter()
     if args.workers > 1:
         with multiprocessing.Pool(args.workers) as pool:
-            results = pool.starmap(run_batch, zip(seeds, sizes, strict=True), chunksize=1)
+            results = pool.starmap(run_batch, [(s, n, kinds) for s, n in
+                                               zip(seeds, sizes, strict=True)], chunksize=1)
     else:
-        results = [run_batch(s, n) for s, n in zip(seeds, sizes, strict=True)]
+        results = [run_batch(s, n, kinds) for s, n in zip(seeds, sizes, strict=True)]
     elapsed = time.perf_counter() - start
     keys = ("cases", "checked", "violations", "exits", "refused")
     total = {k: sum(r[k] for r in results) for k in keys}
-    by_kind = {k: sum(r["cases"] for r in results if r["kind"] == k) for k in PROGRAMMES}
     worst = min(results, key=lambda r: r["worst"])
     mismatch = sum(not r["warned"] for r in results)
     outside = sum(not r["nominal_inside"] for r in results)
-    print(f"cases            {total['cases']} ({len(results)} random models; "
-          + ", ".join(f"{k} {v}" for k, v in by_kind.items()) + ")")
+    print(f"cases            {total['cases']} ({len(results)} random models)")
+    print(f"{'class':<14}{'models':>7}{'cases':>7}{'checked':>10}{'violations':>11}"
+          f"{'exits':>7}  worst margin")
+    for kind in kinds:
+        mine = [r for r in results if r["kind"] == kind]
+        row = {k: sum(r[k] for r in mine) for k in keys}
+        least = min((r["worst"] for r in mine), default=math.inf)
+        print(f"{kind:<14}{len(mine):>7}{row['cases']:>7}{row['checked']:>10}"
+              f"{row['violations']:>11}{row['exits']:>7}  {least:.3e}")
+    print(f"{'total':<14}{len(results):>7}{total['cases']:>7}{total['checked']:>10}"
+          f"{total['violations']:>11}{total['exits']:>7}  {worst['worst']:.3e}")
     print(f"models refused   {total['refused']} at construction (automatic rule nodes of a "
           "hump table: unsorted or over tolerance), redrawn")
     print(f"checked points   {total['checked']}")
@@ -343,6 +542,12 @@ def main(argv=None):
     others = sorted({w for r in results for w in r["other_warnings"]})
     print(f"other warnings   {len(others)} distinct" + "".join(f"\n                 {w}"
                                                             for w in others[:10]))
+    failing = [r for r in results if r["violations"] or not r["nominal_inside"]]
+    print(f"failing models   {len(failing)} (violations or nominal outside; rerun one with "
+          "run_batch(seed, n))" + "".join(
+              f"\n                 seed {r['seed']} ({r['kind']}, n={r['cases']}): "
+              f"{r['violations']} of {r['checked']}, worst margin {r['worst']:.3e}"
+              + ("" if r["nominal_inside"] else ", nominal outside") for r in failing[:20]))
     print(f"elapsed          {elapsed:.1f} s on {args.workers} worker(s)")
     return 1 if total["violations"] or mismatch or outside else 0
 

@@ -3,11 +3,14 @@
 Random curves (power laws with exponents 1.2-3.5, PCHIP tables with humps and
 inflections, odd polynomials; a third of the ranges astern, across zero), random
 overlapping memberships (``trapmf``/``trimf`` chains without gaps, ``gaussmf``),
-random tolerances and random thrust programmes, including state feedback. The
-properties are the guarantees of method.md, Sect. 4: normalised weights sum to one,
-every weight vanishes outside its rule's interval, the blended lines enclose R(u), and
-the simulated bounds enclose an independent ``solve_ivp`` solution wherever
-``result.valid``; nothing is NaN.
+random tolerances and random thrust programmes, including state feedback, through
+every input path of the compiled engine (``Programme`` corners with true jumps and
+pulses, one row per scenario, ``numba.njit`` laws, ``SpeedFeedback``, ``rpm=``
+programmes, ``outputs="summary"``/``"final"``). The properties are the guarantees of
+method.md, Sect. 4: normalised weights sum to one, every weight vanishes outside its
+rule's interval, the blended lines enclose R(u), and the simulated bounds enclose an
+independent ``solve_ivp`` solution wherever ``result.valid``; nothing is NaN. Known
+violations are tracked by strict xfail tests at the end.
 """
 
 from __future__ import annotations
@@ -15,16 +18,20 @@ from __future__ import annotations
 import math
 import warnings
 
+import numba
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
 from fuzzyship.errors import DomainWarning, ParameterError
 from fuzzyship.linearize import linearize
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.programme import Programme, as_drive
 from fuzzyship.propulsion import Propeller
 
 SETTINGS = settings(deadline=None, max_examples=30, derandomize=True,
@@ -36,8 +43,9 @@ unit = st.floats(0.0, 1.0)
 
 
 @st.composite
-def ranges(draw):
-    hi = 10 ** draw(st.floats(-0.5, 1.3))
+def ranges(draw, hi=None):
+    if hi is None:
+        hi = 10 ** draw(st.floats(-0.5, 1.3))
     if draw(st.integers(0, 2)) == 0:  # astern: the range crosses zero
         return -hi * draw(st.floats(0.1, 0.6)), hi
     return hi * draw(st.floats(0.0, 0.4)), hi
@@ -62,7 +70,9 @@ def curves(draw, lo, hi):
     force = np.concatenate([[0.0], np.cumsum(np.diff(base) * factors)])
     if lo < 0:
         force = force - np.interp(0.0, speed, force)
-    return TabulatedResistance(speed, 10 ** draw(st.floats(0, 3)) * force)
+    force = 10 ** draw(st.floats(0, 3)) * force
+    assume(np.all(np.diff(force) > 0))  # speeds a rounding apart: a flat step, refused
+    return TabulatedResistance(speed, force)
 
 
 @st.composite
@@ -106,10 +116,24 @@ def memberships(draw, lo, hi):
     return out
 
 
+def scaled(curve, factor):
+    """``curve`` times ``factor`` [N/N]: the same shape at another force scale."""
+    if isinstance(curve, PowerLaw):
+        return PowerLaw(curve.coefficient * factor, curve.exponent)
+    if isinstance(curve, PolynomialResistance):
+        return PolynomialResistance(tuple(c * factor for c in curve.coefficients))
+    return TabulatedResistance(curve.speed, curve.force * factor)
+
+
 @st.composite
-def models(draw):
-    lo, hi = draw(ranges())
+def models(draw, unit=False):
+    """A random model; ``unit=True`` draws one on a range ending at 1 m/s with
+    R(1 m/s) = 1 N and a mass of 1-100 kg, the scale the fixed njit laws below are
+    written for."""
+    lo, hi = draw(ranges(1.0 if unit else None))
     curve = draw(curves(lo, hi))
+    if unit:
+        curve = scaled(curve, 1.0 / float(curve(hi)))
     mfs = draw(memberships(lo, hi))
     whole = linearize(curve, lo, hi).speed_band  # 0 for a linear R: one exact rule
     tol = (whole or 0.01 * (hi - lo)) * 10 ** draw(st.floats(-1.3, 0.3))
@@ -117,7 +141,8 @@ def models(draw):
     prop = Propeller((r_hi / 2000.0) ** 0.25, (0.5, -draw(st.floats(0.1, 0.6))),
                      wake_fraction=0.2, thrust_deduction=0.15)
     try:
-        return SurgeModel(mass=10 ** draw(st.floats(0, 6)), curve=curve, speed_range=(lo, hi),
+        return SurgeModel(mass=10 ** draw(st.floats(0, 2 if unit else 6)), curve=curve,
+                          speed_range=(lo, hi),
                           tolerance=tol, regimes=[Regime(f"r{i}", mf) for i, mf in
                                                   enumerate(mfs)], propeller=prop)
     except ParameterError as exc:  # refused clearly, e.g. unsorted automatic nodes
@@ -171,7 +196,7 @@ def scenarios(draw):
     w = hi - lo
     tau = model.total_mass / float(np.median([r.slope for r in model.rules]))
     t = np.linspace(0.0, tau * draw(st.floats(0.5, 5.0)), 50)
-    u0 = np.array([lo + w * draw(st.sampled_from([0.0, 0.3, 1.0])), lo + w * draw(unit)])
+    u0 = np.clip([lo + w * draw(st.sampled_from([0.0, 0.3, 1.0])), lo + w * draw(unit)], lo, hi)
 
     def speed():
         return lo + w * draw(st.floats(0.02, 0.98))
@@ -256,3 +281,427 @@ def test_simulated_bounds_enclose_the_exact_speed(case):
         assert np.all((ref - res.upper[i] <= slack) | ~valid), np.max(ref - res.upper[i])
         assert np.all(((res.lower[i] <= res.nominal[i]) & (res.nominal[i] <= res.upper[i]))
                       | ~valid)
+
+
+# -- every input path of the compiled engine ------------------------------------------------
+#
+# Each property below drives random models through one input path of
+# fuzzyship.programme.as_drive and checks the bounds against solve_ivp (DOP853, rtol
+# REF_RTOL) restarted at every corner and jump of the programme, each piece evaluating the
+# force one-sided (on the segment in force at the piece's midpoint), so that the reference
+# never straddles a jump. Four input classes violate the enclosure today; the properties
+# leave out the three they fail on deterministically, and strict xfail tests at the end of
+# the file track all four: a force with a kink inside a step (a saturation that binds: a
+# kink in u; an rpm ramp through zero: a kink in t between corners, which the rpm property
+# may still draw), corners closer than 1e-12 of the steepest ramp's duration
+# (near-jumps), and summary extremes inside an integration step (ramps).
+
+
+@numba.njit(cache=True)
+def njit_speed_hold(t, u):
+    """Smoothly saturated P control to 0.6 m/s for a unit model (R(1 m/s) = 1 N):
+    about 1 N below 0.4 m/s and -0.15 N at 1 m/s, so the true speed stays in range."""
+    return 0.45 + 0.6 * math.tanh(10.0 * (0.6 - u))
+
+
+@numba.njit(cache=True)
+def njit_surging(t, u):
+    """The same law with a surging set point: time and state feedback together."""
+    return 0.45 + 0.6 * math.tanh(10.0 * (0.6 - u) + 0.5 * math.sin(0.7 * t))
+
+
+NJIT_LAWS = {"hold": njit_speed_hold, "surging": njit_surging}
+
+
+def sided(times, values, tt, mid):
+    """Programme ``(times, values)`` at ``tt`` on the segment in force at ``mid``: the
+    one-sided value at a corner or jump of the piece that contains ``mid``."""
+    values = np.asarray(values, dtype=float)
+    k = int(np.searchsorted(times, mid, side="right")) - 1
+    if k < 0:
+        return values[..., 0]
+    if k >= len(times) - 1:
+        return values[..., -1]
+    t0, t1 = times[k], times[k + 1]
+    lam = min(max((tt - t0) / (t1 - t0), 0.0), 1.0)
+    return values[..., k] + lam * (values[..., k + 1] - values[..., k])
+
+
+def exact_sided(model, force, t, u0, edges=()):
+    """solve_ivp (DOP853, rtol REF_RTOL) on ``model.curve`` driven by ``force(t, u,
+    mid)``, restarted at every time of ``edges`` inside ``t``; the speeds at ``t``."""
+    curve, m = model.curve, model.total_mass
+    dlo, dhi = curve.domain
+    scale = max(1.0, *(abs(x) for x in model.speed_range))
+    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
+    out, y0 = np.empty(len(t)), float(u0)
+    out[0] = y0
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        def rhs(tt, y, mid=0.5 * (a + b)):
+            u = min(max(y[0], dlo), dhi)
+            return [(float(force(tt, y[0], mid)) - float(curve(u))) / m]
+
+        sel = (t > a) & (t <= b)
+        sol = solve_ivp(rhs, (a, b), [y0], method="DOP853", rtol=REF_RTOL,
+                        atol=1e-14 * scale, dense_output=True)
+        assert sol.status == 0, sol.message
+        if sel.any():
+            out[sel] = sol.sol(t[sel])[0]
+        y0 = float(sol.y[0, -1])
+    return out
+
+
+def programme_force(prog, row=0):
+    """``force(t, u, mid)`` of one row of a thrust :class:`Programme`, one-sided."""
+    values = np.atleast_2d(prog.values)[row]
+    return lambda tt, u, mid: float(sided(prog.times, values, tt, mid))
+
+
+def assert_encloses(res, refs):
+    """``lower <= exact <= upper`` (and the nominal between) wherever ``res.valid``;
+    ``refs`` holds one exact trajectory per scenario (one for a scalar run)."""
+    lower, upper, nominal, valid = (np.atleast_2d(a) for a in
+                                    (res.lower, res.upper, res.nominal, res.valid))
+    for a in (lower, upper, nominal, np.atleast_2d(res.numerical_margin)):
+        assert not np.isnan(a).any()
+    exits = {e.scenario for e in res.exits if e.trajectory in ("lower", "upper")}
+    for i, ref in enumerate(refs):
+        if i in exits:
+            assert not valid[i].all()
+        slack = SLACK * np.maximum(1.0, np.abs(ref))
+        ok = valid[i]
+        assert np.all((lower[i] - ref <= slack) | ~ok), (i, np.max(lower[i] - ref))
+        assert np.all((ref - upper[i] <= slack) | ~ok), (i, np.max(ref - upper[i]))
+        assert np.all(((lower[i] <= nominal[i]) & (nominal[i] <= upper[i])) | ~ok)
+
+
+def start_speeds(draw, model, n):
+    """``n`` start speeds: an end or 30 % of the range, then anywhere in it."""
+    lo, hi = model.speed_range
+    first = [lo + (hi - lo) * draw(st.sampled_from([0.0, 0.3, 1.0]))]
+    return np.clip(first + [lo + (hi - lo) * draw(unit) for _ in range(n - 1)], lo, hi)
+
+
+def horizon(draw, model):
+    """A few time constants of ``model`` [s]."""
+    tau = model.total_mass / float(np.median([r.slope for r in model.rules]))
+    return tau * draw(st.floats(0.5, 5.0))
+
+
+def thrust_level(draw, model):
+    """Draws thrusts [N] that hold speeds inside the range: the true speed stays there."""
+    lo, hi = model.speed_range
+    return lambda: float(model.curve(lo + (hi - lo) * draw(st.floats(0.02, 0.98))))
+
+
+@st.composite
+def programmes(draw, t, rows, level, flat=False):
+    """A :class:`Programme` over ``t`` with ``rows`` rows of ``level()`` values: random
+    corners (some before ``t[0]`` or after ``t[-1]``), some of them true jumps (a repeated
+    time), a quarter of them on an output time, and up to two short pulses (two jumps
+    closer together than the outputs); ``flat`` holds the value between corners (every
+    corner a jump). Distinct corners are at least 1e-6 of the span apart (closer ones: see
+    the xfail tests)."""
+    t0, span = float(t[0]), float(t[-1] - t[0])
+    gaps = draw(st.lists(st.floats(1e-3, 0.6), min_size=1, max_size=6))
+    times, cols = [], []
+    for x in t0 + span * (np.cumsum(gaps) - 0.1):
+        if draw(st.integers(0, 3)) == 0:  # on an output time
+            x = float(t[np.argmin(np.abs(t - x))])
+        if times and x <= times[-1]:  # snapped onto or before the last corner
+            continue
+        jumps = flat or draw(st.booleans())
+        if flat and cols:  # hold the last value up to the jump
+            times.append(x)
+            cols.append(cols[-1])
+        times.append(x)
+        cols.append([level() for _ in range(rows)])
+        if jumps and not flat:  # twice: a jump at x
+            times.append(x)
+            cols.append([level() for _ in range(rows)])
+    before = Programme(times, np.array(cols).T)
+    for _ in range(draw(st.integers(0, 2))):  # a pulse of 1e-4..3e-2 of the span
+        start = t0 + span * draw(st.floats(0.02, 0.95))
+        width = span * 10 ** draw(st.floats(-4.0, -1.5))
+        height = [level() for _ in range(rows)]
+        for x, pair in ((start, (before(start), height)),
+                        (start + width, (height, before(start + width)))):
+            for value in pair:
+                times.append(x)
+                cols.append(np.broadcast_to(value, (rows,)).tolist())
+    order = np.argsort(times, kind="stable")
+    times = np.asarray(times)[order]
+    values = np.asarray(cols)[order].T
+    distinct, count = np.unique(times, return_counts=True)
+    assume(count.max() <= 2)  # a pulse landed on a jump: drawn again
+    assume(np.all(np.diff(distinct) > 1e-6 * span))  # not a near-jump (xfail tests)
+    return Programme(times, values[0] if rows == 1 else values)
+
+
+def quiet(model, *args, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)
+        return model.simulate(*args, **kwargs)
+
+
+@settings(SETTINGS, max_examples=60)
+@given(st.data())
+def test_programme_with_jumps_and_pulses_is_enclosed(data):
+    """(a) one Programme, shared by a batch or for a scalar run, between sparse outputs."""
+    draw = data.draw
+    model = draw(models())
+    end = horizon(draw, model)
+    # sparse outputs, from t0 = 0 or another start: each trajectory keeps its own clock
+    t = end * (draw(st.sampled_from([0.0, -0.5, 2.0])) + np.linspace(0.0, 1.0,
+                                                                     draw(st.integers(2, 8))))
+    prog = draw(programmes(t, 1, thrust_level(draw, model)))
+    n = draw(st.sampled_from([None, 2]))
+    u0 = start_speeds(draw, model, n or 1)
+    res = quiet(model, prog, t, u0[0] if n is None else u0)
+    force = programme_force(prog)
+    assert_encloses(res, [exact_sided(model, force, t, x, prog.times) for x in u0])
+
+
+@settings(SETTINGS, max_examples=40)
+@given(st.data())
+def test_programme_rows_per_scenario_are_enclosed(data):
+    """(b) one row of corner values per scenario: values of shape (n, P)."""
+    draw = data.draw
+    model = draw(models())
+    n = draw(st.integers(2, 3))
+    t = np.linspace(0.0, horizon(draw, model), draw(st.integers(2, 30)))
+    prog = draw(programmes(t, n, thrust_level(draw, model)))
+    u0 = start_speeds(draw, model, n)
+    res = quiet(model, prog, t, u0)
+    assert_encloses(res, [exact_sided(model, programme_force(prog, i), t, u0[i], prog.times)
+                          for i in range(n)])
+
+
+@settings(SETTINGS, max_examples=30)
+@given(models(unit=True), st.sampled_from(sorted(NJIT_LAWS)), st.data())
+def test_njit_feedback_is_enclosed(model, name, data):
+    """(c) a numba.njit law f(t, u), compiled into the engine's loop."""
+    law = NJIT_LAWS[name]
+    t = np.linspace(0.0, horizon(data.draw, model), 30)
+    u0 = start_speeds(data.draw, model, 2)
+    res = quiet(model, law, t, u0)
+
+    def force(tt, u, mid):
+        return law(float(tt), float(u))
+
+    assert_encloses(res, [exact_sided(model, force, t, x) for x in u0])
+
+
+@settings(SETTINGS, max_examples=40)
+@given(st.data())
+def test_speed_feedback_runs_compiled_and_is_enclosed(data):
+    """(d) SpeedFeedback with constant limits and a constant or Programme reference. The
+    limits hold the demand at every speed of the range (a saturation that binds puts a
+    kink in T(u): see the xfail tests)."""
+    draw = data.draw
+    model = draw(models())
+    lo, hi = model.speed_range
+
+    def speed():
+        return lo + (hi - lo) * draw(st.floats(0.02, 0.98))
+
+    t = np.linspace(0.0, horizon(draw, model), draw(st.integers(2, 30)))
+    if draw(st.booleans()):
+        reference = speed()
+        edges, at = (), np.array([reference])
+    else:
+        reference = draw(programmes(t, 1, speed))
+        edges, at = reference.times, reference.values
+    gain = 10 ** draw(st.floats(-1, 1.5)) * (float(model.curve(hi)) - float(model.curve(lo)))
+    gain /= hi - lo
+    held = model.thrust_for_speed(at)
+    room = 10 ** draw(st.floats(-3, 0)) * float(np.ptp(model.curve(np.array([lo, hi]))))
+    limits = (float(np.min(held + gain * (at - hi))) - room,
+              float(np.max(held + gain * (at - lo))) + room)
+    law = SpeedFeedback(model, reference, gain, thrust_limits=limits)
+    u0 = start_speeds(draw, model, 2)
+    assert as_drive(model, law, None, t, 2).compiled
+    res = quiet(model, law, t, u0)
+
+    def force(tt, u, mid):
+        r = reference
+        if isinstance(reference, Programme):
+            r = float(sided(reference.times, reference.values, tt, mid))
+        demand = float(model.thrust_for_speed(r)) + gain * (r - u)
+        return min(max(demand, limits[0]), limits[1])
+
+    assert_encloses(res, [exact_sided(model, force, t, x, edges) for x in u0])
+
+
+@settings(SETTINGS, max_examples=40)
+@given(st.data())
+def test_summary_and_final_bracket_the_exact_extremes(data):
+    """(e) outputs='summary' and 'final' from two output times: the extremes come from
+    the integration's step ends. Held programmes (jumps and pulses), whose exact extremes
+    lie at corners, for the extremes; any programme for the final value."""
+    draw = data.draw
+    model = draw(models())
+    t = np.array([0.0, horizon(draw, model)])
+    n = draw(st.integers(1, 2))
+    flat = draw(st.booleans())
+    prog = draw(programmes(t, n, thrust_level(draw, model), flat=flat))
+    u0 = start_speeds(draw, model, n)
+    summary = quiet(model, prog, t, u0, outputs="summary")
+    final = quiet(model, prog, t, u0, outputs="final")
+    assert final.minimum is None and summary.nominal is None
+    # the exact speed on a fine grid with every corner: any of its values lies within the
+    # exact extremes, so a bound beyond one of them is a violation
+    inner = prog.times[(prog.times > t[0]) & (prog.times < t[-1])]
+    fine = np.unique(np.concatenate([np.linspace(t[0], t[-1], 201), inner]))
+    exits = {e.scenario for r in (summary, final) for e in r.exits
+             if e.trajectory in ("lower", "upper")}
+    for i in set(range(n)) - exits:
+        ref = exact_sided(model, programme_force(prog, i), fine, u0[i], prog.times)
+        slack = SLACK * np.maximum(1.0, np.abs(ref))
+        for res in (summary, final):
+            assert res.final.lower[i] <= ref[-1] + slack[-1], (i, res.final.lower[i] - ref[-1])
+            assert ref[-1] <= res.final.upper[i] + slack[-1], (i, ref[-1] - res.final.upper[i])
+        if flat:
+            low, high = np.argmin(ref), np.argmax(ref)
+            assert summary.minimum.lower[i] <= ref[low] + slack[low], \
+                (i, summary.minimum.lower[i] - ref[low])
+            assert summary.maximum.upper[i] >= ref[high] - slack[high], \
+                (i, ref[high] - summary.maximum.upper[i])
+
+
+@settings(SETTINGS, max_examples=30)
+@given(st.data())
+def test_rpm_programme_with_a_propeller_is_enclosed(data):
+    """(f) rpm given as a Programme (jumps and pulses included) to the model's propeller."""
+    draw = data.draw
+    model = draw(models())
+    prop = model.propeller
+    lo, hi = model.speed_range
+
+    def rpm():
+        target = lo + (hi - lo) * draw(st.floats(0.02, 0.98))
+        return 60.0 * float(prop.shaft_speed_for(target, float(model.curve(target))))
+
+    t = np.linspace(0.0, horizon(draw, model), draw(st.integers(2, 30)))
+    n = draw(st.integers(1, 2))
+    prog = draw(programmes(t, n, rpm))
+    u0 = start_speeds(draw, model, n)
+    res = quiet(model, t=t, u0=u0, rpm=prog)
+    refs = []
+    for i in range(n):
+        shaft = programme_force(prog, i)
+
+        def force(tt, u, mid, shaft=shaft):
+            return float(prop.net_thrust(u, shaft(tt, u, mid) / 60.0))
+
+        refs.append(exact_sided(model, force, t, u0[i], prog.times))
+    assert_encloses(res, refs)
+
+
+# -- known violations: minimal reproducers, tracked until the engine is fixed ---------------
+
+
+def linear_model():
+    """R(u) = u N on [0, 1] m/s, 1 kg, one exact rule: nominal = lower = upper up to the
+    numerical margin, so any integration error beyond the margin shows."""
+    return SurgeModel(mass=1.0, curve=PolynomialResistance((1.0,)), speed_range=(0.0, 1.0),
+                      tolerance=0.01,
+                      regimes=[Regime("all", Membership("trapmf", (0, 0, 1, 1)))])
+
+
+@pytest.mark.xfail(strict=True, reason="a kink of T(u) (a binding saturation) inside a step "
+                   "defeats the embedded error estimate: exact - upper = 5.1e-7 m/s against "
+                   "a margin of 8.3e-9 (the same for njit and Python callables)")
+def test_a_saturation_knee_inside_a_step_stays_enclosed():
+    model = linear_model()
+    # T = clip(0.6 + 5 (0.6 - u), -0.2, 1): saturated (T = 1) below the knee u = 0.52
+    law = SpeedFeedback(model, 0.6, 5.0, thrust_limits=(-0.2, 1.0))
+
+    def python(tt, u):  # the same law as a Python callable
+        return np.clip(3.6 - 5.0 * np.asarray(u), -0.2, 1.0)
+
+    assert np.allclose(law(0.0, np.array([0.3, 0.52, 0.7])), python(0.0, [0.3, 0.52, 0.7]))
+    # exact: u' = 1 - u up to the knee at t1 = ln(0.55/0.48), then u' = 3.6 - 6 u
+    t1 = math.log(0.55 / 0.48)
+    exact = 0.6 - 0.08 * math.exp(-6.0 * (0.16 - t1))
+    for thrust in (law, python):
+        res = model.simulate(thrust, [0.0, 0.16], 0.45)
+        assert res.lower[-1] <= exact + SLACK and exact <= res.upper[-1] + SLACK, \
+            (res.upper[-1], exact, res.numerical_margin[-1])
+
+
+@pytest.mark.xfail(strict=True, reason="a bound that grazes a moving saturation knee (the "
+                   "clipped law of benchmarks/stress.py, njit-clip seed 2961073430) is off by "
+                   "far more than its margin: exact - upper = 3.27e-4 m/s against 1.1e-7 at "
+                   "t = 12.86 s, and the nominal is 3.6e-5 above the upper bound (the same "
+                   "for the njit law)")
+def test_a_bound_grazing_a_moving_saturation_knee_stays_enclosed():
+    lo = 0.20745708749582917
+    model = SurgeModel(
+        mass=71.91003371263066, curve=PowerLaw(1.0, 1.4599692540727984), speed_range=(lo, 1.0),
+        tolerance=0.007019770204683562, regimes=[
+            Regime("r0", Membership("trapmf", (lo, lo, 0.42852109966265073,
+                                               0.4358807724350283))),
+            Regime("r1", Membership("trapmf", (0.41868701505379324, 0.4342424200268213,
+                                               0.4583592868831018, 0.4667295615982444))),
+            Regime("r2", Membership("trapmf", (0.4581189961337491, 0.46468837190540596,
+                                               0.4758590097360533, 0.49086270769520357))),
+            Regime("r3", Membership("trapmf", (0.48455352574344424, 0.4936467333305255,
+                                               1.0, 1.0)))])
+
+    def law(tt, u):  # clipped P control with a surging set point: the knee moves
+        return np.clip(0.5 + 0.4 * np.sin(0.7 * np.asarray(tt)) + 5.0 * (0.6 - np.asarray(u)),
+                       -0.2, 1.0)
+
+    t = np.linspace(0.0, 73.50681784835497, 81)
+    u0 = 0.9769865813629827
+    res = model.simulate(law, t, u0)
+    ref = exact_sided(model, lambda tt, u, mid: float(law(tt, u)), t, u0)
+    assert_encloses(res, [ref])
+
+
+@pytest.mark.xfail(strict=True, reason="the propeller thrust has a kink where the shaft "
+                   "speed crosses zero (its |n| terms); an rpm ramp through zero puts it inside "
+                   "a step, and the error estimate misses it: lower exceeds the exact speed by "
+                   "1.9e-4 m/s against a margin of 2.1e-7")
+def test_an_rpm_ramp_through_zero_stays_enclosed():
+    prop = Propeller(0.25, (0.5, -0.5), wake_fraction=0.2, thrust_deduction=0.15)
+    model = SurgeModel(mass=8.0, curve=PolynomialResistance((0.7,)), speed_range=(-5.0, 10.0),
+                       tolerance=0.01,
+                       regimes=[Regime("all", Membership("trapmf", (-5, -5, 10, 10)))],
+                       propeller=prop)
+    prog = Programme([0.0, 0.3], [-300.0, 300.0])  # n = 0 at 0.15 s, between the corners
+    t = np.array([0.0, 0.294])
+    res = model.simulate(t=t, u0=-3.0, rpm=prog)
+
+    def force(tt, u, mid):
+        return float(prop.net_thrust(u, float(prog(tt)) / 60.0))
+
+    # the reference restarts at the zero crossing too
+    assert_encloses(res, [exact_sided(model, force, t, -3.0, [0.15])])
+
+
+@pytest.mark.xfail(strict=True, reason="programme corners are dropped as collinear against "
+                   "1e-12 of the steepest slope of the whole programme, so a near-jump (a "
+                   "1e-12 s ramp) removes the corner at 30 s: lower exceeds the exact speed "
+                   "by 1.42 m/s at 40 s (reference=True follows the altered programme too)")
+def test_a_near_jump_keeps_the_other_corners():
+    model = SurgeModel(mass=1000.0, added_mass=100.0, curve=PowerLaw(20.0, 2.0),
+                       speed_range=(0.0, 10.0), tolerance=0.2,
+                       regimes=[Regime("slow", Membership("trapmf", (0, 0, 3, 5))),
+                                Regime("fast", Membership("trapmf", (3, 5, 10, 10)))])
+    prog = Programme([0.0, 10.0, 10.0 + 1e-12, 30.0, 60.0], [400, 400, 1800, 900, 900])
+    t = np.linspace(0.0, 60.0, 13)
+    res = model.simulate(prog, t, 0.5)
+    assert_encloses(res, [exact_sided(model, programme_force(prog), t, 0.5, prog.times)])
+
+
+@pytest.mark.xfail(strict=True, reason="outputs='summary' takes the extremes at step ends "
+                   "and outputs only: a minimum inside a step (thrust ramping up) is missed, "
+                   "minimum.lower exceeds the exact minimum by 3e-4 m/s")
+def test_summary_minimum_inside_a_step_is_bracketed():
+    model = linear_model()
+    res = model.simulate(Programme([0.0, 1.0], [0.0, 1.0]), [0.0, 1.0], 0.5,
+                         outputs="summary")
+    # u' = t - u from 0.5: u = t - 1 + 1.5 exp(-t), least at t = ln 1.5 where u = ln 1.5
+    assert res.minimum.lower <= math.log(1.5) + SLACK, res.minimum.lower - math.log(1.5)
