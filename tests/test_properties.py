@@ -609,10 +609,7 @@ def linear_model():
                       regimes=[Regime("all", Membership("trapmf", (0, 0, 1, 1)))])
 
 
-@pytest.mark.xfail(strict=True, reason="a kink of T(u) (a binding saturation) inside a step "
-                   "defeats the embedded error estimate: exact - upper = 5.1e-7 m/s against "
-                   "a margin of 8.3e-9 (the same for njit and Python callables)")
-def test_a_saturation_knee_inside_a_step_stays_enclosed():
+def _knee_case():
     model = linear_model()
     # T = clip(0.6 + 5 (0.6 - u), -0.2, 1): saturated (T = 1) below the knee u = 0.52
     law = SpeedFeedback(model, 0.6, 5.0, thrust_limits=(-0.2, 1.0))
@@ -624,10 +621,27 @@ def test_a_saturation_knee_inside_a_step_stays_enclosed():
     # exact: u' = 1 - u up to the knee at t1 = ln(0.55/0.48), then u' = 3.6 - 6 u
     t1 = math.log(0.55 / 0.48)
     exact = 0.6 - 0.08 * math.exp(-6.0 * (0.16 - t1))
-    for thrust in (law, python):
-        res = model.simulate(thrust, [0.0, 0.16], 0.45)
-        assert res.lower[-1] <= exact + SLACK and exact <= res.upper[-1] + SLACK, \
-            (res.upper[-1], exact, res.numerical_margin[-1])
+    return model, law, python, exact
+
+
+def test_a_saturation_knee_of_the_built_in_feedback_ends_a_step():
+    """The engine knows SpeedFeedback's saturation: a step that would cross its knee is
+    cut there, as at a blend kink, so the margin holds (it failed by 5.1e-7 m/s before)."""
+    model, law, _, exact = _knee_case()
+    res = model.simulate(law, [0.0, 0.16], 0.45)
+    assert res.lower[-1] <= exact + SLACK and exact <= res.upper[-1] + SLACK, \
+        (res.upper[-1], exact, res.numerical_margin[-1])
+
+
+@pytest.mark.xfail(strict=True, reason="a kink of a user's T(u) (a binding saturation) "
+                   "inside a step defeats the embedded error estimate: exact - upper = 5.1e-7 "
+                   "m/s against a margin of 8.3e-9 (the same for njit callables); the engine "
+                   "cannot see inside a user's callable")
+def test_a_saturation_knee_of_a_python_callable_inside_a_step_stays_enclosed():
+    model, _, python, exact = _knee_case()
+    res = model.simulate(python, [0.0, 0.16], 0.45)
+    assert res.lower[-1] <= exact + SLACK and exact <= res.upper[-1] + SLACK, \
+        (res.upper[-1], exact, res.numerical_margin[-1])
 
 
 @pytest.mark.xfail(strict=True, reason="a bound that grazes a moving saturation knee (the "
@@ -660,10 +674,6 @@ def test_a_bound_grazing_a_moving_saturation_knee_stays_enclosed():
     assert_encloses(res, [ref])
 
 
-@pytest.mark.xfail(strict=True, reason="the propeller thrust has a kink where the shaft "
-                   "speed crosses zero (its |n| terms); an rpm ramp through zero puts it inside "
-                   "a step, and the error estimate misses it: lower exceeds the exact speed by "
-                   "1.9e-4 m/s against a margin of 2.1e-7")
 def test_an_rpm_ramp_through_zero_stays_enclosed():
     prop = Propeller(0.25, (0.5, -0.5), wake_fraction=0.2, thrust_deduction=0.15)
     model = SurgeModel(mass=8.0, curve=PolynomialResistance((0.7,)), speed_range=(-5.0, 10.0),
@@ -681,10 +691,6 @@ def test_an_rpm_ramp_through_zero_stays_enclosed():
     assert_encloses(res, [exact_sided(model, force, t, -3.0, [0.15])])
 
 
-@pytest.mark.xfail(strict=True, reason="programme corners are dropped as collinear against "
-                   "1e-12 of the steepest slope of the whole programme, so a near-jump (a "
-                   "1e-12 s ramp) removes the corner at 30 s: lower exceeds the exact speed "
-                   "by 1.42 m/s at 40 s (reference=True follows the altered programme too)")
 def test_a_near_jump_keeps_the_other_corners():
     model = SurgeModel(mass=1000.0, added_mass=100.0, curve=PowerLaw(20.0, 2.0),
                        speed_range=(0.0, 10.0), tolerance=0.2,
@@ -696,9 +702,6 @@ def test_a_near_jump_keeps_the_other_corners():
     assert_encloses(res, [exact_sided(model, programme_force(prog), t, 0.5, prog.times)])
 
 
-@pytest.mark.xfail(strict=True, reason="outputs='summary' takes the extremes at step ends "
-                   "and outputs only: a minimum inside a step (thrust ramping up) is missed, "
-                   "minimum.lower exceeds the exact minimum by 3e-4 m/s")
 def test_summary_minimum_inside_a_step_is_bracketed():
     model = linear_model()
     res = model.simulate(Programme([0.0, 1.0], [0.0, 1.0]), [0.0, 1.0], 0.5,

@@ -219,7 +219,14 @@ def test_combinations_the_argument_does_not_cover_are_refused(ship, astern):
     with pytest.raises(ParameterError, match="needs a propeller"):
         astern.simulate(1.0, [0, 1], 1.0, uncertainty={"thrust_deduction": (0.1, 0.2)})
     with pytest.raises(ParameterError, match="no astern range"):
-        ship.simulate(1e5, [0, 1], 1.0, uncertainty={"current": (-0.5, 0.5)})
+        ship.simulate(1e5, [0, 1], 0.2, uncertainty={"current": (-0.5, 0.5)})
+    with pytest.raises(ParameterError, match="no astern range"):
+        dataclasses.replace(ship, uncertainty={"current": (-0.5, 0.5)})
+    # from a start the current cannot reverse it is fine: coasting, the fastest member
+    # drifts with a 0.5 m/s current, so the speed through the water stays >= 0
+    res = ship.simulate(0.0, np.linspace(0, 3000, 31), 1.0,
+                        uncertainty={"current": (-0.5, 0.5)})
+    assert res.ok and np.all(res.upper >= 0.5) and res.lower[-1] < 0.2
     # a current that only ever slows the water relative to the ship is fine
     ship.simulate(1e5, [0, 1], 1.0, uncertainty={"current": (-0.5, 0.0)})
     with pytest.raises(ParameterError, match="unknown uncertainty key 'mas' .*'mass'"):

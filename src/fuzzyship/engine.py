@@ -238,6 +238,31 @@ def _force(kind, times, values, row, seg, params, user, generic, data, index, un
 
 
 @numba.njit(cache=True)
+def _saturation_fraction(kind, times, values, row, seg, params, generic, data, index, t0, u0,
+                         t1, u1):
+    """Fraction of a step at which the built-in speed feedback enters or leaves its
+    saturation (a kink of the force in u and t), or 1 for none; as for blend kinks,
+    within 1 % of either end it is let through."""
+    if kind != FORCE_FEEDBACK:
+        return 1.0
+    low = params[1]
+    high = params[2]
+    if not (np.isfinite(low) or np.isfinite(high)):
+        return 1.0
+    r0 = _programme(times, values, row, seg, t0)
+    r1 = _programme(times, values, row, seg, t1)
+    d0 = blend_value(generic, data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
+    d1 = blend_value(generic, data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
+    theta = 1.0
+    for limit in (low, high):
+        if np.isfinite(limit) and (d0 - limit) * (d1 - limit) < 0.0:
+            x = (d0 - limit) / (d0 - d1)
+            if 0.01 < x < 0.99:
+                theta = min(theta, x)
+    return theta
+
+
+@numba.njit(cache=True)
 def _acceleration(unc, force, line_value):
     """``du/dt`` [m/s^2] from the force [N] and the line's resistance [N] at the line's
     worst case: the factor on R and the mass chosen by sign (``docs/uncertainty.md``)."""
@@ -386,6 +411,38 @@ def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, o
 
 
 @numba.njit(cache=True)
+def _interior_extrema(u0, u1, h, ks, coef, acc, err, safety, res):
+    """Track an extremum of the continuous extension strictly inside a step.
+
+    ``p(x) = u0 + x (c0 + x (c1 + x (c2 + x c3)))``: its derivative, a cubic, is scanned at
+    nine points of ``[0, 1]`` and each sign change refined by bisection. At a root the
+    value and its margin (with the Hermite gap, as at an output) enter the summary.
+    """
+    _dense_coefficients(u0, u1, h, ks, coef)
+    c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
+    prev_x = 0.0
+    prev_d = c0
+    for i in range(1, 9):
+        x = i / 8.0
+        d = c0 + x * (2.0 * c1 + x * (3.0 * c2 + x * 4.0 * c3))
+        if prev_d * d < 0.0:
+            a, b, da = prev_x, x, prev_d
+            for _ in range(40):
+                mid = 0.5 * (a + b)
+                dm = c0 + mid * (2.0 * c1 + mid * (3.0 * c2 + mid * 4.0 * c3))
+                if da * dm <= 0.0:
+                    b = mid
+                else:
+                    a, da = mid, dm
+            xr = 0.5 * (a + b)
+            value = u0 + xr * (c0 + xr * (c1 + xr * (c2 + xr * c3)))
+            hermite = coef[4] + xr * (coef[5] + xr * (coef[6] + xr * coef[7]))
+            _track(res, value, safety * (acc + err + abs(value - hermite)))
+        prev_x = x
+        prev_d = d
+
+
+@numba.njit(cache=True)
 def _track(res, value, margin):
     """Running minimum and maximum of the unwidened line, and the largest margin."""
     if value < res[2]:
@@ -481,13 +538,16 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
             break
         err = _error(h, ks)
         ratio = err / (atol + rtol * max(abs(u), abs(u_new)))
-        cut = _kink_fraction(kinks, u - shift, u_new - shift)
+        cut = min(_kink_fraction(kinks, u - shift, u_new - shift),
+                  _saturation_fraction(kind, times, values, row, seg, params, generic, data,
+                                       index, t, u, t + h, u_new))
         h_next = _new_step(h, ratio, cut)
         if ratio <= 1.0 and cut >= 1.0:
             t_new = t_stop if hit else t + h
             if mode != OUT_FINAL:
                 j = _outputs(t_out, j, t, h, t_new, u, u_new, ks, acc, err, safety, widen,
                              mode, out_row, marg_row, margin_op, res, lo, hi, tol, coef)
+                _interior_extrema(u, u_new, h, ks, coef, acc, err, safety, res)
             acc += err
             _note_exit(res, lo, hi, tol, t, h, u, u_new, u_new + widen * safety * acc)
             _track(res, u_new, safety * acc)
@@ -721,6 +781,7 @@ def _lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_o
                 jnext[e] = _outputs(t_out, jnext[e], t[e], h[e], t_new, u[e], u_new, ke,
                                     acc[e], err, safety, widens[e], mode, out_row, marg_row,
                                     margin_ops[e], r, lo, hi, tol, coef)
+                _interior_extrema(u[e], u_new, h[e], ke, coef, acc[e], err, safety, r)
             acc[e] += err
             _note_exit(r, lo, hi, tol, t[e], h[e], u[e], u_new,
                        u_new + widens[e] * safety * acc[e])

@@ -205,16 +205,10 @@ def _slope_changes(times, values) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _mark_corners(times, values, change):
-    # one pass for the slope scale, one for the corners: a (n, nt) sample array of a
-    # batch run is large, and numpy's temporaries would cost more than the simulation
+    """Mark inner sample ``j + 1`` as a corner unless, in every row, it lies on the chord
+    of its two neighbours to rounding (a few ulps of the values): dropping it then
+    changes the programme by no more than rounding does. A repeated time is a corner."""
     rows, nt = values.shape
-    scale = 0.0
-    for i in range(rows):
-        for j in range(nt - 1):
-            dt = times[j + 1] - times[j]
-            if dt > 0:
-                scale = max(scale, abs(values[i, j + 1] - values[i, j]) / dt)
-    threshold = 1e-12 * scale + 1e-300
     for j in range(nt - 2):
         if times[j + 1] == times[j] or times[j + 2] == times[j + 1]:
             change[j] = True
@@ -222,9 +216,12 @@ def _mark_corners(times, values, change):
         for j in range(nt - 2):
             if change[j]:
                 continue
-            s0 = (values[i, j + 1] - values[i, j]) / (times[j + 1] - times[j])
-            s1 = (values[i, j + 2] - values[i, j + 1]) / (times[j + 2] - times[j + 1])
-            if abs(s1 - s0) > threshold:
+            a = values[i, j]
+            b = values[i, j + 1]
+            c = values[i, j + 2]
+            lam = (times[j + 1] - times[j]) / (times[j + 2] - times[j])
+            chord = a + lam * (c - a)
+            if abs(b - chord) > 4e-16 * max(abs(a), abs(b), abs(c)):
                 change[j] = True
 
 
@@ -262,6 +259,17 @@ def _from_programme(prog: Programme, n, label, convert=None) -> Drive:
             f"scenario ({n if n is not None else 1})"
         )
     return _corners(prog.times, values, label)
+
+
+def _zero_crossings(times, values) -> np.ndarray:
+    """Times [s] where a piecewise-linear programme passes through zero inside a segment."""
+    if times.size < 2:
+        return np.zeros(0)
+    a, b = values[:, :-1], values[:, 1:]
+    cross = (a * b < 0) & (np.diff(times) > 0)
+    rows, k = np.nonzero(cross)
+    lam = a[rows, k] / (a[rows, k] - b[rows, k])
+    return np.unique(times[k] + lam * (times[k + 1] - times[k]))
 
 
 def _is_njit(f) -> bool:
@@ -327,8 +335,11 @@ def as_drive(model, thrust, rpm, t, n) -> Drive:
                 f"rpm programme: shaft speed {60.0 * bad!r} rpm exceeds max_shaft_speed = "
                 f"{60.0 * nmax!r} rpm; saturate the command first"
             )
+        # the thrust has a kink where the shaft speed passes zero (|n| terms): a step
+        # ends there too
+        stops = np.union1d(base.stops, _zero_crossings(base.times, base.values))
         return Drive(FORCE_PROPELLER, base.times, base.values, prop.kernel_params,
-                     stops=base.stops, label="rpm")
+                     stops=stops, label="rpm")
     if thrust is None:
         raise ParameterError("give thrust [N] (constant, array over t, Programme or callable "
                              "f(t, u)) or rpm")

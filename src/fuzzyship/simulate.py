@@ -613,7 +613,7 @@ def simulate(
     elif not isinstance(uncertainty, Uncertainty):
         uncertainty = Uncertainty.from_mapping(uncertainty)
     if uncertainty is not None:
-        uncertainty.check(model)
+        uncertainty.check(model, u_start)
     rows = line_rows(model, uncertainty)
     speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
                                     mode=mode, rows=rows)

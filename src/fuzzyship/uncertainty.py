@@ -164,8 +164,12 @@ class Uncertainty:
         """True when no interval is given."""
         return all(getattr(self, f.name) is None for f in fields(self))
 
-    def check(self, model) -> None:
+    def check(self, model, u0=None) -> None:
         """Refuse the combinations for which the worst-case argument does not hold.
+
+        ``u0`` [m/s], the start speeds of a simulation, if known: a current that makes
+        ``u - u_c`` negative is then refused only if it does so at the start (later,
+        the engine reports a bound whose speed through the water leaves the range).
 
         Raises
         ------
@@ -192,12 +196,14 @@ class Uncertainty:
         if self.current is not None:
             lo, _ = model.speed_range
             c_lo, c_hi = self.current
-            if lo >= 0.0 and np.any(c_hi > 0.0):
+            starts_below = (u0 is None or np.any(np.asarray(u0, dtype=float) - c_hi < lo))
+            if lo >= 0.0 and np.any(c_hi > 0.0) and starts_below:
                 raise ParameterError(
                     f"uncertainty current = {_show(self._given('current'))} m/s makes the "
                     f"speed through the water u - u_c negative near rest, but model "
                     f"{model.name!r} has no astern range (speed_range starts at {lo!r} "
-                    "m/s): add an astern regime, or bound the current by 0 from above"
+                    "m/s): add an astern regime, bound the current by 0 from above, or "
+                    "give it to simulate with start speeds u0 >= the current's upper end"
                 )
             u = np.linspace(*model.curve.domain if all(
                 map(math.isfinite, model.curve.domain)) else model.speed_range, 2001)
