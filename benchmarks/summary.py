@@ -52,8 +52,11 @@ def main():
     ap.add_argument("--baseline-scenarios", type=int, default=None,
                     help="scenarios the baseline runs, time scaled to n (None: all n)")
     ap.add_argument("--horizon", type=float, default=1_000.0, help="simulated time [s]")
-    ap.add_argument("--steps", type=int, default=1_001,
-                    help="output times of t (summary over them; none stored)")
+    ap.add_argument("--steps", type=int, default=2,
+                    help="output times of t (summary over them and the step ends; none "
+                         "stored); 2, like the baseline's t_eval at the end only")
+    ap.add_argument("--rtol", type=float, default=None,
+                    help="fuzzyship's rtol (None: its default 1e-9)")
     ap.add_argument("--accuracy-scenarios", type=int, default=20,
                     help="scenarios checked against the tight DOP853 references")
     ap.add_argument("--atol", type=float, default=1e-6,
@@ -98,7 +101,7 @@ def main():
     before = peak_rss_mb()
     fs = run_fuzzyship(
         "simulate(model, (n,) thrust, t, u0, outputs='summary')",
-        lambda: model.simulate(thrust, t, u0, outputs="summary"), args.repeat,
+        lambda: model.simulate(thrust, t, u0, outputs="summary", rtol=args.rtol), args.repeat,
         warmup=lambda: model.simulate(thrust[:2], t, u0[:2], outputs="summary"))
     if fs is not None:
         peak = peak_rss_mb()

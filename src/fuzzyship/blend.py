@@ -372,14 +372,21 @@ def evaluate(table: BlendTable, u, line: int = NOMINAL, *, slope: bool = False):
     ndarray or (ndarray, ndarray)
         Arrays shaped like ``u``.
     """
-    arr, lines = np.broadcast_arrays(np.asarray(u, dtype=float), np.asarray(line, dtype=np.int64))
-    if np.any((lines < 0) | (lines > 2)):
-        raise ValueError(f"line indices must be 0, 1 or 2, got {np.unique(lines).tolist()}")
+    arr = np.asarray(u, dtype=float)
+    if isinstance(line, (int, np.integer)):
+        if not 0 <= line <= 2:
+            raise ValueError(f"line index must be 0, 1 or 2, got {line}")
+        lines = np.full(arr.size, line, dtype=np.int64)
+    else:
+        arr, lines = np.broadcast_arrays(arr, np.asarray(line, dtype=np.int64))
+        if np.any((lines < 0) | (lines > 2)):
+            raise ValueError(f"line indices must be 0, 1 or 2, got {np.unique(lines).tolist()}")
+        lines = np.array(lines.reshape(-1))
     flat = np.array(arr.reshape(-1))
     value = np.empty_like(flat)
     deriv = np.empty_like(flat)
-    _blend_array(table.generic, table.data, table.index, np.array(lines.reshape(-1)), flat,
-                 value, deriv, bool(slope))
+    _blend_array(table.generic, table.data, table.index, lines, flat, value, deriv,
+                 bool(slope))
     value = value.reshape(arr.shape)
     if slope:
         return value, deriv.reshape(arr.shape)

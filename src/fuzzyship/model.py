@@ -715,8 +715,8 @@ class SurgeModel:
         if type(u) in _SCALARS and type(thrust) in _SCALARS:
             self._check_scalar(u, thrust)
             table = self.table
-            value = blend.evaluate(table, u, li)
-            return (thrust - float(value)) / self.total_mass
+            value = blend.blend_eval(table.data, table.index, li, float(u))[0]
+            return (thrust - value) / self.total_mass
         u = self.check_speed(u)
         return ((self._thrust_value(thrust, t, u) - blend.evaluate(self.table, u, li))
                 / self.total_mass)
