@@ -20,7 +20,18 @@ case is one scenario of a random :class:`~fuzzyship.model.SurgeModel`:
   may bind and a constant or per-scenario Programme reference ("feedback"); and
   ``outputs="summary"`` / ``"final"`` runs over two output times, checked against the
   exact final value, minimum and maximum, for held programmes (steps, jumps, pulses:
-  "summary") and for programmes with ramps ("summary-ramp").
+  "summary") and for programmes with ramps ("summary-ramp");
+* interval parameters (:class:`~fuzzyship.uncertainty.Uncertainty`, docs/uncertainty.md):
+  random sub-intervals of the resistance factor in (0.5, 1.5), the mass within 20 % of
+  the model's, a force within 20 % of R(hi), a current within 20 % of the range (both
+  signs on astern ranges, else <= 0), wake fraction and thrust deduction in [0, 0.4],
+  with the constant, sampled, timed, controller, rpm and Programme thrusts
+  ("uncertain") or SpeedFeedback ("uncertain-feedback"). Each scenario checks six
+  members: the two worst corners of the box, a random corner, a random interior
+  constant, and smooth and switching histories of the force and the current (the
+  reference restarts at the switch times). The report adds, per class, the median and
+  the maximum over scenarios of the band at the final time (upper - lower) divided by
+  the spread of the checked members' exact final speeds.
 
 Scenarios of one model run as one vectorised ``simulate`` call (``u0`` of shape
 ``(n,)``). Programmes keep the *true* speed inside the range (thrust stays between
@@ -48,6 +59,7 @@ over all checked points (negative would be a violation before slack).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import multiprocessing
 import os
@@ -66,14 +78,20 @@ from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme as Corners
 from fuzzyship.propulsion import Propeller
+from fuzzyship.uncertainty import Uncertainty
 
 REF_RTOL = 1e-10
 SLACK = 1e-9
 PROGRAMMES = ("constant", "touch", "samples", "time", "controller", "rpm", "programme",
-              "njit", "njit-clip", "feedback", "summary", "summary-ramp")
+              "njit", "njit-clip", "feedback", "summary", "summary-ramp", "uncertain",
+              "uncertain-feedback")
 #: Classes run on a unit model (range ending at 1 m/s, R(1 m/s) = 1 N): the fixed njit laws.
 UNIT = ("njit", "njit-clip")
 SUMMARY = ("summary", "summary-ramp")
+#: Classes with interval parameters: their thrusts, and the members checked per scenario.
+UNCERTAIN = {"uncertain": ("constant", "samples", "time", "controller", "rpm", "programme"),
+             "uncertain-feedback": ("feedback",)}
+MEMBERS = ("low corner", "high corner", "random corner", "interior", "smooth", "switching")
 
 
 # -- fixed compiled laws (njit functions compile once per function and process) ------------
@@ -386,6 +404,146 @@ def reference(model, programme, t, u0):
     return out
 
 
+# -- interval parameters: a family of ships ----------------------------------------------
+
+
+def random_uncertainty(rng, model):
+    """Random sub-intervals: k in (0.5, 1.5), the mass within 20 % of the model's, a force
+    within 20 % of R(hi), a current within 20 % of the range (astern ranges; else c <= 0),
+    w and t_d in [0, 0.4]; each given with probability 1/2 to 2/3, at least one."""
+    lo, hi = model.speed_range
+
+    def sub(a, b):
+        return tuple(float(x) for x in np.sort(rng.uniform(a, b, 2)))
+
+    kw = {}
+    if rng.random() < 0.6:
+        kw["resistance_factor"] = sub(0.5, 1.5)
+    if rng.random() < 0.6:
+        kw["mass"] = sub(0.8 * model.total_mass, 1.2 * model.total_mass)
+    if rng.random() < 0.6:
+        r = 0.2 * float(model.curve(hi))
+        kw["disturbance_force"] = sub(-r, r)
+    if rng.random() < 2 / 3:
+        c = 0.2 * (hi - lo)
+        kw["current"] = sub(-c, c if lo < 0 else 0.0)
+    if rng.random() < 0.5:
+        kw["wake_fraction"] = sub(0.0, 0.4)
+    if rng.random() < 0.5:
+        kw["thrust_deduction"] = sub(0.0, 0.4)
+    if not kw:
+        kw["resistance_factor"] = sub(0.5, 1.5)
+    try:
+        Uncertainty(**kw).check(model)
+    except ParameterError as exc:  # a current on a curve that does not increase
+        if "increases with speed" not in str(exc):
+            raise
+        kw.pop("current")
+        kw = kw or {"resistance_factor": sub(0.5, 1.5)}
+    return Uncertainty(**kw)
+
+
+def _iv(unc, name, default):
+    iv = getattr(unc, name)
+    return (default, default) if iv is None else (float(iv[0]), float(iv[1]))
+
+
+class Member:
+    """One member per scenario: constant ``k, m, w, t_d`` (arrays of shape (n,)) and
+    histories ``d(t, mid)``, ``c(t, mid)`` inside their bounds; ``edges`` are the switch
+    times of a switching history (one-sided on the piece that holds ``mid``)."""
+
+    def __init__(self, rng, unc, model, how, n, t):
+        prop = model.propeller
+        ivs = [_iv(unc, "resistance_factor", 1.0), _iv(unc, "mass", model.total_mass),
+               _iv(unc, "wake_fraction", prop.wake_fraction),
+               _iv(unc, "thrust_deduction", prop.thrust_deduction)]
+        d_iv, c_iv = _iv(unc, "disturbance_force", 0.0), _iv(unc, "current", 0.0)
+        self.edges = np.empty(0)
+        # the low corner has the most resistance and the least force, the high the reverse
+        if how in ("low corner", "high corner"):
+            pick = 1 if how == "low corner" else 0
+            self.k, self.m, self.w, self.td = (np.full(n, iv[pick]) for iv in ivs)
+            d, c = d_iv[1 - pick], c_iv[1 - pick]
+            self.d = lambda tt, mid: d
+            self.c = lambda tt, mid: c
+            return
+        if how == "random corner":
+            self.k, self.m, self.w, self.td = (np.where(rng.random(n) < 0.5, *iv) for iv in ivs)
+            d = np.where(rng.random(n) < 0.5, *d_iv)
+            c = np.where(rng.random(n) < 0.5, *c_iv)
+        else:
+            self.k, self.m, self.w, self.td = (rng.uniform(*iv, n) for iv in ivs)
+            d, c = rng.uniform(*d_iv, n), rng.uniform(*c_iv, n)
+        if how in ("random corner", "interior"):
+            self.d = lambda tt, mid: d
+            self.c = lambda tt, mid: c
+            return
+        span = float(t[-1] - t[0])
+        if how == "smooth":
+            self.d, self.c = (self._smooth(rng, *iv, n, span) for iv in (d_iv, c_iv))
+            return
+        self.edges = np.sort(t[0] + span * rng.uniform(0.01, 0.99, int(rng.integers(1, 6))))
+        self.d, self.c = (self._switch(rng, *iv, n, self.edges) for iv in (d_iv, c_iv))
+
+    @staticmethod
+    def _smooth(rng, lo, hi, n, span):
+        f1, f2 = (2 * np.pi * rng.uniform(0.2, 4.0, n) / span for _ in range(2))
+        ph = rng.uniform(0, 2 * np.pi, n)
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        return lambda tt, m_: mid + half * np.sin(f1 * tt + ph) * np.cos(f2 * tt)
+
+    @staticmethod
+    def _switch(rng, lo, hi, n, edges):
+        # each piece at the low end, the high end or inside, per scenario
+        pick = rng.integers(0, 3, (edges.size + 1, n))
+        values = np.where(pick == 0, lo, np.where(pick == 1, hi, rng.uniform(lo, hi, pick.shape)))
+        return lambda tt, mid: values[int(np.searchsorted(edges, mid, side="right"))]
+
+
+def members_reference(model, programme, t, u0, members):
+    """Exact speeds ``(len(members), n, len(t))`` of every member of every scenario, one
+    decoupled system as :func:`reference`, restarted at corners and switch times too."""
+    curve = model.curve
+    dlo, dhi = curve.domain
+    n, count = len(u0), len(members)
+    scale = max(1.0, *(abs(x) for x in model.speed_range))
+    prop = model.propeller
+    rpm = programme.kind == "rpm"
+
+    wet = dataclasses.replace(prop, wake_fraction=0.0, thrust_deduction=0.0)
+    k, m, w, td = (np.stack([getattr(mb, a) for mb in members]) for a in ("k", "m", "w", "td"))
+
+    def rhs(tt, y, mid):
+        u = y.reshape(count, n)
+        c = np.stack([np.broadcast_to(mb.c(tt, mid), (n,)) for mb in members])
+        d = np.stack([np.broadcast_to(mb.d(tt, mid), (n,)) for mb in members])
+        if rpm:
+            shaft = np.array([np.interp(tt, programme.t, v) for v in programme.values]) / 60
+            # (1 - t_d) T_open((1 - w)(u - c)/D, n): the wake enters as a scaled speed
+            force = (1 - td) * wet.thrust((1 - w) * (u - c), shaft)
+        else:
+            force = programme.thrust(tt, u, mid)
+        v = np.clip(u - c, dlo, dhi)
+        return ((force - k * curve(v) + d) / m).ravel()
+
+    edges = np.unique(np.concatenate([[t[0], t[-1]], programme.corners(),
+                                      *(mb.edges for mb in members)]))
+    edges = edges[(edges >= t[0]) & (edges <= t[-1])]
+    out = np.empty((count * n, len(t)))
+    y0 = np.tile(np.asarray(u0, dtype=float), count)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        sel = (t >= a) & (t <= b)
+        sol = solve_ivp(rhs, (a, b), y0, method="DOP853", t_eval=t[sel], dense_output=True,
+                        rtol=REF_RTOL / math.sqrt(count * n), atol=1e-13 * scale,
+                        args=(0.5 * (a + b),))
+        if sol.status != 0:
+            raise RuntimeError(sol.message)
+        out[:, sel] = sol.y
+        y0 = sol.sol(b)
+    return out.reshape(count, n, len(t))
+
+
 # -- the run -----------------------------------------------------------------------------
 
 
@@ -393,6 +551,9 @@ def run_batch(seed, n, kinds=PROGRAMMES):
     """One random model with ``n`` scenarios; returns the counts of this batch."""
     rng = np.random.default_rng(seed)
     kind = kinds[int(rng.integers(len(kinds)))]
+    inner = kind
+    if kind in UNCERTAIN:
+        inner = UNCERTAIN[kind][int(rng.integers(len(UNCERTAIN[kind])))]
     refused = -1
     model = None
     while model is None:
@@ -415,22 +576,45 @@ def run_batch(seed, n, kinds=PROGRAMMES):
         t = np.linspace(0.0, end, int(rng.integers(2, 13)))  # pulses between outputs
     else:
         t = np.linspace(0.0, end, int(rng.integers(30, 120)))
-    prog = Programme(rng, model, kind, n, t)
+    prog = Programme(rng, model, inner, n, t)
     u0 = rng.uniform(lo, hi, n)
     u0[rng.random(n) < 0.1] = lo
     u0[rng.random(n) < 0.1] = hi
+    extra = {}
+    if kind in UNCERTAIN:
+        extra["uncertainty"] = random_uncertainty(rng, model)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DomainWarning)
         if kind in SUMMARY:
             runs = [model.simulate(t=t, u0=u0, outputs=o, **prog.kwargs())
                     for o in ("summary", "final")]
         else:
-            runs = [model.simulate(t=t, u0=u0, **prog.kwargs())]
+            runs = [model.simulate(t=t, u0=u0, **prog.kwargs(), **extra)]
     res = runs[0]
     exits = [e for r in runs for e in r.exits]
     exited = {e.scenario for e in exits if e.trajectory in ("lower", "upper")}
+    ratios = []
     if kind in SUMMARY:
         checked, bad, margin, inside = summary_checks(model, prog, t, u0, runs, exited)
+    elif kind in UNCERTAIN:
+        unc = extra["uncertainty"]
+        members = [Member(rng, unc, model, how, n, t) for how in MEMBERS]
+        exact = members_reference(model, prog, t, u0, members)
+        valid = res.valid
+        slack = SLACK * np.maximum(1.0, np.abs(exact))
+        bad = int(np.sum(valid & ((res.lower - exact > slack) | (exact - res.upper > slack))))
+        rel = np.minimum(exact - res.lower, res.upper - exact) / np.maximum(1.0, np.abs(exact))
+        later = np.broadcast_to(valid[:, 1:], rel[..., 1:].shape)
+        margin = float(np.min(rel[..., 1:][later])) if later.any() else math.inf
+        checked = int(valid.sum()) * len(members)
+        inside = bool(np.all((res.nominal >= res.lower) & (res.nominal <= res.upper) | ~valid))
+        # tightness: the band at the end against the spread of the members' final speeds
+        # (scenarios whose members agree to within 100 slacks, e.g. a wake interval under
+        # a plain thrust, are left out: their spread is the reference's own error)
+        spread = np.ptp(exact[..., -1], axis=0)
+        ends = valid[:, -1] & (spread > 100 * SLACK * np.maximum(1.0, np.abs(exact[0, :, -1])))
+        ratios = ((res.upper[:, -1] - res.lower[:, -1])[ends] / spread[ends]).tolist()
+        ratios += [math.nan] * int(np.sum(valid[:, -1] & ~ends))
     else:
         exact = reference(model, prog, t, u0)
         valid = res.valid
@@ -457,6 +641,7 @@ def run_batch(seed, n, kinds=PROGRAMMES):
         "worst": margin,
         "model": repr(model),
         "nominal_inside": inside,
+        "ratios": ratios,
     }
 
 
@@ -520,15 +705,15 @@ def main(argv=None):
     mismatch = sum(not r["warned"] for r in results)
     outside = sum(not r["nominal_inside"] for r in results)
     print(f"cases            {total['cases']} ({len(results)} random models)")
-    print(f"{'class':<14}{'models':>7}{'cases':>7}{'checked':>10}{'violations':>11}"
+    print(f"{'class':<19}{'models':>7}{'cases':>7}{'checked':>10}{'violations':>11}"
           f"{'exits':>7}  worst margin")
     for kind in kinds:
         mine = [r for r in results if r["kind"] == kind]
         row = {k: sum(r[k] for r in mine) for k in keys}
         least = min((r["worst"] for r in mine), default=math.inf)
-        print(f"{kind:<14}{len(mine):>7}{row['cases']:>7}{row['checked']:>10}"
+        print(f"{kind:<19}{len(mine):>7}{row['cases']:>7}{row['checked']:>10}"
               f"{row['violations']:>11}{row['exits']:>7}  {least:.3e}")
-    print(f"{'total':<14}{len(results):>7}{total['cases']:>7}{total['checked']:>10}"
+    print(f"{'total':<19}{len(results):>7}{total['cases']:>7}{total['checked']:>10}"
           f"{total['violations']:>11}{total['exits']:>7}  {worst['worst']:.3e}")
     print(f"models refused   {total['refused']} at construction (automatic rule nodes of a "
           "hump table: unsorted or over tolerance), redrawn")
@@ -548,6 +733,14 @@ def main(argv=None):
               f"\n                 seed {r['seed']} ({r['kind']}, n={r['cases']}): "
               f"{r['violations']} of {r['checked']}, worst margin {r['worst']:.3e}"
               + ("" if r["nominal_inside"] else ", nominal outside") for r in failing[:20]))
+    for kind in (k for k in kinds if k in UNCERTAIN):
+        every = np.array([x for r in results if r["kind"] == kind for x in r["ratios"]])
+        ratios = every[~np.isnan(every)]
+        if ratios.size:
+            print(f"tightness        {kind}: band / members' spread at the final time, median "
+                  f"{np.median(ratios):.3g}, max {np.max(ratios):.3g} over {ratios.size} "
+                  f"scenarios ({len(MEMBERS)} members each; {every.size - ratios.size} with "
+                  f"a spread below {100 * SLACK:g}*max(1,|u|) left out)")
     print(f"elapsed          {elapsed:.1f} s on {args.workers} worker(s)")
     return 1 if total["violations"] or mismatch or outside else 0
 

@@ -271,7 +271,7 @@ API_CASES = [
     ("band-above-outside", lambda: ship().band_above(11.0), DomainError,
      ["u = 11.0 m/s", "outside", "speed_range [0.0, 10.0]"]),
     ("band-above-current-without-astern",
-     lambda: ship().band_above(5.0, {"current": (-0.5, 0.5)}), ParameterError,
+     lambda: ship().band_above(0.2, {"current": (-0.5, 0.5)}), ParameterError,
      ["current = [-0.5, 0.5] m/s", "no astern range"]),
     # -- tune --------------------------------------------------------------------------
     ("tune-unknown-objective", lambda: fs.tune(ship(), "comfort"), ParameterError,

@@ -100,7 +100,42 @@ def test_check_lists_rules_and_bands(capsys, path):
     rule_lines = [line for line in out.splitlines() if line.split()[:1] and
                   line.split()[0].isdigit()]
     assert len(rule_lines) == len(model.rules)
+    # the headline: the steady band above 25, 50 and 75 % of the top speed (docs/band.md)
+    lo, hi = model.speed_range
+    rows = [line.split() for line in out.splitlines() if line.startswith("u >= ")]
+    assert len(rows) == 3
+    for row, frac in zip(rows, (0.25, 0.5, 0.75), strict=True):
+        u = frac * hi if lo <= frac * hi else lo + frac * (hi - lo)
+        # u >= 4.25 m/s  25% of top speed  0.05564 [with the file's uncertainty]
+        assert row[2] == f"{u:.4g}" and row[4] == f"{frac:.0%}"
+        assert row[8] == f"{model.band_above(u, {}):.4g}"
+    # the global g/s is kept, second, and explained
+    band_line = out.index("steady a-priori band")
+    global_line = out.index(f"global a-priori band g/s = {model.a_priori_band:.4g} m/s")
+    assert band_line < global_line
+    assert "smallest slope" in out and "where R is flattest" in out
     assert err == ""
+
+
+def test_check_shows_the_band_with_the_files_uncertainty(capsys):
+    path = CONFIGS / "container_ship_uncertain.yaml"
+    code, out, _ = run(capsys, "check", path)
+    assert code == EXIT_OK
+    model = load_model(path)
+    assert ("uncertainty: resistance_factor [0.85, 1.15], mass [2.1287e+07, 2.35278e+07] kg, "
+            "current [-0.5, 0] m/s, wake_fraction [0.15, 0.22], thrust_deduction [0.15, 0.2]"
+            in out)
+    assert "band, model [m/s]  band, with the file's uncertainty [m/s]" in out
+    rows = [line.split() for line in out.splitlines() if line.startswith("u >= ")]
+    assert [row[2] for row in rows] == ["4.25", "8.5", "12.75"]
+    for row in rows:
+        u = float(row[2])
+        assert row[-2:] == [f"{model.band_above(u, {}):.4g}", f"{model.band_above(u):.4g}"]
+        assert float(row[-2]) < 0.06 < 3.0 < float(row[-1]) < 3.5
+    assert "the mass interval does not change a steady band" in out
+    # the plain container ship has no uncertainty column
+    _, plain, _ = run(capsys, "check", CONFIGS / "container_ship.yaml")
+    assert "with the file's uncertainty" not in plain and "uncertainty:" not in plain
 
 
 def test_check_shows_tune_specs_and_manoeuvres(capsys):
@@ -328,3 +363,116 @@ def test_simulate_without_the_figure_function_still_writes_the_csv(capsys, tmp_p
     assert "warning: no figure written" in err
     assert (tmp_path / "s" / "simulation.csv").exists()
     assert not (tmp_path / "s" / "simulation.png").exists()
+
+
+# --- montecarlo -------------------------------------------------------------------------------
+
+
+MC_COLUMNS = ["scenario", "u0_m_s", "thrust_N", "final_nominal_m_s", "final_lower_m_s",
+              "final_upper_m_s", "min_nominal_m_s", "min_lower_m_s", "min_upper_m_s",
+              "max_nominal_m_s", "max_lower_m_s", "max_upper_m_s", "numerical_margin_m_s",
+              "ok"]
+
+
+def test_montecarlo_help_shows_the_defaults(capsys):
+    code, out, _ = run(capsys, "montecarlo", "--help")
+    assert code == EXIT_OK
+    for text in ("--scenarios N", "--seed", "(default: 0)", "(default: 1000.0)",
+                 "(default: 100000)", "--scheduler ADDRESS", "(default: run in this process)",
+                 "--force", "fuzzyship[scale]"):
+        assert text in out, text
+
+
+def test_montecarlo_writes_one_row_per_scenario_and_a_histogram(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    out_dir = tmp_path / "mc"
+    code, out, err = run(capsys, "montecarlo", path, "-n", "40", "-o", out_dir, "--seed", "3",
+                         "--duration", "30", "--chunk-size", "16", "--no-progress")
+    assert code == EXIT_OK, err
+    assert err == ""
+    assert "small ship: 40 scenarios over 30 s" in out and "in this process" in out
+    assert "final speed [m/s]" in out and "0 scenarios whose bounds left" in out
+    with (out_dir / "montecarlo.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == MC_COLUMNS
+    assert [int(r["scenario"]) for r in rows] == list(range(40))
+    u0 = [float(r["u0_m_s"]) for r in rows]
+    thrust = [float(r["thrust_N"]) for r in rows]
+    assert all(0.0 <= u <= 5.0 for u in u0)  # the lower half of [0, 10] m/s
+    assert all(0.0 <= f <= 50.0 * 9.0**2 for f in thrust)  # [0, R(0.9 * 10 m/s)]
+    for r in rows:
+        assert float(r["final_lower_m_s"]) <= float(r["final_nominal_m_s"]) \
+            <= float(r["final_upper_m_s"])
+        assert float(r["min_lower_m_s"]) <= float(r["max_upper_m_s"])
+        assert r["ok"] == "1"
+    assert (out_dir / "montecarlo.png").stat().st_size > 1000
+    # the same seed draws the same scenarios; --u0 fixes the start and keeps the thrusts
+    code, _, err = run(capsys, "montecarlo", path, "-n", "40", "-o", out_dir, "--seed", "3",
+                       "--duration", "30", "--u0", "2.5", "--force")
+    assert code == EXIT_OK, err
+    with (out_dir / "montecarlo.csv").open() as fh:
+        again = list(csv.DictReader(fh))
+    assert [float(r["thrust_N"]) for r in again] == thrust
+    assert {r["u0_m_s"] for r in again} == {"2.5"}
+
+
+def test_montecarlo_refuses_an_existing_folder_without_force(capsys, tmp_path):
+    path = write(tmp_path, SMALL)
+    out_dir = tmp_path / "mc"
+    out_dir.mkdir()
+    code, _, err = run(capsys, "montecarlo", path, "-n", "5", "-o", out_dir)
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "fuzzyship montecarlo: error:", f"{out_dir} exists",
+                          "--force")
+    assert not (out_dir / "montecarlo.csv").exists()
+    code, _, err = run(capsys, "montecarlo", path, "-n", "5", "-o", out_dir, "--force",
+                       "--duration", "5")
+    assert code == EXIT_OK, err
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["-n", "0"], "--scenarios must be >= 1, got 0"),
+    (["-n", "5", "--chunk-size", "0"], "--chunk-size must be >= 1, got 0"),
+    (["-n", "5", "--duration", "-1"], "--duration must be > 0 [s], got -1.0"),
+    (["-n", "5", "--u0", "12"], "u0 = 12.0 m/s is outside"),
+])
+def test_montecarlo_bad_options_exit_2(capsys, tmp_path, argv, message):
+    code, _, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-o", tmp_path / "mc",
+                       *argv)
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "fuzzyship montecarlo: error:", message)
+
+
+def test_montecarlo_exits_1_when_bounds_leave_the_range(capsys, tmp_path, monkeypatch):
+    from fuzzyship import montecarlo
+
+    real = montecarlo.draw_scenarios
+
+    def too_strong(model, n, **kwargs):  # every third scenario pushes past 10 m/s
+        drawn = real(model, n, **kwargs)
+        drawn["thrust"][::3] = 50.0 * 12.0**2
+        return drawn
+
+    monkeypatch.setattr(montecarlo, "draw_scenarios", too_strong)
+    code, out, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "30", "-o",
+                         tmp_path / "mc", "--duration", "200", "--chunk-size", "7")
+    assert code == EXIT_GUARANTEE, err
+    assert "10 scenarios whose bounds left the speed range" in out
+    with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
+        ok = [r["ok"] for r in csv.DictReader(fh)]
+    assert ok == ["0" if i % 3 == 0 else "1" for i in range(30)]
+
+
+def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
+    path = CONFIGS / "container_ship_uncertain.yaml"
+    model = load_model(path)
+    code, _, err = run(capsys, "montecarlo", path, "-n", "60", "-o", tmp_path / "mc",
+                       "--duration", "100")
+    assert code == EXIT_OK, err
+    with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    for key in ("resistance_factor", "mass", "current"):
+        low, high = (float(x) for x in getattr(model.uncertainty, key))
+        values = [float(r[key]) for r in rows]
+        assert all(low <= v <= high for v in values), key
+        assert len(set(values)) == 60  # one member per scenario

@@ -891,7 +891,7 @@ def test_band_above_arguments(container, paper):
     with pytest.raises(DomainError, match="u = 18.0 m/s is outside"):
         container.band_above(18.0)
     with pytest.raises(ParameterError, match="no astern range"):
-        container.band_above(5.0, {"current": (-0.5, 0.5)})
+        container.band_above(0.2, {"current": (-0.5, 0.5)})
     # mass, wake fraction and thrust deduction do not change a steady thrust band
     same = {"mass": (2.0e7, 2.5e7), "wake_fraction": (0.1, 0.3), "thrust_deduction": (0.1, 0.3)}
     assert container.band_above(8.0, same) == container.band_above(8.0)

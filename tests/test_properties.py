@@ -708,3 +708,211 @@ def test_summary_minimum_inside_a_step_is_bracketed():
                          outputs="summary")
     # u' = t - u from 0.5: u = t - 1 + 1.5 exp(-t), least at t = ln 1.5 where u = ln 1.5
     assert res.minimum.lower <= math.log(1.5) + SLACK, res.minimum.lower - math.log(1.5)
+
+
+# -- interval parameters: every member of the family is enclosed ----------------------------
+#
+# A member is ``m du/dt = T(t, u; w, t_d) - k R(u - c(t)) + d(t)`` with constant ``k, m, w,
+# t_d`` in their intervals and histories ``c(t)``, ``d(t)`` inside their bounds
+# (docs/uncertainty.md). Its exact speed comes from solve_ivp as above, restarted at the
+# programme's corners and at the switch times of a switching history.
+
+
+@st.composite
+def uncertainties(draw, model):
+    """A random :class:`~fuzzyship.uncertainty.Uncertainty` for ``model``: sub-intervals
+    of k in (0.5, 1.5), of the mass within 20 % of the model's, of a force within 20 % of
+    R(hi), of a current within 20 % of the range (astern ranges; else only c <= 0), and of
+    w and t_d in [0, 0.4] (a propeller with a linear K_T)."""
+    from fuzzyship.uncertainty import Uncertainty
+
+    lo, hi = model.speed_range
+
+    def sub(a, b):
+        x, y = sorted(draw(st.floats(a, b)) for _ in range(2))
+        return x, y
+
+    kw = {}
+    if draw(st.booleans()):
+        kw["resistance_factor"] = sub(0.5, 1.5)
+    if draw(st.booleans()):
+        m = model.total_mass
+        kw["mass"] = sub(0.8 * m, 1.2 * m)
+    if draw(st.booleans()):
+        r = 0.2 * float(model.curve(hi))
+        kw["disturbance_force"] = sub(-r, r)
+    if draw(st.integers(0, 2)) > 0:
+        c = 0.2 * (hi - lo)
+        kw["current"] = sub(-c, c if lo < 0 else 0.0)
+    prop = model.propeller
+    if prop is not None and prop.degree <= 1:
+        if draw(st.booleans()):
+            kw["wake_fraction"] = sub(0.0, 0.4)
+        if draw(st.booleans()):
+            kw["thrust_deduction"] = sub(0.0, 0.4)
+    if not kw:
+        kw["resistance_factor"] = sub(0.5, 1.5)
+    unc = Uncertainty(**kw)
+    try:
+        unc.check(model)
+    except ParameterError as exc:  # a current on a curve that does not increase
+        assert "increases with speed" in str(exc), str(exc)
+        kw.pop("current")
+        unc = Uncertainty(**kw) if kw else Uncertainty(resistance_factor=(1.0, 1.0))
+    return unc
+
+
+def _interval_of(unc, name, default):
+    iv = getattr(unc, name)
+    return (default, default) if iv is None else (float(iv[0]), float(iv[1]))
+
+
+def held(value):
+    """A constant history ``h(t, mid) = value``."""
+    return lambda tt, mid: value
+
+
+def history(draw, lo, hi, t):
+    """``(h(t, mid), switch times)``: a constant, a smooth or a switching history in
+    [lo, hi]; a switching one is one-sided (its value on the piece that holds ``mid``)."""
+    kind = draw(st.sampled_from(["low", "high", "interior", "smooth", "switch"]))
+    if kind in ("low", "high", "interior"):
+        v = lo if kind == "low" else hi if kind == "high" else lo + (hi - lo) * draw(unit)
+        return held(v), ()
+    span = float(t[-1] - t[0])
+    if kind == "smooth":
+        f1, f2 = (2 * np.pi * draw(st.floats(0.2, 4.0)) / span for _ in range(2))
+        ph = draw(st.floats(0.0, 2 * np.pi))
+        mid_, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        return (lambda tt, mid: mid_ + half * math.sin(f1 * tt + ph) * math.cos(f2 * tt)), ()
+    times = np.sort(t[0] + span * np.array(draw(st.lists(st.floats(0.01, 0.99), min_size=1,
+                                                         max_size=5, unique=True))))
+    values = [lo + (hi - lo) * draw(st.sampled_from([0.0, 1.0, draw(unit)]))
+              for _ in range(times.size + 1)]
+
+    def h(tt, mid):
+        return values[int(np.searchsorted(times, mid, side="right"))]
+
+    return h, tuple(times)
+
+
+def exact_member(model, force, t, u0, edges, k, m, d, c):
+    """The exact speed of one member: ``m u' = force(t, u, mid, c) - k R(u - c) + d``."""
+    curve = model.curve
+    dlo, dhi = curve.domain
+    scale = max(1.0, *(abs(x) for x in model.speed_range))
+    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
+    out, y0 = np.empty(len(t)), float(u0)
+    out[0] = y0
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        def rhs(tt, y, mid=0.5 * (a + b)):
+            cc = c(tt, mid)
+            v = min(max(y[0] - cc, dlo), dhi)
+            return [(float(force(tt, y[0], mid, cc)) - k * float(curve(v)) + d(tt, mid)) / m]
+
+        sel = (t > a) & (t <= b)
+        sol = solve_ivp(rhs, (a, b), [y0], method="DOP853", rtol=REF_RTOL,
+                        atol=1e-14 * scale, dense_output=True)
+        assert sol.status == 0, sol.message
+        if sel.any():
+            out[sel] = sol.sol(t[sel])[0]
+        y0 = float(sol.y[0, -1])
+    return out
+
+
+@settings(SETTINGS, max_examples=50)
+@given(st.data())
+def test_interval_parameters_enclose_every_member(data):
+    """Bounds under a random Uncertainty enclose members at corners of the box, at
+    interior constants and with smooth and switching histories of d and c, for constant,
+    sampled, timed, state-feedback and rpm thrust, Programmes, rpm Programmes and
+    SpeedFeedback."""
+    import dataclasses
+
+    draw = data.draw
+    source = draw(st.sampled_from(["scenario", "programme", "rpm", "feedback"]))
+    if source == "scenario":
+        model, t, u0, kwargs, per, breaks = draw(scenarios())
+        n_rpm = kwargs["rpm"] / 60.0 if "rpm" in kwargs else None
+    else:
+        model = draw(models())
+        t = np.linspace(0.0, horizon(draw, model), draw(st.integers(2, 30)))
+        u0 = start_speeds(draw, model, 2)
+        n_rpm = None
+    lo, hi = model.speed_range
+    prop = model.propeller
+    unc = draw(uncertainties(model))
+    if source == "programme":
+        prog = draw(programmes(t, 1, thrust_level(draw, model)))
+        kwargs, breaks = {"thrust": prog}, prog.times
+        per = [programme_force(prog)] * 2
+    elif source == "rpm":
+        def rpm():
+            target = lo + (hi - lo) * draw(st.floats(0.02, 0.98))
+            return 60.0 * float(prop.shaft_speed_for(target, float(model.curve(target))))
+
+        prog = draw(programmes(t, 1, rpm))
+        kwargs, breaks = {"rpm": prog}, prog.times
+        shaft = programme_force(prog)
+    elif source == "feedback":
+        gain = 10 ** draw(st.floats(-1, 1.5)) * float(np.ptp(model.curve(np.array([lo, hi]))))
+        gain /= hi - lo
+        ref = lo + (hi - lo) * draw(st.floats(0.02, 0.98))
+        steady = float(model.thrust_for_speed(ref))
+        room = 10 ** draw(st.floats(-3, 0)) * float(np.ptp(model.curve(np.array([lo, hi]))))
+        limits = (steady + gain * (ref - hi) - room, steady + gain * (ref - lo) + room)
+        law = SpeedFeedback(model, ref, gain, thrust_limits=limits)
+        kwargs, breaks = {"thrust": law}, ()
+        per = [lambda tt, u, law=law: float(law(tt, u))] * 2
+    k_iv = _interval_of(unc, "resistance_factor", 1.0)
+    m_iv = _interval_of(unc, "mass", model.total_mass)
+    d_iv = _interval_of(unc, "disturbance_force", 0.0)
+    c_iv = _interval_of(unc, "current", 0.0)
+    w_iv = _interval_of(unc, "wake_fraction", prop.wake_fraction)
+    td_iv = _interval_of(unc, "thrust_deduction", prop.thrust_deduction)
+    try:
+        res = quiet(model, t=t, u0=u0, uncertainty=unc, **kwargs)
+    except ParameterError as exc:  # a current that reverses the water at the start
+        assert "no astern range" in str(exc), str(exc)
+        assume(False)
+    for a in (res.nominal, res.lower, res.upper):
+        assert not np.isnan(a).any()
+
+    def force_of(i, w, td):
+        if source == "rpm" or n_rpm is not None:
+            p = dataclasses.replace(prop, wake_fraction=w, thrust_deduction=td)
+            if source == "rpm":
+                return lambda tt, u, mid, c: float(p.net_thrust(u - c, shaft(tt, u, mid) / 60))
+            return lambda tt, u, mid, c: float(p.net_thrust(u - c, n_rpm))
+        if source == "programme":
+            return lambda tt, u, mid, c: per[i](tt, u, mid)
+        return lambda tt, u, mid, c: per[i](tt, u)
+
+    # the members: the two worst corners, random corners, interior constants, histories
+    ivs = (k_iv, m_iv, w_iv, td_iv)
+    members = [((k_iv[1], m_iv[1], w_iv[1], td_iv[1]), ("low", "low")),
+               ((k_iv[0], m_iv[0], w_iv[0], td_iv[0]), ("high", "high"))]
+    for _ in range(2):
+        members.append((tuple(iv[draw(st.integers(0, 1))] for iv in ivs), None))
+    members.append((tuple(a + (b - a) * draw(unit) for a, b in ivs), None))
+    for i in range(len(u0)):
+        for j, (params, fixed) in enumerate(members[: 5 if i == 0 else 3]):
+            k, m, w, td = params
+            if fixed is None:
+                d, d_edges = history(draw, *d_iv, t)
+                c, c_edges = history(draw, *c_iv, t)
+            else:
+                d = held(d_iv[0 if fixed[0] == "low" else 1])
+                c = held(c_iv[0 if fixed[1] == "low" else 1])
+                d_edges = c_edges = ()
+            edges = np.concatenate([np.ravel(breaks), d_edges, c_edges])
+            ref = exact_member(model, force_of(i, w, td), t, u0[i], edges, k, m, d, c)
+            valid = np.atleast_2d(res.valid)[i]
+            slack = SLACK * np.maximum(1.0, np.abs(ref))
+            lower, upper = np.atleast_2d(res.lower)[i], np.atleast_2d(res.upper)[i]
+            assert np.all((lower - ref <= slack) | ~valid), (i, j, np.max(lower - ref))
+            assert np.all((ref - upper <= slack) | ~valid), (i, j, np.max(ref - upper))
+    nominal = np.atleast_2d(res.nominal)
+    ok = np.atleast_2d(res.valid)
+    assert np.all(((np.atleast_2d(res.lower) <= nominal) & (nominal <= np.atleast_2d(res.upper)))
+                  | ~ok)

@@ -10,7 +10,8 @@ guaranteed lower/upper bounds.
 Modules, top to bottom (each imports only those above it): ``errors``, ``curves``,
 ``linearize``, ``partition``, ``bounds``, ``paper``, ``membership``, ``blend``,
 ``propulsion``, ``engine``, ``uncertainty``, ``model``, ``controllers``, ``programme``,
-``simulate``, ``manoeuvres``, ``config``, ``tune``, ``control`` (optional extra),
+``simulate``, ``montecarlo`` (dask and distributed optional, imported only when
+used), ``manoeuvres``, ``config``, ``tune``, ``control`` (optional extra),
 ``plot`` (matplotlib) and ``cli``. ``fuzzyship.plot`` and ``fuzzyship.control`` are
 imported on first use, so ``import fuzzyship`` does not load matplotlib.
 """
@@ -43,6 +44,7 @@ from .linearize import Linearization, linearize
 from .manoeuvres import Manoeuvre, standard_manoeuvres
 from .membership import SHAPES, Membership
 from .model import LocalModel, Regime, Rule, SurgeModel
+from .montecarlo import MonteCarloResult, monte_carlo
 from .partition import partition, rule_nodes, uniform_partition
 from .programme import Programme
 from .propulsion import Propeller, container_ship_propeller
@@ -75,6 +77,7 @@ __all__ = [
     "LocalModel",
     "Manoeuvre",
     "Membership",
+    "MonteCarloResult",
     "ParameterError",
     "PerformanceWarning",
     "PolynomialResistance",
@@ -97,6 +100,7 @@ __all__ = [
     "fit_power_law",
     "linearize",
     "load_model",
+    "monte_carlo",
     "paper",
     "partition",
     "rule_nodes",

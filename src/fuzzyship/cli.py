@@ -6,6 +6,7 @@ Commands
 ``fuzzyship tune CONFIG -o OUT``  tune the memberships; write a tuned YAML
 ``fuzzyship check CONFIG``     validate a config; list its rules and bands
 ``fuzzyship paper``            reproduce the paper's tables and figures
+``fuzzyship montecarlo CONFIG -o OUT``  many random scenarios: CSV and histograms
 
 Exit codes: 0 success, 1 a guarantee did not hold (a bound left the speed range),
 2 bad input (config, arguments), 3 an unexpected internal error.
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -92,9 +94,49 @@ def cmd_check(args) -> int:
     ]
     print(_table(rows, ["rule", "regime", "interval [m/s]", "slope [N s/m]", "lower [N]",
                         "nominal [N]", "upper [N]", "band [m/s]"]))
+    print(f"worst rule band {model.worst_band:.4g} m/s (the largest (upper - lower)/slope "
+          "of one rule)")
+    # the steady a-priori band above a few operating speeds (docs/band.md)
+    from .uncertainty import KEYS, Uncertainty
+
+    unc = model.uncertainty
+    if unc is not None:
+        shown = []
+        for name in KEYS:
+            iv = getattr(unc, name)
+            if iv is not None:
+                unit = KEYS[name].split("]")[0].lstrip("[")
+                unit = "" if unit == "-" else f" {unit}"
+                shown.append(f"{name} [{float(iv[0]):.6g}, {float(iv[1]):.6g}]{unit}")
+        print("uncertainty: " + ", ".join(shown))
+    lo, hi = model.speed_range
+    speeds, shares = [], []
+    for frac in (0.25, 0.5, 0.75):
+        if lo <= frac * hi:
+            speeds.append(frac * hi)
+            shares.append(f"{frac:.0%} of top speed")
+        else:  # a range far from rest: a share of the range instead
+            speeds.append(lo + frac * (hi - lo))
+            shares.append(f"{frac:.0%} of the range")
+    alone = model.band_above(np.array(speeds), Uncertainty())
+    headers = ["bounds staying at", "share", "band, model [m/s]"]
+    columns = [alone]
+    if unc is not None:
+        headers.append("band, with the file's uncertainty [m/s]")
+        columns.append(model.band_above(np.array(speeds)))
+    print("steady a-priori band u_upper - u_lower of bounds that stay at or above a speed, "
+          "for a given thrust [N] that does not grow with speed (docs/band.md):")
+    print(_table([(f"u >= {u:.4g} m/s", share, *(f"{c[i]:.4g}" for c in columns))
+                  for i, (u, share) in enumerate(zip(speeds, shares, strict=True))], headers))
+    if unc is not None:
+        print("the mass interval does not change a steady band; the wake fraction and the "
+              "thrust deduction act only on a thrust from rpm, whose spread the band does not "
+              "include")
     band = model.a_priori_band
-    print(f"worst rule band {model.worst_band:.4g} m/s; a-priori blended band "
-          f"{band:.4g} m/s (g = {model.force_gap:.4g} N, s = {model.contraction_rate:.4g} N s/m)")
+    print(f"global a-priori band g/s = {band:.4g} m/s, model alone (g = {model.force_gap:.4g} N "
+          f"largest force gap R_hi - R_lo, s = {model.contraction_rate:.4g} N s/m smallest slope "
+          "of the bounds, both over the whole range): it holds from any speed, but s is set "
+          "where R is flattest, usually at rest; above rest the table is the figure to use")
     if loaded.tune:
         print("tunable: " + "; ".join(f"{s.regime} params {list(s.free)}" for s in loaded.tune))
     if loaded.manoeuvres:
@@ -234,6 +276,80 @@ def cmd_paper(args) -> int:
     return EXIT_OK
 
 
+def cmd_montecarlo(args) -> int:
+    from .config import UNITS
+    from .montecarlo import SCALE_EXTRA, draw_scenarios, monte_carlo
+
+    for name, value in (("--scenarios", args.scenarios), ("--chunk-size", args.chunk_size)):
+        if value < 1:
+            raise FuzzyshipError(f"{name} must be >= 1, got {value}")
+    if not args.duration > 0:
+        raise FuzzyshipError(f"--duration must be > 0 [s], got {args.duration}")
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise FuzzyshipError(f"-o {out} is a file, not a folder")
+    if out.exists() and not args.force:
+        raise FuzzyshipError(f"output folder {out} exists; pass --force to overwrite its "
+                             "montecarlo.csv and montecarlo.png")
+    loaded = _load(args.config)
+    model = loaded.model
+    u0 = None if args.u0 is None else args.u0 * UNITS["speed"][loaded.units["speed"]]
+    drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
+    t = np.array([0.0, args.duration])
+    progress = args.progress
+    if progress is None:
+        isatty = getattr(sys.stderr, "isatty", None)
+        progress = bool(isatty and isatty())
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise FuzzyshipError(f"--scheduler needs dask.distributed: {SCALE_EXTRA}") from None
+        try:
+            client = Client(args.scheduler, timeout="20s")
+        except (OSError, ValueError) as exc:
+            raise FuzzyshipError(f"cannot reach the dask scheduler at {args.scheduler!r}: "
+                                 f"{exc}") from None
+    tic = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            # counted below from result.ok instead of one warning per run
+            warnings.simplefilter("ignore", DomainWarning)
+            res = monte_carlo(model, t, **drawn, outputs="summary", chunk_size=args.chunk_size,
+                              client=client, progress=progress)
+    finally:
+        if client is not None:
+            client.close()
+    seconds = time.perf_counter() - tic
+
+    # the files first, so that a closed stdout (`| head`) cannot lose them
+    out.mkdir(parents=True, exist_ok=True)
+    csv = out / "montecarlo.csv"
+    cols = res.table()
+    fmt = ["%d" if k in ("scenario", "ok") else "%.10g" for k in cols]
+    data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()])
+    np.savetxt(csv, data, fmt=fmt, delimiter=",", header=",".join(cols), comments="")
+    written = [csv]
+    try:
+        from .plot import save_montecarlo_figure
+    except ImportError as exc:  # plotting is optional: the numbers are what matter
+        print(f"warning: no figure written ({exc})", file=sys.stderr)
+    else:
+        written.append(save_montecarlo_figure(res, out / "montecarlo.png"))
+    bad = int(np.count_nonzero(~res.ok))
+    where = f"on {args.scheduler}" if args.scheduler else "in this process"
+    print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
+          f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
+    rows = [(name, *(f"{q:.4f}" for q in np.quantile(line, [0.0, 0.05, 0.5, 0.95, 1.0])))
+            for name, line in zip(("nominal", "lower", "upper"), res.final, strict=True)]
+    print(_table(rows, ["final speed [m/s]", "min", "5 %", "median", "95 %", "max"]))
+    print(f"widest final band {float(np.max(res.final.upper - res.final.lower)):.4g} m/s; "
+          f"{bad:,} scenarios whose bounds left the speed range")
+    print("wrote " + " and ".join(str(p) for p in written))
+    return EXIT_GUARANTEE if bad else EXIT_OK
+
+
 # -- entry point ----------------------------------------------------------------------
 
 
@@ -299,6 +415,40 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Reproduce the tables and figures of Mielewczyk (2013).")
     p.add_argument("-o", "--output", default="figures", help="folder for the figures")
     p.set_defaults(func=cmd_paper)
+    p = sub.add_parser(
+        "montecarlo", help="many random scenarios with their bounds: CSV and histograms",
+        description="Draw N scenarios and simulate each with its guaranteed bounds: start "
+                    "speed uniform on the lower half of the speed range (or --u0), a "
+                    "constant thrust uniform on [0, R(0.9 x top speed)] [N], and every "
+                    "interval of the model's uncertainty uniformly. Writes OUT/montecarlo.csv "
+                    "(one row per scenario: inputs, final/minimum/maximum of each line, ok) "
+                    "and OUT/montecarlo.png (histograms of the final speeds). With "
+                    "--scheduler the chunks run on a dask.distributed cluster "
+                    '(pip install "fuzzyship[scale]").')
+    p.add_argument("config", help="YAML model config")
+    p.add_argument("--scenarios", "-n", type=int, required=True, metavar="N",
+                   help="number of scenarios")
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="output folder for montecarlo.csv and montecarlo.png")
+    p.add_argument("--force", action="store_true",
+                   help="write into an existing OUT (default: refuse)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the random scenarios (default: %(default)s)")
+    p.add_argument("--u0", type=float, default=None,
+                   help="start every scenario at this speed [config speed unit] (default: "
+                        "uniform on the lower half of the speed range)")
+    p.add_argument("--duration", type=float, default=1000.0,
+                   help="simulated time [s] (default: %(default)s)")
+    p.add_argument("--chunk-size", type=int, default=100_000,
+                   help="scenarios per simulate call and per task on a cluster (default: "
+                        "%(default)s)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="address of a dask.distributed scheduler, e.g. tcp://host:8786 "
+                        "(default: run in this process)")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="show a tqdm progress bar on stderr (default: when stderr is a "
+                        "terminal)")
+    p.set_defaults(func=cmd_montecarlo)
     return parser
 
 

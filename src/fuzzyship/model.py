@@ -546,7 +546,7 @@ class SurgeModel:
             unc = self.uncertainty
         else:
             unc = Uncertainty.from_mapping(uncertainty)
-            unc.check(self)
+            unc.check(self, u)  # speeds at or above u: a current may not reverse them
         speeds = self.check_speed(u)
         key = _band_key(unc)
         cache = self.__dict__.setdefault("_band_profiles", {})

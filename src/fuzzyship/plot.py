@@ -8,7 +8,8 @@ can restyle them. :func:`new_figure`, :func:`save_figure` and
 
 No other module of fuzzyship imports matplotlib; result objects reach this module
 through lazy ``.plot()`` methods (:meth:`SimulationResult.plot
-<fuzzyship.simulate.SimulationResult.plot>`, :meth:`TuneReport.plot
+<fuzzyship.simulate.SimulationResult.plot>`, :meth:`MonteCarloResult.plot
+<fuzzyship.montecarlo.MonteCarloResult.plot>`, :meth:`TuneReport.plot
 <fuzzyship.tune.TuneReport.plot>`, :meth:`BoundsResult.plot
 <fuzzyship.bounds.BoundsResult.plot>`).
 """
@@ -38,6 +39,8 @@ __all__ = [
     "plot_resistance",
     "plot_simulation",
     "save_simulation_figure",
+    "plot_final_histogram",
+    "save_montecarlo_figure",
     "plot_band_vs_rules",
     "plot_tuning",
 ]
@@ -476,6 +479,72 @@ def save_simulation_figure(named_results, path, *, deviation: bool = True, dpi: 
             row[1].set_title(f"{name}: minus the {what} speed")
     fig.suptitle(f"{items[0][1].model.name}: TS nominal speed with guaranteed bounds")
     return save_figure(fig, path, dpi=dpi)
+
+
+# -- Monte Carlo -------------------------------------------------------------------------
+
+
+def plot_final_histogram(result, ax=None, *, bins: int = 60, ok_only: bool = False):
+    """Distribution of the final speeds of a Monte Carlo run, with its bounds'.
+
+    The nominal final speeds are a filled histogram; the lower and upper bounds' are
+    step outlines on the same bins, so the spread the bounds add to the scenarios'
+    spread is visible.
+
+    Parameters
+    ----------
+    result : MonteCarloResult
+        From :func:`fuzzyship.montecarlo.monte_carlo` (computed; ``.plot()`` computes a
+        lazy one).
+    ax : matplotlib.axes.Axes, optional
+    bins : int
+        Bins over the range of all three.
+    ok_only : bool
+        Only the scenarios whose bounds stayed in the speed range (``result.ok``).
+
+    Returns
+    -------
+    dict
+        ``nominal``, ``lower``, ``upper`` (the patches of each histogram, as returned
+        by :meth:`matplotlib.axes.Axes.hist`) and ``edges`` (the bin edges [m/s]).
+    """
+    ax = _axes(ax)
+    if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
+        raise ParameterError(f"bins must be a positive integer, got {bins!r}")
+    keep = np.asarray(result.ok, dtype=bool) if ok_only else slice(None)
+    nominal, lower, upper = (np.asarray(a, dtype=float)[keep] for a in result.final)
+    finite = np.concatenate([x[np.isfinite(x)] for x in (nominal, lower, upper)])
+    if finite.size == 0:
+        raise ParameterError("no finite final speed to draw")
+    lo, hi = float(finite.min()), float(finite.max())
+    if hi <= lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    edges = np.linspace(lo, hi, int(bins) + 1)
+    count = nominal.size
+    bad = int(np.count_nonzero(~np.asarray(result.ok, dtype=bool)))
+    art = {"edges": edges}
+    art["nominal"] = ax.hist(nominal, bins=edges, color="tab:blue", alpha=0.45,
+                             label=f"TS nominal ({count:,} scenarios)")[2]
+    art["lower"] = ax.hist(lower, bins=edges, histtype="step", color="tab:blue",
+                           linestyle="--", linewidth=1.2, label="guaranteed lower bound")[2]
+    art["upper"] = ax.hist(upper, bins=edges, histtype="step", color="navy",
+                           linestyle=":", linewidth=1.4, label="guaranteed upper bound")[2]
+    ax.set_xlabel(f"final speed u(t = {float(result.t[-1]):g} s) [m/s]")
+    ax.set_ylabel("scenarios per bin")
+    title = f"{getattr(result.model, 'name', 'ship')}: final speeds"
+    if bad and not ok_only:
+        title += f" ({bad:,} scenarios' bounds left the speed range)"
+    ax.set_title(title, fontsize="medium")
+    ax.legend(loc="best", fontsize="small")
+    return art
+
+
+def save_montecarlo_figure(result, path, *, dpi: int = 150, **plot_kw) -> Path:
+    """One PNG of :func:`plot_final_histogram`; returns ``path``."""
+    fig, ax = new_figure(7.0, 4.2)
+    plot_final_histogram(result, ax=ax, **plot_kw)
+    return save_figure(fig, path, dpi=dpi)
+
 
 
 # -- partitions --------------------------------------------------------------------------

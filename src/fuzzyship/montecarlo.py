@@ -1,0 +1,803 @@
+"""Monte Carlo at scale: many members of a ship family, each with its guaranteed bounds.
+
+:func:`monte_carlo` runs ``n`` scenarios of one model: a start speed, a thrust (or shaft
+speed) and point values of the interval parameters of :mod:`fuzzyship.uncertainty` per
+scenario. A point interval ``low == high`` makes each scenario one member of the family,
+so each scenario's bounds enclose that one ship's exact speed. The scenarios are cut
+into chunks of ``chunk_size``, and each chunk is one call of
+:func:`fuzzyship.simulate.simulate` with ``outputs="summary"`` (or ``"final"``).
+
+Where the chunks run:
+
+* **in this process**, one after another (the default; the engine already runs each
+  chunk's scenarios in parallel on every core);
+* **lazily**, when any per-scenario input is a ``dask.array``: every returned array is
+  then a dask array, and nothing runs until it is computed
+  (:meth:`MonteCarloResult.compute` computes them all in one pass);
+* **on a dask.distributed cluster**, with ``client=``: the model is sent to every worker
+  once (``client.scatter``), each chunk is a task, and the results come back as they
+  finish (with a tqdm progress bar for ``progress=True``). Each worker process loads the
+  compiled engine from numba's on-disk cache once, on its first chunk.
+
+The engine integrates each trajectory on its own clock, so a scenario's result does not
+depend on which other scenarios share its chunk: every path gives, bit for bit, the
+numbers of one :func:`~fuzzyship.simulate.simulate` call over all scenarios
+(``tests/test_montecarlo.py``). Per-scenario programmes (thrust samples of shape
+``(n, len(t))``, a :class:`~fuzzyship.programme.Programme` with one row per scenario)
+keep this too: their corners, where every trajectory's steps end, are found once over
+all scenarios and given to every chunk. The one exception is a per-scenario ``rpm``
+programme that passes through zero. The engine also ends steps where any scenario's
+shaft speed crosses zero, and a chunk sees only its own scenarios' crossings. Such
+results then differ from one call within the integration's tolerance (2.7e-5 m/s in an
+example); the bounds of each hold, with their own margins.
+
+dask and distributed are the optional extra ``scale`` (``pip install
+"fuzzyship[scale]"``), imported only here and only when used. This module does no file
+I/O: :meth:`MonteCarloResult.table` gives the columns, and ``fuzzyship montecarlo``
+writes them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import importlib
+import math
+import sys
+import threading
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from .blend import LINE_NAMES
+from .controllers import SpeedFeedback
+from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, join
+from .programme import Programme, _slope_changes
+from .propulsion import rpm_to_rev_per_s
+from .simulate import Lines, _check_times, simulate
+from .uncertainty import KEYS, Uncertainty
+
+__all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS"]
+
+#: How to install what the lazy and distributed paths need.
+SCALE_EXTRA = 'pip install "fuzzyship[scale]"'
+
+#: The outputs a Monte Carlo run may keep (never every output time).
+OUTPUTS = ("summary", "final")
+
+# rows of the float block that one chunk returns, one column per scenario
+_FINAL, _MIN, _MAX, _EXIT_T, _EXIT_U = 0, 3, 6, 9, 12
+_MARGIN, _OK, _STEPS = 15, 16, 17
+_NROWS = 20
+
+# one simulate at a time per process: the engine already uses every core, and numba's
+# workqueue threading layer must not be entered from two threads at once (dask's
+# threaded scheduler would); warnings.catch_warnings is not thread-safe either
+_ENGINE_LOCK = threading.Lock()
+
+# what each parameter may be, for messages that name the scenario (cf. Uncertainty)
+_DOMAINS = {
+    "resistance_factor": (lambda v: v > 0.0, "> 0"),
+    "mass": (lambda v: v > 0.0, "> 0"),
+    "wake_fraction": (lambda v: (v >= 0.0) & (v < 1.0), "in [0, 1)"),
+    "thrust_deduction": (lambda v: (v >= 0.0) & (v < 1.0), "in [0, 1)"),
+}
+
+
+# -- the result -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class MonteCarloResult:
+    """Per-scenario outcomes of :func:`monte_carlo`; every array has ``n`` columns.
+
+    The arrays are numpy arrays, or dask arrays when the inputs were (then
+    :attr:`lazy` is True and :meth:`compute` returns the numpy result).
+
+    Attributes
+    ----------
+    model : SurgeModel
+    t : ndarray
+        The output times [s] the summary was taken over.
+    outputs : str
+        ``"summary"`` or ``"final"``.
+    final : Lines
+        Speeds [m/s] at ``t[-1]``: nominal and the widened bounds, each ``(n,)``.
+    minimum, maximum : Lines or None
+        Smallest and largest value [m/s] of each line over the output times and the
+        integration's step ends (None for ``outputs="final"``).
+    exit_time : ndarray, shape (3, n)
+        When each line (rows in :data:`fuzzyship.blend.LINE_NAMES` order: nominal,
+        lower, upper) left the speed range [s]; ``inf`` where it did not.
+    exit_speed : ndarray, shape (3, n)
+        The speed reported at that exit [m/s]; NaN where there was none.
+    numerical_margin : ndarray, shape (n,)
+        The largest integration-error margin of the run [m/s], by which the bounds are
+        widened.
+    ok : ndarray of bool, shape (n,)
+        True where neither bound left the speed range: that scenario's enclosure holds.
+    steps : ndarray of int, shape (3, n)
+        Integration steps per line and scenario.
+    inputs : dict
+        The per-scenario inputs, ``(n,)`` each: ``u0`` [m/s], ``thrust`` [N] or ``rpm``
+        [rev/min] when given one per scenario, and each ``params`` key (a point) or
+        ``<key>_low`` and ``<key>_high`` (an interval).
+    """
+
+    model: object
+    t: np.ndarray
+    outputs: str
+    final: Lines
+    minimum: Lines | None
+    maximum: Lines | None
+    exit_time: object
+    exit_speed: object
+    numerical_margin: object
+    ok: object
+    steps: object
+    inputs: dict
+
+    @property
+    def n(self) -> int:
+        """Number of scenarios."""
+        return int(self.ok.shape[0])
+
+    @property
+    def lazy(self) -> bool:
+        """True when the arrays are dask arrays that have not been computed."""
+        return _is_dask(self.ok)
+
+    @property
+    def all_ok(self) -> bool:
+        """True when every scenario's enclosure holds."""
+        return bool(np.all(self._numpy("all_ok").ok))
+
+    @property
+    def exits(self) -> tuple[DomainExit, ...]:
+        """Every line that left the speed range, as :func:`~fuzzyship.simulate.simulate`
+        reports them: lower, then upper, then nominal exits, by scenario."""
+        res = self._numpy("exits")
+        exits = []
+        for name in ("lower", "upper", "nominal"):
+            k = LINE_NAMES.index(name)
+            for i in np.flatnonzero(np.isfinite(res.exit_time[k])):
+                exits.append(DomainExit(int(i), name, float(res.exit_time[k, i]),
+                                        float(res.exit_speed[k, i])))
+        return tuple(exits)
+
+    def _numpy(self, what):
+        if self.lazy:
+            raise ParameterError(f"{what} needs the computed result: call result.compute() "
+                                 "first (the inputs were dask arrays)")
+        return self
+
+    def compute(self, **kwargs) -> MonteCarloResult:
+        """The result with numpy arrays: every dask array computed in one pass (each chunk
+        runs once). ``kwargs`` go to :func:`dask.compute` (``scheduler=...``). A result
+        that is not lazy is returned as it is."""
+        if not self.lazy:
+            return self
+        dask = _require("dask")
+        names = ("final", "minimum", "maximum", "exit_time", "exit_speed",
+                 "numerical_margin", "ok", "steps", "inputs")
+        values = dask.compute(*(getattr(self, k) for k in names), **kwargs)
+        done = dict(zip(names, values, strict=True))
+        for k in ("final", "minimum", "maximum"):
+            if done[k] is not None:
+                done[k] = Lines(*done[k])
+        return dataclasses.replace(self, **done)
+
+    def table(self) -> dict:
+        """The per-scenario columns, in order: ``scenario``, the :attr:`inputs`, final,
+        minimum and maximum of each line (``final_nominal_m_s``, ...,
+        ``max_upper_m_s``), ``numerical_margin_m_s`` and ``ok``. Values are the arrays
+        themselves (dask arrays for a lazy result)."""
+        units = {"u0": "u0_m_s", "thrust": "thrust_N", "rpm": "rpm"}
+        cols = {"scenario": np.arange(self.n)}
+        for key, value in self.inputs.items():
+            cols[units.get(key, key)] = value
+        for what in ("final", "minimum", "maximum"):
+            lines = getattr(self, what)
+            if lines is None:
+                continue
+            short = {"final": "final", "minimum": "min", "maximum": "max"}[what]
+            for name, value in zip(Lines._fields, lines, strict=True):
+                cols[f"{short}_{name}_m_s"] = value
+        cols["numerical_margin_m_s"] = self.numerical_margin
+        cols["ok"] = self.ok
+        return cols
+
+    def plot(self, ax=None, **kwargs):
+        """Histograms of the final speeds; see :func:`fuzzyship.plot.plot_final_histogram`."""
+        from .plot import plot_final_histogram
+
+        return plot_final_histogram(self.compute(), ax=ax, **kwargs)
+
+
+# -- optional packages -------------------------------------------------------------------
+
+
+def _require(module: str):
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        what = {"dask": "dask", "dask.array": "dask[array]", "distributed": "distributed",
+                "tqdm": "tqdm"}.get(module, module)
+        raise ImportError(
+            f"fuzzyship.monte_carlo needs {what} for this (lazy dask arrays, a "
+            f"dask.distributed client or a progress bar): {SCALE_EXTRA}"
+        ) from exc
+
+
+def _is_dask(x) -> bool:
+    # nothing can be a dask array unless dask.array has been imported
+    da = sys.modules.get("dask.array")
+    return da is not None and isinstance(x, da.Array)
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+    def close(self):
+        pass
+
+
+def _bar(progress, total):
+    if not progress:
+        return _NoBar()
+    tqdm = _require("tqdm")
+    return tqdm.tqdm(total=total, unit="scenario", unit_scale=True, desc="monte carlo",
+                     file=sys.stderr, dynamic_ncols=True)
+
+
+# -- inputs ---------------------------------------------------------------------------
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _array(label, value):
+    """``value`` as a float array (a dask array stays one), at most 1-D per end."""
+    if _is_dask(value):
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{label} must be numbers, got {_short(value)}") from None
+    if arr.ndim > 1:
+        raise ParameterError(
+            f"{label} must be a number or one value per scenario (shape (n,)), got shape "
+            f"{arr.shape}"
+        )
+    if arr.ndim == 1 and _is_dask(arr) and math.isnan(arr.shape[0]):
+        raise ParameterError(f"{label} is a dask array of unknown length: call "
+                             ".compute_chunk_sizes() on it first")
+    return arr
+
+
+def _params(params) -> dict:
+    """``{key: (low, high, is_point)}`` from the ``params`` mapping."""
+    if params is None:
+        return {}
+    if not isinstance(params, Mapping):
+        raise ParameterError(
+            f"params must be a mapping with keys {join(KEYS)}, got {type(params).__name__}"
+        )
+    unknown = [k for k in params if k not in KEYS]
+    if unknown:
+        hints = []
+        for k in unknown:
+            close = difflib.get_close_matches(str(k), KEYS, n=1)
+            hints.append(f"{k!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+        raise ParameterError(f"unknown params key {', '.join(hints)}; allowed: {join(KEYS)}")
+    out = {}
+    for key, value in params.items():
+        label = f"params[{key!r}]"
+        if isinstance(value, tuple):
+            if len(value) != 2:
+                raise ParameterError(
+                    f"{label} as a tuple must be an interval (low, high), each a number or "
+                    f"one per scenario; got {len(value)} items"
+                )
+            low, high = _array(f"{label} low", value[0]), _array(f"{label} high", value[1])
+            out[key] = (low, high, False)
+            continue
+        if not _is_dask(value) and np.ndim(value) == 2 and np.shape(value)[0] == 2:
+            both = np.asarray(value, dtype=float)  # rows (low, high)
+            out[key] = (both[0], both[1], False)
+            continue
+        point = _array(label, value)
+        out[key] = (point, point, True)
+    return out
+
+
+def _scenario_count(sized) -> int:
+    """The common length of the per-scenario inputs ``[(label, array), ...]``."""
+    lengths = [(label, int(a.shape[0])) for label, a in sized if a is not None and a.ndim == 1]
+    if not lengths:
+        raise ParameterError("u0 must have shape (n,): one start speed [m/s] per scenario "
+                             "(or give thrust, rpm or params of shape (n,))")
+    label0, n = lengths[0]
+    for label, size in lengths[1:]:
+        if size != n:
+            raise ParameterError(
+                f"{label} has {size} values, but {label0} has {n}: every per-scenario "
+                "input needs one value per scenario"
+            )
+    return n
+
+
+@dataclass(frozen=True)
+class _Shared:
+    """A per-scenario piecewise-linear programme whose corners are shared by all scenarios.
+
+    ``columns`` indexes ``values``' columns: the corners the full run keeps, each inner
+    one that is not already half of a jump given twice. A duplicated time is a jump of
+    height zero, which every chunk keeps as a corner, so each chunk's steps end exactly
+    where those of one run over all scenarios do.
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+    columns: np.ndarray
+
+    def chunk(self, a, b) -> Programme:
+        return Programme(self.times[self.columns], self.values[a:b][:, self.columns])
+
+
+def _shared(times, values, convert=None) -> _Shared:
+    # the same corners programme._corners keeps for all rows together
+    keep = np.ones(times.size, bool)
+    if times.size > 2:
+        scaled = values if convert is None else np.asarray(convert(values), dtype=float)
+        keep[1:-1] = _slope_changes(times, scaled)
+    kept = np.flatnonzero(keep)
+    columns = []
+    for p, j in enumerate(kept):
+        columns.append(j)
+        inner = 0 < p < kept.size - 1
+        if inner and times[j] != times[kept[p - 1]] and times[j] != times[kept[p + 1]]:
+            columns.append(j)
+    return _Shared(times, values, np.asarray(columns, dtype=np.int64))
+
+
+def _drive(name, value, t):
+    """``(kind, what)`` for ``thrust`` or ``rpm``: ``pass`` (the same for every chunk),
+    ``slice`` (one constant per scenario) or ``shared`` (a per-scenario programme)."""
+    if value is None:
+        return "pass", None
+    convert = rpm_to_rev_per_s if name == "rpm" else None
+    if isinstance(value, Programme):
+        if value.values.ndim == 2 and value.values.shape[0] > 1:
+            return "shared", _shared(np.asarray(value.times), np.asarray(value.values),
+                                     convert)
+        return "pass", value
+    if isinstance(value, SpeedFeedback) or callable(value):
+        return "pass", value
+    if _is_dask(value):
+        if value.ndim == 0:
+            return "pass", float(value.compute())
+        if value.ndim != 1:
+            raise ParameterError(
+                f"{name} as a dask array must have shape (n,), one constant per scenario, "
+                f"got {value.shape}; per-scenario programmes need numpy arrays (their "
+                "corners are found over all scenarios at once)"
+            )
+        return "slice", _array(name, value)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be numbers, a Programme or a callable, got "
+                             f"{_short(value)}") from None
+    if arr.ndim == 0:
+        return "pass", value
+    if arr.ndim == 1:
+        return "slice", arr
+    if arr.ndim == 2 and arr.shape[0] == 1:
+        return "pass", value
+    if arr.ndim == 2 and arr.shape[1] == t.size:
+        if not np.all(np.isfinite(arr)):
+            raise ParameterError(f"{name} samples must be finite")
+        return "shared", _shared(t, arr, convert)
+    raise ParameterError(
+        f"{name} must be a number, one per scenario (n,), samples over t (n, {t.size}) or "
+        f"(1, {t.size}), a Programme or a callable; got shape {arr.shape}"
+    )
+
+
+def _at(kind, what, a, b):
+    """What one chunk ``[a, b)`` gets for a drive."""
+    if kind == "slice":
+        return what[a:b]
+    if kind == "shared":
+        return what.chunk(a, b)
+    return what
+
+
+def _slice(x, a, b):
+    return x[a:b] if np.ndim(x) == 1 else x
+
+
+def _intervals(model, params, n) -> dict:
+    """Each chunk's ``Uncertainty`` intervals over all scenarios: the model's own, with
+    the keys of ``params`` replaced by their per-scenario values."""
+    out = {}
+    base = model.uncertainty
+    if base is not None:
+        for key in KEYS:
+            iv = getattr(base, key)
+            if iv is not None:
+                for end in iv:
+                    if end.ndim == 1 and end.shape[0] != n:
+                        raise ParameterError(
+                            f"model.uncertainty {key} is given for {end.shape[0]} scenarios, "
+                            f"but there are {n}"
+                        )
+                out[key] = (iv[0], iv[1])
+    for key, (low, high, _) in params.items():
+        out[key] = (low, high)
+    return out
+
+
+def _check_values(model, params: dict, start: int) -> None:
+    """Refuse non-finite, inverted or out-of-domain values, naming key, scenario and value;
+    and values outside ``model.uncertainty``, whose family the scenarios are drawn from."""
+    base = model.uncertainty
+    for key, (low, high, point) in params.items():
+        low, high = np.broadcast_arrays(np.asarray(low, dtype=float),
+                                        np.asarray(high, dtype=float))
+
+        def where(ok, key=key, low=low, high=high, point=point):
+            i = int(np.flatnonzero(~ok)[0])
+            index = f"[{start + i}]" if low.ndim else ""
+            lo_i, hi_i = float(low.ravel()[i]), float(high.ravel()[i])
+            value = f"{lo_i!r}" if point else f"({lo_i!r}, {hi_i!r})"
+            return f"params[{key!r}]{index} = {value}"
+
+        ok = np.isfinite(low) & np.isfinite(high)
+        if not np.all(ok):
+            raise ParameterError(f"{where(ok)} must be finite ({KEYS[key]})")
+        ok = low <= high
+        if not np.all(ok):
+            raise ParameterError(f"{where(ok)} is inverted: low must be <= high")
+        if key in _DOMAINS:
+            test, what = _DOMAINS[key]
+            ok = test(low) & test(high)
+            if not np.all(ok):
+                raise ParameterError(f"{where(ok)} must be {what} ({KEYS[key]})")
+        iv = None if base is None else getattr(base, key)
+        if iv is not None:
+            b_lo, b_hi = (np.broadcast_to(_slice(e, start, start + low.size), low.shape)
+                          for e in iv)
+            ok = (low >= b_lo) & (high <= b_hi)
+            if not np.all(ok):
+                i = int(np.flatnonzero(~ok)[0])
+                raise ParameterError(
+                    f"{where(ok)} lies outside the model's uncertainty interval {key} = "
+                    f"[{float(b_lo.ravel()[i])!r}, {float(b_hi.ravel()[i])!r}]: draw the "
+                    "scenarios inside the family, or run dataclasses.replace(model, "
+                    "uncertainty=None)"
+                )
+
+
+def _check_structure(model, intervals: dict, u0) -> None:
+    """The checks of :meth:`Uncertainty.check` (propeller keys, current) on the interval
+    enclosing every scenario's, so that a message shows two numbers, not n."""
+    if not intervals:
+        return
+    enclosing = Uncertainty(**{k: (float(np.min(lo)), float(np.max(hi)))
+                               for k, (lo, hi) in intervals.items()})
+    u0 = np.asarray(u0, dtype=float)
+    if "current" in intervals and u0.size:
+        # check asks whether some start u0 - c_hi is below the range: against the
+        # enclosing c_hi, this start gives the smallest u0 - c_hi of the scenarios
+        c_hi = np.asarray(intervals["current"][1], dtype=float)
+        u0 = np.array([float(np.min(u0 - c_hi)) + float(np.max(c_hi))])
+    enclosing.check(model, u0)
+
+
+# -- one chunk ---------------------------------------------------------------------------
+
+
+def _run_chunk(model, t, outputs, start, total, u0, thrust, rpm, intervals, params):
+    """Scenarios ``[start, start + len(u0))`` as one simulate call: ``(_NROWS, m)`` floats.
+
+    ``intervals`` are the chunk's Uncertainty intervals; ``params`` the chunk's own part
+    of them as ``{key: (low, high, is_point)}``, checked here (again, for lazy inputs).
+    """
+    u0 = np.asarray(u0, dtype=float)
+    m = u0.size
+    out = np.full((_NROWS, m), np.nan)
+    if m == 0:
+        return out
+    try:
+        params = {k: (np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), point)
+                  for k, (lo, hi, point) in params.items()}
+        _check_values(model, params, start)
+        intervals = {k: (np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
+                     for k, (lo, hi) in intervals.items()}
+        _check_structure(model, intervals, u0)
+        unc = Uncertainty(**intervals) if intervals else None
+        with _ENGINE_LOCK, warnings.catch_warnings():
+            # exits are returned per scenario; monte_carlo warns once for the whole run
+            warnings.simplefilter("ignore", DomainWarning)
+            res = simulate(model, thrust, t, u0, rpm=rpm, outputs=outputs, uncertainty=unc)
+    except FuzzyshipError as exc:
+        if m == total:
+            raise
+        raise type(exc)(f"in scenarios {start} to {start + m - 1}: {exc}") from exc
+    out[_FINAL:_FINAL + 3] = res.final
+    if res.minimum is not None:
+        out[_MIN:_MIN + 3] = res.minimum
+        out[_MAX:_MAX + 3] = res.maximum
+    out[_EXIT_T:_EXIT_T + 3] = np.inf
+    ok = np.ones(m)
+    for e in res.exits:
+        k = LINE_NAMES.index(e.trajectory)
+        out[_EXIT_T + k, e.scenario] = e.time
+        out[_EXIT_U + k, e.scenario] = e.speed
+        if e.trajectory != "nominal":
+            ok[e.scenario] = 0.0
+    out[_MARGIN] = res.numerical_margin
+    out[_OK] = ok
+    out[_STEPS:_STEPS + 3] = res.steps
+    return out
+
+
+def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
+    summary = outputs == "summary"
+
+    def lines(row):
+        return Lines(block[row], block[row + 1], block[row + 2])
+
+    return MonteCarloResult(
+        model=model, t=t, outputs=outputs, final=lines(_FINAL),
+        minimum=lines(_MIN) if summary else None, maximum=lines(_MAX) if summary else None,
+        exit_time=block[_EXIT_T:_EXIT_T + 3], exit_speed=block[_EXIT_U:_EXIT_U + 3],
+        numerical_margin=block[_MARGIN], ok=block[_OK] > 0.5,
+        steps=block[_STEPS:_STEPS + 3].astype(np.int64), inputs=inputs)
+
+
+# -- the entry point -------------------------------------------------------------------
+
+
+def monte_carlo(model, t, *, u0, thrust=None, rpm=None, params=None, outputs="summary",
+                chunk_size=100_000, client=None, progress=False) -> MonteCarloResult:
+    """Run ``n`` scenarios of ``model``, each with its own inputs and guaranteed bounds.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    t : array_like
+        Output times [s], strictly increasing; the summary is taken over them and the
+        integration's step ends (``[0, T]`` suffices).
+    u0 : array_like, shape (n,)
+        Start speed of each scenario [m/s] (a number is the same for all, if another
+        input gives ``n``).
+    thrust : float, array_like, Programme, SpeedFeedback or callable, optional
+        As for :func:`~fuzzyship.simulate.simulate`: shape ``(n,)`` is one constant
+        thrust [N] per scenario; samples ``(n, len(t))`` and a Programme with ``n``
+        rows are one programme per scenario (for ``rpm`` passing through zero, not bit
+        for bit: see the module's notes); everything else (a number, ``(1,
+        len(t))`` samples, a one-row Programme, a SpeedFeedback, a ``numba.njit``
+        function, a callable) is the same for every scenario and passed on unchanged.
+    rpm : like thrust, optional
+        Shaft speed [rev/min] instead of ``thrust``; needs ``model.propeller``.
+    params : mapping, optional
+        Keys of :data:`fuzzyship.uncertainty.KEYS`. A value of shape ``(n,)`` is each
+        scenario's point value, so each scenario is one ship of the family; a tuple
+        ``(low, high)`` (or an array of shape ``(2, n)``) is an interval per scenario.
+        Keys not given keep ``model.uncertainty``'s intervals, and the values of those
+        given must lie inside them.
+    outputs : {'summary', 'final'}
+        Final value, minimum and maximum of each line, or the final value only.
+    chunk_size : int
+        Scenarios per :func:`~fuzzyship.simulate.simulate` call (and per dask task).
+        A chunk needs about 1 kB per scenario while it runs; the result keeps 160
+        bytes per scenario.
+    client : dask.distributed.Client, optional
+        Run the chunks on its workers.
+    progress : bool
+        A tqdm progress bar on stderr, by scenarios finished (in-process and
+        distributed runs; a lazy result is computed by dask, with dask's own
+        diagnostics).
+
+    Returns
+    -------
+    MonteCarloResult
+        Numpy arrays; dask arrays, with nothing computed yet, when any per-scenario
+        input is a dask array (with ``client=`` too: compute it on the client's cluster).
+        Results equal those of one ``simulate`` over all scenarios, bit for bit.
+
+    Raises
+    ------
+    ParameterError
+        Inputs of different lengths, an unknown ``params`` key, a value that is not
+        finite, inverted, out of its domain or outside ``model.uncertainty``.
+
+    Warns
+    -----
+    DomainWarning
+        Once, for an in-process or distributed run in which some bound left the range
+        (``result.ok`` is False for those scenarios).
+    """
+    if outputs not in OUTPUTS:
+        raise ParameterError(
+            f"outputs must be 'summary' or 'final' for monte_carlo, got {outputs!r} (for "
+            "every output time run fuzzyship.simulate on fewer scenarios)"
+        )
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
+            or chunk_size < 1:
+        raise ParameterError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    chunk_size = int(chunk_size)
+    t = _check_times(t)
+    if u0 is None:
+        raise ParameterError("u0 is required: one start speed [m/s] per scenario")
+    u0 = _array("u0", u0)
+    par = _params(params)
+    kinds = {name: _drive(name, value, t) for name, value in (("thrust", thrust),
+                                                              ("rpm", rpm))}
+    sized = [("u0", u0)]
+    sized += [(name, what) for name, (kind, what) in kinds.items() if kind == "slice"]
+    sized += [(name, what.values) for name, (kind, what) in kinds.items() if kind == "shared"]
+    for key, (low, high, point) in par.items():
+        sized += [(f"params[{key!r}]", low)] if point else \
+            [(f"params[{key!r}] low", low), (f"params[{key!r}] high", high)]
+    n = _scenario_count(sized)
+    if u0.ndim == 0:
+        u0 = np.full(n, float(u0)) if not _is_dask(u0) else \
+            _require("dask.array").full(n, u0, chunks=chunk_size)
+    intervals = _intervals(model, par, n)
+    inputs = {"u0": u0}
+    for name, (kind, what) in kinds.items():
+        if kind == "slice":
+            inputs[name] = what
+    for key, (low, high, point) in par.items():
+        if point:
+            inputs[key] = low if np.ndim(low) else np.full(n, float(low))
+        else:
+            inputs[f"{key}_low"] = low if np.ndim(low) else np.full(n, float(low))
+            inputs[f"{key}_high"] = high if np.ndim(high) else np.full(n, float(high))
+    lazy = any(_is_dask(x) for _, x in sized)
+    if lazy:
+        return _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs)
+    # everything is in memory: check it all before the first chunk runs
+    model.check_speed(u0, "u0")
+    _check_values(model, par, 0)
+    _check_structure(model, intervals, u0)
+    bounds = [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
+
+    def args(a, b):
+        return (a, n, u0[a:b], _at(*kinds["thrust"], a, b), _at(*kinds["rpm"], a, b),
+                {k: (_slice(lo, a, b), _slice(hi, a, b)) for k, (lo, hi) in intervals.items()},
+                {k: (_slice(lo, a, b), _slice(hi, a, b), p) for k, (lo, hi, p) in par.items()})
+
+    block = np.empty((_NROWS, n))
+    bar = _bar(progress, n)
+    try:
+        if client is None:
+            for a, b in bounds:
+                block[:, a:b] = _run_chunk(model, t, outputs, *args(a, b))
+                bar.update(b - a)
+        else:
+            _distributed(client, model, t, outputs, bounds, args, block, bar)
+    finally:
+        bar.close()
+    result = _unpack(model, t, outputs, block, inputs)
+    if n and not np.all(result.ok):
+        bad = int(np.count_nonzero(~result.ok))
+        warnings.warn(
+            f"in {bad} of {n} scenarios a bound left the speed range "
+            f"{list(model.speed_range)} m/s, so their enclosure is not guaranteed "
+            "(result.ok is False there; result.exits lists them)",
+            DomainWarning, stacklevel=2)
+    return result
+
+
+def _distributed(client, model, t, outputs, bounds, args, block, bar) -> None:
+    distributed = _require("distributed")
+    if not isinstance(client, distributed.Client):
+        raise ParameterError(f"client must be a dask.distributed.Client, got {client!r}")
+    # the model travels to every worker once; each chunk's task refers to it
+    remote = client.scatter(model, broadcast=True, hash=False)
+    futures = [client.submit(_run_chunk, remote, t, outputs, *args(a, b), pure=False)
+               for a, b in bounds]
+    where = {f.key: bounds[i] for i, f in enumerate(futures)}
+    try:
+        for future in distributed.as_completed(futures):
+            a, b = where[future.key]
+            block[:, a:b] = future.result()
+            bar.update(b - a)
+    except BaseException:
+        client.cancel(futures)
+        raise
+
+
+def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs):
+    dask = _require("dask")
+    da = _require("dask.array")
+    bounds = [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
+
+    def blocks(x):
+        """One piece per chunk: a Delayed block of a dask array, a numpy slice, a number."""
+        if _is_dask(x) and x.ndim == 1:
+            return list(x.rechunk(chunk_size).to_delayed().ravel())
+        return [_slice(x, a, b) for a, b in bounds]
+
+    def drive(name):
+        kind, what = kinds[name]
+        if kind == "slice":
+            return blocks(what)
+        if kind == "shared":
+            return [what.chunk(a, b) for a, b in bounds]
+        # one copy in the graph, shared by every task
+        shared = None if what is None else dask.delayed(what, pure=False, traverse=False)
+        return [shared] * len(bounds)
+
+    remote = dask.delayed(model, pure=False, traverse=False)
+    thrusts, rpms = drive("thrust"), drive("rpm")
+    ends = {k: (blocks(lo), blocks(hi)) for k, (lo, hi) in intervals.items()}
+    own = {k: (blocks(lo), blocks(hi), p) for k, (lo, hi, p) in par.items()}
+    run = dask.delayed(_run_chunk, pure=False)
+    pieces = []
+    for i, (u0_i, (a, b)) in enumerate(zip(blocks(u0), bounds, strict=True)):
+        task = run(remote, t, outputs, a, n, u0_i, thrusts[i], rpms[i],
+                   {k: (lo[i], hi[i]) for k, (lo, hi) in ends.items()},
+                   {k: (lo[i], hi[i], p) for k, (lo, hi, p) in own.items()})
+        pieces.append(da.from_delayed(task, shape=(_NROWS, b - a), dtype=float))
+    block = da.concatenate(pieces, axis=1) if pieces else da.zeros((_NROWS, 0))
+    return _unpack(model, t, outputs, block, inputs)
+
+
+# -- drawing scenarios -------------------------------------------------------------------
+
+
+def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
+    """Random scenarios for :func:`monte_carlo`, as its keyword arguments.
+
+    * ``u0``: uniform on the lower half of ``model.speed_range`` (or the given value);
+    * ``thrust``: uniform on ``[0, R(0.9 hi)]`` [N], with ``R`` the model's exact
+      resistance curve and ``hi`` the top of its speed range: steady speeds up to 90 %
+      of the range (or the given value);
+    * ``params``: each interval of ``model.uncertainty`` uniformly (none without one).
+
+    Parameters
+    ----------
+    model : SurgeModel
+    n : int
+        Number of scenarios.
+    seed : int or numpy.random.Generator, optional
+    u0, thrust : float, optional
+        Use this start speed [m/s] or thrust [N] for every scenario instead.
+
+    Returns
+    -------
+    dict
+        ``u0`` ``(n,)``, ``thrust`` ``(n,)`` and ``params`` (a dict of ``(n,)`` arrays).
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ParameterError(f"the number of scenarios must be a positive integer, got {n!r}")
+    rng = np.random.default_rng(seed)
+    lo, hi = model.speed_range
+    # always drawn in this order, so that fixing one input leaves the others' draws as
+    # they were
+    start = rng.uniform(lo, 0.5 * (lo + hi), n)
+    force = rng.uniform(0.0, float(model.curve(0.9 * hi)), n)
+    if u0 is not None:
+        start = np.full(n, float(model.check_speed(u0, "u0")))
+    if thrust is not None:
+        force = np.full(n, float(thrust))
+    params = {}
+    unc = model.uncertainty
+    if unc is not None:
+        for key in KEYS:
+            iv = getattr(unc, key)
+            if iv is not None:
+                params[key] = rng.uniform(iv[0], iv[1], n)
+    return {"u0": start, "thrust": force, "params": params}
