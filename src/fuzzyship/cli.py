@@ -239,8 +239,11 @@ def cmd_simulate(args) -> int:
             "yes" if enclosed and res.ok else "NO",
             ", ".join(f"{k} {v:.4g}" for k, v in times.items()),
         ))
+    lo, hi = model.speed_range
+    half = lo + 0.5 * (hi - lo)
     print(f"{model.name}: {len(model.rules)} rules, worst rule band {model.worst_band:.4g} m/s, "
-          f"a-priori band {model.a_priori_band:.4g} m/s")
+          f"a-priori band above {half:.4g} m/s {model.band_above(half, {}):.4g} m/s "
+          "(fuzzyship check lists more)")
     print(_table(rows, ["manoeuvre", "worst band [m/s]", "worst |nominal - exact| [m/s]",
                         "enclosed", "time in regime [s]"]))
     print("wrote " + " and ".join(str(p) for p in written))
