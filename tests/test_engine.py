@@ -18,7 +18,6 @@ from numpy.testing import assert_allclose, assert_array_equal
 from scipy.integrate import solve_ivp
 
 from fuzzyship import blend, engine
-from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PowerLaw
 from fuzzyship.errors import ParameterError, PerformanceWarning
@@ -28,11 +27,6 @@ from fuzzyship.programme import Programme
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
-
-
-@pytest.fixture(scope="module")
-def ship():
-    return load_model(CONFIGS / "container_ship.yaml")
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """Tests of fuzzyship.linearize: secant, tangent, supporting lines and the band (1.17).
 
 Reference values are from Mielewczyk (2013), "Linearization of the ship equations of
-motion", Journal of KONES 20(2), Sect. 2 (decoded in /work/shared/method.md).
+motion", Journal of KONES 20(2), Sect. 2 (see docs/paper.md).
 """
 
 from __future__ import annotations

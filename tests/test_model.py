@@ -1,6 +1,6 @@
 """Tests of fuzzyship.model: the Takagi-Sugeno surge model and its guarantees.
 
-The invariants come from /work/shared/method.md, Sect. 4: every rule's weight vanishes
+The invariants come from docs/ts_model.md: every rule's weight vanishes
 outside the interval its lines were fitted on, normalised weights sum to one, so the
 blended upper and lower lines enclose R(u) on the whole speed range; the blend's
 derivative, linearization, local models, steady states and RK4 step agree with what

@@ -27,7 +27,6 @@ from scipy.integrate import solve_ivp
 
 import fuzzyship as fs
 from fuzzyship import montecarlo
-from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.errors import DomainError, DomainWarning, ParameterError
 from fuzzyship.montecarlo import MonteCarloResult, draw_scenarios, monte_carlo
@@ -36,22 +35,6 @@ from fuzzyship.uncertainty import Uncertainty
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
-
-
-@pytest.fixture(scope="module")
-def ship():
-    return load_model(CONFIGS / "container_ship.yaml")
-
-
-@pytest.fixture(scope="module")
-def boat():
-    """A small boat with an astern range, so that a current of either sign is allowed."""
-    return fs.SurgeModel(
-        mass=1000.0, added_mass=100.0, curve=fs.PowerLaw(20.0, 2.0), speed_range=(-3.0, 10.0),
-        tolerance=0.2,
-        regimes=[fs.Regime("astern", fs.Membership("trapmf", (-3, -3, -1, 0.5))),
-                 fs.Regime("slow", fs.Membership("trapmf", (-1, 0.5, 3, 5))),
-                 fs.Regime("fast", fs.Membership("trapmf", (3, 5, 10, 10)))])
 
 
 @pytest.fixture(scope="module")

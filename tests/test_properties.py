@@ -7,7 +7,7 @@ random tolerances and random thrust programmes, including state feedback, throug
 every input path of the compiled engine (``Programme`` corners with true jumps and
 pulses, one row per scenario, ``numba.njit`` laws, ``SpeedFeedback``, ``rpm=``
 programmes, ``outputs="summary"``/``"final"``). The properties are the guarantees of
-method.md, Sect. 4: normalised weights sum to one, every weight vanishes outside its
+docs/ts_model.md: normalised weights sum to one, every weight vanishes outside its
 rule's interval, the blended lines enclose R(u), and the simulated bounds enclose an
 independent ``solve_ivp`` solution wherever ``result.valid``; nothing is NaN. Known
 violations are tracked by strict xfail tests at the end.

@@ -1,6 +1,6 @@
 """Tests of fuzzyship.simulate: trajectories with guaranteed bounds.
 
-The guarantee under test (method.md, Sect. 4, comparison principle): while both bounds
+The guarantee under test (docs/ts_model.md §2, comparison principle): while both bounds
 stay in the speed range, ``lower <= u_exact <= upper`` for any thrust ``T(t, u)``,
 open loop or state feedback. ``u_exact`` is computed here, independently of
 ``simulate``, by ``scipy.integrate.solve_ivp`` (DOP853, rtol 1e-12) on ``model.curve``.

@@ -19,29 +19,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import fuzzyship as fs
-from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.errors import ParameterError
 from fuzzyship.uncertainty import Uncertainty
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
-
-
-@pytest.fixture(scope="module")
-def ship():
-    return load_model(CONFIGS / "container_ship.yaml")
-
-
-@pytest.fixture(scope="module")
-def astern():
-    """A small boat with an astern range, so a current in both directions is allowed."""
-    return fs.SurgeModel(
-        mass=1000.0, added_mass=100.0, curve=fs.PowerLaw(20.0, 2.0), speed_range=(-3.0, 10.0),
-        tolerance=0.2,
-        regimes=[fs.Regime("astern", fs.Membership("trapmf", (-3, -3, -1, 0.5))),
-                 fs.Regime("slow", fs.Membership("trapmf", (-1, 0.5, 3, 5))),
-                 fs.Regime("fast", fs.Membership("trapmf", (3, 5, 10, 10)))])
 
 
 def member(model, *, k=1.0, m=None, d=lambda t: 0.0, c=lambda t: 0.0, w=None, td=None,
@@ -138,12 +121,12 @@ def test_propeller_ship_under_every_kind_of_uncertainty(ship):
     assert res.width[-1] > 10 * plain.width[-1]
 
 
-def test_current_and_feedback_with_an_astern_range(astern):
+def test_current_and_feedback_with_an_astern_range(boat):
     unc = Uncertainty(current=(-0.5, 0.5), resistance_factor=(0.8, 1.2), mass=(1000, 1200),
                       disturbance_force=(-30.0, 30.0))
-    law = SpeedFeedback(astern, 4.0, 800.0, thrust_limits=(-1500.0, 1500.0))
+    law = SpeedFeedback(boat, 4.0, 800.0, thrust_limits=(-1500.0, 1500.0))
     t = np.linspace(0.0, 60.0, 121)
-    res = astern.simulate(law, t, [0.0, 6.0], uncertainty=unc)
+    res = boat.simulate(law, t, [0.0, 6.0], uncertainty=unc)
     rng = np.random.default_rng(5)
     smooth_c, switch_c = histories(rng, -0.5, 0.5, 60)
     smooth_d, _ = histories(rng, -30.0, 30.0, 60)
@@ -151,51 +134,51 @@ def test_current_and_feedback_with_an_astern_range(astern):
         for c, d, k, m in [(lambda t: -0.5, lambda t: -30.0, 1.2, 1000.0),
                            (lambda t: 0.5, lambda t: 30.0, 0.8, 1200.0),
                            (smooth_c, smooth_d, 1.0, 1100.0), (switch_c, smooth_d, 0.9, 1050.0)]:
-            exact = member(astern, k=k, m=m, c=c, d=d,
+            exact = member(boat, k=k, m=m, c=c, d=d,
                            thrust=lambda tt, u, mid: float(law(tt, u)), t=t, u0=start)
             assert assert_encloses(res, exact, row=i) > 100
 
 
-def test_nominal_is_the_mid_parameter_ship(astern):
+def test_nominal_is_the_mid_parameter_ship(boat):
     t = np.linspace(0.0, 30.0, 61)
-    wide = astern.simulate(900.0, t, 1.0, uncertainty=Uncertainty(
+    wide = boat.simulate(900.0, t, 1.0, uncertainty=Uncertainty(
         resistance_factor=(0.8, 1.2), mass=(1000.0, 1200.0), current=(-0.2, 0.4)))
-    point = astern.simulate(900.0, t, 1.0, uncertainty=Uncertainty(
+    point = boat.simulate(900.0, t, 1.0, uncertainty=Uncertainty(
         resistance_factor=(1.0, 1.0), mass=(1100.0, 1100.0), current=(0.1, 0.1)))
     np.testing.assert_array_equal(wide.nominal, point.nominal)
-    exact = member(astern, k=1.0, m=1100.0, c=lambda t: 0.1,
+    exact = member(boat, k=1.0, m=1100.0, c=lambda t: 0.1,
                    thrust=lambda tt, u, mid: 900.0, t=t, u0=1.0)
-    ref = astern.simulate(900.0, t, 1.0, reference=True, uncertainty=Uncertainty(
+    ref = boat.simulate(900.0, t, 1.0, reference=True, uncertainty=Uncertainty(
         resistance_factor=(0.8, 1.2), mass=(1000.0, 1200.0), current=(-0.2, 0.4))).reference
     np.testing.assert_allclose(ref, exact, atol=1e-8)
 
 
-def test_per_scenario_intervals_run_one_ship_each(astern):
+def test_per_scenario_intervals_run_one_ship_each(boat):
     """Point intervals per scenario: each scenario is one member, and a batch equals the
     members run one by one."""
     k = np.array([0.9, 1.0, 1.1])
     m = np.array([1000.0, 1100.0, 1200.0])
     t = np.linspace(0.0, 20.0, 41)
-    batch = astern.simulate(800.0, t, [1.0, 1.0, 1.0],
+    batch = boat.simulate(800.0, t, [1.0, 1.0, 1.0],
                             uncertainty=Uncertainty(resistance_factor=(k, k), mass=(m, m)))
     for i in range(3):
-        one = astern.simulate(800.0, t, 1.0, uncertainty=Uncertainty(
+        one = boat.simulate(800.0, t, 1.0, uncertainty=Uncertainty(
             resistance_factor=(k[i], k[i]), mass=(m[i], m[i])))
         np.testing.assert_array_equal(batch.nominal[i], one.nominal)
-        exact = member(astern, k=k[i], m=m[i], thrust=lambda tt, u, mid: 800.0, t=t, u0=1.0)
+        exact = member(boat, k=k[i], m=m[i], thrust=lambda tt, u, mid: 800.0, t=t, u0=1.0)
         assert_encloses(batch, exact, row=i)
     with pytest.raises(ParameterError, match="given for 3 scenarios"):
-        astern.simulate(800.0, t, [1.0, 2.0], uncertainty=Uncertainty(resistance_factor=(k, k)))
+        boat.simulate(800.0, t, [1.0, 2.0], uncertainty=Uncertainty(resistance_factor=(k, k)))
 
 
-def test_the_model_can_carry_its_uncertainty(astern):
-    boat = dataclasses.replace(astern, uncertainty={"resistance_factor": [0.9, 1.1]})
-    assert isinstance(boat.uncertainty, Uncertainty)
+def test_the_model_can_carry_its_uncertainty(boat):
+    carried = dataclasses.replace(boat, uncertainty={"resistance_factor": [0.9, 1.1]})
+    assert isinstance(carried.uncertainty, Uncertainty)
     t = np.linspace(0.0, 20.0, 21)
-    a = boat.simulate(800.0, t, 1.0)
-    b = astern.simulate(800.0, t, 1.0, uncertainty={"resistance_factor": [0.9, 1.1]})
+    a = carried.simulate(800.0, t, 1.0)
+    b = boat.simulate(800.0, t, 1.0, uncertainty={"resistance_factor": [0.9, 1.1]})
     np.testing.assert_array_equal(a.lower, b.lower)
-    assert np.all(a.width >= astern.simulate(800.0, t, 1.0).width)
+    assert np.all(a.width >= boat.simulate(800.0, t, 1.0).width)
 
 
 # -- what the argument does not cover is refused ----------------------------------------
@@ -215,9 +198,9 @@ def test_bad_intervals_are_refused(kwargs, match):
         Uncertainty(**kwargs)
 
 
-def test_combinations_the_argument_does_not_cover_are_refused(ship, astern):
+def test_combinations_the_argument_does_not_cover_are_refused(ship, boat):
     with pytest.raises(ParameterError, match="needs a propeller"):
-        astern.simulate(1.0, [0, 1], 1.0, uncertainty={"thrust_deduction": (0.1, 0.2)})
+        boat.simulate(1.0, [0, 1], 1.0, uncertainty={"thrust_deduction": (0.1, 0.2)})
     with pytest.raises(ParameterError, match="no astern range"):
         ship.simulate(1e5, [0, 1], 0.2, uncertainty={"current": (-0.5, 0.5)})
     with pytest.raises(ParameterError, match="no astern range"):

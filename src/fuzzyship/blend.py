@@ -66,6 +66,21 @@ _MAX_LUT = 200_000
 
 
 @numba.njit(cache=True)
+def _cell(data, start, cells, x):
+    """The cell ``j`` in ``[0, cells)`` with ``e_j <= x < e_{j+1}`` (clamped at the ends)
+    of the ``cells + 1`` sorted edges ``data[start:]``, by bisection."""
+    a = 0
+    z = cells
+    while z - a > 1:
+        mid = (a + z) // 2
+        if data[start + mid] <= x:
+            a = mid
+        else:
+            z = mid
+    return a
+
+
+@numba.njit(cache=True)
 def blend_eval(data, index, line, u):
     """``(R_line(u), dR_line/du)`` [N, N s/m] of the packed table at one speed ``u``.
 
@@ -87,15 +102,7 @@ def blend_eval(data, index, line, u):
         if mu == 0.0 and dmu == 0.0:
             continue
         nodes = index[b + 3]
-        # binary search for the cell j with p_j <= uc < p_{j+1}
-        a = 0
-        z = cells
-        while z - a > 1:
-            mid = (a + z) // 2
-            if data[nodes + mid] <= uc:
-                a = mid
-            else:
-                z = mid
+        a = _cell(data, nodes, cells, uc)
         x = uc - data[nodes + a]
         c = index[b + 4] + (line * cells + a) * 3
         q = data[c] + x * (data[c + 1] + x * data[c + 2])
@@ -138,15 +145,7 @@ def _rational_value(data, index, line, u, hint):
             if p + 1 < pieces and uc >= data[edges + p + 1]:
                 p += 1
         else:
-            a = 0
-            z = pieces
-            while z - a > 1:
-                mid = (a + z) // 2
-                if data[edges + mid] <= uc:
-                    a = mid
-                else:
-                    z = mid
-            p = a
+            p = _cell(data, edges, pieces, uc)
     x = uc - data[edges + p]
     c = index[5] + p * _PIECE
     n = c + 4 * line

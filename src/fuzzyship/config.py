@@ -64,7 +64,6 @@ mass; the other three intervals have no unit.
 from __future__ import annotations
 
 import contextlib
-import difflib
 import math
 import re
 from dataclasses import dataclass, field
@@ -74,7 +73,7 @@ import numpy as np
 import yaml
 
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from .errors import ConfigError, FuzzyshipError
+from .errors import ConfigError, FuzzyshipError, did_you_mean
 from .manoeuvres import Manoeuvre
 from .membership import SHAPES, Membership
 from .model import Regime, SurgeModel
@@ -307,19 +306,13 @@ def _join(key, sub) -> str:
     return f"{key}.{sub}" if key else str(sub)
 
 
-def _did_you_mean(value, choices, *, cutoff=0.5, style=" (did you mean {!r}?)") -> str:
-    """A hint naming the closest allowed choice to a misspelt ``value``, or ''."""
-    close = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=cutoff)
-    return style.format(close[0]) if close else ""
-
-
 def _check_keys(ctx, key, mapping, allowed, required=()):
     if not isinstance(mapping, dict):
         raise ctx.error(key, f"must be a mapping of keys {list(allowed)}, got "
                              f"{type(mapping).__name__} {mapping!r}")
     for k in mapping:
         if k not in allowed:
-            hint = _did_you_mean(k, allowed, cutoff=0.6, style="; did you mean {!r}?") or "."
+            hint = did_you_mean(k, allowed, cutoff=0.6, style="; did you mean {!r}?") or "."
             raise ctx.error(_join(key, k), f"unknown key {k!r}{hint} Allowed keys: "
                                            f"{', '.join(allowed)}")
     for k in required:
@@ -394,7 +387,7 @@ def _units(ctx, data):
     for quantity, table in UNITS.items():
         unit = raw.get(quantity, next(iter(table)))
         if not isinstance(unit, str) or unit not in table:
-            hint = _did_you_mean(unit, table)
+            hint = did_you_mean(unit, table)
             raise ctx.error(f"units.{quantity}", f"unknown unit {unit!r}{hint}; allowed: "
                                                  f"{', '.join(table)}")
         ctx.units[quantity] = unit
@@ -410,7 +403,7 @@ def _resistance(ctx, raw):
         raise ctx.error(f"{key}.law", f"is required but missing; one of {', '.join(_LAWS)}")
     law = raw["law"]
     if not isinstance(law, str) or law not in _LAWS:
-        hint = _did_you_mean(law, _LAWS)
+        hint = did_you_mean(law, _LAWS)
         raise ctx.error(f"{key}.law", f"unknown law {law!r}{hint}; allowed: "
                                       f"{', '.join(_LAWS)}")
     allowed, required = _LAWS[law]
@@ -470,7 +463,7 @@ def _membership(ctx, key, raw):
     _check_keys(ctx, key, raw, ("shape", "params"), ("shape", "params"))
     shape = raw["shape"]
     if not isinstance(shape, str) or shape not in SHAPES:
-        hint = _did_you_mean(shape, sorted(SHAPES))
+        hint = did_you_mean(shape, sorted(SHAPES))
         raise ctx.error(f"{key}.shape", f"unknown shape {shape!r}{hint}; allowed: "
                                         f"{', '.join(sorted(SHAPES))}")
     names = SHAPES[shape].param_names

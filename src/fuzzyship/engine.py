@@ -18,8 +18,8 @@ the method; in short:
   linear), a propeller at a shaft-speed programme, the built-in speed feedback, or a
   ``numba.njit`` function ``f(t, u)`` — all inside the compiled loop. A Python
   callable is served by :func:`integrate_lockstep`, which advances all trajectories
-  one step at a time (each still on its own clock) and calls it once per stage for all
-  of them.
+  one step at a time (each still on its own clock) and calls it once per stage and
+  line for all scenarios.
 * **Margins.** The absolute embedded error estimates are accumulated along each
   trajectory, plus, at an output between step ends, the distance between the
   continuous extension and a cubic Hermite interpolant (an order lower). Times
@@ -379,13 +379,14 @@ def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, o
              marg_row, margin_op, res, lo, hi, tol, coef):
     """Write (or track) every output time in ``(t_a, t_b]``; return the next index.
 
+    ``coef`` holds the step's :func:`_dense_coefficients`.
+
     ``res`` holds the running minimum and maximum of the widened line, and its first
     exit: a widened bound outside ``[lo, hi]`` at an output is not guaranteed there.
     """
     nt = t_out.size
     if j >= nt or t_out[j] > t_b:
         return j
-    _dense_coefficients(u0, u1, h, ks, coef)
     inv_h = 1.0 / h
     while j < nt and t_out[j] <= t_b:
         if t_out[j] == t_b:
@@ -417,8 +418,8 @@ def _interior_extrema(u0, u1, h, ks, coef, acc, err, safety, res):
     ``p(x) = u0 + x (c0 + x (c1 + x (c2 + x c3)))``: its derivative, a cubic, is scanned at
     nine points of ``[0, 1]`` and each sign change refined by bisection. At a root the
     value and its margin (with the Hermite gap, as at an output) enter the summary.
+    ``coef`` holds the step's :func:`_dense_coefficients`.
     """
-    _dense_coefficients(u0, u1, h, ks, coef)
     c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
     prev_x = 0.0
     prev_d = c0
@@ -545,6 +546,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
         if ratio <= 1.0 and cut >= 1.0:
             t_new = t_stop if hit else t + h
             if mode != OUT_FINAL:
+                _dense_coefficients(u, u_new, h, ks, coef)
                 j = _outputs(t_out, j, t, h, t_new, u, u_new, ks, acc, err, safety, widen,
                              mode, out_row, marg_row, margin_op, res, lo, hi, tol, coef)
                 _interior_extrema(u, u_new, h, ks, coef, acc, err, safety, res)
@@ -778,6 +780,7 @@ def _lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_o
                 out_row = out[0, 0]
                 marg_row = margin[0]
             if mode != OUT_FINAL:
+                _dense_coefficients(u[e], u_new, h[e], ke, coef)
                 jnext[e] = _outputs(t_out, jnext[e], t[e], h[e], t_new, u[e], u_new, ke,
                                     acc[e], err, safety, widens[e], mode, out_row, marg_row,
                                     margin_ops[e], r, lo, hi, tol, coef)

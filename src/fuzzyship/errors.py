@@ -7,6 +7,7 @@ ValueError`` catches them all, while the subclasses let callers catch what they 
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -24,6 +25,7 @@ __all__ = [
     "check_finite",
     "check_positive",
     "check_increasing",
+    "did_you_mean",
 ]
 
 
@@ -134,3 +136,9 @@ def join(items: Iterable[str]) -> str:
     """``'a', 'b' or 'c'`` for error messages."""
     items = [repr(i) for i in items]
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]
+
+
+def did_you_mean(value, choices, *, cutoff=0.5, style=" (did you mean {!r}?)") -> str:
+    """A hint naming the closest allowed choice to a misspelt ``value``, or ''."""
+    close = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=cutoff)
+    return style.format(close[0]) if close else ""

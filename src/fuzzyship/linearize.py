@@ -85,7 +85,7 @@ class Linearization:
     @property
     def midline_intercept(self) -> float:
         """Intercept [N] of the line midway between the bounds: the best uniform
-        (minimax) linear fit of a convex curve (method.md, Sect. 4)."""
+        (minimax) linear fit of a convex curve (``docs/ts_model.md`` §1)."""
         return 0.5 * (self.upper_intercept + self.lower_intercept)
 
     @property

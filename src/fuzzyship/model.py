@@ -12,7 +12,7 @@ Structure
   normalised by ``sum_r mu_r(u)``, which is > 0 everywhere on the range (checked when
   the model is built).
 
-Every rule carries three parallel lines of slope ``a_k`` (method.md Sect. 4): the upper
+Every rule carries three parallel lines of slope ``a_k`` (``docs/ts_model.md``): the upper
 and lower supporting lines and the midline between them. Blending each family gives
 
     R_lo(u) <= R(u) <= R_hi(u)   and the nominal   R_nom(u) = (R_lo + R_hi)/2,
@@ -452,7 +452,7 @@ class SurgeModel:
 
     @functools.cached_property  # a frozen model: computed once (about 3 ms), on first use
     def contraction_rate(self) -> float:
-        """``s`` [N s/m] of the a-priori band (method.md Sect. 4).
+        """``s`` [N s/m] of the a-priori band (``docs/ts_model.md`` §3).
 
         The gap ``e = u_hi - u_lo`` obeys ``m de/dt <= g - s e`` with ``s`` the
         infimum of the slope of either blended bound, ``R_lo`` or ``R_hi`` (the larger
@@ -484,8 +484,8 @@ class SurgeModel:
     def band(self, t, t0: float = 0.0):
         """A-priori gap ``u_upper - u_lower`` [m/s] at times ``t`` [s].
 
-        ``g/s * (1 - exp(-s (t - t0) / m))``: eq. (1.17) for the blend (method.md
-        Sect. 4). Valid for thrust that does not grow with speed (open loop, a
+        ``g/s * (1 - exp(-s (t - t0) / m))``: eq. (1.17) for the blend
+        (``docs/ts_model.md`` §3). Valid for thrust that does not grow with speed (open loop, a
         propeller, a speed controller that cuts thrust as speed rises).
         """
         with np.errstate(over="ignore"):  # s < 0: the band grows without limit, inf is right
@@ -752,7 +752,7 @@ class SurgeModel:
             self._check_scalar(u, thrust)
             speed, status = engine.step_one(
                 table.generic, table.data, table.index, li, self._own_rows[li], thrust, dt,
-                min(self.first_step, dt), engine.RTOL, self._atol, engine.MAX_STEPS, u,
+                min(self.first_step, dt), engine.RTOL, self.atol, engine.MAX_STEPS, u,
                 engine.no_user_force)
         else:
             dt = check_positive("dt", dt)
@@ -761,7 +761,7 @@ class SurgeModel:
             status = engine.step_many(
                 table.generic, table.data, table.index, li, self._own_rows[li],
                 np.ascontiguousarray(tt, dtype=float).reshape(-1), dt,
-                min(self.first_step, dt), engine.RTOL, self._atol, engine.MAX_STEPS,
+                min(self.first_step, dt), engine.RTOL, self.atol, engine.MAX_STEPS,
                 np.ascontiguousarray(uu, dtype=float).reshape(-1), out.reshape(-1),
                 engine.no_user_force)
             speed = out
@@ -785,8 +785,9 @@ class SurgeModel:
         return engine.STEP_RATE * self.total_mass / self.table.max_slope
 
     @functools.cached_property
-    def _atol(self) -> float:
-        """The engine's absolute tolerance [m/s], scaled by the range's largest speed."""
+    def atol(self) -> float:
+        """The engine's absolute tolerance [m/s]: ``ATOL`` times the range's largest
+        speed (at least 1 m/s)."""
         return engine.ATOL * max(1.0, *(abs(x) for x in self.speed_range))
 
     def local_models(self) -> tuple[LocalModel, ...]:

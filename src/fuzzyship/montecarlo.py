@@ -40,7 +40,6 @@ writes them.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import importlib
 import math
 import sys
@@ -57,7 +56,7 @@ from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, j
 from .programme import Programme, _slope_changes
 from .propulsion import rpm_to_rev_per_s
 from .simulate import Lines, _check_times, simulate
-from .uncertainty import KEYS, Uncertainty
+from .uncertainty import KEYS, Uncertainty, check_keys
 
 __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS"]
 
@@ -289,13 +288,7 @@ def _params(params) -> dict:
         raise ParameterError(
             f"params must be a mapping with keys {join(KEYS)}, got {type(params).__name__}"
         )
-    unknown = [k for k in params if k not in KEYS]
-    if unknown:
-        hints = []
-        for k in unknown:
-            close = difflib.get_close_matches(str(k), KEYS, n=1)
-            hints.append(f"{k!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
-        raise ParameterError(f"unknown params key {', '.join(hints)}; allowed: {join(KEYS)}")
+    check_keys(params, "params")
     out = {}
     for key, value in params.items():
         label = f"params[{key!r}]"

@@ -185,7 +185,7 @@ PRINTED_HEADERS = {
 #: Printed decimals of each column; β is printed truncated, the others rounded.
 DECIMALS = {"lower": 6, "upper": 6, "band": 6, "estimate": 6, "exact": 5, "beta_percent": 2}
 
-#: Constants as printed. The text lost every digit 6 and 7 (method.md); the restored
+#: Constants as printed. The text lost every digit 6 and 7 (docs/paper.md); the restored
 #: digit is marked in the comment: d2 is printed "2.14892", d3 "-1291", D3 "-2520".
 PRINTED_CONSTANTS = {
     "d": 2.984,  # eq. (2.7)

@@ -245,11 +245,6 @@ def _check_stiffness(model, t) -> None:
         )
 
 
-def first_step(model, horizon: float) -> float:
-    """The engine's first trial step [s]: ``STEP_RATE * m / a_max``, at most ``horizon``."""
-    return min(model.first_step, horizon)
-
-
 # -- Python callables -------------------------------------------------------------
 
 
@@ -393,8 +388,8 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     # fresh writable copies: a read-only array would be another signature to compile
     t = np.array(t, dtype=float)
     u0 = np.array(u0, dtype=float)
-    h0 = first_step(model, float(t[-1] - t[0]))
-    atol = ATOL * max(1.0, *(abs(x) for x in model.speed_range))
+    h0 = min(model.first_step, float(t[-1] - t[0]))
+    atol = model.atol
     if mode == engine.OUT_ALL:
         out = np.empty((k, n, nt))
         margin = np.zeros((n, nt))

@@ -21,16 +21,15 @@ are refused here.
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from . import engine
-from .errors import ParameterError, join
+from .errors import ParameterError, did_you_mean, join
 
-__all__ = ["Uncertainty", "line_rows", "KEYS"]
+__all__ = ["Uncertainty", "line_rows", "check_keys", "KEYS"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
 KEYS = {
@@ -148,15 +147,7 @@ class Uncertainty:
             raise ParameterError(
                 f"uncertainty must be a mapping with keys {join(KEYS)}, got {mapping!r}"
             )
-        unknown = [k for k in mapping if k not in KEYS]
-        if unknown:
-            hints = []
-            for k in unknown:
-                close = difflib.get_close_matches(str(k), KEYS, n=1)
-                hints.append(f"{k!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
-            raise ParameterError(
-                f"unknown uncertainty key {', '.join(hints)}; allowed: {join(KEYS)}"
-            )
+        check_keys(mapping, "uncertainty")
         return cls(**mapping)
 
     @property
@@ -213,6 +204,14 @@ class Uncertainty:
                     f"(R(u - u_c) is then largest at the smallest current); model "
                     f"{model.name!r}'s does not"
                 )
+
+
+def check_keys(mapping, what: str) -> None:
+    """Refuse keys of ``mapping`` that are not in :data:`KEYS`, naming the closest one."""
+    unknown = [k for k in mapping if k not in KEYS]
+    if unknown:
+        hints = ", ".join(f"{k!r}" + did_you_mean(k, KEYS, cutoff=0.6) for k in unknown)
+        raise ParameterError(f"unknown {what} key {hints}; allowed: {join(KEYS)}")
 
 
 def _mid(iv, default):
