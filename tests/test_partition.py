@@ -325,3 +325,20 @@ def test_calling_the_module_is_calling_the_function():
     assert np.array_equal(fs.partition(curve, 0.0, 5.0, 0.05),
                           fs.partition.partition(curve, 0.0, 5.0, 0.05))
     assert fs.linearize(curve, 1.0, 2.0) == fs.linearize.linearize(curve, 1.0, 2.0)
+
+
+def test_staggered_draft_takes_a_replacement_reach():
+    # the tuner passes a memoised reach; the draft must be the one rule_nodes repairs
+    from fuzzyship.partition import repair_nodes, staggered_draft
+
+    curve = PowerLaw(800.0, 2.0)
+    calls = []
+
+    def counting(start, top):
+        calls.append(start)
+        return reach(curve, start, top, 0.05)
+
+    draft = staggered_draft(curve, 0.0, 15.0, 0.05, reach_from=counting)
+    assert calls and calls[0] == 0.0
+    assert_allclose(draft, staggered_draft(curve, 0.0, 15.0, 0.05), rtol=0, atol=0)
+    assert_allclose(repair_nodes(curve, draft, 0.05), rule_nodes(curve, 0.0, 15.0, 0.05))

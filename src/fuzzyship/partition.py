@@ -34,8 +34,8 @@ from .curves import (
 from .errors import ParameterError, check_finite, check_positive
 from .linearize import linearize
 
-__all__ = ["partition", "uniform_partition", "reach", "rule_nodes", "min_cell_width",
-           "repair_nodes", "MIN_CELL_FRACTION"]
+__all__ = ["partition", "uniform_partition", "reach", "rule_nodes", "staggered_draft",
+           "min_cell_width", "repair_nodes", "MIN_CELL_FRACTION"]
 
 MAX_INTERVALS = 10_000
 
@@ -239,7 +239,7 @@ def rule_nodes(curve, lower: float, upper: float, tolerance: float, *,
     width = min_cell_width(lo, hi)
     extra = sorted({float(x) for x in include if lo + width <= float(x) <= hi - width})
     if not extra:
-        return repair_nodes(curve, _staggered(curve, lo, hi, tol), tol)
+        return repair_nodes(curve, staggered_draft(curve, lo, hi, tol), tol)
     # a required node starts the staggered reach on either side of it, so the windows
     # next to it are as even as at a range end (inserting it into nodes placed from
     # ``lower`` would leave lopsided windows there)
@@ -248,27 +248,53 @@ def rule_nodes(curve, lower: float, upper: float, tolerance: float, *,
     for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:], strict=True)):
         if k == 0:  # below the first required node: reach downwards from it
             mirror = _mirrored(curve, b)
-            parts.append(2.0 * b - np.asarray(_staggered(mirror, b, 2.0 * b - a, tol)))
+            parts.append(2.0 * b - np.asarray(staggered_draft(mirror, b, 2.0 * b - a, tol)))
         else:
-            parts.append(np.asarray(_staggered(curve, a, b, tol)))
+            parts.append(np.asarray(staggered_draft(curve, a, b, tol)))
     return repair_nodes(curve, np.concatenate(parts), tol, include=extra)
 
 
-def _staggered(curve, lo, hi, tol) -> list[float]:
-    """The staggered greedy reach of :func:`rule_nodes` from ``lo`` (a draft)."""
-    first = reach(curve, lo, hi, tol)
-    if first >= hi:
-        return [lo, hi]
-    p = [lo, 0.5 * (lo + first), first]
-    while p[-1] < hi:
+def staggered_draft(curve, lower: float, upper: float, tolerance: float, *,
+                    reach_from=None) -> list[float]:
+    """The staggered greedy draft of :func:`rule_nodes` on ``[lower, upper]``.
+
+    Each node is the reach of the node two before it, so that windows
+    ``[p[k-1], p[k+1]]`` just meet the tolerance. The draft still needs
+    :func:`repair_nodes` (merging and the tolerance check).
+
+    Parameters
+    ----------
+    curve : ResistanceCurve
+        Resistance R(u) [N] of speed [m/s].
+    lower, upper : float
+        Interval [m/s].
+    tolerance : float
+        Largest speed band [m/s] of a window.
+    reach_from : callable, optional
+        ``reach_from(start, upper) -> float`` [m/s], a replacement for
+        :func:`reach` with the same meaning (``fuzzyship.tune`` passes a memoised one).
+
+    Returns
+    -------
+    list of float
+        Draft nodes [m/s], from ``lower`` to ``upper``.
+    """
+    if reach_from is None:
+        def reach_from(start, top):
+            return reach(curve, start, top, tolerance)
+    first = reach_from(lower, upper)
+    if first >= upper:
+        return [lower, upper]
+    p = [lower, 0.5 * (lower + first), first]
+    while p[-1] < upper:
         if len(p) > MAX_INTERVALS:
             raise ParameterError(
-                f"tolerance {tol!r} m/s needs more than {MAX_INTERVALS} rules "
-                f"on [{lo!r}, {hi!r}] m/s; choose a larger tolerance"
+                f"tolerance {tolerance!r} m/s needs more than {MAX_INTERVALS} rules "
+                f"on [{lower!r}, {upper!r}] m/s; choose a larger tolerance"
             )
-        nxt = reach(curve, p[-2], hi, tol)
+        nxt = reach_from(p[-2], upper)
         if nxt <= p[-1]:  # the band is not monotone in the start: reach from p[-1]
-            nxt = reach(curve, p[-1], hi, tol)
+            nxt = reach_from(p[-1], upper)
         p.append(nxt)
     return p
 

@@ -52,7 +52,7 @@ from .api import callable_module
 from .errors import DomainError, FuzzyshipError, ParameterError
 from .membership import PARAM_ROLES, SHAPES
 from .model import Regime, SurgeModel
-from .partition import MAX_INTERVALS, reach, repair_nodes, rule_nodes
+from .partition import reach, repair_nodes, rule_nodes, staggered_draft
 from .programme import Drive, as_drive
 from .simulate import reference_speed, run_lines
 
@@ -553,17 +553,9 @@ class _Space:
         if lo < 0.0 < hi:  # a node at rest, reached from it on both sides: as the model
             return tuple(float(x) for x in rule_nodes(model.curve, lo, hi, model.tolerance,
                                                       include=(0.0,)))
-        first = self._reach(lo, hi)
-        if first >= hi:
-            return (lo, hi)
-        p = [lo, 0.5 * (lo + first), first]
-        while p[-1] < hi:
-            if len(p) > MAX_INTERVALS:
-                raise ParameterError(f"tolerance {self.model.tolerance!r} m/s needs more than "
-                                     f"{MAX_INTERVALS} rules on [{lo!r}, {hi!r}] m/s")
-            p.append(self._reach(p[-2], hi))
+        draft = staggered_draft(model.curve, lo, hi, model.tolerance, reach_from=self._reach)
         # merged and completed like partition.rule_nodes: no near-duplicate nodes
-        return tuple(float(x) for x in repair_nodes(model.curve, p, model.tolerance))
+        return tuple(float(x) for x in repair_nodes(model.curve, draft, model.tolerance))
 
     def _nodes(self, regime: Regime, membership) -> tuple[float, ...] | None:
         """Rule nodes of a candidate regime (the model's own when none were given)."""
