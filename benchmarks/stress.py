@@ -74,6 +74,19 @@ where ``result.valid``; it is a *violation* when ``lower - slack > exact`` or
 ``exact > upper + slack`` with ``slack = 1e-9 * max(1, |u|)``, ten times the
 reference's own tolerance. The worst margin is ``min(exact - lower, upper - exact)``
 over all checked points (negative would be a violation before slack).
+
+The *nominal* line is checked too: it must lie between the bounds (exactly, no slack)
+wherever ``result.valid``. The bounds guarantee the true ship, not the nominal, which is
+the Takagi-Sugeno midline; it lies between them only where the comparison principle
+orders the three lines' right-hand sides. That holds without interval parameters and
+with intervals of the factor, the mass, the force, the wake fraction and the thrust
+deduction, but not under a current interval of positive width
+(:attr:`~fuzzyship.uncertainty.Uncertainty.encloses_nominal`): the nominal's line then
+acts on ``u - c_mid``, the bounds' on ``u - c_hi`` and ``u - c_lo``, and a blended line
+that decreases (a steep membership ramp from a tight rule to a loose one) lets the
+nominal leave the bounds while every member stays inside (batch seed 1384942308:
+0.43 mm/s). Such a batch is reported with its largest nominal excess, not failed; a
+nominal outside the bounds anywhere else is a failure, as is every violation of a member.
 """
 
 from __future__ import annotations
@@ -822,6 +835,7 @@ def run_batch(seed, n, kinds=PROGRAMMES):
     exits = [e for r in runs for e in r.exits]
     exited = {e.scenario for e in exits if e.trajectory in ("lower", "upper")}
     ratios = []
+    ordered, nominal_excess = True, 0.0  # no current interval: the nominal must be inside
     if kind in SUMMARY:
         checked, bad, margin, inside, excess = summary_checks(model, prog, t, u0, runs, exited)
     elif kind in UNCERTAIN:
@@ -837,6 +851,9 @@ def run_batch(seed, n, kinds=PROGRAMMES):
         margin = float(np.min(rel[..., 1:][later])) if later.any() else math.inf
         checked = int(valid.sum()) * len(members)
         inside = bool(np.all((res.nominal >= res.lower) & (res.nominal <= res.upper) | ~valid))
+        # the nominal is sure to lie between the bounds only without a spread current
+        ordered = unc.encloses_nominal
+        nominal_excess = _excess(res.lower - res.nominal, res.nominal - res.upper, valid)
         # tightness: the band at the end against the spread of the members' final speeds
         # (scenarios whose members agree to within 100 slacks, e.g. a wake interval under
         # a plain thrust, are left out: their spread is the reference's own error)
@@ -871,6 +888,10 @@ def run_batch(seed, n, kinds=PROGRAMMES):
         "worst": margin,
         "model": repr(model),
         "nominal_inside": inside,
+        # False under a current interval of positive width, where nothing orders the
+        # nominal line against the bounds (a nominal outside is then reported, not failed)
+        "nominal_ordered": bool(ordered),
+        "nominal_excess": nominal_excess,
         "ratios": ratios,
         "excess": excess,
         # results (simulate calls) of this batch that claim rigour, and of those how many
@@ -889,9 +910,24 @@ def _refused_run(seed, kind, n, refused, model, exc):
     return {"seed": seed, "refused": refused, "kind": kind, "cases": n, "checked": 0,
             "violations": 0, "exits": 0, "warned": True,
             "other_warnings": [f"simulate raised ParameterError: {str(exc)[:100]}"],
-            "worst": math.inf, "model": repr(model), "nominal_inside": True, "ratios": [],
+            "worst": math.inf, "model": repr(model), "nominal_inside": True,
+            "nominal_ordered": True, "nominal_excess": 0.0, "ratios": [],
             "excess": 0.0, "results": 0, "rigorous": 0, "false_claims": 0,
             "uncertified_ok": True, "error": str(exc)}
+
+
+def nominal_fails(r):
+    """True when batch ``r``'s nominal left the bounds where they are sure to hold it:
+    outside the undeclared classes, and without a spread current interval."""
+    return r["kind"] not in BARE and r["nominal_ordered"] and not r["nominal_inside"]
+
+
+def fails(r):
+    """True when batch ``r`` fails: a member or exact speed outside the bounds (outside
+    the undeclared classes), a nominal outside bounds that are sure to hold it, a false
+    claim of rigour, a certified narrow-bare model, or a refused ``simulate`` call."""
+    return bool((r["kind"] not in BARE and r["violations"]) or nominal_fails(r)
+                or r["false_claims"] or not r["uncertified_ok"] or "error" in r)
 
 
 def _excess(below, above, valid):
@@ -963,9 +999,12 @@ def main(argv=None):
     total = {k: sum(r[k] for r in results) for k in keys}
     worst = min(results, key=lambda r: r["worst"])
     mismatch = sum(not r["warned"] for r in results)
-    # the nominal may leave bounds that missed an undeclared change: reported, not a failure
-    outside = sum(not r["nominal_inside"] for r in results if r["kind"] not in BARE)
+    # the nominal may leave bounds that missed an undeclared change, or bounds under a spread
+    # current (the lines are then not ordered): reported, not a failure
+    outside = sum(nominal_fails(r) for r in results)
     outside_bare = sum(not r["nominal_inside"] for r in results if r["kind"] in BARE)
+    unordered = [r for r in results if r["kind"] not in BARE and not r["nominal_ordered"]]
+    outside_unordered = [r for r in unordered if not r["nominal_inside"]]
     print(f"cases            {total['cases']} ({len(results)} random models)")
     print(f"{'class':<19}{'models':>7}{'cases':>7}{'checked':>10}{'violations':>11}"
           f"{'exits':>7}{'max excess':>12}{'rigorous':>10}  worst margin")
@@ -1000,6 +1039,12 @@ def main(argv=None):
     print(f"                 in batch seed {worst['seed']}: {worst['model']}")
     print(f"warning mismatch {mismatch}; batches with nominal outside the bounds {outside} "
           f"(and {outside_bare} in the undeclared classes, reported)")
+    most = max((r["nominal_excess"] for r in outside_unordered), default=0.0)
+    print(f"spread current   {len(outside_unordered)} of {len(unordered)} batches with a "
+          f"current interval had the nominal outside the bounds, up to {most:.2e} m/s "
+          "(not a member, reported: Uncertainty.encloses_nominal)"
+          + "".join(f"\n                 seed {r['seed']} ({r['kind']}): "
+                    f"{r['nominal_excess']:.2e} m/s" for r in outside_unordered[:10]))
     others = sorted({w for r in results for w in r["other_warnings"]})
     print(f"other warnings   {len(others)} distinct" + "".join(f"\n                 {w}"
                                                             for w in others[:10]))
@@ -1007,14 +1052,12 @@ def main(argv=None):
     print(f"simulate errors  {len(errors)} edge-class batches refused by simulate"
           + "".join(f"\n                 seed {r['seed']} ({r['kind']}): {r['error'][:160]}"
                     for r in errors[:10]))
-    failing = [r for r in results if r["kind"] not in BARE and (
-        r["violations"] or not r["nominal_inside"]) or r["false_claims"]
-        or not r["uncertified_ok"] or "error" in r]
-    print(f"failing models   {len(failing)} (violations or nominal outside; rerun one with "
-          "run_batch(seed, n))" + "".join(
+    failing = [r for r in results if fails(r)]
+    print(f"failing models   {len(failing)} (violations, or nominal outside bounds that must "
+          "hold it; rerun one with run_batch(seed, n))" + "".join(
               f"\n                 seed {r['seed']} ({r['kind']}, n={r['cases']}): "
               f"{r['violations']} of {r['checked']}, worst margin {r['worst']:.3e}"
-              + ("" if r["nominal_inside"] else ", nominal outside") for r in failing[:20]))
+              + (", nominal outside" if nominal_fails(r) else "") for r in failing[:20]))
     for kind in (k for k in kinds if k in UNCERTAIN):
         every = np.array([x for r in results if r["kind"] == kind for x in r["ratios"]])
         ratios = every[~np.isnan(every)]

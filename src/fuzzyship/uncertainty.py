@@ -19,6 +19,15 @@ the nominal the mid-parameter model. ``docs/uncertainty.md`` derives this choice
 the monotonicity of the right-hand side in each parameter and from the comparison
 principle. It also states when the choice holds; combinations for which it does not
 are refused here.
+
+The bounds enclose the *true* ship of every member. The nominal line is not a member: it
+is the Takagi-Sugeno midline of the mid-parameter ship, not R itself. It lies between the
+bounds whenever its right-hand side lies between theirs at every ``(t, u)``, which holds
+unless a current interval has a positive width (:attr:`Uncertainty.encloses_nominal`).
+With a spread current the nominal's line is evaluated at ``u - c_mid`` and the bounds'
+lines at ``u - c_hi`` and ``u - c_lo``; where a blended line decreases (a steep membership
+ramp from a tight rule to a loose one) the nominal may then leave the bounds, while every
+member stays inside.
 """
 
 from __future__ import annotations
@@ -110,7 +119,10 @@ class Uncertainty:
     -----
     Each end may also be an array of shape ``(n,)``, one interval per scenario (a point
     where ``low == high``), as :func:`fuzzyship.monte_carlo` uses. The nominal line is
-    the model at every interval's midpoint.
+    the model at every interval's midpoint. The intervals need not hold the model's own
+    parameters (``k = 1``, no force or current, its mass, its propeller's ``w`` and
+    ``t``): a fouled hull may have ``k`` in ``[1.06, 1.07]``, and a Monte Carlo point is
+    one value. The nominal lies between the bounds when :attr:`encloses_nominal` is True.
     """
 
     resistance_factor: tuple | None = None
@@ -164,6 +176,29 @@ class Uncertainty:
     def empty(self) -> bool:
         """True when no interval is given."""
         return all(getattr(self, f.name) is None for f in fields(self))
+
+    @property
+    def encloses_nominal(self) -> bool:
+        """True when the bounds are sure to enclose the nominal line as well.
+
+        The nominal line is the midline of the mid-parameter ship: the TS model, not a
+        member of the family. The comparison principle still puts it between the bounds
+        when its right-hand side lies between theirs at every ``(t, u)``. For the
+        resistance factor, the mass, the force, the wake fraction and the thrust
+        deduction it does: the midlines lie between the supporting lines at the same
+        speed, and every midpoint lies inside its interval. A current interval of
+        positive width (in any scenario) breaks this. The nominal's line acts on
+        ``u - c_mid`` and the bounds' lines on ``u - c_hi`` and ``u - c_lo``, so the
+        order needs blended lines that do not decrease. A steep membership ramp from a
+        tight rule to a loose one makes them decrease. The nominal may then leave the
+        bounds, while the true speed of every member stays inside.
+
+        Returns
+        -------
+        bool
+            False when a current interval has ``low < high`` in some scenario.
+        """
+        return self.current is None or _is_point(self.current)
 
     def shifted(self, disturbance=None, current=None) -> Uncertainty:
         """The family under a known extra force and current on top of its own.
@@ -284,7 +319,9 @@ def line_rows(model, uncertainty: Uncertainty | None = None) -> np.ndarray:
 
     ``rows`` is 1, or ``n`` when an interval is given per scenario. Without uncertainty
     the rows reproduce the model itself: no shift, factor 1, no extra force, its total
-    mass and its propeller's ``w`` and ``t``.
+    mass and its propeller's ``w`` and ``t``. The nominal row (index 0) is every
+    interval's midpoint, a member's parameters whether or not the box holds the model's
+    own; see :attr:`Uncertainty.encloses_nominal` for when it lies between the bounds.
     """
     unc = uncertainty if uncertainty is not None else Uncertainty()
     prop = model.propeller
