@@ -3,11 +3,11 @@
 1,000 container-ship scenarios, ``dt`` = 1 s, random actions (uniform on the lower
 70 % of the action box, so that few scenarios leave the range), next-step autoreset.
 Each vector step advances the nominal speed and both guaranteed bounds of every
-scenario. Measured for ``action="thrust"`` and ``action="rpm"``.
+scenario. Measured for ``action="thrust"`` and ``action="shaft_speed"``.
 
 Baseline in the same process: a hand-written vectorised numpy RK4 step (one RK4
 step per ``dt``) on the *exact* ODE ``m du/dt = T - model.curve(u)`` for the same
-1,000 scenarios and the same actions; for rpm with the propeller's net thrust at the
+1,000 scenarios and the same actions; for a shaft speed with the propeller's net thrust at the
 stage speed. It gives no bounds and no checks: it is what a user would write for a
 bare plant. The printed ratio is the environment's throughput over the baseline's.
 Target: >= 1e5 scenario-steps/s for the environment.
@@ -24,7 +24,6 @@ import numpy as np
 from _common import CONTAINER, machine, parser
 
 from fuzzyship.config import load_model
-from fuzzyship.propulsion import rpm_to_rev_per_s
 
 
 def rk4_baseline(model, action):
@@ -39,7 +38,7 @@ def rk4_baseline(model, action):
             def f(x):
                 return (command - curve(x)) / m
         else:
-            n = rpm_to_rev_per_s(command)
+            n = command  # [rev/s]
 
             def f(x):
                 return (prop.net_thrust(x, n) - curve(x)) / m
@@ -89,11 +88,11 @@ def main():
     model = load_model(CONTAINER)
     print(machine())
     print(f"container ship, {n} scenarios x {steps} steps, dt = {args.dt} s")
-    print(f"{'action':<8}{'env [steps/s]':>16}{'numpy RK4 [steps/s]':>22}{'ratio':>8}"
+    print(f"{'action':<12}{'env [steps/s]':>16}{'numpy RK4 [steps/s]':>22}{'ratio':>8}"
           f"{'exits':>7}")
-    for action in ("thrust", "rpm"):
+    for action in ("thrust", "shaft_speed"):
         env_rate, base_rate, ended = measure(model, action, n, steps, args.dt)
-        print(f"{action:<8}{env_rate:>16,.0f}{base_rate:>22,.0f}{env_rate / base_rate:>8.2g}"
+        print(f"{action:<12}{env_rate:>16,.0f}{base_rate:>22,.0f}{env_rate / base_rate:>8.2g}"
               f"{ended:>7}")
 
 

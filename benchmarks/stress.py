@@ -11,7 +11,8 @@ case is one scenario of a random :class:`~fuzzyship.model.SurgeModel`:
 * thrust: per-scenario constants (random, or "touch": steady speeds where a blended
   bound nearly touches R, the tightest enclosure), sampled programmes ``(n, len(t))``, callables of
   time, a saturated proportional speed controller ``f(t, u)`` (state feedback), and a
-  propeller driven by ``rpm=`` (thrust falls with speed: feedback again);
+  propeller driven by ``shaft_speed=`` (class "rpm"; thrust falls with speed: feedback
+  again);
 * the compiled input paths: a :class:`~fuzzyship.programme.Programme` with one row of
   corners per scenario, true jumps (repeated times) and short pulses, between 2-12
   output times ("programme"); fixed ``numba.njit`` laws ``f(t, u)`` on models scaled to
@@ -440,7 +441,7 @@ class Programme:
             targets = speeds((n, 2))
             rev = prop.shaft_speed_for(targets, curve(targets))  # steady at each target
             corner = np.sort(rng.uniform(t[0], t[-1], n))
-            self.values = 60.0 * np.stack(
+            self.values = np.stack(  # shaft speeds [rev/s]
                 [np.interp(t, [t[0], c, c + 0.05 * (t[-1] - t[0])], [r[0], r[0], r[1]])
                  for c, r in zip(corner, rev, strict=True)])
         elif kind in CALLABLE:
@@ -532,7 +533,7 @@ class Programme:
         if self.kind in ("constant", "touch", "samples"):
             return {"thrust": self.values}
         if self.kind == "rpm":
-            return {"rpm": self.values}
+            return {"shaft_speed": self.values}
         if self.kind == "time":
             return {"thrust": lambda tt, u: self.base + self.amp * (
                 0.5 + 0.5 * np.sin(self.omega * tt + self.phase))}
@@ -584,7 +585,7 @@ class Programme:
         if self.kind == "samples":
             return np.array([np.interp(tt, self.t, v) for v in self.values])
         if self.kind == "rpm":
-            n = np.array([np.interp(tt, self.t, v) for v in self.values]) / 60.0
+            n = np.array([np.interp(tt, self.t, v) for v in self.values])
             return self.model.propeller.net_thrust(u, n)
         return self.kwargs()["thrust"](tt, u)
 
@@ -735,7 +736,7 @@ def members_reference(model, programme, t, u0, members):
         c = np.stack([np.broadcast_to(mb.c(tt, mid), (n,)) for mb in members])
         d = np.stack([np.broadcast_to(mb.d(tt, mid), (n,)) for mb in members])
         if rpm:
-            shaft = np.array([np.interp(tt, programme.t, v) for v in programme.values]) / 60
+            shaft = np.array([np.interp(tt, programme.t, v) for v in programme.values])
             # (1 - t_d) T_open((1 - w)(u - c)/D, n): the wake enters as a scaled speed
             force = (1 - td) * wet.thrust((1 - w) * (u - c), shaft)
         else:

@@ -232,12 +232,12 @@ API_CASES = [
     ("u0-2d", lambda: _simulate(thrust=1.0, u0=np.ones((2, 2))), ParameterError,
      ["u0", "1-D", "shape (2, 2)"]),
     ("u0-missing", lambda: _simulate(thrust=1.0, u0=None), ParameterError, ["u0 is required"]),
-    ("rpm-without-propeller", lambda: _simulate(rpm=100.0), ParameterError,
-     ["model 'ship' has no propeller", "rpm"]),
-    ("thrust-and-rpm", lambda: container().simulate(1e5, T2, 1.0, rpm=100.0), ParameterError,
-     ["either thrust or rpm, not both"]),
-    ("rpm-above-max", lambda: container().simulate(t=T2, u0=1.0, rpm=200.0), DomainError,
-     ["shaft speed", "exceeds max_shaft_speed", "rpm"]),
+    ("shaft-speed-without-propeller", lambda: _simulate(shaft_speed=1.5), ParameterError,
+     ["model 'ship' has no propeller", "shaft speed"]),
+    ("thrust-and-shaft-speed", lambda: container().simulate(1e5, T2, 1.0, shaft_speed=1.5),
+     ParameterError, ["either thrust [N] or shaft_speed [rev/s], not both"]),
+    ("shaft-speed-above-max", lambda: container().simulate(t=T2, u0=1.0, shaft_speed=200 / 60),
+     DomainError, ["shaft speed", "exceeds max_shaft_speed", "rev/s", "rpm"]),
     ("on-exit-unknown", lambda: _simulate(thrust=1.0, on_exit="ignore"), ParameterError,
      ["on_exit", "'ignore'"]),
     ("rtol-too-loose", lambda: _simulate(thrust=1.0, rtol=0.1), ParameterError,
@@ -567,7 +567,8 @@ def test_no_nan_in_simulations_from_the_boundary(name):
         "top speed, zero thrust": dict(thrust=0.0, u0=hi),
         "both ends at once": dict(thrust=np.zeros(2), u0=np.array([lo, hi])),
         "tiny thrust from rest": dict(thrust=1e-9, u0=lo),
-        "hold the top speed": dict(thrust=float(model.thrust_for_speed(hi, "upper")), u0=hi),
+        "hold the top speed": dict(thrust=float(model.thrust_for_speed(hi, "lower_bound")),
+                                   u0=hi),
     }
     for what, kwargs in runs.items():
         with warnings.catch_warnings():

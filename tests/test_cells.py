@@ -224,7 +224,7 @@ def test_without_a_bound_a_narrow_feature_is_missed_and_the_model_says_so():
     low, _ = m.resistance_bounds(u)
     assert np.max(low - dipped(u)) > 1e-3  # R_lo cuts R: the dip was never sampled
     thrust = float(dipped(DIP_AT))
-    assert m.equilibrium_speed(thrust, "lower") < DIP_AT - 1e-6  # the speed bound fails
+    assert m.equilibrium_speed(thrust, "upper_bound") < DIP_AT - 1e-6  # the speed bound fails
 
 
 def test_with_a_derivative_bound_the_lines_and_the_speed_bounds_hold():
@@ -235,7 +235,8 @@ def test_with_a_derivative_bound_the_lines_and_the_speed_bounds_hold():
     assert worst_violation(m, np.unique(u)) <= RTOL
     # the exact steady speed at the dip's bottom lies between the bounds' steady speeds
     thrust = float(dipped(DIP_AT))
-    assert m.equilibrium_speed(thrust, "upper") <= DIP_AT <= m.equilibrium_speed(thrust, "lower")
+    assert (m.equilibrium_speed(thrust, "lower_bound") <= DIP_AT
+            <= m.equilibrium_speed(thrust, "upper_bound"))
 
 
 def test_certified_extrema_bound_the_samples_and_are_exact_for_a_line():

@@ -166,7 +166,9 @@ def test_container_ship_has_a_propeller_and_rpm_manoeuvres():
     assert prop.diameter == 6.533 and prop.kt == (0.527, -0.455)
     assert prop.wake_fraction == 0.184 and prop.thrust_deduction == 0.175
     assert prop.max_shaft_speed == pytest.approx(160.0 / 60.0, rel=1e-15)
-    assert [m.kind for m in loaded.manoeuvres] == ["rpm"] * 3
+    # the file's rpm manoeuvres load in SI: shaft speeds in rev/s
+    assert [m.kind for m in loaded.manoeuvres] == ["shaft_speed"] * 3
+    assert loaded.manoeuvres[0].values[-1] == 2.0  # 120 rpm
     assert [s.regime for s in loaded.tune] == ["manoeuvring", "sea"]
     assert loaded.tune[0].free == (2, 3)
     assert loaded.tune[0].bounds == ((3.0, 6.5), (6.5, 10.0))

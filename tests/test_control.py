@@ -15,7 +15,7 @@ from fuzzyship import control as fc
 from fuzzyship.config import load_model
 from fuzzyship.controllers import ScheduledPI
 from fuzzyship.errors import DomainError, ParameterError
-from fuzzyship.model import LINES
+from fuzzyship.propulsion import rpm_to_rev_per_s
 
 try:
     import control as ct
@@ -61,7 +61,7 @@ def _respond(system, t, inputs, x0):
         ("bounds", ["u_nominal", "u_lower", "u_upper"]),
     ],
 )
-@pytest.mark.parametrize("signal", ["thrust", "rpm"])
+@pytest.mark.parametrize("signal", ["thrust", "shaft_speed"])
 @needs_control
 def test_nlsys_signal_names(ship, which, states, signal):
     system = fc.to_nlsys(ship, which=which, input=signal, name="plant")
@@ -79,8 +79,8 @@ def test_statesp_and_local_names(ship):
     assert (system.name, system.input_labels, system.state_labels, system.output_labels) == (
         "lin", ["thrust"], ["u"], ["u"]
     )
-    rpm_system, _ = fc.to_statesp(ship, 10.0, input="rpm")
-    assert rpm_system.input_labels == ["rpm"]
+    shaft_system, _ = fc.to_statesp(ship, 10.0, input="shaft_speed")
+    assert shaft_system.input_labels == ["shaft_speed"]
     local = fc.local_statesp(ship)
     assert [s.name for s in local] == [f"{r.regime}[{r.index}]" for r in ship.rules]
     assert fc.local_statesp(ship, affine=True)[0].input_labels == ["thrust", "offset"]
@@ -92,11 +92,13 @@ def test_statesp_and_local_names(ship):
 def test_vectorised_blend_matches_each_line(ship):
     # to_nlsys(which='bounds') evaluates three line families in one blend.evaluate call
     u = np.array([0.3, 6.2, 16.9])
-    together = blend.evaluate(ship.table, u, fc._BOUND_LINES)
-    for k, line in enumerate(fc._BOUND_LINES):
+    lines = np.arange(3)  # the states' lines: state k follows blend line k
+    together = blend.evaluate(ship.table, u, lines)
+    for k, line in enumerate(lines):
         alone = float(blend.evaluate(ship.table, u[k:k + 1], int(line))[0])
         assert together[k] == pytest.approx(alone, rel=1e-15)
-    assert [LINES[i] for i in fc._BOUND_LINES] == ["nominal", "upper", "lower"]
+    assert fc._BOUND_STATES == ("u_nominal", "u_lower", "u_upper")
+    assert [f"u_{name}" for name in blend.TRAJECTORIES] == list(fc._BOUND_STATES)
 
 
 @pytest.mark.parametrize(
@@ -136,11 +138,13 @@ def test_bounds_nlsys_matches_simulate(ship):
 
 
 @needs_control
-def test_rpm_bounds_nlsys_matches_simulate(ship):
+def test_shaft_speed_bounds_nlsys_matches_simulate(ship):
     t = np.linspace(0.0, 1500.0, 301)
-    rpm = np.interp(t, [0.0, 100.0, 160.0, 1500.0], [70.0, 70.0, 160.0, 160.0])
-    ref = ship.simulate(t=t, u0=7.3, rpm=rpm)
-    resp = _respond(fc.to_nlsys(ship, which="bounds", input="rpm"), t, rpm, [7.3] * 3)
+    # to just below the propeller's 160 rpm: python-control's interpolation of the input
+    # between samples may round a hair above it
+    n = np.interp(t, [0.0, 100.0, 160.0, 1500.0], rpm_to_rev_per_s([70.0, 70.0, 159.0, 159.0]))
+    ref = ship.simulate(t=t, u0=7.3, shaft_speed=n)
+    resp = _respond(fc.to_nlsys(ship, which="bounds", input="shaft_speed"), t, n, [7.3] * 3)
     margin = ref.numerical_margin
     np.testing.assert_allclose(resp.outputs[0], ref.nominal, rtol=0, atol=SPEED_ATOL)
     np.testing.assert_allclose(resp.outputs[1], ref.lower + margin, rtol=0, atol=SPEED_ATOL)
@@ -197,21 +201,22 @@ def test_statesp_round_trip_with_control_linearize(ship):
 
 
 @needs_control
-def test_rpm_statesp_matches_finite_differences(ship):
+def test_shaft_speed_statesp_matches_finite_differences(ship):
     u0 = 12.0
-    system, op = fc.to_statesp(ship, u0, input="rpm")
+    system, op = fc.to_statesp(ship, u0, input="shaft_speed")
     prop, m = ship.propeller, ship.total_mass
 
-    def f(u, rpm):  # du/dt of the nominal model driven by rpm
-        return (float(prop.net_thrust(u, rpm / 60.0)) - float(ship.thrust_for_speed(u))) / m
+    def f(u, n):  # du/dt of the nominal model driven by the shaft speed n [rev/s]
+        return (float(prop.net_thrust(u, n)) - float(ship.thrust_for_speed(u))) / m
 
-    assert abs(f(u0, op.rpm)) < 1e-12
-    h_u, h_n = 1e-5, 1e-4
-    dfdu = (f(u0 + h_u, op.rpm) - f(u0 - h_u, op.rpm)) / (2 * h_u)
-    dfdn = (f(u0, op.rpm + h_n) - f(u0, op.rpm - h_n)) / (2 * h_n)
+    n0 = op.shaft_speed
+    assert abs(f(u0, n0)) < 1e-12
+    h_u, h_n = 1e-5, 1e-4 / 60
+    dfdu = (f(u0 + h_u, n0) - f(u0 - h_u, n0)) / (2 * h_u)
+    dfdn = (f(u0, n0 + h_n) - f(u0, n0 - h_n)) / (2 * h_n)
     np.testing.assert_allclose(system.A, [[dfdu]], rtol=1e-6, err_msg="A [1/s]")
-    np.testing.assert_allclose(system.B, [[dfdn]], rtol=1e-6, err_msg="B [m/s^2 per rpm]")
-    numeric = ct.linearize(fc.to_nlsys(ship, input="rpm"), [u0], [op.rpm], eps=1e-4)
+    np.testing.assert_allclose(system.B, [[dfdn]], rtol=1e-6, err_msg="B [m/s^2 per rev/s]")
+    numeric = ct.linearize(fc.to_nlsys(ship, input="shaft_speed"), [u0], [n0], eps=1e-4 / 60)
     np.testing.assert_allclose(numeric.A, system.A, rtol=1e-4)  # forward differences
     np.testing.assert_allclose(numeric.B, system.B, rtol=1e-4)
 
@@ -219,7 +224,7 @@ def test_rpm_statesp_matches_finite_differences(ship):
 @needs_control
 def test_operating_point_without_propeller(bare_ship):
     _, op = fc.to_statesp(bare_ship, 10.0)
-    assert op.rpm is None
+    assert op.shaft_speed is None
 
 
 @needs_control
@@ -276,17 +281,19 @@ def test_unknown_which_and_input(ship):
     with pytest.raises(ParameterError, match="which must be 'nominal', 'bounds' or 'exact', "
                                              "got 'upper'"):
         fc.to_nlsys(ship, which="upper")
-    with pytest.raises(ParameterError, match="input must be 'thrust' or 'rpm', got 'force'"):
+    with pytest.raises(ParameterError,
+                       match="input must be 'thrust' or 'shaft_speed', got 'force'"):
         fc.to_nlsys(ship, input="force")
-    with pytest.raises(ParameterError, match="input must be 'thrust' or 'rpm'"):
+    with pytest.raises(ParameterError, match="input must be 'thrust' or 'shaft_speed'"):
         fc.to_statesp(ship, 5.0, input="force")
 
 
-def test_rpm_needs_a_propeller(bare_ship):
-    with pytest.raises(ParameterError, match="has no propeller, so it cannot take input='rpm'"):
-        fc.to_nlsys(bare_ship, input="rpm")
+def test_shaft_speed_needs_a_propeller(bare_ship):
+    with pytest.raises(ParameterError,
+                       match="has no propeller, so it cannot take input='shaft_speed'"):
+        fc.to_nlsys(bare_ship, input="shaft_speed")
     with pytest.raises(ParameterError, match="has no propeller"):
-        fc.to_statesp(bare_ship, 5.0, input="rpm")
+        fc.to_statesp(bare_ship, 5.0, input="shaft_speed")
 
 
 @needs_control

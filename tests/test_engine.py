@@ -24,6 +24,7 @@ from fuzzyship.errors import ParameterError, PerformanceWarning
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
+from fuzzyship.propulsion import rpm_to_rev_per_s
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
@@ -151,7 +152,7 @@ def test_no_recompilation_for_new_inputs(ship, small):
     ship.simulate(Programme([0, 50, 50], [1e6, 1e6, 2e5]), t, [1, 2, 3])
     small.simulate(800, [0, 1, 2], 3)
     small.simulate(SpeedFeedback(small, 4.0, 500.0, thrust_limits=(0, 2000)), t, 1.0)
-    ship.simulate(t=t, u0=5.0, rpm=np.linspace(60.0, 120.0, 11))
+    ship.simulate(t=t, u0=5.0, shaft_speed=np.linspace(1.0, 2.0, 11))
     assert len(engine.integrate_batch.signatures) == before
 
 
@@ -191,14 +192,15 @@ def test_a_short_pulse_between_outputs_is_seen(small):
     assert res.nominal[-1] - flat.nominal[-1] > 1e-3  # the pulse did something
 
 
-def test_programme_per_scenario_rows_and_rpm(ship):
-    prog = Programme([0.0, 100.0, 100.0], [[70.0, 70.0, 120.0], [160.0, 160.0, 90.0]])
+def test_programme_per_scenario_rows_and_shaft_speed(ship):
+    rpm = np.array([[70.0, 70.0, 120.0], [160.0, 160.0, 90.0]])
+    prog = Programme([0.0, 100.0, 100.0], rpm_to_rev_per_s(rpm))
     t = np.linspace(0.0, 400.0, 81)
-    res = ship.simulate(t=t, u0=[7.0, 16.0], rpm=prog, reference=True)
+    res = ship.simulate(t=t, u0=[7.0, 16.0], shaft_speed=prog, reference=True)
     prop = ship.propeller
     for i, (before, after) in enumerate([(70.0, 120.0), (160.0, 90.0)]):
         def force(tt, u, mid, before=before, after=after):
-            return float(prop.net_thrust(u, (before if mid < 100 else after) / 60.0))
+            return float(prop.net_thrust(u, rpm_to_rev_per_s(before if mid < 100 else after)))
 
         ref = exact(ship, force, [100.0], t, [7.0, 16.0][i])
         assert_encloses(res, ref, row=i)

@@ -52,7 +52,7 @@ def _check(env):
 # -- gymnasium's own checks --------------------------------------------------------------
 
 
-@pytest.mark.parametrize("action", ["thrust", "rpm"])
+@pytest.mark.parametrize("action", ["thrust", "shaft_speed"])
 def test_check_env_container(container, action):
     _check(envs.SurgeSpeedEnv(container, action=action, dt=5.0))
 
@@ -63,11 +63,12 @@ def test_check_env_boat(boat):
 
 
 def test_spaces(container):
-    env = envs.SurgeSpeedEnv(container, action="rpm")
+    env = envs.SurgeSpeedEnv(container, action="shaft_speed")
     assert env.observation_space.shape == (2,)
     np.testing.assert_array_equal(env.observation_space.low, [0.0, 0.0])
     np.testing.assert_array_equal(env.observation_space.high, [17.0, 17.0])
-    np.testing.assert_array_equal(env.action_space.high, [160.0])  # max_rpm
+    # max_shaft_speed, 160 rpm [rev/s]
+    np.testing.assert_array_equal(env.action_space.high, [container.propeller.max_shaft_speed])
     np.testing.assert_array_equal(env.action_space.low, [0.0])  # no astern range
     low, high = envs.default_action_bounds(container, "thrust")
     # every speed of the range can be held: R(lo) and R(hi) lie in the box
@@ -89,7 +90,8 @@ def test_make_registered_id(container):
 
 
 def test_make_module_prefixed_id_and_path():
-    env = gym.make("fuzzyship.envs:fuzzyship/SurgeSpeed-v0", model=CONTAINER, action="rpm")
+    env = gym.make("fuzzyship.envs:fuzzyship/SurgeSpeed-v0", model=CONTAINER,
+                   action="shaft_speed")
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
 
@@ -145,7 +147,7 @@ def _exact(model, u0, forces, dt):
     return np.array(out)
 
 
-@pytest.mark.parametrize("action", ["thrust", "rpm"])
+@pytest.mark.parametrize("action", ["thrust", "shaft_speed"])
 def test_bounds_enclose_exact_ship(container, action):
     dt = 20.0
     env = envs.SurgeSpeedEnv(container, action=action, dt=dt, u0=(0.0, 12.0), reference=9.0)
@@ -154,11 +156,10 @@ def test_bounds_enclose_exact_ship(container, action):
         commands = rng.uniform(0.0, 0.7 * env.action_space.high[0], 40)
         forces = [lambda u, c=c: c for c in commands]
     else:
-        commands = rng.uniform(0.0, 140.0, 40)
+        commands = rpm_to_rev_per_s(rng.uniform(0.0, 140.0, 40))  # [rev/s]
         prop = container.propeller
 
-        def shaft(c):
-            n = rpm_to_rev_per_s(c)
+        def shaft(n):
             return lambda u: float(prop.net_thrust(u, n))
 
         forces = [shaft(c) for c in commands]
@@ -257,7 +258,7 @@ def test_reward_callable_and_reference_callable(container):
 # -- the vector environment -------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("action", ["thrust", "rpm"])
+@pytest.mark.parametrize("action", ["thrust", "shaft_speed"])
 def test_vector_env_matches_single_envs(container, action):
     n, steps = 4, 9
     kw = dict(action=action, dt=20.0, reference=(3.0, 14.0), u0=(0.0, 12.0),
@@ -325,14 +326,15 @@ def test_vector_disabled_autoreset_needs_reset_mask(container):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(action="torque"), r"action must be 'thrust' or 'rpm', got 'torque'"),
+    (dict(action="torque"), r"action must be 'thrust' or 'shaft_speed', got 'torque'"),
     (dict(dt=0.0), r"dt must be a finite time step > 0 \[s\], got 0.0"),
     (dict(dt=-1.0), r"dt must be .* got -1.0"),
     (dict(reference=20.0), r"reference = 20.0 m/s is outside .* \[0.0, 17.0\]"),
     (dict(reference=(1.0, 18.0)), r"reference\[1\] = 18.0 m/s is outside"),
     (dict(u0=-1.0), r"u0 = -1.0 m/s is outside"),
     (dict(max_episode_steps=0), r"max_episode_steps must be an integer >= 1 or None, got 0"),
-    (dict(action="rpm", action_bounds=(0, 200)), r"exceed the propeller's max_rpm = 160.0"),
+    (dict(action="shaft_speed", action_bounds=(0, 3.0)),
+     r"exceed the propeller's max_shaft_speed = 2.66"),
     (dict(reward=3.0), r"reward must be None .* or a callable"),
 ])
 def test_bad_arguments(container, kwargs, match):
@@ -340,11 +342,12 @@ def test_bad_arguments(container, kwargs, match):
         envs.SurgeSpeedEnv(container, **kwargs)
 
 
-def test_rpm_without_propeller(boat):
-    with pytest.raises(ParameterError, match=r"action='rpm' needs a propeller.*has none"):
-        envs.SurgeSpeedEnv(boat, action="rpm")
-    with pytest.raises(ParameterError, match=r"action='rpm' needs a propeller"):
-        envs.SurgeSpeedVectorEnv(boat, 2, action="rpm")
+def test_shaft_speed_without_propeller(boat):
+    with pytest.raises(ParameterError,
+                       match=r"action='shaft_speed' needs a propeller.*has none"):
+        envs.SurgeSpeedEnv(boat, action="shaft_speed")
+    with pytest.raises(ParameterError, match=r"action='shaft_speed' needs a propeller"):
+        envs.SurgeSpeedVectorEnv(boat, 2, action="shaft_speed")
 
 
 def test_bad_vector_arguments(container):

@@ -19,7 +19,7 @@ from scipy import integrate
 import fuzzyship as fs
 from fuzzyship.errors import ConfigError, ParameterError
 from fuzzyship.fit import MIN_EXTRA_SAMPLES, TrialFit, TrialRun, fit_trial, simulate_run
-from fuzzyship.propulsion import rpm_to_rev_per_s
+from fuzzyship.propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
 from fuzzyship.records import RecordError, read_trial, read_trials, write_trial
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -246,11 +246,13 @@ def test_single_run_arrays_and_constant_thrust():
                                rtol=1e-12)
 
 
-def test_rpm_and_shaft_speed_agree(container, container_runs):
+def test_deprecated_rpm_and_shaft_speed_agree(container, container_runs):
     run = container_runs[0]
-    rpm = 60.0 * run.shaft_speed
+    rpm = rev_per_s_to_rpm(run.shaft_speed)
     kw = dict(propeller=container.propeller, mass=container.total_mass)
-    a = fit_trial(run.time, run.speed, rpm=rpm, **kw)
+    with pytest.warns(FutureWarning, match=r"rpm= \[rev/min\] is deprecated: pass "
+                                           r"shaft_speed=rpm/60 \[rev/s\]"):
+        a = fit_trial(run.time, run.speed, rpm=rpm, **kw)
     b = fit_trial(run.time, run.speed, shaft_speed=run.shaft_speed, **kw)
     assert a.parameters == pytest.approx(b.parameters, rel=1e-9)
 
@@ -395,14 +397,14 @@ BAD_CALLS = [
      rf"need at least {3 + MIN_EXTRA_SAMPLES}"),
     ("run-too-short", lambda: fit_trial(T[:2], U[:2], thrust=F[:2]),
      r"t has 2 samples; a run needs at least 3"),
-    ("both", lambda: fit_trial(T, U, thrust=F, rpm=F, propeller=PROP),
-     r"exactly one of thrust \[N\] and rpm, got both"),
-    ("neither", lambda: fit_trial(T, U), r"exactly one of thrust \[N\], shaft_speed.*got none"),
+    ("both", lambda: fit_trial(T, U, thrust=F, shaft_speed=F, propeller=PROP),
+     r"exactly one of thrust \[N\] and shaft_speed, got both"),
+    ("neither", lambda: fit_trial(T, U), r"exactly one of thrust \[N\] and shaft_speed.*got none"),
     ("rpm-and-shaft-speed", lambda: fit_trial(T, U, rpm=F, shaft_speed=F, propeller=PROP),
-     r"shaft_speed \[rev/s\] or rpm \[rev/min\], not both"),
-    ("rpm-no-propeller", lambda: fit_trial(T, U, rpm=np.full(20, 60.0)),
+     r"shaft_speed \[rev/s\] or the deprecated rpm \[rev/min\], not both"),
+    ("shaft-speed-no-propeller", lambda: fit_trial(T, U, shaft_speed=np.full(20, 1.0)),
      r"needs propeller=Propeller"),
-    ("propeller-type", lambda: fit_trial(T, U, rpm=np.full(20, 60.0), propeller="MSS"),
+    ("propeller-type", lambda: fit_trial(T, U, shaft_speed=np.full(20, 1.0), propeller="MSS"),
      r"propeller must be a Propeller, got 'MSS'"),
     ("rpm-as-rev-per-s", lambda: fit_trial(T, U, shaft_speed=np.full(20, 60.0), propeller=PROP),
      r"shaft speed \[0\] = 60.0 rev/s \(3600.0 rpm\) exceeds .* max_shaft_speed"),

@@ -34,6 +34,7 @@ from fuzzyship.errors import ParameterError
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
+from fuzzyship.propulsion import rpm_to_rev_per_s
 from fuzzyship.simulate import _rigour
 
 SLACK = 1e-11
@@ -267,7 +268,8 @@ def test_the_proved_margin_is_used_and_stays_small(linear):
 
 def test_rpm_and_feedback_are_enclosed_but_not_claimed(ship):
     t = np.linspace(0.0, 300.0, 31)
-    rpm = ship.simulate(rpm=Programme([0.0, 100.0, 100.0, 300.0], [80.0, 80.0, 120.0, 120.0]),
+    rpm = ship.simulate(shaft_speed=Programme([0.0, 100.0, 100.0, 300.0],
+                                              rpm_to_rev_per_s([80.0, 80.0, 120.0, 120.0])),
                         t=t, u0=6.0)
     assert not rpm.rigorous and "does not cover this force kind" in rpm.rigour
     law = SpeedFeedback(ship, 9.0, 2e5, thrust_limits=(0.0, 1.5e6))
@@ -309,7 +311,7 @@ def test_a_huge_step_returns_the_settled_speed_promptly(ship, dt):
     lambda m, t: m.simulate(1e6, t + 0j, 5.0),
     lambda m, t: m.simulate(1e6, t, 5.0 + 0j),
     lambda m, t: m.simulate(np.full(t.size, 1e6 + 0j), t, 5.0),
-    lambda m, t: m.simulate(rpm=np.full(t.size, 90 + 1j), t=t, u0=5.0),
+    lambda m, t: m.simulate(shaft_speed=np.full(t.size, 1.5 + 1j), t=t, u0=5.0),
     lambda m, t: m.simulate(1e6, t, np.array([5.0 + 0j])),
     lambda m, t: m.simulate(Programme([0.0, 10.0], [1e6 + 1j, 1e6]), t, 5.0),
     lambda m, t: m.simulate(1e6, t, 5.0, disturbance=1j),
@@ -368,7 +370,7 @@ def test_zero_scenarios_on_every_input_path(ship, outputs):
     paths = [dict(thrust=1e6), dict(thrust=np.zeros(0)), dict(thrust=np.full((1, 11), 1e6)),
              dict(thrust=np.zeros((0, 11))),
              dict(thrust=Programme([0.0, 5.0, 5.0, 10.0], [1e6, 1e6, 0.0, 0.0])),
-             dict(rpm=90.0), dict(rpm=Programme([0.0, 10.0], [80.0, 120.0])),
+             dict(shaft_speed=1.5), dict(shaft_speed=Programme([0.0, 10.0], [4 / 3, 2.0])),
              dict(thrust=lambda tt, u: 1e6 + 0.0 * u),
              dict(thrust=SpeedFeedback(ship, 9.0, 2e5))]
     for kwargs in paths:

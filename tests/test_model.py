@@ -306,7 +306,7 @@ def test_analytic_derivative_matches_finite_differences(model, line):
             return model.resistance(x)
     else:
         def f(x):
-            return model.resistance_bounds(x)[line == "upper"]
+            return model.resistance_bounds(x)[line == "lower_bound"]  # its upper resistance
     fd = (f(u + h) - f(u - h)) / (2 * h)
     d = model.resistance_derivative(u, line=line)
     scale = float(np.max(np.abs(d)))
@@ -415,19 +415,19 @@ def test_equilibrium_and_thrust_for_speed_round_trip(model, line):
 def test_equilibrium_bounds_enclose_the_true_steady_speed(model):
     lo, hi = model.speed_range
     r_lo, r_hi = (float(x) for x in model.curve(np.array([lo, hi])))
-    u_hi_line, u_lo_line = model.thrust_for_speed(np.array([lo, hi]), "upper")
-    u_lo_l, u_hi_l = model.thrust_for_speed(np.array([lo, hi]), "lower")
+    u_hi_line, u_lo_line = model.thrust_for_speed(np.array([lo, hi]), "lower_bound")
+    u_lo_l, u_hi_l = model.thrust_for_speed(np.array([lo, hi]), "upper_bound")
     # thrusts with a steady speed inside the range on every line
     t_min = max(r_lo, u_hi_line, u_lo_l)
     t_max = min(r_hi, u_lo_line, u_hi_l)
     u = grid(model, 4001)
     monotone = all(np.all(np.diff(model.thrust_for_speed(u, line)) > 0)
-                   for line in ("upper", "lower"))
+                   for line in ("lower_bound", "upper_bound"))
     for thrust in np.linspace(t_min, t_max, 25):
         true = optimize.brentq(lambda u, T=thrust: float(model.curve(u)) - T, lo, hi,
                                xtol=1e-14)
-        slow = model.equilibrium_speed(thrust, line="upper")
-        fast = model.equilibrium_speed(thrust, line="lower")
+        slow = model.equilibrium_speed(thrust, line="lower_bound")
+        fast = model.equilibrium_speed(thrust, line="upper_bound")
         nominal = model.equilibrium_speed(thrust)
         # R_lo <= R <= R_hi and R increasing: *every* root of R_hi = T lies at or below
         # the true steady speed and every root of R_lo = T above it, monotone blend or not
@@ -440,7 +440,8 @@ def test_equilibrium_bounds_enclose_the_true_steady_speed(model):
 def test_equilibrium_out_of_range_thrust(paper):
     with pytest.raises(DomainError, match="has no steady speed in speed_range"):
         paper.equilibrium_speed(20.0)
-    with pytest.raises(ParameterError, match="line must be one of"):
+    with pytest.raises(ParameterError, match="line must be one of 'nominal', 'lower_bound' or "
+                                             "'upper_bound', got 'middle'"):
         paper.equilibrium_speed(9.0, line="middle")
 
 
@@ -518,7 +519,7 @@ def test_step_converges_to_the_fine_reference(model):
     assert errors[1] <= max(1e-7 * (hi - lo), 0.1 * errors[0]), errors
 
 
-@pytest.mark.parametrize("line", ["upper", "lower"])
+@pytest.mark.parametrize("line", ["lower_bound", "upper_bound"])
 def test_step_of_the_bounding_lines(model, line):
     lo, hi = model.speed_range
     tau = model.total_mass / max(r.slope for r in model.rules)
@@ -598,15 +599,16 @@ def test_container_ship_steady_speeds(container, rpm):
                                xtol=1e-13)
 
     exact = steady(container.curve)
-    slow = steady(lambda u: container.thrust_for_speed(u, "upper"))
-    fast = steady(lambda u: container.thrust_for_speed(u, "lower"))
+    slow = steady(lambda u: container.thrust_for_speed(u, "lower_bound"))
+    fast = steady(lambda u: container.thrust_for_speed(u, "upper_bound"))
     assert exact == pytest.approx(QUOTED_STEADY_SPEEDS[rpm], abs=0.01)
     assert slow <= exact <= fast
     assert fast - slow <= container.worst_band
 
     # by simulation: from rest (or near the top speed), 40 time constants of ~120 s
     t = np.linspace(0.0, 5000.0, 51)
-    res = container.simulate(rpm=rpm, t=t, u0=0.5 * QUOTED_STEADY_SPEEDS[rpm], reference=True)
+    res = container.simulate(shaft_speed=n, t=t, u0=0.5 * QUOTED_STEADY_SPEEDS[rpm],
+                             reference=True)
     assert res.ok
     assert res.reference[-1] == pytest.approx(exact, abs=1e-8)
     assert res.lower[-1] <= exact <= res.upper[-1]
@@ -999,8 +1001,8 @@ def test_no_drift_with_the_engine_off(container):
 
 def test_linearize_is_a_deprecated_alias_of_jacobian(container):
     with pytest.warns(DeprecationWarning, match="use SurgeModel.jacobian"):
-        old = container.linearize(8.0, "upper", dt=1.0)
-    new = container.jacobian(8.0, "upper", dt=1.0)
+        old = container.linearize(8.0, "lower_bound", dt=1.0)
+    new = container.jacobian(8.0, "lower_bound", dt=1.0)
     assert (old.A, old.B, old.affine) == (new.A, new.B, new.affine)
 
 

@@ -54,12 +54,13 @@ def scenarios(ship):
 T_SUMMARY = np.array([0.0, 1000.0])
 
 
-def one_run(model, t, u0, thrust=None, rpm=None, params=None, outputs="summary"):
+def one_run(model, t, u0, thrust=None, shaft_speed=None, params=None, outputs="summary"):
     """The single-process reference: one simulate over all scenarios, point intervals."""
     unc = None if not params else Uncertainty(**{k: (v, v) for k, v in params.items()})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainWarning)
-        return simulate(model, thrust, t, u0, rpm=rpm, outputs=outputs, uncertainty=unc)
+        return simulate(model, thrust, t, u0, shaft_speed=shaft_speed, outputs=outputs,
+                        uncertainty=unc)
 
 
 def assert_identical(mc: MonteCarloResult, res):
@@ -96,14 +97,14 @@ def test_chunks_in_process_equal_one_simulate(ship, scenarios, outputs):
 
 def test_every_kind_of_thrust_keeps_bit_identity(ship):
     """Constants, per-scenario samples and Programmes (their corners are shared by all
-    scenarios of one run, so each chunk must get the same), rpm, feedback, njit."""
+    scenarios of one run, so each chunk must get the same), shaft speeds, feedback, njit."""
     rng = np.random.default_rng(11)
     n, t = 300, np.linspace(0.0, 600.0, 13)
     u0 = rng.uniform(0.0, 8.5, n)
     samples = rng.uniform(0.0, 1.5e6, (n, t.size))
     samples[:200, 3:8] = np.linspace(1e5, 9e5, 5)  # straight where only some rows bend
-    rpm = rng.uniform(30.0, 150.0, (n, t.size))
-    rpm[:250, 2:6] = [40.0, 60.0, 80.0, 100.0]
+    shaft = rng.uniform(0.5, 2.5, (n, t.size))  # [rev/s]
+    shaft[:250, 2:6] = [2 / 3, 1.0, 4 / 3, 5 / 3]
     values = np.column_stack([np.full(n, 2e5), rng.uniform(2e5, 1e6, n), np.full(n, 5e5),
                               np.full(n, 8e5), 8e5 + 1e3 * (np.arange(n) > 250),
                               np.full(n, 1e6)])
@@ -119,8 +120,8 @@ def test_every_kind_of_thrust_keeps_bit_identity(ship):
         {"thrust": samples[:1]},
         {"thrust": rows},
         {"thrust": fs.Programme([0.0, 300.0, 300.0], [3e5, 3e5, 1.2e6])},
-        {"rpm": rpm},
-        {"rpm": rng.uniform(40.0, 150.0, n)},
+        {"shaft_speed": shaft},
+        {"shaft_speed": rng.uniform(2 / 3, 2.5, n)},
         {"thrust": SpeedFeedback(ship, 9.0, 1e6, thrust_limits=(0.0, 1.5e6))},
         {"thrust": autopilot},
         {"thrust": lambda tt, u: 1.2e6 - 5e4 * u},

@@ -13,7 +13,7 @@ from fuzzyship.mpc import casadi_resistance, to_casadi
 
 ca = pytest.importorskip("casadi")
 
-LINES = ("nominal", "upper", "lower")
+LINES = ("nominal", "lower_bound", "upper_bound")
 
 # one probe regime of every shape on [0, 12] m/s, beside a regime covering the range
 PROBES = {
@@ -92,20 +92,22 @@ def test_resistance_function_is_the_blend(ship):
         assert_allclose(np.array(r(u)).ravel(), blend.evaluate(ship.table, u, index),
                         rtol=1e-14, atol=1e-9)
     lower, upper = ship.resistance_bounds(u)
-    assert np.all(np.array(casadi_resistance(ship, "lower")(u)).ravel() <= ship.curve(u) + 1e-9)
-    assert_allclose(np.array(casadi_resistance(ship, "upper")(u)).ravel(), upper, rtol=1e-14)
-    assert_allclose(np.array(casadi_resistance(ship, "lower")(u)).ravel(), lower, rtol=1e-14)
+    fast = np.array(casadi_resistance(ship, "upper_bound")(u)).ravel()  # lower resistance
+    slow = np.array(casadi_resistance(ship, "lower_bound")(u)).ravel()  # upper resistance
+    assert np.all(fast <= ship.curve(u) + 1e-9)
+    assert_allclose(slow, upper, rtol=1e-14)
+    assert_allclose(fast, lower, rtol=1e-14)
 
 
 def test_shaft_speed_input_uses_the_propeller(ship):
     prop = ship.propeller
     u = speeds(ship, n=100)
-    rpm = np.random.default_rng(3).uniform(-0.9, 0.9, u.size) * 60.0 * prop.max_shaft_speed
-    f = to_casadi(ship, "upper", input="rpm")
-    net = prop.net_thrust(u, rpm / 60.0)
+    n = np.random.default_rng(3).uniform(-0.9, 0.9, u.size) * prop.max_shaft_speed  # [rev/s]
+    f = to_casadi(ship, "lower_bound", input="shaft_speed")
+    net = prop.net_thrust(u, n)
     ref = (net - blend.evaluate(ship.table, u, blend.LOWER)) / ship.total_mass
-    assert_allclose(np.array(f(u, rpm)).ravel(), ref, rtol=1e-12, atol=1e-12)
-    assert f.name_in() == ["u", "rpm"]
+    assert_allclose(np.array(f(u, n)).ravel(), ref, rtol=1e-12, atol=1e-12)
+    assert f.name_in() == ["u", "shaft_speed"]
 
 
 def test_disturbance_and_current_inputs(boat):
@@ -137,7 +139,7 @@ def test_bad_arguments_are_named(ship, boat):
     with pytest.raises(ParameterError, match="input must be one of"):
         to_casadi(ship, input="power")
     with pytest.raises(ParameterError, match="has no propeller"):
-        to_casadi(boat, input="rpm")
+        to_casadi(boat, input="shaft_speed")
     with pytest.raises(ParameterError, match="symbol must be"):
         to_casadi(ship, symbol="DM")
 

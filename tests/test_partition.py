@@ -306,7 +306,7 @@ def test_uniform_too_many_intervals(monkeypatch):
         uniform_partition(QUADRATIC, 1.0, 4.0, 1e-3)
 
 
-@pytest.mark.parametrize("name", ["partition", "linearize", "tune"])
+@pytest.mark.parametrize("name", ["partition", "linearize", "tune", "simulate"])
 def test_modules_are_not_hidden_by_their_functions(name):
     import importlib
 

@@ -433,13 +433,13 @@ def test_step_all_three_lines_in_one_call(ship):
     n = 500
     u = np.stack([rng.uniform(1.0, 16.0, n)] * 3)
     T = rng.uniform(1e5, 1e6, n)
-    both = ship.step(u, T, 0.5, line=[["nominal"], ["upper"], ["lower"]])
+    both = ship.step(u, T, 0.5, line=[["nominal"], ["lower_bound"], ["upper_bound"]])
     assert both.shape == (3, n)
     for k, line in enumerate(LINES):
         assert np.array_equal(both[k], ship.step(u[k], T, 0.5, line=line)), line
     assert np.all(both[1] < both[0]) and np.all(both[0] < both[2])
     with pytest.raises(ParameterError, match=r"line must be one of .* got 'secant'"):
-        ship.step(u[:, :3], T[:3], 0.5, line=[["nominal"], ["secant"], ["lower"]])
+        ship.step(u[:, :3], T[:3], 0.5, line=[["nominal"], ["secant"], ["upper_bound"]])
     with pytest.raises(ParameterError, match="must broadcast together"):
         ship.step(u[:, :3], T[:4], 0.5)
 
@@ -455,9 +455,10 @@ def test_step_compiles_one_signature_per_kernel(ship):
     frozen = np.linspace(1.0, 16.0, 4)
     frozen.flags.writeable = False
     ship.step(5, 400000, 1)
-    ship.step([5, 6], 400000, 1, line="upper")
+    ship.step([5, 6], 400000, 1, line="lower_bound")
     ship.step(frozen.reshape(4, 1), frozen[:3] * 1e5, 0.1, disturbance=1e4, current=-0.1)
-    ship.step(np.full((2, engine.PARALLEL_STEP_MIN), 5.0), 4e5, 1, line=[["upper"], ["lower"]])
+    ship.step(np.full((2, engine.PARALLEL_STEP_MIN), 5.0), 4e5, 1,
+              line=[["lower_bound"], ["upper_bound"]])
     assert [len(k.signatures) for k in kernels] == before
 
 
@@ -478,7 +479,8 @@ def _python_scalar_only(t, u):
     return 5e6 if t < 200.0 else -1e6  # fails on arrays: called one trajectory at a time
 
 
-def _held_reference(model, t, u0, line, *, thrust=None, rpm=None, disturbance=0.0, current=0.0):
+def _held_reference(model, t, u0, line, *, thrust=None, shaft_speed=None, disturbance=0.0,
+                    current=0.0):
     """solve_ivp (DOP853, rtol 1e-11) of one line's saturated dynamics, independent of
     the engine: ``m du/dt = F(t, u) + d - R_line(u - c)`` on ``[lo, hi] + c``; at an end
     (a terminal event) the speed is held while the rate there points outward, and it
@@ -487,7 +489,7 @@ def _held_reference(model, t, u0, line, *, thrust=None, rpm=None, disturbance=0.
     its own (one-sided at corners); ``max_step`` 1 s keeps a step from straddling a kink of
     the blend by much. Returns the speeds at ``t`` and the first time an end is reached.
     """
-    drive = as_drive(model, thrust, rpm, t, None)
+    drive = as_drive(model, thrust, shaft_speed, t, None)
     lo, hi = np.add(model.speed_range, current)
     scale = max(1.0, abs(lo), abs(hi))
     corners = drive.stops[(drive.stops > t[0]) & (drive.stops < t[-1])]
@@ -593,7 +595,8 @@ HOLDING = {  # drive (simulate's keywords), start speed [m/s]
     "a python callable": ({"thrust": _python_ramp}, 15.0),
     "a python callable taking floats": ({"thrust": _python_scalar_only}, 15.0),
     "a propeller astern, then ahead": (
-        {"rpm": Programme([0, 100, 300], [-100.0, -100.0, 120.0]), "disturbance": -5e4}, 2.0),
+        {"shaft_speed": Programme([0, 100, 300], [-5 / 3, -5 / 3, 2.0]), "disturbance": -5e4},
+        2.0),
     # a reference ramped back down from the top (between two kinks of the blend)
     "speed feedback with a disturbance": ({"thrust": "feedback", "disturbance": 2e5}, 15.0),
     "a current shifts the top": (
@@ -714,18 +717,19 @@ def test_step_clip_agrees_with_simulate_clip(ship, u0, thrust, dt):
         assert stepped == res.nominal[-1] and stepped in (lo, hi)
     else:
         assert stepped == pytest.approx(res.nominal[-1], abs=1e-9 * (hi - lo))
-    # the bounds' lines: step's 'upper' resistance line is simulate's lower speed
+    # the bounds' lines: step's 'lower_bound' line (the upper resistance line) is
+    # simulate's lower speed
     margin = res.numerical_margin[-1]
-    for line, got in (("upper", res.lower[-1]), ("lower", res.upper[-1])):
+    for line, got in (("lower_bound", res.lower[-1]), ("upper_bound", res.upper[-1])):
         one = ship.step(u0, thrust, dt, line, on_exit="clip")
         assert abs(got - one) <= margin + 1e-9 * (hi - lo), line
 
 
 def _drives(ship):
-    return [as_drive(ship, thrust, rpm, T_OUT, 3) for thrust, rpm in [
+    return [as_drive(ship, thrust, shaft_speed, T_OUT, 3) for thrust, shaft_speed in [
         (np.array([1e6, 1.2e6, 5e5]), None),
         (Programme([0, 100, 100, 400], [1e6, 1e6, 3e5, 1.2e6]), None),
-        (None, np.linspace(60.0, 100.0, T_OUT.size)[None]),
+        (None, np.linspace(1.0, 5 / 3, T_OUT.size)[None]),  # 60 to 100 rpm [rev/s]
         (SpeedFeedback(ship, 12.0, 5e5, thrust_limits=(0.0, 3e6)), None),
         (_njit_sine, None),
         (_python_sine, None),

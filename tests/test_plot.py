@@ -247,7 +247,8 @@ def narrow_run():
     from fuzzyship.config import load_model
 
     ship = load_model(ROOT / "configs" / "container_ship.yaml")
-    return ship.simulate(t=np.linspace(0.0, 1500.0, 301), u0=0.0, rpm=120.0, reference=True)
+    return ship.simulate(t=np.linspace(0.0, 1500.0, 301), u0=0.0, shaft_speed=2.0,
+                         reference=True)
 
 
 def test_result_plot_shows_the_band_in_a_deviation_panel_by_default(narrow_run):
@@ -310,13 +311,14 @@ def test_speed_unit_converts_with_the_config_factors(crossing_run):
         plot.unit_spec(("kn", -1.0))
 
 
-def test_inputs_strip_draws_thrust_and_rpm(crossing_run, tmp_path):
+def test_inputs_strip_draws_thrust_and_shaft_speed(crossing_run, tmp_path):
     t = crossing_run.t
     ax = _ax()
-    art = plot.plot_inputs(t, ax=ax, thrust=np.full(t.shape, 2e4), rpm=np.linspace(0, 60, t.size),
-                           force_unit="kN")
+    art = plot.plot_inputs(t, ax=ax, thrust=np.full(t.shape, 2e4),
+                           shaft_speed=np.linspace(0, 1.0, t.size), force_unit="kN")
     np.testing.assert_allclose(art["thrust"].get_ydata(), 20.0)
-    assert art["axes"][0] is ax and art["axes"][1] is not ax  # rpm on a twin axis
+    np.testing.assert_allclose(art["shaft_speed"].get_ydata(), np.linspace(0, 60, t.size))
+    assert art["axes"][0] is ax and art["axes"][1] is not ax  # shaft speed on a twin axis
     assert ax.get_ylabel() == "net thrust [kN]"
     assert art["axes"][1].get_ylabel() == "shaft speed [rev/min]"
     with pytest.raises(ParameterError, match="give thrust"):

@@ -5,7 +5,7 @@ inflections, odd polynomials; a third of the ranges astern, across zero), random
 overlapping memberships (``trapmf``/``trimf`` chains without gaps, ``gaussmf``),
 random tolerances and random thrust programmes, including state feedback, through
 every input path of the compiled engine (``Programme`` corners with true jumps and
-pulses, one row per scenario, ``numba.njit`` laws, ``SpeedFeedback``, ``rpm=``
+pulses, one row per scenario, ``numba.njit`` laws, ``SpeedFeedback``, ``shaft_speed=``
 programmes, ``outputs="summary"``/``"final"``). The properties are the guarantees of
 docs/ts_model.md: normalised weights sum to one, every weight vanishes outside its
 rule's interval, the blended lines enclose R(u), and the simulated bounds enclose an
@@ -201,7 +201,7 @@ def scenarios(draw):
     def speed():
         return lo + w * draw(st.floats(0.02, 0.98))
 
-    kind = draw(st.sampled_from(["constant", "samples", "time", "controller", "rpm"]))
+    kind = draw(st.sampled_from(["constant", "samples", "time", "controller", "shaft_speed"]))
     if kind == "constant":
         values = np.array([float(curve(speed())), float(curve(speed()))])
         per = [lambda tt, u, v=v: float(v) for v in values]
@@ -237,7 +237,7 @@ def scenarios(draw):
     target = speed()
     n = float(prop.shaft_speed_for(target, float(curve(target))))
     per = [lambda tt, u: float(prop.net_thrust(u, n))] * 2
-    return model, t, u0, {"rpm": 60.0 * n}, per, ()
+    return model, t, u0, {"shaft_speed": n}, per, ()
 
 
 def exact(model, thrust, t, u0, breaks=()):
@@ -292,8 +292,8 @@ def test_simulated_bounds_enclose_the_exact_speed(case):
 # never straddles a jump. Four input classes violate the enclosure today; the properties
 # leave out the three they fail on deterministically, and strict xfail tests at the end of
 # the file track all four: a force with a kink inside a step (a saturation that binds: a
-# kink in u; an rpm ramp through zero: a kink in t between corners, which the rpm property
-# may still draw), corners closer than 1e-12 of the steepest ramp's duration
+# kink in u; a shaft-speed ramp through zero: a kink in t between corners, which the
+# shaft-speed property may still draw), corners closer than 1e-12 of the steepest ramp's duration
 # (near-jumps), and summary extremes inside an integration step (ramps).
 
 
@@ -571,28 +571,29 @@ def test_summary_and_final_bracket_the_exact_extremes(data):
 
 @settings(SETTINGS, max_examples=30)
 @given(st.data())
-def test_rpm_programme_with_a_propeller_is_enclosed(data):
-    """(f) rpm given as a Programme (jumps and pulses included) to the model's propeller."""
+def test_shaft_speed_programme_with_a_propeller_is_enclosed(data):
+    """(f) A shaft speed given as a Programme (jumps and pulses included) to the model's
+    propeller."""
     draw = data.draw
     model = draw(models())
     prop = model.propeller
     lo, hi = model.speed_range
 
-    def rpm():
+    def shaft_speed():  # [rev/s]
         target = lo + (hi - lo) * draw(st.floats(0.02, 0.98))
-        return 60.0 * float(prop.shaft_speed_for(target, float(model.curve(target))))
+        return float(prop.shaft_speed_for(target, float(model.curve(target))))
 
     t = np.linspace(0.0, horizon(draw, model), draw(st.integers(2, 30)))
     n = draw(st.integers(1, 2))
-    prog = draw(programmes(t, n, rpm))
+    prog = draw(programmes(t, n, shaft_speed))
     u0 = start_speeds(draw, model, n)
-    res = quiet(model, t=t, u0=u0, rpm=prog)
+    res = quiet(model, t=t, u0=u0, shaft_speed=prog)
     refs = []
     for i in range(n):
         shaft = programme_force(prog, i)
 
         def force(tt, u, mid, shaft=shaft):
-            return float(prop.net_thrust(u, shaft(tt, u, mid) / 60.0))
+            return float(prop.net_thrust(u, shaft(tt, u, mid)))
 
         refs.append(exact_sided(model, force, t, u0[i], prog.times))
     assert_encloses(res, refs)
@@ -674,18 +675,18 @@ def test_a_bound_grazing_a_moving_saturation_knee_stays_enclosed():
     assert_encloses(res, [ref])
 
 
-def test_an_rpm_ramp_through_zero_stays_enclosed():
+def test_a_shaft_speed_ramp_through_zero_stays_enclosed():
     prop = Propeller(0.25, (0.5, -0.5), wake_fraction=0.2, thrust_deduction=0.15)
     model = SurgeModel(mass=8.0, curve=PolynomialResistance((0.7,)), speed_range=(-5.0, 10.0),
                        tolerance=0.01,
                        regimes=[Regime("all", Membership("trapmf", (-5, -5, 10, 10)))],
                        propeller=prop)
-    prog = Programme([0.0, 0.3], [-300.0, 300.0])  # n = 0 at 0.15 s, between the corners
+    prog = Programme([0.0, 0.3], [-5.0, 5.0])  # [rev/s]; n = 0 at 0.15 s, between corners
     t = np.array([0.0, 0.294])
-    res = model.simulate(t=t, u0=-3.0, rpm=prog)
+    res = model.simulate(t=t, u0=-3.0, shaft_speed=prog)
 
     def force(tt, u, mid):
-        return float(prop.net_thrust(u, float(prog(tt)) / 60.0))
+        return float(prop.net_thrust(u, float(prog(tt))))
 
     # the reference restarts at the zero crossing too
     assert_encloses(res, [exact_sided(model, force, t, -3.0, [0.15])])
@@ -825,15 +826,15 @@ def exact_member(model, force, t, u0, edges, k, m, d, c):
 def test_interval_parameters_enclose_every_member(data):
     """Bounds under a random Uncertainty enclose members at corners of the box, at
     interior constants and with smooth and switching histories of d and c, for constant,
-    sampled, timed, state-feedback and rpm thrust, Programmes, rpm Programmes and
-    SpeedFeedback."""
+    sampled, timed, state-feedback and shaft-speed thrust, Programmes, shaft-speed
+    Programmes and SpeedFeedback."""
     import dataclasses
 
     draw = data.draw
-    source = draw(st.sampled_from(["scenario", "programme", "rpm", "feedback"]))
+    source = draw(st.sampled_from(["scenario", "programme", "shaft_speed", "feedback"]))
     if source == "scenario":
         model, t, u0, kwargs, per, breaks = draw(scenarios())
-        n_rpm = kwargs["rpm"] / 60.0 if "rpm" in kwargs else None
+        n_rpm = kwargs.get("shaft_speed")
     else:
         model = draw(models())
         t = np.linspace(0.0, horizon(draw, model), draw(st.integers(2, 30)))
@@ -846,13 +847,13 @@ def test_interval_parameters_enclose_every_member(data):
         prog = draw(programmes(t, 1, thrust_level(draw, model)))
         kwargs, breaks = {"thrust": prog}, prog.times
         per = [programme_force(prog)] * 2
-    elif source == "rpm":
-        def rpm():
+    elif source == "shaft_speed":
+        def shaft_speed():  # [rev/s]
             target = lo + (hi - lo) * draw(st.floats(0.02, 0.98))
-            return 60.0 * float(prop.shaft_speed_for(target, float(model.curve(target))))
+            return float(prop.shaft_speed_for(target, float(model.curve(target))))
 
-        prog = draw(programmes(t, 1, rpm))
-        kwargs, breaks = {"rpm": prog}, prog.times
+        prog = draw(programmes(t, 1, shaft_speed))
+        kwargs, breaks = {"shaft_speed": prog}, prog.times
         shaft = programme_force(prog)
     elif source == "feedback":
         gain = 10 ** draw(st.floats(-1, 1.5)) * float(np.ptp(model.curve(np.array([lo, hi]))))
@@ -879,10 +880,10 @@ def test_interval_parameters_enclose_every_member(data):
         assert not np.isnan(a).any()
 
     def force_of(i, w, td):
-        if source == "rpm" or n_rpm is not None:
+        if source == "shaft_speed" or n_rpm is not None:
             p = dataclasses.replace(prop, wake_fraction=w, thrust_deduction=td)
-            if source == "rpm":
-                return lambda tt, u, mid, c: float(p.net_thrust(u - c, shaft(tt, u, mid) / 60))
+            if source == "shaft_speed":
+                return lambda tt, u, mid, c: float(p.net_thrust(u - c, shaft(tt, u, mid)))
             return lambda tt, u, mid, c: float(p.net_thrust(u - c, n_rpm))
         if source == "programme":
             return lambda tt, u, mid, c: per[i](tt, u, mid)

@@ -155,8 +155,8 @@ def test_long_horizon_encloses_and_settles(monkeypatch):
     assert_encloses(res, exact, "1e6 s")
     # settled: the exact speed on its equilibrium, the bounds on their models' ones
     np.testing.assert_allclose(exact[-1], 12.0, rtol=0, atol=1e-9)
-    eq_lower = model.equilibrium_speed(thrust, line="upper")  # more resistance: slower
-    eq_upper = model.equilibrium_speed(thrust, line="lower")
+    eq_lower = model.equilibrium_speed(thrust, line="lower_bound")  # more resistance: slower
+    eq_upper = model.equilibrium_speed(thrust, line="upper_bound")
     margin = res.numerical_margin[-1]
     # the margin sums the step error estimates (times MARGIN_SAFETY) over 1e6 s; it
     # must stay a small part of the band
@@ -174,7 +174,7 @@ def test_long_horizon_encloses_and_settles(monkeypatch):
 def test_long_horizon_with_the_propeller_is_handled():
     model = container()
     t = np.linspace(0.0, 1e6, 101)
-    res = model.simulate(t=t, u0=0.0, rpm=120.0, reference=True)
+    res = model.simulate(t=t, u0=0.0, shaft_speed=2.0, reference=True)  # 120 rpm
     assert res.ok
     assert_encloses(res, res.reference, "1e6 s at 120 rpm")
     np.testing.assert_allclose(res.reference[-1], 12.565, rtol=0, atol=1e-3)
@@ -381,7 +381,7 @@ def test_holding_the_top_speed_lets_only_the_faster_speeds_out():
     # creeps out of the range, and its exit raises
     model = container()
     hi = model.speed_range[1]
-    thrust = float(model.thrust_for_speed(hi, "upper"))
+    thrust = float(model.thrust_for_speed(hi, "lower_bound"))
     t = np.linspace(0.0, 600.0, 61)
     with pytest.raises(DomainError, match="upper speed of scenario 0 left the speed range"):
         model.simulate(thrust, t, hi, on_exit="raise")

@@ -25,7 +25,7 @@ from fuzzyship.errors import DomainError, DomainWarning, ParameterError
 from fuzzyship.linearize import linearize
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
-from fuzzyship.propulsion import Propeller
+from fuzzyship.propulsion import Propeller, rpm_to_rev_per_s
 from fuzzyship.simulate import SimulationResult, simulate
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -125,7 +125,7 @@ def random_model(seed):
                       tolerance=tol, regimes=regimes, propeller=prop, name=f"random-{seed}")
 
 
-PROGRAMMES = ("constant", "samples", "time", "controller", "rpm")
+PROGRAMMES = ("constant", "samples", "time", "controller", "shaft_speed")
 
 
 def programme(model, kind, t, n, rng):
@@ -177,9 +177,9 @@ def programme(model, kind, t, n, rng):
     targets = speeds((n, 2))
     rev = prop.shaft_speed_for(targets, curve(targets))
     t_ramp = t[0] + np.array([0.3, 0.5]) * (t[-1] - t[0])
-    rpm = 60.0 * np.stack([np.interp(t, t_ramp, r) for r in rev])
-    return {"rpm": rpm}, [
-        lambda tt, u, r=r: float(prop.net_thrust(u, np.interp(tt, t, r) / 60.0)) for r in rpm]
+    shaft = np.stack([np.interp(t, t_ramp, r) for r in rev])  # [rev/s]
+    return {"shaft_speed": shaft}, [
+        lambda tt, u, r=r: float(prop.net_thrust(u, np.interp(tt, t, r))) for r in shaft]
 
 
 def horizon(model, rng, n_t=60):
@@ -204,7 +204,7 @@ def test_enclosure_against_an_independent_reference(seed, kind):
     checked = 0
     for i in range(n):
         exact = exact_speed(model, per_scenario[i], t, u0[i],
-                            piecewise=kind in ("samples", "rpm"))
+                            piecewise=kind in ("samples", "shaft_speed"))
         one = SimulationResult(t, res.nominal[i], res.lower[i], res.upper[i], res.band, None,
                                (), res.numerical_margin[i], model)
         checked += assert_encloses(one, exact, f"{model.name} {kind} scenario {i}")
@@ -287,9 +287,9 @@ def test_vectorised_feedback_matches_scalar_runs_to_integration_accuracy():
     model = load_model(CONFIGS / "container_ship.yaml")
     t = np.linspace(0.0, 1500.0, 61)
     u0 = np.array([0.0, 8.0, 15.0])
-    res = model.simulate(rpm=120.0, t=t, u0=u0)
+    res = model.simulate(shaft_speed=2.0, t=t, u0=u0)  # 120 rpm
     for i, start in enumerate(u0):
-        single = model.simulate(rpm=120.0, t=t, u0=float(start))
+        single = model.simulate(shaft_speed=2.0, t=t, u0=float(start))
         assert_allclose(res.nominal[i], single.nominal, rtol=1e-8, atol=1e-8)
         assert_allclose(res.lower[i], single.lower, rtol=1e-8, atol=1e-8)
 
@@ -401,8 +401,9 @@ def test_one_rule_bounds_are_the_closed_form_linear_solutions(paper):
 
 
 NOMINAL_ERROR_CASES = {
-    # config, thrust or rpm programme, t, u0
-    "container_ship": ({"rpm": lambda tt: np.interp(tt, [0, 100, 160], [70, 70, 160])},
+    # config, thrust or shaft-speed programme, t, u0
+    "container_ship": ({"shaft_speed": lambda tt: np.interp(
+                            tt, [0, 100, 160], rpm_to_rev_per_s([70.0, 70.0, 160.0]))},
                        np.linspace(0.0, 1500.0, 301), 7.3),
     "cybership2": ({"thrust": "steps"}, np.linspace(0.0, 120.0, 241), 0.0),
     "paper_example": ({"thrust": lambda tt, u: tt**2 + 1}, np.linspace(0.0, 3.0, 301), 4.0),
@@ -467,10 +468,10 @@ def test_reference_reproduces_the_papers_exact_solution(paper):
     ({"thrust": np.ones((3, 2)), "t": [0.0, 1.0], "u0": [2.0, 3.0]}, ParameterError,
      r"thrust for u0 of shape \(2,\) must be"),
     ({"thrust": math.inf, "t": [0.0, 1.0], "u0": 2.0}, ParameterError, "thrust must be finite"),
-    ({"thrust": 9.0, "rpm": 60.0, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
-     "give either thrust or rpm, not both"),
-    ({"rpm": 60.0, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
-     "has no propeller, so it cannot take rpm"),
+    ({"thrust": 9.0, "shaft_speed": 1.0, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     r"give either thrust \[N\] or shaft_speed \[rev/s\], not both"),
+    ({"shaft_speed": 1.0, "t": [0.0, 1.0], "u0": 2.0}, ParameterError,
+     r"has no propeller, so it cannot take a shaft speed"),
     ({"thrust": 9.0, "t": [0.0, 1.0], "u0": 2.0, "on_exit": "ignore"}, ParameterError,
      r"on_exit must be one of \('warn', 'clip', 'raise'\), got 'ignore'"),
     ({"thrust": 9.0, "t": [0.0, 1.0], "u0": [[2.0]]}, ParameterError,

@@ -104,10 +104,10 @@ def test_speed_objective_matches_the_simulator():
     worst = 0.0
     for case, man in zip(f.cases, loaded.manoeuvres, strict=True):
         fast = nominal_response(model, case)
-        general = nominal_only(model, t=case.t, u0=man.u0, rpm=man.programme(case.t))
+        general = nominal_only(model, t=case.t, u0=man.u0, shaft_speed=man.programme(case.t))
         # the same engine: corners given as a Programme or as samples on the grid
         assert np.max(np.abs(fast - general)) < 1e-8
-        exact = model.simulate(t=case.t, u0=man.u0, rpm=man.programme(case.t),
+        exact = model.simulate(t=case.t, u0=man.u0, shaft_speed=man.programme(case.t),
                                reference=True).reference
         assert_allclose(case.reference, exact, atol=1e-8)
         worst = max(worst, np.max(np.abs(general - exact)))
@@ -474,7 +474,7 @@ manoeuvres:
 
 @pytest.mark.parametrize("args, match", [
     (("", "thrust", (0.0,), (1.0,), 0.0, 1.0), "name must be a non-empty string"),
-    (("m", "torque", (0.0,), (1.0,), 0.0, 1.0), "kind must be 'thrust' or 'rpm'"),
+    (("m", "torque", (0.0,), (1.0,), 0.0, 1.0), "kind must be 'thrust' or 'shaft_speed'"),
     (("m", "thrust", (0.0, 1.0), (1.0,), 0.0, 1.0), "equal, non-zero lengths, got 2 and 1"),
     (("m", "thrust", (2.0, 1.0), (1.0, 2.0), 0.0, 1.0), "never decrease"),
     (("m", "thrust", (0.0,), (float("nan"),), 0.0, 1.0), "must be finite"),
@@ -486,17 +486,18 @@ def test_manoeuvre_validation(args, match):
 
 
 def test_manoeuvre_grid_holds_the_corners():
-    m = Manoeuvre("ramp", "rpm", (0.0, 3.3, 7.1), (10.0, 50.0, 50.0), 0.0, 10.0)
+    m = Manoeuvre("ramp", "shaft_speed", (0.0, 3.3, 7.1), (0.2, 0.8, 0.8), 0.0, 10.0)
     t, inputs = m.inputs(11)
     assert {3.3, 7.1} <= set(t.tolist()) and t[0] == 0.0 and t[-1] == 10.0
-    assert_allclose(inputs["rpm"](t), np.interp(t, m.times, m.values))
+    assert_allclose(inputs["shaft_speed"](t), np.interp(t, m.times, m.values))
     with pytest.raises(ParameterError, match="steps must be an integer >= 2, got 1"):
         m.grid(1)
 
 
-def test_speed_objective_needs_a_propeller_for_rpm():
-    spin = Manoeuvre("spin", "rpm", (0.0,), (100.0,), 0.0, 10.0)
-    with pytest.raises(ParameterError, match="gives rpm but model 'small' has no propeller"):
+def test_speed_objective_needs_a_propeller_for_a_shaft_speed():
+    spin = Manoeuvre("spin", "shaft_speed", (0.0,), (1.5,), 0.0, 10.0)
+    with pytest.raises(ParameterError,
+                       match="gives a shaft speed but model 'small' has no propeller"):
         objective_function(small_model(), "speed", manoeuvres=[spin])
 
 

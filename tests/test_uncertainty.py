@@ -21,6 +21,7 @@ from scipy.integrate import solve_ivp
 import fuzzyship as fs
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.errors import ParameterError
+from fuzzyship.propulsion import rpm_to_rev_per_s
 from fuzzyship.uncertainty import Uncertainty
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -39,7 +40,8 @@ def member(model, *, k=1.0, m=None, d=lambda t: 0.0, c=lambda t: 0.0, w=None, td
 
     def force(tt, u, mid):
         if rpm is not None:
-            return float(prop.net_thrust(u - c(tt), rpm(mid if tt == mid else tt, mid) / 60.0))
+            n = rpm_to_rev_per_s(rpm(mid if tt == mid else tt, mid))
+            return float(prop.net_thrust(u - c(tt), n))
         return float(thrust(tt, u, mid))
 
     cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
@@ -93,8 +95,8 @@ def test_propeller_ship_under_every_kind_of_uncertainty(ship):
                       thrust_deduction=(0.15, 0.20))
     t = np.linspace(0.0, 900.0, 181)
     times, values = [0.0, 150.0, 150.0, 600.0], [70.0, 70.0, 150.0, 100.0]
-    prog = fs.Programme(times, values)
-    res = ship.simulate(t=t, u0=4.0, rpm=prog, uncertainty=unc)
+    prog = fs.Programme(times, rpm_to_rev_per_s(values))  # [rev/s]
+    res = ship.simulate(t=t, u0=4.0, shaft_speed=prog, uncertainty=unc)
     assert res.ok and res.uncertainty is unc
 
     def rpm(tt, mid):
@@ -116,7 +118,7 @@ def test_propeller_ship_under_every_kind_of_uncertainty(ship):
         checked += assert_encloses(res, exact)
     assert checked > 1000
     # the family's spread is wider than the linearization band alone
-    plain = ship.simulate(t=t, u0=4.0, rpm=prog)
+    plain = ship.simulate(t=t, u0=4.0, shaft_speed=prog)
     assert np.all(res.width >= plain.width - 1e-12)
     assert res.width[-1] > 10 * plain.width[-1]
 

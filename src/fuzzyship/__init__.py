@@ -36,6 +36,7 @@ from .curves import (
 )
 from .errors import (
     ConfigError,
+    DeprecatedSpellingWarning,
     DomainError,
     DomainExit,
     DomainWarning,
@@ -75,6 +76,7 @@ __all__ = [
     "BoundsResult",
     "CallableResistance",
     "ConfigError",
+    "DeprecatedSpellingWarning",
     "DomainError",
     "DomainExit",
     "DomainWarning",

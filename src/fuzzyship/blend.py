@@ -12,13 +12,23 @@ peaking at the cell's ends (their triangular weights are linear across the cell)
 their precision), packed into two flat arrays that compiled code reads directly:
 :func:`blend_eval` is the kernel, :func:`evaluate` its vectorised public wrapper.
 
-Line indices are the speed bound each line gives, in :data:`LINE_NAMES` order:
+Lines are named, and indexed, by the speed bound they give, in :data:`LINE_NAMES`
+order. This is the one home of the line names and their order: every public ``line=``
+argument (:meth:`SurgeModel.derivative <fuzzyship.model.SurgeModel.derivative>`,
+``step``, ``jacobian``, ``thrust_for_speed``, ``equilibrium_speed``,
+:func:`fuzzyship.mpc.to_casadi` ...) goes through :func:`line_index`.
 
-==== ================  ============================  ================================
- 0   ``nominal``       midlines                      the nominal speed
- 1   ``lower``         upper supporting lines R_hi   the lower speed bound
- 2   ``upper``         lower supporting lines R_lo   the upper speed bound
-==== ================  ============================  ================================
+==== ===============  ============================  ============================  ===========
+ 0   ``nominal``      midlines                      the nominal speed             ``nominal``
+ 1   ``lower_bound``  upper supporting lines R_hi   the lower speed bound         ``lower``
+ 2   ``upper_bound``  lower supporting lines R_lo   the upper speed bound         ``upper``
+==== ===============  ============================  ============================  ===========
+
+The last column is :data:`TRAJECTORIES`, the speed each line drives in a result
+(``SimulationResult.lower`` ..., ``DomainExit.trajectory``). The old line names
+``'upper'`` and ``'lower'`` named the *resistance* lines (``'upper'``, more resistance,
+gives the lower speed bound); they are deprecated and keep that meaning, with a
+:class:`~fuzzyship.errors.DeprecatedSpellingWarning`.
 
 Outside the speed range the blend continues as a straight line with the slope of the
 rules at that end; nothing is bounded there, and :mod:`fuzzyship.simulate` reports a
@@ -33,14 +43,118 @@ import numba
 import numba.extending
 import numpy as np
 
+from .errors import ParameterError, join, warn_deprecated
 from .membership import membership_eval
 
-__all__ = ["LINE_NAMES", "NOMINAL", "LOWER", "UPPER", "BlendTable", "RegimeCells",
-           "blend_eval", "blend_value", "evaluate"]
+__all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
+           "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index",
+           "line_indices", "line_name"]
 
 #: Line indices, named by the speed bound they give (see the module docstring).
 NOMINAL, LOWER, UPPER = 0, 1, 2
-LINE_NAMES = ("nominal", "lower", "upper")
+#: The line names, in index order: the nominal line and the lines giving the lower and
+#: the upper speed bound.
+LINE_NAMES = ("nominal", "lower_bound", "upper_bound")
+#: The speed each line drives, in index order, as results name it.
+TRAJECTORIES = ("nominal", "lower", "upper")
+
+_LINE_INDEX = {name: i for i, name in enumerate(LINE_NAMES)}
+# the deprecated resistance-line names: (the line, what it gives) -> canonical name
+_RESISTANCE_NAMES = {
+    "upper": ("the upper resistance line", "the lower speed bound", "lower_bound"),
+    "lower": ("the lower resistance line", "the upper speed bound", "upper_bound"),
+}
+
+
+def line_index(line, *, extra=()) -> int:
+    """The index into :data:`LINE_NAMES` of a line name [-].
+
+    Parameters
+    ----------
+    line : str
+        ``'nominal'``, ``'lower_bound'`` or ``'upper_bound'``: the line by the speed
+        bound it gives. The deprecated ``'upper'`` (the upper resistance line, which
+        gives the lower speed bound) and ``'lower'`` keep their meaning, with a
+        :class:`~fuzzyship.errors.DeprecatedSpellingWarning`.
+    extra : tuple of str
+        Further names the caller accepts itself (such as ``'exact'``), for the error
+        message only.
+
+    Returns
+    -------
+    int
+        :data:`NOMINAL`, :data:`LOWER` or :data:`UPPER`.
+
+    Raises
+    ------
+    ParameterError
+        For any other value, listing the allowed names.
+    """
+    i = _LINE_INDEX.get(line) if isinstance(line, str) else None
+    if i is not None:
+        return i
+    if isinstance(line, str) and line in _RESISTANCE_NAMES:
+        what, gives, name = _RESISTANCE_NAMES[line]
+        warn_deprecated(f"line={line!r} names {what}, which gives {gives}: write "
+                        f"line={name!r}")
+        return _LINE_INDEX[name]
+    raise ParameterError(f"line must be one of {join((*LINE_NAMES, *extra))}, got {line!r}")
+
+
+def line_name(line) -> str:
+    """The canonical name (a :data:`LINE_NAMES` entry) of a line name, as :func:`line_index`.
+
+    Parameters
+    ----------
+    line : str
+        A line name, canonical or deprecated.
+
+    Returns
+    -------
+    str
+        ``'nominal'``, ``'lower_bound'`` or ``'upper_bound'``.
+    """
+    return LINE_NAMES[line_index(line)]
+
+
+def line_indices(lines) -> np.ndarray:
+    """Line names as int64 indices into :data:`LINE_NAMES`, elementwise [-].
+
+    Parameters
+    ----------
+    lines : str or (nested) sequence of str
+        Names as :func:`line_index` takes them, of any shape; a deprecated name warns
+        once per call.
+
+    Returns
+    -------
+    numpy.ndarray of int64
+        The indices, shaped like ``lines``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name, listing the allowed ones.
+    """
+    if isinstance(lines, str):
+        return np.asarray(line_index(lines), dtype=np.int64)
+    names = np.asarray(lines, dtype=object)
+    out = np.empty(names.shape, dtype=np.int64)
+    warned = set()
+    for k, name in np.ndenumerate(names):
+        i = _LINE_INDEX.get(name) if isinstance(name, str) else None
+        if i is None:
+            if not (isinstance(name, str) and name in _RESISTANCE_NAMES):
+                raise ParameterError(
+                    f"line must be one of {join(LINE_NAMES)} or an array of them, got {name!r} in "
+                    f"{lines!r}")
+            if name not in warned:
+                warned.add(name)
+                i = line_index(name)
+            else:
+                i = _LINE_INDEX[_RESISTANCE_NAMES[name][2]]
+        out[k] = i
+    return out
 
 # Layout of the packed arrays (read by blend_eval; built by BlendTable.build).
 #   data[0:2]   speed range lo, hi [m/s]
@@ -385,8 +499,9 @@ def _local_coefficients(nodes, lines) -> np.ndarray:
     every term's rounding stays of the order of ``eps |L|`` however narrow the cell
     (expanding ``a(u) u + c(u)`` instead divides the intercepts' difference by ``h``
     and cancels it against ``da p_j / h``). ``lines[i] = (slope, nominal, upper,
-    lower)``; the output's line order is :data:`LINE_NAMES` (nominal, then the upper
-    line, which gives the lower speed).
+    lower)`` (intercepts of the resistance lines); the output's line order is
+    :data:`LINE_NAMES` (nominal, then the upper resistance line, which gives the lower
+    speed bound).
     """
     p = nodes[:-1]
     h = np.diff(nodes)

@@ -314,15 +314,16 @@ class _Run:
     (so a repeated time is a true jump), a start speed and a duration, all SI."""
 
     name: str
-    kind: str  # 'thrust' [N] or 'rpm' [rev/min]
+    kind: str  # 'thrust' [N] or 'shaft_speed' [rev/s]: the simulate keyword
     programme: object
     u0: float
     duration: float
 
     @classmethod
     def of(cls, manoeuvre):
-        return cls(manoeuvre.name, manoeuvre.kind, manoeuvre.as_programme(), manoeuvre.u0,
-                   manoeuvre.duration)
+        _, given = manoeuvre.inputs(2)
+        (kind, programme), = given.items()
+        return cls(manoeuvre.name, kind, programme, manoeuvre.u0, manoeuvre.duration)
 
     def grid(self, steps: int) -> np.ndarray:
         """``steps`` uniform times over [0, duration] [s] plus every corner inside."""
@@ -330,19 +331,17 @@ class _Run:
         return np.union1d(np.linspace(0.0, self.duration, int(steps)), corners)
 
     def drive(self, t, nominal, propeller):
-        """``(net thrust [N], rpm or None)`` at ``t``: the programme, and for rpm the net
-        thrust of the propeller at the nominal speed."""
+        """``(net thrust [N], shaft speed [rev/s] or None)`` at ``t``: the programme, and
+        for a shaft speed the net thrust of the propeller at the nominal speed."""
         values = np.asarray(self.programme(t), dtype=float).reshape(np.shape(t))
         if self.kind == "thrust":
             return values, None
-        from .propulsion import rpm_to_rev_per_s
-
-        return np.asarray(propeller.net_thrust(nominal, rpm_to_rev_per_s(values))), values
+        return np.asarray(propeller.net_thrust(nominal, values)), values
 
 
 def _command_line_run(args, units: _Units) -> _Run:
     """The programme given by --thrust/--rpm, --times, --u0 and --duration."""
-    from .programme import Programme
+    from .programme import Programme, rpm_as_shaft_speed
 
     if args.thrust is not None and args.rpm is not None:
         raise FuzzyshipError("give either --thrust or --rpm, not both")
@@ -366,6 +365,8 @@ def _command_line_run(args, units: _Units) -> _Run:
         programme = Programme(times, values)
     except FuzzyshipError as exc:
         raise FuzzyshipError(f"--times/--{kind}: {exc}") from None
+    if kind == "rpm":  # the Python API takes rev/s
+        kind, programme = "shaft_speed", rpm_as_shaft_speed(programme)
     u0 = args.u0 * units.factor["speed"]
     return _Run("command line", kind, programme, u0, args.duration)
 
@@ -388,6 +389,7 @@ def _valid_stats(res):
 def cmd_simulate(args) -> int:
     """``fuzzyship simulate``: run manoeuvres or a programme; table, CSV and figure."""
     from .manoeuvres import standard_manoeuvres
+    from .propulsion import rev_per_s_to_rpm
 
     _check_steps(args.steps)
     loaded = _load(args.config)
@@ -403,7 +405,7 @@ def cmd_simulate(args) -> int:
         if unknown:
             raise FuzzyshipError(f"unknown manoeuvre(s) {unknown}; available: {names}")
         runs = tuple(m for m in runs if m.name in args.manoeuvre)
-    if any(m.kind == "rpm" for m in runs) and model.propeller is None:
+    if any(m.kind == "shaft_speed" for m in runs) and model.propeller is None:
         raise FuzzyshipError(f"an rpm programme needs a propeller: section in {args.config}")
     out = Path(args.output or Path(args.config).stem + "_simulation")
     _check_output_folder(out, args.force, "simulation.csv and simulation.png")
@@ -419,8 +421,8 @@ def cmd_simulate(args) -> int:
             if issubclass(w.category, DomainWarning):
                 print(f"warning: {m.name}: {w.message}", file=sys.stderr)
         broken |= not res.ok
-        thrust, rpm = m.drive(res.t, res.nominal, model.propeller)
-        results.append((m, res, thrust, rpm))
+        thrust, shaft = m.drive(res.t, res.nominal, model.propeller)
+        results.append((m, res, thrust, shaft))
         progress.update()
     progress.close()
 
@@ -434,11 +436,12 @@ def cmd_simulate(args) -> int:
         # range on: the bounds after it are not guaranteed
         fh.write(f"manoeuvre,t_s,nominal_{tag},lower_{tag},upper_{tag},exact_{tag},"
                  f"a_priori_band_{tag},net_thrust_{ftag},rpm,bounds_valid\n")
-        for m, res, thrust, rpm in results:
+        for m, res, thrust, shaft in results:
             name = '"' + m.name.replace('"', '""') + '"' if "," in m.name else m.name
             speeds = (res.nominal / s, res.lower / s, res.upper / s, res.reference / s,
                       res.band / s)
-            shafts = rpm if rpm is not None else [None] * res.t.size
+            # the file gives shaft speeds in rev/min, as the config does
+            shafts = rev_per_s_to_rpm(shaft) if shaft is not None else [None] * res.t.size
             for k, ok in enumerate(res.valid):
                 cells = [f"{res.t[k]:.10g}", *(f"{x[k]:.10g}" for x in speeds),
                          f"{thrust[k] / f:.10g}",
@@ -454,7 +457,7 @@ def cmd_simulate(args) -> int:
         save_simulation_figure(
             [(m.name, res) for m, res, _, _ in results], png, speed_unit=units.spec("speed"),
             force_unit=units.spec("force"),
-            inputs=[{"thrust": thrust, "rpm": rpm} for _, _, thrust, rpm in results])
+            inputs=[{"thrust": thrust, "shaft_speed": shaft} for _, _, thrust, shaft in results])
         written.append(png)
     rows = []
     for m, res, _, _ in results:

@@ -55,7 +55,9 @@ Schema (units in brackets are the defaults; see ``units`` to change them)::
       - {name: accelerate, rpm: [120.0], times: [0.0], u0: 0.0, duration: 1500.0}
       - {name: push, thrust: [1.0e5, 2.0e5], times: [0.0, 60.0], u0: 2.0, duration: 600.0}
 
-Times are in seconds and shaft speeds in rev/min whatever ``units`` says.
+Times are in seconds and shaft speeds in rev/min whatever ``units`` says; the loaded
+:class:`~fuzzyship.manoeuvres.Manoeuvre` of an ``rpm:`` manoeuvre is SI, of kind
+``'shaft_speed'`` in rev/s, as the rest of the Python API.
 
 Unit conversions (``s``, ``f`` the speed and force factors to SI): speeds, speed
 ranges, tolerances, nodes, ``u0`` and the speed-like membership parameters are
@@ -88,6 +90,7 @@ from .hull import HoltropMennen, Ittc57, surge_added_mass
 from .manoeuvres import Manoeuvre
 from .membership import PARAM_ROLES, SHAPES, Membership
 from .model import Regime, SurgeModel, check_coverage
+from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
 from .uncertainty import KEYS as UNCERTAINTY_KEYS
 from .uncertainty import Uncertainty
 
@@ -177,7 +180,8 @@ class LoadedConfig:
     tune : tuple of TuneSpec
         From the regimes' ``tune:`` keys (empty if none).
     manoeuvres : tuple of Manoeuvre
-        From ``manoeuvres:`` (empty if absent).
+        From ``manoeuvres:`` (empty if absent); an ``rpm:`` one has kind
+        ``'shaft_speed'``, its values in rev/s.
     source : str or None
         The ``source:`` citation.
     units : dict
@@ -668,8 +672,8 @@ def _propeller(ctx, raw):
         kwargs["water_density"] = _number(ctx, f"{key}.water_density", raw["water_density"],
                                           positive=True)
     if "max_rpm" in raw:
-        kwargs["max_shaft_speed"] = (
-            _number(ctx, f"{key}.max_rpm", raw["max_rpm"], positive=True) / 60.0
+        kwargs["max_shaft_speed"] = rpm_to_rev_per_s(
+            _number(ctx, f"{key}.max_rpm", raw["max_rpm"], positive=True)
         )
     with ctx.at(key):
         return Propeller(**kwargs)
@@ -759,20 +763,23 @@ def _manoeuvres(ctx, raw, model):
                                                    "times; a jump repeats a time once")
         values = _numbers(ctx, f"{k}.{kind}", item[kind], length=len(times))
         if kind == "rpm" and model.propeller.max_shaft_speed is not None:
-            top = model.propeller.max_shaft_speed * 60.0
+            top = rev_per_s_to_rpm(model.propeller.max_shaft_speed)
             for j, v in enumerate(values):
                 if abs(v) > top * (1 + 1e-12):
                     raise ctx.error(f"{k}.rpm[{j}]", f"{item['rpm'][j]!r} rev/min exceeds "
                                                      f"propeller.max_rpm = {top:.10g}")
-        factor = ctx.factor["force"] if kind == "thrust" else 1.0
+        if kind == "thrust":
+            values = [v * ctx.factor["force"] for v in values]
+        else:  # the Python API is SI: the programme in rev/s
+            values = [rpm_to_rev_per_s(v) for v in values]
+            kind = "shaft_speed"
         duration = _number(ctx, f"{k}.duration", item["duration"], positive=True)
         u0 = _number(ctx, f"{k}.u0", item["u0"]) * ctx.factor["speed"]
         if not lo <= u0 <= hi:
             raise ctx.error(f"{k}.u0", f"{item['u0']!r} is outside speed_range "
                                        f"[{ctx.speed(lo)}, {ctx.speed(hi)}]")
         with ctx.at(k):
-            out.append(Manoeuvre(name, kind, tuple(times), tuple(v * factor for v in values),
-                                 u0, duration))
+            out.append(Manoeuvre(name, kind, tuple(times), tuple(values), u0, duration))
     return tuple(out)
 
 
@@ -978,7 +985,8 @@ def model_to_dict(model: SurgeModel, *, source: str | None = None) -> dict:
         }
         if p.max_shaft_speed is not None:
             n = float(p.max_shaft_speed)
-            data["propeller"]["max_rpm"] = _exact_inverse(n * 60.0, n, lambda x: x / 60.0)
+            data["propeller"]["max_rpm"] = _exact_inverse(rev_per_s_to_rpm(n), n,
+                                                          rpm_to_rev_per_s)
     unc = model.uncertainty
     if unc is not None:
         section = {}

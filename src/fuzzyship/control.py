@@ -19,7 +19,7 @@ Signal names
 ``thrust``       net surge force on the hull (input)                [N]
 ``disturbance``  extra force on the hull (``disturbance=True``)     [N]
 ``current``      water speed along the ship (``disturbance=True``)  [m/s]
-``rpm``          shaft speed (input, needs ``model.propeller``)     [rev/min]
+``shaft_speed``  shaft speed (input, needs ``model.propeller``)     [rev/s]
 ``u``            surge speed (state and output)                     [m/s]
 ``u_nominal``    nominal TS speed (``which="bounds"``)              [m/s]
 ``u_lower``      guaranteed lower speed bound (``which="bounds"``)  [m/s]
@@ -31,6 +31,10 @@ Signal names
 
 The plant functions handed to python-control have no side effects: they evaluate the
 model and return, so the same system can be simulated many times.
+
+``input="rpm"`` (a shaft speed in rev/min) is a deprecated spelling of
+``input="shaft_speed"`` (rev/s); it still works, with a
+:class:`~fuzzyship.errors.DeprecatedSpellingWarning`.
 """
 
 from __future__ import annotations
@@ -40,19 +44,17 @@ from typing import NamedTuple
 import numpy as np
 
 from . import blend
-from .errors import ParameterError, check_finite, join
-from .model import LINES
-from .propulsion import rpm_to_rev_per_s
+from .errors import ParameterError, check_finite, join, warn_deprecated
+from .propulsion import RPM_INPUT_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
 __all__ = ["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys", "OperatingPoint"]
 
 _WHICH = ("nominal", "bounds", "exact")
-_INPUTS = ("thrust", "rpm")
+_INPUTS = ("thrust", "shaft_speed")
 
-# State order of which="bounds" and the line family that drives each state: more
-# resistance ('upper' line) gives the lower speed, as in fuzzyship.simulate.
-_BOUND_STATES = ("u_nominal", "u_lower", "u_upper")
-_BOUND_LINES = np.array([LINES.index("nominal"), LINES.index("upper"), LINES.index("lower")])
+# State order of which="bounds": state k follows the blend table's line k (nominal,
+# lower bound, upper bound; fuzzyship.blend.LINE_NAMES), as in fuzzyship.simulate.
+_BOUND_STATES = tuple(f"u_{name}" for name in blend.TRAJECTORIES)
 
 
 class OperatingPoint(NamedTuple):
@@ -64,13 +66,20 @@ class OperatingPoint(NamedTuple):
         Surge speed ``u0`` [m/s].
     thrust : float
         Net thrust ``T0 = R_nom(u0)`` [N] that holds it.
-    rpm : float or None
-        Shaft speed [rev/min] that gives ``T0`` at ``u0``; None without a propeller.
+    shaft_speed : float or None
+        Shaft speed [rev/s] that gives ``T0`` at ``u0``; None without a propeller.
     """
 
     speed: float
     thrust: float
-    rpm: float | None
+    shaft_speed: float | None
+
+    @property
+    def rpm(self) -> float | None:
+        """Deprecated: the shaft speed [rev/min]; read :attr:`shaft_speed` [rev/s]."""
+        warn_deprecated("OperatingPoint.rpm [rev/min] is deprecated: read .shaft_speed "
+                        "[rev/s] (times 60 for rpm, fuzzyship.propulsion.rev_per_s_to_rpm)")
+        return None if self.shaft_speed is None else rev_per_s_to_rpm(self.shaft_speed)
 
 
 def _import_control():
@@ -97,10 +106,18 @@ def _check_choice(name, value, allowed):
     return value
 
 
-def _propeller(model):
+def _check_input(input):
+    """``input`` checked; the deprecated ``'rpm'`` is kept, with a warning."""
+    if input == "rpm":
+        warn_deprecated(RPM_INPUT_DEPRECATED)
+        return input
+    return _check_choice("input", input, _INPUTS)
+
+
+def _propeller(model, input):
     if model.propeller is None:
         raise ParameterError(
-            f"model {model.name!r} has no propeller, so it cannot take input='rpm'; "
+            f"model {model.name!r} has no propeller, so it cannot take input={input!r}; "
             "use input='thrust' or give the model a propeller"
         )
     return model.propeller
@@ -117,13 +134,14 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     which : {'nominal', 'bounds', 'exact'}
         * ``'nominal'``: one state ``u``, ``m du/dt = T - R_nom(u)`` (the TS blend);
         * ``'bounds'``: states ``u_nominal``, ``u_lower``, ``u_upper`` driven by the
-          nominal, upper and lower blended resistance, as in
-          :func:`fuzzyship.simulate.simulate`;
+          lines ``'nominal'``, ``'lower_bound'`` and ``'upper_bound'`` (the nominal,
+          upper and lower blended resistance), as in :func:`fuzzyship.simulate.simulate`;
         * ``'exact'``: one state ``u``, ``m du/dt = T - R(u)`` with the hull resistance
           ``model.curve`` itself (no approximation), for closed-loop checks.
-    input : {'thrust', 'rpm'}
-        The control input: net thrust ``thrust`` [N], or shaft speed ``rpm`` [rev/min]
-        turned into net thrust by ``model.propeller`` at each state's own speed.
+    input : {'thrust', 'shaft_speed'}
+        The control input: net thrust ``thrust`` [N], or shaft speed ``shaft_speed``
+        [rev/s] turned into net thrust by ``model.propeller`` at each state's own speed.
+        The deprecated ``'rpm'`` is a shaft speed in rev/min.
     disturbance : bool
         Add the inputs ``disturbance`` [N], an extra force on the hull, and ``current``
         [m/s], the water's speed along the ship: R and the propeller then act on the
@@ -142,7 +160,8 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     ImportError
         If python-control is missing (``pip install fuzzyship[control]``).
     ParameterError
-        For an unknown ``which`` or ``input``, or ``input='rpm'`` without a propeller.
+        For an unknown ``which`` or ``input``, or ``input='shaft_speed'`` without a
+        propeller.
 
     Notes
     -----
@@ -153,41 +172,44 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
 
     The bounds enclose the true speed for an *exogenous* thrust input. With feedback,
     each bound must see the thrust evaluated at its own speed (comparison principle):
-    ``input='rpm'`` does this for the propeller, and :func:`fuzzyship.simulate.simulate`
-    with a thrust callable ``f(t, u)`` does it for a static controller, whereas a
-    controller wired to ``u_nominal`` alone feeds all three the same thrust and gives no
-    guarantee.
+    ``input='shaft_speed'`` does this for the propeller, and
+    :func:`fuzzyship.simulate.simulate` with a thrust callable ``f(t, u)`` does it for a
+    static controller, whereas a controller wired to ``u_nominal`` alone feeds all three
+    the same thrust and gives no guarantee.
 
     A shaft speed beyond the propeller's ``max_shaft_speed`` raises
     :class:`~fuzzyship.errors.DomainError` from inside the simulation, as in
     :func:`fuzzyship.simulate.simulate`; saturate the command first.
     """
     _check_choice("which", which, _WHICH)
-    _check_choice("input", input, _INPUTS)
-    prop = _propeller(model) if input == "rpm" else None
+    _check_input(input)
+    prop = _propeller(model, input) if input != "thrust" else None
     ct = _import_control()
     m = model.total_mass
-    if prop is not None:
+    if input == "rpm":
 
         def force(x, inputs):  # net thrust at each state's own speed through the water [N]
             return prop.net_thrust(x, rpm_to_rev_per_s(inputs[0]))
+    elif prop is not None:
+
+        def force(x, inputs):  # net thrust at each state's own speed through the water [N]
+            return prop.net_thrust(x, inputs[0])
     else:
         def force(x, inputs):
             return inputs[0]
 
     if which == "bounds":
         states = list(_BOUND_STATES)
-        table_lines = _BOUND_LINES
+        table_lines = np.arange(len(blend.LINE_NAMES))  # state k: line k
 
         def resistance(x):
             # one line family per state, in one vectorised call
             return blend.evaluate(model.table, x, table_lines)
     elif which == "nominal":
         states = ["u"]
-        nominal = LINES.index("nominal")
 
         def resistance(x):
-            return blend.evaluate(model.table, x, nominal)
+            return blend.evaluate(model.table, x, blend.NOMINAL)
     else:
         states = ["u"]
         curve = model.curve
@@ -221,8 +243,9 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
         The plant.
     u0 : float
         Operating speed [m/s], inside ``model.speed_range``.
-    input : {'thrust', 'rpm'}
-        Linearize in net thrust [N] or in shaft speed [rev/min] (needs a propeller).
+    input : {'thrust', 'shaft_speed'}
+        Linearize in net thrust [N] or in shaft speed [rev/s] (needs a propeller). The
+        deprecated ``'rpm'`` linearizes in rev/min.
     name : str, optional
         System name.
 
@@ -231,40 +254,40 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
     system : control.StateSpace
         ``d(du)/dt = A du + B dv``, ``dy = du`` in deviations ``du = u - u0`` and
         ``dv`` of the input from the operating point; state and output ``u``, input
-        ``thrust`` or ``rpm``.
+        ``thrust`` or ``shaft_speed``.
     operating_point : OperatingPoint
-        ``(speed, thrust, rpm)`` about which the system holds.
+        ``(speed, thrust, shaft_speed)`` about which the system holds.
 
     Notes
     -----
     With thrust input, ``A = -R_nom'(u0)/m`` and ``B = 1/m`` come from
     :meth:`SurgeModel.linearize`. With shaft speed ``n`` the net thrust ``T(u, n)`` adds
-    its own speed dependence: ``A = (dT/du - R_nom'(u0))/m`` and ``B = (dT/dn)/(60 m)``
-    per rpm, at the ``n0`` with ``T(u0, n0) = R_nom(u0)``.
+    its own speed dependence: ``A = (dT/du - R_nom'(u0))/m`` and ``B = (dT/dn)/m``
+    per rev/s, at the ``n0`` with ``T(u0, n0) = R_nom(u0)``.
     """
-    _check_choice("input", input, _INPUTS)
-    if input == "rpm":
-        _propeller(model)
+    _check_input(input)
+    if input != "thrust":
+        _propeller(model, input)
     u0 = float(check_finite("u0", u0))
     ct = _import_control()
     local = model.jacobian(u0)
     thrust0 = float(model.thrust_for_speed(u0))
     A = np.array(local.A, dtype=float)  # (1, 1) dynamics matrix [1/s]
     B = np.array(local.B, dtype=float)  # (1, 1) input matrix [1/kg]
-    rpm0 = None
+    n0 = None
     if model.propeller is not None:
-        rpm0 = 60.0 * float(model.propeller.shaft_speed_for(u0, thrust0))
-    if input == "rpm":
-        prop = _propeller(model)
-        n0 = rpm_to_rev_per_s(rpm0)
+        n0 = float(model.propeller.shaft_speed_for(u0, thrust0))
+    if input != "thrust":
+        prop = model.propeller
         A = A + float(prop.dthrust_du(u0, n0)) / model.total_mass
-        # dT/d(rpm) = dT/dn * dn/d(rpm), with dn/d(rpm) = 1/60
-        B = np.array([[float(prop.dthrust_dn(u0, n0)) * rpm_to_rev_per_s(1.0)
-                       / model.total_mass]])
+        dT_dn = float(prop.dthrust_dn(u0, n0))  # [N s]
+        if input == "rpm":  # dT/d(rpm) = dT/dn * dn/d(rpm)
+            dT_dn *= rpm_to_rev_per_s(1.0)
+        B = np.array([[dT_dn / model.total_mass]])
     system = ct.ss(
         A, B, local.C, local.D, inputs=[input], states=["u"], outputs=["u"], name=name
     )
-    return system, OperatingPoint(u0, thrust0, rpm0)
+    return system, OperatingPoint(u0, thrust0, n0)
 
 
 def local_statesp(model, *, affine: bool = False) -> tuple:

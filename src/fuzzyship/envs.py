@@ -6,33 +6,38 @@ only module that imports it. Importing the module registers
 vectorised one).
 
 * :class:`SurgeSpeedEnv` is one ship: the agent sets the net thrust [N] or the shaft
-  speed [rev/min] every ``dt`` seconds and sees ``[speed, reference speed]`` [m/s].
+  speed [rev/s] every ``dt`` seconds and sees ``[speed, reference speed]`` [m/s].
 * :class:`SurgeSpeedVectorEnv` runs ``num_envs`` scenarios of the same ship in
   lock step, with one array-valued :meth:`~fuzzyship.model.SurgeModel.step` call for
-  all three lines per step (thrust; one engine run per line for rpm), and gymnasium
+  all three lines per step (thrust; one engine run per line for a shaft speed), and gymnasium
   1.x autoreset semantics.
 * :func:`step_speeds` is the plant step both use: the nominal speed and the two
   guaranteed bounds, each advanced from its own previous value.
 
 Each step holds the (clipped) action constant for ``dt``. The nominal speed follows
-the nominal Takagi-Sugeno line; the lower speed bound follows the *upper* resistance
-line and the upper speed bound the *lower* one. Because every bound restarts from its
+the nominal Takagi-Sugeno line; the lower speed bound follows the line
+``'lower_bound'`` (the *upper* resistance line) and the upper speed bound the line
+``'upper_bound'`` (the *lower* one). Because every bound restarts from its
 own previous value, the pair encloses the speed of the true ship
 ``m du/dt = T_k - R(u)`` driven by the same actions (comparison principle), up to the
-integrator's tolerance (rtol 1e-9). With ``action="rpm"`` the shaft speed is held, and
+integrator's tolerance (rtol 1e-9). With ``action="shaft_speed"`` the shaft speed is held, and
 each line feels the propeller thrust at its own speed all through the step, so the
 bounds enclose the true ship at that shaft speed. A speed that leaves the model's
 ``speed_range`` ends the episode (``terminated=True``, ``info["status"] ==
 "left range"``); nothing is ever continued outside the range.
+
+``action="rpm"`` (actions and ``action_bounds`` in rev/min) is a deprecated spelling of
+``action="shaft_speed"`` (rev/s); it still works, with a
+:class:`~fuzzyship.errors.DeprecatedSpellingWarning`.
 
 Example
 -------
 >>> import gymnasium as gym
 >>> import fuzzyship.envs                                    # registers the id
 >>> env = gym.make("fuzzyship/SurgeSpeed-v0", model="configs/container_ship.yaml",
-...                action="rpm", reference=10.0)             # doctest: +SKIP
+...                action="shaft_speed", reference=10.0)     # doctest: +SKIP
 >>> obs, info = env.reset(seed=0)                            # doctest: +SKIP
->>> obs, reward, terminated, truncated, info = env.step([120.0])  # doctest: +SKIP
+>>> obs, reward, terminated, truncated, info = env.step([2.0])  # 2 rev/s  # doctest: +SKIP
 >>> info["speed_lower"] <= obs[0] <= info["speed_upper"]     # doctest: +SKIP
 True
 
@@ -51,11 +56,11 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from . import engine
-from .errors import ParameterError, check_finite, join
+from . import blend, engine
+from .errors import ParameterError, check_finite, join, warn_deprecated
 from .model import SurgeModel
 from .programme import as_drive
-from .propulsion import rpm_to_rev_per_s
+from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
 from .simulate import run_lines
 from .uncertainty import line_rows
 
@@ -90,17 +95,19 @@ __all__ = [
 #: The registered id.
 ENV_ID = "fuzzyship/SurgeSpeed-v0"
 
-#: What the agent sets: net thrust [N] or shaft speed [rev/min].
-ACTIONS = ("thrust", "rpm")
+#: What the agent sets: net thrust [N] or shaft speed [rev/s].
+ACTIONS = ("thrust", "shaft_speed")
+
+_RPM_ACTION = ("action='rpm' [rev/min] is deprecated: pass action='shaft_speed' and give "
+               "actions and action_bounds in rev/s, rpm/60 "
+               "(fuzzyship.propulsion.rpm_to_rev_per_s)")
 
 #: ``info["status"]`` values: every speed is in the range, or one has left it.
 STATUSES = ("inside", "left range")
 
-# Rows of the speed state and the resistance line that drives each: more resistance
-# (the 'upper' line) gives the lower speed (fuzzyship.model.LINES, same order).
-_SPEEDS = ("nominal", "lower", "upper")
-_LINES = ("nominal", "upper", "lower")
-_LINE_COLUMN = np.array([[line] for line in _LINES])  # one row of step() per line
+# Row k of the speed state is the speed blend.TRAJECTORIES[k], driven by the line
+# blend.LINE_NAMES[k] (nominal, lower bound, upper bound)
+_LINE_COLUMN = np.array([[line] for line in blend.LINE_NAMES])  # one row of step() per line
 
 # Default horizon [steps] and the default reference band: the middle 80 % of the range.
 _DEFAULT_STEPS = 1000
@@ -116,7 +123,9 @@ def default_action_bounds(model: SurgeModel, action: str = "thrust") -> tuple[fl
     Parameters
     ----------
     model : SurgeModel
-    action : {'thrust', 'rpm'}
+    action : {'thrust', 'shaft_speed'}
+        What the agent sets; the deprecated ``'rpm'`` gives the shaft-speed box in
+        rev/min.
 
     Returns
     -------
@@ -124,21 +133,26 @@ def default_action_bounds(model: SurgeModel, action: str = "thrust") -> tuple[fl
         * ``'thrust'`` [N]: from the smallest blended resistance at the bottom of the
           speed range to the largest at the top (all three lines), so that every speed
           of the range can be held by some thrust in the box.
-        * ``'rpm'`` [rev/min]: up to the propeller's ``max_rpm``, or without one, to the
-          shaft speed that holds the top of the range; from 0 when the range has no
-          astern part (``speed_range[0] >= 0``), else from minus that.
+        * ``'shaft_speed'`` [rev/s]: up to the propeller's ``max_shaft_speed``, or
+          without one, to the shaft speed that holds the top of the range; from 0 when
+          the range has no astern part (``speed_range[0] >= 0``), else from minus that.
     """
-    _check_action(action)
+    if _check_action(action) == "rpm":
+        return tuple(rev_per_s_to_rpm(b) for b in _default_bounds(model, "shaft_speed"))
+    return _default_bounds(model, action)
+
+
+def _default_bounds(model, action):
     lo, hi = model.speed_range
     if action == "thrust":
         ends = np.array([lo, hi])
-        forces = np.stack([model.thrust_for_speed(ends, line) for line in _LINES])
+        forces = np.stack([model.thrust_for_speed(ends, line) for line in blend.LINE_NAMES])
         return float(forces[:, 0].min()), float(forces[:, 1].max())
-    prop = _propeller(model)
+    prop = _propeller(model, action)
     if prop.max_shaft_speed is not None:
-        top = 60.0 * prop.max_shaft_speed
+        top = prop.max_shaft_speed
     else:
-        top = 60.0 * float(prop.shaft_speed_for(hi, float(model.thrust_for_speed(hi))))
+        top = float(prop.shaft_speed_for(hi, float(model.thrust_for_speed(hi))))
     return (0.0 if lo >= 0.0 else -top), top
 
 
@@ -153,11 +167,13 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
         Nominal speed, lower and upper speed bound [m/s] of ``n`` scenarios, each
         inside ``model.speed_range``.
     command : array_like, shape (n,)
-        Net thrust [N] (``action='thrust'``) or shaft speed [rev/min]
-        (``action='rpm'``), held constant over the step.
+        Net thrust [N] (``action='thrust'``) or shaft speed [rev/s]
+        (``action='shaft_speed'``; rev/min with the deprecated ``'rpm'``), held
+        constant over the step.
     dt : float
         Step length [s], > 0.
-    action : {'thrust', 'rpm'}
+    action : {'thrust', 'shaft_speed'}
+        What ``command`` is.
 
     Returns
     -------
@@ -170,16 +186,17 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
 
     Notes
     -----
-    Row ``k`` follows resistance line ``('nominal', 'upper', 'lower')[k]`` from its own
+    Row ``k`` follows line ``('nominal', 'lower_bound', 'upper_bound')[k]`` from its own
     previous value: for thrust one ``model.step`` call steps all three rows of all
-    scenarios (a line per row). For rpm each line is integrated with the propeller thrust
+    scenarios (a line per row). For a shaft speed each line is integrated with the propeller thrust
     ``model.propeller.net_thrust(u, n)`` at its own current speed, inside the engine
     (:func:`fuzzyship.simulate.run_lines`), so that the comparison principle holds
     for the shaft speed held over the step. Thrust steps use ``on_exit='clip'``, and
     an exit is a speed held at an end of the range with the net force pointing out of
     it (under a constant thrust the speed is monotone over the step).
     """
-    _check_action(action)
+    if _check_action(action) == "rpm":
+        command = rpm_to_rev_per_s(command)
     speeds = np.asarray(speeds, dtype=float)
     command = np.asarray(command, dtype=float)
     lo, hi = model.speed_range
@@ -192,10 +209,10 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
         left = (((new <= lo) & (command[None, :] < ends[:, :1]))
                 | ((new >= hi) & (command[None, :] > ends[:, 1:])))
         return new, left, command.copy()
-    prop = _propeller(model)
-    n = rpm_to_rev_per_s(command)
+    prop = _propeller(model, action)
+    n = command
     t = np.array([0.0, dt])
-    drive = as_drive(model, None, np.atleast_1d(command), t, speeds.shape[1])
+    drive = as_drive(model, None, np.atleast_1d(n), t, speeds.shape[1])
     rows = line_rows(model) if _rows is None else _rows
     for k in range(3):
         _, _, res = run_lines(model, drive, t, np.ascontiguousarray(speeds[k]), (k,),
@@ -216,21 +233,25 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
 def _end_resistance(model) -> np.ndarray:
     """``(3, 2)``: each speed row's line resistance [N] at the low and high range end."""
     ends = np.array(model.speed_range)
-    return np.stack([model.thrust_for_speed(ends, line) for line in _LINES])
+    return np.stack([model.thrust_for_speed(ends, line) for line in blend.LINE_NAMES])
 
 
 # -- argument checks --------------------------------------------------------------------
 
 
 def _check_action(action):
-    if action not in ACTIONS:
+    """``action`` checked; the deprecated ``'rpm'`` is kept, with a warning."""
+    if action == "rpm":
+        warn_deprecated(_RPM_ACTION)
+    elif action not in ACTIONS:
         raise ParameterError(f"action must be {join(ACTIONS)}, got {action!r}")
+    return action
 
 
-def _propeller(model):
+def _propeller(model, action):
     if model.propeller is None:
         raise ParameterError(
-            f"action='rpm' needs a propeller, but model {model.name!r} has none; use "
+            f"action={action!r} needs a propeller, but model {model.name!r} has none; use "
             "action='thrust' or give the model a propeller"
         )
     return model.propeller
@@ -323,8 +344,10 @@ class _Setup:
         self.dt = _check_dt(dt)
         _check_action(action)
         self.action = action
-        if action == "rpm":
-            _propeller(self.model)
+        # what step_speeds is given: the deprecated rpm actions are converted per step
+        self.kind = "thrust" if action == "thrust" else "shaft_speed"
+        if action != "thrust":
+            _propeller(self.model, action)
         lo, hi = self.model.speed_range
         self.speed_range = (lo, hi)
         if reference is None:
@@ -364,7 +387,7 @@ class _Setup:
             )
         self.exit_penalty = None if exit_penalty is None else float(exit_penalty)
         # what step_speeds would otherwise rebuild every step
-        self.rows = line_rows(self.model) if action == "rpm" else None
+        self.rows = line_rows(self.model) if self.kind == "shaft_speed" else None
         self.ends = _end_resistance(self.model)
         lo_s = np.array([lo, lo])
         hi_s = np.array([hi, hi])
@@ -374,8 +397,11 @@ class _Setup:
 
     def _action_bounds(self, bounds):
         if bounds is None:
-            return default_action_bounds(self.model, self.action)
-        unit = "N" if self.action == "thrust" else "rev/min"
+            low, high = _default_bounds(self.model, self.kind)
+            if self.action == "rpm":
+                low, high = rev_per_s_to_rpm(low), rev_per_s_to_rpm(high)
+            return low, high
+        unit = {"thrust": "N", "shaft_speed": "rev/s", "rpm": "rev/min"}[self.action]
         try:
             low, high = bounds
             low, high = float(low), float(high)
@@ -387,14 +413,20 @@ class _Setup:
             raise ParameterError(
                 f"action_bounds must be finite with low < high [{unit}], got {bounds!r}"
             )
-        if self.action == "rpm":
-            nmax = self.model.propeller.max_shaft_speed
-            if nmax is not None and max(abs(low), abs(high)) > 60.0 * nmax * (1 + 1e-12):
+        nmax = None if self.kind == "thrust" else self.model.propeller.max_shaft_speed
+        if nmax is not None:
+            top, name = ((rev_per_s_to_rpm(nmax), "max_shaft_speed in rpm")
+                         if self.action == "rpm" else (nmax, "max_shaft_speed"))
+            if max(abs(low), abs(high)) > top * (1 + 1e-12):
                 raise ParameterError(
-                    f"action_bounds {bounds!r} rev/min exceed the propeller's max_rpm = "
-                    f"{60.0 * nmax!r} rev/min; they must lie within +-max_rpm"
+                    f"action_bounds {bounds!r} {unit} exceed the propeller's {name} = "
+                    f"{top!r} {unit}; they must lie within +-{top!r} {unit}"
                 )
         return low, high
+
+    def command(self, action):
+        """The clipped action(s) as :func:`step_speeds` takes them (rpm in rev/s)."""
+        return rpm_to_rev_per_s(action) if self.action == "rpm" else action
 
     # -- per episode and per step -------------------------------------------------
 
@@ -442,7 +474,7 @@ def _check_dt(dt) -> float:
 
 def _exit_name(left) -> str | None:
     """``'lower'``, ``'nominal, upper'``, ... for one scenario's exits, or None."""
-    names = [s for s, hit in zip(_SPEEDS, left, strict=True) if hit]
+    names = [s for s, hit in zip(blend.TRAJECTORIES, left, strict=True) if hit]
     return ", ".join(names) if names else None
 
 
@@ -451,10 +483,11 @@ _SHARED_DOC = """
         The ship, or the path of a YAML config (:func:`fuzzyship.load_model`).
     dt : float
         Time between actions [s], > 0 (default 1). Each action is held for ``dt``.
-    action : {'thrust', 'rpm'}
+    action : {'thrust', 'shaft_speed'}
         What the agent sets: the net thrust [N] on the hull, or the shaft speed
-        [rev/min] (needs ``model.propeller``; like the ``rpm`` input of
-        :func:`fuzzyship.control.to_nlsys`).
+        [rev/s] (needs ``model.propeller``; like the ``shaft_speed`` input of
+        :func:`fuzzyship.control.to_nlsys`). The deprecated ``'rpm'`` takes actions
+        and ``action_bounds`` in rev/min.
     reference : float, (low, high) or callable, optional
         The reference speed [m/s]: a constant; a range from which each episode draws
         one uniformly (seeded by ``reset(seed=...)``); or a callable of time [s]
@@ -473,8 +506,9 @@ _SHARED_DOC = """
         Initial speed [m/s] of every line, or a range drawn per episode. Default: 0
         (the end of the range nearest to 0 if 0 is outside).
     action_bounds : (float, float), optional
-        The action box [N or rev/min]; default :func:`default_action_bounds`. Actions
-        are clipped to it. rpm bounds must lie within the propeller's ``max_rpm``.
+        The action box [N or rev/s]; default :func:`default_action_bounds`. Actions
+        are clipped to it. Shaft-speed bounds must lie within the propeller's
+        ``max_shaft_speed``.
     action_penalty : float
         Weight of the squared scaled action in the default reward [m^2/s^2], >= 0
         (default 0).
@@ -502,7 +536,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
     __doc__ = f"""Track a reference speed with the surge model; bounds come in ``info``.
 
     Observation ``[speed, reference]`` [m/s] in a ``Box`` of the speed range; action a
-    ``Box`` of shape (1,): the net thrust [N] or the shaft speed [rev/min].
+    ``Box`` of shape (1,): the net thrust [N] or the shaft speed [rev/s].
 
     Parameters
     ----------{_SHARED_DOC}
@@ -516,7 +550,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
     Raises
     ------
     ParameterError
-        For an unknown ``action``, ``dt <= 0``, ``action='rpm'`` without a propeller, a
+        For an unknown ``action``, ``dt <= 0``, ``action='shaft_speed'`` without a propeller, a
         reference or ``u0`` outside the speed range, and other bad arguments; the
         message names the argument, its value and what is allowed.
     """
@@ -579,7 +613,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         Parameters
         ----------
         action : array_like, shape (1,)
-            Net thrust [N] or shaft speed [rev/min].
+            Net thrust [N] or shaft speed [rev/s].
 
         Returns
         -------
@@ -608,8 +642,9 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         if a.size != 1 or not np.isfinite(a[0]):
             raise ParameterError(f"action must be one finite number, got {action!r}")
         a = float(np.clip(a[0], *s.bounds))
-        new, left, thrust = step_speeds(self.model, self._speeds[:, None], np.array([a]),
-                                        self.dt, self.action, _rows=s.rows, _ends=s.ends)
+        new, left, thrust = step_speeds(self.model, self._speeds[:, None],
+                                        np.array([s.command(a)]), self.dt, s.kind,
+                                        _rows=s.rows, _ends=s.ends)
         self._speeds = new[:, 0]
         left = left[:, 0]
         self._steps += 1
@@ -797,7 +832,7 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         Parameters
         ----------
         actions : array_like, shape (num_envs, 1) or (num_envs,)
-            One action per scenario: net thrust [N] or shaft speed [rev/min], clipped
+            One action per scenario: net thrust [N] or shaft speed [rev/s], clipped
             to the action box.
 
         Returns
@@ -831,8 +866,8 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         thrust = np.full(n, np.nan)
         if active.size:
             sub = self._speeds if active.size == n else self._speeds[:, active]
-            new, lft, thr = step_speeds(self.model, sub, a[active], self.dt, self.action,
-                                        _rows=s.rows, _ends=s.ends)
+            new, lft, thr = step_speeds(self.model, sub, s.command(a[active]), self.dt,
+                                        s.kind, _rows=s.rows, _ends=s.ends)
             self._speeds[:, active] = new
             left[:, active] = lft
             thrust[active] = thr

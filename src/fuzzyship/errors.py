@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
+import sys
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -22,6 +25,8 @@ __all__ = [
     "DomainError",
     "DomainWarning",
     "DomainExit",
+    "DeprecatedSpellingWarning",
+    "warn_deprecated",
     "check_finite",
     "check_positive",
     "check_increasing",
@@ -95,6 +100,41 @@ class DomainWarning(UserWarning):
 
 class PerformanceWarning(UserWarning):
     """A slow path was taken; the message says how to get the fast one."""
+
+
+class DeprecatedSpellingWarning(FutureWarning):
+    """A renamed argument or value was used; the message says exactly what to write.
+
+    The old spelling still works, with its old meaning, until it is removed (README,
+    "Deprecated spellings"). A :class:`FutureWarning`, so it is shown by default.
+    """
+
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
+
+
+def warn_deprecated(message: str) -> None:
+    """Emit a :class:`DeprecatedSpellingWarning` attributed to the caller's own code.
+
+    The warning points at the first frame outside the fuzzyship package, however deep
+    inside it the old spelling was noticed, so the user sees the line to change.
+
+    Parameters
+    ----------
+    message : str
+        What was written and what to write instead.
+    """
+    frame, level = sys._getframe(1), 2
+    while frame is not None and _inside(frame.f_code):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, DeprecatedSpellingWarning, stacklevel=level)
+
+
+def _inside(code) -> bool:
+    """Code of fuzzyship itself, or the ``__init__`` a dataclass generated for it."""
+    if code.co_filename == "<string>" and code.co_name == "__init__":
+        return True
+    return os.path.abspath(code.co_filename).startswith(_PACKAGE)
 
 @dataclass(frozen=True)
 class DomainExit:

@@ -38,8 +38,14 @@ import numpy as np
 from scipy import integrate, optimize, stats
 
 from .curves import PolynomialResistance, PowerLaw, ResistanceCurve
-from .errors import ParameterError, check_positive, did_you_mean, join
-from .propulsion import Propeller, net_thrust_kernel, rpm_to_rev_per_s
+from .errors import ParameterError, check_positive, did_you_mean, join, warn_deprecated
+from .propulsion import (
+    RPM_DEPRECATED,
+    Propeller,
+    net_thrust_kernel,
+    rev_per_s_to_rpm,
+    rpm_to_rev_per_s,
+)
 
 __all__ = [
     "LAWS",
@@ -424,7 +430,10 @@ def _runs_from_arguments(t, u, thrust, shaft_speed, rpm) -> list[TrialRun]:
     if u is None:
         raise ParameterError("u [m/s] is required: the measured speeds at times t")
     if shaft_speed is not None and rpm is not None:
-        raise ParameterError("give shaft_speed [rev/s] or rpm [rev/min], not both")
+        raise ParameterError("give shaft_speed [rev/s] or the deprecated rpm [rev/min], not "
+                             "both")
+    if rpm is not None:
+        warn_deprecated(RPM_DEPRECATED)
     speed_name, n_given = ("rpm", rpm) if rpm is not None else ("shaft_speed", shaft_speed)
     if thrust is not None and n_given is not None:
         raise ParameterError(
@@ -433,8 +442,7 @@ def _runs_from_arguments(t, u, thrust, shaft_speed, rpm) -> list[TrialRun]:
         )
     if thrust is None and n_given is None:
         raise ParameterError(
-            "give exactly one of thrust [N], shaft_speed [rev/s] (with propeller) or rpm "
-            "[rev/min] (with propeller), got none"
+            "give exactly one of thrust [N] and shaft_speed [rev/s] (with propeller), got none"
         )
     several = _is_several(t)
     ts = list(t) if several else [t]
@@ -808,9 +816,10 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         Shaft speed [rev/s] at ``t``, like ``thrust``; needs ``propeller``. The thrust
         is then ``propeller.net_thrust(u, n(t))`` at the *simulated* speed.
     rpm : array_like, float or sequence, optional
-        Shaft speed [rev/min], a convenience: converted with
-        :func:`~fuzzyship.propulsion.rpm_to_rev_per_s` and used as ``shaft_speed``.
-        Give exactly one of ``thrust``, ``shaft_speed`` and ``rpm``.
+        Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead
+        (:func:`~fuzzyship.propulsion.rpm_to_rev_per_s`). It still works, with a
+        :class:`~fuzzyship.errors.DeprecatedSpellingWarning`. Give exactly one of
+        ``thrust``, ``shaft_speed`` and ``rpm``.
     propeller : Propeller, optional
         The propeller, required with ``shaft_speed`` or ``rpm``.
     law : {'power', 'quadratic', 'polynomial'}
@@ -858,7 +867,7 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     >>> import fuzzyship as fs
     >>> from fuzzyship.fit import fit_trial
     >>> ship = fs.load_model("configs/container_ship.yaml")           # doctest: +SKIP
-    >>> fit = fit_trial(t, u, rpm=rpm, propeller=ship.propeller)      # doctest: +SKIP
+    >>> fit = fit_trial(t, u, shaft_speed=n, propeller=ship.propeller)  # doctest: +SKIP
     >>> fit.parameters["exponent"], fit.confidence_intervals["mass"]  # doctest: +SKIP
     """
     runs = _runs_from_arguments(t, u, thrust, shaft_speed, rpm)
@@ -873,7 +882,7 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     if any(r.uses_propeller for r in runs):
         if propeller is None:
             raise ParameterError(
-                "a shaft speed (shaft_speed or rpm) needs propeller=Propeller(...) to turn it "
+                "a shaft speed (shaft_speed) needs propeller=Propeller(...) to turn it "
                 "into thrust; give the propeller, or thrust [N] instead"
             )
         if not isinstance(propeller, Propeller):
@@ -885,8 +894,9 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
                 n = float(r.shaft_speed[k])
                 raise ParameterError(
                     f"run {i} ({r.name or 'unnamed'}): shaft speed [{k}] = {n!r} rev/s "
-                    f"({60 * n!r} rpm) exceeds the propeller's max_shaft_speed = {nmax!r} "
-                    f"rev/s ({60 * nmax!r} rpm); shaft_speed is in rev/s, rpm in rev/min"
+                    f"({rev_per_s_to_rpm(n)!r} rpm) exceeds the propeller's max_shaft_speed = "
+                    f"{nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); shaft_speed is in "
+                    "rev/s, not rpm"
                 )
     if mass is None and not any(
             np.any(r.shaft_speed != 0) if r.uses_propeller else np.any(r.thrust != 0)

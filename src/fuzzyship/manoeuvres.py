@@ -1,7 +1,8 @@
 """Thrust programmes used to exercise a model: the standard manoeuvre set.
 
-A :class:`Manoeuvre` is a piecewise-linear thrust [N] or shaft-speed [rev/min]
-programme with a start speed. :func:`standard_manoeuvres` derives, from a model alone,
+A :class:`Manoeuvre` is a piecewise-linear thrust [N] or shaft-speed [rev/s]
+programme with a start speed. (A YAML file gives shaft speeds in rev/min; the loader
+converts them, :mod:`fuzzyship.config`.) :func:`standard_manoeuvres` derives, from a model alone,
 the set that ``fuzzyship simulate`` and the tuner use: acceleration from rest, steps
 between the manoeuvring and sea regimes, and a stop with zero thrust.
 """
@@ -12,25 +13,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, check_finite, check_positive
+from .errors import ParameterError, check_finite, check_positive, warn_deprecated
 
-__all__ = ["Manoeuvre", "standard_manoeuvres", "time_constant"]
+__all__ = ["Manoeuvre", "KINDS", "standard_manoeuvres", "time_constant"]
+
+#: What a manoeuvre's values are: net thrust [N] or shaft speed [rev/s].
+KINDS = ("thrust", "shaft_speed")
+
+_RPM_KIND = ("Manoeuvre kind='rpm' [rev/min] is deprecated: pass kind='shaft_speed' with "
+             "the values divided by 60 [rev/s] (fuzzyship.propulsion.rpm_to_rev_per_s)")
 
 
 @dataclass(frozen=True)
 class Manoeuvre:
-    """A thrust or rpm programme.
+    """A thrust or shaft-speed programme.
 
     Attributes
     ----------
     name : str
-    kind : {'thrust', 'rpm'}
-        ``values`` are net thrust [N] or shaft speed [rev/min].
+    kind : {'thrust', 'shaft_speed'}
+        ``values`` are net thrust [N] or shaft speed [rev/s]. The deprecated ``'rpm'``
+        (values in rev/min) still works, with a
+        :class:`~fuzzyship.errors.DeprecatedSpellingWarning`; :meth:`inputs` turns it
+        into ``shaft_speed`` [rev/s].
     times : tuple of float
         Corner times [s] of the piecewise-linear programme (held after the last),
         non-decreasing; a time given twice is a jump from its first value to its second.
     values : tuple of float
-        Programme values at ``times``: net thrust [N] or shaft speed [rev/min], as
+        Programme values at ``times``: net thrust [N] or shaft speed [rev/s], as
         ``kind`` says.
     u0 : float
         Initial speed [m/s].
@@ -48,9 +58,12 @@ class Manoeuvre:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
             raise ParameterError(f"manoeuvre name must be a non-empty string, got {self.name!r}")
-        if self.kind not in ("thrust", "rpm"):
+        if self.kind == "rpm":
+            warn_deprecated(_RPM_KIND)
+        elif self.kind not in KINDS:
             raise ParameterError(
-                f"manoeuvre {self.name!r}: kind must be 'thrust' or 'rpm', got {self.kind!r}"
+                f"manoeuvre {self.name!r}: kind must be 'thrust' or 'shaft_speed', got "
+                f"{self.kind!r}"
             )
         times = check_finite(f"manoeuvre {self.name!r} times", self.times)
         values = check_finite(f"manoeuvre {self.name!r} values", self.values)
@@ -74,14 +87,15 @@ class Manoeuvre:
     def as_programme(self):
         """The programme as a :class:`~fuzzyship.programme.Programme` of its corners.
 
-        Give it as ``thrust=`` or, for ``kind == 'rpm'``, as ``rpm=`` [rev/min].
+        Give it as ``thrust=`` [N] or, for ``kind == 'shaft_speed'``, as
+        ``shaft_speed=`` [rev/s]; :meth:`inputs` does that for you.
         """
         from .programme import Programme
 
         return Programme(self.times, self.values)
 
     def programme(self, t):
-        """The programme value (thrust [N] or shaft speed [rev/min]) at times ``t`` [s]:
+        """The programme value (thrust [N] or shaft speed [rev/s]) at times ``t`` [s]:
         linear between the corners, held before the first and after the last, and
         right-continuous at a jump (a repeated time)."""
         return self.as_programme()(t)
@@ -103,14 +117,21 @@ class Manoeuvre:
         """``(t, {kind: programme})`` ready for ``model.simulate(t=t, u0=..., **inputs)``.
 
         ``t`` is :meth:`grid`: uniform, plus the corner times; the input is the
-        :class:`~fuzzyship.programme.Programme` itself, so a jump stays a jump.
+        :class:`~fuzzyship.programme.Programme` itself, so a jump stays a jump. The key
+        is ``'thrust'`` [N] or ``'shaft_speed'`` [rev/s] (also for the deprecated kind
+        ``'rpm'``, whose values are converted).
 
         Parameters
         ----------
         steps : int
             Number of uniform times, at least 2 (as for :meth:`grid`).
         """
-        return self.grid(steps), {self.kind: self.as_programme()}
+        programme = self.as_programme()
+        if self.kind == "rpm":
+            from .programme import rpm_as_shaft_speed
+
+            return self.grid(steps), {"shaft_speed": rpm_as_shaft_speed(programme)}
+        return self.grid(steps), {self.kind: programme}
 
 
 def time_constant(model, speed: float) -> float:

@@ -58,10 +58,13 @@ from .uncertainty import Uncertainty, known_forcing_rows, line_rows
 __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
            "check_coverage"]
 
-#: The three resistance lines of every rule: the midline and the upper and lower
-#: supporting lines. Index ``i`` is the blend table's line ``i``, which gives the
-#: nominal, the lower and the upper *speed* (:data:`fuzzyship.blend.LINE_NAMES`).
-LINES = ("nominal", "upper", "lower")
+#: The names of the three blended lines, by the speed bound each gives: the nominal
+#: line (midlines), ``'lower_bound'`` (the upper supporting lines, more resistance) and
+#: ``'upper_bound'`` (the lower supporting lines). Index ``i`` is the blend table's line
+#: ``i``; this is :data:`fuzzyship.blend.LINE_NAMES` itself, their one home. The old
+#: names ``'upper'`` and ``'lower'`` (the resistance lines) are deprecated
+#: (:func:`fuzzyship.blend.line_index`).
+LINES = blend.LINE_NAMES
 _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 
 # Types that take the scalar path of derivative() and step().
@@ -270,12 +273,14 @@ class Rule:
 
     @property
     def upper_intercept(self) -> float:
-        """Intercept of the upper line [N]: the *lower* speed bound uses it."""
+        """Intercept of the upper resistance line [N]: the line ``'lower_bound'`` (the
+        *lower* speed bound) uses it."""
         return self.linearization.upper_intercept
 
     @property
     def lower_intercept(self) -> float:
-        """Intercept of the lower line [N]: the *upper* speed bound uses it."""
+        """Intercept of the lower resistance line [N]: the line ``'upper_bound'`` (the
+        *upper* speed bound) uses it."""
         return self.linearization.lower_intercept
 
     @property
@@ -423,7 +428,8 @@ class SurgeModel:
     name : str, optional
         A label for plots and reports.
     propeller : Propeller, optional
-        Turns shaft speed into thrust, so the model can be driven by rpm.
+        Turns shaft speed into thrust, so the model can be driven by a shaft speed
+        (``simulate(..., shaft_speed=...)`` [rev/s]).
     uncertainty : Uncertainty or mapping, optional
         Interval parameters (resistance factor, total mass, disturbance force, current,
         wake fraction, thrust deduction; see :class:`~fuzzyship.uncertainty.Uncertainty`).
@@ -707,7 +713,7 @@ class SurgeModel:
         u += [k, k - eps, k + eps]
         u = np.unique(np.clip(np.concatenate(u), lo, hi))
         s = max(float(np.min(self.resistance_derivative(u, line=line)))
-                for line in ("lower", "upper"))
+                for line in ("lower_bound", "upper_bound"))
         return s * (1 - 1e-3) if s > 0 else s
 
     @property
@@ -764,7 +770,7 @@ class SurgeModel:
             lines of ``docs/uncertainty.md``: the resistance factor, the current and
             the disturbance force widen it. The mass does not change a steady band,
             and the wake fraction and thrust deduction act only on a thrust computed
-            from rpm, which this band does not cover (``docs/band.md`` §5).
+            from a shaft speed, which this band does not cover (``docs/band.md`` §5).
 
         Returns
         -------
@@ -806,7 +812,8 @@ class SurgeModel:
         table = self.table
         eps = 1e-9 * (hi - lo)
         knots = np.concatenate([[lo, hi], table.kinks])
-        r_hi, r_lo = _LINE_INDEX["upper"], _LINE_INDEX["lower"]
+        # the resistance lines of the lower and the upper speed bound
+        r_hi, r_lo = blend.LOWER, blend.UPPER
         # one rule: straight lines, whose slopes and extreme gaps the grid finds exactly
         safety = 0.0 if len(self.rules) == 1 else _BAND_SAFETY
 
@@ -917,14 +924,23 @@ class SurgeModel:
     def resistance(self, u):
         """Nominal Takagi-Sugeno resistance [N] at speeds ``u`` [m/s] in the range."""
         u = self.check_speed(u)
-        return blend.evaluate(self.table, u, _LINE_INDEX["nominal"])
+        return blend.evaluate(self.table, u, blend.NOMINAL)
 
     def resistance_bounds(self, u):
-        """``(lower, upper)`` resistance [N] at speeds ``u`` [m/s]: ``lower <= R(u) <= upper``
-        on the range."""
+        """``(lower, upper)`` *resistance* [N]: ``lower <= R(u) <= upper`` on the range.
+
+        These are resistance levels, not speeds: the lower resistance is the line
+        ``'upper_bound'`` (it gives the upper speed bound), the upper resistance the line
+        ``'lower_bound'``.
+
+        Parameters
+        ----------
+        u : float or array_like
+            Speeds [m/s] inside the speed range, any shape.
+        """
         u = self.check_speed(u)
-        return (blend.evaluate(self.table, u, _LINE_INDEX["lower"]),
-                blend.evaluate(self.table, u, _LINE_INDEX["upper"]))
+        return (blend.evaluate(self.table, u, blend.UPPER),
+                blend.evaluate(self.table, u, blend.LOWER))
 
     def resistance_derivative(self, u, line: str = "nominal"):
         """Analytic dR/du [N s/m] of a blended line.
@@ -933,13 +949,13 @@ class SurgeModel:
         ----------
         u : float or array_like
             Speeds [m/s], any shape.
-        line : {'nominal', 'upper', 'lower'}
-            The blended resistance line.
+        line : {'nominal', 'lower_bound', 'upper_bound'}
+            The blended line, by the speed bound it gives (:data:`LINES`); the
+            deprecated ``'upper'``/``'lower'`` name the resistance lines.
         """
-        if line not in _LINE_INDEX:
-            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        li = blend.line_index(line)
         u = self.check_speed(u)
-        return blend.evaluate(self.table, u, _LINE_INDEX[line], slope=True)[1]
+        return blend.evaluate(self.table, u, li, slope=True)[1]
 
     def _thrust_value(self, thrust, t, u):
         if callable(thrust):
@@ -963,8 +979,10 @@ class SurgeModel:
             Speed [m/s]; ``u - current`` must be inside the speed range.
         thrust : float, array_like or callable ``f(t, u)``
             Net surge force [N].
-        line : {'nominal', 'upper', 'lower'}
-            Which blended resistance: 'upper' resistance gives the lower speed bound.
+        line : {'nominal', 'lower_bound', 'upper_bound'}
+            Which blended line, by the speed bound it gives: ``'lower_bound'`` is the
+            upper resistance line (more resistance, the lower speed). The deprecated
+            ``'upper'``/``'lower'`` name the resistance lines.
         disturbance : float or array_like, optional
             Known extra force on the hull [N] (wind, waves), added to the thrust;
             default 0. The quantity :attr:`Uncertainty.disturbance_force` bounds.
@@ -981,7 +999,7 @@ class SurgeModel:
         """
         li = _LINE_INDEX.get(line) if type(line) is str else None
         if li is None:
-            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+            li = blend.line_index(line)  # a deprecated name (warns), or an error
         if (type(u) in _SCALARS and type(thrust) in _SCALARS and type(disturbance) in _SCALARS
                 and (current is None or type(current) in _SCALARS)):
             c = 0.0 if current is None else current
@@ -1045,11 +1063,13 @@ class SurgeModel:
         dt : float
             Step length [s], finite and > 0.
         line : str or array_like of str
-            The blended resistance line, ``'nominal'``, ``'upper'`` (the lower speed
-            bound) or ``'lower'`` (the upper speed bound). An array of names is
+            The blended line, by the speed bound it gives: ``'nominal'``,
+            ``'lower_bound'`` or ``'upper_bound'`` (:data:`LINES`; the deprecated
+            ``'upper'``/``'lower'`` name the resistance lines). An array of names is
             broadcast like the other inputs, so one call can step all three lines of
             many scenarios: ``step(np.stack([u_nom, u_low, u_up]), thrust, dt,
-            line=[["nominal"], ["upper"], ["lower"]])`` for arrays of shape ``(n,)``.
+            line=[["nominal"], ["lower_bound"], ["upper_bound"]])`` for arrays of shape
+            ``(n,)``.
         on_exit : {'raise', 'clip', 'warn'}
             What to do when the speed leaves the range within the step (where no line
             bounds R; the blend beyond it is only an extrapolation): raise a
@@ -1105,7 +1125,8 @@ class SurgeModel:
             # plain floats: no numpy on the way in or out
             li = _LINE_INDEX.get(line)
             if li is None:
-                raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+                li = blend.line_index(line)  # a deprecated name (warns), or an error
+                line = LINES[li]
             if not 0.0 < dt < math.inf:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             c = 0.0 if current is None else current
@@ -1141,7 +1162,7 @@ class SurgeModel:
             if x is not None and np.iscomplexobj(x):
                 # numpy would drop the imaginary part with only a warning
                 raise ParameterError(f"{name} must be real, got a complex array or value")
-        lines = self._line_indices(line)
+        lines = blend.line_indices(line)
         dt = check_positive("dt", dt)
         u = check_finite("u", u) if current is not None else self.check_speed(u)
         thrust = check_finite("thrust", thrust)
@@ -1207,26 +1228,6 @@ class SurgeModel:
                             LINES[int(np.broadcast_to(lines, shape)[at])], pick(d), pick(c),
                             float(exit_time[i]), 4)
         return out.reshape(shape)
-
-    def _line_indices(self, line) -> np.ndarray:
-        """``line`` (a name or an array of names) as int64 indices into :data:`LINES`."""
-        if type(line) is str:
-            li = _LINE_INDEX.get(line)
-            if li is None:
-                raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-            return np.array(li, dtype=np.int64)
-        names = np.asarray(line, dtype=object)
-        flat = names.reshape(-1)
-        index = np.empty(flat.size, dtype=np.int64)
-        for k, name in enumerate(flat):
-            li = _LINE_INDEX.get(name) if isinstance(name, str) else None
-            if li is None:
-                raise ParameterError(
-                    f"line must be one of {LINES} or an array of them, got {name!r} in "
-                    f"{line!r}"
-                )
-            index[k] = li
-        return index.reshape(names.shape)
 
     def _step_exit(self, on_exit, where, u, thrust, dt, line, disturbance, current, t_exit,
                    stacklevel) -> None:
@@ -1359,8 +1360,9 @@ class SurgeModel:
         ----------
         u0 : float
             Operating speed [m/s] inside the speed range.
-        line : {'nominal', 'upper', 'lower'}
-            The blended resistance line.
+        line : {'nominal', 'lower_bound', 'upper_bound'}
+            The blended line, by the speed bound it gives (:data:`LINES`); the
+            deprecated ``'upper'``/``'lower'`` name the resistance lines.
         dt : float, optional
             Sample time [s] > 0, or None for continuous time.
         """
@@ -1380,20 +1382,20 @@ class SurgeModel:
         ----------
         u0 : float
             Operating speed [m/s] inside the speed range.
-        line : {'nominal', 'upper', 'lower'}
-            The blended resistance line.
+        line : {'nominal', 'lower_bound', 'upper_bound'}
+            The blended line, by the speed bound it gives (:data:`LINES`); the
+            deprecated ``'upper'``/``'lower'`` name the resistance lines.
         dt : float, optional
             Sample time [s] > 0: return the zero-order-hold discretisation
             (:meth:`LocalModel.discretize`). Default None, continuous time.
         """
-        if line not in _LINE_INDEX:
-            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        li = blend.line_index(line)
         if dt is not None:
             dt = check_positive("dt", dt)
         u0 = float(self.check_speed(u0, "u0"))
         m = self.total_mass
-        r0 = float(blend.evaluate(self.table, u0, _LINE_INDEX[line]))
-        dr = float(self.resistance_derivative(u0, line))
+        r0 = float(blend.evaluate(self.table, u0, li))
+        dr = float(blend.evaluate(self.table, u0, li, slope=True)[1])
         affine = (-r0 + dr * u0) / m
         local = LocalModel(
             regime=self.dominant_regime(u0),
@@ -1427,12 +1429,12 @@ class SurgeModel:
         ----------
         u : float or array_like
             Speeds [m/s], any shape.
-        line : {'nominal', 'upper', 'lower'}
-            The blended resistance line.
+        line : {'nominal', 'lower_bound', 'upper_bound'}
+            The blended line, by the speed bound it gives (:data:`LINES`); the
+            deprecated ``'upper'``/``'lower'`` name the resistance lines.
         """
-        if line not in _LINE_INDEX:
-            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
-        return blend.evaluate(self.table, self.check_speed(u), _LINE_INDEX[line])
+        li = blend.line_index(line)
+        return blend.evaluate(self.table, self.check_speed(u), li)
 
     def equilibrium_speed(self, thrust: float, line: str = "nominal") -> float:
         """Steady speed [m/s] at constant ``thrust`` [N]: the root of ``R_line(u) = T``.
@@ -1441,15 +1443,15 @@ class SurgeModel:
         ----------
         thrust : float
             Constant net thrust [N].
-        line : {'nominal', 'upper', 'lower'}
-            The blended resistance line: ``'upper'`` (more resistance) gives the lower
-            bound of the true steady speed, ``'lower'`` the upper bound.
+        line : {'nominal', 'lower_bound', 'upper_bound'}
+            The blended line: ``'lower_bound'`` (the upper resistance line) gives the
+            lower bound of the true steady speed, ``'upper_bound'`` the upper bound. The
+            deprecated ``'upper'``/``'lower'`` name the resistance lines.
         """
-        if line not in _LINE_INDEX:
-            raise ParameterError(f"line must be one of {LINES}, got {line!r}")
+        i = blend.line_index(line)
+        line = LINES[i]
         thrust = float(check_finite("thrust", thrust))
         lo, hi = self.speed_range
-        i = _LINE_INDEX[line]
 
         def f(u):
             return float(blend.evaluate(self.table, u, i)) - thrust
@@ -1458,7 +1460,8 @@ class SurgeModel:
         if f_lo > 0 or f_hi < 0:
             raise DomainError(
                 f"thrust {thrust!r} N has no steady speed in speed_range {list(self.speed_range)}"
-                f" m/s: the {line} resistance spans [{f_lo + thrust!r}, {f_hi + thrust!r}] N"
+                f" m/s: the {line!r} line's resistance spans [{f_lo + thrust!r}, "
+                f"{f_hi + thrust!r}] N"
             )
         # the nominal is exact at the nodes (R(0) = 0 among them): a node that solves
         # it exactly is the answer, e.g. 0 at zero thrust, where R is flat and the
@@ -1503,8 +1506,8 @@ class SurgeModel:
         u0 : float or array_like
             Initial speed(s) [m/s], inside the speed range.
         **kwargs
-            The other arguments of :func:`fuzzyship.simulate.simulate` (``rpm``,
-            ``uncertainty`` ...).
+            The other arguments of :func:`fuzzyship.simulate.simulate`
+            (``shaft_speed`` [rev/s], ``uncertainty`` ...).
         """
         from .simulate import simulate
 

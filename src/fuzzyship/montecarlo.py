@@ -25,7 +25,7 @@ numbers of one :func:`~fuzzyship.simulate.simulate` call over all scenarios
 (``tests/test_montecarlo.py``). Per-scenario programmes (thrust samples of shape
 ``(n, len(t))``, a :class:`~fuzzyship.programme.Programme` with one row per scenario)
 keep this too: their corners, where every trajectory's steps end, are found once over
-all scenarios and given to every chunk. The one exception is a per-scenario ``rpm``
+all scenarios and given to every chunk. The one exception is a per-scenario shaft-speed
 programme that passes through zero. The engine also ends steps where any scenario's
 shaft speed crosses zero, and a chunk sees only its own scenarios' crossings. Such
 results then differ from one call within the integration's tolerance (2.7e-5 m/s in an
@@ -50,11 +50,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .blend import LINE_NAMES
+from .blend import TRAJECTORIES
 from .controllers import SpeedFeedback
 from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, join
-from .programme import Programme, _slope_changes
-from .propulsion import rpm_to_rev_per_s
+from .programme import Programme, _slope_changes, shaft_speed_argument
 from .simulate import Lines, _check_times, simulate
 from .uncertainty import KEYS, Uncertainty, check_keys
 
@@ -109,7 +108,7 @@ class MonteCarloResult:
         integration's step ends (None for ``outputs="final"``).
     exit_time : ndarray, shape (3, n)
         When each line (rows in :data:`fuzzyship.blend.LINE_NAMES` order: nominal,
-        lower, upper) left the speed range [s]; ``inf`` where it did not.
+        lower bound, upper bound) left the speed range [s]; ``inf`` where it did not.
     exit_speed : ndarray, shape (3, n)
         The speed reported at that exit [m/s]; NaN where there was none.
     numerical_margin : ndarray, shape (n,)
@@ -120,8 +119,8 @@ class MonteCarloResult:
     steps : ndarray of int, shape (3, n)
         Integration steps per line and scenario.
     inputs : dict
-        The per-scenario inputs, ``(n,)`` each: ``u0`` [m/s], ``thrust`` [N] or ``rpm``
-        [rev/min] when given one per scenario, and each ``params`` key (a point) or
+        The per-scenario inputs, ``(n,)`` each: ``u0`` [m/s], ``thrust`` [N] or
+        ``shaft_speed`` [rev/s] when given one per scenario, and each ``params`` key (a point) or
         ``<key>_low`` and ``<key>_high`` (an interval).
     """
 
@@ -160,7 +159,7 @@ class MonteCarloResult:
         res = self._numpy("exits")
         exits = []
         for name in ("lower", "upper", "nominal"):
-            k = LINE_NAMES.index(name)
+            k = TRAJECTORIES.index(name)
             for i in np.flatnonzero(np.isfinite(res.exit_time[k])):
                 exits.append(DomainExit(int(i), name, float(res.exit_time[k, i]),
                                         float(res.exit_speed[k, i])))
@@ -193,7 +192,7 @@ class MonteCarloResult:
         minimum and maximum of each line (``final_nominal_m_s``, ...,
         ``max_upper_m_s``), ``numerical_margin_m_s`` and ``ok``. Values are the arrays
         themselves (dask arrays for a lazy result)."""
-        units = {"u0": "u0_m_s", "thrust": "thrust_N", "rpm": "rpm"}
+        units = {"u0": "u0_m_s", "thrust": "thrust_N", "shaft_speed": "shaft_speed_rev_s"}
         cols = {"scenario": np.arange(self.n)}
         for key, value in self.inputs.items():
             cols[units.get(key, key)] = value
@@ -323,7 +322,7 @@ def _scenario_count(sized) -> int:
     lengths = [(label, int(a.shape[0])) for label, a in sized if a is not None and a.ndim == 1]
     if not lengths:
         raise ParameterError("u0 must have shape (n,): one start speed [m/s] per scenario "
-                             "(or give thrust, rpm or params of shape (n,))")
+                             "(or give thrust, shaft_speed or params of shape (n,))")
     label0, n = lengths[0]
     for label, size in lengths[1:]:
         if size != n:
@@ -352,12 +351,11 @@ class _Shared:
         return Programme(self.times[self.columns], self.values[a:b][:, self.columns])
 
 
-def _shared(times, values, convert=None) -> _Shared:
+def _shared(times, values) -> _Shared:
     # the same corners programme._corners keeps for all rows together
     keep = np.ones(times.size, bool)
     if times.size > 2:
-        scaled = values if convert is None else np.asarray(convert(values), dtype=float)
-        keep[1:-1] = _slope_changes(times, scaled)
+        keep[1:-1] = _slope_changes(times, values)
     kept = np.flatnonzero(keep)
     columns = []
     for p, j in enumerate(kept):
@@ -369,15 +367,14 @@ def _shared(times, values, convert=None) -> _Shared:
 
 
 def _drive(name, value, t):
-    """``(kind, what)`` for ``thrust`` or ``rpm``: ``pass`` (the same for every chunk),
-    ``slice`` (one constant per scenario) or ``shared`` (a per-scenario programme)."""
+    """``(kind, what)`` for ``thrust`` or ``shaft_speed``: ``pass`` (the same for every
+    chunk), ``slice`` (one constant per scenario) or ``shared`` (a per-scenario
+    programme)."""
     if value is None:
         return "pass", None
-    convert = rpm_to_rev_per_s if name == "rpm" else None
     if isinstance(value, Programme):
         if value.values.ndim == 2 and value.values.shape[0] > 1:
-            return "shared", _shared(np.asarray(value.times), np.asarray(value.values),
-                                     convert)
+            return "shared", _shared(np.asarray(value.times), np.asarray(value.values))
         return "pass", value
     if isinstance(value, SpeedFeedback) or callable(value):
         return "pass", value
@@ -405,7 +402,7 @@ def _drive(name, value, t):
     if arr.ndim == 2 and arr.shape[1] == t.size:
         if not np.all(np.isfinite(arr)):
             raise ParameterError(f"{name} samples must be finite")
-        return "shared", _shared(t, arr, convert)
+        return "shared", _shared(t, arr)
     raise ParameterError(
         f"{name} must be a number, one per scenario (n,), samples over t (n, {t.size}) or "
         f"(1, {t.size}), a Programme or a callable; got shape {arr.shape}"
@@ -506,7 +503,7 @@ def _check_structure(model, intervals: dict, u0) -> None:
 # -- one chunk ---------------------------------------------------------------------------
 
 
-def _run_chunk(model, t, outputs, start, total, u0, thrust, rpm, intervals, params):
+def _run_chunk(model, t, outputs, start, total, u0, thrust, shaft_speed, intervals, params):
     """Scenarios ``[start, start + len(u0))`` as one simulate call: ``(_NROWS, m)`` floats.
 
     ``intervals`` are the chunk's Uncertainty intervals; ``params`` the chunk's own part
@@ -528,7 +525,8 @@ def _run_chunk(model, t, outputs, start, total, u0, thrust, rpm, intervals, para
         with _ENGINE_LOCK, warnings.catch_warnings():
             # exits are returned per scenario; monte_carlo warns once for the whole run
             warnings.simplefilter("ignore", DomainWarning)
-            res = simulate(model, thrust, t, u0, rpm=rpm, outputs=outputs, uncertainty=unc)
+            res = simulate(model, thrust, t, u0, shaft_speed=shaft_speed, outputs=outputs,
+                           uncertainty=unc)
     except FuzzyshipError as exc:
         if m == total:
             raise
@@ -540,7 +538,7 @@ def _run_chunk(model, t, outputs, start, total, u0, thrust, rpm, intervals, para
     out[_EXIT_T:_EXIT_T + 3] = np.inf
     ok = np.ones(m)
     for e in res.exits:
-        k = LINE_NAMES.index(e.trajectory)
+        k = TRAJECTORIES.index(e.trajectory)
         out[_EXIT_T + k, e.scenario] = e.time
         out[_EXIT_U + k, e.scenario] = e.speed
         if e.trajectory != "nominal":
@@ -568,8 +566,9 @@ def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
 # -- the entry point -------------------------------------------------------------------
 
 
-def monte_carlo(model, t, *, u0, thrust=None, rpm=None, params=None, outputs="summary",
-                chunk_size=100_000, client=None, progress=False) -> MonteCarloResult:
+def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
+                outputs="summary", chunk_size=100_000, client=None, progress=False,
+                rpm=None) -> MonteCarloResult:
     """Run ``n`` scenarios of ``model``, each with its own inputs and guaranteed bounds.
 
     Parameters
@@ -584,12 +583,13 @@ def monte_carlo(model, t, *, u0, thrust=None, rpm=None, params=None, outputs="su
     thrust : float, array_like, Programme, SpeedFeedback or callable, optional
         As for :func:`~fuzzyship.simulate.simulate`: shape ``(n,)`` is one constant
         thrust [N] per scenario; samples ``(n, len(t))`` and a Programme with ``n``
-        rows are one programme per scenario (for ``rpm`` passing through zero, not bit
-        for bit: see the module's notes); everything else (a number, ``(1,
+        rows are one programme per scenario (for a shaft speed passing through zero, not
+        bit for bit: see the module's notes); everything else (a number, ``(1,
         len(t))`` samples, a one-row Programme, a SpeedFeedback, a ``numba.njit``
         function, a callable) is the same for every scenario and passed on unchanged.
-    rpm : like thrust, optional
-        Shaft speed [rev/min] instead of ``thrust``; needs ``model.propeller``.
+    shaft_speed : like thrust, optional
+        Shaft speed [rev/s] instead of ``thrust`` (not a SpeedFeedback); needs
+        ``model.propeller``.
     params : mapping, optional
         Keys of :data:`fuzzyship.uncertainty.KEYS`. A value of shape ``(n,)`` is each
         scenario's point value, so each scenario is one ship of the family; a tuple
@@ -608,6 +608,8 @@ def monte_carlo(model, t, *, u0, thrust=None, rpm=None, params=None, outputs="su
         A tqdm progress bar on stderr, by scenarios finished (in-process and
         distributed runs; a lazy result is computed by dask, with dask's own
         diagnostics).
+    rpm : like thrust, optional
+        Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead.
 
     Returns
     -------
@@ -642,8 +644,9 @@ def monte_carlo(model, t, *, u0, thrust=None, rpm=None, params=None, outputs="su
         raise ParameterError("u0 is required: one start speed [m/s] per scenario")
     u0 = _array("u0", u0)
     par = _params(params)
+    shaft_speed = shaft_speed_argument(shaft_speed, rpm)
     kinds = {name: _drive(name, value, t) for name, value in (("thrust", thrust),
-                                                              ("rpm", rpm))}
+                                                              ("shaft_speed", shaft_speed))}
     sized = [("u0", u0)]
     sized += [(name, what) for name, (kind, what) in kinds.items() if kind == "slice"]
     sized += [(name, what.values) for name, (kind, what) in kinds.items() if kind == "shared"]
@@ -675,7 +678,7 @@ def monte_carlo(model, t, *, u0, thrust=None, rpm=None, params=None, outputs="su
     bounds = [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
 
     def args(a, b):
-        return (a, n, u0[a:b], _at(*kinds["thrust"], a, b), _at(*kinds["rpm"], a, b),
+        return (a, n, u0[a:b], _at(*kinds["thrust"], a, b), _at(*kinds["shaft_speed"], a, b),
                 {k: (_slice(lo, a, b), _slice(hi, a, b)) for k, (lo, hi) in intervals.items()},
                 {k: (_slice(lo, a, b), _slice(hi, a, b), p) for k, (lo, hi, p) in par.items()})
 
@@ -742,13 +745,13 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs):
         return [shared] * len(bounds)
 
     remote = dask.delayed(model, pure=False, traverse=False)
-    thrusts, rpms = drive("thrust"), drive("rpm")
+    thrusts, shafts = drive("thrust"), drive("shaft_speed")
     ends = {k: (blocks(lo), blocks(hi)) for k, (lo, hi) in intervals.items()}
     own = {k: (blocks(lo), blocks(hi), p) for k, (lo, hi, p) in par.items()}
     run = dask.delayed(_run_chunk, pure=False)
     pieces = []
     for i, (u0_i, (a, b)) in enumerate(zip(blocks(u0), bounds, strict=True)):
-        task = run(remote, t, outputs, a, n, u0_i, thrusts[i], rpms[i],
+        task = run(remote, t, outputs, a, n, u0_i, thrusts[i], shafts[i],
                    {k: (lo[i], hi[i]) for k, (lo, hi) in ends.items()},
                    {k: (lo[i], hi[i], p) for k, (lo, hi, p) in own.items()})
         pieces.append(da.from_delayed(task, shape=(_NROWS, b - a), dtype=float))

@@ -24,15 +24,17 @@ Signal names
 ===============  =================================================  =========
 ``u``            surge speed (state)                                [m/s]
 ``thrust``       net surge force on the hull (input)                [N]
-``rpm``          shaft speed (input, needs a propeller)             [rev/min]
+``shaft_speed``  shaft speed (input, needs a propeller)             [rev/s]
 ``disturbance``  extra force on the hull (``disturbance=True``)     [N]
 ``current``      water speed along the ship (``disturbance=True``)  [m/s]
 ``dudt``         surge acceleration (output)                        [m/s^2]
 ``R``            blended resistance (output)                        [N]
 ===============  =================================================  =========
 
-Line names are those of :meth:`SurgeModel.derivative`: ``'upper'`` is the upper
-resistance line, which gives the *lower* speed bound, and ``'lower'`` the upper bound.
+Line names are those of :meth:`SurgeModel.derivative`, by the speed bound each line
+gives: ``'lower_bound'`` is the upper resistance line (the slow ship), ``'upper_bound'``
+the lower one (the fast ship). The deprecated ``'upper'`` and ``'lower'`` name the
+resistance lines (``'upper'`` gives the lower speed bound) and warn.
 As in :mod:`fuzzyship.control`, nothing here checks the speed range: beyond it the
 blend continues as a straight line (:mod:`fuzzyship.blend`) and is not a bound.
 """
@@ -41,17 +43,12 @@ from __future__ import annotations
 
 from . import blend
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from .errors import ParameterError, join
-from .model import LINES
-from .propulsion import rpm_to_rev_per_s
+from .errors import ParameterError, join, warn_deprecated
+from .propulsion import RPM_INPUT_DEPRECATED, rev_per_s_to_rpm
 
 __all__ = ["to_casadi", "casadi_resistance"]
 
-_INPUTS = ("thrust", "rpm")
-# the model's resistance-line names -> the blend table's line index; 'exact' is the
-# hull curve itself
-_TABLE_LINE = {"nominal": blend.NOMINAL, "upper": blend.LOWER, "lower": blend.UPPER,
-               "exact": None}
+_INPUTS = ("thrust", "shaft_speed")
 
 
 def _import_casadi():
@@ -66,9 +63,11 @@ def _import_casadi():
 
 
 def _check_line(line):
-    if line not in _TABLE_LINE:
-        raise ParameterError(f"line must be one of {join((*LINES, 'exact'))}, got {line!r}")
-    return _TABLE_LINE[line]
+    """``(blend table index or None for 'exact', canonical name)`` of a line name."""
+    if line == "exact":
+        return None, "exact"
+    index = blend.line_index(line, extra=("exact",))
+    return index, blend.LINE_NAMES[index]
 
 
 def _curve_expression(ca, curve, u):
@@ -227,10 +226,11 @@ def casadi_resistance(model, line: str = "nominal", *, symbol: str = "SX"):
     Parameters
     ----------
     model : SurgeModel
-    line : {'nominal', 'upper', 'lower', 'exact'}
-        Which blended line; 'upper' (more resistance) gives the lower speed bound.
-        'exact' is the hull curve ``model.curve`` itself (power laws, polynomials and
-        tables).
+    line : {'nominal', 'lower_bound', 'upper_bound', 'exact'}
+        Which blended line, by the speed bound it gives: 'lower_bound' is the upper
+        resistance line (more resistance). 'exact' is the hull curve ``model.curve``
+        itself (power laws, polynomials and tables). The deprecated 'upper'/'lower'
+        name the resistance lines.
     symbol : {'SX', 'MX'}
         The CasADi symbol type the function is built from.
 
@@ -240,7 +240,7 @@ def casadi_resistance(model, line: str = "nominal", *, symbol: str = "SX"):
         ``R(u) -> R`` with input ``u`` [m/s] and output ``R`` [N].
     """
     ca = _import_casadi()
-    li = _check_line(line)
+    li, line = _check_line(line)
     sym = _symbol(ca, symbol)
     u = sym.sym("u")
     return ca.Function(f"R_{line}", [u], [_line_expression(ca, model, li, u)], ["u"], ["R"])
@@ -260,17 +260,20 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
     ----------
     model : SurgeModel
         The plant; ``m`` is its :attr:`~fuzzyship.model.SurgeModel.total_mass` [kg].
-    line : {'nominal', 'upper', 'lower', 'exact'}
-        Which blended resistance, as in :meth:`SurgeModel.derivative`: 'upper' (more
-        resistance) gives the lower speed bound, 'lower' the upper one. Two functions,
-        one per bounding line, are the two scenarios of a robust multi-stage MPC.
+    line : {'nominal', 'lower_bound', 'upper_bound', 'exact'}
+        Which blended line, as in :meth:`SurgeModel.derivative`, by the speed bound it
+        gives: 'lower_bound' (the upper resistance line, the slow ship) and
+        'upper_bound' (the fast ship). Two functions, one per bounding line, are the two
+        scenarios of a robust multi-stage MPC. The deprecated 'upper'/'lower' name the
+        resistance lines.
         'exact' is the non-linear ship ``m du/dt = F - R(u)`` with the hull curve
         itself (power laws, polynomials and tables; a black-box callable has no
         symbolic form), for a plant simulator.
-    input : {'thrust', 'rpm'}
+    input : {'thrust', 'shaft_speed'}
         The control input ``F``: the net thrust ``thrust`` [N], or the shaft speed
-        ``rpm`` [rev/min], turned into net thrust by ``model.propeller`` at the speed
-        through the water (as in :func:`fuzzyship.control.to_nlsys`).
+        ``shaft_speed`` [rev/s], turned into net thrust by ``model.propeller`` at the
+        speed through the water (as in :func:`fuzzyship.control.to_nlsys`). The
+        deprecated ``'rpm'`` is a shaft speed in rev/min.
     disturbance : bool
         Add two inputs: ``disturbance`` ``d`` [N], an extra force on the hull, and
         ``current`` ``u_c`` [m/s], the water's speed along the ship, on which R and the
@@ -285,7 +288,8 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
     Returns
     -------
     casadi.Function
-        ``f(u, thrust) -> dudt`` (or ``f(u, rpm, disturbance, current)``), with named
+        ``f(u, thrust) -> dudt`` (or ``f(u, shaft_speed, disturbance, current)``), with
+        named
         inputs and output. Call it on numbers, or on symbols to embed it in a larger
         expression (``f(x, T)`` with SX ``x`` gives an SX expression).
 
@@ -294,8 +298,8 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
     ImportError
         If CasADi is missing (``pip install fuzzyship[mpc]``).
     ParameterError
-        For an unknown ``line``, ``input`` or ``symbol``, ``input='rpm'`` on a model
-        without a propeller, or ``line='exact'`` with a black-box curve.
+        For an unknown ``line``, ``input`` or ``symbol``, ``input='shaft_speed'`` on a
+        model without a propeller, or ``line='exact'`` with a black-box curve.
 
     Examples
     --------
@@ -304,13 +308,15 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
     >>> float(f(8.0, 5e5))  # du/dt [m/s^2] at 8 m/s under 500 kN   # doctest: +SKIP
     """
     ca = _import_casadi()
-    li = _check_line(line)
-    if input not in _INPUTS:
+    li, line = _check_line(line)
+    if input == "rpm":
+        warn_deprecated(RPM_INPUT_DEPRECATED)
+    elif input not in _INPUTS:
         raise ParameterError(f"input must be one of {join(_INPUTS)}, got {input!r}")
-    if input == "rpm" and model.propeller is None:
+    if input != "thrust" and model.propeller is None:
         raise ParameterError(
-            f"model {model.name!r} has no propeller, so it cannot take input='rpm'; use "
-            "input='thrust' or give the model a propeller"
+            f"model {model.name!r} has no propeller, so it cannot take input={input!r}; "
+            "use input='thrust' or give the model a propeller"
         )
     sym = _symbol(ca, symbol)
     u = sym.sym("u")
@@ -324,9 +330,11 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
         names += ["disturbance", "current"]
         through_water = u - current
         extra = d
-    if input == "rpm":
+    if input == "rpm":  # rev/min -> rev/s, rounded as rpm_to_rev_per_s rounds
         force = _net_thrust_expression(ca, model.propeller, through_water,
-                                       rpm_to_rev_per_s(1.0) * command)
+                                       command / rev_per_s_to_rpm(1.0))
+    elif input == "shaft_speed":
+        force = _net_thrust_expression(ca, model.propeller, through_water, command)
     else:
         force = command
     rhs = (force + extra - _line_expression(ca, model, li, through_water)) / model.total_mass

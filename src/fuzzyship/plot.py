@@ -589,7 +589,7 @@ def plot_simulation(result, ax=None, *, scenario: int | None = None,
     return art
 
 
-def plot_inputs(t, ax=None, *, thrust=None, rpm=None, force_unit=None):
+def plot_inputs(t, ax=None, *, thrust=None, shaft_speed=None, force_unit=None, rpm=None):
     """The programme that drove a simulation: net thrust and/or shaft speed over time.
 
     Parameters
@@ -599,24 +599,34 @@ def plot_inputs(t, ax=None, *, thrust=None, rpm=None, force_unit=None):
     ax : matplotlib.axes.Axes, optional
     thrust : array_like, optional
         Net thrust [N] at ``t`` (drawn in ``force_unit``).
-    rpm : array_like, optional
-        Shaft speed [rev/min] at ``t``; on a twin y-axis when ``thrust`` is drawn too.
+    shaft_speed : array_like, optional
+        Shaft speed [rev/s] at ``t``, drawn in rev/min (the unit a reader knows) on a
+        twin y-axis when ``thrust`` is drawn too.
     force_unit : None, str or (str, float)
         Unit of the thrust axis (see :func:`unit_spec`), e.g. ``'kN'``, or a
         ``(name, factor)`` pair with the factor in [N per display unit]; default N.
+    rpm : array_like, optional
+        Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead.
 
     Returns
     -------
     dict
-        ``thrust`` and/or ``rpm`` (Line2D) and ``axes`` (the Axes of each, in that order).
+        ``thrust`` and/or ``shaft_speed`` (Line2D; also under ``rpm`` when given as
+        ``rpm=``) and ``axes`` (the Axes of each, in that order).
     """
+    from .programme import shaft_speed_argument
+    from .propulsion import rev_per_s_to_rpm
+
+    given_rpm = rpm is not None
+    shaft_speed = shaft_speed_argument(shaft_speed, rpm)
     ax = _axes(ax)
     t = np.asarray(t, dtype=float)
-    if thrust is None and rpm is None:
-        raise ParameterError("give thrust [N] or rpm [rev/min] (or both) to draw")
+    if thrust is None and shaft_speed is None:
+        raise ParameterError("give thrust [N] or shaft_speed [rev/s] (or both) to draw")
     name, factor = unit_spec(force_unit, "force")
     art, axes = {}, []
-    for key, values in (("thrust", thrust), ("rpm", rpm)):
+    for key, values in (("thrust", thrust), ("rpm" if given_rpm else "shaft_speed",
+                                             shaft_speed)):
         if values is not None and np.shape(values) != t.shape:
             raise ParameterError(f"{key} must have one value per time, shape {t.shape}, got "
                                  f"{np.shape(values)}")
@@ -625,16 +635,19 @@ def plot_inputs(t, ax=None, *, thrust=None, rpm=None, force_unit=None):
                                 linewidth=1.2, label="net thrust")[0]
         ax.set_ylabel(f"net thrust [{name}]")
         axes.append(ax)
-    if rpm is not None:
+    if shaft_speed is not None:
         r_ax = ax.twinx() if thrust is not None else ax
-        art["rpm"] = r_ax.plot(t, np.asarray(rpm, dtype=float), color="tab:red",
-                               linewidth=1.2, linestyle="-." if thrust is not None else "-",
-                               label="shaft speed")[0]
+        shown = rev_per_s_to_rpm(np.asarray(shaft_speed, dtype=float))
+        art["shaft_speed"] = r_ax.plot(t, shown, color="tab:red", linewidth=1.2,
+                                       linestyle="-." if thrust is not None else "-",
+                                       label="shaft speed")[0]
+        if given_rpm:
+            art["rpm"] = art["shaft_speed"]
         r_ax.set_ylabel("shaft speed [rev/min]")
         axes.append(r_ax)
     ax.set_xlim(t[0], t[-1])
     ax.set_xlabel("time t [s]")
-    handles = [h for h in (art.get("thrust"), art.get("rpm")) if h is not None]
+    handles = [h for h in (art.get("thrust"), art.get("shaft_speed")) if h is not None]
     ax.legend(handles, [h.get_label() for h in handles], loc="best", fontsize="small")
     art["axes"] = tuple(axes)
     return art
@@ -661,8 +674,9 @@ def save_simulation_figure(named_results, path, *, deviation: bool = True, dpi: 
         ``(name, factor)`` pair with the factor in [SI unit per display unit]; default
         SI.
     inputs : sequence of mapping, optional
-        One per row (or None for a row without): ``{'thrust': [N], 'rpm': [rev/min]}``
-        at the result's times, drawn by :func:`plot_inputs` in a strip below the row.
+        One per row (or None for a row without): ``{'thrust': [N], 'shaft_speed':
+        [rev/s]}`` at the result's times, drawn by :func:`plot_inputs` in a strip below
+        the row (the key ``'rpm'`` [rev/min] is deprecated).
     **plot_kw
         Passed to :func:`plot_simulation` for every panel.
     """
@@ -703,7 +717,8 @@ def save_simulation_figure(named_results, path, *, deviation: bool = True, dpi: 
         row += 1
         if given:
             strip = fig.add_subplot(grid[row, :], sharex=left)
-            plot_inputs(result.t, ax=strip, thrust=given.get("thrust"), rpm=given.get("rpm"),
+            plot_inputs(result.t, ax=strip, thrust=given.get("thrust"),
+                        shaft_speed=given.get("shaft_speed"), rpm=given.get("rpm"),
                         force_unit=force_unit)
             row += 1
     fig.suptitle(f"{items[0][1].model.name}: TS nominal speed with guaranteed bounds")

@@ -1,7 +1,7 @@
 """Thrust programmes: every way a user can drive the surge model, as the engine needs it.
 
 A *drive* is what :mod:`fuzzyship.engine` integrates against. :func:`as_drive` turns
-the ``thrust=`` or ``rpm=`` argument of :func:`fuzzyship.simulate` into one:
+the ``thrust=`` or ``shaft_speed=`` argument of :func:`fuzzyship.simulate` into one:
 
 ======================================  =============================================
 given                                   runs as
@@ -11,8 +11,8 @@ samples over ``t`` ``(nt,)``,            a piecewise-linear programme through th
 ``(n, nt)`` or ``(1, nt)``               samples, kept only at its corners (compiled)
 :class:`Programme` ``(times, values)``  a piecewise-linear programme; a repeated time
                                         is a true jump (compiled)
-``rpm=`` any of the above               the model's propeller at that shaft speed
-                                        [rev/min, converted to rev/s] (compiled)
+``shaft_speed=`` any of the above       the model's propeller at that shaft speed
+                                        [rev/s] (compiled)
 :class:`~fuzzyship.controllers.         the speed feedback law, with a constant or
 SpeedFeedback`                          :class:`Programme` reference and constant
                                         limits (compiled)
@@ -24,6 +24,9 @@ any other callable ``f(t, u)``          called from Python, once per integration
 
 A steps ends at every corner time of a programme, so a jump or a kink in time is
 never straddled.
+
+The deprecated ``rpm=`` [rev/min] is turned into the same ``shaft_speed=`` [rev/s] by
+:func:`shaft_speed_argument`, the one place that converts it.
 """
 
 from __future__ import annotations
@@ -37,10 +40,10 @@ import numpy as np
 
 from .controllers import SpeedFeedback
 from .engine import FORCE_FEEDBACK, FORCE_NJIT, FORCE_PROGRAMME, FORCE_PROPELLER, no_user_force
-from .errors import DomainError, ParameterError, check_finite
-from .propulsion import rpm_to_rev_per_s
+from .errors import DomainError, ParameterError, check_finite, warn_deprecated
+from .propulsion import RPM_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
-__all__ = ["Programme", "Drive", "as_drive"]
+__all__ = ["Programme", "Drive", "as_drive", "shaft_speed_argument", "rpm_as_shaft_speed"]
 
 
 @dataclass(frozen=True)
@@ -55,8 +58,8 @@ class Programme:
     values : array_like
         Values at the corners, shape ``(len(times),)`` for one programme or
         ``(n, len(times))`` for one per scenario; the unit is that of what the
-        programme drives (thrust [N], shaft speed [rev/min] with ``rpm=``, or a speed
-        reference [m/s]). Before the first and after the last corner the value is
+        programme drives (thrust [N], shaft speed [rev/s] with ``shaft_speed=``, or a
+        speed reference [m/s]). Before the first and after the last corner the value is
         held.
 
     Examples
@@ -110,7 +113,7 @@ class Programme:
         values : array_like
             Values held from each time, shape ``(len(times),)`` or ``(n, len(times))``,
             in the unit of the input the programme drives ([N] for ``thrust``,
-            [rev/min] for ``rpm``).
+            [rev/s] for ``shaft_speed``).
 
         Examples
         --------
@@ -170,8 +173,11 @@ class Drive:
     params : ndarray
         Propeller (:attr:`~fuzzyship.propulsion.Propeller.kernel_params`) or feedback
         ``(gain, low, high)`` parameters.
-    user : numba dispatcher
-        The compiled user function for ``FORCE_NJIT``.
+    user : numba cfunc or dispatcher
+        The engine's handle on the user's law for ``FORCE_NJIT`` (see
+        :func:`first_class_law`).
+    law : numba dispatcher or None
+        The user's ``numba.njit`` law itself, for calls from Python (checks, references).
     python : callable or None
         A Python callable ``f(t, u)`` [N]; then the engine's lockstep driver is used.
     scalar : bool
@@ -179,7 +185,7 @@ class Drive:
     stops : ndarray
         Sorted times [s] where steps must end (the programme's corners).
     label : str
-        What the user gave, for messages (``"thrust callable"``, ``"rpm"``, ...).
+        What the user gave, for messages (``"thrust callable"``, ``"shaft speed"``, ...).
     name : str
         The callable's name, for messages.
     """
@@ -189,6 +195,7 @@ class Drive:
     values: np.ndarray
     params: np.ndarray = field(default_factory=lambda: np.zeros(1))
     user: object = no_user_force
+    law: object = None
     python: Callable | None = None
     scalar: bool = False
     stops: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -262,11 +269,9 @@ def _mark_corners(times, values, change):
                 change[j] = True
 
 
-def _samples(t, arr, n, label, convert=None) -> Drive:
+def _samples(t, arr, n, label) -> Drive:
     """Constant, per-scenario constants or samples over ``t``, as a drive."""
     nt = len(t)
-    if convert is not None:
-        arr = np.asarray(convert(arr), dtype=float)
     if arr.ndim == 0:
         return _constant(arr, label)
     if n is None:
@@ -286,10 +291,8 @@ def _samples(t, arr, n, label, convert=None) -> Drive:
     )
 
 
-def _from_programme(prog: Programme, n, label, convert=None) -> Drive:
+def _from_programme(prog: Programme, n, label) -> Drive:
     values = np.atleast_2d(prog.values)
-    if convert is not None:
-        values = np.asarray(convert(values), dtype=float)
     if values.shape[0] not in (1,) + (() if n is None else (n,)):
         raise ParameterError(
             f"{label} Programme has {values.shape[0]} rows; give one row, or one per "
@@ -311,6 +314,43 @@ def _zero_crossings(times, values) -> np.ndarray:
 
 def _is_njit(f) -> bool:
     return isinstance(f, numba.core.registry.CPUDispatcher)
+
+
+_LAW_SIGNATURE = numba.float64(numba.float64, numba.float64)
+
+
+def first_class_law(law):
+    """The engine's handle on a ``numba.njit`` law ``f(t, u)`` [N]: a C callback.
+
+    The engine's kernels take every such callback as one first-class function type
+    ``float64(float64, float64)``, so they are compiled once and cached across
+    processes; only the law itself (a fraction of a second) is compiled for a new law.
+    Passing the dispatcher instead compiles the whole engine anew for each law (seconds).
+    An exception raised inside the law becomes NaN, which the engine reports as a
+    non-finite force naming the law and the time (a callback cannot raise).
+
+    Parameters
+    ----------
+    law : numba dispatcher
+        The user's ``numba.njit`` function ``f(t [s], u [m/s]) -> thrust [N]``.
+
+    Returns
+    -------
+    numba cfunc or dispatcher
+        The callback, or ``law`` itself when it does not compile with that signature
+        (the engine then specialises on it, as before).
+    """
+
+    def guarded(t, u):
+        try:
+            return law(t, u)
+        except Exception:  # noqa: BLE001 - a callback cannot raise: NaN is reported
+            return np.nan
+
+    try:
+        return numba.cfunc(_LAW_SIGNATURE)(guarded)
+    except Exception:  # noqa: BLE001 - any typing failure: keep the old path
+        return law
 
 
 def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
@@ -337,55 +377,124 @@ def _python_drive(f, n, label) -> Drive:
                  scalar=n is None, label=label, name=_name(f))
 
 
-def as_drive(model, thrust, rpm, t, n) -> Drive:
-    """The drive for ``simulate(model, thrust, t, u0, rpm=rpm)``.
+def rpm_as_shaft_speed(rpm):
+    """A shaft-speed input given in rev/min, as the same input in rev/s.
+
+    Parameters
+    ----------
+    rpm : float, array_like, Programme or callable
+        Shaft speed [rev/min] in any form ``shaft_speed=`` takes: a number, one per
+        scenario, samples over ``t``, a :class:`Programme`, a callable ``t -> rpm`` or
+        a ``dask.array``.
+
+    Returns
+    -------
+    float, ndarray, Programme or callable
+        The same input divided by 60 [rev/s], by
+        :func:`~fuzzyship.propulsion.rpm_to_rev_per_s` (a dask array lazily).
+    """
+    if rpm is None:
+        return None
+    if isinstance(rpm, Programme):
+        return Programme(rpm.times, rpm_to_rev_per_s(rpm.values))
+    if callable(rpm):
+        def shaft_speed(t, rpm=rpm):
+            return rpm_to_rev_per_s(np.asarray(rpm(t)))
+
+        shaft_speed.__name__ = getattr(rpm, "__name__", type(rpm).__name__)
+        return shaft_speed
+    if hasattr(rpm, "__dask_graph__"):  # a lazy array stays lazy
+        return rpm / rev_per_s_to_rpm(1.0)
+    try:
+        complex_ = np.iscomplexobj(rpm)
+    except ValueError:  # ragged
+        complex_ = False
+    if complex_:
+        raise ParameterError(f"rpm must be real, got a complex value ({rpm!r})")
+    return rpm_to_rev_per_s(rpm)
+
+
+def shaft_speed_argument(shaft_speed, rpm):
+    """The shaft-speed input [rev/s] from ``shaft_speed=`` or the deprecated ``rpm=``.
+
+    Parameters
+    ----------
+    shaft_speed : float, array_like, Programme or callable or None
+        Shaft speed [rev/s], returned as it is.
+    rpm : float, array_like, Programme or callable or None
+        The deprecated spelling [rev/min]: converted by :func:`rpm_as_shaft_speed`, with
+        a :class:`~fuzzyship.errors.DeprecatedSpellingWarning`.
+
+    Returns
+    -------
+    float, ndarray, Programme, callable or None
+        The shaft speed [rev/s], None when neither is given.
+
+    Raises
+    ------
+    ParameterError
+        If both are given.
+    """
+    if rpm is None:
+        return shaft_speed
+    if shaft_speed is not None:
+        raise ParameterError("give shaft_speed [rev/s] or the deprecated rpm [rev/min], not "
+                             "both")
+    warn_deprecated(RPM_DEPRECATED)
+    return rpm_as_shaft_speed(rpm)
+
+
+def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
+    """The drive for ``simulate(model, thrust, t, u0, shaft_speed=shaft_speed)``.
 
     Parameters
     ----------
     model : SurgeModel
-    thrust, rpm : see :func:`fuzzyship.simulate`
-        Exactly one is given.
+    thrust, shaft_speed : see :func:`fuzzyship.simulate`
+        Exactly one is given: net thrust [N] or shaft speed [rev/s].
     t : ndarray
         Output times [s].
     n : int or None
         Number of scenarios, or None for a scalar ``u0``.
     """
-    if rpm is not None:
+    if shaft_speed is not None:
         if thrust is not None:
-            raise ParameterError("give either thrust or rpm, not both")
+            raise ParameterError("give either thrust [N] or shaft_speed [rev/s], not both")
         prop = model.propeller
         if prop is None:
             raise ParameterError(
-                f"model {model.name!r} has no propeller, so it cannot take rpm"
+                f"model {model.name!r} has no propeller, so it cannot take a shaft speed "
+                "(shaft_speed)"
             )
-        if callable(rpm) and not isinstance(rpm, Programme):
-            shaft = prop.thrust_function(lambda tt: rpm_to_rev_per_s(np.asarray(rpm(tt))))
-            return _python_drive(shaft, n, "rpm")
-        if isinstance(rpm, Programme):
-            base = _from_programme(rpm, n, "rpm", rpm_to_rev_per_s)
+        if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
+            return _python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable")
+        if isinstance(shaft_speed, Programme):
+            base = _from_programme(shaft_speed, n, "shaft_speed")
         else:
-            base = _samples(t, check_finite("rpm", rpm), n, "rpm", rpm_to_rev_per_s)
+            base = _samples(t, check_finite("shaft_speed", shaft_speed), n, "shaft_speed")
         nmax = prop.max_shaft_speed
         if nmax is not None and np.any(np.abs(base.values) > nmax * (1 + 1e-12)):
             bad = float(base.values.ravel()[np.argmax(np.abs(base.values.ravel()))])
             raise DomainError(
-                f"rpm programme: shaft speed {60.0 * bad!r} rpm exceeds max_shaft_speed = "
-                f"{60.0 * nmax!r} rpm; saturate the command first"
+                f"shaft-speed programme: shaft speed {bad!r} rev/s "
+                f"({rev_per_s_to_rpm(bad)!r} rpm) exceeds max_shaft_speed = {nmax!r} rev/s "
+                f"({rev_per_s_to_rpm(nmax)!r} rpm); saturate the command first"
             )
         # the thrust has a kink where the shaft speed passes zero (|n| terms): a step
         # ends there too
         stops = np.union1d(base.stops, _zero_crossings(base.times, base.values))
         return Drive(FORCE_PROPELLER, base.times, base.values, prop.kernel_params,
-                     stops=stops, label="rpm")
+                     stops=stops, label="shaft speed")
     if thrust is None:
         raise ParameterError("give thrust [N] (constant, array over t, Programme or callable "
-                             "f(t, u)) or rpm")
+                             "f(t, u)) or shaft_speed [rev/s]")
     if isinstance(thrust, Programme):
         return _from_programme(thrust, n, "thrust")
     if isinstance(thrust, SpeedFeedback):
         return _feedback_drive(model, thrust, t, n)
     if _is_njit(thrust):
-        return Drive(FORCE_NJIT, np.zeros(1), np.zeros((1, 1)), user=thrust,
+        return Drive(FORCE_NJIT, np.zeros(1), np.zeros((1, 1)),
+                     user=first_class_law(thrust), law=thrust,
                      label="njit thrust function", name=_name(thrust))
     if callable(thrust):
         return _python_drive(thrust, n, "thrust callable")
@@ -412,7 +521,7 @@ def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None 
             return np.array([float(np.asarray(drive.python(t, float(x)))) for x in u])
         return np.broadcast_to(np.asarray(drive.python(t, u), dtype=float), u.shape)
     if drive.kind == FORCE_NJIT:
-        return np.array([drive.user(float(t), float(x)) for x in u])
+        return np.array([drive.law(float(t), float(x)) for x in u])
     times, values = drive.times, drive.values
     if times.size == 1:
         p = values[:, 0]

@@ -91,6 +91,8 @@ from scipy import optimize
 from .errors import DomainError, ParameterError, check_finite, check_positive
 
 __all__ = [
+    "RPM_DEPRECATED",
+    "RPM_INPUT_DEPRECATED",
     "Propeller",
     "PropellerThrust",
     "container_ship_propeller",
@@ -99,6 +101,19 @@ __all__ = [
     "rev_per_s_to_rpm",
     "rpm_to_rev_per_s",
 ]
+
+
+#: Seconds per minute: the one place the rpm <-> rev/s factor lives.
+_SECONDS_PER_MINUTE = 60.0
+
+#: What the deprecated ``rpm=`` keyword of the Python API says to write instead.
+RPM_DEPRECATED = ("rpm= [rev/min] is deprecated: pass shaft_speed=rpm/60 [rev/s] "
+                  "(fuzzyship.propulsion.rpm_to_rev_per_s)")
+
+#: The same for the input name ``'rpm'`` of :mod:`fuzzyship.control` and :mod:`fuzzyship.mpc`.
+RPM_INPUT_DEPRECATED = ("input='rpm' [rev/min] is deprecated: pass input='shaft_speed' and "
+                        "give the shaft speed in rev/s, rpm/60 "
+                        "(fuzzyship.propulsion.rpm_to_rev_per_s)")
 
 
 def rpm_to_rev_per_s(rpm):
@@ -114,7 +129,7 @@ def rpm_to_rev_per_s(rpm):
     float or numpy.ndarray
         ``rpm / 60`` [1/s]. A float for scalar input.
     """
-    n = check_finite("rpm", rpm) / 60.0
+    n = check_finite("rpm", rpm) / _SECONDS_PER_MINUTE
     return float(n) if n.ndim == 0 else n
 
 
@@ -131,7 +146,7 @@ def rev_per_s_to_rpm(n):
     float or numpy.ndarray
         ``60 n`` [rpm]. A float for scalar input.
     """
-    rpm = check_finite("n", n) * 60.0
+    rpm = check_finite("n", n) * _SECONDS_PER_MINUTE
     return float(rpm) if rpm.ndim == 0 else rpm
 
 
@@ -325,8 +340,9 @@ class Propeller:
         if nmax is not None and np.any(np.abs(n) > nmax):
             bad = float(n[np.abs(n) > nmax].ravel()[0]) if n.ndim else float(n)
             raise DomainError(
-                f"shaft speed n = {bad!r} rev/s ({60 * bad!r} rpm) exceeds max_shaft_speed = "
-                f"{nmax!r} rev/s ({60 * nmax!r} rpm); n is in rev/s, not rpm"
+                f"shaft speed n = {bad!r} rev/s ({rev_per_s_to_rpm(bad)!r} rpm) exceeds "
+                f"max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); n is in "
+                "rev/s, not rpm"
             )
         return u, n
 
@@ -415,10 +431,10 @@ class Propeller:
         """Partial derivative of the *net* thrust with respect to shaft speed [N s].
 
         ``(1 - t) rho D^4 sum_j (2 - j) k_j a^j sgn(n)^j |n|^(1-j)``, with
-        ``a = (1 - w) u / D``; per revolution per second, so multiply by 1/60 for a
-        derivative per rpm. At ``n = 0`` with ``u != 0`` the thrust has a kink (the
-        ``k1 a |n|`` term), so there is no derivative; the mean of the two one-sided
-        slopes is returned, which is 0.
+        ``a = (1 - w) u / D``; per revolution per second (``rpm_to_rev_per_s(1.0)``
+        times it is the derivative per rpm). At ``n = 0`` with ``u != 0`` the thrust
+        has a kink (the ``k1 a |n|`` term), so there is no derivative; the mean of the
+        two one-sided slopes is returned, which is 0.
 
         Parameters
         ----------
@@ -499,8 +515,8 @@ class Propeller:
             k = np.unravel_index(int(np.argmax(np.abs(n) > nmax)), n.shape) if n.ndim else ()
             raise DomainError(
                 f"net thrust {float(net[k])!r} N at u = {float(u[k])!r} m/s needs shaft speed "
-                f"{float(n[k])!r} rev/s ({60 * float(n[k])!r} rpm), beyond max_shaft_speed = "
-                f"{nmax!r} rev/s ({60 * nmax!r} rpm)"
+                f"{float(n[k])!r} rev/s ({rev_per_s_to_rpm(float(n[k]))!r} rpm), beyond "
+                f"max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm)"
             )
         return n
 
@@ -592,8 +608,9 @@ class PropellerThrust:
         nmax = self.propeller.max_shaft_speed
         if nmax is not None and abs(n) > nmax:
             raise ParameterError(
-                f"constant shaft speed n_of_t = {n!r} rev/s ({60 * n!r} rpm) exceeds "
-                f"max_shaft_speed = {nmax!r} rev/s ({60 * nmax!r} rpm); n is in rev/s, not rpm"
+                f"constant shaft speed n_of_t = {n!r} rev/s ({rev_per_s_to_rpm(n)!r} rpm) "
+                f"exceeds max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); "
+                "n is in rev/s, not rpm"
             )
         object.__setattr__(self, "shaft_speed", float(n))
 

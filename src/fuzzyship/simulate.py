@@ -19,9 +19,9 @@ The integration is :mod:`fuzzyship.engine`'s compiled adaptive Dormand-Prince 5(
 (:data:`RTOL`, or ``rtol=``), one clock per trajectory; the thrust is turned into what
 the engine needs by :mod:`fuzzyship.programme`. Both bounds are widened outward by a
 numerical margin, ``result.numerical_margin``. For a thrust programme it is *proved*
-(``docs/margin.md``) and ``result.rigorous`` is True; for rpm, ``SpeedFeedback`` and
-user callables it is the accumulated error estimate times :data:`MARGIN_SAFETY`,
-checked against tight ``solve_ivp`` references in the tests and in
+(``docs/margin.md``) and ``result.rigorous`` is True; for a shaft speed,
+``SpeedFeedback`` and user callables it is the accumulated error estimate times
+:data:`MARGIN_SAFETY`, checked against tight ``solve_ivp`` references in the tests and in
 ``benchmarks/stress.py`` but not proved, and ``result.rigour`` says so
 (``docs/engine.md`` §4).
 """
@@ -38,7 +38,8 @@ import numpy as np
 from scipy import integrate
 
 from . import engine
-from .blend import LINE_NAMES
+from .api import callable_module
+from .blend import TRAJECTORIES
 from .errors import (
     DomainError,
     DomainExit,
@@ -48,7 +49,7 @@ from .errors import (
     check_finite,
     check_increasing,
 )
-from .programme import Drive, as_drive, evaluate
+from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
@@ -477,7 +478,7 @@ def _raise_on_status(model, res, drive, lines) -> None:
         return
     k, i = (int(x[0]) for x in np.nonzero(status))
     code = int(status[k, i])
-    where = f"the {LINE_NAMES[int(lines[k])]} speed of scenario {i}"
+    where = f"the {TRAJECTORIES[int(lines[k])]} speed of scenario {i}"
     when, speed = float(res[k, i, 8]), float(res[k, i, 9])
     what = drive.label + (f" {drive.name}" if drive.name else "")
     if code == 3:
@@ -498,9 +499,11 @@ def _raise_on_status(model, res, drive, lines) -> None:
             f"(time constant about {m / a:.3g} s), or the thrust varies faster than the ship "
             "responds. Shorten t, check the mass, or smooth the thrust"
         )
+    raised = " (or raised an exception, which a compiled law reports as NaN)" if (
+        drive.kind == engine.FORCE_NJIT) else ""
     raise ParameterError(
         f"{where} became non-finite at t = {when:.9g} s (u = {speed:.9g} m/s): {what} gave a "
-        "non-finite force [N] or the speed overflowed"
+        f"non-finite force [N]{raised} or the speed overflowed"
     )
 
 
@@ -586,12 +589,12 @@ def _exits(res, names) -> list[DomainExit]:
     return sorted(exits, key=lambda e: (order[e.trajectory], e.scenario))
 
 
-def _prepare(model, thrust, t, u0, rpm, current=None):
+def _prepare(model, thrust, t, u0, shaft_speed, current=None):
     t = _check_times(t)
     if u0 is None:
         raise ParameterError("u0 is required: the initial speed(s) [m/s]")
     _real("u0", u0)
-    for name, value in (("thrust", thrust), ("rpm", rpm)):
+    for name, value in (("thrust", thrust), ("shaft_speed", shaft_speed)):
         if value is not None and not callable(value) and not hasattr(value, "times"):
             _real(name, value)
     if current is None:
@@ -604,7 +607,7 @@ def _prepare(model, thrust, t, u0, rpm, current=None):
     n = None if u0.ndim == 0 else len(u0)
     if current is not None:
         model.check_speed(u0 - _per_scenario("current", current, n), "u0 - current")
-    drive = as_drive(model, thrust, rpm, t, n)
+    drive = as_drive(model, thrust, shaft_speed, t, n)
     return t, u0, n, drive
 
 
@@ -629,6 +632,7 @@ def simulate(
     t=None,
     u0=None,
     *,
+    shaft_speed=None,
     rpm=None,
     reference: bool = False,
     on_exit: str = "warn",
@@ -662,8 +666,15 @@ def simulate(
     u0 : float or array_like
         Initial speed(s) [m/s], inside the speed range; shape ``(n,)`` runs ``n``
         scenarios at once.
+    shaft_speed : float, array_like, Programme or callable, optional
+        Shaft speed [rev/s] instead of ``thrust``, in any of ``thrust``'s forms but
+        :class:`~fuzzyship.controllers.SpeedFeedback` (a callable is ``t -> n``); needs
+        ``model.propeller``, which turns it into net thrust at each line's own speed.
+        Use :func:`~fuzzyship.propulsion.rpm_to_rev_per_s` for a shaft speed in rpm.
     rpm : float, array_like, Programme or callable, optional
-        Shaft speed [rev/min] instead of ``thrust``; needs ``model.propeller``.
+        Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead. It
+        still works, with a :class:`~fuzzyship.errors.DeprecatedSpellingWarning`;
+        giving both is a :class:`~fuzzyship.errors.ParameterError`.
     reference : bool
         Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11).
     rtol : float, optional
@@ -725,7 +736,8 @@ def simulate(
         raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
     if outputs not in OUTPUTS:
         raise ParameterError(f"outputs must be one of {list(OUTPUTS)}, got {outputs!r}")
-    t, u0, n, drive = _prepare(model, thrust, t, u0, rpm, current)
+    shaft_speed = shaft_speed_argument(shaft_speed, rpm)
+    t, u0, n, drive = _prepare(model, thrust, t, u0, shaft_speed, current)
     declared = _check_breakpoints(breakpoints, t, n)
     max_step = _check_max_step(max_step)
     if declared is not None and declared.size:
@@ -752,7 +764,7 @@ def simulate(
                                     mode=mode, rows=rows, hold=True, max_step=max_step)
     rigour = _rigour(model, drive, declared is not None, max_step is not None, res)
     ref = reference_speed(model, drive, t, u_start, rows[:, 0]) if reference else None
-    exits = _exits(res, LINE_NAMES)
+    exits = _exits(res, TRAJECTORIES)
     if exits:
         bound_exits = [e for e in exits if e.trajectory != "nominal"]
         message = "; ".join(str(e) for e in exits[:3]) + (
@@ -858,7 +870,7 @@ def _check_njit_value(drive, t0: float, u0: float) -> None:
     """Call a compiled user force once from Python: a wrong return type or an exception
     is reported naming the function and the time, before the engine compiles it in."""
     try:
-        value = drive.user(t0, u0)
+        value = drive.law(t0, u0)
     except Exception as exc:  # the user's code
         raise ParameterError(
             f"{drive.label} {drive.name} raised {type(exc).__name__}: {exc} at t = {t0!r} s, "
@@ -902,12 +914,36 @@ def _rigour(model, drive, declared: bool, limited: bool, res) -> str:
     return "; ".join(reasons)
 
 
-def nominal_only(model, thrust=None, t=None, u0=None, *, rpm=None) -> np.ndarray:
+def nominal_only(model, thrust=None, t=None, u0=None, *, shaft_speed=None,
+                 rpm=None) -> np.ndarray:
     """The nominal speed [m/s] alone, without bounds, checks or reference.
 
     For inner loops (tuning, optimisation) where only the nominal is wanted; it uses
     the same engine as :func:`simulate`.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    thrust : float, array_like, Programme, SpeedFeedback or callable, optional
+        Net surge force [N], as for :func:`simulate`.
+    t : array_like
+        Output times [s], strictly increasing.
+    u0 : float or array_like
+        Initial speed(s) [m/s].
+    shaft_speed : float, array_like, Programme or callable, optional
+        Shaft speed [rev/s] instead of ``thrust``, as for :func:`simulate`.
+    rpm : float, array_like, Programme or callable, optional
+        Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead.
+
+    Returns
+    -------
+    ndarray
+        Nominal speed [m/s], ``(len(t),)`` or ``(n, len(t))``.
     """
-    t, u0, n, drive = _prepare(model, thrust, t, u0, rpm)
+    shaft_speed = shaft_speed_argument(shaft_speed, rpm)
+    t, u0, n, drive = _prepare(model, thrust, t, u0, shaft_speed)
     speeds, _, _ = run_lines(model, drive, t, np.atleast_1d(u0).astype(float), (0,))
     return speeds[0, 0] if n is None else speeds[0]
+
+
+callable_module(__name__, simulate)  # fs.simulate(...) and fs.simulate.<name> both work (api.py)

@@ -290,14 +290,13 @@ class _Case:
 
 
 def _prepare_case(model: SurgeModel, manoeuvre, steps: int) -> _Case:
-    if manoeuvre.kind == "rpm" and model.propeller is None:
+    t, given = manoeuvre.inputs(steps)
+    if "shaft_speed" in given and model.propeller is None:
         raise ParameterError(
-            f"manoeuvre {manoeuvre.name!r} gives rpm but model {model.name!r} has no propeller"
+            f"manoeuvre {manoeuvre.name!r} gives a shaft speed but model {model.name!r} has "
+            "no propeller"
         )
-    t = manoeuvre.grid(steps)
-    programme = manoeuvre.as_programme()
-    given = {manoeuvre.kind: programme}
-    drive = as_drive(model, given.get("thrust"), given.get("rpm"), t, None)
+    drive = as_drive(model, given.get("thrust"), given.get("shaft_speed"), t, None)
     u0 = np.array([manoeuvre.u0])
     try:
         reference = reference_speed(model, drive, t, u0)[0]

@@ -1,0 +1,65 @@
+"""``numba.njit`` thrust laws reach the engine as one first-class function type.
+
+A new law compiles only itself, not the engine (``programme.first_class_law``), and an
+exception inside a compiled law is reported, never turned into a silent number.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from fuzzyship import ParameterError, engine
+from fuzzyship.programme import first_class_law
+
+T = np.linspace(0.0, 200.0, 21)
+
+
+def _feedback(gain):
+    @numba.njit
+    def law(t, u):
+        return min(max(gain * (10.0 - u), 0.0), 1.5e6)
+
+    return law
+
+
+def test_a_new_law_does_not_recompile_the_engine(ship):
+    ship.simulate(_feedback(2e6), T, 5.0)
+    before = len(engine.integrate_batch.signatures)
+    for gain in (1e6, 3e6):
+        res = ship.simulate(_feedback(gain), T, 5.0)
+        assert res.ok and np.all(res.lower <= res.nominal) and np.all(res.nominal <= res.upper)
+    assert len(engine.integrate_batch.signatures) == before
+
+
+def test_the_callback_gives_the_same_speeds_as_the_python_law(ship):
+    gain = 2e6
+    law = _feedback(gain)
+    res = ship.simulate(law, T, np.array([4.0, 8.0]))
+    python = ship.simulate(lambda t, u: np.clip(gain * (10.0 - u), 0.0, 1.5e6), T,
+                           np.array([4.0, 8.0]))
+    assert_allclose(res.nominal, python.nominal, rtol=0, atol=1e-7)
+    assert_allclose(res.upper, python.upper, rtol=0, atol=1e-7)
+
+
+def test_an_exception_inside_the_engine_is_named_with_the_time(ship):
+    @numba.njit
+    def law(t, u):
+        if t > 50.0:
+            raise ValueError("boom")
+        return 1e6
+
+    with pytest.raises(ParameterError, match=r"non-finite at t = [\d.]+ s .*'law' gave a "
+                                             r"non-finite force \[N\] \(or raised an exception"):
+        ship.simulate(law, T, 5.0)
+
+
+def test_a_law_that_does_not_type_as_a_callback_keeps_the_dispatcher():
+    @numba.njit
+    def law(t, u):
+        return "x"
+
+    assert first_class_law(law) is law
+    assert first_class_law(_feedback(1.0)) is not None
