@@ -12,8 +12,9 @@ import pytest
 import yaml
 
 from fuzzyship import cli
-from fuzzyship.cli import EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL, EXIT_OK, main
+from fuzzyship.cli import EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL, EXIT_OK
 from fuzzyship.config import load_model
+from helpers import assert_one_line_error, run
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 PAPER = CONFIGS / "paper_example.yaml"
@@ -40,18 +41,8 @@ def write(tmp_path, data, name="small.yaml") -> Path:
     return path
 
 
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def assert_one_line_error(err, *needles):
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for needle in needles:
-        assert needle in lines[0], lines[0]
 
 
 # --- help and usage -------------------------------------------------------------------------

@@ -15,7 +15,6 @@ import numba
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
-from scipy.integrate import solve_ivp
 
 from fuzzyship import blend, engine
 from fuzzyship.controllers import SpeedFeedback
@@ -25,6 +24,7 @@ from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
 from fuzzyship.propulsion import rpm_to_rev_per_s
+from helpers import restarted_solution
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
@@ -45,25 +45,8 @@ def exact(model, force, edges, t, u0):
     every time in ``edges`` (the programme's corners and jumps), each piece evaluating
     the force one-sided (``force(t, u, piece_mid)``)."""
     m, curve = model.total_mass, model.curve
-    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
-    out = np.empty(t.size)
-    out[0] = u0
-    y = u0
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        mid = 0.5 * (a + b)
-        inside = (t > a) & (t <= b)
-
-        def rhs(tt, yy, mid=mid):
-            return [(force(tt, yy[0], mid) - float(curve(yy[0]))) / m]
-
-        ends = t[inside]
-        with_end = ends.size == 0 or ends[-1] != b
-        t_eval = np.concatenate([ends, [b]]) if with_end else ends
-        sol = solve_ivp(rhs, (a, b), [y], method="DOP853", rtol=1e-12, atol=1e-14,
-                        t_eval=t_eval)
-        out[inside] = sol.y[0, :-1] if with_end else sol.y[0]
-        y = sol.y[0, -1]
-    return out
+    return restarted_solution(lambda tt, u, mid: (force(tt, u, mid) - float(curve(u))) / m,
+                              t, u0, edges)
 
 
 def assert_encloses(res, ref, row=None):

@@ -25,7 +25,6 @@ import warnings
 import numba
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from fuzzyship import engine
 from fuzzyship.controllers import SpeedFeedback
@@ -36,6 +35,7 @@ from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
 from fuzzyship.propulsion import rpm_to_rev_per_s
 from fuzzyship.simulate import _rigour
+from helpers import restarted_solution
 
 SLACK = 1e-11
 
@@ -65,25 +65,11 @@ def exact(model, force, t, u0, edges=()):
     every time in ``edges``; each piece evaluates the force at its own midpoint ``mid``
     when it needs to know which side of a jump it is on."""
     m, curve = model.total_mass, model.curve
-    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
-    out = np.empty(t.size)
-    out[0] = u0
-    y = u0
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        mid = 0.5 * (a + b)
-        inside = (t > a) & (t <= b)
 
-        def rhs(tt, yy, mid=mid):
-            return [(force(tt, yy[0], mid) - float(curve(max(yy[0], 0.0)))) / m]
+    def rate(tt, u, mid):
+        return (force(tt, u, mid) - float(curve(max(u, 0.0)))) / m
 
-        ends = t[inside]
-        with_end = ends.size == 0 or ends[-1] != b
-        t_eval = np.concatenate([ends, [b]]) if with_end else ends
-        sol = solve_ivp(rhs, (a, b), [y], method="DOP853", rtol=1e-12, atol=1e-14,
-                        t_eval=t_eval, max_step=(b - a) / 8)
-        out[inside] = sol.y[0, :-1] if with_end else sol.y[0]
-        y = sol.y[0, -1]
-    return out
+    return restarted_solution(rate, t, u0, edges, pieces=8)
 
 
 def violations(res, ref) -> int:

@@ -24,6 +24,7 @@ from fuzzyship.cli import EXIT_INPUT, EXIT_OK, main
 from fuzzyship.config import load, load_model
 from fuzzyship.fit import fit_trial
 from fuzzyship.records import read_trial, read_trials
+from helpers import assert_one_line_error, run
 
 ROOT = Path(__file__).resolve().parents[1]
 TRIALS = ROOT / "data" / "trials"
@@ -60,18 +61,8 @@ def fit(runs):
     return fit_trial(runs, propeller=load_model(SHIP).propeller)
 
 
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
-def assert_one_line_error(err, *needles):
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for needle in needles:
-        assert needle in lines[0], lines[0]
 
 
 # -- the records ------------------------------------------------------------------

@@ -16,13 +16,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 import fuzzyship as fs
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.errors import ParameterError
 from fuzzyship.propulsion import rpm_to_rev_per_s
 from fuzzyship.uncertainty import Uncertainty
+from helpers import restarted_solution
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
@@ -44,26 +44,10 @@ def member(model, *, k=1.0, m=None, d=lambda t: 0.0, c=lambda t: 0.0, w=None, td
             return float(prop.net_thrust(u - c(tt), n))
         return float(thrust(tt, u, mid))
 
-    cuts = np.unique(np.concatenate([[t[0], t[-1]], [e for e in edges if t[0] < e < t[-1]]]))
-    out = np.empty(t.size)
-    out[0] = u0
-    y = u0
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        mid = 0.5 * (a + b)
-        inside = (t > a) & (t <= b)
+    def rate(tt, u, mid):
+        return (force(tt, u, mid) - k * float(curve(u - c(tt))) + d(tt)) / m
 
-        def rhs(tt, yy, mid=mid):
-            u = yy[0]
-            return [(force(tt, u, mid) - k * float(curve(u - c(tt))) + d(tt)) / m]
-
-        ends = t[inside]
-        t_eval = np.concatenate([ends, [b]]) if ends.size == 0 or ends[-1] != b else ends
-        sol = solve_ivp(rhs, (a, b), [y], method="DOP853", rtol=1e-12, atol=1e-13,
-                        t_eval=t_eval, max_step=(b - a) / 50)
-        assert sol.status == 0, sol.message
-        out[inside] = sol.y[0, :ends.size]
-        y = sol.y[0, -1]
-    return out
+    return restarted_solution(rate, t, u0, edges, atol=1e-13, pieces=50)
 
 
 def assert_encloses(res, exact, row=None):
