@@ -252,15 +252,17 @@ def test_the_proved_margin_is_used_and_stays_small(linear):
     assert 0.0 < float(np.max(res.numerical_margin)) < 1e-5
 
 
-def test_rpm_and_feedback_are_enclosed_but_not_claimed(ship):
+def test_shaft_speed_and_feedback_are_enclosed_and_proved(ship):
+    # docs/margin.md §8-§9: the propeller at a shaft-speed programme and SpeedFeedback
+    # now carry the proved margin (tests/test_margin_forces.py checks the enclosure)
     t = np.linspace(0.0, 300.0, 31)
     rpm = ship.simulate(shaft_speed=Programme([0.0, 100.0, 100.0, 300.0],
                                               rpm_to_rev_per_s([80.0, 80.0, 120.0, 120.0])),
                         t=t, u0=6.0)
-    assert not rpm.rigorous and "does not cover this force kind" in rpm.rigour
+    assert rpm.rigorous and rpm.rigour == ""
     law = SpeedFeedback(ship, 9.0, 2e5, thrust_limits=(0.0, 1.5e6))
     fb = ship.simulate(law, t, 6.0)
-    assert not fb.rigorous and "SpeedFeedback" in fb.rigour
+    assert fb.rigorous and fb.rigour == ""
 
 
 def test_an_uncertified_curve_is_not_rigorous(linear):

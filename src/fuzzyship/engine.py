@@ -20,7 +20,8 @@ the method; in short:
   callable is served by :func:`integrate_lockstep`, which advances all trajectories
   one step at a time (each still on its own clock) and calls it once per stage and
   line for all scenarios.
-* **Margins.** Under a thrust programme each bound's margin is *proved*
+* **Margins.** Under a thrust programme, a propeller at a shaft-speed programme (``K_T``
+  of degree <= 2) or the built-in speed feedback, each bound's margin is *proved*
   (``docs/margin.md``): the defect of the continuous extension is bounded over every
   step by exact polynomial algebra on the blend's rational pieces and accumulated as a
   sub-/super-solution (:func:`_step_defect`). Otherwise, and for the nominal, the
@@ -88,9 +89,10 @@ PARALLEL_STEP_MIN = 256
 FORCE_PROGRAMME, FORCE_PROPELLER, FORCE_FEEDBACK, FORCE_NJIT = 0, 1, 2, 3
 FORCE_KINDS = ("programme", "propeller", "feedback", "njit")
 
-#: Force kinds whose bounds' numerical margin is proved (docs/margin.md); for the others
-#: it is the error estimate.
-PROVED_FORCES = (FORCE_PROGRAMME,)
+#: Force kinds whose bounds' numerical margin is proved (docs/margin.md): a programme, a
+#: propeller whose K_T has degree <= 2 and the feedback law with a gain >= 0
+#: (:func:`_provable`); for the others it is the error estimate.
+PROVED_FORCES = (FORCE_PROGRAMME, FORCE_PROPELLER, FORCE_FEEDBACK)
 
 #: Fields of a line's parameter row (``unc[..., line, :]``), the worst case of the
 #: uncertainty for that line (``docs/uncertainty.md``): the current shifting the speed
@@ -276,19 +278,21 @@ def _force(kind, times, values, row, seg, params, user, generic, data, index, un
 def _saturation_fraction(kind, times, values, row, seg, params, generic, data, index, t0, u0,
                          t1, u1):
     """Fraction of a step at which the built-in speed feedback enters or leaves its
-    saturation (a kink of the force in u and t), or 1 for none; as for blend kinks,
+    saturation, or its reference reaches a kink of the nominal line that gives its
+    feedforward (kinks of the force in u and t), or 1 for none; as for blend kinks,
     within 1 % of either end it is let through."""
     if kind != FORCE_FEEDBACK:
         return 1.0
+    r0 = _programme(times, values, row, seg, t0)
+    r1 = _programme(times, values, row, seg, t1)
+    # the reference is linear on the step: the fraction at which it reaches a kink
+    theta = _kink_fraction(data[index[2]:index[2] + index[1]], r0, r1)
     low = params[1]
     high = params[2]
     if not (np.isfinite(low) or np.isfinite(high)):
-        return 1.0
-    r0 = _programme(times, values, row, seg, t0)
-    r1 = _programme(times, values, row, seg, t1)
+        return theta
     d0 = blend_value(generic, data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
     d1 = blend_value(generic, data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
-    theta = 1.0
     for limit in (low, high):
         if np.isfinite(limit) and (d0 - limit) * (d1 - limit) < 0.0:
             x = (d0 - limit) / (d0 - d1)
@@ -644,6 +648,10 @@ _SLOPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # the rounding term: this many times the size of the terms of each polynomial bound
 _ROUND = 1e-12
 
+# typed, not literal, degrees: one compiled polynomial helper for every degree
+_I1 = np.int64(1)
+_I4 = np.int64(4)
+
 
 @numba.njit(cache=True)
 def _bern_range(a, n):
@@ -670,8 +678,9 @@ def _bern_range(a, n):
 
 @numba.njit(cache=True)
 def _poly_mul(a, na, b, nb, out):
-    """``out[0:na+nb+1] = a * b`` for polynomials of degrees ``na`` and ``nb``."""
-    for k in range(na + nb + 1):
+    """``out[0:na+nb+1] = a * b`` for polynomials of degrees ``na`` and ``nb``; the rest
+    of ``out`` is zeroed."""
+    for k in range(out.size):
         out[k] = 0.0
     for i in range(na + 1):
         for j in range(nb + 1):
@@ -694,26 +703,179 @@ def _reparam(v, xa, xb, out):
         scale *= s
 
 
+# the proof's scratch (``work`` in _trajectory): where each polynomial lives
+_WK_W = 0  # w(y), the speed through the water in the piece's coordinate (degree 4)
+_WK_VR = 5  # v(y) on the part (4)
+_WK_NUM = 10  # N(w(y)) (12)
+_WK_DEN = 24  # D(w(y)) (4)
+_WK_DV = 29  # dv/dt (3)
+_WK_TMP = 33  # a product's scratch (13)
+_WK_TN = 47  # the thrust's numerator (8), zero-padded to degree 13
+_WK_TD = 61  # its denominator (1)
+_WK_A = 63  # D(w) TD (5), zero-padded to degree 13 as the next three
+_WK_B = 77  # N(w) TD (13)
+_WK_C = 91  # TN D(w) (12)
+_WK_E = 105  # dv/dt D(w) TD (8)
+_WK_POLY = 119  # the defect's numerator P (13)
+_WK_AP = 133  # a propeller's inflow a(y) (4), or r - u of a feedback law
+_WK_V = 138  # v(x) on the step (4)
+_WK_DVS = 143  # its derivative (3)
+_MAX_CUTS = 12  # most places a step is split at (docs/margin.md §3, §9)
+_WK_CUTS = 147  # the brackets of the splits, two numbers each
+_WK_SIZE = _WK_CUTS + 2 * _MAX_CUTS
+
+
 @numba.njit(cache=True)
-def _piece_defect(data, index, slopes, line, unc, widen, v, xa, xb, h, p_a, p_b, piece, work):
+def _provable(kind, params):
+    """Whether the proved margin applies to a force kind (docs/margin.md §7): a thrust
+    programme; a propeller whose K_T has degree <= 2 (its thrust is then a polynomial in
+    the shaft speed and the inflow, §8); the built-in speed feedback with a gain >= 0."""
+    if kind == FORCE_PROGRAMME:
+        return True
+    if kind == FORCE_PROPELLER:
+        for j in range(7, params.size):
+            if params[j] != 0.0:
+                return False
+        return True
+    if kind == FORCE_FEEDBACK:
+        return params[0] >= 0.0
+    return False
+
+
+@numba.njit(cache=True)
+def _slope_near(slopes, line, pieces, piece):
+    """The largest ``|R'|`` bound of ``line`` on ``piece`` and two pieces either side
+    (a part may overshoot its piece through a piece of zero width into the next)."""
+    big = 0.0
+    for p in range(max(piece - 2, 0), min(piece + 3, pieces)):
+        big = max(big, slopes[(line * pieces + p) * 2 + 1])
+    return big
+
+
+@numba.njit(cache=True)
+def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece,
+               mmin, work):
+    """One candidate thrust on a part of a step, as ``TN(y) / TD(y)`` (docs/margin.md
+    §3, §8, §9): fills ``work``'s TN and TD and returns ``(status, TN degree, TD degree,
+    size of TN, size of TD, min TD, extra)``. ``status`` is 1 to use it, 0 to skip it (an
+    infinite thrust limit), -1 when the part is not covered; ``extra`` [m/s^2] is added
+    to the candidate's defect bound (a reference just past its piece's end)."""
+    tn = work[_WK_TN:_WK_TN + 14]
+    td = work[_WK_TD:_WK_TD + 2]
+    tmp = work[_WK_TMP:_WK_TMP + 14]
+    ap = work[_WK_AP:_WK_AP + 5]
+    for i in range(14):
+        tn[i] = 0.0
+    td[0] = 1.0
+    td[1] = 0.0
+    if kind == FORCE_PROGRAMME or (kind == FORCE_FEEDBACK and cand > 0):
+        # the programme itself, linear on the step; or a feedback law's limit (1 low,
+        # 2 high), skipped when there is none
+        tn[0] = q0 if kind == FORCE_PROGRAMME else params[cand]
+        tn[1] = q1 if kind == FORCE_PROGRAMME else 0.0
+        if not np.isfinite(tn[0]):
+            return 0, 1, 0, 0.0, 1.0, 1.0, 0.0
+        return 1, 1, 0, abs(tn[0]) + abs(tn[1]), 1.0, 1.0, 0.0
+    if kind == FORCE_PROPELLER:
+        # T = rho D^4 s tau (k0 n^2 + a (k1 n + k2 a)) at one corner of (1 - w, c) and
+        # one thrust deduction tau, with s the sign of n on the step (degree 8)
+        ntau = 1 if unc[U_TPOS] == unc[U_TNEG] else 2
+        corner = cand // ntau
+        wf = unc[U_W1] if corner // 2 == 0 else unc[U_W2]
+        cc = unc[U_C1] if corner % 2 == 0 else unc[U_C2]
+        tau = unc[U_TPOS] if cand % ntau == 0 else unc[U_TNEG]
+        d = params[0]
+        k0 = params[4]
+        k1 = params[5] if params.size > 5 else 0.0
+        k2 = params[6] if params.size > 6 else 0.0
+        g = wf / d
+        asize = g * (abs(shift) + abs(cc))
+        for i in range(5):
+            ap[i] = g * vr[i]
+            asize += abs(ap[i])
+        ap[0] = g * (vr[0] + shift - cc)
+        nsize = abs(q0) + abs(q1)
+        for i in range(5):
+            tmp[i] = k2 * ap[i]
+        tmp[0] += k1 * q0
+        tmp[1] += k1 * q1
+        _poly_mul(ap, _I4, tmp, _I4, tn)
+        tn[0] += k0 * q0 * q0
+        tn[1] += k0 * 2.0 * q0 * q1
+        tn[2] += k0 * q1 * q1
+        scl = params[3] * d ** 4 * sgn * tau
+        for i in range(9):
+            tn[i] *= scl
+        size = abs(scl) * (k0 * nsize ** 2 + asize * (abs(k1) * nsize + abs(k2) * asize))
+        return 1, 8, 0, size, 1.0, 1.0, 0.0
+    # FORCE_FEEDBACK, the demand R_nom(r) + K (r - u) with r on nominal piece fpiece
+    pieces = index[3]
+    fedge = data[index[4] + fpiece]
+    cf = index[5] + fpiece * 14
+    r0 = q0 - fedge
+    fover = max(0.0, -min(r0, r0 + q1),
+                max(r0, r0 + q1) - (data[index[4] + fpiece + 1] - fedge))
+    td[0] = data[cf + 12] + data[cf + 13] * r0
+    td[1] = data[cf + 13] * q1
+    tdmin = min(td[0], td[0] + td[1])
+    if fover > 1e-9 * max(1.0, abs(data[0]), abs(data[1])) or not tdmin > 0.0:
+        return -1, 0, 0, 0.0, 1.0, 1.0, 0.0
+    rsize = abs(r0) + abs(q1)
+    tdsize = abs(data[cf + 12]) + abs(data[cf + 13]) * rsize
+    # N_nom(r(y)) (degree 3), then + K (r - u) TD with u = v + shift (degree 5)
+    nsize = 0.0
+    for k in range(4):
+        ap[k] = data[cf + k]
+        nsize += abs(data[cf + k]) * rsize ** k
+    ap[4] = 0.0
+    _reparam(ap, r0, r0 + q1, tmp)
+    tmp[5] = 0.0
+    usize = abs(q0) + abs(q1) + abs(shift)
+    for i in range(5):
+        ap[i] = -vr[i]
+        usize += abs(vr[i])
+    ap[0] += q0 - shift
+    ap[1] += q1
+    _poly_mul(ap, _I4, td, _I1, tn)
+    for i in range(6):
+        tn[i] = tmp[i] + params[0] * tn[i]
+    size = nsize + params[0] * usize * tdsize
+    # a reference just past its piece: the neighbour's R_nom differs by fover (S_p + S_q)
+    extra = fover * 2.0 * _slope_near(slopes, np.int64(0), pieces, fpiece) / mmin
+    return 1, 5, 1, size, tdsize, tdmin, extra
+
+
+@numba.njit(cache=True)
+def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb, h, p_a, p_b,
+                  sgn, piece, fpiece, work):
     """``(integral bound [m/s], ok)`` of the defect's positive (lower bound, ``widen``
     < 0) or negative (upper bound) part over ``x`` in ``[xa, xb]`` of a step, on which
-    the speed through the water stays on rational ``piece`` (docs/margin.md §3)."""
+    the speed through the water stays on rational ``piece`` (docs/margin.md §3) and, for
+    a feedback law, its reference on ``fpiece`` of the nominal line (§9). The force is
+    taken at each of its candidates (:func:`_candidate`): the programme, each corner of
+    a propeller's uncertainty (§8), or the feedback law's demand and limits (§9)."""
     pieces = index[3]
     edge = data[index[4] + piece]
     width = data[index[4] + piece + 1] - edge
     c = index[5] + piece * 14
-    # scratch (no allocation per step): w, num, tmp, den, dv, inner, poly
-    w = work[0:5]
-    num = work[5:18]
-    tmp = work[18:31]
-    den = work[31:36]
-    dv = work[36:40]
-    inner = work[40:45]
-    poly = work[45:58]
-    _reparam(v, xa, xb, w)
+    w = work[_WK_W:_WK_W + 5]
+    vr = work[_WK_VR:_WK_VR + 5]
+    num = work[_WK_NUM:_WK_NUM + 14]
+    den = work[_WK_DEN:_WK_DEN + 5]
+    dv = work[_WK_DV:_WK_DV + 4]
+    tmp = work[_WK_TMP:_WK_TMP + 14]
+    tn = work[_WK_TN:_WK_TN + 14]
+    td = work[_WK_TD:_WK_TD + 2]
+    pa = work[_WK_A:_WK_A + 14]
+    pb = work[_WK_B:_WK_B + 14]
+    pc = work[_WK_C:_WK_C + 14]
+    pe = work[_WK_E:_WK_E + 14]
+    poly = work[_WK_POLY:_WK_POLY + 14]
+    _reparam(v, xa, xb, vr)
+    for i in range(5):
+        w[i] = vr[i]
     w[0] -= edge
-    wmin, wmax, _ = _bern_range(w, 4)
+    wmin, wmax, _ = _bern_range(w, _I4)
     scale = max(1.0, abs(data[0]), abs(data[1]))
     over = max(0.0, -wmin, wmax - width)
     if over > 1e-9 * scale:
@@ -726,11 +888,12 @@ def _piece_defect(data, index, slopes, line, unc, widen, v, xa, xb, h, p_a, p_b,
         return 0.0, False
     span = h * (xb - xa)
     # N(w(y)) (degree 12) by Horner, and D(w(y)) (degree 4)
-    num[:] = 0.0
+    for i in range(14):
+        num[i] = 0.0
     num[0] = data[c + 4 * line + 3]
-    deg = 0
+    deg = np.int64(0)
     for k in range(2, -1, -1):
-        _poly_mul(num, deg, w, 4, tmp)
+        _poly_mul(num, deg, w, _I4, tmp)
         deg += 4
         for i in range(deg + 1):
             num[i] = tmp[i]
@@ -752,41 +915,77 @@ def _piece_defect(data, index, slopes, line, unc, widen, v, xa, xb, h, p_a, p_b,
         vsize += abs(dv[i - 1])
     q0 = p_a + (p_b - p_a) * xa
     q1 = (p_b - p_a) * (xb - xa)
-    worst = 0.0
-    for kk in range(2):
-        k = unc[U_KPOS] if kk == 0 else unc[U_KNEG]
-        if kk == 1 and unc[U_KNEG] == unc[U_KPOS]:
-            break
-        for mm in range(2):
-            m = unc[U_MPOS] if mm == 0 else unc[U_MNEG]
-            if mm == 1 and unc[U_MNEG] == unc[U_MPOS]:
-                break
-            # P = (v' - (q + dF)/m) D(w) + (k/m) N(w): the defect times D(w)
-            for i in range(4):
-                inner[i] = dv[i]
-            inner[4] = 0.0
-            inner[0] -= (q0 + unc[U_FORCE]) / m
-            inner[1] -= q1 / m
-            _poly_mul(inner, 3, den, 4, tmp)
-            for i in range(13):
-                poly[i] = (tmp[i] if i <= 7 else 0.0) + k / m * num[i]
-            lo, hi, bsize = _bern_range(poly, 12)
-            size = ((vsize + (abs(q0) + abs(q1) + abs(unc[U_FORCE])) / m) * dsize
-                    + k / m * nsize + bsize)
-            rnd = _ROUND * size
-            part = hi + rnd if widen < 0 else rnd - lo
-            worst = max(worst, part / dmin)
-    # a speed within `over` beyond the piece: the neighbour's R differs by at most
-    # over * (both slopes) there
+    shift = unc[U_SHIFT]
+    force = unc[U_FORCE]
     kmax = max(unc[U_KPOS], unc[U_KNEG])
     mmin = min(unc[U_MPOS], unc[U_MNEG])
-    big = slopes[(line * pieces + piece) * 2 + 1]
-    if piece > 0:
-        big = max(big, slopes[(line * pieces + piece - 1) * 2 + 1])
-    if piece + 1 < pieces:
-        big = max(big, slopes[(line * pieces + piece + 1) * 2 + 1])
-    worst += kmax / mmin * over * 2.0 * big
-    return span * max(worst, 0.0), True
+    # the choices of k and m (docs/margin.md §3), and the candidates of the force
+    nk = 1 if unc[U_KNEG] == unc[U_KPOS] else 2
+    nm = 1 if unc[U_MNEG] == unc[U_MPOS] else 2
+    if kind == FORCE_PROPELLER:
+        ncand = (4 if unc[U_SEL] != 0.0 else 1) * (1 if unc[U_TPOS] == unc[U_TNEG] else 2)
+    elif kind == FORCE_FEEDBACK:
+        ncand = 3
+    else:
+        ncand = 1
+    best = -np.inf  # the largest candidate's bound (programme, propeller)
+    s_demand = -np.inf  # the feedback law's: its demand, low and high limits
+    s_low = np.inf
+    s_high = np.inf
+    has_low = False
+    has_high = False
+    for cand in range(ncand):
+        status, tnd, tdd, tnsize, tdsize, tdmin, extra = _candidate(
+            data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece, mmin,
+            work)
+        if status < 0:
+            return 0.0, False
+        if status == 0:
+            continue
+        # P = (v' - dF/m) D(w) TD - TN D(w)/m + (k/m) N(w) TD: the defect times D(w) TD
+        _poly_mul(den, _I4, td, tdd, pa)
+        _poly_mul(num, _I4 * 3, td, tdd, pb)
+        _poly_mul(tn, tnd, den, _I4, pc)
+        _poly_mul(dv, _I4 - 1, pa, _I4 + tdd, pe)
+        pdeg = max(12 + tdd, tnd + 4)
+        bound = -np.inf
+        for choice in range(nk * nm):
+            k = unc[U_KPOS] if choice // nm == 0 else unc[U_KNEG]
+            m = unc[U_MPOS] if choice % nm == 0 else unc[U_MNEG]
+            for i in range(pdeg + 1):
+                poly[i] = (k * pb[i] - force * pa[i] - pc[i]) / m + pe[i]
+            lo, hi, bsize = _bern_range(poly, pdeg)
+            size = ((vsize + abs(force) / m) * dsize * tdsize + tnsize * dsize / m
+                    + k / m * nsize * tdsize + bsize)
+            rnd = _ROUND * size
+            part = hi + rnd if widen < 0 else rnd - lo
+            bound = max(bound, part / (dmin * tdmin))
+        bound += extra
+        if kind != FORCE_FEEDBACK:
+            best = max(best, bound)
+        elif cand == 0:
+            s_demand = bound
+        elif cand == 1:
+            s_low = bound
+            has_low = True
+        else:
+            s_high = bound
+            has_high = True
+    if kind == FORCE_FEEDBACK:
+        # the lower bound: sat(D) >= lo and sat(D) >= min(D, hi), so the defect is at
+        # most min(d_lo, max(d_D, d_hi)); the upper bound mirrors it (§9)
+        if widen < 0:
+            inner = max(s_demand, s_high) if has_high else s_demand
+            best = min(s_low, inner) if has_low else inner
+        else:
+            inner = max(s_demand, s_low) if has_low else s_demand
+            best = min(s_high, inner) if has_high else inner
+    if not np.isfinite(best):
+        return 0.0, False
+    # a speed within `over` beyond the piece: the neighbour's R differs by at most
+    # over * (both slopes) there
+    best += kmax / mmin * over * 2.0 * _slope_near(slopes, line, pieces, piece)
+    return span * max(best, 0.0), True
 
 
 @numba.njit(cache=True)
@@ -797,73 +996,179 @@ def _piece_of(data, index, w):
 
 
 @numba.njit(cache=True)
-def _step_defect(data, index, slopes, line, unc, widen, coef, u0, u1, h, p_a, p_b, z, work):
-    """Bound the defect of one accepted step of a bound under a thrust programme:
-    ``(growth [m/s], lip [1/s], ok)`` such that the margin ``z`` after the step is
-    ``exp(lip h) (z + growth)`` (docs/margin.md §2-§5). ``ok`` False when the step is not
-    covered (its speed spans more than two pieces, or two without being monotone)."""
+def _prop_corners(params, unc, u_lo, u_hi, n_lo, n_hi, sgn, delta):
+    """A propeller on a step (docs/margin.md §8): ``(slope, inflow)``, an upper bound of
+    the open-water ``dT/du`` [N s/m] (of any sign) over the speeds ``[u_lo, u_hi]``, the
+    shaft speeds ``[n_lo, n_hi]`` of sign ``sgn`` (and those of the other sign within
+    ``delta`` of zero) and every corner of the uncertainty, and the largest ``|a|``
+    [1/s] there. ``dT/du = rho D^3 (1 - w) s (k1 n + 2 k2 a)`` is linear in ``n`` and
+    ``a``: its largest value is at a corner."""
+    d = params[0]
+    k1 = params[5] if params.size > 5 else 0.0
+    k2 = params[6] if params.size > 6 else 0.0
+    ncorner = 4 if unc[U_SEL] != 0.0 else 1
+    best = -np.inf
+    size = 0.0
+    amax = 0.0
+    for corner in range(ncorner):
+        wf = unc[U_W1] if corner // 2 == 0 else unc[U_W2]
+        cc = unc[U_C1] if corner % 2 == 0 else unc[U_C2]
+        scl = params[3] * d ** 3 * wf
+        for u in (u_lo, u_hi):
+            a = wf * (u - cc) / d
+            amax = max(amax, abs(a))
+            for flip in range(2 if delta > 0.0 else 1):
+                s = sgn if flip == 0 else -sgn
+                for n in ((n_lo, n_hi) if flip == 0 else (-delta, delta)):
+                    best = max(best, scl * s * (k1 * n + 2.0 * k2 * a))
+                    size = max(size, scl * (abs(k1 * n) + abs(2.0 * k2 * a)))
+    return best + _ROUND * size, amax * (1.0 + _ROUND)
+
+
+@numba.njit(cache=True)
+def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, u1, h, p_a,
+                 p_b, z, work):
+    """Bound the defect of one accepted step of a bound: ``(growth [m/s], lip [1/s], ok)``
+    such that the margin ``z`` after the step is ``exp(lip h) (z + growth)``
+    (docs/margin.md §2-§5, §8, §9). ``p_a``, ``p_b`` are the programme's values at the
+    step's ends: thrust, shaft speed or speed reference by ``kind``. ``ok`` is False
+    when the step is not covered: its speed leaves the range, or spans several pieces
+    without being monotone; a shaft speed changes sign inside it; or it is split in too
+    many places."""
     shift = unc[U_SHIFT]
-    v = work[58:63]
+    v = work[_WK_V:_WK_V + 5]
     v[0] = u0 - shift
     for i in range(4):
         v[i + 1] = coef[i]
     # the extension's end against the step's end (rounding): the margin takes the gap
     gap = abs(u0 + (coef[0] + (coef[1] + (coef[2] + coef[3]))) - u1)
-    vmin, vmax, _ = _bern_range(v, 4)
+    vmin, vmax, _ = _bern_range(v, _I4)
     lo = data[0]
     hi = data[1]
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     if vmin < lo - tol or vmax > hi + tol:
         return 0.0, 0.0, False
+    kmax = max(unc[U_KPOS], unc[U_KNEG])
+    mmin = min(unc[U_MPOS], unc[U_MNEG])
+    pieces = index[3]
+    # a propeller: the sign of n on the step. Steps end where n passes zero, so n has one
+    # sign but for a rounding-sized sliver at an end, which is bounded apart (§8)
+    sgn = 0.0
+    delta = 0.0
+    phi = 0.0
+    if kind == FORCE_PROPELLER and max(abs(p_a), abs(p_b)) > 0.0:
+        sgn = 1.0 if p_a + p_b > 0.0 else -1.0
+        delta = max(0.0, -sgn * p_a, -sgn * p_b)
+        if delta > 0.0:
+            phi = delta / abs(p_b - p_a)
+    # where the step is split: brackets [a, b] of a crossing, the part before ending at
+    # b and the one after starting at a
+    cuts = work[_WK_CUTS:_WK_CUTS + 2 * _MAX_CUTS]
+    nc = 0
     pa = _piece_of(data, index, vmin)
     pb = _piece_of(data, index, vmax)
-    if pa == pb:
-        grow, ok = _piece_defect(data, index, slopes, line, unc, widen, v, 0.0, 1.0, h, p_a,
-                                 p_b, pa, work)
-    elif pb == pa + 1:
-        # one kink crossed: split where the (monotone) extension reaches it
-        dv = work[63:67]
+    if pb > pa:
+        # kinks crossed: split where the (monotone) extension reaches each (§3)
+        dv = work[_WK_DVS:_WK_DVS + 4]
         for i in range(1, 5):
             dv[i - 1] = i * v[i]
-        dlo, dhi, _ = _bern_range(dv, 3)
-        if not (dlo > 0.0 or dhi < 0.0):
+        dlo, dhi, _ = _bern_range(dv, _I4 - 1)
+        if not (dlo > 0.0 or dhi < 0.0) or pb - pa > _MAX_CUTS:
             return 0.0, 0.0, False
-        kap = data[index[4] + pb]
         up = dlo > 0.0
-        a = 0.0
-        b = 1.0
-        for _ in range(80):
-            mid = 0.5 * (a + b)
-            if mid <= a or mid >= b:
-                break
-            val = v[0] + mid * (v[1] + mid * (v[2] + mid * (v[3] + mid * v[4])))
-            if (val < kap) == up:
-                a = mid
-            else:
-                b = mid
-        first = pa if up else pb
-        second = pb if up else pa
-        g1, ok1 = _piece_defect(data, index, slopes, line, unc, widen, v, 0.0, b, h, p_a, p_b,
-                                first, work)
-        g2, ok2 = _piece_defect(data, index, slopes, line, unc, widen, v, a, 1.0, h, p_a, p_b,
-                                second, work)
-        grow = g1 + g2
-        ok = ok1 and ok2
-    else:
-        return 0.0, 0.0, False
-    if not ok:
-        return 0.0, 0.0, False
-    # Gronwall rate: where a line decreases on the speeds between the bound and the
-    # extension (docs/margin.md §5)
-    pieces = index[3]
-    q0 = _piece_of(data, index, vmin - z)
-    q1 = _piece_of(data, index, vmax + z)
+        for p in range(pa + 1, pb + 1):
+            kap = data[index[4] + p]
+            a = 0.0
+            b = 1.0
+            for _ in range(80):
+                mid = 0.5 * (a + b)
+                if mid <= a or mid >= b:
+                    break
+                val = v[0] + mid * (v[1] + mid * (v[2] + mid * (v[3] + mid * v[4])))
+                if (val < kap) == up:
+                    a = mid
+                else:
+                    b = mid
+            cuts[2 * nc] = a
+            cuts[2 * nc + 1] = b
+            nc += 1
+    if kind == FORCE_FEEDBACK:
+        # the reference crossing a kink of the nominal line (it is linear on the step)
+        if p_a != p_b:
+            for j in range(1, pieces):
+                e = data[index[4] + j]
+                if min(p_a, p_b) < e < max(p_a, p_b):
+                    if nc >= _MAX_CUTS:
+                        return 0.0, 0.0, False
+                    x = (e - p_a) / (p_b - p_a)
+                    cuts[2 * nc] = max(0.0, x - 1e-12)
+                    cuts[2 * nc + 1] = min(1.0, x + 1e-12)
+                    nc += 1
+    # brackets in order of their starts (insertion sort)
+    for i in range(1, nc):
+        a = cuts[2 * i]
+        b = cuts[2 * i + 1]
+        j = i - 1
+        while j >= 0 and cuts[2 * j] > a:
+            cuts[2 * j + 2] = cuts[2 * j]
+            cuts[2 * j + 3] = cuts[2 * j + 1]
+            j -= 1
+        cuts[2 * j + 2] = a
+        cuts[2 * j + 3] = b
+    grow = 0.0
+    for i in range(nc + 1):
+        xa = 0.0 if i == 0 else cuts[2 * i - 2]
+        xb = 1.0 if i == nc else cuts[2 * i + 1]
+        if not xb > xa:
+            continue
+        xm = 0.5 * (xa + xb)
+        vm = v[0] + xm * (v[1] + xm * (v[2] + xm * (v[3] + xm * v[4])))
+        piece = _piece_of(data, index, vm)
+        fpiece = 0
+        if kind == FORCE_FEEDBACK:
+            fpiece = _piece_of(data, index, p_a + (p_b - p_a) * xm)
+        g, ok = _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb, h,
+                              p_a, p_b, sgn, piece, fpiece, work)
+        if not ok:
+            return 0.0, 0.0, False
+        grow += g
+    # one-sided Lipschitz rate (docs/margin.md §2, §4, §8): the slope in u of the net
+    # force, the force's and the resistance's together, on the speeds between the bound
+    # and the extension. The margin at most doubles over the step (checked below), so
+    # they are within 2 (z + growth) of the extension. `spare` leaves room for the term
+    # of a shaft speed's zero, added below (§8)
+    spare = 1e-12 * max(1.0, abs(lo), abs(hi))
+    reach = 2.0 * (z + grow + gap + spare)
+    q0 = _piece_of(data, index, vmin - reach)
+    q1 = _piece_of(data, index, vmax + reach)
     least = np.inf
     for p in range(q0, q1 + 1):
         least = min(least, slopes[(line * pieces + p) * 2])
-    kmax = max(unc[U_KPOS], unc[U_KNEG])
-    mmin = min(unc[U_MPOS], unc[U_MNEG])
-    lip = kmax / mmin * max(0.0, -least)
+    # -d(k(X) X)/du, the factor on R between k_min and k_max
+    slope = -(min(unc[U_KPOS], unc[U_KNEG]) if least >= 0.0 else kmax) * least
+    amax = 0.0
+    if kind == FORCE_PROPELLER and sgn != 0.0:
+        rise, amax = _prop_corners(params, unc, vmin - reach + shift, vmax + reach + shift,
+                                   min(p_a, p_b), max(p_a, p_b), sgn, delta)
+        # (1 - t_d) T, with 1 - t_d chosen by the sign of T
+        slope += rise * (max(unc[U_TPOS], unc[U_TNEG]) if rise >= 0.0
+                         else min(unc[U_TPOS], unc[U_TNEG]))
+    elif kind == FORCE_FEEDBACK and not (np.isfinite(params[1]) or np.isfinite(params[2])):
+        slope -= params[0]  # with a limit, saturation may flatten it: then only <= 0
+    lip = max(0.0, slope) / mmin
+    if not lip * h <= 0.69:
+        return 0.0, 0.0, False
+    if delta > 0.0:
+        # n of the wrong sign on the fraction phi of the step: the thrust used there is off
+        # by at most `jump`
+        k1 = params[5] if params.size > 5 else 0.0
+        k2 = params[6] if params.size > 6 else 0.0
+        jump = 2.0 * params[3] * params[0] ** 4 * max(unc[U_TPOS], unc[U_TNEG]) * (
+            params[4] * delta ** 2 + abs(k1) * amax * delta + abs(k2) * amax ** 2)
+        sliver = phi * h * jump / mmin
+        if not sliver <= spare:
+            return 0.0, 0.0, False
+        grow += sliver
     return grow + gap, lip, True
 
 
@@ -891,7 +1196,8 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
     ``max_steps`` (a pace at which the run could not finish anyway) stops with status 3
     (chattering); any failure leaves its time and speed in ``res[8:10]``.
 
-    **The proved margin.** For a bound (``widen`` != 0) under a thrust programme, with
+    **The proved margin.** For a bound (``widen`` != 0) under a force of
+    :data:`PROVED_FORCES` (:func:`_provable`), with
     ``slopes`` from :func:`line_slope_bounds`, the margin is not the error estimate but
     the proved one of docs/margin.md: each accepted step's defect is bounded over the
     whole step (:func:`_step_defect`) and accumulated. A step that cannot be covered
@@ -939,11 +1245,12 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
     h_floor = (t_end - t) / max_steps
     flips = 0
     # the proved margin (docs/margin.md): zacc, accumulated; est 1 adds the estimate
-    prove = (widen != 0.0 and kind == FORCE_PROGRAMME and index[3] > 0 and slopes.size > 1)
+    prove = (widen != 0.0 and index[3] > 0 and slopes.size > 1 and _provable(kind, params))
     zacc = 0.0
     est = 0.0 if prove else 1.0
     res[10] = 1.0 if prove else 0.0
-    work = np.empty(67 if prove else 1)  # the proof's scratch
+    work = np.empty(_WK_SIZE if prove else 1)  # the proof's scratch
+    sub = np.empty(4)  # a step's extension, up to where it leaves the range
     # held at an end: +1 at hi, -1 at lo, 0 free. While held, each pass evaluates the
     # rate there once, at t_q: at t itself (phase 0, just after the exit or a corner), at
     # the end of the next sample (1), or halfway through the bracket [t_a, t_b] of a turn
@@ -1077,11 +1384,17 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
                 if x < 1.0:
                     t_new = t + x * h
                     hit = False
-            elif prove and est == 0.0:
+            if prove and est == 0.0 and t_new > t:
+                # a step cut where it leaves the range is bounded up to the cut, x of it:
+                # its outputs before the exit are still claimed (none when it starts past)
+                for i in range(4):
+                    sub[i] = coef[i] * x ** (i + 1)
+                u_b = u_new if x >= 1.0 else u + (sub[0] + (sub[1] + (sub[2] + sub[3])))
                 p_a = _programme(times, values, row, seg, t)
                 p_b = _programme(times, values, row, seg, t_new)
-                grow, lip, good = _step_defect(data, index, slopes, line, unc, widen, coef, u,
-                                               u_new, t_new - t, p_a, p_b, zacc, work)
+                grow, lip, good = _step_defect(data, index, slopes, line, unc, widen, kind,
+                                               params, sub, u, u_b, t_new - t, p_a, p_b,
+                                               zacc, work)
                 if good:
                     zacc = np.exp(lip * (t_new - t)) * (zacc + grow)
                 else:
@@ -1162,7 +1475,8 @@ def integrate_batch(generic, data, index, unc, lines, widens, margin_ops, kind, 
     (2) bound's; the outputs of both are widened by the larger (:func:`_widen`), which
     ``margin`` then holds. ``values`` has one row, or one per scenario, and so has
     ``unc``, the ``(rows, 3 lines, U_FIELDS)`` parameter rows; ``slopes`` is
-    :func:`line_slope_bounds` of the table (the proved margin of a programme's bounds),
+    :func:`line_slope_bounds` of the table (the proved margin of the bounds under a
+    force of :data:`PROVED_FORCES`),
     or ``np.zeros(1)`` for the estimate. No step is longer than
     ``max_step`` [s] (inf for no limit), and none crosses a time in ``stops``.
     ``hold`` (int64) 1 holds

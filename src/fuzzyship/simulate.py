@@ -18,9 +18,9 @@ extrapolated), and reported in ``result.exits`` and by a
 The integration is :mod:`fuzzyship.engine`'s compiled adaptive Dormand-Prince 5(4)
 (:data:`RTOL`, or ``rtol=``), one clock per trajectory; the thrust is turned into what
 the engine needs by :mod:`fuzzyship.programme`. Both bounds are widened outward by a
-numerical margin, ``result.numerical_margin``. For a thrust programme it is *proved*
-(``docs/margin.md``) and ``result.rigorous`` is True; for a shaft speed,
-``SpeedFeedback`` and user callables it is the accumulated error estimate times
+numerical margin, ``result.numerical_margin``. For a thrust or shaft-speed programme and
+for ``SpeedFeedback`` it is *proved* (``docs/margin.md``) and ``result.rigorous`` is True;
+for user callables it is the accumulated error estimate times
 :data:`MARGIN_SAFETY`, checked against tight ``solve_ivp`` references in the tests and in
 ``benchmarks/stress.py`` but not proved, and ``result.rigour`` says so
 (``docs/engine.md`` §4).
@@ -679,8 +679,9 @@ def simulate(
         Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11).
     rtol : float, optional
         Relative tolerance of the integrator (default :data:`RTOL`, 1e-9). At any value
-        the bounds are widened by the numerical margin (proved for a thrust programme,
-        else the accumulated error estimate times :data:`MARGIN_SAFETY`); a looser
+        the bounds are widened by the numerical margin (proved for thrust and
+        shaft-speed programmes and ``SpeedFeedback``, else the accumulated error
+        estimate times :data:`MARGIN_SAFETY`); a looser
         tolerance is faster and widens them a little.
     on_exit : {'warn', 'clip', 'raise'}
         What to do when a trajectory (the nominal or a bound, of any scenario) leaves the
@@ -898,6 +899,16 @@ def _rigour(model, drive, declared: bool, limited: bool, res) -> str:
     elif drive.kind not in engine.PROVED_FORCES:
         reasons.append(f"{drive.label}: the proved margin does not cover this force kind "
                        "yet; the margin is the error estimate")
+    elif drive.kind == engine.FORCE_PROPELLER and np.any(np.asarray(drive.params)[7:] != 0):
+        degree = int(np.flatnonzero(np.asarray(drive.params)[4:])[-1])
+        reasons.append(f"{drive.label}: a K_T polynomial of degree {degree} >= 3 gives a thrust "
+                       "that is not a polynomial in the shaft speed (terms a^j/|n|^(j-2)); "
+                       "the proved margin covers degree <= 2, so the margin is the error "
+                       "estimate")
+    elif drive.kind == engine.FORCE_FEEDBACK and float(drive.params[0]) < 0.0:
+        reasons.append(f"{drive.label}: a negative gain makes the thrust grow with speed; "
+                       "the proved margin covers gains >= 0, so the margin is the error "
+                       "estimate")
     if not getattr(model.curve, "certified", True):
         reasons.append("resistance curve not certified: its supporting lines are checked at "
                        "samples only (give CallableResistance a derivative bound)")
@@ -909,8 +920,11 @@ def _rigour(model, drive, declared: bool, limited: bool, res) -> str:
         k, i = (int(x[0]) for x in np.nonzero(proved != 1.0))
         reasons.append(
             f"the {('lower', 'upper')[k]} bound of scenario {i} took a step the proof does "
-            "not cover (its speed spanned more than one kink of the blend, or left the "
-            "range); the margin is the estimate from there on")
+            "not cover (its speed crossed a kink of the blend without being monotone, or "
+            "left the range; or its shaft speed changed sign inside it, or it needed more than "
+            f"{engine._MAX_CUTS} splits at kinks, or the force grew too fast with speed "
+            "over it; docs/margin.md §2, §3, §8, §9); the margin is the estimate from "
+            "there on")
     return "; ".join(reasons)
 
 
