@@ -3,7 +3,8 @@
 ``fuzzyship.partition``, ``fuzzyship.linearize``, ``fuzzyship.tune`` and
 ``fuzzyship.simulate`` are modules *and* the functions they are named after:
 ``fs.partition(...)`` calls the function, and ``fs.partition.rule_nodes`` (or
-``fuzzyship.partition.partition``) is still the module's content. Re-exporting the function under the module's name would hide the module.
+``fuzzyship.partition.partition``) is still the module's content. Re-exporting the
+function under the module's name would hide the module.
 """
 
 from __future__ import annotations
