@@ -63,3 +63,8 @@ def test_a_law_that_does_not_type_as_a_callback_keeps_the_dispatcher():
 
     assert first_class_law(law) is law
     assert first_class_law(_feedback(1.0)) is not None
+
+
+def test_the_callback_is_built_once_per_law():
+    law = _feedback(5e5)
+    assert first_class_law(law) is first_class_law(law)

@@ -317,6 +317,11 @@ def _is_njit(f) -> bool:
 
 
 _LAW_SIGNATURE = numba.float64(numba.float64, numba.float64)
+#: Each law's callback, built once: a control loop that simulates with the same law
+#: again must not compile it again. Entries live as long as the process, as numba's own
+#: compiled specialisations do (a callback refers to its law, so weak keys would not
+#: free them either).
+_CALLBACKS: dict = {}
 
 
 def first_class_law(law):
@@ -340,17 +345,22 @@ def first_class_law(law):
         The callback, or ``law`` itself when it does not compile with that signature
         (the engine then specialises on it, as before).
     """
+    callback = _CALLBACKS.get(law)
+    if callback is not None:
+        return callback
 
     def guarded(t, u):
         try:
             return law(t, u)
-        except Exception:  # noqa: BLE001 - a callback cannot raise: NaN is reported
+        except Exception:  # a callback cannot raise: the engine reports the NaN
             return np.nan
 
     try:
-        return numba.cfunc(_LAW_SIGNATURE)(guarded)
-    except Exception:  # noqa: BLE001 - any typing failure: keep the old path
-        return law
+        callback = numba.cfunc(_LAW_SIGNATURE)(guarded)
+    except Exception:  # any typing failure: the engine specialises on the dispatcher
+        callback = law
+    _CALLBACKS[law] = callback
+    return callback
 
 
 def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
