@@ -53,8 +53,8 @@ import numpy as np
 from .blend import TRAJECTORIES
 from .controllers import SpeedFeedback
 from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, join
-from .programme import Programme, _slope_changes, shaft_speed_argument
-from .simulate import Lines, _check_times, simulate
+from .programme import Programme, kept_corners, shaft_speed_argument
+from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, Uncertainty, check_keys
 
 __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS"]
@@ -353,10 +353,7 @@ class _Shared:
 
 def _shared(times, values) -> _Shared:
     # the same corners programme._corners keeps for all rows together
-    keep = np.ones(times.size, bool)
-    if times.size > 2:
-        keep[1:-1] = _slope_changes(times, values)
-    kept = np.flatnonzero(keep)
+    kept = np.flatnonzero(kept_corners(times, values))
     columns = []
     for p, j in enumerate(kept):
         columns.append(j)
@@ -639,7 +636,7 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
             or chunk_size < 1:
         raise ParameterError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     chunk_size = int(chunk_size)
-    t = _check_times(t)
+    t = check_times(t)
     if u0 is None:
         raise ParameterError("u0 is required: one start speed [m/s] per scenario")
     u0 = _array("u0", u0)

@@ -43,7 +43,8 @@ from .engine import FORCE_FEEDBACK, FORCE_NJIT, FORCE_PROGRAMME, FORCE_PROPELLER
 from .errors import DomainError, ParameterError, check_finite, warn_deprecated
 from .propulsion import RPM_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
-__all__ = ["Programme", "Drive", "as_drive", "shaft_speed_argument", "rpm_as_shaft_speed"]
+__all__ = ["Programme", "Drive", "as_drive", "kept_corners", "shaft_speed_argument",
+           "rpm_as_shaft_speed"]
 
 
 @dataclass(frozen=True)
@@ -227,15 +228,35 @@ def _corners(times, values, label, kind=FORCE_PROGRAMME, params=None) -> Drive:
     The first and last times are corners too: the value is held outside them.
     """
     values = np.atleast_2d(values)
-    keep = np.ones(times.size, bool)
-    if times.size > 2:
-        keep[1:-1] = _slope_changes(times, values)
+    keep = kept_corners(times, values)
     # a jump's two equal times are one stop: a step ends there, and the next one starts
     # on the segment after the jump
     stops = np.unique(times[keep])
     return Drive(kind, np.ascontiguousarray(times[keep]),
                  np.ascontiguousarray(values[:, keep]),
                  np.zeros(1) if params is None else params, stops=stops, label=label)
+
+
+def kept_corners(times, values) -> np.ndarray:
+    """Which times of a piecewise-linear programme are corners, for every row together.
+
+    Parameters
+    ----------
+    times : ndarray
+        Corner times [s] ``(P,)``, non-decreasing (a repeated time is a jump).
+    values : ndarray
+        Values ``(rows, P)``, in the programme's unit.
+
+    Returns
+    -------
+    ndarray of bool
+        ``(P,)``: the two ends, and every inner time where some row changes slope or
+        jumps. The others lie on a straight line and can be dropped.
+    """
+    keep = np.ones(times.size, bool)
+    if times.size > 2:
+        keep[1:-1] = _slope_changes(times, np.atleast_2d(values))
+    return keep
 
 
 def _slope_changes(times, values) -> np.ndarray:

@@ -54,7 +54,7 @@ from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
            "nominal_only", "run_lines", "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY",
-           "MAX_STEPS", "OUTPUTS"]
+           "MAX_STEPS", "OUTPUTS", "check_times"]
 
 # the integrator's settings live with it, in fuzzyship.engine
 STEP_RATE, RTOL, ATOL = engine.STEP_RATE, engine.RTOL, engine.ATOL
@@ -245,7 +245,24 @@ def _real(name: str, value):
     return value
 
 
-def _check_times(t) -> np.ndarray:
+def check_times(t) -> np.ndarray:
+    """Output times ``t`` [s] checked: real, finite, 1-D, at least 2, increasing.
+
+    Parameters
+    ----------
+    t : array_like
+        Output times [s].
+
+    Returns
+    -------
+    ndarray
+        ``t`` as floats.
+
+    Raises
+    ------
+    ParameterError
+        Naming what is wrong.
+    """
     if t is None:
         raise ParameterError("t is required: an increasing array of output times [s]")
     t = check_finite("t", _real("t", t))
@@ -590,7 +607,7 @@ def _exits(res, names) -> list[DomainExit]:
 
 
 def _prepare(model, thrust, t, u0, shaft_speed, current=None):
-    t = _check_times(t)
+    t = check_times(t)
     if u0 is None:
         raise ParameterError("u0 is required: the initial speed(s) [m/s]")
     _real("u0", u0)
