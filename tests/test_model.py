@@ -471,15 +471,29 @@ def test_derivative_with_feedback_thrust(model):
 
 
 def _fine_reference(model, u0, thrust, t_end, line="nominal"):
-    """solve_ivp on the blended model itself (DOP853, rtol 1e-12)."""
+    """solve_ivp on the blended model itself (DOP853, rtol 1e-12), restarted at every
+    kink of the blend it crosses: a step across one can fool the error estimate (on
+    table-astern, one atol gave 2e-6 m/s of error at t_end where the others agree to
+    1e-11)."""
     li = LINES.index(line)
 
     def rhs(_t, y):
         return (thrust - blend.evaluate(model.table, y, li)) / model.total_mass
 
-    sol = solve_ivp(rhs, (0.0, t_end), [u0], method="DOP853", rtol=1e-12,
-                    atol=1e-14 * max(1.0, abs(u0)))
-    return sol.y[0, -1]
+    ahead = list(model.table.kinks)
+    t, y = 0.0, float(u0)
+    while True:
+        events = [lambda _t, yy, k=k: yy[0] - k for k in ahead]
+        for ev in events:
+            ev.terminal = True
+        sol = solve_ivp(rhs, (t, t_end), [y], method="DOP853", rtol=1e-12,
+                        atol=1e-14 * max(1.0, abs(u0)), events=events or None)
+        assert sol.status >= 0, sol.message
+        t, y = float(sol.t[-1]), float(sol.y[0, -1])
+        if sol.status == 0:
+            return y
+        hit = next(i for i, te in enumerate(sol.t_events) if te.size)
+        y = float(ahead.pop(hit))  # the event's speed is the kink itself
 
 
 def test_step_matches_simulate_nominal_and_a_fine_reference(model):
