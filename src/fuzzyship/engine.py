@@ -237,6 +237,29 @@ def _programme(times, values, row, seg, t):
 
 
 @numba.njit(cache=True)
+def _segment_line(times, values, row, seg):
+    """The programme on segment ``seg`` as ``(t0, a, slope, low, high)``: its value at
+    ``t`` is :func:`_on_line`. Found once per segment, so that a stage costs no division."""
+    if seg < 0:
+        a = values[row, 0]
+        return 0.0, a, 0.0, a, a
+    if seg >= times.size - 1:
+        a = values[row, times.size - 1]
+        return 0.0, a, 0.0, a, a
+    t0 = times[seg]
+    a = values[row, seg]
+    b = values[row, seg + 1]
+    return t0, a, (b - a) / (times[seg + 1] - t0), min(a, b), max(a, b)
+
+
+@numba.njit(cache=True)
+def _on_line(line, t):
+    """The programme's value at ``t`` on a :func:`_segment_line` (never past its ends)."""
+    t0, a, slope, low, high = line
+    return min(max(a + (t - t0) * slope, low), high)
+
+
+@numba.njit(cache=True)
 def _propeller(params, unc, u, n):
     """Net propeller thrust [N] at speed ``u`` and shaft speed ``n``, at the line's worst
     case over the wake fraction and the current (the inflow ``a = (1 - w)(u - c)/D``
@@ -260,17 +283,24 @@ def _propeller(params, unc, u, n):
 
 
 @numba.njit(cache=True)
-def _force(kind, times, values, row, seg, params, user, generic, data, index, unc, t, u):
-    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``)."""
+def _force(kind, p, params, user, generic, data, index, unc, t, u):
+    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``);
+    ``p`` is the programme's value at ``t``: thrust, shaft speed or speed reference."""
     if kind == FORCE_NJIT:
         return _call_user(user, t, u)
-    p = _programme(times, values, row, seg, t)
     if kind == FORCE_PROGRAMME:
         return p
     if kind == FORCE_PROPELLER:
         return _propeller(params, unc, u, p)
-    # FORCE_FEEDBACK: params = (gain, low, high) with +-inf for no limit
-    f = blend_value(generic, data, index, 0, p, np.int64(0))[0] + params[0] * (p - u)
+    return _feedback(generic, data, index, params, p, u)
+
+
+@numba.njit(cache=True)
+def _feedback(generic, data, index, params, r, u):
+    """The built-in speed feedback's thrust [N] at reference ``r`` and speed ``u``:
+    ``params = (gain, low, high)``, with +-inf for no limit. (Its own function: inlined
+    into :func:`_force`, its blend evaluation made every other force's stage slower.)"""
+    f = blend_value(generic, data, index, 0, r, np.int64(0))[0] + params[0] * (r - u)
     return min(max(f, params[1]), params[2])
 
 
@@ -310,12 +340,19 @@ def _acceleration(unc, force, line_value):
     return net / unc[U_MPOS] if net >= 0.0 else net / unc[U_MNEG]
 
 
-@numba.njit(cache=True)
-def _rate(kind, times, values, row, seg, params, user, generic, data, index, line, unc, t, u,
-          piece):
-    """``(du/dt, piece)`` of one trajectory at ``(t, u)``; ``piece`` is the blend hint."""
+@numba.njit(cache=True, inline="always")
+def _rate(kind, p, params, user, generic, data, index, line, unc, t, u, piece):
+    """``(du/dt, piece)`` of one trajectory at ``(t, u)``, with the programme's value ``p``
+    there (:func:`_force`); ``piece`` is the blend hint.
+
+    Inlined, and a thrust programme's force taken here, not in :func:`_force`: this is
+    the stage evaluation, and a call with its dozen array arguments cost more than the
+    evaluation itself."""
     x, piece = blend_value(generic, data, index, line, u - unc[U_SHIFT], piece)
-    f = _force(kind, times, values, row, seg, params, user, generic, data, index, unc, t, u)
+    if kind == FORCE_PROGRAMME:
+        f = p
+    else:
+        f = _force(kind, p, params, user, generic, data, index, unc, t, u)
     return _acceleration(unc, f, x), piece
 
 
@@ -445,7 +482,7 @@ def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, o
     return j
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _emit(t, j, value, m, widen, mode, out_row, marg_row, margin_op, res, lo, hi, tol):
     """One output at time ``t`` [s]: store (or only track) ``value`` and its margin ``m``,
     and record the first time the widened line is outside ``[lo, hi]``."""
@@ -493,7 +530,7 @@ def _interior_extrema(u0, u1, h, ks, coef, acc, err, safety, res, x_end, base, e
         prev_d = d
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _track(res, value, margin):
     """Running minimum and maximum of the unwidened line, and the largest margin."""
     if value < res[2]:
@@ -653,24 +690,39 @@ _I1 = np.int64(1)
 _I4 = np.int64(4)
 
 
+def _bernstein_table(top):
+    """``[n, j, i] = C(j, i) / C(n, i)``, the weight of the power coefficient ``i`` in the
+    Bernstein coefficient ``j`` of degree ``n`` (exact ratios rounded once each)."""
+    from fractions import Fraction
+    from math import comb
+
+    out = np.zeros((top + 1, top + 1, top + 1))
+    for n in range(top + 1):
+        for j in range(n + 1):
+            for i in range(j + 1):
+                out[n, j, i] = float(Fraction(comb(j, i), comb(n, i)))
+    return out
+
+
+# the proof's polynomials have degree at most 13 (docs/margin.md §3); a table, because
+# the running products of binomials cost a chain of divisions on every step
+_BERN = _bernstein_table(13)
+
+
 @numba.njit(cache=True)
 def _bern_range(a, n):
-    """``(min, max)`` of the Bernstein coefficients of ``sum_i a[i] x^i`` (degree ``n``)
-    on [0, 1], which enclose its range there, and the size ``sum |terms|`` of their
-    computation (for the rounding term)."""
+    """``(min, max)`` of the Bernstein coefficients of ``sum_i a[i] x^i`` (degree ``n``
+    <= 13) on [0, 1], which enclose its range there, and the size ``sum |terms|`` of
+    their computation (for the rounding term)."""
     lo = np.inf
     hi = -np.inf
     size = 0.0
     for j in range(n + 1):
         b = 0.0
-        cj = 1.0  # C(j, i)
-        cn = 1.0  # C(n, i)
         for i in range(j + 1):
-            term = cj / cn * a[i]
+            term = _BERN[n, j, i] * a[i]
             b += term
             size += abs(term)
-            cj = cj * (j - i) / (i + 1)
-            cn = cn * (n - i) / (i + 1)
         lo = min(lo, b)
         hi = max(hi, b)
     return lo, hi, size
@@ -1233,9 +1285,10 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
     ks = np.empty(7)
     coef = np.empty(8)
     seg = _segment(times, t)
+    on = _segment_line(times, values, row, seg)  # the programme on that segment
     piece = np.int64(0)  # the blend's piece of the last evaluation: tried first next time
-    ks[0], piece = _rate(kind, times, values, row, seg, params, user, generic, data, index,
-                         line, unc, t, u, piece)
+    ks[0], piece = _rate(kind, _on_line(on, t), params, user, generic, data, index, line, unc,
+                         t, u, piece)
     h = min(h0, t_end - t, max_step)
     acc = 0.0
     steps = 0
@@ -1300,8 +1353,8 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
             else:
                 v = u
                 ts = t_q
-            val, piece = _rate(kind, times, values, row, seg, params, user, generic, data,
-                               index, line, unc, ts, v, piece)
+            val, piece = _rate(kind, _on_line(on, ts), params, user, generic, data, index,
+                               line, unc, ts, v, piece)
             if held == 0:
                 ks[s] = val
             else:
@@ -1333,6 +1386,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
                 if t >= t_stop:
                     # a corner: the next segment's one-sided rate decides, next time round
                     seg = _segment(times, t)
+                    on = _segment_line(times, values, row, seg)
                     while istop < stops.size and stops[istop] <= t:
                         istop += 1
                     phase = 0
@@ -1425,6 +1479,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
             if hit:
                 # past a corner: the programme's next segment, one-sided from here
                 seg = _segment(times, t)
+                on = _segment_line(times, values, row, seg)
                 while istop < stops.size and stops[istop] <= t:
                     istop += 1
             if crossed:
@@ -1436,8 +1491,8 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
                 if hit:
                     # one-sided just after a stop for a user force
                     ts = np.nextafter(t, np.inf) if kind == FORCE_NJIT else t
-                    ks[0], piece = _rate(kind, times, values, row, seg, params, user,
-                                         generic, data, index, line, unc, ts, u, piece)
+                    ks[0], piece = _rate(kind, _on_line(on, ts), params, user, generic, data,
+                                         index, line, unc, ts, u, piece)
                 else:
                     ks[0] = ks[6]
                 reach = _reach_next_kink(kinks, u - shift, ks[0])
@@ -1600,18 +1655,18 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
         d = 10.0 * (atol + rtol * abs(u))
         a = u - d
         b = u + d
-        below, _ = _rate(kind, times, values, zero, zero, times, user, generic, data, index,
-                         line, unc, 0.0, a, zero)
-        above, _ = _rate(kind, times, values, zero, zero, times, user, generic, data, index,
-                         line, unc, 0.0, b, zero)
+        below, _ = _rate(kind, thrust, times, user, generic, data, index, line, unc, 0.0, a,
+                         zero)
+        above, _ = _rate(kind, thrust, times, user, generic, data, index, line, unc, 0.0, b,
+                         zero)
         if below >= 0.0 and above <= 0.0:
             # [a, b] is invariant; the solution tends to the equilibrium in it: bisect
             for _ in range(60):
                 mid = 0.5 * (a + b)
                 if mid <= a or mid >= b:
                     break
-                r, _ = _rate(kind, times, values, zero, zero, times, user, generic, data,
-                             index, line, unc, 0.0, mid, zero)
+                r, _ = _rate(kind, thrust, times, user, generic, data, index, line, unc, 0.0,
+                             mid, zero)
                 if r > 0.0:
                     a = mid
                 elif r < 0.0:
