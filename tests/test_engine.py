@@ -328,3 +328,17 @@ def test_tiny_masses_and_long_horizons_are_refused_up_front(small):
         warnings.simplefilter("ignore")
         with pytest.raises(ParameterError, match="too fast for this horizon"):
             stiff.simulate(1.0, [0.0, 1e3], 1.0)
+
+
+def test_outward_moves_at_least_one_ulp_and_at_most_two():
+    rng = np.random.default_rng(7)
+    v = np.concatenate([rng.uniform(-50.0, 50.0, 2000), 2.0 ** np.arange(-30, 30),
+                        -(2.0 ** np.arange(-30, 30)), [0.0, 5e-324, -5e-324, 1e-310]])
+    for w, toward in ((1.0, np.inf), (-1.0, -np.inf)):
+        moved = engine.outward(v, w)
+        one = np.nextafter(v, toward)
+        two = np.nextafter(one, toward)
+        assert np.all(moved * w >= one * w)
+        assert np.all(moved * w <= two * w)
+        # the compiled form used by the engine's widening pass rounds the same way
+        assert engine._outward(float(v[3]), w) == moved[3]

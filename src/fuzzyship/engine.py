@@ -61,6 +61,7 @@ __all__ = [
     "RTOL", "ATOL", "STEP_RATE", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
     "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
+    "outward",
 ]
 
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
@@ -508,12 +509,28 @@ def _interior_extrema(u0, u1, h, ks, coef, acc, err, safety, res, x_end, base, e
     :func:`_dense_coefficients`.
     """
     c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
+    # the derivative's Bernstein coefficients on [0, x_end]: of one sign, it has no root
+    d1 = 2.0 * c1 * x_end
+    d2 = 3.0 * c2 * x_end * x_end
+    d3 = 4.0 * c3 * x_end * x_end * x_end
+    b1 = c0 + d1 / 3.0
+    b2 = c0 + (2.0 / 3.0) * d1 + d2 / 3.0
+    b3 = c0 + d1 + d2 + d3
+    if min(c0, b1, b2, b3) > 0.0 or max(c0, b1, b2, b3) < 0.0:
+        return
     prev_x = 0.0
     prev_d = c0
+    checked = False
     for i in range(1, 9):
         x = i / 8.0 * x_end
         d = c0 + x * (2.0 * c1 + x * (3.0 * c2 + x * 4.0 * c3))
         if prev_d * d < 0.0:
+            if not checked:
+                # near an equilibrium the derivative's sign flips on most steps: bisect
+                # only if an extremum could move the running extremes
+                checked = True
+                if _extrema_inside(u0, u1, coef, x_end, acc, err, safety, res, base, est):
+                    return
             a, b, da = prev_x, x, prev_d
             for _ in range(40):
                 mid = 0.5 * (a + b)
@@ -528,6 +545,44 @@ def _interior_extrema(u0, u1, h, ks, coef, acc, err, safety, res, x_end, base, e
             _track(res, value, base + est * safety * (acc + err + abs(value - hermite)))
         prev_x = x
         prev_d = d
+
+
+@numba.njit(cache=True)
+def _bern4(a0, a1, a2, a3, a4):
+    """``(min, max)`` of the Bernstein coefficients of the quartic ``sum a_i x^i`` on
+    [0, 1] (:func:`_bern_range` for degree 4, without an array)."""
+    b1 = a0 + 0.25 * a1
+    b2 = a0 + 0.5 * a1 + a2 / 6.0
+    b3 = a0 + 0.75 * a1 + 0.5 * a2 + 0.25 * a3
+    b4 = a0 + a1 + a2 + a3 + a4
+    return min(a0, b1, b2, b3, b4), max(a0, b1, b2, b3, b4)
+
+
+@numba.njit(cache=True)
+def _extrema_inside(u0, u_end, coef, x_end, acc, err, safety, res, base, est):
+    """Whether nothing on ``[0, x_end]`` of a step can move the running minimum, maximum
+    or largest margin of ``res`` (:func:`_interior_extrema`), nor pass the step's end
+    value ``u_end`` tracked after it: the Bernstein enclosures of the continuous
+    extension and of its gap to the Hermite interpolant, widened by a rounding term, are
+    inside them."""
+    x2 = x_end * x_end
+    a1 = coef[0] * x_end
+    a2 = coef[1] * x2
+    a3 = coef[2] * x2 * x_end
+    a4 = coef[3] * x2 * x2
+    h1 = coef[5] * x_end
+    h2 = coef[6] * x2
+    h3 = coef[7] * x2 * x_end
+    slack = 1e-14 * (abs(u0) + abs(a1) + abs(a2) + abs(a3) + abs(a4) + abs(coef[4])
+                     + abs(h1) + abs(h2) + abs(h3))
+    lo, hi = _bern4(u0, a1, a2, a3, a4)
+    if lo - slack < min(res[2], u_end) or hi + slack > max(res[3], u_end):
+        return False
+    if est == 0.0:
+        return True  # the margin inside is the step end's, tracked next
+    glo, ghi = _bern4(u0 - coef[4], a1 - h1, a2 - h2, a3 - h3, a4)
+    gap = max(abs(glo), abs(ghi)) + slack
+    return base + safety * (acc + err + gap) <= res[1]
 
 
 @numba.njit(cache=True, inline="always")
@@ -1042,9 +1097,19 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb
 
 @numba.njit(cache=True)
 def _piece_of(data, index, w):
+    """The rational piece holding the speed ``w`` (clipped to the first and last); a
+    bisection on the edges in place, as a slice would cost two reference counts."""
     pieces = index[3]
-    p = _count_at_most(data[index[4]:index[4] + pieces + 1], w) - 1
-    return min(max(p, 0), pieces - 1)
+    edges = index[4]
+    a = 0
+    z = pieces + 1
+    while a < z:
+        mid = (a + z) // 2
+        if data[edges + mid] <= w:
+            a = mid + 1
+        else:
+            z = mid
+    return min(max(a - 1, 0), pieces - 1)
 
 
 @numba.njit(cache=True)
@@ -1570,6 +1635,18 @@ def _scenario(i, generic, data, index, unc, lines, widens, margin_ops, kind, tim
         _widen(data, widens, margin_ops, lines, urow, out[:, i], scratch, margin[i])
 
 
+def outward(v, w):
+    """``v`` [m/s] moved by at least one unit in the last place in the direction ``w``
+    (+1 or -1; scalars or arrays): how a widened bound is rounded outward
+    (docs/margin.md §6). ``|v| 2.3e-16`` exceeds the spacing ``|v| 2^-52`` of the
+    doubles at ``v``, so the sum rounds past it. (np.nextafter, a call per output in
+    compiled code, made the widening pass twice as slow.)"""
+    return v + w * (abs(v) * 2.3e-16 + 5e-324)
+
+
+_outward = numba.njit(cache=True, inline="always")(outward)
+
+
 @numba.njit(cache=True)
 def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
     """Widen each bound's outputs outward by the common margin, the larger of the two
@@ -1603,7 +1680,7 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
             raw = rows[k, j]
             v = raw + w * common
             if common > 0.0:
-                v = np.nextafter(v, w * np.inf)  # the widening rounded outward
+                v = _outward(v, w)  # the widening rounded outward
             if w < 0 and raw - own >= lo + shift:
                 v = max(v, lo + shift)
             elif w > 0 and raw + own <= hi + shift:

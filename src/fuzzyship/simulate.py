@@ -814,8 +814,8 @@ def simulate(
     def lines(field):
         low, high = res[1, :, field], res[2, :, field]
         # the widening rounded outward (docs/margin.md §6)
-        down = np.where(largest > 0, np.nextafter(low - largest, -np.inf), low)
-        up = np.where(largest > 0, np.nextafter(high + largest, np.inf), high)
+        down = np.where(largest > 0, engine.outward(low - largest, -1.0), low)
+        up = np.where(largest > 0, engine.outward(high + largest, 1.0), high)
         low = np.where(low - res[1, :, 1] >= lo_low, np.maximum(down, lo_low), down)
         high = np.where(high + res[2, :, 1] <= hi_high, np.minimum(up, hi_high), up)
         return Lines(shape(res[0, :, field]), shape(low), shape(high))
