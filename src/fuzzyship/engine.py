@@ -745,37 +745,40 @@ _I1 = np.int64(1)
 _I4 = np.int64(4)
 
 
-def _bernstein_table(top):
-    """``[n, j, i] = C(j, i) / C(n, i)``, the weight of the power coefficient ``i`` in the
-    Bernstein coefficient ``j`` of degree ``n`` (exact ratios rounded once each)."""
-    from fractions import Fraction
+def _binomials(top):
+    """``C(n, i)`` and ``1 / C(n, i)`` for ``0 <= i <= n <= top`` (zero elsewhere)."""
     from math import comb
 
-    out = np.zeros((top + 1, top + 1, top + 1))
+    binom = np.zeros((top + 1, top + 1))
+    inverse = np.zeros((top + 1, top + 1))
     for n in range(top + 1):
-        for j in range(n + 1):
-            for i in range(j + 1):
-                out[n, j, i] = float(Fraction(comb(j, i), comb(n, i)))
-    return out
+        for i in range(n + 1):
+            binom[n, i] = comb(n, i)
+            inverse[n, i] = 1.0 / comb(n, i)
+    return binom, inverse
 
 
-# the proof's polynomials have degree at most 13 (docs/margin.md §3); a table, because
-# the running products of binomials cost a chain of divisions on every step
-_BERN = _bernstein_table(13)
+# the proof's polynomials have degree at most 13 (docs/margin.md §3). Tables, because the
+# running products of binomials cost a chain of divisions on every step; two small ones,
+# because numba will not cache code that holds a large global array
+_BINOM, _INV_BINOM = _binomials(13)
 
 
 @numba.njit(cache=True)
 def _bern_range(a, n):
     """``(min, max)`` of the Bernstein coefficients of ``sum_i a[i] x^i`` (degree ``n``
-    <= 13) on [0, 1], which enclose its range there, and the size ``sum |terms|`` of
-    their computation (for the rounding term)."""
+    <= 13) on [0, 1], ``b_j = sum_i C(j, i) / C(n, i) a_i``, which enclose its range
+    there, and the size ``sum |terms|`` of their computation (for the rounding term)."""
+    scaled = np.empty(n + 1)
+    for i in range(n + 1):
+        scaled[i] = a[i] * _INV_BINOM[n, i]
     lo = np.inf
     hi = -np.inf
     size = 0.0
     for j in range(n + 1):
         b = 0.0
         for i in range(j + 1):
-            term = _BERN[n, j, i] * a[i]
+            term = _BINOM[j, i] * scaled[i]
             b += term
             size += abs(term)
         lo = min(lo, b)
