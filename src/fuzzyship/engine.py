@@ -1714,12 +1714,18 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
     absolute tolerance, the solution stays within ``d`` of ``u`` for ever (it cannot
     cross ``u +- d``), and ``u`` is returned; otherwise the run goes on to
     ``max_steps``."""
-    times = np.zeros(1)
-    values = np.empty((1, 1))
+    # one allocation carved into the kernel's arrays: at a microsecond a call, each
+    # allocation counts
+    buf = np.empty(5 + _NRES)
+    times = buf[0:1]
+    times[0] = 0.0
+    values = buf[1:2].reshape((1, 1))
     values[0, 0] = thrust
-    t_out = np.array([0.0, dt])
-    res = np.empty(_NRES)
-    dummy = np.empty(1)
+    t_out = buf[2:4]
+    t_out[0] = 0.0
+    t_out[1] = dt
+    dummy = buf[4:5]
+    res = buf[5:]
     # typed, not literal, integers: the same compiled _trajectory as integrate_batch
     zero = np.int64(0)
     kind = np.int64(FORCE_PROGRAMME)

@@ -69,6 +69,8 @@ _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 
 # Types that take the scalar path of derivative() and step().
 _SCALARS = (float, int, np.float64)
+# the engine's settings, bound once for the scalar step (a module lookup each costs)
+_RTOL, _MAX_STEPS = engine.RTOL, engine.MAX_STEPS
 
 # No disturbance or current in SurgeModel.step's array path.
 _ZERO = np.zeros(())
@@ -1119,10 +1121,12 @@ class SurgeModel:
         """
         if type(on_exit) is not str or on_exit not in _EXIT_MODES:
             raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
-        if (type(u) in _SCALARS and type(thrust) in _SCALARS and type(dt) in _SCALARS
-                and type(line) is str and type(disturbance) in _SCALARS
-                and (current is None or type(current) in _SCALARS)):
-            # plain floats: no numpy on the way in or out
+        scalars = _SCALARS
+        if (type(u) in scalars and type(thrust) in scalars and type(dt) in scalars
+                and type(line) is str and type(disturbance) in scalars
+                and (current is None or type(current) in scalars)):
+            # plain floats: no numpy on the way in or out, and the kernel's fixed
+            # arguments looked up once per model (_scalar_kernel_args)
             li = _LINE_INDEX.get(line)
             if li is None:
                 li = blend.line_index(line)  # a deprecated name (warns), or an error
@@ -1130,21 +1134,19 @@ class SurgeModel:
             if not 0.0 < dt < math.inf:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             c = 0.0 if current is None else current
-            lo, hi = self.speed_range
+            generic, data, index, rows, first, atol, lo, hi = self._scalar_kernel_args
             if not (math.isfinite(u) and math.isfinite(thrust) and math.isfinite(disturbance)
                     and lo <= u - c <= hi):
                 self._check_scalar(u, thrust, disturbance, c)  # raises, saying why
-            row = self._own_rows[li]
+            row = rows[li]
             if disturbance or c:
                 row = known_forcing_rows(row, float(disturbance), float(c))
                 lo, hi = lo + c, hi + c
-            table = self.table
             # 1.0 * x: a float for the kernel (an int would be another signature)
             dt = 1.0 * dt
             speed, status, t_exit, _ = engine.step_one(
-                table.generic, table.data, table.index, li, row, 1.0 * thrust, dt,
-                min(self.first_step, dt), engine.RTOL, self.atol, engine.MAX_STEPS,
-                1.0 * u, engine.no_user_force)
+                generic, data, index, li, row, 1.0 * thrust, dt, first if first < dt else dt,
+                _RTOL, atol, _MAX_STEPS, 1.0 * u, None)
             if status:
                 raise ParameterError(
                     f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check "
@@ -1304,6 +1306,16 @@ class SurgeModel:
         """The engine's parameter row of each line for the model itself (no intervals)."""
         rows = line_rows(self)[0]
         return tuple(np.array(r) for r in rows)
+
+    @functools.cached_property
+    def _scalar_kernel_args(self) -> tuple:
+        """What :meth:`step` on plain floats passes to the engine unchanged on every call:
+        the blend table's arrays, the lines' parameter rows, the first trial step, the
+        absolute tolerance and the speed range."""
+        table = self.table
+        lo, hi = self.speed_range
+        return (table.generic, table.data, table.index, self._own_rows, self.first_step,
+                self.atol, lo, hi)
 
     @functools.cached_property
     def first_step(self) -> float:
