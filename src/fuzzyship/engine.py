@@ -61,7 +61,7 @@ __all__ = [
     "RTOL", "ATOL", "STEP_RATE", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
     "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
-    "outward",
+    "outward", "MAX_CUTS",
 ]
 
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
@@ -830,9 +830,11 @@ _WK_POLY = 119  # the defect's numerator P (13)
 _WK_AP = 133  # a propeller's inflow a(y) (4), or r - u of a feedback law
 _WK_V = 138  # v(x) on the step (4)
 _WK_DVS = 143  # its derivative (3)
-_MAX_CUTS = 12  # most places a step is split at (docs/margin.md §3, §9)
+#: The most places the proof splits one step at (docs/margin.md §3, §9): a step that
+#: needs more is not covered, and its bound falls back to the estimate.
+MAX_CUTS = 12
 _WK_CUTS = 147  # the brackets of the splits, two numbers each
-_WK_SIZE = _WK_CUTS + 2 * _MAX_CUTS
+_WK_SIZE = _WK_CUTS + 2 * MAX_CUTS
 
 
 @numba.njit(cache=True)
@@ -1183,7 +1185,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
             phi = delta / abs(p_b - p_a)
     # where the step is split: brackets [a, b] of a crossing, the part before ending at
     # b and the one after starting at a
-    cuts = work[_WK_CUTS:_WK_CUTS + 2 * _MAX_CUTS]
+    cuts = work[_WK_CUTS:_WK_CUTS + 2 * MAX_CUTS]
     nc = 0
     pa = _piece_of(data, index, vmin)
     pb = _piece_of(data, index, vmax)
@@ -1193,7 +1195,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
         for i in range(1, 5):
             dv[i - 1] = i * v[i]
         dlo, dhi, _ = _bern_range(dv, _I4 - 1)
-        if not (dlo > 0.0 or dhi < 0.0) or pb - pa > _MAX_CUTS:
+        if not (dlo > 0.0 or dhi < 0.0) or pb - pa > MAX_CUTS:
             return 0.0, 0.0, False
         up = dlo > 0.0
         for p in range(pa + 1, pb + 1):
@@ -1218,7 +1220,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
             for j in range(1, pieces):
                 e = data[index[4] + j]
                 if min(p_a, p_b) < e < max(p_a, p_b):
-                    if nc >= _MAX_CUTS:
+                    if nc >= MAX_CUTS:
                         return 0.0, 0.0, False
                     x = (e - p_a) / (p_b - p_a)
                     cuts[2 * nc] = max(0.0, x - 1e-12)

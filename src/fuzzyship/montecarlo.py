@@ -352,7 +352,7 @@ class _Shared:
 
 
 def _shared(times, values) -> _Shared:
-    # the same corners programme._corners keeps for all rows together
+    # the same corners programme.kept_corners keeps for all rows together
     kept = np.flatnonzero(kept_corners(times, values))
     columns = []
     for p, j in enumerate(kept):

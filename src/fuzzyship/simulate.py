@@ -939,7 +939,7 @@ def _rigour(model, drive, declared: bool, limited: bool, res) -> str:
             f"the {('lower', 'upper')[k]} bound of scenario {i} took a step the proof does "
             "not cover (its speed crossed a kink of the blend without being monotone, or "
             "left the range; or its shaft speed changed sign inside it, or it needed more than "
-            f"{engine._MAX_CUTS} splits at kinks, or the force grew too fast with speed "
+            f"{engine.MAX_CUTS} splits at kinks, or the force grew too fast with speed "
             "over it; docs/margin.md §2, §3, §8, §9); the margin is the estimate from "
             "there on")
     return "; ".join(reasons)
