@@ -277,22 +277,30 @@ def blend_value(generic, data, index, line, u, hint):  # pragma: no cover - see 
 
     With piecewise-linear memberships (trimf, trapmf) the blend is, between two kinks,
     exactly a cubic over a linear polynomial (:func:`_pieces`): one lookup and two
-    Horner evaluations. Otherwise it is :func:`blend_eval`. Which one is decided by the
-    *type* of ``generic`` (:attr:`BlendTable.generic`: None for the pieces), so each
-    compiled kernel holds only one of them and can inline it. ``hint`` is the piece of
-    the previous evaluation (any integer will do); the piece found is returned for the
-    next one (0 on the general path).
+    Horner evaluations. Otherwise it is :func:`blend_eval`. Which one is decided at run
+    time, by whether the table has rational pieces, so one compiled kernel serves every
+    table (each specialisation of the engine costs tens of seconds of compile on a cold
+    cache); ``generic`` is :attr:`BlendTable.generic`. ``hint`` is the piece of the
+    previous evaluation (any integer will do); the piece found is returned for the next
+    one (0 on the general path).
     """
     raise NotImplementedError("blend_value runs inside compiled code only")
 
 
 @numba.extending.overload(blend_value, jit_options={"cache": True})
 def _blend_value_impl(generic, data, index, line, u, hint):
-    if isinstance(generic, numba.types.NoneType):
-        return lambda generic, data, index, line, u, hint: _rational_value(data, index, line,
-                                                                           u, hint)
-    return lambda generic, data, index, line, u, hint: (blend_eval(data, index, line, u)[0],
-                                                        0)
+    def impl(generic, data, index, line, u, hint):
+        if index[3] > 0:
+            return _rational_value(data, index, line, u, hint)
+        return _general_value(data, index, line, u), np.int64(0)
+
+    return impl
+
+
+@numba.njit(cache=True)
+def _general_value(data, index, line, u):
+    """:func:`blend_eval`'s value, kept a call: the kernels inline only the pieces."""
+    return blend_eval(data, index, line, u)[0]
 
 
 @numba.njit(cache=True)
@@ -354,9 +362,10 @@ class BlendTable:
         Largest rule slope [N s/m]; the fastest rate of the model is ``max_slope / m``.
     nodes : tuple of ndarray
         Each regime's rule nodes [m/s].
-    generic : None or int
-        None when the blend is evaluated from its rational pieces (piecewise-linear
-        memberships), 0 for the general path; pass it to :func:`blend_value`.
+    generic : int
+        1 when the blend is evaluated from its rational pieces (piecewise-linear
+        memberships), 0 for the general path; pass it to :func:`blend_value` (which
+        decides by the table itself, so every table compiles the same kernels).
     cells : tuple of RegimeCells
         Each regime's membership, nodes and per-cell coefficients: the table in a form
         other back ends (:func:`fuzzyship.mpc.to_casadi`) can rebuild it from.
@@ -437,7 +446,7 @@ class BlendTable:
         cells = tuple(RegimeCells(m, nodes, coef) for (m, _, _), nodes, coef
                       in zip(regimes, all_nodes, coefs, strict=True))
         return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes),
-                   None if index[3] > 0 else 0, cells,
+                   1 if index[3] > 0 else 0, cells,
                    tuple(float(x) for x in np.asarray(edge_slopes, dtype=float)))
 
 

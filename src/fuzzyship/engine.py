@@ -61,7 +61,7 @@ __all__ = [
     "RTOL", "ATOL", "STEP_RATE", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
     "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
-    "outward", "MAX_CUTS",
+    "outward", "MAX_CUTS", "LAW_SIGNATURE",
 ]
 
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
@@ -160,10 +160,19 @@ _P = np.array([
 ])
 
 
-#: What fills the user-function slot when the force is built in. ``None`` keeps the
-#: kernels' signatures free of a function type, so they are cached across processes
-#: (a compiled user function is compiled into them on its first use instead).
-no_user_force = None
+#: The signature of a compiled force law ``f(t [s], u [m/s]) -> [N]`` as the kernels
+#: take it (:func:`fuzzyship.programme.first_class_law`).
+LAW_SIGNATURE = numba.float64(numba.float64, numba.float64)
+
+
+def _no_force(t, u):
+    return 0.0
+
+
+#: What fills the user-function slot when the force is built in: a callback of the same
+#: type as a user's law, so one compiled kernel serves both (each specialisation of the
+#: engine costs tens of seconds of compile on a cold cache).
+no_user_force = numba.cfunc(LAW_SIGNATURE, cache=True)(_no_force)
 
 
 def _call_user(user, t, u):  # pragma: no cover - replaced by the overload below
@@ -769,16 +778,13 @@ def _bern_range(a, n):
     """``(min, max)`` of the Bernstein coefficients of ``sum_i a[i] x^i`` (degree ``n``
     <= 13) on [0, 1], ``b_j = sum_i C(j, i) / C(n, i) a_i``, which enclose its range
     there, and the size ``sum |terms|`` of their computation (for the rounding term)."""
-    scaled = np.empty(n + 1)
-    for i in range(n + 1):
-        scaled[i] = a[i] * _INV_BINOM[n, i]
     lo = np.inf
     hi = -np.inf
     size = 0.0
     for j in range(n + 1):
         b = 0.0
         for i in range(j + 1):
-            term = _BINOM[j, i] * scaled[i]
+            term = _BINOM[j, i] * (_INV_BINOM[n, i] * a[i])
             b += term
             size += abs(term)
         lo = min(lo, b)
@@ -1696,7 +1702,7 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
 
 @numba.njit(cache=True)
 def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
-             user=no_user_force):
+             user):
     """Speed [m/s] after ``dt`` [s] under constant ``thrust`` [N]; the engine's scalar
     entry for :meth:`SurgeModel.step`.
 
@@ -1707,8 +1713,7 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
     that range (the time [s] from the start of the step, interpolated within the
     integration step that crossed, and the speed [m/s] at that step's end; ``inf`` and
     0 if none). Past an exit the blend is extrapolated, so the speed is not bounded
-    there. (``user`` is only the empty slot for a user force, passed in so the function
-    can be cached.)
+    there. (``user`` is only the slot for a user force: pass :data:`no_user_force`.)
 
     **Any dt.** The force is constant, so the ODE is autonomous and its solution
     monotone. The work is capped: after :data:`SETTLE_STEPS` steps, if the speed ``u``

@@ -70,7 +70,7 @@ _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 # Types that take the scalar path of derivative() and step().
 _SCALARS = (float, int, np.float64)
 # the engine's settings, bound once for the scalar step (a module lookup each costs)
-_RTOL, _MAX_STEPS = engine.RTOL, engine.MAX_STEPS
+_RTOL, _MAX_STEPS, _NO_FORCE = engine.RTOL, engine.MAX_STEPS, engine.no_user_force
 
 # No disturbance or current in SurgeModel.step's array path.
 _ZERO = np.zeros(())
@@ -1146,7 +1146,7 @@ class SurgeModel:
             dt = 1.0 * dt
             speed, status, t_exit, _ = engine.step_one(
                 generic, data, index, li, row, 1.0 * thrust, dt, first if first < dt else dt,
-                _RTOL, atol, _MAX_STEPS, 1.0 * u, None)
+                _RTOL, atol, _MAX_STEPS, 1.0 * u, _NO_FORCE)
             if status:
                 raise ParameterError(
                     f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check "

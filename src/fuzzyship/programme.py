@@ -39,7 +39,14 @@ import numba
 import numpy as np
 
 from .controllers import SpeedFeedback
-from .engine import FORCE_FEEDBACK, FORCE_NJIT, FORCE_PROGRAMME, FORCE_PROPELLER, no_user_force
+from .engine import (
+    FORCE_FEEDBACK,
+    FORCE_NJIT,
+    FORCE_PROGRAMME,
+    FORCE_PROPELLER,
+    LAW_SIGNATURE,
+    no_user_force,
+)
 from .errors import DomainError, ParameterError, check_finite, warn_deprecated
 from .propulsion import RPM_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
@@ -337,7 +344,7 @@ def _is_njit(f) -> bool:
     return isinstance(f, numba.core.registry.CPUDispatcher)
 
 
-_LAW_SIGNATURE = numba.float64(numba.float64, numba.float64)
+_LAW_SIGNATURE = LAW_SIGNATURE
 #: Each law's callback, built once: a control loop that simulates with the same law
 #: again must not compile it again. Entries live as long as the process, as numba's own
 #: compiled specialisations do (a callback refers to its law, so weak keys would not
