@@ -308,8 +308,11 @@ def _force(kind, p, params, user, generic, data, index, unc, t, u):
 @numba.njit(cache=True)
 def _feedback(generic, data, index, params, r, u):
     """The built-in speed feedback's thrust [N] at reference ``r`` and speed ``u``:
-    ``params = (gain, low, high)``, with +-inf for no limit. (Its own function: inlined
-    into :func:`_force`, its blend evaluation made every other force's stage slower.)"""
+    ``params = (gain, low, high)``, with +-inf for no limit.
+
+    Its own function: inlined into :func:`_force`, its blend evaluation made every
+    other force's stage slower.
+    """
     f = blend_value(generic, data, index, 0, r, np.int64(0))[0] + params[0] * (r - u)
     return min(max(f, params[1]), params[2])
 
@@ -1650,8 +1653,11 @@ def outward(v, w):
     """``v`` [m/s] moved by at least one unit in the last place in the direction ``w``
     (+1 or -1; scalars or arrays): how a widened bound is rounded outward
     (docs/margin.md §6). ``|v| 2.3e-16`` exceeds the spacing ``|v| 2^-52`` of the
-    doubles at ``v``, so the sum rounds past it. (np.nextafter, a call per output in
-    compiled code, made the widening pass twice as slow.)"""
+    doubles at ``v``, so the sum rounds past it.
+
+    np.nextafter, a call per output in compiled code, made the widening pass twice as
+    slow.
+    """
     return v + w * (abs(v) * 2.3e-16 + 5e-324)
 
 
