@@ -165,14 +165,11 @@ _P = np.array([
 LAW_SIGNATURE = numba.float64(numba.float64, numba.float64)
 
 
-def _no_force(t, u):
-    return 0.0
-
-
-#: What fills the user-function slot when the force is built in: a callback of the same
-#: type as a user's law, so one compiled kernel serves both (each specialisation of the
-#: engine costs tens of seconds of compile on a cold cache).
-no_user_force = numba.cfunc(LAW_SIGNATURE, cache=True)(_no_force)
+#: What fills the user-function slot when the force is built in. ``None``, not a
+#: callback of :data:`LAW_SIGNATURE`: a callback argument costs numba's dispatcher about
+#: 25 us to type and unbox on every call, which :meth:`SurgeModel.step` cannot afford.
+#: The kernels are therefore compiled once for ``None`` and once for callbacks.
+no_user_force = None
 
 
 def _call_user(user, t, u):  # pragma: no cover - replaced by the overload below
