@@ -291,12 +291,11 @@ def _propeller(params, unc, u, n):
 
 @numba.njit(cache=True)
 def _force(kind, p, params, user, generic, data, index, unc, t, u):
-    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``);
-    ``p`` is the programme's value at ``t``: thrust, shaft speed or speed reference."""
+    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``) for
+    every kind but a thrust programme, whose force ``p`` :func:`_rate` takes itself;
+    ``p`` is the programme's value at ``t``: shaft speed or speed reference."""
     if kind == FORCE_NJIT:
         return _call_user(user, t, u)
-    if kind == FORCE_PROGRAMME:
-        return p
     if kind == FORCE_PROPELLER:
         return _propeller(params, unc, u, p)
     return _feedback(generic, data, index, params, p, u)

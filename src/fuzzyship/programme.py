@@ -344,7 +344,6 @@ def _is_njit(f) -> bool:
     return isinstance(f, numba.core.registry.CPUDispatcher)
 
 
-_LAW_SIGNATURE = LAW_SIGNATURE
 #: Each law's callback, built once: a control loop that simulates with the same law
 #: again must not compile it again. Entries live as long as the process, as numba's own
 #: compiled specialisations do (a callback refers to its law, so weak keys would not
@@ -384,7 +383,7 @@ def first_class_law(law):
             return np.nan
 
     try:
-        callback = numba.cfunc(_LAW_SIGNATURE)(guarded)
+        callback = numba.cfunc(LAW_SIGNATURE)(guarded)
     except Exception:  # any typing failure: the engine specialises on the dispatcher
         callback = law
     _CALLBACKS[law] = callback
