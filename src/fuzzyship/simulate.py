@@ -360,7 +360,10 @@ def _python_force(drive: Drive, k: int, n: int):
                 value = f(te, ue)
             except Exception as exc:  # the user's code: say which callable and when
                 raise fail(exc, te, ue) from exc
-            out[e] = float(checked(value, te, ()))
+            if type(value) is float and math.isfinite(value):  # the common case, cheaply
+                out[e] = value
+            else:
+                out[e] = float(checked(value, te, ()))
         return out
 
     def force(tt, uu, members):
