@@ -272,7 +272,7 @@ def _rational_value(data, index, line, u, hint):
     return value, p
 
 
-def blend_value(generic, data, index, line, u, hint):  # pragma: no cover - see the overload
+def blend_value(data, index, line, u, hint):  # pragma: no cover - see the overload
     """``(R_line(u), piece)`` [N, -]: the engine's right-hand side.
 
     With piecewise-linear memberships (trimf, trapmf) the blend is, between two kinks,
@@ -280,7 +280,7 @@ def blend_value(generic, data, index, line, u, hint):  # pragma: no cover - see 
     Horner evaluations. Otherwise it is :func:`blend_eval`. Which one is decided at run
     time, by whether the table has rational pieces, so one compiled kernel serves every
     table (each specialisation of the engine costs tens of seconds of compile on a cold
-    cache); ``generic`` is :attr:`BlendTable.generic`. ``hint`` is the piece of the
+    cache). ``hint`` is the piece of the
     previous evaluation (any integer will do); the piece found is returned for the next
     one (0 on the general path).
     """
@@ -288,8 +288,8 @@ def blend_value(generic, data, index, line, u, hint):  # pragma: no cover - see 
 
 
 @numba.extending.overload(blend_value, jit_options={"cache": True})
-def _blend_value_impl(generic, data, index, line, u, hint):
-    def impl(generic, data, index, line, u, hint):
+def _blend_value_impl(data, index, line, u, hint):
+    def impl(data, index, line, u, hint):
         if index[3] > 0:
             return _rational_value(data, index, line, u, hint)
         return _general_value(data, index, line, u), np.int64(0)
@@ -304,13 +304,13 @@ def _general_value(data, index, line, u):
 
 
 @numba.njit(cache=True)
-def _blend_array(generic, data, index, line, u, value, slope, with_slope):
+def _blend_array(data, index, line, u, value, slope, with_slope):
     piece = 0
     for i in range(u.size):
         if with_slope:
             value[i], slope[i] = blend_eval(data, index, line[i], u[i])
         else:
-            value[i], piece = blend_value(generic, data, index, line[i], u[i], piece)
+            value[i], piece = blend_value(data, index, line[i], u[i], piece)
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,10 +362,6 @@ class BlendTable:
         Largest rule slope [N s/m]; the fastest rate of the model is ``max_slope / m``.
     nodes : tuple of ndarray
         Each regime's rule nodes [m/s].
-    generic : int
-        1 when the blend is evaluated from its rational pieces (piecewise-linear
-        memberships), 0 for the general path; pass it to :func:`blend_value` (which
-        decides by the table itself, so every table compiles the same kernels).
     cells : tuple of RegimeCells
         Each regime's membership, nodes and per-cell coefficients: the table in a form
         other back ends (:func:`fuzzyship.mpc.to_casadi`) can rebuild it from.
@@ -379,7 +375,6 @@ class BlendTable:
     kinks: np.ndarray
     max_slope: float
     nodes: tuple[np.ndarray, ...]
-    generic: int | None = 0
     cells: tuple[RegimeCells, ...] = ()
     edge_slopes: tuple[float, float] = (0.0, 0.0)
 
@@ -445,8 +440,7 @@ class BlendTable:
             coef.flags.writeable = False
         cells = tuple(RegimeCells(m, nodes, coef) for (m, _, _), nodes, coef
                       in zip(regimes, all_nodes, coefs, strict=True))
-        return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes),
-                   1 if index[3] > 0 else 0, cells,
+        return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes), cells,
                    tuple(float(x) for x in np.asarray(edge_slopes, dtype=float)))
 
 
@@ -561,7 +555,7 @@ def evaluate(table: BlendTable, u, line: int = NOMINAL, *, slope: bool = False):
     flat = np.array(arr.reshape(-1))
     value = np.empty_like(flat)
     deriv = np.empty_like(flat)
-    _blend_array(table.generic, table.data, table.index, lines, flat, value, deriv,
+    _blend_array(table.data, table.index, lines, flat, value, deriv,
                  bool(slope))
     value = value.reshape(arr.shape)
     if slope:

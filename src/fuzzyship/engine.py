@@ -290,7 +290,7 @@ def _propeller(params, unc, u, n):
 
 
 @numba.njit(cache=True)
-def _force(kind, p, params, user, generic, data, index, unc, t, u):
+def _force(kind, p, params, user, data, index, unc, t, u):
     """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``) for
     every kind but a thrust programme, whose force ``p`` :func:`_rate` takes itself;
     ``p`` is the programme's value at ``t``: shaft speed or speed reference."""
@@ -298,23 +298,23 @@ def _force(kind, p, params, user, generic, data, index, unc, t, u):
         return _call_user(user, t, u)
     if kind == FORCE_PROPELLER:
         return _propeller(params, unc, u, p)
-    return _feedback(generic, data, index, params, p, u)
+    return _feedback(data, index, params, p, u)
 
 
 @numba.njit(cache=True)
-def _feedback(generic, data, index, params, r, u):
+def _feedback(data, index, params, r, u):
     """The built-in speed feedback's thrust [N] at reference ``r`` and speed ``u``:
     ``params = (gain, low, high)``, with +-inf for no limit.
 
     Its own function: inlined into :func:`_force`, its blend evaluation made every
     other force's stage slower.
     """
-    f = blend_value(generic, data, index, 0, r, np.int64(0))[0] + params[0] * (r - u)
+    f = blend_value(data, index, 0, r, np.int64(0))[0] + params[0] * (r - u)
     return min(max(f, params[1]), params[2])
 
 
 @numba.njit(cache=True)
-def _saturation_fraction(kind, times, values, row, seg, params, generic, data, index, t0, u0,
+def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0, u0,
                          t1, u1):
     """Fraction of a step at which the built-in speed feedback enters or leaves its
     saturation, or its reference reaches a kink of the nominal line that gives its
@@ -330,8 +330,8 @@ def _saturation_fraction(kind, times, values, row, seg, params, generic, data, i
     high = params[2]
     if not (np.isfinite(low) or np.isfinite(high)):
         return theta
-    d0 = blend_value(generic, data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
-    d1 = blend_value(generic, data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
+    d0 = blend_value(data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
+    d1 = blend_value(data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
     for limit in (low, high):
         if np.isfinite(limit) and (d0 - limit) * (d1 - limit) < 0.0:
             x = (d0 - limit) / (d0 - d1)
@@ -350,18 +350,18 @@ def _acceleration(unc, force, line_value):
 
 
 @numba.njit(cache=True, inline="always")
-def _rate(kind, p, params, user, generic, data, index, line, unc, t, u, piece):
+def _rate(kind, p, params, user, data, index, line, unc, t, u, piece):
     """``(du/dt, piece)`` of one trajectory at ``(t, u)``, with the programme's value ``p``
     there (:func:`_force`); ``piece`` is the blend hint.
 
     Inlined, and a thrust programme's force taken here, not in :func:`_force`: this is
     the stage evaluation, and a call with its dozen array arguments cost more than the
     evaluation itself."""
-    x, piece = blend_value(generic, data, index, line, u - unc[U_SHIFT], piece)
+    x, piece = blend_value(data, index, line, u - unc[U_SHIFT], piece)
     if kind == FORCE_PROGRAMME:
         f = p
     else:
-        f = _force(kind, p, params, user, generic, data, index, unc, t, u)
+        f = _force(kind, p, params, user, data, index, unc, t, u)
     return _acceleration(unc, f, x), piece
 
 
@@ -1303,7 +1303,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
 
 
 @numba.njit(cache=True)
-def _trajectory(generic, data, index, line, unc, kind, times, values, row, params, user, stops,
+def _trajectory(data, index, line, unc, kind, times, values, row, params, user, stops,
                 t_out, u0, h0, max_step, rtol, atol, max_steps, mode, widen, safety, out_row,
                 marg_row, margin_op, hold, slopes, res):
     """Integrate one trajectory from ``t_out[0]`` to ``t_out[-1]``; fill ``res``.
@@ -1362,7 +1362,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
     seg = _segment(times, t)
     on = _segment_line(times, values, row, seg)  # the programme on that segment
     piece = np.int64(0)  # the blend's piece of the last evaluation: tried first next time
-    ks[0], piece = _rate(kind, _on_line(on, t), params, user, generic, data, index, line, unc,
+    ks[0], piece = _rate(kind, _on_line(on, t), params, user, data, index, line, unc,
                          t, u, piece)
     h = min(h0, t_end - t, max_step)
     acc = 0.0
@@ -1428,7 +1428,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
             else:
                 v = u
                 ts = t_q
-            val, piece = _rate(kind, _on_line(on, ts), params, user, generic, data, index,
+            val, piece = _rate(kind, _on_line(on, ts), params, user, data, index,
                                line, unc, ts, v, piece)
             if held == 0:
                 ks[s] = val
@@ -1495,7 +1495,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
         err = _error(h, ks)
         ratio = err / (atol + rtol * max(abs(u), abs(u_new)))
         cut = min(_kink_fraction(kinks, u - shift, u_new - shift),
-                  _saturation_fraction(kind, times, values, row, seg, params, generic, data,
+                  _saturation_fraction(kind, times, values, row, seg, params, data,
                                        index, t, u, t + h, u_new))
         h_next = _new_step(h, ratio, cut)
         if ratio <= 1.0 and cut >= 1.0:
@@ -1566,7 +1566,7 @@ def _trajectory(generic, data, index, line, unc, kind, times, values, row, param
                 if hit:
                     # one-sided just after a stop for a user force
                     ts = np.nextafter(t, np.inf) if kind == FORCE_NJIT else t
-                    ks[0], piece = _rate(kind, _on_line(on, ts), params, user, generic, data,
+                    ks[0], piece = _rate(kind, _on_line(on, ts), params, user, data,
                                          index, line, unc, ts, u, piece)
                 else:
                     ks[0] = ks[6]
@@ -1593,7 +1593,7 @@ def _flips(ks, thr):
 
 
 @numba.njit(cache=True, parallel=True)
-def integrate_batch(generic, data, index, unc, lines, widens, margin_ops, kind, times, values,
+def integrate_batch(data, index, unc, lines, widens, margin_ops, kind, times, values,
                     params, user, stops, t_out, u0, h0, max_step, rtol, atol, max_steps, mode,
                     safety, hold, slopes, out, margin, res):
     """Integrate ``len(lines)`` lines for each of ``len(u0)`` scenarios, in parallel.
@@ -1614,13 +1614,13 @@ def integrate_batch(generic, data, index, unc, lines, widens, margin_ops, kind, 
     (:func:`_trajectory`), 0 lets it carry on along the blend's extension.
     """
     for i in numba.prange(u0.size):
-        _scenario(np.int64(i), generic, data, index, unc, lines, widens, margin_ops, kind,
+        _scenario(np.int64(i), data, index, unc, lines, widens, margin_ops, kind,
                   times, values, params, user, stops, t_out, u0, h0, max_step, rtol, atol,
                   max_steps, mode, safety, hold, slopes, out, margin, res)
 
 
 @numba.njit(cache=True)
-def _scenario(i, generic, data, index, unc, lines, widens, margin_ops, kind, times, values,
+def _scenario(i, data, index, unc, lines, widens, margin_ops, kind, times, values,
               params, user, stops, t_out, u0, h0, max_step, rtol, atol, max_steps, mode, safety,
               hold, slopes, out, margin, res):
     """Every line of scenario ``i`` (the body of :func:`integrate_batch`'s parallel loop,
@@ -1636,7 +1636,7 @@ def _scenario(i, generic, data, index, unc, lines, widens, margin_ops, kind, tim
         else:
             out_row = out[0, 0]
             marg_row = margin[0]
-        _trajectory(generic, data, index, lines[k], urow[lines[k]], kind, times, values, row,
+        _trajectory(data, index, lines[k], urow[lines[k]], kind, times, values, row,
                     params,
                     user, stops, t_out, u0[i], h0, max_step, rtol, atol, max_steps, mode,
                     widens[k],
@@ -1703,7 +1703,7 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
 
 
 @numba.njit(cache=True)
-def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
+def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
              user):
     """Speed [m/s] after ``dt`` [s] under constant ``thrust`` [N]; the engine's scalar
     entry for :meth:`SurgeModel.step`.
@@ -1740,7 +1740,7 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
     kind = np.int64(FORCE_PROGRAMME)
     for attempt in range(2):
         cap = min(max_steps, SETTLE_STEPS) if attempt == 0 else max_steps
-        _trajectory(generic, data, index, line, unc, kind, times, values, zero, times, user,
+        _trajectory(data, index, line, unc, kind, times, values, zero, times, user,
                     times[:0], t_out, u0, h0, np.inf, rtol, atol, cap, np.int64(OUT_FINAL),
                     0.0, 0.0, dummy, dummy, zero, zero, dummy, res)
         if res[6] != 1.0 or res[4] < np.inf:
@@ -1750,9 +1750,9 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
         d = 10.0 * (atol + rtol * abs(u))
         a = u - d
         b = u + d
-        below, _ = _rate(kind, thrust, times, user, generic, data, index, line, unc, 0.0, a,
+        below, _ = _rate(kind, thrust, times, user, data, index, line, unc, 0.0, a,
                          zero)
-        above, _ = _rate(kind, thrust, times, user, generic, data, index, line, unc, 0.0, b,
+        above, _ = _rate(kind, thrust, times, user, data, index, line, unc, 0.0, b,
                          zero)
         if below >= 0.0 and above <= 0.0:
             # [a, b] is invariant; the solution tends to the equilibrium in it: bisect
@@ -1760,7 +1760,7 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
                 mid = 0.5 * (a + b)
                 if mid <= a or mid >= b:
                     break
-                r, _ = _rate(kind, thrust, times, user, generic, data, index, line, unc, 0.0,
+                r, _ = _rate(kind, thrust, times, user, data, index, line, unc, 0.0,
                              mid, zero)
                 if r > 0.0:
                     a = mid
@@ -1777,13 +1777,13 @@ def step_one(generic, data, index, line, unc, thrust, dt, h0, rtol, atol, max_st
 
 
 @numba.njit(cache=True)
-def _step_element(i, generic, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_steps,
+def _step_element(i, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_steps,
                   u0, out, exit_time, status, user):
     """Element ``i`` of :func:`step_many`; returns ``(left, failed)`` as 0 or 1."""
     line = lines[0] if lines.size == 1 else lines[i]
     row = unc[0, line] if unc.shape[0] == 1 else unc[i, line]
     f = thrust[0] if thrust.size == 1 else thrust[i]
-    speed, code, t_exit, _ = step_one(generic, data, index, line, row, f, dt, h0, rtol, atol,
+    speed, code, t_exit, _ = step_one(data, index, line, row, f, dt, h0, rtol, atol,
                                       max_steps, u0[i], user)
     # the range the line holds on; within the exit tolerance a final speed is at its end
     lo = data[0] + row[U_SHIFT]
@@ -1795,7 +1795,7 @@ def _step_element(i, generic, data, index, lines, unc, thrust, dt, h0, rtol, ato
 
 
 @numba.njit(cache=True)
-def step_many(generic, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_steps, u0, out,
+def step_many(data, index, lines, unc, thrust, dt, h0, rtol, atol, max_steps, u0, out,
               exit_time, status, user):
     """:func:`step_one` over the elements of ``u0``, serially.
 
@@ -1811,7 +1811,7 @@ def step_many(generic, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_
     left = 0
     failed = 0
     for i in range(u0.size):
-        a, b = _step_element(np.int64(i), generic, data, index, lines, unc, thrust, dt, h0,
+        a, b = _step_element(np.int64(i), data, index, lines, unc, thrust, dt, h0,
                              rtol, atol, max_steps, u0, out, exit_time, status, user)
         left += a
         failed += b
@@ -1819,7 +1819,7 @@ def step_many(generic, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_
 
 
 @numba.njit(cache=True, parallel=True)
-def step_many_parallel(generic, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_steps,
+def step_many_parallel(data, index, lines, unc, thrust, dt, h0, rtol, atol, max_steps,
                        u0, out, exit_time, status, user):
     """:func:`step_many` with the elements spread over threads (``numba.prange``): the
     same results, element for element; worth its start-up cost from about
@@ -1827,7 +1827,7 @@ def step_many_parallel(generic, data, index, lines, unc, thrust, dt, h0, rtol, a
     left = 0
     failed = 0
     for i in numba.prange(u0.size):
-        a, b = _step_element(np.int64(i), generic, data, index, lines, unc, thrust, dt, h0,
+        a, b = _step_element(np.int64(i), data, index, lines, unc, thrust, dt, h0,
                              rtol, atol, max_steps, u0, out, exit_time, status, user)
         left += a
         failed += b
@@ -1858,7 +1858,7 @@ def _lockstep_stage(active, u, h, t, ks, stage, t_stage, u_stage, stops, istop, 
 
 
 @numba.njit(cache=True)
-def _lockstep_derivs(generic, data, index, unc_of, lines, active, force, u_stage, ks, stage,
+def _lockstep_derivs(data, index, unc_of, lines, active, force, u_stage, ks, stage,
                      hints):
     bad = False
     for e in active:
@@ -1866,7 +1866,7 @@ def _lockstep_derivs(generic, data, index, unc_of, lines, active, force, u_stage
         if not np.isfinite(f):
             bad = True
         ue = unc_of[e]
-        x, hints[e] = blend_value(generic, data, index, lines[e], u_stage[e] - ue[U_SHIFT],
+        x, hints[e] = blend_value(data, index, lines[e], u_stage[e] - ue[U_SHIFT],
                                   hints[e])
         ks[e, stage] = _acceleration(ue, f, x)
     return bad
@@ -2077,7 +2077,7 @@ def _lockstep_hold_advance(data, unc_of, holding, t, u, t_b, r_b, r_held, held, 
     return keep[:nk], free[:nf]
 
 
-def integrate_lockstep(generic, data, index, unc, lines, widens, margin_ops, force, stops, t_out,
+def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops, t_out,
                        u0, h0, rtol, atol, max_steps, mode, safety, out, margin, res, hold=0,
                        max_step=np.inf):
     """:func:`integrate_batch` for a force given as a Python callable.
@@ -2155,7 +2155,7 @@ def integrate_lockstep(generic, data, index, unc, lines, widens, margin_ops, for
 
     def derivs(members, stage):
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(generic, data, index, unc_of, line_of, members, f, u_stage, ks, stage,
+        if _lockstep_derivs(data, index, unc_of, line_of, members, f, u_stage, ks, stage,
                             hints):
             bad = members[~np.isfinite(f[members])]
             res[bad, 6] = 2.0
@@ -2167,7 +2167,7 @@ def integrate_lockstep(generic, data, index, unc, lines, widens, margin_ops, for
         t_stage[members] = times
         u_stage[members] = u[members]
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(generic, data, index, unc_of, line_of, members, f, u_stage, kh, 0,
+        if _lockstep_derivs(data, index, unc_of, line_of, members, f, u_stage, kh, 0,
                             hints):
             res[members[~np.isfinite(f[members])], 6] = 2.0
         return kh[members, 0]

@@ -1134,7 +1134,7 @@ class SurgeModel:
             if not 0.0 < dt < math.inf:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             c = 0.0 if current is None else current
-            generic, data, index, rows, first, atol, lo, hi = self._scalar_kernel_args
+            data, index, rows, first, atol, lo, hi = self._scalar_kernel_args
             if not (math.isfinite(u) and math.isfinite(thrust) and math.isfinite(disturbance)
                     and lo <= u - c <= hi):
                 self._check_scalar(u, thrust, disturbance, c)  # raises, saying why
@@ -1145,7 +1145,7 @@ class SurgeModel:
             # 1.0 * x: a float for the kernel (an int would be another signature)
             dt = 1.0 * dt
             speed, status, t_exit, _ = engine.step_one(
-                generic, data, index, li, row, 1.0 * thrust, dt, first if first < dt else dt,
+                data, index, li, row, 1.0 * thrust, dt, first if first < dt else dt,
                 _RTOL, atol, _MAX_STEPS, 1.0 * u, _NO_FORCE)
             if status:
                 raise ParameterError(
@@ -1208,7 +1208,7 @@ class SurgeModel:
         if n:
             # out comes back clipped to each line's range (u - current in speed_range)
             left, failed = kernel(
-                table.generic, table.data, table.index, flat(lines, np.int64), rows,
+                table.data, table.index, flat(lines, np.int64), rows,
                 flat(thrust), dt, min(self.first_step, dt), engine.RTOL, self.atol,
                 engine.MAX_STEPS, u_flat, out, exit_time, status, engine.no_user_force)
         if failed:
@@ -1285,7 +1285,7 @@ class SurgeModel:
         def gap(tau):
             if tau <= 0.0:
                 return float(u) - edge
-            speed = engine.step_one(table.generic, table.data, table.index, li, row,
+            speed = engine.step_one(table.data, table.index, li, row,
                                     1.0 * thrust, 1.0 * tau, min(self.first_step, tau),
                                     engine.RTOL, self.atol, engine.MAX_STEPS, 1.0 * u,
                                     engine.no_user_force)[0]
@@ -1314,7 +1314,7 @@ class SurgeModel:
         absolute tolerance and the speed range."""
         table = self.table
         lo, hi = self.speed_range
-        return (table.generic, table.data, table.index, self._own_rows, self.first_step,
+        return (table.data, table.index, self._own_rows, self.first_step,
                 self.atol, lo, hi)
 
     @functools.cached_property

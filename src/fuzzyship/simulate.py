@@ -472,7 +472,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
         res = np.empty((k, n, len(engine.RESULT_FIELDS)))
         if n:
             engine.integrate_batch(
-                table.generic, table.data, table.index, rows, lines, widens, ops,
+                table.data, table.index, rows, lines, widens, ops,
                 drive.kind, drive.times, drive.values, drive.params, drive.user, drive.stops, t,
                 u0, h0, max_step, rtol, atol, MAX_STEPS, mode, MARGIN_SAFETY, hold,
                 engine.line_slope_bounds(table), out, margin, res)
@@ -480,7 +480,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
         res = np.empty((k * n, len(engine.RESULT_FIELDS)))
         if n:
             engine.integrate_lockstep(
-                table.generic, table.data, table.index, rows, lines, widens, ops,
+                table.data, table.index, rows, lines, widens, ops,
                 _python_force(drive, k, n), drive.stops, t, u0, h0, rtol, atol, MAX_STEPS,
                 mode, MARGIN_SAFETY, out, margin, res, hold=hold, max_step=max_step)
         res = res.reshape(k, n, len(engine.RESULT_FIELDS))
