@@ -338,14 +338,16 @@ def _python_force(drive: Drive, k: int, n: int):
                 f"{label} returned {value!r} at t = {_first(tt)!r} s, not a number [N] "
                 f"({name})"
             ) from None
-        try:
-            arr = np.broadcast_to(arr, shape)
-        except ValueError:
-            raise ParameterError(
-                f"{label} returned shape {arr.shape} at t = {_first(tt)!r} s; expected a "
-                f"number or shape {shape} like u ({name})"
-            ) from None
-        if not np.all(np.isfinite(arr)):
+        if arr.shape != shape:
+            try:
+                arr = np.broadcast_to(arr, shape)
+            except ValueError:
+                raise ParameterError(
+                    f"{label} returned shape {arr.shape} at t = {_first(tt)!r} s; expected a "
+                    f"number or shape {shape} like u ({name})"
+                ) from None
+        # a finite sum has no NaN or inf in it: one reduction instead of a mask and another
+        if not math.isfinite(arr.sum()) and not np.all(np.isfinite(arr)):
             raise ParameterError(
                 f"{label} returned a non-finite value at t = {_first(tt)!r} s: "
                 f"{arr.ravel()[:3].tolist()!r} [N] ({name})"
