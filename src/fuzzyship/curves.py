@@ -507,7 +507,11 @@ class TabulatedResistance(ResistanceCurve):
         r.flags.writeable = False
         object.__setattr__(self, "speed", u)
         object.__setattr__(self, "force", r)
-        object.__setattr__(self, "_pchip", interpolate.PchipInterpolator(u, r, extrapolate=False))
+        pchip = interpolate.PchipInterpolator(u, r, extrapolate=False)
+        object.__setattr__(self, "_pchip", pchip)
+        object.__setattr__(self, "_slope_coefficients", np.asarray(pchip.derivative().c))
+        # plain arrays for line_extrema: scipy's x and c properties cost more than its work
+        object.__setattr__(self, "_knots", np.asarray(pchip.x))
         object.__setattr__(self, "domain", (float(u[0]), float(u[-1])))
 
     def __eq__(self, other):
@@ -526,7 +530,8 @@ class TabulatedResistance(ResistanceCurve):
     def _checked(self, u):
         u = np.asarray(u, dtype=float)
         lo, hi = self.domain
-        if np.any((u < lo) | (u > hi)):
+        # two reductions, not two masks: NaN passes, as the PCHIP gives NaN for it
+        if u.size and (u.min() < lo or u.max() > hi):
             bad = u[(u < lo) | (u > hi)].ravel()[0]
             raise DomainError(
                 f"speed {float(bad)!r} m/s is outside the table's range [{lo!r}, {hi!r}] m/s; "
@@ -577,10 +582,15 @@ class TabulatedResistance(ResistanceCurve):
         # On each cubic piece the stationary points of R - slope*u are roots of a
         # quadratic; PPoly finds them exactly.
         self.check_interval(u_a, u_b)
-        dp = self._pchip.derivative()
-        coeffs = dp.c.copy()
+        x = self._knots
+        # only the pieces that overlap (u_a, u_b): the partitioner calls this for every
+        # trial interval, and each piece's roots do not depend on the others
+        i0 = max(int(np.searchsorted(x, u_a, side="right")) - 1, 0)
+        i1 = min(int(np.searchsorted(x, u_b, side="left")), x.size - 1)
+        coeffs = self._slope_coefficients[:, i0:i1].copy()
         coeffs[-1] -= slope
-        roots = interpolate.PPoly(coeffs, dp.x, extrapolate=False).roots(extrapolate=False)
+        roots = interpolate.PPoly.construct_fast(coeffs, x[i0:i1 + 1], extrapolate=False).roots(
+            extrapolate=False)
         roots = roots[np.isfinite(roots) & (roots > u_a) & (roots < u_b)]
         knots = self.speed[(self.speed > u_a) & (self.speed < u_b)]
         return _extrema_from_candidates(self, slope, np.concatenate([[u_a, u_b], roots, knots]))

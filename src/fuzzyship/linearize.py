@@ -138,8 +138,14 @@ class Linearization:
 
 
 def _check_interval(u_a, u_b) -> tuple[float, float]:
-    a = float(check_finite("u_a", u_a))
-    b = float(check_finite("u_b", u_b))
+    if (isinstance(u_a, float) and isinstance(u_b, float) and math.isfinite(u_a)
+            and math.isfinite(u_b)):
+        # the partitioner's bisection calls this half a million times for a fine
+        # tolerance; numpy's checks would be most of its time
+        a, b = float(u_a), float(u_b)
+    else:
+        a = float(check_finite("u_a", u_a))
+        b = float(check_finite("u_b", u_b))
     if not a < b:
         raise ParameterError(f"u_a must be < u_b, got u_a={u_a!r} and u_b={u_b!r} [m/s]")
     return a, b
