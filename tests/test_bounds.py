@@ -32,7 +32,7 @@ from fuzzyship.bounds import (
     subinterval_bounds,
     track_bounds,
 )
-from fuzzyship.errors import DomainError, FuzzyshipError
+from fuzzyship.errors import DomainError
 
 SQUARE = PowerLaw(1.0, 2.0)  # R = y**2 of eq. (2.1)
 PAPER_FORCE = Polynomial([1.0, 0.0, 1.0])  # F = t**2 + 1 of eq. (2.1)
@@ -453,7 +453,6 @@ def test_numerical_solution_refuses_times_outside_its_span():
 
 
 def test_numerical_solution_is_one_solution_whatever_times_are_asked():
-    # the engine re-runs for times it has not written; its steps do not depend on them
     sol = linear_solution(math.cos, 1.3, 0.2, 0.0, 1.0, mass=2.0, t_end=5.0)
     t = np.linspace(0.0, 5.0, 101)
     every = sol(t)
@@ -467,7 +466,7 @@ def test_numerical_solution_is_one_solution_whatever_times_are_asked():
 
 
 def test_numerical_sub_interval_switch_is_where_the_bound_crosses_the_node():
-    # a callable thrust goes through the engine; its switch time is the crossing of the
+    # a callable thrust is solved numerically; its switch time is the crossing of the
     # node by the linear solution, found against a tight reference
     t = np.linspace(0.0, 4.0, 41)
     res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], lambda s: s * s + 1, t, 4.0,
@@ -484,15 +483,6 @@ def test_numerical_sub_interval_switch_is_where_the_bound_crosses_the_node():
     assert res.lower_switch_times[0] == pytest.approx(float(ref.t_events[0][0]), abs=1e-9)
     assert seg(seg.t_stop) == pytest.approx(2.0, abs=1e-9)
 
-
-def test_a_numerical_solution_far_beyond_its_thrust_is_refused():
-    # a narrow thrust spike between the output times, which the samples cannot see
-    def spike(s):
-        return 1e9 * math.exp(-(((s - 0.5) / 0.01) ** 2))
-
-    with pytest.raises(FuzzyshipError, match="a thousand times the speeds its thrust at the "
-                                            "output times holds"):
-        linear_solution(spike, 1.0, 0.0, 0.0, 1.0, t_end=1.0)
 
 
 # -- the vocabulary of fuzzyship.simulate: thrust, u0, exits ---------------------------

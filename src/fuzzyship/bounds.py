@@ -16,9 +16,7 @@ left the speed range. Each bound is solved
 * in closed form when T is a polynomial: ``y = d*exp(-a t/m) + Q(t)`` with the
   particular solution ``Q = sum_k (-m)**k D**k (T - b) / a**(k+1)`` and the constant
   ``d`` of eqs. (1.14)-(1.15), found from ``y(t0) = u0``;
-* numerically for any callable T, by fuzzyship's one integrator (:mod:`fuzzyship.engine`,
-  adaptive Dormand-Prince 5(4)): a sub-interval's line is a one-rule blend whose range
-  is the sub-interval, and the engine cuts the step where the bound leaves it.
+* numerically (:func:`scipy.integrate.solve_ivp`, dense output) for any callable T.
 
 The thrust is a :class:`numpy.polynomial.Polynomial` (closed form), a number (a
 constant force) or a callable ``T(t)`` of time [s]. A bare array is refused: here it
@@ -30,8 +28,7 @@ With a partition of the speed range into sub-intervals (the paper's eq. 2.10) ea
 bound uses the lines of the sub-interval it is in and switches to the neighbour's
 lines at its *own* crossing time, found as an event: in closed form by bracketing the
 roots of the exponential polynomial ``y(t) - level`` between the roots of its
-derivatives (so no crossing is missed), numerically where the engine's continuous
-extension crosses the level. A bound
+derivatives (so no crossing is missed), numerically by ``solve_ivp`` events. A bound
 that leaves the whole range is reported (``result.exits`` and a
 :class:`~fuzzyship.errors.DomainWarning`); it is continued only on request.
 
@@ -59,11 +56,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.polynomial import Polynomial
-from scipy import optimize
+from scipy import integrate, optimize
 
-from .blend import BlendTable
 from .curves import as_curve
-from .engine import FORCE_PROGRAMME, STEP_RATE
 from .errors import (
     DomainError,
     DomainExit,
@@ -76,9 +71,6 @@ from .errors import (
     join,
 )
 from .linearize import Linearization, linearize
-from .membership import Membership
-from .programme import Drive
-from .simulate import run_lines
 
 __all__ = [
     "LinearSolution",
@@ -363,10 +355,8 @@ class LinearSolution:
         Initial time [s] and speed [m/s].
     particular : Polynomial or None
         Particular solution Q [m/s] (closed form).
-    ode : callable or None
-        Dense output (numerical): ``ode(t)`` gives shape ``(1, *t.shape)`` [m/s], as a
-        :class:`scipy.integrate.OdeSolution` does; here it re-runs the engine over the
-        span, whose steps do not depend on the times asked for.
+    ode : scipy.integrate.OdeSolution or None
+        Dense output (numerical).
     t_stop : float
         End of the time span [s] a numerical solution covers (inf for closed form).
     """
@@ -476,118 +466,34 @@ def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
 # -- numerical ------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
-class _LinePlant:
-    """One straight resistance line ``R = a u + c`` on ``[lo, hi]`` as the engine's plant.
-
-    A sub-interval of a crisp partition is a degenerate Takagi-Sugeno blend: one rule
-    whose membership is 1 on the whole range, so its three lines are the one line, and
-    the blend's straight continuation outside the range is that line too. What
-    :func:`fuzzyship.simulate.run_lines` reads of a model is here.
-    """
-
-    table: BlendTable
-    total_mass: float
-    first_step: float
-    atol: float
-    propeller: None = None
-    uncertainty: None = None
-
-
-def _line_plant(a, c, m, lo, hi, atol) -> _LinePlant:
-    node = (a, c, c, c)  # slope, then the nominal, upper and lower intercepts: all one
-    table = BlendTable.build((lo, hi), [(Membership("trapmf", (lo, lo, hi, hi)), [lo, hi],
-                                         [node, node])], (a, a), [], a)
-    return _LinePlant(table, m, STEP_RATE * m / a, atol)
-
-
-#: How far [m/s], in units of ``1 + |level| + |u| + max |T - c| / a`` (the thrust at the
-#: output times), a numerical solution with no sub-interval edge on one side may go: the
-#: engine needs a finite range. A stable linear solution stays within
-#: ``max(|u0|, sup |T - c| / a)``, so only a thrust far larger between the output times
-#: than at them gets there, and that is refused.
-_FAR = 1e3
-
-
-class _EngineDense:
-    """Dense output of a linear solution integrated by :mod:`fuzzyship.engine`.
-
-    ``known`` holds the values at some times, written by the run that found the
-    solution's span; any other time runs the engine again over the same span, writing
-    it. The engine's steps do not depend on the output times, so every call gives the
-    values of one and the same numerical solution. Returns shape ``(1, *t.shape)``, as
-    :class:`scipy.integrate.OdeSolution` does.
-    """
-
-    def __init__(self, run, t_start, t_end, known):
-        self._run, self._t_start, self._t_end = run, t_start, t_end
-        self._times, self._values = known
-
-    def __call__(self, t):
-        t = np.asarray(t, dtype=float)
-        times, values = self._times, self._values
-        at = np.clip(np.searchsorted(times, t), 0, times.size - 1)
-        if not np.array_equal(times[at], t):
-            inner = np.unique(t[(t > self._t_start) & (t < self._t_end)])
-            times = np.concatenate([[self._t_start], inner, [self._t_end]])
-            values = self._run(times)
-            at = np.searchsorted(times, t)
-        return values[at][None]
-
-
-def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, times=()):
-    """The engine on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None).
-
-    ``times`` [s] are written on the way and kept (the output grid of the caller).
-
-    ``events`` are ``(level, direction)`` pairs: none, the two ends of a sub-interval
-    (``(p_k, -1), (p_k+1, +1)``), or one end to come back through. They become the
-    range of a :class:`_LinePlant`, and the engine, holding a trajectory at the end it
-    leaves through (``docs/engine.md`` section 5), cuts the step where its continuous
-    extension crosses: that is the event.
-    """
+def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step):
+    """solve_ivp on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None)."""
     if t_end <= t_s:
         return LinearSolution(a, c, m, t_s, y_s, None, None, t_s), None
-    levels = [level for level, _ in events]
-    inner = np.unique(np.asarray(times, dtype=float))
-    grid = np.concatenate([[t_s], inner[(inner > t_s) & (inner < t_end)], [t_end]])
-    steady = max(abs(_force(thrust, float(x)) - c) for x in grid) / a
-    far = _FAR * (1.0 + abs(y_s) + max((abs(x) for x in levels), default=0.0) + steady)
-    if len(events) == 2:
-        lo, hi = levels
-    elif len(events) == 1:
-        lo, hi = (levels[0], levels[0] + far) if events[0][1] < 0 else (levels[0] - far,
-                                                                          levels[0])
-    else:
-        lo, hi = y_s - far, y_s + far
-    plant = _line_plant(a, c, m, lo, hi, atol)
-    drive = Drive(FORCE_PROGRAMME, np.zeros(1), np.zeros((1, 1)),
-                  python=lambda t, u: _force(thrust, t), scalar=True, label="thrust callable",
-                  name=getattr(thrust, "__name__", type(thrust).__name__))
-    start = np.array([y_s])
 
-    def run(times):
-        out, _, res = run_lines(plant, drive, times, start, lines=(0,), rtol=rtol,
-                                hold=True, max_step=max_step)
-        return out[0, 0], res[0, 0]
+    def rhs(t, y):
+        return [(_force(thrust, t) - a * y[0] - c) / m]
 
-    values, res = run(grid)
-    t_hit = float(res[4])
+    funcs = []
+    for level, direction in events:
+        def ev(t, y, level=level):
+            return y[0] - level
+
+        ev.terminal = True
+        ev.direction = direction
+        funcs.append(ev)
+    res = integrate.solve_ivp(
+        rhs, (t_s, t_end), [y_s], method="DOP853", rtol=rtol, atol=atol,
+        dense_output=True, events=funcs or None, max_step=max_step,
+    )
+    if res.status < 0:
+        raise FuzzyshipError(f"solve_ivp failed on [{t_s!r}, {t_end!r}] s: {res.message}")
     hit = None
-    if math.isfinite(t_hit):
-        through = hi if res[5] > hi else lo
-        known = [i for i, level in enumerate(levels) if level == through]
-        if not known:
-            raise FuzzyshipError(
-                f"the linear solution m dy/dt = T(t) - {a!r} y - {c!r} from y({t_s!r} s) = "
-                f"{y_s!r} m/s reached {through!r} m/s at t = {t_hit!r} s, a thousand times "
-                "the speeds its thrust at the output times holds: the thrust must be far "
-                "larger between them; give output times t that resolve it"
-            )
-        hit = (t_hit, known[0])
+    if res.status == 1:
+        hits = [(float(te[0]), i) for i, te in enumerate(res.t_events) if len(te)]
+        hit = min(hits)
     t_stop = hit[0] if hit else t_end
-    dense = _EngineDense(lambda times: run(times)[0], t_s, t_end, (grid, values))
-    return LinearSolution(a, c, m, t_s, y_s, None, dense, t_stop), hit
+    return LinearSolution(a, c, m, t_s, y_s, None, res.sol, t_stop), hit
 
 
 @_renamed_arguments(forcing="thrust", y0="u0")
@@ -625,11 +531,11 @@ def linear_solution(
     t_end : float, optional
         End of the time span [s]; required by the numerical method.
     method : {"auto", "closed", "numerical"}
-        ``"auto"`` uses the closed form for a polynomial thrust, the engine otherwise.
+        ``"auto"`` uses the closed form for a polynomial thrust, ``solve_ivp`` otherwise.
     rtol, atol : float
-        Error tolerances of the engine (:mod:`fuzzyship.engine`) [-, m/s].
+        Tolerances of ``solve_ivp`` (DOP853) [-, m/s].
     max_step : float
-        Largest step of the engine [s].
+        Largest step of ``solve_ivp`` [s].
 
     Returns
     -------
@@ -882,7 +788,7 @@ def _track_one(bound, lins, p, thrust, closed, t0, y0, t_end, mass, extrapolate,
                         break
         else:
             sol, hit = _numerical(thrust, a, c, mass, state.t, state.y, t_end, events,
-                                  opts["rtol"], opts["atol"], opts["max_step"], opts["times"])
+                                  opts["rtol"], opts["atol"], opts["max_step"])
         t_stop = hit[0] if hit else t_end
         segments.append(Segment(bound, k, state.kind, state.t, t_stop, state.visit_start, sol))
         if hit is None:
@@ -1176,7 +1082,7 @@ def track_bounds(
         raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
     rtol, atol = _check_tolerances(rtol, atol, max_step)
     thrust, closed = _thrust_and_method(thrust, method)
-    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "times": t}
+    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan)}
 
     t_end = float(np.max(t))
     tracked = {}
@@ -1252,18 +1158,18 @@ def bounding_solutions(
     mass : float, default 1
         ``m`` [kg] of ``m dy/dt = T - a y - b``.
     method : {"auto", "closed", "numerical"}
-        Closed form for a polynomial thrust, the engine otherwise (``"auto"``).
+        Closed form for a polynomial thrust, ``solve_ivp`` otherwise (``"auto"``).
     extrapolate : bool, default False
         What happens after a bound leaves ``[u_a, u_b]`` (always reported with a
         :class:`~fuzzyship.errors.DomainWarning` and in ``exits``): False gives NaN,
         True continues with the same lines, as the paper's Table 2.1 does for Y at
         t = 4 s.
     rtol : float, default 1e-11
-        Relative tolerance [-] of the engine (numerical method only).
+        Relative tolerance [-] of ``solve_ivp`` (numerical method only).
     atol : float, default 1e-12
-        Absolute tolerance [m/s] of the engine (numerical method only).
+        Absolute tolerance [m/s] of ``solve_ivp`` (numerical method only).
     max_step : float, default inf
-        Largest engine step [s] (numerical method only).
+        Largest ``solve_ivp`` step [s] (numerical method only).
 
     Returns
     -------
@@ -1335,11 +1241,11 @@ def subinterval_bounds(
     method : {"auto", "closed", "numerical"}
         As in :func:`bounding_solutions`.
     rtol : float, default 1e-11
-        Relative tolerance [-] of the engine (numerical method only).
+        Relative tolerance [-] of ``solve_ivp`` (numerical method only).
     atol : float, default 1e-12
-        Absolute tolerance [m/s] of the engine (numerical method only).
+        Absolute tolerance [m/s] of ``solve_ivp`` (numerical method only).
     max_step : float, default inf
-        Largest engine step [s] (numerical method only).
+        Largest ``solve_ivp`` step [s] (numerical method only).
     extrapolate : bool, default False
         After a bound leaves ``[breakpoints[0], breakpoints[-1]]``: NaN (False) or the
         edge sub-interval's lines (True). Either way the exit is reported.

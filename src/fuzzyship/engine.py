@@ -1,9 +1,10 @@
 """The one integrator: compiled adaptive Dormand-Prince 5(4) for ``m du/dt = F - R_line(u)``.
 
-Every trajectory fuzzyship computes goes through this module: :func:`fuzzyship.simulate`
-(nominal, lower and upper, one or many scenarios), :meth:`SurgeModel.step`, the tuner,
-the exact references and the paper's bounding solutions. ``docs/engine.md`` describes
-the method; in short:
+Every trajectory of the Takagi-Sugeno model goes through this module:
+:func:`fuzzyship.simulate` (nominal, lower and upper, one or many scenarios),
+:meth:`SurgeModel.step` and the tuner. (The exact references that check it, the trial
+fit and the paper's linear bounding solutions for a callable thrust use ``solve_ivp``.)
+``docs/engine.md`` describes the method; in short:
 
 * **One clock per trajectory.** Each (line, scenario) pair is an independent scalar
   ODE with its own adaptive step (Hairer, Norsett & Wanner's Dormand-Prince 5(4) with
