@@ -484,7 +484,6 @@ def test_numerical_sub_interval_switch_is_where_the_bound_crosses_the_node():
     assert seg(seg.t_stop) == pytest.approx(2.0, abs=1e-9)
 
 
-
 # -- the vocabulary of fuzzyship.simulate: thrust, u0, exits ---------------------------
 
 

@@ -280,9 +280,8 @@ def blend_value(data, index, line, u, hint):  # pragma: no cover - see the overl
     Horner evaluations. Otherwise it is :func:`blend_eval`. Which one is decided at run
     time, by whether the table has rational pieces, so one compiled kernel serves every
     table (each specialisation of the engine costs tens of seconds of compile on a cold
-    cache). ``hint`` is the piece of the
-    previous evaluation (any integer will do); the piece found is returned for the next
-    one (0 on the general path).
+    cache). ``hint`` is the piece of the previous evaluation (any integer will do); the
+    piece found is returned for the next one (0 on the general path).
     """
     raise NotImplementedError("blend_value runs inside compiled code only")
 

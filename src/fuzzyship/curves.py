@@ -509,8 +509,9 @@ class TabulatedResistance(ResistanceCurve):
         object.__setattr__(self, "force", r)
         pchip = interpolate.PchipInterpolator(u, r, extrapolate=False)
         object.__setattr__(self, "_pchip", pchip)
+        # for line_extrema, once: the derivative's pieces, and plain arrays, since
+        # scipy's x and c properties cost more than its work
         object.__setattr__(self, "_slope_coefficients", np.asarray(pchip.derivative().c))
-        # plain arrays for line_extrema: scipy's x and c properties cost more than its work
         object.__setattr__(self, "_knots", np.asarray(pchip.x))
         object.__setattr__(self, "domain", (float(u[0]), float(u[-1])))
 
