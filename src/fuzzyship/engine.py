@@ -469,26 +469,57 @@ def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, o
     ``base + est * safety * (error estimate)``: ``base`` the proved margin at the step's
     end (docs/margin.md), ``est`` 1 to add the estimate (0 when the margin is proved).
 
-    ``res`` holds the running minimum and maximum of the widened line, and its first
-    exit: a widened bound outside ``[lo, hi]`` at an output is not guaranteed there.
+    ``res`` holds the running minimum and maximum of the line, its largest margin
+    (:func:`_track`) and its first exit: a widened bound outside ``[lo, hi]`` at an
+    output is not guaranteed there.
     """
     nt = t_out.size
     if j >= nt or t_out[j] > t_b:
         return j
+    # everything the loop reads is held in locals and the running extremes are stored
+    # once at the end: with a store to out_row per output, the compiler cannot tell that
+    # coef and res are other arrays, and reloads them every time (5x slower). The
+    # arithmetic, and so every output, is that of _emit.
     inv_h = 1.0 / h
-    while j < nt and t_out[j] <= t_b:
-        if t_out[j] == t_b:
+    c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
+    g0, g1, g2, g3 = coef[4], coef[5], coef[6], coef[7]
+    fixed = acc + err
+    scale = est * safety
+    v_min, v_max, m_max, first_exit = res[2], res[3], res[1], res[4]
+    store = mode == OUT_ALL
+    store_margin = store and margin_op != 0
+    while j < nt:
+        tj = t_out[j]
+        if tj > t_b:
+            break
+        if tj == t_b:
             value = u1
-            e = acc + err
+            e = fixed
         else:
-            x = (t_out[j] - t_a) * inv_h
-            value = u0 + x * (coef[0] + x * (coef[1] + x * (coef[2] + x * coef[3])))
-            hermite = coef[4] + x * (coef[5] + x * (coef[6] + x * coef[7]))
-            e = acc + err + abs(value - hermite)
-        m = base + est * safety * e
-        _emit(t_out[j], j, value, m, widen, mode, out_row, marg_row, margin_op, res, lo, hi,
-              tol)
+            x = (tj - t_a) * inv_h
+            value = u0 + x * (c0 + x * (c1 + x * (c2 + x * c3)))
+            hermite = g0 + x * (g1 + x * (g2 + x * g3))
+            e = fixed + abs(value - hermite)
+        m = base + scale * e
+        if store:
+            out_row[j] = value
+            if store_margin:
+                marg_row[j] = m
+        if value < v_min:
+            v_min = value
+        if value > v_max:
+            v_max = value
+        if m > m_max:
+            m_max = m
+        w = value + widen * m
+        if (w < lo - tol or w > hi + tol) and tj < first_exit:
+            first_exit = tj
+            res[5] = w
         j += 1
+    res[1] = m_max
+    res[2] = v_min
+    res[3] = v_max
+    res[4] = first_exit
     return j
 
 
