@@ -1869,39 +1869,69 @@ def step_many_parallel(data, index, lines, unc, thrust, dt, h0, rtol, atol, max_
 # -- Python callables: all trajectories one step at a time --------------------------------
 
 
-@numba.njit(cache=True)
-def _lockstep_stage(active, u, h, t, ks, stage, t_stage, u_stage, stops, istop, hit, target):
-    """Times and speeds at which ``stage`` evaluates, for the active trajectories.
-
-    One-sided at a stop (a user callable may jump there): a first stage at a stop is
-    evaluated just after it, a stage at the end of a step that ends at one just before.
-    """
-    for e in active:
-        if stage == 0:
-            t_stage[e] = t[e]
-            if istop[e] > 0 and stops[istop[e] - 1] == t[e]:
-                t_stage[e] = np.nextafter(t[e], np.inf)
-            u_stage[e] = u[e]
-        else:
-            t_stage[e] = t[e] + _C[stage] * h[e]
-            if hit[e] and t_stage[e] >= target[e]:
-                t_stage[e] = np.nextafter(target[e], -np.inf)
-            u_stage[e] = _stage_speed(u[e], h[e], ks[e], stage)
+# The three kernels called for every trajectory on every step come in two compiled
+# variants from one body: serial, and in parallel (numba.prange over the active
+# trajectories) from PARALLEL_STEP_MIN of them, below which starting the threads, on
+# each of the seven or so calls per step, costs more than the second core gains. (A
+# function per trajectory, called from both, would be one home too, but a numba call
+# with a dozen array arguments costs more than the body.)
 
 
-@numba.njit(cache=True)
-def _lockstep_derivs(data, index, unc_of, lines, active, force, u_stage, ks, stage,
-                     hints):
-    bad = False
-    for e in active:
-        f = force[e]
-        if not np.isfinite(f):
-            bad = True
-        ue = unc_of[e]
-        x, hints[e] = blend_value(data, index, lines[e], u_stage[e] - ue[U_SHIFT],
-                                  hints[e])
-        ks[e, stage] = _acceleration(ue, f, x)
-    return bad
+def _lockstep_stage_kernel(parallel):
+    loop = numba.prange if parallel else range
+
+    @numba.njit(cache=True, parallel=parallel)
+    def lockstep_stage(active, u, h, t, ks, stage, t_stage, u_stage, stops, istop, hit,
+                       target):
+        """Times and speeds at which ``stage`` evaluates, for the active trajectories.
+
+        One-sided at a stop (a user callable may jump there): a first stage at a stop is
+        evaluated just after it, a stage at the end of a step that ends at one just
+        before.
+        """
+        for q in loop(active.size):
+            e = active[q]
+            if stage == 0:
+                t_stage[e] = t[e]
+                if istop[e] > 0 and stops[istop[e] - 1] == t[e]:
+                    t_stage[e] = np.nextafter(t[e], np.inf)
+                u_stage[e] = u[e]
+            else:
+                t_stage[e] = t[e] + _C[stage] * h[e]
+                if hit[e] and t_stage[e] >= target[e]:
+                    t_stage[e] = np.nextafter(target[e], -np.inf)
+                u_stage[e] = _stage_speed(u[e], h[e], ks[e], stage)
+
+    return lockstep_stage
+
+
+def _lockstep_derivs_kernel(parallel):
+    loop = numba.prange if parallel else range
+
+    @numba.njit(cache=True, parallel=parallel)
+    def lockstep_derivs(data, index, unc_of, lines, active, force, u_stage, ks, stage,
+                        hints):
+        """Stage ``stage``'s rates of the active trajectories under ``force`` [N], into
+        ``ks[:, stage]``; True if any of their forces is not finite."""
+        bad = 0
+        for q in loop(active.size):
+            e = active[q]
+            f = force[e]
+            if not np.isfinite(f):
+                bad += 1
+            ue = unc_of[e]
+            x, hints[e] = blend_value(data, index, lines[e], u_stage[e] - ue[U_SHIFT],
+                                      hints[e])
+            ks[e, stage] = _acceleration(ue, f, x)
+        return bad > 0
+
+    return lockstep_derivs
+
+
+_lockstep_stage = _lockstep_stage_kernel(False)
+_lockstep_stage_parallel = _lockstep_stage_kernel(True)
+_lockstep_derivs = _lockstep_derivs_kernel(False)
+_lockstep_derivs_parallel = _lockstep_derivs_kernel(True)
 
 
 @numba.njit(cache=True)
@@ -1922,122 +1952,150 @@ def _lockstep_prepare(active, t, h, stops, istop, t_end, hit, target, max_step):
             target[e] = t[e] + h[e]
 
 
-@numba.njit(cache=True)
-def _lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_out, jnext, acc,
-                     rtol, atol, safety, widens, margin_ops, mode, out, first, margin, res,
-                     rows, t_end, hit, target, steps, max_steps, hold, held, hh, hh_min, flips,
-                     h_floor, max_step):
-    """Accept or reject each active trajectory's step; return those still running free,
-    and those that have just left their range and are to be held at its end (``hold``
-    1; ``held`` is then +1 or -1 for them, and ``hh``, ``hh_min`` their sampling step).
+#: What became of a trajectory's step in the lockstep (:func:`_lockstep_accept`).
+_KEPT, _GRABBED, _DROPPED = 0, 1, 2
 
-    Trajectories that pass a programme corner need a fresh first stage: they are
-    flagged by ``hit`` and their ``ks[0]`` is recomputed by the caller.
-    """
-    kinks = data[index[2]:index[2] + index[1]]
-    keep = np.empty(active.size, dtype=np.int64)
-    grab = np.empty(active.size, dtype=np.int64)
-    coef = np.empty(8)
-    nk = 0
-    ng = 0
-    for e in active:
-        shift = unc_of[e, U_SHIFT]
-        lo = data[0] + shift
-        hi = data[1] + shift
-        tol = 1e-12 * max(1.0, abs(lo), abs(hi))
-        steps[e] += 1
-        r = res[e]
-        ke = ks[e]
-        u_new = u[e] + h[e] * (_A[6, 0] * ke[0] + _A[6, 2] * ke[2] + _A[6, 3] * ke[3]
-                               + _A[6, 4] * ke[4] + _A[6, 5] * ke[5])
-        if not np.isfinite(u_new) or not np.isfinite(ke[6]):
-            r[6] = 2.0
-            r[8] = t[e]
-            r[9] = u[e]
-            continue
-        if steps[e] > max_steps:
-            r[6] = 1.0
-            r[8] = t[e]
-            r[9] = u[e]
-            continue
-        thr = CHATTER_RATE * data[8] * max(1.0, abs(lo), abs(hi)) / unc_of[e, U_MPOS]
-        if h[e] >= h_floor:
-            flips[e] = 0
-        elif _flips(ke, thr):
-            flips[e] += 1
-            if flips[e] >= CHATTER_STEPS:
-                r[6] = 3.0
+
+def _lockstep_accept_kernel(parallel):
+    loop = numba.prange if parallel else range
+
+    @numba.njit(cache=True, parallel=parallel)
+    def lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_out, jnext,
+                        acc, rtol, atol, safety, widens, margin_ops, mode, out, first, margin,
+                        res, rows, t_end, hit, target, steps, max_steps, hold, held, hh,
+                        hh_min, flips, h_floor, max_step, coefs):
+        """Accept or reject each active trajectory's step; return those still running
+        free, and those that have just left their range and are to be held at its end
+        (``hold`` 1; ``held`` is then +1 or -1 for them, and ``hh``, ``hh_min`` their
+        sampling step). ``coefs`` holds a row of scratch per trajectory.
+
+        Trajectories that pass a programme corner need a fresh first stage: they are
+        flagged by ``hit`` and their ``ks[0]`` is recomputed by the caller.
+        """
+        kinks = data[index[2]:index[2] + index[1]]
+        fate = np.empty(active.size, dtype=np.int64)
+        for q in loop(active.size):
+            e = active[q]
+            coef = coefs[e]
+            shift = unc_of[e, U_SHIFT]
+            lo = data[0] + shift
+            hi = data[1] + shift
+            tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+            steps[e] += 1
+            r = res[e]
+            ke = ks[e]
+            u_new = u[e] + h[e] * (_A[6, 0] * ke[0] + _A[6, 2] * ke[2] + _A[6, 3] * ke[3]
+                                   + _A[6, 4] * ke[4] + _A[6, 5] * ke[5])
+            if not np.isfinite(u_new) or not np.isfinite(ke[6]):
+                r[6] = 2.0
                 r[8] = t[e]
                 r[9] = u[e]
+                fate[q] = _DROPPED
                 continue
-        err = _error(h[e], ke)
-        ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
-        cut = _kink_fraction(kinks, u[e] - shift, u_new - shift)
-        h_next = _new_step(h[e], ratio, cut)
-        passed = False
-        grabbed = False
-        if ratio <= 1.0 and cut >= 1.0:
-            t_new = target[e]
-            if mode == OUT_ALL:
-                out_row = out[rows[e, 0], rows[e, 1]]
-                marg_row = first[rows[e, 1]] if margin_ops[e] == 1 else margin[rows[e, 1]]
+            if steps[e] > max_steps:
+                r[6] = 1.0
+                r[8] = t[e]
+                r[9] = u[e]
+                fate[q] = _DROPPED
+                continue
+            thr = CHATTER_RATE * data[8] * max(1.0, abs(lo), abs(hi)) / unc_of[e, U_MPOS]
+            if h[e] >= h_floor:
+                flips[e] = 0
+            elif _flips(ke, thr):
+                flips[e] += 1
+                if flips[e] >= CHATTER_STEPS:
+                    r[6] = 3.0
+                    r[8] = t[e]
+                    r[9] = u[e]
+                    fate[q] = _DROPPED
+                    continue
+            err = _error(h[e], ke)
+            ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
+            cut = _kink_fraction(kinks, u[e] - shift, u_new - shift)
+            h_next = _new_step(h[e], ratio, cut)
+            passed = False
+            grabbed = False
+            if ratio <= 1.0 and cut >= 1.0:
+                t_new = target[e]
+                if mode == OUT_ALL:
+                    out_row = out[rows[e, 0], rows[e, 1]]
+                    marg_row = first[rows[e, 1]] if margin_ops[e] == 1 else margin[rows[e, 1]]
+                else:
+                    out_row = out[0, 0]
+                    marg_row = margin[0]
+                # with hold, a step that leaves is cut where it crosses the end (x of it)
+                grabbed = hold != 0 and (u_new > hi + tol or u_new < lo - tol)
+                x = 1.0
+                u_end = u_new
+                if mode != OUT_FINAL or grabbed:
+                    _dense_coefficients(u[e], u_new, h[e], ke, coef)
+                if grabbed:
+                    held[e] = 1 if u_new > hi else -1
+                    u_end = hi if held[e] > 0 else lo
+                    x = _crossing_fraction(u[e], u_end, held[e], coef)
+                    if x < 1.0:
+                        t_new = t[e] + x * h[e]
+                if mode != OUT_FINAL:
+                    jnext[e] = _outputs(t_out, jnext[e], t[e], h[e], t_new, u[e], u_end, ke,
+                                        acc[e], err, safety, widens[e], mode, out_row, marg_row,
+                                        margin_ops[e], r, lo, hi, tol, coef, 0.0, 1.0)
+                    _interior_extrema(u[e], u_new, h[e], ke, coef, acc[e], err, safety, r, x, 0.0,
+                                      1.0)
+                acc[e] += err
+                if grabbed:
+                    if t_new < r[4]:
+                        r[4] = t_new
+                        r[5] = u_new
+                else:
+                    _note_exit(r, lo, hi, tol, t[e], h[e], u[e], u_new,
+                               u_new + widens[e] * safety * acc[e])
+                _track(r, u_end, safety * acc[e])
+                u[e] = u_end
+                t[e] = t_new
+                if hit[e] and x >= 1.0:
+                    while istop[e] < stops.size and stops[istop[e]] <= t[e]:
+                        istop[e] += 1
+                    passed = not grabbed
+                if grabbed:
+                    hh[e] = min(h_next, max_step)
+                    hh_min[e] = hh[e]
+                elif not hit[e]:
+                    ke[0] = ke[6]
+                    reach = _reach_next_kink(kinks, u[e] - shift, ke[0])
+                    if 0.0 < reach < h_next:
+                        h_next = reach
+            hit[e] = passed
+            h[e] = h_next
+            if t[e] < t_end:
+                fate[q] = _GRABBED if grabbed else _KEPT
             else:
-                out_row = out[0, 0]
-                marg_row = margin[0]
-            # with hold, a step that leaves is cut where it crosses the end (x of it)
-            grabbed = hold != 0 and (u_new > hi + tol or u_new < lo - tol)
-            x = 1.0
-            u_end = u_new
-            if mode != OUT_FINAL or grabbed:
-                _dense_coefficients(u[e], u_new, h[e], ke, coef)
-            if grabbed:
-                held[e] = 1 if u_new > hi else -1
-                u_end = hi if held[e] > 0 else lo
-                x = _crossing_fraction(u[e], u_end, held[e], coef)
-                if x < 1.0:
-                    t_new = t[e] + x * h[e]
-            if mode != OUT_FINAL:
-                jnext[e] = _outputs(t_out, jnext[e], t[e], h[e], t_new, u[e], u_end, ke,
-                                    acc[e], err, safety, widens[e], mode, out_row, marg_row,
-                                    margin_ops[e], r, lo, hi, tol, coef, 0.0, 1.0)
-                _interior_extrema(u[e], u_new, h[e], ke, coef, acc[e], err, safety, r, x, 0.0,
-                                  1.0)
-            acc[e] += err
-            if grabbed:
-                if t_new < r[4]:
-                    r[4] = t_new
-                    r[5] = u_new
-            else:
-                _note_exit(r, lo, hi, tol, t[e], h[e], u[e], u_new,
-                           u_new + widens[e] * safety * acc[e])
-            _track(r, u_end, safety * acc[e])
-            u[e] = u_end
-            t[e] = t_new
-            if hit[e] and x >= 1.0:
-                while istop[e] < stops.size and stops[istop[e]] <= t[e]:
-                    istop[e] += 1
-                passed = not grabbed
-            if grabbed:
-                hh[e] = min(h_next, max_step)
-                hh_min[e] = hh[e]
-            elif not hit[e]:
-                ke[0] = ke[6]
-                reach = _reach_next_kink(kinks, u[e] - shift, ke[0])
-                if 0.0 < reach < h_next:
-                    h_next = reach
-        hit[e] = passed
-        h[e] = h_next
-        if t[e] < t_end:
-            if grabbed:
-                grab[ng] = e
-                ng += 1
-            else:
-                keep[nk] = e
-                nk += 1
-        else:
-            r[0] = u[e]
-            r[7] = steps[e]
+                fate[q] = _DROPPED
+                r[0] = u[e]
+                r[7] = steps[e]
+        return _lockstep_split(active, fate)
+
+    return lockstep_accept
+
+
+@numba.njit(cache=True)
+def _lockstep_split(active, fate):
+    """``active`` by fate: (kept, grabbed), each in the order of ``active``."""
+    keep = np.empty(active.size, dtype=np.int64)
+    grab = np.empty(active.size, dtype=np.int64)
+    nk = 0
+    ng = 0
+    for q in range(active.size):
+        if fate[q] == _KEPT:
+            keep[nk] = active[q]
+            nk += 1
+        elif fate[q] == _GRABBED:
+            grab[ng] = active[q]
+            ng += 1
     return keep[:nk], grab[:ng]
+
+
+_lockstep_accept = _lockstep_accept_kernel(False)
+_lockstep_accept_parallel = _lockstep_accept_kernel(True)
 
 
 @numba.njit(cache=True)
@@ -2185,10 +2243,21 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
     fresh = active
     holding = np.empty(0, np.int64)
 
+    coefs = np.empty((size, 8))  # each trajectory's dense-output scratch
+
+    def stage_at(members, stage):
+        many = members.size >= PARALLEL_STEP_MIN
+        kernel = _lockstep_stage_parallel if many else _lockstep_stage
+        kernel(members, u, h, t, ks, stage, t_stage, u_stage, stops, istop, hit, target)
+
+    def rates(members, f, into, stage):
+        many = members.size >= PARALLEL_STEP_MIN
+        kernel = _lockstep_derivs_parallel if many else _lockstep_derivs
+        return kernel(data, index, unc_of, line_of, members, f, u_stage, into, stage, hints)
+
     def derivs(members, stage):
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(data, index, unc_of, line_of, members, f, u_stage, ks, stage,
-                            hints):
+        if rates(members, f, ks, stage):
             bad = members[~np.isfinite(f[members])]
             res[bad, 6] = 2.0
             return members[np.isfinite(f[members])]
@@ -2199,8 +2268,7 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
         t_stage[members] = times
         u_stage[members] = u[members]
         f = force(t_stage, u_stage, members)
-        if _lockstep_derivs(data, index, unc_of, line_of, members, f, u_stage, kh, 0,
-                            hints):
+        if rates(members, f, kh, 0):
             res[members[~np.isfinite(f[members])], 6] = 2.0
         return kh[members, 0]
 
@@ -2225,22 +2293,23 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
         released = np.empty(0, np.int64)
         if active.size:
             if fresh.size:  # first stage at the start or just past a corner or a hold
-                _lockstep_stage(fresh, u, h, t, ks, 0, t_stage, u_stage, stops, istop, hit,
-                                target)
+                stage_at(fresh, 0)
                 ok = derivs(fresh, 0)
                 if ok.size != fresh.size:
                     active = np.setdiff1d(active, np.setdiff1d(fresh, ok))
             _lockstep_prepare(active, t, h, stops, istop, t_end, hit, target, max_step)
             for s in range(1, 7):
-                _lockstep_stage(active, u, h, t, ks, s, t_stage, u_stage, stops, istop, hit,
-                                target)
+                stage_at(active, s)
                 ok = derivs(active, s)
                 if ok.size != active.size:
                     active = ok
-            active, grabbed = _lockstep_accept(
+            many = active.size >= PARALLEL_STEP_MIN
+            accept = _lockstep_accept_parallel if many else _lockstep_accept
+            active, grabbed = accept(
                 data, index, unc_of, active, t, u, h, ks, stops, istop, t_out, jnext, acc, rtol,
                 atol, safety, widen_of, op_of, mode, out, first, margin, res, rows, t_end, hit,
-                target, steps, max_steps, hold, held, hh, hh_min, flips, h_floor, max_step)
+                target, steps, max_steps, hold, held, hh, hh_min, flips, h_floor, max_step,
+                coefs)
             fresh = active[hit[active]]
             if grabbed.size:
                 r = rates_at_end(grabbed, t[grabbed])
