@@ -805,17 +805,18 @@ _BINOM, _INV_BINOM = _binomials(13)
 
 
 @numba.njit(cache=True)
-def _bern_range(a, n):
-    """``(min, max)`` of the Bernstein coefficients of ``sum_i a[i] x^i`` (degree ``n``
-    <= 13) on [0, 1], ``b_j = sum_i C(j, i) / C(n, i) a_i``, which enclose its range
-    there, and the size ``sum |terms|`` of their computation (for the rounding term)."""
+def _bern_range(work, a, n):
+    """``(min, max)`` of the Bernstein coefficients of ``sum_i a_i x^i`` (degree ``n``
+    <= 13, its coefficients at offset ``a`` of the proof's scratch ``work``) on [0, 1],
+    ``b_j = sum_i C(j, i) / C(n, i) a_i``, which enclose its range there, and the size
+    ``sum |terms|`` of their computation (for the rounding term)."""
     lo = np.inf
     hi = -np.inf
     size = 0.0
     for j in range(n + 1):
         b = 0.0
         for i in range(j + 1):
-            term = _BINOM[j, i] * (_INV_BINOM[n, i] * a[i])
+            term = _BINOM[j, i] * (_INV_BINOM[n, i] * work[a + i])
             b += term
             size += abs(term)
         lo = min(lo, b)
@@ -824,20 +825,23 @@ def _bern_range(a, n):
 
 
 @numba.njit(cache=True)
-def _poly_mul(a, na, b, nb, out):
-    """``out[0:na+nb+1] = a * b`` for polynomials of degrees ``na`` and ``nb``; the rest
-    of ``out`` is zeroed."""
-    for k in range(out.size):
-        out[k] = 0.0
+def _poly_mul(work, a, na, b, nb, out):
+    """``work[out:out+na+nb+1] = a * b`` for the polynomials of degrees ``na`` and ``nb``
+    at offsets ``a`` and ``b`` of the proof's scratch ``work``; the rest of the 14
+    places at ``out`` is zeroed."""
+    # offsets, not slices, here and in _bern_range and _reparam: the proof calls them a
+    # dozen times a step, and a numba call with three array arguments made it 15 % slower
+    for k in range(14):
+        work[out + k] = 0.0
     for i in range(na + 1):
         for j in range(nb + 1):
-            out[i + j] += a[i] * b[j]
+            work[out + i + j] += work[a + i] * work[b + j]
 
 
 @numba.njit(cache=True)
-def _reparam(v, xa, xb, out):
+def _reparam(work, v, xa, xb, out):
     """The quartic ``v`` on ``[xa, xb]`` as a quartic in ``y`` on [0, 1]:
-    ``out(y) = v(xa + (xb - xa) y)``."""
+    ``out(y) = v(xa + (xb - xa) y)``, both at offsets of the proof's scratch ``work``."""
     s = xb - xa
     binom = ((1.0, 0.0, 0.0, 0.0, 0.0), (1.0, 1.0, 0.0, 0.0, 0.0), (1.0, 2.0, 1.0, 0.0, 0.0),
              (1.0, 3.0, 3.0, 1.0, 0.0), (1.0, 4.0, 6.0, 4.0, 1.0))
@@ -845,8 +849,8 @@ def _reparam(v, xa, xb, out):
     for i in range(5):
         acc = 0.0
         for k in range(i, 5):
-            acc += binom[k][i] * v[k] * xa ** (k - i)
-        out[i] = acc * scale
+            acc += binom[k][i] * work[v + k] * xa ** (k - i)
+        work[out + i] = acc * scale
         scale *= s
 
 
@@ -948,7 +952,7 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
             tmp[i] = k2 * ap[i]
         tmp[0] += k1 * q0
         tmp[1] += k1 * q1
-        _poly_mul(ap, _I4, tmp, _I4, tn)
+        _poly_mul(work, _WK_AP, _I4, _WK_TMP, _I4, _WK_TN)
         tn[0] += k0 * q0 * q0
         tn[1] += k0 * 2.0 * q0 * q1
         tn[2] += k0 * q1 * q1
@@ -977,7 +981,7 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
         ap[k] = data[cf + k]
         nsize += abs(data[cf + k]) * rsize ** k
     ap[4] = 0.0
-    _reparam(ap, r0, r0 + q1, tmp)
+    _reparam(work, _WK_AP, r0, r0 + q1, _WK_TMP)
     tmp[5] = 0.0
     usize = abs(q0) + abs(q1) + abs(shift)
     for i in range(5):
@@ -985,7 +989,7 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
         usize += abs(vr[i])
     ap[0] += q0 - shift
     ap[1] += q1
-    _poly_mul(ap, _I4, td, _I1, tn)
+    _poly_mul(work, _WK_AP, _I4, _WK_TD, _I1, _WK_TN)
     for i in range(6):
         tn[i] = tmp[i] + params[0] * tn[i]
     size = nsize + params[0] * usize * tdsize
@@ -995,14 +999,16 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
 
 
 @numba.njit(cache=True)
-def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb, h, p_a, p_b,
+def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h, p_a, p_b,
                   sgn, piece, fpiece, work):
     """``(integral bound [m/s], ok)`` of the defect's positive (lower bound, ``widen``
     < 0) or negative (upper bound) part over ``x`` in ``[xa, xb]`` of a step, on which
     the speed through the water stays on rational ``piece`` (docs/margin.md §3) and, for
     a feedback law, its reference on ``fpiece`` of the nominal line (§9). The force is
     taken at each of its candidates (:func:`_candidate`): the programme, each corner of
-    a propeller's uncertainty (§8), or the feedback law's demand and limits (§9)."""
+    a propeller's uncertainty (§8), or the feedback law's demand and limits (§9). The
+    step's continuous extension is the quartic at ``work[_WK_V]``, where
+    :func:`_step_defect` puts it."""
     pieces = index[3]
     edge = data[index[4] + piece]
     width = data[index[4] + piece + 1] - edge
@@ -1013,18 +1019,16 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb
     den = work[_WK_DEN:_WK_DEN + 5]
     dv = work[_WK_DV:_WK_DV + 4]
     tmp = work[_WK_TMP:_WK_TMP + 14]
-    tn = work[_WK_TN:_WK_TN + 14]
-    td = work[_WK_TD:_WK_TD + 2]
     pa = work[_WK_A:_WK_A + 14]
     pb = work[_WK_B:_WK_B + 14]
     pc = work[_WK_C:_WK_C + 14]
     pe = work[_WK_E:_WK_E + 14]
     poly = work[_WK_POLY:_WK_POLY + 14]
-    _reparam(v, xa, xb, vr)
+    _reparam(work, _WK_V, xa, xb, _WK_VR)
     for i in range(5):
         w[i] = vr[i]
     w[0] -= edge
-    wmin, wmax, _ = _bern_range(w, _I4)
+    wmin, wmax, _ = _bern_range(work, _WK_W, _I4)
     scale = max(1.0, abs(data[0]), abs(data[1]))
     over = max(0.0, -wmin, wmax - width)
     if over > 1e-9 * scale:
@@ -1042,7 +1046,7 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb
     num[0] = data[c + 4 * line + 3]
     deg = np.int64(0)
     for k in range(2, -1, -1):
-        _poly_mul(num, deg, w, _I4, tmp)
+        _poly_mul(work, _WK_NUM, deg, _WK_W, _I4, _WK_TMP)
         deg += 4
         for i in range(deg + 1):
             num[i] = tmp[i]
@@ -1092,10 +1096,10 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb
         if status == 0:
             continue
         # P = (v' - dF/m) D(w) TD - TN D(w)/m + (k/m) N(w) TD: the defect times D(w) TD
-        _poly_mul(den, _I4, td, tdd, pa)
-        _poly_mul(num, _I4 * 3, td, tdd, pb)
-        _poly_mul(tn, tnd, den, _I4, pc)
-        _poly_mul(dv, _I4 - 1, pa, _I4 + tdd, pe)
+        _poly_mul(work, _WK_DEN, _I4, _WK_TD, tdd, _WK_A)
+        _poly_mul(work, _WK_NUM, _I4 * 3, _WK_TD, tdd, _WK_B)
+        _poly_mul(work, _WK_TN, tnd, _WK_DEN, _I4, _WK_C)
+        _poly_mul(work, _WK_DV, _I4 - 1, _WK_A, _I4 + tdd, _WK_E)
         pdeg = max(12 + tdd, tnd + 4)
         bound = -np.inf
         for choice in range(nk * nm):
@@ -1103,7 +1107,7 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb
             m = unc[U_MPOS] if choice % nm == 0 else unc[U_MNEG]
             for i in range(pdeg + 1):
                 poly[i] = (k * pb[i] - force * pa[i] - pc[i]) / m + pe[i]
-            lo, hi, bsize = _bern_range(poly, pdeg)
+            lo, hi, bsize = _bern_range(work, _WK_POLY, pdeg)
             size = ((vsize + abs(force) / m) * dsize * tdsize + tnsize * dsize / m
                     + k / m * nsize * tdsize + bsize)
             rnd = _ROUND * size
@@ -1201,7 +1205,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
         v[i + 1] = coef[i]
     # the extension's end against the step's end (rounding): the margin takes the gap
     gap = abs(u0 + (coef[0] + (coef[1] + (coef[2] + coef[3]))) - u1)
-    vmin, vmax, _ = _bern_range(v, _I4)
+    vmin, vmax, _ = _bern_range(work, _WK_V, _I4)
     lo = data[0]
     hi = data[1]
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
@@ -1231,7 +1235,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
         dv = work[_WK_DVS:_WK_DVS + 4]
         for i in range(1, 5):
             dv[i - 1] = i * v[i]
-        dlo, dhi, _ = _bern_range(dv, _I4 - 1)
+        dlo, dhi, _ = _bern_range(work, _WK_DVS, _I4 - 1)
         if not (dlo > 0.0 or dhi < 0.0) or pb - pa > MAX_CUTS:
             return 0.0, 0.0, False
         up = dlo > 0.0
@@ -1286,7 +1290,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
         fpiece = 0
         if kind == FORCE_FEEDBACK:
             fpiece = _piece_of(data, index, p_a + (p_b - p_a) * xm)
-        g, ok = _piece_defect(data, index, slopes, line, unc, widen, kind, params, v, xa, xb, h,
+        g, ok = _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h,
                               p_a, p_b, sgn, piece, fpiece, work)
         if not ok:
             return 0.0, 0.0, False
