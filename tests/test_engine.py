@@ -124,6 +124,37 @@ def test_a_batch_is_exactly_its_scenarios_run_one_by_one(ship):
         assert_array_equal(batch.upper[i], one.upper)
 
 
+def test_the_parallel_lockstep_gives_the_serial_bits(ship):
+    """A Python law on enough trajectories runs the lockstep's parallel kernels; each
+    scenario of it equals its own run, on the serial ones, bit for bit: held exits,
+    outputs and summaries included."""
+    n = engine.PARALLEL_STEP_MIN // 3 + 20
+    assert 3 * n >= engine.PARALLEL_STEP_MIN  # the batch takes the parallel kernels
+    rng = np.random.default_rng(5)
+    u0 = rng.uniform(0.0, 6.0, n)
+
+    def law(tt, u):
+        # astern thrust first: the slowest leave the range at 0, are held and released
+        early = np.asarray(tt) < 100.0
+        return np.clip(2e6 * (8.0 - u) + 3e5 * np.sin(tt / 40.0), np.where(early, -1e6, 0.0),
+                       np.where(early, -5e5, 5e6))
+
+    t = np.linspace(0.0, 300.0, 61)
+    batch = ship.simulate(law, t, u0, on_exit="clip")
+    summary = ship.simulate(law, t, u0, on_exit="clip", outputs="summary")
+    assert len(engine._lockstep_accept_parallel.signatures) >= 1
+    assert batch.exits  # some were held
+    for i in (*rng.choice(n, 4, replace=False), *(e.scenario for e in batch.exits[:2])):
+        one = ship.simulate(law, t, u0[i], on_exit="clip")
+        for name in ("nominal", "lower", "upper"):
+            assert_array_equal(getattr(batch, name)[i], getattr(one, name), name)
+        alone = ship.simulate(law, t, u0[i], on_exit="clip", outputs="summary")
+        for name in ("final", "minimum", "maximum"):
+            for line in ("nominal", "lower", "upper"):
+                assert getattr(getattr(summary, name), line)[i] == \
+                    getattr(getattr(alone, name), line), (name, line)
+
+
 def test_no_recompilation_for_new_inputs(ship, small):
     """Read-only, integer and differently shaped inputs reuse one compiled kernel."""
     t = np.linspace(0.0, 100.0, 11)
