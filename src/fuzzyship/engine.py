@@ -291,15 +291,13 @@ def _propeller(params, unc, u, n):
 
 
 @numba.njit(cache=True)
-def _force(kind, p, params, user, data, index, unc, t, u):
-    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``) for
-    every kind but a thrust programme, whose force ``p`` :func:`_rate` takes itself;
-    ``p`` is the programme's value at ``t``: shaft speed or speed reference."""
+def _force(kind, p, params, user, unc, t, u):
+    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``) for a
+    user's njit function or a propeller at shaft speed ``p``, the programme's value at
+    ``t``; :func:`_rate` takes a thrust programme's and the feedback law's itself."""
     if kind == FORCE_NJIT:
         return _call_user(user, t, u)
-    if kind == FORCE_PROPELLER:
-        return _propeller(params, unc, u, p)
-    return _feedback(data, index, params, p, u)
+    return _propeller(params, unc, u, p)
 
 
 @numba.njit(cache=True)
@@ -307,8 +305,9 @@ def _feedback(data, index, params, r, u):
     """The built-in speed feedback's thrust [N] at reference ``r`` and speed ``u``:
     ``params = (gain, low, high)``, with +-inf for no limit.
 
-    Its own function: inlined into :func:`_force`, its blend evaluation made every
-    other force's stage slower.
+    Its own function, called by :func:`_rate` itself: inlined into :func:`_force`, its
+    blend evaluation made every other force's stage slower, and called through
+    :func:`_force` it paid for passing seven arrays on every stage.
     """
     f = blend_value(data, index, 0, r, np.int64(0))[0] + params[0] * (r - u)
     return min(max(f, params[1]), params[2])
@@ -361,8 +360,10 @@ def _rate(kind, p, params, user, data, index, line, unc, t, u, piece):
     x, piece = blend_value(data, index, line, u - unc[U_SHIFT], piece)
     if kind == FORCE_PROGRAMME:
         f = p
+    elif kind == FORCE_FEEDBACK:
+        f = _feedback(data, index, params, p, u)  # three arrays to pass, not seven
     else:
-        f = _force(kind, p, params, user, data, index, unc, t, u)
+        f = _force(kind, p, params, user, unc, t, u)
     return _acceleration(unc, f, x), piece
 
 
