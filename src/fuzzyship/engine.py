@@ -855,27 +855,28 @@ def _reparam(work, v, xa, xb, out):
         scale *= s
 
 
-# the proof's scratch (``work`` in _trajectory): where each polynomial lives
-_WK_W = 0  # w(y), the speed through the water in the piece's coordinate (degree 4)
-_WK_VR = 5  # v(y) on the part (4)
-_WK_NUM = 10  # N(w(y)) (12)
-_WK_DEN = 24  # D(w(y)) (4)
-_WK_DV = 29  # dv/dt (3)
-_WK_TMP = 33  # a product's scratch (13)
-_WK_TN = 47  # the thrust's numerator (8), zero-padded to degree 13
-_WK_TD = 61  # its denominator (1)
-_WK_A = 63  # D(w) TD (5), zero-padded to degree 13 as the next three
-_WK_B = 77  # N(w) TD (13)
-_WK_C = 91  # TN D(w) (12)
-_WK_E = 105  # dv/dt D(w) TD (8)
-_WK_POLY = 119  # the defect's numerator P (13)
-_WK_AP = 133  # a propeller's inflow a(y) (4), or r - u of a feedback law
-_WK_V = 138  # v(x) on the step (4)
-_WK_DVS = 143  # its derivative (3)
+# the proof's scratch (``work`` in _trajectory): where each polynomial lives (typed
+# offsets, as _I4: a literal would compile _poly_mul once for each)
+_WK_W = np.int64(0)  # w(y), the speed through the water in the piece's coordinate (degree 4)
+_WK_VR = np.int64(5)  # v(y) on the part (4)
+_WK_NUM = np.int64(10)  # N(w(y)) (12)
+_WK_DEN = np.int64(24)  # D(w(y)) (4)
+_WK_DV = np.int64(29)  # dv/dt (3)
+_WK_TMP = np.int64(33)  # a product's scratch (13)
+_WK_TN = np.int64(47)  # the thrust's numerator (8), zero-padded to degree 13
+_WK_TD = np.int64(61)  # its denominator (1)
+_WK_A = np.int64(63)  # D(w) TD (5), zero-padded to degree 13 as the next three
+_WK_B = np.int64(77)  # N(w) TD (13)
+_WK_C = np.int64(91)  # TN D(w) (12)
+_WK_E = np.int64(105)  # dv/dt D(w) TD (8)
+_WK_POLY = np.int64(119)  # the defect's numerator P (13)
+_WK_AP = np.int64(133)  # a propeller's inflow a(y) (4), or r - u of a feedback law
+_WK_V = np.int64(138)  # v(x) on the step (4)
+_WK_DVS = np.int64(143)  # its derivative (3)
 #: The most places the proof splits one step at (docs/margin.md §3, §9): a step that
 #: needs more is not covered, and its bound falls back to the estimate.
 MAX_CUTS = 12
-_WK_CUTS = 147  # the brackets of the splits, two numbers each
+_WK_CUTS = np.int64(147)  # the brackets of the splits, two numbers each
 _WK_SIZE = _WK_CUTS + 2 * MAX_CUTS
 
 
