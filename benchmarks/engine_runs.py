@@ -54,7 +54,7 @@ def runs(model, args):
     out = {}
     for mode in ("all", "final", "summary"):
         out[f"batch, outputs={mode!r}"] = best(
-            lambda: model.simulate(samples, t, u0, outputs=mode), args.repeat)
+            lambda mode=mode: model.simulate(samples, t, u0, outputs=mode), args.repeat)
     k = 50 if args.quick else 1_000
     tc = np.linspace(0.0, 600.0, 601)
     uc = start_speeds(np.random.default_rng(0), k)
@@ -62,7 +62,7 @@ def runs(model, args):
     for name, law in (("Python law", python_law), ("njit law", njit_law),
                       ("SpeedFeedback", feedback)):
         out[f"closed loop, {name}"] = best(
-            lambda: model.simulate(law, tc, uc, outputs="all"), args.repeat)
+            lambda law=law: model.simulate(law, tc, uc, outputs="all"), args.repeat)
     out["closed loop, Python law, 1 scenario"] = best(
         lambda: model.simulate(python_law, tc, uc[:1]), max(args.repeat, 5))
     for name, seconds in out.items():
