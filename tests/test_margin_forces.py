@@ -306,6 +306,28 @@ def test_speed_feedback_is_proved_and_encloses_the_exact_speed(quadratic, refere
     assert 0.0 < float(np.max(res.numerical_margin)) < 1e-5
 
 
+@pytest.mark.parametrize(("low", "high", "regime"), [
+    (0.0, 1000.0, engine._DEMAND_INSIDE),
+    (-np.inf, np.inf, engine._DEMAND_INSIDE),
+    (0.0, 150.0, engine._DEMAND_CROSSES),  # the demand passes 150 within the part
+    (0.0, 50.0, engine._DEMAND_HIGH),
+    (120.0, np.inf, engine._DEMAND_CROSSES),
+    (300.0, 1000.0, engine._DEMAND_LOW),
+    (0.0, 200.0, engine._DEMAND_CROSSES),  # touches the limit at the part's end
+    (100.0 - 1e-10, 1000.0, engine._DEMAND_CROSSES),  # within rounding of it
+    (100.0 - 1e-6, 1000.0, engine._DEMAND_INSIDE),  # off it by more
+])
+def test_the_demand_is_placed_against_the_limits_only_where_it_is_sure(low, high, regime):
+    """The shortcut of docs/margin.md §9: a part whose demand runs from 100 to 200 N
+    (``TN = 100 (1 + y)``, ``TD = 1``) is given one candidate only when its Bernstein
+    enclosure, widened for rounding, keeps it off each limit."""
+    work = np.zeros(engine._WK_SIZE)
+    work[engine._WK_TN:engine._WK_TN + 2] = (100.0, 100.0)
+    work[engine._WK_TD] = 1.0
+    params = np.array([400.0, low, high])
+    assert engine._demand_regime(work, params, np.int64(1), np.int64(0), 200.0, 1.0) == regime
+
+
 def test_speed_feedback_on_the_container_ship_is_proved(ship):
     t = np.linspace(0.0, 400.0, 41)
     ref = Programme([0.0, 50.0, 200.0, 200.0, 400.0], [6.0, 6.0, 11.0, 8.0, 8.0])

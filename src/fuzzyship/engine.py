@@ -1000,6 +1000,50 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
     return 1, 5, 1, size, tdsize, tdmin, extra
 
 
+#: Where the feedback law's demand lies on a part of a step, relative to its limits
+#: (:func:`_demand_regime`): crossing one (or unknown), inside both, at or below the
+#: low one throughout, at or above the high one throughout.
+_DEMAND_CROSSES, _DEMAND_INSIDE, _DEMAND_LOW, _DEMAND_HIGH = 0, 1, 2, 3
+
+
+@numba.njit(cache=True)
+def _demand_side(work, limit, tnd, tdd, tnsize, tdsize):
+    """``(above, below)``: whether the demand ``TN/TD`` at ``work``'s TN and TD (degrees
+    ``tnd`` and ``tdd``, ``TD > 0``) is above, or below, the finite ``limit`` over the
+    whole part. The sign of ``TN - limit TD`` is the side; its Bernstein enclosure is
+    widened by the rounding term (docs/margin.md §6)."""
+    deg = max(tnd, tdd)
+    for i in range(deg + 1):
+        td = work[_WK_TD + i] if i <= tdd else 0.0
+        work[_WK_POLY + i] = work[_WK_TN + i] - limit * td
+    qmin, qmax, bsize = _bern_range(work, _WK_POLY, deg)
+    rnd = _ROUND * (tnsize + abs(limit) * tdsize + bsize)
+    return qmin > rnd, qmax < -rnd
+
+
+@numba.njit(cache=True)
+def _demand_regime(work, params, tnd, tdd, tnsize, tdsize):
+    """Where the feedback law's demand (:func:`_demand_side`) lies against its limits
+    ``params[1:3]`` over the whole part: the force ``sat(TN/TD)`` is then the demand
+    itself, or one limit, all over it, unless this says :data:`_DEMAND_CROSSES`
+    (docs/margin.md §9)."""
+    low = params[1]
+    high = params[2]
+    above_low, below_low = True, False  # a missing limit: below a low one never
+    if np.isfinite(low):
+        above_low, below_low = _demand_side(work, low, tnd, tdd, tnsize, tdsize)
+    above_high, below_high = False, True
+    if np.isfinite(high):
+        above_high, below_high = _demand_side(work, high, tnd, tdd, tnsize, tdsize)
+    if above_high:
+        return _DEMAND_HIGH
+    if below_low:
+        return _DEMAND_LOW
+    if above_low and below_high:
+        return _DEMAND_INSIDE
+    return _DEMAND_CROSSES
+
+
 @numba.njit(cache=True)
 def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h, p_a, p_b,
                   sgn, piece, fpiece, work):
@@ -1089,7 +1133,11 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
     s_high = np.inf
     has_low = False
     has_high = False
+    regime = _DEMAND_CROSSES
     for cand in range(ncand):
+        if kind == FORCE_FEEDBACK and cand > 0 and regime != _DEMAND_CROSSES and \
+                regime != cand + 1:
+            continue  # a limit that is not the force anywhere on the part
         status, tnd, tdd, tnsize, tdsize, tdmin, extra = _candidate(
             data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece, mmin,
             work)
@@ -1097,6 +1145,12 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
             return 0.0, False
         if status == 0:
             continue
+        if kind == FORCE_FEEDBACK and cand == 0 and extra == 0.0:
+            # the demand on one side of each limit throughout: only the candidate that
+            # is the force is bounded (docs/margin.md §9)
+            regime = _demand_regime(work, params, tnd, tdd, tnsize, tdsize)
+            if regime == _DEMAND_LOW or regime == _DEMAND_HIGH:
+                continue
         # P = (v' - dF/m) D(w) TD - TN D(w)/m + (k/m) N(w) TD: the defect times D(w) TD
         _poly_mul(work, _WK_DEN, _I4, _WK_TD, tdd, _WK_A)
         _poly_mul(work, _WK_NUM, _I4 * 3, _WK_TD, tdd, _WK_B)
@@ -1128,8 +1182,15 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
             has_high = True
     if kind == FORCE_FEEDBACK:
         # the lower bound: sat(D) >= lo and sat(D) >= min(D, hi), so the defect is at
-        # most min(d_lo, max(d_D, d_hi)); the upper bound mirrors it (§9)
-        if widen < 0:
+        # most min(d_lo, max(d_D, d_hi)); the upper bound mirrors it (§9). On a part
+        # where the demand stays on one side of each limit, the force is one candidate
+        if regime == _DEMAND_INSIDE:
+            best = s_demand
+        elif regime == _DEMAND_LOW:
+            best = s_low
+        elif regime == _DEMAND_HIGH:
+            best = s_high
+        elif widen < 0:
             inner = max(s_demand, s_high) if has_high else s_demand
             best = min(s_low, inner) if has_low else inner
         else:
