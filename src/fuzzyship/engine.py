@@ -782,6 +782,7 @@ _SLOPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _ROUND = 1e-12
 
 # typed, not literal, degrees: one compiled polynomial helper for every degree
+_I0 = np.int64(0)
 _I1 = np.int64(1)
 _I4 = np.int64(4)
 
@@ -908,6 +909,20 @@ def _slope_near(slopes, line, pieces, piece):
 
 
 @numba.njit(cache=True)
+def _linear_candidate(work, c0, c1):
+    """The candidate thrust ``TN = c0 + c1 y``, ``TD = 1`` on a part (a thrust programme,
+    linear on the step, or a feedback law's limit): fills ``work``'s TN and TD and
+    returns as :func:`_candidate`."""
+    for i in range(14):
+        work[_WK_TN + i] = 0.0
+    work[_WK_TN] = c0
+    work[_WK_TN + 1] = c1
+    work[_WK_TD] = 1.0
+    work[_WK_TD + 1] = 0.0
+    return 1, _I1, _I0, abs(c0) + abs(c1), 1.0, 1.0, 0.0
+
+
+@numba.njit(cache=True)
 def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece,
                mmin, work):
     """One candidate thrust on a part of a step, as ``TN(y) / TD(y)`` (docs/margin.md
@@ -923,14 +938,13 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
         tn[i] = 0.0
     td[0] = 1.0
     td[1] = 0.0
-    if kind == FORCE_PROGRAMME or (kind == FORCE_FEEDBACK and cand > 0):
-        # the programme itself, linear on the step; or a feedback law's limit (1 low,
-        # 2 high), skipped when there is none
-        tn[0] = q0 if kind == FORCE_PROGRAMME else params[cand]
-        tn[1] = q1 if kind == FORCE_PROGRAMME else 0.0
-        if not np.isfinite(tn[0]):
-            return 0, 1, 0, 0.0, 1.0, 1.0, 0.0
-        return 1, 1, 0, abs(tn[0]) + abs(tn[1]), 1.0, 1.0, 0.0
+    if kind == FORCE_PROGRAMME:
+        return _linear_candidate(work, q0, q1)
+    if kind == FORCE_FEEDBACK and cand > 0:
+        # a feedback law's limit (1 low, 2 high), skipped when there is none
+        if not np.isfinite(params[cand]):
+            return 0, _I1, _I0, 0.0, 1.0, 1.0, 0.0
+        return _linear_candidate(work, params[cand], 0.0)
     if kind == FORCE_PROPELLER:
         # T = rho D^4 s tau (k0 n^2 + a (k1 n + k2 a)) at one corner of (1 - w, c) and
         # one thrust deduction tau, with s the sign of n on the step (degree 8)
@@ -1138,9 +1152,13 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
         if kind == FORCE_FEEDBACK and cand > 0 and regime != _DEMAND_CROSSES and \
                 regime != cand + 1:
             continue  # a limit that is not the force anywhere on the part
-        status, tnd, tdd, tnsize, tdsize, tdmin, extra = _candidate(
-            data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece, mmin,
-            work)
+        if kind == FORCE_PROGRAMME:
+            # directly: through the general _candidate, a proved step took 7 % longer
+            status, tnd, tdd, tnsize, tdsize, tdmin, extra = _linear_candidate(work, q0, q1)
+        else:
+            status, tnd, tdd, tnsize, tdsize, tdmin, extra = _candidate(
+                data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece,
+                mmin, work)
         if status < 0:
             return 0.0, False
         if status == 0:
