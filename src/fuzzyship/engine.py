@@ -477,10 +477,10 @@ def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, o
     nt = t_out.size
     if j >= nt or t_out[j] > t_b:
         return j
-    # everything the loop reads is held in locals and the running extremes are stored
-    # once at the end: with a store to out_row per output, the compiler cannot tell that
-    # coef and res are other arrays, and reloads them every time (5x slower). The
-    # arithmetic, and so every output, is that of _emit.
+    # everything the loop reads is held in locals and the running extremes (as _track
+    # keeps them) are stored once at the end: with a store to out_row per output, the
+    # compiler cannot tell that coef and res are other arrays, and reloads them every
+    # time (5x slower)
     inv_h = 1.0 / h
     c0, c1, c2, c3 = coef[0], coef[1], coef[2], coef[3]
     g0, g1, g2, g3 = coef[4], coef[5], coef[6], coef[7]
@@ -522,21 +522,6 @@ def _outputs(t_out, j, t_a, h, t_b, u0, u1, ks, acc, err, safety, widen, mode, o
     res[3] = v_max
     res[4] = first_exit
     return j
-
-
-@numba.njit(cache=True, inline="always")
-def _emit(t, j, value, m, widen, mode, out_row, marg_row, margin_op, res, lo, hi, tol):
-    """One output at time ``t`` [s]: store (or only track) ``value`` and its margin ``m``,
-    and record the first time the widened line is outside ``[lo, hi]``."""
-    if mode == OUT_ALL:
-        out_row[j] = value
-        if margin_op:
-            marg_row[j] = m
-    _track(res, value, m)
-    w = value + widen * m
-    if (w < lo - tol or w > hi + tol) and t < res[4]:
-        res[4] = t
-        res[5] = w
 
 
 @numba.njit(cache=True)
@@ -693,12 +678,23 @@ def _crossing_fraction(u0, edge, direction, coef):
 def _held_outputs(t_out, j, t_b, edge, m, widen, mode, out_row, marg_row, margin_op, res, lo,
                   hi, tol):
     """:func:`_outputs` for a trajectory held at ``edge`` up to ``t_b``: every output time
-    in between is ``edge``, with the margin ``m`` accumulated up to the hold."""
+    in between is ``edge``, with the margin ``m`` accumulated up to the hold. One value
+    and one margin: they are tracked once, and the widened line is outside ``[lo, hi]``
+    from the first of those times or not at all."""
     nt = t_out.size
+    first = j
     while j < nt and t_out[j] <= t_b:
-        _emit(t_out[j], j, edge, m, widen, mode, out_row, marg_row, margin_op, res, lo, hi,
-              tol)
+        if mode == OUT_ALL:
+            out_row[j] = edge
+            if margin_op:
+                marg_row[j] = m
         j += 1
+    if j > first:
+        _track(res, edge, m)
+        w = edge + widen * m
+        if (w < lo - tol or w > hi + tol) and t_out[first] < res[4]:
+            res[4] = t_out[first]
+            res[5] = w
     return j
 
 
