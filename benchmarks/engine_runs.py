@@ -13,16 +13,23 @@ warm-up. No baseline: the two commits are each other's.
 - **per step** (``--per-step``): ns per accepted integration step of one line (nominal,
   or the lower bound with its proved margin), one thread, ``outputs="final"`` and
   ``"all"``, thrust samples and ``SpeedFeedback``, through ``simulate.run_lines``.
+- **results** (``--results FILE``): every result array (nominal, lower, upper, margin,
+  final, minimum, maximum, steps, rigour) of six kinds of force (a constant, thrust
+  samples, ``SpeedFeedback``, a Python law, an njit law, a second model) and the three
+  output modes, saved to an ``.npz``; ``--compare A B`` says which arrays of two such
+  files differ. An engine change that claims the same bits is checked this way.
 
     python benchmarks/engine_runs.py
     python benchmarks/engine_runs.py --per-step
+    python benchmarks/engine_runs.py --results after.npz
+    python benchmarks/engine_runs.py --compare before.npz after.npz
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
-from _common import CONTAINER, machine, parser, start_speeds, timed
+from _common import CONTAINER, ROOT, machine, parser, start_speeds, timed
 from batch import scenarios
 
 from fuzzyship import engine
@@ -91,14 +98,67 @@ def per_step(model, args):
                       f"({steps / n:.1f} steps each)")
 
 
+def results(model, path):
+    rng = np.random.default_rng(1)
+    t = np.linspace(0.0, 600.0, 601)
+    u0 = rng.uniform(0.0, 14.0, 200)
+    cyber = load_model(ROOT / "configs" / "cybership2.yaml")
+    cases = {
+        "constant": (model, 8e5, t, u0),
+        "samples": (model, rng.uniform(0.0, 1.5e6, (200, 601)), t, u0),
+        "SpeedFeedback": (model, SpeedFeedback(model, 10.0, 2e6, thrust_limits=(0, 1.5e6)),
+                          t, u0),
+        "python": (model, python_law, t, u0),
+        "njit": (model, njit_law, t, u0),
+        "cybership2": (cyber, 2.0, np.linspace(0.0, 100.0, 333), rng.uniform(0.0, 0.9, 50)),
+    }
+    arrays = {}
+    for name, (ship, thrust, times, speeds) in cases.items():
+        for mode in ("all", "summary", "final"):
+            res = ship.simulate(thrust, times, speeds, outputs=mode)
+            for field in ("nominal", "lower", "upper", "numerical_margin", "steps",
+                          "rigorous"):
+                value = getattr(res, field)
+                if value is not None:
+                    arrays[f"{name}.{mode}.{field}"] = np.asarray(value, dtype=float)
+            for field in ("final", "minimum", "maximum"):
+                lines = getattr(res, field)
+                for line in ("nominal", "lower", "upper") if lines is not None else ():
+                    arrays[f"{name}.{mode}.{field}.{line}"] = np.asarray(
+                        getattr(lines, line), dtype=float)
+            arrays[f"{name}.{mode}.exits"] = np.array([str(e) for e in res.exits])
+    np.savez(path, **arrays)
+    print(f"{len(arrays)} arrays written to {path}")
+
+
+def compare(first, second):
+    a, b = np.load(first), np.load(second)
+    if set(a) != set(b):
+        print(f"the files hold different arrays: {sorted(set(a) ^ set(b))}")
+        return 1
+    differ = [k for k in sorted(a) if not np.array_equal(
+        a[k], b[k], equal_nan=a[k].dtype.kind not in "US")]
+    print(f"{len(differ)} of {len(a)} arrays differ" + (f": {differ}" if differ else
+                                                         " (the same to the bit)"))
+    return 1 if differ else 0
+
+
 def main():
     ap = parser(__doc__)
     ap.add_argument("--repeat", type=int, default=3, help="best of this many timed runs")
     ap.add_argument("--per-step", action="store_true", help="ns per step, one thread")
+    ap.add_argument("--results", metavar="FILE", help="save every result array to FILE")
+    ap.add_argument("--compare", nargs=2, metavar=("A", "B"),
+                    help="which arrays of two --results files differ")
     args = ap.parse_args()
+    if args.compare:
+        raise SystemExit(compare(*args.compare))
     print(f"machine: {machine()}")
     model = load_model(CONTAINER)
-    (per_step if args.per_step else runs)(model, args)
+    if args.results:
+        results(model, args.results)
+    else:
+        (per_step if args.per_step else runs)(model, args)
 
 
 if __name__ == "__main__":

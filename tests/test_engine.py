@@ -124,12 +124,21 @@ def test_a_batch_is_exactly_its_scenarios_run_one_by_one(ship):
         assert_array_equal(batch.upper[i], one.upper)
 
 
-def test_the_parallel_lockstep_gives_the_serial_bits(ship):
+def test_the_parallel_lockstep_gives_the_serial_bits(ship, monkeypatch):
     """A Python law on enough trajectories runs the lockstep's parallel kernels; each
     scenario of it equals its own run, on the serial ones, bit for bit: held exits,
     outputs and summaries included."""
+    calls = {"parallel": 0}
+    for name in ("_lockstep_stage_parallel", "_lockstep_derivs_parallel",
+                 "_lockstep_accept_parallel"):
+        kernel = getattr(engine, name)
+
+        def counted(*args, kernel=kernel):
+            calls["parallel"] += 1
+            return kernel(*args)
+
+        monkeypatch.setattr(engine, name, counted)
     n = engine.PARALLEL_STEP_MIN // 3 + 20
-    assert 3 * n >= engine.PARALLEL_STEP_MIN  # the batch takes the parallel kernels
     rng = np.random.default_rng(5)
     u0 = rng.uniform(0.0, 6.0, n)
 
@@ -140,19 +149,22 @@ def test_the_parallel_lockstep_gives_the_serial_bits(ship):
                        np.where(early, -5e5, 5e6))
 
     t = np.linspace(0.0, 300.0, 61)
-    batch = ship.simulate(law, t, u0, on_exit="clip")
-    summary = ship.simulate(law, t, u0, on_exit="clip", outputs="summary")
-    assert len(engine._lockstep_accept_parallel.signatures) >= 1
-    assert batch.exits  # some were held
-    for i in (*rng.choice(n, 4, replace=False), *(e.scenario for e in batch.exits[:2])):
+    batch = {mode: ship.simulate(law, t, u0, on_exit="clip", outputs=mode)
+             for mode in ("all", "summary", "final")}
+    assert calls["parallel"] > 0  # the batch took the parallel kernels
+    assert batch["all"].exits  # some were held
+    before = calls["parallel"]
+    for i in (*rng.choice(n, 4, replace=False), *(e.scenario for e in batch["all"].exits[:2])):
         one = ship.simulate(law, t, u0[i], on_exit="clip")
         for name in ("nominal", "lower", "upper"):
-            assert_array_equal(getattr(batch, name)[i], getattr(one, name), name)
-        alone = ship.simulate(law, t, u0[i], on_exit="clip", outputs="summary")
-        for name in ("final", "minimum", "maximum"):
-            for line in ("nominal", "lower", "upper"):
-                assert getattr(getattr(summary, name), line)[i] == \
-                    getattr(getattr(alone, name), line), (name, line)
+            assert_array_equal(getattr(batch["all"], name)[i], getattr(one, name), name)
+        for mode, kept in (("summary", ("final", "minimum", "maximum")), ("final", ("final",))):
+            alone = ship.simulate(law, t, u0[i], on_exit="clip", outputs=mode)
+            for name in kept:
+                for line in ("nominal", "lower", "upper"):
+                    assert getattr(getattr(batch[mode], name), line)[i] == \
+                        getattr(getattr(alone, name), line), (mode, name, line)
+    assert calls["parallel"] == before  # three trajectories: the serial kernels
 
 
 def test_no_recompilation_for_new_inputs(ship, small):

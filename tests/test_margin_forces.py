@@ -317,15 +317,30 @@ def test_speed_feedback_is_proved_and_encloses_the_exact_speed(quadratic, refere
     (100.0 - 1e-10, 1000.0, engine._DEMAND_CROSSES),  # within rounding of it
     (100.0 - 1e-6, 1000.0, engine._DEMAND_INSIDE),  # off it by more
 ])
-def test_the_demand_is_placed_against_the_limits_only_where_it_is_sure(low, high, regime):
-    """The shortcut of docs/margin.md §9: a part whose demand runs from 100 to 200 N
-    (``TN = 100 (1 + y)``, ``TD = 1``) is given one candidate only when its Bernstein
-    enclosure, widened for rounding, keeps it off each limit."""
+@pytest.mark.parametrize("form", ["linear", "rational"])
+@pytest.mark.parametrize("sign", [1.0, -1.0], ids=["ahead", "astern"])
+def test_the_demand_is_placed_against_the_limits_only_where_it_is_sure(low, high, regime,
+                                                                       form, sign):
+    """The shortcut of docs/margin.md §9: a part whose demand runs from 100 to 200 N is
+    given one candidate only when its Bernstein enclosure, widened for rounding, keeps
+    it off each limit. The demand is ``TN/TD`` with ``TN = 100 (1 + y)``, ``TD = 1``, or
+    ``TN = 100 (1 + y)^2``, ``TD = 1 + y``; astern, every sign is flipped, and the low
+    and high limits trade places."""
     work = np.zeros(engine._WK_SIZE)
-    work[engine._WK_TN:engine._WK_TN + 2] = (100.0, 100.0)
-    work[engine._WK_TD] = 1.0
+    if form == "linear":
+        tn, td = (100.0, 100.0), (1.0, 0.0)
+    else:
+        tn, td = (100.0, 200.0, 100.0), (1.0, 1.0)
+    work[engine._WK_TN:engine._WK_TN + len(tn)] = np.multiply(sign, tn)
+    work[engine._WK_TD:engine._WK_TD + 2] = td
+    if sign < 0:
+        low, high = -high, -low
+        regime = {engine._DEMAND_LOW: engine._DEMAND_HIGH,
+                  engine._DEMAND_HIGH: engine._DEMAND_LOW}.get(regime, regime)
     params = np.array([400.0, low, high])
-    assert engine._demand_regime(work, params, np.int64(1), np.int64(0), 200.0, 1.0) == regime
+    tnd, tdd = np.int64(len(tn) - 1), np.int64(0 if form == "linear" else 1)
+    tnsize, tdsize = float(np.sum(np.abs(tn))), float(np.sum(np.abs(td)))
+    assert engine._demand_regime(work, params, tnd, tdd, tnsize, tdsize) == regime
 
 
 def test_speed_feedback_on_the_container_ship_is_proved(ship):

@@ -81,7 +81,9 @@ MAX_STEPS = 200_000
 #: Steps after which :func:`step_one` checks whether the speed has settled.
 SETTLE_STEPS = 2_000
 
-#: Elements from which :meth:`SurgeModel.step` uses :func:`step_many_parallel`.
+#: Elements from which :meth:`SurgeModel.step` uses :func:`step_many_parallel`, and
+#: trajectories from which each of :func:`integrate_lockstep`'s kernel calls runs in
+#: parallel (both: where two threads pay for starting them).
 PARALLEL_STEP_MIN = 256
 
 # -- what drives a trajectory -------------------------------------------------------
@@ -292,9 +294,10 @@ def _propeller(params, unc, u, n):
 
 @numba.njit(cache=True)
 def _force(kind, p, params, user, unc, t, u):
-    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``) for a
-    user's njit function or a propeller at shaft speed ``p``, the programme's value at
-    ``t``; :func:`_rate` takes a thrust programme's and the feedback law's itself."""
+    """The force ``F(t, u)`` [N] of one trajectory (its line's worst case ``unc``) for
+    ``kind`` FORCE_NJIT, a user's njit function, or FORCE_PROPELLER, a propeller at shaft
+    speed ``p``, the programme's value at ``t`` (:func:`_rate` takes the other kinds'
+    itself)."""
     if kind == FORCE_NJIT:
         return _call_user(user, t, u)
     return _propeller(params, unc, u, p)
@@ -921,11 +924,18 @@ def _linear_candidate(work, c0, c1):
 @numba.njit(cache=True)
 def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, sgn, fpiece,
                mmin, work):
-    """One candidate thrust on a part of a step, as ``TN(y) / TD(y)`` (docs/margin.md
-    §3, §8, §9): fills ``work``'s TN and TD and returns ``(status, TN degree, TD degree,
-    size of TN, size of TD, min TD, extra)``. ``status`` is 1 to use it, 0 to skip it (an
-    infinite thrust limit), -1 when the part is not covered; ``extra`` [m/s^2] is added
-    to the candidate's defect bound (a reference just past its piece's end)."""
+    """One candidate thrust of a propeller or of the feedback law on a part of a step,
+    as ``TN(y) / TD(y)`` (docs/margin.md §8, §9; a thrust programme's is
+    :func:`_linear_candidate`): fills ``work``'s TN and TD and returns ``(status, TN
+    degree, TD degree, size of TN, size of TD, min TD, extra)``. ``status`` is 1 to use
+    it, 0 to skip it (an infinite thrust limit), -1 when the part is not covered;
+    ``extra`` [m/s^2] is added to the candidate's defect bound (a reference just past
+    its piece's end)."""
+    if kind == FORCE_FEEDBACK and cand != _CAND_DEMAND:
+        # a feedback law's limit (params[1] low, params[2] high), skipped when missing
+        if not np.isfinite(params[cand]):
+            return 0, _I1, _I0, 0.0, 1.0, 1.0, 0.0
+        return _linear_candidate(work, params[cand], 0.0)
     tn = work[_WK_TN:_WK_TN + 14]
     td = work[_WK_TD:_WK_TD + 2]
     tmp = work[_WK_TMP:_WK_TMP + 14]
@@ -934,13 +944,6 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
         tn[i] = 0.0
     td[0] = 1.0
     td[1] = 0.0
-    if kind == FORCE_PROGRAMME:
-        return _linear_candidate(work, q0, q1)
-    if kind == FORCE_FEEDBACK and cand > 0:
-        # a feedback law's limit (1 low, 2 high), skipped when there is none
-        if not np.isfinite(params[cand]):
-            return 0, _I1, _I0, 0.0, 1.0, 1.0, 0.0
-        return _linear_candidate(work, params[cand], 0.0)
     if kind == FORCE_PROPELLER:
         # T = rho D^4 s tau (k0 n^2 + a (k1 n + k2 a)) at one corner of (1 - w, c) and
         # one thrust deduction tau, with s the sign of n on the step (degree 8)
@@ -1011,9 +1014,13 @@ def _candidate(data, index, slopes, unc, kind, params, cand, vr, shift, q0, q1, 
 
 
 #: Where the feedback law's demand lies on a part of a step, relative to its limits
-#: (:func:`_demand_regime`): crossing one (or unknown), inside both, at or below the
-#: low one throughout, at or above the high one throughout.
+#: (:func:`_demand_regime`): crossing one (or not known to be off it), strictly inside
+#: both, strictly below the low one throughout, strictly above the high one throughout.
 _DEMAND_CROSSES, _DEMAND_INSIDE, _DEMAND_LOW, _DEMAND_HIGH = 0, 1, 2, 3
+
+#: The feedback law's candidates (:func:`_candidate`): its demand, its low limit and its
+#: high limit.
+_CAND_DEMAND, _CAND_LOW, _CAND_HIGH = 0, 1, 2
 
 
 @numba.njit(cache=True)
@@ -1145,9 +1152,11 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
     has_high = False
     regime = _DEMAND_CROSSES
     for cand in range(ncand):
-        if kind == FORCE_FEEDBACK and cand > 0 and regime != _DEMAND_CROSSES and \
-                regime != cand + 1:
-            continue  # a limit that is not the force anywhere on the part
+        if kind == FORCE_FEEDBACK and cand != _CAND_DEMAND and regime != _DEMAND_CROSSES:
+            at_it = ((cand == _CAND_LOW and regime == _DEMAND_LOW)
+                     or (cand == _CAND_HIGH and regime == _DEMAND_HIGH))
+            if not at_it:
+                continue  # a limit that is not the force anywhere on the part
         if kind == FORCE_PROGRAMME:
             # directly: through the general _candidate, a proved step took 7 % longer
             status, tnd, tdd, tnsize, tdsize, tdmin, extra = _linear_candidate(work, q0, q1)
@@ -1159,7 +1168,7 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
             return 0.0, False
         if status == 0:
             continue
-        if kind == FORCE_FEEDBACK and cand == 0 and extra == 0.0:
+        if kind == FORCE_FEEDBACK and cand == _CAND_DEMAND and extra == 0.0:
             # the demand on one side of each limit throughout: only the candidate that
             # is the force is bounded (docs/margin.md §9)
             regime = _demand_regime(work, params, tnd, tdd, tnsize, tdsize)
@@ -1186,9 +1195,9 @@ def _piece_defect(data, index, slopes, line, unc, widen, kind, params, xa, xb, h
         bound += extra
         if kind != FORCE_FEEDBACK:
             best = max(best, bound)
-        elif cand == 0:
+        elif cand == _CAND_DEMAND:
             s_demand = bound
-        elif cand == 1:
+        elif cand == _CAND_LOW:
             s_low = bound
             has_low = True
         else:
@@ -1955,10 +1964,11 @@ def step_many_parallel(data, index, lines, unc, thrust, dt, h0, rtol, atol, max_
 # trajectories) from PARALLEL_STEP_MIN of them, below which starting the threads, on
 # each of the seven or so calls per step, costs more than the second core gains. (A
 # function per trajectory, called from both, would be one home too, but a numba call
-# with a dozen array arguments costs more than the body.)
+# with some thirty-five array arguments cost 4-8 times the body.)
 
 
 def _lockstep_stage_kernel(parallel):
+    """:func:`_lockstep_stage`, compiled serial or in parallel."""
     loop = numba.prange if parallel else range
 
     @numba.njit(cache=True, parallel=parallel)
@@ -1987,6 +1997,7 @@ def _lockstep_stage_kernel(parallel):
 
 
 def _lockstep_derivs_kernel(parallel):
+    """:func:`_lockstep_derivs`, compiled serial or in parallel."""
     loop = numba.prange if parallel else range
 
     @numba.njit(cache=True, parallel=parallel)
@@ -2038,6 +2049,7 @@ _KEPT, _GRABBED, _DROPPED = 0, 1, 2
 
 
 def _lockstep_accept_kernel(parallel):
+    """:func:`_lockstep_accept`, compiled serial or in parallel."""
     loop = numba.prange if parallel else range
 
     @numba.njit(cache=True, parallel=parallel)
