@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fuzzyship import engine
+from fuzzyship import blend, engine
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PowerLaw
 from fuzzyship.membership import Membership
@@ -341,6 +341,55 @@ def test_the_demand_is_placed_against_the_limits_only_where_it_is_sure(low, high
     tnd, tdd = np.int64(len(tn) - 1), np.int64(0 if form == "linear" else 1)
     tnsize, tdsize = float(np.sum(np.abs(tn))), float(np.sum(np.abs(td)))
     assert engine._demand_regime(work, params, tnd, tdd, tnsize, tdsize) == regime
+
+
+@pytest.mark.parametrize("regime", ["inside", "high", "low", "crossing"])
+@pytest.mark.parametrize("line", [1, 2], ids=["lower", "upper"])
+def test_the_feedback_proof_bounds_the_sampled_defect_of_a_part(quadratic, regime, line):
+    """engine._piece_defect on one constructed part, in each regime of the demand
+    against the limits (docs/margin.md §9): its bound of the defect of a quartic that
+    is no solution at all (the proof holds for any polynomial) is at least the defect's
+    largest value over 4001 points, and, where one candidate is the force, not far
+    above it."""
+    model = quadratic
+    table = model.table
+    data, index = table.data, table.index
+    edges = data[index[4]:index[4] + index[3] + 1]
+    piece = int(np.searchsorted(edges, 6.5) - 1)  # [5.627, 7.371] m/s
+    lo_edge, width = edges[piece], edges[piece + 1] - edges[piece]
+    # the lower bound's defect is positive where the quartic rises faster than the
+    # dynamics allow, the upper's where it falls: one of each, inside the piece
+    up = line == 1
+    u0 = lo_edge + (0.3 if up else 0.7) * width
+    c = np.array([0.4, 0.05, -0.02, 0.01]) * width * (1.0 if up else -1.0)
+    h, ref, gain = 0.05, 6.3, 400.0
+    x = np.linspace(0.0, 1.0, 4001)
+    v = u0 + x * (c[0] + x * (c[1] + x * (c[2] + x * c[3])))
+    vdot = (c[0] + x * (2 * c[1] + x * (3 * c[2] + x * 4 * c[3]))) / h
+    demand = blend.evaluate(table, ref, blend.NOMINAL) + gain * (ref - v)
+    dmin, dmax = float(demand.min()), float(demand.max())
+    limits = {"inside": (dmin - 100.0, dmax + 100.0), "high": (dmin - 500.0, dmin - 50.0),
+              "low": (dmax + 50.0, dmax + 500.0),
+              "crossing": (dmin - 100.0, 0.5 * (dmin + dmax))}[regime]
+    law = SpeedFeedback(model, ref, gain, thrust_limits=limits)
+    params = as_drive(model, law, None, np.linspace(0.0, 1.0, 3), 1).params
+    unc = line_rows(model)[0, line]
+    work = np.zeros(engine._WK_SIZE)
+    work[engine._WK_V:engine._WK_V + 5] = (u0 - unc[engine.U_SHIFT], *c)
+    fpiece = np.int64(np.searchsorted(edges, ref) - 1)
+    widen = -1.0 if up else 1.0
+    bound, ok = engine._piece_defect(
+        data, index, engine.line_slope_bounds(table), np.int64(line), unc, widen,
+        np.int64(engine.FORCE_FEEDBACK), params, 0.0, 1.0, h, ref, ref, 0.0,
+        np.int64(piece), fpiece, work)
+    assert ok
+    force = np.clip(demand, *limits)
+    defect = vdot - (force - blend.evaluate(table, v, line)) / unc[engine.U_MPOS]
+    sampled = h * float(np.max(defect if up else -defect))
+    assert sampled > 0.0  # the part is a real test
+    assert bound >= sampled * (1.0 - 1e-12)
+    if regime != "crossing":
+        assert bound <= 1.05 * sampled  # one candidate: the enclosure is tight
 
 
 def test_speed_feedback_on_the_container_ship_is_proved(ship):
