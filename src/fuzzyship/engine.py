@@ -831,7 +831,8 @@ def _poly_mul(work, a, na, b, nb, out):
     at offsets ``a`` and ``b`` of the proof's scratch ``work``; the rest of the 14
     places at ``out`` is zeroed."""
     # offsets, not slices, here and in _bern_range and _reparam: the proof calls them a
-    # dozen times a step, and a numba call with three array arguments made it 15 % slower
+    # dozen times a step, and each array argument is a struct of seven words to pass
+    # (with the offsets typed, a proved step became about 7 % faster)
     for k in range(14):
         work[out + k] = 0.0
     for i in range(na + 1):
@@ -2079,29 +2080,24 @@ def _lockstep_accept_kernel(parallel):
             ke = ks[e]
             u_new = u[e] + h[e] * (_A[6, 0] * ke[0] + _A[6, 2] * ke[2] + _A[6, 3] * ke[3]
                                    + _A[6, 4] * ke[4] + _A[6, 5] * ke[5])
-            if not np.isfinite(u_new) or not np.isfinite(ke[6]):
-                r[6] = 2.0
+            # a failure (STATUS): non-finite, too many steps, chattering
+            failed = 2.0 if not (np.isfinite(u_new) and np.isfinite(ke[6])) else 0.0
+            if failed == 0.0 and steps[e] > max_steps:
+                failed = 1.0
+            if failed == 0.0:
+                thr = CHATTER_RATE * data[8] * max(1.0, abs(lo), abs(hi)) / unc_of[e, U_MPOS]
+                if h[e] >= h_floor:
+                    flips[e] = 0
+                elif _flips(ke, thr):
+                    flips[e] += 1
+                    if flips[e] >= CHATTER_STEPS:
+                        failed = 3.0
+            if failed != 0.0:
+                r[6] = failed
                 r[8] = t[e]
                 r[9] = u[e]
                 fate[q] = _DROPPED
                 continue
-            if steps[e] > max_steps:
-                r[6] = 1.0
-                r[8] = t[e]
-                r[9] = u[e]
-                fate[q] = _DROPPED
-                continue
-            thr = CHATTER_RATE * data[8] * max(1.0, abs(lo), abs(hi)) / unc_of[e, U_MPOS]
-            if h[e] >= h_floor:
-                flips[e] = 0
-            elif _flips(ke, thr):
-                flips[e] += 1
-                if flips[e] >= CHATTER_STEPS:
-                    r[6] = 3.0
-                    r[8] = t[e]
-                    r[9] = u[e]
-                    fate[q] = _DROPPED
-                    continue
             err = _error(h[e], ke)
             ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
             cut = _kink_fraction(kinks, u[e] - shift, u_new - shift)
