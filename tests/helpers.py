@@ -3,10 +3,15 @@
 The references: the exact non-linear speed by ``scipy.integrate.solve_ivp`` (DOP853),
 restarted at every corner or jump of the force, each piece seeing the force one-sided,
 so that no step straddles a discontinuity. The command line: run ``fuzzyship.cli.main``
-in-process and check a one-line error.
+in-process and check a one-line error. The stress run: import ``benchmarks/stress.py``
+to rerun one of its batches by seed.
 """
 
 from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -60,3 +65,13 @@ def assert_one_line_error(err, *needles):
     assert "Traceback" not in err
     for needle in needles:
         assert needle in lines[0], lines[0]
+
+
+def stress_module():
+    """``benchmarks/stress.py`` as a module, to rerun one batch: ``run_batch(seed, n)``."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "stress.py"
+    spec = importlib.util.spec_from_file_location("fuzzyship_stress", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses and pickling look modules up by name
+    spec.loader.exec_module(module)
+    return module

@@ -24,7 +24,7 @@ from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
 from fuzzyship.propulsion import rpm_to_rev_per_s
-from helpers import restarted_solution
+from helpers import restarted_solution, stress_module
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 SLACK = 1e-10
@@ -122,6 +122,61 @@ def test_a_batch_is_exactly_its_scenarios_run_one_by_one(ship):
         assert_array_equal(batch.nominal[i], one.nominal)
         assert_array_equal(batch.lower[i], one.lower)
         assert_array_equal(batch.upper[i], one.upper)
+
+
+# -- step sizes at kinks ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("rate0, slope, d", [(0.5, -0.2, 1.0), (-0.5, -0.2, -1.5),
+                                             (0.5, 0.3, 2.0), (0.5, -1e-12, 1.0)])
+def test_the_time_to_a_kink_is_exact_for_a_rate_linear_in_speed(rate0, slope, d):
+    # du/dt = rate0 + slope (u - u0): u - u0 = rate0/slope (exp(slope t) - 1), so the
+    # speed has moved by d at t = log(1 + slope d / rate0) / slope, aimed 0.1 % past
+    exact_time = (np.log1p(slope * d / rate0) / slope if abs(slope) > 1e-9
+                  else d / rate0)
+    assert engine._reach_time(d, rate0, slope) == pytest.approx(1.001 * exact_time,
+                                                                rel=1e-9)
+
+
+def test_a_kink_behind_an_equilibrium_is_never_reached():
+    # du/dt = 0.5 - 0.2 (u - u0) settles 2.5 m/s on: a kink 3 m/s on is not ahead in time
+    assert engine._reach_time(3.0, 0.5, -0.2) == np.inf
+    assert engine._reach_end(0.0, 10.0, 5.0, 0.5, -0.2) == np.inf
+    assert engine._reach_end(0.0, 10.0, 5.0, 0.5, 0.0) == pytest.approx(1.001 * 10.0)
+    assert engine._reach_end(0.0, 10.0, 5.0, -0.5, 0.0) == pytest.approx(1.001 * 10.0)
+    assert engine._reach_end(0.0, 10.0, 10.0, 0.5, 0.0) == np.inf  # at the end already
+
+
+def test_a_step_cut_short_resumes_the_size_the_error_control_wanted():
+    assert engine._resumed_step(1e-3, 5e-3, 10.0) == 10.0  # cut short: back to h_free
+    assert engine._resumed_step(1e-3, 20.0, 10.0) == 20.0  # its own error asks for more
+    assert engine._resumed_step(10.0, 50.0, 10.0) == 50.0  # not cut: the usual growth
+
+
+def test_kinks_cost_few_steps(ship):
+    """From 1 to 13 m/s the container ship crosses 21 kinks of its blend. Each costs about
+    two steps: one aimed just past it, and at times a short one where the aim fell short
+    of it. Growing back by fivefold from that short step cost about six a kink (123-135
+    steps at rtol 1e-6, 177-182 at the default)."""
+    kinks = ship.table.kinks
+    crossed = int(np.sum((kinks > 1.0) & (kinks < 13.0)))
+    assert crossed == 21
+    thrust = float(ship.resistance(13.0))
+    res = ship.simulate(thrust, [0.0, 3000.0], 1.0, outputs="final", rtol=1e-6)
+    assert np.all(res.steps <= 3 * crossed + 10), res.steps  # 52 each
+    assert res.final.nominal == pytest.approx(13.0, abs=1e-5)
+    assert res.final.lower <= 13.0 <= res.final.upper
+    assert res.rigorous
+
+
+def test_a_step_the_proof_does_not_cover_is_retried_shorter():
+    """Batch seed 241811663 of ``benchmarks/stress.py`` (near-linear, 20 scenarios): a
+    bound's step near its equilibrium, on a kink, was not monotone at full length, and
+    the result lost its rigour. Retried at half its length it is covered."""
+    r = stress_module().run_batch(241811663, 20)
+    assert r["kind"] == "near-linear"
+    assert r["violations"] == 0
+    assert r["rigorous"] == r["results"] == 1
 
 
 def test_the_parallel_lockstep_gives_the_serial_bits(ship, monkeypatch):
@@ -272,8 +327,13 @@ def test_speed_feedback_runs_compiled_and_matches_its_own_law(ship):
     t = np.linspace(0.0, 800.0, 161)
     compiled = ship.simulate(law, t, [2.0, 14.0])
     python = ship.simulate(lambda tt, u: law(tt, u), t, [2.0, 14.0])
-    # the Python path sees the reference's jump only through its error control
-    assert_allclose(compiled.nominal, python.nominal, rtol=0, atol=1e-6)
+    # the Python path sees the reference's jump and the law's saturation knee only
+    # through its error control: each run is within its own error allowance, the
+    # numerical margin, of the same solution (1.5e-6 m/s apart at most, on margins of
+    # 2.5e-6 and 3.9e-6)
+    gap = np.abs(compiled.nominal - python.nominal)
+    assert np.all(gap <= compiled.numerical_margin + python.numerical_margin), gap.max()
+    assert gap.max() > 0.0  # two different integrations, not one
     for i, start in enumerate([2.0, 14.0]):
         ref = exact(ship, lambda tt, u, mid: float(law(mid if tt == mid else tt, u)) if
                     (tt < 200) == (mid < 200) else float(law(mid, u)), [200.0], t, start)

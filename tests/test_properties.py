@@ -645,12 +645,13 @@ def test_a_saturation_knee_of_a_python_callable_inside_a_step_stays_enclosed():
         (res.upper[-1], exact, res.numerical_margin[-1])
 
 
-@pytest.mark.xfail(strict=True, reason="a bound that grazes a moving saturation knee (the "
-                   "clipped law of benchmarks/stress.py, njit-clip seed 2961073430) is off by "
-                   "far more than its margin: exact - upper = 3.27e-4 m/s against 1.1e-7 at "
-                   "t = 12.86 s, and the nominal is 3.6e-5 above the upper bound (the same "
-                   "for the njit law)")
 def test_a_bound_grazing_a_moving_saturation_knee_stays_enclosed():
+    """The clipped law of benchmarks/stress.py (njit-clip seed 2961073430): a bound that
+    grazes the law's moving saturation knee. It was off by 3.27e-4 m/s against a margin
+    of 1.1e-7 at t = 12.86 s, and marked as a known miss, until steps stopped restarting
+    small after each kink of the blend (engine._resumed_step). The engine still cannot
+    see the knee inside a Python callable (the test above is still a miss): this passes
+    because the steps now fall differently, so it guards the case, not the limitation."""
     lo = 0.20745708749582917
     model = SurgeModel(
         mass=71.91003371263066, curve=PowerLaw(1.0, 1.4599692540727984), speed_range=(lo, 1.0),

@@ -15,10 +15,7 @@ supporting line drops from 0.572 N to 0.234 N, and the midline from 0.581 N to 0
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,8 +24,8 @@ from scipy.integrate import solve_ivp
 import fuzzyship as fs
 from fuzzyship import engine
 from fuzzyship.uncertainty import Uncertainty, line_rows
+from helpers import stress_module
 
-ROOT = Path(__file__).resolve().parents[1]
 SLACK = 1e-10
 #: The stress batch's box: neither k = 1 nor c = 0 is in it, the model's mass is.
 BOX = {"resistance_factor": (1.062, 1.065), "mass": (16860.0, 19860.0),
@@ -147,20 +144,11 @@ def test_without_a_spread_current_the_nominal_is_inside(steep, box):
     assert res.valid[:, -1].any()
 
 
-def _stress():
-    path = ROOT / "benchmarks" / "stress.py"
-    spec = importlib.util.spec_from_file_location("fuzzyship_stress", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses and pickling look modules up by name
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_stress_check_reports_the_seed_and_still_fails_an_ordered_nominal():
     """Batch seed 1384942308 of ``benchmarks/stress.py`` (its 14th of the default run, 20
     scenarios): no member outside, the nominal outside under a spread current, reported
     and not failed. The same nominal without a spread current would fail."""
-    stress = _stress()
+    stress = stress_module()
     r = stress.run_batch(1384942308, 20)
     assert r["kind"] == "uncertain" and r["cases"] == 20
     assert r["violations"] == 0 and r["excess"] == 0.0

@@ -62,7 +62,7 @@ __all__ = [
     "RTOL", "ATOL", "STEP_RATE", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
     "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
-    "outward", "MAX_CUTS", "LAW_SIGNATURE",
+    "outward", "MAX_CUTS", "LAW_SIGNATURE", "PROOF_RETRIES",
 ]
 
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
@@ -77,6 +77,10 @@ MARGIN_SAFETY = 10.0
 
 #: Most integration steps one trajectory may take before it is refused.
 MAX_STEPS = 200_000
+
+#: Times one trajectory may retry a step the proof does not cover, at half its length,
+#: before its margin falls back to the error estimate (:func:`_trajectory`).
+PROOF_RETRIES = 8
 
 #: Steps after which :func:`step_one` checks whether the speed has settled.
 SETTLE_STEPS = 2_000
@@ -399,8 +403,27 @@ def _kink_fraction(kinks, u_old, u_new):
 
 
 @numba.njit(cache=True)
-def _reach_next_kink(kinks, u, du):
-    """Time [s] to the next kink ahead at rate ``du``, slightly past it; inf if none."""
+def _reach_time(d, du, slope):
+    """Time [s] to move the speed by ``d`` [m/s] (of the sign of ``du``), slightly past it.
+
+    ``du`` is the rate [m/s^2] at the start and ``slope`` [1/s] the rate's change with
+    speed along the last step (0 if unknown). With the rate linear in the speed, the
+    speed moves exponentially and gets there at ``log1p(slope d / du) / slope``; the
+    straight line ``d / du`` would overshoot an approach to equilibrium, land short and
+    take another step. Where the linear rate vanishes first it is inf."""
+    x = slope * d / du
+    if abs(x) < 1e-8:
+        return d / du * 1.001
+    if x <= -1.0:
+        return np.inf
+    return np.log1p(x) / slope * 1.001
+
+
+@numba.njit(cache=True)
+def _reach_next_kink(kinks, u, du, slope):
+    """Time [s] to the next kink ahead at rate ``du`` and ``slope``
+    (:func:`_reach_time`), slightly past it; inf if none. A step that crosses one after
+    all is cut there (:func:`_kink_fraction`)."""
     if kinks.size == 0 or du == 0.0:
         return np.inf
     if du > 0:
@@ -411,7 +434,20 @@ def _reach_next_kink(kinks, u, du):
         i = _count_below(kinks, u) - 1
         if i < 0:
             return np.inf
-    return (kinks[i] - u) / du * 1.001
+    return _reach_time(kinks[i] - u, du, slope)
+
+
+@numba.njit(cache=True)
+def _reach_end(lo, hi, u, du, slope):
+    """Time [s] to the end of the range ``[lo, hi]`` ahead at rate ``du`` and ``slope``
+    (:func:`_reach_time`), slightly past it; inf if none. A held trajectory's step that
+    leaves is cut where it crosses (:func:`_crossing_fraction`); ending it near there
+    keeps the extrapolated blend beyond the end out of its stages."""
+    if du > 0.0 and u < hi:
+        return _reach_time(hi - u, du, slope)
+    if du < 0.0 and u > lo:
+        return _reach_time(lo - u, du, slope)
+    return np.inf
 
 
 @numba.njit(cache=True)
@@ -424,6 +460,16 @@ def _new_step(h, ratio, cut):
     if cut < 1.0:
         factor = min(factor, cut * 1.001)
     return h * factor
+
+
+@numba.njit(cache=True)
+def _resumed_step(h, h_next, h_free):
+    """Next step size after an accepted step ``h`` that a stop or a kink cut short of
+    ``h_free``, the size the error control wanted before it was cut: at least
+    ``h_free``. A short step's own error says little about the next (on a kink it
+    straddles the kink), and growing from it, five times a step, cost four or five
+    steps at every kink; the error control rejects a step too long."""
+    return max(h_next, h_free) if h < h_free else h_next
 
 
 @numba.njit(cache=True)
@@ -1488,6 +1534,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     ks[0], piece = _rate(kind, _on_line(on, t), params, user, data, index, line, unc,
                          t, u, piece)
     h = min(h0, t_end - t, max_step)
+    h_free = h  # the step size the error control wants, before a stop or a kink cuts it
     acc = 0.0
     steps = 0
     istop = _count_at_most(stops, t)
@@ -1500,6 +1547,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     zacc = 0.0
     est = 0.0 if prove else 1.0
     res[10] = 1.0 if prove else 0.0
+    retries = 0  # steps the proof did not cover, retried shorter
     work = np.empty(_WK_SIZE if prove else 1)  # the proof's scratch
     sub = np.empty(4)  # a step's extension, up to where it leaves the range
     # held at an end: +1 at hi, -1 at lo, 0 free. While held, each pass evaluates the
@@ -1621,7 +1669,11 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                   _saturation_fraction(kind, times, values, row, seg, params, data,
                                        index, t, u, t + h, u_new))
         h_next = _new_step(h, ratio, cut)
+        if ratio > 1.0:
+            h_free = _new_step(h, ratio, 1.0)
         if ratio <= 1.0 and cut >= 1.0:
+            h_next = _resumed_step(h, h_next, h_free)
+            h_free = h_next
             t_new = t_stop if hit else t + h
             # with hold, a step that leaves is cut where it crosses the end (x of it)
             crossed = hold != 0 and (u_new > hi + tol or u_new < lo - tol)
@@ -1649,6 +1701,14 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                                                zacc, work)
                 if good:
                     zacc = np.exp(lip * (t_new - t)) * (zacc + grow)
+                elif retries < PROOF_RETRIES and 0.5 * h >= h_floor:
+                    # a shorter step is often covered (its speed monotone over a kink, or
+                    # lip h small enough): retry it at half, nothing of it kept
+                    retries += 1
+                    held = 0
+                    h = 0.5 * h
+                    h_free = h
+                    continue
                 else:
                     est = 1.0  # not covered: the estimate from here on
                     res[10] = 0.0
@@ -1672,6 +1732,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                 _note_exit(res, lo, hi, tol, t, h, u, u_new,
                            u_new + widen * (base + est * safety * acc))
             _track(res, u_end, base + est * safety * acc)
+            u_start = u
             u = u_end
             t = t_new
             if hit:
@@ -1686,14 +1747,19 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                 hh = min(h_next, max_step)
                 hh_min = hh
             else:
+                slope = 0.0
                 if hit:
                     # one-sided just after a stop for a user force
                     ts = np.nextafter(t, np.inf) if kind == FORCE_NJIT else t
                     ks[0], piece = _rate(kind, _on_line(on, ts), params, user, data,
                                          index, line, unc, ts, u, piece)
                 else:
+                    if u != u_start:
+                        slope = (ks[6] - ks[0]) / (u - u_start)
                     ks[0] = ks[6]
-                reach = _reach_next_kink(kinks, u - shift, ks[0])
+                reach = _reach_next_kink(kinks, u - shift, ks[0], slope)
+                if hold != 0:
+                    reach = min(reach, _reach_end(lo, hi, u, ks[0], slope))
                 if 0.0 < reach < h_next:
                     h_next = reach
         h = h_next
@@ -2054,10 +2120,10 @@ def _lockstep_accept_kernel(parallel):
     loop = numba.prange if parallel else range
 
     @numba.njit(cache=True, parallel=parallel)
-    def lockstep_accept(data, index, unc_of, active, t, u, h, ks, stops, istop, t_out, jnext,
-                        acc, rtol, atol, safety, widens, margin_ops, mode, out, first, margin,
-                        res, rows, t_end, hit, target, steps, max_steps, hold, held, hh,
-                        hh_min, flips, h_floor, max_step, coefs):
+    def lockstep_accept(data, index, unc_of, active, t, u, h, h_free, ks, stops, istop, t_out,
+                        jnext, acc, rtol, atol, safety, widens, margin_ops, mode, out, first,
+                        margin, res, rows, t_end, hit, target, steps, max_steps, hold, held,
+                        hh, hh_min, flips, h_floor, max_step, coefs):
         """Accept or reject each active trajectory's step; return those still running
         free, and those that have just left their range and are to be held at its end
         (``hold`` 1; ``held`` is then +1 or -1 for them, and ``hh``, ``hh_min`` their
@@ -2102,9 +2168,13 @@ def _lockstep_accept_kernel(parallel):
             ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
             cut = _kink_fraction(kinks, u[e] - shift, u_new - shift)
             h_next = _new_step(h[e], ratio, cut)
+            if ratio > 1.0:
+                h_free[e] = _new_step(h[e], ratio, 1.0)
             passed = False
             grabbed = False
             if ratio <= 1.0 and cut >= 1.0:
+                h_next = _resumed_step(h[e], h_next, h_free[e])
+                h_free[e] = h_next
                 t_new = target[e]
                 if mode == OUT_ALL:
                     out_row = out[rows[e, 0], rows[e, 1]]
@@ -2139,6 +2209,7 @@ def _lockstep_accept_kernel(parallel):
                     _note_exit(r, lo, hi, tol, t[e], h[e], u[e], u_new,
                                u_new + widens[e] * safety * acc[e])
                 _track(r, u_end, safety * acc[e])
+                u_start = u[e]
                 u[e] = u_end
                 t[e] = t_new
                 if hit[e] and x >= 1.0:
@@ -2149,8 +2220,11 @@ def _lockstep_accept_kernel(parallel):
                     hh[e] = min(h_next, max_step)
                     hh_min[e] = hh[e]
                 elif not hit[e]:
+                    slope = 0.0 if u_end == u_start else (ke[6] - ke[0]) / (u_end - u_start)
                     ke[0] = ke[6]
-                    reach = _reach_next_kink(kinks, u[e] - shift, ke[0])
+                    reach = _reach_next_kink(kinks, u[e] - shift, ke[0], slope)
+                    if hold != 0:
+                        reach = min(reach, _reach_end(lo, hi, u[e], ke[0], slope))
                     if 0.0 < reach < h_next:
                         h_next = reach
             hit[e] = passed
@@ -2291,6 +2365,7 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
     t = np.full(size, float(t_out[0]))
     t_end = float(t_out[-1])
     h = np.full(size, min(h0, t_end - t_out[0], max_step))
+    h_free = h.copy()  # the step size the error control wants, before a stop or kink cut it
     flips = np.zeros(size, dtype=np.int64)
     h_floor = (t_end - float(t_out[0])) / max_steps
     ks = np.zeros((size, 7))  # one contiguous row of stage derivatives per trajectory
@@ -2395,9 +2470,9 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
             many = active.size >= PARALLEL_STEP_MIN
             accept = _lockstep_accept_parallel if many else _lockstep_accept
             active, grabbed = accept(
-                data, index, unc_of, active, t, u, h, ks, stops, istop, t_out, jnext, acc, rtol,
-                atol, safety, widen_of, op_of, mode, out, first, margin, res, rows, t_end, hit,
-                target, steps, max_steps, hold, held, hh, hh_min, flips, h_floor, max_step,
+                data, index, unc_of, active, t, u, h, h_free, ks, stops, istop, t_out, jnext, acc,
+                rtol, atol, safety, widen_of, op_of, mode, out, first, margin, res, rows, t_end,
+                hit, target, steps, max_steps, hold, held, hh, hh_min, flips, h_floor, max_step,
                 coefs)
             fresh = active[hit[active]]
             if grabbed.size:
