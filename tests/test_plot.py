@@ -204,6 +204,19 @@ def test_simulation_scalar_run_has_only_scenario_zero(crossing_run):
         plot.plot_simulation(crossing_run, ax=_ax(), scenario=1)
 
 
+@pytest.mark.parametrize("outputs", ["summary", "final"])
+@pytest.mark.parametrize("u0", [0.5, [0.5, 4.5]])
+def test_simulation_without_trajectories_says_what_to_run(two_regimes, outputs, u0):
+    res = two_regimes.simulate(float(two_regimes.thrust_for_speed(3.0)),
+                               np.linspace(0.0, 10.0, 11), u0, outputs=outputs)
+    figures = plt.get_fignums()
+    for draw in (res.plot, lambda: plot.plot_simulation(res)):
+        with pytest.raises(ParameterError, match=r"plot_simulation needs the trajectories: "
+                           rf"run simulate\(..., outputs='all'\), not outputs='{outputs}'"):
+            draw()
+    assert plt.get_fignums() == figures  # refused before a figure was made
+
+
 def test_simulation_marks_domain_exits(two_regimes):
     m = two_regimes
     t = np.linspace(0.0, 400.0, 401)

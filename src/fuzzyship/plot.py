@@ -569,7 +569,13 @@ def plot_simulation(result, ax=None, *, scenario: int | None = None,
         one per stretch); ``exits`` (Line2D of markers, if any) and ``limits`` (list of
         Line2D). With two panels also ``deviation`` (the same keys for the deviation
         panel) and ``axes`` (the two Axes).
+
+    Raises
+    ------
+    ParameterError
+        A result of ``outputs='summary'`` or ``'final'``, which has no trajectories.
     """
+    result.require_trajectories("plot_simulation")  # before a figure is made
     panels = _simulation_axes(ax, deviation)
     index, pick = _scenario(result, scenario)
     unit = unit_spec(speed_unit, "speed")

@@ -149,7 +149,9 @@ class SimulationResult:
     rigorous: bool = False
     rigour: str = "not assessed"
 
-    def _trajectories(self, what: str):
+    def require_trajectories(self, what: str) -> None:
+        """Raise a :class:`~fuzzyship.errors.ParameterError` naming ``what`` when the
+        result has no trajectories (``outputs='summary'`` or ``'final'``)."""
         if self.nominal is None:
             raise ParameterError(
                 f"{what} needs the trajectories: run simulate(..., outputs='all'), not "
@@ -164,7 +166,7 @@ class SimulationResult:
     @property
     def valid(self) -> np.ndarray:
         """Boolean mask, same shape as :attr:`nominal`: True where both bounds hold."""
-        self._trajectories("valid")
+        self.require_trajectories("valid")
         lo, hi = self.model.speed_range
         shifts = np.zeros((1, 3)) if self.shifts is None else self.shifts
         s_low, s_high = (shifts[:, k] if np.ndim(self.lower) == 1 and shifts.shape[0] == 1
@@ -186,7 +188,7 @@ class SimulationResult:
     @property
     def width(self) -> np.ndarray:
         """``upper - lower`` [m/s]."""
-        self._trajectories("width")
+        self.require_trajectories("width")
         return self.upper - self.lower
 
     @property
@@ -198,7 +200,7 @@ class SimulationResult:
 
     def regime_time(self) -> dict[str, float]:
         """Seconds the nominal speed spends in each regime (largest weight) [s]."""
-        self._trajectories("regime_time")
+        self.require_trajectories("regime_time")
         model = self.model
         lo, hi = model.speed_range
         u = np.clip(np.atleast_2d(self.nominal), lo, hi)
