@@ -327,7 +327,7 @@ def test_exit_is_reported_with_a_warning():
     assert kinds["upper"].time <= kinds["nominal"].time <= kinds["lower"].time
     for e in res.exits:
         arr = getattr(res, e.trajectory)
-        assert e.speed > hi and t[0] < e.time < t[-1]
+        assert e.speed == hi and t[0] < e.time < t[-1]  # the end it crossed
         assert np.all(arr[t < e.time] <= hi + 1e-9)
         after = t > e.time
         assert np.all(np.abs(arr[after] - hi) <= res.numerical_margin[after] + 1e-12)
@@ -347,7 +347,7 @@ def test_exit_is_reported_with_a_warning():
 def test_exit_raises_with_on_exit_raise():
     model, thrust, t, u0 = _push_out()
     with pytest.raises(DomainError, match=(r"(?s)upper speed of scenario 0 left the speed "
-                                           r"range at t = .* s \(u = 17\.\d+ m/s\).*"
+                                           r"range at t = .* s \(through its end u = 17 m/s\).*"
                                            r"result\.exits")):
         model.simulate(thrust, t, u0, on_exit="raise")
 
@@ -358,7 +358,8 @@ def test_exit_below_the_range():
     with pytest.warns(DomainWarning, match="lower speed of scenario 0 left the speed range"):
         res = model.simulate(-1e5, t, 0.5)  # astern thrust: the ship would go astern
     assert not res.ok and not res.valid[-1] and res.valid[0]
-    assert any(e.trajectory == "lower" and e.speed < 0.0 for e in res.exits)
+    # recorded at the end it crossed, the bottom of the range (the step went on below)
+    assert any(e.trajectory == "lower" and e.speed == 0.0 for e in res.exits)
     assert np.all(np.isfinite(res.lower)) and np.all(np.isfinite(res.upper))
 
 

@@ -327,7 +327,7 @@ def test_leaving_the_range_is_reported(paper):
         res = paper.simulate(20.0, t, 3.9)  # R(4) = 16 < 20: the ship speeds out of [1, 4]
     assert not res.ok
     upper = [e for e in res.exits if e.trajectory == "upper"]
-    assert upper and upper[0].time > 0 and upper[0].speed > 4.0
+    assert upper and upper[0].time > 0 and upper[0].speed == 4.0  # the top it crossed
     k = int(np.searchsorted(t, upper[0].time))
     assert res.upper[k] > 4.0 and not res.valid[k:].any() and res.valid[:k].all()
     # nothing is extrapolated: every line is held at the top it crossed (the bounds

@@ -167,6 +167,21 @@ def test_the_model_can_carry_its_uncertainty(boat):
     assert np.all(a.width >= boat.simulate(800.0, t, 1.0).width)
 
 
+def test_the_a_priori_band_is_not_claimed_under_interval_parameters(boat):
+    """The closed-form band is the model's alone. Under the intervals of
+    configs/container_ship_uncertain.yaml the bounds spread to 2.2 m/s, beyond its 0.64
+    m/s, so it is NaN there; a known force keeps it."""
+    ship = fs.load_model(CONFIGS / "container_ship_uncertain.yaml")
+    t = np.linspace(0.0, 1500.0, 151)
+    uncertain = ship.simulate(t=t, u0=0.0, shaft_speed=2.0)
+    assert np.all(np.isnan(uncertain.band))
+    alone = ship.simulate(t=t, u0=0.0, shaft_speed=2.0, uncertainty={})
+    assert np.all(np.isfinite(alone.band)) and np.all(alone.width <= alone.band + 1e-9)
+    assert uncertain.width[-1] > alone.band[-1]  # what the finite band would have hidden
+    known = ship.simulate(t=t, u0=0.0, shaft_speed=2.0, uncertainty={}, disturbance=5e4)
+    np.testing.assert_array_equal(known.band, alone.band)
+
+
 # -- what the argument does not cover is refused ----------------------------------------
 
 

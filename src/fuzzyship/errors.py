@@ -152,7 +152,8 @@ class DomainExit:
     time : float
         When it crossed the range's end [s]; it may lie between two output times.
     speed : float
-        The speed outside the range [m/s] that was reported for it.
+        The end of the range it crossed [m/s]: ``lo`` or ``hi`` of the speed range (of
+        the range shifted by a current, for a line under one).
     """
 
     scenario: int
@@ -163,7 +164,7 @@ class DomainExit:
     def __str__(self):
         return (
             f"{self.trajectory} speed of scenario {self.scenario} left the speed range at "
-            f"t = {self.time:.6g} s (u = {self.speed:.6g} m/s)"
+            f"t = {self.time:.6g} s (through its end u = {self.speed:.6g} m/s)"
         )
 
 

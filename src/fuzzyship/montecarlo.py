@@ -110,7 +110,8 @@ class MonteCarloResult:
         When each line (rows in :data:`fuzzyship.blend.LINE_NAMES` order: nominal,
         lower bound, upper bound) left the speed range [s]; ``inf`` where it did not.
     exit_speed : ndarray, shape (3, n)
-        The speed reported at that exit [m/s]; NaN where there was none.
+        The end of the range crossed at that exit [m/s] (:class:`DomainExit`'s
+        ``speed``); NaN where there was none.
     numerical_margin : ndarray, shape (n,)
         The largest integration-error margin of the run [m/s], by which the bounds are
         widened.

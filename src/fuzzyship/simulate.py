@@ -2,7 +2,8 @@
 
 :func:`simulate` integrates three speeds at once, vectorised over scenarios:
 
-* ``nominal``: ``m du/dt = T - R_nom(u)``, the Takagi-Sugeno blend of midlines;
+* ``nominal``: ``m du/dt = T - R_nom(u)``, the Takagi-Sugeno blend of the rules' nominal
+  lines (each through R at its rule's node, ``docs/ts_model.md``);
 * ``lower``: ``m du/dt = T - R_hi(u)``, more resistance, so a lower speed;
 * ``upper``: ``m du/dt = T - R_lo(u)``, less resistance, so a higher speed.
 
@@ -90,7 +91,10 @@ class SimulationResult:
         :attr:`numerical_margin`).
     band : ndarray
         A-priori band ``g/s (1 - exp(-s (t - t0)/m))`` [m/s] over ``t``, known before
-        simulating (valid for thrust that does not grow with speed).
+        simulating (valid for thrust that does not grow with speed). It is the model's
+        alone, so it is NaN under interval parameters (``uncertainty``), which widen the
+        bounds beyond it; :meth:`SurgeModel.band_above` gives a steady band that
+        includes them.
     reference : ndarray or None
         Exact non-linear speed [m/s] from ``solve_ivp`` (``reference=True``).
     exits : tuple of DomainExit
@@ -604,11 +608,17 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
     return out
 
 
-def _exits(res, names) -> list[DomainExit]:
+def _exits(res, names, speed_range, shifts) -> list[DomainExit]:
+    """The first exit of each trajectory, recorded at the end of its range that it
+    crossed, as :mod:`fuzzyship.bounds` records it (the engine keeps the speed its step
+    reached beyond the end, an extrapolation)."""
+    lo, hi = speed_range
     exits = []
     for k, name in enumerate(names):
         for i in np.flatnonzero(np.isfinite(res[k, :, 4])):
-            exits.append(DomainExit(int(i), name, float(res[k, i, 4]), float(res[k, i, 5])))
+            shift = float(shifts[min(i, shifts.shape[0] - 1), k])
+            end = hi + shift if res[k, i, 5] > 0.5 * (lo + hi) + shift else lo + shift
+            exits.append(DomainExit(int(i), name, float(res[k, i, 4]), end))
     order = {"lower": 0, "upper": 1, "nominal": 2}
     return sorted(exits, key=lambda e: (order[e.trajectory], e.scenario))
 
@@ -774,6 +784,9 @@ def simulate(
         uncertainty = model.uncertainty
     elif not isinstance(uncertainty, Uncertainty):
         uncertainty = Uncertainty.from_mapping(uncertainty)
+    # the closed-form band is the model's alone: a known force or current keeps it, an
+    # interval parameter (even a point one, k or m off the model's) does not
+    band_known = uncertainty is None or uncertainty.empty
     if disturbance is not None or current is not None:
         # a known disturbance or current is a point interval: it shifts the family's
         # (docs/uncertainty.md), so the bounds and the nominal include it
@@ -789,7 +802,7 @@ def simulate(
                                     mode=mode, rows=rows, hold=True, max_step=max_step)
     rigour = _rigour(model, drive, declared is not None, max_step is not None, res)
     ref = reference_speed(model, drive, t, u_start, rows[:, 0]) if reference else None
-    exits = _exits(res, TRAJECTORIES)
+    exits = _exits(res, TRAJECTORIES, model.speed_range, rows[:, :, engine.U_SHIFT])
     if exits:
         bound_exits = [e for e in exits if e.trajectory != "nominal"]
         message = "; ".join(str(e) for e in exits[:3]) + (
@@ -804,7 +817,7 @@ def simulate(
             raise DomainError(message)
         if on_exit != "clip":
             warnings.warn(message, DomainWarning, stacklevel=3)
-    band = model.band(t, t0=t[0])
+    band = model.band(t, t0=t[0]) if band_known else np.full(t.shape, np.nan)
 
     def shape(a):
         return None if a is None else a[0] if scalar else a
