@@ -278,8 +278,9 @@ def test_simulate_exits_1_when_a_bound_leaves_the_range(capsys, tmp_path):
     with (tmp_path / "s" / "simulation.csv").open() as fh:
         flags = [r["bounds_valid"] for r in csv.DictReader(fh)]
     assert flags[0] == "1" and flags[-1] == "0"
-    row = next(line for line in out.splitlines() if line.startswith("flat out"))
-    assert " NO " in row
+    row = next(line for line in out.splitlines() if line.startswith("flat out")).split()
+    # the exact speed is inside the bounds wherever they hold, which is until the exit
+    assert row[4:7] == ["yes", "until", "t"]
 
 
 def test_progress_bar_goes_to_stderr_only_when_asked(capsys, tmp_path):
@@ -744,7 +745,7 @@ def test_statistics_count_only_samples_where_the_bounds_hold(capsys, tmp_path):
     row = next(line for line in out.splitlines() if line.startswith("flat out")).split()
     assert float(row[2]) == pytest.approx(np.max(width[valid]), rel=1e-3)
     assert float(row[3]) == pytest.approx(np.max(error[valid]), rel=1e-3)
-    assert row[4] == "NO" and row[5:7] == ["until", "t"]
+    assert row[4] == "yes" and row[5:7] == ["until", "t"]
     model = load_model(path)
     res = model.simulate(6000.0, [float(r["t_s"]) for r in rows], u0=8.0, on_exit="clip")
     first = min(e.time for e in res.exits if e.trajectory in ("lower", "upper"))
@@ -808,3 +809,20 @@ def test_paper_command_prints_and_writes_the_figures(capsys, tmp_path):
     for name in ("fig_1_1.png", "fig_2_1.png"):
         assert (tmp_path / "figs" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"wrote {tmp_path / 'figs' / name}" in out
+
+
+def test_simulate_command_line_errors_speak_the_files_units(capsys, tmp_path):
+    """A --u0 outside the range and an --rpm above the propeller's limit are named as
+    given, in the file's units and keys, not in the API's SI."""
+    source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    code, _, err = run(capsys, "simulate", source, "--thrust", "0.5", "--u0", "40",
+                       "--duration", "10", "-o", tmp_path / "s")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "--u0 40 knots is outside the speed_range [0, 19] knots of",
+                          "knots.yaml")
+    code, _, err = run(capsys, "simulate", CONFIGS / "container_ship.yaml", "--rpm", "200",
+                       "--duration", "100", "-o", tmp_path / "r")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "--rpm 200 exceeds propeller.max_rpm = 160 rpm of",
+                          "container_ship.yaml", "within +-160 rpm")
+    assert not (tmp_path / "s").exists() and not (tmp_path / "r").exists()

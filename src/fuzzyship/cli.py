@@ -339,8 +339,9 @@ class _Run:
         return np.asarray(propeller.net_thrust(nominal, values)), values
 
 
-def _command_line_run(args, units: _Units) -> _Run:
-    """The programme given by --thrust/--rpm, --times, --u0 and --duration."""
+def _command_line_run(args, units: _Units, model) -> _Run:
+    """The programme given by --thrust/--rpm, --times, --u0 and --duration, checked
+    against ``model`` in the file's units (the API would say it in SI)."""
     from .programme import Programme, rpm_as_shaft_speed
 
     if args.thrust is not None and args.rpm is not None:
@@ -366,8 +367,22 @@ def _command_line_run(args, units: _Units) -> _Run:
     except FuzzyshipError as exc:
         raise FuzzyshipError(f"--times/--{kind}: {exc}") from None
     if kind == "rpm":  # the Python API takes rev/s
+        top = None if model.propeller is None else model.propeller.max_shaft_speed
+        if top is not None and max(abs(v) for v in values) > top * 60.0:
+            worst = max(values, key=abs)
+            raise FuzzyshipError(
+                f"--rpm {worst:g} exceeds propeller.max_rpm = {top * 60.0:.6g} rpm of "
+                f"{args.config}; give shaft speeds within +-{top * 60.0:.6g} rpm"
+            )
         kind, programme = "shaft_speed", rpm_as_shaft_speed(programme)
     u0 = args.u0 * units.factor["speed"]
+    lo, hi = model.speed_range
+    if not lo <= u0 <= hi:
+        name, factor = units.spec("speed")
+        raise FuzzyshipError(
+            f"--u0 {args.u0:g} {name} is outside the speed_range [{lo / factor:.6g}, "
+            f"{hi / factor:.6g}] {name} of {args.config}"
+        )
     return _Run("command line", kind, programme, u0, args.duration)
 
 
@@ -398,7 +413,7 @@ def cmd_simulate(args) -> int:
     (sn, s), f = units.spec("speed"), units.factor["force"]
     runs = tuple(_Run.of(m) for m in (loaded.manoeuvres or standard_manoeuvres(model)))
     if args.thrust is not None or args.rpm is not None:
-        runs = (_command_line_run(args, units),)
+        runs = (_command_line_run(args, units, model),)
     if args.manoeuvre:
         names = [m.name for m in runs]
         unknown = [w for w in args.manoeuvre if w not in names]
@@ -467,7 +482,8 @@ def cmd_simulate(args) -> int:
             m.name,
             "-" if width is None else f"{width / s:.4g}",
             "-" if error is None else f"{error / s:.4g}",
-            "yes" if enclosed and res.ok else "NO",
+            # over the samples where both bounds hold; "bounds hold" says until when
+            "-" if width is None else "yes" if enclosed else "NO",
             "throughout" if until is None else f"until t = {until:.4g} s",
             ", ".join(f"{k} {v:.4g}" for k, v in times.items()),
         ))
