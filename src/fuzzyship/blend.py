@@ -19,7 +19,7 @@ argument (:meth:`SurgeModel.derivative <fuzzyship.model.SurgeModel.derivative>`,
 :func:`fuzzyship.mpc.to_casadi` ...) goes through :func:`line_index`.
 
 ==== ===============  ============================  ============================  ===========
- 0   ``nominal``      midlines                      the nominal speed             ``nominal``
+ 0   ``nominal``      nominal lines (R at nodes)    the nominal speed             ``nominal``
  1   ``lower_bound``  upper supporting lines R_hi   the lower speed bound         ``lower``
  2   ``upper_bound``  lower supporting lines R_lo   the upper speed bound         ``upper``
 ==== ===============  ============================  ============================  ===========
@@ -388,8 +388,8 @@ class BlendTable:
         regimes : sequence of (Membership, nodes, node_lines)
             Per regime: its membership, its ``C + 1`` increasing nodes [m/s] and, per
             node, ``(slope, nominal, upper, lower)``: the slope [N s/m] and the three
-            intercepts [N] of the rule whose weight peaks at that node (the midline and
-            the upper and lower supporting lines).
+            intercepts [N] of the rule whose weight peaks at that node (its nominal line,
+            through R at the node, and the upper and lower supporting lines).
         edge_slopes : array_like, shape (2,)
             Slope [N s/m] of the blend's straight continuation below and above the range.
         kinks : array_like

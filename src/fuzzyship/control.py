@@ -300,7 +300,7 @@ def local_statesp(model, *, affine: bool = False) -> tuple:
     affine : bool
         If False (default), the linear part ``du/dt = A_i u + B_i T`` with input
         ``thrust``. If True, a second input ``offset`` with ``B = affine_i`` carries the
-        rule's affine term: fed a constant 1, the system is the rule's midline model
+        rule's affine term: fed a constant 1, the system is the rule's nominal-line model
         ``m du/dt = T - (a_i u + c_i)`` exactly.
 
     Returns

@@ -59,10 +59,11 @@ __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
            "check_coverage"]
 
 #: The names of the three blended lines, by the speed bound each gives: the nominal
-#: line (midlines), ``'lower_bound'`` (the upper supporting lines, more resistance) and
-#: ``'upper_bound'`` (the lower supporting lines). Index ``i`` is the blend table's line
-#: ``i``; this is :data:`fuzzyship.blend.LINE_NAMES` itself, their one home. The old
-#: names ``'upper'`` and ``'lower'`` (the resistance lines) are deprecated
+#: line (each rule's line through R at its node), ``'lower_bound'`` (the upper
+#: supporting lines, more resistance) and ``'upper_bound'`` (the lower supporting
+#: lines). Index ``i`` is the blend table's line ``i``; this is
+#: :data:`fuzzyship.blend.LINE_NAMES` itself, their one home. The old names ``'upper'``
+#: and ``'lower'`` (the resistance lines) are deprecated
 #: (:func:`fuzzyship.blend.line_index`).
 LINES = blend.LINE_NAMES
 _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
@@ -1333,7 +1334,8 @@ class SurgeModel:
         """Affine state-space model of each rule, in the order of :attr:`rules`.
 
         For PDC/LMI design: ``du/dt = A_i u + B_i T + affine_i`` holds exactly for
-        rule ``i``'s midline, and the TS model is their weighted blend.
+        rule ``i``'s nominal line (slope ``a_i``, through R at the rule's node:
+        :attr:`Rule.nominal_intercept`), and the TS model is their weighted blend.
 
         Parameters
         ----------

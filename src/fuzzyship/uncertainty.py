@@ -21,7 +21,7 @@ principle. It also states when the choice holds; combinations for which it does 
 are refused here.
 
 The bounds enclose the *true* ship of every member. The nominal line is not a member: it
-is the Takagi-Sugeno midline of the mid-parameter ship, not R itself. It lies between the
+is the Takagi-Sugeno nominal line of the mid-parameter ship, not R itself. It lies between the
 bounds whenever its right-hand side lies between theirs at every ``(t, u)``, which holds
 unless a current interval has a positive width (:attr:`Uncertainty.encloses_nominal`).
 With a spread current the nominal's line is evaluated at ``u - c_mid`` and the bounds'
@@ -181,11 +181,11 @@ class Uncertainty:
     def encloses_nominal(self) -> bool:
         """True when the bounds are sure to enclose the nominal line as well.
 
-        The nominal line is the midline of the mid-parameter ship: the TS model, not a
+        The nominal line is that of the mid-parameter ship: the TS model, not a
         member of the family. The comparison principle still puts it between the bounds
         when its right-hand side lies between theirs at every ``(t, u)``. For the
         resistance factor, the mass, the force, the wake fraction and the thrust
-        deduction it does: the midlines lie between the supporting lines at the same
+        deduction it does: the nominal lines lie between the supporting lines at the same
         speed, and every midpoint lies inside its interval. A current interval of
         positive width (in any scenario) breaks this. The nominal's line acts on
         ``u - c_mid`` and the bounds' lines on ``u - c_hi`` and ``u - c_lo``, so the
