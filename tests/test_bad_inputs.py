@@ -274,6 +274,22 @@ API_CASES = [
     ("band-above-current-without-astern",
      lambda: ship().band_above(0.2, {"current": (-0.5, 0.5)}), ParameterError,
      ["current = [-0.5, 0.5] m/s", "no astern range"]),
+    # -- numbers given as text: numpy would parse them, a mistake upstream --------------
+    ("thrust-as-text", lambda: ship().simulate("1e6", [0.0, 1.0], 1.0), ParameterError,
+     ["thrust must be a real number or array of numbers", "'1e6'"]),
+    ("u0-as-text", lambda: ship().simulate(100.0, [0.0, 1.0], "5"), ParameterError,
+     ["u0 must be a real number", "'5'"]),
+    ("step-u-as-text", lambda: ship().step("5", 100.0, 1.0), ParameterError,
+     ["u must be a real number", "'5'"]),
+    ("thrusts-as-text", lambda: ship().simulate(["1e2", "2e2"], [0.0, 1.0], [1.0, 2.0]),
+     ParameterError, ["thrust must be a real number", "['1e2', '2e2']"]),
+    ("thrust-nan-scalar", lambda: ship().simulate(math.nan, [0.0, 1.0], 1.0), ParameterError,
+     ["thrust must be finite, got nan"]),
+    # -- configs come from files --------------------------------------------------------
+    ("load-model-dict", lambda: fs.load_model({"mass": 1.0}), ParameterError,
+     ["read from a YAML file", "model_from_dict"]),
+    ("load-model-number", lambda: fs.load_model(3), ParameterError,
+     ["config path must be a str or path-like", "got 3 of type int"]),
     # -- tune --------------------------------------------------------------------------
     ("tune-unknown-objective", lambda: fs.tune(ship(), "comfort"), ParameterError,
      ["objective must be one of", "'comfort'"]),

@@ -74,6 +74,7 @@ import contextlib
 import dataclasses
 import io
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -85,7 +86,7 @@ from ruamel.yaml.error import YAMLError
 from ruamel.yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from .errors import ConfigError, FuzzyshipError, did_you_mean
+from .errors import ConfigError, FuzzyshipError, ParameterError, did_you_mean
 from .hull import HoltropMennen, Ittc57, surge_added_mass
 from .manoeuvres import Manoeuvre
 from .membership import PARAM_ROLES, SHAPES, Membership
@@ -312,6 +313,16 @@ def load_config(path) -> dict:
         File missing or unreadable, invalid YAML (with line and column), a duplicate
         key, or a file that does not hold a mapping.
     """
+    if isinstance(path, dict):
+        raise ParameterError(
+            "a config is read from a YAML file: pass its path; build one from a mapping "
+            "with fuzzyship.config.model_from_dict(data).model"
+        )
+    if not isinstance(path, (str, os.PathLike)):
+        raise ParameterError(
+            f"a config path must be a str or path-like, got {path!r} of type "
+            f"{type(path).__name__}"
+        )
     ctx = _Context(path)
     data = _parse(_read_text(path, ctx), ctx)
     if data is None:

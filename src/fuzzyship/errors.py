@@ -177,13 +177,21 @@ def _describe(value) -> str:
 
 
 def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
-    """Return ``value`` as a float array, refusing NaN, inf and non-numbers."""
+    """Return ``value`` as a float array, refusing NaN, inf and non-numbers.
+
+    Text is a non-number even where numpy would parse it (``'1e6'``): a number given
+    as a string is a mistake upstream (an unparsed file, a wrong column)."""
     try:
-        arr = np.asarray(value, dtype=float)
+        raw = value if isinstance(value, np.ndarray) else np.asarray(value)
+        if raw.dtype.kind in "USVc":  # text, bytes, void, complex
+            raise TypeError
+        arr = np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{name} must be a real number or array of numbers, got {value!r}") from None
     if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)].ravel()[0] if arr.ndim else arr
+        if arr.ndim == 0:
+            raise error(f"{name} must be finite, got {value!r}")
+        bad = arr[~np.isfinite(arr)].ravel()[0]
         raise error(f"{name} must be finite, got {_describe(value)} containing {float(bad)!r}")
     return arr
 
