@@ -1474,8 +1474,8 @@ class SurgeModel:
         if f_lo > 0 or f_hi < 0:
             raise DomainError(
                 f"thrust {thrust!r} N has no steady speed in speed_range {list(self.speed_range)}"
-                f" m/s: the {line!r} line's resistance spans [{f_lo + thrust!r}, "
-                f"{f_hi + thrust!r}] N"
+                f" m/s: the {line!r} line's resistance spans [{f_lo + thrust:.7g}, "
+                f"{f_hi + thrust:.7g}] N"
             )
         # the nominal is exact at the nodes (R(0) = 0 among them): a node that solves
         # it exactly is the answer, e.g. 0 at zero thrust, where R is flat and the

@@ -732,7 +732,8 @@ def simulate(
     outputs : {'all', 'summary', 'final'}
         Keep every output time (default); only the final value, minimum and maximum of
         each line per scenario; or only the final value. The last two allocate nothing
-        per output time, so memory is O(scenarios).
+        per output time, so memory is O(scenarios); ``reference=True`` still returns
+        the exact speed at every output time, shape ``(n, len(t))``.
     uncertainty : Uncertainty or mapping, optional
         Interval parameters (default: ``model.uncertainty``). The bounds then enclose
         the speed of every ship of the family: any constant resistance factor, mass,
