@@ -285,6 +285,8 @@ API_CASES = [
      ParameterError, ["thrust must be a real number", "['1e2', '2e2']"]),
     ("thrust-nan-scalar", lambda: ship().simulate(math.nan, [0.0, 1.0], 1.0), ParameterError,
      ["thrust must be finite, got nan"]),
+    ("uncertainty-typo", lambda: fs.Uncertainty(mas=(1.0, 2.0)), ParameterError,
+     ["unknown Uncertainty key 'mas'", "did you mean 'mass'"]),
     # -- configs come from files --------------------------------------------------------
     ("load-model-dict", lambda: fs.load_model({"mass": 1.0}), ParameterError,
      ["read from a YAML file", "model_from_dict"]),

@@ -33,6 +33,7 @@ member stays inside.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, fields
 
@@ -294,6 +295,21 @@ class Uncertainty:
                     f"(R(u - u_c) is then largest at the smallest current); model "
                     f"{model.name!r}'s does not"
                 )
+
+
+def _with_key_check(init):
+    """``Uncertainty.__init__`` that names a misspelt keyword, as the YAML keys are named
+    (the dataclass's own says only "unexpected keyword argument")."""
+
+    @functools.wraps(init)
+    def checked(self, *args, **kwargs):
+        check_keys(kwargs, "Uncertainty")
+        init(self, *args, **kwargs)
+
+    return checked
+
+
+Uncertainty.__init__ = _with_key_check(Uncertainty.__init__)
 
 
 def check_keys(mapping, what: str) -> None:
