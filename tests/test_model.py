@@ -1058,3 +1058,13 @@ def test_validation_errors_carry_the_key_they_concern(change, key):
     with pytest.raises(ParameterError) as err:
         SurgeModel(**kwargs)
     assert err.value.key == key, str(err.value)
+
+
+def test_values_at_one_speed_are_floats_like_step_and_derivative():
+    model = load_model(CONFIGS / "container_ship.yaml")
+    for value in (model.resistance(6.0), model.thrust_for_speed(6.0),
+                  model.resistance_derivative(6.0), *model.resistance_bounds(6.0)):
+        assert type(value) is float
+    assert model.thrust_for_speed(6.0) == float(model.thrust_for_speed(np.array([6.0]))[0])
+    for value in (model.resistance(np.array(6.0)), model.thrust_for_speed([6.0, 7.0])):
+        assert isinstance(value, np.ndarray)  # arrays in, arrays out

@@ -70,6 +70,11 @@ _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 
 # Types that take the scalar path of derivative() and step().
 _SCALARS = (float, int, np.float64)
+
+
+def _as_given(u, value):
+    """``value`` as a float when ``u`` was a plain number, else the array as it is."""
+    return float(value) if type(u) in _SCALARS else value
 # the engine's settings, bound once for the scalar step (a module lookup each costs)
 _RTOL, _MAX_STEPS, _NO_FORCE = engine.RTOL, engine.MAX_STEPS, engine.no_user_force
 
@@ -925,9 +930,9 @@ class SurgeModel:
         return w / w.sum(axis=0)
 
     def resistance(self, u):
-        """Nominal Takagi-Sugeno resistance [N] at speeds ``u`` [m/s] in the range."""
-        u = self.check_speed(u)
-        return blend.evaluate(self.table, u, blend.NOMINAL)
+        """Nominal Takagi-Sugeno resistance [N] at speeds ``u`` [m/s] in the range (a
+        float for a plain float, as :meth:`step` and :meth:`derivative` return)."""
+        return _as_given(u, blend.evaluate(self.table, self.check_speed(u), blend.NOMINAL))
 
     def resistance_bounds(self, u):
         """``(lower, upper)`` *resistance* [N]: ``lower <= R(u) <= upper`` on the range.
@@ -941,9 +946,9 @@ class SurgeModel:
         u : float or array_like
             Speeds [m/s] inside the speed range, any shape.
         """
-        u = self.check_speed(u)
-        return (blend.evaluate(self.table, u, blend.UPPER),
-                blend.evaluate(self.table, u, blend.LOWER))
+        v = self.check_speed(u)
+        return (_as_given(u, blend.evaluate(self.table, v, blend.UPPER)),
+                _as_given(u, blend.evaluate(self.table, v, blend.LOWER)))
 
     def resistance_derivative(self, u, line: str = "nominal"):
         """Analytic dR/du [N s/m] of a blended line.
@@ -957,8 +962,7 @@ class SurgeModel:
             deprecated ``'upper'``/``'lower'`` name the resistance lines.
         """
         li = blend.line_index(line)
-        u = self.check_speed(u)
-        return blend.evaluate(self.table, u, li, slope=True)[1]
+        return _as_given(u, blend.evaluate(self.table, self.check_speed(u), li, slope=True)[1])
 
     def _thrust_value(self, thrust, t, u):
         if callable(thrust):
@@ -1448,7 +1452,7 @@ class SurgeModel:
             deprecated ``'upper'``/``'lower'`` name the resistance lines.
         """
         li = blend.line_index(line)
-        return blend.evaluate(self.table, self.check_speed(u), li)
+        return _as_given(u, blend.evaluate(self.table, self.check_speed(u), li))
 
     def equilibrium_speed(self, thrust: float, line: str = "nominal") -> float:
         """Steady speed [m/s] at constant ``thrust`` [N]: the root of ``R_line(u) = T``.
