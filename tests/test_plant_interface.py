@@ -303,8 +303,12 @@ def test_simulate_forcing_per_scenario(boat):
         assert np.all(res.lower[i] <= exact) and np.all(exact <= res.upper[i])
     with pytest.raises(ParameterError, match=r"disturbance must be a number or shape \(3,\)"):
         boat.simulate(400.0, t, u0, disturbance=[1.0, 2.0])
-    with pytest.raises(ParameterError, match=r"current must be a number \[m/s\], got shape"):
+    with pytest.raises(ParameterError, match=r"current must be a number \[m/s\], got shape"
+                                             r".*bounded by Uncertainty\(current="):
         boat.simulate(400.0, t, 1.0, current=[0.1, 0.2])
+    with pytest.raises(ParameterError, match=r"belongs in the thrust .* Uncertainty\("
+                                             r"disturbance_force="):
+        boat.simulate(400.0, t, 1.0, disturbance=np.ones(t.size))
 
 
 def test_simulate_without_forcing_is_bit_for_bit(ship):

@@ -651,7 +651,13 @@ def _per_scenario(name: str, value, n) -> np.ndarray:
     if x.ndim == 0 or (n is not None and x.shape == (n,)):
         return x
     expected = "a number" if n is None else f"a number or shape ({n},), one per scenario"
-    raise ParameterError(f"{name} must be {expected} [{_UNITS[name]}], got shape {x.shape}")
+    hint = {"disturbance": "; a known force that varies in time belongs in the thrust "
+                           "(add it to the thrust samples or callable), and an unknown one "
+                           "in Uncertainty(disturbance_force=(low, high))",
+            "current": "; a current that varies in time is bounded by "
+                       "Uncertainty(current=(low, high))"}[name]
+    raise ParameterError(f"{name} must be {expected} [{_UNITS[name]}], got shape {x.shape}"
+                         f"{hint}")
 
 
 _UNITS = {"disturbance": "N", "current": "m/s"}
