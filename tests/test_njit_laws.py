@@ -44,6 +44,28 @@ def test_the_callback_gives_the_same_speeds_as_the_python_law(ship):
     assert_allclose(res.upper, python.upper, rtol=0, atol=1e-7)
 
 
+def test_the_compiled_and_the_python_paths_agree_to_the_bit_across_stops_and_holds(ship):
+    """The same law compiled (one trajectory at a time) and in Python (all trajectories in
+    lockstep): with a declared jump and exits held at the range's top, the two engines
+    take the same steps. They used to differ after a stop, where only the compiled one
+    aimed the next step at a kink (up to 2.6e-5 m/s in the bounds)."""
+
+    @numba.njit
+    def law(t, u):
+        return (2.5e6 if t < 150.0 else 4e5) - 1e4 * u
+
+    def twin(t, u):
+        return np.where(t < 150.0, 2.5e6, 4e5) - 1e4 * u
+
+    t = np.linspace(0.0, 600.0, 121)
+    u0 = np.linspace(0.5, 16.5, 33)
+    compiled = ship.simulate(law, t, u0, breakpoints=[150.0], on_exit="clip")
+    python = ship.simulate(twin, t, u0, breakpoints=[150.0], on_exit="clip")
+    assert compiled.exits and compiled.exits == python.exits  # some are held at the top
+    for name in ("nominal", "lower", "upper", "numerical_margin"):
+        np.testing.assert_array_equal(getattr(compiled, name), getattr(python, name))
+
+
 def test_an_exception_inside_the_engine_is_named_with_the_time(ship):
     @numba.njit
     def law(t, u):

@@ -19,13 +19,22 @@ def test_hold_is_piecewise_constant_and_right_continuous():
 
 
 def test_held_thrust_simulates_like_piecewise_constant_steps(ship):
-    # one run under the hold equals chaining model.step over the intervals
+    # one run under the hold equals chaining model.step over the intervals, up to the
+    # integration: their step sequences differ (simulate goes on past each corner at the
+    # step size it had, step starts afresh), so both are held to the engine's error
+    # allowance, the numerical margin, of a tight run (they differ by up to 1e-8 m/s and
+    # lie 2e-8 to 7e-8 from it, on margins of 1.4e-7 to 2.9e-7)
     times, thrust = [0.0, 30.0, 60.0], [8e5, 2e5, 1.2e6]
-    res = ship.simulate(fs.Programme.hold(times, thrust), [0.0, 30.0, 60.0, 90.0], 6.0)
+    t = [0.0, 30.0, 60.0, 90.0]
+    res = ship.simulate(fs.Programme.hold(times, thrust), t, 6.0)
+    tight = ship.simulate(fs.Programme.hold(times, thrust), t, 6.0, rtol=1e-13)
     u = 6.0
     for k, f in enumerate(thrust):
         u = ship.step(u, f, 30.0)
-        assert res.nominal[k + 1] == pytest.approx(u, abs=1e-8)
+        margin = res.numerical_margin[k + 1]
+        assert res.nominal[k + 1] == pytest.approx(tight.nominal[k + 1], abs=margin)
+        assert u == pytest.approx(tight.nominal[k + 1], abs=margin)
+        assert u == pytest.approx(res.nominal[k + 1], abs=margin)
 
 
 @pytest.mark.parametrize(("times", "values", "match"), [

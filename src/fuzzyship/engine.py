@@ -440,9 +440,9 @@ def _reach_next_kink(kinks, u, du, slope):
 @numba.njit(cache=True)
 def _reach_end(lo, hi, u, du, slope):
     """Time [s] to the end of the range ``[lo, hi]`` ahead at rate ``du`` and ``slope``
-    (:func:`_reach_time`), slightly past it; inf if none. A held trajectory's step that
-    leaves is cut where it crosses (:func:`_crossing_fraction`); ending it near there
-    keeps the extrapolated blend beyond the end out of its stages."""
+    (:func:`_reach_time`), slightly past it; inf if none. With ``simulate``'s hold a
+    step that leaves is cut where it crosses (:func:`_crossing_fraction`); ending it
+    near there keeps the extrapolated blend beyond the end out of its stages."""
     if du > 0.0 and u < hi:
         return _reach_time(hi - u, du, slope)
     if du < 0.0 and u > lo:
@@ -465,10 +465,11 @@ def _new_step(h, ratio, cut):
 @numba.njit(cache=True)
 def _resumed_step(h, h_next, h_free):
     """Next step size after an accepted step ``h`` that a stop or a kink cut short of
-    ``h_free``, the size the error control wanted before it was cut: at least
-    ``h_free``. A short step's own error says little about the next (on a kink it
-    straddles the kink), and growing from it, five times a step, cost four or five
-    steps at every kink; the error control rejects a step too long."""
+    ``h_free``: at least ``h_free``, the largest size the error control asked for since
+    its last rejection (at most ``max_step``, so a step capped there is not cut short).
+    A short step's own error says little about the next (on a kink it straddles the
+    kink), and growing from it, five times a step, cost four or five steps at every
+    kink; the error control rejects a step too long."""
     return max(h_next, h_free) if h < h_free else h_next
 
 
@@ -1673,7 +1674,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
             h_free = _new_step(h, ratio, 1.0)
         if ratio <= 1.0 and cut >= 1.0:
             h_next = _resumed_step(h, h_next, h_free)
-            h_free = h_next
+            h_free = min(h_next, max_step)  # a step capped at max_step is not cut short
             t_new = t_stop if hit else t + h
             # with hold, a step that leaves is cut where it crosses the end (x of it)
             crossed = hold != 0 and (u_new > hi + tol or u_new < lo - tol)
@@ -1747,21 +1748,20 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                 hh = min(h_next, max_step)
                 hh_min = hh
             else:
-                slope = 0.0
                 if hit:
-                    # one-sided just after a stop for a user force
+                    # one-sided just after a stop for a user force; not aimed at a kink
+                    # (as the lockstep, whose rate there comes after its accept)
                     ts = np.nextafter(t, np.inf) if kind == FORCE_NJIT else t
                     ks[0], piece = _rate(kind, _on_line(on, ts), params, user, data,
                                          index, line, unc, ts, u, piece)
                 else:
-                    if u != u_start:
-                        slope = (ks[6] - ks[0]) / (u - u_start)
+                    slope = 0.0 if u == u_start else (ks[6] - ks[0]) / (u - u_start)
                     ks[0] = ks[6]
-                reach = _reach_next_kink(kinks, u - shift, ks[0], slope)
-                if hold != 0:
-                    reach = min(reach, _reach_end(lo, hi, u, ks[0], slope))
-                if 0.0 < reach < h_next:
-                    h_next = reach
+                    reach = _reach_next_kink(kinks, u - shift, ks[0], slope)
+                    if hold != 0:
+                        reach = min(reach, _reach_end(lo, hi, u, ks[0], slope))
+                    if 0.0 < reach < h_next:
+                        h_next = reach
         h = h_next
     res[0] = u
     res[7] = steps
@@ -2174,7 +2174,7 @@ def _lockstep_accept_kernel(parallel):
             grabbed = False
             if ratio <= 1.0 and cut >= 1.0:
                 h_next = _resumed_step(h[e], h_next, h_free[e])
-                h_free[e] = h_next
+                h_free[e] = min(h_next, max_step)  # a step capped at max_step is not cut
                 t_new = target[e]
                 if mode == OUT_ALL:
                     out_row = out[rows[e, 0], rows[e, 1]]

@@ -967,9 +967,9 @@ def _rigour(model, drive, declared: bool, limited: bool, res) -> str:
             "not cover (its speed crossed a kink of the blend without being monotone, or "
             "left the range; or its shaft speed changed sign inside it, or it needed more than "
             f"{engine.MAX_CUTS} splits at kinks, or the force grew too fast with speed "
-            f"over it, once the trajectory had used its {engine.PROOF_RETRIES} retries of "
-            "such steps at half length; docs/margin.md §2, §3, §8, §9); the margin is the "
-            "estimate from there on")
+            f"over it, after up to {engine.PROOF_RETRIES} retries of such steps at half "
+            "length; docs/margin.md §2, §3, §8, §9); the margin is the estimate from there "
+            "on")
     return "; ".join(reasons)
 
 
