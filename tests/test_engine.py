@@ -153,6 +153,18 @@ def test_a_step_cut_short_resumes_the_size_the_error_control_wanted():
     assert engine._resumed_step(10.0, 50.0, 10.0) == 50.0  # not cut: the usual growth
 
 
+def test_a_kink_near_a_steps_start_cuts_it_and_one_near_its_end_does_not():
+    kinks = np.array([1.0, 2.0])
+    # the estimate would not see a kink just after the start: cut there
+    assert engine._kink_fraction(kinks, 0.995, 1.995) == pytest.approx(0.005)
+    assert engine._kink_fraction(kinks, 2.005, 1.005) == pytest.approx(0.005)  # slowing
+    # just before the end it is let through, as at the start within rounding of it
+    assert engine._kink_fraction(kinks, 0.005, 1.005) == 1.0
+    assert engine._kink_fraction(kinks, 1.0 - 1e-14, 1.5) == 1.0
+    assert engine._kink_fraction(kinks, 0.2, 1.3) == pytest.approx(8.0 / 11.0)
+    assert engine._kink_fraction(kinks, 1.2, 1.8) == 1.0  # none crossed
+
+
 def test_kinks_cost_few_steps(ship):
     """From 1 to 13 m/s the container ship crosses 21 kinks of its blend. Each costs about
     two steps: one aimed just past it, and at times a short one where the aim fell short

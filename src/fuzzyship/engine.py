@@ -325,8 +325,9 @@ def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0,
                          t1, u1):
     """Fraction of a step at which the built-in speed feedback enters or leaves its
     saturation, or its reference reaches a kink of the nominal line that gives its
-    feedforward (kinks of the force in u and t), or 1 for none; as for blend kinks,
-    within 1 % of either end it is let through."""
+    feedforward (kinks of the force in u and t), or 1 for none; as for blend kinks
+    (:func:`_kink_fraction`), one in the last 1 % of the step, or within rounding of its
+    start, is let through."""
     if kind != FORCE_FEEDBACK:
         return 1.0
     r0 = _programme(times, values, row, seg, t0)
@@ -342,7 +343,7 @@ def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0,
     for limit in (low, high):
         if np.isfinite(limit) and (d0 - limit) * (d1 - limit) < 0.0:
             x = (d0 - limit) / (d0 - d1)
-            if 0.01 < x < 0.99:
+            if x < 0.99 and abs(d0 - limit) > 1e-12 * max(1.0, abs(limit)):
                 theta = min(theta, x)
     return theta
 
@@ -381,8 +382,12 @@ def _rate(kind, p, params, user, data, index, line, unc, t, u, piece):
 def _kink_fraction(kinks, u_old, u_new):
     """Fraction of a step at which it first reaches a kink speed, or 1 for none.
 
-    Kinks within 1 % of either end of the step are let through: the straddled part
-    is then negligible (and it stops a step that starts at a kink from being cut).
+    A kink within the last 1 % of the step is let through: the straddled part is then
+    negligible, and the embedded error estimate, which weighs the last stages most,
+    sees it. One near the start is not: the estimate weighs the first stage 0.0012 and
+    the solution 0.09, so the error there would go unseen (a run that let such steps
+    through had 10 times the error at rtol 1e-9). Only a kink within rounding of the
+    start (1e-12 of the speed) is let through, so that a step from a kink is not cut.
     """
     if kinks.size == 0 or u_new == u_old:
         return 1.0
@@ -397,7 +402,7 @@ def _kink_fraction(kinks, u_old, u_new):
             return 1.0
         kap = kinks[i]
     theta = (kap - u_old) / (u_new - u_old)
-    if 0.01 < theta < 0.99:
+    if theta < 0.99 and abs(kap - u_old) > 1e-12 * max(1.0, abs(u_old)):
         return theta
     return 1.0
 
