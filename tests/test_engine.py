@@ -191,6 +191,20 @@ def test_a_step_the_proof_does_not_cover_is_retried_shorter():
     assert r["rigorous"] == r["results"] == 1
 
 
+def test_a_step_is_capped_where_the_proof_needs_it_short():
+    """Batch seed 3061004373 of ``benchmarks/stress.py`` (touch, 20 scenarios): where the
+    net force grows with speed, the error control's step had ``lip h > 0.69``, which the
+    proof does not cover, and halving it did not last. The next step is now capped at
+    0.6 / lip of the last proved step (engine._lip_cap), and the result is rigorous."""
+    assert engine._lip_cap(0.0, 1e-3) == np.inf
+    assert engine._lip_cap(2.0, 1e-3) == pytest.approx(0.3)
+    assert engine._lip_cap(2.0, 1e-2) == np.inf  # 0.3 s steps would be over 1 % of the limit
+    r = stress_module().run_batch(3061004373, 20)
+    assert r["kind"] == "touch"
+    assert r["violations"] == 0
+    assert r["rigorous"] == r["results"] == 1
+
+
 def test_the_parallel_lockstep_gives_the_serial_bits(ship, monkeypatch):
     """A Python law on enough trajectories runs the lockstep's parallel kernels; each
     scenario of it equals its own run, on the serial ones, bit for bit: held exits,

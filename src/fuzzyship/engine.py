@@ -468,6 +468,17 @@ def _new_step(h, ratio, cut):
 
 
 @numba.njit(cache=True)
+def _lip_cap(lip, h_floor):
+    """Longest next step [s] whose ``lip h`` the proof covers (0.6 of its 0.69), from the
+    last step's one-sided Lipschitz rate ``lip`` [1/s]; inf where ``lip`` is 0, or where
+    the cap would take more than a hundredth of the work limit (``h_floor`` is the
+    horizon over ``max_steps``): the margin then falls back to the estimate instead."""
+    if lip > 0.0 and 0.6 / lip >= 100.0 * h_floor:
+        return 0.6 / lip
+    return np.inf
+
+
+@numba.njit(cache=True)
 def _resumed_step(h, h_next, h_free):
     """Next step size after an accepted step ``h`` that a stop or a kink cut short of
     ``h_free``: at least ``h_free``, the largest size the error control asked for since
@@ -1336,7 +1347,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
     step's ends: thrust, shaft speed or speed reference by ``kind``. ``ok`` is False
     when the step is not covered: its speed leaves the range, or spans several pieces
     without being monotone; a shaft speed changes sign inside it; or it is split in too
-    many places."""
+    many places; or ``lip h > 0.69`` (then ``lip`` is returned, else 0)."""
     shift = unc[U_SHIFT]
     v = work[_WK_V:_WK_V + 5]
     v[0] = u0 - shift
@@ -1459,7 +1470,7 @@ def _step_defect(data, index, slopes, line, unc, widen, kind, params, coef, u0, 
         slope -= params[0]  # with a limit, saturation may flatten it: then only <= 0
     lip = max(0.0, slope) / mmin
     if not lip * h <= 0.69:
-        return 0.0, 0.0, False
+        return 0.0, lip, False  # lip says how short a covered step must be
     if delta > 0.0:
         # n of the wrong sign on the fraction phi of the step: the thrust used there is off
         # by at most `jump`
@@ -1554,6 +1565,10 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     est = 0.0 if prove else 1.0
     res[10] = 1.0 if prove else 0.0
     retries = 0  # steps the proof did not cover, retried shorter
+    # the longest step whose lip h the proof covers, from the last proved step's lip:
+    # where the net force grows with speed (a hump of R) the error control alone
+    # would take steps the proof then refuses
+    lip_cap = np.inf
     work = np.empty(_WK_SIZE if prove else 1)  # the proof's scratch
     sub = np.empty(4)  # a step's extension, up to where it leaves the range
     # held at an end: +1 at hi, -1 at lo, 0 free. While held, each pass evaluates the
@@ -1577,7 +1592,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
             break
         t_stop = stops[istop] if istop < stops.size and stops[istop] < t_end else t_end
         if held == 0:
-            h = min(h, max_step)
+            h = min(h, max_step, lip_cap)
             hit = t + h * (1.0 + 1e-9) >= t_stop - 1e-15 * abs(t_stop)
             if hit:
                 h = t_stop - t
@@ -1707,17 +1722,20 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                                                zacc, work)
                 if good:
                     zacc = np.exp(lip * (t_new - t)) * (zacc + grow)
+                    lip_cap = _lip_cap(lip, h_floor)
                 elif retries < PROOF_RETRIES and 0.5 * h >= h_floor:
                     # a shorter step is often covered (its speed monotone over a kink, or
                     # lip h small enough): retry it at half, nothing of it kept
                     retries += 1
                     held = 0
-                    h = 0.5 * h
+                    lip_cap = _lip_cap(lip, h_floor)
+                    h = min(0.5 * h, lip_cap)
                     h_free = h
                     continue
                 else:
                     est = 1.0  # not covered: the estimate from here on
                     res[10] = 0.0
+                    lip_cap = np.inf
             # an output inside the step evaluates the extension: Horner's rounding,
             # at most 2e-15 sum |terms| (docs/margin.md §6); zero for a ship at rest
             base = zacc
