@@ -826,3 +826,13 @@ def test_simulate_command_line_errors_speak_the_files_units(capsys, tmp_path):
     assert_one_line_error(err, "--rpm 200 exceeds propeller.max_rpm = 160 rpm of",
                           "container_ship.yaml", "within +-160 rpm")
     assert not (tmp_path / "s").exists() and not (tmp_path / "r").exists()
+
+
+def test_simulate_claims_no_a_priori_band_under_the_files_uncertainty(capsys, tmp_path):
+    code, out, err = run(capsys, "simulate", CONFIGS / "container_ship_uncertain.yaml",
+                         "--rpm", "120", "--duration", "100", "-o", tmp_path / "s")
+    assert code == EXIT_OK, err
+    assert "for the model alone, without the file's uncertainty" in out.splitlines()[0]
+    with (tmp_path / "s" / "simulation.csv").open() as fh:
+        bands = {r["a_priori_band_m_s"] for r in csv.DictReader(fh)}
+    assert bands == {"nan"}  # the closed form does not hold for the family

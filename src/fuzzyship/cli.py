@@ -493,7 +493,9 @@ def cmd_simulate(args) -> int:
           f"{units.value('speed', model.worst_band, '.4g')}, a-priori band above "
           f"{units.value('speed', half, '.4g')} "
           f"{units.value('speed', model.band_above(half, {}), '.4g')} "
-          "(fuzzyship check lists more)")
+          + ("for the model alone, without the file's uncertainty " if model.uncertainty
+             is not None else "")
+          + "(fuzzyship check lists more)")
     print(_table(rows, ["manoeuvre", f"worst band [{sn}]", f"worst |nominal - exact| [{sn}]",
                         "enclosed", "bounds hold", "time in regime [s]"]))
     if broken:
