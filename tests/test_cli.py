@@ -836,3 +836,14 @@ def test_simulate_claims_no_a_priori_band_under_the_files_uncertainty(capsys, tm
     with (tmp_path / "s" / "simulation.csv").open() as fh:
         bands = {r["a_priori_band_m_s"] for r in csv.DictReader(fh)}
     assert bands == {"nan"}  # the closed form does not hold for the family
+
+
+def test_a_file_with_several_problems_gets_a_line_for_each(capsys, tmp_path):
+    bad = dict(SMALL, mass=-1.0, tolerance=-0.2)
+    code, _, err = run(capsys, "check", write(tmp_path, bad))
+    assert code == EXIT_INPUT and "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert lines[0].startswith("fuzzyship check: error: file ") and lines[0].endswith(
+        "2 problems:")
+    assert sorted(line.split(":")[0] for line in lines[1:]) == ["  - key 'mass'",
+                                                                "  - key 'tolerance'"]
