@@ -1728,7 +1728,8 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                     # lip h small enough): retry it at half, nothing of it kept
                     retries += 1
                     held = 0
-                    lip_cap = _lip_cap(lip, h_floor)
+                    if lip > 0.0:  # refused for lip h: cap it (other refusals keep the cap)
+                        lip_cap = _lip_cap(lip, h_floor)
                     h = min(0.5 * h, lip_cap)
                     h_free = h
                     continue
