@@ -847,3 +847,21 @@ def test_a_file_with_several_problems_gets_a_line_for_each(capsys, tmp_path):
         "2 problems:")
     assert sorted(line.split(":")[0] for line in lines[1:]) == ["  - key 'mass'",
                                                                 "  - key 'tolerance'"]
+
+
+def test_simulate_rpm_at_the_limit_is_accepted_and_nan_u0_refused(capsys, tmp_path):
+    """121.3 rpm -> rev/s -> rpm is 121.29999999999998: the check is made in rev/s, as the
+    API makes it, so a shaft speed at max_rpm passes."""
+    text = (CONFIGS / "container_ship.yaml").read_text().replace("max_rpm: 160.0",
+                                                                  "max_rpm: 121.3")
+    text = text.split("\nmanoeuvres:")[0] + "\n"  # its manoeuvres go up to 160 rpm
+    assert "max_rpm: 121.3" in text and "manoeuvres" not in text
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    code, _, err = run(capsys, "simulate", path, "--rpm", "121.3", "--duration", "10",
+                       "-o", tmp_path / "s")
+    assert code == EXIT_OK, err
+    code, _, err = run(capsys, "simulate", path, "--rpm", "100", "--u0", "nan",
+                       "--duration", "10", "-o", tmp_path / "n")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "--u0 must be a finite speed, got nan")

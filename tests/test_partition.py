@@ -283,7 +283,7 @@ def test_bad_tolerance(function, tolerance, match):
         (2.0, 2.0, r"lower must be < upper, got lower=2.0, upper=2.0"),
         (math.nan, 4.0, r"lower must be finite, got nan"),
         (1.0, math.inf, r"upper must be finite, got inf"),
-        (None, 4.0, r"lower must be finite, got None"),
+        (None, 4.0, r"lower must be a real number or array of numbers, got None"),
     ],
 )
 def test_bad_range(function, lower, upper, match):

@@ -304,9 +304,12 @@ def test_simulate_forcing_per_scenario(boat):
     with pytest.raises(ParameterError, match=r"disturbance must be a number or shape \(3,\)"):
         boat.simulate(400.0, t, u0, disturbance=[1.0, 2.0])
     with pytest.raises(ParameterError, match=r"current must be a number \[m/s\], got shape"
-                                             r".*bounded by Uncertainty\(current="):
-        boat.simulate(400.0, t, 1.0, current=[0.1, 0.2])
-    with pytest.raises(ParameterError, match=r"belongs in the thrust .* Uncertainty\("
+                                             r" \(2,\)$"):
+        boat.simulate(400.0, t, 1.0, current=[0.1, 0.2])  # not a history: no hint
+    with pytest.raises(ParameterError, match=r"current must be a number \[m/s\], got shape"
+                                             r".*within bounds is Uncertainty\(current="):
+        boat.simulate(400.0, t, 1.0, current=np.full(t.size, 0.1))
+    with pytest.raises(ParameterError, match=r"added to the thrust samples .* Uncertainty\("
                                              r"disturbance_force="):
         boat.simulate(400.0, t, 1.0, disturbance=np.ones(t.size))
 

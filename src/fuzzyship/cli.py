@@ -17,6 +17,7 @@ Exit codes: 0 success, 1 a guarantee did not hold (a bound left the speed range)
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import sys
@@ -368,13 +369,16 @@ def _command_line_run(args, units: _Units, model) -> _Run:
         raise FuzzyshipError(f"--times/--{kind}: {exc}") from None
     if kind == "rpm":  # the Python API takes rev/s
         top = None if model.propeller is None else model.propeller.max_shaft_speed
-        if top is not None and max(abs(v) for v in values) > top * 60.0:
+        # compared in rev/s, as the API does (rpm -> rev/s -> rpm need not round-trip)
+        if top is not None and max(abs(v) / 60.0 for v in values) > top:
             worst = max(values, key=abs)
             raise FuzzyshipError(
-                f"--rpm {worst:g} exceeds propeller.max_rpm = {top * 60.0:.6g} rpm of "
-                f"{args.config}; give shaft speeds within +-{top * 60.0:.6g} rpm"
+                f"--rpm {worst:.10g} exceeds propeller.max_rpm = {top * 60.0:.10g} rpm of "
+                f"{args.config}; give shaft speeds within +-{top * 60.0:.10g} rpm"
             )
         kind, programme = "shaft_speed", rpm_as_shaft_speed(programme)
+    if not math.isfinite(args.u0):
+        raise FuzzyshipError(f"--u0 must be a finite speed, got {args.u0}")
     u0 = args.u0 * units.factor["speed"]
     lo, hi = model.speed_range
     if not lo <= u0 <= hi:
@@ -493,8 +497,8 @@ def cmd_simulate(args) -> int:
           f"{units.value('speed', model.worst_band, '.4g')}, a-priori band above "
           f"{units.value('speed', half, '.4g')} "
           f"{units.value('speed', model.band_above(half, {}), '.4g')} "
-          + ("for the model alone, without the file's uncertainty " if model.uncertainty
-             is not None else "")
+          + ("for the model alone, without the file's uncertainty "
+             if model.uncertainty is not None and not model.uncertainty.empty else "")
           + "(fuzzyship check lists more)")
     print(_table(rows, ["manoeuvre", f"worst band [{sn}]", f"worst |nominal - exact| [{sn}]",
                         "enclosed", "bounds hold", "time in regime [s]"]))

@@ -312,6 +312,8 @@ def load_config(path) -> dict:
     ConfigError
         File missing or unreadable, invalid YAML (with line and column), a duplicate
         key, or a file that does not hold a mapping.
+    ParameterError
+        ``path`` is not a str or path-like (a mapping: use :func:`model_from_dict`).
     """
     if isinstance(path, dict):
         raise ParameterError(
@@ -906,6 +908,8 @@ def load_model(path) -> SurgeModel:
     ------
     ConfigError
         Naming the file, the key path, the value and what is allowed.
+    ParameterError
+        ``path`` is not a str or path-like (a mapping: use :func:`model_from_dict`).
     """
     return load(path).model
 

@@ -185,6 +185,9 @@ def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
         raw = value if isinstance(value, np.ndarray) else np.asarray(value)
         if raw.dtype.kind in "USVc":  # text, bytes, void, complex
             raise TypeError
+        if raw.dtype.kind == "O" and any(x is None or isinstance(x, (str, bytes))
+                                         for x in raw.ravel()):
+            raise TypeError  # e.g. a text column of a table, or a missing value
         arr = np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{name} must be a real number or array of numbers, got {value!r}") from None

@@ -640,22 +640,25 @@ def _prepare(model, thrust, t, u0, shaft_speed, current=None):
         raise ParameterError(f"u0 must be a number or a 1-D array, got shape {u0.shape}")
     n = None if u0.ndim == 0 else len(u0)
     if current is not None:
-        model.check_speed(u0 - _per_scenario("current", current, n), "u0 - current")
+        model.check_speed(u0 - _per_scenario("current", current, n, t.size), "u0 - current")
     drive = as_drive(model, thrust, shaft_speed, t, n)
     return t, u0, n, drive
 
 
-def _per_scenario(name: str, value, n) -> np.ndarray:
-    """A known disturbance or current: a number, or one per scenario (shape ``(n,)``)."""
+def _per_scenario(name: str, value, n, nt=None) -> np.ndarray:
+    """A known disturbance or current: a number, or one per scenario (shape ``(n,)``);
+    ``nt`` output times tell a history over them from a wrong count of scenarios."""
     x = check_finite(name, _real(name, value))
     if x.ndim == 0 or (n is not None and x.shape == (n,)):
         return x
     expected = "a number" if n is None else f"a number or shape ({n},), one per scenario"
-    hint = {"disturbance": "; a known force that varies in time belongs in the thrust "
-                           "(add it to the thrust samples or callable), and an unknown one "
-                           "in Uncertainty(disturbance_force=(low, high))",
-            "current": "; a current that varies in time is bounded by "
-                       "Uncertainty(current=(low, high))"}[name]
+    hint = ""
+    if x.ndim >= 1 and x.shape[-1] == nt:  # one value per output time: a history
+        hint = {"disturbance": "; a known force that varies in time can be added to the "
+                               "thrust samples or callable (with a thrust drive), and one "
+                               "within bounds is Uncertainty(disturbance_force=(low, high))",
+                "current": "; a current that varies in time within bounds is "
+                           "Uncertainty(current=(low, high))"}[name]
     raise ParameterError(f"{name} must be {expected} [{_UNITS[name]}], got shape {x.shape}"
                          f"{hint}")
 
@@ -798,8 +801,9 @@ def simulate(
         # a known disturbance or current is a point interval: it shifts the family's
         # (docs/uncertainty.md), so the bounds and the nominal include it
         uncertainty = (uncertainty if uncertainty is not None else Uncertainty()).shifted(
-            None if disturbance is None else _per_scenario("disturbance", disturbance, n),
-            None if current is None else _per_scenario("current", current, n))
+            None if disturbance is None else _per_scenario("disturbance", disturbance, n,
+                                                           t.size),
+            None if current is None else _per_scenario("current", current, n, t.size))
     if uncertainty is not None:
         uncertainty.check(model, u_start)
     rows = line_rows(model, uncertainty)
