@@ -1063,7 +1063,8 @@ def test_validation_errors_carry_the_key_they_concern(change, key):
 def test_values_at_one_speed_are_floats_like_step_and_derivative():
     model = load_model(CONFIGS / "container_ship.yaml")
     for value in (model.resistance(6.0), model.thrust_for_speed(6.0),
-                  model.resistance_derivative(6.0), *model.resistance_bounds(6.0)):
+                  model.resistance_derivative(6.0), *model.resistance_bounds(6.0),
+                  model.resistance(np.float32(6.0)), model.resistance(6)):
         assert type(value) is float
     assert model.thrust_for_speed(6.0) == float(model.thrust_for_speed(np.array([6.0]))[0])
     for value in (model.resistance(np.array(6.0)), model.thrust_for_speed([6.0, 7.0])):

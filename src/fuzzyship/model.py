@@ -32,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import numbers
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -73,8 +74,9 @@ _SCALARS = (float, int, np.float64)
 
 
 def _as_given(u, value):
-    """``value`` as a float when ``u`` was a plain number, else the array as it is."""
-    return float(value) if type(u) in _SCALARS else value
+    """``value`` as a float when ``u`` was a plain number (any real scalar, numpy's
+    too), else the array as it is."""
+    return float(value) if isinstance(u, numbers.Real) else value
 # the engine's settings, bound once for the scalar step (a module lookup each costs)
 _RTOL, _MAX_STEPS, _NO_FORCE = engine.RTOL, engine.MAX_STEPS, engine.no_user_force
 
