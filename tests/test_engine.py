@@ -205,6 +205,28 @@ def test_a_step_is_capped_where_the_proof_needs_it_short():
     assert r["rigorous"] == r["results"] == 1
 
 
+def test_when_the_retries_do_not_help_the_estimate_takes_over_and_says_so(monkeypatch):
+    """Batch seed 1963803387 of ``benchmarks/stress.py`` (summary, 20 scenarios): a bound
+    takes a step the proof does not cover, even retried at half length. Its margin then
+    falls back to the estimate, the result says why, and the bounds still enclose the
+    exact speed."""
+    reasons = []
+    simulate = SurgeModel.simulate
+
+    def recorded(self, *args, **kwargs):
+        res = simulate(self, *args, **kwargs)
+        reasons.append(res.rigour)
+        return res
+
+    monkeypatch.setattr(SurgeModel, "simulate", recorded)
+    r = stress_module().run_batch(1963803387, 20)
+    assert r["kind"] == "summary" and r["violations"] == 0
+    assert r["rigorous"] == 0 and len(reasons) == r["results"] == 2
+    for reason in reasons:
+        assert f"after up to {engine.PROOF_RETRIES} retries of such steps at half length" \
+            in reason and "the margin is the estimate from there on" in reason
+
+
 def test_the_parallel_lockstep_gives_the_serial_bits(ship, monkeypatch):
     """A Python law on enough trajectories runs the lockstep's parallel kernels; each
     scenario of it equals its own run, on the serial ones, bit for bit: held exits,
