@@ -986,15 +986,13 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except FuzzyshipError as exc:
-        problems = getattr(exc, "problems", (exc,))
-        if len(problems) > 1:
-            # every problem of a file at once, one per line, each naming its key
-            head = f"file {exc.file!r}: " if getattr(exc, "file", None) else ""
-            print(f"fuzzyship {args.command}: error: {head}{len(problems)} problems:",
-                  file=sys.stderr)
-            for p in problems:
-                text = str(p).removeprefix(f"file {p.file!r}, ") if p.file else str(p)
-                print(f"  - {_one_line(text)}", file=sys.stderr)
+        if len(getattr(exc, "problems", ())) > 1:
+            # every problem of a file at once, one per line as ConfigError.several
+            # lists them, each naming its key
+            head, *items = str(exc).splitlines()
+            print(f"fuzzyship {args.command}: error: {head}", file=sys.stderr)
+            for item in items:
+                print(item.rstrip(), file=sys.stderr)
         else:
             print(f"fuzzyship {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
