@@ -454,6 +454,54 @@ def test_piecewise_rational_blend_equals_the_generic_blend(ship, small):
         assert np.all(low <= r * (1 + 1e-12) + 1e-12) and np.all(r <= high * (1 + 1e-12) + 1e-12)
 
 
+def test_a_step_taken_in_one_go_is_the_trajectorys_to_the_bit(ship, small):
+    """step_one's shortcut (one Dormand-Prince step of the whole dt, accepted, crossing
+    no kink, staying in the range) gives what the trajectory gives, to the bit, and so
+    does every case it hands on: kinks in the step, rejections, exits, long steps,
+    currents and forces, the general (Gaussian) blend, all three lines."""
+    from fuzzyship.uncertainty import known_forcing_rows, line_rows
+
+    gauss = SurgeModel(
+        mass=1000.0, curve=PowerLaw(20.0, 2.0), speed_range=(0.0, 10.0), tolerance=0.2,
+        regimes=[Regime("slow", Membership("gaussmf", (2.0, 2.0))),
+                 Regime("fast", Membership("gaussmf", (8.0, 2.0)))])
+    rng = np.random.default_rng(7)
+    taken = handed_on = 0
+    for model in (ship, small, gauss):
+        lo, hi = model.speed_range
+        data, index = model.table.data, model.table.index
+        first, atol = model.first_step, model.atol
+        rows = line_rows(model)[0]
+        f_max = float(model.curve(hi))
+        kinks = model.table.kinks
+        for _ in range(300):
+            line = int(rng.integers(3))
+            row = rows[line]
+            if rng.random() < 0.2:  # a known disturbance and current
+                row = known_forcing_rows(rows, rng.normal(0, 0.05 * f_max),
+                                         rng.uniform(-0.5, 0.5))[line]
+            shift = row[engine.U_SHIFT]
+            u = rng.uniform(lo, hi) + shift
+            if kinks.size and rng.random() < 0.3:  # just below or above a kink
+                u = float(rng.choice(kinks)) + shift + rng.normal(0, 1e-3)
+                u = min(max(u, lo + shift), hi + shift)
+            thrust = rng.uniform(-0.2, 1.2) * f_max  # beyond the range's ends too
+            dt = first * 10.0 ** rng.uniform(-4, 0.5)  # some longer than the first step
+            h0 = first if first < dt else dt
+            args = (data, index, line, np.array(row), thrust, dt, h0, 1e-9, atol,
+                    engine.MAX_STEPS, u, engine.no_user_force)
+            alone = engine._first_step_alone(data, index, line, np.array(row), thrust, dt,
+                                             1e-9, atol, u, engine.no_user_force)
+            if h0 >= dt and alone == alone:
+                taken += 1
+            else:
+                handed_on += 1
+            fast = engine.step_one(*args)
+            whole = engine._step_trajectory(*args)
+            assert fast == whole, (model.name, args[2:], fast, whole)
+    assert taken > 200 and handed_on > 200, (taken, handed_on)
+
+
 def test_step_is_adaptive_and_bounded_in_work(small):
     thrust = 800.0
     steady = small.equilibrium_speed(thrust)

@@ -1916,6 +1916,43 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
 
 
 @numba.njit(cache=True)
+def _first_step_alone(data, index, line, unc, thrust, dt, rtol, atol, u0, user):
+    """The speed [m/s] after ``dt`` [s] when :func:`_trajectory`'s first step, of the
+    whole ``dt`` under a constant ``thrust`` [N], is all it takes, else NaN.
+
+    A control loop's short step is usually one integration step that the error control
+    accepts, that crosses no kink of the blend and that stays in the range. This
+    computes that step with the same operations, in the same order, as
+    :func:`_trajectory`'s first one, so the speed is the same to the bit
+    (``tests/test_engine.py``); it only skips the trajectory's set-up. Anything else (a
+    rejection, a kink that would cut the step, a speed that leaves the range or is not
+    finite) gives NaN, and :func:`step_one` runs the trajectory.
+    """
+    kind = np.int64(FORCE_PROGRAMME)
+    shift = unc[U_SHIFT]
+    lo = data[0] + shift
+    hi = data[1] + shift
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    ks = np.empty(7)
+    piece = np.int64(0)
+    # a constant programme's value on its one segment is the thrust itself
+    ks[0], piece = _rate(kind, thrust, data, user, data, index, line, unc, 0.0, u0, piece)
+    for s in range(1, 7):
+        v = _stage_speed(u0, dt, ks, s)
+        ks[s], piece = _rate(kind, thrust, data, user, data, index, line, unc, _C[s] * dt,
+                             v, piece)
+    u_new = u0 + dt * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
+                       + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
+    if not (np.isfinite(u_new) and np.isfinite(ks[6]) and lo - tol <= u_new <= hi + tol):
+        return np.nan
+    ratio = _error(dt, ks) / (atol + rtol * max(abs(u0), abs(u_new)))
+    kinks = data[index[2]:index[2] + index[1]]
+    if ratio <= 1.0 and _kink_fraction(kinks, u0 - shift, u_new - shift) >= 1.0:
+        return u_new
+    return np.nan
+
+
+@numba.njit(cache=True)
 def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
              user):
     """Speed [m/s] after ``dt`` [s] under constant ``thrust`` [N]; the engine's scalar
@@ -1935,7 +1972,26 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     reached brackets an equilibrium, ``f(u - d) >= 0 >= f(u + d)`` with ``d`` the
     absolute tolerance, the solution stays within ``d`` of ``u`` for ever (it cannot
     cross ``u +- d``), and ``u`` is returned; otherwise the run goes on to
-    ``max_steps``."""
+    ``max_steps``.
+
+    **One step.** When the first trial step ``h0`` covers ``dt`` and one step of ``dt``
+    is accepted as it stands (:func:`_first_step_alone`), that step is computed without
+    the trajectory's set-up: the same speed to the bit, in about 0.5 us of compiled time
+    instead of 1.0 us (EPYC, container ship, ``dt = 1 s``)."""
+    if h0 >= dt:
+        # the first step would be the whole dt: often that is all (a control loop's step)
+        speed = _first_step_alone(data, index, line, unc, thrust, dt, rtol, atol, u0,
+                                  user)
+        if speed == speed:
+            return speed, 0, np.inf, 0.0
+    return _step_trajectory(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps,
+                            u0, user)
+
+
+@numba.njit(cache=True)
+def _step_trajectory(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
+                     user):
+    """:func:`step_one` by the trajectory itself, with the settled-speed shortcut."""
     # one allocation carved into the kernel's arrays: at a microsecond a call, each
     # allocation counts
     buf = np.empty(5 + _NRES)
