@@ -454,11 +454,12 @@ def test_piecewise_rational_blend_equals_the_generic_blend(ship, small):
         assert np.all(low <= r * (1 + 1e-12) + 1e-12) and np.all(r <= high * (1 + 1e-12) + 1e-12)
 
 
-def test_a_step_taken_in_one_go_is_the_trajectorys_to_the_bit(ship, small):
-    """step_one's shortcut (one Dormand-Prince step of the whole dt, accepted, crossing
-    no kink, staying in the range) gives what the trajectory gives, to the bit, and so
-    does every case it hands on: kinks in the step, rejections, exits, long steps,
-    currents and forces, the general (Gaussian) blend, all three lines."""
+def test_one_step_is_step_ones_speed_to_the_bit(ship, small):
+    """engine.one_step (one Dormand-Prince step of the whole dt, accepted, crossing no
+    kink, staying in the range) gives step_one's speed to the bit, and NaN in every
+    other case: kinks in the step, rejections, exits, steps longer than the first trial
+    step, with currents and forces, on the general (Gaussian) blend, for all three lines;
+    model.step and its array path agree with step_one there too."""
     from fuzzyship.uncertainty import known_forcing_rows, line_rows
 
     gauss = SurgeModel(
@@ -476,29 +477,33 @@ def test_a_step_taken_in_one_go_is_the_trajectorys_to_the_bit(ship, small):
         kinks = model.table.kinks
         for _ in range(300):
             line = int(rng.integers(3))
-            row = rows[line]
-            if rng.random() < 0.2:  # a known disturbance and current
-                row = known_forcing_rows(rows, rng.normal(0, 0.05 * f_max),
-                                         rng.uniform(-0.5, 0.5))[line]
-            shift = row[engine.U_SHIFT]
-            u = rng.uniform(lo, hi) + shift
+            forced = rng.random() < 0.2  # a known disturbance and current
+            d, c = (rng.normal(0, 0.05 * f_max), rng.uniform(-0.5, 0.5)) if forced \
+                else (0.0, 0.0)
+            row = known_forcing_rows(rows, d, c)[line] if forced else rows[line]
+            u = rng.uniform(lo, hi) + c
             if kinks.size and rng.random() < 0.3:  # just below or above a kink
-                u = float(rng.choice(kinks)) + shift + rng.normal(0, 1e-3)
-                u = min(max(u, lo + shift), hi + shift)
+                u = float(rng.choice(kinks)) + c + rng.normal(0, 1e-3)
+                u = min(max(u, lo + c), hi + c)
             thrust = rng.uniform(-0.2, 1.2) * f_max  # beyond the range's ends too
             dt = first * 10.0 ** rng.uniform(-4, 0.5)  # some longer than the first step
             h0 = first if first < dt else dt
-            args = (data, index, line, np.array(row), thrust, dt, h0, 1e-9, atol,
-                    engine.MAX_STEPS, u, engine.no_user_force)
-            alone = engine._first_step_alone(data, index, line, np.array(row), thrust, dt,
-                                             1e-9, atol, u, engine.no_user_force)
-            if h0 >= dt and alone == alone:
+            row = np.array(row)
+            whole = engine.step_one(data, index, line, row, thrust, dt, h0, 1e-9, atol,
+                                    engine.MAX_STEPS, u, engine.no_user_force)
+            alone = engine.one_step(data, index, line, row, thrust, dt, 1e-9, atol, u,
+                                    engine.no_user_force)
+            if h0 >= dt and alone == alone:  # longer: step_one starts shorter
                 taken += 1
+                assert whole[1:] == (0, np.inf, 0.0) and alone == whole[0], (
+                    model.name, line, u, thrust, dt, alone, whole)
+                name = blend.LINE_NAMES[line]
+                kw = {"disturbance": d, "current": c} if forced else {}
+                speed = min(max(alone, lo + c), hi + c)
+                assert model.step(u, thrust, dt, name, **kw) == speed
+                assert model.step(np.array([u, u]), thrust, dt, name, **kw)[1] == speed
             else:
                 handed_on += 1
-            fast = engine.step_one(*args)
-            whole = engine._step_trajectory(*args)
-            assert fast == whole, (model.name, args[2:], fast, whole)
     assert taken > 200 and handed_on > 200, (taken, handed_on)
 
 

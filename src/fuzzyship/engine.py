@@ -1916,17 +1916,20 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
 
 
 @numba.njit(cache=True)
-def _first_step_alone(data, index, line, unc, thrust, dt, rtol, atol, u0, user):
-    """The speed [m/s] after ``dt`` [s] when :func:`_trajectory`'s first step, of the
-    whole ``dt`` under a constant ``thrust`` [N], is all it takes, else NaN.
+def one_step(data, index, line, unc, thrust, dt, rtol, atol, u0, user):
+    """:func:`step_one`'s speed [m/s] when one integration step covers ``dt`` [s], else
+    NaN; the arguments are :func:`step_one`'s, but for its ``h0`` and ``max_steps``.
 
-    A control loop's short step is usually one integration step that the error control
-    accepts, that crosses no kink of the blend and that stays in the range. This
-    computes that step with the same operations, in the same order, as
-    :func:`_trajectory`'s first one, so the speed is the same to the bit
-    (``tests/test_engine.py``); it only skips the trajectory's set-up. Anything else (a
-    rejection, a kink that would cut the step, a speed that leaves the range or is not
-    finite) gives NaN, and :func:`step_one` runs the trajectory.
+    A control loop's short step is usually one Dormand-Prince step that the error
+    control accepts, that crosses no kink of the blend and that stays in the range.
+    Where the first trial step ``h0`` covers ``dt``, that is :func:`_trajectory`'s
+    first step, and this computes it with the same operations in the same order, so
+    the speed is :func:`step_one`'s to the bit (``tests/test_engine.py``), without the
+    trajectory's set-up: about 0.5 us of compiled time instead of 1.0 us (EPYC,
+    container ship, ``dt = 1 s``). Anything else (a rejection, a kink that would cut
+    the step, a speed that leaves the range or is not finite) gives NaN: then call
+    :func:`step_one`. Kept apart from it, so that its callers do not compile the
+    trajectory once more.
     """
     kind = np.int64(FORCE_PROGRAMME)
     shift = unc[U_SHIFT]
@@ -1974,24 +1977,8 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     cross ``u +- d``), and ``u`` is returned; otherwise the run goes on to
     ``max_steps``.
 
-    **One step.** When the first trial step ``h0`` covers ``dt`` and one step of ``dt``
-    is accepted as it stands (:func:`_first_step_alone`), that step is computed without
-    the trajectory's set-up: the same speed to the bit, in about 0.5 us of compiled time
-    instead of 1.0 us (EPYC, container ship, ``dt = 1 s``)."""
-    if h0 >= dt:
-        # the first step would be the whole dt: often that is all (a control loop's step)
-        speed = _first_step_alone(data, index, line, unc, thrust, dt, rtol, atol, u0,
-                                  user)
-        if speed == speed:
-            return speed, 0, np.inf, 0.0
-    return _step_trajectory(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps,
-                            u0, user)
-
-
-@numba.njit(cache=True)
-def _step_trajectory(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
-                     user):
-    """:func:`step_one` by the trajectory itself, with the settled-speed shortcut."""
+    Where ``h0 >= dt``, :func:`one_step` gives the same speed at half the cost whenever
+    one integration step covers ``dt``: try it first."""
     # one allocation carved into the kernel's arrays: at a microsecond a call, each
     # allocation counts
     buf = np.empty(5 + _NRES)
@@ -2052,8 +2039,13 @@ def _step_element(i, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_st
     line = lines[0] if lines.size == 1 else lines[i]
     row = unc[0, line] if unc.shape[0] == 1 else unc[i, line]
     f = thrust[0] if thrust.size == 1 else thrust[i]
-    speed, code, t_exit, _ = step_one(data, index, line, row, f, dt, h0, rtol, atol,
-                                      max_steps, u0[i], user)
+    speed = one_step(data, index, line, row, f, dt, rtol, atol, u0[i], user) if h0 >= dt \
+        else np.nan
+    code = 0
+    t_exit = np.inf
+    if speed != speed:
+        speed, code, t_exit, _ = step_one(data, index, line, row, f, dt, h0, rtol, atol,
+                                          max_steps, u0[i], user)
     # the range the line holds on; within the exit tolerance a final speed is at its end
     lo = data[0] + row[U_SHIFT]
     hi = data[1] + row[U_SHIFT]
