@@ -1151,16 +1151,16 @@ class SurgeModel:
                 lo, hi = lo + c, hi + c
             # 1.0 * x: a float for the kernel (an int would be another signature)
             dt = 1.0 * dt
-            thrust = 1.0 * thrust
-            u = 1.0 * u
+            force = 1.0 * thrust
+            start = 1.0 * u
             # one integration step covers most control-loop steps (engine.one_step)
-            speed = engine.one_step(data, index, li, row, thrust, dt, _RTOL, atol, u,
+            speed = engine.one_step(data, index, li, row, force, dt, _RTOL, atol, start,
                                     _NO_FORCE) if first >= dt else math.nan
             if speed == speed:
                 return lo if speed < lo else hi if speed > hi else speed
             speed, status, t_exit, _ = engine.step_one(
-                data, index, li, row, thrust, dt, first if first < dt else dt,
-                _RTOL, atol, _MAX_STEPS, u, _NO_FORCE)
+                data, index, li, row, force, dt, first if first < dt else dt,
+                _RTOL, atol, _MAX_STEPS, start, _NO_FORCE)
             if status:
                 raise ParameterError(
                     f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check "
