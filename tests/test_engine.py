@@ -457,9 +457,9 @@ def test_piecewise_rational_blend_equals_the_generic_blend(ship, small):
 def test_one_step_is_step_ones_speed_to_the_bit(ship, small):
     """engine.one_step (one Dormand-Prince step of the whole dt, accepted, crossing no
     kink, staying in the range) gives step_one's speed to the bit, and NaN in every
-    other case: kinks in the step, rejections, exits, steps longer than the first trial
-    step, with currents and forces, on the general (Gaussian) blend, for all three lines;
-    model.step and its array path agree with step_one there too."""
+    other case: kinks in the step, rejections, exits through either end, steps longer
+    than the first trial step, with currents and forces, on the general (Gaussian)
+    blend, for all three lines; model.step and its array path agree with it there."""
     from fuzzyship.uncertainty import known_forcing_rows, line_rows
 
     gauss = SurgeModel(
@@ -467,7 +467,7 @@ def test_one_step_is_step_ones_speed_to_the_bit(ship, small):
         regimes=[Regime("slow", Membership("gaussmf", (2.0, 2.0))),
                  Regime("fast", Membership("gaussmf", (8.0, 2.0)))])
     rng = np.random.default_rng(7)
-    taken = handed_on = 0
+    taken = handed_on = exits = 0
     for model in (ship, small, gauss):
         lo, hi = model.speed_range
         data, index = model.table.data, model.table.index
@@ -475,36 +475,52 @@ def test_one_step_is_step_ones_speed_to_the_bit(ship, small):
         rows = line_rows(model)[0]
         f_max = float(model.curve(hi))
         kinks = model.table.kinks
-        for _ in range(300):
+        for _ in range(400):
             line = int(rng.integers(3))
             forced = rng.random() < 0.2  # a known disturbance and current
             d, c = (rng.normal(0, 0.05 * f_max), rng.uniform(-0.5, 0.5)) if forced \
                 else (0.0, 0.0)
-            row = known_forcing_rows(rows, d, c)[line] if forced else rows[line]
+            row = np.array(known_forcing_rows(rows, d, c)[line] if forced else rows[line])
             u = rng.uniform(lo, hi) + c
-            if kinks.size and rng.random() < 0.3:  # just below or above a kink
+            thrust = rng.uniform(-0.2, 1.2) * f_max  # beyond the range's ends too
+            where = rng.random()
+            if kinks.size and where < 0.3:  # just below or above a kink
                 u = float(rng.choice(kinks)) + c + rng.normal(0, 1e-3)
                 u = min(max(u, lo + c), hi + c)
-            thrust = rng.uniform(-0.2, 1.2) * f_max  # beyond the range's ends too
+            elif where < 0.5:  # at or near an end, pushed out through it
+                top = rng.random() < 0.5
+                u = (hi if top else lo) + c - (1 if top else -1) * abs(rng.normal(0, 1e-3))
+                thrust = (2.0 if top else -1.0) * f_max
             dt = first * 10.0 ** rng.uniform(-4, 0.5)  # some longer than the first step
+            if 0.5 <= where < 0.6 and not forced:
+                # from an end, pushed out by a hair: past it by 1e-13 to 1e-5 of the range
+                top = rng.random() < 0.5
+                u = hi if top else lo
+                dt = first * 10.0 ** rng.uniform(-3, 0)
+                rest = -model.total_mass * model.derivative(0.0, u, 0.0,
+                                                            blend.LINE_NAMES[line])
+                push = model.total_mass * (hi - lo) * 10.0 ** rng.uniform(-13, -5) / dt
+                thrust = rest + (push if top else -push)
             h0 = first if first < dt else dt
-            row = np.array(row)
-            whole = engine.step_one(data, index, line, row, thrust, dt, h0, 1e-9, atol,
-                                    engine.MAX_STEPS, u, engine.no_user_force)
-            alone = engine.one_step(data, index, line, row, thrust, dt, 1e-9, atol, u,
-                                    engine.no_user_force)
-            if h0 >= dt and alone == alone:  # longer: step_one starts shorter
-                taken += 1
-                assert whole[1:] == (0, np.inf, 0.0) and alone == whole[0], (
-                    model.name, line, u, thrust, dt, alone, whole)
-                name = blend.LINE_NAMES[line]
-                kw = {"disturbance": d, "current": c} if forced else {}
-                speed = min(max(alone, lo + c), hi + c)
-                assert model.step(u, thrust, dt, name, **kw) == speed
-                assert model.step(np.array([u, u]), thrust, dt, name, **kw)[1] == speed
-            else:
+            whole = engine.step_one(data, index, line, row, thrust, dt, h0, engine.RTOL,
+                                    atol, engine.MAX_STEPS, u, engine.no_user_force)
+            alone = engine.one_step(data, index, line, row, thrust, dt, h0, engine.RTOL,
+                                    atol, u, engine.no_user_force)
+            exits += h0 >= dt and whole[2] < np.inf
+            if alone != alone:
                 handed_on += 1
-    assert taken > 200 and handed_on > 200, (taken, handed_on)
+                continue
+            taken += 1
+            assert whole[1:] == (0, np.inf, 0.0), (model.name, line, u, thrust, dt, whole)
+            assert np.float64(alone).tobytes() == np.float64(whole[0]).tobytes(), (
+                model.name, line, u, thrust, dt, alone, whole)
+            name = blend.LINE_NAMES[line]
+            kw = {"disturbance": d, "current": c} if forced else {}
+            speed = min(max(alone, lo + c), hi + c)
+            assert model.step(u, thrust, dt, name, **kw) == speed
+            assert model.step(np.array([u, u]), thrust, dt, name, **kw)[1] == speed
+    # every kind of case is there: shortcuts, hand-ons, and exits within one trial step
+    assert taken > 300 and handed_on > 300 and exits > 50, (taken, handed_on, exits)
 
 
 def test_step_is_adaptive_and_bounded_in_work(small):

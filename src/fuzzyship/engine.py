@@ -1916,21 +1916,23 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
 
 
 @numba.njit(cache=True)
-def one_step(data, index, line, unc, thrust, dt, rtol, atol, u0, user):
+def one_step(data, index, line, unc, thrust, dt, h0, rtol, atol, u0, user):
     """:func:`step_one`'s speed [m/s] when one integration step covers ``dt`` [s], else
-    NaN; the arguments are :func:`step_one`'s, but for its ``h0`` and ``max_steps``.
+    NaN; the arguments are :func:`step_one`'s, but for its ``max_steps`` (at least 1).
 
     A control loop's short step is usually one Dormand-Prince step that the error
     control accepts, that crosses no kink of the blend and that stays in the range.
-    Where the first trial step ``h0`` covers ``dt``, that is :func:`_trajectory`'s
-    first step, and this computes it with the same operations in the same order, so
-    the speed is :func:`step_one`'s to the bit (``tests/test_engine.py``), without the
-    trajectory's set-up: about 0.5 us of compiled time instead of 1.0 us (EPYC,
-    container ship, ``dt = 1 s``). Anything else (a rejection, a kink that would cut
-    the step, a speed that leaves the range or is not finite) gives NaN: then call
-    :func:`step_one`. Kept apart from it, so that its callers do not compile the
-    trajectory once more.
+    Where the first trial step ``h0`` covers ``dt`` (else this is NaN), that is
+    :func:`_trajectory`'s first step, and this computes it with the same operations
+    in the same order, so the speed is :func:`step_one`'s to the bit
+    (``tests/test_engine.py``), without the trajectory's set-up: about 0.5 us of
+    compiled time instead of 1.0 us (EPYC, container ship, ``dt = 1 s``). Anything
+    else (a rejection, a kink that would cut the step, a speed that leaves the range
+    or is not finite) gives NaN: then call :func:`step_one`. Kept apart from it, so
+    that its callers do not compile the trajectory once more.
     """
+    if not 0.0 < dt <= h0:  # step_one's first step would be shorter than dt
+        return np.nan
     kind = np.int64(FORCE_PROGRAMME)
     shift = unc[U_SHIFT]
     lo = data[0] + shift
@@ -1977,8 +1979,8 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     cross ``u +- d``), and ``u`` is returned; otherwise the run goes on to
     ``max_steps``.
 
-    Where ``h0 >= dt``, :func:`one_step` gives the same speed at half the cost whenever
-    one integration step covers ``dt``: try it first."""
+    :func:`one_step` gives the same speed at half the cost whenever one integration
+    step covers ``dt``: try it first."""
     # one allocation carved into the kernel's arrays: at a microsecond a call, each
     # allocation counts
     buf = np.empty(5 + _NRES)
@@ -2039,8 +2041,7 @@ def _step_element(i, data, index, lines, unc, thrust, dt, h0, rtol, atol, max_st
     line = lines[0] if lines.size == 1 else lines[i]
     row = unc[0, line] if unc.shape[0] == 1 else unc[i, line]
     f = thrust[0] if thrust.size == 1 else thrust[i]
-    speed = one_step(data, index, line, row, f, dt, rtol, atol, u0[i], user) if h0 >= dt \
-        else np.nan
+    speed = one_step(data, index, line, row, f, dt, h0, rtol, atol, u0[i], user)
     code = 0
     t_exit = np.inf
     if speed != speed:

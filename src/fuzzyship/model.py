@@ -1154,8 +1154,8 @@ class SurgeModel:
             force = 1.0 * thrust
             start = 1.0 * u
             # one integration step covers most control-loop steps (engine.one_step)
-            speed = engine.one_step(data, index, li, row, force, dt, _RTOL, atol, start,
-                                    _NO_FORCE) if first >= dt else math.nan
+            speed = engine.one_step(data, index, li, row, force, dt, first, _RTOL, atol,
+                                    start, _NO_FORCE)
             if speed == speed:
                 return lo if speed < lo else hi if speed > hi else speed
             speed, status, t_exit, _ = engine.step_one(
