@@ -21,7 +21,10 @@ Times are the best of ``--repeat`` runs (the loop runs once); fuzzyship runs aft
 baselines, (i) and (iii) after an untimed warm-up call on a tiny problem.
 
 Targets: (i) within 3x of the stacked baseline's time (fuzzyship computes three lines
-to its one); (ii) and (iii) at least 3x faster than the stacked baseline.
+to its one); (ii) and (iii) at least 3x faster than the stacked baseline, at equal or
+better measured accuracy. fuzzyship runs at its default rtol, far more accurate than the
+baseline; each law is then also timed at the loosest rtol of :data:`MATCH_RTOLS` at which
+its nominal error is still at most the baseline's (``--no-matched`` skips that).
 
     python benchmarks/closed_loop.py
     python benchmarks/closed_loop.py --quick
@@ -46,6 +49,9 @@ from _common import (
 from fuzzyship.config import load_model
 
 GAIN, TARGET, T_MAX = 2e6, 10.0, 1.5e6  # [N s/m], [m/s], [N]
+
+#: The rtols tried for the matched-accuracy run, loosest first.
+MATCH_RTOLS = (1e-5, 1e-6, 1e-7, 1e-8)
 
 
 def feedback(t, u):
@@ -77,6 +83,9 @@ def main():
     ap.add_argument("--atol", type=float, default=1e-6,
                     help="solve_ivp atol of the baseline(s) [m/s]; scipy's own default")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many timed runs")
+    ap.add_argument("--no-matched", dest="matched", action="store_false",
+                    help="skip the runs at the loosest rtol that matches the baseline's "
+                         "accuracy")
     args = ap.parse_args()
     if args.quick:
         args.scenarios, args.loop_scenarios, args.accuracy_scenarios = 50, 10, 3
@@ -138,8 +147,26 @@ def main():
               f"exits; time / stacked {seconds / base:.2f}, stacked / time "
               f"{base / seconds:.2f}, loop / time {t_loop / seconds:.1f}")
 
-    def simulate(thrust, k=n):
-        return model.simulate(thrust, t, u0[:k], outputs="all")
+    def simulate(thrust, k=n, **kw):
+        return model.simulate(thrust, t, u0[:k], outputs="all", **kw)
+
+    def matched(thrust, base, base_err, law):
+        """Time at the loosest rtol whose nominal error is at most the baseline's."""
+        if not args.matched:
+            return
+        for rtol in MATCH_RTOLS:
+            runs = {}
+            seconds = timed(lambda rtol=rtol, runs=runs: runs.__setitem__(
+                "r", simulate(thrust, rtol=rtol)), args.repeat)
+            error = accuracy(runs["r"], law)
+            if error <= base_err:
+                print(f"  at matched accuracy, rtol {rtol:g}: {per_scenario_ms(seconds):.3f} "
+                      f"ms/scenario ({seconds:.2f} s), max integration error {error:.1e} m/s "
+                      f"(baseline {base_err:.1e}); time / stacked {seconds / base:.2f}, "
+                      f"stacked / time {base / seconds:.2f}")
+                return
+        print(f"  at matched accuracy: no rtol of {MATCH_RTOLS} is as accurate as the "
+              f"baseline ({base_err:.1e} m/s)")
 
     def warm(thrust):
         return lambda: model.simulate(thrust, t[:11], u0[:2], outputs="all")
@@ -150,6 +177,7 @@ def main():
     if fs is not None:
         report("(i) Python feedback", *fs, t_stacked, feedback)
         print(f"  target: time / stacked <= 3: {'met' if fs[0] / t_stacked <= 3 else 'NOT met'}")
+        matched(feedback, t_stacked, err["p"], feedback)
 
     # (ii) numba.njit f(t, u): the first call compiles it
     try:
@@ -170,6 +198,7 @@ def main():
                 report("(ii) numba.njit feedback, second call", *fs, t_stacked, feedback)
                 verdict = "met" if t_stacked / fs[0] >= 3 else "NOT met"
                 print(f"  target: stacked / time >= 3: {verdict}")
+                matched(law, t_stacked, err["p"], feedback)
 
     # (iii) the built-in law
     from fuzzyship.controllers import SpeedFeedback
@@ -182,6 +211,7 @@ def main():
         report("(iii) built-in SpeedFeedback", *fs, t_stacked_sf, speed_feedback_law)
         verdict = "met" if t_stacked_sf / fs[0] >= 3 else "NOT met"
         print(f"  target: stacked (SpeedFeedback law) / time >= 3: {verdict}")
+        matched(built_in, t_stacked_sf, err["sf"], speed_feedback_law)
 
 
 if __name__ == "__main__":
