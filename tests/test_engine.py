@@ -181,14 +181,42 @@ def test_kinks_cost_few_steps(ship):
     assert res.rigorous
 
 
-def test_a_step_the_proof_does_not_cover_is_retried_shorter():
-    """Batch seed 241811663 of ``benchmarks/stress.py`` (near-linear, 20 scenarios): a
-    bound's step near its equilibrium, on a kink, was not monotone at full length, and
-    the result lost its rigour. Retried at half its length it is covered."""
-    r = stress_module().run_batch(241811663, 20)
+def engine_runs(monkeypatch):
+    """Every ``run_lines`` result array ``(lines, n, RESULT_FIELDS)`` of the calls to come,
+    appended to the list returned."""
+    import fuzzyship.simulate as simulate_module
+
+    runs = []
+    run_lines = simulate_module.run_lines
+
+    def recorded(*args, **kwargs):
+        out = run_lines(*args, **kwargs)
+        runs.append(out[2])
+        return out
+
+    monkeypatch.setattr(simulate_module, "run_lines", recorded)
+    return runs
+
+
+RETRIES = engine.RESULT_FIELDS.index("retries")
+PROVED = engine.RESULT_FIELDS.index("proved")
+
+
+def test_a_step_the_proof_does_not_cover_is_retried_shorter(monkeypatch):
+    """Batch seed 2810729728 of ``benchmarks/stress.py`` (near-linear, 20 scenarios): some
+    bounds' steps are not covered by the proof at the length the error control chose.
+    Each is retried at half its length and then covered, and the result is rigorous.
+    (The engine counts the retries: ``RESULT_FIELDS`` ``"retries"``.)"""
+    runs = engine_runs(monkeypatch)
+    r = stress_module().run_batch(2810729728, 20)
     assert r["kind"] == "near-linear"
     assert r["violations"] == 0
-    assert r["rigorous"] == r["results"] == 1
+    assert r["rigorous"] == r["results"] == 1 and len(runs) == 1
+    bounds = runs[0][1:]  # the lower and upper lines
+    retried = bounds[..., RETRIES] > 0
+    assert retried.sum() >= 2 and np.all(bounds[retried, PROVED] == 1)
+    assert np.all(bounds[..., RETRIES] <= engine.PROOF_RETRIES)
+    assert np.all(runs[0][0, :, RETRIES] == 0)  # the nominal proves nothing
 
 
 def test_a_step_is_capped_where_the_proof_needs_it_short():
@@ -219,9 +247,15 @@ def test_when_the_retries_do_not_help_the_estimate_takes_over_and_says_so(monkey
         return res
 
     monkeypatch.setattr(SurgeModel, "simulate", recorded)
+    runs = engine_runs(monkeypatch)
     r = stress_module().run_batch(1963803387, 20)
     assert r["kind"] == "summary" and r["violations"] == 0
-    assert r["rigorous"] == 0 and len(reasons) == r["results"] == 2
+    assert r["rigorous"] == 0 and len(reasons) == r["results"] == 2 == len(runs)
+    for res in runs:
+        # the lines that fell back used up their retries
+        fell_back = res[1:, :, PROVED] == 0
+        assert fell_back.any()
+        assert np.all(res[1:, :, RETRIES][fell_back] == engine.PROOF_RETRIES)
     for reason in reasons:
         assert f"after up to {engine.PROOF_RETRIES} retries of such steps at half length" \
             in reason and "the margin is the estimate from there on" in reason

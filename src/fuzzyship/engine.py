@@ -133,10 +133,12 @@ CHATTER_RATE = 1e-6
 #: final, smallest and largest value of the *unwidened* line, the largest numerical
 #: margin over the run, the first exit (time [s] and speed [m/s]; inf if none), the
 #: status code, the number of accepted and rejected steps, where a failed run
-#: stopped (time [s] and speed [m/s]; inf and 0 if it did not fail), and 1 when the
-#: line's margin is proved over the whole run (docs/margin.md), else 0.
+#: stopped (time [s] and speed [m/s]; inf and 0 if it did not fail), 1 when the
+#: line's margin is proved over the whole run (docs/margin.md), else 0, and the number
+#: of steps the proof did not cover that were retried at half length (at most
+#: :data:`PROOF_RETRIES`; 0 where nothing is proved).
 RESULT_FIELDS = ("final", "max_margin", "minimum", "maximum", "exit_time", "exit_speed",
-                 "status", "steps", "fail_time", "fail_speed", "proved")
+                 "status", "steps", "fail_time", "fail_speed", "proved", "retries")
 _NRES = len(RESULT_FIELDS)
 
 # -- Dormand-Prince 5(4) (Hairer, Norsett & Wanner, Table 5.2) ------------------------
@@ -1534,6 +1536,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     res[7] = 0.0
     res[8] = np.inf
     res[9] = 0.0
+    res[11] = 0.0
     j = np.int64(1)  # typed, not literal: one compiled _outputs for every caller
     if mode == OUT_ALL:
         out_row[0] = u0
@@ -1789,6 +1792,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
         h = h_next
     res[0] = u
     res[7] = steps
+    res[11] = retries
     if res[6] != 0.0:
         res[8] = t
         res[9] = u
@@ -2469,6 +2473,7 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
     res[:, 8] = np.inf
     res[:, 9] = 0.0
     res[:, 10] = 0.0
+    res[:, 11] = 0.0  # a Python callable's margin is not proved: nothing is retried
     if mode == OUT_ALL:
         out[:, :, 0] = u0
         margin[:] = 0.0
