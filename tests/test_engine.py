@@ -422,6 +422,30 @@ def test_speed_feedback_runs_compiled_and_matches_its_own_law(ship):
         assert_encloses(compiled, ref, row=i)
 
 
+def test_the_feedforward_found_once_per_segment_is_the_stages_own(ship, small):
+    """engine._feedforward (R_nom of a reference constant on a segment, found once) gives
+    the speed feedback's thrust to the bit, as evaluating it on every stage does; a
+    moving reference is not cached."""
+    rng = np.random.default_rng(3)
+    for model in (ship, small):
+        lo, hi = model.speed_range
+        data, index = model.table.data, model.table.index
+        kinks = model.table.kinks
+        refs = np.concatenate([rng.uniform(lo, hi, 200), kinks, np.nextafter(kinks, hi)])
+        for r in refs:
+            on = (float(rng.uniform(0, 100)), float(r), 0.0, float(r), float(r))
+            ff = engine._feedforward(engine.FORCE_FEEDBACK, data, index, on)
+            params = np.array([rng.uniform(1e3, 1e6), -np.inf, np.inf])
+            for u in rng.uniform(lo, hi, 3):
+                cached = engine._feedback(data, index, params, float(r), float(u), ff)
+                fresh = engine._feedback(data, index, params, float(r), float(u), np.nan)
+                assert np.float64(cached).tobytes() == np.float64(fresh).tobytes()
+        moving = (0.0, 5.0, 0.01, 5.0, 6.0)
+        assert np.isnan(engine._feedforward(engine.FORCE_FEEDBACK, data, index, moving))
+        assert np.isnan(engine._feedforward(engine.FORCE_PROGRAMME, data, index,
+                                            (0.0, 5.0, 0.0, 5.0, 5.0)))
+
+
 # -- Python callables ---------------------------------------------------------------------
 
 

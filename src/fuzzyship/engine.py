@@ -310,16 +310,31 @@ def _force(kind, p, params, user, unc, t, u):
 
 
 @numba.njit(cache=True)
-def _feedback(data, index, params, r, u):
+def _feedback(data, index, params, r, u, ff):
     """The built-in speed feedback's thrust [N] at reference ``r`` and speed ``u``:
-    ``params = (gain, low, high)``, with +-inf for no limit.
+    ``params = (gain, low, high)``, with +-inf for no limit. ``ff`` is the feedforward
+    ``R_nom(r)`` [N] when the caller has it (a reference constant on the segment), else
+    NaN.
 
     Its own function, called by :func:`_rate` itself: inlined into :func:`_force`, its
     blend evaluation made every other force's stage slower, and called through
     :func:`_force` it paid for passing seven arrays on every stage.
     """
-    f = blend_value(data, index, 0, r, np.int64(0))[0] + params[0] * (r - u)
+    if ff != ff:
+        ff = blend_value(data, index, 0, r, np.int64(0))[0]
+    f = ff + params[0] * (r - u)
     return min(max(f, params[1]), params[2])
+
+
+@numba.njit(cache=True)
+def _feedforward(kind, data, index, on):
+    """The built-in speed feedback's feedforward ``R_nom(r)`` [N] on a programme segment
+    ``on`` (:func:`_segment_line`) whose reference ``r`` is constant, else NaN: found
+    once per segment instead of on every stage, as :func:`_feedback` would (the same
+    value, to the bit)."""
+    if kind != FORCE_FEEDBACK or on[2] != 0.0:
+        return np.nan
+    return blend_value(data, index, 0, _on_line(on, on[0]), np.int64(0))[0]
 
 
 @numba.njit(cache=True)
@@ -360,7 +375,7 @@ def _acceleration(unc, force, line_value):
 
 
 @numba.njit(cache=True, inline="always")
-def _rate(kind, p, params, user, data, index, line, unc, t, u, piece):
+def _rate(kind, p, ff, params, user, data, index, line, unc, t, u, piece):
     """``(du/dt, piece)`` of one trajectory at ``(t, u)``, with the programme's value ``p``
     there (:func:`_force`); ``piece`` is the blend hint.
 
@@ -371,7 +386,7 @@ def _rate(kind, p, params, user, data, index, line, unc, t, u, piece):
     if kind == FORCE_PROGRAMME:
         f = p
     elif kind == FORCE_FEEDBACK:
-        f = _feedback(data, index, params, p, u)  # three arrays to pass, not seven
+        f = _feedback(data, index, params, p, u, ff)  # three arrays to pass, not seven
     else:
         f = _force(kind, p, params, user, unc, t, u)
     return _acceleration(unc, f, x), piece
@@ -1550,8 +1565,9 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     coef = np.empty(8)
     seg = _segment(times, t)
     on = _segment_line(times, values, row, seg)  # the programme on that segment
+    ff = _feedforward(kind, data, index, on)
     piece = np.int64(0)  # the blend's piece of the last evaluation: tried first next time
-    ks[0], piece = _rate(kind, _on_line(on, t), params, user, data, index, line, unc,
+    ks[0], piece = _rate(kind, _on_line(on, t), ff, params, user, data, index, line, unc,
                          t, u, piece)
     h = min(h0, t_end - t, max_step)
     h_free = h  # the step size the error control wants, before a stop or a kink cuts it
@@ -1623,7 +1639,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
             else:
                 v = u
                 ts = t_q
-            val, piece = _rate(kind, _on_line(on, ts), params, user, data, index,
+            val, piece = _rate(kind, _on_line(on, ts), ff, params, user, data, index,
                                line, unc, ts, v, piece)
             if held == 0:
                 ks[s] = val
@@ -1657,6 +1673,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                     # a corner: the next segment's one-sided rate decides, next time round
                     seg = _segment(times, t)
                     on = _segment_line(times, values, row, seg)
+                    ff = _feedforward(kind, data, index, on)
                     while istop < stops.size and stops[istop] <= t:
                         istop += 1
                     phase = 0
@@ -1767,6 +1784,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                 # past a corner: the programme's next segment, one-sided from here
                 seg = _segment(times, t)
                 on = _segment_line(times, values, row, seg)
+                ff = _feedforward(kind, data, index, on)
                 while istop < stops.size and stops[istop] <= t:
                     istop += 1
             if crossed:
@@ -1779,7 +1797,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                     # one-sided just after a stop for a user force; not aimed at a kink
                     # (as the lockstep, whose rate there comes after its accept)
                     ts = np.nextafter(t, np.inf) if kind == FORCE_NJIT else t
-                    ks[0], piece = _rate(kind, _on_line(on, ts), params, user, data,
+                    ks[0], piece = _rate(kind, _on_line(on, ts), ff, params, user, data,
                                          index, line, unc, ts, u, piece)
                 else:
                     slope = 0.0 if u == u_start else (ks[6] - ks[0]) / (u - u_start)
@@ -1945,11 +1963,12 @@ def one_step(data, index, line, unc, thrust, dt, h0, rtol, atol, u0, user):
     ks = np.empty(7)
     piece = np.int64(0)
     # a constant programme's value on its one segment is the thrust itself
-    ks[0], piece = _rate(kind, thrust, data, user, data, index, line, unc, 0.0, u0, piece)
+    ks[0], piece = _rate(kind, thrust, np.nan, data, user, data, index, line, unc, 0.0,
+                         u0, piece)
     for s in range(1, 7):
         v = _stage_speed(u0, dt, ks, s)
-        ks[s], piece = _rate(kind, thrust, data, user, data, index, line, unc, _C[s] * dt,
-                             v, piece)
+        ks[s], piece = _rate(kind, thrust, np.nan, data, user, data, index, line, unc,
+                             _C[s] * dt, v, piece)
     u_new = u0 + dt * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                        + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
     if not (np.isfinite(u_new) and np.isfinite(ks[6]) and lo - tol <= u_new <= hi + tol):
@@ -2012,9 +2031,9 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
         d = 10.0 * (atol + rtol * abs(u))
         a = u - d
         b = u + d
-        below, _ = _rate(kind, thrust, times, user, data, index, line, unc, 0.0, a,
+        below, _ = _rate(kind, thrust, np.nan, times, user, data, index, line, unc, 0.0, a,
                          zero)
-        above, _ = _rate(kind, thrust, times, user, data, index, line, unc, 0.0, b,
+        above, _ = _rate(kind, thrust, np.nan, times, user, data, index, line, unc, 0.0, b,
                          zero)
         if below >= 0.0 and above <= 0.0:
             # [a, b] is invariant; the solution tends to the equilibrium in it: bisect
@@ -2022,7 +2041,7 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
                 mid = 0.5 * (a + b)
                 if mid <= a or mid >= b:
                     break
-                r, _ = _rate(kind, thrust, times, user, data, index, line, unc, 0.0,
+                r, _ = _rate(kind, thrust, np.nan, times, user, data, index, line, unc, 0.0,
                              mid, zero)
                 if r > 0.0:
                     a = mid
