@@ -317,6 +317,7 @@ def test_complex_inputs_are_refused(ship, call):
     (np.ones(3), r"returned shape \(3,\) at t = 0\.0 s"),
     (1e6 + 1j, r"returned \(1000000\+1j\) at t = 0\.0 s"),
     (np.nan, r"non-finite value at t = 0\.0 s"),
+    (None, r"returned None at t = 0\.0 s"),
 ])
 @pytest.mark.parametrize("u0", [5.0, np.array([5.0, 6.0])])
 def test_a_bad_callable_is_named_with_the_time(ship, value, match, u0):

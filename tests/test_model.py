@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 from scipy import optimize
 from scipy.integrate import solve_ivp
 
 from fuzzyship import blend
 from fuzzyship.config import load_model
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from fuzzyship.errors import DomainError, ParameterError
+from fuzzyship.errors import DomainError, DomainWarning, ParameterError
 from fuzzyship.membership import Membership
 from fuzzyship.model import LINES, Regime, SurgeModel
 from fuzzyship.propulsion import rpm_to_rev_per_s
@@ -1069,3 +1069,38 @@ def test_values_at_one_speed_are_floats_like_step_and_derivative():
     assert model.thrust_for_speed(6.0) == float(model.thrust_for_speed(np.array([6.0]))[0])
     for value in (model.resistance(np.array(6.0)), model.thrust_for_speed([6.0, 7.0])):
         assert isinstance(value, np.ndarray)  # arrays in, arrays out
+
+
+def test_a_long_step_that_leaves_the_range_reports_the_exit_not_a_failure(ship):
+    """Past the exit the line is an extrapolation and the run ran out of steps there; the
+    exit decides: the end crossed with 'clip', a DomainError with 'raise'."""
+    lo, hi = ship.speed_range
+    assert ship.step(16.0, 3e6, 1e6, on_exit="clip") == hi
+    assert ship.step(5.0, -1e-3, 1e9, on_exit="clip") == lo
+    assert_array_equal(ship.step(np.array([16.0, 5.0]), np.array([3e6, -1e-3]), 1e9,
+                                 on_exit="clip"), [hi, lo])
+    with pytest.raises(DomainError, match=r"the speed reached 17\.0 m/s at t = 18\.8"):
+        ship.step(16.0, 3e6, 1e6)
+    with pytest.warns(DomainWarning):
+        assert ship.step(16.0, 3e6, 1e6, on_exit="warn") == hi
+
+
+def test_step_takes_any_real_scalar_and_refuses_what_is_not_one(ship):
+    from fractions import Fraction
+
+    plain = ship.step(10.0, 1e5, 1.0)
+    for u, thrust, dt, line in ((np.float32(10.0), 1e5, 1.0, "nominal"),
+                                (10, np.int64(100_000), np.float32(1.0), np.str_("nominal")),
+                                (Fraction(10), 1e5, Fraction(1), "nominal")):
+        out = ship.step(u, thrust, dt, line)
+        assert type(out) is float and out == plain
+    for bad, match in (([[1.0], [1.0, 2.0]], "u must be a real number or array"),
+                       (10**400, r"finite floats, got u=10000000000000000000\.\.\.")):
+        with pytest.raises(ParameterError, match=match):
+            ship.step(bad, 9e5, 1.0)
+    with pytest.raises(ParameterError, match="thrust=10000000000000000000..."):
+        ship.step(10.0, 10**400, 1.0)
+    with pytest.raises(ParameterError, match="too large for a float"):
+        ship.step(np.array([10.0]), 10**400, 1.0)
+    with pytest.raises(ParameterError, match="thrust must be finite, got a number too large"):
+        ship.simulate(10**400, [0.0, 1.0], 10.0)

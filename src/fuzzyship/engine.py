@@ -2000,7 +2000,9 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     reached brackets an equilibrium, ``f(u - d) >= 0 >= f(u + d)`` with ``d`` the
     absolute tolerance, the solution stays within ``d`` of ``u`` for ever (it cannot
     cross ``u +- d``), and ``u`` is returned; otherwise the run goes on to
-    ``max_steps``.
+    ``max_steps``. A run that has left the range stops at the first cap with its exit
+    and status 0: past the exit the line is extrapolated, and by monotonicity the
+    speed stays beyond the end it crossed.
 
     :func:`one_step` gives the same speed at half the cost whenever one integration
     step covers ``dt``: try it first."""
@@ -2054,7 +2056,12 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
             break
         if cap >= max_steps:
             break
-    return res[0], int(res[6]), res[4], res[5]
+    status = int(res[6])
+    if status == 1 and res[4] < np.inf:
+        # out of steps past an exit: what the line does beyond the range is an
+        # extrapolation, and the solution is monotone, so the exit is the result
+        status = 0
+    return res[0], status, res[4], res[5]
 
 
 @numba.njit(cache=True)

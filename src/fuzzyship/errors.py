@@ -189,6 +189,8 @@ def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
                                          for x in raw.ravel()):
             raise TypeError  # e.g. a text column of a table, or a missing value
         arr = np.asarray(raw, dtype=float)
+    except OverflowError:
+        raise error(f"{name} must be finite, got a number too large for a float") from None
     except (TypeError, ValueError):
         raise error(f"{name} must be a real number or array of numbers, got {value!r}") from None
     if not np.all(np.isfinite(arr)):

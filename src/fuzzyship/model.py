@@ -73,6 +73,20 @@ _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 _SCALARS = (float, int, np.float64)
 
 
+def _finite(x) -> bool:
+    """``math.isfinite``, False for an int beyond the floats."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
+def _show(x) -> str:
+    """``repr`` of a value for a message, a huge int cut short."""
+    text = repr(x)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+
+
 def _as_given(u, value):
     """``value`` as a float when ``u`` was a plain number (any real scalar, numpy's
     too), else the array as it is."""
@@ -1031,9 +1045,10 @@ class SurgeModel:
 
     def _check_scalar(self, u: float, thrust: float, disturbance: float = 0.0,
                       current: float = 0.0) -> None:
-        if not (math.isfinite(u) and math.isfinite(thrust)):
-            raise ParameterError(f"u and thrust must be finite, got u={u!r}, thrust={thrust!r}")
-        if not (math.isfinite(disturbance) and math.isfinite(current)):
+        if not (_finite(u) and _finite(thrust)):
+            raise ParameterError(f"u and thrust must be finite floats, got u={_show(u)}, "
+                                 f"thrust={_show(thrust)}")
+        if not (_finite(disturbance) and _finite(current)):
             raise ParameterError(
                 f"disturbance and current must be finite, got disturbance={disturbance!r} N, "
                 f"current={current!r} m/s"
@@ -1061,7 +1076,8 @@ class SurgeModel:
         adaptive Dormand-Prince 5(4) from 0 to ``dt`` (rtol
         :data:`fuzzyship.simulate.RTOL`), so any ``dt`` costs only the steps the
         dynamics need, and a step agrees with :func:`fuzzyship.simulate` at that time.
-        It steps the model itself: :attr:`uncertainty` is for :meth:`simulate`.
+        It steps the model itself: :attr:`uncertainty` is for :meth:`simulate` (whose
+        nominal, under intervals, is the ship at their midpoints, so the two differ).
 
         Parameters
         ----------
@@ -1099,10 +1115,10 @@ class SurgeModel:
         Returns
         -------
         float or ndarray
-            The speed [m/s] after ``dt``, a float for plain-float inputs, else of the
-            broadcast shape. It always satisfies ``lo <= speed - current <= hi``: a
-            final speed within the engine's tolerance (1e-12 of the range) of an end is
-            returned at that end.
+            The speed [m/s] after ``dt``: a float for real scalar inputs (numpy's
+            too), else of the broadcast shape. It always satisfies
+            ``lo <= speed - current <= hi``: a final speed within the engine's tolerance
+            (1e-12 of the range) of an end is returned at that end.
 
         Raises
         ------
@@ -1142,8 +1158,12 @@ class SurgeModel:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             c = 0.0 if current is None else current
             data, index, rows, first, atol, lo, hi = self._scalar_kernel_args
-            if not (math.isfinite(u) and math.isfinite(thrust) and math.isfinite(disturbance)
-                    and lo <= u - c <= hi):
+            try:
+                ok = (math.isfinite(u) and math.isfinite(thrust) and math.isfinite(disturbance)
+                      and lo <= u - c <= hi)
+            except OverflowError:  # an int beyond the floats
+                ok = False
+            if not ok:
                 self._check_scalar(u, thrust, disturbance, c)  # raises, saying why
             row = rows[li]
             if disturbance or c:
@@ -1169,15 +1189,23 @@ class SurgeModel:
             if t_exit != math.inf:
                 self._step_exit(on_exit, "", u, thrust, dt, line, disturbance, c, t_exit, 3)
             return lo if speed < lo else hi if speed > hi else speed
+        if (isinstance(line, str) and all(isinstance(x, numbers.Real) for x in (
+                u, thrust, dt, disturbance)) and (current is None
+                                                  or isinstance(current, numbers.Real))):
+            # other real scalars (numpy's float32 and ints, Fraction, a str subclass):
+            # as floats, so that they too get a float back, by the fast path
+            try:
+                args = (float(u), float(thrust), float(dt))
+                forcing = (float(disturbance), None if current is None else float(current))
+            except OverflowError:
+                pass  # the array path says which value
+            else:
+                return self.step(*args, str(line), on_exit=on_exit, disturbance=forcing[0],
+                                 current=forcing[1])
         return self._step_array(u, thrust, dt, line, on_exit, disturbance, current)
 
     def _step_array(self, u, thrust, dt, line, on_exit, disturbance, current):
         """:meth:`step` for arrays: one engine call for every element."""
-        for name, x in (("u", u), ("thrust", thrust), ("disturbance", disturbance),
-                        ("current", current)):
-            if x is not None and np.iscomplexobj(x):
-                # numpy would drop the imaginary part with only a warning
-                raise ParameterError(f"{name} must be real, got a complex array or value")
         lines = blend.line_indices(line)
         dt = check_positive("dt", dt)
         u = check_finite("u", u) if current is not None else self.check_speed(u)

@@ -337,6 +337,11 @@ def _python_force(drive: Drive, k: int, n: int):
         )
 
     def checked(value, tt, shape):
+        if value is None:  # numpy would read it as NaN
+            raise ParameterError(
+                f"{label} returned None at t = {_first(tt)!r} s, not a number [N] ({name}); "
+                "does it end with a return?"
+            )
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
