@@ -424,9 +424,10 @@ def test_speed_feedback_runs_compiled_and_matches_its_own_law(ship):
 
 def test_the_feedforward_found_once_per_segment_is_the_stages_own(ship, small):
     """engine._feedforward (R_nom of a reference constant on a segment, found once) gives
-    the speed feedback's thrust to the bit, as evaluating it on every stage does; a
-    moving reference is not cached."""
+    the speed feedback's thrust, and the step's cut at its saturation knees, to the bit,
+    as evaluating it on every stage does; a moving reference is not cached."""
     rng = np.random.default_rng(3)
+    cuts = 0
     for model in (ship, small):
         lo, hi = model.speed_range
         data, index = model.table.data, model.table.index
@@ -440,10 +441,21 @@ def test_the_feedforward_found_once_per_segment_is_the_stages_own(ship, small):
                 cached = engine._feedback(data, index, params, float(r), float(u), ff)
                 fresh = engine._feedback(data, index, params, float(r), float(u), np.nan)
                 assert np.float64(cached).tobytes() == np.float64(fresh).tobytes()
+            # and the step's cut at a saturation knee, with limits the demand crosses
+            ffr = float(model.resistance(float(r)))
+            limited = np.array([params[0], ffr - 0.3 * abs(ffr) - 1.0, ffr + 0.3 * abs(ffr)])
+            times, values = np.array([0.0]), np.array([[float(r)]])
+            for u0, u1 in rng.uniform(lo, hi, (3, 2)):
+                args = (engine.FORCE_FEEDBACK, times, values, np.int64(0), np.int64(0),
+                        limited, data, index, 0.0, float(u0), 1.0, float(u1))
+                x = engine._saturation_fraction(*args, ff)
+                assert x == engine._saturation_fraction(*args, np.nan)
+                cuts += x < 1.0
         moving = (0.0, 5.0, 0.01, 5.0, 6.0)
         assert np.isnan(engine._feedforward(engine.FORCE_FEEDBACK, data, index, moving))
         assert np.isnan(engine._feedforward(engine.FORCE_PROGRAMME, data, index,
                                             (0.0, 5.0, 0.0, 5.0, 5.0)))
+    assert cuts > 100  # steps that the knees cut: the comparison is not vacuous
 
 
 # -- Python callables ---------------------------------------------------------------------

@@ -339,12 +339,13 @@ def _feedforward(kind, data, index, on):
 
 @numba.njit(cache=True)
 def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0, u0,
-                         t1, u1):
+                         t1, u1, ff):
     """Fraction of a step at which the built-in speed feedback enters or leaves its
     saturation, or its reference reaches a kink of the nominal line that gives its
     feedforward (kinks of the force in u and t), or 1 for none; as for blend kinks
     (:func:`_kink_fraction`), one in the last 1 % of the step, or within rounding of its
-    start, is let through."""
+    start, is let through. ``ff`` is the segment's :func:`_feedforward` (NaN if the
+    reference moves)."""
     if kind != FORCE_FEEDBACK:
         return 1.0
     r0 = _programme(times, values, row, seg, t0)
@@ -355,8 +356,12 @@ def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0,
     high = params[2]
     if not (np.isfinite(low) or np.isfinite(high)):
         return theta
-    d0 = blend_value(data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
-    d1 = blend_value(data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
+    if ff == ff:  # a constant reference: r0 = r1, its feedforward found already
+        d0 = ff + params[0] * (r0 - u0)
+        d1 = ff + params[0] * (r1 - u1)
+    else:
+        d0 = blend_value(data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
+        d1 = blend_value(data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
     for limit in (low, high):
         if np.isfinite(limit) and (d0 - limit) * (d1 - limit) < 0.0:
             x = (d0 - limit) / (d0 - d1)
@@ -1708,7 +1713,7 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
         ratio = err / (atol + rtol * max(abs(u), abs(u_new)))
         cut = min(_kink_fraction(kinks, u - shift, u_new - shift),
                   _saturation_fraction(kind, times, values, row, seg, params, data,
-                                       index, t, u, t + h, u_new))
+                                       index, t, u, t + h, u_new, ff))
         h_next = _new_step(h, ratio, cut)
         if ratio > 1.0:
             h_free = _new_step(h, ratio, 1.0)
