@@ -1086,14 +1086,34 @@ def test_a_long_step_that_leaves_the_range_reports_the_exit_not_a_failure(ship):
 
 
 def test_step_takes_any_real_scalar_and_refuses_what_is_not_one(ship):
+    import enum
     from fractions import Fraction
+
+    class Line(str, enum.Enum):
+        NOMINAL = "nominal"
+
+    class Odd(str):  # its str() is itself: no endless re-conversion
+        def __str__(self):
+            return Odd(str.__str__(self))
 
     plain = ship.step(10.0, 1e5, 1.0)
     for u, thrust, dt, line in ((np.float32(10.0), 1e5, 1.0, "nominal"),
                                 (10, np.int64(100_000), np.float32(1.0), np.str_("nominal")),
-                                (Fraction(10), 1e5, Fraction(1), "nominal")):
+                                (Fraction(10), 1e5, 1, Line.NOMINAL),
+                                (10.0, 1e5, 1.0, Odd("nominal"))):
         out = ship.step(u, thrust, dt, line)
         assert type(out) is float and out == plain
+    # dt as check_positive takes it, on either path
+    for dt in (True, Fraction(1)):
+        with pytest.raises(ParameterError, match="dt must be a real number"):
+            ship.step(10.0, 1e5, dt)
+    for u in (10.0, np.array([10.0])):
+        with pytest.raises(ParameterError, match=r"dt must be finite and > 0, got 1000"):
+            ship.step(u, 1e5, 10**400)
+    # an exit's warning points at the caller's line, whatever the scalars' types
+    with pytest.warns(DomainWarning) as caught:
+        ship.step(np.float32(16.0), 3e6, np.int64(100), on_exit="warn")
+    assert caught[0].filename == __file__
     for bad, match in (([[1.0], [1.0, 2.0]], "u must be a real number or array"),
                        (10**400, r"finite floats, got u=10000000000000000000\.\.\.")):
         with pytest.raises(ParameterError, match=match):

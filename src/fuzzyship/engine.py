@@ -2007,7 +2007,8 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     cross ``u +- d``), and ``u`` is returned; otherwise the run goes on to
     ``max_steps``. A run that has left the range stops at the first cap with its exit
     and status 0: past the exit the line is extrapolated, and by monotonicity the
-    speed stays beyond the end it crossed.
+    speed stays beyond the end it crossed. The speed returned is then where the steps
+    ran out, not at ``dt``: callers clip it to that end, as all of them do.
 
     :func:`one_step` gives the same speed at half the cost whenever one integration
     step covers ``dt``: try it first."""

@@ -205,11 +205,17 @@ def check_positive(name: str, value, *, error=ParameterError, allow_zero: bool =
     """Return ``value`` as a finite float that is > 0 (or >= 0)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise error(f"{name} must be a real number, got {value!r} of type {type(value).__name__}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the floats
+        v = math.inf
     ok = math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
     if not ok:
         allowed = ">= 0" if allow_zero else "> 0"
-        raise error(f"{name} must be finite and {allowed}, got {value!r}")
+        shown = repr(value)
+        if len(shown) > 40:
+            shown = f"{shown[:20]}...({len(shown)} digits)"
+        raise error(f"{name} must be finite and {allowed}, got {shown}")
     return v
 
 

@@ -81,6 +81,23 @@ def _finite(x) -> bool:
         return False
 
 
+def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
+    """:meth:`SurgeModel.step`'s scalar arguments as floats and a str, or None where one
+    is not a real scalar (then the array path checks it). ``dt`` as
+    :func:`~fuzzyship.errors.check_positive` takes it: not a bool or a Fraction."""
+    real = numbers.Real
+    if not (isinstance(line, str) and isinstance(u, real) and isinstance(thrust, real)
+            and isinstance(disturbance, real) and (current is None or isinstance(current, real))
+            and isinstance(dt, (int, float, np.integer, np.floating))
+            and not isinstance(dt, (bool, np.bool_))):
+        return None
+    try:
+        return (float(u), float(thrust), float(dt), str.__str__(line), float(disturbance),
+                None if current is None else float(current))
+    except OverflowError:  # an int beyond the floats: the array path names it
+        return None
+
+
 def _show(x) -> str:
     """``repr`` of a value for a message, a huge int cut short."""
     text = repr(x)
@@ -1050,8 +1067,8 @@ class SurgeModel:
                                  f"thrust={_show(thrust)}")
         if not (_finite(disturbance) and _finite(current)):
             raise ParameterError(
-                f"disturbance and current must be finite, got disturbance={disturbance!r} N, "
-                f"current={current!r} m/s"
+                f"disturbance and current must be finite, got disturbance={_show(disturbance)} "
+                f"N, current={_show(current)} m/s"
             )
         lo, hi = self.speed_range
         if not lo <= u - current <= hi:
@@ -1145,9 +1162,17 @@ class SurgeModel:
         if type(on_exit) is not str or on_exit not in _EXIT_MODES:
             raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
         scalars = _SCALARS
-        if (type(u) in scalars and type(thrust) in scalars and type(dt) in scalars
-                and type(line) is str and type(disturbance) in scalars
-                and (current is None or type(current) in scalars)):
+        plain = (type(u) in scalars and type(thrust) in scalars and type(dt) in scalars
+                 and type(line) is str and type(disturbance) in scalars
+                 and (current is None or type(current) in scalars))
+        if not plain:
+            # other real scalars (numpy's float32 and ints, Fraction, a str subclass)
+            # go the same way as floats, and get a float back
+            floats = _as_plain_scalars(u, thrust, dt, line, disturbance, current)
+            if floats is not None:
+                u, thrust, dt, line, disturbance, current = floats
+                plain = True
+        if plain:
             # plain floats: no numpy on the way in or out, and the kernel's fixed
             # arguments looked up once per model (_scalar_kernel_args)
             li = _LINE_INDEX.get(line)
@@ -1170,7 +1195,10 @@ class SurgeModel:
                 row = known_forcing_rows(row, float(disturbance), float(c))
                 lo, hi = lo + c, hi + c
             # 1.0 * x: a float for the kernel (an int would be another signature)
-            dt = 1.0 * dt
+            try:
+                dt = 1.0 * dt
+            except OverflowError:  # an int beyond the floats
+                raise ParameterError(f"dt must be finite and > 0, got {_show(dt)}") from None
             force = 1.0 * thrust
             start = 1.0 * u
             # one integration step covers most control-loop steps (engine.one_step)
@@ -1189,19 +1217,6 @@ class SurgeModel:
             if t_exit != math.inf:
                 self._step_exit(on_exit, "", u, thrust, dt, line, disturbance, c, t_exit, 3)
             return lo if speed < lo else hi if speed > hi else speed
-        if (isinstance(line, str) and all(isinstance(x, numbers.Real) for x in (
-                u, thrust, dt, disturbance)) and (current is None
-                                                  or isinstance(current, numbers.Real))):
-            # other real scalars (numpy's float32 and ints, Fraction, a str subclass):
-            # as floats, so that they too get a float back, by the fast path
-            try:
-                args = (float(u), float(thrust), float(dt))
-                forcing = (float(disturbance), None if current is None else float(current))
-            except OverflowError:
-                pass  # the array path says which value
-            else:
-                return self.step(*args, str(line), on_exit=on_exit, disturbance=forcing[0],
-                                 current=forcing[1])
         return self._step_array(u, thrust, dt, line, on_exit, disturbance, current)
 
     def _step_array(self, u, thrust, dt, line, on_exit, disturbance, current):
