@@ -512,6 +512,34 @@ def _resumed_step(h, h_next, h_free):
 
 
 @numba.njit(cache=True)
+def _step_sizes(h, ratio, cut, h_free, max_step):
+    """``(h_next, h_free)`` after a step ``h`` [s] with error ratio ``ratio`` and cut
+    ``cut`` (:func:`_kink_fraction`): the next trial step, and the size the error
+    control wants (:func:`_resumed_step`), updated by a rejection or an acceptance."""
+    h_next = _new_step(h, ratio, cut)
+    if ratio > 1.0:
+        h_free = _new_step(h, ratio, 1.0)
+    elif cut >= 1.0:  # accepted
+        h_next = _resumed_step(h, h_next, h_free)
+        h_free = min(h_next, max_step)  # a step capped at max_step is not cut short
+    return h_next, h_free
+
+
+@numba.njit(cache=True)
+def _aimed_step(kinks, shift, hold, lo, hi, u_start, u, k_start, k_end, h_next):
+    """The next trial step [s] after an accepted free step from ``u_start`` to ``u``
+    [m/s] (rates ``k_start`` and ``k_end`` at its ends): ``h_next``, or shorter to end
+    just past the next kink ahead and, with ``hold``, the range's end
+    (:func:`_reach_next_kink`, :func:`_reach_end`, along the rate's slope over the
+    step)."""
+    slope = 0.0 if u == u_start else (k_end - k_start) / (u - u_start)
+    reach = _reach_next_kink(kinks, u - shift, k_end, slope)
+    if hold != 0:
+        reach = min(reach, _reach_end(lo, hi, u, k_end, slope))
+    return reach if 0.0 < reach < h_next else h_next
+
+
+@numba.njit(cache=True)
 def _dense_coefficients(u0, u1, h, ks, coef):
     """Per-step coefficients of the continuous extension ``u0 + h x (q1 + x (q2 + x (q3
     + x q4)))`` (``coef[0:4]``) and of the cubic Hermite interpolant through both ends
@@ -1714,12 +1742,8 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
         cut = min(_kink_fraction(kinks, u - shift, u_new - shift),
                   _saturation_fraction(kind, times, values, row, seg, params, data,
                                        index, t, u, t + h, u_new, ff))
-        h_next = _new_step(h, ratio, cut)
-        if ratio > 1.0:
-            h_free = _new_step(h, ratio, 1.0)
+        h_next, h_free = _step_sizes(h, ratio, cut, h_free, max_step)
         if ratio <= 1.0 and cut >= 1.0:
-            h_next = _resumed_step(h, h_next, h_free)
-            h_free = min(h_next, max_step)  # a step capped at max_step is not cut short
             t_new = t_stop if hit else t + h
             # with hold, a step that leaves is cut where it crosses the end (x of it)
             crossed = hold != 0 and (u_new > hi + tol or u_new < lo - tol)
@@ -1805,13 +1829,9 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
                     ks[0], piece = _rate(kind, _on_line(on, ts), ff, params, user, data,
                                          index, line, unc, ts, u, piece)
                 else:
-                    slope = 0.0 if u == u_start else (ks[6] - ks[0]) / (u - u_start)
+                    h_next = _aimed_step(kinks, shift, hold, lo, hi, u_start, u, ks[0],
+                                         ks[6], h_next)
                     ks[0] = ks[6]
-                    reach = _reach_next_kink(kinks, u - shift, ks[0], slope)
-                    if hold != 0:
-                        reach = min(reach, _reach_end(lo, hi, u, ks[0], slope))
-                    if 0.0 < reach < h_next:
-                        h_next = reach
         h = h_next
     res[0] = u
     res[7] = steps
@@ -2276,14 +2296,10 @@ def _lockstep_accept_kernel(parallel):
             err = _error(h[e], ke)
             ratio = err / (atol + rtol * max(abs(u[e]), abs(u_new)))
             cut = _kink_fraction(kinks, u[e] - shift, u_new - shift)
-            h_next = _new_step(h[e], ratio, cut)
-            if ratio > 1.0:
-                h_free[e] = _new_step(h[e], ratio, 1.0)
+            h_next, h_free[e] = _step_sizes(h[e], ratio, cut, h_free[e], max_step)
             passed = False
             grabbed = False
             if ratio <= 1.0 and cut >= 1.0:
-                h_next = _resumed_step(h[e], h_next, h_free[e])
-                h_free[e] = min(h_next, max_step)  # a step capped at max_step is not cut
                 t_new = target[e]
                 if mode == OUT_ALL:
                     out_row = out[rows[e, 0], rows[e, 1]]
@@ -2329,13 +2345,9 @@ def _lockstep_accept_kernel(parallel):
                     hh[e] = min(h_next, max_step)
                     hh_min[e] = hh[e]
                 elif not hit[e]:
-                    slope = 0.0 if u_end == u_start else (ke[6] - ke[0]) / (u_end - u_start)
+                    h_next = _aimed_step(kinks, shift, hold, lo, hi, u_start, u_end, ke[0],
+                                         ke[6], h_next)
                     ke[0] = ke[6]
-                    reach = _reach_next_kink(kinks, u[e] - shift, ke[0], slope)
-                    if hold != 0:
-                        reach = min(reach, _reach_end(lo, hi, u[e], ke[0], slope))
-                    if 0.0 < reach < h_next:
-                        h_next = reach
             hit[e] = passed
             h[e] = h_next
             if t[e] < t_end:

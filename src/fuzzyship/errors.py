@@ -31,6 +31,7 @@ __all__ = [
     "check_positive",
     "check_increasing",
     "did_you_mean",
+    "brief_repr",
 ]
 
 
@@ -169,6 +170,12 @@ class DomainExit:
 
 
 
+def brief_repr(value) -> str:
+    """``repr(value)`` for a message, a huge int (beyond the floats) cut short."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+
+
 def _describe(value) -> str:
     arr = np.asarray(value)
     if arr.ndim == 0:
@@ -212,10 +219,7 @@ def check_positive(name: str, value, *, error=ParameterError, allow_zero: bool =
     ok = math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
     if not ok:
         allowed = ">= 0" if allow_zero else "> 0"
-        shown = repr(value)
-        if len(shown) > 40:
-            shown = f"{shown[:20]}...({len(shown)} digits)"
-        raise error(f"{name} must be finite and {allowed}, got {shown}")
+        raise error(f"{name} must be finite and {allowed}, got {brief_repr(value)}")
     return v
 
 

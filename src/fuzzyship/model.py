@@ -48,6 +48,7 @@ from .errors import (
     DomainWarning,
     FuzzyshipError,
     ParameterError,
+    brief_repr,
     check_finite,
     check_positive,
 )
@@ -96,12 +97,6 @@ def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
                 None if current is None else float(current))
     except OverflowError:  # an int beyond the floats: the array path names it
         return None
-
-
-def _show(x) -> str:
-    """``repr`` of a value for a message, a huge int cut short."""
-    text = repr(x)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
 
 
 def _as_given(u, value):
@@ -1063,12 +1058,12 @@ class SurgeModel:
     def _check_scalar(self, u: float, thrust: float, disturbance: float = 0.0,
                       current: float = 0.0) -> None:
         if not (_finite(u) and _finite(thrust)):
-            raise ParameterError(f"u and thrust must be finite floats, got u={_show(u)}, "
-                                 f"thrust={_show(thrust)}")
+            raise ParameterError(f"u and thrust must be finite floats, got u={brief_repr(u)}, "
+                                 f"thrust={brief_repr(thrust)}")
         if not (_finite(disturbance) and _finite(current)):
             raise ParameterError(
-                f"disturbance and current must be finite, got disturbance={_show(disturbance)} "
-                f"N, current={_show(current)} m/s"
+                "disturbance and current must be finite, got "
+                f"disturbance={brief_repr(disturbance)} N, current={brief_repr(current)} m/s"
             )
         lo, hi = self.speed_range
         if not lo <= u - current <= hi:
@@ -1198,7 +1193,7 @@ class SurgeModel:
             try:
                 dt = 1.0 * dt
             except OverflowError:  # an int beyond the floats
-                raise ParameterError(f"dt must be finite and > 0, got {_show(dt)}") from None
+                raise ParameterError(f"dt must be finite and > 0, got {brief_repr(dt)}") from None
             force = 1.0 * thrust
             start = 1.0 * u
             # one integration step covers most control-loop steps (engine.one_step)
