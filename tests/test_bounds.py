@@ -419,9 +419,9 @@ LIN = linearize(SQUARE, 1.0, 4.0)
         (lambda: bounding_solutions((5.0, -4.0), 1.0, [1], 2.0),
          "linearization must be a Linearization"),
         (lambda: bounding_solutions(LIN, lambda s: math.nan, [1], 2.0),
-         "thrust returned the non-finite value nan at t=0.0"),
+         r"thrust returned a non-finite value at t = 0.0 s: \[nan\] \[N\] \('<lambda>'\)"),
         (lambda: bounding_solutions(LIN, lambda s: "x", [1], 2.0),
-         r"thrust\(t\) must return a real number \[N\]"),
+         r"thrust returned 'x' at t = 0.0 s, not a number \[N\] \('<lambda>'\)"),
         (lambda: subinterval_bounds(SQUARE, [1, 3, 2], 1.0, [1], 2.0),
          r"breakpoints must be strictly increasing, but breakpoints\[2\] = 2.0 follows"),
         (lambda: subinterval_bounds(SQUARE, [1], 1.0, [1], 2.0), "at least 2 speeds"),
@@ -482,6 +482,104 @@ def test_numerical_sub_interval_switch_is_where_the_bound_crosses_the_node():
                     method="DOP853", rtol=1e-13, atol=1e-14, events=cross)
     assert res.lower_switch_times[0] == pytest.approx(float(ref.t_events[0][0]), abs=1e-9)
     assert seg(seg.t_stop) == pytest.approx(2.0, abs=1e-9)
+
+
+def _wavy_thrust(seed):
+    """A smooth non-polynomial thrust T(t) [N] that drives the paper's ship across its nodes."""
+    rng = np.random.default_rng(seed)
+    base, amp = rng.uniform(4.0, 7.0), rng.uniform(1.0, 2.5)  # u = sqrt(T) in about [1, 3.2]
+    w, phase = rng.uniform(1.5, 4.0), rng.uniform(0, 2 * np.pi)
+    return lambda s: base + amp * math.sin(w * s + phase) + 0.5 * math.cos(3.1 * s)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_numerical_bounds_of_a_non_polynomial_thrust_against_tight_references(seed):
+    # the engine's bounding solutions for a callable thrust: every segment is its line's
+    # solution, every switch is its crossing of the node, and the bounds enclose the
+    # exact non-linear speed up to the first exit (solve_ivp, rtol 1e-13 and 1e-10)
+    thrust = _wavy_thrust(seed)
+    nodes = [1.0, 1.6, 2.2, 2.8, 3.4]
+    t = np.linspace(0.0, 6.0, 241)
+    res = quiet(subinterval_bounds, SQUARE, nodes, thrust, t, 2.0, mass=0.7)
+    switched = 0
+    for seg in res.lower_segments + res.upper_segments:
+        if seg.solution is None:  # sliding on a node
+            continue
+        sol = seg.solution
+        assert not sol.is_closed_form
+        span = np.linspace(seg.t_start, seg.t_stop, 25)
+        ref = solve_ivp(lambda s, y, a=sol.slope, c=sol.intercept: [(thrust(s) - a * y[0] - c)
+                                                                     / sol.mass],
+                        (seg.t_start, seg.t_stop), [sol.y_start], method="DOP853", rtol=1e-13,
+                        atol=1e-14, t_eval=span)
+        # measured: at most 1e-10 m/s over these seeds (solve_ivp's own was 4e-9)
+        np.testing.assert_allclose(seg(span), ref.y[0], atol=5e-10, rtol=0)
+        if seg.t_stop < t[-1]:  # it ended where it crossed a node (or left the range)
+            assert min(abs(seg(seg.t_stop) - p) for p in nodes) < 1e-9
+            switched += 1
+    assert switched >= 2  # the thrust does drive the bounds across nodes
+    exact = exact_speed(SQUARE, thrust, t, 2.0, mass=0.7)
+    ok = res.valid
+    assert ok.sum() > 120
+    assert np.all(res.lower[ok] <= exact[ok] + 1e-9)
+    assert np.all(exact[ok] <= res.upper[ok] + 1e-9)
+
+
+def test_numerical_solution_at_the_tracked_times_is_its_rerun_anywhere():
+    # a segment keeps the speeds its run wrote at the result's times; asked elsewhere it
+    # runs again, and both give the same bits where they meet
+    t = np.linspace(0.0, 4.0, 41)
+    res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], lambda s: s * s + 1, t, 4.0)
+    seg = res.lower_segments[-1]
+    inside = t[(t >= seg.t_start) & (t <= seg.t_stop)]
+    mixed = np.concatenate([inside[::3], [0.5 * (inside[0] + inside[1])]])
+    again = seg(mixed)
+    np.testing.assert_array_equal(again[:-1], res.lower[np.isin(t, inside[::3])])
+    assert inside[0] < mixed[-1] < inside[1]
+    with pytest.raises(DomainError, match="covers"):
+        seg.solution.ode(np.array([seg.solution.ode.t_end + 1.0]))
+
+
+def test_an_extrapolated_numerical_bound_carries_on_past_its_runs_wall():
+    # a bound driven far below the range (extrapolate=True) reaches the numerical run's
+    # finite wall and carries on in a new segment, as the closed form does in one
+    t = np.linspace(0.0, 3.0, 31)
+    closed = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], Polynomial([-1e5, 0, -1e4]), t,
+                   3.0, extrapolate=True)
+    numeric = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], lambda s: -1e5 - 1e4 * s * s, t,
+                    3.0, extrapolate=True)
+    assert closed.lower[-1] < -1e4  # far beyond the wall of the first outside segment
+    kinds = [s.kind for s in numeric.lower_segments]
+    assert kinds.count("outside") == 2 and [s.kind for s in closed.lower_segments].count(
+        "outside") == 1
+    np.testing.assert_allclose(numeric.lower, closed.lower, rtol=1e-10)
+    np.testing.assert_allclose(numeric.upper, closed.upper, rtol=1e-10)
+    assert numeric.exits == closed.exits or np.allclose(
+        [e.time for e in numeric.exits], [e.time for e in closed.exits], atol=1e-9)
+
+
+def test_run_table_stops_a_python_callables_trajectory_at_its_first_exit():
+    from fuzzyship.blend import BlendTable
+    from fuzzyship.engine import OUT_ALL, RESULT_FIELDS
+    from fuzzyship.programme import python_drive
+    from fuzzyship.simulate import run_table
+    from fuzzyship.uncertainty import parameter_rows
+
+    table = BlendTable.line(2.0, -1.0, (0.0, 1.0))  # m du/dt = 3 - 2u - (-1): to u = 2
+    drive = python_drive(lambda s, u: 3.0, None, "thrust")
+    t = np.linspace(0.0, 3.0, 31)
+    args = (table, 1.0, parameter_rows(1.0), drive, t, np.array([0.0]), (0,))
+    kw = dict(rtol=1e-10, atol=1e-12, first_step=0.05, mode=OUT_ALL, hold=True)
+    stopped, _, res = run_table(*args, **kw, stop_at_exit=True)
+    held, _, _ = run_table(*args, **kw)
+    crossing = math.log(2.0) / 2.0  # 2 - 2 exp(-2 t) = 1
+    assert res[0, 0, RESULT_FIELDS.index("exit_time")] == pytest.approx(crossing, abs=1e-10)
+    assert res[0, 0, RESULT_FIELDS.index("final")] == 1.0  # the end it crossed
+    before = t < crossing
+    np.testing.assert_array_equal(stopped[0, 0, before], held[0, 0, before])
+    assert np.all(np.isnan(stopped[0, 0, ~before])) and np.all(held[0, 0, ~before] == 1.0)
+    with pytest.raises(ParameterError, match="stop_at_exit needs hold=True"):
+        run_table(*args, **{**kw, "hold": False}, stop_at_exit=True)
 
 
 # -- the vocabulary of fuzzyship.simulate: thrust, u0, exits ---------------------------

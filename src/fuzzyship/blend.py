@@ -44,7 +44,7 @@ import numba.extending
 import numpy as np
 
 from .errors import ParameterError, join, warn_deprecated
-from .membership import membership_eval
+from .membership import Membership, membership_eval
 
 __all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
            "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index",
@@ -441,6 +441,39 @@ class BlendTable:
                       in zip(regimes, all_nodes, coefs, strict=True))
         return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes), cells,
                    tuple(float(x) for x in np.asarray(edge_slopes, dtype=float)))
+
+
+    @classmethod
+    def line(cls, slope: float, intercept: float, speed_range) -> BlendTable:
+        """The degenerate blend of one rule: ``R(u) = slope*u + intercept`` for all lines.
+
+        One regime whose membership is 1 over the whole range and one cell whose two
+        rules carry the same line, so every line of the table is that straight line,
+        inside the range and on its straight continuation outside. The paper's
+        bounding solutions (:mod:`fuzzyship.bounds`) run through the engine on such
+        tables, one sub-interval at a time.
+
+        Parameters
+        ----------
+        slope : float
+            ``a`` [N s/m], > 0.
+        intercept : float
+            ``c`` [N].
+        speed_range : (float, float)
+            ``(lo, hi)`` [m/s], ``lo < hi``: where the engine reports leaving.
+        """
+        lo, hi = (float(x) for x in speed_range)
+        a, c = float(slope), float(intercept)
+        if not (a > 0.0 and np.isfinite(a) and np.isfinite(c) and lo < hi):
+            raise ParameterError(
+                f"a one-line table needs slope > 0 N s/m, a finite intercept [N] and "
+                f"lo < hi [m/s]; got slope {slope!r}, intercept {intercept!r}, range "
+                f"{speed_range!r}"
+            )
+        width = hi - lo
+        everywhere = Membership("trapmf", (lo - width, lo, hi, hi + width))
+        rule = (a, c, c, c)
+        return cls.build((lo, hi), [(everywhere, (lo, hi), (rule, rule))], (a, a), (), a)
 
 
 def _pieces(speed_range, kinks, regimes, all_nodes, coefs):

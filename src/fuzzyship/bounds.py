@@ -16,7 +16,9 @@ left the speed range. Each bound is solved
 * in closed form when T is a polynomial: ``y = d*exp(-a t/m) + Q(t)`` with the
   particular solution ``Q = sum_k (-m)**k D**k (T - b) / a**(k+1)`` and the constant
   ``d`` of eqs. (1.14)-(1.15), found from ``y(t0) = u0``;
-* numerically (:func:`scipy.integrate.solve_ivp`, dense output) for any callable T.
+* numerically for any callable T, by :mod:`fuzzyship.engine` (the integrator of
+  :func:`~fuzzyship.simulate.simulate`) on a one-rule blend table of the line
+  (:meth:`~fuzzyship.blend.BlendTable.line`), with dense output.
 
 The thrust is a :class:`numpy.polynomial.Polynomial` (closed form), a number (a
 constant force) or a callable ``T(t)`` of time [s]. A bare array is refused: here it
@@ -28,7 +30,8 @@ With a partition of the speed range into sub-intervals (the paper's eq. 2.10) ea
 bound uses the lines of the sub-interval it is in and switches to the neighbour's
 lines at its *own* crossing time, found as an event: in closed form by bracketing the
 roots of the exponential polynomial ``y(t) - level`` between the roots of its
-derivatives (so no crossing is missed), numerically by ``solve_ivp`` events. A bound
+derivatives (so no crossing is missed), numerically as the engine's exit from the
+sub-interval (the step cut where its continuous extension crosses the level). A bound
 that leaves the whole range is reported (``result.exits`` and a
 :class:`~fuzzyship.errors.DomainWarning`); it is continued only on request.
 
@@ -56,9 +59,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.polynomial import Polynomial
-from scipy import integrate, optimize
+from scipy import optimize
 
+from .blend import NOMINAL, BlendTable
 from .curves import as_curve
+from .engine import OUT_ALL, RESULT_FIELDS, STEP_RATE
 from .errors import (
     DomainError,
     DomainExit,
@@ -71,9 +76,13 @@ from .errors import (
     join,
 )
 from .linearize import Linearization, linearize
+from .programme import callable_name, python_drive
+from .simulate import checked_force, run_table
+from .uncertainty import parameter_rows
 
 __all__ = [
     "LinearSolution",
+    "EngineSolution",
     "Segment",
     "BoundsResult",
     "as_thrust",
@@ -233,17 +242,8 @@ def as_forcing(forcing) -> Polynomial | Callable:
 
 
 def _force(thrust, t: float) -> float:
-    """T(t) [N] as a finite float."""
-    value = thrust(t)
-    try:
-        f = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"thrust(t) must return a real number [N], got {value!r} at t={t!r} s"
-        ) from None
-    if not math.isfinite(f):
-        raise ParameterError(f"thrust returned the non-finite value {f!r} at t={t!r} s")
-    return f
+    """T(t) [N] as a finite float, checked as the engine checks a callable's force."""
+    return float(checked_force(thrust(t), t, (), "thrust", callable_name(thrust)))
 
 
 # -- closed form ----------------------------------------------------------------------
@@ -355,8 +355,8 @@ class LinearSolution:
         Initial time [s] and speed [m/s].
     particular : Polynomial or None
         Particular solution Q [m/s] (closed form).
-    ode : scipy.integrate.OdeSolution or None
-        Dense output (numerical).
+    ode : EngineSolution or None
+        Dense output (numerical): the engine's run.
     t_stop : float
         End of the time span [s] a numerical solution covers (inf for closed form).
     """
@@ -407,7 +407,7 @@ class LinearSolution:
             )
         if self.ode is None:  # zero-length span
             return np.full(t.shape, self.y_start)
-        return np.asarray(self.ode(np.clip(t, self.t_start, self.t_stop)))[0]
+        return self.ode(np.clip(t, self.t_start, self.t_stop))
 
     def crossings(self, level: float, t_end: float) -> list[tuple[float, int]]:
         """Every time in ``[t_start, t_end]`` [s] where y crosses ``level`` [m/s].
@@ -466,34 +466,126 @@ def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
 # -- numerical ------------------------------------------------------------------------
 
 
-def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step):
-    """solve_ivp on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None)."""
+#: How far beyond its one watched level [m/s per m/s of the level, at least 1 m/s] a
+#: bound extrapolated outside the range goes in one segment: the engine's run needs a
+#: finite range, and this end of it is a wall, not an event. A bound that reaches the
+#: wall carries on in a new segment with the same lines.
+_WALL = 1e4
+
+
+def _engine_run(thrust, a, c, m, t_s, y_s, t_end, speed_range, hold, rtol, atol, max_step,
+                t_out):
+    """One run of the line ``m dy/dt = T(t) - a y - c`` through the engine.
+
+    The line is a one-rule blend table (:meth:`BlendTable.line`) on ``speed_range``;
+    with ``hold`` the run ends where it first leaves that range (its later speeds are
+    NaN). The run always spans ``[t_s, t_end]``, so its steps, which the output times
+    do not change, are the same on every call. Returns the speeds at the output times
+    ``_run_grid(t_s, t_end, t_out)`` and the first exit ``(time [s], speed [m/s])`` or
+    None.
+    """
+    table = BlendTable.line(a, c, speed_range)
+    grid = _run_grid(t_s, t_end, t_out)
+    drive = python_drive(lambda t, u: thrust(t), None, "thrust", name_of=thrust)
+    out, _, res = run_table(
+        table, m, parameter_rows(m), drive, grid, np.array([y_s]), (NOMINAL,), rtol=rtol,
+        atol=atol, first_step=STEP_RATE * m / a, mode=OUT_ALL, hold=hold,
+        max_step=None if math.isinf(max_step) else max_step, stop_at_exit=hold)
+    when = float(res[0, 0, RESULT_FIELDS.index("exit_time")])
+    leave = None
+    if hold and math.isfinite(when):
+        leave = (when, float(res[0, 0, RESULT_FIELDS.index("exit_speed")]))
+    return out[0, 0], leave
+
+
+def _run_grid(t_s, t_end, t_out):
+    """The output times of a run on ``[t_s, t_end]`` [s]: its ends and the sorted,
+    distinct times of ``t_out`` strictly between them."""
+    asked = np.unique(np.asarray(t_out, dtype=float))
+    inner = asked[(asked > t_s) & (asked < t_end)]
+    return np.concatenate([[t_s], inner, [t_end]])
+
+
+@dataclass(frozen=True, eq=False)
+class EngineSolution:
+    """Dense output of a numerical linear solution: the engine's run, evaluated anywhere.
+
+    It keeps the speeds the run wrote at its output times. At other times it runs the
+    same integration again with them as outputs; since the engine's steps do not
+    depend on its output times, that evaluates the continuous extension of the same
+    steps (``docs/engine.md``). The thrust is then called again, so it should be a
+    function of time alone.
+    """
+
+    thrust: Callable
+    slope: float
+    intercept: float
+    mass: float
+    t_start: float
+    y_start: float
+    t_end: float
+    speed_range: tuple[float, float]
+    hold: bool
+    rtol: float
+    atol: float
+    max_step: float
+    known_times: np.ndarray = field(repr=False)
+    known_speeds: np.ndarray = field(repr=False)
+
+    def __call__(self, t) -> np.ndarray:
+        """Speeds [m/s] at times ``t`` [s] in ``[t_start, t_end]``, shape of ``t``."""
+        t = np.asarray(t, dtype=float)
+        if t.size and not (self.t_start <= np.min(t) and np.max(t) <= self.t_end):
+            raise DomainError(
+                f"this run covers [{self.t_start!r}, {self.t_end!r}] s only, got t in "
+                f"[{float(np.min(t))!r}, {float(np.max(t))!r}] s"
+            )
+        grid, speeds = self.known_times, self.known_speeds
+        at = np.clip(np.searchsorted(grid, t), 0, grid.size - 1)
+        if not np.array_equal(grid[at], t):
+            speeds, _ = _engine_run(self.thrust, self.slope, self.intercept, self.mass,
+                                    self.t_start, self.y_start, self.t_end, self.speed_range,
+                                    self.hold, self.rtol, self.atol, self.max_step, t)
+            grid = _run_grid(self.t_start, self.t_end, t)
+            at = np.searchsorted(grid, t)
+        return speeds[at]
+
+
+def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, t_out=()):
+    """The engine on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None).
+
+    ``events`` are ``(level, direction)`` pairs: the levels bounding the sub-interval
+    (-1 below, +1 above), or one of them for a bound outside the range. The run's range
+    is the sub-interval; a single level's range is closed on the far side by a wall
+    ``_WALL`` times the larger size of the level and the start beyond the start, and
+    reaching the wall gives the hit ``(time, None)``. The solution keeps its speeds at
+    the times ``t_out`` [s] in its span.
+    """
     if t_end <= t_s:
         return LinearSolution(a, c, m, t_s, y_s, None, None, t_s), None
-
-    def rhs(t, y):
-        return [(_force(thrust, t) - a * y[0] - c) / m]
-
-    funcs = []
-    for level, direction in events:
-        def ev(t, y, level=level):
-            return y[0] - level
-
-        ev.terminal = True
-        ev.direction = direction
-        funcs.append(ev)
-    res = integrate.solve_ivp(
-        rhs, (t_s, t_end), [y_s], method="DOP853", rtol=rtol, atol=atol,
-        dense_output=True, events=funcs or None, max_step=max_step,
-    )
-    if res.status < 0:
-        raise FuzzyshipError(f"solve_ivp failed on [{t_s!r}, {t_end!r}] s: {res.message}")
+    below = [level for level, direction in events if direction < 0]
+    above = [level for level, direction in events if direction > 0]
+    hold = bool(events)
+    if not events:  # no event: any range, the line carries on past it
+        lo, hi = y_s - 1.0, y_s + 1.0
+    else:
+        # the wall is beyond the start too: a bound on it carries on from there
+        wall = _WALL * max(1.0, abs(y_s), *(abs(level) for level, _ in events))
+        lo = below[0] if below else min(y_s, above[0]) - wall
+        hi = above[0] if above else max(y_s, below[0]) + wall
+    speeds, leave = _engine_run(thrust, a, c, m, t_s, y_s, t_end, (lo, hi), hold, rtol,
+                                atol, max_step, t_out)
     hit = None
-    if res.status == 1:
-        hits = [(float(te[0]), i) for i, te in enumerate(res.t_events) if len(te)]
-        hit = min(hits)
+    if leave is not None:
+        direction = 1 if leave[1] >= hi else -1
+        index = [i for i, (_, d) in enumerate(events) if d == direction]
+        # the wall: (time, None), the bound carries on from there
+        hit = (leave[0], index[0] if index else None)
     t_stop = hit[0] if hit else t_end
-    return LinearSolution(a, c, m, t_s, y_s, None, res.sol, t_stop), hit
+    dense = EngineSolution(thrust, a, c, m, t_s, y_s, t_end, (lo, hi), hold, rtol, atol,
+                           max_step, _readonly(_run_grid(t_s, t_end, t_out)),
+                           _readonly(speeds))
+    return LinearSolution(a, c, m, t_s, y_s, None, dense, t_stop), hit
 
 
 @_renamed_arguments(forcing="thrust", y0="u0")
@@ -531,11 +623,11 @@ def linear_solution(
     t_end : float, optional
         End of the time span [s]; required by the numerical method.
     method : {"auto", "closed", "numerical"}
-        ``"auto"`` uses the closed form for a polynomial thrust, ``solve_ivp`` otherwise.
+        ``"auto"`` uses the closed form for a polynomial thrust, the engine otherwise.
     rtol, atol : float
-        Tolerances of ``solve_ivp`` (DOP853) [-, m/s].
+        Tolerances of the engine's Dormand-Prince 5(4) [-, m/s].
     max_step : float
-        Largest step of ``solve_ivp`` [s].
+        Largest integration step [s].
 
     Returns
     -------
@@ -788,13 +880,16 @@ def _track_one(bound, lins, p, thrust, closed, t0, y0, t_end, mass, extrapolate,
                         break
         else:
             sol, hit = _numerical(thrust, a, c, mass, state.t, state.y, t_end, events,
-                                  opts["rtol"], opts["atol"], opts["max_step"])
+                                  opts["rtol"], opts["atol"], opts["max_step"], opts["t"])
         t_stop = hit[0] if hit else t_end
         segments.append(Segment(bound, k, state.kind, state.t, t_stop, state.visit_start, sol))
         if hit is None:
             return segments, exits
-        level, direction = events[hit[1]]
         t_hit = hit[0]
+        if hit[1] is None:  # an extrapolated bound at the numerical run's wall: on
+            state = _State("outside", k, t_hit, float(sol(t_hit)), state.visit_start)
+            continue
+        level, direction = events[hit[1]]
         if state.kind == "outside":  # back into the range, same edge sub-interval
             state = _State("inside", k, t_hit, level, state.visit_start)
         elif (direction < 0 and k == 0) or (direction > 0 and k == n - 1):
@@ -1082,7 +1177,7 @@ def track_bounds(
         raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
     rtol, atol = _check_tolerances(rtol, atol, max_step)
     thrust, closed = _thrust_and_method(thrust, method)
-    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan)}
+    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "t": t}
 
     t_end = float(np.max(t))
     tracked = {}
@@ -1158,18 +1253,18 @@ def bounding_solutions(
     mass : float, default 1
         ``m`` [kg] of ``m dy/dt = T - a y - b``.
     method : {"auto", "closed", "numerical"}
-        Closed form for a polynomial thrust, ``solve_ivp`` otherwise (``"auto"``).
+        Closed form for a polynomial thrust, the engine otherwise (``"auto"``).
     extrapolate : bool, default False
         What happens after a bound leaves ``[u_a, u_b]`` (always reported with a
         :class:`~fuzzyship.errors.DomainWarning` and in ``exits``): False gives NaN,
         True continues with the same lines, as the paper's Table 2.1 does for Y at
         t = 4 s.
     rtol : float, default 1e-11
-        Relative tolerance [-] of ``solve_ivp`` (numerical method only).
+        Relative tolerance [-] of the engine (numerical method only).
     atol : float, default 1e-12
-        Absolute tolerance [m/s] of ``solve_ivp`` (numerical method only).
+        Absolute tolerance [m/s] of the engine (numerical method only).
     max_step : float, default inf
-        Largest ``solve_ivp`` step [s] (numerical method only).
+        Largest integration step [s] (numerical method only).
 
     Returns
     -------
@@ -1241,11 +1336,11 @@ def subinterval_bounds(
     method : {"auto", "closed", "numerical"}
         As in :func:`bounding_solutions`.
     rtol : float, default 1e-11
-        Relative tolerance [-] of ``solve_ivp`` (numerical method only).
+        Relative tolerance [-] of the engine (numerical method only).
     atol : float, default 1e-12
-        Absolute tolerance [m/s] of ``solve_ivp`` (numerical method only).
+        Absolute tolerance [m/s] of the engine (numerical method only).
     max_step : float, default inf
-        Largest ``solve_ivp`` step [s] (numerical method only).
+        Largest integration step [s] (numerical method only).
     extrapolate : bool, default False
         After a bound leaves ``[breakpoints[0], breakpoints[-1]]``: NaN (False) or the
         edge sub-interval's lines (True). Either way the exit is reported.

@@ -2,8 +2,9 @@
 
 Every trajectory of the Takagi-Sugeno model goes through this module:
 :func:`fuzzyship.simulate` (nominal, lower and upper, one or many scenarios),
-:meth:`SurgeModel.step` and the tuner. (The exact references that check it, the trial
-fit and the paper's linear bounding solutions for a callable thrust use ``solve_ivp``.)
+:meth:`SurgeModel.step`, the tuner and the paper's linear bounding solutions for a
+callable thrust (:mod:`fuzzyship.bounds`, on one-rule tables). (The exact references
+that check it, and the trial fit, use ``solve_ivp``.)
 ``docs/engine.md`` describes the method; in short:
 
 * **One clock per trajectory.** Each (line, scenario) pair is an independent scalar
@@ -2453,7 +2454,7 @@ def _lockstep_hold_advance(data, unc_of, holding, t, u, t_b, r_b, r_held, held, 
 
 def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops, t_out,
                        u0, h0, rtol, atol, max_steps, mode, safety, out, margin, res, hold=0,
-                       max_step=np.inf):
+                       max_step=np.inf, stop_at_exit=False):
     """:func:`integrate_batch` for a force given as a Python callable.
 
     ``force(t, u, members)`` returns the force [N] of every trajectory, shape
@@ -2467,6 +2468,10 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
     in :func:`_trajectory`: each loop also samples the rate of the held ones at their
     ends (one more call), and bisects, all together, for the times at which it turns
     back inward (one call per bisection step).
+
+    With ``stop_at_exit`` (and ``hold`` 1) a trajectory ends where it first leaves its
+    range instead: its final value is the end it crossed, and later outputs are NaN.
+    The paper's bounding solutions (:mod:`fuzzyship.bounds`) want just that crossing.
 
     No step is longer than ``max_step`` [s]; the callable is evaluated one-sided at every
     stop (:func:`_lockstep_stage`), and chattering is stopped as in :func:`_trajectory`.
@@ -2597,7 +2602,13 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
                 hit, target, steps, max_steps, hold, held, hh, hh_min, flips, h_floor, max_step,
                 coefs)
             fresh = active[hit[active]]
-            if grabbed.size:
+            if grabbed.size and stop_at_exit:
+                res[grabbed, 0] = u[grabbed]
+                res[grabbed, 7] = steps[grabbed]
+                if mode == OUT_ALL:
+                    for e in grabbed:
+                        out[rows[e, 0], rows[e, 1], jnext[e]:] = np.nan
+            elif grabbed.size:
                 r = rates_at_end(grabbed, t[grabbed])
                 inward = held[grabbed] * r < 0.0
                 released = grabbed[inward & (res[grabbed, 6] == 0.0)]

@@ -50,8 +50,8 @@ from .engine import (
 from .errors import DomainError, ParameterError, check_finite, warn_deprecated
 from .propulsion import RPM_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
-__all__ = ["Programme", "Drive", "as_drive", "kept_corners", "shaft_speed_argument",
-           "rpm_as_shaft_speed"]
+__all__ = ["Programme", "Drive", "as_drive", "python_drive", "callable_name", "kept_corners",
+           "shaft_speed_argument", "rpm_as_shaft_speed"]
 
 
 @dataclass(frozen=True)
@@ -394,7 +394,7 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
     lo, hi = -math.inf, math.inf
     if law.thrust_limits is not None:
         if callable(law.thrust_limits):
-            return _python_drive(law, n, "SpeedFeedback")
+            return python_drive(law, n, "SpeedFeedback")
         lo, hi = law.thrust_limits
     params = np.array([law.gain, lo, hi])
     ref = law.reference
@@ -402,16 +402,24 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
         model.check_speed(ref.values, "SpeedFeedback reference")
         base = _from_programme(ref, n, "SpeedFeedback reference")
     elif callable(ref):
-        return _python_drive(law, n, "SpeedFeedback")
+        return python_drive(law, n, "SpeedFeedback")
     else:
         base = _constant(ref, "SpeedFeedback reference")
     return Drive(FORCE_FEEDBACK, base.times, base.values, params, stops=base.stops,
                  label="SpeedFeedback")
 
 
-def _python_drive(f, n, label) -> Drive:
+def python_drive(f, n, label, name_of=None) -> Drive:
+    """The drive of a Python callable ``f(t [s], u [m/s]) -> force [N]``.
+
+    ``n`` is the number of scenarios, or None for a scalar run: ``f`` is then called
+    with one float time and speed at a time. ``label`` names what the user gave in
+    messages (``"thrust callable"``); messages name the callable ``name_of`` (default
+    ``f``; give the user's own when ``f`` wraps it).
+    """
     return Drive(FORCE_PROGRAMME, np.zeros(1), np.zeros((1, 1)), python=f,
-                 scalar=n is None, label=label, name=_name(f))
+                 scalar=n is None, label=label,
+                 name=callable_name(f if name_of is None else name_of))
 
 
 def rpm_as_shaft_speed(rpm):
@@ -504,7 +512,7 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
                 "(shaft_speed)"
             )
         if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
-            return _python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable")
+            return python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable")
         if isinstance(shaft_speed, Programme):
             base = _from_programme(shaft_speed, n, "shaft_speed")
         else:
@@ -532,13 +540,14 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
     if _is_njit(thrust):
         return Drive(FORCE_NJIT, np.zeros(1), np.zeros((1, 1)),
                      user=first_class_law(thrust), law=thrust,
-                     label="njit thrust function", name=_name(thrust))
+                     label="njit thrust function", name=callable_name(thrust))
     if callable(thrust):
-        return _python_drive(thrust, n, "thrust callable")
+        return python_drive(thrust, n, "thrust callable")
     return _samples(t, check_finite("thrust", thrust), n, "thrust")
 
 
-def _name(f) -> str:
+def callable_name(f) -> str:
+    """How messages name a user's callable: its quoted ``__name__`` (or its type's)."""
     return repr(getattr(f, "__name__", type(f).__name__))
 
 

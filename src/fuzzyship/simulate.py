@@ -54,8 +54,8 @@ from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
-           "nominal_only", "run_lines", "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY",
-           "MAX_STEPS", "OUTPUTS", "check_times"]
+           "nominal_only", "run_lines", "run_table", "checked_force", "STEP_RATE", "RTOL",
+           "ATOL", "MARGIN_SAFETY", "MAX_STEPS", "OUTPUTS", "check_times"]
 
 # the integrator's settings live with it, in fuzzyship.engine
 STEP_RATE, RTOL, ATOL = engine.STEP_RATE, engine.RTOL, engine.ATOL
@@ -290,15 +290,13 @@ def _check_rtol(rtol):
 _STABILITY = 3.3
 
 
-def _check_stiffness(model, t) -> None:
+def _check_stiffness(m: float, a_max: float, t) -> None:
     """Refuse up front a horizon the explicit integrator cannot cover in MAX_STEPS.
 
     Near the fastest rule the step is capped by stability at ``3.3 m / a_max``, so
     ``horizon * a_max / (3.3 m)`` steps estimate the cost. Without this check a stiff
     model (a tiny mass) would grind through MAX_STEPS steps before refusing.
     """
-    m = model.total_mass
-    a_max = model.table.max_slope
     horizon = float(t[-1] - t[0])
     estimate = horizon * a_max / (_STABILITY * m)
     if estimate > MAX_STEPS:
@@ -316,6 +314,38 @@ def _check_stiffness(model, t) -> None:
 
 def _first(x) -> float:
     return float(np.ravel(x)[0])
+
+
+def checked_force(value, t, shape, label: str, name: str) -> np.ndarray:
+    """A Python callable's returned force [N] as a float array of ``shape``, or a
+    ParameterError naming ``label`` and the callable ``name`` and the time ``t`` [s]
+    (its first entry) for None, a non-number, a wrong shape or a non-finite value."""
+    if value is None:  # numpy would read it as NaN
+        raise ParameterError(
+            f"{label} returned None at t = {_first(t)!r} s, not a number [N] ({name}); "
+            "does it end with a return?"
+        )
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{label} returned {value!r} at t = {_first(t)!r} s, not a number [N] ({name})"
+        ) from None
+    if arr.shape != shape:
+        try:
+            arr = np.broadcast_to(arr, shape)
+        except ValueError:
+            raise ParameterError(
+                f"{label} returned shape {arr.shape} at t = {_first(t)!r} s; expected a "
+                f"number or shape {shape} like u ({name})"
+            ) from None
+    # a finite sum has no NaN or inf in it: one reduction instead of a mask and another
+    if not math.isfinite(arr.sum()) and not np.all(np.isfinite(arr)):
+        raise ParameterError(
+            f"{label} returned a non-finite value at t = {_first(t)!r} s: "
+            f"{arr.ravel()[:3].tolist()!r} [N] ({name})"
+        )
+    return arr
 
 
 def _python_force(drive: Drive, k: int, n: int):
@@ -337,33 +367,7 @@ def _python_force(drive: Drive, k: int, n: int):
         )
 
     def checked(value, tt, shape):
-        if value is None:  # numpy would read it as NaN
-            raise ParameterError(
-                f"{label} returned None at t = {_first(tt)!r} s, not a number [N] ({name}); "
-                "does it end with a return?"
-            )
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError(
-                f"{label} returned {value!r} at t = {_first(tt)!r} s, not a number [N] "
-                f"({name})"
-            ) from None
-        if arr.shape != shape:
-            try:
-                arr = np.broadcast_to(arr, shape)
-            except ValueError:
-                raise ParameterError(
-                    f"{label} returned shape {arr.shape} at t = {_first(tt)!r} s; expected a "
-                    f"number or shape {shape} like u ({name})"
-                ) from None
-        # a finite sum has no NaN or inf in it: one reduction instead of a mask and another
-        if not math.isfinite(arr.sum()) and not np.all(np.isfinite(arr)):
-            raise ParameterError(
-                f"{label} returned a non-finite value at t = {_first(tt)!r} s: "
-                f"{arr.ravel()[:3].tolist()!r} [N] ({name})"
-            )
-        return arr
+        return checked_force(value, tt, shape, label, name)
 
     def one_by_one(tt, uu, members):
         out = np.zeros(tt.size)
@@ -411,7 +415,7 @@ def _python_force(drive: Drive, k: int, n: int):
 
 def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=engine.OUT_ALL,
               rows=None, hold=False, max_step=None):
-    """Integrate the given lines for every scenario: the one entry to the engine.
+    """Integrate the given lines of a model for every scenario (:func:`run_table`).
 
     Parameters
     ----------
@@ -450,10 +454,50 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     res : ndarray
         ``(len(lines), n, len(engine.RESULT_FIELDS))`` per-trajectory summary.
     """
-    _check_stiffness(model, t)
-    table = model.table
     if rows is None:
         rows = line_rows(model, model.uncertainty)
+    return run_table(model.table, model.total_mass, rows, drive, t, u0, lines, rtol=rtol,
+                     atol=model.atol, first_step=model.first_step, mode=mode, hold=hold,
+                     max_step=max_step)
+
+
+def run_table(table, mass, rows, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL,
+              atol, first_step, mode=engine.OUT_ALL, hold=False, max_step=None,
+              stop_at_exit=False):
+    """Integrate lines of a blend table for every scenario: the one entry to the engine.
+
+    :func:`run_lines` calls it for a model; :mod:`fuzzyship.bounds` for the one-line
+    tables of the paper's bounding solutions (:meth:`BlendTable.line
+    <fuzzyship.blend.BlendTable.line>`).
+
+    Parameters
+    ----------
+    table : BlendTable
+    mass : float
+        The ship's total mass [kg], for the refusal of a too stiff horizon and messages
+        (the engine itself takes the masses in ``rows``).
+    rows : ndarray
+        The lines' parameter rows, ``(1 or n, 3, engine.U_FIELDS)``
+        (:func:`fuzzyship.uncertainty.parameter_rows`).
+    drive, t, u0, lines, rtol, mode, hold, max_step
+        As for :func:`run_lines`.
+    atol : float
+        Absolute tolerance [m/s].
+    first_step : float
+        The first trial step [s].
+    stop_at_exit : bool
+        End each trajectory where it first leaves the range (with ``hold``; a Python
+        callable's drive only): its later outputs are NaN
+        (:func:`fuzzyship.engine.integrate_lockstep`).
+
+    Returns
+    -------
+    speeds, margin, res
+        As for :func:`run_lines`.
+    """
+    _check_stiffness(mass, table.max_slope, t)
+    if stop_at_exit and not (hold and drive.python is not None):
+        raise ParameterError("stop_at_exit needs hold=True and a Python callable's drive")
     rows = np.array(rows, dtype=float, order="C")
     if rows.shape[0] not in (1, u0.size):
         raise ParameterError(
@@ -472,8 +516,8 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     # fresh writable copies: a read-only array would be another signature to compile
     t = np.array(t, dtype=float)
     u0 = np.array(u0, dtype=float)
-    h0 = min(model.first_step, float(t[-1] - t[0]))
-    atol = model.atol
+    h0 = min(float(first_step), float(t[-1] - t[0]))
+    atol = float(atol)
     hold = np.int64(1 if hold else 0)
     max_step = math.inf if max_step is None else float(max_step)
     if mode == engine.OUT_ALL:
@@ -495,9 +539,10 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
             engine.integrate_lockstep(
                 table.data, table.index, rows, lines, widens, ops,
                 _python_force(drive, k, n), drive.stops, t, u0, h0, rtol, atol, MAX_STEPS,
-                mode, MARGIN_SAFETY, out, margin, res, hold=hold, max_step=max_step)
+                mode, MARGIN_SAFETY, out, margin, res, hold=hold, max_step=max_step,
+                stop_at_exit=stop_at_exit)
         res = res.reshape(k, n, len(engine.RESULT_FIELDS))
-    _raise_on_status(model, res, drive, lines)
+    _raise_on_status(mass, table.max_slope, res, drive, lines)
     if mode != engine.OUT_ALL:
         out = margin = None
     elif not ops.any():
@@ -505,7 +550,9 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     return out, margin, res
 
 
-def _raise_on_status(model, res, drive, lines) -> None:
+def _raise_on_status(m: float, a: float, res, drive, lines) -> None:
+    """Raise for the first trajectory whose status is not ok; ``m`` [kg] and the fastest
+    rule's slope ``a`` [N s/m] give the time constant its message quotes."""
     status = res[..., 6]
     if not np.any(status):
         return
@@ -525,7 +572,6 @@ def _raise_on_status(model, res, drive, lines) -> None:
             "thrust_limits), or rate-limit the thrust"
         )
     if code == 1:
-        m, a = model.total_mass, model.table.max_slope
         raise ParameterError(
             f"integration of {where} needed more than {MAX_STEPS} steps (stopped at t = "
             f"{when:.9g} s, u = {speed:.9g} m/s): the dynamics are too fast for this horizon "

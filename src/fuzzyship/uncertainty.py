@@ -42,7 +42,7 @@ import numpy as np
 from . import engine
 from .errors import ParameterError, did_you_mean, join
 
-__all__ = ["Uncertainty", "line_rows", "known_forcing_rows", "check_keys", "KEYS"]
+__all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys", "KEYS"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
 KEYS = {
@@ -339,12 +339,22 @@ def line_rows(model, uncertainty: Uncertainty | None = None) -> np.ndarray:
     interval's midpoint, a member's parameters whether or not the box holds the model's
     own; see :attr:`Uncertainty.encloses_nominal` for when it lies between the bounds.
     """
+    return parameter_rows(model.total_mass, model.propeller, uncertainty)
+
+
+def parameter_rows(mass: float, propeller=None,
+                   uncertainty: Uncertainty | None = None) -> np.ndarray:
+    """:func:`line_rows` for a ship given by its total mass [kg] and propeller (or None).
+
+    For callers with a blend table but no :class:`~fuzzyship.model.SurgeModel`, such as
+    the paper's linear bounding solutions (:mod:`fuzzyship.bounds`).
+    """
     unc = uncertainty if uncertainty is not None else Uncertainty()
-    prop = model.propeller
+    prop = propeller
     w0 = prop.wake_fraction if prop is not None else 0.0
     t0 = prop.thrust_deduction if prop is not None else 0.0
     k_lo, k_hi = _mid(unc.resistance_factor, 1.0)
-    m_lo, m_hi = _mid(unc.mass, model.total_mass)
+    m_lo, m_hi = _mid(unc.mass, mass)
     d_lo, d_hi = _mid(unc.disturbance_force, 0.0)
     c_lo, c_hi = _mid(unc.current, 0.0)
     w_lo, w_hi = _mid(unc.wake_fraction, w0)
