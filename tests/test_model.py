@@ -1124,3 +1124,26 @@ def test_step_takes_any_real_scalar_and_refuses_what_is_not_one(ship):
         ship.step(np.array([10.0]), 10**400, 1.0)
     with pytest.raises(ParameterError, match="thrust must be finite, got a number too large"):
         ship.simulate(10**400, [0.0, 1.0], 10.0)
+
+
+def test_step_and_simulate_refuse_bools_and_masked_entries_and_take_decimals(ship):
+    import decimal
+
+    plain = ship.step(10.0, 1e5, 1.0)
+    out = ship.step(decimal.Decimal("10"), 1e5, 1.0)
+    assert type(out) is float and out == plain
+    for args, match in (((True, 1e5, 1.0), "u must be a real number, got the bool True"),
+                        ((10.0, np.bool_(True), 1.0), "thrust must be a real number, got the bool"),
+                        ((np.array([9.0, 10.0]) > 9.5, 1e5, 1.0), "u must be a real number or "
+                                                                  "array of numbers"),
+                        ((np.ma.array([9.0, 10.0], mask=[0, 1]), 1e5, 1.0),
+                         r"u has 1 masked \(missing\) entries")):
+        with pytest.raises(ParameterError, match=match):
+            ship.step(*args)
+    with pytest.raises(ParameterError, match="u0 must be a real number, got the bool True"):
+        ship.simulate(1e5, [0.0, 1.0], True)
+    with pytest.raises(ParameterError, match=r"thrust has 2 masked \(missing\) entries"):
+        ship.simulate(np.ma.masked_greater(np.array([1e5, 2e5, 3e5]), 1.5e5), [0.0, 1.0, 2.0],
+                      10.0)
+    # a masked array with nothing masked is its values
+    assert ship.step(np.ma.array([10.0]), 1e5, 1.0)[0] == plain

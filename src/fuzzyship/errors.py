@@ -187,10 +187,19 @@ def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
     """Return ``value`` as a float array, refusing NaN, inf and non-numbers.
 
     Text is a non-number even where numpy would parse it (``'1e6'``): a number given
-    as a string is a mistake upstream (an unparsed file, a wrong column)."""
+    as a string is a mistake upstream (an unparsed file, a wrong column). So is a bool
+    (``True`` is not a speed), and a masked array with masked entries (numpy would
+    hand over the values under the mask)."""
+    if np.ma.isMaskedArray(value):
+        if np.ma.is_masked(value):
+            raise error(f"{name} has {int(np.ma.count_masked(value))} masked (missing) "
+                        "entries; fill or drop them first (numpy.ma.filled, compressed)")
+        value = np.ma.getdata(value)
+    if isinstance(value, (bool, np.bool_)):
+        raise error(f"{name} must be a real number, got the bool {value!r}")
     try:
         raw = value if isinstance(value, np.ndarray) else np.asarray(value)
-        if raw.dtype.kind in "USVc":  # text, bytes, void, complex
+        if raw.dtype.kind in "USVcb":  # text, bytes, void, complex, bools
             raise TypeError
         if raw.dtype.kind == "O" and any(x is None or isinstance(x, (str, bytes))
                                          for x in raw.ravel()):

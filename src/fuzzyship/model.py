@@ -30,6 +30,7 @@ This module holds the model and its evaluation; time integration lives in
 from __future__ import annotations
 
 import contextlib
+import decimal
 import functools
 import math
 import numbers
@@ -86,11 +87,14 @@ def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
     """:meth:`SurgeModel.step`'s scalar arguments as floats and a str, or None where one
     is not a real scalar (then the array path checks it). ``dt`` as
     :func:`~fuzzyship.errors.check_positive` takes it: not a bool or a Fraction."""
-    real = numbers.Real
+    real = (numbers.Real, decimal.Decimal)
+    flag = (bool, np.bool_)  # a bool is a Real, but not a speed, force or time: refused
     if not (isinstance(line, str) and isinstance(u, real) and isinstance(thrust, real)
             and isinstance(disturbance, real) and (current is None or isinstance(current, real))
             and isinstance(dt, (int, float, np.integer, np.floating))
-            and not isinstance(dt, (bool, np.bool_))):
+            and not isinstance(u, flag) and not isinstance(thrust, flag)
+            and not isinstance(disturbance, flag) and not isinstance(current, flag)
+            and not isinstance(dt, flag)):
         return None
     try:
         return (float(u), float(thrust), float(dt), str.__str__(line), float(disturbance),
@@ -102,7 +106,7 @@ def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
 def _as_given(u, value):
     """``value`` as a float when ``u`` was a plain number (any real scalar, numpy's
     too), else the array as it is."""
-    return float(value) if isinstance(u, numbers.Real) else value
+    return float(value) if isinstance(u, (numbers.Real, decimal.Decimal)) else value
 # the engine's settings, bound once for the scalar step (a module lookup each costs)
 _RTOL, _MAX_STEPS, _NO_FORCE = engine.RTOL, engine.MAX_STEPS, engine.no_user_force
 
