@@ -508,8 +508,8 @@ def test_numerical_bounds_of_a_non_polynomial_thrust_against_tight_references(se
         sol = seg.solution
         assert not sol.is_closed_form
         span = np.linspace(seg.t_start, seg.t_stop, 25)
-        ref = solve_ivp(lambda s, y, a=sol.slope, c=sol.intercept: [(thrust(s) - a * y[0] - c)
-                                                                     / sol.mass],
+        a, c, m = sol.slope, sol.intercept, sol.mass
+        ref = solve_ivp(lambda s, y, a=a, c=c, m=m: [(thrust(s) - a * y[0] - c) / m],
                         (seg.t_start, seg.t_stop), [sol.y_start], method="DOP853", rtol=1e-13,
                         atol=1e-14, t_eval=span)
         # measured: at most 1e-10 m/s over these seeds (solve_ivp's own was 4e-9)
@@ -550,12 +550,62 @@ def test_an_extrapolated_numerical_bound_carries_on_past_its_runs_wall():
                     3.0, extrapolate=True)
     assert closed.lower[-1] < -1e4  # far beyond the wall of the first outside segment
     kinds = [s.kind for s in numeric.lower_segments]
-    assert kinds.count("outside") == 2 and [s.kind for s in closed.lower_segments].count(
+    assert kinds.count("outside") >= 3 and [s.kind for s in closed.lower_segments].count(
         "outside") == 1
     np.testing.assert_allclose(numeric.lower, closed.lower, rtol=1e-10)
     np.testing.assert_allclose(numeric.upper, closed.upper, rtol=1e-10)
     assert numeric.exits == closed.exits or np.allclose(
         [e.time for e in numeric.exits], [e.time for e in closed.exits], atol=1e-9)
+
+
+def test_a_pulse_at_steady_state_is_not_stepped_over():
+    # at its line's equilibrium a bound's error estimate is zero and its steps would
+    # grow past a short pulse; the default max_step (the line's time constant) samples
+    # the thrust often enough that the bounds still enclose the exact speed
+    lin = linearize(SQUARE, 1.0, 4.0)  # tangent at 2.5 m/s: u0 = 2.5 is its equilibrium
+    pulse = lambda s: 9.0 if 2.0 <= s < 2.3 else 6.25  # noqa: E731
+    t = np.linspace(0.0, 5.0, 51)
+    exact = solve_ivp(lambda s, y: [pulse(s) - y[0] ** 2], (0.0, 5.0), [2.5], method="DOP853",
+                      rtol=1e-12, atol=1e-14, t_eval=t, max_step=0.01).y[0]
+    for kwargs in ({}, {"time_breakpoints": [2.0, 2.3]}):
+        res = bounding_solutions(lin, pulse, t, 2.5, **kwargs)
+        assert res.valid.all()
+        assert np.all(res.lower <= exact + 1e-9) and np.all(exact <= res.upper + 1e-9)
+        assert res.upper[23] > 2.9  # it did see the pulse (2.5 before it)
+
+
+def test_declared_jumps_of_the_thrust_are_integrated_to_the_tolerance():
+    # T jumps from 5 to 1 N at t = 1.3 s: the exact linear solution is two exponentials.
+    # Declared, no step straddles the jump
+    a, c, m = 2.0, 0.5, 1.5
+    jump = lambda s: 5.0 if s < 1.3 else 1.0  # noqa: E731
+    t = np.linspace(0.0, 3.0, 61)
+
+    def exact(s, y0=0.2):
+        y13 = (5.0 - c) / a + (y0 - (5.0 - c) / a) * math.exp(-a * 1.3 / m)
+        first = (5.0 - c) / a + (y0 - (5.0 - c) / a) * np.exp(-a * s / m)
+        second = (1.0 - c) / a + (y13 - (1.0 - c) / a) * np.exp(-a * (s - 1.3) / m)
+        return np.where(s < 1.3, first, second)
+
+    declared = linear_solution(jump, a, c, 0.0, 0.2, mass=m, t_end=3.0, time_breakpoints=[1.3])
+    np.testing.assert_allclose(declared(t), exact(t), atol=1e-10, rtol=0)
+    with pytest.raises(ParameterError, match="time_breakpoints must be a 1-D array"):
+        linear_solution(jump, a, c, 0.0, 0.2, t_end=3.0, time_breakpoints=[[1.3]])
+
+
+def test_numerical_bounds_name_the_callable_and_max_step_in_their_errors():
+    def boom(s):
+        raise RuntimeError("no thrust table")
+
+    with pytest.raises(ParameterError, match=r"thrust 'boom' raised RuntimeError: no thrust "
+                                             r"table at t = 0\.0 s"):
+        subinterval_bounds(SQUARE, [1.2, 2, 4], boom, [1.0], 2.0)  # u0 on a breakpoint
+    with pytest.raises(ParameterError, match=r"max_step = 1e-07 s would need more than"):
+        linear_solution(math.cos, 2.0, 1.0, 0.0, 1.0, t_end=2.0, max_step=1e-7)
+    # one number as a 1-element array is one number; a far start keeps its range
+    assert linear_solution(lambda s: np.array([3.0]), 2.0, 1.0, 0.0, 1.0, t_end=2.0)(1.0) == 1.0
+    far = linear_solution(lambda s: 3.0, 2.0, 1.0, 0.0, 1e16, t_end=2.0)
+    assert far(2.0) == pytest.approx(1e16 * math.exp(-4.0), rel=1e-9)
 
 
 def test_run_table_stops_a_python_callables_trajectory_at_its_first_exit():

@@ -442,7 +442,6 @@ class BlendTable:
         return cls(data, index, (lo, hi), kinks, float(max_slope), tuple(all_nodes), cells,
                    tuple(float(x) for x in np.asarray(edge_slopes, dtype=float)))
 
-
     @classmethod
     def line(cls, slope: float, intercept: float, speed_range) -> BlendTable:
         """The degenerate blend of one rule: ``R(u) = slope*u + intercept`` for all lines.
@@ -461,6 +460,10 @@ class BlendTable:
             ``c`` [N].
         speed_range : (float, float)
             ``(lo, hi)`` [m/s], ``lo < hi``: where the engine reports leaving.
+
+        Returns
+        -------
+        BlendTable
         """
         lo, hi = (float(x) for x in speed_range)
         a, c = float(slope), float(intercept)

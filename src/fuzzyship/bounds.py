@@ -55,7 +55,7 @@ import numbers
 import sys
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.polynomial import Polynomial
@@ -63,7 +63,7 @@ from scipy import optimize
 
 from .blend import NOMINAL, BlendTable
 from .curves import as_curve
-from .engine import OUT_ALL, RESULT_FIELDS, STEP_RATE
+from .engine import OUT_ALL, RESULT_FIELDS, first_trial_step
 from .errors import (
     DomainError,
     DomainExit,
@@ -242,8 +242,14 @@ def as_forcing(forcing) -> Polynomial | Callable:
 
 
 def _force(thrust, t: float) -> float:
-    """T(t) [N] as a finite float, checked as the engine checks a callable's force."""
-    return float(checked_force(thrust(t), t, (), "thrust", callable_name(thrust)))
+    """T(t) [N] as a finite float, checked and its errors named as the engine does."""
+    name = callable_name(thrust)
+    try:
+        value = thrust(t)
+    except Exception as exc:  # the user's code: say which callable and when
+        raise ParameterError(f"thrust {name} raised {type(exc).__name__}: {exc} at "
+                             f"t = {t!r} s") from exc
+    return float(checked_force(value, t, (), "thrust", name))
 
 
 # -- closed form ----------------------------------------------------------------------
@@ -466,36 +472,13 @@ def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
 # -- numerical ------------------------------------------------------------------------
 
 
-#: How far beyond its one watched level [m/s per m/s of the level, at least 1 m/s] a
-#: bound extrapolated outside the range goes in one segment: the engine's run needs a
-#: finite range, and this end of it is a wall, not an event. A bound that reaches the
-#: wall carries on in a new segment with the same lines.
-_WALL = 1e4
-
-
-def _engine_run(thrust, a, c, m, t_s, y_s, t_end, speed_range, hold, rtol, atol, max_step,
-                t_out):
-    """One run of the line ``m dy/dt = T(t) - a y - c`` through the engine.
-
-    The line is a one-rule blend table (:meth:`BlendTable.line`) on ``speed_range``;
-    with ``hold`` the run ends where it first leaves that range (its later speeds are
-    NaN). The run always spans ``[t_s, t_end]``, so its steps, which the output times
-    do not change, are the same on every call. Returns the speeds at the output times
-    ``_run_grid(t_s, t_end, t_out)`` and the first exit ``(time [s], speed [m/s])`` or
-    None.
-    """
-    table = BlendTable.line(a, c, speed_range)
-    grid = _run_grid(t_s, t_end, t_out)
-    drive = python_drive(lambda t, u: thrust(t), None, "thrust", name_of=thrust)
-    out, _, res = run_table(
-        table, m, parameter_rows(m), drive, grid, np.array([y_s]), (NOMINAL,), rtol=rtol,
-        atol=atol, first_step=STEP_RATE * m / a, mode=OUT_ALL, hold=hold,
-        max_step=None if math.isinf(max_step) else max_step, stop_at_exit=hold)
-    when = float(res[0, 0, RESULT_FIELDS.index("exit_time")])
-    leave = None
-    if hold and math.isfinite(when):
-        leave = (when, float(res[0, 0, RESULT_FIELDS.index("exit_speed")]))
-    return out[0, 0], leave
+#: How far a bound extrapolated outside the range goes in one segment, as a factor [-]
+#: on the larger size of its start and its one watched level (at least 1 m/s): the
+#: engine's run needs a finite range, and this end of it is a wall, not an event. A
+#: bound that reaches the wall carries on in a new segment with the same lines. (The
+#: engine's exit test has a tolerance of 1e-12 of the range's largest speed, so a far
+#: wall would blunt the watched level's.)
+_WALL = 10.0
 
 
 def _run_grid(t_s, t_end, t_out):
@@ -508,13 +491,38 @@ def _run_grid(t_s, t_end, t_out):
 
 @dataclass(frozen=True, eq=False)
 class EngineSolution:
-    """Dense output of a numerical linear solution: the engine's run, evaluated anywhere.
+    """Dense output of a numerical linear solution: one engine run, evaluated anywhere.
 
-    It keeps the speeds the run wrote at its output times. At other times it runs the
-    same integration again with them as outputs; since the engine's steps do not
-    depend on its output times, that evaluates the continuous extension of the same
-    steps (``docs/engine.md``). The thrust is then called again, so it should be a
-    function of time alone.
+    The run integrates ``m dy/dt = T(t) - a y - c`` from ``y(t_start) = y_start`` over
+    ``[t_start, t_end]`` on a one-rule blend table of the line
+    (:meth:`~fuzzyship.blend.BlendTable.line`), ending, with ``stop_at_exit``, where it
+    first leaves ``speed_range``. It keeps the speeds the run wrote at its output
+    times. At other times it runs the same integration again with them as outputs:
+    the engine's steps do not depend on its output times (``docs/engine.md`` §7), so
+    that evaluates the continuous extension of the same steps, to the bit. Ask for
+    many times in one call: each call off the kept times is a whole run, and calls
+    the thrust again (so it should be a function of time alone).
+
+    Attributes
+    ----------
+    thrust : callable
+        ``T(t)`` [N].
+    slope, intercept : float
+        ``a`` [N s/m] and ``c`` [N].
+    mass : float
+        ``m`` [kg].
+    t_start, y_start, t_end : float
+        Start [s], initial speed [m/s] and end [s] of the run.
+    speed_range : (float, float)
+        The run's range [m/s].
+    stop_at_exit : bool
+        End the run where it first leaves the range (later speeds are NaN).
+    rtol, atol, max_step : float
+        The engine's tolerances [-, m/s] and longest step [s].
+    stops : ndarray
+        Times [s] at which steps end (declared jumps of the thrust).
+    known_times, known_speeds : ndarray
+        The run's output times [s] and speeds [m/s].
     """
 
     thrust: Callable
@@ -525,12 +533,32 @@ class EngineSolution:
     y_start: float
     t_end: float
     speed_range: tuple[float, float]
-    hold: bool
+    stop_at_exit: bool
     rtol: float
     atol: float
     max_step: float
-    known_times: np.ndarray = field(repr=False)
-    known_speeds: np.ndarray = field(repr=False)
+    stops: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    known_times: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    known_speeds: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+
+    def run(self, t_out) -> tuple[np.ndarray, np.ndarray, tuple[float, float] | None]:
+        """The run with outputs at ``t_out`` [s]: its output times ``_run_grid(...)`` [s],
+        its speeds there [m/s] and its first exit ``(time [s], speed [m/s])`` or None."""
+        table = BlendTable.line(self.slope, self.intercept, self.speed_range)
+        grid = _run_grid(self.t_start, self.t_end, t_out)
+        thrust = self.thrust
+        drive = replace(python_drive(lambda t, u: thrust(t), None, "thrust", name_of=thrust),
+                        stops=self.stops)
+        out, _, res = run_table(
+            table, self.mass, parameter_rows(self.mass), drive, grid,
+            np.array([self.y_start]), (NOMINAL,), rtol=self.rtol, atol=self.atol,
+            first_step=first_trial_step(self.mass, self.slope), mode=OUT_ALL,
+            hold=self.stop_at_exit, max_step=self.max_step, stop_at_exit=self.stop_at_exit)
+        when = float(res[0, 0, RESULT_FIELDS.index("exit_time")])
+        leave = None
+        if self.stop_at_exit and math.isfinite(when):
+            leave = (when, float(res[0, 0, RESULT_FIELDS.index("exit_speed")]))
+        return grid, out[0, 0], leave
 
     def __call__(self, t) -> np.ndarray:
         """Speeds [m/s] at times ``t`` [s] in ``[t_start, t_end]``, shape of ``t``."""
@@ -541,40 +569,40 @@ class EngineSolution:
                 f"[{float(np.min(t))!r}, {float(np.max(t))!r}] s"
             )
         grid, speeds = self.known_times, self.known_speeds
-        at = np.clip(np.searchsorted(grid, t), 0, grid.size - 1)
-        if not np.array_equal(grid[at], t):
-            speeds, _ = _engine_run(self.thrust, self.slope, self.intercept, self.mass,
-                                    self.t_start, self.y_start, self.t_end, self.speed_range,
-                                    self.hold, self.rtol, self.atol, self.max_step, t)
-            grid = _run_grid(self.t_start, self.t_end, t)
+        at = np.clip(np.searchsorted(grid, t), 0, max(grid.size - 1, 0))
+        if not (grid.size and np.array_equal(grid[at], t)):
+            grid, speeds, _ = self.run(t)
             at = np.searchsorted(grid, t)
         return speeds[at]
 
 
-def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, t_out=()):
+def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, stops,
+               t_out=()):
     """The engine on [t_s, t_end]; returns (LinearSolution, (t_hit, event index) or None).
 
     ``events`` are ``(level, direction)`` pairs: the levels bounding the sub-interval
     (-1 below, +1 above), or one of them for a bound outside the range. The run's range
     is the sub-interval; a single level's range is closed on the far side by a wall
     ``_WALL`` times the larger size of the level and the start beyond the start, and
-    reaching the wall gives the hit ``(time, None)``. The solution keeps its speeds at
-    the times ``t_out`` [s] in its span.
+    reaching the wall gives the hit ``(time, None)``. ``max_step`` None is the line's
+    time constant ``m / a`` [s]; ``stops`` are times [s] at which steps end. The
+    solution keeps its speeds at the times ``t_out`` [s] in its span.
     """
     if t_end <= t_s:
         return LinearSolution(a, c, m, t_s, y_s, None, None, t_s), None
     below = [level for level, direction in events if direction < 0]
     above = [level for level, direction in events if direction > 0]
-    hold = bool(events)
     if not events:  # no event: any range, the line carries on past it
-        lo, hi = y_s - 1.0, y_s + 1.0
+        width = max(1.0, abs(y_s))
+        lo, hi = y_s - width, y_s + width
     else:
         # the wall is beyond the start too: a bound on it carries on from there
         wall = _WALL * max(1.0, abs(y_s), *(abs(level) for level, _ in events))
         lo = below[0] if below else min(y_s, above[0]) - wall
         hi = above[0] if above else max(y_s, below[0]) + wall
-    speeds, leave = _engine_run(thrust, a, c, m, t_s, y_s, t_end, (lo, hi), hold, rtol,
-                                atol, max_step, t_out)
+    spec = EngineSolution(thrust, a, c, m, t_s, y_s, t_end, (lo, hi), bool(events), rtol,
+                          atol, m / a if max_step is None else max_step, stops)
+    grid, speeds, leave = spec.run(t_out)
     hit = None
     if leave is not None:
         direction = 1 if leave[1] >= hi else -1
@@ -582,9 +610,7 @@ def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, t
         # the wall: (time, None), the bound carries on from there
         hit = (leave[0], index[0] if index else None)
     t_stop = hit[0] if hit else t_end
-    dense = EngineSolution(thrust, a, c, m, t_s, y_s, t_end, (lo, hi), hold, rtol, atol,
-                           max_step, _readonly(_run_grid(t_s, t_end, t_out)),
-                           _readonly(speeds))
+    dense = replace(spec, known_times=_readonly(grid), known_speeds=_readonly(speeds))
     return LinearSolution(a, c, m, t_s, y_s, None, dense, t_stop), hit
 
 
@@ -601,7 +627,8 @@ def linear_solution(
     method: str = "auto",
     rtol: float = 1e-11,
     atol: float = 1e-12,
-    max_step: float = math.inf,
+    max_step: float | None = None,
+    time_breakpoints=None,
 ) -> LinearSolution:
     """Solve ``m dy/dt = T(t) - slope*y - intercept``, ``y(t0) = u0``, eqs. (1.10)-(1.15).
 
@@ -626,8 +653,18 @@ def linear_solution(
         ``"auto"`` uses the closed form for a polynomial thrust, the engine otherwise.
     rtol, atol : float
         Tolerances of the engine's Dormand-Prince 5(4) [-, m/s].
-    max_step : float
-        Largest integration step [s].
+    max_step : float, optional
+        Largest integration step [s] (numerical method only). Default: the time
+        constant ``mass / slope`` of the line followed, so that the thrust is sampled at
+        least that often. With ``time_breakpoints`` it is the contract for a callable
+        thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the thrust
+        between breakpoints lasting longer than about ``max_step`` is seen; a shorter
+        pulse may fall between samples.
+    time_breakpoints : array_like, optional
+        Times [s] at which the thrust may jump or kink (``simulate``'s
+        ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
+        one, and the thrust is evaluated one-sided on each side of it (numerical method
+        only).
 
     Returns
     -------
@@ -644,8 +681,9 @@ def linear_solution(
     t_end = float(check_finite("t_end", t_end))
     if t_end < t0:
         raise ParameterError(f"t_end must be >= t0 = {t0!r}, got {t_end!r}")
-    rtol, atol = _check_tolerances(rtol, atol, max_step)
-    return _numerical(f, a, c, m, t0, u0, t_end, [], rtol, atol, max_step)[0]
+    rtol, atol, max_step = _check_tolerances(rtol, atol, max_step)
+    stops = _check_time_breakpoints(time_breakpoints, t0, t_end)
+    return _numerical(f, a, c, m, t0, u0, t_end, [], rtol, atol, max_step, stops)[0]
 
 
 def _thrust_and_method(thrust, method):
@@ -666,9 +704,23 @@ def _thrust_and_method(thrust, method):
 def _check_tolerances(rtol, atol, max_step):
     rtol = check_positive("rtol", rtol)
     atol = check_positive("atol", atol)
-    if not (isinstance(max_step, (int, float)) and max_step > 0):
+    if max_step is not None and not (isinstance(max_step, (int, float, np.integer,
+                                                           np.floating))
+                                     and not isinstance(max_step, bool) and max_step > 0):
         raise ParameterError(f"max_step must be > 0 s, got {max_step!r}")
-    return rtol, atol
+    return rtol, atol, None if max_step is None else float(max_step)
+
+
+def _check_time_breakpoints(time_breakpoints, t0, t_end) -> np.ndarray:
+    """Declared jump times [s] strictly inside ``(t0, t_end)``, sorted and distinct."""
+    if time_breakpoints is None:
+        return np.zeros(0)
+    arr = check_finite("time_breakpoints", time_breakpoints)
+    if arr.ndim > 1:
+        raise ParameterError(
+            f"time_breakpoints must be a 1-D array of times [s], got shape {arr.shape}")
+    arr = np.unique(np.atleast_1d(arr))
+    return arr[(arr > t0) & (arr < t_end)]
 
 
 # -- tracking through sub-intervals ---------------------------------------------------
@@ -880,14 +932,17 @@ def _track_one(bound, lins, p, thrust, closed, t0, y0, t_end, mass, extrapolate,
                         break
         else:
             sol, hit = _numerical(thrust, a, c, mass, state.t, state.y, t_end, events,
-                                  opts["rtol"], opts["atol"], opts["max_step"], opts["t"])
+                                  opts["rtol"], opts["atol"], opts["max_step"], opts["stops"],
+                                  opts["t"])
         t_stop = hit[0] if hit else t_end
         segments.append(Segment(bound, k, state.kind, state.t, t_stop, state.visit_start, sol))
         if hit is None:
             return segments, exits
         t_hit = hit[0]
         if hit[1] is None:  # an extrapolated bound at the numerical run's wall: on
-            state = _State("outside", k, t_hit, float(sol(t_hit)), state.visit_start)
+            # below the range it watches for rising through p[0]: the wall is below
+            wall = sol.ode.speed_range[0 if events[0][1] > 0 else 1]
+            state = _State("outside", k, t_hit, wall, state.visit_start)
             continue
         level, direction = events[hit[1]]
         if state.kind == "outside":  # back into the range, same edge sub-interval
@@ -1121,7 +1176,8 @@ def track_bounds(
     extrapolate: bool = False,
     rtol: float = 1e-11,
     atol: float = 1e-12,
-    max_step: float = math.inf,
+    max_step: float | None = None,
+    time_breakpoints=None,
     scan: int = 2000,
 ) -> BoundsResult:
     """Bounding solutions through contiguous sub-intervals with given lines.
@@ -1132,7 +1188,7 @@ def track_bounds(
     ----------
     linearizations : sequence of Linearization
         Lines of each sub-interval, contiguous (``lins[k].u_b == lins[k+1].u_a``).
-    thrust, t, u0, t0, mass, method, extrapolate, rtol, atol, max_step
+    thrust, t, u0, t0, mass, method, extrapolate, rtol, atol, max_step, time_breakpoints
         As in :func:`subinterval_bounds`. (``forcing=`` and ``initial_speed=`` are
         deprecated aliases of ``thrust=`` and ``u0=``.)
     scan : int, default 2000
@@ -1175,11 +1231,12 @@ def track_bounds(
         raise ParameterError(f"extrapolate must be True or False, got {extrapolate!r}")
     if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
         raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
-    rtol, atol = _check_tolerances(rtol, atol, max_step)
+    rtol, atol, max_step = _check_tolerances(rtol, atol, max_step)
     thrust, closed = _thrust_and_method(thrust, method)
-    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "t": t}
-
     t_end = float(np.max(t))
+    opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "t": t,
+            "stops": _check_time_breakpoints(time_breakpoints, t0, t_end)}
+
     tracked = {}
     records: list[DomainExit] = []
     for bound in BOUNDS:
@@ -1226,7 +1283,8 @@ def bounding_solutions(
     extrapolate: bool = False,
     rtol: float = 1e-11,
     atol: float = 1e-12,
-    max_step: float = math.inf,
+    max_step: float | None = None,
+    time_breakpoints=None,
 ) -> BoundsResult:
     """Lower and upper speeds from one secant/tangent pair, eqs. (1.10)-(1.17).
 
@@ -1263,8 +1321,18 @@ def bounding_solutions(
         Relative tolerance [-] of the engine (numerical method only).
     atol : float, default 1e-12
         Absolute tolerance [m/s] of the engine (numerical method only).
-    max_step : float, default inf
-        Largest integration step [s] (numerical method only).
+    max_step : float, optional
+        Largest integration step [s] (numerical method only). Default: the time
+        constant ``mass / slope`` of the line followed, so that the thrust is sampled at
+        least that often. With ``time_breakpoints`` it is the contract for a callable
+        thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the thrust
+        between breakpoints lasting longer than about ``max_step`` is seen; a shorter
+        pulse may fall between samples.
+    time_breakpoints : array_like, optional
+        Times [s] at which the thrust may jump or kink (``simulate``'s
+        ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
+        one, and the thrust is evaluated one-sided on each side of it (numerical method
+        only).
 
     Returns
     -------
@@ -1292,6 +1360,7 @@ def bounding_solutions(
     return track_bounds(
         [linearization], thrust, t, u0, t0=t0, mass=mass, method=method,
         extrapolate=extrapolate, rtol=rtol, atol=atol, max_step=max_step,
+        time_breakpoints=time_breakpoints,
     )
 
 
@@ -1309,7 +1378,8 @@ def subinterval_bounds(
     extrapolate: bool = False,
     rtol: float = 1e-11,
     atol: float = 1e-12,
-    max_step: float = math.inf,
+    max_step: float | None = None,
+    time_breakpoints=None,
 ) -> BoundsResult:
     """Bounds that switch lines as they cross sub-interval boundaries (eqs. 2.10-2.30).
 
@@ -1339,8 +1409,18 @@ def subinterval_bounds(
         Relative tolerance [-] of the engine (numerical method only).
     atol : float, default 1e-12
         Absolute tolerance [m/s] of the engine (numerical method only).
-    max_step : float, default inf
-        Largest integration step [s] (numerical method only).
+    max_step : float, optional
+        Largest integration step [s] (numerical method only). Default: the time
+        constant ``mass / slope`` of the line followed, so that the thrust is sampled at
+        least that often. With ``time_breakpoints`` it is the contract for a callable
+        thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the thrust
+        between breakpoints lasting longer than about ``max_step`` is seen; a shorter
+        pulse may fall between samples.
+    time_breakpoints : array_like, optional
+        Times [s] at which the thrust may jump or kink (``simulate``'s
+        ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
+        one, and the thrust is evaluated one-sided on each side of it (numerical method
+        only).
     extrapolate : bool, default False
         After a bound leaves ``[breakpoints[0], breakpoints[-1]]``: NaN (False) or the
         edge sub-interval's lines (True). Either way the exit is reported.
@@ -1371,4 +1451,5 @@ def subinterval_bounds(
     return track_bounds(
         lins, thrust, t, u0, t0=t0, mass=mass, method=method,
         extrapolate=extrapolate, rtol=rtol, atol=atol, max_step=max_step,
+        time_breakpoints=time_breakpoints,
     )

@@ -60,7 +60,7 @@ from .propulsion import open_water_kernel
 __all__ = [
     "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
     "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
-    "RTOL", "ATOL", "STEP_RATE", "MARGIN_SAFETY", "MAX_STEPS",
+    "RTOL", "ATOL", "STEP_RATE", "first_trial_step", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
     "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
     "outward", "MAX_CUTS", "LAW_SIGNATURE", "PROOF_RETRIES",
@@ -72,6 +72,13 @@ ATOL = 1e-12
 
 #: Largest ``h * a_max / m`` of the first integration step.
 STEP_RATE = 0.1
+
+
+def first_trial_step(mass: float, max_slope: float) -> float:
+    """The first trial step [s], ``STEP_RATE * mass / max_slope``: a tenth of the time
+    constant of the fastest line (``mass`` [kg], ``max_slope`` [N s/m])."""
+    return STEP_RATE * mass / max_slope
+
 
 #: Factor on the accumulated error estimates that widen the bounds.
 MARGIN_SAFETY = 10.0

@@ -1377,7 +1377,7 @@ class SurgeModel:
     def first_step(self) -> float:
         """The engine's first trial step [s], ``STEP_RATE * m / a_max``: a tenth of the
         fastest rule's time constant."""
-        return engine.STEP_RATE * self.total_mass / self.table.max_slope
+        return engine.first_trial_step(self.total_mass, self.table.max_slope)
 
     @functools.cached_property
     def atol(self) -> float:

@@ -333,7 +333,9 @@ def checked_force(value, t, shape, label: str, name: str) -> np.ndarray:
         ) from None
     if arr.shape != shape:
         try:
-            arr = np.broadcast_to(arr, shape)
+            # one number for a scalar run may come as a 1-element array
+            arr = arr.reshape(()) if shape == () and arr.size == 1 else np.broadcast_to(
+                arr, shape)
         except ValueError:
             raise ParameterError(
                 f"{label} returned shape {arr.shape} at t = {_first(t)!r} s; expected a "
@@ -496,6 +498,13 @@ def run_table(table, mass, rows, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=R
         As for :func:`run_lines`.
     """
     _check_stiffness(mass, table.max_slope, t)
+    horizon = float(t[-1] - t[0])
+    if max_step is not None and horizon / max_step > MAX_STEPS:
+        raise ParameterError(
+            f"max_step = {max_step!r} s would need more than {MAX_STEPS} steps over "
+            f"[{float(t[0])!r}, {float(t[-1])!r}] s; give a max_step of at least "
+            f"{horizon / MAX_STEPS:.3g} s or a shorter horizon"
+        )
     if stop_at_exit and not (hold and drive.python is not None):
         raise ParameterError("stop_at_exit needs hold=True and a Python callable's drive")
     rows = np.array(rows, dtype=float, order="C")

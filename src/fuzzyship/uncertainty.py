@@ -344,10 +344,24 @@ def line_rows(model, uncertainty: Uncertainty | None = None) -> np.ndarray:
 
 def parameter_rows(mass: float, propeller=None,
                    uncertainty: Uncertainty | None = None) -> np.ndarray:
-    """:func:`line_rows` for a ship given by its total mass [kg] and propeller (or None).
+    """:func:`line_rows` for a ship given by its total mass and propeller.
 
     For callers with a blend table but no :class:`~fuzzyship.model.SurgeModel`, such as
     the paper's linear bounding solutions (:mod:`fuzzyship.bounds`).
+
+    Parameters
+    ----------
+    mass : float
+        Total surge mass, added mass included [kg].
+    propeller : Propeller, optional
+        Its wake fraction and thrust deduction [-] fill the propeller fields.
+    uncertainty : Uncertainty, optional
+        Intervals of the parameters (default: none).
+
+    Returns
+    -------
+    ndarray
+        ``(rows, 3, engine.U_FIELDS)``, as :func:`line_rows`.
     """
     unc = uncertainty if uncertainty is not None else Uncertainty()
     prop = propeller
