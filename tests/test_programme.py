@@ -45,3 +45,23 @@ def test_held_thrust_simulates_like_piecewise_constant_steps(ship):
 def test_hold_refuses_bad_input(times, values, match):
     with pytest.raises(ParameterError, match=match):
         fs.Programme.hold(times, values)
+
+
+def test_one_thrust_per_scenario_is_never_silently_read_as_samples(ship):
+    # with as many scenarios as output times, shape (n,) could be either: refused, with
+    # both spellings; (n, 1) is one constant per scenario, (1, n) samples shared by all
+    t = np.linspace(0.0, 30.0, 3)
+    u0 = np.array([8.0, 9.0, 10.0])
+    thrust = np.array([4e5, 5e5, 6e5])
+    with pytest.raises(ParameterError, match=r"thrust of shape \(3,\) is ambiguous with 3 "
+                                             r"scenarios and 3 output times.*\(3, 1\).*\(1, 3\)"):
+        fs.simulate(ship, thrust, t, u0)
+    constants = fs.simulate(ship, thrust[:, None], t, u0)
+    for i in range(3):
+        alone = fs.simulate(ship, float(thrust[i]), t, float(u0[i]))
+        assert_allclose(constants.nominal[i], alone.nominal, rtol=1e-12)
+    samples = fs.simulate(ship, thrust[None, :], t, u0)
+    assert not np.allclose(samples.nominal, constants.nominal)
+    # with another count of output times, shape (n,) stays one constant per scenario
+    longer = fs.simulate(ship, thrust, np.linspace(0.0, 30.0, 4), u0)
+    assert_allclose(longer.nominal[:, [0, 3]], constants.nominal[:, [0, 2]], rtol=1e-12)

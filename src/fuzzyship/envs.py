@@ -212,7 +212,9 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     prop = _propeller(model, action)
     n = command
     t = np.array([0.0, dt])
-    drive = as_drive(model, None, np.atleast_1d(n), t, speeds.shape[1])
+    # one constant per scenario, as a column: never read as samples over t
+    column = np.reshape(n, (-1, 1)) if np.ndim(n) == 1 else n
+    drive = as_drive(model, None, column, t, speeds.shape[1])
     rows = line_rows(model) if _rows is None else _rows
     for k in range(3):
         _, _, res = run_lines(model, drive, t, np.ascontiguousarray(speeds[k]), (k,),

@@ -409,8 +409,8 @@ def _drive(name, value, t):
 
 def _at(kind, what, a, b):
     """What one chunk ``[a, b)`` gets for a drive."""
-    if kind == "slice":
-        return what[a:b]
+    if kind == "slice":  # one constant per scenario: a column, never read as samples
+        return what[a:b][:, None]
     if kind == "shared":
         return what.chunk(a, b)
     return what

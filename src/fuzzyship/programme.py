@@ -310,12 +310,23 @@ def _samples(t, arr, n, label) -> Drive:
             f"shape {arr.shape}"
         )
     if arr.shape == (n,):
+        if n == nt and nt > 1:
+            # as many scenarios as output times: constants or samples? say which
+            raise ParameterError(
+                f"{label} of shape ({n},) is ambiguous with {n} scenarios and {nt} output "
+                f"times: give one constant per scenario as shape ({n}, 1) "
+                f"({label}[:, None]), or samples over t shared by all as shape (1, {nt}) "
+                f"({label}[None, :])"
+            )
         return _constant(arr, label)
+    if arr.shape == (n, 1) and nt != 1:
+        return _constant(arr[:, 0], label)
     if arr.ndim == 2 and arr.shape[1] == nt and arr.shape[0] in (1, n):
         return _corners(t, arr, label)
     raise ParameterError(
-        f"{label} for u0 of shape ({n},) must be a number, shape ({n},) or ({n}, {nt}) (or "
-        f"(1, {nt}) for one programme shared by all), got shape {arr.shape}"
+        f"{label} for u0 of shape ({n},) must be a number, shape ({n},) or ({n}, 1) for one "
+        f"constant per scenario, or ({n}, {nt}) (or (1, {nt}) for one programme shared by "
+        f"all), got shape {arr.shape}"
     )
 
 

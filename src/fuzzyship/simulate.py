@@ -753,10 +753,12 @@ def simulate(
     ----------
     model : SurgeModel
     thrust : float, array_like, Programme, SpeedFeedback or callable ``f(t, u)``
-        Net surge force [N]: a constant; one per scenario (shape ``(n,)``); samples over
-        ``t`` (shape ``(len(t),)``, or ``(n, len(t))`` / ``(1, len(t))`` for ``n``
-        scenarios), joined linearly; a :class:`~fuzzyship.programme.Programme` of
-        corners, where a repeated time is a jump; the built-in
+        Net surge force [N]: a constant; one per scenario (shape ``(n,)`` or
+        ``(n, 1)``; when ``n == len(t)`` only ``(n, 1)``, as ``(n,)`` could also be
+        samples); samples over ``t`` (shape ``(len(t),)``, or ``(n, len(t))`` /
+        ``(1, len(t))`` for ``n`` scenarios), joined linearly; a
+        :class:`~fuzzyship.programme.Programme` of corners, where a repeated time is a
+        jump; the built-in
         :class:`~fuzzyship.controllers.SpeedFeedback`; a ``numba.njit`` function
         ``f(t, u)`` of two floats, run compiled; or any callable of time [s] and speed
         [m/s] for state feedback. A Python callable of a batch run is called once per
