@@ -1103,10 +1103,11 @@ def test_step_takes_any_real_scalar_and_refuses_what_is_not_one(ship):
                                 (10.0, 1e5, 1.0, Odd("nominal"))):
         out = ship.step(u, thrust, dt, line)
         assert type(out) is float and out == plain
-    # dt as check_positive takes it, on either path
-    for dt in (True, Fraction(1)):
+    # dt as check_positive takes it, on either path: any real scalar but a bool
+    for u in (10.0, np.array([10.0])):
         with pytest.raises(ParameterError, match="dt must be a real number"):
-            ship.step(10.0, 1e5, dt)
+            ship.step(u, 1e5, True)
+        assert float(np.ravel(ship.step(u, 1e5, Fraction(1)))[0]) == plain
     for u in (10.0, np.array([10.0])):
         with pytest.raises(ParameterError, match=r"dt must be finite and > 0, got 1000"):
             ship.step(u, 1e5, 10**400)

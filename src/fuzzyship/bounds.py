@@ -63,7 +63,7 @@ from scipy import optimize
 
 from .blend import NOMINAL, BlendTable
 from .curves import as_curve
-from .engine import OUT_ALL, RESULT_FIELDS, first_trial_step
+from .engine import MAX_STEPS, OUT_ALL, RESULT_FIELDS, first_trial_step
 from .errors import (
     DomainError,
     DomainExit,
@@ -481,6 +481,12 @@ def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
 _WALL = 10.0
 
 
+#: The default max_step caps a run at this share [-] of the engine's MAX_STEPS: a line
+#: with a time constant tiny against the horizon is then limited by the error control
+#: and stability (about 3.3 time constants a step) rather than refused.
+_DEFAULT_STEPS_SHARE = 0.1
+
+
 def _run_grid(t_s, t_end, t_out):
     """The output times of a run on ``[t_s, t_end]`` [s]: its ends and the sorted,
     distinct times of ``t_out`` strictly between them."""
@@ -585,7 +591,8 @@ def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, s
     is the sub-interval; a single level's range is closed on the far side by a wall
     ``_WALL`` times the larger size of the level and the start beyond the start, and
     reaching the wall gives the hit ``(time, None)``. ``max_step`` None is the line's
-    time constant ``m / a`` [s]; ``stops`` are times [s] at which steps end. The
+    time constant ``m / a`` [s] (at least ``_DEFAULT_STEPS_SHARE`` of the steps the
+    engine allows over the span); ``stops`` are times [s] at which steps end. The
     solution keeps its speeds at the times ``t_out`` [s] in its span.
     """
     if t_end <= t_s:
@@ -600,8 +607,10 @@ def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, s
         wall = _WALL * max(1.0, abs(y_s), *(abs(level) for level, _ in events))
         lo = below[0] if below else min(y_s, above[0]) - wall
         hi = above[0] if above else max(y_s, below[0]) + wall
+    if max_step is None:  # the time constant, unless the horizon would need too many
+        max_step = max(m / a, (t_end - t_s) / (_DEFAULT_STEPS_SHARE * MAX_STEPS))
     spec = EngineSolution(thrust, a, c, m, t_s, y_s, t_end, (lo, hi), bool(events), rtol,
-                          atol, m / a if max_step is None else max_step, stops)
+                          atol, max_step, stops)
     grid, speeds, leave = spec.run(t_out)
     hit = None
     if leave is not None:
@@ -655,11 +664,12 @@ def linear_solution(
         Tolerances of the engine's Dormand-Prince 5(4) [-, m/s].
     max_step : float, optional
         Largest integration step [s] (numerical method only). Default: the time
-        constant ``mass / slope`` of the line followed, so that the thrust is sampled at
-        least that often. With ``time_breakpoints`` it is the contract for a callable
-        thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the thrust
-        between breakpoints lasting longer than about ``max_step`` is seen; a shorter
-        pulse may fall between samples.
+        constant ``mass / slope`` of the line followed, so that a bound at rest still
+        samples the thrust that often (a safety net, not a contract: a ship's time
+        constant is minutes). With ``time_breakpoints`` it is the contract for a
+        callable thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the
+        thrust between breakpoints lasting longer than about ``max_step`` is seen; a
+        shorter pulse may fall between samples.
     time_breakpoints : array_like, optional
         Times [s] at which the thrust may jump or kink (``simulate``'s
         ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
@@ -1021,6 +1031,12 @@ class BoundsResult:
         ``extrapolate=True`` may leave more than once.
     mass : float
         [kg].
+    rigour : str
+        Why the bounds are not a theorem about the lines, or empty when they are: the
+        closed forms of a polynomial thrust are exact; a callable thrust is seen only
+        at the integration's stages, so a feature of it shorter than the steps (a pulse
+        between samples) can be missed unless its times are in ``time_breakpoints``
+        and ``max_step`` is shorter than it.
 
     Notes
     -----
@@ -1041,6 +1057,12 @@ class BoundsResult:
     upper_segments: tuple[Segment, ...]
     exits: tuple[DomainExit, ...]
     mass: float
+    rigour: str = ""
+
+    @property
+    def rigorous(self) -> bool:
+        """True when :attr:`rigour` is empty: the closed forms of a polynomial thrust."""
+        return not self.rigour
 
     @staticmethod
     def _switches(segments) -> tuple[float, ...]:
@@ -1232,6 +1254,7 @@ def track_bounds(
     if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
         raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
     rtol, atol, max_step = _check_tolerances(rtol, atol, max_step)
+    given_step = max_step
     thrust, closed = _thrust_and_method(thrust, method)
     t_end = float(np.max(t))
     opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "t": t,
@@ -1263,10 +1286,22 @@ def track_bounds(
         beta = band / 2 / estimate * 100.0
     bp = p.copy()
     bp.flags.writeable = False
+    rigour = ""
+    if not closed:
+        rigour = ("thrust callable: the linear solutions are numerical (the engine's error "
+                  f"control at rtol {rtol:g}, with no margin), and the thrust is seen only at "
+                  "the integration's stages (and on a grid of scan points while a bound "
+                  "slides), so a feature of it shorter than a step can be missed")
+        if time_breakpoints is not None and given_step is not None:
+            rigour += (f" (time_breakpoints and max_step = {given_step!r} s declared: no step "
+                       "crosses a declared jump or is longer than max_step)")
+        else:
+            rigour += ("; declare its jump times in time_breakpoints and a max_step shorter "
+                       "than its shortest feature")
     return BoundsResult(
         _readonly(t), _readonly(lower), _readonly(upper), _readonly(band), _readonly(estimate),
         _readonly(beta), _readonly(upper - lower), bp, lins, lo_segs, up_segs, tuple(records),
-        mass,
+        mass, rigour,
     )
 
 
@@ -1323,11 +1358,12 @@ def bounding_solutions(
         Absolute tolerance [m/s] of the engine (numerical method only).
     max_step : float, optional
         Largest integration step [s] (numerical method only). Default: the time
-        constant ``mass / slope`` of the line followed, so that the thrust is sampled at
-        least that often. With ``time_breakpoints`` it is the contract for a callable
-        thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the thrust
-        between breakpoints lasting longer than about ``max_step`` is seen; a shorter
-        pulse may fall between samples.
+        constant ``mass / slope`` of the line followed, so that a bound at rest still
+        samples the thrust that often (a safety net, not a contract: a ship's time
+        constant is minutes). With ``time_breakpoints`` it is the contract for a
+        callable thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the
+        thrust between breakpoints lasting longer than about ``max_step`` is seen; a
+        shorter pulse may fall between samples. ``result.rigour`` says which applies.
     time_breakpoints : array_like, optional
         Times [s] at which the thrust may jump or kink (``simulate``'s
         ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
@@ -1411,11 +1447,12 @@ def subinterval_bounds(
         Absolute tolerance [m/s] of the engine (numerical method only).
     max_step : float, optional
         Largest integration step [s] (numerical method only). Default: the time
-        constant ``mass / slope`` of the line followed, so that the thrust is sampled at
-        least that often. With ``time_breakpoints`` it is the contract for a callable
-        thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the thrust
-        between breakpoints lasting longer than about ``max_step`` is seen; a shorter
-        pulse may fall between samples.
+        constant ``mass / slope`` of the line followed, so that a bound at rest still
+        samples the thrust that often (a safety net, not a contract: a ship's time
+        constant is minutes). With ``time_breakpoints`` it is the contract for a
+        callable thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the
+        thrust between breakpoints lasting longer than about ``max_step`` is seen; a
+        shorter pulse may fall between samples. ``result.rigour`` says which applies.
     time_breakpoints : array_like, optional
         Times [s] at which the thrust may jump or kink (``simulate``'s
         ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses

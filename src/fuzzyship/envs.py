@@ -57,7 +57,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import blend, engine
-from .errors import ParameterError, check_finite, join, warn_deprecated
+from .errors import ParameterError, check_finite, check_real, join, warn_deprecated
 from .model import SurgeModel
 from .programme import as_drive
 from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
@@ -197,8 +197,8 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     """
     if _check_action(action) == "rpm":
         command = rpm_to_rev_per_s(command)
-    speeds = np.asarray(speeds, dtype=float)
-    command = np.asarray(command, dtype=float)
+    speeds = check_real("speeds", speeds)
+    command = check_real("command", command)
     lo, hi = model.speed_range
     new = np.empty_like(speeds)
     left = np.zeros(speeds.shape, dtype=bool)
@@ -640,7 +640,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
                 "the episode has terminated (a speed left the range); call reset()"
             )
         s = self._setup
-        a = np.asarray(action, dtype=float).reshape(-1)
+        a = check_real("action", action).reshape(-1)
         if a.size != 1 or not np.isfinite(a[0]):
             raise ParameterError(f"action must be one finite number, got {action!r}")
         a = float(np.clip(a[0], *s.bounds))
@@ -848,7 +848,7 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
             raise gymnasium.error.ResetNeeded("call reset() first")
         s = self._setup
         n = self.num_envs
-        a = np.asarray(actions, dtype=float)
+        a = check_real("actions", actions)
         if a.shape not in ((n, 1), (n,)):
             raise ParameterError(
                 f"actions must have shape ({n}, 1) (or ({n},)), got {a.shape}")

@@ -7,8 +7,10 @@ ValueError`` catches them all, while the subclasses let callers catch what they 
 
 from __future__ import annotations
 
+import decimal
 import difflib
 import math
+import numbers
 import os
 import sys
 import warnings
@@ -27,8 +29,10 @@ __all__ = [
     "DomainExit",
     "DeprecatedSpellingWarning",
     "warn_deprecated",
+    "check_real",
     "check_finite",
     "check_positive",
+    "REAL_SCALARS",
     "check_increasing",
     "did_you_mean",
     "brief_repr",
@@ -176,6 +180,10 @@ def brief_repr(value) -> str:
     return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
 
 
+#: The scalar types taken as real numbers (a bool is refused separately).
+REAL_SCALARS = (numbers.Real, decimal.Decimal)
+
+
 def _describe(value) -> str:
     arr = np.asarray(value)
     if arr.ndim == 0:
@@ -183,13 +191,24 @@ def _describe(value) -> str:
     return f"array of shape {arr.shape}"
 
 
-def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
-    """Return ``value`` as a float array, refusing NaN, inf and non-numbers.
+def _holds_bool(seq) -> bool:
+    """Whether a (nested) list or tuple holds a bool anywhere."""
+    for item in seq:
+        if isinstance(item, (bool, np.bool_)):
+            return True
+        if isinstance(item, (list, tuple)) and _holds_bool(item):
+            return True
+    return False
+
+
+def check_real(name: str, value, *, error=ParameterError) -> np.ndarray:
+    """Return ``value`` as a float array, refusing non-numbers (NaN and inf pass).
 
     Text is a non-number even where numpy would parse it (``'1e6'``): a number given
     as a string is a mistake upstream (an unparsed file, a wrong column). So is a bool
     (``True`` is not a speed), and a masked array with masked entries (numpy would
-    hand over the values under the mask)."""
+    hand over the values under the mask). :func:`check_finite` also refuses NaN and
+    inf; this is for callers that name a non-finite entry better themselves."""
     if np.ma.isMaskedArray(value):
         if np.ma.is_masked(value):
             raise error(f"{name} has {int(np.ma.count_masked(value))} masked (missing) "
@@ -197,6 +216,9 @@ def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
         value = np.ma.getdata(value)
     if isinstance(value, (bool, np.bool_)):
         raise error(f"{name} must be a real number, got the bool {value!r}")
+    if isinstance(value, (list, tuple)) and _holds_bool(value):
+        # numpy would turn [True, 5.0] into [1.0, 5.0]
+        raise error(f"{name} must be real numbers, got a bool among {_describe(value)}")
     try:
         raw = value if isinstance(value, np.ndarray) else np.asarray(value)
         if raw.dtype.kind in "USVcb":  # text, bytes, void, complex, bools
@@ -204,11 +226,17 @@ def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
         if raw.dtype.kind == "O" and any(x is None or isinstance(x, (str, bytes))
                                          for x in raw.ravel()):
             raise TypeError  # e.g. a text column of a table, or a missing value
-        arr = np.asarray(raw, dtype=float)
+        return np.asarray(raw, dtype=float)
     except OverflowError:
         raise error(f"{name} must be finite, got a number too large for a float") from None
     except (TypeError, ValueError):
         raise error(f"{name} must be a real number or array of numbers, got {value!r}") from None
+
+
+def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
+    """Return ``value`` as a float array, refusing NaN, inf and non-numbers
+    (:func:`check_real`)."""
+    arr = check_real(name, value, error=error)
     if not np.all(np.isfinite(arr)):
         if arr.ndim == 0:
             raise error(f"{name} must be finite, got {value!r}")
@@ -218,8 +246,13 @@ def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:
 
 
 def check_positive(name: str, value, *, error=ParameterError, allow_zero: bool = False) -> float:
-    """Return ``value`` as a finite float that is > 0 (or >= 0)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    """Return ``value`` as a finite float that is > 0 (or >= 0).
+
+    Any real scalar is taken (numpy's, ``Fraction``, ``Decimal``, a 0-d array), but not
+    a bool."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, REAL_SCALARS):
         raise error(f"{name} must be a real number, got {value!r} of type {type(value).__name__}")
     try:
         v = float(value)

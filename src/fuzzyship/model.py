@@ -30,10 +30,8 @@ This module holds the model and its evaluation; time integration lives in
 from __future__ import annotations
 
 import contextlib
-import decimal
 import functools
 import math
-import numbers
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -45,6 +43,7 @@ from . import blend, engine
 from .blend import BlendTable
 from .curves import ResistanceCurve, as_curve
 from .errors import (
+    REAL_SCALARS,
     DomainError,
     DomainWarning,
     FuzzyshipError,
@@ -85,13 +84,13 @@ def _finite(x) -> bool:
 
 def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
     """:meth:`SurgeModel.step`'s scalar arguments as floats and a str, or None where one
-    is not a real scalar (then the array path checks it). ``dt`` as
-    :func:`~fuzzyship.errors.check_positive` takes it: not a bool or a Fraction."""
-    real = (numbers.Real, decimal.Decimal)
+    is not a real scalar (then the array path checks it): any
+    :data:`~fuzzyship.errors.REAL_SCALARS` but a bool."""
+    real = REAL_SCALARS
     flag = (bool, np.bool_)  # a bool is a Real, but not a speed, force or time: refused
     if not (isinstance(line, str) and isinstance(u, real) and isinstance(thrust, real)
             and isinstance(disturbance, real) and (current is None or isinstance(current, real))
-            and isinstance(dt, (int, float, np.integer, np.floating))
+            and isinstance(dt, real)
             and not isinstance(u, flag) and not isinstance(thrust, flag)
             and not isinstance(disturbance, flag) and not isinstance(current, flag)
             and not isinstance(dt, flag)):
@@ -106,7 +105,7 @@ def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
 def _as_given(u, value):
     """``value`` as a float when ``u`` was a plain number (any real scalar, numpy's
     too), else the array as it is."""
-    return float(value) if isinstance(u, (numbers.Real, decimal.Decimal)) else value
+    return float(value) if isinstance(u, REAL_SCALARS) else value
 # the engine's settings, bound once for the scalar step (a module lookup each costs)
 _RTOL, _MAX_STEPS, _NO_FORCE = engine.RTOL, engine.MAX_STEPS, engine.no_user_force
 
@@ -997,13 +996,18 @@ class SurgeModel:
         return _as_given(u, blend.evaluate(self.table, self.check_speed(u), li, slope=True)[1])
 
     def _thrust_value(self, thrust, t, u):
+        check_finite("t", t)
         if callable(thrust):
-            value = thrust(t, u)
+            value = check_finite(f"thrust(t, u) at t = {t!r} s", thrust(t, u))
         else:
-            value = thrust
-        value = np.asarray(value, dtype=float)
-        if not np.all(np.isfinite(value)):
-            raise ParameterError(f"thrust must be finite, got {value!r} at t = {t!r} s")
+            value = check_finite("thrust", thrust)
+        try:
+            np.broadcast_shapes(value.shape, np.shape(u))
+        except ValueError:
+            raise ParameterError(
+                f"thrust of shape {value.shape} does not match u of shape {np.shape(u)}: "
+                "give one thrust, or one per speed"
+            ) from None
         return value
 
     def derivative(self, t, u, thrust, line: str = "nominal", *, disturbance=0.0,

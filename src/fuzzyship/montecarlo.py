@@ -52,7 +52,7 @@ import numpy as np
 
 from .blend import TRAJECTORIES
 from .controllers import SpeedFeedback
-from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, join
+from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, check_real, join
 from .programme import Programme, kept_corners, shaft_speed_argument
 from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, Uncertainty, check_keys
@@ -273,10 +273,7 @@ def _array(label, value):
     if _is_dask(value):
         arr = value
     else:
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{label} must be numbers, got {_short(value)}") from None
+        arr = check_real(label, value)  # bools, text and masked entries refused
     if arr.ndim > 1:
         raise ParameterError(
             f"{label} must be a number or one value per scenario (shape (n,)), got shape "
@@ -386,15 +383,19 @@ def _drive(name, value, t):
                 "corners are found over all scenarios at once)"
             )
         return "slice", _array(name, value)
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be numbers, a Programme or a callable, got "
-                             f"{_short(value)}") from None
+    if not isinstance(value, np.ndarray) and not np.ma.isMaskedArray(value):
+        try:
+            np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{name} must be numbers, a Programme or a callable, got "
+                                 f"{_short(value)}") from None
+    arr = check_real(name, value)  # bools, text and masked entries refused
     if arr.ndim == 0:
         return "pass", value
     if arr.ndim == 1:
         return "slice", arr
+    if arr.ndim == 2 and arr.shape[1] == 1 and t.size != 1:  # one per scenario, a column
+        return "slice", arr[:, 0]
     if arr.ndim == 2 and arr.shape[0] == 1:
         return "pass", value
     if arr.ndim == 2 and arr.shape[1] == t.size:
@@ -402,8 +403,8 @@ def _drive(name, value, t):
             raise ParameterError(f"{name} samples must be finite")
         return "shared", _shared(t, arr)
     raise ParameterError(
-        f"{name} must be a number, one per scenario (n,), samples over t (n, {t.size}) or "
-        f"(1, {t.size}), a Programme or a callable; got shape {arr.shape}"
+        f"{name} must be a number, one per scenario (n,) or (n, 1), samples over t "
+        f"(n, {t.size}) or (1, {t.size}), a Programme or a callable; got shape {arr.shape}"
     )
 
 

@@ -40,9 +40,10 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import engine
-from .errors import ParameterError, did_you_mean, join
+from .errors import ParameterError, check_real, did_you_mean, join
 
-__all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys", "KEYS"]
+__all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys",
+           "KEYS"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
 KEYS = {
@@ -66,13 +67,9 @@ def _interval(name, value):
             f"uncertainty {name} must be an interval [low, high] ({KEYS[name]}), got "
             f"{value!r}"
         ) from None
-    try:
-        lo = np.asarray(lo, dtype=float)
-        hi = np.asarray(hi, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"uncertainty {name} must hold numbers, got {value!r}"
-        ) from None
+    # bools, text and masked entries refused (numpy would read them as numbers)
+    lo = check_real(f"uncertainty {name} (low)", lo)
+    hi = check_real(f"uncertainty {name} (high)", hi)
     if lo.ndim > 1 or hi.ndim > 1:
         raise ParameterError(
             f"uncertainty {name}: each end is a number or one per scenario, got shapes "
@@ -225,7 +222,7 @@ class Uncertainty:
             if value is None:
                 continue
             what = "disturbance" if name == "disturbance_force" else "current"
-            x = np.asarray(value, dtype=float)
+            x = check_real(what, value)
             if x.ndim > 1 or not np.all(np.isfinite(x)):
                 raise ParameterError(
                     f"{what} must be a finite number or one per scenario (shape (n,)), got "
