@@ -535,7 +535,6 @@ def test_numerical_solution_at_the_tracked_times_is_its_rerun_anywhere():
     mixed = np.concatenate([inside[::3], [0.5 * (inside[0] + inside[1])]])
     again = seg(mixed)
     np.testing.assert_array_equal(again[:-1], res.lower[np.isin(t, inside[::3])])
-    assert inside[0] < mixed[-1] < inside[1]
     with pytest.raises(DomainError, match="covers"):
         seg.solution.ode(np.array([seg.solution.ode.t_end + 1.0]))
 
@@ -554,8 +553,9 @@ def test_an_extrapolated_numerical_bound_carries_on_past_its_runs_wall():
         "outside") == 1
     np.testing.assert_allclose(numeric.lower, closed.lower, rtol=1e-10)
     np.testing.assert_allclose(numeric.upper, closed.upper, rtol=1e-10)
-    assert numeric.exits == closed.exits or np.allclose(
-        [e.time for e in numeric.exits], [e.time for e in closed.exits], atol=1e-9)
+    assert len(numeric.exits) == len(closed.exits)
+    np.testing.assert_allclose([e.time for e in numeric.exits],
+                               [e.time for e in closed.exits], atol=1e-9)
 
 
 def test_a_pulse_at_steady_state_is_not_stepped_over():
@@ -588,7 +588,8 @@ def test_declared_jumps_of_the_thrust_are_integrated_to_the_tolerance():
         return np.where(s < 1.3, first, second)
 
     declared = linear_solution(jump, a, c, 0.0, 0.2, mass=m, t_end=3.0, time_breakpoints=[1.3])
-    np.testing.assert_allclose(declared(t), exact(t), atol=1e-10, rtol=0)
+    # measured: 5.9e-12 m/s declared, 2.4e-10 undeclared (a step straddles the jump)
+    np.testing.assert_allclose(declared(t), exact(t), atol=3e-11, rtol=0)
     with pytest.raises(ParameterError, match="time_breakpoints must be a 1-D array"):
         linear_solution(jump, a, c, 0.0, 0.2, t_end=3.0, time_breakpoints=[[1.3]])
 

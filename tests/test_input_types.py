@@ -35,7 +35,7 @@ MASKED = np.ma.array([1e5, 2e5], mask=[0, 1])
          r"thrust callable returned True at t = 0\.0 s, not a number"),
         (lambda m: fs.simulate(m, lambda t, u: "1e6", T, 5.0), "returned '1e6'"),
         (lambda m: fs.simulate(m, lambda t, u: np.ma.masked, T, 5.0),
-         "returned masked .missing. values"),
+         "its value has 1 masked .missing. entries"),
         (lambda m: m.derivative(0.0, 5.0, True), "thrust must be a real number, got the bool"),
         (lambda m: m.derivative(0.0, [5.0, 6.0], "1e6"), "thrust must be a real number"),
         (lambda m: m.derivative(0.0, [5.0, 6.0], [1e6] * 3),
@@ -52,6 +52,20 @@ MASKED = np.ma.array([1e5, 2e5], mask=[0, 1])
         (lambda m: monte_carlo(m, T, u0=np.full(2, 5.0), thrust=MASKED), "thrust has 1 masked"),
         (lambda m: monte_carlo(m, T, u0=np.full(3, 5.0), thrust=1e5,
                                params={"mass": [True, 2e7, 2e7]}), "real numbers, got a bool"),
+        (lambda m: monte_carlo(m, T, u0=np.full(3, 5.0), thrust=1e5,
+                               params={"mass": [[True, 2e7, 2e7], [3e7, 3e7, 3e7]]}),
+         "real numbers, got a bool"),
+        (lambda m: fs.simulate(m, 1e5, T, [np.array([True, False]), np.array([5.0, 6.0])]),
+         "u0 must be real numbers, got a bool"),
+        (lambda m: fs.simulate(m, 1e5, T, np.array([True, 5.0], dtype=object)),
+         "u0 must be a real number or array of numbers"),
+        (lambda m: fs.PowerLaw(1.0, 2.0)("3"), "u must be a real number or array"),
+        (lambda m: m.curve(True), "u must be a real number, got the bool"),
+        (lambda m: fs.Programme([0.0, 10.0], [1e5, 2e5])(True), "t must be a real number"),
+        (lambda m: fs.bounds.linear_solution(math.cos, 1.0, 0.0, 0.0, 1.0, t_end=2.0)("1"),
+         "t must be a real number or array"),
+        (lambda m: fs.blend.BlendTable.line("2", 1.0, (0.0, 1.0)), "slope must be a real number"),
+        (lambda m: fs.blend.BlendTable.line(2.0, 1.0, (1.0, 0.0)), "lo < hi"),
     ],
 )
 def test_non_numbers_are_refused_naming_the_argument(ship, call, match):
@@ -75,12 +89,18 @@ def test_other_real_scalars_are_numbers(ship):
         fs.simulate(ship, np.ma.array(np.full(5, 1e5)), T, 5.0).nominal, plain)
 
 
-def test_monte_carlo_takes_one_thrust_per_scenario_as_a_column(ship):
-    u0 = np.array([5.0, 6.0, 7.0])
-    thrust = np.array([1e5, 2e5, 3e5])
-    flat = monte_carlo(ship, T, u0=u0, thrust=thrust)
-    column = monte_carlo(ship, T, u0=u0, thrust=thrust[:, None])
-    np.testing.assert_array_equal(column.final.nominal, flat.final.nominal)
+@pytest.mark.parametrize("times", [5, 7], ids=["n == len(t)", "n != len(t)"])
+def test_monte_carlo_takes_one_thrust_per_scenario_flat_or_as_a_column(ship, times):
+    # five scenarios: with five output times too, simulate would refuse a flat (n,)
+    # thrust as ambiguous; monte_carlo's (n,) is documented as one per scenario
+    t = np.linspace(0.0, 20.0, times)
+    u0 = np.array([5.0, 6.0, 7.0, 8.0, 9.0])
+    thrust = np.array([1e5, 2e5, 3e5, 4e5, 5e5])
+    alone = [fs.simulate(ship, float(f), t, float(u), outputs="final").final.nominal
+             for f, u in zip(thrust, u0, strict=True)]
+    for given in (thrust, thrust[:, None]):
+        res = monte_carlo(ship, t, u0=u0, thrust=given, outputs="final")
+        np.testing.assert_allclose(res.final.nominal, alone, rtol=1e-12)
 
 
 def test_numerical_bounds_say_they_are_not_a_proof_and_the_closed_form_is():
@@ -93,6 +113,10 @@ def test_numerical_bounds_say_they_are_not_a_proof_and_the_closed_form_is():
     declared = fs.bounding_solutions(lin, lambda s: 6.0, t, 2.0, time_breakpoints=[1.0],
                                      max_step=0.1)
     assert "time_breakpoints and max_step = 0.1 s declared" in declared.rigour
+    # breakpoints outside the span declare nothing
+    outside = fs.bounding_solutions(lin, lambda s: 6.0, t, 2.0, time_breakpoints=[5.0],
+                                    max_step=0.1)
+    assert "declare its jump times" in outside.rigour
 
 
 def test_a_tiny_time_constant_is_not_refused_by_the_default_max_step():
@@ -100,9 +124,9 @@ def test_a_tiny_time_constant_is_not_refused_by_the_default_max_step():
     # gives way to the error control and stability instead, and the bounds still hold
     lin = fs.linearize(fs.PowerLaw(1.0, 2.0), 1.0, 4.0)
     t = np.linspace(0.0, 4.0, 9)
-    res = fs.bounding_solutions(lin, lambda s: 4.0 + math.sin(s), t, 2.0, mass=1e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and no warning on the way
+        res = fs.bounding_solutions(lin, lambda s: 4.0 + math.sin(s), t, 2.0, mass=1e-4)
     exact = solve_ivp(lambda s, y: [(4.0 + math.sin(s) - y[0] ** 2) / 1e-4], (0.0, 4.0), [2.0],
                       method="Radau", rtol=1e-12, atol=1e-14, t_eval=t).y[0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        assert np.all(res.lower <= exact + 1e-8) and np.all(exact <= res.upper + 1e-8)
+    assert np.all(res.lower <= exact + 1e-8) and np.all(exact <= res.upper + 1e-8)

@@ -43,7 +43,7 @@ import numba
 import numba.extending
 import numpy as np
 
-from .errors import ParameterError, join, warn_deprecated
+from .errors import ParameterError, check_finite, check_positive, join, warn_deprecated
 from .membership import Membership, membership_eval
 
 __all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
@@ -465,14 +465,13 @@ class BlendTable:
         -------
         BlendTable
         """
-        lo, hi = (float(x) for x in speed_range)
-        a, c = float(slope), float(intercept)
-        if not (a > 0.0 and np.isfinite(a) and np.isfinite(c) and lo < hi):
+        a = check_positive("slope", slope)
+        c = float(check_finite("intercept", intercept))
+        ends = check_finite("speed_range", speed_range)
+        if ends.shape != (2,) or not ends[0] < ends[1]:
             raise ParameterError(
-                f"a one-line table needs slope > 0 N s/m, a finite intercept [N] and "
-                f"lo < hi [m/s]; got slope {slope!r}, intercept {intercept!r}, range "
-                f"{speed_range!r}"
-            )
+                f"speed_range must be (lo, hi) [m/s] with lo < hi, got {speed_range!r}")
+        lo, hi = float(ends[0]), float(ends[1])
         width = hi - lo
         everywhere = Membership("trapmf", (lo - width, lo, hi, hi + width))
         rule = (a, c, c, c)

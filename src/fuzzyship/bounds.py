@@ -73,6 +73,7 @@ from .errors import (
     check_finite,
     check_increasing,
     check_positive,
+    check_real,
     join,
 )
 from .linearize import Linearization, linearize
@@ -401,7 +402,7 @@ class LinearSolution:
 
     def __call__(self, t):
         """Speed y(t) [m/s] at times ``t`` [s]."""
-        t = np.asarray(t, dtype=float)
+        t = check_real("t", t)
         if self.particular is not None:
             c = self.y_start - self.particular(self.t_start)
             return c * np.exp(-self.rate * (t - self.t_start)) + self.particular(t)
@@ -568,7 +569,7 @@ class EngineSolution:
 
     def __call__(self, t) -> np.ndarray:
         """Speeds [m/s] at times ``t`` [s] in ``[t_start, t_end]``, shape of ``t``."""
-        t = np.asarray(t, dtype=float)
+        t = check_real("t", t)
         if t.size and not (self.t_start <= np.min(t) and np.max(t) <= self.t_end):
             raise DomainError(
                 f"this run covers [{self.t_start!r}, {self.t_end!r}] s only, got t in "
@@ -591,9 +592,10 @@ def _numerical(thrust, a, c, m, t_s, y_s, t_end, events, rtol, atol, max_step, s
     is the sub-interval; a single level's range is closed on the far side by a wall
     ``_WALL`` times the larger size of the level and the start beyond the start, and
     reaching the wall gives the hit ``(time, None)``. ``max_step`` None is the line's
-    time constant ``m / a`` [s] (at least ``_DEFAULT_STEPS_SHARE`` of the steps the
-    engine allows over the span); ``stops`` are times [s] at which steps end. The
-    solution keeps its speeds at the times ``t_out`` [s] in its span.
+    time constant ``m / a`` [s], or longer where capping at it would take more than
+    ``_DEFAULT_STEPS_SHARE`` of the steps the engine allows over the span; ``stops``
+    are times [s] at which steps end. The solution keeps its speeds at the times
+    ``t_out`` [s] in its span.
     """
     if t_end <= t_s:
         return LinearSolution(a, c, m, t_s, y_s, None, None, t_s), None
@@ -663,18 +665,11 @@ def linear_solution(
     rtol, atol : float
         Tolerances of the engine's Dormand-Prince 5(4) [-, m/s].
     max_step : float, optional
-        Largest integration step [s] (numerical method only). Default: the time
-        constant ``mass / slope`` of the line followed, so that a bound at rest still
-        samples the thrust that often (a safety net, not a contract: a ship's time
-        constant is minutes). With ``time_breakpoints`` it is the contract for a
-        callable thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the
-        thrust between breakpoints lasting longer than about ``max_step`` is seen; a
-        shorter pulse may fall between samples.
+        Largest integration step [s] (numerical method only); its default (the time
+        constant ``mass / slope``) and what it guarantees are those of
+        :func:`bounding_solutions`.
     time_breakpoints : array_like, optional
-        Times [s] at which the thrust may jump or kink (``simulate``'s
-        ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
-        one, and the thrust is evaluated one-sided on each side of it (numerical method
-        only).
+        Times [s] at which the thrust may jump, as in :func:`bounding_solutions`.
 
     Returns
     -------
@@ -714,11 +709,9 @@ def _thrust_and_method(thrust, method):
 def _check_tolerances(rtol, atol, max_step):
     rtol = check_positive("rtol", rtol)
     atol = check_positive("atol", atol)
-    if max_step is not None and not (isinstance(max_step, (int, float, np.integer,
-                                                           np.floating))
-                                     and not isinstance(max_step, bool) and max_step > 0):
-        raise ParameterError(f"max_step must be > 0 s, got {max_step!r}")
-    return rtol, atol, None if max_step is None else float(max_step)
+    if max_step is not None:
+        max_step = check_positive("max_step", max_step)
+    return rtol, atol, max_step
 
 
 def _check_time_breakpoints(time_breakpoints, t0, t_end) -> np.ndarray:
@@ -1032,8 +1025,9 @@ class BoundsResult:
     mass : float
         [kg].
     rigour : str
-        Why the bounds are not a theorem about the lines, or empty when they are: the
-        closed forms of a polynomial thrust are exact; a callable thrust is seen only
+        Why the bounds are not a theorem about the lines, or empty when they are (as
+        :attr:`fuzzyship.simulate.SimulationResult.rigour`): the closed forms of a
+        polynomial thrust are exact; a callable thrust is seen only
         at the integration's stages, so a feature of it shorter than the steps (a pulse
         between samples) can be missed unless its times are in ``time_breakpoints``
         and ``max_step`` is shorter than it.
@@ -1057,7 +1051,7 @@ class BoundsResult:
     upper_segments: tuple[Segment, ...]
     exits: tuple[DomainExit, ...]
     mass: float
-    rigour: str = ""
+    rigour: str = "not assessed"
 
     @property
     def rigorous(self) -> bool:
@@ -1254,7 +1248,6 @@ def track_bounds(
     if isinstance(scan, bool) or not isinstance(scan, (int, np.integer)) or scan < 2:
         raise ParameterError(f"scan must be an integer >= 2, got {scan!r}")
     rtol, atol, max_step = _check_tolerances(rtol, atol, max_step)
-    given_step = max_step
     thrust, closed = _thrust_and_method(thrust, method)
     t_end = float(np.max(t))
     opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "t": t,
@@ -1288,12 +1281,12 @@ def track_bounds(
     bp.flags.writeable = False
     rigour = ""
     if not closed:
-        rigour = ("thrust callable: the linear solutions are numerical (the engine's error "
+        rigour = ("numerical method: the linear solutions are numerical (the engine's error "
                   f"control at rtol {rtol:g}, with no margin), and the thrust is seen only at "
                   "the integration's stages (and on a grid of scan points while a bound "
                   "slides), so a feature of it shorter than a step can be missed")
-        if time_breakpoints is not None and given_step is not None:
-            rigour += (f" (time_breakpoints and max_step = {given_step!r} s declared: no step "
+        if opts["stops"].size and max_step is not None:
+            rigour += (f" (time_breakpoints and max_step = {max_step!r} s declared: no step "
                        "crosses a declared jump or is longer than max_step)")
         else:
             rigour += ("; declare its jump times in time_breakpoints and a max_step shorter "
@@ -1360,7 +1353,8 @@ def bounding_solutions(
         Largest integration step [s] (numerical method only). Default: the time
         constant ``mass / slope`` of the line followed, so that a bound at rest still
         samples the thrust that often (a safety net, not a contract: a ship's time
-        constant is minutes). With ``time_breakpoints`` it is the contract for a
+        constant is minutes; and over more than 20,000 time constants it gives way to
+        the error control). With ``time_breakpoints`` it is the contract for a
         callable thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the
         thrust between breakpoints lasting longer than about ``max_step`` is seen; a
         shorter pulse may fall between samples. ``result.rigour`` says which applies.
@@ -1446,18 +1440,10 @@ def subinterval_bounds(
     atol : float, default 1e-12
         Absolute tolerance [m/s] of the engine (numerical method only).
     max_step : float, optional
-        Largest integration step [s] (numerical method only). Default: the time
-        constant ``mass / slope`` of the line followed, so that a bound at rest still
-        samples the thrust that often (a safety net, not a contract: a ship's time
-        constant is minutes). With ``time_breakpoints`` it is the contract for a
-        callable thrust, as in :func:`fuzzyship.simulate.simulate`: a feature of the
-        thrust between breakpoints lasting longer than about ``max_step`` is seen; a
-        shorter pulse may fall between samples. ``result.rigour`` says which applies.
+        Largest integration step [s]; its default and what it guarantees are those of
+        :func:`bounding_solutions`.
     time_breakpoints : array_like, optional
-        Times [s] at which the thrust may jump or kink (``simulate``'s
-        ``breakpoints``; here ``breakpoints`` are speeds): no integration step crosses
-        one, and the thrust is evaluated one-sided on each side of it (numerical method
-        only).
+        Times [s] at which the thrust may jump, as in :func:`bounding_solutions`.
     extrapolate : bool, default False
         After a bound leaves ``[breakpoints[0], breakpoints[-1]]``: NaN (False) or the
         edge sub-interval's lines (True). Either way the exit is reported.

@@ -34,6 +34,7 @@ from .errors import (
     check_finite,
     check_increasing,
     check_positive,
+    check_real,
 )
 
 __all__ = [
@@ -87,7 +88,7 @@ class ResistanceCurve:
         u : float or array_like
             Speeds [m/s], any shape.
         """
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)  # a bool, text or masked entry is not a speed
         h = 1e-6 * np.maximum(1.0, np.abs(u))
         lo, hi = self.domain
         up = np.minimum(u + h, hi)
@@ -326,7 +327,7 @@ class PowerLaw(ResistanceCurve):
 
     def __call__(self, u):
         """Resistance ``d sign(u) |u|**l`` [N] at speeds ``u`` [m/s]."""
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)  # a bool, text or masked entry is not a speed
         # sign(u)*|u|**l, not |u|**(l-1)*u: the latter is inf*0 = nan at u = 0 when l < 1
         return self.coefficient * np.sign(u) * np.abs(u) ** self.exponent
 
@@ -338,7 +339,7 @@ class PowerLaw(ResistanceCurve):
         u : float or array_like
             Speeds [m/s], any shape.
         """
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)  # a bool, text or masked entry is not a speed
         with np.errstate(divide="ignore"):
             return self.coefficient * self.exponent * np.abs(u) ** (self.exponent - 1.0)
 
@@ -409,7 +410,7 @@ class PolynomialResistance(ResistanceCurve):
 
     def __call__(self, u):
         """Resistance R [N] at speeds ``u`` [m/s]."""
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)  # a bool, text or masked entry is not a speed
         a = np.abs(u)
         total = np.zeros_like(a)
         for c in reversed(self.coefficients):  # Horner in |u|
@@ -529,7 +530,7 @@ class TabulatedResistance(ResistanceCurve):
         return f"TabulatedResistance(speed={self.speed.tolist()}, force={self.force.tolist()})"
 
     def _checked(self, u):
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)  # a bool, text or masked entry is not a speed
         lo, hi = self.domain
         # two reductions, not two masks: NaN passes, as the PCHIP gives NaN for it
         if u.size and (u.min() < lo or u.max() > hi):
@@ -661,7 +662,7 @@ class CallableResistance(ResistanceCurve):
 
     def __call__(self, u):
         """Resistance R [N] at speeds ``u`` [m/s]: the wrapped function, checked."""
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)  # a bool, text or masked entry is not a speed
         try:
             r = np.asarray(self.function(u), dtype=float)
             if r.shape != u.shape:

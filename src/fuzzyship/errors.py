@@ -192,11 +192,15 @@ def _describe(value) -> str:
 
 
 def _holds_bool(seq) -> bool:
-    """Whether a (nested) list or tuple holds a bool anywhere."""
+    """Whether a (nested) list or tuple holds a bool anywhere, or an array of bools."""
+    kinds = set(map(type, seq))
+    if bool in kinds or np.bool_ in kinds:
+        return True
     for item in seq:
-        if isinstance(item, (bool, np.bool_)):
-            return True
         if isinstance(item, (list, tuple)) and _holds_bool(item):
+            return True
+        if isinstance(item, np.ndarray) and item.dtype.kind in "bO" and (
+                item.dtype.kind == "b" or _holds_bool(item.ravel().tolist())):
             return True
     return False
 
@@ -223,9 +227,10 @@ def check_real(name: str, value, *, error=ParameterError) -> np.ndarray:
         raw = value if isinstance(value, np.ndarray) else np.asarray(value)
         if raw.dtype.kind in "USVcb":  # text, bytes, void, complex, bools
             raise TypeError
-        if raw.dtype.kind == "O" and any(x is None or isinstance(x, (str, bytes))
+        if raw.dtype.kind == "O" and any(x is None or isinstance(x, (str, bytes, bool,
+                                                                      np.bool_))
                                          for x in raw.ravel()):
-            raise TypeError  # e.g. a text column of a table, or a missing value
+            raise TypeError  # e.g. a text column of a table, a missing value or a flag
         return np.asarray(raw, dtype=float)
     except OverflowError:
         raise error(f"{name} must be finite, got a number too large for a float") from None

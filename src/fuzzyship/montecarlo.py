@@ -307,7 +307,7 @@ def _params(params) -> dict:
             out[key] = (low, high, False)
             continue
         if not _is_dask(value) and np.ndim(value) == 2 and np.shape(value)[0] == 2:
-            both = np.asarray(value, dtype=float)  # rows (low, high)
+            both = check_real(label, value)  # rows (low, high)
             out[key] = (both[0], both[1], False)
             continue
         point = _array(label, value)
@@ -383,13 +383,10 @@ def _drive(name, value, t):
                 "corners are found over all scenarios at once)"
             )
         return "slice", _array(name, value)
-    if not isinstance(value, np.ndarray) and not np.ma.isMaskedArray(value):
-        try:
-            np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{name} must be numbers, a Programme or a callable, got "
-                                 f"{_short(value)}") from None
-    arr = check_real(name, value)  # bools, text and masked entries refused
+    try:
+        arr = check_real(name, value)  # bools, text and masked entries refused
+    except ParameterError as exc:
+        raise ParameterError(f"{exc} (or give a Programme or a callable)") from None
     if arr.ndim == 0:
         return "pass", value
     if arr.ndim == 1:

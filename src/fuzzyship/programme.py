@@ -47,7 +47,7 @@ from .engine import (
     LAW_SIGNATURE,
     no_user_force,
 )
-from .errors import DomainError, ParameterError, check_finite, warn_deprecated
+from .errors import DomainError, ParameterError, check_finite, check_real, warn_deprecated
 from .propulsion import RPM_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
 __all__ = ["Programme", "Drive", "as_drive", "python_drive", "callable_name", "kept_corners",
@@ -147,7 +147,7 @@ class Programme:
 
     def __call__(self, t):
         """Value at times ``t`` [s]; right-continuous at a jump."""
-        t = np.asarray(t, dtype=float)
+        t = check_real("t", t)
         rows = np.atleast_2d(self.values)
         if self.times.size == 1:
             out = np.broadcast_to(rows[:, :1], (rows.shape[0], t.size))

@@ -30,9 +30,7 @@ for user callables it is the accumulated error estimate times
 from __future__ import annotations
 
 import dataclasses
-import decimal
 import math
-import numbers
 import warnings
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -51,6 +49,7 @@ from .errors import (
     PerformanceWarning,
     check_finite,
     check_increasing,
+    check_real,
 )
 from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, line_rows
@@ -318,32 +317,22 @@ def _first(x) -> float:
     return float(np.ravel(x)[0])
 
 
-# real scalars numpy holds as objects: Fraction, Decimal
-_REALS = (numbers.Real, decimal.Decimal)
-
-
 def checked_force(value, t, shape, label: str, name: str) -> np.ndarray:
     """A Python callable's returned force [N] as a float array of ``shape``, or a
     ParameterError naming ``label`` and the callable ``name`` and the time ``t`` [s]
-    (its first entry) for None, a non-number, a wrong shape or a non-finite value."""
+    (its first entry) for None, a non-number (:func:`~fuzzyship.errors.check_real`), a
+    wrong shape or a non-finite value."""
     if value is None:  # numpy would read it as NaN
         raise ParameterError(
             f"{label} returned None at t = {_first(t)!r} s, not a number [N] ({name}); "
             "does it end with a return?"
         )
-    if np.ma.isMaskedArray(value) and np.ma.is_masked(value):
-        raise ParameterError(
-            f"{label} returned masked (missing) values at t = {_first(t)!r} s ({name})")
     try:
-        raw = np.ma.getdata(value) if np.ma.isMaskedArray(value) else np.asarray(value)
-        if raw.dtype.kind in "USVcbO" and not (raw.dtype.kind == "O" and raw.ndim == 0
-                                               and isinstance(raw.item(), _REALS)
-                                               and not isinstance(raw.item(), bool)):
-            raise TypeError  # text (numpy would parse it), a bool, complex or objects
-        arr = np.asarray(raw, dtype=float)
-    except (TypeError, ValueError):
+        arr = check_real("its value", value)
+    except ParameterError as exc:
         raise ParameterError(
-            f"{label} returned {value!r} at t = {_first(t)!r} s, not a number [N] ({name})"
+            f"{label} returned {value!r} at t = {_first(t)!r} s, not a number [N] ({name}): "
+            f"{exc}"
         ) from None
     if arr.shape != shape:
         try:
