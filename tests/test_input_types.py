@@ -66,6 +66,14 @@ MASKED = np.ma.array([1e5, 2e5], mask=[0, 1])
          "t must be a real number or array"),
         (lambda m: fs.blend.BlendTable.line("2", 1.0, (0.0, 1.0)), "slope must be a real number"),
         (lambda m: fs.blend.BlendTable.line(2.0, 1.0, (1.0, 0.0)), "lo < hi"),
+        (lambda m: fs.linearize(fs.PowerLaw(1.0, 2.0), 1.0, 4.0).secant("2"),
+         "u must be a real number or array"),
+        (lambda m: m.firing_strengths(True), "u must be a real number, got the bool"),
+        (lambda m: fs.blend.evaluate(m.table, [True, 5.0]), "u must be real numbers"),
+        (lambda m: m.regimes[0].membership(np.ma.array([1.0, 2.0], mask=[0, 1])),
+         "speed u has 1 masked"),
+        (lambda m: fs.controllers.SpeedFeedback(m, 10.0, 2e6, thrust_limits=("0", True)),
+         "thrust_limits must be None, a pair"),
     ],
 )
 def test_non_numbers_are_refused_naming_the_argument(ship, call, match):

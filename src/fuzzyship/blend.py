@@ -43,7 +43,7 @@ import numba
 import numba.extending
 import numpy as np
 
-from .errors import ParameterError, check_finite, check_positive, join, warn_deprecated
+from .errors import ParameterError, check_finite, check_positive, check_real, join, warn_deprecated
 from .membership import Membership, membership_eval
 
 __all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
@@ -576,10 +576,10 @@ def evaluate(table: BlendTable, u, line: int = NOMINAL, *, slope: bool = False):
     ndarray or (ndarray, ndarray)
         Arrays shaped like ``u``.
     """
-    arr = np.asarray(u, dtype=float)
+    arr = check_real("u", u)
     if isinstance(line, (int, np.integer)):
         if not 0 <= line <= 2:
-            raise ValueError(f"line index must be 0, 1 or 2, got {line}")
+            raise ParameterError(f"line index must be 0, 1 or 2, got {line}")
         lines = np.full(arr.size, line, dtype=np.int64)
     else:
         arr, lines = np.broadcast_arrays(arr, np.asarray(line, dtype=np.int64))

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ParameterError, check_finite, check_positive
+from .errors import ParameterError, check_finite, check_positive, check_real
 
 __all__ = [
     "pi_gains",
@@ -123,7 +123,7 @@ def _check_limits(limits):
     if limits is None or callable(limits):
         return limits
     try:
-        lo, hi = (float(v) for v in limits)
+        lo, hi = (float(v) for v in check_real("thrust_limits", limits))
     except (TypeError, ValueError):
         raise ParameterError(
             f"thrust_limits must be None, a pair (low, high) [N] or a callable u -> (low, "

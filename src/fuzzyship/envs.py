@@ -324,7 +324,7 @@ def _speed_spec(model, name, value, n=None):
 
 def _check_reference_value(model, value, t):
     """A callable reference's values, refused outside the range."""
-    r = np.asarray(value, dtype=float)
+    r = check_real("reference", value)
     lo, hi = model.speed_range
     bad = ~np.isfinite(r) | (r < lo) | (r > hi)
     if np.any(bad):
@@ -405,7 +405,7 @@ class _Setup:
             return low, high
         unit = {"thrust": "N", "shaft_speed": "rev/s", "rpm": "rev/min"}[self.action]
         try:
-            low, high = bounds
+            low, high = check_real("action_bounds", bounds)
             low, high = float(low), float(high)
         except (TypeError, ValueError):
             raise ParameterError(

@@ -38,7 +38,7 @@ import numpy as np
 from scipy import integrate, optimize, stats
 
 from .curves import PolynomialResistance, PowerLaw, ResistanceCurve
-from .errors import ParameterError, check_positive, did_you_mean, join, warn_deprecated
+from .errors import ParameterError, check_positive, check_real, did_you_mean, join, warn_deprecated
 from .propulsion import (
     RPM_DEPRECATED,
     Propeller,
@@ -84,8 +84,8 @@ def _finite_series(name: str, value) -> np.ndarray:
     if isinstance(value, (str, bytes)):
         raise ParameterError(f"{name} must be an array of numbers, got {value!r}")
     try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+        arr = np.array(check_real(name, value))
+    except ParameterError:
         raise ParameterError(f"{name} must be an array of numbers, got {value!r}") from None
     if arr.ndim != 1:
         raise ParameterError(

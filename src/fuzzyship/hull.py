@@ -38,7 +38,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .curves import LineExtrema, ResistanceCurve, TabulatedResistance
-from .errors import ParameterError
+from .errors import ParameterError, check_real
 
 __all__ = [
     "GRAVITY",
@@ -513,7 +513,7 @@ class HoltropMennen(ResistanceCurve):
 
     def froude_number(self, u):
         """Fn = |u|/sqrt(g L) [-] of speeds ``u`` [m/s]."""
-        return np.abs(np.asarray(u, dtype=float)) / math.sqrt(self.gravity * self.length)
+        return np.abs(check_real("u", u)) / math.sqrt(self.gravity * self.length)
 
     # -- evaluation -------------------------------------------------------------------------
 
@@ -561,7 +561,7 @@ class HoltropMennen(ResistanceCurve):
     def _evaluate(self, u):
         """Every component at speeds ``u`` [m/s], odd in u."""
         c = self._c
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)
         a = np.abs(u)
         sign = np.sign(u)
         g, rho = self.gravity, self.water_density
@@ -758,7 +758,7 @@ class Ittc57(ResistanceCurve):
 
     def friction_coefficient(self, u):
         """C_F [-] at speeds ``u`` [m/s]."""
-        re = np.abs(np.asarray(u, dtype=float)) * self.length / self.kinematic_viscosity
+        re = np.abs(check_real("u", u)) * self.length / self.kinematic_viscosity
         return ittc57_friction_coefficient(re)
 
     def total_coefficient(self, u):
@@ -768,7 +768,7 @@ class Ittc57(ResistanceCurve):
 
     def __call__(self, u):
         """Resistance R [N] at speeds ``u`` [m/s] (odd in u)."""
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)
         return 0.5 * self.water_density * self.wetted_surface * u * np.abs(u) \
             * self.total_coefficient(u)
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from .api import callable_module
 from .curves import PowerLaw, as_curve
-from .errors import ParameterError, check_finite, check_positive
+from .errors import ParameterError, check_finite, check_positive, check_real
 
 __all__ = ["Linearization", "linearize", "exponential_band"]
 
@@ -118,23 +118,23 @@ class Linearization:
 
     def secant(self, u):
         """Secant line ``a*u + b`` [N] at speeds ``u`` [m/s]."""
-        return self.slope * np.asarray(u, dtype=float) + self.secant_intercept
+        return self.slope * check_real("u", u) + self.secant_intercept
 
     def tangent(self, u):
         """Tangent line ``a*u + B`` [N] at speeds ``u`` [m/s]."""
-        return self.slope * np.asarray(u, dtype=float) + self.tangent_intercept
+        return self.slope * check_real("u", u) + self.tangent_intercept
 
     def upper(self, u):
         """Upper bounding line [N] at speeds ``u`` [m/s]."""
-        return self.slope * np.asarray(u, dtype=float) + self.upper_intercept
+        return self.slope * check_real("u", u) + self.upper_intercept
 
     def lower(self, u):
         """Lower bounding line [N] at speeds ``u`` [m/s]."""
-        return self.slope * np.asarray(u, dtype=float) + self.lower_intercept
+        return self.slope * check_real("u", u) + self.lower_intercept
 
     def midline(self, u):
         """Midline ``a*u + (upper + lower)/2`` [N] at speeds ``u`` [m/s]."""
-        return self.slope * np.asarray(u, dtype=float) + self.midline_intercept
+        return self.slope * check_real("u", u) + self.midline_intercept
 
 
 def _check_interval(u_a, u_b) -> tuple[float, float]:

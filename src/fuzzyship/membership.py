@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .errors import ParameterError, join
+from .errors import ParameterError, check_real, join
 
 __all__ = [
     "SHAPES",
@@ -924,12 +924,7 @@ class Membership:
 
 
 def _as_speed(u) -> np.ndarray:
-    try:
-        return np.asarray(u, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"speed u must be a real number or an array of numbers [m/s], got {u!r}"
-        ) from None
+    return check_real("speed u", u)
 
 
 def membership(shape: str, params) -> Membership:

@@ -51,6 +51,7 @@ from .errors import (
     brief_repr,
     check_finite,
     check_positive,
+    check_real,
 )
 from .linearize import Linearization, exponential_band, linearize
 from .membership import Membership
@@ -329,7 +330,7 @@ class Rule:
 
     def weight(self, u) -> np.ndarray:
         """Un-normalised firing strength ``mu_regime(u) * hat(u)`` [-] at speeds ``u`` [m/s]."""
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)
         w = self.membership(u)
         if self.hat is not None:
             left, peak, right = self.hat
@@ -943,7 +944,7 @@ class SurgeModel:
     def firing_strengths(self, u) -> np.ndarray:
         """Regime memberships ``mu_r(u)`` [-] at speeds ``u`` [m/s], shape
         ``(n_regimes, *u.shape)``."""
-        u = np.asarray(u, dtype=float)
+        u = check_real("u", u)
         return np.stack([r.membership(u) for r in self.regimes])
 
     def regime_weights(self, u) -> np.ndarray:

@@ -88,7 +88,7 @@ import numba
 import numpy as np
 from scipy import optimize
 
-from .errors import DomainError, ParameterError, check_finite, check_positive
+from .errors import DomainError, ParameterError, check_finite, check_positive, check_real
 
 __all__ = [
     "RPM_DEPRECATED",
@@ -621,10 +621,10 @@ class PropellerThrust:
             return n
         value = n(t)
         try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
+            arr = check_real("its value", value)
+        except ParameterError as exc:
             raise ParameterError(
-                f"shaft-speed programme returned {value!r} at t = {t!r} s, not a number"
+                f"shaft-speed programme returned {value!r} at t = {t!r} s, not a number: {exc}"
             ) from None
         if not np.all(np.isfinite(arr)):
             raise ParameterError(
