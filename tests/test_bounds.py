@@ -833,3 +833,19 @@ def test_the_deprecated_keyword_refuses_a_bare_sequence_too():
     # Polynomial, as the message says, gives the closed form of eqs. (2.7)-(2.8)
     res = bounding_solutions(LIN, Polynomial([1, 0, 1]), [0.5], 4.0)
     assert res.lower_constants[0] == pytest.approx(2.984, abs=1e-12)
+
+
+def test_the_callable_thrust_example_of_docs_paper_runs_and_encloses():
+    # docs/paper.md, "Another thrust: a callable": its code, run as written
+    text = (Path(__file__).parent.parent / "docs" / "paper.md").read_text(encoding="utf-8")
+    code = text.split("### Another thrust: a callable", 1)[1].split("```python\n", 1)[1]
+    code = code.split("```", 1)[0]
+    scope: dict = {}
+    exec(compile(code, "docs/paper.md", "exec"), scope)
+    res, pulse, t = scope["res"], scope["pulse"], scope["t"]
+    assert "time_breakpoints and max_step = 0.1 s declared" in res.rigour
+    exact = solve_ivp(lambda s, y: [pulse(s) - y[0] ** 2], (0.0, 4.0), [2.5], method="DOP853",
+                      rtol=1e-12, atol=1e-14, t_eval=t, max_step=0.01).y[0]
+    ok = res.valid
+    assert ok.all()
+    assert np.all(res.lower[ok] <= exact[ok] + 1e-9) and np.all(exact[ok] <= res.upper[ok] + 1e-9)
