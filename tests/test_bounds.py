@@ -609,20 +609,24 @@ def test_numerical_bounds_name_the_callable_and_max_step_in_their_errors():
     assert far(2.0) == pytest.approx(1e16 * math.exp(-4.0), rel=1e-9)
 
 
-def test_run_table_stops_a_python_callables_trajectory_at_its_first_exit():
+def test_run_lines_stops_a_python_callables_trajectory_at_its_first_exit():
+    from types import SimpleNamespace
+
     from fuzzyship.blend import BlendTable
     from fuzzyship.engine import OUT_ALL, RESULT_FIELDS
     from fuzzyship.programme import python_drive
-    from fuzzyship.simulate import run_table
+    from fuzzyship.simulate import run_lines
     from fuzzyship.uncertainty import parameter_rows
 
-    table = BlendTable.line(2.0, -1.0, (0.0, 1.0))  # m du/dt = 3 - 2u - (-1): to u = 2
+    # m du/dt = 3 - 2u - (-1): to u = 2, on a plant of just what run_lines needs
+    plant = SimpleNamespace(table=BlendTable.line(2.0, -1.0, (0.0, 1.0)), total_mass=1.0,
+                            atol=1e-12, first_step=0.05)
     drive = python_drive(lambda s, u: 3.0, None, "thrust")
     t = np.linspace(0.0, 3.0, 31)
-    args = (table, 1.0, parameter_rows(1.0), drive, t, np.array([0.0]), (0,))
-    kw = dict(rtol=1e-10, atol=1e-12, first_step=0.05, mode=OUT_ALL, hold=True)
-    stopped, _, res = run_table(*args, **kw, stop_at_exit=True)
-    held, _, _ = run_table(*args, **kw)
+    args = (plant, drive, t, np.array([0.0]), (0,))
+    kw = dict(rtol=1e-10, rows=parameter_rows(1.0), mode=OUT_ALL, hold=True)
+    stopped, _, res = run_lines(*args, **kw, stop_at_exit=True)
+    held, _, _ = run_lines(*args, **kw)
     crossing = math.log(2.0) / 2.0  # 2 - 2 exp(-2 t) = 1
     assert res[0, 0, RESULT_FIELDS.index("exit_time")] == pytest.approx(crossing, abs=1e-10)
     assert res[0, 0, RESULT_FIELDS.index("final")] == 1.0  # the end it crossed
@@ -630,7 +634,7 @@ def test_run_table_stops_a_python_callables_trajectory_at_its_first_exit():
     np.testing.assert_array_equal(stopped[0, 0, before], held[0, 0, before])
     assert np.all(np.isnan(stopped[0, 0, ~before])) and np.all(held[0, 0, ~before] == 1.0)
     with pytest.raises(ParameterError, match="stop_at_exit needs hold=True"):
-        run_table(*args, **{**kw, "hold": False}, stop_at_exit=True)
+        run_lines(*args, **{**kw, "hold": False}, stop_at_exit=True)
 
 
 # -- the vocabulary of fuzzyship.simulate: thrust, u0, exits ---------------------------

@@ -78,7 +78,7 @@ from .errors import (
 )
 from .linearize import Linearization, linearize
 from .programme import callable_name, python_drive
-from .simulate import checked_force, run_table
+from .simulate import checked_force, run_lines
 from .uncertainty import parameter_rows
 
 __all__ = [
@@ -497,6 +497,18 @@ def _run_grid(t_s, t_end, t_out):
 
 
 @dataclass(frozen=True, eq=False)
+class _LinePlant:
+    """What :func:`fuzzyship.simulate.run_lines` needs of a plant, for one line: its
+    one-rule table, the mass [kg], the absolute tolerance [m/s] and the first trial
+    step [s]."""
+
+    table: BlendTable
+    total_mass: float
+    atol: float
+    first_step: float
+
+
+@dataclass(frozen=True, eq=False)
 class EngineSolution:
     """Dense output of a numerical linear solution: one engine run, evaluated anywhere.
 
@@ -556,11 +568,11 @@ class EngineSolution:
         thrust = self.thrust
         drive = replace(python_drive(lambda t, u: thrust(t), None, "thrust", name_of=thrust),
                         stops=self.stops)
-        out, _, res = run_table(
-            table, self.mass, parameter_rows(self.mass), drive, grid,
-            np.array([self.y_start]), (NOMINAL,), rtol=self.rtol, atol=self.atol,
-            first_step=first_trial_step(self.mass, self.slope), mode=OUT_ALL,
-            hold=self.stop_at_exit, max_step=self.max_step, stop_at_exit=self.stop_at_exit)
+        plant = _LinePlant(table, self.mass, self.atol, first_trial_step(self.mass, self.slope))
+        out, _, res = run_lines(
+            plant, drive, grid, np.array([self.y_start]), (NOMINAL,), rtol=self.rtol,
+            mode=OUT_ALL, rows=parameter_rows(self.mass), hold=self.stop_at_exit,
+            max_step=self.max_step, stop_at_exit=self.stop_at_exit)
         when = float(res[0, 0, RESULT_FIELDS.index("exit_time")])
         leave = None
         if self.stop_at_exit and math.isfinite(when):

@@ -55,7 +55,7 @@ from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
-           "nominal_only", "run_lines", "run_table", "checked_force", "STEP_RATE", "RTOL",
+           "nominal_only", "run_lines", "checked_force", "STEP_RATE", "RTOL",
            "ATOL", "MARGIN_SAFETY", "MAX_STEPS", "OUTPUTS", "check_times"]
 
 # the integrator's settings live with it, in fuzzyship.engine
@@ -419,12 +419,18 @@ def _python_force(drive: Drive, k: int, n: int):
 
 
 def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=engine.OUT_ALL,
-              rows=None, hold=False, max_step=None):
-    """Integrate the given lines of a model for every scenario (:func:`run_table`).
+              rows=None, hold=False, max_step=None, stop_at_exit=False):
+    """Integrate the given lines for every scenario: the one entry to the engine.
 
     Parameters
     ----------
-    model : SurgeModel
+    model : SurgeModel, or a plant of the same attributes
+        What the engine needs of it: ``table`` (a :class:`~fuzzyship.blend.BlendTable`),
+        ``total_mass`` [kg] (for the refusal of a too stiff horizon and messages),
+        ``atol`` [m/s] and ``first_step`` [s], and, when ``rows`` is not given,
+        ``propeller`` and ``uncertainty``. :mod:`fuzzyship.bounds` passes the one-line
+        plants of the paper's bounding solutions (:meth:`BlendTable.line
+        <fuzzyship.blend.BlendTable.line>`).
     drive : Drive
         From :func:`fuzzyship.programme.as_drive`.
     t : ndarray
@@ -449,6 +455,10 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     max_step : float, optional
         Longest integration step [s] (default: no limit). Steps also end at every time in
         ``drive.stops`` (programme corners and declared breakpoints).
+    stop_at_exit : bool
+        End each trajectory where it first leaves the range (with ``hold``; a Python
+        callable's drive only): its later outputs are NaN
+        (:func:`fuzzyship.engine.integrate_lockstep`).
 
     Returns
     -------
@@ -459,47 +469,10 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     res : ndarray
         ``(len(lines), n, len(engine.RESULT_FIELDS))`` per-trajectory summary.
     """
-    if rows is None:
-        rows = line_rows(model, model.uncertainty)
-    return run_table(model.table, model.total_mass, rows, drive, t, u0, lines, rtol=rtol,
-                     atol=model.atol, first_step=model.first_step, mode=mode, hold=hold,
-                     max_step=max_step)
-
-
-def run_table(table, mass, rows, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL,
-              atol, first_step, mode=engine.OUT_ALL, hold=False, max_step=None,
-              stop_at_exit=False):
-    """Integrate lines of a blend table for every scenario: the one entry to the engine.
-
-    :func:`run_lines` calls it for a model; :mod:`fuzzyship.bounds` for the one-line
-    tables of the paper's bounding solutions (:meth:`BlendTable.line
-    <fuzzyship.blend.BlendTable.line>`).
-
-    Parameters
-    ----------
-    table : BlendTable
-    mass : float
-        The ship's total mass [kg], for the refusal of a too stiff horizon and messages
-        (the engine itself takes the masses in ``rows``).
-    rows : ndarray
-        The lines' parameter rows, ``(1 or n, 3, engine.U_FIELDS)``
-        (:func:`fuzzyship.uncertainty.parameter_rows`).
-    drive, t, u0, lines, rtol, mode, hold, max_step
-        As for :func:`run_lines`.
-    atol : float
-        Absolute tolerance [m/s].
-    first_step : float
-        The first trial step [s].
-    stop_at_exit : bool
-        End each trajectory where it first leaves the range (with ``hold``; a Python
-        callable's drive only): its later outputs are NaN
-        (:func:`fuzzyship.engine.integrate_lockstep`).
-
-    Returns
-    -------
-    speeds, margin, res
-        As for :func:`run_lines`.
-    """
+    # one Python frame between the callers and the engine: a second one (a wrapper
+    # taking a table) made numba's first compile 1-2 s slower, measured and not
+    # understood (README, "Cold compile")
+    table, mass = model.table, model.total_mass
     _check_stiffness(mass, table.max_slope, t)
     horizon = float(t[-1] - t[0])
     if max_step is not None and horizon / max_step > MAX_STEPS:
@@ -510,6 +483,8 @@ def run_table(table, mass, rows, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=R
         )
     if stop_at_exit and not (hold and drive.python is not None):
         raise ParameterError("stop_at_exit needs hold=True and a Python callable's drive")
+    if rows is None:
+        rows = line_rows(model, model.uncertainty)
     rows = np.array(rows, dtype=float, order="C")
     if rows.shape[0] not in (1, u0.size):
         raise ParameterError(
@@ -528,8 +503,8 @@ def run_table(table, mass, rows, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=R
     # fresh writable copies: a read-only array would be another signature to compile
     t = np.array(t, dtype=float)
     u0 = np.array(u0, dtype=float)
-    h0 = min(float(first_step), float(t[-1] - t[0]))
-    atol = float(atol)
+    h0 = min(float(model.first_step), float(t[-1] - t[0]))
+    atol = float(model.atol)
     hold = np.int64(1 if hold else 0)
     max_step = math.inf if max_step is None else float(max_step)
     if mode == engine.OUT_ALL:
