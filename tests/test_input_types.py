@@ -138,3 +138,22 @@ def test_a_tiny_time_constant_is_not_refused_by_the_default_max_step():
     exact = solve_ivp(lambda s, y: [(4.0 + math.sin(s) - y[0] ** 2) / 1e-4], (0.0, 4.0), [2.0],
                       method="Radau", rtol=1e-12, atol=1e-14, t_eval=t).y[0]
     assert np.all(res.lower <= exact + 1e-8) and np.all(exact <= res.upper + 1e-8)
+
+
+def test_a_scheduled_pi_is_refused_by_simulate_naming_where_its_loop_closes(ship):
+    from fuzzyship.controllers import ScheduledPI
+
+    pi = ScheduledPI.from_poles(ship, 0.02, 1.0)
+    with pytest.raises(ParameterError, match=r"a ScheduledPI has an integrator state.*"
+                                             r"controller_nlsys") as info:
+        fs.simulate(ship, pi, T, 5.0)
+    assert len(str(info.value)) < 500  # not the controller's whole repr
+
+
+def test_a_long_object_is_named_briefly_in_the_message():
+    from fuzzyship.errors import check_finite
+
+    with pytest.raises(ParameterError) as info:
+        check_finite("thrust", {"gains": list(range(1000))})
+    message = str(info.value)
+    assert "(a dict)" in message and len(message) < 200

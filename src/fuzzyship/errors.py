@@ -175,9 +175,12 @@ class DomainExit:
 
 
 def brief_repr(value) -> str:
-    """``repr(value)`` for a message, a huge int (beyond the floats) cut short."""
+    """``repr(value)`` for a message: a huge int (beyond the floats) or a long object's
+    repr cut short."""
     text = repr(value)
-    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+    if isinstance(value, int) and not isinstance(value, bool):
+        return text if len(text) <= 40 else f"{text[:20]}...({len(text)} digits)"
+    return text if len(text) <= 100 else f"{text[:60]}... (a {type(value).__name__})"
 
 
 #: The scalar types taken as real numbers (a bool is refused separately).
@@ -235,7 +238,8 @@ def check_real(name: str, value, *, error=ParameterError) -> np.ndarray:
     except OverflowError:
         raise error(f"{name} must be finite, got a number too large for a float") from None
     except (TypeError, ValueError):
-        raise error(f"{name} must be a real number or array of numbers, got {value!r}") from None
+        raise error(f"{name} must be a real number or array of numbers, got "
+                    f"{brief_repr(value)}") from None
 
 
 def check_finite(name: str, value, *, error=ParameterError) -> np.ndarray:

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .controllers import SpeedFeedback
+from .controllers import ScheduledPI, SpeedFeedback
 from .engine import (
     FORCE_FEEDBACK,
     FORCE_NJIT,
@@ -548,6 +548,14 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
         return _from_programme(thrust, n, "thrust")
     if isinstance(thrust, SpeedFeedback):
         return _feedback_drive(model, thrust, t, n)
+    if isinstance(thrust, ScheduledPI):
+        raise ParameterError(
+            "a ScheduledPI has an integrator state, and simulate takes static laws only "
+            "(SpeedFeedback, a numba.njit or Python f(t, u)): its bounds would need the "
+            "comparison principle, which a PI's two-state loop does not satisfy. Close its "
+            "loop with python-control: fuzzyship.control.controller_nlsys(pi) with "
+            "fuzzyship.control.to_nlsys(model) (nominal, no guaranteed bounds)"
+        )
     if _is_njit(thrust):
         return Drive(FORCE_NJIT, np.zeros(1), np.zeros((1, 1)),
                      user=first_class_law(thrust), law=thrust,
