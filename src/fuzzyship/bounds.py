@@ -78,7 +78,7 @@ from .errors import (
 )
 from .linearize import Linearization, linearize
 from .programme import callable_name, python_drive
-from .simulate import checked_force, run_lines
+from .simulate import checked_force, raised_error, run_lines
 from .uncertainty import parameter_rows
 
 __all__ = [
@@ -248,8 +248,7 @@ def _force(thrust, t: float) -> float:
     try:
         value = thrust(t)
     except Exception as exc:  # the user's code: say which callable and when
-        raise ParameterError(f"thrust {name} raised {type(exc).__name__}: {exc} at "
-                             f"t = {t!r} s") from exc
+        raise raised_error(exc, "thrust", name, t) from exc
     return float(checked_force(value, t, (), "thrust", name))
 
 

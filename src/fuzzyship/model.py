@@ -87,14 +87,11 @@ def _as_plain_scalars(u, thrust, dt, line, disturbance, current):
     """:meth:`SurgeModel.step`'s scalar arguments as floats and a str, or None where one
     is not a real scalar (then the array path checks it): any
     :data:`~fuzzyship.errors.REAL_SCALARS` but a bool."""
-    real = REAL_SCALARS
-    flag = (bool, np.bool_)  # a bool is a Real, but not a speed, force or time: refused
-    if not (isinstance(line, str) and isinstance(u, real) and isinstance(thrust, real)
-            and isinstance(disturbance, real) and (current is None or isinstance(current, real))
-            and isinstance(dt, real)
-            and not isinstance(u, flag) and not isinstance(thrust, flag)
-            and not isinstance(disturbance, flag) and not isinstance(current, flag)
-            and not isinstance(dt, flag)):
+    numbers_given = (u, thrust, dt, disturbance) + (() if current is None else (current,))
+    # a bool is a Real, but not a speed, force or time: refused
+    if not isinstance(line, str) or not all(
+            isinstance(x, REAL_SCALARS) and not isinstance(x, (bool, np.bool_))
+            for x in numbers_given):
         return None
     try:
         return (float(u), float(thrust), float(dt), str.__str__(line), float(disturbance),

@@ -263,11 +263,6 @@ def _bar(progress, total):
 # -- inputs ---------------------------------------------------------------------------
 
 
-def _short(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
 def _array(label, value):
     """``value`` as a float array (a dask array stays one), at most 1-D per end."""
     if _is_dask(value):

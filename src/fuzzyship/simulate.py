@@ -47,6 +47,7 @@ from .errors import (
     DomainWarning,
     ParameterError,
     PerformanceWarning,
+    brief_repr,
     check_finite,
     check_increasing,
     check_real,
@@ -55,7 +56,7 @@ from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
-           "nominal_only", "run_lines", "checked_force", "STEP_RATE", "RTOL",
+           "nominal_only", "run_lines", "checked_force", "raised_error", "STEP_RATE", "RTOL",
            "ATOL", "MARGIN_SAFETY", "MAX_STEPS", "OUTPUTS", "check_times"]
 
 # the integrator's settings live with it, in fuzzyship.engine
@@ -291,13 +292,15 @@ def _check_rtol(rtol):
 _STABILITY = 3.3
 
 
-def _check_stiffness(m: float, a_max: float, t) -> None:
+def _check_stiffness(model, t) -> None:
     """Refuse up front a horizon the explicit integrator cannot cover in MAX_STEPS.
 
     Near the fastest rule the step is capped by stability at ``3.3 m / a_max``, so
     ``horizon * a_max / (3.3 m)`` steps estimate the cost. Without this check a stiff
     model (a tiny mass) would grind through MAX_STEPS steps before refusing.
     """
+    m = model.total_mass
+    a_max = model.table.max_slope
     horizon = float(t[-1] - t[0])
     estimate = horizon * a_max / (_STABILITY * m)
     if estimate > MAX_STEPS:
@@ -317,6 +320,13 @@ def _first(x) -> float:
     return float(np.ravel(x)[0])
 
 
+def raised_error(exc, label: str, name: str, t, u=None) -> ParameterError:
+    """The error for a user's callable ``name`` (what the user gave: ``label``) that
+    raised ``exc`` at time ``t`` [s] (and speed ``u`` [m/s]; first entries)."""
+    at = f"t = {_first(t)!r} s" + ("" if u is None else f", u = {_first(u)!r} m/s")
+    return ParameterError(f"{label} {name} raised {type(exc).__name__}: {exc} at {at}")
+
+
 def checked_force(value, t, shape, label: str, name: str) -> np.ndarray:
     """A Python callable's returned force [N] as a float array of ``shape``, or a
     ParameterError naming ``label`` and the callable ``name`` and the time ``t`` [s]
@@ -331,8 +341,8 @@ def checked_force(value, t, shape, label: str, name: str) -> np.ndarray:
         arr = check_real("its value", value)
     except ParameterError as exc:
         raise ParameterError(
-            f"{label} returned {value!r} at t = {_first(t)!r} s, not a number [N] ({name}): "
-            f"{exc}"
+            f"{label} returned {brief_repr(value)} at t = {_first(t)!r} s, not a number [N] "
+            f"({name}): {exc}"
         ) from None
     if arr.shape != shape:
         try:
@@ -366,10 +376,7 @@ def _python_force(drive: Drive, k: int, n: int):
     state = {"per_trajectory": drive.scalar}
 
     def fail(exc, tt, uu):
-        return ParameterError(
-            f"{label} {name} raised {type(exc).__name__}: {exc} at t = {_first(tt)!r} s, "
-            f"u = {_first(uu)!r} m/s"
-        )
+        return raised_error(exc, label, name, tt, uu)
 
     def checked(value, tt, shape):
         return checked_force(value, tt, shape, label, name)
@@ -472,8 +479,8 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     # one Python frame between the callers and the engine: a second one (a wrapper
     # taking a table) made numba's first compile 1-2 s slower, measured and not
     # understood (README, "Cold compile")
-    table, mass = model.table, model.total_mass
-    _check_stiffness(mass, table.max_slope, t)
+    table = model.table
+    _check_stiffness(model, t)
     horizon = float(t[-1] - t[0])
     if max_step is not None and horizon / max_step > MAX_STEPS:
         raise ParameterError(
@@ -503,8 +510,8 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     # fresh writable copies: a read-only array would be another signature to compile
     t = np.array(t, dtype=float)
     u0 = np.array(u0, dtype=float)
-    h0 = min(float(model.first_step), float(t[-1] - t[0]))
-    atol = float(model.atol)
+    h0 = min(model.first_step, float(t[-1] - t[0]))
+    atol = model.atol
     hold = np.int64(1 if hold else 0)
     max_step = math.inf if max_step is None else float(max_step)
     if mode == engine.OUT_ALL:
@@ -529,7 +536,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
                 mode, MARGIN_SAFETY, out, margin, res, hold=hold, max_step=max_step,
                 stop_at_exit=stop_at_exit)
         res = res.reshape(k, n, len(engine.RESULT_FIELDS))
-    _raise_on_status(mass, table.max_slope, res, drive, lines)
+    _raise_on_status(model, res, drive, lines)
     if mode != engine.OUT_ALL:
         out = margin = None
     elif not ops.any():
@@ -537,9 +544,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     return out, margin, res
 
 
-def _raise_on_status(m: float, a: float, res, drive, lines) -> None:
-    """Raise for the first trajectory whose status is not ok; ``m`` [kg] and the fastest
-    rule's slope ``a`` [N s/m] give the time constant its message quotes."""
+def _raise_on_status(model, res, drive, lines) -> None:
     status = res[..., 6]
     if not np.any(status):
         return
@@ -559,6 +564,7 @@ def _raise_on_status(m: float, a: float, res, drive, lines) -> None:
             "thrust_limits), or rate-limit the thrust"
         )
     if code == 1:
+        m, a = model.total_mass, model.table.max_slope
         raise ParameterError(
             f"integration of {where} needed more than {MAX_STEPS} steps (stopped at t = "
             f"{when:.9g} s, u = {speed:.9g} m/s): the dynamics are too fast for this horizon "
