@@ -632,3 +632,23 @@ def test_outward_moves_at_least_one_ulp_and_at_most_two():
         assert np.all(moved * w <= two * w)
         # the compiled form used by the engine's widening pass rounds the same way
         assert engine._outward(float(v[3]), w) == moved[3]
+
+
+def test_compiled_for_is_the_kernel_without_its_dispatch(ship):
+    """engine.compiled_for gives the kernel's own machine code for those argument types:
+    the same speed to the bit as the dispatched call, for every line (model.step's
+    plain-float path calls it)."""
+    from fuzzyship.uncertainty import line_rows
+
+    rows = line_rows(ship)[0]
+    lo, hi = ship.speed_range
+    for line in range(3):
+        row = np.array(rows[line], dtype=np.float64, order="C")
+        args = (ship.table.data, ship.table.index, line, row, 2e5, 0.5, ship.first_step,
+                engine.RTOL, ship.atol, 0.5 * (lo + hi), engine.no_user_force)
+        direct = engine.compiled_for(engine.one_step, args)
+        assert direct is not engine.one_step
+        assert np.float64(direct(*args)).tobytes() == np.float64(
+            engine.one_step(*args)).tobytes()
+        assert ship.step(0.5 * (lo + hi), 2e5, 0.5, blend.LINE_NAMES[line]) == min(
+            max(direct(*args), lo), hi)

@@ -63,7 +63,7 @@ __all__ = [
     "RTOL", "ATOL", "STEP_RATE", "first_trial_step", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
     "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
-    "outward", "MAX_CUTS", "LAW_SIGNATURE", "PROOF_RETRIES",
+    "outward", "MAX_CUTS", "LAW_SIGNATURE", "PROOF_RETRIES", "compiled_for",
 ]
 
 #: Relative and absolute (per m/s of the range) error tolerances of the integrator.
@@ -1968,6 +1968,20 @@ def _widen(data, widens, margin_ops, lines, urow, rows, first, second):
                 v = min(v, hi + shift)
             rows[k, j] = v
         second[j] = common
+
+
+def compiled_for(kernel, args):
+    """``kernel``'s compiled function for the types of ``args``, to call without
+    numba's dispatch: the same machine code, but no type resolution of each argument
+    on every call (about 0.16 us of ``one_step``'s 11, EPYC).
+
+    It calls ``kernel(*args)`` once, which compiles it for those types or loads it
+    from the cache. The function it returns unboxes its arguments as these types
+    without checking them, so call it only with arguments of exactly the same types
+    (the same dtypes, dimensions and layouts for arrays).
+    """
+    kernel(*args)
+    return kernel.get_overload(tuple(kernel.typeof_pyval(a) for a in args))
 
 
 @numba.njit(cache=True)

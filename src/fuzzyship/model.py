@@ -73,6 +73,7 @@ _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 
 # Types that take the scalar path of derivative() and step().
 _SCALARS = (float, int, np.float64)
+_INF = math.inf
 
 
 def _finite(x) -> bool:
@@ -113,6 +114,7 @@ _ZERO.flags.writeable = False
 
 # What SurgeModel.step does when the speed leaves the range within a step.
 _EXIT_MODES = ("raise", "clip", "warn")
+_RAISE = _EXIT_MODES[0]
 
 # Smallest total firing strength accepted on the range: below it normalisation would
 # divide by (almost) zero.
@@ -1160,7 +1162,8 @@ class SurgeModel:
         :data:`fuzzyship.engine.PARALLEL_STEP_MIN` elements or more are stepped in
         parallel (:func:`fuzzyship.engine.step_many_parallel`).
         """
-        if type(on_exit) is not str or on_exit not in _EXIT_MODES:
+        # the default, by identity first: the full test costs a control loop's step
+        if on_exit is not _RAISE and (type(on_exit) is not str or on_exit not in _EXIT_MODES):
             raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
         scalars = _SCALARS
         plain = (type(u) in scalars and type(thrust) in scalars and type(dt) in scalars
@@ -1180,13 +1183,18 @@ class SurgeModel:
             if li is None:
                 li = blend.line_index(line)  # a deprecated name (warns), or an error
                 line = LINES[li]
-            if not 0.0 < dt < math.inf:
+            if not 0.0 < dt < _INF:
                 raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
             c = 0.0 if current is None else current
-            data, index, rows, first, atol, lo, hi = self._scalar_kernel_args
+            data, index, rows, first, atol, lo, hi, one_step = self._scalar_kernel_args
             try:
-                ok = (math.isfinite(u) and math.isfinite(thrust) and math.isfinite(disturbance)
-                      and lo <= u - c <= hi)
+                # 1.0 * x: a float for the kernel (an int would be another signature)
+                force = 1.0 * thrust
+                start = 1.0 * u
+                # x - x == 0 only for a finite x; a NaN or infinite speed fails the
+                # range test
+                ok = (force - force == 0.0 and disturbance - disturbance == 0.0
+                      and lo <= start - c <= hi)
             except OverflowError:  # an int beyond the floats
                 ok = False
             if not ok:
@@ -1195,16 +1203,14 @@ class SurgeModel:
             if disturbance or c:
                 row = known_forcing_rows(row, float(disturbance), float(c))
                 lo, hi = lo + c, hi + c
-            # 1.0 * x: a float for the kernel (an int would be another signature)
+                one_step = engine.one_step  # another row: numba's dispatch checks it
             try:
                 dt = 1.0 * dt
             except OverflowError:  # an int beyond the floats
                 raise ParameterError(f"dt must be finite and > 0, got {brief_repr(dt)}") from None
-            force = 1.0 * thrust
-            start = 1.0 * u
             # one integration step covers most control-loop steps (engine.one_step)
-            speed = engine.one_step(data, index, li, row, force, dt, first, _RTOL, atol,
-                                    start, _NO_FORCE)
+            speed = one_step(data, index, li, row, force, dt, first, _RTOL, atol, start,
+                             _NO_FORCE)
             if speed == speed:
                 return lo if speed < lo else hi if speed > hi else speed
             speed, status, t_exit, _ = engine.step_one(
@@ -1363,17 +1369,23 @@ class SurgeModel:
     def _own_rows(self) -> tuple:
         """The engine's parameter row of each line for the model itself (no intervals)."""
         rows = line_rows(self)[0]
-        return tuple(np.array(r) for r in rows)
+        # one dtype, dimension and layout: step's compiled one_step takes each of them
+        return tuple(np.array(r, dtype=np.float64, order="C") for r in rows)
 
     @functools.cached_property
     def _scalar_kernel_args(self) -> tuple:
         """What :meth:`step` on plain floats passes to the engine unchanged on every call:
         the blend table's arrays, the lines' parameter rows, the first trial step, the
-        absolute tolerance and the speed range."""
+        absolute tolerance and the speed range; and :func:`fuzzyship.engine.one_step`
+        compiled for these arguments' types (:func:`fuzzyship.engine.compiled_for`), which
+        every line's row shares (:attr:`_own_rows`: of one type)."""
         table = self.table
         lo, hi = self.speed_range
-        return (table.data, table.index, self._own_rows, self.first_step,
-                self.atol, lo, hi)
+        rows = self._own_rows
+        args = (table.data, table.index, 0, rows[0], 0.0, 1.0, self.first_step, _RTOL,
+                self.atol, float(lo), _NO_FORCE)
+        one_step = engine.compiled_for(engine.one_step, args)
+        return (table.data, table.index, rows, self.first_step, self.atol, lo, hi, one_step)
 
     @functools.cached_property
     def first_step(self) -> float:
