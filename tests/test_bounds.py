@@ -539,6 +539,34 @@ def test_numerical_solution_at_the_tracked_times_is_its_rerun_anywhere():
         seg.solution.ode(np.array([seg.solution.ode.t_end + 1.0]))
 
 
+def _wavy_thrust(s):
+    """A module-level thrust: it pickles by name."""
+    return 2.0 + np.sin(s)
+
+
+@pytest.mark.parametrize("pickles", [True, False])
+def test_a_numerical_result_pickles_and_says_what_it_lost(pickles):
+    # a lambda thrust does not pickle: the result still does, with the speeds at its
+    # kept times, and asking it for other times says why it cannot
+    import pickle
+
+    thrust = _wavy_thrust if pickles else (lambda s: 2.0 + np.sin(s))
+    t = np.linspace(0.0, 4.0, 41)
+    res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], thrust, t, 4.0)
+    back = pickle.loads(pickle.dumps(res))
+    np.testing.assert_array_equal(back.lower, res.lower)
+    np.testing.assert_array_equal(back.upper, res.upper)
+    seg, again = res.lower_segments[-1], back.lower_segments[-1]
+    kept = t[(t >= seg.t_start) & (t <= seg.t_stop)]
+    np.testing.assert_array_equal(again(kept), seg(kept))
+    between = np.array([0.5 * (kept[0] + kept[1])])
+    if pickles:
+        np.testing.assert_array_equal(again(between), seg(between))
+    else:
+        with pytest.raises(ParameterError, match="unpickled without its thrust"):
+            again(between)
+
+
 def test_an_extrapolated_numerical_bound_carries_on_past_its_runs_wall():
     # a bound driven far below the range (extrapolate=True) reaches the numerical run's
     # finite wall and carries on in a new segment, as the closed form does in one

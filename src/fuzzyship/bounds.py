@@ -52,6 +52,7 @@ from __future__ import annotations
 import functools
 import math
 import numbers
+import pickle
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -523,8 +524,9 @@ class EngineSolution:
 
     Attributes
     ----------
-    thrust : callable
-        ``T(t)`` [N].
+    thrust : callable or None
+        ``T(t)`` [N]; None in a solution unpickled without it (a lambda or a local
+        function does not pickle), which then knows only its kept times.
     slope, intercept : float
         ``a`` [N s/m] and ``c`` [N].
     mass : float
@@ -578,6 +580,17 @@ class EngineSolution:
             leave = (when, float(res[0, 0, RESULT_FIELDS.index("exit_speed")]))
         return grid, out[0, 0], leave
 
+    def __getstate__(self) -> dict:
+        """The state to pickle: a thrust that does not pickle (a lambda, a local
+        function) is left out, and the unpickled solution then has its kept times
+        only (:meth:`__call__` says so elsewhere)."""
+        state = dict(self.__dict__)
+        try:
+            pickle.dumps(self.thrust)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            state["thrust"] = None
+        return state
+
     def __call__(self, t) -> np.ndarray:
         """Speeds [m/s] at times ``t`` [s] in ``[t_start, t_end]``, shape of ``t``."""
         t = check_real("t", t)
@@ -589,6 +602,13 @@ class EngineSolution:
         grid, speeds = self.known_times, self.known_speeds
         at = np.clip(np.searchsorted(grid, t), 0, max(grid.size - 1, 0))
         if not (grid.size and np.array_equal(grid[at], t)):
+            if self.thrust is None:
+                raise ParameterError(
+                    "this numerical solution was unpickled without its thrust (a lambda "
+                    "or a local function does not pickle), so it knows its speeds only at "
+                    f"its {grid.size} kept times (known_times); ask for those, or give the "
+                    "thrust as a module-level function to keep it evaluable anywhere"
+                )
             grid, speeds, _ = self.run(t)
             at = np.searchsorted(grid, t)
         return speeds[at]
