@@ -81,12 +81,7 @@ _ATOL = 1e-10
 
 def _finite_series(name: str, value) -> np.ndarray:
     """``value`` as a 1-D float array with every sample finite, or ParameterError."""
-    if isinstance(value, (str, bytes)):
-        raise ParameterError(f"{name} must be an array of numbers, got {value!r}")
-    try:
-        arr = np.array(check_real(name, value))
-    except ParameterError:
-        raise ParameterError(f"{name} must be an array of numbers, got {value!r}") from None
+    arr = np.array(check_real(name, value))  # its error says what is wrong (a bool, text)
     if arr.ndim != 1:
         raise ParameterError(
             f"{name} must be a 1-D array of samples, got an array of shape {arr.shape}"
