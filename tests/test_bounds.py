@@ -539,7 +539,7 @@ def test_numerical_solution_at_the_tracked_times_is_its_rerun_anywhere():
         seg.solution.ode(np.array([seg.solution.ode.t_end + 1.0]))
 
 
-def _wavy_thrust(s):
+def _module_level_thrust(s):
     """A module-level thrust: it pickles by name."""
     return 2.0 + np.sin(s)
 
@@ -550,7 +550,7 @@ def test_a_numerical_result_pickles_and_says_what_it_lost(pickles):
     # kept times, and asking it for other times says why it cannot
     import pickle
 
-    thrust = _wavy_thrust if pickles else (lambda s: 2.0 + np.sin(s))
+    thrust = _module_level_thrust if pickles else (lambda s: 2.0 + np.sin(s))
     t = np.linspace(0.0, 4.0, 41)
     res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], thrust, t, 4.0)
     back = pickle.loads(pickle.dumps(res))

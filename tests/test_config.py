@@ -911,21 +911,21 @@ def test_tune_spec_without_bounds(tmp_path):
     assert spec.free == (3,) and spec.bounds is None
 
 
-@pytest.mark.parametrize(("changes", "key"), [
-    ({"tolerance": 1e-9}, "tolerance"),
+@pytest.mark.parametrize(("changes", "key", "match"), [
+    ({"tolerance": 1e-9}, "tolerance", "needs more than 10000 rules"),
     ({"regimes": [{"name": "slow", "membership": {"shape": "trapmf",
                                                   "params": [0.0, 0.0, 3.0, 4.0]}},
                   {"name": "fast", "membership": {"shape": "trapmf",
                                                   "params": [6.0, 7.0, 10.0, 10.0]}}]},
-     "regimes[0].membership.params"),
+     "regimes[0].membership.params", "no regime fires at u = 4 m/s"),
 ])
-def test_model_errors_carry_their_yaml_key(tmp_path, changes, key):
+def test_model_errors_carry_their_yaml_key(tmp_path, changes, key, match):
     # SurgeModel's errors name their argument (exc.key); the config turns that into
     # the YAML key instead of guessing it from the message
     data = copy.deepcopy(BASE)
     data.update(changes)
     data.pop("manoeuvres")
-    expect_error(write(tmp_path, data), key, "")
+    expect_error(write(tmp_path, data), key, match)
 
 
 def test_unit_conversions_round_trip_exactly():

@@ -1148,3 +1148,14 @@ def test_step_and_simulate_refuse_bools_and_masked_entries_and_take_decimals(shi
                       10.0)
     # a masked array with nothing masked is its values
     assert ship.step(np.ma.array([10.0]), 1e5, 1.0)[0] == plain
+
+
+def test_a_model_that_has_stepped_pickles_and_copies(ship):
+    """model.step keeps a compiled function on the model (no dispatch per call), which
+    does not pickle: pickling and copying leave it out, and the copy steps the same."""
+    import copy
+    import pickle
+
+    speed = ship.step(6.0, 1e5, 1.0)
+    for other in (pickle.loads(pickle.dumps(ship)), copy.deepcopy(ship), copy.copy(ship)):
+        assert other.step(6.0, 1e5, 1.0) == speed

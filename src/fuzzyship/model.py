@@ -1372,6 +1372,13 @@ class SurgeModel:
         # one dtype, dimension and layout: step's compiled one_step takes each of them
         return tuple(np.array(r, dtype=np.float64, order="C") for r in rows)
 
+    def __getstate__(self) -> dict:
+        """The state to pickle, without :attr:`_scalar_kernel_args`: its compiled
+        function does not pickle, and a model rebuilds it on its first step."""
+        state = dict(self.__dict__)
+        state.pop("_scalar_kernel_args", None)
+        return state
+
     @functools.cached_property
     def _scalar_kernel_args(self) -> tuple:
         """What :meth:`step` on plain floats passes to the engine unchanged on every call:
