@@ -327,11 +327,19 @@ def raised_error(exc, label: str, name: str, t, u=None) -> ParameterError:
     return ParameterError(f"{label} {name} raised {type(exc).__name__}: {exc} at {at}")
 
 
+_FLOAT = np.dtype(np.float64)
+
+
 def checked_force(value, t, shape, label: str, name: str) -> np.ndarray:
     """A Python callable's returned force [N] as a float array of ``shape``, or a
     ParameterError naming ``label`` and the callable ``name`` and the time ``t`` [s]
     (its first entry) for None, a non-number (:func:`~fuzzyship.errors.check_real`), a
     wrong shape or a non-finite value."""
+    if type(value) is np.ndarray and value.dtype is _FLOAT and value.shape == shape:
+        # the common case, a float array of the right shape, in one reduction: the
+        # sum is finite only without NaN or inf (else the checks below say which)
+        if math.isfinite(value.sum()):
+            return value
     if value is None:  # numpy would read it as NaN
         raise ParameterError(
             f"{label} returned None at t = {_first(t)!r} s, not a number [N] ({name}); "
