@@ -218,3 +218,66 @@ def test_combinations_the_argument_does_not_cover_are_refused(ship, boat):
     cubic = dataclasses.replace(ship.propeller, kt=(0.5, -0.3, -0.1))
     with pytest.raises(ParameterError, match="linear K_T"):
         dataclasses.replace(ship, propeller=cubic, uncertainty={"wake_fraction": (0.1, 0.2)})
+
+
+# -- a current interval's worst case needs R, or its supporting lines, to increase -----
+
+_HUMP_K, _HUMP_A, _HUMP_W = 6632.8, 3e5, 0.4
+
+
+def _humped(u):
+    """A quadratic resistance with a hump at 10 m/s: it falls on about [10.1, 10.5]."""
+    u = np.asarray(u, dtype=float)
+    return _HUMP_K * np.abs(u) * u + _HUMP_A * np.exp(-((u - 10.0) / _HUMP_W) ** 2)
+
+
+def _two_regimes():
+    return [fs.Regime("a", fs.Membership("trapmf", (0, 0, 5, 8))),
+            fs.Regime("b", fs.Membership("trapmf", (5, 8, 17, 17)))]
+
+
+@pytest.mark.parametrize("domain", [(0.0, 17.0), (0.0, 1e4)])
+def test_a_current_interval_on_a_falling_curve_is_refused_whatever_its_domain(domain):
+    # found by a hostile review: the test of R's increase sampled the curve's declared
+    # domain, so a wide domain hid the fall inside the speed range, and a member inside
+    # the current interval ran 3.8e-2 m/s below the lower bound of a "rigorous" result
+    bound = 2 * _HUMP_K * 20 + _HUMP_A * np.sqrt(2 / np.e) / _HUMP_W * 1.05  # |R'| on [0, 20]
+    curve = fs.CallableResistance(_humped, domain=domain, derivative_bound=bound)
+    model = fs.SurgeModel(mass=2.24e7, curve=curve, speed_range=(0.0, 17.0), tolerance=2.0,
+                          regimes=_two_regimes())
+    assert not curve.increasing
+    with pytest.raises(ParameterError, match=r"curve decreases near u = 10\.\d* m/s"):
+        model.simulate(1e6, np.linspace(0.0, 60.0, 61), 9.5,
+                       uncertainty=Uncertainty(current=(-1.0, 0.0)))
+    # a known current is one member: nothing to take a worst case over
+    res = model.simulate(1e6, np.linspace(0.0, 60.0, 61), 9.5,
+                         uncertainty=Uncertainty(current=(-0.5, -0.5)))
+    assert "current interval" not in res.rigour
+
+
+def test_a_current_interval_on_a_black_box_curve_says_it_is_not_proved():
+    # an increasing curve given as a callable: its increase is seen at samples only, so
+    # the result encloses every member but does not call itself rigorous for the current
+    curve = fs.CallableResistance(lambda u: _HUMP_K * np.abs(u) * u, domain=(-20.0, 20.0),
+                                  derivative_bound=2 * _HUMP_K * 20)
+    model = fs.SurgeModel(mass=2.24e7, curve=curve, speed_range=(0.0, 17.0), tolerance=0.5,
+                          regimes=_two_regimes())
+    t = np.linspace(0.0, 300.0, 61)
+    unc = Uncertainty(current=(-1.0, 0.0))
+    res = model.simulate(8e5, t, 6.0, uncertainty=unc)
+    assert not res.rigorous and "current interval" in res.rigour
+    for c in (-1.0, -0.6, 0.0):
+        exact = member(model, c=lambda tt, c=c: c, thrust=lambda tt, u, mid: 8e5, t=t, u0=6.0)
+        assert assert_encloses(res, exact) == t.size
+    # the same ship as a power law: its increase is known, and the result is rigorous
+    power = dataclasses.replace(model, curve=fs.PowerLaw(_HUMP_K, 2.0))
+    assert fs.PowerLaw(_HUMP_K, 2.0).increasing
+    assert power.simulate(8e5, t, 6.0, uncertainty=unc).rigorous
+
+
+def test_which_curves_increase_by_construction():
+    assert fs.PowerLaw(1.0, 2.0).increasing
+    assert fs.PolynomialResistance((1.0, 0.0, 2.0)).increasing
+    assert fs.TabulatedResistance([0.0, 1.0, 2.0], [0.0, 1.0, 4.0]).increasing
+    assert not fs.CallableResistance(lambda u: u * abs(u), domain=(0.0, 5.0),
+                                     derivative_bound=10.0).increasing

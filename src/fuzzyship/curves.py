@@ -122,6 +122,17 @@ class ResistanceCurve:
         """
         return False
 
+    @property
+    def increasing(self) -> bool:
+        """Whether R increases with speed on all of :attr:`domain` by construction, so a
+        current interval's worst case is at its ends (``docs/uncertainty.md`` §3).
+
+        False here: a black box may fall somewhere. True for :class:`PowerLaw`,
+        :class:`PolynomialResistance` (coefficients >= 0) and
+        :class:`TabulatedResistance` (increasing values, a monotone interpolant).
+        """
+        return False
+
     def slope_bound(self, u_a: float, u_b: float) -> float | None:
         """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``, or None if unknown.
 
@@ -348,6 +359,11 @@ class PowerLaw(ResistanceCurve):
         """True: the extremes of ``R - slope*u`` are among closed-form candidates."""
         return True
 
+    @property
+    def increasing(self) -> bool:
+        """True: coefficient and exponent are > 0."""
+        return True
+
     def touch_speeds(self, slope: float) -> tuple[float, ...]:
         """Speeds [m/s] where dR/du equals ``slope``: ``±(slope/(l d))**(1/(l-1))``, eq. (1.7).
 
@@ -435,6 +451,11 @@ class PolynomialResistance(ResistanceCurve):
     def certified(self) -> bool:
         """True: the extremes of ``R - slope*u`` are at the ends, 0 or a bracketed root
         of ``R' = slope``."""
+        return True
+
+    @property
+    def increasing(self) -> bool:
+        """True: every coefficient is >= 0 and one is > 0."""
         return True
 
     def line_extrema(self, u_a, u_b, slope):
@@ -568,6 +589,11 @@ class TabulatedResistance(ResistanceCurve):
     def certified(self) -> bool:
         """True: the extremes of ``R - slope*u`` are at knots or at the exact roots of
         each piece's quadratic derivative."""
+        return True
+
+    @property
+    def increasing(self) -> bool:
+        """True: the values increase strictly and PCHIP keeps that between them."""
         return True
 
     def line_extrema(self, u_a, u_b, slope):

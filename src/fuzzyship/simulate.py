@@ -53,7 +53,7 @@ from .errors import (
     check_real,
 )
 from .programme import Drive, as_drive, evaluate, shaft_speed_argument
-from .uncertainty import Uncertainty, line_rows
+from .uncertainty import Uncertainty, current_interval_reason, line_rows
 
 __all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
            "nominal_only", "run_lines", "checked_force", "raised_error", "STEP_RATE", "RTOL",
@@ -865,7 +865,8 @@ def simulate(
         _check_njit_value(drive, float(t[0]), float(u_start[0]))
     speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
                                     mode=mode, rows=rows, hold=True, max_step=max_step)
-    rigour = _rigour(model, drive, declared is not None, max_step is not None, res)
+    rigour = _rigour(model, drive, declared is not None, max_step is not None, res,
+                     uncertainty)
     ref = reference_speed(model, drive, t, u_start, rows[:, 0]) if reference else None
     exits = _exits(res, TRAJECTORIES, model.speed_range, rows[:, :, engine.U_SHIFT])
     if exits:
@@ -988,9 +989,12 @@ def _check_njit_value(drive, t0: float, u0: float) -> None:
         )
 
 
-def _rigour(model, drive, declared: bool, limited: bool, res) -> str:
-    """Why the run's margin is not a proof, or "" when it is (docs/margin.md)."""
+def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) -> str:
+    """Why the run's bounds are not a proof, or "" when they are (docs/margin.md; a
+    current interval's worst case, docs/uncertainty.md §3)."""
     reasons = []
+    if uncertainty is not None and current_interval_reason(model, uncertainty):
+        reasons.append(current_interval_reason(model, uncertainty))
     proved = res[1:, :, engine.RESULT_FIELDS.index("proved")]
     if drive.python is not None or drive.kind == engine.FORCE_NJIT:
         reason = "user callable: the engine cannot see inside it"

@@ -40,10 +40,11 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import engine
+from .blend import evaluate
 from .errors import ParameterError, check_real, did_you_mean, join
 
 __all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys",
-           "KEYS"]
+           "current_interval_reason", "KEYS"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
 KEYS = {
@@ -253,7 +254,8 @@ class Uncertainty:
             interval with a propeller whose ``K_T`` is not linear (its thrust is then
             not monotone in the inflow); a current on a model without an astern range
             that makes ``u - u_c`` negative; a current interval with a resistance curve
-            that does not increase. A point interval (``low == high``), such as a known
+            that samples of the speed range show to decrease, where they show a
+            supporting line decrease too (:func:`current_interval_reason`). A point interval (``low == high``), such as a known
             current, needs neither a linear ``K_T`` nor an increasing curve: there is
             nothing to take a worst case over.
         """
@@ -284,14 +286,68 @@ class Uncertainty:
                     "m/s): add an astern regime, bound the current by 0 from above, or "
                     "give it to simulate with start speeds u0 >= the current's upper end"
                 )
-            u = np.linspace(*model.curve.domain if all(
-                map(math.isfinite, model.curve.domain)) else model.speed_range, 2001)
-            if spread_current and np.any(np.diff(model.curve(u)) < 0):
-                raise ParameterError(
-                    "uncertainty current needs a resistance curve that increases with speed "
-                    f"(R(u - u_c) is then largest at the smallest current); model "
-                    f"{model.name!r}'s does not"
-                )
+            if current_interval_reason(model, self):
+                # not proved: refuse what samples of the range show to decrease
+                falls = _falling_speed(model)
+                if falls is not None:
+                    raise ParameterError(
+                        "uncertainty current needs a resistance curve that increases with "
+                        "speed, or supporting lines that do (R(u - u_c) is then bounded at "
+                        f"the current's ends, docs/uncertainty.md §3); model {model.name!r}'s "
+                        f"curve decreases near u = {falls:.6g} m/s, and so does a "
+                        "supporting line somewhere"
+                    )
+
+
+def current_interval_reason(model, uncertainty: Uncertainty) -> str:
+    """Why the worst case of ``uncertainty``'s current interval is not proved for
+    ``model``, or "" when it is, or when the current is a point or not given.
+
+    The bounds evaluate the upper supporting line at ``u - c_lo`` and the lower one at
+    ``u - c_hi`` (``docs/uncertainty.md`` §3, §4). That bounds ``R(u - c)`` for every
+    current ``c`` in between if the curve increases (its
+    :attr:`~fuzzyship.curves.ResistanceCurve.increasing`), or if both supporting lines do: then ``R(u - c) <= R_hi(u - c) <=
+    R_hi(u - c_lo)``, and the mirror for ``R_lo``, whatever the curve does. The lines'
+    slopes are bounded from below on every rational piece of the blend
+    (:func:`fuzzyship.engine.line_slope_bounds`; trimf/trapmf memberships).
+    """
+    if uncertainty.current is None or _is_point(uncertainty.current):
+        return ""  # one current: nothing to take a worst case over
+    if model.curve.increasing:
+        return ""
+    slopes = engine.line_slope_bounds(model.table)
+    if slopes.size > 1:
+        per_line = slopes.reshape(3, -1, 2)[:, :, 0]  # lower bounds of dR/du per piece
+        if np.all(per_line[1:] >= 0.0):  # the lower and the upper bound's lines
+            return ""
+        return ("current interval: the resistance curve is not known to increase and a "
+                "supporting line decreases on some piece of the blend, so R(u - u_c) is "
+                "bounded at the current's ends only where samples show it increasing "
+                "(docs/uncertainty.md §3)")
+    return ("current interval: the resistance curve is not known to increase and the "
+            "supporting lines' slopes are not proved (memberships other than "
+            "trimf/trapmf), so R(u - u_c) is bounded at the current's ends only where "
+            "samples show it increasing (docs/uncertainty.md §3)")
+
+
+def _falling_speed(model) -> float | None:
+    """A speed [m/s] of the range at which samples show the curve decrease, where they
+    also show a supporting line decrease somewhere, or None: then one of the two ways to
+    the current's worst case (:func:`current_interval_reason`) holds at 20,001 samples
+    of the speed range."""
+    u = np.linspace(*model.speed_range, 20001)
+
+    def first_drop(value):
+        # below rounding of the values, a flat stretch is not a decrease
+        drops = np.flatnonzero(np.diff(value) < -1e-12 * np.max(np.abs(value)))
+        return float(u[drops[0]]) if drops.size else None
+
+    curve_falls = first_drop(model.curve(u))
+    if curve_falls is None:
+        return None
+    if all(first_drop(evaluate(model.table, u, line)) is None for line in (1, 2)):
+        return None
+    return curve_falls
 
 
 def _with_key_check(init):
