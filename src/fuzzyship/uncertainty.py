@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -255,9 +254,9 @@ class Uncertainty:
             not monotone in the inflow); a current on a model without an astern range
             that makes ``u - u_c`` negative; a current interval with a resistance curve
             that samples of the speed range show to decrease, where they show a
-            supporting line decrease too (:func:`current_interval_reason`). A point interval (``low == high``), such as a known
-            current, needs neither a linear ``K_T`` nor an increasing curve: there is
-            nothing to take a worst case over.
+            supporting line decrease too (:func:`current_interval_reason`). A point
+            interval (``low == high``), such as a known current, needs neither a linear
+            ``K_T`` nor an increasing curve: there is nothing to take a worst case over.
         """
         prop = model.propeller
         for name in ("wake_fraction", "thrust_deduction"):
@@ -306,9 +305,9 @@ def current_interval_reason(model, uncertainty: Uncertainty) -> str:
     The bounds evaluate the upper supporting line at ``u - c_lo`` and the lower one at
     ``u - c_hi`` (``docs/uncertainty.md`` §3, §4). That bounds ``R(u - c)`` for every
     current ``c`` in between if the curve increases (its
-    :attr:`~fuzzyship.curves.ResistanceCurve.increasing`), or if both supporting lines do: then ``R(u - c) <= R_hi(u - c) <=
-    R_hi(u - c_lo)``, and the mirror for ``R_lo``, whatever the curve does. The lines'
-    slopes are bounded from below on every rational piece of the blend
+    :attr:`~fuzzyship.curves.ResistanceCurve.increasing`), or if both supporting lines
+    do: then ``R(u - c) <= R_hi(u - c) <= R_hi(u - c_lo)``, and the mirror for ``R_lo``,
+    whatever the curve does. The lines' slopes are bounded from below on every rational piece of the blend
     (:func:`fuzzyship.engine.line_slope_bounds`; trimf/trapmf memberships).
     """
     if uncertainty.current is None or _is_point(uncertainty.current):
