@@ -307,8 +307,9 @@ def current_interval_reason(model, uncertainty: Uncertainty) -> str:
     current ``c`` in between if the curve increases (its
     :attr:`~fuzzyship.curves.ResistanceCurve.increasing`), or if both supporting lines
     do: then ``R(u - c) <= R_hi(u - c) <= R_hi(u - c_lo)``, and the mirror for ``R_lo``,
-    whatever the curve does. The lines' slopes are bounded from below on every rational piece of the blend
-    (:func:`fuzzyship.engine.line_slope_bounds`; trimf/trapmf memberships).
+    whatever the curve does. The lines' slopes are bounded from below on every rational
+    piece of the blend (:func:`fuzzyship.engine.line_slope_bounds`; trimf/trapmf
+    memberships).
     """
     if uncertainty.current is None or _is_point(uncertainty.current):
         return ""  # one current: nothing to take a worst case over
