@@ -881,3 +881,54 @@ def test_the_callable_thrust_example_of_docs_paper_runs_and_encloses():
     ok = res.valid
     assert ok.all()
     assert np.all(res.lower[ok] <= exact[ok] + 1e-9) and np.all(exact[ok] <= res.upper[ok] + 1e-9)
+
+
+# -- the closed form without cancellation (docs/closed_form.md) -------------------------
+
+
+@pytest.mark.parametrize("rate_times_horizon", [1e-9, 1e-6, 1e-3, 0.3, 1.0, 3.0, 30.0, 1e3])
+@pytest.mark.parametrize("degree", [0, 1, 2, 4])
+def test_closed_form_speed_against_a_tight_reference_for_every_time_constant(
+        rate_times_horizon, degree):
+    # d exp(-a t/m) + Q(t) cancels where m/a is long against t; the phi-function form
+    # does not: it matches the linear ODE's solution to rounding of the speed's own
+    # size, before and after the start
+    rng = np.random.default_rng(degree + int(1e3 * rate_times_horizon) % 97)
+    horizon, a = 10.0, 2.0
+    m = a * horizon / rate_times_horizon
+    thrust = Polynomial(rng.uniform(0.5, 2.0, degree + 1) * 10.0 ** -np.arange(degree + 1))
+    c, t_s, y_s = 0.3, 1.5, 0.4
+    sol = LinearSolution.closed_form(thrust, a, c, m, t_s, y_s)
+    assert sol.is_closed_form
+    # after and before the start (before it, the speed grows like exp(a |tau| / m))
+    spans = [(t_s, t_s + horizon)] + [(t_s, t_s - horizon)] * (rate_times_horizon <= 30)
+    for span in spans:
+        t = np.linspace(*span, 41)
+        ref = solve_ivp(lambda s, y: [(thrust(s) - a * y[0] - c) / m], span, [y_s],
+                        method="DOP853", rtol=1e-13, atol=1e-15, t_eval=t).y[0]
+        scale = np.max(np.abs(ref - y_s)) + 1e-300
+        # the change of speed, not the speed, sets the size of the error
+        assert np.max(np.abs(sol(t) - ref)) <= 1e-9 * scale + 1e-15, (
+            np.max(np.abs(sol(t) - ref)), scale)
+
+
+def test_closed_form_bounds_of_a_ship_with_a_long_time_constant_enclose_its_speed():
+    # the hostile review's case: the container ship from rest under 1e4 + 100 t^3 N,
+    # a time constant of hours: the lower bound was 1.8e-7 m/s above the exact speed
+    # at t = 0.1 s (4 % of it) in a result called rigorous
+    curve, mass = PowerLaw(6632.8, 2.0), 2.24e7
+    thrust = Polynomial([1e4, 0.0, 0.0, 100.0])
+    t = np.array([0.0, 0.01, 0.1, 1.0, 3.0, 10.0])
+    exact = solve_ivp(lambda s, y: [(thrust(s) - curve(y[0])) / mass], (0.0, 10.0), [0.0],
+                      method="DOP853", rtol=1e-13, atol=1e-16, t_eval=t).y[0]
+    for res in (quiet(bounding_solutions, linearize(curve, 0.0, 2.0), thrust, t, 0.0,
+                      mass=mass),
+                quiet(subinterval_bounds, curve, [0.0, 1.0, 2.0], thrust, t, 0.0, mass=mass)):
+        assert res.rigorous and res.valid.all()
+        assert np.all(res.lower <= exact) and np.all(exact <= res.upper)
+        assert np.all(res.lower[1:] < exact[1:])  # and not by being equal: a real band
+    # a heavier ship and a gentler thrust: even the start was off by 5e-8 m/s
+    heavy = quiet(subinterval_bounds, PowerLaw(1.0, 2.0), [1.2, 2.0, 4.0],
+                  Polynomial([3.0, 0.0, 0.0, 1e-13]), np.array([0.0, 10.0, 1e3]), 1.2,
+                  mass=1e8)
+    assert heavy.lower[0] == 1.2 == heavy.upper[0]

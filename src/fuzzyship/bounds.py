@@ -366,6 +366,10 @@ class LinearSolution:
         Dense output (numerical): the engine's run.
     t_stop : float
         End of the time span [s] a numerical solution covers (inf for closed form).
+    thrust : Polynomial or None
+        T(t) [N] of a closed-form solution. With it, speeds are evaluated in a form
+        free of the cancellation of ``d exp(-a t/m) + Q(t)`` (:func:`_closed_form_speed`);
+        without it, in that form.
     """
 
     slope: float
@@ -376,6 +380,15 @@ class LinearSolution:
     particular: Polynomial | None = None
     ode: object | None = field(default=None, repr=False)
     t_stop: float = math.inf
+    thrust: Polynomial | None = field(default=None, repr=False)
+
+    @classmethod
+    def closed_form(cls, thrust: Polynomial, slope: float, intercept: float, mass: float,
+                    t_start: float, y_start: float) -> LinearSolution:
+        """The closed-form solution for a polynomial ``thrust`` [N] (eq. 1.9), with its
+        particular solution (:func:`particular_solution`)."""
+        return cls(slope, intercept, mass, t_start, y_start,
+                   particular_solution(thrust, slope, intercept, mass), thrust=thrust)
 
     @property
     def is_closed_form(self) -> bool:
@@ -404,6 +417,8 @@ class LinearSolution:
         """Speed y(t) [m/s] at times ``t`` [s]."""
         t = check_real("t", t)
         if self.particular is not None:
+            if self.thrust is not None:
+                return _closed_form_speed(self, t)
             c = self.y_start - self.particular(self.t_start)
             return c * np.exp(-self.rate * (t - self.t_start)) + self.particular(t)
         slack = 1e-12 * max(1.0, abs(self.t_start), abs(self.t_stop))
@@ -434,8 +449,78 @@ class LinearSolution:
         return _closed_form_crossings(self, level, self.t_start, t_end, skip_start=at_level)
 
 
-def _closed_form_derivative(sol: LinearSolution, j: int, level: float):
-    """j-th time derivative of ``y(t) - level`` for a closed-form solution."""
+def _phi(z: np.ndarray, top: int) -> np.ndarray:
+    """``phi_n(z) = sum_j z**j / (j + n)!`` for ``n = 0 .. top``, shape ``(top + 1,) +
+    z.shape`` (``docs/closed_form.md``).
+
+    Where ``|z| < (n + 1) / 2`` by the series, whose terms then at least halve; elsewhere
+    by the recurrence ``phi_n = (phi_(n-1) - 1/(n-1)!) / z`` from ``phi_1 = expm1(z)/z``.
+    """
+    shape = z.shape
+    z = np.atleast_1d(z)
+    out = np.empty((top + 1,) + z.shape)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        out[0] = np.exp(z)
+        for n in range(1, top + 1):
+            out[n] = (np.expm1(z) if n == 1 else out[n - 1] - 1.0 / math.factorial(n - 1)) / z
+            near = np.abs(z) < 0.5 * (n + 1)
+            if np.any(near):
+                zs = z[near]
+                term = np.full(zs.shape, 1.0 / math.factorial(n))
+                total = np.zeros(zs.shape)
+                for j in range(60):  # each term at most half the last: 2**-60 left
+                    total += term
+                    term = term * zs / (j + n + 1)
+                out[n][near] = total
+    return out.reshape((top + 1,) + shape)
+
+
+def _closed_form_speed(sol: LinearSolution, t: np.ndarray) -> np.ndarray:
+    """``y(t)`` [m/s] of a closed-form solution as ``y_s exp(-lam tau) + sum_k f_k k!
+    tau**(k+1) phi_(k+1)(-lam tau)``, ``tau = t - t_start``, ``lam = a/m`` and
+    ``(T(t_start + tau) - c)/m = sum_k f_k tau**k`` (``docs/closed_form.md``).
+
+    The same function as ``d exp(-lam t) + Q(t)``, without its cancellation: where the
+    time constant ``1/lam`` is long against ``tau``, ``d`` and ``Q`` are both of the
+    order of ``(m/a)**deg T`` and cancel, and their rounding swamps the speed.
+    """
+    lam = sol.rate
+    tau = t - sol.t_start
+    forcing = (sol.thrust(Polynomial([sol.t_start, 1.0])) - sol.intercept) / sol.mass
+    f = np.atleast_1d(forcing.coef)
+    phi = _phi(-lam * tau, f.size)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = sol.y_start * phi[0]
+        power = tau.copy()
+        for k in range(f.size):
+            y = y + f[k] * math.factorial(k) * power * phi[k + 1]
+            power = power * tau
+    return y
+
+
+def _closed_form_derivative(sol: LinearSolution, j: int, level: float, slow: bool = False):
+    """j-th time derivative of ``y(t) - level`` for a closed-form solution.
+
+    Where the thrust is known, the speed itself (``j = 0``) is :func:`_closed_form_speed`,
+    and with ``slow`` (a time constant longer than the span, where ``d exp + Q``
+    cancels) so are the derivatives, through the ODE: ``y^(j) = (-lam)^j y + sum_i
+    (-lam)^(j-1-i) f^(i)``, ``f = (T - c)/m``. Elsewhere ``d (-lam)^j exp(-lam t) +
+    Q^(j)(t)``, whose terms are then small.
+    """
+    if sol.thrust is not None and (j == 0 or slow):
+        lam = sol.rate
+        forcing = [(sol.thrust - sol.intercept) / sol.mass]
+        for _ in range(j - 1):
+            forcing.append(forcing[-1].deriv())
+
+        def derivative(t):
+            y = float(_closed_form_speed(sol, np.array(t, dtype=float)))
+            value = (-lam) ** j * y
+            for i in range(j):
+                value += (-lam) ** (j - 1 - i) * forcing[i](t)
+            return value - (level if j == 0 else 0.0)
+
+        return derivative
     lam = sol.rate
     c = (sol.y_start - sol.particular(sol.t_start)) * (-lam) ** j
     qj = sol.particular.deriv(j) if j else sol.particular - level
@@ -464,8 +549,10 @@ def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
     # lower derivative is monotone between the roots of the next one.
     order = len(sol.particular.coef)
     edges = [lo, hi]
+    slow = sol.rate * (hi - lo) < 1.0
     for j in range(order - 1, 0, -1):
-        roots = [r for r, _ in _bracketed_roots(_closed_form_derivative(sol, j, level), edges)]
+        roots = [r for r, _ in _bracketed_roots(_closed_form_derivative(sol, j, level, slow),
+                                                edges)]
         edges = sorted({lo, hi, *roots})
     return _bracketed_roots(_closed_form_derivative(sol, 0, level), edges, skip_first=skip_start)
 
@@ -711,7 +798,7 @@ def linear_solution(
     u0 = float(check_finite("u0", u0))
     f, closed = _thrust_and_method(thrust, method)
     if closed:
-        return LinearSolution(a, c, m, t0, u0, particular_solution(f, a, c, m))
+        return LinearSolution.closed_form(f, a, c, m, t0, u0)
     if t_end is None:
         raise ParameterError("the numerical method needs t_end, the end of the time span [s]")
     t_end = float(check_finite("t_end", t_end))
@@ -955,8 +1042,7 @@ def _track_one(bound, lins, p, thrust, closed, t0, y0, t_end, mass, extrapolate,
         else:
             events = [(p[-1], -1)]
         if closed:
-            sol = LinearSolution(a, c, mass, state.t, state.y,
-                                 particular_solution(thrust, a, c, mass))
+            sol = LinearSolution.closed_form(thrust, a, c, mass, state.t, state.y)
             hit = None
             for i, (level, direction) in enumerate(events):
                 at = abs(state.y - level) <= 1e-12 * max(1.0, abs(level))
