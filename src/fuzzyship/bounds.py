@@ -390,6 +390,13 @@ class LinearSolution:
         return cls(slope, intercept, mass, t_start, y_start,
                    particular_solution(thrust, slope, intercept, mass), thrust=thrust)
 
+    @functools.cached_property
+    def forcing_about_start(self) -> np.ndarray:
+        """``f_k`` of ``(T(t_start + tau) - c)/m = sum_k f_k tau**k`` [m/s^(k+2)], for a
+        closed-form solution with its thrust (``docs/closed_form.md``)."""
+        forcing = (self.thrust(Polynomial([self.t_start, 1.0])) - self.intercept) / self.mass
+        return np.atleast_1d(forcing.coef)
+
     @property
     def is_closed_form(self) -> bool:
         """True when the bounds come from the paper's closed forms (eq. 1.9), not numerics."""
@@ -486,8 +493,7 @@ def _closed_form_speed(sol: LinearSolution, t: np.ndarray) -> np.ndarray:
     """
     lam = sol.rate
     tau = t - sol.t_start
-    forcing = (sol.thrust(Polynomial([sol.t_start, 1.0])) - sol.intercept) / sol.mass
-    f = np.atleast_1d(forcing.coef)
+    f = sol.forcing_about_start
     phi = _phi(-lam * tau, f.size)
     with np.errstate(over="ignore", invalid="ignore"):
         y = sol.y_start * phi[0]
