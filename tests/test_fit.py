@@ -188,6 +188,18 @@ def test_steady_runs_do_not_identify_the_mass():
     assert fit.standard_errors["mass"] == np.inf
 
 
+def test_a_ships_steady_run_says_the_mass_is_not_identified():
+    # a new user's first trial: a heavy ship at a steady 5 m/s, with noise. The
+    # integrated equation gives no mass, and a start at 1 kg made the ODE so stiff
+    # that the fit all but stopped; it now starts at a time constant of the run's
+    # length and says what the data do not identify
+    t = np.linspace(0.0, 1200.0, 601)
+    u = 5.0 + np.random.default_rng(0).normal(0.0, 0.02, t.size)
+    fit = fit_trial(t, u, thrust=165820.0)
+    assert not fit.success and "'mass'" in fit.message
+    assert fit.standard_errors["mass"] == np.inf
+
+
 def test_quadratic_law():
     truth = fs.PowerLaw(20.0, 2.0)
     fit = fit_trial(boat_runs(truth, seed=3), law="quadratic", mass=BOAT_MASS, u0="fit")

@@ -763,9 +763,19 @@ def _starting_point(runs, law, degree, mass, propeller):
     if u_ref == 0.0:
         raise ParameterError("every speed sample is 0 m/s; the trial shows no motion to fit")
     m0, coef, ell = _integral_start(runs, law, degree, mass, propeller)
-    # guard a degenerate start (a flat run, a tiny window): a positive mass and force
-    if mass is None and not m0 > 0:
-        m0 = 1.0
+    if mass is None:
+        # A run without a visible transient (a steady run, a tiny window) gives no or a
+        # tiny mass. Start instead where the time constant m/R' is the longest run's
+        # length: a mass of 1 kg made a ship's ODE so stiff that the fit's explicit
+        # integrator all but stopped. The fit then says the mass is not identified.
+        duration = max(r.time[-1] - r.time[0] for r in runs)
+        if law == "polynomial":
+            slope = float(sum(k * c * u_ref ** (k - 1) for k, c in enumerate(coef, 1)))
+        else:
+            slope = float(coef[0]) * ell * u_ref ** (ell - 1.0)
+        floor = 1e-3 * slope * duration  # time constants shorter than this are unseen
+        if not m0 > floor:
+            m0 = slope * duration if slope > 0 else 1.0
     if law == "polynomial":
         terms = np.array([c * u_ref**k for k, c in enumerate(coef, 1)])
         f_ref = float(terms.sum()) if terms.sum() > 0 else 1.0
