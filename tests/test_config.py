@@ -245,23 +245,26 @@ def test_uncertainty_section_in_the_file_units(tmp_path):
     data["regimes"][0].pop("tune")
     data["regimes"][1]["membership"]["params"] = [8.0, 12.0, 20.0, 20.0]
     data.pop("manoeuvres")
-    data["uncertainty"] = {"resistance_factor": [0.9, 1.15], "mass": [1.0, 1.2],
+    data["uncertainty"] = {"resistance_factor": [0.9, 1.15], "mass": [1000.0, 1200.0],
                            "disturbance_force": [-0.05, 0.05], "current": [-1.0, 0.0],
                            "wake_fraction": [0.05, 0.15], "thrust_deduction": [0.05, 0.2]}
     model = load_model(write(tmp_path, data))
     unc = model.uncertainty
     got = {name: tuple(float(x) for x in getattr(unc, name)) for name in UNCERTAINTY_KEYS}
-    assert got == {"resistance_factor": (0.9, 1.15), "mass": (1000.0, 1200.0),
+    assert got == {"resistance_factor": (0.9, 1.15), "mass": (1e6, 1.2e6),
                    "disturbance_force": (-50.0, 50.0), "current": (-KNOT, 0.0),
                    "wake_fraction": (0.05, 0.15), "thrust_deduction": (0.05, 0.2)}
     # written in SI, read back to the same intervals
     again = load_model(save_model(model, tmp_path / "si.yaml"))
     models_equal(model, again)
     assert yaml.safe_load((tmp_path / "si.yaml").read_text())["uncertainty"]["mass"] == [
-        1000.0, 1200.0]
+        1e6, 1.2e6]
     # an empty section is no uncertainty; the simulation then carries the family
     data["uncertainty"] = {}
     assert load_model(write(tmp_path, data)).uncertainty is None
+    # a mass interval 1,000 times off the ship's (in kg, in a file of tonnes) is named
+    data["uncertainty"] = {"mass": [1.0, 1.2]}
+    expect_error(write(tmp_path, data), "uncertainty.mass", r"1000 times smaller.*units")
 
 
 def test_uncertainty_is_written_after_the_propeller_and_only_its_keys(tmp_path):

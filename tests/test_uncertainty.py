@@ -281,3 +281,17 @@ def test_which_curves_increase_by_construction():
     assert fs.TabulatedResistance([0.0, 1.0, 2.0], [0.0, 1.0, 4.0]).increasing
     assert not fs.CallableResistance(lambda u: u * abs(u), domain=(0.0, 5.0),
                                      derivative_bound=10.0).increasing
+
+
+@pytest.mark.parametrize("mass", [(2.2e4, 2.4e4), (2.2e8, 2.4e9)])
+def test_a_mass_interval_an_order_of_magnitude_off_is_a_slip_of_units(ship, mass):
+    # a new user's report: tonnes given as kg made a ship 1,000 times lighter, silently
+    # (the interval replaces the model's mass)
+    with pytest.raises(ParameterError, match=r"times (smaller|larger) than the total mass of "
+                                             r"model .*tonnes given as kg"):
+        ship.simulate(1e5, np.linspace(0.0, 10.0, 3), 5.0,
+                      uncertainty=Uncertainty(mass=mass))
+    # a loaded ship, 30 % heavier, is a ship
+    m = ship.total_mass
+    assert ship.simulate(1e5, np.linspace(0.0, 10.0, 3), 5.0,
+                         uncertainty=Uncertainty(mass=(1.2 * m, 1.4 * m))).ok

@@ -104,7 +104,8 @@ class Uncertainty:
         ``k`` [-], > 0: the true resistance is ``k R(u - u_c)``.
     mass : (float, float), optional
         Total mass ``m`` [kg], added mass included, > 0. It replaces the model's
-        ``mass + added_mass``.
+        ``mass + added_mass``, and its midpoint must lie within a factor of 10 of it
+        (:meth:`check`: further off is a slip of units, not a ship).
     disturbance_force : (float, float), optional
         Bounds [N] of any time-varying extra force ``d(t)`` on the hull.
     current : (float, float), optional
@@ -258,6 +259,24 @@ class Uncertainty:
             interval (``low == high``), such as a known current, needs neither a linear
             ``K_T`` nor an increasing curve: there is nothing to take a worst case over.
         """
+        if self.mass is not None:
+            # it replaces the model's mass: an order of magnitude off is a slip of
+            # units (tonnes as kg), not a loaded ship, and would otherwise go unseen
+            own = float(model.total_mass)
+            mid = 0.5 * (np.asarray(self.mass[0]) + np.asarray(self.mass[1]))
+            ratio = mid / own
+            if np.any((ratio > _MASS_FACTOR) | (ratio < 1.0 / _MASS_FACTOR)):
+                worst = float(np.ravel(ratio)[np.argmax(np.abs(np.log(np.ravel(ratio))))])
+                error = ParameterError(
+                    f"uncertainty mass = {_show(self._given('mass'))} kg is "
+                    f"{worst if worst > 1 else 1 / worst:.0f} times "
+                    f"{'larger' if worst > 1 else 'smaller'} than the total mass of model "
+                    f"{model.name!r}, {own:.6g} kg (mass + added_mass), which it replaces: "
+                    "check its units (tonnes given as kg?); its midpoint must lie within a "
+                    f"factor of {_MASS_FACTOR:g} of that mass"
+                )
+                error.key = "uncertainty.mass"
+                raise error
         prop = model.propeller
         for name in ("wake_fraction", "thrust_deduction"):
             if getattr(self, name) is not None and prop is None:
@@ -296,6 +315,11 @@ class Uncertainty:
                         f"curve decreases near u = {falls:.6g} m/s, and so does a "
                         "supporting line somewhere"
                     )
+
+
+#: How far [-] an uncertainty's mass interval may lie from the model's own total mass,
+#: as a factor on its midpoint: beyond it, a slip of units is far likelier than a ship.
+_MASS_FACTOR = 10.0
 
 
 def current_interval_reason(model, uncertainty: Uncertainty) -> str:
