@@ -48,3 +48,28 @@ def test_the_five_lines_print_what_the_readme_says():
     for got, want in zip(words[:4], expected[:4], strict=True):
         assert f"{float(got):.4f}" == want, (words, expected)
     assert words[4] == expected[4] == "True"
+
+
+def test_every_python_block_runs_in_order_as_a_new_user_pastes_them():
+    # a new user's report: a block rebound `ship` to CyberShip II, and every later block
+    # (written for the container ship) failed. Run them all, in order, in one namespace
+    import pytest
+
+    for extra in ("control", "casadi", "gymnasium"):
+        pytest.importorskip(extra)
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert len(blocks) >= 8
+    namespace: dict = {}
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            for i, block in enumerate(blocks):
+                exec(compile(block, f"README.md, python block {i}", "exec"), namespace)
+    finally:
+        os.chdir(cwd)
+        plt.close("all")
+    # and the gymnasium block's claim: the step's speed is inside its bounds
+    info, obs = namespace["info"], namespace["obs"]
+    assert info["speed_lower"] <= obs[0] <= info["speed_upper"]
