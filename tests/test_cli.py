@@ -430,7 +430,7 @@ def test_montecarlo_refuses_an_existing_folder_without_force(capsys, tmp_path):
     (["-n", "0"], "--scenarios must be >= 1, got 0"),
     (["-n", "5", "--chunk-size", "0"], "--chunk-size must be >= 1, got 0"),
     (["-n", "5", "--duration", "-1"], "--duration must be > 0 [s], got -1.0"),
-    (["-n", "5", "--u0", "12"], "u0 = 12.0 m/s is outside"),
+    (["-n", "5", "--u0", "12"], "--u0 12 m/s is outside the model's speed_range [0, 10] m/s"),
 ])
 def test_montecarlo_bad_options_exit_2(capsys, tmp_path, argv, message):
     code, _, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-o", tmp_path / "mc",
@@ -865,3 +865,35 @@ def test_simulate_rpm_at_the_limit_is_accepted_and_nan_u0_refused(capsys, tmp_pa
                        "--duration", "10", "-o", tmp_path / "n")
     assert code == EXIT_INPUT
     assert_one_line_error(err, "--u0 must be a finite speed, got nan")
+
+
+def test_montecarlo_answers_in_the_files_units(capsys, tmp_path):
+    # a new user's report: --u0 was read in knots, but the table, the CSV and the
+    # errors came back in m/s
+    import numpy as np
+
+    from fuzzyship.montecarlo import draw_scenarios, monte_carlo
+
+    path = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    code, out, err = run(capsys, "montecarlo", path, "-n", "6", "-o", tmp_path / "mc",
+                         "--seed", "2", "--duration", "30", "--u0", "4", "--no-progress")
+    assert code == EXIT_OK, err
+    assert "final speed [knots]" in out and "knots; 0 scenarios" in out
+    with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert {"u0_kn", "thrust_kN", "final_nominal_kn", "numerical_margin_kn"} <= set(rows[0])
+    assert all(float(r["u0_kn"]) == 4.0 for r in rows)
+    # the same draw in Python, in SI, converted once
+    model = load_model(path)
+    drawn = draw_scenarios(model, 6, seed=2, u0=4.0 * KNOT)
+    res = monte_carlo(model, np.array([0.0, 30.0]), **drawn, outputs="summary")
+    np.testing.assert_allclose([float(r["final_nominal_kn"]) for r in rows],
+                               res.final.nominal / KNOT, rtol=1e-9)
+    np.testing.assert_allclose([float(r["thrust_kN"]) for r in rows], drawn["thrust"] / 1e3,
+                               rtol=1e-9)
+    # an out-of-range start is named in the unit it was given in
+    code, _, err = run(capsys, "montecarlo", path, "-n", "6", "-o", tmp_path / "mc2",
+                       "--u0", "40")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "fuzzyship montecarlo: error:",
+                          "--u0 40 knots is outside the model's speed_range [0, 19] knots")

@@ -586,6 +586,33 @@ def cmd_paper(args) -> int:
     return EXIT_OK
 
 
+#: The quantity of each Monte Carlo column that carries one, by the column's name
+#: (:meth:`fuzzyship.montecarlo.MonteCarloResult.table`; parameters without a suffix).
+_MC_QUANTITY = {"current": "speed", "disturbance_force": "force", "mass": "mass"}
+_SI_SUFFIX = {"speed": "_m_s", "force": "_N"}
+
+
+def _in_file_units(cols: dict, units: _Units) -> dict:
+    """The Monte Carlo table with its speeds, forces and masses in the file's units, the
+    unit in each converted column's name (``u0_kn``, ``thrust_kN``, ``mass_tonnes``); an
+    SI file's columns are returned as they are."""
+    out = {}
+    for name, value in cols.items():
+        quantity, base = None, name
+        for q, suffix in _SI_SUFFIX.items():
+            if name.endswith(suffix):
+                quantity, base = q, name[: -len(suffix)]
+        stem = name.removesuffix("_low").removesuffix("_high")
+        if quantity is None and stem in _MC_QUANTITY:
+            quantity = _MC_QUANTITY[stem]
+        if quantity is None or units.si(quantity):
+            out[name] = value
+            continue
+        tag = units.tag(quantity) if quantity == "speed" else units.name[quantity]
+        out[f"{base}_{tag}"] = np.asarray(value, dtype=float) / units.factor[quantity]
+    return out
+
+
 def cmd_montecarlo(args) -> int:
     """``fuzzyship montecarlo``: many members of an uncertain family, with a summary."""
     from .config import UNITS
@@ -604,7 +631,15 @@ def cmd_montecarlo(args) -> int:
                              "montecarlo.csv and montecarlo.png")
     loaded = _load(args.config)
     model = loaded.model
-    u0 = None if args.u0 is None else args.u0 * UNITS["speed"][loaded.units["speed"]]
+    units = _Units(loaded.units)
+    speed_unit, s = units.spec("speed")
+    u0 = None
+    if args.u0 is not None:
+        u0 = args.u0 * UNITS["speed"][loaded.units["speed"]]
+        lo, hi = model.speed_range
+        if not lo <= u0 <= hi:  # said in the unit it was given in
+            raise FuzzyshipError(f"--u0 {args.u0:g} {speed_unit} is outside the model's "
+                                 f"speed_range [{lo / s:g}, {hi / s:g}] {speed_unit}")
     drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
     t = np.array([0.0, args.duration])
     progress = args.progress
@@ -637,7 +672,7 @@ def cmd_montecarlo(args) -> int:
     # the files first, so that a closed stdout (`| head`) cannot lose them
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "montecarlo.csv"
-    cols = res.table()
+    cols = _in_file_units(res.table(), units)
     fmt = ["%d" if k in ("scenario", "ok") else "%.10g" for k in cols]
     data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()])
     np.savetxt(csv, data, fmt=fmt, delimiter=",", header=",".join(cols), comments="")
@@ -647,15 +682,17 @@ def cmd_montecarlo(args) -> int:
     except ImportError as exc:  # plotting is optional: the numbers are what matter
         print(f"warning: no figure written ({exc})", file=sys.stderr)
     else:
-        written.append(save_montecarlo_figure(res, out / "montecarlo.png"))
+        written.append(save_montecarlo_figure(res, out / "montecarlo.png",
+                                              speed_unit=units.spec("speed")))
     bad = int(np.count_nonzero(~res.ok))
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
           f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
-    rows = [(name, *(f"{q:.4f}" for q in np.quantile(line, [0.0, 0.05, 0.5, 0.95, 1.0])))
+    rows = [(name, *(f"{q / s:.4f}" for q in np.quantile(line, [0.0, 0.05, 0.5, 0.95, 1.0])))
             for name, line in zip(("nominal", "lower", "upper"), res.final, strict=True)]
-    print(_table(rows, ["final speed [m/s]", "min", "5 %", "median", "95 %", "max"]))
-    print(f"widest final band {float(np.max(res.final.upper - res.final.lower)):.4g} m/s; "
+    print(_table(rows, [f"final speed [{speed_unit}]", "min", "5 %", "median", "95 %", "max"]))
+    widest = float(np.max(res.final.upper - res.final.lower))
+    print(f"widest final band {widest / s:.4g} {speed_unit}; "
           f"{bad:,} scenarios whose bounds left the speed range")
     print("wrote " + " and ".join(str(p) for p in written))
     return EXIT_GUARANTEE if bad else EXIT_OK

@@ -764,7 +764,8 @@ def paper_figures(num: int = 801) -> dict[str, Figure]:
 # -- Monte Carlo -------------------------------------------------------------------------
 
 
-def plot_final_histogram(result, ax=None, *, bins: int = 60, ok_only: bool = False):
+def plot_final_histogram(result, ax=None, *, bins: int = 60, ok_only: bool = False,
+                         speed_unit=None):
     """Distribution of the final speeds of a Monte Carlo run, with its bounds'.
 
     The nominal final speeds are a filled histogram; the lower and upper bounds' are
@@ -781,18 +782,22 @@ def plot_final_histogram(result, ax=None, *, bins: int = 60, ok_only: bool = Fal
         Bins over the range of all three.
     ok_only : bool
         Only the scenarios whose bounds stayed in the speed range (``result.ok``).
+    speed_unit : None, str or (str, float)
+        Unit of the speed axis (see :func:`unit_spec`), e.g. ``'knots'``; default m/s.
 
     Returns
     -------
     dict
         ``nominal``, ``lower``, ``upper`` (the patches of each histogram, as returned
-        by :meth:`matplotlib.axes.Axes.hist`) and ``edges`` (the bin edges [m/s]).
+        by :meth:`matplotlib.axes.Axes.hist`) and ``edges`` (the bin edges, in the
+        axis's unit).
     """
+    unit_name, factor = unit_spec(speed_unit, "speed")
     ax = _axes(ax)
     if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
         raise ParameterError(f"bins must be a positive integer, got {bins!r}")
     keep = np.asarray(result.ok, dtype=bool) if ok_only else slice(None)
-    nominal, lower, upper = (np.asarray(a, dtype=float)[keep] for a in result.final)
+    nominal, lower, upper = (np.asarray(a, dtype=float)[keep] / factor for a in result.final)
     finite = np.concatenate([x[np.isfinite(x)] for x in (nominal, lower, upper)])
     if finite.size == 0:
         raise ParameterError("no finite final speed to draw")
@@ -809,7 +814,7 @@ def plot_final_histogram(result, ax=None, *, bins: int = 60, ok_only: bool = Fal
                            linestyle="--", linewidth=1.2, label="guaranteed lower bound")[2]
     art["upper"] = ax.hist(upper, bins=edges, histtype="step", color="navy",
                            linestyle=":", linewidth=1.4, label="guaranteed upper bound")[2]
-    ax.set_xlabel(f"final speed u(t = {float(result.t[-1]):g} s) [m/s]")
+    ax.set_xlabel(f"final speed u(t = {float(result.t[-1]):g} s) [{unit_name}]")
     ax.set_ylabel("scenarios per bin")
     title = f"{getattr(result.model, 'name', 'ship')}: final speeds"
     if bad and not ok_only:
