@@ -250,6 +250,10 @@ def test_simulate_a_programme_given_on_the_command_line(capsys, tmp_path):
      "--times needs one time [s] per --thrust value: got 1 times for 2 values"),
     (["--thrust", "1e5", "--rpm", "60", "--u0", "1", "--duration", "9"],
      "give either --thrust or --rpm, not both"),
+    # a new user's report: without --thrust or --rpm these were silently ignored
+    (["--duration", "100", "--u0", "5", "--times", "0", "50"],
+     "--times, --u0 and --duration shape a programme given with --thrust or --rpm"),
+    (["--u0", "5"], "--u0 shapes a programme given with --thrust or --rpm"),
 ])
 def test_command_line_programme_errors_exit_2(capsys, tmp_path, argv, message):
     code, _, err = run(capsys, "simulate", CONFIGS / "container_ship.yaml", "-o",

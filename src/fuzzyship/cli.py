@@ -418,6 +418,16 @@ def cmd_simulate(args) -> int:
     runs = tuple(_Run.of(m) for m in (loaded.manoeuvres or standard_manoeuvres(model)))
     if args.thrust is not None or args.rpm is not None:
         runs = (_command_line_run(args, units, model),)
+    else:
+        # they shape a programme given here; without one they would be ignored
+        given = [name for name, value in (("--times", args.times), ("--u0", args.u0),
+                                          ("--duration", args.duration)) if value is not None]
+        if given:
+            raise FuzzyshipError(
+                f"{', '.join(given[:-1]) + ' and ' if len(given) > 1 else ''}{given[-1]} "
+                f"{'shapes' if len(given) == 1 else 'shape'} a "
+                "programme given with --thrust or --rpm; without one, simulate runs the "
+                "file's manoeuvres, from their own start speeds and durations")
     if args.manoeuvre:
         names = [m.name for m in runs]
         unknown = [w for w in args.manoeuvre if w not in names]
