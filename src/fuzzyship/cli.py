@@ -377,14 +377,15 @@ def _command_line_run(args, units: _Units, model) -> _Run:
                 f"{args.config}; give shaft speeds within +-{top * 60.0:.10g} rpm"
             )
         kind, programme = "shaft_speed", rpm_as_shaft_speed(programme)
-    if not math.isfinite(args.u0):
-        raise FuzzyshipError(f"--u0 must be a finite speed, got {args.u0}")
-    u0 = args.u0 * units.factor["speed"]
+    start = 0.0 if args.u0 is None else args.u0
+    if not math.isfinite(start):
+        raise FuzzyshipError(f"--u0 must be a finite speed, got {start}")
+    u0 = start * units.factor["speed"]
     lo, hi = model.speed_range
     if not lo <= u0 <= hi:
         name, factor = units.spec("speed")
         raise FuzzyshipError(
-            f"--u0 {args.u0:g} {name} is outside the speed_range [{lo / factor:.6g}, "
+            f"--u0 {start:g} {name} is outside the speed_range [{lo / factor:.6g}, "
             f"{hi / factor:.6g}] {name} of {args.config}"
         )
     return _Run("command line", kind, programme, u0, args.duration)
@@ -880,9 +881,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--times", type=float, nargs="+", metavar="S",
                    help="corner times [s] of --thrust/--rpm, non-decreasing; a repeated time "
                         "is a jump, e.g. --times 0 10 10 --thrust 1e5 1e5 3e5 (default: 0)")
-    p.add_argument("--u0", type=float, default=0.0,
+    p.add_argument("--u0", type=float, default=None,
                    help="start speed for --thrust/--rpm [config speed unit, m/s by default] "
-                        "(default: %(default)s)")
+                        "(default: 0.0)")
     p.add_argument("--duration", type=float,
                    help="simulated time for --thrust/--rpm [s] (default: none, required "
                         "with them)")
