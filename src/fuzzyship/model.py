@@ -1482,7 +1482,12 @@ class SurgeModel:
         li = blend.line_index(line)
         if dt is not None:
             dt = check_positive("dt", dt)
-        u0 = float(self.check_speed(u0, "u0"))
+        speed = self.check_speed(u0, "u0")
+        if speed.size != 1:
+            raise ParameterError(
+                f"u0 must be one operating speed [m/s], got an array of shape {speed.shape}; "
+                "call jacobian once per speed (local_models() gives every rule's model)")
+        u0 = float(speed.reshape(()))
         m = self.total_mass
         r0 = float(blend.evaluate(self.table, u0, li))
         dr = float(blend.evaluate(self.table, u0, li, slope=True)[1])
