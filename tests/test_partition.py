@@ -342,3 +342,23 @@ def test_staggered_draft_takes_a_replacement_reach():
     assert calls and calls[0] == 0.0
     assert_allclose(draft, staggered_draft(curve, 0.0, 15.0, 0.05), rtol=0, atol=0)
     assert_allclose(repair_nodes(curve, draft, 0.05), rule_nodes(curve, 0.0, 15.0, 0.05))
+
+
+def test_a_loose_derivative_bound_that_leaves_no_room_says_so():
+    # a new user's report: an honest but loose bound L made the model fail to build with
+    # only "no interval ... meets tolerance"; the certificate's widening is the cause
+    import fuzzyship as fs
+
+    regimes = [fs.Regime("a", fs.Membership("trapmf", (0, 0, 3, 6))),
+               fs.Regime("b", fs.Membership("trapmf", (3, 6, 10, 10)))]
+
+    def build(bound):
+        return fs.SurgeModel(
+            mass=500.0, curve=fs.CallableResistance(lambda u: 100 * u * np.abs(u),
+                                                    domain=(0, 10), derivative_bound=bound),
+            speed_range=(0, 10), tolerance=0.05, regimes=regimes)
+
+    with pytest.raises(ParameterError, match=r"meets tolerance 0\.05 m/s; the curve's "
+                                             r"derivative bound \(400000 N s/m.*callable"):
+        build(4e5)
+    assert build(2e3).certified  # |R'| <= 2,000 N s/m on [0, 10] m/s: a tight bound builds

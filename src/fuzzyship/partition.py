@@ -103,9 +103,16 @@ def reach(curve, start: float, upper: float, tolerance: float) -> float:
         else:
             bad = mid
     if good <= start:
-        raise ParameterError(
-            f"no interval starting at {start!r} m/s meets tolerance {tolerance!r} m/s"
-        )
+        message = f"no interval starting at {start!r} m/s meets tolerance {tolerance!r} m/s"
+        bound = getattr(curve, "slope_bound", lambda a, b: None)(start, upper)
+        if bound is not None:
+            # the certificate's widening, not the curve, may be what does not fit
+            message += (
+                f"; the curve's derivative bound ({bound:.6g} N s/m on [{start!r}, "
+                f"{upper!r}] m/s) widens every line by up to half that slope times the "
+                "spacing of its samples (docs/ts_model.md §4): give derivative_bound as a callable "
+                "(u_a, u_b) -> L, tight on each interval, or a larger tolerance")
+        raise ParameterError(message)
     return good
 
 

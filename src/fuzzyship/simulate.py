@@ -1017,7 +1017,8 @@ def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) 
                        "estimate")
     if not getattr(model.curve, "certified", True):
         reasons.append("resistance curve not certified: its supporting lines are checked at "
-                       "samples only (give CallableResistance a derivative bound)")
+                       "samples only (wrap it as CallableResistance(curve, domain=..., "
+                       "derivative_bound=L) with a bound L [N s/m] on |dR/du|)")
     shapes = {getattr(r.membership, "shape", None) for r in model.regimes}
     if not shapes <= {"trimf", "trapmf"}:
         reasons.append("memberships other than trimf/trapmf: no proved derivative bounds of "
