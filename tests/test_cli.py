@@ -901,3 +901,18 @@ def test_montecarlo_answers_in_the_files_units(capsys, tmp_path):
     assert code == EXIT_INPUT
     assert_one_line_error(err, "fuzzyship montecarlo: error:",
                           "--u0 40 knots is outside the model's speed_range [0, 19] knots")
+
+
+def test_a_warning_is_one_line_once(capsys, tmp_path):
+    # a new user's report: a Holtrop ship checked past Fn 0.45 printed the same warning
+    # seven times, each with a source path inside the library
+    text = (CONFIGS / "holtrop_example.yaml").read_text()
+    data = yaml.safe_load(text)
+    data["speed_range"] = [0.0, 25.0]
+    data["regimes"][-1]["membership"]["params"][2:] = [25.0, 25.0]
+    code, _, err = run(capsys, "check", write(tmp_path, data, "fast.yaml"))
+    assert code == EXIT_OK, err
+    lines = err.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("fuzzyship check: warning: HoltropMennen: speeds above")
+    assert ".py" not in lines[0]

@@ -17,6 +17,7 @@ Exit codes: 0 success, 1 a guarantee did not hold (a bound left the speed range)
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
@@ -1024,6 +1025,25 @@ def _one_line(text) -> str:
     return " ".join(str(text).split())
 
 
+@contextlib.contextmanager
+def _one_line_warnings(command: str):
+    """Show each distinct warning once, as one line naming the command, not Python's
+    two lines with a source path inside the library (a hull-particular warning is
+    raised at every evaluation of the curve)."""
+    seen = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = f"fuzzyship {command}: warning: {_one_line(message)}"
+        if text not in seen:
+            seen.add(text)
+            print(text, file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", UserWarning)  # deduplicated here, by message
+        warnings.showwarning = show
+        yield
+
+
 def main(argv=None) -> int:
     """Run the console script with ``argv`` (default ``sys.argv[1:]``); return the exit
     code instead of exiting, so that it can be called from Python and tests."""
@@ -1032,7 +1052,8 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help, --version and usage errors (exit 2)
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     try:
-        return args.func(args)
+        with _one_line_warnings(args.command):
+            return args.func(args)
     except FuzzyshipError as exc:
         if len(getattr(exc, "problems", ())) > 1:
             # every problem of a file at once, one per line as ConfigError.several
