@@ -459,6 +459,8 @@ ERRORS = [
      "it is quoted, so YAML reads it as text: write 2.3 without quotes"),
     ("mass with unit", _set(["mass"], "150 tonnes"), "mass",
      "declare the unit once under 'units:'"),
+    ("mass with a bare exponent", _set(["mass"], "2.3e"), "mass",
+     "ends in an exponent without digits: write 2.3, or for example 2.3e3"),
     ("mass bool", _set(["mass"], True), "mass", "must be a number, got True"),
     ("mass list", _set(["mass"], [1.0]), "mass", "must be a number"),
     ("speed_range scalar", _set(["speed_range"], 10.0), "speed_range", "must be a list of"),

@@ -373,6 +373,11 @@ def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
         hint = ""
         if isinstance(value, str) and _NUMBER_LIKE.match(value.strip()):
             hint = f"; it is quoted, so YAML reads it as text: write {value.strip()} without quotes"
+        elif isinstance(value, str) and value.strip()[-1:] in "eE" and _NUMBER_LIKE.match(
+                value.strip()[:-1]):
+            number = value.strip()[:-1]
+            hint = (f"; it ends in an exponent without digits: write {number}, or for "
+                    f"example {number}e3 for {float(number) * 1e3:g}")
         elif isinstance(value, str) and _WITH_UNIT.match(value.strip()):
             number, unit = _WITH_UNIT.match(value.strip()).groups()
             hint = (f"; numbers carry no unit in the file: write {number} and declare the "

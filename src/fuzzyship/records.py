@@ -36,7 +36,7 @@ quantity   bare name means         suffixes
 A bare name means the unit in the table's second column, unless ``units=`` (a mapping
 such as ``{"u": "knots"}``) declares another; a column may not carry a unit both ways. Unit
 names are case-sensitive (``kn`` is knots, ``kN`` kilonewtons). A column named like a
-quantity with an unknown suffix (``u_mph``) is refused; any other column (``heading``,
+quantity with an unknown suffix (``u_fps``) is refused; any other column (``heading``,
 ``wind_speed``) is ignored. A comment line declaring units (``# units: ...``) is
 refused rather than silently ignored, since this format reads units only from the
 column names: keeping them there means a spreadsheet or ``pandas.read_csv`` that drops

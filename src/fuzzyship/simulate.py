@@ -205,7 +205,8 @@ class SimulationResult:
         return self.nominal - self.reference
 
     def regime_time(self) -> dict[str, float]:
-        """Seconds the nominal speed spends in each regime (largest weight) [s]."""
+        """Seconds the nominal speed spends in each regime (largest weight) [s]; for a
+        batch, the mean over its scenarios."""
         self.require_trajectories("regime_time")
         model = self.model
         lo, hi = model.speed_range
@@ -768,6 +769,10 @@ def simulate(
         :class:`~fuzzyship.controllers.SpeedFeedback` (a callable is ``t -> n``); needs
         ``model.propeller``, which turns it into net thrust at each line's own speed.
         Use :func:`~fuzzyship.propulsion.rpm_to_rev_per_s` for a shaft speed in rpm.
+        Beyond the propeller's ``max_rpm``, a constant, samples or a Programme are
+        refused (a DomainError), but a callable's values are only seen inside the
+        integration and are held at the limit there (as the propeller's
+        ``thrust_function`` does): check a callable's range yourself.
     rpm : float, array_like, Programme or callable, optional
         Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead. It
         still works, with a :class:`~fuzzyship.errors.DeprecatedSpellingWarning`;
