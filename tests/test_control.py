@@ -352,3 +352,56 @@ def test_disturbance_and_current_inputs(ship, which):
     np.testing.assert_allclose(np.atleast_2d(resp.outputs), ref.y, rtol=0, atol=SPEED_ATOL)
     # without the flag, the same system as before
     assert fc.to_nlsys(ship, which=which).input_labels == ["thrust"]
+
+
+def test_thrust_statesp_holds_beyond_the_propellers_top_speed(ship):
+    # a hostile review: above the 160 rpm steady speed (about 16.75 m/s) the thrust-input
+    # linearization raised, since it worked out a shaft speed it does not need
+    system, point = fc.to_statesp(ship, 16.9)
+    assert point.shaft_speed is None and point.speed == 16.9
+    np.testing.assert_allclose(system.A, ship.jacobian(16.9).A, rtol=0, atol=0)
+    with pytest.raises(DomainError, match="max_shaft_speed|max_rpm|beyond"):
+        fc.to_statesp(ship, 16.9, input="shaft_speed")
+
+
+def test_range_exits_finds_where_a_response_left_the_range(ship):
+    # a hostile review: driven past 17 m/s, the exported plant ran on to 21.9 m/s along
+    # the blend's extension without a word, where simulate holds and reports the exit.
+    # The plant cannot tell a trial stage from the solution; range_exits checks the
+    # solution, and finds the exit simulate finds
+    import control as ct
+
+    t = np.linspace(0.0, 600.0, 601)
+    for which, names in (("nominal", ["nominal"]), ("bounds", ["nominal", "lower", "upper"])):
+        resp = _respond(fc.to_nlsys(ship, which=which), t, np.full_like(t, 3e6),
+                        [16.0] * len(names))
+        exits = fc.range_exits(ship, resp)
+        assert [e.trajectory for e in exits] == names
+        assert all(e.speed == 17.0 for e in exits)
+    res = quiet_simulate(ship, 3e6, t, 16.0)
+    (nominal,) = [e for e in res.exits if e.trajectory == "nominal"]
+    assert abs(exits[0].time - nominal.time) < 0.05  # outputs 1 s apart, interpolated
+    # held just below the top of the range: none, with python-control's default tolerances
+    hold = float(ship.thrust_for_speed(16.99))
+    resp = ct.input_output_response(fc.to_nlsys(ship), t, np.full_like(t, hold), X0=[16.0])
+    assert fc.range_exits(ship, resp) == ()
+    # under a current, the speed through the water is what must stay in the range: a
+    # head current of 2 m/s from t = 300 s takes 15.5 m/s past 17 through the water
+    plant = fc.to_nlsys(ship, disturbance=True)
+    current = np.where(t < 300.0, 0.0, -2.0)
+    inputs = np.vstack([np.full_like(t, float(ship.thrust_for_speed(15.5))),
+                        np.zeros_like(t), current])
+    resp = _respond(plant, t, inputs, [15.5])
+    (exit_,) = fc.range_exits(ship, resp)
+    assert exit_.trajectory == "nominal" and exit_.speed == 17.0
+    assert 299.0 <= exit_.time <= 300.0
+
+
+def quiet_simulate(model, thrust, t, u0):
+    import warnings
+
+    from fuzzyship.errors import DomainWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)
+        return model.simulate(thrust, t, u0)

@@ -44,10 +44,18 @@ from typing import NamedTuple
 import numpy as np
 
 from . import blend
-from .errors import ParameterError, check_finite, join, warn_deprecated
+from .errors import (
+    DomainError,
+    DomainExit,
+    ParameterError,
+    check_finite,
+    join,
+    warn_deprecated,
+)
 from .propulsion import RPM_INPUT_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
 
-__all__ = ["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys", "OperatingPoint"]
+__all__ = ["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys", "OperatingPoint",
+           "range_exits"]
 
 _WHICH = ("nominal", "bounds", "exact")
 _INPUTS = ("thrust", "shaft_speed")
@@ -67,7 +75,9 @@ class OperatingPoint(NamedTuple):
     thrust : float
         Net thrust ``T0 = R_nom(u0)`` [N] that holds it.
     shaft_speed : float or None
-        Shaft speed [rev/s] that gives ``T0`` at ``u0``; None without a propeller.
+        Shaft speed [rev/s] that gives ``T0`` at ``u0``; None without a propeller, or,
+        for a thrust input, where that shaft speed is beyond the propeller's
+        ``max_rpm``.
     """
 
     speed: float
@@ -165,10 +175,12 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
 
     Notes
     -----
-    The update function evaluates the blend without a range check (trial stages of an
-    adaptive solver may step just past an edge; the edge rules are then extrapolated,
-    as in :mod:`fuzzyship.simulate`). A speed outside ``model.speed_range`` is not
-    bounded: check the response against the range before trusting the bounds.
+    The update function evaluates the blend past the range's ends too (trial stages of
+    an adaptive solver may step just past an edge; the edge rules are then extrapolated,
+    as in :mod:`fuzzyship.simulate`, and a stage of a loose solver can overshoot an
+    edge by far more than rounding, so the plant itself cannot tell an exit from a
+    trial). A speed outside ``model.speed_range`` is not bounded: check the response
+    with :func:`range_exits` before trusting the bounds.
 
     The bounds enclose the true speed for an *exogenous* thrust input. With feedback,
     each bound must see the thrust evaluated at its own speed (comparison principle):
@@ -234,6 +246,60 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     )
 
 
+#: The trajectory each state of :func:`to_nlsys` drives, as DomainExit names it.
+_TRAJECTORY_OF_STATE = {"u": "nominal", "u_nominal": "nominal", "u_lower": "lower",
+                        "u_upper": "upper"}
+
+
+def range_exits(model, response) -> tuple[DomainExit, ...]:
+    """Where a response of a :func:`to_nlsys` plant left ``model.speed_range``.
+
+    The plant runs on past the range's ends along the blend's extension, where its
+    lines no longer bound R, and cannot tell a trial stage from the solution, so this
+    checks the solution: one :class:`~fuzzyship.errors.DomainExit` per state that left
+    the range, at its first crossing (interpolated linearly between the outputs around
+    it; the speed through the water ``u - current`` where the plant has a ``current``
+    input).
+
+    Parameters
+    ----------
+    model : SurgeModel
+        The model the plant was made from.
+    response : control.TimeResponseData
+        From :func:`control.input_output_response` of that plant (alone, or the plant's
+        signals of an interconnection, with its state names).
+
+    Returns
+    -------
+    tuple of DomainExit
+        Empty if every state stayed in the range (``scenario`` is 0).
+    """
+    lo, hi = model.speed_range
+    t = np.asarray(response.time, dtype=float)
+    states = np.atleast_2d(np.asarray(response.states, dtype=float))
+    names = list(getattr(response, "state_labels", None) or ["u"] * states.shape[0])
+    inputs = getattr(response, "input_labels", None) or []
+    shift = 0.0
+    if "current" in inputs:
+        shift = np.atleast_2d(np.asarray(response.inputs, dtype=float))[inputs.index("current")]
+    exits = []
+    for name, x in zip(names, states, strict=True):
+        if name not in _TRAJECTORY_OF_STATE:
+            continue  # a controller's state of an interconnection
+        water = x - shift
+        outside = np.flatnonzero((water < lo) | (water > hi))
+        if not outside.size:
+            continue
+        k = int(outside[0])
+        edge = hi if water[k] > hi else lo
+        when = float(t[k])
+        if k > 0 and water[k] != water[k - 1]:
+            when = float(t[k - 1] + (t[k] - t[k - 1]) * (edge - water[k - 1])
+                         / (water[k] - water[k - 1]))
+        exits.append(DomainExit(0, _TRAJECTORY_OF_STATE[name], when, float(edge)))
+    return tuple(exits)
+
+
 def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = None):
     """Jacobian linearization of the nominal TS model at speed ``u0``, as a ``control.ss``.
 
@@ -276,7 +342,12 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
     B = np.array(local.B, dtype=float)  # (1, 1) input matrix [1/kg]
     n0 = None
     if model.propeller is not None:
-        n0 = float(model.propeller.shaft_speed_for(u0, thrust0))
+        try:
+            n0 = float(model.propeller.shaft_speed_for(u0, thrust0))
+        except DomainError:
+            if input != "thrust":
+                raise  # the linearization in shaft speed needs it
+            # beyond max_rpm: a thrust input's linearization holds all the same
     if input != "thrust":
         prop = model.propeller
         A = A + float(prop.dthrust_du(u0, n0)) / model.total_mass
