@@ -334,6 +334,20 @@ def test_tune_nodes_with_membership_parameters():
     assert_guarantees(tuned)
 
 
+def test_tune_nodes_is_never_worse_than_the_memberships_alone():
+    # a hostile review: on the container ship, nodes and memberships together ended
+    # where they began (0 %, 317 of 495 candidates infeasible: the model's own nodes
+    # pack every cell to the tolerance) while the memberships alone gained 7.5 %
+    loaded = load(CONFIGS / "container_ship.yaml")
+    free = list(loaded.tune)
+    _, alone = tune(loaded.model, "resistance", free=free)
+    tuned, both = tune(loaded.model, "resistance", free=free, tune_nodes=True)
+    assert alone.helpful and alone.after < 0.95 * alone.before
+    assert both.helpful and both.after <= alone.after * (1.0 + ROUND_RTOL)
+    assert both.evaluations > alone.evaluations  # both stages are counted
+    assert_guarantees(tuned)
+
+
 def test_explicit_nodes_are_kept_without_tune_nodes():
     nodes = (0.0, 1.5, 3.0, 4.5, 6.0)
     model = small_model(nodes=nodes, tolerance=1.0)

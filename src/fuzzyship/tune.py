@@ -785,7 +785,12 @@ def tune(
     tune_nodes : bool
         Also move the interior rule nodes, each between its neighbours; the end nodes
         follow the regime's support. Candidates whose rules break the tolerance are
-        infeasible. The tuned regimes then carry explicit nodes.
+        infeasible. With free parameters too, the search runs in two stages: the
+        memberships first (their nodes rebuilt for each candidate, as without
+        ``tune_nodes``), then nodes and memberships together from that optimum, so it
+        is never worse than the first; each stage has ``maxiter`` and
+        ``max_evaluations``, and the report counts both. The tuned regimes then carry
+        explicit nodes.
     manoeuvres : sequence of Manoeuvre, optional
         For ``objective='speed'``; default the standard set.
     steps : int
@@ -874,15 +879,37 @@ def tune(
     space = _Space(model, free, tune_nodes)
     best = {"x": space.x0.copy(), "f": before}
     counts = {"evaluations": 0, "infeasible": 0}
+    stages = 0
+    if tune_nodes and free:
+        # The model's own nodes pack every cell to the tolerance, so moving a node or
+        # a support end alone is almost always infeasible: the joint search used to end
+        # where it began. Tune the memberships first, their nodes rebuilt for each
+        # candidate, then the nodes (and the memberships again) from that optimum,
+        # within the first search's bounds: never worse than memberships alone.
+        fixed = [FreeParameters(spec.regime, tuple(spec.free), tuple(
+            space.bounds[k] for k, slot in enumerate(space.slots)
+            if slot[0] == "param" and slot[1] == spec.regime)) for spec in free]
+        first, first_report = tune(
+            model, objective, free=fixed, manoeuvres=manoeuvres, steps=steps,
+            maxiter=maxiter, max_evaluations=max_evaluations, callback=callback,
+            min_gain=min_gain, round_rtol=None)
+        counts["evaluations"] += first_report.evaluations
+        counts["infeasible"] += first_report.infeasible
+        stages = first_report.iterations
+        if first_report.after < before:
+            space = _Space(first, fixed, tune_nodes)
+            best = {"x": space.x0.copy(), "f": first_report.after}
 
     lower = np.array([b[0] for b in space.bounds])
     upper = np.array([b[1] for b in space.bounds])
     width = upper - lower
     budget = max_evaluations or 100 * len(space.x0) + 200
 
+    spent = counts["evaluations"]  # by the first stage, which had its own budget
+
     def value(z):
         """Objective at unit-box point ``z``; None where the model refuses it."""
-        if counts["evaluations"] >= budget:
+        if counts["evaluations"] - spent >= budget:
             raise _Budget
         counts["evaluations"] += 1
         x = np.clip(lower + np.clip(z, 0.0, 1.0) * width, lower, upper)
@@ -898,9 +925,11 @@ def tune(
         return v
 
     z0 = (space.x0 - lower) / width
+    start = best["f"]
     _, _, iterations, message = _safe_powell(
-        lambda z: before if np.array_equal(z, z0) else value(z), z0, maxiter=maxiter,
+        lambda z: start if np.array_equal(z, z0) else value(z), z0, maxiter=maxiter,
         callback=callback)
+    iterations += stages
     tuned, after, optimum, digits = model, before, before, None
     if best["f"] < before:
         optimum = best["f"]
