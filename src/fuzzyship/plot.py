@@ -783,7 +783,8 @@ def plot_final_histogram(result, ax=None, *, bins: int = 60, ok_only: bool = Fal
     ok_only : bool
         Only the scenarios whose bounds stayed in the speed range (``result.ok``).
     speed_unit : None, str or (str, float)
-        Unit of the speed axis (see :func:`unit_spec`), e.g. ``'knots'``; default m/s.
+        Unit of the speed axis (see :func:`unit_spec`), e.g. ``'knots'``, or a
+        ``(name, factor)`` pair with the factor in [m/s per display unit]; default m/s.
 
     Returns
     -------
