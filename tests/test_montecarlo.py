@@ -419,3 +419,8 @@ def test_table_columns_and_plot(boat, tmp_path):
     assert path.stat().st_size > 1000
     with pytest.raises(ParameterError, match="bins"):
         mc.plot(ax=ax, bins=0)
+    # in knots: the same bins, scaled, and the axis says so
+    fig, ax = plot.new_figure()
+    knots = mc.plot(ax=ax, bins=20, speed_unit="knots")
+    np.testing.assert_allclose(knots["edges"], art["edges"] / (1852.0 / 3600.0), rtol=1e-12)
+    assert ax.get_xlabel().endswith("[knots]")
