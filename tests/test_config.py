@@ -264,7 +264,7 @@ def test_uncertainty_section_in_the_file_units(tmp_path):
     assert load_model(write(tmp_path, data)).uncertainty is None
     # a mass interval 1,000 times off the ship's (in kg, in a file of tonnes) is named
     data["uncertainty"] = {"mass": [1.0, 1.2]}
-    expect_error(write(tmp_path, data), "uncertainty.mass", r"1000 times smaller.*units")
+    expect_error(write(tmp_path, data), "uncertainty.mass", r"917 times smaller.*units")
 
 
 def test_uncertainty_is_written_after_the_propeller_and_only_its_keys(tmp_path):

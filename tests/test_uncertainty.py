@@ -246,7 +246,8 @@ def test_a_current_interval_on_a_falling_curve_is_refused_whatever_its_domain(do
     model = fs.SurgeModel(mass=2.24e7, curve=curve, speed_range=(0.0, 17.0), tolerance=2.0,
                           regimes=_two_regimes())
     assert not curve.increasing
-    with pytest.raises(ParameterError, match=r"curve decreases near u = 10\.\d* m/s"):
+    with pytest.raises(ParameterError,
+                       match=r"curve of model .ship. decreases near u = 10\.\d* m/s"):
         model.simulate(1e6, np.linspace(0.0, 60.0, 61), 9.5,
                        uncertainty=Uncertainty(current=(-1.0, 0.0)))
     # a known current is one member: nothing to take a worst case over
@@ -283,7 +284,7 @@ def test_which_curves_increase_by_construction():
                                      derivative_bound=10.0).increasing
 
 
-@pytest.mark.parametrize("mass", [(2.2e4, 2.4e4), (2.2e8, 2.4e9)])
+@pytest.mark.parametrize("mass", [(2.2e4, 2.4e4), (2.3e8, 2.4e9)])
 def test_a_mass_interval_an_order_of_magnitude_off_is_a_slip_of_units(ship, mass):
     # a new user's report: tonnes given as kg made a ship 1,000 times lighter, silently
     # (the interval replaces the model's mass)
@@ -291,7 +292,44 @@ def test_a_mass_interval_an_order_of_magnitude_off_is_a_slip_of_units(ship, mass
                                              r"model .*tonnes given as kg"):
         ship.simulate(1e5, np.linspace(0.0, 10.0, 3), 5.0,
                       uncertainty=Uncertainty(mass=mass))
-    # a loaded ship, 30 % heavier, is a ship
+    # a loaded ship, 30 % heavier, is a ship; and so is a wide interval that holds it
     m = ship.total_mass
-    assert ship.simulate(1e5, np.linspace(0.0, 10.0, 3), 5.0,
-                         uncertainty=Uncertainty(mass=(1.2 * m, 1.4 * m))).ok
+    for interval in ((1.2 * m, 1.4 * m), (0.5 * m, 25.0 * m)):
+        assert ship.simulate(1e5, np.linspace(0.0, 10.0, 3), 5.0,
+                             uncertainty=Uncertainty(mass=interval)).ok
+
+
+def test_a_current_interval_on_a_curve_that_falls_just_below_the_range_is_refused():
+    # a maintainer's review: the members' speeds through the water reach w = c_hi - c_lo
+    # beyond the range's ends, where no line bounds R; a curve that increases on the
+    # range (2, 17) m/s but has a hump at 1.3 m/s let a member fall 0.32 m/s below a
+    # lower bound called rigorous
+    def humped_low(u):
+        u = np.asarray(u, dtype=float)
+        return _HUMP_K * np.abs(u) * u + 3e5 * np.exp(-((u - 1.3) / 0.3) ** 2)
+
+    bound = 2 * _HUMP_K * 20 + 3e5 * np.sqrt(2 / np.e) / 0.3 * 1.05
+    model = fs.SurgeModel(
+        mass=1e4, curve=fs.CallableResistance(humped_low, domain=(0.0, 20.0),
+                                              derivative_bound=bound),
+        speed_range=(2.0, 17.0), tolerance=2.0,
+        regimes=[fs.Regime("a", fs.Membership("trapmf", (2, 2, 6, 9))),
+                 fs.Regime("b", fs.Membership("trapmf", (6, 9, 17, 17)))])
+    with pytest.raises(ParameterError, match=r"increases with speed on \[1, 18\] m/s.*"
+                                             r"decreases near u = 1\.\d+ m/s"):
+        model.simulate(2e4, np.linspace(0.0, 5.0, 11), 3.0,
+                       uncertainty=Uncertainty(current=(-1.0, 0.0)))
+
+
+def test_a_model_with_a_current_interval_builds_on_any_curve(tmp_path):
+    # a maintainer's review: the check read the model's blend table before it was built,
+    # so a Holtrop ship with a current interval failed with an AttributeError
+    from fuzzyship.config import load_model
+
+    text = (Path(__file__).resolve().parents[1] / "configs" / "holtrop_example.yaml").read_text()
+    path = tmp_path / "holtrop_current.yaml"
+    path.write_text(text + "uncertainty:\n  current: [-0.5, 0.0]\n")
+    model = load_model(path)
+    assert model.uncertainty.current is not None
+    res = model.simulate(5e5, np.linspace(0.0, 60.0, 7), 5.0)
+    assert not res.rigorous and "current interval" in res.rigour

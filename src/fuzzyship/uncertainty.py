@@ -39,7 +39,6 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from . import engine
-from .blend import evaluate
 from .errors import ParameterError, check_real, did_you_mean, join
 
 __all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys",
@@ -104,8 +103,8 @@ class Uncertainty:
         ``k`` [-], > 0: the true resistance is ``k R(u - u_c)``.
     mass : (float, float), optional
         Total mass ``m`` [kg], added mass included, > 0. It replaces the model's
-        ``mass + added_mass``, and its midpoint must lie within a factor of 10 of it
-        (:meth:`check`: further off is a slip of units, not a ship).
+        ``mass + added_mass``, and must reach within a factor of 10 of it
+        (:meth:`check`: wholly further off is a slip of units, not a ship).
     disturbance_force : (float, float), optional
         Bounds [N] of any time-varying extra force ``d(t)`` on the hull.
     current : (float, float), optional
@@ -254,8 +253,8 @@ class Uncertainty:
             interval with a propeller whose ``K_T`` is not linear (its thrust is then
             not monotone in the inflow); a current on a model without an astern range
             that makes ``u - u_c`` negative; a current interval with a resistance curve
-            that samples of the speed range show to decrease, where they show a
-            supporting line decrease too (:func:`current_interval_reason`). A point
+            not known to increase that samples show to decrease where the members'
+            speeds through the water reach (:func:`current_interval_reason`). A point
             interval (``low == high``), such as a known current, needs neither a linear
             ``K_T`` nor an increasing curve: there is nothing to take a worst case over.
         """
@@ -263,17 +262,19 @@ class Uncertainty:
             # it replaces the model's mass: an order of magnitude off is a slip of
             # units (tonnes as kg), not a loaded ship, and would otherwise go unseen
             own = float(model.total_mass)
-            mid = 0.5 * (np.asarray(self.mass[0]) + np.asarray(self.mass[1]))
-            ratio = mid / own
-            if np.any((ratio > _MASS_FACTOR) | (ratio < 1.0 / _MASS_FACTOR)):
-                worst = float(np.ravel(ratio)[np.argmax(np.abs(np.log(np.ravel(ratio))))])
+            low, high = (np.asarray(end, dtype=float) / own for end in self.mass)
+            # the whole interval beyond the factor, one way or the other
+            off = np.where(low > _MASS_FACTOR, low, np.where(high < 1.0 / _MASS_FACTOR,
+                                                             high, 1.0))
+            if np.any(off != 1.0):
+                worst = float(np.ravel(off)[np.argmax(np.abs(np.log(np.ravel(off))))])
                 error = ParameterError(
                     f"uncertainty mass = {_show(self._given('mass'))} kg is "
                     f"{worst if worst > 1 else 1 / worst:.0f} times "
                     f"{'larger' if worst > 1 else 'smaller'} than the total mass of model "
                     f"{model.name!r}, {own:.6g} kg (mass + added_mass), which it replaces: "
-                    "check its units (tonnes given as kg?); its midpoint must lie within a "
-                    f"factor of {_MASS_FACTOR:g} of that mass"
+                    "check its units (tonnes given as kg?); it must reach within a factor "
+                    f"of {_MASS_FACTOR:g} of that mass"
                 )
                 error.key = "uncertainty.mass"
                 raise error
@@ -305,20 +306,21 @@ class Uncertainty:
                     "give it to simulate with start speeds u0 >= the current's upper end"
                 )
             if current_interval_reason(model, self):
-                # not proved: refuse what samples of the range show to decrease
-                falls = _falling_speed(model)
+                # not proved: refuse a curve that samples show to fall
+                falls = _falling_speed(model, self)
                 if falls is not None:
+                    a, b = _member_water_speeds(model, self)
                     raise ParameterError(
                         "uncertainty current needs a resistance curve that increases with "
-                        "speed, or supporting lines that do (R(u - u_c) is then bounded at "
-                        f"the current's ends, docs/uncertainty.md §3); model {model.name!r}'s "
-                        f"curve decreases near u = {falls:.6g} m/s, and so does a "
-                        "supporting line somewhere"
+                        f"speed on [{a:.6g}, {b:.6g}] m/s, the speeds through the water its "
+                        "members reach (R(u - u_c) is then bounded at the current's ends, "
+                        f"docs/uncertainty.md §3); the curve of model {model.name!r} "
+                        f"decreases near u = {falls:.6g} m/s"
                     )
 
 
-#: How far [-] an uncertainty's mass interval may lie from the model's own total mass,
-#: as a factor on its midpoint: beyond it, a slip of units is far likelier than a ship.
+#: How far [-] an uncertainty's mass interval may lie wholly from the model's own total
+#: mass, as a factor: beyond it, a slip of units is far likelier than a ship.
 _MASS_FACTOR = 10.0
 
 
@@ -326,52 +328,46 @@ def current_interval_reason(model, uncertainty: Uncertainty) -> str:
     """Why the worst case of ``uncertainty``'s current interval is not proved for
     ``model``, or "" when it is, or when the current is a point or not given.
 
-    The bounds evaluate the upper supporting line at ``u - c_lo`` and the lower one at
-    ``u - c_hi`` (``docs/uncertainty.md`` §3, §4). That bounds ``R(u - c)`` for every
-    current ``c`` in between if the curve increases (its
-    :attr:`~fuzzyship.curves.ResistanceCurve.increasing`), or if both supporting lines
-    do: then ``R(u - c) <= R_hi(u - c) <= R_hi(u - c_lo)``, and the mirror for ``R_lo``,
-    whatever the curve does. The lines' slopes are bounded from below on every rational
-    piece of the blend (:func:`fuzzyship.engine.line_slope_bounds`; trimf/trapmf
-    memberships).
+    The lower bound evaluates the upper supporting line at ``u - c_lo`` and holds while
+    that is in the speed range; a member's speed through the water ``u - c`` then lies
+    in ``[lo - w, hi]``, ``w = c_hi - c_lo``, and ``R(u - c) <= R(u - c_lo)`` needs R to
+    increase there (the upper bound mirrors it, on ``[lo, hi + w]``;
+    ``docs/uncertainty.md`` §3). That is proved for a curve that increases by
+    construction (:attr:`~fuzzyship.curves.ResistanceCurve.increasing`); for any
+    other, it is seen at samples only (:meth:`Uncertainty.check` refuses a curve they
+    show to fall).
     """
     if uncertainty.current is None or _is_point(uncertainty.current):
         return ""  # one current: nothing to take a worst case over
     if model.curve.increasing:
         return ""
-    slopes = engine.line_slope_bounds(model.table)
-    if slopes.size > 1:
-        per_line = slopes.reshape(3, -1, 2)[:, :, 0]  # lower bounds of dR/du per piece
-        if np.all(per_line[1:] >= 0.0):  # the lower and the upper bound's lines
-            return ""
-        return ("current interval: the resistance curve is not known to increase and a "
-                "supporting line decreases on some piece of the blend, so R(u - u_c) is "
-                "bounded at the current's ends only where samples show it increasing "
-                "(docs/uncertainty.md §3)")
-    return ("current interval: the resistance curve is not known to increase and the "
-            "supporting lines' slopes are not proved (memberships other than "
-            "trimf/trapmf), so R(u - u_c) is bounded at the current's ends only where "
-            "samples show it increasing (docs/uncertainty.md §3)")
+    lo, hi = _member_water_speeds(model, uncertainty)
+    return (f"current interval: the resistance curve is not known to increase, and the "
+            f"worst case at the current's ends needs it to on [{lo:.6g}, {hi:.6g}] m/s, "
+            "the speeds through the water the members reach; it was seen to at samples "
+            "only (docs/uncertainty.md §3)")
 
 
-def _falling_speed(model) -> float | None:
-    """A speed [m/s] of the range at which samples show the curve decrease, where they
-    also show a supporting line decrease somewhere, or None: then one of the two ways to
-    the current's worst case (:func:`current_interval_reason`) holds at 20,001 samples
-    of the speed range."""
-    u = np.linspace(*model.speed_range, 20001)
+def _member_water_speeds(model, uncertainty: Uncertainty) -> tuple[float, float]:
+    """``[lo - w, hi + w]`` [m/s], ``w`` the current interval's widest width, within the
+    curve's domain: the speeds through the water at which the bounds' worst case at the
+    current's ends compares R."""
+    lo, hi = model.speed_range
+    width = float(np.max(np.asarray(uncertainty.current[1]) - np.asarray(uncertainty.current[0])))
+    d_lo, d_hi = model.curve.domain
+    return max(lo - width, d_lo), min(hi + width, d_hi)
 
-    def first_drop(value):
-        # below rounding of the values, a flat stretch is not a decrease
-        drops = np.flatnonzero(np.diff(value) < -1e-12 * np.max(np.abs(value)))
-        return float(u[drops[0]]) if drops.size else None
 
-    curve_falls = first_drop(model.curve(u))
-    if curve_falls is None:
-        return None
-    if all(first_drop(evaluate(model.table, u, line)) is None for line in (1, 2)):
-        return None
-    return curve_falls
+def _falling_speed(model, uncertainty: Uncertainty) -> float | None:
+    """A speed [m/s] at which samples show the curve fall, on the speeds through the
+    water of :func:`_member_water_speeds` (20,001 samples, and 20,001 more on the speed
+    range), or None."""
+    a, b = _member_water_speeds(model, uncertainty)
+    u = np.union1d(np.linspace(a, b, 20001), np.linspace(*model.speed_range, 20001))
+    value = model.curve(u)
+    # below rounding of the values, a flat stretch is not a decrease
+    drops = np.flatnonzero(np.diff(value) < -1e-12 * np.max(np.abs(value)))
+    return float(u[drops[0]]) if drops.size else None
 
 
 def _with_key_check(init):
