@@ -916,3 +916,13 @@ def test_a_warning_is_one_line_once(capsys, tmp_path):
     assert len(lines) == 1, lines
     assert lines[0].startswith("fuzzyship check: warning: HoltropMennen: speeds above")
     assert ".py" not in lines[0]
+    # the user's filters stay: -W error makes it an error (exit 2), -W ignore hides it
+    import warnings
+
+    for action, code_wanted, text in (("error", EXIT_INPUT, "raised as an error by -W"),
+                                      ("ignore", EXIT_OK, None)):
+        with warnings.catch_warnings():
+            warnings.simplefilter(action)
+            code, _, err = run(capsys, "check", tmp_path / "fast.yaml")
+        assert code == code_wanted, err
+        assert (text in err) if text else err == ""

@@ -1038,8 +1038,7 @@ def _one_line_warnings(command: str):
             seen.add(text)
             print(text, file=sys.stderr)
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", UserWarning)  # deduplicated here, by message
+    with warnings.catch_warnings():  # the filters stay the user's (-W, PYTHONWARNINGS)
         warnings.showwarning = show
         yield
 
@@ -1064,6 +1063,10 @@ def main(argv=None) -> int:
                 print(item.rstrip(), file=sys.stderr)
         else:
             print(f"fuzzyship {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_INPUT
+    except Warning as exc:  # -W error turned one into an exception: the user's choice
+        print(f"fuzzyship {args.command}: error: {type(exc).__name__} (a warning, raised "
+              f"as an error by -W or PYTHONWARNINGS): {_one_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print(f"fuzzyship {args.command}: interrupted", file=sys.stderr)
