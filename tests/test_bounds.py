@@ -544,27 +544,34 @@ def _module_level_thrust(s):
     return 2.0 + np.sin(s)
 
 
-@pytest.mark.parametrize("pickles", [True, False])
-def test_a_numerical_result_pickles_and_says_what_it_lost(pickles):
-    # a lambda thrust does not pickle: the result still does, with the speeds at its
-    # kept times, and asking it for other times says why it cannot
+@pytest.mark.parametrize("how", ["module-level", "lambda", "lambda without cloudpickle",
+                                 "lambda by cloudpickle"])
+def test_a_numerical_result_pickles_and_says_what_it_lost(how, monkeypatch):
+    # a lambda thrust does not pickle by the standard library: it goes as cloudpickle's
+    # bytes where cloudpickle is installed; without it, the result still pickles, with
+    # the speeds at its kept times, and asking it for other times says why it cannot
     import pickle
+    import sys
 
-    thrust = _module_level_thrust if pickles else (lambda s: 2.0 + np.sin(s))
+    cloudpickle = pytest.importorskip("cloudpickle")
+    thrust = _module_level_thrust if how == "module-level" else (lambda s: 2.0 + np.sin(s))
     t = np.linspace(0.0, 4.0, 41)
     res = quiet(subinterval_bounds, SQUARE, [1.2, 2, 4], thrust, t, 4.0)
-    back = pickle.loads(pickle.dumps(res))
+    if how == "lambda without cloudpickle":
+        monkeypatch.setitem(sys.modules, "cloudpickle", None)  # its import now fails
+    pickler = cloudpickle if how == "lambda by cloudpickle" else pickle
+    back = pickle.loads(pickler.dumps(res))
     np.testing.assert_array_equal(back.lower, res.lower)
     np.testing.assert_array_equal(back.upper, res.upper)
     seg, again = res.lower_segments[-1], back.lower_segments[-1]
     kept = t[(t >= seg.t_start) & (t <= seg.t_stop)]
     np.testing.assert_array_equal(again(kept), seg(kept))
     between = np.array([0.5 * (kept[0] + kept[1])])
-    if pickles:
-        np.testing.assert_array_equal(again(between), seg(between))
-    else:
+    if how == "lambda without cloudpickle":
         with pytest.raises(ParameterError, match="unpickled without its thrust"):
             again(between)
+    else:
+        np.testing.assert_array_equal(again(between), seg(between))
 
 
 def test_an_extrapolated_numerical_bound_carries_on_past_its_runs_wall():
@@ -932,3 +939,32 @@ def test_closed_form_bounds_of_a_ship_with_a_long_time_constant_enclose_its_spee
                   Polynomial([3.0, 0.0, 0.0, 1e-13]), np.array([0.0, 10.0, 1e3]), 1.2,
                   mass=1e8)
     assert heavy.lower[0] == 1.2 == heavy.upper[0]
+
+
+def test_phi_functions_to_a_few_roundings_against_exact_rational_series():
+    # docs/closed_form.md: phi_n(z) = sum_j z^j / (j + n)!, against the series summed in
+    # exact rational arithmetic. Before the start (z > 0) the upward recurrence lost up
+    # to 294 roundings at n = 25, z = 13 (a maintainer's review, against mpmath); the
+    # downward one sums positive terms
+    from fractions import Fraction
+    from math import factorial
+
+    from fuzzyship.bounds import _phi
+
+    zs = [Fraction(-13), Fraction(-11, 2), Fraction(-3, 10), Fraction(0), Fraction(3, 10),
+          Fraction(11, 2), Fraction(13), Fraction(40)]
+    top = 25
+    got = _phi(np.array([float(z) for z in zs]), top)
+    eps = np.finfo(float).eps
+    for i, z in enumerate(zs):
+        for n in range(top + 1):
+            exact, term, j = Fraction(0), Fraction(1, factorial(n)), 0
+            while j < 40 or abs(term) > Fraction(1, 10 ** 40) * abs(exact):
+                exact += term
+                term = term * z / (j + n + 1)
+                j += 1
+            error = abs(float((Fraction(got[n, i]) - exact) / exact)) / eps
+            # z <= 0: the upward recurrence amplifies by up to about n/|z| a step, which
+            # for thrust degrees far beyond any used (n > 12) reaches tens of roundings
+            allowed = 8 if z > 0 or n <= 12 else 128
+            assert error <= allowed, (float(z), n, error)

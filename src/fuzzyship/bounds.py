@@ -383,19 +383,26 @@ class LinearSolution:
     thrust: Polynomial | None = field(default=None, repr=False)
 
     @classmethod
-    def closed_form(cls, thrust: Polynomial, slope: float, intercept: float, mass: float,
+    def closed_form(cls, thrust, slope: float, intercept: float, mass: float,
                     t_start: float, y_start: float) -> LinearSolution:
-        """The closed-form solution for a polynomial ``thrust`` [N] (eq. 1.9), with its
-        particular solution (:func:`particular_solution`)."""
+        """The closed-form solution for a polynomial ``thrust`` [N] (eq. 1.9; a
+        Polynomial, numpy.poly1d or number, :func:`as_thrust`), with its particular
+        solution (:func:`particular_solution`)."""
+        thrust = _polynomial_thrust(thrust, "LinearSolution.closed_form")
         return cls(slope, intercept, mass, t_start, y_start,
                    particular_solution(thrust, slope, intercept, mass), thrust=thrust)
+
+    @functools.cached_property
+    def forcing(self) -> Polynomial:
+        """``f = (T - c)/m`` [m/s^2] of a closed-form solution with its thrust: ``y' =
+        f - (a/m) y``."""
+        return (self.thrust - self.intercept) / self.mass
 
     @functools.cached_property
     def forcing_about_start(self) -> np.ndarray:
         """``f_k`` of ``(T(t_start + tau) - c)/m = sum_k f_k tau**k`` [m/s^(k+2)], for a
         closed-form solution with its thrust (``docs/closed_form.md``)."""
-        forcing = (self.thrust(Polynomial([self.t_start, 1.0])) - self.intercept) / self.mass
-        return np.atleast_1d(forcing.coef)
+        return np.atleast_1d(self.forcing(Polynomial([self.t_start, 1.0])).coef)
 
     @property
     def is_closed_form(self) -> bool:
@@ -460,8 +467,10 @@ def _phi(z: np.ndarray, top: int) -> np.ndarray:
     """``phi_n(z) = sum_j z**j / (j + n)!`` for ``n = 0 .. top``, shape ``(top + 1,) +
     z.shape`` (``docs/closed_form.md``).
 
-    Where ``|z| < (n + 1) / 2`` by the series, whose terms then at least halve; elsewhere
-    by the recurrence ``phi_n = (phi_(n-1) - 1/(n-1)!) / z`` from ``phi_1 = expm1(z)/z``.
+    For ``z <= 0``: where ``|z| < (n + 1) / 2`` by the series, whose terms then at least
+    halve; elsewhere by the recurrence ``phi_n = (phi_(n-1) - 1/(n-1)!) / z`` from
+    ``phi_1 = expm1(z)/z``. For ``z > 0``: ``phi_top`` by its series, then downward by
+    ``phi_(n-1) = z phi_n + 1/(n-1)!``; both sum positive terms.
     """
     shape = z.shape
     z = np.atleast_1d(z)
@@ -479,6 +488,23 @@ def _phi(z: np.ndarray, top: int) -> np.ndarray:
                     total += term
                     term = term * zs / (j + n + 1)
                 out[n][near] = total
+        # z > 0 (before the start): the recurrence upward amplifies its rounding by up to
+        # 1 + n/z a step; downward from phi_top's series, every term is positive
+        ahead = z > 0.0
+        if top >= 2 and np.any(ahead):
+            zp = z[ahead]
+            term = np.full(zp.shape, 1.0 / math.factorial(top))
+            phi = np.zeros(zp.shape)
+            for j in range(int(2.0 * float(np.max(zp))) + 80):
+                # the terms grow while j + top + 1 < z, then at least halve past 2 z
+                phi += term
+                term = term * zp / (j + top + 1)
+                if not np.any(term > 2.0 ** -60 * phi):
+                    break
+            out[top][ahead] = phi
+            for n in range(top, 1, -1):
+                phi = zp * phi + 1.0 / math.factorial(n - 1)
+                out[n - 1][ahead] = phi
     return out.reshape((top + 1,) + shape)
 
 
@@ -515,7 +541,7 @@ def _closed_form_derivative(sol: LinearSolution, j: int, level: float, slow: boo
     """
     if sol.thrust is not None and (j == 0 or slow):
         lam = sol.rate
-        forcing = [(sol.thrust - sol.intercept) / sol.mass]
+        forcing = [sol.forcing]
         for _ in range(j - 1):
             forcing.append(forcing[-1].deriv())
 
@@ -601,6 +627,13 @@ class _LinePlant:
     first_step: float
 
 
+@dataclass(frozen=True)
+class _CloudPickled:
+    """A callable as cloudpickle's bytes, inside an :class:`EngineSolution`'s state."""
+
+    payload: bytes
+
+
 @dataclass(frozen=True, eq=False)
 class EngineSolution:
     """Dense output of a numerical linear solution: one engine run, evaluated anywhere.
@@ -619,7 +652,8 @@ class EngineSolution:
     ----------
     thrust : callable or None
         ``T(t)`` [N]; None in a solution unpickled without it (a lambda or a local
-        function does not pickle), which then knows only its kept times.
+        function pickles only through cloudpickle, where it is installed), which then
+        knows only its kept times.
     slope, intercept : float
         ``a`` [N s/m] and ``c`` [N].
     mass : float
@@ -674,15 +708,35 @@ class EngineSolution:
         return grid, out[0, 0], leave
 
     def __getstate__(self) -> dict:
-        """The state to pickle: a thrust that does not pickle (a lambda, a local
-        function) is left out, and the unpickled solution then has its kept times
-        only (:meth:`__call__` says so elsewhere)."""
+        """The state to pickle. A thrust that the standard pickle cannot take (a lambda,
+        a local function) goes as cloudpickle's bytes where cloudpickle is installed
+        (dask's dependency), which any pickler carries; without it, it is left out, and
+        the unpickled solution has its kept times only (:meth:`__call__` says so)."""
         state = dict(self.__dict__)
         try:
             pickle.dumps(self.thrust)
-        except (pickle.PicklingError, TypeError, AttributeError):
+        except (pickle.PicklingError, TypeError, AttributeError, RecursionError):
             state["thrust"] = None
+            try:
+                import cloudpickle
+            except ImportError:
+                return state
+            try:
+                state["thrust"] = _CloudPickled(cloudpickle.dumps(self.thrust))
+            except (pickle.PicklingError, TypeError, AttributeError, RecursionError):
+                pass
         return state
+
+    def __setstate__(self, state: dict) -> None:
+        thrust = state.get("thrust")
+        if isinstance(thrust, _CloudPickled):
+            try:
+                import cloudpickle
+            except ImportError:  # sent from a machine that had it, read on one without
+                thrust = None
+            else:
+                thrust = cloudpickle.loads(thrust.payload)
+        self.__dict__.update(state, thrust=thrust)
 
     def __call__(self, t) -> np.ndarray:
         """Speeds [m/s] at times ``t`` [s] in ``[t_start, t_end]``, shape of ``t``."""
@@ -698,7 +752,8 @@ class EngineSolution:
             if self.thrust is None:
                 raise ParameterError(
                     "this numerical solution was unpickled without its thrust (a lambda "
-                    "or a local function does not pickle), so it knows its speeds only at "
+                    "or a local function pickles only through cloudpickle, which was not "
+                    "installed where it was pickled or here), so it knows its speeds only at "
                     f"its {grid.size} kept times (known_times); ask for those, or give the "
                     "thrust as a module-level function to keep it evaluable anywhere"
                 )

@@ -620,8 +620,8 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
         if quantity is None or units.si(quantity):
             out[name] = value
             continue
-        tag = units.tag(quantity) if quantity == "speed" else units.name[quantity]
-        out[f"{base}_{tag}"] = np.asarray(value, dtype=float) / units.factor[quantity]
+        value = np.asarray(value, dtype=float) / units.factor[quantity]
+        out[f"{base}_{units.tag(quantity)}"] = value
     return out
 
 

@@ -998,8 +998,9 @@ def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) 
     """Why the run's bounds are not a proof, or "" when they are (docs/margin.md; a
     current interval's worst case, docs/uncertainty.md §3)."""
     reasons = []
-    if uncertainty is not None and current_interval_reason(model, uncertainty):
-        reasons.append(current_interval_reason(model, uncertainty))
+    current = "" if uncertainty is None else current_interval_reason(model, uncertainty)
+    if current:
+        reasons.append(current)
     proved = res[1:, :, engine.RESULT_FIELDS.index("proved")]
     if drive.python is not None or drive.kind == engine.FORCE_NJIT:
         reason = "user callable: the engine cannot see inside it"
