@@ -1392,6 +1392,9 @@ class SurgeModel:
         args = (table.data, table.index, 0, rows[0], 0.0, 1.0, self.first_step, _RTOL,
                 self.atol, float(lo), _NO_FORCE)
         one_step = engine.compiled_for(engine.one_step, args)
+        if len({(r.dtype, r.ndim, r.flags.c_contiguous, r.flags.writeable)
+                for r in rows}) != 1:  # not so today (_own_rows): dispatch, to be safe
+            one_step = engine.one_step
         return (table.data, table.index, rows, self.first_step, self.atol, lo, hi, one_step)
 
     @functools.cached_property
