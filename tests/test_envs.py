@@ -71,8 +71,13 @@ def test_spaces(container):
     np.testing.assert_array_equal(env.action_space.high, [container.propeller.max_shaft_speed])
     np.testing.assert_array_equal(env.action_space.low, [0.0])  # no astern range
     low, high = envs.default_action_bounds(container, "thrust")
-    # every speed of the range can be held: R(lo) and R(hi) lie in the box
-    assert low <= float(container.curve(0.0)) and high >= float(container.curve(17.0))
+    # no action in the box takes a line out of the range: at the bottom every line's
+    # resistance is at most the box's low end, at the top at least its high end
+    ends = np.array([0.0, 17.0])
+    for line in ("nominal", "lower_bound", "upper_bound"):
+        r_lo, r_hi = container.thrust_for_speed(ends, line)
+        assert r_lo <= low and high <= r_hi
+    assert low < float(container.thrust_for_speed(1.0)) < high  # a slow speed is held
     env = envs.SurgeSpeedEnv(container, action_bounds=(0.0, 1e6))
     np.testing.assert_array_equal(env.action_space.high, [1e6])
 
@@ -198,7 +203,8 @@ def test_bounds_enclose_exact_boat(boat):
 
 
 def test_leaving_the_top_terminates(container):
-    env = envs.SurgeSpeedEnv(container, dt=50.0, u0=16.5, reference=10.0)
+    env = envs.SurgeSpeedEnv(container, dt=50.0, u0=16.5, reference=10.0,
+                             action_bounds=(0.0, 3e6))  # beyond R(17): past the top
     env.reset(seed=0)
     top = env.action_space.high
     for _ in range(20):
@@ -216,9 +222,10 @@ def test_leaving_the_top_terminates(container):
 
 
 def test_leaving_the_bottom_terminates(container):
-    env = envs.SurgeSpeedEnv(container, u0=0.0, reference=5.0, exit_penalty=0.0)
+    env = envs.SurgeSpeedEnv(container, u0=0.0, reference=5.0, exit_penalty=0.0,
+                             action_bounds=(-1e3, 1e6))
     env.reset(seed=0)
-    obs, reward, terminated, _, info = env.step(env.action_space.low)  # slightly < 0 N
+    obs, reward, terminated, _, info = env.step(env.action_space.low)  # astern at rest
     assert terminated and info["status"] == "left range" and "lower" in info["exit"]
     assert info["speed_lower"] == 0.0
     assert reward == pytest.approx(-(obs[0] - 5.0) ** 2)
@@ -307,7 +314,8 @@ def test_vector_same_step_autoreset(container):
 
 def test_vector_disabled_autoreset_needs_reset_mask(container):
     venv = envs.SurgeSpeedVectorEnv(container, 2, u0=np.array([16.9, 0.0]), reference=5.0,
-                                    dt=100.0, autoreset_mode=gym.vector.AutoresetMode.DISABLED)
+                                    dt=100.0, autoreset_mode=gym.vector.AutoresetMode.DISABLED,
+                                    action_bounds=(0.0, 3e6))
     venv.reset(seed=0)
     hi = venv.single_action_space.high[0]
     for _ in range(20):
@@ -366,3 +374,49 @@ def test_missing_gymnasium_says_how_to_install(monkeypatch):
     monkeypatch.delitem(sys.modules, "fuzzyship.envs")
     with pytest.raises(ImportError, match=r"pip install fuzzyship\[rl\]"):
         importlib.import_module("fuzzyship.envs")
+
+
+def test_no_action_of_the_default_box_ends_an_episode(container):
+    # an RL user's report: the default box's low end was -16.6 N (a line's R(0)), so a
+    # saturated-low action at rest ended one in five early episodes at step 1, and its
+    # high end R(17) took the upper bound out through the top
+    env = envs.SurgeSpeedEnv(container, dt=20.0, u0=0.0, reference=5.0)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, _, terminated, _, info = env.step(env.action_space.low)
+        assert not terminated and info["status"] == "inside"
+    env = envs.SurgeSpeedEnv(container, dt=50.0, u0=16.5, reference=10.0)
+    env.reset(seed=0)
+    for _ in range(200):  # 10,000 s at the top of the box
+        _, _, terminated, _, info = env.step(env.action_space.high)
+        assert not terminated, info
+    assert 16.9 < info["speed_upper"] <= 17.0
+
+
+def test_gymnasium_make_sets_the_horizon(container):
+    # an RL user's report: gymnasium.make keeps max_episode_steps for its TimeLimit and
+    # never passes it on, so the env truncated at its own 1,000 steps anyway and counted
+    # the exit penalty against them
+    env = gym.make(envs.ENV_ID, model=container, max_episode_steps=1500, dt=1.0, u0=5.0,
+                   reference=5.0)
+    env.reset(seed=0)
+    hold = [float(container.thrust_for_speed(5.0))]
+    for step in range(1, 1501):
+        _, _, terminated, truncated, _ = env.step(hold)
+        assert not terminated and truncated == (step == 1500), step
+    assert env.unwrapped.max_episode_steps is None  # gymnasium's TimeLimit holds it
+    assert env.spec.max_episode_steps == 1500
+    # the default is the registered 1,000
+    env = gym.make(envs.ENV_ID, model=container)
+    env.reset(seed=0)
+    assert env.spec.max_episode_steps == 1000
+    # made directly, the env keeps its own horizon
+    direct = envs.SurgeSpeedEnv(container)
+    direct.reset(seed=0)
+    assert direct.max_episode_steps == 1000
+
+
+@pytest.mark.parametrize("name", ["disabled", "Disabled", "DISABLED", "next_step", "same-step"])
+def test_autoreset_mode_names_in_any_case(container, name):
+    venv = envs.SurgeSpeedVectorEnv(container, 2, autoreset_mode=name)
+    assert venv.autoreset_mode.value.lower() == name.lower().replace("_", "").replace("-", "")

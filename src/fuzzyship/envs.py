@@ -114,6 +114,27 @@ _DEFAULT_STEPS = 1000
 _REFERENCE_MARGIN = 0.1
 
 
+def _autoreset_key(name) -> str:
+    """``'next_step'``, ``'NextStep'``, ``'next-step'``: one key, whatever the case."""
+    return name.lower().replace("_", "").replace("-", "")
+
+
+_AUTORESET_NAMES = {_autoreset_key(m.value): m for m in AutoresetMode}
+
+
+class _SpecHorizon(int):
+    """The default horizon: 1000 steps, but none of the env's own when it was made by
+    ``gymnasium.make``, whose ``TimeLimit`` wrapper then truncates (at the registered
+    1000 steps, or at the ``max_episode_steps`` given to it, which ``make`` never passes
+    to the environment)."""
+
+    def __repr__(self):
+        return f"{int(self)} (gymnasium.make's TimeLimit when made by it)"
+
+
+_FROM_SPEC = _SpecHorizon(_DEFAULT_STEPS)
+
+
 # -- the plant step -------------------------------------------------------------------
 
 
@@ -130,9 +151,12 @@ def default_action_bounds(model: SurgeModel, action: str = "thrust") -> tuple[fl
     Returns
     -------
     (float, float)
-        * ``'thrust'`` [N]: from the smallest blended resistance at the bottom of the
-          speed range to the largest at the top (all three lines), so that every speed
-          of the range can be held by some thrust in the box.
+        * ``'thrust'`` [N]: from the largest blended resistance at the bottom of the
+          speed range to the smallest at the top (over all three lines), so that no
+          action in the box takes a line out of the range: at the bottom every line's
+          thrust is at least its resistance, at the top at most. (From the smallest to
+          the largest, as before, a saturated action at rest ended an episode at once
+          through the lower bound.)
         * ``'shaft_speed'`` [rev/s]: up to the propeller's ``max_shaft_speed``, or
           without one, to the shaft speed that holds the top of the range; from 0 when
           the range has no astern part (``speed_range[0] >= 0``), else from minus that.
@@ -147,7 +171,7 @@ def _default_bounds(model, action):
     if action == "thrust":
         ends = np.array([lo, hi])
         forces = np.stack([model.thrust_for_speed(ends, line) for line in blend.LINE_NAMES])
-        return float(forces[:, 0].min()), float(forces[:, 1].max())
+        return float(forces[:, 0].max()), float(forces[:, 1].min())
     prop = _propeller(model, action)
     if prop.max_shaft_speed is not None:
         top = prop.max_shaft_speed
@@ -502,8 +526,11 @@ _SHARED_DOC = """
         action scaled to [-1, 1] over the action box.
     max_episode_steps : int or None
         Horizon [steps] after which an episode is truncated (default 1000); None for
-        none. (Given to ``gymnasium.make`` instead, it becomes gymnasium's
-        ``TimeLimit`` wrapper, which truncates the same way.)
+        none. Through ``gymnasium.make`` the horizon is gymnasium's ``TimeLimit``
+        wrapper (the registered 1000 steps, or the ``max_episode_steps`` given to
+        ``make``, which ``make`` keeps to itself), and the environment, left at this
+        default, adds no cap of its own. The default exit penalty then still counts the
+        steps left against 1000: give ``exit_penalty`` for another horizon.
     u0 : float or (low, high), optional
         Initial speed [m/s] of every line, or a range drawn per episode. Default: 0
         (the end of the range nearest to 0 if 0 is outside).
@@ -560,9 +587,10 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
     metadata = {"render_modes": []}
 
     def __init__(self, model, *, dt: float = 1.0, action: str = "thrust", reference=None,
-                 reward: Callable | None = None, max_episode_steps: int | None = _DEFAULT_STEPS,
+                 reward: Callable | None = None, max_episode_steps: int | None = _FROM_SPEC,
                  u0=None, action_bounds: Sequence[float] | None = None,
                  action_penalty: float = 0.0, exit_penalty: float | None = None):
+        self._horizon_from_spec = type(max_episode_steps) is _SpecHorizon
         self._setup = _Setup(model, dt, action, reference, reward, max_episode_steps, u0,
                              action_bounds, action_penalty, exit_penalty)
         self.model = self._setup.model
@@ -588,6 +616,11 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         """
         super().reset(seed=seed)
         s = self._setup
+        if self._horizon_from_spec and self.spec is not None:
+            # made by gymnasium.make: its TimeLimit holds the horizon (the registered one
+            # or the caller's max_episode_steps, which make keeps to itself), so a cap
+            # of our own would cut a longer one short
+            self.max_episode_steps = None
         ref = s.draw(s.reference, self.np_random)
         u0 = s.draw(s.u0, self.np_random)
         if options:
@@ -728,8 +761,8 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
                                  action_bounds, action_penalty, exit_penalty, n=self.num_envs)
         try:
             mode = (autoreset_mode if isinstance(autoreset_mode, AutoresetMode)
-                    else AutoresetMode(autoreset_mode))
-        except ValueError:
+                    else _AUTORESET_NAMES[_autoreset_key(autoreset_mode)])
+        except (KeyError, AttributeError):
             raise ParameterError(
                 f"autoreset_mode must be a gymnasium.vector.AutoresetMode or one of "
                 f"{join(m.value for m in AutoresetMode)}, got {autoreset_mode!r}"
@@ -948,4 +981,5 @@ if ENV_ID not in gymnasium.registry:
         id=ENV_ID,
         entry_point="fuzzyship.envs:SurgeSpeedEnv",
         vector_entry_point="fuzzyship.envs:SurgeSpeedVectorEnv",
+        max_episode_steps=_DEFAULT_STEPS,  # the spec's horizon is the env's (reset)
     )

@@ -1021,7 +1021,10 @@ class SurgeModel:
         u : float or array_like
             Speed [m/s]; ``u - current`` must be inside the speed range.
         thrust : float, array_like or callable ``f(t, u)``
-            Net surge force [N].
+            Net surge force [N]. For a propeller at shaft speed ``n`` [rev/s], pass
+            ``propeller.net_thrust(u - current, n)``: its inflow is the speed through
+            the water too, as :func:`~fuzzyship.simulate.simulate` and
+            :func:`~fuzzyship.mpc.to_casadi` take it.
         line : {'nominal', 'lower_bound', 'upper_bound'}
             Which blended line, by the speed bound it gives: ``'lower_bound'`` is the
             upper resistance line (more resistance, the lower speed). The deprecated
