@@ -194,6 +194,20 @@ def test_pdc_gains_satisfy_the_lmis(ship):
     np.testing.assert_array_equal(design.controller.proportional, F[:, 0])
     np.testing.assert_array_equal(design.controller.integral, F[:, 1])
     assert design.input_bound > 0
+    # the design certifies the rate it was asked for, checked after the solve
+    assert design.certified_decay_rate >= alpha
+
+
+def test_pdc_refuses_gains_the_solvers_accuracy_does_not_certify(ship, monkeypatch):
+    # an RL user's report: at decay_rate 0.3 the solver said "optimal" but its P and F
+    # certified only 0.299988 1/s. The LMIs now ask for 0.1 % more and the result is
+    # checked; asking for less than requested (as a solver's tolerance may) is refused
+    pytest.importorskip("cvxpy")
+    from fuzzyship import controllers
+
+    monkeypatch.setattr(controllers, "_PDC_RATE_MARGIN", -0.01)
+    with pytest.raises(ParameterError, match=r"certify only 0\.29\d* 1/s"):
+        pdc_gains(ship, decay_rate=0.3, initial_error=1.0)
 
 
 def test_pdc_infeasible_decay_rate(ship):

@@ -390,6 +390,11 @@ class PDCDesign:
         ``|T - R_nom(u_ref)| <= input_bound`` [N] along TS trajectories from ``x0``.
     status : str
         The solver's status.
+    certified_decay_rate : float
+        The decay rate [1/s] that the returned ``lyapunov`` and ``gains`` certify,
+        checked after the solve by generalised eigenvalues (at least ``decay_rate``:
+        the LMIs are solved for a rate 0.1 % higher, so the solver's tolerance does not
+        eat into it).
     """
 
     controller: ScheduledPI
@@ -398,6 +403,7 @@ class PDCDesign:
     decay_rate: float
     input_bound: float
     status: str
+    certified_decay_rate: float = math.nan
 
 
 def _overlapping_pairs(model):
@@ -488,7 +494,8 @@ def pdc_gains(
     # scaled units: time in time_unit, force in force_unit, speeds and z in m/s, m/s*tu
     As = [np.array([[-r.slope / m * tu, 0.0], [1.0, 0.0]]) for r in model.rules]
     Bs = np.array([[fu * tu / m], [0.0]])  # (2, 1) input matrix
-    a_s = alpha * tu
+    # a little faster than asked, so that the solver's tolerance leaves what was asked
+    a_s = alpha * tu * (1.0 + _PDC_RATE_MARGIN)
     n = len(As)
     X = cp.Variable((2, 2), symmetric=True)
     M = [cp.Variable((1, 2)) for _ in range(n)]
@@ -522,6 +529,14 @@ def pdc_gains(
     # back to SI: v [N] = F x with x = [m/s, m]
     F = F_s * np.array([fu, fu / tu])
     P = Xi * np.array([[1.0, 1.0 / tu], [1.0 / tu, 1.0 / tu**2]])
+    certified = (_certified_decay_rate(model, P, F)
+                 if np.all(np.linalg.eigvalsh(P) > 0.0) else -math.inf)  # V must be > 0
+    if not certified >= alpha:
+        raise ParameterError(
+            f"the PDC LMIs solved to {problem.status!r} for decay_rate = {alpha!r} 1/s, but "
+            f"the returned Lyapunov matrix and gains certify only {certified!r} 1/s (the "
+            "solver's accuracy); lower the decay rate or choose another solver"
+        )
     # v = -F x = F0 (u_ref - u) + F1 z with z = -zeta: a scheduled PI
     controller = ScheduledPI(model, F[:, 0], F[:, 1])
     F.flags.writeable = False
@@ -532,4 +547,29 @@ def pdc_gains(
         decay_rate=alpha,
         input_bound=math.sqrt(float(mu2.value)) * fu,
         status=problem.status,
+        certified_decay_rate=certified,
     )
+
+
+#: How much faster [-, relative] than asked the PDC LMIs ask for decay.
+_PDC_RATE_MARGIN = 1e-3
+
+
+def _certified_decay_rate(model, P, F) -> float:
+    """The largest ``alpha`` [1/s] with ``G' P + P G + k alpha P <= 0`` for every rule's
+    closed loop ``G = A_i - B F_i`` (k = 2) and every overlapping pair's ``A_i - B F_j
+    + A_j - B F_i`` (k = 4): the conditions of :func:`pdc_gains` in ``P = X^-1``, by
+    generalised eigenvalues of ``(G' P + P G, P)``."""
+    from scipy.linalg import eigh
+
+    m = model.total_mass
+    B = np.array([[1.0 / m], [0.0]])
+    A = [np.array([[-r.slope / m, 0.0], [1.0, 0.0]]) for r in model.rules]
+    loops = [(A[i] - B @ F[i:i + 1], 2.0) for i in range(len(A))]
+    loops += [(A[i] - B @ F[j:j + 1] + A[j] - B @ F[i:i + 1], 4.0)
+              for i, j in _overlapping_pairs(model)]
+    rate = math.inf
+    for G, k in loops:
+        top = float(np.max(eigh(G.T @ P + P @ G, P, eigvals_only=True)))
+        rate = min(rate, -top / k)
+    return rate
