@@ -420,3 +420,22 @@ def test_gymnasium_make_sets_the_horizon(container):
 def test_autoreset_mode_names_in_any_case(container, name):
     venv = envs.SurgeSpeedVectorEnv(container, 2, autoreset_mode=name)
     assert venv.autoreset_mode.value.lower() == name.lower().replace("_", "").replace("-", "")
+
+
+def test_vector_reset_takes_start_speeds_and_references(container):
+    # an RL user's report: only reset_mask was accepted, so curricula and replays needed
+    # a new env; u0 and reference now go per scenario, as the single env takes them
+    venv = envs.SurgeSpeedVectorEnv(container, 3, reference=(4.0, 12.0))
+    obs, _ = venv.reset(seed=1, options={"u0": np.array([1.0, 5.0, 9.0]), "reference": 7.0})
+    np.testing.assert_array_equal(obs, [[1.0, 7.0], [5.0, 7.0], [9.0, 7.0]])
+    venv.step(np.zeros((3, 1)))
+    obs, _ = venv.reset(options={"reset_mask": np.array([False, True, False]),
+                                 "u0": np.array([0.0, 3.0, 0.0])})
+    assert obs[1, 0] == 3.0 and obs[0, 0] != 0.0  # only the reset scenario moved
+    assert 4.0 <= obs[1, 1] <= 12.0  # its reference drawn again
+    with pytest.raises(ParameterError, match=r"options\['u0'\]\[2\] = 20.0 m/s is outside"):
+        venv.reset(options={"u0": np.array([1.0, 2.0, 20.0])})
+    with pytest.raises(ParameterError, match=r"shape \(3,\), got shape \(2,\)"):
+        venv.reset(options={"reference": np.array([1.0, 2.0])})
+    with pytest.raises(ParameterError, match="may hold 'reset_mask', 'u0' and 'reference'"):
+        venv.reset(options={"speed": 1.0})

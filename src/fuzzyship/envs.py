@@ -800,6 +800,7 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         self._t[idx] = 0.0
         self._steps[idx] = 0
         self._left[idx] = False
+        self._fixed_ref[idx] = False  # an autoreset's episode draws its own
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
         """Reset every scenario, or those of ``options["reset_mask"]``.
@@ -811,23 +812,33 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
             seed ``s + i``; or one seed per scenario.
         options : dict, optional
             May hold ``"reset_mask"``, a boolean array of shape ``(num_envs,)`` that
-            selects the scenarios to reset (all of them on the first reset).
+            selects the scenarios to reset (all of them on the first reset); and
+            ``"u0"`` and ``"reference"`` [m/s], a number or an array of shape
+            ``(num_envs,)`` (of which the reset scenarios' entries are used), constant
+            for those episodes, as the single env's options.
         """
         n = self.num_envs
         mask = np.ones(n, dtype=bool)
+        given = {}
         if options:
-            unknown = set(options) - {"reset_mask"}
+            unknown = set(options) - {"reset_mask", "u0", "reference"}
             if unknown:
-                raise ParameterError(f"reset options may hold 'reset_mask', got {sorted(unknown)}")
-            mask = np.asarray(options["reset_mask"], dtype=bool)
-            if mask.shape != (n,):
-                raise ParameterError(
-                    f"reset_mask must be a boolean array of shape ({n},), got {mask.shape}")
+                raise ParameterError(f"reset options may hold 'reset_mask', 'u0' and "
+                                     f"'reference', got {sorted(unknown)}")
+            if "reset_mask" in options:
+                mask = np.asarray(options["reset_mask"], dtype=bool)
+                if mask.shape != (n,):
+                    raise ParameterError(
+                        f"reset_mask must be a boolean array of shape ({n},), got {mask.shape}")
+            for key in ("u0", "reference"):
+                if key in options:
+                    given[key] = self._per_scenario_speeds(f"options[{key!r}]", options[key])
         if self._speeds is None:
             if not mask.all():
                 raise ParameterError("the first reset must reset every scenario (no reset_mask)")
             self._speeds = np.zeros((3, n))
             self._episode_ref = np.zeros(n)
+            self._fixed_ref = np.zeros(n, dtype=bool)  # a reset option's reference
             self._ref = np.zeros(n)
             self._t = np.zeros(n)
             self._steps = np.zeros(n, dtype=np.int64)
@@ -847,6 +858,11 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
             if seed is not None or self._rngs[i] is None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         self._reset_rows(idx)
+        if "u0" in given:
+            self._speeds[:, idx] = given["u0"][idx][None, :]
+        self._fixed_ref[idx] = "reference" in given
+        if "reference" in given:
+            self._episode_ref[idx] = given["reference"][idx]
         self._update_reference(idx)
         self._autoreset[idx] = False
         nan = np.full(n, np.nan)
@@ -855,9 +871,28 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
     def _update_reference(self, idx):
         s = self._setup
         if s.reference[0] == "callable":
-            self._ref[idx] = s.reference_at(None, self._t[idx])
+            moving = idx[~self._fixed_ref[idx]]
+            self._ref[moving] = s.reference_at(None, self._t[moving])
+            fixed = idx[self._fixed_ref[idx]]
+            self._ref[fixed] = self._episode_ref[fixed]
         else:
             self._ref[idx] = self._episode_ref[idx]
+
+    def _per_scenario_speeds(self, name, value) -> np.ndarray:
+        """A reset option's speeds [m/s]: one per scenario, each in the speed range."""
+        arr = check_finite(name, value)
+        n = self.num_envs
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise ParameterError(
+                f"{name} must be a number or an array of shape ({n},), got shape {arr.shape}")
+        lo, hi = self.model.speed_range
+        outside = np.flatnonzero((arr < lo) | (arr > hi))
+        if outside.size:
+            k = int(outside[0])
+            _in_range(self.model, f"{name}[{k}]", arr[k])  # raises, naming it
+        return arr.astype(float)
 
     # -- stepping -------------------------------------------------------------------
 
