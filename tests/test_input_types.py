@@ -73,6 +73,8 @@ MASKED = np.ma.array([1e5, 2e5], mask=[0, 1])
         (lambda m: fs.linearize(fs.PowerLaw(1.0, 2.0), 1.0, 4.0).secant("2"),
          "u must be a real number or array"),
         (lambda m: m.firing_strengths(True), "u must be a real number, got the bool"),
+        (lambda m: m.step(5.0, 1e5, 1.0, disturbance=10**400),
+         "disturbance and current must be finite"),
         (lambda m: m.jacobian(np.array([5.0, 10.0])),
          r"u0 must be one operating speed \[m/s\], got an array of shape \(2,\)"),
         (lambda m: fs.blend.evaluate(m.table, [True, 5.0]), "u must be real numbers"),

@@ -1194,9 +1194,10 @@ class SurgeModel:
                 # 1.0 * x: a float for the kernel (an int would be another signature)
                 force = 1.0 * thrust
                 start = 1.0 * u
+                extra = 1.0 * disturbance
                 # x - x == 0 only for a finite x; a NaN or infinite speed fails the
                 # range test
-                ok = (force - force == 0.0 and disturbance - disturbance == 0.0
+                ok = (force - force == 0.0 and extra - extra == 0.0
                       and lo <= start - c <= hi)
             except OverflowError:  # an int beyond the floats
                 ok = False
