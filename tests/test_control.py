@@ -405,3 +405,27 @@ def quiet_simulate(model, thrust, t, u0):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainWarning)
         return model.simulate(thrust, t, u0)
+
+
+def test_range_exits_inside_an_interconnection(ship):
+    # a hostile review: in an interconnection python-control prefixes the states with
+    # the plant's name, and range_exits skipped them all, answering "stayed in range"
+    import control as ct
+
+    t = np.linspace(0.0, 60.0, 121)
+    law = ct.nlsys(None, lambda t, x, u, p: np.array([5e6 * (u[0] - u[1])]),
+                   inputs=["u_ref", "u"], outputs=["thrust"], name="ctrl")
+    loop = ct.interconnect([fc.to_nlsys(ship, name="ship"), law], inputs=["u_ref"],
+                           outputs=["u"])
+    resp = ct.input_output_response(loop, t, np.full_like(t, 20.0), X0=[15.0])
+    with pytest.raises(ParameterError, match=r"no state of a to_nlsys plant.*'ship_u'"):
+        fc.range_exits(ship, resp)
+    (exit_,) = fc.range_exits(ship, resp, plant="ship")
+    assert exit_.speed == 17.0 and 0.0 < exit_.time < 60.0
+    # a bounds plant's prefixed states are found without a name
+    bounds = fc.to_nlsys(ship, which="bounds", name="plant")
+    law = ct.nlsys(None, lambda t, x, u, p: np.array([5e6 * (u[0] - u[1])]),
+                   inputs=["u_ref", "u_nominal"], outputs=["thrust"], name="ctrl")
+    loop = ct.interconnect([bounds, law], inputs=["u_ref"], outputs=["u_nominal"])
+    resp = ct.input_output_response(loop, t, np.full_like(t, 20.0), X0=[15.0] * 3)
+    assert [e.trajectory for e in fc.range_exits(ship, resp)] == ["nominal", "lower", "upper"]

@@ -251,7 +251,7 @@ _TRAJECTORY_OF_STATE = {"u": "nominal", "u_nominal": "nominal", "u_lower": "lowe
                         "u_upper": "upper"}
 
 
-def range_exits(model, response) -> tuple[DomainExit, ...]:
+def range_exits(model, response, plant: str | None = None) -> tuple[DomainExit, ...]:
     """Where a response of a :func:`to_nlsys` plant left ``model.speed_range``.
 
     The plant runs on past the range's ends along the blend's extension, where its
@@ -266,27 +266,43 @@ def range_exits(model, response) -> tuple[DomainExit, ...]:
     model : SurgeModel
         The model the plant was made from.
     response : control.TimeResponseData
-        From :func:`control.input_output_response` of that plant (alone, or the plant's
-        signals of an interconnection, with its state names).
+        From :func:`control.input_output_response` of that plant alone, or of an
+        interconnection that holds it.
+    plant : str, optional
+        The plant's name in an interconnection, whose states python-control then
+        labels ``plant_u`` or ``plant_u_nominal``; without it, the states labelled
+        ``u``, ``u_nominal``, ``u_lower`` and ``u_upper``, or else those ending in
+        ``_u_nominal``, ``_u_lower`` and ``_u_upper``.
 
     Returns
     -------
     tuple of DomainExit
         Empty if every state stayed in the range (``scenario`` is 0).
+
+    Raises
+    ------
+    ParameterError
+        If the response holds no state of such a plant (naming its labels): an empty
+        answer there would read as "stayed in the range".
     """
     lo, hi = model.speed_range
     t = np.asarray(response.time, dtype=float)
     states = np.atleast_2d(np.asarray(response.states, dtype=float))
     names = list(getattr(response, "state_labels", None) or ["u"] * states.shape[0])
-    inputs = getattr(response, "input_labels", None) or []
+    inputs = list(getattr(response, "input_labels", None) or [])
+    plant_states = _plant_states(names, plant)
+    if not plant_states:
+        raise ParameterError(
+            f"the response holds no state of a to_nlsys plant (its states are {names}); "
+            "give plant= the plant's name in the interconnection")
     shift = 0.0
-    if "current" in inputs:
-        shift = np.atleast_2d(np.asarray(response.inputs, dtype=float))[inputs.index("current")]
+    current = [k for k, label in enumerate(inputs)
+               if label == "current" or (plant is not None and label == f"{plant}_current")]
+    if current:
+        shift = np.atleast_2d(np.asarray(response.inputs, dtype=float))[current[0]]
     exits = []
-    for name, x in zip(names, states, strict=True):
-        if name not in _TRAJECTORY_OF_STATE:
-            continue  # a controller's state of an interconnection
-        water = x - shift
+    for k, name in plant_states:
+        water = states[k] - shift
         outside = np.flatnonzero((water < lo) | (water > hi))
         if not outside.size:
             continue
@@ -298,6 +314,20 @@ def range_exits(model, response) -> tuple[DomainExit, ...]:
                          / (water[k] - water[k - 1]))
         exits.append(DomainExit(0, _TRAJECTORY_OF_STATE[name], when, float(edge)))
     return tuple(exits)
+
+
+def _plant_states(labels, plant) -> list[tuple[int, str]]:
+    """``(row, to_nlsys state name)`` of a plant's states among a response's labels."""
+    if plant is not None:
+        prefix = f"{plant}_"
+        return [(k, label[len(prefix):]) for k, label in enumerate(labels)
+                if label.startswith(prefix) and label[len(prefix):] in _TRAJECTORY_OF_STATE]
+    found = [(k, label) for k, label in enumerate(labels) if label in _TRAJECTORY_OF_STATE]
+    if found:
+        return found
+    # an interconnection's prefixed bounds states are unambiguous; a bare "u" is not
+    return [(k, name) for k, label in enumerate(labels) for name in _BOUND_STATES
+            if label.endswith("_" + name)]
 
 
 def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = None):
