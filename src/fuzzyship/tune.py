@@ -889,10 +889,11 @@ def tune(
         fixed = [FreeParameters(spec.regime, tuple(spec.free), tuple(
             space.bounds[k] for k, slot in enumerate(space.slots)
             if slot[0] == "param" and slot[1] == spec.regime)) for spec in free]
+        # rounded as the result will be: the second stage rounds only what it moves
         first, first_report = tune(
             model, objective, free=fixed, manoeuvres=manoeuvres, steps=steps,
             maxiter=maxiter, max_evaluations=max_evaluations, callback=callback,
-            min_gain=min_gain, round_rtol=None)
+            min_gain=min_gain, round_rtol=round_rtol, round_speed_unit=round_speed_unit)
         counts["evaluations"] += first_report.evaluations
         counts["infeasible"] += first_report.infeasible
         stages = first_report.iterations
