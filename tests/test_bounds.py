@@ -968,3 +968,24 @@ def test_phi_functions_to_a_few_roundings_against_exact_rational_series():
             # for thrust degrees far beyond any used (n > 12) reaches tens of roundings
             allowed = 8 if z > 0 or n <= 12 else 128
             assert error <= allowed, (float(z), n, error)
+
+
+def test_a_thrust_polynomial_that_cancels_at_its_times_is_not_called_rigorous():
+    # a hostile review: 6.25 + 1e-3 (t - t0)^5 in powers of t, at t0 = 12345.6789 s, has
+    # terms of 3e17 N that cancel to 6 N; floating point evaluates it to 200 N or so,
+    # and the exact speed ran 0.275 m/s above an upper bound called rigorous. With time
+    # measured from the start the same thrust evaluates to rounding: rigorous, enclosed
+    t0 = 12345.6789
+    t = np.linspace(0.0, 1.0, 11)
+    in_t = 6.25 + 1e-3 * Polynomial([-t0, 1.0]) ** 5
+    res = quiet(subinterval_bounds, SQUARE, [1.0, 4.0], in_t, t0 + t, 2.5, t0=t0, mass=1e3)
+    assert not res.rigorous
+    assert "thrust polynomial" in res.rigour and "time from the start" in res.rigour
+    since_start = Polynomial([6.25, 0.0, 0.0, 0.0, 0.0, 1e-3])
+    good = quiet(subinterval_bounds, SQUARE, [1.0, 4.0], since_start, t, 2.5, mass=1e3)
+    assert good.rigorous
+    exact = solve_ivp(lambda s, y: [(since_start(s) - y[0] * abs(y[0])) / 1e3],
+                      (0.0, 1.0), [2.5], method="DOP853", rtol=1e-12, atol=1e-14,
+                      t_eval=t).y[0]
+    assert np.all(good.lower <= exact + 1e-12) and np.all(exact <= good.upper + 1e-12)
+    assert np.all(good.lower[1:] < exact[1:])  # a real band, not equality

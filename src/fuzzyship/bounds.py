@@ -870,6 +870,27 @@ def linear_solution(
     return _numerical(f, a, c, m, t0, u0, t_end, [], rtol, atol, max_step, stops)[0]
 
 
+#: The rounding of a polynomial's evaluation [-], per unit of its terms' sum and degree
+#: (Horner's scheme: about 2 n eps for degree n), and the share [-, of the speeds'
+#: scale] of speed error it may cause before a closed form stops calling itself rigorous.
+_HORNER_ROUNDING = 2.0 * np.finfo(float).eps
+_THRUST_ROUNDING_SHARE = 1e-9
+
+
+def _thrust_rounding(thrust: Polynomial, t0: float, t_end: float) -> tuple[float, float]:
+    """``(terms, rounding)`` [N] of evaluating ``thrust`` on ``[t0, t_end]``: the largest
+    ``sum_k |c_k| |x|^k`` in the polynomial's own (mapped) variable ``x``, at an end of
+    the span, and Horner's bound ``2 n eps`` times it on the rounding."""
+    off, scl = thrust.mapparms()
+    coef = np.abs(np.atleast_1d(thrust.coef))
+    terms = max(float(Polynomial(coef)(abs(off + scl * t))) for t in (t0, t_end))
+    return terms, _HORNER_ROUNDING * max(1, coef.size) * terms
+
+
+def _sig(x: float) -> str:
+    return f"{x:.2g}"
+
+
 def _thrust_and_method(thrust, method):
     if method not in METHODS:
         raise ParameterError(f"method must be {join(METHODS)}, got {method!r}")
@@ -1205,7 +1226,9 @@ class BoundsResult:
     rigour : str
         Why the bounds are not a theorem about the lines, or empty when they are (as
         :attr:`fuzzyship.simulate.SimulationResult.rigour`): the closed forms of a
-        polynomial thrust are exact; a callable thrust is seen only
+        polynomial thrust are exact, unless floating point cannot evaluate the
+        polynomial at its times (power-basis terms that cancel, far from ``t = 0``;
+        ``docs/closed_form.md``); a callable thrust is seen only
         at the integration's stages, so a feature of it shorter than the steps (a pulse
         between samples) can be missed unless its times are in ``time_breakpoints``
         and ``max_step`` is shorter than it.
@@ -1458,7 +1481,20 @@ def track_bounds(
     bp = p.copy()
     bp.flags.writeable = False
     rigour = ""
-    if not closed:
+    if closed:
+        # the closed forms are exact, but only for the thrust as floating point can
+        # evaluate it: a power basis whose terms cancel at these times loses digits
+        terms, rounding = _thrust_rounding(thrust, t0, t_end)
+        speed_error = rounding * min(1.0 / min(lin.slope for lin in lins),
+                                     max(t_end - t0, 0.0) / mass)
+        scale = max(1.0, float(np.max(np.abs(p))))
+        if speed_error > _THRUST_ROUNDING_SHARE * scale:
+            rigour = (f"thrust polynomial: its terms reach {terms:.3g} N "
+                      f"at these times, so floating point evaluates it only to about "
+                      f"{_sig(rounding)} N, which can move the speeds by up to about "
+                      f"{_sig(speed_error)} m/s; measure time from the start (t0 = 0), so "
+                      "that it is written in powers of the time since the start")
+    else:
         rigour = ("numerical method: the linear solutions are numerical (the engine's error "
                   f"control at rtol {rtol:g}, with no margin), and the thrust is seen only at "
                   "the integration's stages (and on a grid of scan points while a bound "
