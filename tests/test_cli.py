@@ -435,6 +435,7 @@ def test_montecarlo_refuses_an_existing_folder_without_force(capsys, tmp_path):
     (["-n", "5", "--chunk-size", "0"], "--chunk-size must be >= 1, got 0"),
     (["-n", "5", "--duration", "-1"], "--duration must be > 0 [s], got -1.0"),
     (["-n", "5", "--u0", "12"], "--u0 12 m/s is outside the model's speed_range [0, 10] m/s"),
+    (["-n", "5", "--u0", "nan"], "--u0 must be a finite speed, got nan"),
 ])
 def test_montecarlo_bad_options_exit_2(capsys, tmp_path, argv, message):
     code, _, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-o", tmp_path / "mc",

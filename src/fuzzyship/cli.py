@@ -647,6 +647,8 @@ def cmd_montecarlo(args) -> int:
     speed_unit, s = units.spec("speed")
     u0 = None
     if args.u0 is not None:
+        if not math.isfinite(args.u0):
+            raise FuzzyshipError(f"--u0 must be a finite speed, got {args.u0}")
         u0 = args.u0 * UNITS["speed"][loaded.units["speed"]]
         lo, hi = model.speed_range
         if not lo <= u0 <= hi:  # said in the unit it was given in
