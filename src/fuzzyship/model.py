@@ -70,6 +70,7 @@ __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
 #: (:func:`fuzzyship.blend.line_index`).
 LINES = blend.LINE_NAMES
 _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
+_NOMINAL = LINES[0]  # the default of step's line, the same object
 
 # Types that take the scalar path of derivative() and step().
 _SCALARS = (float, int, np.float64)
@@ -1182,7 +1183,7 @@ class SurgeModel:
         if plain:
             # plain floats: no numpy on the way in or out, and the kernel's fixed
             # arguments looked up once per model (_scalar_kernel_args)
-            li = _LINE_INDEX.get(line)
+            li = 0 if line is _NOMINAL else _LINE_INDEX.get(line)  # the default, at once
             if li is None:
                 li = blend.line_index(line)  # a deprecated name (warns), or an error
                 line = LINES[li]
