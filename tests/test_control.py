@@ -429,3 +429,23 @@ def test_range_exits_inside_an_interconnection(ship):
     loop = ct.interconnect([bounds, law], inputs=["u_ref"], outputs=["u_nominal"])
     resp = ct.input_output_response(loop, t, np.full_like(t, 20.0), X0=[15.0] * 3)
     assert [e.trajectory for e in fc.range_exits(ship, resp)] == ["nominal", "lower", "upper"]
+
+
+def test_range_exits_takes_a_current_from_inside_an_interconnection(ship):
+    # a last review: a current fed to the plant by another subsystem is no input of the
+    # response, and the ground speed was checked instead; it is given as current=
+    import control as ct
+
+    t = np.linspace(0.0, 60.0, 121)
+    law = ct.nlsys(None, lambda t, x, u, p: np.array([5e6 * (u[0] - u[1])]),
+                   inputs=["u_ref", "u"], outputs=["thrust"], name="ctrl")
+    sea = ct.nlsys(None, lambda t, x, u, p: np.array([-4.0]), inputs=[], outputs=["current"],
+                   name="sea")
+    loop = ct.interconnect([fc.to_nlsys(ship, name="ship", disturbance=True), law, sea],
+                           inputs=["u_ref"], outputs=["u"])
+    resp = ct.input_output_response(loop, t, np.full_like(t, 14.0), X0=[14.0])
+    assert 13.0 < resp.states[0, -1] < 14.0  # in the range over the ground: 17.6 in the water
+    assert fc.range_exits(ship, resp, plant="ship", current=-4.0)[0].speed == 17.0
+    # a standalone plant's response, with its name given all the same
+    alone = _respond(fc.to_nlsys(ship, name="ship"), t, np.full_like(t, 3e6), [16.0])
+    assert fc.range_exits(ship, alone, plant="ship")[0].speed == 17.0

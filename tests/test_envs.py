@@ -439,3 +439,15 @@ def test_vector_reset_takes_start_speeds_and_references(container):
         venv.reset(options={"reference": np.array([1.0, 2.0])})
     with pytest.raises(ParameterError, match="may hold 'reset_mask', 'u0' and 'reference'"):
         venv.reset(options={"speed": 1.0})
+
+
+def test_a_registration_without_a_horizon_keeps_the_envs_own(container):
+    # a last review: through gymnasium.make of a registration without max_episode_steps
+    # there is no TimeLimit, and the env must keep its own 1,000 steps
+    gym.register("fuzzyship-test/NoHorizon-v0", entry_point="fuzzyship.envs:SurgeSpeedEnv")
+    try:
+        env = gym.make("fuzzyship-test/NoHorizon-v0", model=container, u0=5.0, reference=5.0)
+        env.reset(seed=0)
+        assert env.unwrapped.max_episode_steps == 1000
+    finally:
+        gym.registry.pop("fuzzyship-test/NoHorizon-v0", None)

@@ -334,6 +334,17 @@ def test_tune_nodes_with_membership_parameters():
     assert_guarantees(tuned)
 
 
+def test_tune_nodes_reports_the_first_stages_rounding_when_the_nodes_do_not_move():
+    # a last review: when the second stage moved nothing, the report lost the first
+    # stage's digits and gave its rounded objective as the unrounded optimum
+    model = small_model(tolerance=0.5)
+    _, alone = tune(model, "resistance", free=SMALL_FREE, **FAST)
+    _, both = tune(model, "resistance", free=SMALL_FREE, tune_nodes=True, **FAST)
+    assert alone.digits is not None
+    assert (both.digits, both.optimum, both.after) == (alone.digits, alone.optimum,
+                                                       alone.after)
+
+
 def test_tune_nodes_is_never_worse_than_the_memberships_alone():
     # a hostile review: on the container ship, nodes and memberships together ended
     # where they began (0 %, 317 of 495 candidates infeasible: the model's own nodes

@@ -1492,8 +1492,11 @@ def track_bounds(
             rigour = (f"thrust polynomial: its terms reach {terms:.3g} N "
                       f"at these times, so floating point evaluates it only to about "
                       f"{_sig(rounding)} N, which can move the speeds by up to about "
-                      f"{_sig(speed_error)} m/s; measure time from the start (t0 = 0), so "
-                      "that it is written in powers of the time since the start")
+                      f"{_sig(speed_error)} m/s; "
+                      + ("measure time from the start (t0 = 0), so that it is written in "
+                         "powers of the time since the start" if t0 != 0.0 else
+                         "split the run into shorter spans, each with time measured from "
+                         "its own start"))
     else:
         rigour = ("numerical method: the linear solutions are numerical (the engine's error "
                   f"control at rtol {rtol:g}, with no margin), and the thrust is seen only at "

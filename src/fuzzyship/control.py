@@ -251,7 +251,8 @@ _TRAJECTORY_OF_STATE = {"u": "nominal", "u_nominal": "nominal", "u_lower": "lowe
                         "u_upper": "upper"}
 
 
-def range_exits(model, response, plant: str | None = None) -> tuple[DomainExit, ...]:
+def range_exits(model, response, plant: str | None = None,
+                current=None) -> tuple[DomainExit, ...]:
     """Where a response of a :func:`to_nlsys` plant left ``model.speed_range``.
 
     The plant runs on past the range's ends along the blend's extension, where its
@@ -273,6 +274,11 @@ def range_exits(model, response, plant: str | None = None) -> tuple[DomainExit, 
         labels ``plant_u`` or ``plant_u_nominal``; without it, the states labelled
         ``u``, ``u_nominal``, ``u_lower`` and ``u_upper``, or else those ending in
         ``_u_nominal``, ``_u_lower`` and ``_u_upper``.
+    current : array_like, optional
+        The plant's current input [m/s] at the response's times (or one number), for a
+        plant made with ``disturbance=True``. By default the response's input labelled
+        ``current`` (or ``<plant>_current``), else none: a current fed to the plant from
+        inside an interconnection is not an input of the response, so give it here.
 
     Returns
     -------
@@ -291,15 +297,20 @@ def range_exits(model, response, plant: str | None = None) -> tuple[DomainExit, 
     names = list(getattr(response, "state_labels", None) or ["u"] * states.shape[0])
     inputs = list(getattr(response, "input_labels", None) or [])
     plant_states = _plant_states(names, plant)
+    if not plant_states and plant is not None:  # the plant alone, named all the same
+        plant_states = _plant_states(names, None)
     if not plant_states:
         raise ParameterError(
             f"the response holds no state of a to_nlsys plant (its states are {names}); "
             "give plant= the plant's name in the interconnection")
     shift = 0.0
-    current = [k for k, label in enumerate(inputs)
-               if label == "current" or (plant is not None and label == f"{plant}_current")]
-    if current:
-        shift = np.atleast_2d(np.asarray(response.inputs, dtype=float))[current[0]]
+    if current is not None:
+        shift = np.broadcast_to(check_finite("current", current), t.shape)
+    else:
+        rows = [k for k, label in enumerate(inputs)
+                if label == "current" or (plant is not None and label == f"{plant}_current")]
+        if rows:
+            shift = np.atleast_2d(np.asarray(response.inputs, dtype=float))[rows[0]]
     exits = []
     for k, name in plant_states:
         water = states[k] - shift

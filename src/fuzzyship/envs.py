@@ -617,10 +617,12 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         super().reset(seed=seed)
         s = self._setup
         if self._horizon_from_spec and self.spec is not None:
-            # made by gymnasium.make: its TimeLimit holds the horizon (the registered one
-            # or the caller's max_episode_steps, which make keeps to itself), so a cap
-            # of our own would cut a longer one short
-            self.max_episode_steps = None
+            registered = gymnasium.registry.get(self.spec.id)
+            if registered is not None and registered.max_episode_steps is not None:
+                # made by gymnasium.make of a registration with a horizon: its TimeLimit
+                # holds it (that one, or the caller's max_episode_steps, which make
+                # keeps to itself), so a cap of our own would cut a longer one short
+                self.max_episode_steps = None
         ref = s.draw(s.reference, self.np_random)
         u0 = s.draw(s.u0, self.np_random)
         if options:

@@ -880,6 +880,7 @@ def tune(
     best = {"x": space.x0.copy(), "f": before}
     counts = {"evaluations": 0, "infeasible": 0}
     stages = 0
+    from_first = None  # the first stage's (model, report) when the second starts there
     if tune_nodes and free:
         # The model's own nodes pack every cell to the tolerance, so moving a node or
         # a support end alone is almost always infeasible: the joint search used to end
@@ -900,6 +901,7 @@ def tune(
         if first_report.after < before:
             space = _Space(first, fixed, tune_nodes)
             best = {"x": space.x0.copy(), "f": first_report.after}
+            from_first = (first, first_report)
 
     lower = np.array([b[0] for b in space.bounds])
     upper = np.array([b[1] for b in space.bounds])
@@ -932,6 +934,13 @@ def tune(
         callback=callback)
     iterations += stages
     tuned, after, optimum, digits = model, before, before, None
+    if from_first is not None and np.array_equal(best["x"], space.x0):
+        # the second stage moved nothing: the first stage's rounded model is the result,
+        # with its digits and its unrounded optimum
+        first, first_report = from_first
+        return first, make_report(first, first_report.after, first_report.optimum,
+                                  first_report.digits, counts["evaluations"],
+                                  counts["infeasible"], iterations, message)
     if best["f"] < before:
         optimum = best["f"]
         if round_rtol is None:
