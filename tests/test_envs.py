@@ -435,6 +435,10 @@ def test_vector_reset_takes_start_speeds_and_references(container):
     assert 4.0 <= obs[1, 1] <= 12.0  # its reference drawn again
     with pytest.raises(ParameterError, match=r"options\['u0'\]\[2\] = 20.0 m/s is outside"):
         venv.reset(options={"u0": np.array([1.0, 2.0, 20.0])})
+    # entries of scenarios not reset are not used, so not checked
+    obs, _ = venv.reset(options={"reset_mask": np.array([True, False, False]),
+                                 "u0": np.array([2.0, np.nan, 99.0])})
+    assert obs[0, 0] == 2.0
     with pytest.raises(ParameterError, match=r"shape \(3,\), got shape \(2,\)"):
         venv.reset(options={"reference": np.array([1.0, 2.0])})
     with pytest.raises(ParameterError, match="may hold 'reset_mask', 'u0' and 'reference'"):

@@ -834,7 +834,8 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
                         f"reset_mask must be a boolean array of shape ({n},), got {mask.shape}")
             for key in ("u0", "reference"):
                 if key in options:
-                    given[key] = self._per_scenario_speeds(f"options[{key!r}]", options[key])
+                    given[key] = self._per_scenario_speeds(f"options[{key!r}]", options[key],
+                                                           mask)
         if self._speeds is None:
             if not mask.all():
                 raise ParameterError("the first reset must reset every scenario (no reset_mask)")
@@ -874,15 +875,17 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         s = self._setup
         if s.reference[0] == "callable":
             moving = idx[~self._fixed_ref[idx]]
-            self._ref[moving] = s.reference_at(None, self._t[moving])
+            if moving.size:
+                self._ref[moving] = s.reference_at(None, self._t[moving])
             fixed = idx[self._fixed_ref[idx]]
             self._ref[fixed] = self._episode_ref[fixed]
         else:
             self._ref[idx] = self._episode_ref[idx]
 
-    def _per_scenario_speeds(self, name, value) -> np.ndarray:
-        """A reset option's speeds [m/s]: one per scenario, each in the speed range."""
-        arr = check_finite(name, value)
+    def _per_scenario_speeds(self, name, value, mask) -> np.ndarray:
+        """A reset option's speeds [m/s]: one per scenario, those ``mask`` resets each
+        finite and in the speed range (the others are not used)."""
+        arr = np.asarray(check_real(name, value), dtype=float)
         n = self.num_envs
         if arr.ndim == 0:
             arr = np.full(n, float(arr))
@@ -890,7 +893,7 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
             raise ParameterError(
                 f"{name} must be a number or an array of shape ({n},), got shape {arr.shape}")
         lo, hi = self.model.speed_range
-        outside = np.flatnonzero((arr < lo) | (arr > hi))
+        outside = np.flatnonzero(mask & ~((arr >= lo) & (arr <= hi)))  # NaN too
         if outside.size:
             k = int(outside[0])
             _in_range(self.model, f"{name}[{k}]", arr[k])  # raises, naming it
