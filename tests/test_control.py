@@ -426,7 +426,8 @@ def test_range_exits_inside_an_interconnection(ship):
     bounds = fc.to_nlsys(ship, which="bounds", name="plant")
     law = ct.nlsys(None, lambda t, x, u, p: np.array([5e6 * (u[0] - u[1])]),
                    inputs=["u_ref", "u_nominal"], outputs=["thrust"], name="ctrl")
-    loop = ct.interconnect([bounds, law], inputs=["u_ref"], outputs=["u_nominal"])
+    loop = ct.interconnect([bounds, law], inputs=["u_ref"],
+                           outputs=["u_nominal", "u_lower", "u_upper"])
     resp = ct.input_output_response(loop, t, np.full_like(t, 20.0), X0=[15.0] * 3)
     assert [e.trajectory for e in fc.range_exits(ship, resp)] == ["nominal", "lower", "upper"]
 
@@ -442,8 +443,9 @@ def test_range_exits_takes_a_current_from_inside_an_interconnection(ship):
     sea = ct.nlsys(None, lambda t, x, u, p: np.array([-4.0]), inputs=[], outputs=["current"],
                    name="sea")
     loop = ct.interconnect([fc.to_nlsys(ship, name="ship", disturbance=True), law, sea],
-                           inputs=["u_ref"], outputs=["u"])
-    resp = ct.input_output_response(loop, t, np.full_like(t, 14.0), X0=[14.0])
+                           inputs=["u_ref", "disturbance"], outputs=["u"])
+    resp = ct.input_output_response(loop, t, np.vstack([np.full_like(t, 14.0), 0.0 * t]),
+                                    X0=[14.0])
     assert 13.0 < resp.states[0, -1] < 14.0  # in the range over the ground: 17.6 in the water
     assert fc.range_exits(ship, resp, plant="ship", current=-4.0)[0].speed == 17.0
     # a standalone plant's response, with its name given all the same
