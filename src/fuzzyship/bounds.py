@@ -887,10 +887,6 @@ def _thrust_rounding(thrust: Polynomial, t0: float, t_end: float) -> tuple[float
     return terms, _HORNER_ROUNDING * max(1, coef.size) * terms
 
 
-def _sig(x: float) -> str:
-    return f"{x:.2g}"
-
-
 def _thrust_and_method(thrust, method):
     if method not in METHODS:
         raise ParameterError(f"method must be {join(METHODS)}, got {method!r}")
@@ -1491,8 +1487,8 @@ def track_bounds(
         if speed_error > _THRUST_ROUNDING_SHARE * scale:
             rigour = (f"thrust polynomial: its terms reach {terms:.3g} N "
                       f"at these times, so floating point evaluates it only to about "
-                      f"{_sig(rounding)} N, which can move the speeds by up to about "
-                      f"{_sig(speed_error)} m/s; "
+                      f"{rounding:.2g} N, which can move the speeds by up to about "
+                      f"{speed_error:.2g} m/s; "
                       + ("measure time from the start (t0 = 0), so that it is written in "
                          "powers of the time since the start" if t0 != 0.0 else
                          "split the run into shorter spans, each with time measured from "

@@ -627,7 +627,6 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
 
 def cmd_montecarlo(args) -> int:
     """``fuzzyship montecarlo``: many members of an uncertain family, with a summary."""
-    from .config import UNITS
     from .montecarlo import SCALE_EXTRA, draw_scenarios, monte_carlo
 
     for name, value in (("--scenarios", args.scenarios), ("--chunk-size", args.chunk_size)):
@@ -649,7 +648,7 @@ def cmd_montecarlo(args) -> int:
     if args.u0 is not None:
         if not math.isfinite(args.u0):
             raise FuzzyshipError(f"--u0 must be a finite speed, got {args.u0}")
-        u0 = args.u0 * UNITS["speed"][loaded.units["speed"]]
+        u0 = args.u0 * s
         lo, hi = model.speed_range
         if not lo <= u0 <= hi:  # said in the unit it was given in
             raise FuzzyshipError(f"--u0 {args.u0:g} {speed_unit} is outside the model's "

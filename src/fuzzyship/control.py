@@ -312,12 +312,12 @@ def range_exits(model, response, plant: str | None = None,
         if rows:
             shift = np.atleast_2d(np.asarray(response.inputs, dtype=float))[rows[0]]
     exits = []
-    for k, name in plant_states:
-        water = states[k] - shift
+    for row, name in plant_states:
+        water = states[row] - shift
         outside = np.flatnonzero((water < lo) | (water > hi))
         if not outside.size:
             continue
-        k = int(outside[0])
+        k = int(outside[0])  # the first output outside
         edge = hi if water[k] > hi else lo
         when = float(t[k])
         if k > 0 and water[k] != water[k - 1]:

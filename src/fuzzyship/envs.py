@@ -124,9 +124,9 @@ _AUTORESET_NAMES = {_autoreset_key(m.value): m for m in AutoresetMode}
 
 class _SpecHorizon(int):
     """The default horizon: 1000 steps, but none of the env's own when it was made by
-    ``gymnasium.make``, whose ``TimeLimit`` wrapper then truncates (at the registered
-    1000 steps, or at the ``max_episode_steps`` given to it, which ``make`` never passes
-    to the environment)."""
+    ``gymnasium.make`` of a registration with a horizon, whose ``TimeLimit`` wrapper
+    then truncates (at the registered horizon, or at the ``max_episode_steps`` given to
+    ``make``, which ``make`` never passes to the environment)."""
 
     def __repr__(self):
         return f"{int(self)} (gymnasium.make's TimeLimit when made by it)"
@@ -897,7 +897,7 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         if outside.size:
             k = int(outside[0])
             _in_range(self.model, f"{name}[{k}]", arr[k])  # raises, naming it
-        return arr.astype(float)
+        return arr
 
     # -- stepping -------------------------------------------------------------------
 
@@ -1021,5 +1021,5 @@ if ENV_ID not in gymnasium.registry:
         id=ENV_ID,
         entry_point="fuzzyship.envs:SurgeSpeedEnv",
         vector_entry_point="fuzzyship.envs:SurgeSpeedVectorEnv",
-        max_episode_steps=_DEFAULT_STEPS,  # the spec's horizon is the env's (reset)
+        max_episode_steps=_DEFAULT_STEPS,  # gymnasium's TimeLimit holds it (reset)
     )
