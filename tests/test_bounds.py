@@ -162,6 +162,18 @@ def test_crossings_bracket_every_root():
             assert np.sign(sol(r + 1e-4) - sol(r - 1e-4)) == direction
 
 
+def test_a_touch_of_the_level_is_not_a_crossing():
+    # y = 2 + (t - 1)^2 (m = a = 1, c = 0, T = 1 + t^2) touches 2 at t = 1 and stays
+    # above: the sign of y - 2 does not change there, so a caller must not switch
+    sol = linear_solution(Polynomial([1.0, 0.0, 1.0]), 1.0, 0.0, 0.0, 3.0)
+    assert sol(1.0) == pytest.approx(2.0, abs=1e-14)
+    assert sol.crossings(2.0, 3.0) == []
+    # reaching the level at the end of the span still counts: what follows is unknown
+    assert sol.crossings(2.0, 1.0) == [(1.0, -1)]
+    down, up = sol.crossings(2.5, 3.0)
+    assert down == (pytest.approx(1 - 0.5**0.5), -1) and up == (pytest.approx(1 + 0.5**0.5), 1)
+
+
 # -- the band (1.17) -----------------------------------------------------------------
 
 

@@ -571,9 +571,21 @@ def _bracketed_roots(f, edges, skip_first: bool = False) -> list[tuple[float, in
         if fa * fb < 0.0:
             r = optimize.brentq(f, a, b, xtol=_XTOL, rtol=4 * np.finfo(float).eps)
             out.append((r, 1 if fa < 0.0 else -1))
-        elif fb == 0.0 and fa != 0.0:
+        elif fb == 0.0 and fa != 0.0 and not _touches(f, edges, i + 1, fa):
             out.append((b, 1 if fa < 0.0 else -1))
     return out
+
+
+def _touches(f, edges, k, before) -> bool:
+    """True when f, zero at ``edges[k]`` and of sign ``before`` just ahead of it, has that
+    sign again after it: a touch, not a crossing. f is monotone between edges, so its
+    sign after ``edges[k]`` is that at the next edge where it is not zero. At the last
+    edge the level is reached at the end, which counts as a crossing."""
+    for c in edges[k + 1:]:
+        fc = f(c)
+        if fc != 0.0:
+            return (fc > 0.0) == (before > 0.0)
+    return False
 
 
 def _closed_form_crossings(sol, level, lo, hi, skip_start=False):
