@@ -378,6 +378,11 @@ def test_range_exits_finds_where_a_response_left_the_range(ship):
         exits = fc.range_exits(ship, resp)
         assert [e.trajectory for e in exits] == names
         assert all(e.speed == 17.0 for e in exits)
+    # the true ship's plant names its exit so, not "nominal" (a maintainer's review)
+    resp = _respond(fc.to_nlsys(ship, which="exact"), t, np.full_like(t, 3e6), [16.0])
+    assert [e.trajectory for e in fc.range_exits(ship, resp, which="exact")] == ["exact"]
+    with pytest.raises(ParameterError, match="which"):
+        fc.range_exits(ship, resp, which="true")
     res = quiet_simulate(ship, 3e6, t, 16.0)
     (nominal,) = [e for e in res.exits if e.trajectory == "nominal"]
     assert abs(exits[0].time - nominal.time) < 0.05  # outputs 1 s apart, interpolated

@@ -252,7 +252,7 @@ _TRAJECTORY_OF_STATE = {"u": "nominal", "u_nominal": "nominal", "u_lower": "lowe
 
 
 def range_exits(model, response, plant: str | None = None,
-                current=None) -> tuple[DomainExit, ...]:
+                current=None, *, which: str = "nominal") -> tuple[DomainExit, ...]:
     """Where a response of a :func:`to_nlsys` plant left ``model.speed_range``.
 
     The plant runs on past the range's ends along the blend's extension, where its
@@ -279,6 +279,10 @@ def range_exits(model, response, plant: str | None = None,
         plant made with ``disturbance=True``. By default the response's input labelled
         ``current`` (or ``<plant>_current``), else none: a current fed to the plant from
         inside an interconnection is not an input of the response, so give it here.
+    which : {'nominal', 'bounds', 'exact'}
+        The plant's ``which`` of :func:`to_nlsys`: it names the exit of a state ``u``,
+        ``'nominal'`` or, for ``'exact'``, ``'exact'`` (the true ship, whose curve the
+        model's lines no longer bound there). The states of ``'bounds'`` name themselves.
 
     Returns
     -------
@@ -291,6 +295,8 @@ def range_exits(model, response, plant: str | None = None,
         If the response holds no state of such a plant (naming its labels): an empty
         answer there would read as "stayed in the range".
     """
+    _check_choice("which", which, _WHICH)
+    speed_of_u = "exact" if which == "exact" else "nominal"
     lo, hi = model.speed_range
     t = np.asarray(response.time, dtype=float)
     states = np.atleast_2d(np.asarray(response.states, dtype=float))
@@ -323,7 +329,8 @@ def range_exits(model, response, plant: str | None = None,
         if k > 0 and water[k] != water[k - 1]:
             when = float(t[k - 1] + (t[k] - t[k - 1]) * (edge - water[k - 1])
                          / (water[k] - water[k - 1]))
-        exits.append(DomainExit(0, _TRAJECTORY_OF_STATE[name], when, float(edge)))
+        trajectory = speed_of_u if name == "u" else _TRAJECTORY_OF_STATE[name]
+        exits.append(DomainExit(0, trajectory, when, float(edge)))
     return tuple(exits)
 
 

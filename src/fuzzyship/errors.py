@@ -152,8 +152,9 @@ class DomainExit:
     ----------
     scenario : int
         Index into ``u0`` (0 for a scalar run).
-    trajectory : {'lower', 'upper', 'nominal'}
-        Which speed left.
+    trajectory : {'lower', 'upper', 'nominal', 'exact'}
+        Which speed left (``'exact'``: the true ship's, from
+        :func:`fuzzyship.control.range_exits` of a ``which="exact"`` plant).
     time : float
         When it crossed the range's end [s]; it may lie between two output times.
     speed : float
