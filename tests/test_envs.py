@@ -344,6 +344,7 @@ def test_vector_disabled_autoreset_needs_reset_mask(container):
     (dict(action="shaft_speed", action_bounds=(0, 3.0)),
      r"exceed the propeller's max_shaft_speed = 2.66"),
     (dict(reward=3.0), r"reward must be None .* or a callable"),
+    (dict(render_mode="human"), r"render_mode must be None or one of 'rgb_array', got 'human'"),
 ])
 def test_bad_arguments(container, kwargs, match):
     with pytest.raises(ParameterError, match=match):
@@ -455,3 +456,45 @@ def test_a_registration_without_a_horizon_keeps_the_envs_own(container):
         assert env.unwrapped.max_episode_steps == 1000
     finally:
         gym.registry.pop("fuzzyship-test/NoHorizon-v0", None)
+
+
+# -- rendering ----------------------------------------------------------------------------
+
+
+def test_rgb_array_frames_draw_the_episode(container):
+    # an RL user's review: the env had no rendering, so RecordVideo had nothing to record
+    from gymnasium.utils.env_checker import check_env
+
+    env = envs.SurgeSpeedEnv(container, dt=5.0, reference=10.0, render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        check_env(env)  # gymnasium's render checks included
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(20):
+        env.step([1.2e6])
+    frame = env.render()
+    assert frame.shape == (480, 640, 3) and frame.dtype == np.uint8
+    # the episode's curves changed the picture: the nominal's blue is in it
+    assert not np.array_equal(frame, first)
+    blue = np.all(np.abs(frame.astype(int) - [31, 119, 180]) < 12, axis=-1)
+    assert blue.sum() > 500
+    # a new episode starts a new picture: the same start draws the same frame
+    env.reset(seed=0)
+    assert np.array_equal(env.render(), first)
+
+
+def test_render_without_a_mode_warns_and_returns_none(container):
+    env = envs.SurgeSpeedEnv(container)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode='rgb_array'"):
+        assert env.render() is None
+    with pytest.raises(gym.error.ResetNeeded):
+        envs.SurgeSpeedEnv(container, render_mode="rgb_array").render()
+
+
+def test_made_env_renders(container):
+    env = gym.make(envs.ENV_ID, model=CONTAINER, render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    assert env.render().shape == (480, 640, 3)

@@ -565,3 +565,23 @@ def test_trial_fit_figure_has_a_speed_and_a_residual_panel_per_run(trial_fit):
 def test_save_trial_fit_figure_writes_the_file(trial_fit, tmp_path):
     path = plot.save_trial_fit_figure(trial_fit, tmp_path / "fit.png", dpi=60, num=20)
     assert path == tmp_path / "fit.png" and path.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_episode_draws_band_about_the_nominal():
+    t = np.arange(6.0)
+    nominal = 0.5 * t
+    arts = plot.plot_episode(t, nominal, nominal - 0.01 * t, nominal + 0.02 * t,
+                             np.full(6, 2.0), thrust=[1e5, 2e5, 3e5, 4e5, 5e5],
+                             speed_range=(0.0, 5.0))
+    assert len(arts["axes"]) == 3
+    # the middle panel is the band about the nominal, at its own width
+    (path,) = arts["deviation"].get_paths()
+    lows, highs = path.vertices[:, 1].min(), path.vertices[:, 1].max()
+    assert lows == pytest.approx(-0.05) and highs == pytest.approx(0.10)
+    # each step's thrust held to its end, in kN
+    np.testing.assert_allclose(arts["thrust"].get_ydata(), [100, 200, 300, 400, 500, 500])
+    assert arts["axes"][2].get_ylabel() == "thrust [kN]"
+    with pytest.raises(ParameterError, match="ax must be None or 2 Axes"):
+        plot.plot_episode(t, nominal, nominal, nominal, nominal, ax=[plt.gca()])
+    frame = plot.episode_frame(t, nominal, nominal, nominal, nominal, dpi=50)
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8

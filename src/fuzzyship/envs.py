@@ -86,6 +86,7 @@ __all__ = [
     "ENV_ID",
     "ACTIONS",
     "STATUSES",
+    "RENDER_MODES",
     "SurgeSpeedEnv",
     "SurgeSpeedVectorEnv",
     "default_action_bounds",
@@ -498,6 +499,10 @@ def _check_dt(dt) -> float:
     return float(dt)
 
 
+#: What ``render_mode`` may be: an image of the episode for each :meth:`render`.
+RENDER_MODES = ("rgb_array",)
+
+
 def _exit_name(left) -> str | None:
     """``'lower'``, ``'nominal, upper'``, ... for one scenario's exits, or None."""
     names = [s for s, hit in zip(blend.TRAJECTORIES, left, strict=True) if hit]
@@ -569,6 +574,10 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
 
     Parameters
     ----------{_SHARED_DOC}
+    render_mode : {{None, 'rgb_array'}}
+        With ``'rgb_array'``, :meth:`render` draws the episode so far (gymnasium's
+        ``RecordVideo`` wrapper takes these frames); the env then keeps the episode's
+        speeds. Default None: nothing is kept or drawn.
 
     Notes
     -----
@@ -584,12 +593,18 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         message names the argument, its value and what is allowed.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 30}
 
     def __init__(self, model, *, dt: float = 1.0, action: str = "thrust", reference=None,
                  reward: Callable | None = None, max_episode_steps: int | None = _FROM_SPEC,
                  u0=None, action_bounds: Sequence[float] | None = None,
-                 action_penalty: float = 0.0, exit_penalty: float | None = None):
+                 action_penalty: float = 0.0, exit_penalty: float | None = None,
+                 render_mode: str | None = None):
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ParameterError(
+                f"render_mode must be None or one of {join(RENDER_MODES)}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self._history = None  # (t, nominal, lower, upper, reference, thrust) rows, rendering
         self._horizon_from_spec = type(max_episode_steps) is _SpecHorizon
         self._setup = _Setup(model, dt, action, reference, reward, max_episode_steps, u0,
                              action_bounds, action_penalty, exit_penalty)
@@ -642,6 +657,8 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         ref_now = float(s.reference_at(ref, 0.0)) if ref is None else ref
         self._ref = ref_now
         info = self._info(np.zeros(3, dtype=bool), float("nan"), float("nan"))
+        if self.render_mode is not None:
+            self._history = [self._history_row(float("nan"))]
         return self._obs(), info
 
     def step(self, action):
@@ -689,6 +706,9 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         if self._episode_ref is None:
             self._ref = float(s.reference_at(None, self._t))
         info = self._info(left, float(thrust[0]), a)
+        if self.render_mode is not None:
+            self._history[-1][-1] = info["thrust"]  # the thrust of the step that ends here
+            self._history.append(self._history_row(float("nan")))
         u = float(self._speeds[0])
         reward = float(s.rewards(u, self._ref, a, info, bool(left.any()), self._steps))
         terminated = bool(left.any())
@@ -696,6 +716,36 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         truncated = (not terminated and self.max_episode_steps is not None
                      and self._steps >= self.max_episode_steps)
         return self._obs(), reward, terminated, bool(truncated), info
+
+    def render(self):
+        """The episode so far as an RGB image (``render_mode="rgb_array"``).
+
+        Returns
+        -------
+        ndarray of uint8, shape (480, 640, 3), or None
+            :func:`fuzzyship.plot.episode_frame`: the nominal speed with its guaranteed
+            band and the reference [m/s], the band about the nominal, and each step's
+            thrust [N, drawn in kN]. None, with gymnasium's warning, without a render mode.
+
+        Raises
+        ------
+        gymnasium.error.ResetNeeded
+            Before :meth:`reset`.
+        """
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() without a render mode: make the env with render_mode='rgb_array'")
+            return None
+        if self._history is None:
+            raise gymnasium.error.ResetNeeded("call reset() before render()")
+        from .plot import episode_frame  # matplotlib only when rendering
+
+        rows = np.array(self._history)
+        return episode_frame(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4],
+                             thrust=rows[:-1, 5], speed_range=self.model.speed_range)
+
+    def _history_row(self, thrust):
+        return [self._t, *map(float, self._speeds), float(self._ref), thrust]
 
     def _obs(self):
         return np.array([self._speeds[0], self._ref])

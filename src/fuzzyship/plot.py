@@ -41,6 +41,8 @@ __all__ = [
     "unit_spec",
     "plot_simulation",
     "plot_inputs",
+    "plot_episode",
+    "episode_frame",
     "save_simulation_figure",
     "paper_figures",
     "plot_final_histogram",
@@ -657,6 +659,100 @@ def plot_inputs(t, ax=None, *, thrust=None, shaft_speed=None, force_unit=None, r
     ax.legend(handles, [h.get_label() for h in handles], loc="best", fontsize="small")
     art["axes"] = tuple(axes)
     return art
+
+
+def plot_episode(t, nominal, lower, upper, reference, ax=None, *, thrust=None,
+                 speed_range=None):
+    """An episode of :class:`fuzzyship.envs.SurgeSpeedEnv`: speeds, band and thrust.
+
+    The band is centimetres per second wide next to speeds of metres per second, so
+    below the speeds a second panel shows it about the nominal speed, at its width.
+
+    Parameters
+    ----------
+    t : array_like
+        Times [s] since the episode's start.
+    nominal, lower, upper : array_like
+        The nominal speed and its bounds [m/s] at ``t``.
+    reference : array_like
+        The reference speed [m/s] at ``t``.
+    ax : None or sequence of Axes
+        Two Axes (speeds, band), or three with ``thrust`` (speeds, band, thrust);
+        None draws them stacked on the current pyplot figure.
+    thrust : array_like, optional
+        The net thrust [N] of each step, at the step's start (``t[:-1]``; NaN where there
+        is none), drawn as steps.
+    speed_range : (float, float), optional
+        The model's speed range [m/s], drawn as dotted limits.
+
+    Returns
+    -------
+    dict
+        ``nominal``, ``band``, ``reference`` and ``deviation`` (the band about the
+        nominal), ``thrust`` (if given); ``axes`` (the Axes) and ``figure``.
+    """
+    t, nominal, lower, upper, reference = (np.asarray(a, dtype=float) for a in
+                                           (t, nominal, lower, upper, reference))
+    panels = 2 if thrust is None else 3
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        fig = plt.gcf()
+        if len(fig.axes) != panels:
+            fig.clear()
+            fig.subplots(panels, 1, sharex=True)
+        axes = list(fig.axes)
+    else:
+        axes = list(np.ravel(np.asarray(ax, dtype=object)))
+        if len(axes) != panels or not all(isinstance(a, Axes) for a in axes):
+            raise ParameterError(f"ax must be None or {panels} Axes, got {ax!r}")
+        fig = axes[0].figure
+    top, mid = axes[0], axes[1]
+    arts = {"axes": axes, "figure": fig}
+    arts["band"] = top.fill_between(t, lower, upper, color="tab:blue", alpha=0.3, lw=0,
+                                    label="guaranteed band")
+    (arts["nominal"],) = top.plot(t, nominal, color="tab:blue", label="nominal")
+    (arts["reference"],) = top.plot(t, reference, color="k", ls="--", lw=1, label="reference")
+    if speed_range is not None:
+        for edge in speed_range:
+            top.axhline(edge, color="tab:red", ls=":", lw=0.8)
+    top.set_ylabel("speed [m/s]")
+    top.legend(loc="best", fontsize="small")
+    arts["deviation"] = mid.fill_between(t, lower - nominal, upper - nominal,
+                                         color="tab:blue", alpha=0.3, lw=0)
+    mid.axhline(0.0, color="tab:blue", lw=1)
+    mid.set_ylabel("bounds - nominal\n[m/s]")
+    if thrust is not None:
+        force = np.asarray(thrust, dtype=float)[: max(t.size - 1, 0)]
+        # each step's thrust held to its end: the last one drawn up to t[-1]
+        held = np.append(force, force[-1:])
+        (arts["thrust"],) = axes[2].step(t[:held.size], held / 1e3, where="post",
+                                          color="tab:gray")
+        axes[2].set_ylabel("thrust [kN]")
+    axes[-1].set_xlabel("time [s]")
+    return arts
+
+
+def episode_frame(t, nominal, lower, upper, reference, *, thrust=None, speed_range=None,
+                  dpi: int = 100) -> np.ndarray:
+    """:func:`plot_episode` as an RGB image, for ``render_mode="rgb_array"``.
+
+    Parameters are those of :func:`plot_episode`; ``dpi`` [dots per inch] sets the size
+    (640 x 480 pixels at 100).
+
+    Returns
+    -------
+    ndarray of uint8, shape (height, width, 3)
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig, axes = new_figure(6.4, 4.8, nrows=2 if thrust is None else 3, sharex=True)
+    plot_episode(t, nominal, lower, upper, reference, axes, thrust=thrust,
+                 speed_range=speed_range)
+    fig.set_dpi(dpi)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.array(canvas.buffer_rgba())[..., :3]
 
 
 def save_simulation_figure(named_results, path, *, deviation: bool = True, dpi: int = 150,
