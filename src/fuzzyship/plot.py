@@ -737,8 +737,20 @@ def episode_frame(t, nominal, lower, upper, reference, *, thrust=None, speed_ran
                   dpi: int = 100) -> np.ndarray:
     """:func:`plot_episode` as an RGB image, for ``render_mode="rgb_array"``.
 
-    Parameters are those of :func:`plot_episode`; ``dpi`` [dots per inch] sets the size
-    (640 x 480 pixels at 100).
+    Parameters
+    ----------
+    t : array_like
+        Times [s] since the episode's start.
+    nominal, lower, upper : array_like
+        The nominal speed and its bounds [m/s] at ``t``.
+    reference : array_like
+        The reference speed [m/s] at ``t``.
+    thrust : array_like, optional
+        Each step's net thrust [N], as for :func:`plot_episode`.
+    speed_range : (float, float), optional
+        The model's speed range [m/s].
+    dpi : int
+        Resolution [dots per inch]: 640 x 480 pixels at 100.
 
     Returns
     -------
