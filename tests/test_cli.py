@@ -218,6 +218,25 @@ def test_simulate_prints_summary_and_writes_csv_and_png(capsys, tmp_path):
     assert f"wrote {out_dir / 'simulation.csv'} and {png}" in out
 
 
+def test_simulate_without_an_exact_speed_warns_and_reports_the_bounds(capsys, tmp_path,
+                                                                      monkeypatch):
+    # a new user's review: a reference that cannot finish hung the command; now it
+    # warns, leaves the exact column empty and reports the bounds
+    import fuzzyship.simulate as sim
+
+    monkeypatch.setattr(sim, "REFERENCE_CALLS", 20)
+    out_dir = tmp_path / "sim"
+    code, out, err = run(capsys, "simulate", PAPER, "-o", out_dir, "--steps", "21")
+    assert code == EXIT_OK, err
+    assert "warning: acceleration: no exact speed: the exact reference" in err
+    with (out_dir / "simulation.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows and all(r["exact_m_s"] == "" for r in rows)
+    assert all(float(r["lower_m_s"]) <= float(r["upper_m_s"]) for r in rows)
+    line = next(x for x in out.splitlines() if x.startswith("acceleration"))
+    assert line.split()[2:4] == ["-", "-"]  # no error, no enclosure check without it
+
+
 def test_simulate_one_manoeuvre_from_the_config(capsys, tmp_path):
     path = write(tmp_path, SMALL)
     code, out, err = run(capsys, "simulate", path, "-o", tmp_path / "s", "-m", "push",

@@ -488,6 +488,23 @@ def test_nominal_error_needs_the_reference(paper):
         res.nominal_error  # noqa: B018
 
 
+def test_a_reference_that_cannot_finish_says_so(paper, monkeypatch):
+    # a new user's review: a power law of exponent 0.1 (infinite slope at rest) made the
+    # reference of a stop manoeuvre take tiny steps for ever, and `fuzzyship simulate`
+    # hung; the reference now has a budget of right-hand sides (cut here to be quick)
+    import fuzzyship.simulate as sim
+    from fuzzyship.errors import ReferenceFailure
+
+    monkeypatch.setattr(sim, "REFERENCE_CALLS", 50)
+    t = np.linspace(0.0, 10.0, 11)
+    with pytest.raises(ReferenceFailure, match=r"did not finish: 50 evaluations of R took "
+                       r"it only to t = .* s of \[0, 10\] s.*without reference=True"):
+        paper.simulate(9.0, t, 2.0, reference=True)
+    assert paper.simulate(9.0, t, 2.0).reference is None  # the bounds do not need it
+    monkeypatch.setattr(sim, "REFERENCE_CALLS", 10_000)
+    assert paper.simulate(9.0, t, 2.0, reference=True).reference.shape == t.shape
+
+
 def test_thrust_callable_sees_floats_for_a_scalar_run_and_arrays_for_a_batch(paper):
     seen = []
 

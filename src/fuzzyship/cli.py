@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .errors import DomainWarning, FuzzyshipError
+from .errors import DomainWarning, FuzzyshipError, ReferenceFailure
 
 EXIT_OK, EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -401,6 +401,8 @@ def _valid_stats(res):
     if not valid.any():
         return None, None, False, until
     width = float(np.max(res.width[valid]))
+    if res.reference is None:  # the exact reference failed (a warning said so)
+        return width, None, None, until
     error = float(np.max(np.abs(res.nominal_error[valid])))
     ref = res.reference[valid]
     enclosed = bool(np.all((res.lower[valid] <= ref) & (ref <= res.upper[valid])))
@@ -447,7 +449,12 @@ def cmd_simulate(args) -> int:
         t = m.grid(args.steps)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", DomainWarning)
-            res = model.simulate(t=t, u0=m.u0, reference=True, **{m.kind: m.programme})
+            try:
+                res = model.simulate(t=t, u0=m.u0, reference=True, **{m.kind: m.programme})
+            except ReferenceFailure as exc:
+                # the bounds do not need the exact speed: report them without it
+                print(f"warning: {m.name}: no exact speed: {exc}", file=sys.stderr)
+                res = model.simulate(t=t, u0=m.u0, **{m.kind: m.programme})
         for w in caught:
             if issubclass(w.category, DomainWarning):
                 print(f"warning: {m.name}: {w.message}", file=sys.stderr)
@@ -469,12 +476,13 @@ def cmd_simulate(args) -> int:
                  f"a_priori_band_{tag},net_thrust_{ftag},rpm,bounds_valid\n")
         for m, res, thrust, shaft in results:
             name = '"' + m.name.replace('"', '""') + '"' if "," in m.name else m.name
-            speeds = (res.nominal / s, res.lower / s, res.upper / s, res.reference / s,
-                      res.band / s)
+            speeds = (res.nominal / s, res.lower / s, res.upper / s,
+                      None if res.reference is None else res.reference / s, res.band / s)
             # the file gives shaft speeds in rev/min, as the config does
             shafts = rev_per_s_to_rpm(shaft) if shaft is not None else [None] * res.t.size
             for k, ok in enumerate(res.valid):
-                cells = [f"{res.t[k]:.10g}", *(f"{x[k]:.10g}" for x in speeds),
+                cells = [f"{res.t[k]:.10g}",
+                         *("" if x is None else f"{x[k]:.10g}" for x in speeds),
                          f"{thrust[k] / f:.10g}",
                          "" if shafts[k] is None else f"{shafts[k]:.10g}", f"{int(ok)}"]
                 fh.write(name + "," + ",".join(cells) + "\n")
@@ -499,7 +507,7 @@ def cmd_simulate(args) -> int:
             "-" if width is None else f"{width / s:.4g}",
             "-" if error is None else f"{error / s:.4g}",
             # over the samples where both bounds hold; "bounds hold" says until when
-            "-" if width is None else "yes" if enclosed else "NO",
+            "-" if width is None or enclosed is None else "yes" if enclosed else "NO",
             "throughout" if until is None else f"until t = {until:.4g} s",
             ", ".join(f"{k} {v:.4g}" for k, v in times.items()),
         ))

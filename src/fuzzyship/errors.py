@@ -22,6 +22,7 @@ import numpy as np
 __all__ = [
     "FuzzyshipError",
     "ParameterError",
+    "ReferenceFailure",
     "ConfigError",
     "PerformanceWarning",
     "DomainError",
@@ -45,6 +46,12 @@ class FuzzyshipError(ValueError):
 
 class ParameterError(FuzzyshipError):
     """An argument of the public API has a bad value."""
+
+
+class ReferenceFailure(ParameterError):
+    """The exact non-linear reference (``simulate(..., reference=True)``) could not be
+    computed: its solver used its budget (:data:`fuzzyship.simulate.REFERENCE_CALLS`).
+    The bounds do not need it; simulate without it."""
 
 
 class ConfigError(FuzzyshipError):

@@ -47,6 +47,7 @@ from .errors import (
     DomainWarning,
     ParameterError,
     PerformanceWarning,
+    ReferenceFailure,
     brief_repr,
     check_finite,
     check_increasing,
@@ -588,6 +589,21 @@ def _raise_on_status(model, res, drive, lines) -> None:
     )
 
 
+#: Right-hand sides [-] the exact reference may evaluate on one piece of its solve (a
+#: stretch between programme corners) before it gives up: about 50,000 DOP853 steps,
+#: several seconds of work, where a ship's run takes hundreds.
+REFERENCE_CALLS = 600_000
+
+
+class _ReferenceBudget(Exception):
+    """Raised inside the reference's right-hand side when it has used its budget."""
+
+    def __init__(self, time, speeds):
+        super().__init__(time)
+        self.time = float(time)
+        self.speeds = speeds
+
+
 def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
     """Exact non-linear speeds by solve_ivp (DOP853, rtol 1e-11), all scenarios at once.
 
@@ -617,9 +633,14 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
     lo, hi = curve.domain
     scale = max(1.0, *(abs(x) for x in model.speed_range))
 
+    calls = [0]  # right-hand sides of this piece of the solve, against REFERENCE_CALLS
+
     # trial stages may step a little past a table's end: evaluate R at the end there,
     # and let the event below decide whether the solution itself left
     def rhs(tt, y, within):
+        calls[0] += 1
+        if calls[0] > REFERENCE_CALLS:
+            raise _ReferenceBudget(tt, y)
         force = evaluate(drive, model, tt, y, within, propeller=prop, current=c)
         return (force - k * curve(np.clip(y - c, lo, hi)) + d) / m
 
@@ -642,18 +663,32 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
         def piece(tt, y, mid=0.5 * (a + b)):
             return rhs(tt, y, mid)
 
-        sol = integrate.solve_ivp(
-            piece, (a, b), y0, method="DOP853", t_eval=t[inside] if inside.any() else None,
-            rtol=1e-11, atol=1e-13 * scale, events=leave if bounded else None,
-            dense_output=not inside.any(),
-        )
+        calls[0] = 0
+        try:
+            sol = integrate.solve_ivp(
+                piece, (a, b), y0, method="DOP853",
+                t_eval=t[inside] if inside.any() else None, rtol=1e-11,
+                atol=1e-13 * scale, events=leave if bounded else None,
+                dense_output=not inside.any(),
+            )
+        except _ReferenceBudget as stop:
+            speeds = np.asarray(stop.speeds, dtype=float)
+            raise ReferenceFailure(
+                f"the exact reference (solve_ivp, DOP853, rtol 1e-11) did not finish: "
+                f"{REFERENCE_CALLS:,} evaluations of R took it only to t = {stop.time:.6g} "
+                f"s of [{float(t[0]):.6g}, {float(t[-1]):.6g}] s, at speeds "
+                f"{float(speeds.min()):.6g} to {float(speeds.max()):.6g} m/s; R is that "
+                "steep or rough there (a power law with an exponent below 1 has an "
+                "infinite slope at 0). Simulate without reference=True: the bounds do not "
+                "need it"
+            ) from None
         if sol.status != 0 or (inside.any() and sol.y.shape[1] != int(inside.sum())):
             fired = sol.t_events[0] if sol.t_events else []
             when = float(fired[0]) if len(fired) else float(sol.t[-1]) if len(sol.t) else a
             raise DomainError(
-                f"the exact reference left the resistance curve's domain [{lo!r}, {hi!r}] "
-                f"m/s at t = {when!r} s; tables are not extrapolated, so shorten t or "
-                "change the thrust"
+                f"the exact reference left the resistance curve's domain [{lo:.6g}, "
+                f"{hi:.6g}] m/s at t = {when:.6g} s; the curve is not extrapolated, so "
+                "shorten t or change the thrust"
             )
         if inside.any():
             out[:, inside] = sol.y
