@@ -541,9 +541,17 @@ def test_fit_polynomial_with_given_mass_in_the_files_units(capsys, tmp_path):
 
     source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
     target = tmp_path / "fitted.yaml"
+    # --mass is in the file's mass unit: 1 tonne; 1000 (kg meant) is a slip of units,
+    # which made the fit's ODE stiff and ran it for minutes (a new user's review)
+    code, _, err = run(capsys, "fit", *thrust_records(tmp_path), "--config", source,
+                       "-o", target, "--law", "polynomial", "--degree", "2", "--mass", "1000")
+    assert code == EXIT_INPUT and not target.exists()
+    assert_one_line_error(err, "--mass 1000 tonnes is 1e+03 times the file's total mass 1 "
+                          "tonnes (= 1000 kg) (mass + added_mass): check its units (--mass is "
+                          "in the file's mass unit, tonnes)")
     code, out, err = run(capsys, "fit", *thrust_records(tmp_path), "--config", source,
                          "-o", target, "--law", "polynomial", "--degree", "2",
-                         "--mass", "1000")
+                         "--mass", "1")
     assert code == EXIT_OK, err
     assert "polynomial law fitted to 2 run(s), 162 samples, mass given (--mass)" in out
     assert "c1 [N s/m]" in out and "c2 [N s^2/m^2]" in out

@@ -300,7 +300,7 @@ def test_too_few_samples_in_all_runs_exits_2_naming_the_files(capsys, tmp_path):
     (["--law", "polynomial"], ["--law polynomial needs --degree K", "got None"]),
     (["--law", "polynomial", "--degree", "0"], ["needs --degree K", "got 0"]),
     (["--degree", "3"], ["--degree is only for --law polynomial", "--law power"]),
-    (["--mass", "-5"], ["--mass must be > 0 [kg], got -5.0"]),
+    (["--mass", "-5"], ["--mass must be finite and > 0 (in the file's mass unit), got -5.0"]),
 ])
 def test_bad_options_exit_2_before_fitting(capsys, tmp_path, argv, needles):
     code, out, err = run(capsys, "fit", FILES[0], "--config", SHIP, "-o",

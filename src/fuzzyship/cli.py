@@ -761,6 +761,26 @@ def _check_output_file(option: str, path: Path, force: bool):
         raise FuzzyshipError(f"{option} {path}: the folder {path.parent} does not exist")
 
 
+#: How far [-] ``fit --mass`` may be from the file's total mass before it is taken for a
+#: slip of units: a mass a thousand times too light made the fit's ODE so stiff that it
+#: ran for many minutes, without a word.
+_MASS_SLIP = 10.0
+
+
+def _given_mass(value, model, units) -> float:
+    """``fit --mass`` in the file's mass unit, as total mass [kg], checked against the
+    file's total mass."""
+    given = value * units.factor["mass"]
+    ratio = given / model.total_mass
+    if not 1.0 / _MASS_SLIP <= ratio <= _MASS_SLIP:
+        raise FuzzyshipError(
+            f"--mass {value:g} {units.name['mass']} is {ratio:.3g} times the file's total "
+            f"mass {units.value('mass', model.total_mass)} (mass + added_mass): check its "
+            f"units (--mass is in the file's mass unit, {units.name['mass']}); if the "
+            "file's mass is a placeholder, correct it there")
+    return given
+
+
 def cmd_fit(args) -> int:
     """``fuzzyship fit``: fit resistance and mass to trial records; write the config."""
     from .fit import LAWS, fit_trial
@@ -778,8 +798,9 @@ def cmd_fit(args) -> int:
     if args.law != "polynomial" and args.degree is not None:
         raise FuzzyshipError(f"--degree is only for --law polynomial, got --degree "
                              f"{args.degree} with --law {args.law}")
-    if args.mass is not None and not args.mass > 0:
-        raise FuzzyshipError(f"--mass must be > 0 [kg], got {args.mass}")
+    if args.mass is not None and not 0 < args.mass < math.inf:
+        raise FuzzyshipError(f"--mass must be finite and > 0 (in the file's mass unit), got "
+                             f"{args.mass}")
     output = Path(args.output)
     _check_output_file("-o", output, args.force)
     figure = None
@@ -794,6 +815,7 @@ def cmd_fit(args) -> int:
             raise FuzzyshipError(f"--plot needs matplotlib ({exc})") from None
     loaded = _load(args.config)
     model = loaded.model
+    mass = None if args.mass is None else _given_mass(args.mass, model, _Units(loaded.units))
     runs = read_trials(args.runs)
     if model.propeller is None:
         with_rpm = [r.name for r in runs if r.uses_propeller]
@@ -804,7 +826,7 @@ def cmd_fit(args) -> int:
     labels = [Path(r.name).name for r in runs]
     try:
         fit = fit_trial(runs, propeller=model.propeller, law=args.law, degree=args.degree,
-                        mass=args.mass, u0="fit")
+                        mass=mass, u0="fit")
     except FuzzyshipError as exc:  # name the files: the fit sees only runs
         raise FuzzyshipError(f"fitting {', '.join(labels)}: {exc}") from None
 
@@ -1019,8 +1041,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: %(default)s)")
     p.add_argument("--degree", type=int, default=None, metavar="K",
                    help="polynomial degree, required with --law polynomial (default: none)")
-    p.add_argument("--mass", type=float, default=None, metavar="KG",
-                   help="total mass [kg], added mass included, held fixed (default: fitted)")
+    p.add_argument("--mass", type=float, default=None, metavar="MASS",
+                   help="total mass, added mass included, held fixed, in the file's mass "
+                        "unit (kg unless its units: say otherwise); within a factor of 10 "
+                        "of the file's (default: fitted)")
     p.add_argument("--plot", default=None, metavar="FIG.png",
                    help="also write measured against fitted speed per run, with residuals "
                         "(default: no figure)")
