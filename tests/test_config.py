@@ -1159,6 +1159,41 @@ def test_all_problems_of_a_file_are_reported_at_once(tmp_path):
     assert error.key == "colour"  # the first, for code that looks at one
 
 
+def test_all_problems_inside_a_section_are_reported_at_once(tmp_path):
+    # a new user's review: inside propeller, uncertainty and manoeuvres the first
+    # problem hid the others, manoeuvres were not checked at all while another section
+    # was broken, and a broken resistance hid the regimes
+    data = copy.deepcopy(BASE)
+    data["resistance"]["exponent"] = -2.0
+    data["regimes"][0]["membership"]["params"] = [0.0, 0.0, 5.0, 3.0]
+    data["propeller"] = {"diameter": -1.0, "kt": [-0.1], "wake_fraction": 1.2,
+                         "thrust_deduction": -0.1, "max_rpm": 0.0}
+    data["uncertainty"] = {"mass": [2e5, 1e5], "resistance_factor": [0.0, 1.0],
+                           "wake_fraction": [0.1, 0.2], "colour": [1, 2]}
+    data["manoeuvres"] = [
+        {"name": "a", "thrust": [1e4], "times": [0.0], "u0": 50.0, "duration": -5.0},
+        {"name": "b", "thrust": [1e4], "times": [0.0], "u0": 1.0, "duration": -100.0},
+        {"nam": "c", "thrust": [1e4], "times": [0.0], "u0": 1.0, "duration": 100.0},
+        # needs the propeller, which is broken: reported there, not here
+        {"name": "d", "rpm": [100.0], "times": [0.0], "u0": 1.0, "duration": 100.0},
+    ]
+    with pytest.raises(ConfigError) as info:
+        load_model(write(tmp_path, data))
+    keys = [p.key for p in info.value.problems]
+    assert keys == [
+        "resistance.exponent", "regimes[0].membership.params",
+        "propeller.diameter", "propeller.kt[0]", "propeller.wake_fraction",
+        "propeller.thrust_deduction", "propeller.max_rpm",
+        "uncertainty.colour", "uncertainty.mass", "uncertainty.resistance_factor",
+        "manoeuvres[0].duration", "manoeuvres[0].u0", "manoeuvres[1].duration",
+        "manoeuvres[2].nam", "manoeuvres[2].name"]
+    # a file without those problems still loads its manoeuvres
+    good = copy.deepcopy(BASE)
+    good["manoeuvres"] = [data["manoeuvres"][1] | {"duration": 10.0}]
+    (man,) = load(write(tmp_path, good, "good.yaml")).manoeuvres
+    assert man.name == "b" and man.duration == 10.0
+
+
 def test_one_problem_is_reported_as_itself(tmp_path):
     data = copy.deepcopy(BASE)
     data["mass"] = -5.0

@@ -532,6 +532,8 @@ def _speed_range(ctx, raw, curve):
         raise ctx.error("speed_range", f"must be [low, high] with low < high, got {raw!r}")
     s = ctx.factor["speed"]
     lo, hi = lo * s, hi * s
+    if curve is None:  # a broken resistance section, reported on its own
+        return lo, hi
     dlo, dhi = curve.domain
     if lo < dlo or hi > dhi:
         raise ctx.error("speed_range", f"{raw!r} leaves the resistance table's speeds "
@@ -673,64 +675,88 @@ def _propeller(ctx, raw):
     from .propulsion import Propeller
 
     key = "propeller"
-    _check_keys(ctx, key, raw, _PROPELLER_KEYS, ("diameter", "kt"))
-    kwargs = {"diameter": _number(ctx, f"{key}.diameter", raw["diameter"], positive=True)}
-    kt = _numbers(ctx, f"{key}.kt", raw["kt"], min_length=1)
-    if not kt[0] > 0:
-        raise ctx.error(f"{key}.kt[0]", f"K_T(0), the bollard thrust coefficient, must be > 0,"
-                                        f" got {raw['kt'][0]!r}")
-    kwargs["kt"] = tuple(kt)
+    before = len(ctx.problems)
+    _check_keys(ctx, key, raw, _PROPELLER_KEYS, ("diameter", "kt"), collect=True)
+    kwargs = {}
+    # each key on its own, so that all of the section's problems are reported at once
+    with ctx.section():
+        if "diameter" in raw:
+            kwargs["diameter"] = _number(ctx, f"{key}.diameter", raw["diameter"],
+                                         positive=True)
+    with ctx.section():
+        if "kt" in raw:
+            kt = _numbers(ctx, f"{key}.kt", raw["kt"], min_length=1)
+            if not kt[0] > 0:
+                raise ctx.error(f"{key}.kt[0]", f"K_T(0), the bollard thrust coefficient, "
+                                                f"must be > 0, got {raw['kt'][0]!r}")
+            kwargs["kt"] = tuple(kt)
     for name in ("wake_fraction", "thrust_deduction"):
-        if name in raw:
-            v = _number(ctx, f"{key}.{name}", raw[name])
-            if not 0.0 <= v < 1.0:
-                raise ctx.error(f"{key}.{name}", f"must be in [0, 1), got {raw[name]!r}")
-            kwargs[name] = v
-    if "water_density" in raw:
-        kwargs["water_density"] = _number(ctx, f"{key}.water_density", raw["water_density"],
-                                          positive=True)
-    if "max_rpm" in raw:
-        kwargs["max_shaft_speed"] = rpm_to_rev_per_s(
-            _number(ctx, f"{key}.max_rpm", raw["max_rpm"], positive=True)
-        )
+        with ctx.section():
+            if name in raw:
+                v = _number(ctx, f"{key}.{name}", raw[name])
+                if not 0.0 <= v < 1.0:
+                    raise ctx.error(f"{key}.{name}", f"must be in [0, 1), got {raw[name]!r}")
+                kwargs[name] = v
+    with ctx.section():
+        if "water_density" in raw:
+            kwargs["water_density"] = _number(ctx, f"{key}.water_density",
+                                              raw["water_density"], positive=True)
+    with ctx.section():
+        if "max_rpm" in raw:
+            kwargs["max_shaft_speed"] = rpm_to_rev_per_s(
+                _number(ctx, f"{key}.max_rpm", raw["max_rpm"], positive=True)
+            )
+    if len(ctx.problems) > before:
+        return None
     with ctx.at(key):
         return Propeller(**kwargs)
 
 
-def _uncertainty(ctx, raw, speed_range, propeller):
+def _interval(ctx, key, name, value, propeller, has_propeller) -> tuple[float, float]:
+    """One ``uncertainty:`` interval ``(low, high)`` [SI], checked."""
+    k = f"{key}.{name}"
+    quantity = _UNCERTAINTY_QUANTITY[name]
+    unit = f" [{ctx.units[quantity]}]" if quantity else ""
+    if not isinstance(value, list) or len(value) != 2:
+        raise ctx.error(k, f"must be an interval [low, high]{unit}, a list of exactly 2 "
+                           f"numbers such as [1.0, 2.0], got {type(value).__name__} "
+                           f"{value!r}")
+    low, high = _numbers(ctx, k, value, length=2)
+    if not low <= high:
+        raise ctx.error(k, f"must be [low, high] with low <= high, got {value!r}")
+    if name in ("resistance_factor", "mass") and not low > 0:
+        what = ("a factor on the resistance R(u)" if name == "resistance_factor" else
+                "the total mass, added mass included")
+        raise ctx.error(k, f"must be > 0 at both ends ({what}), got {value!r}")
+    if name in ("wake_fraction", "thrust_deduction"):
+        if propeller is None and not has_propeller:
+            raise ctx.error(k, "needs a 'propeller' section: the wake fraction and the "
+                               "thrust deduction act on a propeller's thrust; add one "
+                               "or remove this key")
+        if not (0.0 <= low and high < 1.0):
+            raise ctx.error(k, f"must lie in [0, 1), got {value!r}")
+    factor = ctx.factor[quantity] if quantity else 1.0
+    return low * factor, high * factor
+
+
+def _uncertainty(ctx, raw, speed_range, propeller, has_propeller=False):
     """The ``uncertainty:`` section as an :class:`~fuzzyship.uncertainty.Uncertainty` [SI].
 
     Each key is a ``[low, high]`` list in the file's units. The combinations the
     worst-case argument does not cover (docs/uncertainty.md §6) are refused here, with
-    the numbers the file wrote.
+    the numbers the file wrote. ``has_propeller``: the file has a propeller section,
+    even if it is broken (then ``propeller`` is None and its own errors are reported).
     """
     key = "uncertainty"
-    _check_keys(ctx, key, raw, tuple(UNCERTAINTY_KEYS))
+    before = len(ctx.problems)
+    _check_keys(ctx, key, raw, tuple(UNCERTAINTY_KEYS), collect=True)
     intervals = {}
     for name, value in raw.items():
-        k = f"{key}.{name}"
-        quantity = _UNCERTAINTY_QUANTITY[name]
-        unit = f" [{ctx.units[quantity]}]" if quantity else ""
-        if not isinstance(value, list) or len(value) != 2:
-            raise ctx.error(k, f"must be an interval [low, high]{unit}, a list of exactly 2 "
-                               f"numbers such as [1.0, 2.0], got {type(value).__name__} "
-                               f"{value!r}")
-        low, high = _numbers(ctx, k, value, length=2)
-        if not low <= high:
-            raise ctx.error(k, f"must be [low, high] with low <= high, got {value!r}")
-        if name in ("resistance_factor", "mass") and not low > 0:
-            what = ("a factor on the resistance R(u)" if name == "resistance_factor" else
-                    "the total mass, added mass included")
-            raise ctx.error(k, f"must be > 0 at both ends ({what}), got {value!r}")
-        if name in ("wake_fraction", "thrust_deduction"):
-            if propeller is None:
-                raise ctx.error(k, "needs a 'propeller' section: the wake fraction and the "
-                                   "thrust deduction act on a propeller's thrust; add one "
-                                   "or remove this key")
-            if not (0.0 <= low and high < 1.0):
-                raise ctx.error(k, f"must lie in [0, 1), got {value!r}")
-        factor = ctx.factor[quantity] if quantity else 1.0
-        intervals[name] = (low * factor, high * factor)
+        if name in UNCERTAINTY_KEYS:
+            with ctx.section():  # every interval checked: all problems at once
+                intervals[name] = _interval(ctx, key, name, value, propeller, has_propeller)
+    if len(ctx.problems) > before:
+        return None
     if "current" in intervals and speed_range[0] >= 0.0 and intervals["current"][1] > 0.0:
         raise ctx.error(f"{key}.current", (
             f"{raw['current']!r} allows a current above 0, which makes the speed through "
@@ -748,57 +774,93 @@ def _uncertainty(ctx, raw, speed_range, propeller):
         return Uncertainty(**intervals)
 
 
-def _manoeuvres(ctx, raw, model):
+def _manoeuvres(ctx, raw, speed_range, propeller, has_propeller=False):
+    """The ``manoeuvres:`` list, each checked on its own (all problems at once).
+    ``speed_range`` None (a broken section) skips the start-speed check;
+    ``has_propeller`` as for :func:`_uncertainty`."""
     key = "manoeuvres"
     if not isinstance(raw, list) or not raw:
         raise ctx.error(key, f"must be a non-empty list of manoeuvres (each with name, thrust "
                              f"or rpm, times, u0, duration), got {raw!r}")
     out, names = [], {}
-    lo, hi = model.speed_range
+    before = len(ctx.problems)
     for i, item in enumerate(raw):
-        k = f"{key}[{i}]"
-        _check_keys(ctx, k, item, _MANOEUVRE_KEYS, ("name", "times", "u0", "duration"))
-        name = _string(ctx, f"{k}.name", item["name"])
-        if name in names:
-            raise ctx.error(f"{k}.name", f"{name!r} is already the name of manoeuvres"
-                                         f"[{names[name]}]; names must be unique")
-        names[name] = i
+        with ctx.section():
+            made = _manoeuvre(ctx, f"{key}[{i}]", i, item, names, speed_range, propeller,
+                              has_propeller)
+            if made is not None:
+                out.append(made)
+    if len(ctx.problems) > before:
+        return ()
+    return tuple(out)
+
+
+def _manoeuvre(ctx, k, i, item, names, speed_range, propeller, has_propeller):
+    """One manoeuvre, every key checked (None if any is wrong)."""
+    before = len(ctx.problems)
+    _check_keys(ctx, k, item, _MANOEUVRE_KEYS, ("name", "times", "u0", "duration"),
+                collect=True)
+    name = None
+    with ctx.section():
+        if "name" in item:
+            name = _string(ctx, f"{k}.name", item["name"])
+            if name in names:
+                raise ctx.error(f"{k}.name", f"{name!r} is already the name of manoeuvres"
+                                             f"[{names[name]}]; names must be unique")
+            names[name] = i
+    kind = None
+    with ctx.section():
         if ("thrust" in item) == ("rpm" in item):
             raise ctx.error(k, f"needs exactly one of 'thrust' [{ctx.units['force']}] and "
                                f"'rpm' [rev/min], got keys {list(item)}")
         kind = "thrust" if "thrust" in item else "rpm"
-        if kind == "rpm" and model.propeller is None:
-            raise ctx.error(f"{k}.rpm", "needs a 'propeller' section to turn rpm into thrust;"
-                                        " give 'thrust' instead or add a propeller")
-        times = _numbers(ctx, f"{k}.times", item["times"], min_length=1)
-        if times[0] < 0:
-            raise ctx.error(f"{k}.times[0]", f"must be >= 0 s, got {item['times'][0]!r}")
-        _increasing(ctx, f"{k}.times", times, item["times"],
-                    "not decrease (a time given twice is a jump)", strict=False)
-        for j in range(2, len(times)):
-            if times[j] == times[j - 2]:
-                raise ctx.error(f"{k}.times[{j}]", f"{item['times'][j]!r} s appears three "
-                                                   "times; a jump repeats a time once")
-        values = _numbers(ctx, f"{k}.{kind}", item[kind], length=len(times))
-        if kind == "rpm" and model.propeller.max_shaft_speed is not None:
-            top = rev_per_s_to_rpm(model.propeller.max_shaft_speed)
-            for j, v in enumerate(values):
-                if abs(v) > top * (1 + 1e-12):
-                    raise ctx.error(f"{k}.rpm[{j}]", f"{item['rpm'][j]!r} rev/min exceeds "
-                                                     f"propeller.max_rpm = {top:.10g}")
-        if kind == "thrust":
-            values = [v * ctx.factor["force"] for v in values]
-        else:  # the Python API is SI: the programme in rev/s
-            values = [rpm_to_rev_per_s(v) for v in values]
-            kind = "shaft_speed"
-        duration = _number(ctx, f"{k}.duration", item["duration"], positive=True)
-        u0 = _number(ctx, f"{k}.u0", item["u0"]) * ctx.factor["speed"]
-        if not lo <= u0 <= hi:
-            raise ctx.error(f"{k}.u0", f"{item['u0']!r} is outside speed_range "
-                                       f"[{ctx.speed(lo)}, {ctx.speed(hi)}]")
-        with ctx.at(k):
-            out.append(Manoeuvre(name, kind, tuple(times), tuple(values), u0, duration))
-    return tuple(out)
+        if kind == "rpm" and propeller is None:
+            kind = None
+            if not has_propeller:
+                raise ctx.error(f"{k}.rpm", "needs a 'propeller' section to turn rpm into "
+                                            "thrust; give 'thrust' instead or add a propeller")
+    times = None
+    with ctx.section():
+        if "times" in item:
+            times = _numbers(ctx, f"{k}.times", item["times"], min_length=1)
+            if times[0] < 0:
+                raise ctx.error(f"{k}.times[0]", f"must be >= 0 s, got {item['times'][0]!r}")
+            _increasing(ctx, f"{k}.times", times, item["times"],
+                        "not decrease (a time given twice is a jump)", strict=False)
+            for j in range(2, len(times)):
+                if times[j] == times[j - 2]:
+                    raise ctx.error(f"{k}.times[{j}]", f"{item['times'][j]!r} s appears "
+                                                       "three times; a jump repeats a time once")
+    values = None
+    with ctx.section():
+        if kind is not None and times is not None:
+            values = _numbers(ctx, f"{k}.{kind}", item[kind], length=len(times))
+            if kind == "rpm" and propeller.max_shaft_speed is not None:
+                top = rev_per_s_to_rpm(propeller.max_shaft_speed)
+                for j, v in enumerate(values):
+                    if abs(v) > top * (1 + 1e-12):
+                        raise ctx.error(f"{k}.rpm[{j}]", f"{item['rpm'][j]!r} rev/min exceeds "
+                                                         f"propeller.max_rpm = {top:.10g}")
+            if kind == "thrust":
+                values = [v * ctx.factor["force"] for v in values]
+            else:  # the Python API is SI: the programme in rev/s
+                values = [rpm_to_rev_per_s(v) for v in values]
+    duration = u0 = None
+    with ctx.section():
+        if "duration" in item:
+            duration = _number(ctx, f"{k}.duration", item["duration"], positive=True)
+    with ctx.section():
+        if "u0" in item:
+            u0 = _number(ctx, f"{k}.u0", item["u0"]) * ctx.factor["speed"]
+            if speed_range is not None and not speed_range[0] <= u0 <= speed_range[1]:
+                lo, hi = speed_range
+                raise ctx.error(f"{k}.u0", f"{item['u0']!r} is outside speed_range "
+                                           f"[{ctx.speed(lo)}, {ctx.speed(hi)}]")
+    if len(ctx.problems) > before or values is None:
+        return None
+    with ctx.at(k):
+        return Manoeuvre(name, "thrust" if kind == "thrust" else "shaft_speed",
+                         tuple(times), tuple(values), u0, duration)
 
 
 # SurgeModel's argument names where the YAML key differs
@@ -855,7 +917,9 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
         if "mass" in data or curve is not None:
             mass, added = _masses(ctx, data, curve)
     with ctx.section():
-        if curve is not None and "speed_range" in data:
+        # without a curve (a broken resistance) the range is still checked, and so are
+        # the regimes and manoeuvres that need it; only the table's domain is not
+        if "speed_range" in data:
             speed_range = _speed_range(ctx, data["speed_range"], curve)
     with ctx.section():
         if "tolerance" in data:
@@ -863,12 +927,20 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
     with ctx.section():
         if speed_range is not None and "regimes" in data:
             regimes, specs = _regimes(ctx, data["regimes"], speed_range)
+    has_propeller = data.get("propeller") is not None
     with ctx.section():
-        if data.get("propeller") is not None:
+        if has_propeller:
             propeller = _propeller(ctx, data["propeller"])
     with ctx.section():
         if data.get("uncertainty") is not None and speed_range is not None:
-            uncertainty = _uncertainty(ctx, data["uncertainty"], speed_range, propeller)
+            uncertainty = _uncertainty(ctx, data["uncertainty"], speed_range, propeller,
+                                       has_propeller)
+    manoeuvres = ()
+    with ctx.section():
+        # checked with the others, so that their problems come with the rest
+        if data.get("manoeuvres") is not None:
+            manoeuvres = _manoeuvres(ctx, data["manoeuvres"], speed_range, propeller,
+                                     has_propeller)
     ctx.raise_problems()
     try:
         model = SurgeModel(
@@ -885,10 +957,6 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
     except FuzzyshipError as exc:
         key = _yaml_key(getattr(exc, "key", None)) or "regimes"
         raise ctx.error(key, str(exc) + ctx.si_note) from None
-    manoeuvres = (
-        _manoeuvres(ctx, data["manoeuvres"], model) if data.get("manoeuvres") is not None
-        else ()
-    )
     return LoadedConfig(model, tuple(specs), manoeuvres, source, dict(ctx.units), ctx.file)
 
 
