@@ -261,7 +261,9 @@ def test_simulate_a_programme_given_on_the_command_line(capsys, tmp_path):
 
 @pytest.mark.parametrize("argv, message", [
     (["--thrust", "1e5", "--u0", "1"], "--thrust needs --duration [s] too"),
-    (["--thrust", "1e5", "--duration", "0"], "--duration must be > 0 [s], got 0.0"),
+    (["--thrust", "1e5", "--duration", "0"], "--duration must be finite and > 0 [s], got 0.0"),
+    (["--thrust", "1e5", "--duration", "inf"], "--duration must be finite and > 0 [s], got inf"),
+    (["--thrust", "nan", "--duration", "5"], "--times and --thrust must be finite numbers"),
     (["--thrust", "1", "2", "3", "--times", "0", "5", "4", "--duration", "9"],
      "Programme times must not decrease (a repeated time is a jump), got 5.0 then 4.0 s"),
     (["--rpm", "60", "--times", "-1", "--duration", "9"], "--times must start at or after 0 s"),
@@ -279,6 +281,14 @@ def test_command_line_programme_errors_exit_2(capsys, tmp_path, argv, message):
                        tmp_path / "c", *argv)
     assert code == EXIT_INPUT
     assert message in err
+
+
+def test_rpm_without_a_propeller_says_so_first(capsys, tmp_path):
+    # a new user's review: the default --u0 was refused first, a number never typed
+    code, _, err = run(capsys, "simulate", PAPER, "-o", tmp_path / "c", "--rpm", "100",
+                       "--duration", "10")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, f"--rpm needs a propeller: section in {PAPER}")
 
 
 def test_simulate_unknown_manoeuvre_and_bad_steps_exit_2(capsys, tmp_path):
@@ -452,7 +462,7 @@ def test_montecarlo_refuses_an_existing_folder_without_force(capsys, tmp_path):
 @pytest.mark.parametrize(("argv", "message"), [
     (["-n", "0"], "--scenarios must be >= 1, got 0"),
     (["-n", "5", "--chunk-size", "0"], "--chunk-size must be >= 1, got 0"),
-    (["-n", "5", "--duration", "-1"], "--duration must be > 0 [s], got -1.0"),
+    (["-n", "5", "--duration", "-1"], "--duration must be finite and > 0 [s], got -1.0"),
     (["-n", "5", "--u0", "12"], "--u0 12 m/s is outside the model's speed_range [0, 10] m/s"),
     (["-n", "5", "--u0", "nan"], "--u0 must be a finite speed, got nan"),
 ])

@@ -456,7 +456,8 @@ ERRORS = [
     # wrong types
     ("mass text", _set(["mass"], "heavy"), "mass", r"must be a number, got 'heavy' \(str\)"),
     ("mass quoted number", _set(["mass"], "2.3"), "mass",
-     "it is quoted, so YAML reads it as text: write 2.3 without quotes"),
+     r"YAML reads it as text \(quoted, or in a form YAML 1.2 does not take for a number\): "
+     "write 2.3 without quotes"),
     ("mass with unit", _set(["mass"], "150 tonnes"), "mass",
      "declare the unit once under 'units:'"),
     ("mass with a bare exponent", _set(["mass"], "2.3e"), "mass",
@@ -733,12 +734,16 @@ def test_yaml_level_errors(tmp_path, text, key, match):
 
 
 @pytest.mark.parametrize("spelling, match", [
+    ("1e400", "must be a finite number, got inf \\(YAML's .inf, or a number beyond the "
+              "largest float"),
+    ("150 kN", "write 150 and declare the unit once under 'units:' \\(units: {force: kN}\\)"),
+    ("150 furlongs", "units: {mass: tonnes}; the units known are speed: m/s, "),
     (".nan", "must be a finite number, got nan"),
     (".NaN", "must be a finite number, got nan"),
     (".inf", "must be a finite number, got inf"),
     ("-.inf", "must be a finite number, got -inf"),
     ("'12'", "must be a number, got '12'"),
-    ("'2.3'", "got '2.3' \\(str\\); it is quoted, so YAML reads it as text: write 2.3 without"),
+    ("'2.3'", "got '2.3' \\(str\\); YAML reads it as text \\(quoted, .*\\): write 2.3 without"),
     ("null", "must be a number, got None"),
 ])
 def test_yaml_special_numbers(tmp_path, spelling, match):

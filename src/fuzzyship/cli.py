@@ -356,10 +356,16 @@ def _command_line_run(args, units: _Units, model) -> _Run:
             f"--times needs one time [s] per --{kind} value: got {len(times)} times for "
             f"{len(values)} values"
         )
+    if kind == "rpm" and model.propeller is None:  # before anything the rpm would shape
+        raise FuzzyshipError(f"--rpm needs a propeller: section in {args.config}; give "
+                             "--thrust instead, or add a propeller")
     if args.duration is None:
         raise FuzzyshipError(f"--{kind} needs --duration [s] too")
-    if not args.duration > 0:
-        raise FuzzyshipError(f"--duration must be > 0 [s], got {args.duration}")
+    if not 0 < args.duration < math.inf:
+        raise FuzzyshipError(f"--duration must be finite and > 0 [s], got {args.duration}")
+    if not all(math.isfinite(x) for x in [*times, *values]):
+        raise FuzzyshipError(f"--times and --{kind} must be finite numbers, got {times} and "
+                             f"{values}")
     if times[0] < 0:
         raise FuzzyshipError(f"--times must start at or after 0 s, got {times[0]}")
     if kind == "thrust":  # in the file's force unit, like the config's manoeuvres
@@ -640,8 +646,8 @@ def cmd_montecarlo(args) -> int:
     for name, value in (("--scenarios", args.scenarios), ("--chunk-size", args.chunk_size)):
         if value < 1:
             raise FuzzyshipError(f"{name} must be >= 1, got {value}")
-    if not args.duration > 0:
-        raise FuzzyshipError(f"--duration must be > 0 [s], got {args.duration}")
+    if not 0 < args.duration < math.inf:
+        raise FuzzyshipError(f"--duration must be finite and > 0 [s], got {args.duration}")
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise FuzzyshipError(f"-o {out} is a file, not a folder")

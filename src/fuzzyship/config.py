@@ -372,7 +372,9 @@ def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         hint = ""
         if isinstance(value, str) and _NUMBER_LIKE.match(value.strip()):
-            hint = f"; it is quoted, so YAML reads it as text: write {value.strip()} without quotes"
+            # quoted, or a form YAML 1.2 does not read as a number (.15e6, 1.e5)
+            hint = (f"; YAML reads it as text (quoted, or in a form YAML 1.2 does not take "
+                    f"for a number): write {float(value.strip())!r} without quotes")
         elif isinstance(value, str) and value.strip()[-1:] in "eE" and _NUMBER_LIKE.match(
                 value.strip()[:-1]):
             number = value.strip()[:-1]
@@ -380,9 +382,12 @@ def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
                     f"example {number}e3 for {float(number) * 1e3:g}")
         elif isinstance(value, str) and _WITH_UNIT.match(value.strip()):
             number, unit = _WITH_UNIT.match(value.strip()).groups()
+            quantity = next((q for q, table in UNITS.items() if unit in table), None)
+            example = (f"units: {{{quantity}: {unit}}}" if quantity else
+                       "units: {mass: tonnes}; the units known are "
+                       + "; ".join(f"{q}: {', '.join(t)}" for q, t in UNITS.items()))
             hint = (f"; numbers carry no unit in the file: write {number} and declare the "
-                    f"unit once under 'units:' (for example units: {{mass: tonnes}} for "
-                    f"{unit!r})")
+                    f"unit once under 'units:' ({example})")
         raise ctx.error(key, f"must be a number, got {value!r} "
                              f"({type(value).__name__}){hint}")
     try:
@@ -390,7 +395,9 @@ def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
     except OverflowError:
         v = math.inf
     if not math.isfinite(v):
-        raise ctx.error(key, f"must be a finite number, got {value!r}")
+        beyond = (" (YAML's .inf, or a number beyond the largest float, about 1.8e308)"
+                  if v in (math.inf, -math.inf) else "")
+        raise ctx.error(key, f"must be a finite number, got {value!r}{beyond}")
     if positive and not v > 0:
         raise ctx.error(key, f"must be > 0, got {value!r}")
     if nonneg and not v >= 0:

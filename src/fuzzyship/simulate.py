@@ -309,9 +309,10 @@ def _check_stiffness(model, t) -> None:
         raise ParameterError(
             f"integration would need more than {MAX_STEPS} steps (about {estimate:.3g}) over "
             f"[{float(t[0])!r}, {float(t[-1])!r}] s: the dynamics are too fast for this "
-            f"horizon (time constant about {m / a_max:.3g} s, mass {m!r} kg). "
-            f"Shorten t to at most {_STABILITY * MAX_STEPS * m / a_max:.3g} s or "
-            "check the mass"
+            f"horizon (time constant about {m / a_max:.3g} s: mass {m:.6g} kg over the "
+            f"steepest rule slope {a_max:.6g} N s/m). Shorten t to at most "
+            f"{_STABILITY * MAX_STEPS * m / a_max:.3g} s, or check the mass and the "
+            "resistance curve"
         )
 
 
@@ -685,6 +686,11 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
         if sol.status != 0 or (inside.any() and sol.y.shape[1] != int(inside.sum())):
             fired = sol.t_events[0] if sol.t_events else []
             when = float(fired[0]) if len(fired) else float(sol.t[-1]) if len(sol.t) else a
+            if not len(fired):  # the solver itself failed: nothing left the domain
+                raise ReferenceFailure(
+                    f"the exact reference (solve_ivp, DOP853, rtol 1e-11) failed at t = "
+                    f"{when:.6g} s: {sol.message} Check the mass and the resistance curve, "
+                    "or simulate without reference=True: the bounds do not need it")
             raise DomainError(
                 f"the exact reference left the resistance curve's domain [{lo:.6g}, "
                 f"{hi:.6g}] m/s at t = {when:.6g} s; the curve is not extrapolated, so "
