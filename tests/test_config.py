@@ -1141,6 +1141,37 @@ def test_write_fitted_keeps_comments_and_units(tmp_path):
     assert "fitted by fuzzyship fit" in text
 
 
+def test_write_fitted_edits_the_numbers_in_place_to_their_standard_errors(tmp_path):
+    # a new user's review: the fit replaced the resistance block, dropping its comments,
+    # and wrote 16 digits of numbers known to 3 or 4
+    source = write_text(tmp_path, KNOTS_TONNES_FILE, "trial.yaml")
+    s, f, t = KNOT, 1000.0, 1000.0  # knots, kN and tonnes in SI
+    coef_file, ell = 0.8123456789, 2.1000123
+    curve = PowerLaw(coef_file * f / s**ell, ell)
+    errors = {"coefficient": 0.0012 * f / s**ell, "exponent": 1.3e-4, "mass": 4.4 * t}
+    fit = types.SimpleNamespace(curve=curve, mass=1612.345678 * t + 75.0 * t, residual=0.02,
+                                runs=(None, None), standard_errors=errors)
+    text = write_fitted(source, tmp_path / "fitted.yaml", fit).read_text()
+    lines = text.splitlines()
+    # to a hundredth of each standard error, in the file's units; comments kept
+    assert "  coefficient: 0.81235 # [kN/kn^2]" in lines
+    assert "  exponent: 2.100012" in lines
+    assert "mass: 1612.35        # [t] rigid body, YAML 1.2 reads this as a number" in lines
+    assert "  law: power       # to be fitted" in lines
+    assert lines[lines.index("resistance:") - 1].startswith("# fitted by fuzzyship fit:")
+    written = load_model(tmp_path / "fitted.yaml")
+    assert written.curve.exponent == pytest.approx(2.100012, rel=1e-15)
+    assert written.total_mass == pytest.approx((1612.35 + 75.0) * t, rel=1e-12)
+    # fitted again, the note is replaced, not stacked
+    again = write_fitted(tmp_path / "fitted.yaml", tmp_path / "again.yaml", fit).read_text()
+    assert again == text
+    # another law replaces the block (its comments were about the old law)
+    poly = types.SimpleNamespace(curve=PolynomialResistance([10.0, 50.0]), mass=fit.mass,
+                                 residual=0.02, runs=(None,), standard_errors={})
+    text = write_fitted(source, tmp_path / "poly.yaml", poly).read_text()
+    assert "law: polynomial  # fitted by fuzzyship fit" in text and "to be fitted" not in text
+
+
 def test_all_problems_of_a_file_are_reported_at_once(tmp_path):
     data = copy.deepcopy(BASE)
     data["colour"] = "blue"

@@ -179,15 +179,18 @@ def test_fit_command_writes_a_config_that_matches_the_fit(cli_run, fit):
     assert code == EXIT_OK, err
     assert err == ""
     written = load(output).model
-    u = np.linspace(0.0, 17.0, 171)
-    np.testing.assert_allclose(written.curve(u), fit.curve(u), rtol=1e-9)
-    np.testing.assert_allclose(written.total_mass, fit.mass, rtol=1e-9)
+    # each number written to a hundredth of its standard error: within half of that
+    errors = fit.standard_errors
+    assert abs(written.curve.coefficient - fit.curve.coefficient) <= errors["coefficient"] / 200
+    assert abs(written.curve.exponent - fit.curve.exponent) <= errors["exponent"] / 200
+    assert abs(written.total_mass - fit.mass) <= errors["mass"] / 200
     assert written.added_mass == load_model(source).added_mass
-    # the source's comments outside the resistance block are kept
+    # the source's comments are kept, in the resistance block too (edited in place)
     text = output.read_text()
     for comment in ("# Son & Nomoto container ship (L = 175 m)", "# [kg] rigid-body mass",
                     "# [kg] surge added mass", "# K_T(J) = 0.527 - 0.455 J",
-                    "# [m/s] largest speed band a rule may carry"):
+                    "# [m/s] largest speed band a rule may carry",
+                    "# [N s^2/m^2] = 0.5 rho L^2 |X'uu|"):
         assert comment in text
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and figure.stat().st_size > 10_000
 

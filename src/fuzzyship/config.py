@@ -1309,13 +1309,21 @@ def write_fitted(source, output, fit) -> Path:
     model = original.model
     s, f, m = (UNITS[q][original.units[q]] for q in ("speed", "force", "mass"))
     curve = fit.curve
+    errors = getattr(fit, "standard_errors", {}) or {}
     if isinstance(curve, PowerLaw):
-        law = [("law", "power"),
-               ("coefficient", _format(curve.coefficient * s**curve.exponent / f)),
-               ("exponent", _format(curve.exponent))]
+        ell = _to_error(curve.exponent, errors.get("exponent"))
+        scale = s**curve.exponent / f  # [N (s/m)^l] -> the file's units
+        coef = _to_error(curve.coefficient * scale, errors.get("coefficient", 0.0) * scale)
+        law = "power"
+        values = {"coefficient": coef, "exponent": ell}
+        written_curve = PowerLaw(float(coef) * f / s ** float(ell), float(ell))
     elif isinstance(curve, PolynomialResistance):
-        coefs = (c * s**k / f for k, c in enumerate(curve.coefficients, 1))
-        law = [("law", "polynomial"), ("coefficients", f"[{', '.join(map(_format, coefs))}]")]
+        coefs = [_to_error(c * s**k / f, errors.get(f"c{k}", 0.0) * s**k / f)
+                 for k, c in enumerate(curve.coefficients, 1)]
+        law = "polynomial"
+        values = {"coefficients": coefs}
+        written_curve = PolynomialResistance([float(c) * f / s**k
+                                              for k, c in enumerate(coefs, 1)])
     else:
         raise ctx.error("resistance", f"a fitted {type(curve).__name__} has no YAML form; "
                                       "fit a power law or a polynomial")
@@ -1323,32 +1331,78 @@ def write_fitted(source, output, fit) -> Path:
     if not rigid > 0:
         raise ctx.error("mass", f"the fitted total mass {fit.mass:.6g} kg is not above the "
                                 f"file's added_mass ({model.added_mass:.6g} kg)")
+    mass_text = _to_error(rigid / m, errors.get("mass", 0.0) / m)
     note = (f"fitted by fuzzyship fit: RMS residual {fit.residual:.3g} m/s over "
-            f"{len(fit.runs)} run(s)")
+            f"{len(fit.runs)} run(s), numbers to a hundredth of their standard error")
     root = _compose(text)
     res_key, res_node = _mapping_get(root, "resistance")
-    start, end = res_node.start_mark.index, _last_leaf(res_node).end_mark.index
-    if res_node.flow_style:
-        block = "{" + ", ".join(f"{k}: {v}" for k, v in law) + "}  # " + note
-        end = res_node.end_mark.index
+    edits = _value_edits(res_node, law, values)
+    if edits is not None:
+        # the same law: its numbers replaced where they stand, every comment kept, and
+        # the note on a line of its own above the section (replacing an earlier note)
+        line_start = text.rfind("\n", 0, res_key.start_mark.index) + 1
+        above = text.rfind("\n", 0, max(line_start - 1, 0)) + 1
+        pad = " " * res_key.start_mark.column
+        if line_start and text[above:line_start].strip().startswith("# fitted by fuzzyship"):
+            edits.append((above, line_start, f"{pad}# {note}\n"))
+        else:
+            edits.append((line_start, line_start, f"{pad}# {note}\n"))
     else:
-        pad = " " * res_node.value[0][0].start_mark.column
-        block = "\n".join(f"{pad if i else ''}{k}: {v}" + (f"  # {note}" if i == 0 else "")
-                          for i, (k, v) in enumerate(law))
-    edits = [(start, end, block)]
+        law_items = [("law", law)] + [
+            (k, f"[{', '.join(v)}]" if isinstance(v, list) else v) for k, v in values.items()]
+        start, end = res_node.start_mark.index, _last_leaf(res_node).end_mark.index
+        if res_node.flow_style:
+            block = "{" + ", ".join(f"{k}: {v}" for k, v in law_items) + "}  # " + note
+            end = res_node.end_mark.index
+        else:
+            pad = " " * res_node.value[0][0].start_mark.column
+            block = "\n".join(f"{pad if i else ''}{k}: {v}" + (f"  # {note}" if i == 0 else "")
+                              for i, (k, v) in enumerate(law_items))
+        edits = [(start, end, block)]
     mass_key, mass_node = _mapping_get(root, "mass")
-    value = _format(rigid / m)
     if mass_node is not None:
-        edits.append((mass_node.start_mark.index, mass_node.end_mark.index, value))
+        edits.append((mass_node.start_mark.index, mass_node.end_mark.index, mass_text))
     else:
         line_start = text.rfind("\n", 0, res_key.start_mark.index) + 1
-        edits.append((line_start, line_start, f"mass: {value}  # fitted\n"))
+        edits.append((line_start, line_start, f"mass: {mass_text}  # fitted\n"))
+    written_mass = float(mass_text) * m + model.added_mass
 
     def check(written, check_ctx):
         u = np.linspace(*written.speed_range, 101)
-        if not (np.allclose(written.curve(u), curve(u), rtol=1e-9, atol=1e-9)
-                and math.isclose(written.total_mass, fit.mass, rel_tol=1e-9)):
+        if not (np.allclose(written.curve(u), written_curve(u), rtol=1e-9, atol=1e-9)
+                and math.isclose(written.total_mass, written_mass, rel_tol=1e-9)):
             raise check_ctx.error("resistance", "the written file does not read back to the "
                                                 "fitted curve and mass; nothing was written")
 
     return _write_checked(output, _apply(text, edits), check)
+
+
+def _to_error(value: float, error) -> str:
+    """``value`` written to a hundredth of its standard error ``error`` (all digits when
+    that is not a finite positive number): what the data know, and no more."""
+    if error is None or not (math.isfinite(error) and error > 0) or value == 0.0:
+        return _format(value)
+    decimals = -math.floor(math.log10(error / 100.0))
+    rounded = round(float(value), decimals)
+    return _format(rounded) if rounded != 0.0 else _format(value)
+
+
+def _value_edits(res_node, law, values):
+    """Edits replacing the numbers of ``resistance:`` in place when the file already
+    writes this law with these keys (and as many coefficients), else None."""
+    _, law_node = _mapping_get(res_node, "law")
+    if not isinstance(law_node, ScalarNode) or law_node.value != law:
+        return None
+    edits = []
+    for key, new in values.items():
+        _, node = _mapping_get(res_node, key)
+        if isinstance(new, list):
+            if not isinstance(node, SequenceNode) or len(node.value) != len(new):
+                return None
+            edits += [(item.start_mark.index, item.end_mark.index, text)
+                      for item, text in zip(node.value, new, strict=True)]
+        elif isinstance(node, ScalarNode):
+            edits.append((node.start_mark.index, node.end_mark.index, new))
+        else:
+            return None
+    return edits
