@@ -281,14 +281,14 @@ def test_result_plot_shows_the_band_in_a_deviation_panel_by_default(narrow_run):
     assert np.max(narrow_run.width) > 0.3 * (high - low)
     # and on the speed panel, the legend does not promise a band one cannot see
     label = art["band"].get_label()
-    assert "too close to see" in label and "deviation panel" in label
+    assert "too close to see" in label and "(see below)" in label
     assert dev["band"].get_label() == "guaranteed band [lower, upper]"
     assert bottom.get_legend() is None and top.get_legend() is not None
 
 
 def test_one_axes_gets_one_panel_whose_legend_tells_the_truth(narrow_run, crossing_run):
     art = plot.plot_simulation(narrow_run, ax=_ax())
-    assert "deviation" not in art and "too close to see at this scale" in art["band"].get_label()
+    assert "deviation" not in art and "too close to see here" in art["band"].get_label()
     wide = plot.plot_simulation(crossing_run, ax=_ax())  # 0.1 m/s tolerance on 4 m/s
     assert wide["band"].get_label() == "guaranteed band [lower, upper]"
     two = plot.new_figure(nrows=2)[1]
@@ -585,3 +585,17 @@ def test_plot_episode_draws_band_about_the_nominal():
         plot.plot_episode(t, nominal, nominal, nominal, nominal, ax=[plt.gca()])
     frame = plot.episode_frame(t, nominal, nominal, nominal, nominal, dpi=50)
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+
+
+def test_legends_stay_inside_a_plain_figure(two_regimes):
+    # a new user's review: saved with a plain savefig (no tight bbox, as Jupyter uses),
+    # the memberships' legend sat outside the axes and was cut to "ma", "sea", "rul"
+    fig, ax = plt.subplots()
+    plot.plot_memberships(two_regimes, ax)
+    fig.canvas.draw()
+    box = ax.get_legend().get_window_extent()
+    figure_box = fig.bbox
+    assert figure_box.x0 <= box.x0 and box.x1 <= figure_box.x1
+    assert figure_box.y0 <= box.y0 and box.y1 <= figure_box.y1
+    # and above the curves, which reach 1
+    assert ax.get_ylim()[1] > 1.08

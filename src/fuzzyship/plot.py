@@ -311,12 +311,16 @@ def plot_memberships(model, ax=None, *, rules: bool = True, hats: bool = False,
             art["intervals"].append(ax.add_collection(lc))
     lo, hi = model.speed_range
     ax.set_xlim(lo, hi)
-    ax.set_ylim(bottom, 1.08)
-    ax.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
     ax.set_xlabel("speed u [m/s]")
     ax.set_ylabel("membership μ [-]")
-    # outside the axes: the curves and the interval rows fill the whole box
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    # in rows above the curves, inside the axes: outside, a plain savefig cut it off
+    entries = len(ax.get_legend_handles_labels()[1])
+    columns = min(entries, 4)
+    rows = -(-entries // max(columns, 1))
+    ax.set_ylim(bottom, 1.08 + 0.1 * rows)
+    ax.set_yticks([0.0, 0.25, 0.5, 0.75, 1.0])
+    ax.legend(loc="upper center", ncols=columns, fontsize="small", frameon=False,
+              borderaxespad=0.2, columnspacing=1.0, handlelength=1.5)
     return art
 
 
@@ -477,8 +481,9 @@ def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exit
     if deviation or width >= 0.01 * span:
         label = "guaranteed band [lower, upper]"
     else:
-        label = (f"guaranteed bounds, {width / factor:.2g} {name} apart: too close to see "
-                 "at this scale" + (" (see the deviation panel)" if twin else ""))
+        # two short lines: a one-line legend ran off a 6.4 in figure
+        label = (f"guaranteed bounds, {width / factor:.2g} {name} apart:\ntoo close to see "
+                 "here" + (" (see below)" if twin else ""))
     art = {
         "band": ax.fill_between(t, (lower - base) / factor, (upper - base) / factor,
                                 color="tab:blue", alpha=0.25, linewidth=0, label=label,
@@ -1108,12 +1113,11 @@ def plot_tuning(report, ax=None, *, num: int = 801):
                                        linewidth=2.2, label=f"{ra.name}, after")[0])
     err_b = before.resistance(u) - before.curve(u)
     err_a = after.resistance(u) - after.curve(u)
-    art["error_before"] = ax_err.plot(
-        u, err_b, color="0.5", linestyle="--", linewidth=1.0,
-        label=f"error before (max |e| {np.max(np.abs(err_b)):.4g} N)")[0]
-    art["error_after"] = ax_err.plot(
-        u, err_a, color="k", linewidth=1.0,
-        label=f"error after (max |e| {np.max(np.abs(err_a)):.4g} N)")[0]
+    # the worst errors are the title's, the report's own (this grid may miss a peak)
+    art["error_before"] = ax_err.plot(u, err_b, color="0.5", linestyle="--", linewidth=1.0,
+                                      label="error before")[0]
+    art["error_after"] = ax_err.plot(u, err_a, color="k", linewidth=1.0,
+                                     label="error after")[0]
     ax_err.axhline(0.0, color="0.7", linewidth=0.6)
     ax_mf.set_xlim(*before.speed_range)
     ax_mf.set_ylabel("membership μ [-]")
@@ -1122,11 +1126,18 @@ def plot_tuning(report, ax=None, *, num: int = 801):
     ax_mf.set_title(f"tuning, objective {report.objective!r}: worst error "
                     f"{report.before:.4g} → {report.after:.4g} {report.unit}",
                     fontsize="medium")
-    if isinstance(ax, Axes):  # twin axes: one legend for both
+    if isinstance(ax, Axes):  # twin axes: one legend for both, above the curves
         handles, labels = ax_mf.get_legend_handles_labels()
         more_handles, more_labels = ax_err.get_legend_handles_labels()
-        ax_mf.legend(handles + more_handles, labels + more_labels, loc="best",
-                     fontsize="x-small")
+        ax_mf.set_xlabel("speed u [m/s]")
+        columns = 3
+        rows = -(-(len(labels) + len(more_labels)) // columns)
+        ax_mf.set_ylim(-0.05, 1.05 + 0.12 * rows)
+        low, high = ax_err.get_ylim()
+        # the error curves below the legend's rows too
+        ax_err.set_ylim(low, high + (high - low) * 0.12 * rows / 1.1)
+        ax_mf.legend(handles + more_handles, labels + more_labels, loc="upper center",
+                     ncols=columns, fontsize="x-small", frameon=False)
     else:
         if not ax_mf.get_shared_x_axes().joined(ax_mf, ax_err):
             ax_mf.set_xlabel("speed u [m/s]")
