@@ -498,3 +498,67 @@ def test_made_env_renders(container):
     env.reset(seed=0)
     env.step(env.action_space.sample())
     assert env.render().shape == (480, 640, 3)
+
+
+@pytest.mark.parametrize("action", ["thrust", "shaft_speed"])
+def test_bounds_cover_the_models_interval_parameters(action):
+    # a hostile review: the env stepped the model alone and dropped its uncertainty, so
+    # a member of the family (k = 1.15, the heaviest mass) ran 0.78 m/s below the env's
+    # lower bound; now every line runs at its worst case, as simulate's do
+    import dataclasses
+    import itertools
+
+    from fuzzyship.config import load_model
+
+    model = load_model(Path(CONTAINER).with_name("container_ship_uncertain.yaml"))
+    unc = model.uncertainty
+    dt = 25.0
+    rng = np.random.default_rng(3)
+    commands = (rng.uniform(3e5, 1.2e6, 24) if action == "thrust"
+                else rpm_to_rev_per_s(rng.uniform(40.0, 120.0, 24)))
+
+    def episode(ship):
+        env = envs.SurgeSpeedEnv(ship, action=action, dt=dt, reference=9.0, u0=0.0)
+        env.reset(seed=1)
+        lower, upper = [], []
+        for c in commands:
+            _, _, terminated, _, info = env.step([c])
+            assert not terminated
+            lower.append(info["speed_lower"])
+            upper.append(info["speed_upper"])
+        return np.array(lower), np.array(upper)
+
+    lower, upper = episode(model)
+    # every corner of the box (the propeller's factors act on a shaft speed only)
+    propeller_corners = (itertools.product(unc.wake_fraction, unc.thrust_deduction)
+                         if action == "shaft_speed" else [(None, None)])
+    corners = itertools.product(unc.resistance_factor, unc.mass, unc.current,
+                                list(propeller_corners))
+    for factor, mass, current, (wake, deduction) in corners:
+        if action == "thrust":
+            forces = [lambda u, c=c: c for c in commands]
+        else:
+            prop = dataclasses.replace(model.propeller, wake_fraction=float(wake),
+                                       thrust_deduction=float(deduction))
+            forces = [lambda u, n=n, p=prop, cc=float(current): float(p.net_thrust(u - cc, n))
+                      for n in commands]
+        exact = _member(model.curve, float(mass), float(factor), float(current), forces, dt)
+        assert np.all(lower - _slack(exact) <= exact), np.max(lower - exact)
+        assert np.all(exact <= upper + _slack(exact)), np.max(exact - upper)
+    # the family is far wider than the model alone
+    alone_lower, alone_upper = episode(dataclasses.replace(model, uncertainty=None))
+    assert upper[-1] - lower[-1] > 5 * (alone_upper[-1] - alone_lower[-1])
+
+
+def _member(curve, mass, factor, current, forces, dt, u0=0.0):
+    """A member of the family: R scaled by ``factor``, on the speed through the water."""
+    u = u0
+    out = []
+    for force in forces:
+        sol = solve_ivp(lambda t, y, f=force: [(f(y[0]) - factor * float(curve(y[0] - current)))
+                                              / mass], (0.0, dt), [u], method="DOP853",
+                        rtol=1e-10, atol=1e-12)
+        assert sol.success
+        u = float(sol.y[0, -1])
+        out.append(u)
+    return np.array(out)

@@ -20,7 +20,12 @@ the nominal Takagi-Sugeno line; the lower speed bound follows the line
 ``'upper_bound'`` (the *lower* one). Because every bound restarts from its
 own previous value, the pair encloses the speed of the true ship
 ``m du/dt = T_k - R(u)`` driven by the same actions (comparison principle), up to the
-integrator's tolerance (rtol 1e-9). With ``action="shaft_speed"`` the shaft speed is held, and
+integrator's tolerance (rtol 1e-9). A model with interval parameters
+(:attr:`SurgeModel.uncertainty <fuzzyship.model.SurgeModel.uncertainty>`) has each
+bound at its worst case and the nominal at the mid-parameter ship, as in
+:func:`fuzzyship.simulate.simulate`: the pair encloses every member of the family (with
+a current interval each line's range is shifted by its current, and the observed speed
+is over the ground). With ``action="shaft_speed"`` the shaft speed is held, and
 each line feels the propeller thrust at its own speed all through the step, so the
 bounds enclose the true ship at that shaft speed. A speed that leaves the model's
 ``speed_range`` ends the episode (``terminated=True``, ``info["status"] ==
@@ -227,20 +232,24 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     lo, hi = model.speed_range
     new = np.empty_like(speeds)
     left = np.zeros(speeds.shape, dtype=bool)
-    if action == "thrust":
+    family = _family(model)
+    if action == "thrust" and not family:
         ends = _end_resistance(model) if _ends is None else _ends
         # all three lines in one (parallel) engine call, each row from its own speeds
         new = model.step(speeds, command[None, :], dt, line=_LINE_COLUMN, on_exit="clip")
         left = (((new <= lo) & (command[None, :] < ends[:, :1]))
                 | ((new >= hi) & (command[None, :] > ends[:, 1:])))
         return new, left, command.copy()
-    prop = _propeller(model, action)
+    prop = None if action == "thrust" else _propeller(model, action)
     n = command
     t = np.array([0.0, dt])
     # one constant per scenario, as a column: never read as samples over t
     column = np.reshape(n, (-1, 1)) if np.ndim(n) == 1 else n
-    drive = as_drive(model, None, column, t, speeds.shape[1])
-    rows = line_rows(model) if _rows is None else _rows
+    drive = (as_drive(model, column, None, t, speeds.shape[1]) if prop is None
+             else as_drive(model, None, column, t, speeds.shape[1]))
+    # the model's interval parameters too: each bound at its worst case, the nominal the
+    # mid-parameter ship, as in simulate
+    rows = line_rows(model, model.uncertainty) if _rows is None else _rows
     for k in range(3):
         _, _, res = run_lines(model, drive, t, np.ascontiguousarray(speeds[k]), (k,),
                               mode=engine.OUT_FINAL, rows=rows)
@@ -252,9 +261,18 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
                 f"({engine.STATUS[int(status[i])]}); check dt and the mass"
             )
         u = res[0, :, 0]
-        left[k] = (u < lo) | (u > hi)
-        new[k] = np.clip(u, lo, hi)
+        shift = rows[:, k, engine.U_SHIFT]  # a current interval's, per line
+        left[k] = (u < lo + shift) | (u > hi + shift)
+        new[k] = np.clip(u, lo + shift, hi + shift)
+    if prop is None:
+        return new, left, command.copy()
     return new, left, np.asarray(prop.net_thrust(speeds[0], n), dtype=float)
+
+
+def _family(model) -> bool:
+    """True when the model carries interval parameters (:attr:`SurgeModel.uncertainty`)
+    that the bounds must cover: then every action goes through the engine with them."""
+    return model.uncertainty is not None and not model.uncertainty.empty
 
 
 def _end_resistance(model) -> np.ndarray:
@@ -413,11 +431,16 @@ class _Setup:
                 f"exit_penalty must be None (the default) or finite and >= 0, got {exit_penalty!r}"
             )
         self.exit_penalty = None if exit_penalty is None else float(exit_penalty)
-        # what step_speeds would otherwise rebuild every step
-        self.rows = line_rows(self.model) if self.kind == "shaft_speed" else None
+        # what step_speeds would otherwise rebuild every step; with the model's interval
+        # parameters every line runs at its worst case
+        self.rows = (line_rows(self.model, self.model.uncertainty)
+                     if self.kind == "shaft_speed" or _family(self.model) else None)
         self.ends = _end_resistance(self.model)
-        lo_s = np.array([lo, lo])
-        hi_s = np.array([hi, hi])
+        # a current interval shifts each line's range (speeds over the ground)
+        shifts = (np.zeros(1) if self.rows is None
+                  else self.rows[..., engine.U_SHIFT].ravel())
+        lo_s = np.array([lo + min(0.0, float(shifts.min())), lo])
+        hi_s = np.array([hi + max(0.0, float(shifts.max())), hi])
         self.observation_space = spaces.Box(lo_s, hi_s, dtype=np.float64)
         a_lo, a_hi = self.bounds
         self.action_space = spaces.Box(np.array([a_lo]), np.array([a_hi]), dtype=np.float64)
