@@ -536,3 +536,17 @@ def test_table_ship_reference_from_rest_and_through_a_step_down():
     assert res.ok and np.all(np.isfinite(res.reference))
     assert np.all(res.lower <= res.reference + 1e-9) and np.all(res.reference <= res.upper + 1e-9)
     assert abs(res.reference[149] - 10.8) < 0.05 and abs(res.reference[-1] - 3.9) < 0.1
+
+
+def test_sliding_on_a_jump_of_the_lines_names_the_jump():
+    # a hostile review: a tuned model with a zero-width ramp made its lines jump, and a
+    # constant thrust between the two sides was called "a discontinuous (bang-bang) law"
+    import dataclasses
+
+    ship = load_model(Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml")
+    crisp = dataclasses.replace(ship, regimes=[
+        Regime("manoeuvring", Membership("trapmf", (0.0, 0.0, 8.0, 8.0))),
+        Regime("sea", Membership("trapmf", (5.482, 5.482, 17.0, 17.0)))])
+    with pytest.raises(ParameterError, match=r"slides along u = 8 m/s .* the lower_bound "
+                       r"resistance line jumps there by 2530 N .* ramps of some width"):
+        crisp.simulate(428e3, np.linspace(0.0, 3000.0, 601), 7.0)

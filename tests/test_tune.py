@@ -553,3 +553,35 @@ def test_tune_module_does_no_file_io_or_printing():
     assert not {"print", "open"} & calls
     assert not {"write_tuned", "load", "write_text", "read_text"} & attrs
     assert not hasattr(tune_module, "tune_file")
+
+
+def test_tuning_never_closes_a_ramp_into_a_jump():
+    # a hostile review: tune(ship, "speed") pushed the manoeuvring regime to
+    # trapmf(0, 0, 8, 8) and the sea regime to (5.482, 5.482, 17, 17); the blended lines
+    # then jumped, and constant thrusts between the two sides of a jump stopped the
+    # engine ("thrust chatters ... bang-bang law") in simulate, step and the env
+    ship = load_model(CONFIGS / "container_ship.yaml")
+    tuned, report = tune(ship, "speed")
+    lo, hi = ship.speed_range
+    for r in tuned.regimes:
+        a, b, c, d = r.membership.params
+        for left, right in ((a, b), (c, d)):
+            if right > lo and left < hi:  # a ramp inside the range
+                assert right - left >= tune_module.MIN_RAMP * (hi - lo) * (1 - 1e-9)
+    assert report.after < report.before  # it still helps
+    t = np.linspace(0.0, 3000.0, 601)
+    for thrust, u0 in ((428e3, 7.0), (198.7e3, 5.0)):  # between the sides of the old jumps
+        assert tuned.simulate(thrust, t, u0).ok
+    assert_guarantees(tuned)
+
+
+def test_a_crisp_model_stays_tunable():
+    # a partition the user made crisp keeps its jumps: the limit is the narrower one
+    crisp = SurgeModel(
+        mass=1000.0, added_mass=100.0, curve=PowerLaw(50.0, 2.0), speed_range=(0.0, 10.0),
+        tolerance=0.2, name="crisp",
+        regimes=[Regime("slow", Membership("trapmf", (0.0, 0.0, 5.0, 5.0))),
+                 Regime("fast", Membership("trapmf", (5.0, 5.0, 10.0, 10.0)))])
+    free = [FreeParameters("slow", (2, 3), ((4.0, 6.0), (4.0, 6.0)))]
+    tuned, report = tune(crisp, "resistance", free=free, **FAST)
+    assert report.evaluations > 0 and np.isfinite(report.after)

@@ -38,7 +38,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import integrate
 
-from . import engine
+from . import blend, engine
 from .api import callable_module
 from .blend import TRAJECTORIES
 from .errors import (
@@ -555,6 +555,15 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     return out, margin, res
 
 
+def _line_jump(model, line: int, speed: float) -> float:
+    """How far [N] a model's blended line jumps at ``speed`` [m/s] (0 where it is
+    continuous, to rounding)."""
+    d = 1e-9 * max(1.0, abs(speed))
+    left, right = blend.evaluate(model.table, np.array([speed - d, speed + d]), line)
+    gap = abs(float(right - left))
+    return gap if gap > 1e-6 * max(1.0, abs(float(left))) else 0.0
+
+
 def _raise_on_status(model, res, drive, lines) -> None:
     status = res[..., 6]
     if not np.any(status):
@@ -565,6 +574,15 @@ def _raise_on_status(model, res, drive, lines) -> None:
     when, speed = float(res[k, i, 8]), float(res[k, i, 9])
     what = drive.label + (f" {drive.name}" if drive.name else "")
     if code == 3:
+        jump = _line_jump(model, int(lines[k]), speed)
+        if jump:
+            raise ParameterError(
+                f"{where} slides along u = {speed:.6g} m/s (at t = {when:.9g} s): the "
+                f"{blend.LINE_NAMES[int(lines[k])]} resistance line jumps there by "
+                f"{jump:.4g} N (a membership with a ramp of zero width), and the force "
+                f"({what}) lies between its two sides, so each integration step would have "
+                f"to straddle the jump ({engine.CHATTER_STEPS} steps did). Give the "
+                "memberships ramps of some width there")
         raise ParameterError(
             f"{what} chatters: its force switches sign around u = {speed:.6g} m/s (at t = "
             f"{when:.9g} s, {where}), so the speed slides along that switching speed and "

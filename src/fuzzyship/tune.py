@@ -86,6 +86,24 @@ ROUND_RTOL = 1e-3
 # where a smooth membership tail counts as "still firing" when finding overlaps [-]
 _TAIL = 1e-3
 
+#: The narrowest ramp [-, a share of the speed range] a tuned trimf or trapmf may have
+#: inside the range, unless the model had a narrower one: a ramp tuned to zero width is
+#: a jump of the blended lines, where a constant thrust between the two sides slides
+#: along the jump (the engine stops there, as for a bang-bang law).
+MIN_RAMP = 0.02
+
+
+def _interior_ramps(membership, lo: float, hi: float) -> list[float]:
+    """Widths [m/s] of the linear ramps of a trimf or trapmf that reach into (lo, hi)."""
+    p = membership.params
+    if membership.shape == "trapmf":
+        edges = [(p[0], p[1]), (p[2], p[3])]
+    elif membership.shape == "trimf":
+        edges = [(p[0], p[1]), (p[1], p[2])]
+    else:
+        return []  # smooth shapes: their widths are not positions, and are not tuned
+    return [b - a for a, b in edges if b > lo and a < hi]
+
 
 @dataclass(frozen=True)
 class FreeParameters:
@@ -528,6 +546,10 @@ class _Space:
             raise ParameterError("nothing to tune: no free parameters and tune_nodes is False")
         self.x0 = np.array(x0, dtype=float)
         self.bounds = bounds
+        lo, hi = model.speed_range
+        narrowest = min((w for r in model.regimes
+                         for w in _interior_ramps(r.membership, lo, hi)), default=math.inf)
+        self.min_ramp = min(MIN_RAMP * (hi - lo), narrowest)
         self.slots = slots
         self._reach_memo: dict = {}
 
@@ -593,9 +615,19 @@ class _Space:
 
     def candidate(self, x, *, final: bool = False) -> SurgeModel:
         m = self.model
+        regimes = self.regimes(x, final=final)
+        lo, hi = m.speed_range
+        for r in regimes:
+            # (a rounded number at the limit is not below it)
+            narrow = [w for w in _interior_ramps(r.membership, lo, hi)
+                      if w < self.min_ramp * (1.0 - 1e-9)]
+            if narrow:  # infeasible for the search, as any model SurgeModel refuses
+                raise ParameterError(
+                    f"regime {r.name!r}: a ramp of {min(narrow):.3g} m/s, narrower than "
+                    f"{self.min_ramp:.3g} m/s (tune.MIN_RAMP of the speed range)")
         return SurgeModel(
             mass=m.mass, curve=m.curve, speed_range=m.speed_range, tolerance=m.tolerance,
-            regimes=self.regimes(x, final=final), added_mass=m.added_mass, name=m.name,
+            regimes=regimes, added_mass=m.added_mass, name=m.name,
             propeller=m.propeller,
         )
 
