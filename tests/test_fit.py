@@ -450,3 +450,16 @@ BAD_CALLS = [
 def test_bad_arguments(call, match):
     with pytest.raises(ParameterError, match=match):
         call()
+
+
+def test_data_no_ship_could_give_end_instead_of_hanging(monkeypatch):
+    # a hostile review: a speed falling below 0 under +1 MN made least_squares try
+    # parameters whose ODE is stiff, and the explicit solver ran for over ten minutes;
+    # each run's simulation now has a budget of right-hand sides (cut here, to be quick)
+    import fuzzyship.fit as fit_module
+
+    monkeypatch.setattr(fit_module, "_FIT_CALLS", 2_000)
+    t = np.linspace(0.0, 1000.0, 101)
+    fit = fit_trial(t, -np.linspace(0.0, 5.0, 101), thrust=1e6)
+    assert not fit.success
+    assert "do not identify" in fit.message

@@ -70,6 +70,15 @@ MIN_RUN_SAMPLES = 3
 _EXPONENT_BOUNDS = (0.5, 6.0)
 # The fitted mass may move this factor either way from its starting estimate.
 _MASS_FACTOR = 1e3
+
+#: Right-hand sides [-] one run's simulation in the fit may take before its trial point
+#: counts as one the data cannot have come from (a large residual): parameters that
+#: make the ODE stiff otherwise kept the explicit solver busy for many minutes.
+_FIT_CALLS = 40_000
+
+
+class _Stiff(Exception):
+    """A run's simulation used its budget of right-hand sides (:data:`_FIT_CALLS`)."""
 # Integration tolerances of the trajectory (relative, and absolute per m/s of speed
 # scale); the sensitivities are not error-controlled beyond rtol (see docs/fit.md).
 _RTOL = 1e-9
@@ -637,7 +646,12 @@ class _Problem:
         forcing = run.shaft_speed if run.uses_propeller else run.thrust
         with_mass = self.i_mass is not None
 
+        calls = [0]
+
         def rhs(t, y):
+            calls[0] += 1
+            if calls[0] > _FIT_CALLS:  # a trial point the explicit solver cannot follow
+                raise _Stiff
             u = y[0]
             v = _input_at(t, tt, forcing)
             if params is None or not run.uses_propeller:
@@ -661,8 +675,11 @@ class _Problem:
         scale = max(1.0, float(np.max(np.abs(run.speed))))
         atol = np.full(1 + k, 1e-6 * scale)  # sensitivities: rtol only, in effect
         atol[0] = _ATOL * scale
-        sol = integrate.solve_ivp(rhs, (float(tt[0]), float(tt[-1])), y0, method="DOP853",
-                                  t_eval=tt, rtol=_RTOL, atol=atol)
+        try:
+            sol = integrate.solve_ivp(rhs, (float(tt[0]), float(tt[-1])), y0,
+                                      method="DOP853", t_eval=tt, rtol=_RTOL, atol=atol)
+        except _Stiff:
+            return None, cols
         if not sol.success or sol.y.shape[1] != tt.size:
             return None, cols
         return sol.y, cols
