@@ -220,3 +220,20 @@ def test_pdc_without_cvxpy(ship, monkeypatch):
     monkeypatch.setitem(sys.modules, "cvxpy", None)
     with pytest.raises(ImportError, match=r"pip install fuzzyship\[lmi\]"):
         pdc_gains(ship, decay_rate=0.01, initial_error=1.0)
+
+
+@pytest.mark.parametrize("u0", [3.0, np.array([3.0, 4.0])])
+def test_callable_limits_with_low_above_high_are_refused(u0):
+    # a hostile review: np.clip of low > high quietly applied the upper limit
+    import warnings
+
+    from fuzzyship.config import load_model
+    from fuzzyship.controllers import SpeedFeedback
+
+    ship = load_model(Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml")
+    law = SpeedFeedback(ship, 5.0, 1e5, lambda u: (1e6, 0.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and no "fails on arrays" detour on the way
+        with pytest.raises(ParameterError, match=r"thrust_limits\(3.0 m/s\) gave low = "
+                           r"1000000.0 N above high = 0.0 N"):
+            ship.simulate(law, np.linspace(0.0, 100.0, 11), u0)

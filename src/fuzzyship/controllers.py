@@ -137,7 +137,17 @@ def _check_limits(limits):
 def _saturate(limits, u, demand):
     if limits is None:
         return demand
-    lo, hi = limits(u) if callable(limits) else limits
+    if not callable(limits):
+        return np.clip(demand, *limits)
+    lo, hi = limits(u)
+    # np.clip of low > high quietly gives high: a callable's limits are checked here
+    speeds, low, high = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (u, lo, hi)))
+    bad = np.flatnonzero(~(low <= high))
+    if bad.size:
+        at, below, above = (float(v.flat[bad[0]]) for v in (speeds, low, high))
+        raise ParameterError(
+            f"thrust_limits({at!r} m/s) gave low = {below!r} N above high = {above!r} N (or "
+            "a NaN); a callable must return (low, high) with low <= high")
     return np.clip(demand, lo, hi)
 
 

@@ -45,6 +45,7 @@ from .errors import (
     DomainError,
     DomainExit,
     DomainWarning,
+    FuzzyshipError,
     ParameterError,
     PerformanceWarning,
     ReferenceFailure,
@@ -414,6 +415,8 @@ def _python_force(drive: Drive, k: int, n: int):
         for line in range(k):
             try:
                 value = f(T[line], U[line])
+            except FuzzyshipError as exc:  # a deliberate refusal, not a scalar-only law
+                raise fail(exc, T[line], U[line]) from exc
             except (TypeError, ValueError):
                 # e.g. ``1e5 if t < 50 else 0``: it needs one time at a time
                 warnings.warn(
