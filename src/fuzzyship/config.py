@@ -1115,6 +1115,11 @@ def save_model(model: SurgeModel, path, *, source: str | None = None) -> Path:
     to the same model (same floats, memberships, nodes, curve, propeller and
     uncertainty intervals).
 
+    The model alone: a model loaded from a file does not carry that file's ``units:``,
+    comments, ``tune:`` or ``manoeuvres:``, so they are not written (``fuzzyship
+    simulate`` then runs the standard manoeuvres). To change a file and keep the rest
+    of it, edit it with :func:`write_tuned` or :func:`write_fitted`.
+
     Parameters
     ----------
     model : SurgeModel
