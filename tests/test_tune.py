@@ -378,7 +378,7 @@ def test_report_summary_and_callback():
     assert [f for _, f in calls] == sorted((f for _, f in calls), reverse=True)
     text = report.summary()
     assert "objective: resistance [N]" in text and "% lower" in text
-    assert "slow: [0, 0, 4, 6] -> [" in text and "(SI: speeds in m/s" in text
+    assert "slow: [0, 0, 4, 6] -> [" in text and "(speeds in m/s, sigmoid slopes in s/m)" in text
     assert "np.float64" not in text
     assert 0.0 < report.improvement < 1.0
     assert report.iterations >= 1 and report.message
@@ -474,7 +474,11 @@ manoeuvres:
                  "speed", "--steps", "41", "--maxiter", "2", "--max-evaluations", "60",
                  "--force"])
     assert code == 0, capsys.readouterr().err
-    assert "membership params in the file's units (knots):" in capsys.readouterr().out
+    # all of it in the file's units (a new user's review: SI, with knots only at the end)
+    shown = capsys.readouterr().out
+    assert "objective: speed [knots]" in shown and " knots; rules " in shown
+    assert "membership params (speeds in knots, sigmoid slopes in 1/knots):" in shown
+    assert "slow: [0, 0, 8, 12] -> [" in shown and "m/s" not in shown.split("verdict")[0]
     out = (tmp_path / "tuned.yaml").read_text()
     assert "# a ship in knots" in out and "# manoeuvring" in out and "# kN/kn^2" in out
     assert "units: {speed: knots, force: kN}" in out

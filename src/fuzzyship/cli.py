@@ -566,21 +566,7 @@ def cmd_tune(args) -> int:
         note = report.message
     finally:
         progress.close(note)
-    print(report.summary())
-    if not units.si("speed"):
-        from .config import PARAM_KIND
-
-        sn, s = units.spec("speed")
-        scale = {"speed": 1.0 / s, "inverse": s, "none": 1.0}
-        print(f"  membership params in the file's units ({sn}):")
-        for r0, r1 in zip(loaded.model.regimes, tuned.regimes, strict=True):
-            kinds = PARAM_KIND[r0.membership.shape]
-
-            def shown(r, kinds=kinds):
-                return "[" + ", ".join(f"{p * scale[k]:.6g}" for p, k in
-                                       zip(r.membership.params, kinds, strict=True)) + "]"
-
-            print(f"    {r0.name}: {shown(r0)} -> {shown(r1)}")
+    print(report.summary(speed_unit=units.spec("speed"), force_unit=units.spec("force")))
     if not report.helpful and not args.force:
         print(f"nothing written to {output}: tuning cannot help (see the verdict); pass "
               "--force to write the tuned config anyway")

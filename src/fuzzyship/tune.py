@@ -224,30 +224,46 @@ class TuneReport:
         """Relative reduction of the objective, ``1 - after/before`` [-]."""
         return 1.0 - self.after / self.before if self.before else 0.0
 
-    def summary(self) -> str:
-        """A few lines for a terminal: objective, worst band, changed parameters."""
+    def summary(self, speed_unit=("m/s", 1.0), force_unit=("N", 1.0)) -> str:
+        """A few lines for a terminal: objective, worst band, changed parameters.
 
-        def fmt(values):
-            return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+        Parameters
+        ----------
+        speed_unit, force_unit : (str, float)
+            The units to show speeds and forces in, as ``(name, factor)`` with the
+            factor in [m/s] and [N] per unit shown (a file's units; default SI). The
+            verdict keeps SI, with its units named.
+        """
+        (sn, s), (fn, f) = speed_unit, force_unit
+        shown, name = (f, fn) if self.unit == "N" else (s, sn) if self.unit == "m/s" else (
+            1.0, self.unit)
+        by_role = {"speed": 1.0 / s, "inverse": s, "none": 1.0}
+        shapes = {r.name: r.membership.shape for r in self.model_before.regimes}
+
+        def fmt(regime, values):
+            roles = SHAPES[shapes[regime]].param_roles
+            return "[" + ", ".join(f"{v * by_role[PARAM_ROLES[r]]:.6g}"
+                                   for v, r in zip(values, roles, strict=True)) + "]"
 
         lines = [
-            f"objective: {self.objective} [{self.unit}]",
-            f"  before {self.before:.6g}, after {self.after:.6g} "
+            f"objective: {self.objective} [{name}]",
+            f"  before {self.before / shown:.6g}, after {self.after / shown:.6g} "
             f"({100 * self.improvement:.3g} % lower), {self.evaluations} evaluations "
             f"({self.infeasible} infeasible)",
-            f"  worst rule band before {self.model_before.worst_band:.4g} m/s, "
-            f"after {self.model_after.worst_band:.4g} m/s; rules "
+            f"  worst rule band before {self.model_before.worst_band / s:.4g} {sn}, "
+            f"after {self.model_after.worst_band / s:.4g} {sn}; rules "
             f"{len(self.model_before.rules)} -> {len(self.model_after.rules)}",
         ]
         if self.digits is not None:
             lines.append(f"  moved numbers rounded to {self.digits} significant digit"
-                         f"{'' if self.digits == 1 else 's'} (objective {self.after:.6g}, "
-                         f"unrounded optimum {self.optimum:.6g})")
-        lines.append("  membership params (SI: speeds in m/s, sigmoid slopes in s/m):")
-        for name, before in self.parameters_before.items():
-            after = self.parameters_after[name]
+                         f"{'' if self.digits == 1 else 's'} (objective {self.after / shown:.6g}, "
+                         f"unrounded optimum {self.optimum / shown:.6g})")
+        inverse = "s/m" if s == 1.0 else f"1/{sn}"
+        lines.append(f"  membership params (speeds in {sn}, sigmoid slopes in {inverse}):")
+        for regime, before in self.parameters_before.items():
+            after = self.parameters_after[regime]
             mark = "" if list(before) != list(after) else " (unchanged)"
-            lines.append(f"    {name}: {fmt(before)} -> {fmt(after)}{mark}")
+            lines.append(f"    {regime}: {fmt(regime, before)} -> {fmt(regime, after)}{mark}")
         if self.verdict:
             lines.append(("verdict: " if self.helpful else "verdict: tuning cannot help: ")
                          + self.verdict)
