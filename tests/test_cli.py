@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import re
 import shutil
 import subprocess
 import sys
@@ -611,6 +612,17 @@ def test_fit_usage_errors_exit_2(capsys, tmp_path):
 def read_csv(path):
     with path.open() as fh:
         return list(csv.DictReader(fh))
+
+
+def test_check_reports_the_uncertainty_and_the_global_band_in_the_files_units(capsys,
+                                                                             tmp_path):
+    # a new user's review: these two lines alone were in SI in a knots file's report
+    data = dict(SMALL_KNOTS, uncertainty={"mass": [0.9, 1.1], "current": [-1.0, 0.0]})
+    code, out, err = run(capsys, "check", write(tmp_path, data, "knots.yaml"))
+    assert code == EXIT_OK, err
+    assert ("uncertainty: mass [0.9, 1.1] tonnes (= [900, 1100] kg), current [-1, 0] knots "
+            f"(= [{-KNOT:.6g}, 0] m/s)") in out
+    assert re.search(r"s = [\d.]+ \([\d.]+\) kN/knots \(N s/m\) smallest slope", out)
 
 
 def test_check_reports_in_the_files_units_with_si_beside(capsys, tmp_path):

@@ -253,14 +253,23 @@ def cmd_check(args) -> int:
     unc = model.uncertainty
     if unc is not None:
         shown = []
+        quantity = {"mass": "mass", "disturbance_force": "force", "current": "speed"}
         for name in KEYS:
             iv = getattr(unc, name)
-            if iv is not None:
-                unit = KEYS[name].split("]")[0].lstrip("[")
-                unit = "" if unit == "-" else f" {unit}"
-                shown.append(f"{name} [{float(iv[0]):.6g}, {float(iv[1]):.6g}]{unit}")
-        print("uncertainty (SI): " + ", ".join(shown) if not units.si("speed")
-              else "uncertainty: " + ", ".join(shown))
+            if iv is None:
+                continue
+            low, high = float(iv[0]), float(iv[1])
+            q = quantity.get(name)
+            if q is None:  # factors [-]
+                shown.append(f"{name} [{low:.6g}, {high:.6g}]")
+                continue
+            # in the file's unit, with SI beside, as the rest of the report
+            factor, unit = units.factor[q], units.name[q]
+            text = f"{name} [{low / factor:.6g}, {high / factor:.6g}] {unit}"
+            if factor != 1.0:
+                text += f" (= [{low:.6g}, {high:.6g}] {_SI_NAME[q]})"
+            shown.append(text)
+        print("uncertainty: " + ", ".join(shown))
     alone = model.band_above(np.array(speeds), Uncertainty())
     headers = ["bounds staying at", "share", units.header("band, model", sn, "m/s", s)]
     columns = [alone]
@@ -279,7 +288,9 @@ def cmd_check(args) -> int:
     band = model.a_priori_band
     print(f"global a-priori band g/s = {units.value('speed', band, '.4g')}, model alone "
           f"(g = {units.value('force', model.force_gap, '.4g')} largest force gap "
-          f"R_hi - R_lo, s = {model.contraction_rate:.4g} N s/m smallest slope "
+          f"R_hi - R_lo, s = {units.cell(model.contraction_rate, slope_factor, '.4g')} "
+          f"{slope_unit if slope_factor != 1.0 else 'N s/m'}"
+          f"{' (N s/m)' if slope_factor != 1.0 else ''} smallest slope "
           "of the bounds, both over the whole range): it holds from any speed, but s is set "
           "where R is flattest, usually at rest; above rest the table is the figure to use")
     if loaded.tune:
