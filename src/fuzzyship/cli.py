@@ -718,6 +718,12 @@ def cmd_montecarlo(args) -> int:
     widest = float(np.max(res.final.upper - res.final.lower))
     print(f"widest final band {widest / s:.4g} {speed_unit}; "
           f"{bad:,} scenarios whose bounds left the speed range")
+    unc = model.uncertainty
+    if unc is not None and unc.current is not None:
+        lo, hi = model.speed_range
+        print(f"speeds are over the ground: the speed range [{lo / s:.4g}, {hi / s:.4g}] "
+              f"{speed_unit} holds the speed through the water u - u_c, so under a current "
+              "a speed may lie outside it and its bounds still hold")
     print("wrote " + " and ".join(str(p) for p in written))
     return EXIT_GUARANTEE if bad else EXIT_OK
 
