@@ -309,6 +309,8 @@ def test_simulate_exits_1_when_a_bound_leaves_the_range(capsys, tmp_path):
                          "--steps", "51")
     assert code == EXIT_GUARANTEE
     assert "warning: flat out:" in err and "left the speed range" in err
+    # in the command's words, not the Python API's (a new user's review)
+    assert "result.exits" not in err and "(bounds_valid is 0 in the CSV from then on)" in err
     with (tmp_path / "s" / "simulation.csv").open() as fh:
         flags = [r["bounds_valid"] for r in csv.DictReader(fh)]
     assert flags[0] == "1" and flags[-1] == "0"
@@ -375,7 +377,7 @@ def test_tune_refuses_to_overwrite_its_input_and_bad_options(capsys, tmp_path):
     assert_one_line_error(err, "is the input file")
     code, _, err = run(capsys, "tune", path, "-o", tmp_path / "t.yaml", "--maxiter", "0")
     assert code == EXIT_INPUT
-    assert_one_line_error(err, "maxiter must be an integer >= 1, got 0")
+    assert_one_line_error(err, "--maxiter must be an integer >= 1, got 0")
     code, _, err = run(capsys, "tune", path, "-o", tmp_path / "t.yaml", "--objective", "x")
     assert code == EXIT_INPUT and "invalid choice" in err
 

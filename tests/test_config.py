@@ -456,8 +456,7 @@ ERRORS = [
     # wrong types
     ("mass text", _set(["mass"], "heavy"), "mass", r"must be a number, got 'heavy' \(str\)"),
     ("mass quoted number", _set(["mass"], "2.3"), "mass",
-     r"YAML reads it as text \(quoted, or in a form YAML 1.2 does not take for a number\): "
-     "write 2.3 without quotes"),
+     "it is quoted, so YAML reads it as text: write 2.3 without quotes"),
     ("mass with unit", _set(["mass"], "150 tonnes"), "mass",
      "declare the unit once under 'units:'"),
     ("mass with a bare exponent", _set(["mass"], "2.3e"), "mass",
@@ -743,7 +742,8 @@ def test_yaml_level_errors(tmp_path, text, key, match):
     (".inf", "must be a finite number, got inf"),
     ("-.inf", "must be a finite number, got -inf"),
     ("'12'", "must be a number, got '12'"),
-    ("'2.3'", "got '2.3' \\(str\\); YAML reads it as text \\(quoted, .*\\): write 2.3 without"),
+    ("'2.3'", "got '2.3' \\(str\\); it is quoted, so YAML reads it as text: write 2.3 without"),
+    (".15e6", "got '.15e6' \\(str\\); YAML 1.2 does not read .15e6 as a number: write 150000.0"),
     ("null", "must be a number, got None"),
 ])
 def test_yaml_special_numbers(tmp_path, spelling, match):
@@ -1228,6 +1228,21 @@ def test_all_problems_inside_a_section_are_reported_at_once(tmp_path):
     good["manoeuvres"] = [data["manoeuvres"][1] | {"duration": 10.0}]
     (man,) = load(write(tmp_path, good, "good.yaml")).manoeuvres
     assert man.name == "b" and man.duration == 10.0
+
+
+def test_small_slips_get_hints(tmp_path):
+    # a new user's review: a number as a name, and a programme time after the end
+    data = copy.deepcopy(BASE)
+    data["name"] = 42
+    data["manoeuvres"] = [{"name": "a", "thrust": [1e4, 2e4], "times": [0.0, 500.0],
+                           "u0": 1.0, "duration": 100.0}]
+    with pytest.raises(ConfigError) as info:
+        load_model(write(tmp_path, data))
+    messages = [str(p) for p in info.value.problems]
+    assert any("key 'name': must be a non-empty string, got 42; YAML reads 42 as a int: "
+               "quote it, '42'" in m for m in messages)
+    assert any("key 'manoeuvres[0].times[1]': 500.0 s is after the manoeuvre's end, "
+               "duration = 100.0 s" in m for m in messages)
 
 
 def test_one_problem_is_reported_as_itself(tmp_path):

@@ -589,3 +589,15 @@ def test_a_crisp_model_stays_tunable():
     free = [FreeParameters("slow", (2, 3), ((4.0, 6.0), (4.0, 6.0)))]
     tuned, report = tune(crisp, "resistance", free=free, **FAST)
     assert report.evaluations > 0 and np.isfinite(report.after)
+
+
+def test_a_move_the_objective_does_not_feel_goes_back():
+    # a new user's review: with the worst error set elsewhere, a sigmoid's centre went
+    # from 4 to 5.0 for a gain of 0 %, and --force wrote 5.0 where the file said 4
+    model = SurgeModel(
+        mass=1.5e5, curve=PowerLaw(1.2e3, 2.0), speed_range=(0.0, 8.0), tolerance=0.1,
+        regimes=[Regime("slow", Membership("zmf", (3.0, 5.0))),
+                 Regime("fast", Membership("sigmf", (4.0, 3.0)))])
+    tuned, report = tune(model, "resistance")
+    assert report.improvement < MIN_GAIN
+    assert params(tuned, "fast") == params(model, "fast")

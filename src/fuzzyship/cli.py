@@ -474,7 +474,11 @@ def cmd_simulate(args) -> int:
                 res = model.simulate(t=t, u0=m.u0, **{m.kind: m.programme})
         for w in caught:
             if issubclass(w.category, DomainWarning):
-                print(f"warning: {m.name}: {w.message}", file=sys.stderr)
+                # the API's pointers (result.exits, on_exit=) mean nothing here
+                text = str(w.message).split(" (see result.exits")[0]
+                if text != str(w.message):
+                    text += " (bounds_valid is 0 in the CSV from then on)"
+                print(f"warning: {m.name}: {text}", file=sys.stderr)
         broken |= not res.ok
         thrust, shaft = m.drive(res.t, res.nominal, model.propeller)
         results.append((m, res, thrust, shaft))
@@ -557,6 +561,9 @@ def cmd_tune(args) -> int:
         raise FuzzyshipError(f"-o {args.output} is the input file; write the tuned config "
                              "elsewhere and compare before replacing it")
     _check_output_file("-o", output, args.force)
+    for flag, value in (("--maxiter", args.maxiter), ("--max-evaluations", args.max_evaluations)):
+        if value is not None and value < 1:
+            raise FuzzyshipError(f"{flag} must be an integer >= 1, got {value}")
     if not 0.0 <= args.min_gain < 1.0:
         raise FuzzyshipError(f"--min-gain must be a fraction in [0, 1), got {args.min_gain}")
     if not 0.0 <= args.round_rtol < 1.0:

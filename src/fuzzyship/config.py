@@ -372,9 +372,13 @@ def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         hint = ""
         if isinstance(value, str) and _NUMBER_LIKE.match(value.strip()):
-            # quoted, or a form YAML 1.2 does not read as a number (.15e6, 1.e5)
-            hint = (f"; YAML reads it as text (quoted, or in a form YAML 1.2 does not take "
-                    f"for a number): write {float(value.strip())!r} without quotes")
+            # quoted, or a form YAML 1.2 does not read as a number (.15e6)
+            text = value.strip()
+            if isinstance(_safe_yaml().load(text), (int, float)):
+                hint = f"; it is quoted, so YAML reads it as text: write {text} without quotes"
+            else:
+                hint = (f"; YAML 1.2 does not read {text} as a number: write "
+                        f"{float(text)!r}")
         elif isinstance(value, str) and value.strip()[-1:] in "eE" and _NUMBER_LIKE.match(
                 value.strip()[:-1]):
             number = value.strip()[:-1]
@@ -432,7 +436,9 @@ def _increasing(ctx, key, values, raw, what="increase strictly", *, strict=True)
 
 def _string(ctx, key, value) -> str:
     if not isinstance(value, str) or not value.strip():
-        raise ctx.error(key, f"must be a non-empty string, got {value!r}")
+        hint = (f"; YAML reads {value!r} as a {type(value).__name__}: quote it, "
+                f"'{value}'" if isinstance(value, (int, float, bool)) else "")
+        raise ctx.error(key, f"must be a non-empty string, got {value!r}{hint}")
     return value
 
 
@@ -863,6 +869,12 @@ def _manoeuvre(ctx, k, i, item, names, speed_range, propeller, has_propeller):
                 lo, hi = speed_range
                 raise ctx.error(f"{k}.u0", f"{item['u0']!r} is outside speed_range "
                                            f"[{ctx.speed(lo)}, {ctx.speed(hi)}]")
+    with ctx.section():
+        if times is not None and duration is not None and times[-1] > duration:
+            j = len(times) - 1
+            raise ctx.error(f"{k}.times[{j}]", f"{item['times'][j]!r} s is after the "
+                                               f"manoeuvre's end, duration = "
+                                               f"{item['duration']!r} s; it would never act")
     if len(ctx.problems) > before or values is None:
         return None
     with ctx.at(k):

@@ -713,8 +713,8 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
                     f"{when:.6g} s: {sol.message} Check the mass and the resistance curve, "
                     "or simulate without reference=True: the bounds do not need it")
             raise DomainError(
-                f"the exact reference left the resistance curve's domain [{lo:.6g}, "
-                f"{hi:.6g}] m/s at t = {when:.6g} s; the curve is not extrapolated, so "
+                f"the exact reference left the resistance curve's domain [{float(lo)!r}, "
+                f"{float(hi)!r}] m/s at t = {when:.6g} s; the curve is not extrapolated, so "
                 "shorten t or change the thrust"
             )
         if inside.any():

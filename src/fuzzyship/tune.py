@@ -752,7 +752,21 @@ def _rounded(space, f_model, x_best, f_best, before, bounds, *, speed_unit, rtol
     model is feasible, inside the bounds and within ``rtol`` of ``f_best``.
 
     Returns ``(tuned model, its objective, digits)``; digits None when nothing moved.
+    A moved variable the objective does not feel (back at its start, the objective
+    changes by at most 1e-9 of itself) goes back first: where the worst error lies
+    elsewhere, a flat objective let a sigmoid's centre go from 4 to 5 for no gain.
     """
+    limit = f_best * (1.0 + rtol) + 1e-300
+    x_best = x_best.copy()
+    for i in np.flatnonzero(x_best != space.x0):
+        trial = x_best.copy()
+        trial[i] = space.x0[i]
+        try:
+            value = f_model(space.candidate(trial, final=True))
+        except FuzzyshipError:
+            continue
+        if math.isfinite(value) and value <= f_best * (1.0 + 1e-9) and value <= before:
+            x_best = trial
     moved = x_best != space.x0
     if not np.any(moved):
         tuned = space.candidate(x_best, final=True)
@@ -762,7 +776,6 @@ def _rounded(space, f_model, x_best, f_best, before, bounds, *, speed_unit, rtol
     back = {"speed": lambda v: v * speed_unit, "inverse": lambda v: v / speed_unit,
             "none": lambda v: v}
     kinds = _slot_kinds(space)
-    limit = f_best * (1.0 + rtol) + 1e-300
     for digits in range(1, 18):
         x = x_best.copy()
         for i in np.flatnonzero(moved):
