@@ -579,6 +579,15 @@ def test_fit_polynomial_with_given_mass_in_the_files_units(capsys, tmp_path):
     np.testing.assert_allclose(fitted.curve(u), 50.0 * u**2, rtol=0.02)
 
 
+def test_fit_shows_progress_when_asked(capsys, tmp_path):
+    source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    code, _, err = run(capsys, "fit", *thrust_records(tmp_path), "--config", source,
+                       "-o", tmp_path / "fitted.yaml", "--law", "polynomial", "--degree", "2",
+                       "--mass", "1", "--progress")
+    assert code == EXIT_OK, err
+    assert "\rfitting [" in err and "done after" in err
+
+
 def test_fit_thrust_runs_do_not_need_a_propeller(capsys, tmp_path):
     source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
     code, out, err = run(capsys, "fit", *thrust_records(tmp_path), "--config", source,

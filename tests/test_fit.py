@@ -463,3 +463,17 @@ def test_data_no_ship_could_give_end_instead_of_hanging(monkeypatch):
     fit = fit_trial(t, -np.linspace(0.0, 5.0, 101), thrust=1e6)
     assert not fit.success
     assert "do not identify" in fit.message
+
+
+def test_callback_is_called_once_per_iteration():
+    # a new user's review: a long fit showed nothing; the CLI's --progress counts these
+    import fuzzyship.fit as fit_module
+
+    t = np.linspace(0.0, 60.0, 61)
+    run = TrialRun(t, np.zeros_like(t), thrust=np.full_like(t, 500.0))
+    u = simulate_run(run, fs.PowerLaw(50.0, 2.0), 1000.0, u0=0.5)
+    calls = []
+    fit = fit_trial(t, u, thrust=np.full_like(t, 500.0), callback=lambda: calls.append(1))
+    assert fit.success and 1 <= len(calls) <= fit_module.MAX_NFEV
+    with pytest.raises(ParameterError, match="callback must be callable"):
+        fit_trial(t, u, thrust=np.full_like(t, 500.0), callback=3)

@@ -799,7 +799,7 @@ def _given_mass(value, model, units) -> float:
 
 def cmd_fit(args) -> int:
     """``fuzzyship fit``: fit resistance and mass to trial records; write the config."""
-    from .fit import LAWS, fit_trial
+    from .fit import LAWS, MAX_NFEV, fit_trial
     from .records import read_trials
 
     # the arguments first, so that a typo costs no fit
@@ -840,11 +840,14 @@ def cmd_fit(args) -> int:
                 f"{with_rpm[0]} records rpm, but {args.config} has no propeller: section to "
                 "turn it into thrust; add the propeller, or record thrust instead")
     labels = [Path(r.name).name for r in runs]
+    progress = Progress(MAX_NFEV, "fitting", enabled=args.progress)
     try:
         fit = fit_trial(runs, propeller=model.propeller, law=args.law, degree=args.degree,
-                        mass=mass, u0="fit")
+                        mass=mass, u0="fit", callback=progress.update)
     except FuzzyshipError as exc:  # name the files: the fit sees only runs
         raise FuzzyshipError(f"fitting {', '.join(labels)}: {exc}") from None
+    finally:
+        progress.close()
 
     # the files first, so that a closed stdout (`| head`) cannot lose them
     written = []
@@ -1066,6 +1069,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: no figure)")
     p.add_argument("--force", action="store_true",
                    help="overwrite an existing -o or --plot file (default: refuse)")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help=progress_help)
     p.set_defaults(func=cmd_fit)
     return parser
 

@@ -31,7 +31,9 @@ c_k    odd-polynomial coefficients, ``R = sum c_k u|u|^(k-1)``  [N (s/m)^k]
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,6 +72,9 @@ MIN_RUN_SAMPLES = 3
 _EXPONENT_BOUNDS = (0.5, 6.0)
 # The fitted mass may move this factor either way from its starting estimate.
 _MASS_FACTOR = 1e3
+
+#: Evaluations [-] the least-squares solver may take (the most a progress bar counts).
+MAX_NFEV = 200
 
 #: Right-hand sides [-] one run's simulation in the fit may take before its trial point
 #: counts as one the data cannot have come from (a large residual): parameters that
@@ -813,7 +818,8 @@ def _starting_point(runs, law, degree, mass, propeller):
 
 def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
               propeller: Propeller | None = None, law: str = "power", degree: int | None = None,
-              mass: float | None = None, u0="fit", confidence: float = 0.95) -> TrialFit:
+              mass: float | None = None, u0="fit", confidence: float = 0.95,
+              callback: Callable[[], object] | None = None) -> TrialFit:
     """Fit a resistance curve (and the mass) to speed-trial runs by output error.
 
     The candidate model ``m du/dt = T(t, u) - R(u)`` is simulated on every run from
@@ -860,6 +866,9 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         intervals come out too narrow (docs/fit.md): it is there for a clean record.
     confidence : float
         Level [-] of the confidence intervals, in (0, 1); 0.95 by default.
+    callback : callable, optional
+        Called without arguments after each iteration of the least-squares solver (at
+        most 200), e.g. to move a progress bar.
 
     Returns
     -------
@@ -956,10 +965,16 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         lower += [-np.inf] * len(runs)
         upper += [np.inf] * len(runs)
 
+    extra = {}
+    if callback is not None:
+        if not callable(callback):
+            raise ParameterError(f"callback must be callable or None, got {callback!r}")
+        if "callback" in inspect.signature(optimize.least_squares).parameters:  # scipy 1.16+
+            extra["callback"] = lambda *args, **kwargs: callback()
     sol = optimize.least_squares(
         lambda x: problem.evaluate(x)[0], np.array(x0, dtype=float),
         jac=lambda x: problem.evaluate(x)[1], bounds=(lower, upper), method="trf",
-        x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=200,
+        x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=MAX_NFEV, **extra,
     )
     return _result(problem, sol, law, confidence)
 
