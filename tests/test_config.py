@@ -727,6 +727,8 @@ def test_model_errors_in_knots_say_which_unit(tmp_path):
     ("", None, "is empty; a config needs at least the keys mass"),
     ("- 1\n- 2\n", None, "must hold a mapping of keys at the top, got a list"),
     ("just text\n", None, "got a str"),
+    ("name: x\nresistance:\n\tlaw: power\n", None,
+     "YAML indents with spaces, never tabs: replace the tab by spaces"),
 ])
 def test_yaml_level_errors(tmp_path, text, key, match):
     expect_error(write_text(tmp_path, text, "raw.yaml"), key, match)

@@ -268,6 +268,8 @@ def _parse(text: str, ctx: _Context):
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        if "'\\t'" in problem:
+            problem += " (YAML indents with spaces, never tabs: replace the tab by spaces)"
         raise ctx.error(None, f"is not valid YAML{where}: {problem}") from None
 
 
