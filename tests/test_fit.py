@@ -459,10 +459,11 @@ def test_data_no_ship_could_give_end_instead_of_hanging(monkeypatch):
     import fuzzyship.fit as fit_module
 
     monkeypatch.setattr(fit_module, "_FIT_CALLS", 2_000)
+    monkeypatch.setattr(fit_module, "_FIT_CALLS_PER_SAMPLE", 0)
     t = np.linspace(0.0, 1000.0, 101)
     fit = fit_trial(t, -np.linspace(0.0, 5.0, 101), thrust=1e6)
     assert not fit.success
-    assert "do not identify" in fit.message
+    assert "do not identify" in fit.message and "too stiff to follow" in fit.message
 
 
 def test_callback_is_called_once_per_iteration():
@@ -477,3 +478,24 @@ def test_callback_is_called_once_per_iteration():
     assert fit.success and 1 <= len(calls) <= fit_module.MAX_NFEV
     with pytest.raises(ParameterError, match="callback must be callable"):
         fit_trial(t, u, thrust=np.full_like(t, 500.0), callback=3)
+
+
+def test_the_budget_grows_with_the_samples(monkeypatch):
+    # a maintainer's review: a fixed budget of 40,000 right-hand sides failed a true
+    # ship's 10 min log at 1 Hz, whose noisy thrust puts a kink at every sample; the
+    # budget is 400 per sample on top of the base (the base is cut to 0 here)
+    import fuzzyship.fit as fit_module
+
+    monkeypatch.setattr(fit_module, "_FIT_CALLS", 0)
+    rng = np.random.default_rng(0)
+    t = np.arange(121.0)
+    thrust = 8e5 + 2e5 * rng.standard_normal(t.size)
+    mass, curve = 2.24e7, fs.PowerLaw(6632.8, 2.0)
+    sol = integrate.solve_ivp(lambda tt, y: [(np.interp(tt, t, thrust) - curve(y[0])) / mass],
+                              (0.0, t[-1]), [5.0], t_eval=t, rtol=1e-10, atol=1e-10,
+                              max_step=1.0)
+    fit = fit_trial(t, sol.y[0], thrust=thrust, mass=mass)
+    assert fit.success and "too stiff" not in fit.message
+    assert fit.curve.exponent == pytest.approx(2.0, abs=0.02)
+    monkeypatch.setattr(fit_module, "_FIT_CALLS_PER_SAMPLE", 10)  # a budget too small
+    assert "too stiff to follow" in fit_trial(t, sol.y[0], thrust=thrust, mass=mass).message

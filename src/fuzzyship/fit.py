@@ -76,14 +76,17 @@ _MASS_FACTOR = 1e3
 #: Evaluations [-] the least-squares solver may take (the most a progress bar counts).
 MAX_NFEV = 200
 
-#: Right-hand sides [-] one run's simulation in the fit may take before its trial point
-#: counts as one the data cannot have come from (a large residual): parameters that
-#: make the ODE stiff otherwise kept the explicit solver busy for many minutes.
-_FIT_CALLS = 40_000
+#: Right-hand sides [-] one run's simulation in the fit may take, a base and so many per
+#: sample (a noisy input is a kink at every sample), before its trial point counts as
+#: one the data cannot have come from (a large residual): parameters that make the ODE
+#: stiff otherwise kept the explicit solver busy for many minutes.
+_FIT_CALLS, _FIT_CALLS_PER_SAMPLE = 40_000, 400
 
 
 class _Stiff(Exception):
     """A run's simulation used its budget of right-hand sides (:data:`_FIT_CALLS`)."""
+
+
 # Integration tolerances of the trajectory (relative, and absolute per m/s of speed
 # scale); the sensitivities are not error-controlled beyond rtol (see docs/fit.md).
 _RTOL = 1e-9
@@ -555,6 +558,7 @@ class _Problem:
         self.first = [1 if u0 is None else 0 for _ in runs]
         self.n_res = sum(r.time.size - k for r, k in zip(runs, self.first, strict=True))
         self._cache = (None, None, None)
+        self.stiff_points = 0  # trial points whose ODE was too stiff to follow
 
     # -- parameter maps
 
@@ -652,10 +656,11 @@ class _Problem:
         with_mass = self.i_mass is not None
 
         calls = [0]
+        budget = _FIT_CALLS + _FIT_CALLS_PER_SAMPLE * tt.size
 
         def rhs(t, y):
             calls[0] += 1
-            if calls[0] > _FIT_CALLS:  # a trial point the explicit solver cannot follow
+            if calls[0] > budget:  # a trial point the explicit solver cannot follow
                 raise _Stiff
             u = y[0]
             v = _input_at(t, tt, forcing)
@@ -684,6 +689,7 @@ class _Problem:
             sol = integrate.solve_ivp(rhs, (float(tt[0]), float(tt[-1])), y0,
                                       method="DOP853", t_eval=tt, rtol=_RTOL, atol=atol)
         except _Stiff:
+            self.stiff_points += 1
             return None, cols
         if not sol.success or sol.y.shape[1] != tt.size:
             return None, cols
@@ -1013,6 +1019,9 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
     if active:
         message += (f"; {join(active)} ended on a bound, where the linearised interval "
                     "does not hold")
+    if problem.stiff_points:
+        message += (f"; {problem.stiff_points} trial point(s) made a run's ODE too stiff to "
+                    "follow and counted as misfits (check the mass's units, or the data)")
     per_run, row = [], 0
     for r, first in zip(problem.runs, problem.first, strict=True):
         n = r.time.size - first
