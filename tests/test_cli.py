@@ -226,6 +226,7 @@ def test_simulate_without_an_exact_speed_warns_and_reports_the_bounds(capsys, tm
     import fuzzyship.simulate as sim
 
     monkeypatch.setattr(sim, "REFERENCE_CALLS", 20)
+    monkeypatch.setattr(sim, "REFERENCE_CALLS_PER_OUTPUT", 0)
     out_dir = tmp_path / "sim"
     code, out, err = run(capsys, "simulate", PAPER, "-o", out_dir, "--steps", "21")
     assert code == EXIT_OK, err

@@ -496,10 +496,17 @@ def test_a_reference_that_cannot_finish_says_so(paper, monkeypatch):
     from fuzzyship.errors import ReferenceFailure
 
     monkeypatch.setattr(sim, "REFERENCE_CALLS", 50)
+    monkeypatch.setattr(sim, "REFERENCE_CALLS_PER_OUTPUT", 0)
     t = np.linspace(0.0, 10.0, 11)
-    with pytest.raises(ReferenceFailure, match=r"did not finish: 50 evaluations of R took "
-                       r"it only to t = .* s of \[0, 10\] s.*without reference=True"):
+    with pytest.raises(ReferenceFailure, match=r"did not finish: 50 evaluations took it "
+                       r"only to t = .* s of \[0, 10\] s.*the thrust \(thrust\) or R.*"
+                       r"without reference=True") as info:
         paper.simulate(9.0, t, 2.0, reference=True)
+    assert "reference=True" not in info.value.reason  # for callers that say their own
+    # the budget grows with the outputs: 10 more per output time is enough here
+    monkeypatch.setattr(sim, "REFERENCE_CALLS_PER_OUTPUT", 100)
+    assert paper.simulate(9.0, t, 2.0, reference=True).reference.shape == t.shape
+    monkeypatch.setattr(sim, "REFERENCE_CALLS_PER_OUTPUT", 0)
     assert paper.simulate(9.0, t, 2.0).reference is None  # the bounds do not need it
     monkeypatch.setattr(sim, "REFERENCE_CALLS", 10_000)
     assert paper.simulate(9.0, t, 2.0, reference=True).reference.shape == t.shape

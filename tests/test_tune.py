@@ -601,3 +601,18 @@ def test_a_move_the_objective_does_not_feel_goes_back():
     tuned, report = tune(model, "resistance")
     assert report.improvement < MIN_GAIN
     assert params(tuned, "fast") == params(model, "fast")
+
+
+def test_a_reference_that_cannot_finish_names_the_manoeuvre(monkeypatch):
+    # a maintainer's review: the speed objective's reference failure told a tune user to
+    # "simulate without reference=True" and named no manoeuvre
+    import fuzzyship.simulate as sim
+    from fuzzyship.errors import ReferenceFailure
+
+    monkeypatch.setattr(sim, "REFERENCE_CALLS", 20)
+    monkeypatch.setattr(sim, "REFERENCE_CALLS_PER_OUTPUT", 0)
+    push = Manoeuvre("push", "thrust", (0.0,), (2000.0,), 1.0, 30.0)
+    with pytest.raises(ReferenceFailure, match=r"manoeuvre 'push': the speed objective needs "
+                       r"its exact speed, and the exact reference .* did not finish") as info:
+        tune(small_model(), "speed", free=SMALL_FREE, manoeuvres=[push], **FAST)
+    assert "reference=True" not in str(info.value)

@@ -43,6 +43,7 @@ from .errors import (
     FuzzyshipError,
     ParameterError,
     PerformanceWarning,
+    ReferenceFailure,
 )
 from .fit import TrialFit, TrialRun, fit_trial
 from .hull import HoltropMennen, Ittc57, surge_added_mass
@@ -93,6 +94,7 @@ __all__ = [
     "PerformanceWarning",
     "PolynomialResistance",
     "PowerLaw",
+    "ReferenceFailure",
     "PowerLawFit",
     "Programme",
     "Propeller",

@@ -49,9 +49,28 @@ class ParameterError(FuzzyshipError):
 
 
 class ReferenceFailure(ParameterError):
-    """The exact non-linear reference (``simulate(..., reference=True)``) could not be
-    computed: its solver used its budget (:data:`fuzzyship.simulate.REFERENCE_CALLS`).
-    The bounds do not need it; simulate without it."""
+    """The exact non-linear reference (``simulate(..., reference=True)``, the tuner's
+    speed objective) could not be computed: its solver failed, or used its budget of
+    right-hand sides (:data:`fuzzyship.simulate.REFERENCE_CALLS`). The bounds do not need
+    it.
+
+    Parameters
+    ----------
+    message : str
+        The whole message, with advice for the caller that raised it.
+    reason : str, optional
+        What happened, without advice (default: the message), for callers that give
+        their own.
+
+    Attributes
+    ----------
+    reason : str
+        What happened, without advice for any one caller.
+    """
+
+    def __init__(self, message: str, reason: str | None = None):
+        super().__init__(message)
+        self.reason = message if reason is None else reason
 
 
 class ConfigError(FuzzyshipError):

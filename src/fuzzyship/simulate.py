@@ -612,9 +612,12 @@ def _raise_on_status(model, res, drive, lines) -> None:
 
 
 #: Right-hand sides [-] the exact reference may evaluate on one piece of its solve (a
-#: stretch between programme corners) before it gives up: about 50,000 DOP853 steps,
-#: several seconds of work, where a ship's run takes hundreds.
+#: stretch between programme corners) before it gives up: a base of about 50,000 DOP853
+#: steps, several seconds of work where a ship's run takes hundreds, and
+#: :data:`REFERENCE_CALLS_PER_OUTPUT` more per output time in the piece (a thrust that
+#: interpolates noisy samples kinks at every one).
 REFERENCE_CALLS = 600_000
+REFERENCE_CALLS_PER_OUTPUT = 1_000
 
 
 class _ReferenceBudget(Exception):
@@ -655,13 +658,13 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
     lo, hi = curve.domain
     scale = max(1.0, *(abs(x) for x in model.speed_range))
 
-    calls = [0]  # right-hand sides of this piece of the solve, against REFERENCE_CALLS
+    calls = [0, 0]  # right-hand sides of this piece of the solve, and its budget
 
     # trial stages may step a little past a table's end: evaluate R at the end there,
     # and let the event below decide whether the solution itself left
     def rhs(tt, y, within):
         calls[0] += 1
-        if calls[0] > REFERENCE_CALLS:
+        if calls[0] > calls[1]:
             raise _ReferenceBudget(tt, y)
         force = evaluate(drive, model, tt, y, within, propeller=prop, current=c)
         return (force - k * curve(np.clip(y - c, lo, hi)) + d) / m
@@ -686,6 +689,7 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
             return rhs(tt, y, mid)
 
         calls[0] = 0
+        calls[1] = REFERENCE_CALLS + REFERENCE_CALLS_PER_OUTPUT * int(inside.sum())
         try:
             sol = integrate.solve_ivp(
                 piece, (a, b), y0, method="DOP853",
@@ -695,23 +699,26 @@ def reference_speed(model, drive: Drive, t, u0, nominal=None) -> np.ndarray:
             )
         except _ReferenceBudget as stop:
             speeds = np.asarray(stop.speeds, dtype=float)
-            raise ReferenceFailure(
+            reason = (
                 f"the exact reference (solve_ivp, DOP853, rtol 1e-11) did not finish: "
-                f"{REFERENCE_CALLS:,} evaluations of R took it only to t = {stop.time:.6g} "
-                f"s of [{float(t[0]):.6g}, {float(t[-1]):.6g}] s, at speeds "
-                f"{float(speeds.min()):.6g} to {float(speeds.max()):.6g} m/s; R is that "
-                "steep or rough there (a power law with an exponent below 1 has an "
-                "infinite slope at 0). Simulate without reference=True: the bounds do not "
-                "need it"
-            ) from None
+                f"{calls[1]:,} evaluations took it only to t = {stop.time:.6g} s of "
+                f"[{float(t[0]):.6g}, {float(t[-1]):.6g}] s, at speeds "
+                f"{float(speeds.min()):.6g} to {float(speeds.max()):.6g} m/s; the thrust "
+                f"({drive.label}) or R is that steep or rough there (a thrust callable "
+                "that interpolates noisy samples kinks at each: give them as an array over "
+                "t, whose corners the reference restarts at; a power law with an exponent "
+                "below 1 has an infinite slope at 0)")
+            raise ReferenceFailure(reason + ". Simulate without reference=True: the bounds "
+                                   "do not need it", reason) from None
         if sol.status != 0 or (inside.any() and sol.y.shape[1] != int(inside.sum())):
             fired = sol.t_events[0] if sol.t_events else []
             when = float(fired[0]) if len(fired) else float(sol.t[-1]) if len(sol.t) else a
             if not len(fired):  # the solver itself failed: nothing left the domain
+                reason = (f"the exact reference (solve_ivp, DOP853, rtol 1e-11) failed at "
+                          f"t = {when:.6g} s: {str(sol.message).rstrip('.')}")
                 raise ReferenceFailure(
-                    f"the exact reference (solve_ivp, DOP853, rtol 1e-11) failed at t = "
-                    f"{when:.6g} s: {sol.message} Check the mass and the resistance curve, "
-                    "or simulate without reference=True: the bounds do not need it")
+                    reason + ". Check the mass and the resistance curve, or simulate without "
+                    "reference=True: the bounds do not need it", reason)
             raise DomainError(
                 f"the exact reference left the resistance curve's domain [{float(lo)!r}, "
                 f"{float(hi)!r}] m/s at t = {when:.6g} s; the curve is not extrapolated, so "
@@ -840,7 +847,10 @@ def simulate(
         still works, with a :class:`~fuzzyship.errors.DeprecatedSpellingWarning`;
         giving both is a :class:`~fuzzyship.errors.ParameterError`.
     reference : bool
-        Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11).
+        Also solve the exact non-linear model with ``solve_ivp`` (DOP853, rtol 1e-11);
+        :class:`~fuzzyship.errors.ReferenceFailure` if that solver fails or uses its
+        budget (:data:`REFERENCE_CALLS` right-hand sides per stretch between programme
+        corners, and :data:`REFERENCE_CALLS_PER_OUTPUT` more per output time).
     rtol : float, optional
         Relative tolerance of the integrator (default :data:`RTOL`, 1e-9). At any value
         the bounds are widened by the numerical margin (proved for thrust and

@@ -49,7 +49,7 @@ import numpy as np
 from scipy import optimize
 
 from .api import callable_module
-from .errors import DomainError, FuzzyshipError, ParameterError
+from .errors import DomainError, FuzzyshipError, ParameterError, ReferenceFailure
 from .membership import PARAM_ROLES, SHAPES
 from .model import Regime, SurgeModel
 from .partition import reach, repair_nodes, rule_nodes, staggered_draft
@@ -337,6 +337,11 @@ def _prepare_case(model: SurgeModel, manoeuvre, steps: int) -> _Case:
     except DomainError as exc:
         raise DomainError(f"manoeuvre {manoeuvre.name!r}: the exact speed leaves the "
                           f"resistance curve's domain: {exc}") from None
+    except ReferenceFailure as exc:  # the speed objective cannot go without it
+        raise ReferenceFailure(
+            f"manoeuvre {manoeuvre.name!r}: the speed objective needs its exact speed, and "
+            f"{exc.reason}; tune with objective='resistance', or give manoeuvres the "
+            "reference can follow") from None
     return _Case(manoeuvre.name, float(manoeuvre.u0), t, drive, reference)
 
 
