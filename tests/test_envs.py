@@ -562,3 +562,27 @@ def _member(curve, mass, factor, current, forces, dt, u0=0.0):
         u = float(sol.y[0, -1])
         out.append(u)
     return np.array(out)
+
+
+def test_the_default_box_keeps_every_worst_case_line_in_the_range():
+    # a maintainer's review: with the bounds stepped at their worst cases, the box from
+    # the model alone ended an episode at full thrust after 7 steps
+    from fuzzyship.config import load_model
+
+    model = load_model(Path(CONTAINER).with_name("container_ship_uncertain.yaml"))
+    for end in ("low", "high"):
+        env = envs.SurgeSpeedEnv(model, dt=10.0, max_episode_steps=300)
+        env.reset(seed=0)
+        action = getattr(env.action_space, end)
+        for _ in range(300):
+            _, _, terminated, truncated, info = env.step(action)
+            assert not terminated, (end, info)
+        assert truncated
+
+
+def test_the_vector_env_refuses_a_render_mode_clearly(container):
+    # a maintainer's review: gym.make_vec(..., render_mode="rgb_array") was a TypeError
+    with pytest.raises(ParameterError, match="the vector environment does not render"):
+        gym.make_vec(envs.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point",
+                     model=CONTAINER, render_mode="rgb_array")
+    assert envs.SurgeSpeedVectorEnv(container, 2, render_mode=None).render_mode is None

@@ -175,9 +175,15 @@ def default_action_bounds(model: SurgeModel, action: str = "thrust") -> tuple[fl
 def _default_bounds(model, action):
     lo, hi = model.speed_range
     if action == "thrust":
-        ends = np.array([lo, hi])
-        forces = np.stack([model.thrust_for_speed(ends, line) for line in blend.LINE_NAMES])
-        return float(forces[:, 0].max()), float(forces[:, 1].min())
+        forces = _end_resistance(model, line_rows(model, model.uncertainty)
+                                 if _family(model) else None)
+        low, high = float(forces[:, 0].max()), float(forces[:, 1].min())
+        if not low < high:
+            raise ParameterError(
+                f"no thrust keeps every line in the range: the lines need at least {low!r} N "
+                f"at the bottom and at most {high!r} N at the top (the model's uncertainty "
+                "is that wide); give action_bounds")
+        return low, high
     prop = _propeller(model, action)
     if prop.max_shaft_speed is not None:
         top = prop.max_shaft_speed
@@ -195,7 +201,7 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     model : SurgeModel
     speeds : array_like, shape (3, n)
         Nominal speed, lower and upper speed bound [m/s] of ``n`` scenarios, each
-        inside ``model.speed_range``.
+        inside its line's range (``model.speed_range``, shifted by a current interval).
     command : array_like, shape (n,)
         Net thrust [N] (``action='thrust'``) or shaft speed [rev/s]
         (``action='shaft_speed'``; rev/min with the deprecated ``'rpm'``), held
@@ -208,7 +214,8 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     Returns
     -------
     new : numpy.ndarray, shape (3, n)
-        The speeds after ``dt`` [m/s], clipped to the speed range.
+        The speeds after ``dt`` [m/s], clipped to each line's range (the speed range,
+        shifted by the line's current under a current interval).
     left : numpy.ndarray of bool, shape (3, n)
         Which speeds left the range during the step (and were clipped).
     thrust : numpy.ndarray, shape (n,)
@@ -218,7 +225,10 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     -----
     Row ``k`` follows line ``('nominal', 'lower_bound', 'upper_bound')[k]`` from its own
     previous value: for thrust one ``model.step`` call steps all three rows of all
-    scenarios (a line per row). For a shaft speed each line is integrated with the propeller thrust
+    scenarios (a line per row). A model with interval parameters
+    (:attr:`SurgeModel.uncertainty <fuzzyship.model.SurgeModel.uncertainty>`) is stepped
+    like a shaft speed, through the engine, each bound at its worst case and the nominal
+    at the mid-parameter ship. For a shaft speed each line is integrated with the propeller thrust
     ``model.propeller.net_thrust(u, n)`` at its own current speed, inside the engine
     (:func:`fuzzyship.simulate.run_lines`), so that the comparison principle holds
     for the shaft speed held over the step. Thrust steps use ``on_exit='clip'``, and
@@ -275,10 +285,18 @@ def _family(model) -> bool:
     return model.uncertainty is not None and not model.uncertainty.empty
 
 
-def _end_resistance(model) -> np.ndarray:
-    """``(3, 2)``: each speed row's line resistance [N] at the low and high range end."""
+def _end_resistance(model, rows=None) -> np.ndarray:
+    """``(3, 2)``: the thrust [N] that holds each speed row's line at the low and the high
+    end of its range: the line's resistance there, and with the parameter ``rows`` of
+    :func:`~fuzzyship.uncertainty.line_rows` its worst case (the factor on R, less the
+    extra force; a current shifts the range, not the resistance at its ends)."""
     ends = np.array(model.speed_range)
-    return np.stack([model.thrust_for_speed(ends, line) for line in blend.LINE_NAMES])
+    forces = np.stack([model.thrust_for_speed(ends, line) for line in blend.LINE_NAMES])
+    if rows is None:
+        return forces
+    row = rows[0]  # (3 lines, fields): one row for the whole family
+    factor = np.where(forces >= 0.0, row[:, engine.U_KPOS, None], row[:, engine.U_KNEG, None])
+    return factor * forces - row[:, engine.U_FORCE, None]
 
 
 # -- argument checks --------------------------------------------------------------------
@@ -814,6 +832,9 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         ``info["final_obs"]`` and ``info["final_info"]`` keep the last ones.
         ``DISABLED``: reset ended scenarios yourself with
         ``reset(options={{"reset_mask": mask}})``.
+    render_mode : None
+        The vector environment does not render; anything but None is refused (render a
+        :class:`SurgeSpeedEnv`).
 
     Notes
     -----
@@ -827,7 +848,12 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
                  max_episode_steps: int | None = _DEFAULT_STEPS, u0=None,
                  action_bounds: Sequence[float] | None = None, action_penalty: float = 0.0,
                  exit_penalty: float | None = None,
-                 autoreset_mode=AutoresetMode.NEXT_STEP):
+                 autoreset_mode=AutoresetMode.NEXT_STEP, render_mode: str | None = None):
+        if render_mode is not None:  # what gymnasium.make_vec may pass on
+            raise ParameterError(
+                f"the vector environment does not render (render_mode must be None, got "
+                f"{render_mode!r}); render one SurgeSpeedEnv instead")
+        self.render_mode = None
         if (isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ParameterError(f"num_envs must be an integer >= 1, got {num_envs!r}")
