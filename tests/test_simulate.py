@@ -557,3 +557,15 @@ def test_sliding_on_a_jump_of_the_lines_names_the_jump():
     with pytest.raises(ParameterError, match=r"slides along u = 8 m/s .* the lower_bound "
                        r"resistance line jumps there by 2530 N .* ramps of some width"):
         crisp.simulate(428e3, np.linspace(0.0, 3000.0, 601), 7.0)
+    # under a current the jump is at 8 m/s through the water (a maintainer's review: the
+    # ground speed was looked at, and the steps' limit said "check the mass")
+    with pytest.raises(ParameterError, match=r"slides along u = 7.7 m/s .* jumps there by "
+                       r"2530 N"):
+        crisp.simulate(428e3, np.linspace(0.0, 3000.0, 601), 7.0, current=-0.3)
+    # a steep continuous line near R = 0 is no jump: a bang-bang law is named as one
+    steep = SurgeModel(mass=1e4, curve=PolynomialResistance([2e4, 50.0]),
+                       speed_range=(-2.0, 2.0), tolerance=0.05,
+                       regimes=[Regime("all", Membership("trapmf", (-2.0, -2.0, 2.0, 2.0)))])
+    with pytest.raises(ParameterError, match=r"chatters: its force switches sign .* "
+                       r"discontinuous \(bang-bang\) law"):
+        steep.simulate(lambda t, u: -5e3 * np.sign(u), np.linspace(0.0, 100.0, 11), 1.0)

@@ -550,7 +550,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
                 mode, MARGIN_SAFETY, out, margin, res, hold=hold, max_step=max_step,
                 stop_at_exit=stop_at_exit)
         res = res.reshape(k, n, len(engine.RESULT_FIELDS))
-    _raise_on_status(model, res, drive, lines)
+    _raise_on_status(model, res, drive, lines, rows)
     if mode != engine.OUT_ALL:
         out = margin = None
     elif not ops.any():
@@ -559,15 +559,19 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
 
 
 def _line_jump(model, line: int, speed: float) -> float:
-    """How far [N] a model's blended line jumps at ``speed`` [m/s] (0 where it is
-    continuous, to rounding)."""
+    """How far [N] a model's blended line jumps at ``speed`` [m/s], the speed through
+    the water (0 where it is continuous)."""
     d = 1e-9 * max(1.0, abs(speed))
-    left, right = blend.evaluate(model.table, np.array([speed - d, speed + d]), line)
-    gap = abs(float(right - left))
-    return gap if gap > 1e-6 * max(1.0, abs(float(left))) else 0.0
+    near, far = (blend.evaluate(model.table, np.array([speed - e, speed + e]), line)
+                 for e in (d, 10.0 * d))
+    gap, wider = abs(float(near[1] - near[0])), abs(float(far[1] - far[0]))
+    # a jump does not grow with the offset; a steep continuous line grows tenfold
+    if gap > 1e-9 * max(1.0, abs(float(near[0]))) and wider < 2.0 * gap:
+        return gap
+    return 0.0
 
 
-def _raise_on_status(model, res, drive, lines) -> None:
+def _raise_on_status(model, res, drive, lines, rows) -> None:
     status = res[..., 6]
     if not np.any(status):
         return
@@ -576,16 +580,20 @@ def _raise_on_status(model, res, drive, lines) -> None:
     where = f"the {TRAJECTORIES[int(lines[k])]} speed of scenario {i}"
     when, speed = float(res[k, i, 8]), float(res[k, i, 9])
     what = drive.label + (f" {drive.name}" if drive.name else "")
-    if code == 3:
-        jump = _line_jump(model, int(lines[k]), speed)
+    line = int(lines[k])
+    shift = float(rows[0 if rows.shape[0] == 1 else i, line, engine.U_SHIFT])
+    if code in (1, 3):  # a slide along a jump of the line: chattering, or steps run out
+        jump = _line_jump(model, line, speed - shift)
         if jump:
+            steps = engine.CHATTER_STEPS if code == 3 else MAX_STEPS
             raise ParameterError(
                 f"{where} slides along u = {speed:.6g} m/s (at t = {when:.9g} s): the "
-                f"{blend.LINE_NAMES[int(lines[k])]} resistance line jumps there by "
-                f"{jump:.4g} N (a membership with a ramp of zero width), and the force "
-                f"({what}) lies between its two sides, so each integration step would have "
-                f"to straddle the jump ({engine.CHATTER_STEPS} steps did). Give the "
-                "memberships ramps of some width there")
+                f"{blend.LINE_NAMES[line]} resistance line jumps there by {jump:.4g} N (a "
+                f"membership with a ramp of zero width), and the force ({what}) lies "
+                f"between its two sides, so each integration step would have to straddle "
+                f"the jump ({steps} steps did). Give the memberships ramps of some width "
+                "there")
+    if code == 3:
         raise ParameterError(
             f"{what} chatters: its force switches sign around u = {speed:.6g} m/s (at t = "
             f"{when:.9g} s, {where}), so the speed slides along that switching speed and "
