@@ -1225,6 +1225,15 @@ def test_all_problems_inside_a_section_are_reported_at_once(tmp_path):
         "uncertainty.colour", "uncertainty.mass", "uncertainty.resistance_factor",
         "manoeuvres[0].duration", "manoeuvres[0].u0", "manoeuvres[1].duration",
         "manoeuvres[2].nam", "manoeuvres[2].name"]
+    # a missing required key hides nothing either (a maintainer's review)
+    missing = copy.deepcopy(BASE)
+    missing["propeller"] = {"diameter": -1.0, "wake_fraction": 2.0}
+    missing["manoeuvres"] = [{"thrust": [1.0], "u0": -3.0}]
+    with pytest.raises(ConfigError) as info:
+        load_model(write(tmp_path, missing, "missing.yaml"))
+    assert [p.key for p in info.value.problems] == [
+        "propeller.kt", "propeller.diameter", "propeller.wake_fraction", "manoeuvres[0].name",
+        "manoeuvres[0].times", "manoeuvres[0].duration", "manoeuvres[0].u0"]
     # a file without those problems still loads its manoeuvres
     good = copy.deepcopy(BASE)
     good["manoeuvres"] = [data["manoeuvres"][1] | {"duration": 10.0}]

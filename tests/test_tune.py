@@ -588,7 +588,25 @@ def test_a_crisp_model_stays_tunable():
                  Regime("fast", Membership("trapmf", (5.0, 5.0, 10.0, 10.0)))])
     free = [FreeParameters("slow", (2, 3), ((4.0, 6.0), (4.0, 6.0)))]
     tuned, report = tune(crisp, "resistance", free=free, **FAST)
-    assert report.evaluations > 0 and np.isfinite(report.after)
+    # candidates are tried, not all refused for their zero-width ramp
+    assert report.infeasible < report.evaluations and np.isfinite(report.after)
+
+
+def test_smooth_ramps_keep_their_width_too():
+    # a maintainer's review: zmf(3, 3 + 1e-12) is the same jump as a vertical trapmf
+    # edge; on the container ship the speed objective took zmf(5, 8) to (7.9996, 8) and
+    # smf(5, 8) to (5.4817, 5.4818)
+    import dataclasses
+
+    ship = load_model(CONFIGS / "container_ship.yaml")
+    model = dataclasses.replace(ship, regimes=[
+        Regime("manoeuvring", Membership("zmf", (5.0, 8.0))),
+        Regime("sea", Membership("smf", (5.0, 8.0)))])
+    tuned, report = tune(model, "speed")
+    assert report.improvement > MIN_GAIN
+    for r in tuned.regimes:
+        a, b = r.membership.params
+        assert b - a >= tune_module.MIN_RAMP * 17.0 * (1 - 1e-9)
 
 
 def test_a_move_the_objective_does_not_feel_goes_back():

@@ -347,7 +347,8 @@ def _join(key, sub) -> str:
 
 def _check_keys(ctx, key, mapping, allowed, required=(), *, collect=False):
     """Refuse a non-mapping, unknown keys and missing required ones; with ``collect``
-    every unknown key is recorded in ``ctx.problems`` instead of raising the first."""
+    every unknown or missing key is recorded in ``ctx.problems`` instead of raising the
+    first (the caller then checks only the keys that are there)."""
     if not isinstance(mapping, dict):
         raise ctx.error(key, f"must be a mapping of keys {list(allowed)}, got "
                              f"{type(mapping).__name__} {mapping!r}")
@@ -361,7 +362,10 @@ def _check_keys(ctx, key, mapping, allowed, required=(), *, collect=False):
             ctx.problems.append(error)
     for k in required:
         if k not in mapping:
-            raise ctx.error(_join(key, k), "is required but missing")
+            error = ctx.error(_join(key, k), "is required but missing")
+            if not collect:
+                raise error
+            ctx.problems.append(error)
 
 
 _NUMBER_LIKE = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")

@@ -86,23 +86,21 @@ ROUND_RTOL = 1e-3
 # where a smooth membership tail counts as "still firing" when finding overlaps [-]
 _TAIL = 1e-3
 
-#: The narrowest ramp [-, a share of the speed range] a tuned trimf or trapmf may have
-#: inside the range, unless the model had a narrower one: a ramp tuned to zero width is
-#: a jump of the blended lines, where a constant thrust between the two sides slides
-#: along the jump (the engine stops there, as for a bang-bang law).
+#: The narrowest ramp [-, a share of the speed range] a tuned trimf, trapmf, smf, zmf or
+#: pimf may have inside the range, unless the model had a narrower one: a ramp tuned to
+#: zero width is a jump of the blended lines, where a constant thrust between the two
+#: sides slides along the jump (the engine stops there, as for a bang-bang law).
 MIN_RAMP = 0.02
 
 
 def _interior_ramps(membership, lo: float, hi: float) -> list[float]:
-    """Widths [m/s] of the linear ramps of a trimf or trapmf that reach into (lo, hi)."""
+    """Widths [m/s] of a membership's ramps, between two position parameters, that reach
+    into (lo, hi): those of trimf, trapmf, smf, zmf and pimf."""
     p = membership.params
-    if membership.shape == "trapmf":
-        edges = [(p[0], p[1]), (p[2], p[3])]
-    elif membership.shape == "trimf":
-        edges = [(p[0], p[1]), (p[1], p[2])]
-    else:
-        return []  # smooth shapes: their widths are not positions, and are not tuned
-    return [b - a for a, b in edges if b > lo and a < hi]
+    edges = {"trapmf": [(0, 1), (2, 3)], "trimf": [(0, 1), (1, 2)], "smf": [(0, 1)],
+             "zmf": [(0, 1)], "pimf": [(0, 1), (2, 3)]}.get(membership.shape, [])
+    # the other shapes' widths are not positions, and are not tuned by default
+    return [p[j] - p[i] for i, j in edges if p[j] > lo and p[i] < hi]
 
 
 @dataclass(frozen=True)
