@@ -141,6 +141,12 @@ def _saturate(limits, u, demand):
         return np.clip(demand, *limits)
     lo, hi = limits(u)
     # np.clip of low > high quietly gives high: a callable's limits are checked here
+    if type(lo) is float and type(hi) is float:  # one speed: no numpy on the way
+        if lo <= hi:
+            return min(max(demand, lo), hi) if type(demand) is float else np.clip(demand, lo, hi)
+        lo, hi = np.array(lo), np.array(hi)
+    elif np.all(np.asarray(lo) <= np.asarray(hi)):
+        return np.clip(demand, lo, hi)
     speeds, low, high = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (u, lo, hi)))
     bad = np.flatnonzero(~(low <= high))
     if bad.size:
