@@ -1356,7 +1356,9 @@ def write_fitted(source, output, fit) -> Path:
                                 f"file's added_mass ({model.added_mass:.6g} kg)")
     mass_text = _to_error(rigid / m, errors.get("mass", 0.0) / m)
     note = (f"fitted by fuzzyship fit: RMS residual {fit.residual:.3g} m/s over "
-            f"{len(fit.runs)} run(s), numbers to a hundredth of their standard error")
+            f"{len(fit.runs)} run(s)"
+            + (", numbers to a hundredth of their standard errors" if any(
+                math.isfinite(e) and e > 0 for e in errors.values()) else ""))
     root = _compose(text)
     res_key, res_node = _mapping_get(root, "resistance")
     edits = _value_edits(res_node, law, values)
@@ -1386,14 +1388,28 @@ def write_fitted(source, output, fit) -> Path:
     if mass_node is not None:
         edits.append((mass_node.start_mark.index, mass_node.end_mark.index, mass_text))
     else:
+        # before the resistance section and any note above it, so a refit finds the note
         line_start = text.rfind("\n", 0, res_key.start_mark.index) + 1
-        edits.append((line_start, line_start, f"mass: {mass_text}  # fitted\n"))
+        line = f"mass: {mass_text}  # fitted\n"
+        notes = [k for k, (_, _, new) in enumerate(edits)
+                 if new.lstrip().startswith("# fitted by fuzzyship")]
+        if notes and edits[notes[0]][0] == edits[notes[0]][1]:  # a new note: mass first
+            start, end, new = edits[notes[0]]
+            edits[notes[0]] = (start, end, line + new)
+        else:  # at the note it replaces, or at the section
+            first = edits[notes[0]][0] if notes else line_start
+            edits.append((first, first, line))
     written_mass = float(mass_text) * m + model.added_mass
 
     def check(written, check_ctx):
         u = np.linspace(*written.speed_range, 101)
-        if not (np.allclose(written.curve(u), written_curve(u), rtol=1e-9, atol=1e-9)
-                and math.isclose(written.total_mass, written_mass, rel_tol=1e-9)):
+        # to the bit, the numbers written; and near the fit itself (the rounding moves a
+        # number by a hundredth of its standard error, a slip of units by a factor)
+        exact = (np.allclose(written.curve(u), written_curve(u), rtol=1e-9, atol=1e-9)
+                 and math.isclose(written.total_mass, written_mass, rel_tol=1e-9))
+        near = (np.allclose(written.curve(u), curve(u), rtol=1e-3, atol=1e-6)
+                and math.isclose(written.total_mass, fit.mass, rel_tol=1e-3))
+        if not (exact and near):
             raise check_ctx.error("resistance", "the written file does not read back to the "
                                                 "fitted curve and mass; nothing was written")
 
