@@ -266,6 +266,8 @@ def test_simulate_a_programme_given_on_the_command_line(capsys, tmp_path):
     (["--thrust", "1e5", "--duration", "0"], "--duration must be finite and > 0 [s], got 0.0"),
     (["--thrust", "1e5", "--duration", "inf"], "--duration must be finite and > 0 [s], got inf"),
     (["--thrust", "nan", "--duration", "5"], "--times and --thrust must be finite numbers"),
+    (["--thrust", "1", "2", "--times", "0", "50", "--duration", "10"],
+     "--times 50 s is after the end, --duration 10 s; it would never act"),
     (["--thrust", "1", "2", "3", "--times", "0", "5", "4", "--duration", "9"],
      "Programme times must not decrease (a repeated time is a jump), got 5.0 then 4.0 s"),
     (["--rpm", "60", "--times", "-1", "--duration", "9"], "--times must start at or after 0 s"),
@@ -634,7 +636,7 @@ def test_check_reports_the_uncertainty_and_the_global_band_in_the_files_units(ca
     assert code == EXIT_OK, err
     assert ("uncertainty: mass [0.9, 1.1] tonnes (= [900, 1100] kg), current [-1, 0] knots "
             f"(= [{-KNOT:.6g}, 0] m/s)") in out
-    assert re.search(r"s = [\d.]+ \([\d.]+\) kN/knots \(N s/m\) smallest slope", out)
+    assert re.search(r"s = [\d.]+ kN/knots \(= [\d.]+ N s/m\) smallest slope", out)
 
 
 def test_check_reports_in_the_files_units_with_si_beside(capsys, tmp_path):

@@ -135,6 +135,14 @@ class _Units:
         return f"{text} [{si_unit}]" if factor == 1.0 else f"{text} [{unit}] ({si_unit})"
 
 
+def _slope_text(si_value: float, factor: float, unit: str) -> str:
+    """``'0.3507 kN/knots (= 681.8 N s/m)'``, or ``'681.8 N s/m'`` in SI, as
+    :meth:`_Units.value` writes other quantities."""
+    if factor == 1.0:
+        return f"{si_value:.4g} N s/m"
+    return f"{si_value / factor:.4g} {unit} (= {si_value:.4g} N s/m)"
+
+
 def _law_lines(curve, units: _Units) -> list[str]:
     """The resistance law with its numbers in the file's units and in SI, so that a
     hand-converted coefficient can be checked."""
@@ -288,9 +296,8 @@ def cmd_check(args) -> int:
     band = model.a_priori_band
     print(f"global a-priori band g/s = {units.value('speed', band, '.4g')}, model alone "
           f"(g = {units.value('force', model.force_gap, '.4g')} largest force gap "
-          f"R_hi - R_lo, s = {units.cell(model.contraction_rate, slope_factor, '.4g')} "
-          f"{slope_unit if slope_factor != 1.0 else 'N s/m'}"
-          f"{' (N s/m)' if slope_factor != 1.0 else ''} smallest slope "
+          f"R_hi - R_lo, s = {_slope_text(model.contraction_rate, slope_factor, slope_unit)} "
+          "smallest slope "
           "of the bounds, both over the whole range): it holds from any speed, but s is set "
           "where R is flattest, usually at rest; above rest the table is the figure to use")
     if loaded.tune:
@@ -377,6 +384,9 @@ def _command_line_run(args, units: _Units, model) -> _Run:
     if not all(math.isfinite(x) for x in [*times, *values]):
         raise FuzzyshipError(f"--times and --{kind} must be finite numbers, got {times} and "
                              f"{values}")
+    if times[-1] > args.duration:  # as a manoeuvre's times in a file
+        raise FuzzyshipError(f"--times {times[-1]:g} s is after the end, --duration "
+                             f"{args.duration:g} s; it would never act")
     if times[0] < 0:
         raise FuzzyshipError(f"--times must start at or after 0 s, got {times[0]}")
     if kind == "thrust":  # in the file's force unit, like the config's manoeuvres
@@ -386,7 +396,7 @@ def _command_line_run(args, units: _Units, model) -> _Run:
     except FuzzyshipError as exc:
         raise FuzzyshipError(f"--times/--{kind}: {exc}") from None
     if kind == "rpm":  # the Python API takes rev/s
-        top = None if model.propeller is None else model.propeller.max_shaft_speed
+        top = model.propeller.max_shaft_speed  # a propeller there: refused above if not
         # compared in rev/s, as the API does (rpm -> rev/s -> rpm need not round-trip)
         if top is not None and max(abs(v) / 60.0 for v in values) > top:
             worst = max(values, key=abs)
