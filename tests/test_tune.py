@@ -634,3 +634,19 @@ def test_a_reference_that_cannot_finish_names_the_manoeuvre(monkeypatch):
                        r"its exact speed, and the exact reference .* did not finish") as info:
         tune(small_model(), "speed", free=SMALL_FREE, manoeuvres=[push], **FAST)
     assert "reference=True" not in str(info.value)
+
+
+def test_tuning_keeps_the_models_interval_parameters():
+    # a hostile review: candidates were built without the model's uncertainty, so the
+    # tuned model's bounds missed members of the family by 1.4 m/s, and the speed
+    # objective compared the family's nominal before with the bare model's after (a
+    # "97 %" gain that was 0.14 %)
+    loaded = load(CONFIGS / "container_ship_uncertain.yaml")
+    model = loaded.model
+    tuned, report = tune(model, "speed", free=loaded.tune, manoeuvres=loaded.manoeuvres,
+                         maxiter=2, max_evaluations=40)
+    assert tuned.uncertainty == model.uncertainty
+    assert report.model_after.uncertainty == model.uncertainty
+    # the gain is the tuned model's own, scored again from scratch
+    rescored = objective_function(tuned, "speed", manoeuvres=loaded.manoeuvres)
+    assert report.after == pytest.approx(rescored(tuned), rel=1e-9)

@@ -647,7 +647,7 @@ class _Space:
         return SurgeModel(
             mass=m.mass, curve=m.curve, speed_range=m.speed_range, tolerance=m.tolerance,
             regimes=regimes, added_mass=m.added_mass, name=m.name,
-            propeller=m.propeller,
+            propeller=m.propeller, uncertainty=m.uncertainty,
         )
 
 
