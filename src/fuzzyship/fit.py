@@ -657,6 +657,13 @@ class _Problem:
 
         calls = [0]
         budget = _FIT_CALLS + _FIT_CALLS_PER_SAMPLE * tt.size
+        # a trial point stiff beyond the budget is known before integrating: the
+        # explicit method's step is at most about 3.3 time constants m / (dR/du)
+        top = float(np.max(np.abs(run.speed)))
+        slope = max(abs(self.curve_terms(x, top)[1]), abs(self.curve_terms(x, -top)[1]))
+        if slope > 0.0 and 12.0 * (tt[-1] - tt[0]) * slope / (3.3 * m) > budget:
+            self.stiff_points += 1
+            return None, cols
 
         def rhs(t, y):
             calls[0] += 1
