@@ -586,3 +586,20 @@ def test_the_vector_env_refuses_a_render_mode_clearly(container):
         gym.make_vec(envs.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point",
                      model=CONTAINER, render_mode="rgb_array")
     assert envs.SurgeSpeedVectorEnv(container, 2, render_mode=None).render_mode is None
+
+
+def test_per_scenario_intervals_are_refused_up_front(container):
+    # a hostile review: accepted at construction, they failed at the first step (or at
+    # the first autoreset) with a message about u0
+    import dataclasses
+
+    from fuzzyship.uncertainty import Uncertainty
+
+    m = container.total_mass
+    family = dataclasses.replace(container, uncertainty=Uncertainty(
+        mass=(np.full(4, 0.95 * m), np.full(4, 1.05 * m))))
+    for make in (lambda: envs.SurgeSpeedEnv(family),
+                 lambda: envs.SurgeSpeedVectorEnv(family, 4)):
+        with pytest.raises(ParameterError, match="one interval per parameter for all "
+                           "scenarios; the model's uncertainty gives 4 per-scenario rows"):
+            make()

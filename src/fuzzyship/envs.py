@@ -453,6 +453,11 @@ class _Setup:
         # parameters every line runs at its worst case
         self.rows = (line_rows(self.model, self.model.uncertainty)
                      if self.kind == "shaft_speed" or _family(self.model) else None)
+        if self.rows is not None and self.rows.shape[0] > 1:
+            raise ParameterError(
+                f"the environment takes one interval per parameter for all scenarios; the "
+                f"model's uncertainty gives {self.rows.shape[0]} per-scenario rows (simulate "
+                "takes those)")
         self.ends = _end_resistance(self.model)
         # a current interval shifts each line's range (speeds over the ground)
         shifts = (np.zeros(1) if self.rows is None
