@@ -1272,3 +1272,24 @@ def test_manoeuvre_with_a_true_step(tmp_path):
     assert man.corners == (10.0,)
     t, inputs = man.inputs(61)
     assert_allclose(inputs["thrust"](np.array([9.999, 10.0])), [2000.0, 4000.0])
+
+
+def test_write_fitted_from_a_holtrop_file(tmp_path):
+    # a hostile review: the power law could not be written back to a file whose
+    # added_mass is 'estimate' (it needs law: holtrop), the old section's last comment
+    # stayed on the new law's last line, and a refit stacked a second note
+    import shutil
+
+    source = tmp_path / "holtrop.yaml"
+    shutil.copy(Path(__file__).resolve().parents[1] / "configs" / "holtrop_example.yaml", source)
+    original = load_model(source)
+    fit = types.SimpleNamespace(curve=PowerLaw(8230.5, 2.04648), mass=4.13e7, residual=0.04,
+                                runs=(None, None), standard_errors={})
+    text = write_fitted(source, tmp_path / "fitted.yaml", fit).read_text()
+    written = load_model(tmp_path / "fitted.yaml")
+    assert written.added_mass == pytest.approx(original.added_mass, rel=1e-15)
+    assert "added_mass: 2766720.918225081  # estimated from the hull particulars" in text
+    assert "  exponent: 2.04648\n" in text and "# C_stern [-]: U-shaped" not in text
+    assert text.count("# fitted by fuzzyship fit") == 1 and "standard errors" not in text
+    again = write_fitted(tmp_path / "fitted.yaml", tmp_path / "again.yaml", fit).read_text()
+    assert again == text

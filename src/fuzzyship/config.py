@@ -1368,22 +1368,34 @@ def write_fitted(source, output, fit) -> Path:
         line_start = text.rfind("\n", 0, res_key.start_mark.index) + 1
         above = text.rfind("\n", 0, max(line_start - 1, 0)) + 1
         pad = " " * res_key.start_mark.column
-        if line_start and text[above:line_start].strip().startswith("# fitted by fuzzyship"):
+        _, law_node = _mapping_get(res_node, "law")
+        law_end = law_node.end_mark.index
+        if "# fitted by fuzzyship" in text[law_end:_line_end(text, law_end)]:
+            # an earlier fit's note after the law (a law it changed): replaced there
+            edits.append((law_end, _line_end(text, law_end), f"  # {note}"))
+        elif line_start and text[above:line_start].strip().startswith("# fitted by fuzzyship"):
             edits.append((above, line_start, f"{pad}# {note}\n"))
         else:
             edits.append((line_start, line_start, f"{pad}# {note}\n"))
     else:
         law_items = [("law", law)] + [
             (k, f"[{', '.join(v)}]" if isinstance(v, list) else v) for k, v in values.items()]
-        start, end = res_node.start_mark.index, _last_leaf(res_node).end_mark.index
+        # to the end of the section's last line: its comment was about the old law
+        start, end = res_node.start_mark.index, _line_end(text, _last_leaf(res_node).end_mark.index)
         if res_node.flow_style:
             block = "{" + ", ".join(f"{k}: {v}" for k, v in law_items) + "}  # " + note
-            end = res_node.end_mark.index
+            end = _line_end(text, res_node.end_mark.index)
         else:
             pad = " " * res_node.value[0][0].start_mark.column
             block = "\n".join(f"{pad if i else ''}{k}: {v}" + (f"  # {note}" if i == 0 else "")
                               for i, (k, v) in enumerate(law_items))
         edits = [(start, end, block)]
+    _, added_node = _mapping_get(root, "added_mass")
+    if isinstance(added_node, ScalarNode) and added_node.value == "estimate":
+        # the estimate needs law: holtrop's particulars, which the fitted law has not
+        edits.append((added_node.start_mark.index, _line_end(text, added_node.end_mark.index),
+                      f"{_format(model.added_mass / m)}  # estimated from the hull "
+                      "particulars before the fit"))
     mass_key, mass_node = _mapping_get(root, "mass")
     if mass_node is not None:
         edits.append((mass_node.start_mark.index, mass_node.end_mark.index, mass_text))
@@ -1414,6 +1426,13 @@ def write_fitted(source, output, fit) -> Path:
                                                 "fitted curve and mass; nothing was written")
 
     return _write_checked(output, _apply(text, edits), check)
+
+
+def _line_end(text: str, index: int) -> int:
+    """Where the line holding ``index`` ends (before its newline): a value's trailing
+    comment goes with it."""
+    end = text.find("\n", index)
+    return len(text) if end < 0 else end
 
 
 def _to_error(value: float, error) -> str:
