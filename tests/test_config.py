@@ -1293,3 +1293,18 @@ def test_write_fitted_from_a_holtrop_file(tmp_path):
     assert text.count("# fitted by fuzzyship fit") == 1 and "standard errors" not in text
     again = write_fitted(tmp_path / "fitted.yaml", tmp_path / "again.yaml", fit).read_text()
     assert again == text
+
+
+def test_a_broken_holtrop_section_brings_no_follow_on_errors(tmp_path):
+    # a hostile review: a bad beam also made added_mass: estimate "need the hull
+    # particulars", and an exponent of 1200 in knots was a ZeroDivisionError
+    text = (Path(__file__).resolve().parents[1] / "configs" / "holtrop_example.yaml").read_text()
+    text = re.sub(r"beam: 32.0", "beam: wide", text)
+    with pytest.raises(ConfigError) as info:
+        load_model(write_text(tmp_path, text, "h.yaml"))
+    assert [p.key for p in info.value.problems] == ["resistance.beam"]
+    data = copy.deepcopy(BASE)
+    data["units"] = {"speed": "knots"}
+    data["resistance"] = {"law": "power", "coefficient": 1.0, "exponent": 1200}
+    expect_error(write(tmp_path, data), "resistance.exponent", "1200 is too large: the "
+                 r"coefficient's conversion to SI, \(speed unit\)\*\*exponent")

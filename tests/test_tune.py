@@ -650,3 +650,11 @@ def test_tuning_keeps_the_models_interval_parameters():
     # the gain is the tuned model's own, scored again from scratch
     rescored = objective_function(tuned, "speed", manoeuvres=loaded.manoeuvres)
     assert report.after == pytest.approx(rescored(tuned), rel=1e-9)
+
+
+def test_nothing_to_tune_says_why():
+    # a hostile review: with tune_nodes=True it said "tune_nodes is False"
+    one = SurgeModel(mass=1000.0, curve=PowerLaw(50.0, 2.0), speed_range=(0.0, 1.0),
+                     tolerance=5.0, regimes=[Regime("all", Membership("trapmf", (0, 0, 1, 1)))])
+    with pytest.raises(ParameterError, match="no regime has an interior rule node to move"):
+        tune(one, free=[], tune_nodes=True)

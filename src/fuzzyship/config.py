@@ -491,8 +491,16 @@ def _resistance(ctx, raw):
         exponent = _number(ctx, f"{key}.exponent", raw["exponent"], positive=True)
         coefficient = _number(ctx, f"{key}.coefficient", raw["coefficient"], positive=True)
         # R [f] = c' * u[s]**l with u[s] = u/s  ->  R [N] = (c' f / s**l) u**l
+        try:
+            scale = s**exponent
+        except OverflowError:
+            scale = math.inf
+        if not (0.0 < scale < math.inf and math.isfinite(coefficient * f / scale)):
+            raise ctx.error(f"{key}.exponent", f"{raw['exponent']!r} is too large: the "
+                                               f"coefficient's conversion to SI, "
+                                               f"(speed unit)**exponent, leaves the floats")
         with ctx.at(f"{key}.coefficient"):
-            return PowerLaw(coefficient * f / s**exponent, exponent)
+            return PowerLaw(coefficient * f / scale, exponent)
     if law == "table":
         u = _numbers(ctx, f"{key}.speed", raw["speed"], min_length=3)
         r = _numbers(ctx, f"{key}.force", raw["force"], min_length=3)
@@ -523,18 +531,26 @@ def _masses(ctx, data, curve):
     defaults to ``rho V`` and ``added_mass: estimate`` is Söding's estimate
     (:func:`fuzzyship.hull.surge_added_mass`)."""
     particulars = isinstance(curve, HoltropMennen)
+    # hull particulars declared in a resistance section that is broken (reported there):
+    # what needs them is not refused again here
+    declared = (curve is None and isinstance(data.get("resistance"), dict)
+                and data["resistance"].get("law") == "holtrop")
     mass = added = None
     with ctx.section():
         if "mass" in data:
             mass = _number(ctx, "mass", data["mass"], positive=True) * ctx.factor["mass"]
         elif particulars:
             mass = curve.water_density * curve.displacement
+        elif declared:
+            pass
         else:
             raise ctx.error("mass", "is required but missing (it may be left out only with "
                                     "law: holtrop, where it is water_density * displacement)")
     with ctx.section():
         raw = data.get("added_mass", 0.0)
-        if raw == "estimate":
+        if raw == "estimate" and declared:
+            pass
+        elif raw == "estimate":
             if not particulars:
                 raise ctx.error("added_mass", "'estimate' needs the hull particulars of "
                                               "resistance law: holtrop (displacement and "

@@ -562,7 +562,10 @@ class _Space:
                     bounds.append((nodes[k - 1], nodes[k + 1]))
                     slots.append(("node", r.name, k))
         if not x0:
-            raise ParameterError("nothing to tune: no free parameters and tune_nodes is False")
+            raise ParameterError(
+                "nothing to tune: no free parameters" + (
+                    ", and no regime has an interior rule node to move" if tune_nodes
+                    else " and tune_nodes is False"))
         self.x0 = np.array(x0, dtype=float)
         self.bounds = bounds
         lo, hi = model.speed_range
