@@ -256,18 +256,17 @@ def cmd_check(args) -> int:
     print(f"worst rule band {units.value('speed', model.worst_band, '.4g')} (the largest "
           "(upper - lower)/slope of one rule)")
     # the steady a-priori band above a few operating speeds (docs/band.md)
-    from .uncertainty import KEYS, Uncertainty
+    from .uncertainty import KEYS, QUANTITIES, Uncertainty
 
     unc = model.uncertainty
     if unc is not None:
         shown = []
-        quantity = {"mass": "mass", "disturbance_force": "force", "current": "speed"}
         for name in KEYS:
             iv = getattr(unc, name)
             if iv is None:
                 continue
             low, high = float(iv[0]), float(iv[1])
-            q = quantity.get(name)
+            q = QUANTITIES[name]
             if q is None:  # factors [-]
                 shown.append(f"{name} [{low:.6g}, {high:.6g}]")
                 continue
@@ -787,18 +786,15 @@ def _check_output_file(option: str, path: Path, force: bool):
         raise FuzzyshipError(f"{option} {path}: the folder {path.parent} does not exist")
 
 
-#: How far [-] ``fit --mass`` may be from the file's total mass before it is taken for a
-#: slip of units: a mass a thousand times too light made the fit's ODE so stiff that it
-#: ran for many minutes, without a word.
-_MASS_SLIP = 10.0
-
-
 def _given_mass(value, model, units) -> float:
     """``fit --mass`` in the file's mass unit, as total mass [kg], checked against the
-    file's total mass."""
+    file's total mass: a mass a thousand times too light made the fit's ODE so stiff
+    that it ran for many minutes, without a word."""
+    from .uncertainty import MASS_SLIP
+
     given = value * units.factor["mass"]
     ratio = given / model.total_mass
-    if not 1.0 / _MASS_SLIP <= ratio <= _MASS_SLIP:
+    if not 1.0 / MASS_SLIP <= ratio <= MASS_SLIP:
         raise FuzzyshipError(
             f"--mass {value:g} {units.name['mass']} is {ratio:.3g} times the file's total "
             f"mass {units.value('mass', model.total_mass)} (mass + added_mass): check its "

@@ -93,6 +93,7 @@ from .membership import PARAM_ROLES, SHAPES, Membership
 from .model import Regime, SurgeModel, check_coverage
 from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
 from .uncertainty import KEYS as UNCERTAINTY_KEYS
+from .uncertainty import QUANTITIES as UNCERTAINTY_QUANTITIES
 from .uncertainty import Uncertainty
 
 __all__ = [
@@ -150,11 +151,6 @@ _PROPELLER_KEYS = (
     "diameter", "kt", "wake_fraction", "thrust_deduction", "water_density", "max_rpm",
 )
 _MANOEUVRE_KEYS = ("name", "thrust", "rpm", "times", "u0", "duration")
-# what each uncertainty interval measures, for the file's units (None: no unit)
-_UNCERTAINTY_QUANTITY = {
-    "resistance_factor": None, "mass": "mass", "disturbance_force": "force",
-    "current": "speed", "wake_fraction": None, "thrust_deduction": None,
-}
 
 
 @dataclass(frozen=True)
@@ -750,7 +746,7 @@ def _propeller(ctx, raw):
 def _interval(ctx, key, name, value, propeller, has_propeller) -> tuple[float, float]:
     """One ``uncertainty:`` interval ``(low, high)`` [SI], checked."""
     k = f"{key}.{name}"
-    quantity = _UNCERTAINTY_QUANTITY[name]
+    quantity = UNCERTAINTY_QUANTITIES[name]
     unit = f" [{ctx.units[quantity]}]" if quantity else ""
     if not isinstance(value, list) or len(value) != 2:
         raise ctx.error(k, f"must be an interval [low, high]{unit}, a list of exactly 2 "

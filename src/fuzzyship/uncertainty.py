@@ -42,7 +42,7 @@ from . import engine
 from .errors import ParameterError, check_real, did_you_mean, join
 
 __all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys",
-           "current_interval_reason", "KEYS"]
+           "current_interval_reason", "KEYS", "QUANTITIES", "MASS_SLIP"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
 KEYS = {
@@ -52,6 +52,13 @@ KEYS = {
     "current": "[m/s]: water speed along the ship; R acts on u - u_c",
     "wake_fraction": "[-], in [0, 1): with a propeller",
     "thrust_deduction": "[-], in [0, 1): with a propeller",
+}
+
+#: What each interval of :data:`KEYS` measures, by the names of
+#: :data:`fuzzyship.config.UNITS` (a file's units apply to it), or None for a factor.
+QUANTITIES = {
+    "resistance_factor": None, "mass": "mass", "disturbance_force": "force",
+    "current": "speed", "wake_fraction": None, "thrust_deduction": None,
 }
 
 
@@ -264,7 +271,7 @@ class Uncertainty:
             own = float(model.total_mass)
             low, high = (np.asarray(end, dtype=float) / own for end in self.mass)
             # the whole interval beyond the factor, one way or the other
-            off = np.where(low > _MASS_FACTOR, low, np.where(high < 1.0 / _MASS_FACTOR,
+            off = np.where(low > MASS_SLIP, low, np.where(high < 1.0 / MASS_SLIP,
                                                              high, 1.0))
             if np.any(off != 1.0):
                 worst = float(np.ravel(off)[np.argmax(np.abs(np.log(np.ravel(off))))])
@@ -274,7 +281,7 @@ class Uncertainty:
                     f"{'larger' if worst > 1 else 'smaller'} than the total mass of model "
                     f"{model.name!r}, {own:.6g} kg (mass + added_mass), which it replaces: "
                     "check its units (tonnes given as kg?); it must reach within a factor "
-                    f"of {_MASS_FACTOR:g} of that mass"
+                    f"of {MASS_SLIP:g} of that mass"
                 )
                 error.key = "uncertainty.mass"
                 raise error
@@ -319,9 +326,10 @@ class Uncertainty:
                     )
 
 
-#: How far [-] an uncertainty's mass interval may lie wholly from the model's own total
-#: mass, as a factor: beyond it, a slip of units is far likelier than a ship.
-_MASS_FACTOR = 10.0
+#: How far [-] a mass given beside a model's own (an uncertainty's mass interval,
+#: ``fuzzyship fit --mass``) may lie wholly from its total mass, as a factor: beyond it, a
+#: slip of units is far likelier than a ship.
+MASS_SLIP = 10.0
 
 
 def current_interval_reason(model, uncertainty: Uncertainty) -> str:
