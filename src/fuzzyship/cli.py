@@ -191,7 +191,7 @@ def _operating_speeds(model):
 
 def cmd_check(args) -> int:
     """``fuzzyship check``: validate a config and print its law, rules and bands."""
-    from .config import PARAM_KIND
+    from .membership import params_in_unit
 
     loaded = _load(args.config)
     model = loaded.model
@@ -218,10 +218,8 @@ def cmd_check(args) -> int:
                   for u, r in zip(at, force, strict=True)], headers))
 
     def params(r, factor):
-        scale = {"speed": 1.0 / factor, "inverse": factor, "none": 1.0}
-        kinds = PARAM_KIND[r.membership.shape]
-        return "[" + ", ".join(f"{p * scale[k]:.6g}" for p, k in
-                               zip(r.membership.params, kinds, strict=True)) + "]"
+        shown = params_in_unit(r.membership.shape, r.membership.params, factor)
+        return "[" + ", ".join(f"{p:.6g}" for p in shown) + "]"
 
     regime_rows, regime_heads = [], ["regime", "shape"]
     regime_heads += ([] if units.si("speed") else [f"params [{sn}]"]) + ["params [SI]", "rules"]

@@ -62,6 +62,7 @@ __all__ = [
     "SHAPES",
     "SHAPE_CODES",
     "PARAM_ROLES",
+    "params_in_unit",
     "ShapeSpec",
     "Membership",
     "membership",
@@ -639,6 +640,29 @@ SHAPES: dict[str, ShapeSpec] = {
 #: ``inverse`` [s/m] or ``none`` [-].
 PARAM_ROLES = {"position": "speed", "width": "speed", "slope": "inverse",
                "exponent": "none"}
+
+def params_in_unit(shape: str, params, speed_unit: float) -> tuple[float, ...]:
+    """A shape's parameters, given in SI, in another speed unit.
+
+    Parameters
+    ----------
+    shape : str
+        A name of :data:`SHAPES`.
+    params : sequence of float
+        Its parameters in SI: positions and widths [m/s], slopes [s/m].
+    speed_unit : float
+        The unit [m/s] to show them in (``1 / factor`` converts back to SI from a unit of
+        ``factor`` m/s): positions and widths are divided by it, slopes multiplied
+        (:data:`PARAM_ROLES`).
+
+    Returns
+    -------
+    tuple of float
+    """
+    scale = {"speed": 1.0 / speed_unit, "inverse": speed_unit, "none": 1.0}
+    return tuple(float(p) * scale[PARAM_ROLES[role]]
+                 for p, role in zip(params, SHAPES[shape].param_roles, strict=True))
+
 
 #: Shape name -> its code for :func:`membership_eval`: the position in :data:`SHAPES`.
 SHAPE_CODES: dict[str, int] = {name: spec.code for name, spec in SHAPES.items()}

@@ -50,7 +50,7 @@ from scipy import optimize
 
 from .api import callable_module
 from .errors import DomainError, FuzzyshipError, ParameterError, ReferenceFailure
-from .membership import PARAM_ROLES, SHAPES
+from .membership import PARAM_ROLES, SHAPES, params_in_unit
 from .model import Regime, SurgeModel
 from .partition import reach, repair_nodes, rule_nodes, staggered_draft
 from .programme import Drive, as_drive
@@ -235,13 +235,11 @@ class TuneReport:
         (sn, s), (fn, f) = speed_unit, force_unit
         shown, name = (f, fn) if self.unit == "N" else (s, sn) if self.unit == "m/s" else (
             1.0, self.unit)
-        by_role = {"speed": 1.0 / s, "inverse": s, "none": 1.0}
         shapes = {r.name: r.membership.shape for r in self.model_before.regimes}
 
         def fmt(regime, values):
-            roles = SHAPES[shapes[regime]].param_roles
-            return "[" + ", ".join(f"{v * by_role[PARAM_ROLES[r]]:.6g}"
-                                   for v, r in zip(values, roles, strict=True)) + "]"
+            return "[" + ", ".join(f"{v:.6g}" for v in
+                                   params_in_unit(shapes[regime], values, s)) + "]"
 
         lines = [
             f"objective: {self.objective} [{name}]",
