@@ -230,7 +230,8 @@ def test_simulate_without_an_exact_speed_warns_and_reports_the_bounds(capsys, tm
     out_dir = tmp_path / "sim"
     code, out, err = run(capsys, "simulate", PAPER, "-o", out_dir, "--steps", "21")
     assert code == EXIT_OK, err
-    assert "warning: acceleration: no exact speed: the exact reference" in err
+    assert ("warning: acceleration: no exact speed, the bounds are reported without it: the "
+            "exact reference") in err and "reference=True" not in err
     with (out_dir / "simulation.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert rows and all(r["exact_m_s"] == "" for r in rows)

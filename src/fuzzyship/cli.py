@@ -477,7 +477,8 @@ def cmd_simulate(args) -> int:
                 res = model.simulate(t=t, u0=m.u0, reference=True, **{m.kind: m.programme})
             except ReferenceFailure as exc:
                 # the bounds do not need the exact speed: report them without it
-                print(f"warning: {m.name}: no exact speed: {exc}", file=sys.stderr)
+                print(f"warning: {m.name}: no exact speed, the bounds are reported without "
+                      f"it: {exc.reason}", file=sys.stderr)
                 res = model.simulate(t=t, u0=m.u0, **{m.kind: m.programme})
         for w in caught:
             if issubclass(w.category, DomainWarning):
