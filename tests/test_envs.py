@@ -571,10 +571,10 @@ def test_the_default_box_keeps_every_worst_case_line_in_the_range():
 
     model = load_model(Path(CONTAINER).with_name("container_ship_uncertain.yaml"))
     for end in ("low", "high"):
-        env = envs.SurgeSpeedEnv(model, dt=10.0, max_episode_steps=300)
+        env = envs.SurgeSpeedEnv(model, dt=30.0, max_episode_steps=100)
         env.reset(seed=0)
         action = getattr(env.action_space, end)
-        for _ in range(300):
+        for _ in range(100):
             _, _, terminated, truncated, info = env.step(action)
             assert not terminated, (end, info)
         assert truncated

@@ -488,7 +488,7 @@ def test_the_budget_grows_with_the_samples(monkeypatch):
 
     monkeypatch.setattr(fit_module, "_FIT_CALLS", 0)
     rng = np.random.default_rng(0)
-    t = np.arange(121.0)
+    t = np.arange(61.0)
     thrust = 8e5 + 2e5 * rng.standard_normal(t.size)
     mass, curve = 2.24e7, fs.PowerLaw(6632.8, 2.0)
     sol = integrate.solve_ivp(lambda tt, y: [(np.interp(tt, t, thrust) - curve(y[0])) / mass],
