@@ -562,6 +562,12 @@ def test_sliding_on_a_jump_of_the_lines_names_the_jump():
     with pytest.raises(ParameterError, match=r"slides along u = 7.7 m/s .* jumps there by "
                        r"2530 N"):
         crisp.simulate(428e3, np.linspace(0.0, 3000.0, 601), 7.0, current=-0.3)
+    # and model.step, for one speed or many, and under a current (a maintainer's review:
+    # they still said "did not finish (chattering); check the mass and the thrust")
+    for u, kwargs in ((7.0, {}), (np.array([7.0, 7.0]), {}), (7.0, {"current": -0.3})):
+        with pytest.raises(ParameterError, match=r"did not finish: the lower_bound "
+                           r"resistance line jumps by 2530 N at u = 8 m/s"):
+            crisp.step(u, 428e3, 3000.0, line="lower_bound", **kwargs)
     # a steep continuous line near R = 0 is no jump: a bang-bang law is named as one
     steep = SurgeModel(mass=1e4, curve=PolynomialResistance([2e4, 50.0]),
                        speed_range=(-2.0, 2.0), tolerance=0.05,

@@ -47,7 +47,7 @@ from .errors import ParameterError, check_finite, check_positive, check_real, jo
 from .membership import Membership, membership_eval
 
 __all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
-           "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index",
+           "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index", "line_jump",
            "line_indices", "line_name"]
 
 #: Line indices, named by the speed bound they give (see the module docstring).
@@ -595,3 +595,35 @@ def evaluate(table: BlendTable, u, line: int = NOMINAL, *, slope: bool = False):
     if slope:
         return value, deriv.reshape(arr.shape)
     return value
+
+
+def line_jump(table: BlendTable, line: int, u: float) -> float:
+    """How far [N] a blended line jumps at speed ``u`` [m/s] (0 where it is continuous).
+
+    A membership ramp of zero width makes the lines jump, and a force between the two
+    sides then makes a trajectory slide along the jump, which an integrator reports as
+    chattering or as running out of steps; the messages of :mod:`fuzzyship.simulate` and
+    :meth:`SurgeModel.step <fuzzyship.model.SurgeModel.step>` name it with this. A jump is
+    a gap that does not grow with the offset from ``u``; a steep continuous line's grows
+    tenfold.
+
+    Parameters
+    ----------
+    table : BlendTable
+        The model's table.
+    line : int
+        Index into :data:`LINE_NAMES`.
+    u : float
+        Speed [m/s] (through the water) to look at.
+
+    Returns
+    -------
+    float
+        The gap [N] between the line's two sides at ``u``, or 0.
+    """
+    d = 1e-9 * max(1.0, abs(u))
+    near, far = (evaluate(table, np.array([u - e, u + e]), line) for e in (d, 10.0 * d))
+    gap, wider = abs(float(near[1] - near[0])), abs(float(far[1] - far[0]))
+    if gap > 1e-9 * max(1.0, abs(float(near[0]))) and wider < 2.0 * gap:
+        return gap
+    return 0.0

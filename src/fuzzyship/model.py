@@ -1222,14 +1222,23 @@ class SurgeModel:
                 data, index, li, row, force, dt, first if first < dt else dt,
                 _RTOL, atol, _MAX_STEPS, start, _NO_FORCE)
             if status:
-                raise ParameterError(
-                    f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check "
-                    "the mass and the thrust"
-                )
+                raise ParameterError(self._unfinished(dt, status, li, speed - c))
             if t_exit != math.inf:
                 self._step_exit(on_exit, "", u, thrust, dt, line, disturbance, c, t_exit, 3)
             return lo if speed < lo else hi if speed > hi else speed
         return self._step_array(u, thrust, dt, line, on_exit, disturbance, current)
+
+    def _unfinished(self, dt, status: int, line: int, water_speed: float) -> str:
+        """Why a step did not finish: a jump of the line where it stopped (a membership
+        ramp of zero width), or the engine's status."""
+        jump = blend.line_jump(self.table, line, water_speed)
+        if jump:
+            return (f"step of dt = {dt!r} s did not finish: the {LINES[line]} resistance line "
+                    f"jumps by {jump:.4g} N at u = {water_speed:.6g} m/s (a membership with "
+                    "a ramp of zero width) and the thrust lies between its two sides, so the "
+                    "speed slides along it; give the memberships ramps of some width there")
+        return (f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check the "
+                "mass and the thrust")
 
     def _step_array(self, u, thrust, dt, line, on_exit, disturbance, current):
         """:meth:`step` for arrays: one engine call for every element."""
@@ -1281,11 +1290,11 @@ class SurgeModel:
                 flat(thrust), dt, min(self.first_step, dt), engine.RTOL, self.atol,
                 engine.MAX_STEPS, u_flat, out, exit_time, status, engine.no_user_force)
         if failed:
-            code = int(status[np.flatnonzero(status)[0]])
-            raise ParameterError(
-                f"step of dt = {dt!r} s did not finish ({engine.STATUS[code]}); check the mass "
-                "and the thrust"
-            )
+            i = int(np.flatnonzero(status)[0])
+            line_i = int(np.broadcast_to(lines, shape).reshape(-1)[i])
+            shift = float(rows[0 if rows.shape[0] == 1 else i, line_i, engine.U_SHIFT])
+            raise ParameterError(self._unfinished(dt, int(status[i]), line_i,
+                                                  float(out[i]) - shift))
         if left and on_exit != "clip":
             i = int(np.flatnonzero(exit_time < math.inf)[0])
             at = np.unravel_index(i, shape)

@@ -558,19 +558,6 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     return out, margin, res
 
 
-def _line_jump(model, line: int, speed: float) -> float:
-    """How far [N] a model's blended line jumps at ``speed`` [m/s], the speed through
-    the water (0 where it is continuous)."""
-    d = 1e-9 * max(1.0, abs(speed))
-    near, far = (blend.evaluate(model.table, np.array([speed - e, speed + e]), line)
-                 for e in (d, 10.0 * d))
-    gap, wider = abs(float(near[1] - near[0])), abs(float(far[1] - far[0]))
-    # a jump does not grow with the offset; a steep continuous line grows tenfold
-    if gap > 1e-9 * max(1.0, abs(float(near[0]))) and wider < 2.0 * gap:
-        return gap
-    return 0.0
-
-
 def _raise_on_status(model, res, drive, lines, rows) -> None:
     status = res[..., 6]
     if not np.any(status):
@@ -583,7 +570,7 @@ def _raise_on_status(model, res, drive, lines, rows) -> None:
     line = int(lines[k])
     shift = float(rows[0 if rows.shape[0] == 1 else i, line, engine.U_SHIFT])
     if code in (1, 3):  # a slide along a jump of the line: chattering, or steps run out
-        jump = _line_jump(model, line, speed - shift)
+        jump = blend.line_jump(model.table, line, speed - shift)
         if jump:
             steps = engine.CHATTER_STEPS if code == 3 else MAX_STEPS
             raise ParameterError(
