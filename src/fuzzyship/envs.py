@@ -656,6 +656,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
                 f"render_mode must be None or one of {join(RENDER_MODES)}, got {render_mode!r}")
         self.render_mode = render_mode
         self._history = None  # (t, nominal, lower, upper, reference, thrust) rows, rendering
+        self._renderer = None  # plot.EpisodeRenderer, made at the first render
         self._horizon_from_spec = type(max_episode_steps) is _SpecHorizon
         self._setup = _Setup(model, dt, action, reference, reward, max_episode_steps, u0,
                              action_bounds, action_penalty, exit_penalty)
@@ -789,11 +790,13 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
             return None
         if self._history is None:
             raise gymnasium.error.ResetNeeded("call reset() before render()")
-        from .plot import episode_frame  # matplotlib only when rendering
+        if self._renderer is None:
+            from .plot import EpisodeRenderer  # matplotlib only when rendering
 
+            self._renderer = EpisodeRenderer()
         rows = np.array(self._history)
-        return episode_frame(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4],
-                             thrust=rows[:-1, 5], speed_range=self.model.speed_range)
+        return self._renderer(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4],
+                              thrust=rows[:-1, 5], speed_range=self.model.speed_range)
 
     def _history_row(self, thrust):
         return [self._t, *map(float, self._speeds), float(self._ref), thrust]

@@ -43,6 +43,7 @@ __all__ = [
     "plot_inputs",
     "plot_episode",
     "episode_frame",
+    "EpisodeRenderer",
     "save_simulation_figure",
     "paper_figures",
     "plot_final_histogram",
@@ -761,15 +762,45 @@ def episode_frame(t, nominal, lower, upper, reference, *, thrust=None, speed_ran
     -------
     ndarray of uint8, shape (height, width, 3)
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    return EpisodeRenderer(dpi=dpi)(t, nominal, lower, upper, reference, thrust=thrust,
+                                    speed_range=speed_range)
 
-    fig, axes = new_figure(6.4, 4.8, nrows=2 if thrust is None else 3, sharex=True)
-    plot_episode(t, nominal, lower, upper, reference, axes, thrust=thrust,
-                 speed_range=speed_range)
-    fig.set_dpi(dpi)
-    canvas = FigureCanvasAgg(fig)
-    canvas.draw()
-    return np.array(canvas.buffer_rgba())[..., :3]
+
+class EpisodeRenderer:
+    """:func:`episode_frame` for frame after frame: one figure, drawn again each time.
+
+    A gymnasium env renders at every step under ``RecordVideo``; a new figure with a
+    constrained layout per frame took twice as long as redrawing one with fixed margins.
+
+    Parameters
+    ----------
+    dpi : int
+        Resolution [dots per inch]: 640 x 480 pixels at 100.
+    """
+
+    def __init__(self, dpi: int = 100):
+        self.dpi = dpi
+        self._figure = self._canvas = None  # made at the first frame
+
+    def __call__(self, t, nominal, lower, upper, reference, *, thrust=None,
+                 speed_range=None) -> np.ndarray:
+        """The frame, as :func:`episode_frame` takes its arguments; an RGB array of uint8,
+        shape (height, width, 3)."""
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        if self._figure is None:
+            self._figure = Figure(figsize=(6.4, 4.8), dpi=self.dpi)
+            self._canvas = FigureCanvasAgg(self._figure)
+        fig = self._figure
+        # new axes on the same figure: cleared shared axes kept the last frame's limits
+        fig.clear()
+        axes = fig.subplots(2 if thrust is None else 3, 1, sharex=True)
+        # fixed margins that fit the labels: no layout engine to run per frame
+        fig.subplots_adjust(left=0.15, right=0.97, top=0.97, bottom=0.1, hspace=0.15)
+        plot_episode(t, nominal, lower, upper, reference, axes, thrust=thrust,
+                     speed_range=speed_range)
+        self._canvas.draw()
+        return np.array(self._canvas.buffer_rgba())[..., :3]
 
 
 def save_simulation_figure(named_results, path, *, deviation: bool = True, dpi: int = 150,
