@@ -140,16 +140,32 @@ def test_seeded_episodes_repeat(container):
 
 def _exact(model, u0, forces, dt):
     """The true ship's speed after each step: solve_ivp per step, tight tolerances."""
-    m = model.total_mass
-    u = float(u0)
+    return _member(model.curve, model.total_mass, 1.0, 0.0, forces, dt, float(u0))
+
+
+def _member(curve, mass, factor, current, forces, dt, u0=0.0):
+    """A member of the family: R scaled by ``factor``, on the speed through the water."""
+    u = u0
     out = []
     for force in forces:
-        sol = solve_ivp(lambda t, y, f=force: [(f(y[0]) - float(model.curve(y[0]))) / m],
-                        (0.0, dt), [u], method="DOP853", rtol=1e-10, atol=1e-12)
+        sol = solve_ivp(lambda t, y, f=force: [(f(y[0]) - factor * float(curve(y[0] - current)))
+                                              / mass], (0.0, dt), [u], method="DOP853",
+                        rtol=1e-10, atol=1e-12)
         assert sol.success
         u = float(sol.y[0, -1])
         out.append(u)
     return np.array(out)
+
+
+def _episode_bounds(env, commands):
+    """The bounds in ``info`` after each of ``commands``, none of which may leave."""
+    lower, upper = [], []
+    for c in commands:
+        _, _, terminated, _, info = env.step([c])
+        assert not terminated and info["status"] == "inside"
+        lower.append(info["speed_lower"])
+        upper.append(info["speed_upper"])
+    return np.array(lower), np.array(upper)
 
 
 @pytest.mark.parametrize("action", ["thrust", "shaft_speed"])
@@ -170,14 +186,8 @@ def test_bounds_enclose_exact_ship(container, action):
         forces = [shaft(c) for c in commands]
     obs, info = env.reset(seed=5)
     u0 = obs[0]
-    lower, upper = [], []
-    for c in commands:
-        obs, _, terminated, truncated, info = env.step([c])
-        assert not terminated and info["status"] == "inside"
-        lower.append(info["speed_lower"])
-        upper.append(info["speed_upper"])
+    lower, upper = _episode_bounds(env, commands)
     exact = _exact(container, u0, forces, dt)
-    lower, upper = np.array(lower), np.array(upper)
     assert np.all(lower - _slack(exact) <= exact), np.max(lower - exact)
     assert np.all(exact <= upper + _slack(exact)), np.max(exact - upper)
     assert np.all(upper - lower < 0.2)  # and they are tight
@@ -188,15 +198,10 @@ def test_bounds_enclose_exact_boat(boat):
     env = envs.SurgeSpeedEnv(boat, dt=dt, u0=0.0, reference=2.0)
     commands = np.random.default_rng(11).uniform(-100.0, 1200.0, 40)
     env.reset(seed=0)
-    lo, hi = [], []
-    for c in commands:
-        _, _, terminated, _, info = env.step([c])
-        assert not terminated
-        lo.append(info["speed_lower"])
-        hi.append(info["speed_upper"])
+    lo, hi = _episode_bounds(env, commands)
     exact = _exact(boat, 0.0, [lambda u, c=c: c for c in commands], dt)
-    assert np.all(np.array(lo) - _slack(exact) <= exact)
-    assert np.all(exact <= np.array(hi) + _slack(exact))
+    assert np.all(lo - _slack(exact) <= exact)
+    assert np.all(exact <= hi + _slack(exact))
 
 
 # -- leaving the range ----------------------------------------------------------------------
@@ -520,13 +525,7 @@ def test_bounds_cover_the_models_interval_parameters(action):
     def episode(ship):
         env = envs.SurgeSpeedEnv(ship, action=action, dt=dt, reference=9.0, u0=0.0)
         env.reset(seed=1)
-        lower, upper = [], []
-        for c in commands:
-            _, _, terminated, _, info = env.step([c])
-            assert not terminated
-            lower.append(info["speed_lower"])
-            upper.append(info["speed_upper"])
-        return np.array(lower), np.array(upper)
+        return _episode_bounds(env, commands)
 
     lower, upper = episode(model)
     # every corner of the box (the propeller's factors act on a shaft speed only)
@@ -548,20 +547,6 @@ def test_bounds_cover_the_models_interval_parameters(action):
     # the family is far wider than the model alone
     alone_lower, alone_upper = episode(dataclasses.replace(model, uncertainty=None))
     assert upper[-1] - lower[-1] > 5 * (alone_upper[-1] - alone_lower[-1])
-
-
-def _member(curve, mass, factor, current, forces, dt, u0=0.0):
-    """A member of the family: R scaled by ``factor``, on the speed through the water."""
-    u = u0
-    out = []
-    for force in forces:
-        sol = solve_ivp(lambda t, y, f=force: [(f(y[0]) - factor * float(curve(y[0] - current)))
-                                              / mass], (0.0, dt), [u], method="DOP853",
-                        rtol=1e-10, atol=1e-12)
-        assert sol.success
-        u = float(sol.y[0, -1])
-        out.append(u)
-    return np.array(out)
 
 
 def test_the_default_box_keeps_every_worst_case_line_in_the_range():

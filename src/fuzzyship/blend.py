@@ -48,6 +48,7 @@ from .membership import Membership, membership_eval
 
 __all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
            "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index", "line_jump",
+           "jump_note",
            "line_indices", "line_name"]
 
 #: Line indices, named by the speed bound they give (see the module docstring).
@@ -627,3 +628,30 @@ def line_jump(table: BlendTable, line: int, u: float) -> float:
     if gap > 1e-9 * max(1.0, abs(float(near[0]))) and wider < 2.0 * gap:
         return gap
     return 0.0
+
+
+def jump_note(table: BlendTable, line: int, u: float) -> str:
+    """Why a step that stopped at speed ``u`` [m/s] (through the water) could not go on,
+    when :func:`line_jump` finds a jump of the line there; "" when it does not.
+
+    Parameters
+    ----------
+    table : BlendTable
+        The model's table.
+    line : int
+        Index into :data:`LINE_NAMES`.
+    u : float
+        Speed [m/s] where the step stopped.
+
+    Returns
+    -------
+    str
+        The clause for an error message, or "".
+    """
+    jump = line_jump(table, line, u)
+    if not jump:
+        return ""
+    return (f"the {LINE_NAMES[line]} resistance line jumps by {jump:.4g} N at u = {u:.6g} m/s "
+            "(a membership with a ramp of zero width) and the thrust lies between its two "
+            "sides, so the speed slides along it; give the memberships ramps of some width "
+            "there")

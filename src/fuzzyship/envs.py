@@ -268,11 +268,8 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
             i = int(np.argmax(status != 0))
             stopped = res[0, i, engine.RESULT_FIELDS.index("fail_speed")]
             shift = rows[0 if rows.shape[0] == 1 else i, k, engine.U_SHIFT]
-            jump = blend.line_jump(model.table, k, float(stopped - shift))
-            why = (f": the {blend.LINE_NAMES[k]} resistance line jumps by {jump:.4g} N at "
-                   f"u = {float(stopped - shift):.6g} m/s (a membership with a ramp of zero "
-                   "width) and the thrust lies between its two sides; give the memberships "
-                   "ramps of some width there" if jump else
+            note = blend.jump_note(model.table, k, float(stopped - shift))
+            why = (f": {note}" if note else
                    f" ({engine.STATUS[int(status[i])]}); check dt and the mass")
             raise ParameterError(f"step of dt = {dt!r} s did not finish for scenario {i}{why}")
         u = res[0, :, 0]

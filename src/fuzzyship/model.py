@@ -1231,12 +1231,9 @@ class SurgeModel:
     def _unfinished(self, dt, status: int, line: int, water_speed: float) -> str:
         """Why a step did not finish: a jump of the line where it stopped (a membership
         ramp of zero width), or the engine's status."""
-        jump = blend.line_jump(self.table, line, water_speed)
-        if jump:
-            return (f"step of dt = {dt!r} s did not finish: the {LINES[line]} resistance line "
-                    f"jumps by {jump:.4g} N at u = {water_speed:.6g} m/s (a membership with "
-                    "a ramp of zero width) and the thrust lies between its two sides, so the "
-                    "speed slides along it; give the memberships ramps of some width there")
+        note = blend.jump_note(self.table, line, water_speed)
+        if note:
+            return f"step of dt = {dt!r} s did not finish: {note}"
         return (f"step of dt = {dt!r} s did not finish ({engine.STATUS[status]}); check the "
                 "mass and the thrust")
 

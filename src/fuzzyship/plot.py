@@ -119,6 +119,18 @@ def _axes(ax):
     return ax
 
 
+def _pyplot_panels(count: int) -> list:
+    """``count`` stacked Axes of the current pyplot figure: its own when it has that
+    many (a notebook cell drawing again), else new ones sharing the x-axis."""
+    import matplotlib.pyplot as plt
+
+    fig = plt.gcf()
+    if len(fig.axes) != count:
+        fig.clear()
+        fig.subplots(count, 1, sharex=True)
+    return list(fig.axes)
+
+
 def regime_color(index: int) -> str:
     """Colour of a regime; see :data:`REGIME_COLORS`.
 
@@ -443,13 +455,7 @@ def _simulation_axes(ax, deviation):
     if ax is None:
         if deviation is not None:
             return [(_axes(None), bool(deviation))]
-        import matplotlib.pyplot as plt
-
-        fig = plt.gcf()
-        if len(fig.axes) != 2:
-            fig.clear()
-            fig.subplots(2, 1, sharex=True)
-        top, bottom = fig.axes
+        top, bottom = _pyplot_panels(2)
         return [(top, False), (bottom, True)]
     if isinstance(ax, Axes):
         return [(ax, bool(deviation))]
@@ -701,13 +707,8 @@ def plot_episode(t, nominal, lower, upper, reference, ax=None, *, thrust=None,
                                            (t, nominal, lower, upper, reference))
     panels = 2 if thrust is None else 3
     if ax is None:
-        import matplotlib.pyplot as plt
-
-        fig = plt.gcf()
-        if len(fig.axes) != panels:
-            fig.clear()
-            fig.subplots(panels, 1, sharex=True)
-        axes = list(fig.axes)
+        axes = _pyplot_panels(panels)
+        fig = axes[0].figure
     else:
         axes = list(np.ravel(np.asarray(ax, dtype=object)))
         if len(axes) != panels or not all(isinstance(a, Axes) for a in axes):
@@ -1095,13 +1096,7 @@ def plot_band_vs_rules(curve, lower: float, upper: float, tolerances, ax=None):
 def _tuning_axes(ax):
     """``(membership axes, error axes)`` from None, one Axes (error on a twin) or two."""
     if ax is None:
-        import matplotlib.pyplot as plt
-
-        fig = plt.gcf()
-        if len(fig.axes) == 2:
-            return tuple(fig.axes)
-        fig.clear()
-        return tuple(fig.subplots(2, 1, sharex=True))
+        return tuple(_pyplot_panels(2))
     if isinstance(ax, Axes):
         return ax, ax.twinx()
     axes = tuple(np.ravel(np.asarray(ax, dtype=object)))
