@@ -588,3 +588,31 @@ def test_per_scenario_intervals_are_refused_up_front(container):
         with pytest.raises(ParameterError, match="one interval per parameter for all "
                            "scenarios; the model's uncertainty gives 4 per-scenario rows"):
             make()
+
+
+def test_starts_are_refused_where_a_current_would_end_the_episode_at_once(container):
+    # the previous session's note: with a current in [-0.5, 0] m/s a start above
+    # 16.5 m/s put the lower bound's water speed beyond 17 m/s, and the first step
+    # ended the episode with an exit
+    import dataclasses
+
+    family = dataclasses.replace(container, uncertainty={"current": (-0.5, 0.0)})
+    lo, hi = container.speed_range
+    single = envs.SurgeSpeedEnv(family, dt=1.0, reference=10.0, u0=hi - 0.5)
+    single.reset(seed=0)
+    assert not single.step(np.array([1e5]))[2]  # the edge itself holds
+    refused = "outside \\[0.0, 16.5\\] m/s, the speeds over the ground whose speed through"
+    for u0 in (hi - 0.4, (10.0, hi)):
+        with pytest.raises(ParameterError, match=refused):
+            envs.SurgeSpeedEnv(family, dt=1.0, u0=u0)
+    with pytest.raises(ParameterError, match="options\\['u0'\\] = 16.9 m/s is " + refused[:8]):
+        single.reset(options={"u0": 16.9})
+    vector = envs.SurgeSpeedVectorEnv(family, 3, dt=1.0)
+    assert np.all(vector.reset(seed=1)[0][:, 0] == lo)  # the default start is at rest
+    starts = np.array([1.0, 16.9, 2.0])
+    with pytest.raises(ParameterError, match="options\\['u0'\\]\\[1\\] = 16.9"):
+        vector.reset(options={"u0": starts})
+    kept = vector.reset(options={"u0": starts, "reset_mask": np.array([True, False, True])})
+    assert kept[0][[0, 2], 0].tolist() == [1.0, 2.0]  # the unused entry is not checked
+    with pytest.raises(ParameterError, match="u0\\[1\\] = 16.9"):
+        envs.SurgeSpeedVectorEnv(family, 3, dt=1.0, u0=starts)

@@ -419,9 +419,8 @@ class _Setup:
             w = _REFERENCE_MARGIN * (hi - lo)
             reference = (lo + w, hi - w)
         self.reference = _speed_spec(self.model, "reference", reference, n)
-        if u0 is None:
-            u0 = min(max(0.0, lo), hi)
-        self.u0 = _speed_spec(self.model, "u0", u0, n)
+        if u0 is not None:
+            self.u0 = _speed_spec(self.model, "u0", u0, n)
         if max_episode_steps is not None:
             if (isinstance(max_episode_steps, bool)
                     or not isinstance(max_episode_steps, (int, np.integer))
@@ -466,6 +465,12 @@ class _Setup:
                   else self.rows[..., engine.U_SHIFT].ravel())
         lo_s = np.array([lo + min(0.0, float(shifts.min())), lo])
         hi_s = np.array([hi + max(0.0, float(shifts.max())), hi])
+        # an episode starts where every line holds: a start beyond one line's shifted
+        # range would end the episode at its first step with an exit
+        self.start_range = (lo + float(shifts.max()), hi + float(shifts.min()))
+        if u0 is None:  # at rest, or the nearest speed every line holds
+            self.u0 = ("const", min(max(0.0, self.start_range[0]), self.start_range[1]))
+        self.check_start("u0", self.u0)
         self.observation_space = spaces.Box(lo_s, hi_s, dtype=np.float64)
         a_lo, a_hi = self.bounds
         self.action_space = spaces.Box(np.array([a_lo]), np.array([a_hi]), dtype=np.float64)
@@ -504,6 +509,24 @@ class _Setup:
         return rpm_to_rev_per_s(action) if self.action == "rpm" else action
 
     # -- per episode and per step -------------------------------------------------
+
+    def check_start(self, name, spec):
+        """Refuse initial speeds outside :attr:`start_range` (a current interval's
+        worst cases), naming them; ``spec`` is a :func:`_speed_spec` pair."""
+        kind, data = spec
+        values = [data] if kind == "const" else data if kind == "array" else list(data)
+        low, high = self.start_range
+        if low == self.speed_range[0] and high == self.speed_range[1]:
+            return  # no current interval: the speed range itself was checked
+        for k, v in enumerate(values):
+            if not low <= v <= high:
+                where = "" if kind == "const" else f"[{k}]"
+                raise ParameterError(
+                    f"{name}{where} = {float(v)!r} m/s is outside [{low!r}, {high!r}] m/s, "
+                    f"the speeds over the ground whose speed through the water stays in "
+                    f"speed_range {list(self.speed_range)} m/s under every current of the "
+                    f"model's uncertainty: an episode started there would end at its first "
+                    f"step with a range exit")
 
     def draw(self, spec, rng):
         """A per-episode value of a speed spec (None for a callable reference)."""
@@ -586,7 +609,10 @@ _SHARED_DOC = """
         steps left against 1000: give ``exit_penalty`` for another horizon.
     u0 : float or (low, high), optional
         Initial speed [m/s] of every line, or a range drawn per episode. Default: 0
-        (the end of the range nearest to 0 if 0 is outside).
+        (the end of the range nearest to 0 if 0 is outside). Under a current interval
+        ``(c_lo, c_hi)`` of the model's uncertainty it must lie in
+        ``[lo + c_hi, hi + c_lo]``, where every current keeps the speed through the water
+        in ``speed_range = (lo, hi)``.
     action_bounds : (float, float), optional
         The action box [N or rev/s]; default :func:`default_action_bounds`. Actions
         are clipped to it. Shaft-speed bounds must lie within the propeller's
@@ -696,6 +722,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
                     f"reset options may hold 'u0' and 'reference', got {sorted(unknown)}")
             if "u0" in options:
                 u0 = _in_range(self.model, "options['u0']", options["u0"])
+                s.check_start("options['u0']", ("const", u0))
             if "reference" in options:
                 ref = _in_range(self.model, "options['reference']", options["reference"])
         self._episode_ref = ref
@@ -945,6 +972,9 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
                 if key in options:
                     given[key] = self._per_scenario_speeds(f"options[{key!r}]", options[key],
                                                            mask)
+            if "u0" in given:
+                self._setup.check_start("options['u0']", ("array", np.where(
+                    mask, given["u0"], self._setup.start_range[0])))
         if self._speeds is None:
             if not mask.all():
                 raise ParameterError("the first reset must reset every scenario (no reset_mask)")
