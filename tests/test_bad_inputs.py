@@ -376,7 +376,7 @@ CONFIG_CASES = [
     ("duplicate-key", dump(BASE) + "mass: 2000.0\n", "mass",
      ["is given twice", "at line", "again at line"]),
     ("duplicate-nested-key", replace("exponent: 2.0", "exponent: 2.0, exponent: 3.0"),
-     "exponent", ["is given twice"]),
+     "resistance.exponent", ["is given twice"]),
     ("invalid-yaml", replace("speed_range: [0.0, 10.0]", "speed_range: [0.0, 10.0"), None,
      ["is not valid YAML at line", "column"]),
     ("tab-indentation", replace("\n  diameter: 1.0", "\n\tdiameter: 1.0"), None,

@@ -256,9 +256,9 @@ def _parse(text: str, ctx: _Context):
         line = exc.problem_mark.line + 1
         found = re.search(r'duplicate key "(.*?)"', str(exc.problem))
         name = found.group(1) if found else None
-        first = _first_line_of(text, exc.context_mark, name)
+        path, first = _duplicate_place(text, exc.context_mark, name)
         where = f"at line {first} and again at line {line}" if first else f"again at line {line}"
-        raise ctx.error(name, f"is given twice, {where}; each key may appear once per "
+        raise ctx.error(path, f"is given twice, {where}; each key may appear once per "
                               "mapping") from None
     except YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
@@ -269,11 +269,27 @@ def _parse(text: str, ctx: _Context):
         raise ctx.error(None, f"is not valid YAML{where}: {problem}") from None
 
 
-def _first_line_of(text, mapping_mark, key):
-    """The line of ``key``'s first occurrence in the mapping that starts at
-    ``mapping_mark`` (the composer does not refuse duplicates; construction does)."""
+def _duplicate_place(text, mapping_mark, key):
+    """``(path, line)`` of ``key``'s first occurrence in the mapping that starts at
+    ``mapping_mark``, the path as the errors write it (``resistance.coefficient``,
+    ``regimes[1].name``); ``(key, None)`` where it is not found (the composer does not
+    refuse duplicates; construction does)."""
     if mapping_mark is None or key is None:
-        return None
+        return key, None
+    stack = [(_compose(text), "")]
+    while stack:
+        node, path = stack.pop()
+        if isinstance(node, MappingNode):
+            if (node.start_mark.line, node.start_mark.column) == (mapping_mark.line,
+                                                                  mapping_mark.column):
+                for k, _ in node.value:
+                    if isinstance(k, ScalarNode) and k.value == key:
+                        return (f"{path}.{key}" if path else key), k.start_mark.line + 1
+            stack.extend((v, f"{path}.{k.value}" if path else str(k.value))
+                         for k, v in node.value if isinstance(k, ScalarNode))
+        elif isinstance(node, SequenceNode):
+            stack.extend((v, f"{path}[{i}]") for i, v in enumerate(node.value))
+    return key, None
     stack = [_compose(text)]
     while stack:
         node = stack.pop()
