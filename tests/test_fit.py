@@ -499,3 +499,19 @@ def test_the_budget_grows_with_the_samples(monkeypatch):
     assert fit.curve.exponent == pytest.approx(2.0, abs=0.02)
     monkeypatch.setattr(fit_module, "_FIT_CALLS_PER_SAMPLE", 10)  # a budget too small
     assert "too stiff to follow" in fit_trial(t, sol.y[0], thrust=thrust, mass=mass).message
+
+
+def test_data_that_determine_nothing_are_not_a_success():
+    # the previous session's note: random speeds against random thrusts converged
+    # (xtol) with the mass at 114 % and R at 301-862 % standard error, and the fit
+    # said success; the CLI would then have written them into the config
+    import fuzzyship.fit as fit_module
+
+    rng = np.random.default_rng(1)
+    t = np.linspace(0.0, 600.0, 30)
+    fit = fit_trial(t, rng.uniform(0.0, 10.0, t.size), thrust=rng.uniform(0.0, 1e6, t.size))
+    assert np.isfinite(fit.standard_errors["mass"])  # full rank: the new check decides
+    assert fit.standard_errors["mass"] > fit_module.MAX_RELATIVE_ERROR * fit.mass
+    assert not fit.success
+    assert "the data do not determine the mass (" in fit.message
+    assert "standard errors above 50%" in fit.message

@@ -52,6 +52,7 @@ from .propulsion import (
 __all__ = [
     "LAWS",
     "MIN_EXTRA_SAMPLES",
+    "MAX_RELATIVE_ERROR",
     "TrialRun",
     "TrialFit",
     "fit_trial",
@@ -332,7 +333,11 @@ class TrialFit:
     initial_speeds : tuple of float
         Each run's initial speed [m/s] (its first sample, given, or fitted).
     success : bool
-        True if the optimiser converged and the Jacobian has full rank.
+        True if the optimiser converged, the Jacobian has full rank and the data
+        determine the ship: the fitted mass, and the resistance at the 10th, 50th and
+        90th percentiles of the recorded speeds, each have a standard error of at most
+        :data:`MAX_RELATIVE_ERROR` (50 %) of their value. :attr:`message` names what
+        fails.
     message : str
         The optimiser's message, and a note on any parameter not identified.
     nfev : int
@@ -992,6 +997,33 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     return _result(problem, sol, law, confidence)
 
 
+#: Largest standard error [-, relative to the value] of the mass, and of the fitted
+#: resistance at the recorded speeds, for a fit to count as a success: beyond it the
+#: data do not determine the ship (random speeds gave 114 % on the mass).
+MAX_RELATIVE_ERROR = 0.5
+
+
+def _poorly_determined(problem: _Problem, x, cov_x) -> list[str]:
+    """What the data leave undetermined: the fitted mass, or the resistance at the 10th,
+    50th or 90th percentile of the recorded speeds, with a standard error above
+    :data:`MAX_RELATIVE_ERROR` of its value (from the internal covariance ``cov_x``)."""
+    loose = []
+    if problem.i_mass is not None:  # x holds ln(m / m_start): its error is relative
+        rel = math.sqrt(max(cov_x[problem.i_mass, problem.i_mass], 0.0))
+        if rel > MAX_RELATIVE_ERROR:
+            loose.append(f"the mass ({rel:.0%})")
+    speeds = np.abs(np.concatenate([r.speed for r in problem.runs]))
+    speeds = speeds[speeds > 0.0]
+    nc = problem.n_curve
+    for u in (np.unique(np.percentile(speeds, [10.0, 50.0, 90.0])) if speeds.size else []):
+        r, _, grads = problem.curve_terms(x, float(u))
+        g = np.asarray(grads, dtype=float)
+        se = math.sqrt(max(float(g @ cov_x[:nc, :nc] @ g), 0.0))
+        if abs(r) > 0.0 and se > MAX_RELATIVE_ERROR * abs(r):
+            loose.append(f"R({float(u):.3g} m/s) ({se / abs(r):.0%})")
+    return loose
+
+
 def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
     x = sol.x
     res, jac = problem.evaluate(x)
@@ -1029,6 +1061,13 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
     if problem.stiff_points:
         message += (f"; {problem.stiff_points} trial point(s) made a run's ODE too stiff to "
                     "follow and counted as misfits (check the mass's units, or the data)")
+    loose = _poorly_determined(problem, x, cov_x) if full_rank else []
+    if loose:
+        listed = ", ".join(loose[:-1]) + " and " + loose[-1] if len(loose) > 1 else loose[0]
+        message += (f"; the data do not determine {listed} (standard errors above "
+                    f"{MAX_RELATIVE_ERROR:.0%} of the value): runs that accelerate or "
+                    "decelerate across the speeds of interest, with the thrust or shaft "
+                    "speed recorded, pin them down (check the data's columns and units)")
     per_run, row = [], 0
     for r, first in zip(problem.runs, problem.first, strict=True):
         n = r.time.size - first
@@ -1050,7 +1089,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         run_residuals=tuple(per_run),
         degrees_of_freedom=int(dof),
         initial_speeds=tuple(float(v) for v in problem.initial_speeds(x)),
-        success=bool(sol.success) and full_rank,
+        success=bool(sol.success) and full_rank and not loose,
         message=message,
         nfev=int(sol.nfev),
         runs=tuple(problem.runs),
