@@ -599,3 +599,26 @@ def test_legends_stay_inside_a_plain_figure(two_regimes):
     assert figure_box.y0 <= box.y0 and box.y1 <= figure_box.y1
     # and above the curves, which reach 1
     assert ax.get_ylim()[1] > 1.08
+
+
+def test_a_reused_renderer_draws_what_a_new_one_draws():
+    # frames now empty and reuse the same axes (half the time of new ones): each must
+    # still be the frame a new renderer draws, whatever the frame before it held
+    from fuzzyship.plot import EpisodeRenderer
+
+    def episode(k, n):
+        t = np.linspace(0.0, 2.0 * n, n + 1)
+        nominal = k * np.sqrt(t)
+        return t, nominal, nominal - 0.1 * k, nominal + 0.05, np.full_like(t, 10.0 / k)
+
+    start = tuple(np.array([v]) for v in (0.0, 0.0, 0.0, 0.0, 10.0))
+    frames = [  # (arguments, keywords): three panels, two, a start with no thrust yet
+        (episode(1.0, 200), {"thrust": np.full(201, 1e5), "speed_range": (0.0, 17.0)}),
+        (episode(3.0, 20), {"thrust": np.full(21, -3e5), "speed_range": (0.0, 17.0)}),
+        (start, {"thrust": np.array([np.nan]), "speed_range": (0.0, 17.0)}),
+        (episode(2.0, 50), {"speed_range": (0.0, 17.0)}),
+        (episode(1.5, 50), {}),
+    ]
+    reused = EpisodeRenderer()
+    for args, kwargs in frames:
+        assert np.array_equal(reused(*args, **kwargs), EpisodeRenderer()(*args, **kwargs))

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
 from .curves import as_curve
 from .errors import ParameterError
@@ -771,7 +772,9 @@ class EpisodeRenderer:
     """:func:`episode_frame` for frame after frame: one figure, drawn again each time.
 
     A gymnasium env renders at every step under ``RecordVideo``; a new figure with a
-    constrained layout per frame took twice as long as redrawing one with fixed margins.
+    constrained layout per frame took twice as long as redrawing one with fixed margins,
+    and new axes per frame twice as long as emptying the same ones (98-168 against
+    48-72 ms a frame on the 2-core EPYC under load; the frames are the same).
 
     Parameters
     ----------
@@ -792,12 +795,26 @@ class EpisodeRenderer:
         if self._figure is None:
             self._figure = Figure(figsize=(6.4, 4.8), dpi=self.dpi)
             self._canvas = FigureCanvasAgg(self._figure)
+            self._axes = None
         fig = self._figure
-        # new axes on the same figure: cleared shared axes kept the last frame's limits
-        fig.clear()
-        axes = fig.subplots(2 if thrust is None else 3, 1, sharex=True)
-        # fixed margins that fit the labels: no layout engine to run per frame
-        fig.subplots_adjust(left=0.15, right=0.97, top=0.97, bottom=0.1, hspace=0.15)
+        panels = 2 if thrust is None else 3
+        if self._axes is None or len(self._axes) != panels:
+            fig.clear()
+            self._axes = fig.subplots(panels, 1, sharex=True)
+            # fixed margins that fit the labels: no layout engine to run per frame
+            fig.subplots_adjust(left=0.15, right=0.97, top=0.97, bottom=0.1, hspace=0.15)
+        else:
+            # the same axes, emptied: new axes built their ticks anew, half a frame's
+            # time; cla() kept the shared axes' last limits
+            for ax in self._axes:
+                for art in (*ax.lines, *ax.collections):
+                    art.remove()
+                if ax.get_legend() is not None:
+                    ax.get_legend().remove()
+                ax.relim()  # no data, and the view of a new axes, for all-NaN panels
+                ax.viewLim.set_points(Bbox.unit().get_points())
+                ax.autoscale()
+        axes = self._axes
         plot_episode(t, nominal, lower, upper, reference, axes, thrust=thrust,
                      speed_range=speed_range)
         self._canvas.draw()
