@@ -68,7 +68,14 @@ def test_final_and_summary_agree_with_all(ship):
     full = ship.simulate(thrust, t, u0)
     final = ship.simulate(thrust, t, u0, outputs="final")
     summary = ship.simulate(thrust, t, u0, outputs="summary")
-    assert final.nominal is None and final.minimum is None
+    assert not final.has_trajectories and final.minimum is None
+    # a new user's review: the trajectories were None, and res.nominal[:, -1] a TypeError
+    for name in ("nominal", "lower", "upper"):
+        with pytest.raises(ParameterError, match=f"{name} needs the trajectories: run "
+                           "simulate\\(..., outputs='all'\\), not outputs='summary' "
+                           "\\(which keeps .final, .minimum and .maximum\\)"):
+            getattr(summary, name)
+    assert "outputs='final', scenarios=50, times=401 over [0, 800] s" in repr(final)
     # the same clocks: identical unwidened speeds, and a margin at least as wide
     assert_array_equal(final.final.nominal, full.nominal[:, -1])
     assert_array_equal(summary.final.nominal, full.nominal[:, -1])

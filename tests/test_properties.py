@@ -548,7 +548,7 @@ def test_summary_and_final_bracket_the_exact_extremes(data):
     u0 = start_speeds(draw, model, n)
     summary = quiet(model, prog, t, u0, outputs="summary")
     final = quiet(model, prog, t, u0, outputs="final")
-    assert final.minimum is None and summary.nominal is None
+    assert final.minimum is None and not summary.has_trajectories
     # the exact speed on a fine grid with every corner: any of its values lies within the
     # exact extremes, so a bound beyond one of them is a violation
     inner = prog.times[(prog.times > t[0]) & (prog.times < t[-1])]

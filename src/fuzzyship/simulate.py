@@ -77,14 +77,35 @@ class Lines(NamedTuple):
     upper: np.ndarray
 
 
-@dataclass(frozen=True, eq=False)
+class _Trajectory:
+    """A trajectory field of :class:`SimulationResult`: where ``outputs`` kept none, its
+    access raises, naming what was kept, instead of handing back None."""
+
+    def __set_name__(self, owner, name):
+        self.name, self.slot = name, "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:  # the dataclass asks for a default: there is none
+            raise AttributeError(self.name)
+        value = obj.__dict__[self.slot]
+        if value is None:
+            obj.require_trajectories(self.name)
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.slot] = value
+
+
+@dataclass(frozen=True, eq=False, repr=False)
 class SimulationResult:
     """Speeds [m/s] over time [s] with guaranteed bounds.
 
     Arrays have shape ``(len(t),)`` for a scalar ``u0`` and ``(n, len(t))`` for
-    ``u0`` of shape ``(n,)``. With ``outputs="final"`` or ``"summary"`` the trajectory
-    arrays are None and only :attr:`final` (and :attr:`minimum`, :attr:`maximum`) are
-    kept, one value per scenario.
+    ``u0`` of shape ``(n,)``. With ``outputs="final"`` or ``"summary"`` no trajectory
+    is kept: :attr:`nominal`, :attr:`lower` and :attr:`upper` raise a
+    :class:`~fuzzyship.errors.ParameterError` that says so (:attr:`has_trajectories`
+    is False), and :attr:`final` (with :attr:`minimum`, :attr:`maximum`) holds one
+    value per scenario.
 
     Attributes
     ----------
@@ -100,7 +121,8 @@ class SimulationResult:
         bounds beyond it; :meth:`SurgeModel.band_above` gives a steady band that
         includes them.
     reference : ndarray or None
-        Exact non-linear speed [m/s] from ``solve_ivp`` (``reference=True``).
+        Exact non-linear speed [m/s] from ``solve_ivp`` (``reference=True``), at every
+        output time whatever ``outputs`` is (it is solved at them all).
     exits : tuple of DomainExit
         Every trajectory that left the speed range; empty when all bounds hold.
     numerical_margin : ndarray
@@ -138,9 +160,9 @@ class SimulationResult:
     """
 
     t: np.ndarray
-    nominal: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
+    nominal: np.ndarray = _Trajectory()
+    lower: np.ndarray = _Trajectory()
+    upper: np.ndarray = _Trajectory()
     band: np.ndarray
     reference: np.ndarray | None
     exits: tuple[DomainExit, ...]
@@ -160,11 +182,24 @@ class SimulationResult:
     def require_trajectories(self, what: str) -> None:
         """Raise a :class:`~fuzzyship.errors.ParameterError` naming ``what`` when the
         result has no trajectories (``outputs='summary'`` or ``'final'``)."""
-        if self.nominal is None:
+        if not self.has_trajectories:
             raise ParameterError(
                 f"{what} needs the trajectories: run simulate(..., outputs='all'), not "
-                f"outputs={self.outputs!r}"
+                f"outputs={self.outputs!r} (which keeps .final"
+                + (", .minimum and .maximum)" if self.outputs == "summary" else ")")
             )
+
+    @property
+    def has_trajectories(self) -> bool:
+        """False with ``outputs="final"`` or ``"summary"``: no speeds over :attr:`t`."""
+        return self.__dict__["_nominal"] is not None
+
+    def __repr__(self):
+        n = 1 if np.ndim(self.final.nominal) == 0 else np.shape(self.final.nominal)[0]
+        t = np.asarray(self.t)
+        return (f"SimulationResult(outputs={self.outputs!r}, scenarios={n}, times={t.size} "
+                f"over [{float(t[0]):g}, {float(t[-1]):g}] s, ok={self.ok}, "
+                f"rigorous={self.rigorous}, exits={len(self.exits)})")
 
     @property
     def ok(self) -> bool:
