@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import optimize
 
+import fuzzyship as fs
 from fuzzyship import PowerLaw
 from fuzzyship.errors import DomainError, ParameterError
 from fuzzyship.propulsion import (
@@ -414,3 +416,29 @@ def test_thrust_function_bad_programme_output(ship):
         ship.thrust_function(lambda t: "x")(1.0, 5.0)
     with pytest.raises(ParameterError, match=r"propeller must be a Propeller, got 3"):
         PropellerThrust(3, 1.0)
+
+
+def test_an_optimisers_round_off_at_the_shaft_speed_limit_is_the_limit():
+    # a new user's review: do-mpc's IPOPT returned 160.0000016 rpm against bounds of
+    # 160 rpm (it relaxes bounds by 1e-8 of their size), and simulate refused it
+    from fuzzyship.propulsion import SHAFT_SPEED_SLACK
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    prop = ship.propeller
+    nmax = prop.max_shaft_speed
+    t = [0.0, 5.0]
+    over = nmax * (1.0 + 0.5 * SHAFT_SPEED_SLACK)
+    at_limit = ship.simulate(t=t, u0=5.0, shaft_speed=nmax)
+    rounded = ship.simulate(t=t, u0=5.0, shaft_speed=over)
+    assert rounded.final == at_limit.final  # clipped to the limit, the same bits
+    assert prop.net_thrust(5.0, over) == prop.net_thrust(5.0, nmax)
+    assert prop.net_thrust(5.0, -over) == prop.net_thrust(5.0, -nmax)
+    beyond = nmax * (1.0 + 10.0 * SHAFT_SPEED_SLACK)
+    with pytest.raises(DomainError, match=r"exceeds max_shaft_speed .*; saturate the "
+                                          r"command first$"):
+        ship.simulate(t=t, u0=5.0, shaft_speed=beyond)
+    with pytest.raises(DomainError, match=r"; saturate the command first$"):
+        prop.net_thrust(5.0, beyond)
+    # the units hint only where the value looks like rpm
+    with pytest.raises(DomainError, match=r"; n is in rev/s, not rpm$"):
+        ship.simulate(t=t, u0=5.0, shaft_speed=120.0)

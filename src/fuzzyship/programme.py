@@ -31,6 +31,7 @@ The deprecated ``rpm=`` [rev/min] is turned into the same ``shaft_speed=`` [rev/
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -47,8 +48,13 @@ from .engine import (
     LAW_SIGNATURE,
     no_user_force,
 )
-from .errors import DomainError, ParameterError, check_finite, check_real, warn_deprecated
-from .propulsion import RPM_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
+from .errors import ParameterError, check_finite, check_real, warn_deprecated
+from .propulsion import (
+    RPM_DEPRECATED,
+    rev_per_s_to_rpm,
+    rpm_to_rev_per_s,
+    within_max_shaft_speed,
+)
 
 __all__ = ["Programme", "Drive", "as_drive", "python_drive", "callable_name", "kept_corners",
            "shaft_speed_argument", "rpm_as_shaft_speed"]
@@ -528,14 +534,10 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
             base = _from_programme(shaft_speed, n, "shaft_speed")
         else:
             base = _samples(t, check_finite("shaft_speed", shaft_speed), n, "shaft_speed")
-        nmax = prop.max_shaft_speed
-        if nmax is not None and np.any(np.abs(base.values) > nmax * (1 + 1e-12)):
-            bad = float(base.values.ravel()[np.argmax(np.abs(base.values.ravel()))])
-            raise DomainError(
-                f"shaft-speed programme: shaft speed {bad!r} rev/s "
-                f"({rev_per_s_to_rpm(bad)!r} rpm) exceeds max_shaft_speed = {nmax!r} rev/s "
-                f"({rev_per_s_to_rpm(nmax)!r} rpm); saturate the command first"
-            )
+        values = within_max_shaft_speed(base.values, prop.max_shaft_speed,
+                                        "shaft-speed programme: shaft speed")
+        if values is not base.values:  # an optimiser's round-off at the limit, clipped
+            base = dataclasses.replace(base, values=values)
         # the thrust has a kink where the shaft speed passes zero (|n| terms): a step
         # ends there too
         stops = np.union1d(base.stops, _zero_crossings(base.times, base.values))

@@ -93,6 +93,7 @@ from .errors import DomainError, ParameterError, check_finite, check_positive, c
 __all__ = [
     "RPM_DEPRECATED",
     "RPM_INPUT_DEPRECATED",
+    "SHAFT_SPEED_SLACK",
     "Propeller",
     "PropellerThrust",
     "container_ship_propeller",
@@ -100,7 +101,36 @@ __all__ = [
     "open_water_kernel",
     "rev_per_s_to_rpm",
     "rpm_to_rev_per_s",
+    "within_max_shaft_speed",
 ]
+
+#: Relative overshoot [-] of ``max_shaft_speed`` that is taken as ``max_shaft_speed``
+#: itself: an optimiser's command at its bound (IPOPT, as do-mpc runs it, relaxes
+#: bounds by 1e-8 of their size, and returned 160.0000016 rpm against 160 rpm).
+SHAFT_SPEED_SLACK = 1e-7
+
+
+def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
+                           error=DomainError):
+    """Shaft speeds ``n`` [rev/s], those within :data:`SHAFT_SPEED_SLACK` beyond
+    ``±nmax`` [rev/s] clipped to it (``n`` itself when none is beyond).
+
+    Raises ``error`` naming the largest beyond that, after ``what``; the hint that
+    ``n`` is in rev/s is given where it is 10 times the limit or more, a slip of units.
+    """
+    if nmax is None:
+        return n
+    size = np.abs(n)
+    if not np.any(size > nmax):
+        return n
+    if np.any(size > nmax * (1.0 + SHAFT_SPEED_SLACK)):
+        bad = float(np.ravel(n)[np.argmax(np.ravel(size))])
+        hint = ("n is in rev/s, not rpm" if abs(bad) >= 10.0 * nmax
+                else "saturate the command first")
+        raise error(
+            f"{what} {bad!r} rev/s ({rev_per_s_to_rpm(bad)!r} rpm) exceeds "
+            f"max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); {hint}")
+    return np.clip(n, -nmax, nmax) if np.ndim(n) else float(min(max(n, -nmax), nmax))
 
 
 #: Seconds per minute: the one place the rpm <-> rev/s factor lives.
@@ -336,15 +366,7 @@ class Propeller:
     def _inputs(self, u, n):
         u = check_finite("u", u)
         n = check_finite("n", n)
-        nmax = self.max_shaft_speed
-        if nmax is not None and np.any(np.abs(n) > nmax):
-            bad = float(n[np.abs(n) > nmax].ravel()[0]) if n.ndim else float(n)
-            raise DomainError(
-                f"shaft speed n = {bad!r} rev/s ({rev_per_s_to_rpm(bad)!r} rpm) exceeds "
-                f"max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); n is in "
-                "rev/s, not rpm"
-            )
-        return u, n
+        return u, within_max_shaft_speed(n, self.max_shaft_speed)
 
     def _forces(self, u, n):
         u, n = self._inputs(u, n)
@@ -605,13 +627,8 @@ class PropellerThrust:
             )
         if not math.isfinite(n):
             raise ParameterError(f"n_of_t must be finite, got {n!r}")
-        nmax = self.propeller.max_shaft_speed
-        if nmax is not None and abs(n) > nmax:
-            raise ParameterError(
-                f"constant shaft speed n_of_t = {n!r} rev/s ({rev_per_s_to_rpm(n)!r} rpm) "
-                f"exceeds max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); "
-                "n is in rev/s, not rpm"
-            )
+        n = within_max_shaft_speed(float(n), self.propeller.max_shaft_speed,
+                                   "constant shaft speed n_of_t =", ParameterError)
         object.__setattr__(self, "shaft_speed", float(n))
 
     def shaft_speed_at(self, t):
