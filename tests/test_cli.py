@@ -78,6 +78,30 @@ def test_usage_errors_exit_2(capsys, argv):
     assert "usage: fuzzyship" in err and "Traceback" not in err
 
 
+def test_a_misspelt_option_gets_its_commands_usage_and_the_closest_option(capsys):
+    # a new user's review: `simulate ... --rmp 120` printed the top-level usage
+    code, _, err = run(capsys, "simulate", str(PAPER), "--rmp", "120")
+    assert code == EXIT_INPUT
+    assert err.startswith("usage: fuzzyship simulate ")
+    assert err.rstrip().endswith("fuzzyship simulate: error: unrecognized arguments: --rmp "
+                                 "120 (did you mean '--rpm'?)")
+    _, _, err = run(capsys, "simulate", str(PAPER), "--bogus")
+    assert err.rstrip().endswith("unrecognized arguments: --bogus")  # nothing close
+
+
+def test_a_first_run_says_that_it_compiles_the_engine(capsys, monkeypatch, tmp_path):
+    # a new user's review: a fresh install's first simulate was silent for 24 s
+    monkeypatch.setattr(cli, "_engine_is_cold", lambda: True)
+    _, _, err = run(capsys, "simulate", str(PAPER), "-o", str(tmp_path / "out"), "-m", "x")
+    assert err.startswith("fuzzyship: compiling the simulation engine, once per "
+                          "installation (15-30 s; later runs load it from numba's cache)\n")
+    _, _, err = run(capsys, "check", str(PAPER))
+    assert "compiling" not in err  # check does not run the engine
+    monkeypatch.undo()
+    assert cli._engine_is_cold(enabled=False) is False  # not a terminal: nothing shown
+    assert isinstance(cli._engine_is_cold(enabled=True), bool)
+
+
 # --- check ------------------------------------------------------------------------------------
 
 

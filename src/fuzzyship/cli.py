@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .errors import DomainWarning, FuzzyshipError, ReferenceFailure
+from .errors import DomainWarning, FuzzyshipError, ReferenceFailure, did_you_mean
 
 EXIT_OK, EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -809,8 +809,6 @@ def cmd_fit(args) -> int:
 
     # the arguments first, so that a typo costs no fit
     if args.law not in LAWS:
-        from .errors import did_you_mean
-
         raise FuzzyshipError(f"--law: unknown law {args.law!r}{did_you_mean(args.law, LAWS)}; "
                              f"allowed: {', '.join(LAWS)}")
     if args.law == "polynomial" and (args.degree is None or args.degree < 1):
@@ -1077,6 +1075,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help=progress_help)
     p.set_defaults(func=cmd_fit)
+    parser.commands = sub.choices  # name -> its parser, for errors in its own usage
     return parser
 
 
@@ -1102,11 +1101,43 @@ def _one_line_warnings(command: str):
         yield
 
 
+#: The commands that run the engine, and so compile it on a first run.
+_COMPILING = ("simulate", "tune", "montecarlo")
+
+
+def _engine_is_cold(enabled: bool | None = None) -> bool:
+    """Whether numba's cache holds no compiled engine (its index is missing or older
+    than ``engine.py``), shown only when stderr is a terminal unless ``enabled``."""
+    if enabled is None:
+        isatty = getattr(sys.stderr, "isatty", None)
+        enabled = bool(isatty and isatty())
+    if not enabled:
+        return False
+    from . import engine
+
+    try:  # numba's cache layout: a missing piece means no verdict, not an error
+        index = Path(engine.integrate_batch._cache._cache_file._index_path)
+        return not index.exists() or index.stat().st_mtime < Path(engine.__file__).stat().st_mtime
+    except (AttributeError, OSError):
+        return False
+
+
 def main(argv=None) -> int:
     """Run the console script with ``argv`` (default ``sys.argv[1:]``); return the exit
     code instead of exiting, so that it can be called from Python and tests."""
+    parser = build_parser()
     try:
-        args = build_parser().parse_args(argv)
+        args, unknown = parser.parse_known_args(argv)
+        if unknown:  # in the command's own usage, with the closest option
+            command = parser.commands[args.command]
+            options = [s for action in command._actions for s in action.option_strings]
+            first = next((u for u in unknown if u.startswith("--")), None)
+            hint = "" if first is None else did_you_mean(first.split("=")[0], options,
+                                                         cutoff=0.7)
+            command.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
+        if args.command in _COMPILING and _engine_is_cold():
+            print("fuzzyship: compiling the simulation engine, once per installation "
+                  "(15-30 s; later runs load it from numba's cache)", file=sys.stderr)
     except SystemExit as exc:  # --help, --version and usage errors (exit 2)
         return exc.code if isinstance(exc.code, int) else EXIT_INPUT
     try:
