@@ -1028,7 +1028,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "uniform on the lower half of the speed range)")
     p.add_argument("--duration", type=float, default=1000.0,
                    help="simulated time [s] (default: %(default)s)")
-    p.add_argument("--chunk-size", type=int, default=100_000,
+    p.add_argument("--chunk-size", type=int, default=10_000,
                    help="scenarios per simulate call and per task on a cluster (default: "
                         "%(default)s)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,

@@ -558,7 +558,7 @@ def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
 
 
 def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
-                outputs="summary", chunk_size=100_000, client=None, progress=False,
+                outputs="summary", chunk_size=10_000, client=None, progress=False,
                 rpm=None) -> MonteCarloResult:
     """Run ``n`` scenarios of ``model``, each with its own inputs and guaranteed bounds.
 
@@ -592,7 +592,9 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     chunk_size : int
         Scenarios per :func:`~fuzzyship.simulate.simulate` call (and per dask task).
         A chunk needs about 1 kB per scenario while it runs; the result keeps 160
-        bytes per scenario.
+        bytes per scenario. The progress bar moves once per chunk. The default, 10,000,
+        ran 100,000 scenarios as fast as chunks of 100,000 did (10.2 against 11.0 s,
+        container ship, 2-core EPYC).
     client : dask.distributed.Client, optional
         Run the chunks on its workers.
     progress : bool
