@@ -643,3 +643,22 @@ def test_source_never_uses_assert():
         for m in pattern.finditer(text)
     ]
     assert offenders == [], f"assert statements in src: {offenders}"
+
+
+def test_small_messages_a_new_user_met():
+    # a new user's review, 2026-12-24: each message now says what to do
+    import fuzzyship as fs
+    from fuzzyship.errors import DomainError
+
+    with pytest.raises(ParameterError, match=r"got 2.1 \(a number: write the string '2.1'\)"):
+        fs.paper.table(2.1)
+    with pytest.raises(ParameterError, match=r"PolynomialResistance, .* got \(0.7, 1.3\) "
+                                             r"\(coefficients of a polynomial"):
+        fs.curves.as_curve((0.7, 1.3))
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    with pytest.raises(DomainError, match=r"u0 - current = -0.3 m/s is outside .*: the speed "
+                                          r"through the water u - current is negative there"):
+        ship.simulate(1e6, np.linspace(0.0, 10.0, 3), 0.0, current=0.3)
+    with pytest.raises(DomainError) as above:  # beyond the top: no astern hint
+        ship.simulate(1e6, np.linspace(0.0, 10.0, 3), 16.5, current=-1.0)
+    assert "astern" not in str(above.value)

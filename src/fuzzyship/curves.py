@@ -719,8 +719,12 @@ def as_curve(curve) -> ResistanceCurve:
         return curve
     if callable(curve):
         return CallableResistance(curve)
+    hint = (" (coefficients of a polynomial R = sum c_k u|u|^(k-1): "
+            "fuzzyship.PolynomialResistance((c1, c2, ...)))"
+            if isinstance(curve, (tuple, list, np.ndarray)) else "")
     raise ParameterError(
-        f"curve must be a PowerLaw, TabulatedResistance or callable R(u), got {curve!r}"
+        f"curve must be a PowerLaw, PolynomialResistance, TabulatedResistance, "
+        f"HoltropMennen or callable R(u), got {curve!r}{hint}"
     )
 
 

@@ -312,10 +312,10 @@ def check_increasing(name: str, arr, *, error=ParameterError) -> None:
         )
 
 
-def join(items: Iterable[str]) -> str:
-    """``'a', 'b' or 'c'`` for error messages."""
+def join(items: Iterable[str], word: str = "or") -> str:
+    """``'a', 'b' or 'c'`` for error messages (``word="and"`` for all of them)."""
     items = [repr(i) for i in items]
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + f" {word} " + items[-1]
 
 
 def did_you_mean(value, choices, *, cutoff=0.5, style=" (did you mean {!r}?)") -> str:

@@ -370,7 +370,9 @@ def switching_times(variant: str = "exact") -> dict[str, float]:
 
 def _check_table(name):
     if name not in TABLES:
-        raise ParameterError(f"table must be {join(TABLES)}, got {name!r}")
+        hint = (f" (a number: write the string {str(name)!r})"
+                if isinstance(name, (int, float)) and str(name) in TABLES else "")
+        raise ParameterError(f"table must be {join(TABLES)}, got {name!r}{hint}")
 
 
 def printed_table(name: str) -> dict[str, np.ndarray]:

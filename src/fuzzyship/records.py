@@ -167,7 +167,7 @@ def _parse_header(cells, path, line, units):
             suffixes = join(f"{base}_{u}" for u in COLUMN_UNITS[base])
             raise RecordError(
                 f"missing column {base!r} ({_MEANING[base]}: {base!r} or {suffixes}); "
-                f"the header has {join(names)}{did_you_mean(base, names)}",
+                f"the header has {join(names, 'and')}{did_you_mean(base, names)}",
                 file=path, line=line)
     if "thrust" in found and "rpm" in found:
         raise RecordError(
@@ -179,7 +179,8 @@ def _parse_header(cells, path, line, units):
                                  for n in names) if h), "")
         raise RecordError(
             f"needs a 'thrust' column ('thrust' [N], 'thrust_N' or 'thrust_kN') or an 'rpm' "
-            f"column [rev/min]; the header has {join(names)}{hint}", file=path, line=line)
+            f"column [rev/min]; the header has {join(names, 'and')}{hint}", file=path,
+            line=line)
     return found
 
 

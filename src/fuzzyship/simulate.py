@@ -792,7 +792,16 @@ def _prepare(model, thrust, t, u0, shaft_speed, current=None):
         raise ParameterError(f"u0 must be a number or a 1-D array, got shape {u0.shape}")
     n = None if u0.ndim == 0 else len(u0)
     if current is not None:
-        model.check_speed(u0 - _per_scenario("current", current, n, t.size), "u0 - current")
+        water = u0 - _per_scenario("current", current, n, t.size)
+        try:
+            model.check_speed(water, "u0 - current")
+        except DomainError as exc:
+            if model.speed_range[0] < 0.0 or not np.any(water < 0.0):
+                raise
+            raise DomainError(
+                f"{exc}: the speed through the water u - current is negative there, and the "
+                "range has no astern part (a following current needs a speed_range that "
+                "starts below 0, with an astern regime)") from None
     drive = as_drive(model, thrust, shaft_speed, t, n)
     return t, u0, n, drive
 
