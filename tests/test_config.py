@@ -721,6 +721,10 @@ def test_model_errors_in_knots_say_which_unit(tmp_path):
     ("mass: 1.0\nresistance: {law: power\n", None, r"not valid YAML at line \d+, column \d+"),
     ("mass: [1.0, 2.0\n", None, "not valid YAML at line 2"),
     ("mass: 1.0\n  tolerance: 2\n", None, "not valid YAML at line 2, column 12"),
+    ("mass: 1.0\n  tolerance: 2\n", None, "a line indented more than the key above it "
+                                          "continues that key's value"),
+    ("regimes:\n  - name: a\n   - name: b\n", None, "expected <block end>, but found "
+     "'<block sequence start>' \\(check this line's indentation against the lines above"),
     ("mass: 1.0\ntolerance: 0.5\nmass: 2.0\n", "mass",
      "is given twice, at line 1 and again at line 3"),
     ("regimes:\n  - name: a\n    name: b\n", "regimes[0].name",

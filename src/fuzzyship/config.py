@@ -266,6 +266,13 @@ def _parse(text: str, ctx: _Context):
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         if "'\\t'" in problem:
             problem += " (YAML indents with spaces, never tabs: replace the tab by spaces)"
+        elif "expected <block end>" in problem:
+            problem += (" (check this line's indentation against the lines above it: the "
+                        "keys of one mapping, and the items of one list, start in the same "
+                        "column)")
+        elif "mapping values are not allowed" in problem:
+            problem += (" (a line indented more than the key above it continues that key's "
+                        "value; or a value holds ': ', which needs quotes)")
         raise ctx.error(None, f"is not valid YAML{where}: {problem}") from None
 
 
