@@ -616,3 +616,22 @@ def test_starts_are_refused_where_a_current_would_end_the_episode_at_once(contai
     assert kept[0][[0, 2], 0].tolist() == [1.0, 2.0]  # the unused entry is not checked
     with pytest.raises(ParameterError, match="u0\\[1\\] = 16.9"):
         envs.SurgeSpeedVectorEnv(family, 3, dt=1.0, u0=starts)
+
+
+def test_an_action_ten_times_beyond_the_box_is_warned_of_once(container):
+    # a new user's review: 120 (rpm) given as a shaft speed in rev/s was clipped to the
+    # 2.67 rev/s top without a word
+    env = envs.SurgeSpeedEnv(container, action="shaft_speed", dt=1.0)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match=r"action 120.0 rev/s is more than 10 times the "
+                                         r"action box .* is it in another unit"):
+        info = env.step(np.array([120.0]))[-1]
+    assert info["action"] == env.action_space.high[0]  # clipped, as before
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.step(np.array([120.0]))  # said once
+        envs.SurgeSpeedEnv(container, dt=1.0).reset(seed=0)
+    vector = envs.SurgeSpeedVectorEnv(container, 2, action="shaft_speed", dt=1.0)
+    vector.reset(seed=0)
+    with pytest.warns(UserWarning, match=r"action -150.0 rev/s is more than 10 times"):
+        vector.step(np.array([1.0, -150.0]))

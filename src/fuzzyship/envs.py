@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -431,6 +432,7 @@ class _Setup:
             max_episode_steps = int(max_episode_steps)
         self.max_episode_steps = max_episode_steps
         self.bounds = self._action_bounds(action_bounds)
+        self.warned_units = False  # an action far outside the box, said once
         if reward is not None and not callable(reward):
             raise ParameterError(
                 f"reward must be None (the squared tracking error) or a callable "
@@ -527,6 +529,20 @@ class _Setup:
                     f"speed_range {list(self.speed_range)} m/s under every current of the "
                     f"model's uncertainty: an episode started there would end at its first "
                     f"step with a range exit")
+
+    def clip(self, actions) -> np.ndarray:
+        """Actions clipped to the box, as gymnasium's envs do; the first one 10 times
+        beyond the box's size, a slip of units (rpm for rev/s), is warned of once."""
+        a_lo, a_hi = self.bounds
+        if not self.warned_units and np.any(np.abs(actions) > 10.0 * max(abs(a_lo), abs(a_hi))):
+            self.warned_units = True
+            unit = {"thrust": "N", "shaft_speed": "rev/s", "rpm": "rev/min"}[self.action]
+            worst = float(actions[np.argmax(np.abs(actions))])
+            warnings.warn(
+                f"action {worst!r} {unit} is more than 10 times the action box [{a_lo!r}, "
+                f"{a_hi!r}] {unit}, and is clipped to it: is it in another unit (rpm for "
+                "rev/s, kN for N)? (said once per environment)", UserWarning, stacklevel=3)
+        return np.clip(actions, a_lo, a_hi)
 
     def draw(self, spec, rng):
         """A per-episode value of a speed spec (None for a callable reference)."""
@@ -771,7 +787,7 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
         a = check_real("action", action).reshape(-1)
         if a.size != 1 or not np.isfinite(a[0]):
             raise ParameterError(f"action must be one finite number, got {action!r}")
-        a = float(np.clip(a[0], *s.bounds))
+        a = float(s.clip(a)[0])
         new, left, thrust = step_speeds(self.model, self._speeds[:, None],
                                         np.array([s.command(a)]), self.dt, s.kind,
                                         _rows=s.rows, _ends=s.ends)
@@ -1067,7 +1083,7 @@ class SurgeSpeedVectorEnv(gymnasium.vector.VectorEnv):  # noqa: D101 - built bel
         a = a.reshape(n)
         if not np.all(np.isfinite(a)):
             raise ParameterError("actions must be finite")
-        a = np.clip(a, *s.bounds)
+        a = s.clip(a)
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and np.any(self._left):
             i = int(np.argmax(self._left))
