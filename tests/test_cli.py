@@ -438,7 +438,7 @@ def test_montecarlo_help_shows_the_defaults(capsys):
     code, out, _ = run(capsys, "montecarlo", "--help")
     assert code == EXIT_OK
     for text in ("--scenarios N", "--seed", "(default: 0)", "(default: 1000.0)",
-                 "(default: 100000)", "--scheduler ADDRESS", "(default: run in this process)",
+                 "(default: 10000)", "--scheduler ADDRESS", "(default: run in this process)",
                  "--force", "fuzzyship[scale]"):
         assert text in out, text
 

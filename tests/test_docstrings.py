@@ -405,3 +405,20 @@ def test_checker_rules():
     assert all("no unit in brackets" in line for line in found)
     assert _entries("a, b : float\n    x [N].\nc : int\n") == {
         "a": ("float", "x [N]."), "b": ("float", "x [N]."), "c": ("int", "")}
+
+
+def test_callable_modules_and_model_simulate_show_their_arguments():
+    # a new user's review: inspect.signature(fs.tune) was (*args, **kwargs), and
+    # ship.simulate hid outputs=, reference= and the rest behind **kwargs
+    import inspect
+
+    import fuzzyship as fs
+
+    for module, function in ((fs.tune, fs.tune.tune), (fs.simulate, fs.simulate.simulate),
+                             (fs.partition, fs.partition.partition),
+                             (fs.linearize, fs.linearize.linearize)):
+        assert inspect.signature(module) == inspect.signature(function)
+    method = list(inspect.signature(fs.SurgeModel.simulate).parameters)
+    assert method[0] == "self"
+    assert method[1:] == list(inspect.signature(fs.simulate.simulate).parameters)[1:]
+    assert {"outputs", "reference", "uncertainty"} <= set(method)

@@ -658,3 +658,18 @@ def test_nothing_to_tune_says_why():
                      tolerance=5.0, regimes=[Regime("all", Membership("trapmf", (0, 0, 1, 1)))])
     with pytest.raises(ParameterError, match="no regime has an interior rule node to move"):
         tune(one, free=[], tune_nodes=True)
+
+
+def test_progress_shows_a_bar_and_still_calls_the_callback(capsys):
+    # a new user's review: fs.tune(ship, "speed", tune_nodes=True) ran 19 s silently
+    import fuzzyship as fs
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    calls = []
+    plain = fs.tune(ship, maxiter=3)
+    tuned, report = fs.tune(ship, maxiter=3, progress=True,
+                            callback=lambda i, best: calls.append((i, best)))
+    assert calls and len(calls) == report.iterations
+    assert report.after == plain[1].after  # the same search
+    err = capsys.readouterr().err
+    assert "tune (resistance), Powell" in err and f"{report.iterations}it" in err

@@ -9,6 +9,7 @@ function under the module's name would hide the module.
 
 from __future__ import annotations
 
+import inspect
 import sys
 import types
 
@@ -29,4 +30,6 @@ def callable_module(module_name: str, function) -> None:
     """
     module = sys.modules[module_name]
     module.__main_function__ = function
+    # inspect.signature, IDEs and notebooks' tooltips show the function's arguments
+    module.__signature__ = inspect.signature(function)
     module.__class__ = _CallableModule

@@ -1604,20 +1604,8 @@ class SurgeModel:
     # -- simulation (see fuzzyship.simulate) -------------------------------------
 
     def simulate(self, thrust=None, t=None, u0=None, **kwargs):
-        """Nominal speed with guaranteed lower/upper bounds.
-
-        Parameters
-        ----------
-        thrust : float, array_like, Programme, SpeedFeedback or callable, optional
-            Net surge force [N], as in :func:`fuzzyship.simulate.simulate`.
-        t : array_like
-            Output times [s], strictly increasing.
-        u0 : float or array_like
-            Initial speed(s) [m/s], inside the speed range.
-        **kwargs
-            The other arguments of :func:`fuzzyship.simulate.simulate`
-            (``shaft_speed`` [rev/s], ``uncertainty`` ...).
-        """
+        """:func:`fuzzyship.simulate.simulate` of this model, whose docstring and
+        signature :mod:`fuzzyship.simulate` puts here on import."""
         from .simulate import simulate
 
         return simulate(self, thrust, t, u0, **kwargs)

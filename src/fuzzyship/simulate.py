@@ -30,6 +30,7 @@ for user callables it is the accumulated error estimate times
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import warnings
 from dataclasses import dataclass
@@ -891,7 +892,7 @@ def simulate(
         budget (:data:`REFERENCE_CALLS` right-hand sides per stretch between programme
         corners, and :data:`REFERENCE_CALLS_PER_OUTPUT` more per output time).
     rtol : float, optional
-        Relative tolerance of the integrator (default :data:`RTOL`, 1e-9). At any value
+        Relative tolerance [-] of the integrator (default :data:`RTOL`, 1e-9). At any value
         the bounds are widened by the numerical margin (proved for thrust and
         shaft-speed programmes and ``SpeedFeedback``, else the accumulated error
         estimate times :data:`MARGIN_SAFETY`); a looser
@@ -1186,3 +1187,22 @@ def nominal_only(model, thrust=None, t=None, u0=None, *, shaft_speed=None,
 
 
 callable_module(__name__, simulate)  # fs.simulate(...) and fs.simulate.<name> both work (api.py)
+
+
+def _method_signature():
+    """:func:`simulate`'s signature and docstring, with ``self`` for ``model``, on
+    SurgeModel.simulate: it passes its keywords on, and help() and tooltips should show
+    them (one home for them: this function's)."""
+    from .model import SurgeModel
+
+    signature = inspect.signature(simulate)
+    first = inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    method = SurgeModel.simulate
+    method.__signature__ = signature.replace(
+        parameters=[first, *list(signature.parameters.values())[1:]])
+    method.__doc__ = simulate.__doc__.replace("    model : SurgeModel\n", "", 1).replace(
+        "Simulate the surge model:", "Simulate this model (:func:`fuzzyship.simulate.simulate`):",
+        1)
+
+
+_method_signature()

@@ -42,6 +42,7 @@ engine (:func:`fuzzyship.simulate.run_lines`), the same integrator as
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -830,6 +831,7 @@ def tune(
     min_gain: float = MIN_GAIN,
     round_rtol: float | None = ROUND_RTOL,
     round_speed_unit: float = 1.0,
+    progress: bool = False,
 ) -> tuple[SurgeModel, TuneReport]:
     """Tune membership parameters of ``model``; return the tuned model and a report.
 
@@ -879,6 +881,9 @@ def tune(
         The unit [m/s] in which speeds are rounded: that of the file the numbers go to,
         e.g. :data:`fuzzyship.config.KNOT` (default 1.0, m/s). Sigmoid slopes are
         rounded in its inverse.
+    progress : bool
+        A tqdm bar on stderr that counts the Powell iterations and shows the best
+        objective so far (``callback`` is still called).
 
     Returns
     -------
@@ -886,6 +891,25 @@ def tune(
         Never worse than ``model`` in the objective.
     report : TuneReport
     """
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc=f"tune ({objective}), Powell", unit="it", file=sys.stderr,
+                   dynamic_ncols=True)
+
+        def tick(iteration, best_objective):
+            bar.update(1)
+            bar.set_postfix(objective=f"{best_objective:.4g}")
+            if callback is not None:
+                callback(iteration, best_objective)
+
+        try:
+            return tune(model, objective, free=free, tune_nodes=tune_nodes,
+                        manoeuvres=manoeuvres, steps=steps, maxiter=maxiter,
+                        max_evaluations=max_evaluations, callback=tick, min_gain=min_gain,
+                        round_rtol=round_rtol, round_speed_unit=round_speed_unit)
+        finally:
+            bar.close()
     if objective not in OBJECTIVES:
         raise ParameterError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
