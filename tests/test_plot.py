@@ -622,3 +622,17 @@ def test_a_reused_renderer_draws_what_a_new_one_draws():
     reused = EpisodeRenderer()
     for args, kwargs in frames:
         assert np.array_equal(reused(*args, **kwargs), EpisodeRenderer()(*args, **kwargs))
+
+
+def test_a_batchs_plot_names_its_scenario():
+    # a new user's review: res.plot() of three scenarios drew the first without a word
+    import fuzzyship as fs
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    t = np.linspace(0.0, 100.0, 11)
+    batch = ship.simulate(1e6, t, np.array([0.0, 5.0, 10.0]))
+    art = plot.plot_simulation(batch, plt.figure().subplots(2, 1), scenario=2)
+    assert art["axes"][0].get_title() == "scenario 2 of 3 (0-based)"
+    one = plot.plot_simulation(ship.simulate(1e6, t, 0.0), plt.figure().subplots(2, 1))
+    assert one["axes"][0].get_title() == ""
+    plt.close("all")

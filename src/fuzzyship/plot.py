@@ -561,7 +561,8 @@ def plot_simulation(result, ax=None, *, scenario: int | None = None,
         the deviation with ``deviation=True``). Two Axes: speeds on the first, the
         deviation on the second.
     scenario : int, optional
-        Row of a batch to draw (default 0); a scalar run accepts only 0.
+        Row of a batch to draw (default 0; the title names it); a scalar run accepts
+        only 0.
     shade_regimes : bool
         Shade the time axis by the dominant regime of the nominal speed (largest
         ``model.regime_weights``), in the colours of :func:`plot_memberships`.
@@ -598,6 +599,11 @@ def plot_simulation(result, ax=None, *, scenario: int | None = None,
                               shade_regimes=shade_regimes, exits=exits, unit=unit,
                               twin=len(panels) == 2)
             for a, dev in panels]
+    batch = np.ndim(result.nominal) == 2 and np.shape(result.nominal)[0] > 1
+    top = panels[0][0]
+    if batch and not top.get_title():  # one row of many: say which
+        top.set_title(f"scenario {index} of {np.shape(result.nominal)[0]} (0-based)",
+                      fontsize="medium")
     if len(panels) == 1:
         return arts[0]
     (top, _), (bottom, _) = panels
