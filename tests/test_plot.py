@@ -636,3 +636,24 @@ def test_a_batchs_plot_names_its_scenario():
     one = plot.plot_simulation(ship.simulate(1e6, t, 0.0), plt.figure().subplots(2, 1))
     assert one["axes"][0].get_title() == ""
     plt.close("all")
+
+
+def test_the_deviation_panel_stops_at_a_range_exit():
+    # a new user's review: after an exit the held lines minus an exact speed running on
+    # to 123 m/s spanned -105 m/s, and the band vanished
+    import warnings
+
+    import fuzzyship as fs
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    t = np.linspace(0.0, 100.0, 201)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)
+        res = ship.simulate(1e8, t, 10.0, reference=True)
+    first_exit = min(e.time for e in res.exits)
+    art = plot.plot_simulation(res, plt.figure().subplots(2, 1))
+    bottom = art["axes"][1]
+    assert np.ptp(bottom.get_ylim()) < 0.01  # the band's scale, not the exact's run-on
+    assert np.all(np.isnan(art["deviation"]["nominal"].get_ydata()[t > first_exit]))
+    assert art["deviation"]["limits"][0].get_xdata()[0] == first_exit
+    plt.close("all")

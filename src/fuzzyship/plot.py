@@ -479,9 +479,21 @@ def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exit
     reference = None if result.reference is None else pick(result.reference)
     model = result.model
     base = 0.0
+    mine = [e for e in result.exits if e.scenario == index]
     if deviation:  # the exact speed, else the middle of the band
         base = 0.5 * (lower + upper) if reference is None else reference
-    width = float(np.max(upper - lower)) if upper.size else 0.0
+        if mine:
+            # held lines against an exact speed that runs on beyond the range: the
+            # difference means nothing, and its scale would hide the band before
+            first_exit = min(e.time for e in mine)
+            exit_base = float(np.interp(first_exit, t, base))
+            mine = [e for e in mine if e.time == first_exit]
+            after = t > first_exit
+            nominal, lower, upper, base = (np.where(after, np.nan, a) for a in
+                                           (nominal, lower, upper, base))
+            if reference is not None:
+                reference = np.where(after, np.nan, reference)
+    width = float(np.nanmax(upper - lower)) if np.any(np.isfinite(upper)) else 0.0
     top = np.nanmax(np.maximum(upper, nominal if reference is None else reference) - base)
     bottom = np.nanmin(np.minimum(lower, nominal if reference is None else reference) - base)
     span = max(float(top - bottom), 1e-300)
@@ -509,18 +521,20 @@ def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exit
     art["regimes"] = []
     if shade_regimes:
         seen = set()
-        for i, start, end in _regime_runs(model, nominal):
+        for i, start, end in _regime_runs(model, pick(result.nominal)):
             art["regimes"].append(ax.axvspan(
                 t[start], t[end], color=regime_color(i), alpha=0.13, linewidth=0, zorder=0,
                 label=None if i in seen else f"regime: {model.regimes[i].name}"))
             seen.add(i)
     art["limits"] = []
-    mine = [e for e in result.exits if e.scenario == index] if exits else []
-    if mine:
+    if deviation and mine:
+        art["limits"].append(ax.axvline(mine[0].time, color="tab:red", linestyle=":",
+                                        linewidth=1, label="range exit: not shown after"))
+    if exits and mine:
         times = np.array([e.time for e in mine])
         speeds = np.array([e.speed for e in mine])
         if deviation:
-            speeds = speeds - np.interp(times, t, base)
+            speeds = speeds - exit_base
         art["exits"] = ax.plot(times, speeds / factor, "x", color="tab:red", markersize=9,
                                markeredgewidth=2, linestyle="none",
                                label="left the speed range", zorder=5)[0]
