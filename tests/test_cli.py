@@ -287,7 +287,6 @@ def test_simulate_a_programme_given_on_the_command_line(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--thrust", "1e5", "--u0", "1"], "--thrust needs --duration [s] too"),
     (["--thrust", "1e5", "--duration", "0"], "--duration must be finite and > 0 [s], got 0.0"),
     (["--thrust", "1e5", "--duration", "inf"], "--duration must be finite and > 0 [s], got inf"),
     (["--thrust", "nan", "--duration", "5"], "--times and --thrust must be finite numbers"),
@@ -1015,3 +1014,15 @@ def test_a_warning_is_one_line_once(capsys, tmp_path):
             code, _, err = run(capsys, "check", tmp_path / "fast.yaml")
         assert code == code_wanted, err
         assert (text in err) if text else err == ""
+
+
+def test_a_programme_without_duration_runs_as_long_as_the_longest_manoeuvre(capsys, tmp_path):
+    # a new user's review: `simulate ... --rpm 120 -o out` was refused for want of
+    # --duration; the file's manoeuvres say how long a run of this ship takes
+    path = write(tmp_path, SMALL)
+    code, _, err = run(capsys, "simulate", str(path), "--thrust", "1500", "-o",
+                       str(tmp_path / "out"))
+    assert code == EXIT_OK
+    assert "note: no --duration: 30 s, the longest of the manoeuvres" in err
+    with (tmp_path / "out" / "simulation.csv").open() as fh:
+        assert float(list(csv.DictReader(fh))[-1]["t_s"]) == 30.0

@@ -356,9 +356,10 @@ class _Run:
         return np.asarray(propeller.net_thrust(nominal, values)), values
 
 
-def _command_line_run(args, units: _Units, model) -> _Run:
+def _command_line_run(args, units: _Units, model, default_duration: float) -> _Run:
     """The programme given by --thrust/--rpm, --times, --u0 and --duration, checked
-    against ``model`` in the file's units (the API would say it in SI)."""
+    against ``model`` in the file's units (the API would say it in SI); without
+    --duration it runs for ``default_duration`` [s], the longest manoeuvre's."""
     from .programme import Programme, rpm_as_shaft_speed
 
     if args.thrust is not None and args.rpm is not None:
@@ -375,7 +376,9 @@ def _command_line_run(args, units: _Units, model) -> _Run:
         raise FuzzyshipError(f"--rpm needs a propeller: section in {args.config}; give "
                              "--thrust instead, or add a propeller")
     if args.duration is None:
-        raise FuzzyshipError(f"--{kind} needs --duration [s] too")
+        args.duration = default_duration
+        print(f"note: no --duration: {default_duration:g} s, the longest of the "
+              "manoeuvres simulate would otherwise run", file=sys.stderr)
     if not 0 < args.duration < math.inf:
         raise FuzzyshipError(f"--duration must be finite and > 0 [s], got {args.duration}")
     if not all(math.isfinite(x) for x in [*times, *values]):
@@ -445,7 +448,7 @@ def cmd_simulate(args) -> int:
     (sn, s), f = units.spec("speed"), units.factor["force"]
     runs = tuple(_Run.of(m) for m in (loaded.manoeuvres or standard_manoeuvres(model)))
     if args.thrust is not None or args.rpm is not None:
-        runs = (_command_line_run(args, units, model),)
+        runs = (_command_line_run(args, units, model, max(m.duration for m in runs)),)
     else:
         # they shape a programme given here; without one they would be ignored
         given = [name for name, value in (("--times", args.times), ("--u0", args.u0),
@@ -939,8 +942,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start speed for --thrust/--rpm [config speed unit, m/s by default] "
                         "(default: 0.0)")
     p.add_argument("--duration", type=float,
-                   help="simulated time for --thrust/--rpm [s] (default: none, required "
-                        "with them)")
+                   help="simulated time for --thrust/--rpm [s] (default: the longest of "
+                        "the file's manoeuvres, or of the standard set)")
     p.add_argument("--steps", type=int, default=801,
                    help="output samples per manoeuvre (default: %(default)s)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
