@@ -531,9 +531,10 @@ def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
     assert code == EXIT_OK, err
     with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    for key in ("resistance_factor", "mass", "current"):
+    for key, column in (("resistance_factor", "resistance_factor"), ("mass", "mass_kg"),
+                        ("current", "current_m_s")):
         low, high = (float(x) for x in getattr(model.uncertainty, key))
-        values = [float(r[key]) for r in rows]
+        values = [float(r[column]) for r in rows]
         assert all(low <= v <= high for v in values), key
         assert len(set(values)) == 60  # one member per scenario
 

@@ -407,7 +407,7 @@ def test_table_columns_and_plot(boat, tmp_path):
                      thrust=rng.uniform(0, 1500, 200),
                      params={"mass": rng.uniform(1000, 1200, 200)})
     cols = mc.table()
-    assert list(cols)[:4] == ["scenario", "u0_m_s", "thrust_N", "mass"]
+    assert list(cols)[:4] == ["scenario", "u0_m_s", "thrust_N", "mass_kg"]
     assert list(cols)[-2:] == ["numerical_margin_m_s", "ok"]
     assert "max_upper_m_s" in cols and all(len(v) == 200 for v in cols.values())
     fig, ax = plot.new_figure()

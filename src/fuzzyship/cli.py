@@ -629,8 +629,7 @@ def cmd_paper(args) -> int:
 
 #: The quantity of each Monte Carlo column that carries one, by the column's name
 #: (:meth:`fuzzyship.montecarlo.MonteCarloResult.table`; parameters without a suffix).
-_MC_QUANTITY = {"current": "speed", "disturbance_force": "force", "mass": "mass"}
-_SI_SUFFIX = {"speed": "_m_s", "force": "_N"}
+_SI_SUFFIX = {"speed": "_m_s", "force": "_N", "mass": "_kg"}
 
 
 def _in_file_units(cols: dict, units: _Units) -> dict:
@@ -643,9 +642,6 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
         for q, suffix in _SI_SUFFIX.items():
             if name.endswith(suffix):
                 quantity, base = q, name[: -len(suffix)]
-        stem = name.removesuffix("_low").removesuffix("_high")
-        if quantity is None and stem in _MC_QUANTITY:
-            quantity = _MC_QUANTITY[stem]
         if quantity is None or units.si(quantity):
             out[name] = value
             continue

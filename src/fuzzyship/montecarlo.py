@@ -55,7 +55,7 @@ from .controllers import SpeedFeedback
 from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, check_real, join
 from .programme import Programme, kept_corners, shaft_speed_argument
 from .simulate import Lines, check_times, simulate
-from .uncertainty import KEYS, Uncertainty, check_keys
+from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
 __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS"]
 
@@ -189,14 +189,19 @@ class MonteCarloResult:
         return dataclasses.replace(self, **done)
 
     def table(self) -> dict:
-        """The per-scenario columns, in order: ``scenario``, the :attr:`inputs`, final,
-        minimum and maximum of each line (``final_nominal_m_s``, ...,
-        ``max_upper_m_s``), ``numerical_margin_m_s`` and ``ok``. Values are the arrays
-        themselves (dask arrays for a lazy result)."""
+        """The per-scenario columns, in order: ``scenario``, the :attr:`inputs` (their
+        names with their SI units: ``u0_m_s``, ``thrust_N``, ``mass_kg``,
+        ``current_low_m_s``; factors bare, ``resistance_factor``), final, minimum and
+        maximum of each line (``final_nominal_m_s``, ..., ``max_upper_m_s``),
+        ``numerical_margin_m_s`` and ``ok``. Values are the arrays themselves (dask
+        arrays for a lazy result)."""
         units = {"u0": "u0_m_s", "thrust": "thrust_N", "shaft_speed": "shaft_speed_rev_s"}
         cols = {"scenario": np.arange(self.n)}
         for key, value in self.inputs.items():
-            cols[units.get(key, key)] = value
+            # an interval parameter's name carries its SI unit too (mass_kg, mass_low_kg)
+            stem = key.removesuffix("_low").removesuffix("_high")
+            suffix = _SI_SUFFIX.get(QUANTITIES.get(stem), "")
+            cols[units.get(key, key + suffix)] = value
         for what in ("final", "minimum", "maximum"):
             lines = getattr(self, what)
             if lines is None:
@@ -221,6 +226,11 @@ class MonteCarloResult:
         from .plot import plot_final_histogram
 
         return plot_final_histogram(self.compute(), ax=ax, **kwargs)
+
+
+#: The SI unit of each quantity of :data:`fuzzyship.uncertainty.QUANTITIES`, as a
+#: column name's suffix.
+_SI_SUFFIX = {"mass": "_kg", "force": "_N", "speed": "_m_s"}
 
 
 # -- optional packages -------------------------------------------------------------------
