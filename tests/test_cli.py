@@ -1027,3 +1027,16 @@ def test_a_programme_without_duration_runs_as_long_as_the_longest_manoeuvre(caps
     assert "note: no --duration: 30 s, the longest of the manoeuvres" in err
     with (tmp_path / "out" / "simulation.csv").open() as fh:
         assert float(list(csv.DictReader(fh))[-1]["t_s"]) == 30.0
+
+
+def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
+    # a new user's review: the container ship's mass in kg under units: {mass: tonnes}
+    # loaded as 2.2e10 kg without a word
+    data = {**SMALL, "units": {"mass": "tonnes"}, "mass": 1e6}  # 1e6 kg meant, 1e9 kg read
+    code, _, err = run(capsys, "check", write(tmp_path, data))
+    assert code == EXIT_OK
+    assert re.search(r"note: the time constant m/R'\(u\) at the top speed is 9.\d+e\+05 s "
+                     r"\(2\d\d h\), outside the 0.01-36000 s of ships and models: is mass "
+                     r"given in tonnes, the file's mass unit\?", err), err
+    _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
+    assert "note:" not in err

@@ -189,6 +189,11 @@ def _operating_speeds(model):
     return speeds, shares
 
 
+#: Time constants ``m / R'(u)`` [s] at a model's top speed, beyond which ``check`` asks
+#: about the mass's unit: a VLCC's is about 600 s, a model boat's a few seconds.
+_TIME_CONSTANTS = (0.01, 36_000.0)
+
+
 def cmd_check(args) -> int:
     """``fuzzyship check``: validate a config and print its law, rules and bands."""
     from .membership import params_in_unit
@@ -207,6 +212,16 @@ def cmd_check(args) -> int:
         range_text = f"[{lo / s:.6g}, {hi / s:.6g}] {sn} (= [{lo:.6g}, {hi:.6g}] m/s)"
     print(f"total mass {units.value('mass', model.total_mass)}, speed range {range_text}, "
           f"tolerance {units.value('speed', model.tolerance, 'g')}")
+    # a mass in kg under 'units: {mass: tonnes}' (or the reverse) loads without a word
+    slope = float(model.resistance_derivative(hi)) if hi > 0 else 0.0
+    if slope > 0:
+        tau = model.total_mass / slope
+        if not _TIME_CONSTANTS[0] <= tau <= _TIME_CONSTANTS[1]:
+            mass_unit = loaded.units.get("mass", "kg")
+            print(f"note: the time constant m/R'(u) at the top speed is {tau:.3g} s "
+                  f"({tau / 3600:.3g} h), outside the {_TIME_CONSTANTS[0]:g}-"
+                  f"{_TIME_CONSTANTS[1]:g} s of ships and models: is mass given in "
+                  f"{mass_unit}, the file's mass unit?", file=sys.stderr)
     for line in _law_lines(model.curve, units):
         print(line)
     # R(u) at a few speeds, in both units: a coefficient converted by hand shows here
