@@ -76,6 +76,14 @@ def test_final_and_summary_agree_with_all(ship):
                            "\\(which keeps .final, .minimum and .maximum\\)"):
             getattr(summary, name)
     assert "outputs='final', scenarios=50, times=401 over [0, 800] s" in repr(final)
+    # a maintainer's review: hasattr and getattr with a default must answer, not raise
+    assert not hasattr(summary, "nominal") and getattr(final, "lower", None) is None
+    # and a result built by hand, with no final, still has a repr
+    from fuzzyship.simulate import SimulationResult
+
+    one = SimulationResult(t, full.nominal[0], full.lower[0], full.upper[0], full.band, None,
+                           (), full.numerical_margin[0], ship)
+    assert "outputs='all', scenarios=1, times=401" in repr(one)
     # the same clocks: identical unwidened speeds, and a margin at least as wide
     assert_array_equal(final.final.nominal, full.nominal[:, -1])
     assert_array_equal(summary.final.nominal, full.nominal[:, -1])

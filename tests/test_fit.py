@@ -419,7 +419,7 @@ BAD_CALLS = [
     ("propeller-type", lambda: fit_trial(T, U, shaft_speed=np.full(20, 1.0), propeller="MSS"),
      r"propeller must be a Propeller, got 'MSS'"),
     ("rpm-as-rev-per-s", lambda: fit_trial(T, U, shaft_speed=np.full(20, 60.0), propeller=PROP),
-     r"shaft speed \[0\] = 60.0 rev/s \(3600.0 rpm\) exceeds .* max_shaft_speed"),
+     r"shaft speed \[0\] = 60.0 rev/s \(3600.0 rpm\) exceeds max_shaft_speed.*not rpm"),
     ("law", lambda: fit_trial(T, U, thrust=F, law="quadratc"),
      r"unknown law 'quadratc' \(did you mean 'quadratic'\?\); allowed: 'power', 'quadratic'"),
     ("degree-missing", lambda: fit_trial(T, U, thrust=F, law="polynomial"),

@@ -408,3 +408,14 @@ def test_a_table_reference_that_leaves_the_table_is_refused():
         res = model.simulate(3e6, t, 12.0)  # without the reference: reported, no NaN
     assert not res.ok
     assert np.all(np.isfinite(res.upper)) and np.all(np.isfinite(res.lower))
+
+
+def test_the_package_imports_without_docstrings():
+    # a maintainer's review: SurgeModel.simulate's docstring, copied from simulate's on
+    # import, made `python -OO -c "import fuzzyship"` fail
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-OO", "-c", "import fuzzyship"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr

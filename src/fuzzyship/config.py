@@ -297,19 +297,6 @@ def _duplicate_place(text, mapping_mark, key):
         elif isinstance(node, SequenceNode):
             stack.extend((v, f"{path}[{i}]") for i, v in enumerate(node.value))
     return key, None
-    stack = [_compose(text)]
-    while stack:
-        node = stack.pop()
-        if isinstance(node, MappingNode):
-            if (node.start_mark.line, node.start_mark.column) == (mapping_mark.line,
-                                                                  mapping_mark.column):
-                for k, _ in node.value:
-                    if isinstance(k, ScalarNode) and k.value == key:
-                        return k.start_mark.line + 1
-            stack.extend(v for _, v in node.value)
-        elif isinstance(node, SequenceNode):
-            stack.extend(node.value)
-    return None
 
 
 def _read_text(path, ctx: _Context) -> str:

@@ -470,6 +470,12 @@ class _Setup:
         # an episode starts where every line holds: a start beyond one line's shifted
         # range would end the episode at its first step with an exit
         self.start_range = (lo + float(shifts.max()), hi + float(shifts.min()))
+        if self.start_range[0] > self.start_range[1]:
+            raise ParameterError(
+                f"the model's current interval is {float(shifts.max() - shifts.min())!r} m/s "
+                f"wide, wider than speed_range {[lo, hi]} m/s: no start speed keeps the "
+                "speed through the water in the range under every current, so no episode "
+                "can start; narrow the current interval or widen the range")
         if u0 is None:  # at rest, or the nearest speed every line holds
             self.u0 = ("const", min(max(0.0, self.start_range[0]), self.start_range[1]))
         self.check_start("u0", self.u0)
@@ -624,11 +630,11 @@ _SHARED_DOC = """
         default, adds no cap of its own. The default exit penalty then still counts the
         steps left against 1000: give ``exit_penalty`` for another horizon.
     u0 : float or (low, high), optional
-        Initial speed [m/s] of every line, or a range drawn per episode. Default: 0
-        (the end of the range nearest to 0 if 0 is outside). Under a current interval
-        ``(c_lo, c_hi)`` of the model's uncertainty it must lie in
+        Initial speed [m/s] of every line, or a range drawn per episode. Under a current
+        interval ``(c_lo, c_hi)`` of the model's uncertainty it must lie in
         ``[lo + c_hi, hi + c_lo]``, where every current keeps the speed through the water
-        in ``speed_range = (lo, hi)``.
+        in ``speed_range = (lo, hi)``. Default: 0, or the end of that interval nearest to
+        0 if 0 is outside it.
     action_bounds : (float, float), optional
         The action box [N or rev/s]; default :func:`default_action_bounds`. Actions
         are clipped to it. Shaft-speed bounds must lie within the propeller's

@@ -31,6 +31,7 @@ c_k    odd-polynomial coefficients, ``R = sum c_k u|u|^(k-1)``  [N (s/m)^k]
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 from collections.abc import Callable
@@ -45,8 +46,8 @@ from .propulsion import (
     RPM_DEPRECATED,
     Propeller,
     net_thrust_kernel,
-    rev_per_s_to_rpm,
     rpm_to_rev_per_s,
+    within_max_shaft_speed,
 )
 
 __all__ = [
@@ -938,15 +939,13 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
             raise ParameterError(f"propeller must be a Propeller, got {propeller!r}")
         nmax = propeller.max_shaft_speed
         for i, r in enumerate(runs):
-            if r.uses_propeller and nmax is not None and np.any(np.abs(r.shaft_speed) > nmax):
-                k = int(np.argmax(np.abs(r.shaft_speed) > nmax))
-                n = float(r.shaft_speed[k])
-                raise ParameterError(
-                    f"run {i} ({r.name or 'unnamed'}): shaft speed [{k}] = {n!r} rev/s "
-                    f"({rev_per_s_to_rpm(n)!r} rpm) exceeds the propeller's max_shaft_speed = "
-                    f"{nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); shaft_speed is in "
-                    "rev/s, not rpm"
-                )
+            if r.uses_propeller:
+                k = int(np.argmax(np.abs(r.shaft_speed)))
+                shaft = within_max_shaft_speed(
+                    r.shaft_speed, nmax, f"run {i} ({r.name or 'unnamed'}): shaft speed [{k}] =",
+                    ParameterError)
+                if shaft is not r.shaft_speed:  # round-off at the limit: the limit
+                    runs[i] = dataclasses.replace(r, shaft_speed=shaft)
     if mass is None and not any(
             np.any(r.shaft_speed != 0) if r.uses_propeller else np.any(r.thrust != 0)
             for r in runs):

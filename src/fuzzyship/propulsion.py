@@ -414,7 +414,8 @@ class Propeller:
         Raises
         ------
         DomainError
-            If ``|n|`` exceeds :attr:`max_shaft_speed`.
+            If ``|n|`` exceeds :attr:`max_shaft_speed` by more than
+            :data:`SHAFT_SPEED_SLACK` of it (within that, ``n`` is taken as the limit).
         """
         return self._forces(u, n)[0]
 
@@ -491,7 +492,7 @@ class Propeller:
         DomainError
             If no shaft speed of that sign gives the thrust (only possible for a
             ``K_T`` of degree >= 2), or if the one found exceeds
-            :attr:`max_shaft_speed`.
+            :attr:`max_shaft_speed` by more than :data:`SHAFT_SPEED_SLACK` of it.
 
         Notes
         -----
@@ -531,8 +532,9 @@ class Propeller:
                 )
         nmax = self.max_shaft_speed
         if nmax is not None:
-            # a thrust made at exactly +-nmax may invert to a hair beyond it
-            n = np.where(np.abs(n) <= nmax * (1.0 + 1e-12), np.clip(n, -nmax, nmax), n)
+            # a thrust made at +-nmax (an optimiser's, a hair beyond) may invert beyond it
+            n = np.where(np.abs(n) <= nmax * (1.0 + SHAFT_SPEED_SLACK), np.clip(n, -nmax, nmax),
+                         n)
         if nmax is not None and np.any(np.abs(n) > nmax):
             k = np.unravel_index(int(np.argmax(np.abs(n) > nmax)), n.shape) if n.ndim else ()
             raise DomainError(
@@ -586,7 +588,8 @@ class Propeller:
         ------
         ParameterError
             If ``n_of_t`` is neither a finite real number nor a callable, or is a
-            constant with ``|n| > max_shaft_speed`` (often rpm passed as rev/s).
+            constant with ``|n|`` beyond ``max_shaft_speed`` by more than
+            :data:`SHAFT_SPEED_SLACK` of it (often rpm passed as rev/s).
 
         Notes
         -----

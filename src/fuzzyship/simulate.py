@@ -58,9 +58,9 @@ from .errors import (
 from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, current_interval_reason, line_rows
 
-__all__ = ["simulate", "SimulationResult", "DomainExit", "Lines", "reference_speed",
-           "nominal_only", "run_lines", "checked_force", "raised_error", "STEP_RATE", "RTOL",
-           "ATOL", "MARGIN_SAFETY", "MAX_STEPS", "OUTPUTS", "check_times"]
+__all__ = ["simulate", "SimulationResult", "TrajectoriesNotKept", "DomainExit", "Lines",
+           "reference_speed", "nominal_only", "run_lines", "checked_force", "raised_error",
+           "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY", "MAX_STEPS", "OUTPUTS", "check_times"]
 
 # the integrator's settings live with it, in fuzzyship.engine
 STEP_RATE, RTOL, ATOL = engine.STEP_RATE, engine.RTOL, engine.ATOL
@@ -78,9 +78,16 @@ class Lines(NamedTuple):
     upper: np.ndarray
 
 
+class TrajectoriesNotKept(ParameterError, AttributeError):
+    """A trajectory of a :class:`SimulationResult` that ``outputs="final"`` or
+    ``"summary"`` did not keep; an AttributeError too, so that ``hasattr`` and
+    ``getattr(result, "nominal", None)`` answer instead of raising."""
+
+
 class _Trajectory:
     """A trajectory field of :class:`SimulationResult`: where ``outputs`` kept none, its
-    access raises, naming what was kept, instead of handing back None."""
+    access raises :class:`TrajectoriesNotKept`, naming what was kept, instead of handing
+    back None."""
 
     def __set_name__(self, owner, name):
         self.name, self.slot = name, "_" + name
@@ -88,13 +95,20 @@ class _Trajectory:
     def __get__(self, obj, owner=None):
         if obj is None:  # the dataclass asks for a default: there is none
             raise AttributeError(self.name)
-        value = obj.__dict__[self.slot]
+        value = _stored(obj, self.name)
         if value is None:
             obj.require_trajectories(self.name)
         return value
 
     def __set__(self, obj, value):
         obj.__dict__[self.slot] = value
+
+
+def _stored(result, name):
+    """The trajectory ``name`` as stored: under ``_name``, or under ``name`` in a result
+    pickled before the trajectories became :class:`_Trajectory` fields."""
+    stored = result.__dict__
+    return stored[f"_{name}"] if f"_{name}" in stored else stored.get(name)
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -104,9 +118,10 @@ class SimulationResult:
     Arrays have shape ``(len(t),)`` for a scalar ``u0`` and ``(n, len(t))`` for
     ``u0`` of shape ``(n,)``. With ``outputs="final"`` or ``"summary"`` no trajectory
     is kept: :attr:`nominal`, :attr:`lower` and :attr:`upper` raise a
-    :class:`~fuzzyship.errors.ParameterError` that says so (:attr:`has_trajectories`
-    is False), and :attr:`final` (with :attr:`minimum`, :attr:`maximum`) holds one
-    value per scenario.
+    :class:`TrajectoriesNotKept` (a :class:`~fuzzyship.errors.ParameterError` and an
+    AttributeError) that says so, :attr:`has_trajectories` is False, and :attr:`final`
+    (with :attr:`minimum`, :attr:`maximum`) holds one value per scenario;
+    ``dataclasses.replace`` and ``asdict`` then need ``outputs="all"``.
 
     Attributes
     ----------
@@ -184,7 +199,7 @@ class SimulationResult:
         """Raise a :class:`~fuzzyship.errors.ParameterError` naming ``what`` when the
         result has no trajectories (``outputs='summary'`` or ``'final'``)."""
         if not self.has_trajectories:
-            raise ParameterError(
+            raise TrajectoriesNotKept(
                 f"{what} needs the trajectories: run simulate(..., outputs='all'), not "
                 f"outputs={self.outputs!r} (which keeps .final"
                 + (", .minimum and .maximum)" if self.outputs == "summary" else ")")
@@ -193,10 +208,13 @@ class SimulationResult:
     @property
     def has_trajectories(self) -> bool:
         """False with ``outputs="final"`` or ``"summary"``: no speeds over :attr:`t`."""
-        return self.__dict__["_nominal"] is not None
+        return _stored(self, "nominal") is not None
 
     def __repr__(self):
-        n = 1 if np.ndim(self.final.nominal) == 0 else np.shape(self.final.nominal)[0]
+        # one value per scenario in final; a hand-built result may have trajectories only
+        per_scenario = (self.final.nominal if self.final is not None
+                        else np.asarray(_stored(self, "nominal"))[..., -1])
+        n = int(np.size(per_scenario))
         t = np.asarray(self.t)
         return (f"SimulationResult(outputs={self.outputs!r}, scenarios={n}, times={t.size} "
                 f"over [{float(t[0]):g}, {float(t[-1]):g}] s, ok={self.ok}, "
@@ -1200,9 +1218,10 @@ def _method_signature():
     method = SurgeModel.simulate
     method.__signature__ = signature.replace(
         parameters=[first, *list(signature.parameters.values())[1:]])
-    method.__doc__ = simulate.__doc__.replace("    model : SurgeModel\n", "", 1).replace(
-        "Simulate the surge model:", "Simulate this model (:func:`fuzzyship.simulate.simulate`):",
-        1)
+    if simulate.__doc__:  # python -OO strips docstrings
+        method.__doc__ = simulate.__doc__.replace("    model : SurgeModel\n", "", 1).replace(
+            "Simulate the surge model:",
+            "Simulate this model (:func:`fuzzyship.simulate.simulate`):", 1)
 
 
 _method_signature()
