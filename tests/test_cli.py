@@ -1040,3 +1040,35 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
                      r"given in tonnes, the file's mass unit\?", err), err
     _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
     assert "note:" not in err
+
+
+def test_fit_reads_bare_columns_in_the_files_units(capsys, tmp_path):
+    # a units review: runs logged as 'u' (knots) and 'thrust' (kN) beside a knots/kN
+    # config were read as m/s and N, and the fit wrote the ship in the wrong units as a
+    # success; they now take the file's units, and a mass far off the file's is refused
+    import numpy as np
+
+    from fuzzyship.records import read_trial
+
+    source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    bare = []
+    for path in thrust_records(tmp_path):  # columns u_kn and thrust_kN: strip the units
+        text = path.read_text().replace("u_kn", "u").replace("thrust_kN", "thrust")
+        bare.append(tmp_path / f"bare_{path.name}")
+        bare[-1].write_text(text)
+    code, out, err = run(capsys, "fit", *bare, "--config", source, "-o", tmp_path / "f.yaml")
+    assert code == EXIT_OK, err
+    fitted = load_model(tmp_path / "f.yaml")
+    assert abs(fitted.total_mass / 1000.0 - 1.0) < 0.02  # 1000 kg, as the runs were made
+    assert abs(float(fitted.curve(3.0)) / (50.0 * 9.0) - 1.0) < 0.02
+    # the same runs declared in m/s and N by their names: a mass far off, refused
+    for path in bare:
+        run_ = read_trial(path, units={"u": "kn", "thrust": "kN"})
+        rows = zip(run_.time, run_.speed / 0.514444, run_.thrust / 1000.0, strict=True)
+        path.write_text("t,u_m/s,thrust_N\n" + "\n".join(
+            f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in rows))
+    code, _, err = run(capsys, "fit", *bare, "--config", source, "-o", tmp_path / "g.yaml")
+    assert code == EXIT_INPUT and not (tmp_path / "g.yaml").exists()
+    assert "times the file's 1 tonnes (= 1000 kg) (mass + added_mass), nothing was written: " \
+           "check the runs' units" in err
+    assert np.isfinite(fitted.total_mass)

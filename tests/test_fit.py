@@ -342,8 +342,6 @@ CSV_CASES = [
      ["column 'thrust_kn'", "did you mean 'kN'"]),
     ("duplicate", "t,u,u_kn,thrust\n0,0,0,1\n1,1,1,1\n2,2,2,1\n", None,
      ["column 'u_kn'", "second 'u' column", "the first is 'u'"]),
-    ("unit-twice", "t,u_kn,thrust\n0,0,1\n1,1,1\n2,2,1\n", {"u": "m/s"},
-     ["column 'u_kn'", "units= says 'm/s'"]),
     ("non-numeric", "t,u,thrust\n0,0,1\n1,fast,1\n2,2,1\n", None,
      ["column 'u'", "line 3", "'fast' is not a number"]),
     ("empty-cell", "t,u,thrust\n0,0,1\n1,,1\n2,2,1\n", None, ["column 'u'", "line 3", "empty"]),
@@ -515,3 +513,15 @@ def test_data_that_determine_nothing_are_not_a_success():
     assert not fit.success
     assert "the data do not determine the mass (" in fit.message
     assert "standard errors above 50%" in fit.message
+
+
+def test_a_column_with_a_unit_keeps_it_whatever_units_says(tmp_path):
+    # units= is for bare names: fuzzyship fit passes its config's units for them, and a
+    # run that names its own (u_kn) was refused as declared twice
+    from fuzzyship.records import read_trial
+
+    path = tmp_path / "run.csv"
+    path.write_text("t,u_kn,thrust\n0,0,1\n1,1,1\n2,2,1\n")
+    run = read_trial(path, units={"u": "m/s", "thrust": "kN"})
+    assert run.speed[1] == pytest.approx(1852.0 / 3600.0)  # knots, from its name
+    assert run.thrust[1] == 1000.0  # the bare name, in units='s kN

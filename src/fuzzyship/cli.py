@@ -799,6 +799,21 @@ def _check_output_file(option: str, path: Path, force: bool):
         raise FuzzyshipError(f"{option} {path}: the folder {path.parent} does not exist")
 
 
+def _check_fitted_mass(fitted: float, model, units, bare: dict) -> None:
+    """Refuse a fitted total mass [kg] beyond ``MASS_SLIP`` times the file's, a unit slip
+    in the runs' columns, before anything is written."""
+    from .uncertainty import MASS_SLIP
+
+    ratio = fitted / model.total_mass
+    if not 1.0 / MASS_SLIP <= ratio <= MASS_SLIP:
+        raise FuzzyshipError(
+            f"the fitted total mass {units.value('mass', fitted)} is {ratio:.3g} times the "
+            f"file's {units.value('mass', model.total_mass)} (mass + added_mass), nothing "
+            f"was written: check the runs' units (a column named u or thrust is read in the "
+            f"file's {bare['u']} and {bare['thrust']}; name it u_m/s or thrust_N, say, to "
+            "give its own); if the file's mass is a placeholder, correct it there")
+
+
 def _given_mass(value, model, units) -> float:
     """``fit --mass`` in the file's mass unit, as total mass [kg], checked against the
     file's total mass: a mass a thousand times too light made the fit's ODE so stiff
@@ -849,7 +864,10 @@ def cmd_fit(args) -> int:
     loaded = _load(args.config)
     model = loaded.model
     mass = None if args.mass is None else _given_mass(args.mass, model, _Units(loaded.units))
-    runs = read_trials(args.runs)
+    # a bare column (u, thrust) is in the file's units: a knots file's runs in m/s
+    # were read as m/s, and the fit wrote the right ship in the wrong unit
+    bare = {"u": loaded.units["speed"], "thrust": loaded.units["force"]}
+    runs = read_trials(args.runs, units=bare)
     if model.propeller is None:
         with_rpm = [r.name for r in runs if r.uses_propeller]
         if with_rpm:
@@ -866,6 +884,8 @@ def cmd_fit(args) -> int:
     finally:
         progress.close()
 
+    if fit.success and mass is None:
+        _check_fitted_mass(fit.mass, model, _Units(loaded.units), bare)
     # the files first, so that a closed stdout (`| head`) cannot lose them
     written = []
     if fit.success:
@@ -1064,8 +1084,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "config with the fitted resistance and mass (in the file's units, "
                     "comments kept) and, with --plot, a figure of measured against fitted "
                     "speed.")
-    p.add_argument("runs", nargs="+", metavar="RUN.csv", help="speed-trial records, one run "
-                                                              "per file")
+    p.add_argument("runs", nargs="+", metavar="RUN.csv",
+                   help="speed-trial records, one run per file; a column without a unit in "
+                        "its name (u, thrust) is in the config's units")
     p.add_argument("--config", required=True, metavar="SHIP.yaml",
                    help="the ship's YAML config: its propeller drives rpm runs, and it is "
                         "the file rewritten with the fit (required)")

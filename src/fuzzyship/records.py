@@ -24,17 +24,20 @@ A comma-separated file with one header line, then one line per sample::
 **Units are part of the column name**: ``<quantity>_<unit>``, with the unit names
 and factors of the YAML configs (:data:`fuzzyship.config.UNITS`):
 
-=========  ======================  =====================================
+=========  ======================  ==================================================
 quantity   bare name means         suffixes
-=========  ======================  =====================================
+=========  ======================  ==================================================
 ``t``      s                       ``t_s``
-``u``      m/s                     ``u_m/s``, ``u_knots``, ``u_kn``
-``thrust`` N                       ``thrust_N``, ``thrust_kN``
+``u``      m/s                     ``u_m/s``, ``u_knots`` (``u_kn``, ``u_knot``,
+                                   ``u_kt``), ``u_km/h``, ``u_mph``
+``thrust`` N                       ``thrust_N``, ``thrust_kN``, ``thrust_MN``
 ``rpm``    rev/min                 none: the name is the unit
-=========  ======================  =====================================
+=========  ======================  ==================================================
 
 A bare name means the unit in the table's second column, unless ``units=`` (a mapping
-such as ``{"u": "knots"}``) declares another; a column may not carry a unit both ways. Unit
+such as ``{"u": "knots"}``) declares another: ``units=`` is for bare names only, and a
+name with a unit keeps its own (``fuzzyship fit`` reads bare names in its config's
+units). Unit
 names are case-sensitive (``kn`` is knots, ``kN`` kilonewtons). A column named like a
 quantity with an unknown suffix (``u_fps``) is refused; any other column (``heading``,
 ``wind_speed``) is ignored. A comment line declaring units (``# units: ...``) is
@@ -151,10 +154,6 @@ def _parse_header(cells, path, line, units):
                     f"allowed suffixes: {join(f'{base}_{u}' for u in table)} (rename the "
                     f"column if it is not the {_MEANING[base]})",
                     file=path, column=name, line=line)
-            if base in units and units[base] != unit:
-                raise RecordError(f"carries the unit {unit!r} in its name, but units= says "
-                                  f"{units[base]!r}; declare it one way", file=path,
-                                  column=name, line=line)
         if base in found:
             raise RecordError(f"is a second {base!r} column ({_MEANING[base]}; the first is "
                               f"{found[base][1]!r}); keep one", file=path, column=name,
@@ -178,9 +177,9 @@ def _parse_header(cells, path, line, units):
         hint = next((h for h in (did_you_mean(n, ["thrust", "thrust_N", "thrust_kN", "rpm"])
                                  for n in names) if h), "")
         raise RecordError(
-            f"needs a 'thrust' column ('thrust' [N], 'thrust_N' or 'thrust_kN') or an 'rpm' "
-            f"column [rev/min]; the header has {join(names, 'and')}{hint}", file=path,
-            line=line)
+            f"needs a 'thrust' column ('thrust' [N], 'thrust_N', 'thrust_kN' or 'thrust_MN') "
+            f"or an 'rpm' column [rev/min]; the header has {join(names, 'and')}{hint}",
+            file=path, line=line)
     return found
 
 
