@@ -525,3 +525,14 @@ def test_a_column_with_a_unit_keeps_it_whatever_units_says(tmp_path):
     run = read_trial(path, units={"u": "m/s", "thrust": "kN"})
     assert run.speed[1] == pytest.approx(1852.0 / 3600.0)  # knots, from its name
     assert run.thrust[1] == 1000.0  # the bare name, in units='s kN
+
+
+def test_an_exponent_on_its_bound_is_not_a_success():
+    # a units review: a mass 7.5 times too light drove the exponent to 6 with a residual
+    # of 1.3 m/s against 0.02 m/s of noise, and the fit said success
+    fit = fit_trial(boat_runs(), mass=8.0 * BOAT_MASS, u0="fit")  # far too heavy: 0.5
+    assert fit.parameters["exponent"] == pytest.approx(0.5)
+    assert not fit.success
+    assert "no hull's exponent is 0.5 or 6: the power law cannot follow these data" \
+        in fit.message
+    assert fit_trial(boat_runs(), mass=BOAT_MASS, u0="fit").success  # the right mass

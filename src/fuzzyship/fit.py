@@ -337,8 +337,8 @@ class TrialFit:
         True if the optimiser converged, the Jacobian has full rank and the data
         determine the ship: the fitted mass, and the resistance at the 10th, 50th and
         90th percentiles of the recorded speeds, each have a standard error of at most
-        :data:`MAX_RELATIVE_ERROR` (50 %) of their value. :attr:`message` names what
-        fails.
+        :data:`MAX_RELATIVE_ERROR` (50 %) of their value, and a power law's exponent is
+        not on a bound (0.5 or 6). :attr:`message` names what fails.
     message : str
         The optimiser's message, and a note on any parameter not identified.
     nfev : int
@@ -1057,6 +1057,12 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
     if active:
         message += (f"; {join(active)} ended on a bound, where the linearised interval "
                     "does not hold")
+    # a coefficient at 0 is a term the data do not need; an exponent at its bound is
+    # a law that cannot follow the data (a mass 7.5 times too light ended at 6)
+    exponent_bound = law == "power" and "exponent" in active
+    if exponent_bound:
+        message += (" (no hull's exponent is 0.5 or 6: the power law cannot follow these "
+                    "data; check their units and the mass, or fit law='polynomial')")
     if problem.stiff_points:
         message += (f"; {problem.stiff_points} trial point(s) made a run's ODE too stiff to "
                     "follow and counted as misfits (check the mass's units, or the data)")
@@ -1088,7 +1094,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         run_residuals=tuple(per_run),
         degrees_of_freedom=int(dof),
         initial_speeds=tuple(float(v) for v in problem.initial_speeds(x)),
-        success=bool(sol.success) and full_rank and not loose,
+        success=bool(sol.success) and full_rank and not loose and not exponent_bound,
         message=message,
         nfev=int(sol.nfev),
         runs=tuple(problem.runs),
