@@ -672,4 +672,11 @@ def test_progress_shows_a_bar_and_still_calls_the_callback(capsys):
     assert calls and len(calls) == report.iterations
     assert report.after == plain[1].after  # the same search
     err = capsys.readouterr().err
-    assert "tune (resistance), Powell" in err and f"{report.iterations}it" in err
+    assert "tune (resistance), Powell iterations:" in err
+    # it closes at the real count, full, not stalled at 2/3
+    assert err.rstrip().split("\r")[-1].split("|")[2].startswith(
+        f" {report.iterations}/{report.iterations} ")
+    # a bad argument is refused before any bar is drawn
+    with pytest.raises(ParameterError, match="objective must be one of"):
+        fs.tune(ship, "sped", progress=True)
+    assert capsys.readouterr().err == ""

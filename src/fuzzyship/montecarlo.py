@@ -54,6 +54,7 @@ from .blend import TRAJECTORIES
 from .controllers import SpeedFeedback
 from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, check_real, join
 from .programme import Programme, kept_corners, shaft_speed_argument
+from .progress import progress_bar
 from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
@@ -254,20 +255,9 @@ def _is_dask(x) -> bool:
     return da is not None and isinstance(x, da.Array)
 
 
-class _NoBar:
-    def update(self, n):
-        pass
-
-    def close(self):
-        pass
-
 
 def _bar(progress, total):
-    if not progress:
-        return _NoBar()
-    tqdm = _require("tqdm")
-    return tqdm.tqdm(total=total, unit="scenario", unit_scale=True, desc="monte carlo",
-                     file=sys.stderr, dynamic_ncols=True)
+    return progress_bar(progress, total=total, desc="monte carlo", unit="scenario")
 
 
 # -- inputs ---------------------------------------------------------------------------

@@ -42,7 +42,6 @@ engine (:func:`fuzzyship.simulate.run_lines`), the same integrator as
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -55,6 +54,7 @@ from .membership import PARAM_ROLES, SHAPES, params_in_unit
 from .model import Regime, SurgeModel
 from .partition import reach, repair_nodes, rule_nodes, staggered_draft
 from .programme import Drive, as_drive
+from .progress import progress_bar
 from .simulate import reference_speed, run_lines
 
 __all__ = [
@@ -882,8 +882,9 @@ def tune(
         e.g. :data:`fuzzyship.config.KNOT` (default 1.0, m/s). Sigmoid slopes are
         rounded in its inverse.
     progress : bool
-        A tqdm bar on stderr that counts the Powell iterations and shows the best
-        objective so far (``callback`` is still called).
+        A tqdm bar on stderr (:func:`fuzzyship.progress.progress_bar`) that counts the
+        Powell iterations, at most ``maxiter`` per stage, and shows the best objective so
+        far (``callback`` is still called).
 
     Returns
     -------
@@ -891,25 +892,7 @@ def tune(
         Never worse than ``model`` in the objective.
     report : TuneReport
     """
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(desc=f"tune ({objective}), Powell", unit="it", file=sys.stderr,
-                   dynamic_ncols=True)
-
-        def tick(iteration, best_objective):
-            bar.update(1)
-            bar.set_postfix(objective=f"{best_objective:.4g}")
-            if callback is not None:
-                callback(iteration, best_objective)
-
-        try:
-            return tune(model, objective, free=free, tune_nodes=tune_nodes,
-                        manoeuvres=manoeuvres, steps=steps, maxiter=maxiter,
-                        max_evaluations=max_evaluations, callback=tick, min_gain=min_gain,
-                        round_rtol=round_rtol, round_speed_unit=round_speed_unit)
-        finally:
-            bar.close()
+    arguments = dict(locals())  # the parameters alone, for the call under a bar
     if objective not in OBJECTIVES:
         raise ParameterError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
@@ -928,6 +911,20 @@ def tune(
             and round_speed_unit > 0):
         raise ParameterError(f"round_speed_unit must be a speed > 0 [m/s], got "
                              f"{round_speed_unit!r}")
+    if progress:  # the same call under a bar, every argument passed on
+        bar = progress_bar(True, total=maxiter * (2 if tune_nodes else 1),
+                           desc=f"tune ({objective}), Powell iterations", unit="it")
+
+        def tick(iteration, best_objective):
+            bar.update(1)
+            bar.set_postfix(objective=f"{best_objective:.4g}")
+            if callback is not None:
+                callback(iteration, best_objective)
+
+        try:
+            return tune(**{**arguments, "callback": tick, "progress": False})
+        finally:
+            bar.close()
     by_default = free is None
     free = list(free) if free is not None else default_free(model)
     f_model = objective_function(model, objective, manoeuvres=manoeuvres, steps=steps)
