@@ -279,7 +279,8 @@ def test_as_curve_passes_curves_through_and_refuses_non_callables():
     pl = PowerLaw(1.0, 2.0)
     assert as_curve(pl) is pl
     assert isinstance(pl, ResistanceCurve)
-    with pytest.raises(ParameterError, match=r"curve must be a PowerLaw, .* got 3.5"):
+    with pytest.raises(ParameterError, match=r"curve must be a ResistanceCurve \(PowerLaw, "
+                                             r".* got 3.5"):
         as_curve(3.5)
     with pytest.raises(ParameterError, match=r"resistance must be callable, got 'R'"):
         CallableResistance("R")

@@ -630,7 +630,7 @@ def test_an_action_ten_times_beyond_the_box_is_warned_of_once(container):
     env = envs.SurgeSpeedEnv(container, action="shaft_speed", dt=1.0)
     env.reset(seed=0)
     with pytest.warns(UserWarning, match=r"action 120.0 rev/s is more than 10 times the "
-                                         r"action box .* is it in another unit"):
+                                         r"action box .* rpm given as rev/s\? divide by 60"):
         info = env.step(np.array([120.0]))[-1]
     assert info["action"] == env.action_space.high[0]  # clipped, as before
     with warnings.catch_warnings():

@@ -371,7 +371,8 @@ def test_non_increasing_callable(curve, interval, slope):
 
 
 def test_other_bad_arguments():
-    with pytest.raises(ParameterError, match=r"curve must be a PowerLaw, .* got 'y\*\*2'"):
+    with pytest.raises(ParameterError, match=r"curve must be a ResistanceCurve "
+                                             r"\(PowerLaw, .* got 'y\*\*2'"):
         linearize("y**2", 1.0, 4.0)
     with pytest.raises(DomainError, match=r"interval \[-1.0, 4.0\] m/s leaves the curve's domain"):
         linearize(HUMP_TABLE, -1.0, 4.0)

@@ -936,6 +936,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``fuzzyship`` argument parser with every sub-command."""
+    from .montecarlo import CHUNK_SIZE
     parser = _Parser(
         prog="fuzzyship",
         description="Takagi-Sugeno ship surge model with guaranteed secant/tangent speed bounds.",
@@ -1062,7 +1063,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "uniform on the lower half of the speed range)")
     p.add_argument("--duration", type=float, default=1000.0,
                    help="simulated time [s] (default: %(default)s)")
-    p.add_argument("--chunk-size", type=int, default=10_000,
+    p.add_argument("--chunk-size", type=int, default=CHUNK_SIZE,
                    help="scenarios per simulate call and per task on a cluster (default: "
                         "%(default)s)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,

@@ -720,11 +720,13 @@ def as_curve(curve) -> ResistanceCurve:
     if callable(curve):
         return CallableResistance(curve)
     hint = (" (coefficients of a polynomial R = sum c_k u|u|^(k-1): "
-            "fuzzyship.PolynomialResistance((c1, c2, ...)))"
+            "fuzzyship.PolynomialResistance((c1, c2, ...)); a table of speeds and "
+            "resistances: fuzzyship.TabulatedResistance(speeds, resistances))"
             if isinstance(curve, (tuple, list, np.ndarray)) else "")
     raise ParameterError(
-        f"curve must be a PowerLaw, PolynomialResistance, TabulatedResistance, "
-        f"HoltropMennen or callable R(u), got {curve!r}{hint}"
+        f"curve must be a ResistanceCurve (PowerLaw, PolynomialResistance, "
+        f"TabulatedResistance, HoltropMennen, Ittc57, CallableResistance) or a callable "
+        f"R(u), got {curve!r}{hint}"
     )
 
 

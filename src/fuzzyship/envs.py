@@ -401,6 +401,10 @@ def _check_reference_value(model, value, t):
     return r
 
 
+#: The unit of each kind of action.
+_ACTION_UNITS = {"thrust": "N", "shaft_speed": "rev/s", "rpm": "rev/min"}
+
+
 class _Setup:
     """The checked arguments both environments share (no state of an episode)."""
 
@@ -489,7 +493,7 @@ class _Setup:
             if self.action == "rpm":
                 low, high = rev_per_s_to_rpm(low), rev_per_s_to_rpm(high)
             return low, high
-        unit = {"thrust": "N", "shaft_speed": "rev/s", "rpm": "rev/min"}[self.action]
+        unit = _ACTION_UNITS[self.action]
         try:
             low, high = check_real("action_bounds", bounds)
             low, high = float(low), float(high)
@@ -542,12 +546,14 @@ class _Setup:
         a_lo, a_hi = self.bounds
         if not self.warned_units and np.any(np.abs(actions) > 10.0 * max(abs(a_lo), abs(a_hi))):
             self.warned_units = True
-            unit = {"thrust": "N", "shaft_speed": "rev/s", "rpm": "rev/min"}[self.action]
+            unit = _ACTION_UNITS[self.action]
             worst = float(actions[np.argmax(np.abs(actions))])
+            hint = ("rpm given as rev/s? divide by 60" if self.action == "shaft_speed"
+                    else "is it in another unit?")
             warnings.warn(
                 f"action {worst!r} {unit} is more than 10 times the action box [{a_lo!r}, "
-                f"{a_hi!r}] {unit}, and is clipped to it: is it in another unit (rpm for "
-                "rev/s, kN for N)? (said once per environment)", UserWarning, stacklevel=3)
+                f"{a_hi!r}] {unit}, and is clipped to it: {hint} (said once per "
+                "environment)", UserWarning, stacklevel=3)
         return np.clip(actions, a_lo, a_hi)
 
     def draw(self, spec, rng):

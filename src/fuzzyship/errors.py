@@ -312,9 +312,10 @@ def check_increasing(name: str, arr, *, error=ParameterError) -> None:
         )
 
 
-def join(items: Iterable[str], word: str = "or") -> str:
-    """``'a', 'b' or 'c'`` for error messages (``word="and"`` for all of them)."""
-    items = [repr(i) for i in items]
+def join(items: Iterable[str], word: str = "or", *, quote: bool = True) -> str:
+    """``'a', 'b' or 'c'`` for error messages (``word="and"`` for all of them;
+    ``quote=False`` for phrases, not names)."""
+    items = [repr(i) if quote else str(i) for i in items]
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + f" {word} " + items[-1]
 
 

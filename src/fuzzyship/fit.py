@@ -1068,9 +1068,9 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
                     "follow and counted as misfits (check the mass's units, or the data)")
     loose = _poorly_determined(problem, x, cov_x) if full_rank else []
     if loose:
-        listed = ", ".join(loose[:-1]) + " and " + loose[-1] if len(loose) > 1 else loose[0]
-        message += (f"; the data do not determine {listed} (standard errors above "
-                    f"{MAX_RELATIVE_ERROR:.0%} of the value): runs that accelerate or "
+        message += (f"; the data do not determine {join(loose, 'and', quote=False)} "
+                    f"(standard errors above {MAX_RELATIVE_ERROR:.0%} of the value): runs "
+                    "that accelerate or "
                     "decelerate across the speeds of interest, with the thrust or shaft "
                     "speed recorded, pin them down (check the data's columns and units)")
     per_run, row = [], 0

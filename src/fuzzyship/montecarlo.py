@@ -58,7 +58,8 @@ from .progress import progress_bar
 from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
-__all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS"]
+__all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS",
+           "CHUNK_SIZE"]
 
 #: How to install what the lazy and distributed paths need.
 SCALE_EXTRA = 'pip install "fuzzyship[scale]"'
@@ -228,6 +229,11 @@ class MonteCarloResult:
 
         return plot_final_histogram(self.compute(), ax=ax, **kwargs)
 
+
+#: Scenarios per chunk by default: 100,000 scenarios ran as fast in chunks of 10,000 as
+#: in one (10.2 against 11.0 s, container ship, 2-core EPYC), and the progress bar
+#: moves ten times.
+CHUNK_SIZE = 10_000
 
 #: The SI unit of each quantity of :data:`fuzzyship.uncertainty.QUANTITIES`, as a
 #: column name's suffix.
@@ -558,7 +564,7 @@ def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
 
 
 def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
-                outputs="summary", chunk_size=10_000, client=None, progress=False,
+                outputs="summary", chunk_size=None, client=None, progress=False,
                 rpm=None) -> MonteCarloResult:
     """Run ``n`` scenarios of ``model``, each with its own inputs and guaranteed bounds.
 
@@ -589,12 +595,10 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
         given must lie inside them.
     outputs : {'summary', 'final'}
         Final value, minimum and maximum of each line, or the final value only.
-    chunk_size : int
-        Scenarios per :func:`~fuzzyship.simulate.simulate` call (and per dask task).
-        A chunk needs about 1 kB per scenario while it runs; the result keeps 160
-        bytes per scenario. The progress bar moves once per chunk. The default, 10,000,
-        ran 100,000 scenarios as fast as chunks of 100,000 did (10.2 against 11.0 s,
-        container ship, 2-core EPYC).
+    chunk_size : int, optional
+        Scenarios per :func:`~fuzzyship.simulate.simulate` call (and per dask task);
+        default :data:`CHUNK_SIZE`. A chunk needs about 1 kB per scenario while it runs;
+        the result keeps 160 bytes per scenario. The progress bar moves once per chunk.
     client : dask.distributed.Client, optional
         Run the chunks on its workers.
     progress : bool
@@ -628,6 +632,8 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
             f"outputs must be 'summary' or 'final' for monte_carlo, got {outputs!r} (for "
             "every output time run fuzzyship.simulate on fewer scenarios)"
         )
+    if chunk_size is None:
+        chunk_size = CHUNK_SIZE
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) \
             or chunk_size < 1:
         raise ParameterError(f"chunk_size must be a positive integer, got {chunk_size!r}")

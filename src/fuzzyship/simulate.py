@@ -815,7 +815,9 @@ def _prepare(model, thrust, t, u0, shaft_speed, current=None):
         try:
             model.check_speed(water, "u0 - current")
         except DomainError as exc:
-            if model.speed_range[0] < 0.0 or not np.any(water < 0.0):
+            lo, hi = model.speed_range
+            reported = float(water[(water < lo) | (water > hi)].ravel()[0])  # as named
+            if not reported < 0.0 <= lo:
                 raise
             raise DomainError(
                 f"{exc}: the speed through the water u - current is negative there, and the "
