@@ -87,6 +87,11 @@ def test_a_misspelt_option_gets_its_commands_usage_and_the_closest_option(capsys
                                  "120 (did you mean '--rpm'?)")
     _, _, err = run(capsys, "simulate", str(PAPER), "--bogus")
     assert err.rstrip().endswith("unrecognized arguments: --bogus")  # nothing close
+    # one given before the command is the top level's (a maintainer's review)
+    _, _, err = run(capsys, "--vresion", "simulate", str(PAPER))
+    assert err.startswith("usage: fuzzyship [-h]")
+    assert err.rstrip().endswith("fuzzyship: error: unrecognized arguments: --vresion (did "
+                                 "you mean '--version'?)")
 
 
 def test_a_first_run_says_that_it_compiles_the_engine(capsys, monkeypatch, tmp_path):

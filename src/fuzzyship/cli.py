@@ -929,9 +929,15 @@ class _Parser(argparse.ArgumentParser):
 
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("allow_abbrev", False)
+        self.option_names = []  # every --option, for the closest one to a typo
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(
             r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$")
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        self.option_names.extend(action.option_strings)
+        return action
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -1164,13 +1170,14 @@ def main(argv=None) -> int:
     parser = build_parser()
     try:
         args, unknown = parser.parse_known_args(argv)
-        if unknown:  # in the command's own usage, with the closest option
-            command = parser.commands[args.command]
-            options = [s for action in command._actions for s in action.option_strings]
+        if unknown:  # in the usage of the parser it was given to, with the closest option
+            given = [str(a) for a in (sys.argv[1:] if argv is None else argv)]
+            head = given[:given.index(args.command)] if args.command in given else []
+            where = parser if unknown[0] in head else parser.commands[args.command]
             first = next((u for u in unknown if u.startswith("--")), None)
-            hint = "" if first is None else did_you_mean(first.split("=")[0], options,
-                                                         cutoff=0.7)
-            command.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
+            hint = "" if first is None else did_you_mean(first.split("=")[0],
+                                                         where.option_names, cutoff=0.7)
+            where.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
         if args.command in _COMPILING and _engine_is_cold():
             print("fuzzyship: compiling the simulation engine, once per installation "
                   "(15-30 s; later runs load it from numba's cache)", file=sys.stderr)
