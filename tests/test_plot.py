@@ -620,8 +620,12 @@ def test_a_reused_renderer_draws_what_a_new_one_draws():
         (episode(1.5, 50), {}),
     ]
     reused = EpisodeRenderer()
+    kept = []
     for args, kwargs in frames:
         assert np.array_equal(reused(*args, **kwargs), EpisodeRenderer()(*args, **kwargs))
+        kept.append(reused.figure.axes[0])
+    # the same axes while the panels stay three, new ones when they change
+    assert kept[0] is kept[1] is kept[2] and kept[3] is not kept[2] and kept[4] is kept[3]
 
 
 def test_a_batchs_plot_names_its_scenario():
@@ -635,6 +639,15 @@ def test_a_batchs_plot_names_its_scenario():
     assert art["axes"][0].get_title() == "scenario 2 of 3 (0-based)"
     one = plot.plot_simulation(ship.simulate(1e6, t, 0.0), plt.figure().subplots(2, 1))
     assert one["axes"][0].get_title() == ""
+    # several on one Axes are listed (a maintainer's review); a caller's title is kept
+    shared = plt.figure().subplots()
+    for i in (0, 2):
+        plot.plot_simulation(batch, shared, scenario=i)
+    assert shared.get_title() == "scenarios 0, 2 of 3 (0-based)"
+    titled = plt.figure().subplots()
+    titled.set_title("mine")
+    plot.plot_simulation(batch, titled, scenario=1)
+    assert titled.get_title() == "mine"
     plt.close("all")
 
 

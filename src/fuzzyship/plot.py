@@ -17,6 +17,7 @@ through lazy ``.plot()`` methods (:meth:`SimulationResult.plot
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -554,6 +555,10 @@ def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exit
     return art
 
 
+#: Axes -> the scenarios their title names, for the titles plot_simulation set itself.
+_SCENARIO_TITLES = weakref.WeakKeyDictionary()
+
+
 def plot_simulation(result, ax=None, *, scenario: int | None = None,
                     shade_regimes: bool = True, exits: bool = True,
                     deviation: bool | None = None, speed_unit=None):
@@ -615,9 +620,15 @@ def plot_simulation(result, ax=None, *, scenario: int | None = None,
             for a, dev in panels]
     batch = np.ndim(result.nominal) == 2 and np.shape(result.nominal)[0] > 1
     top = panels[0][0]
-    if batch and not top.get_title():  # one row of many: say which
-        top.set_title(f"scenario {index} of {np.shape(result.nominal)[0]} (0-based)",
-                      fontsize="medium")
+    # one row of many: say which, in a title of our own (a caller's is kept; several
+    # scenarios drawn on one Axes are listed)
+    ours = _SCENARIO_TITLES.get(top)
+    if batch and (not top.get_title() or ours is not None):
+        shown = (ours or []) + [index]
+        _SCENARIO_TITLES[top] = shown
+        which = ", ".join(str(i) for i in shown)
+        top.set_title(f"scenario{'s' if len(shown) > 1 else ''} {which} of "
+                      f"{np.shape(result.nominal)[0]} (0-based)", fontsize="medium")
     if len(panels) == 1:
         return arts[0]
     (top, _), (bottom, _) = panels
@@ -805,6 +816,11 @@ class EpisodeRenderer:
     def __init__(self, dpi: int = 100):
         self.dpi = dpi
         self._figure = self._canvas = None  # made at the first frame
+
+    @property
+    def figure(self):
+        """The Figure drawn on (None before the first frame)."""
+        return self._figure
 
     def __call__(self, t, nominal, lower, upper, reference, *, thrust=None,
                  speed_range=None) -> np.ndarray:
