@@ -1077,3 +1077,14 @@ def test_fit_reads_bare_columns_in_the_files_units(capsys, tmp_path):
     assert "times the file's 1 tonnes (= 1000 kg) (mass + added_mass), nothing was written: " \
            "check the runs' units" in err
     assert np.isfinite(fitted.total_mass)
+
+
+def test_simulate_warns_of_exits_in_the_files_units(capsys, tmp_path):
+    # a units review: a knots file's exit warnings spoke of m/s
+    path = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    code, _, err = run(capsys, "simulate", path, "--thrust", "100", "--duration", "30",
+                       "-o", tmp_path / "out")
+    assert code == EXIT_GUARANTEE
+    assert "(through its end u = 19 knots)" in err
+    assert "Speeds outside speed_range [0, 19] knots are not bounded" in err
+    assert "m/s" not in err

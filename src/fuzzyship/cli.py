@@ -451,6 +451,19 @@ def _valid_stats(res):
     return width, error, enclosed, until
 
 
+def _exits_text(exits, speed_range, speed_unit: str, factor: float) -> str:
+    """The range exits of a simulation, as :func:`fuzzyship.simulate` warns of them, in
+    the file's speed unit (``factor`` [m/s per unit])."""
+    text = "; ".join(
+        f"{e.trajectory} speed of scenario {e.scenario} left the speed range at t = "
+        f"{e.time:.6g} s (through its end u = {e.speed / factor:.6g} {speed_unit})"
+        for e in exits[:3]) + (f"; and {len(exits) - 3} more" if len(exits) > 3 else "")
+    lo, hi = speed_range
+    return (f"{text}. Speeds outside speed_range [{lo / factor:.6g}, {hi / factor:.6g}] "
+            f"{speed_unit} are not bounded: each trajectory is held at the end it crossed "
+            "while its force points outward (bounds_valid is 0 in the CSV from then on)")
+
+
 def cmd_simulate(args) -> int:
     """``fuzzyship simulate``: run manoeuvres or a programme; table, CSV and figure."""
     from .manoeuvres import standard_manoeuvres
@@ -500,10 +513,11 @@ def cmd_simulate(args) -> int:
                 res = model.simulate(t=t, u0=m.u0, **{m.kind: m.programme})
         for w in caught:
             if issubclass(w.category, DomainWarning):
-                # the API's pointers (result.exits, on_exit=) mean nothing here
-                text = str(w.message).split(" (see result.exits")[0]
-                if text != str(w.message):
-                    text += " (bounds_valid is 0 in the CSV from then on)"
+                text = str(w.message)
+                if " (see result.exits" in text:
+                    # the exits in the file's units; the API's pointers (result.exits,
+                    # on_exit=) mean nothing here
+                    text = _exits_text(res.exits, model.speed_range, sn, s)
                 print(f"warning: {m.name}: {text}", file=sys.stderr)
         broken |= not res.ok
         thrust, shaft = m.drive(res.t, res.nominal, model.propeller)
