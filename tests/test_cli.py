@@ -1088,3 +1088,13 @@ def test_simulate_warns_of_exits_in_the_files_units(capsys, tmp_path):
     assert "(through its end u = 19 knots)" in err
     assert "Speeds outside speed_range [0, 19] knots are not bounded" in err
     assert "m/s" not in err
+
+
+def test_tune_verdict_in_the_files_units(capsys, tmp_path):
+    # a units review: the verdict spoke of N and m/s under lines in kN and knots
+    path = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    code, out, err = run(capsys, "tune", path, "-o", tmp_path / "t.yaml", "--min-gain", "0.9")
+    assert code == EXIT_OK, err
+    verdict = next(line for line in out.splitlines() if line.startswith("verdict:"))
+    assert re.search(r"the worst error, [\d.e+-]+ kN(,| at) (is at )?u = [\d.]+ knots", verdict)
+    assert " N" not in verdict and "m/s" not in verdict

@@ -156,7 +156,8 @@ def _law_lines(curve, units: _Units) -> list[str]:
         si_unit = "N s/m" if power == 1 else f"N s^{power:g}/m^{power:g}"
         if si:
             return f"{c_si:.6g} {si_unit}"
-        file_unit = f"{fn}/{sn}" if power == 1 else f"{fn}/{sn}^{power:g}"
+        speed = f"({sn})" if "/" in sn else sn  # kN/(km/h)^2, not kN/km/h^2
+        file_unit = f"{fn}/{speed}" if power == 1 else f"{fn}/{speed}^{power:g}"
         return f"{c_file:.6g} {file_unit} (= {c_si:.6g} {si_unit})"
 
     if isinstance(curve, PowerLaw):
@@ -1018,8 +1019,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write even when tuning cannot help, and overwrite an existing -o "
                         "file (default: refuse both)")
     p.add_argument("--objective", choices=["resistance", "speed"], default="resistance",
-                   help="worst-case nominal resistance error [N], or worst speed error [m/s] "
-                        "against the exact model on the manoeuvres (default: %(default)s)")
+                   help="(default: %(default)s) worst-case nominal resistance error, or "
+                        "worst speed error against the exact model on the manoeuvres, shown "
+                        "in the file's force and speed units")
     p.add_argument("--nodes", action="store_true",
                    help="also move the rule nodes (default: keep them)")
     p.add_argument("--maxiter", type=int, default=20,
@@ -1063,9 +1065,10 @@ def build_parser() -> argparse.ArgumentParser:
         "montecarlo", help="many random scenarios with their bounds: CSV and histograms",
         description="Draw N scenarios and simulate each with its guaranteed bounds: start "
                     "speed uniform on the lower half of the speed range (or --u0), a "
-                    "constant thrust uniform on [0, R(0.9 x top speed)] [N], and every "
+                    "constant thrust uniform on [0, R(0.9 x top speed)], and every "
                     "interval of the model's uncertainty uniformly. Writes OUT/montecarlo.csv "
-                    "(one row per scenario: inputs, final/minimum/maximum of each line, ok) "
+                    "(one row per scenario: inputs, final/minimum/maximum of each line, ok; "
+                    "in the file's units, each named in its column) "
                     "and OUT/montecarlo.png (histograms of the final speeds). With "
                     "--scheduler the chunks run on a dask.distributed cluster "
                     '(pip install "fuzzyship[scale]").')

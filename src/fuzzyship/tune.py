@@ -196,7 +196,12 @@ class TuneReport:
         False when tuning cannot help: nothing may move, or the gain is below
         ``min_gain``. ``fuzzyship tune`` then writes nothing unless ``--force``.
     verdict : str
-        One sentence: why tuning helped or why it cannot.
+        One sentence: why tuning helped or why it cannot (numbers in SI;
+        :meth:`summary` shows them in its units).
+    worst_point : tuple or None
+        For a resistance tuning that cannot help: ``(error [N], speed [m/s], rule)``
+        where the nominal resistance error peaks, ``rule`` the index of the rule that
+        alone fires there, or None.
     """
 
     objective: str
@@ -217,6 +222,7 @@ class TuneReport:
     digits: int | None = None
     helpful: bool = True
     verdict: str = ""
+    worst_point: tuple | None = None
 
     @property
     def improvement(self) -> float:
@@ -230,8 +236,8 @@ class TuneReport:
         ----------
         speed_unit, force_unit : (str, float)
             The units to show speeds and forces in, as ``(name, factor)`` with the
-            factor in [m/s] and [N] per unit shown (a file's units; default SI). The
-            verdict keeps SI, with its units named.
+            factor in [m/s] and [N] per unit shown (a file's units; default SI), the
+            verdict's too.
         """
         (sn, s), (fn, f) = speed_unit, force_unit
         shown, name = (f, fn) if self.unit == "N" else (s, sn) if self.unit == "m/s" else (
@@ -255,15 +261,20 @@ class TuneReport:
             lines.append(f"  moved numbers rounded to {self.digits} significant digit"
                          f"{'' if self.digits == 1 else 's'} (objective {self.after / shown:.6g}, "
                          f"unrounded optimum {self.optimum / shown:.6g})")
-        inverse = "s/m" if s == 1.0 else f"1/{sn}"
+        inverse = "s/m" if s == 1.0 else f"1/({sn})" if "/" in sn else f"1/{sn}"
         lines.append(f"  membership params (speeds in {sn}, sigmoid slopes in {inverse}):")
         for regime, before in self.parameters_before.items():
             after = self.parameters_after[regime]
             mark = "" if list(before) != list(after) else " (unchanged)"
             lines.append(f"    {regime}: {fmt(regime, before)} -> {fmt(regime, after)}{mark}")
-        if self.verdict:
+        verdict = self.verdict
+        if self.worst_point is not None:  # its numbers in the units shown
+            verdict = verdict.replace(
+                _worst_point_note(self.model_after, self.worst_point),
+                _worst_point_note(self.model_after, self.worst_point, speed_unit, force_unit))
+        if verdict:
             lines.append(("verdict: " if self.helpful else "verdict: tuning cannot help: ")
-                         + self.verdict)
+                         + verdict)
         return "\n".join(lines)
 
     def plot(self, ax=None, **kwargs):
@@ -799,22 +810,29 @@ def _rounded(space, f_model, x_best, f_best, before, bounds, *, speed_unit, rtol
     return tuned, float(f_model(tuned)), None
 
 
-def _worst_point_note(model: SurgeModel) -> str:
-    """Where the nominal resistance error peaks, and whether one rule alone fires
-    there (then no membership can lower it)."""
+def _worst_point(model: SurgeModel) -> tuple:
+    """``(error [N], speed [m/s], rule or None)``: where the nominal resistance error
+    peaks, and the rule that alone fires there (then no membership can lower it)."""
     lo, hi = model.speed_range
     u = np.union1d(np.linspace(lo, hi, 2001), model.table.kinks)
     u = u[(u >= lo) & (u <= hi)]
     err = np.abs(model.resistance(u) - model.curve(u))
     k = int(np.argmax(err))
     weights = model.rule_weights(u[k : k + 1])[:, 0]
-    if np.max(weights) >= 1.0 - 1e-6:
-        rule = model.rules[int(np.argmax(weights))]
-        return (f"the worst error, {err[k]:.4g} N at u = {u[k]:.4g} m/s, lies where rule "
-                f"{int(np.argmax(weights))} ({rule.regime}) alone fires: it is set by that "
+    alone = int(np.argmax(weights)) if np.max(weights) >= 1.0 - 1e-6 else None
+    return float(err[k]), float(u[k]), alone
+
+
+def _worst_point_note(model: SurgeModel, point: tuple, speed_unit=("m/s", 1.0),
+                      force_unit=("N", 1.0)) -> str:
+    """:func:`_worst_point` in words, in the given ``(name, factor)`` units."""
+    (error, u, alone), (sn, s), (fn, f) = point, speed_unit, force_unit
+    if alone is not None:
+        return (f"the worst error, {error / f:.4g} {fn} at u = {u / s:.4g} {sn}, lies where "
+                f"rule {alone} ({model.rules[alone].regime}) alone fires: it is set by that "
                 "rule's lines, not by the memberships; a smaller tolerance (more rules) "
                 "lowers it")
-    return f"the worst error, {err[k]:.4g} N, is at u = {u[k]:.4g} m/s"
+    return f"the worst error, {error / f:.4g} {fn}, is at u = {u / s:.4g} {sn}"
 
 
 def tune(
@@ -934,6 +952,7 @@ def tune(
     def make_report(tuned, after, optimum, digits, evaluations, infeasible, iterations,
                     message):
         gain = 1.0 - after / before if before else 0.0
+        worst = None
         if by_default and not free and not tune_nodes:
             helpful, verdict = False, (
                 "no membership corner lies in an overlap of neighbouring regimes, so "
@@ -944,7 +963,8 @@ def tune(
             verdict = (f"the objective fell by {100 * gain:.2g} %, below the "
                        f"{100 * min_gain:g} % that counts as a gain")
             if objective == "resistance":
-                verdict += "; " + _worst_point_note(tuned)
+                worst = _worst_point(tuned)
+                verdict += "; " + _worst_point_note(tuned, worst)
         else:
             helpful = True
             verdict = f"the objective fell by {100 * gain:.3g} %"
@@ -956,7 +976,7 @@ def tune(
             nodes_after={r.name: list(tuned.regime_nodes(r.name)) for r in tuned.regimes},
             evaluations=evaluations, infeasible=infeasible, iterations=iterations,
             message=message, model_before=model, model_after=tuned, optimum=optimum,
-            digits=digits, helpful=helpful, verdict=verdict,
+            digits=digits, helpful=helpful, verdict=verdict, worst_point=worst,
         )
 
     if by_default and not free and not tune_nodes:
