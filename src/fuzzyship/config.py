@@ -1023,6 +1023,9 @@ def load_model(path) -> SurgeModel:
     Returns
     -------
     SurgeModel
+        In SI units whatever the file's ``units:`` say (kg, m/s, N): the model keeps
+        no file units; :func:`load` returns them too (``LoadedConfig.units``), for
+        showing results in them.
 
     Raises
     ------
