@@ -1314,3 +1314,17 @@ def test_a_broken_holtrop_section_brings_no_follow_on_errors(tmp_path):
     data["resistance"] = {"law": "power", "coefficient": 1.0, "exponent": 1200}
     expect_error(write(tmp_path, data), "resistance.exponent", "1200 is too large: the "
                  r"coefficient's conversion to SI, \(speed unit\)\*\*exponent")
+
+
+def test_model_errors_name_every_unit_the_file_changes(tmp_path):
+    # a units review: a tonnes file's uncertain mass written in kg was said to be in kg,
+    # with a note about speeds only and a hint the wrong way round
+    data = copy.deepcopy(BASE)
+    data["units"] = {"speed": "knots", "mass": "tonnes"}
+    data["mass"] = data["mass"] / 1000.0
+    data.pop("added_mass", None)
+    data["uncertainty"] = {"mass": [0.95 * data["mass"] * 1000.0, 1.05 * data["mass"] * 1000.0]}
+    message = expect_error(write(tmp_path, data), "uncertainty.mass", "times larger")
+    assert "kg given as tonnes, in a file whose mass unit is tonnes?" in message
+    assert "(speeds and masses in this message are in m/s and kg; the file uses knots and " \
+           "tonnes)" in message

@@ -86,7 +86,7 @@ from ruamel.yaml.error import YAMLError
 from ruamel.yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from .errors import ConfigError, FuzzyshipError, ParameterError, did_you_mean
+from .errors import ConfigError, FuzzyshipError, ParameterError, did_you_mean, join
 from .hull import HoltropMennen, Ittc57, surge_added_mass
 from .manoeuvres import Manoeuvre
 from .membership import PARAM_ROLES, SHAPES, Membership
@@ -225,9 +225,15 @@ class _Context:
 
     @property
     def si_note(self) -> str:
-        return "" if self.factor["speed"] == 1.0 else (
-            f" (speeds in this message are in m/s; the file uses {self.units['speed']})"
-        )
+        """What a model's (SI) message means in a file of other units."""
+        si = {"speed": "m/s", "mass": "kg", "force": "N"}
+        other = [q for q in si if self.factor.get(q, 1.0) != 1.0]
+        if not other:
+            return ""
+        names = {"speed": "speeds", "mass": "masses", "force": "forces"}
+        return (f" ({join([names[q] for q in other], 'and', quote=False)} in this message are "
+                f"in {join([si[q] for q in other], 'and', quote=False)}; the file uses "
+                f"{join([self.units[q] for q in other], 'and', quote=False)})")
 
     @contextlib.contextmanager
     def at(self, key):

@@ -280,8 +280,10 @@ class Uncertainty:
                     f"{worst if worst > 1 else 1 / worst:.0f} times "
                     f"{'larger' if worst > 1 else 'smaller'} than the total mass of model "
                     f"{model.name!r}, {own:.6g} kg (mass + added_mass), which it replaces: "
-                    "check its units (tonnes given as kg?); it must reach within a factor "
-                    f"of {MASS_SLIP:g} of that mass"
+                    "check its units ("
+                    + ("tonnes given as kg?" if worst < 1 else "kg given as tonnes, in a file "
+                       "whose mass unit is tonnes?")
+                    + f"); it must reach within a factor of {MASS_SLIP:g} of that mass"
                 )
                 error.key = "uncertainty.mass"
                 raise error
