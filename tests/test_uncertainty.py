@@ -284,12 +284,12 @@ def test_which_curves_increase_by_construction():
                                      derivative_bound=10.0).increasing
 
 
-@pytest.mark.parametrize("mass", [(2.2e4, 2.4e4), (2.3e8, 2.4e9)])
-def test_a_mass_interval_an_order_of_magnitude_off_is_a_slip_of_units(ship, mass):
+@pytest.mark.parametrize("mass, slip", [((2.2e4, 2.4e4), r"smaller .*tonnes given as kg\?"),
+                                        ((2.3e8, 2.4e9), r"larger .*kg given as tonnes")])
+def test_a_mass_interval_an_order_of_magnitude_off_is_a_slip_of_units(ship, mass, slip):
     # a new user's report: tonnes given as kg made a ship 1,000 times lighter, silently
-    # (the interval replaces the model's mass)
-    with pytest.raises(ParameterError, match=r"times (smaller|larger) than the total mass of "
-                                             r"model .*tonnes given as kg"):
+    # (the interval replaces the model's mass); the hint follows the direction
+    with pytest.raises(ParameterError, match=r"times " + slip):
         ship.simulate(1e5, np.linspace(0.0, 10.0, 3), 5.0,
                       uncertainty=Uncertainty(mass=mass))
     # a loaded ship, 30 % heavier, is a ship; and so is a wide interval that holds it
