@@ -600,7 +600,11 @@ def test_fit_polynomial_with_given_mass_in_the_files_units(capsys, tmp_path):
                          "--mass", "1")
     assert code == EXIT_OK, err
     assert "polynomial law fitted to 2 run(s), 162 samples, mass given (--mass)" in out
-    assert "c1 [N s/m]" in out and "c2 [N s^2/m^2]" in out
+    # the table in the file's units, as the YAML is written (a units review)
+    assert "c1 [kN/knots]" in out and "c2 [kN/knots^2]" in out
+    c2 = next(line for line in out.splitlines() if line.startswith("c2 ["))
+    assert float(c2.split()[2]) == pytest.approx(50.0 * KNOT**2 / 1000.0, rel=0.05)
+    assert "RMS residual [knots]" in out and "added_mass 0 tonnes" in out
     assert "mass (total" not in out  # not a free parameter
     assert "push.csv" in out and "coast.csv" in out and "thrust" in out
     text = target.read_text()
@@ -1047,36 +1051,31 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     assert "note:" not in err
 
 
-def test_fit_reads_bare_columns_in_the_files_units(capsys, tmp_path):
-    # a units review: runs logged as 'u' (knots) and 'thrust' (kN) beside a knots/kN
+def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path):
+    # a units review: runs logged in knots as 'u' and kN as 'thrust' beside a knots/kN
     # config were read as m/s and N, and the fit wrote the ship in the wrong units as a
-    # success; they now take the file's units, and a mass far off the file's is refused
-    import numpy as np
-
-    from fuzzyship.records import read_trial
-
+    # success; a bare name is now refused there, and a fitted mass far from the file's
+    # is refused before anything is written
     source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    runs = thrust_records(tmp_path)  # columns u_kn and thrust_kN
     bare = []
-    for path in thrust_records(tmp_path):  # columns u_kn and thrust_kN: strip the units
-        text = path.read_text().replace("u_kn", "u").replace("thrust_kN", "thrust")
+    for path in runs:
         bare.append(tmp_path / f"bare_{path.name}")
-        bare[-1].write_text(text)
-    code, out, err = run(capsys, "fit", *bare, "--config", source, "-o", tmp_path / "f.yaml")
-    assert code == EXIT_OK, err
-    fitted = load_model(tmp_path / "f.yaml")
-    assert abs(fitted.total_mass / 1000.0 - 1.0) < 0.02  # 1000 kg, as the runs were made
-    assert abs(float(fitted.curve(3.0)) / (50.0 * 9.0) - 1.0) < 0.02
-    # the same runs declared in m/s and N by their names: a mass far off, refused
-    for path in bare:
-        run_ = read_trial(path, units={"u": "kn", "thrust": "kN"})
-        rows = zip(run_.time, run_.speed / 0.514444, run_.thrust / 1000.0, strict=True)
-        path.write_text("t,u_m/s,thrust_N\n" + "\n".join(
-            f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in rows))
-    code, _, err = run(capsys, "fit", *bare, "--config", source, "-o", tmp_path / "g.yaml")
+        bare[-1].write_text(path.read_text().replace("u_kn", "u"))
+    code, _, err = run(capsys, "fit", *bare, "--config", source, "-o", tmp_path / "f.yaml")
+    assert code == EXIT_INPUT and not (tmp_path / "f.yaml").exists()
+    assert_one_line_error(err, "bare_push.csv", "column 'u'", "has no unit in its name, and "
+                          "the config's unit is knots, not m/s: name it u_knots if it is in "
+                          "knots, or u_m/s if in m/s")
+    # kN written under N by their names: the mass comes out 1000 times off, refused
+    for path in runs:
+        slipped = tmp_path / f"slip_{path.name}"
+        slipped.write_text(path.read_text().replace("thrust_kN", "thrust_N"))
+        bare.append(slipped)
+    code, _, err = run(capsys, "fit", *bare[2:], "--config", source, "-o", tmp_path / "g.yaml")
     assert code == EXIT_INPUT and not (tmp_path / "g.yaml").exists()
     assert "times the file's 1 tonnes (= 1000 kg) (mass + added_mass), nothing was written: " \
-           "check the runs' units" in err
-    assert np.isfinite(fitted.total_mass)
+           "check the units in the runs' column names" in err
 
 
 def test_simulate_warns_of_exits_in_the_files_units(capsys, tmp_path):

@@ -775,22 +775,58 @@ def cmd_montecarlo(args) -> int:
 # -- fit -------------------------------------------------------------------------------
 
 
-def _parameter_unit(name: str, law: str) -> str:
-    """The SI unit of a fitted parameter, for the table's brackets."""
+def _parameter_unit(name: str, law: str, units: _Units | None = None) -> str:
+    """A fitted parameter's unit, for the table's brackets: SI, or the file's."""
+    si = units is None or (units.si("speed") and units.si("force"))
+    fn = "N" if units is None else units.name["force"]
+    sn = "m/s" if units is None else units.name["speed"]
+    speed = f"({sn})" if "/" in sn else sn
+
+    def per(power: str) -> str:  # force per speed to a power
+        if si:
+            return "N s/m" if power == "1" else (
+                "N (s/m)^l" if power == "l" else f"N s^{power}/m^{power}")
+        return f"{fn}/{speed}" if power == "1" else f"{fn}/{speed}^{power}"
+
     if name == "coefficient":
-        return "N s^2/m^2" if law == "quadratic" else "N (s/m)^l"
+        return per("2" if law == "quadratic" else "l")
     if name == "exponent":
         return "-"
     if name == "mass":
-        return "kg"
+        return "kg" if units is None else units.name["mass"]
     if name.startswith("u0["):
-        return "m/s"
-    k = int(name[1:])  # c1 ... cK of a polynomial
-    return "N s/m" if k == 1 else f"N s^{k}/m^{k}"
+        return sn
+    return per(name[1:])  # c1 ... cK of a polynomial
 
 
-def _fit_rows(fit, labels):
-    """Rows of the parameter table: name [unit], value, standard error, interval."""
+def _in_units(fit, name: str, units: _Units) -> tuple[float, float]:
+    """``(value, standard error)`` of a fitted parameter in the file's units (a power
+    law's coefficient, whose unit holds the fitted exponent, has an error with the
+    exponent's share in it, by the covariance)."""
+    s, f, mf = units.factor["speed"], units.factor["force"], units.factor["mass"]
+    value, se = fit.parameters[name], fit.standard_errors[name]
+    if name == "mass":
+        scale = 1.0 / mf
+    elif name.startswith("u0["):
+        scale = 1.0 / s
+    elif name == "exponent":
+        scale = 1.0
+    elif name == "coefficient":
+        scale = s ** fit.parameters.get("exponent", 2.0) / f
+        if "exponent" in fit.parameters and math.isfinite(se) and s != 1.0:
+            i, j = fit.parameter_names.index("coefficient"), fit.parameter_names.index("exponent")
+            cov = fit.covariance
+            g = np.array([scale, value * scale * math.log(s)])  # d c_file / d (c, l)
+            block = np.array([[cov[i, i], cov[i, j]], [cov[j, i], cov[j, j]]])
+            return value * scale, float(np.sqrt(max(float(g @ block @ g), 0.0)))
+    else:  # c_k of a polynomial
+        scale = s ** int(name[1:]) / f
+    return value * scale, se * abs(scale)
+
+
+def _fit_rows(fit, labels, units: _Units):
+    """Rows of the parameter table, in the file's units: name [unit], value, standard
+    error, interval (value +- the SI interval's quantile times the error)."""
     rows = []
     for name in fit.parameter_names:
         shown = name
@@ -798,9 +834,13 @@ def _fit_rows(fit, labels):
             shown = f"u0 {labels[int(name[3:-1])]}"
         elif name == "mass":
             shown = "mass (total, added mass incl.)"
-        value, se = fit.parameters[name], fit.standard_errors[name]
+        value, se = _in_units(fit, name, units)
         low, high = fit.confidence_intervals[name]
-        rows.append((f"{shown} [{_parameter_unit(name, fit.law)}]", f"{value:.6g}",
+        si_se = fit.standard_errors[name]
+        if math.isfinite(si_se) and si_se > 0:
+            q = (high - low) / (2.0 * si_se)
+            low, high = value - q * se, value + q * se
+        rows.append((f"{shown} [{_parameter_unit(name, fit.law, units)}]", f"{value:.6g}",
                      f"{se:.3g}", f"[{low:.6g}, {high:.6g}]"))
     return rows
 
@@ -814,7 +854,7 @@ def _check_output_file(option: str, path: Path, force: bool):
         raise FuzzyshipError(f"{option} {path}: the folder {path.parent} does not exist")
 
 
-def _check_fitted_mass(fitted: float, model, units, bare: dict) -> None:
+def _check_fitted_mass(fitted: float, model, units) -> None:
     """Refuse a fitted total mass [kg] beyond ``MASS_SLIP`` times the file's, a unit slip
     in the runs' columns, before anything is written."""
     from .uncertainty import MASS_SLIP
@@ -824,9 +864,9 @@ def _check_fitted_mass(fitted: float, model, units, bare: dict) -> None:
         raise FuzzyshipError(
             f"the fitted total mass {units.value('mass', fitted)} is {ratio:.3g} times the "
             f"file's {units.value('mass', model.total_mass)} (mass + added_mass), nothing "
-            f"was written: check the runs' units (a column named u or thrust is read in the "
-            f"file's {bare['u']} and {bare['thrust']}; name it u_m/s or thrust_N, say, to "
-            "give its own); if the file's mass is a placeholder, correct it there")
+            "was written: check the units in the runs' column names (u_m/s, u_knots, "
+            "thrust_N, thrust_kN, ...); if the file's mass is a placeholder, correct it "
+            "there")
 
 
 def _given_mass(value, model, units) -> float:
@@ -878,11 +918,15 @@ def cmd_fit(args) -> int:
             raise FuzzyshipError(f"--plot needs matplotlib ({exc})") from None
     loaded = _load(args.config)
     model = loaded.model
-    mass = None if args.mass is None else _given_mass(args.mass, model, _Units(loaded.units))
-    # a bare column (u, thrust) is in the file's units: a knots file's runs in m/s
-    # were read as m/s, and the fit wrote the right ship in the wrong unit
-    bare = {"u": loaded.units["speed"], "thrust": loaded.units["force"]}
-    runs = read_trials(args.runs, units=bare)
+    units = _Units(loaded.units)
+    sn, s = units.spec("speed")
+    mass = None if args.mass is None else _given_mass(args.mass, model, units)
+    # a bare column (u, thrust) beside a file in other units is refused, not guessed:
+    # runs logged in knots as u were read as m/s, and the fit wrote the ship in the
+    # wrong units as a success
+    named = {column: units.name[q] for column, q in (("u", "speed"), ("thrust", "force"))
+             if not units.si(q)}
+    runs = read_trials(args.runs, named=named)
     if model.propeller is None:
         with_rpm = [r.name for r in runs if r.uses_propeller]
         if with_rpm:
@@ -900,7 +944,7 @@ def cmd_fit(args) -> int:
         progress.close()
 
     if fit.success and mass is None:
-        _check_fitted_mass(fit.mass, model, _Units(loaded.units), bare)
+        _check_fitted_mass(fit.mass, model, units)
     # the files first, so that a closed stdout (`| head`) cannot lose them
     written = []
     if fit.success:
@@ -913,20 +957,21 @@ def cmd_fit(args) -> int:
     mass_note = "given (--mass)" if args.mass is not None else "fitted"
     print(f"{args.config}: {fit.law} law fitted to {len(runs)} run(s), "
           f"{sum(r.time.size for r in runs)} samples, mass {mass_note}, initial speeds fitted "
-          "(SI units; the YAML is written in the file's units)")
-    print(_table(_fit_rows(fit, labels),
+          "(in the file's units, as the YAML is written)")
+    print(_table(_fit_rows(fit, labels, units),
                  ["parameter [unit]", "value", "standard error", f"{level} interval"]))
     print(_table([(label, r.time.size, f"[{r.time[0]:g}, {r.time[-1]:g}]",
-                   "rpm" if r.uses_propeller else "thrust", f"{rms:.4g}")
+                   "rpm" if r.uses_propeller else "thrust", f"{rms / s:.4g}")
                   for label, r, rms in zip(labels, runs, fit.run_residuals, strict=True)],
-                 ["run", "samples", "time [s]", "input", "RMS residual [m/s]"]))
+                 ["run", "samples", "time [s]", "input", f"RMS residual [{sn}]"]))
     if not fit.success:
         raise FuzzyshipError(f"the fit did not succeed ({fit.message}); nothing was "
                              "written. Add runs that cross the speed range, or give --mass")
     rigid = fit.mass - model.added_mass
-    print(f"verdict: success ({fit.message}); RMS residual {fit.residual:.4g} m/s, "
-          f"{fit.degrees_of_freedom} degrees of freedom; mass written {rigid:.6g} kg = total "
-          f"{fit.mass:.6g} kg - added_mass {model.added_mass:.6g} kg")
+    print(f"verdict: success ({fit.message}); RMS residual {fit.residual / s:.4g} {sn}, "
+          f"{fit.degrees_of_freedom} degrees of freedom; mass written "
+          f"{units.value('mass', rigid)} = total {units.value('mass', fit.mass)} - "
+          f"added_mass {units.value('mass', model.added_mass)}")
     print("wrote " + " and ".join(str(p) for p in written))
     return EXIT_OK
 
@@ -1109,8 +1154,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "comments kept) and, with --plot, a figure of measured against fitted "
                     "speed.")
     p.add_argument("runs", nargs="+", metavar="RUN.csv",
-                   help="speed-trial records, one run per file; a column without a unit in "
-                        "its name (u, thrust) is in the config's units")
+                   help="speed-trial records, one run per file; beside a config in other "
+                        "units than m/s and N, the u and thrust columns must name theirs "
+                        "(u_knots, thrust_kN)")
     p.add_argument("--config", required=True, metavar="SHIP.yaml",
                    help="the ship's YAML config: its propeller drives rpm runs, and it is "
                         "the file rewritten with the fit (required)")

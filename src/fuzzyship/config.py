@@ -1383,10 +1383,13 @@ def write_fitted(source, output, fit) -> Path:
                                       "fit a power law or a polynomial")
     rigid = float(fit.mass) - model.added_mass
     if not rigid > 0:
-        raise ctx.error("mass", f"the fitted total mass {fit.mass:.6g} kg is not above the "
-                                f"file's added_mass ({model.added_mass:.6g} kg)")
+        unit = original.units["mass"]
+        raise ctx.error("mass", f"the fitted total mass {fit.mass / m:.6g} {unit} is not "
+                                f"above the file's added_mass ({model.added_mass / m:.6g} "
+                                f"{unit}); check the units in the runs' column names")
     mass_text = _to_error(rigid / m, errors.get("mass", 0.0) / m)
-    note = (f"fitted by fuzzyship fit: RMS residual {fit.residual:.3g} m/s over "
+    note = (f"fitted by fuzzyship fit: RMS residual {fit.residual / s:.3g} "
+            f"{original.units['speed']} over "
             f"{len(fit.runs)} run(s)"
             + (", numbers to a hundredth of their standard errors" if any(
                 math.isfinite(e) and e > 0 for e in errors.values()) else ""))

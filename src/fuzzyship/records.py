@@ -36,8 +36,8 @@ quantity   bare name means         suffixes
 
 A bare name means the unit in the table's second column, unless ``units=`` (a mapping
 such as ``{"u": "knots"}``) declares another: ``units=`` is for bare names only, and a
-name with a unit keeps its own (``fuzzyship fit`` reads bare names in its config's
-units). Unit
+name with a unit keeps its own (``fuzzyship fit`` beside a config in other units refuses
+bare names, ``named=``). Unit
 names are case-sensitive (``kn`` is knots, ``kN`` kilonewtons). A column named like a
 quantity with an unknown suffix (``u_fps``) is refused; any other column (``heading``,
 ``wind_speed``) is ignored. A comment line declaring units (``# units: ...``) is
@@ -134,12 +134,19 @@ def _check_units_argument(units) -> dict:
     return dict(units)
 
 
-def _parse_header(cells, path, line, units):
-    """``{quantity: (index, column name, factor)}`` from the header cells."""
+def _parse_header(cells, path, line, units, named=None):
+    """``{quantity: (index, column name, factor)}`` from the header cells; a quantity of
+    ``named`` (quantity -> the unit a reader might assume) must carry its unit."""
     found = {}
     for i, raw in enumerate(cells):
         name = raw.strip()
         base, unit = name, None
+        if named and name in named and name not in units:
+            si = next(iter(COLUMN_UNITS[name]))
+            raise RecordError(
+                f"has no unit in its name, and the config's unit is {named[name]}, not "
+                f"{si}: name it {name}_{named[name]} if it is in {named[name]}, or "
+                f"{name}_{si} if in {si}", file=path, column=name, line=line)
         if name not in COLUMN_UNITS:
             base, sep, unit = name.partition("_")
             if not sep or base not in COLUMN_UNITS:
@@ -183,7 +190,8 @@ def _parse_header(cells, path, line, units):
     return found
 
 
-def read_trial(path, units: Mapping[str, str] | None = None) -> TrialRun:
+def read_trial(path, units: Mapping[str, str] | None = None, *,
+               named: Mapping[str, str] | None = None) -> TrialRun:
     """Read one speed-trial run from a CSV file.
 
     Parameters
@@ -193,6 +201,11 @@ def read_trial(path, units: Mapping[str, str] | None = None) -> TrialRun:
         ``thrust`` or ``rpm``, units in the column names.
     units : mapping, optional
         Units of bare column names, such as ``{"u": "knots", "thrust": "kN"}``.
+    named : mapping, optional
+        Columns that must carry their unit in the name (unless ``units`` gives it),
+        each with the unit a reader might take a bare name for, such as
+        ``{"u": "knots"}``: ``fuzzyship fit`` beside a knots config refuses a bare ``u``
+        rather than guess between m/s and knots.
 
     Returns
     -------
@@ -231,7 +244,7 @@ def read_trial(path, units: Mapping[str, str] | None = None) -> TrialRun:
     if header is None:
         raise RecordError("holds no header line (columns t, u and thrust or rpm)", file=path)
     header_line, header_cells = header
-    columns = _parse_header(header_cells, path, header_line, units)
+    columns = _parse_header(header_cells, path, header_line, units, named)
     if len(rows) < MIN_RUN_SAMPLES:
         raise RecordError(f"has {len(rows)} data row(s); a run needs at least "
                           f"{MIN_RUN_SAMPLES}", file=path)
@@ -273,7 +286,8 @@ def read_trial(path, units: Mapping[str, str] | None = None) -> TrialRun:
         raise RecordError(str(exc), file=path) from None
 
 
-def read_trials(paths: Sequence, units: Mapping[str, str] | None = None) -> tuple[TrialRun, ...]:
+def read_trials(paths: Sequence, units: Mapping[str, str] | None = None, *,
+                named: Mapping[str, str] | None = None) -> tuple[TrialRun, ...]:
     """Read several runs, one CSV file each, as :func:`read_trial` reads one.
 
     Parameters
@@ -283,6 +297,8 @@ def read_trials(paths: Sequence, units: Mapping[str, str] | None = None) -> tupl
     units : mapping, optional
         Units of bare column names, such as ``{"u": "knots", "thrust": "kN"}``, for
         every file (see :func:`read_trial`).
+    named : mapping, optional
+        Columns that must carry their unit in the name (see :func:`read_trial`).
 
     Returns
     -------
@@ -294,7 +310,7 @@ def read_trials(paths: Sequence, units: Mapping[str, str] | None = None) -> tupl
                           "for one file")
     if len(paths) == 0:
         raise RecordError("paths is empty; give at least one CSV file")
-    return tuple(read_trial(p, units) for p in paths)
+    return tuple(read_trial(p, units, named=named) for p in paths)
 
 
 def write_trial(run: TrialRun, path, units: Mapping[str, str] | None = None,
