@@ -560,6 +560,15 @@ def test_trial_fit_figure_has_a_speed_and_a_residual_panel_per_run(trial_fit):
     assert len(one_row.axes) == 6 and all(a.get_visible() for a in one_row.axes)
     with pytest.raises(ParameterError, match="columns must be an integer >= 1, got 0"):
         plot.trial_fit_figure(trial_fit, columns=0)
+    # in a file's units (a units review: fuzzyship fit --plot drew a knots file in SI)
+    knots = plot.trial_fit_figure(trial_fit, num=20, speed_unit="knots", mass_unit="tonnes")
+    speeds, residuals = knots.axes[0], knots.axes[1]
+    assert speeds.get_ylabel() == "speed u [knots]" and residuals.get_ylabel() == \
+        "residual [knots]"
+    measured = speeds.lines[0].get_ydata()
+    np.testing.assert_allclose(measured, trial_fit.runs[0].speed / (1852.0 / 3600.0))
+    title = knots._suptitle.get_text()
+    assert f"m = {trial_fit.mass / 1000.0:.5g} tonnes" in title and "(u in m/s)" in title
 
 
 def test_save_trial_fit_figure_writes_the_file(trial_fit, tmp_path):

@@ -952,7 +952,8 @@ def cmd_fit(args) -> int:
 
         written.append(write_fitted(args.config, output, fit))
         if figure is not None:
-            written.append(save_trial_fit_figure(fit, figure))
+            written.append(save_trial_fit_figure(fit, figure, speed_unit=units.spec("speed"),
+                                                 mass_unit=units.spec("mass")))
     level = f"{fit.confidence:.0%}".replace("%", " %")
     mass_note = "given (--mass)" if args.mass is not None else "fitted"
     print(f"{args.config}: {fit.law} law fitted to {len(runs)} run(s), "

@@ -1236,8 +1236,9 @@ def _run_label(run, index: int) -> str:
     return Path(run.name).name or run.name
 
 
-def _fit_summary(fit) -> str:
-    """One line: the fitted law with its numbers, the mass and the RMS residual."""
+def _fit_summary(fit, speed_unit=None, mass_unit=None) -> str:
+    """One line: the fitted law with its numbers (SI), the mass and the RMS residual."""
+    (sn, s), (mn, mf) = unit_spec(speed_unit, "speed"), unit_spec(mass_unit, "mass")
     p = fit.parameters
     if fit.law == "polynomial":
         terms = " + ".join(f"{c:.4g} u|u|^{k - 1}" if k > 1 else f"{c:.4g} u"
@@ -1245,12 +1246,15 @@ def _fit_summary(fit) -> str:
         law = f"R = {terms} N"
     else:
         law = f"R = {fit.curve.coefficient:.5g} u|u|^{fit.curve.exponent - 1:.4g} N"
+    if s != 1.0:
+        law += " (u in m/s)"
     mass = "fitted" if "mass" in p else "given"
-    return (f"{fit.law} fit: {law}, m = {fit.mass:.5g} kg ({mass}); RMS residual "
-            f"{fit.residual:.3g} m/s over {len(fit.runs)} run(s)")
+    return (f"{fit.law} fit: {law}, m = {fit.mass / mf:.5g} {mn} ({mass}); RMS residual "
+            f"{fit.residual / s:.3g} {sn} over {len(fit.runs)} run(s)")
 
 
-def plot_trial_run(fit, run: int = 0, ax=None, *, residual_ax=None, num: int = 400):
+def plot_trial_run(fit, run: int = 0, ax=None, *, residual_ax=None, num: int = 400,
+                   speed_unit=None):
     """One run of a trial fit: measured speed as dots, the fitted model as a line.
 
     Parameters
@@ -1266,6 +1270,8 @@ def plot_trial_run(fit, run: int = 0, ax=None, *, residual_ax=None, num: int = 4
     num : int
         Output times of the fitted line, equally spaced over the run (the sample times
         are added, so the line passes where the residuals are taken).
+    speed_unit : None, str or (str, float)
+        Unit of the speeds and residuals (see :func:`unit_spec`); default m/s.
 
     Returns
     -------
@@ -1273,6 +1279,7 @@ def plot_trial_run(fit, run: int = 0, ax=None, *, residual_ax=None, num: int = 4
         ``measured`` (the dots), ``fitted`` (Line2D), and with ``residual_ax`` also
         ``residual`` (the dots) and ``zero`` (the zero line).
     """
+    sn, s = unit_spec(speed_unit, "speed")
     ax = _axes(ax)
     if isinstance(run, bool) or not isinstance(run, (int, np.integer)) or not (
             -len(fit.runs) <= run < len(fit.runs)):
@@ -1292,29 +1299,30 @@ def plot_trial_run(fit, run: int = 0, ax=None, *, residual_ax=None, num: int = 4
     on_samples = np.interp(t, dense, fitted)  # the sample times are in ``dense``
     rms = fit.run_residuals[run]
     art = {
-        "measured": ax.plot(t, record.speed, ".", color="0.35", markersize=2.5,
+        "measured": ax.plot(t, record.speed / s, ".", color="0.35", markersize=2.5,
                             label=f"measured ({t.size} samples)")[0],
-        "fitted": ax.plot(dense, fitted, color="tab:blue", linewidth=1.6,
-                          label=f"fitted model (RMS {rms:.3g} m/s)")[0],
+        "fitted": ax.plot(dense, fitted / s, color="tab:blue", linewidth=1.6,
+                          label=f"fitted model (RMS {rms / s:.3g} {sn})")[0],
     }
     ax.set_xlim(t[0], t[-1])
-    ax.set_ylabel("speed u [m/s]")
+    ax.set_ylabel(f"speed u [{sn}]")
     ax.set_title(_run_label(record, run), fontsize="medium")
     ax.legend(loc="best", fontsize="small")
     if residual_ax is None:
         ax.set_xlabel("time t [s]")
         return art
-    art["residual"] = residual_ax.plot(t, record.speed - on_samples, ".", color="tab:red",
-                                       markersize=2.0)[0]
+    art["residual"] = residual_ax.plot(t, (record.speed - on_samples) / s, ".",
+                                       color="tab:red", markersize=2.0)[0]
     art["zero"] = residual_ax.axhline(0.0, color="0.5", linewidth=0.8)
     residual_ax.set_xlim(t[0], t[-1])
     residual_ax.set_xlabel("time t [s]")
-    residual_ax.set_ylabel("residual [m/s]")
+    residual_ax.set_ylabel(f"residual [{sn}]")
     return art
 
 
 def trial_fit_figure(fit, *, columns: int | None = None, width: float = 5.2,
-                     height: float = 3.6, num: int = 400) -> Figure:
+                     height: float = 3.6, num: int = 400, speed_unit=None,
+                     mass_unit=None) -> Figure:
     """Measured against fitted speed on every run of a trial fit, with the residuals.
 
     Each run gets a speed panel (:func:`plot_trial_run`) above a smaller residual
@@ -1331,6 +1339,9 @@ def trial_fit_figure(fit, *, columns: int | None = None, width: float = 5.2,
         Size of one run's pair of panels [inches].
     num : int
         Points of each fitted line.
+    speed_unit, mass_unit : None, str or (str, float)
+        Units of the speeds and of the mass in the title (see :func:`unit_spec`; a
+        file's units); default SI. The law's coefficients stay SI.
 
     Returns
     -------
@@ -1354,10 +1365,10 @@ def trial_fit_figure(fit, *, columns: int | None = None, width: float = 5.2,
             ax.set_visible(False)
             res_ax.set_visible(False)
             continue
-        plot_trial_run(fit, k, ax=ax, residual_ax=res_ax, num=num)
+        plot_trial_run(fit, k, ax=ax, residual_ax=res_ax, num=num, speed_unit=speed_unit)
         ax.tick_params(labelbottom=False)
     verdict = "" if fit.success else " (NOT CONVERGED: " + fit.message + ")"
-    fig.suptitle(_fit_summary(fit) + verdict, fontsize="medium")
+    fig.suptitle(_fit_summary(fit, speed_unit, mass_unit) + verdict, fontsize="medium")
     return fig
 
 
