@@ -1328,3 +1328,13 @@ def test_model_errors_name_every_unit_the_file_changes(tmp_path):
     assert "kg given as tonnes, in a file whose mass unit is tonnes?" in message
     assert "(speeds and masses in this message are in m/s and kg; the file uses knots and " \
            "tonnes)" in message
+
+
+def test_a_fitted_number_far_below_its_error_is_written_short():
+    # a units review: a polynomial coefficient of 1.8e-14 with an error of 142 was
+    # written with all 17 digits, against the note's "a hundredth of their errors"
+    from fuzzyship.config import _to_error
+
+    assert _to_error(1.8355553638654565e-14, 142.0) == "1.8e-14"
+    assert _to_error(6637.59123, 14.1) == "6637.6"  # to a hundredth of the error
+    assert _to_error(-0.0123456, 1.0) == "-0.01"

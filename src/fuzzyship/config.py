@@ -1476,7 +1476,9 @@ def _to_error(value: float, error) -> str:
         return _format(value)
     decimals = -math.floor(math.log10(error / 100.0))
     rounded = round(float(value), decimals)
-    return _format(rounded) if rounded != 0.0 else _format(value)
+    if rounded == 0.0:  # far below its error, but not 0: two digits say as much
+        return _format(float(f"{float(value):.2g}"))
+    return _format(rounded)
 
 
 def _value_edits(res_node, law, values):
