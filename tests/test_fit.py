@@ -536,3 +536,23 @@ def test_an_exponent_on_its_bound_is_not_a_success():
     assert "no hull's exponent is 0.5 or 6: the power law cannot follow these data" \
         in fit.message
     assert fit_trial(boat_runs(), mass=BOAT_MASS, u0="fit").success  # the right mass
+
+
+@pytest.mark.parametrize("header, hint", [
+    ("time,speed_kn,thrust_kN", "(is 'time' the time? name it t if it is in s, else "
+                                "t_<unit>)"),
+    ("t,speed_kn,thrust_kN", "(is 'speed_kn' the surge speed through the water? name it "
+                             "u_kn)"),
+    ("t,STW,thrust", "(is 'STW' the surge speed through the water? name it u if it is in "
+                     "m/s, else u_<unit>)"),
+])
+def test_a_log_s_own_names_for_time_and_speed_get_a_hint(tmp_path, header, hint):
+    # a units review: 'time,speed_kn,thrust_kN' got "missing column 't'", then 'u',
+    # with no word that speed_kn looks like the speed
+    from fuzzyship.records import RecordError, read_trial
+
+    path = tmp_path / "log.csv"
+    path.write_text(header + "\n0,0,1\n1,1,1\n2,2,1\n")
+    with pytest.raises(RecordError) as error:
+        read_trial(path)
+    assert str(error.value).endswith(hint)

@@ -134,6 +134,26 @@ def _check_units_argument(units) -> dict:
     return dict(units)
 
 
+#: Other names a log may give the time and the speed.
+_SYNONYMS = {"t": ("time", "seconds", "sec"), "u": ("speed", "stw", "sog", "v", "vel",
+                                                     "velocity")}
+
+
+def _synonym_hint(base: str, names) -> str:
+    """`` (is 'speed_kn' the speed? name it 'u_kn')`` for a column named as logs often
+    name the quantity, or ''."""
+    for name in names:
+        stem, sep, unit = name.partition("_")
+        if stem.lower() in _SYNONYMS[base]:
+            si = next(iter(COLUMN_UNITS[base]))
+            what = _MEANING[base].split(" [")[0]
+            if sep and unit in COLUMN_UNITS[base]:
+                return f" (is {name!r} the {what}? name it {base}_{unit})"
+            return (f" (is {name!r} the {what}? name it {base} if it is in {si}, else "
+                    f"{base}_<unit>)")
+    return ""
+
+
 def _parse_header(cells, path, line, units, named=None):
     """``{quantity: (index, column name, factor)}`` from the header cells; a quantity of
     ``named`` (quantity -> the unit a reader might assume) must carry its unit."""
@@ -171,9 +191,10 @@ def _parse_header(cells, path, line, units, named=None):
     for base in ("t", "u"):
         if base not in found:
             suffixes = join(f"{base}_{u}" for u in COLUMN_UNITS[base])
+            hint = did_you_mean(base, names) or _synonym_hint(base, names)
             raise RecordError(
                 f"missing column {base!r} ({_MEANING[base]}: {base!r} or {suffixes}); "
-                f"the header has {join(names, 'and')}{did_you_mean(base, names)}",
+                f"the header has {join(names, 'and')}{hint}",
                 file=path, line=line)
     if "thrust" in found and "rpm" in found:
         raise RecordError(
