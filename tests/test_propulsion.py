@@ -429,10 +429,13 @@ def test_an_optimisers_round_off_at_the_shaft_speed_limit_is_the_limit():
     t = [0.0, 5.0]
     over = nmax * (1.0 + 0.5 * SHAFT_SPEED_SLACK)
     at_limit = ship.simulate(t=t, u0=5.0, shaft_speed=nmax)
-    rounded = ship.simulate(t=t, u0=5.0, shaft_speed=over)
-    assert rounded.final == at_limit.final  # clipped to the limit, the same bits
-    assert prop.net_thrust(5.0, over) == prop.net_thrust(5.0, nmax)
-    assert prop.net_thrust(5.0, -over) == prop.net_thrust(5.0, -nmax)
+    rounded = ship.simulate(t=t, u0=5.0, shaft_speed=over, reference=True)
+    # simulated as given, not clipped (a hostile review: clipped, the bounds missed the
+    # ship driven by the command given by 1e-6 m/s)
+    assert rounded.final.nominal > at_limit.final.nominal
+    assert rounded.lower[-1] <= rounded.reference[-1] <= rounded.upper[-1]
+    assert prop.net_thrust(5.0, over) > prop.net_thrust(5.0, nmax)
+    assert prop.net_thrust(5.0, -over) < prop.net_thrust(5.0, -nmax)
     beyond = nmax * (1.0 + 10.0 * SHAFT_SPEED_SLACK)
     with pytest.raises(DomainError, match=r"exceeds max_shaft_speed .*; saturate the "
                                           r"command first$"):

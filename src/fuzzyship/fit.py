@@ -31,7 +31,6 @@ c_k    odd-polynomial coefficients, ``R = sum c_k u|u|^(k-1)``  [N (s/m)^k]
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
 import math
 from collections.abc import Callable
@@ -941,11 +940,9 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         for i, r in enumerate(runs):
             if r.uses_propeller:
                 k = int(np.argmax(np.abs(r.shaft_speed)))
-                shaft = within_max_shaft_speed(
+                within_max_shaft_speed(
                     r.shaft_speed, nmax, f"run {i} ({r.name or 'unnamed'}): shaft speed [{k}] =",
                     ParameterError)
-                if shaft is not r.shaft_speed:  # round-off at the limit: the limit
-                    runs[i] = dataclasses.replace(r, shaft_speed=shaft)
     if mass is None and not any(
             np.any(r.shaft_speed != 0) if r.uses_propeller else np.any(r.thrust != 0)
             for r in runs):

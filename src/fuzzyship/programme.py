@@ -31,7 +31,6 @@ The deprecated ``rpm=`` [rev/min] is turned into the same ``shaft_speed=`` [rev/
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -411,7 +410,9 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
     lo, hi = -math.inf, math.inf
     if law.thrust_limits is not None:
         if callable(law.thrust_limits):
-            return python_drive(law, n, "SpeedFeedback")
+            return python_drive(law, n, "SpeedFeedback with thrust_limits a function of "
+                                        "speed (constant limits run compiled, with a proved "
+                                        "margin)")
         lo, hi = law.thrust_limits
     params = np.array([law.gain, lo, hi])
     ref = law.reference
@@ -419,7 +420,8 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
         model.check_speed(ref.values, "SpeedFeedback reference")
         base = _from_programme(ref, n, "SpeedFeedback reference")
     elif callable(ref):
-        return python_drive(law, n, "SpeedFeedback")
+        return python_drive(law, n, "SpeedFeedback with a callable reference (a constant "
+                                    "or a Programme runs compiled, with a proved margin)")
     else:
         base = _constant(ref, "SpeedFeedback reference")
     return Drive(FORCE_FEEDBACK, base.times, base.values, params, stops=base.stops,
@@ -534,10 +536,8 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
             base = _from_programme(shaft_speed, n, "shaft_speed")
         else:
             base = _samples(t, check_finite("shaft_speed", shaft_speed), n, "shaft_speed")
-        values = within_max_shaft_speed(base.values, prop.max_shaft_speed,
-                                        "shaft-speed programme: shaft speed")
-        if values is not base.values:  # an optimiser's round-off at the limit, clipped
-            base = dataclasses.replace(base, values=values)
+        within_max_shaft_speed(base.values, prop.max_shaft_speed,
+                               "shaft-speed programme: shaft speed")
         # the thrust has a kink where the shaft speed passes zero (|n| terms): a step
         # ends there too
         stops = np.union1d(base.stops, _zero_crossings(base.times, base.values))

@@ -104,16 +104,18 @@ __all__ = [
     "within_max_shaft_speed",
 ]
 
-#: Relative overshoot [-] of ``max_shaft_speed`` that is taken as ``max_shaft_speed``
-#: itself: an optimiser's command at its bound (IPOPT, as do-mpc runs it, relaxes
-#: bounds by 1e-8 of their size, and returned 160.0000016 rpm against 160 rpm).
+#: Relative overshoot [-] of ``max_shaft_speed`` that is accepted, and simulated as
+#: given: an optimiser's command at its bound (IPOPT, as do-mpc runs it, relaxes bounds
+#: by 1e-8 of their size, and returned 160.0000016 rpm against 160 rpm). It is not
+#: clipped to the limit: the bounds then hold for the command given (clipping it missed
+#: that ship by 1e-6 m/s), and the propeller's K_T does not end at the limit.
 SHAFT_SPEED_SLACK = 1e-7
 
 
 def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
                            error=DomainError):
-    """Shaft speeds ``n`` [rev/s], those within :data:`SHAFT_SPEED_SLACK` beyond
-    ``±nmax`` [rev/s] clipped to it (``n`` itself when none is beyond).
+    """Shaft speeds ``n`` [rev/s], unchanged, checked against ``±nmax`` [rev/s] with
+    :data:`SHAFT_SPEED_SLACK`.
 
     Raises ``error`` naming the largest beyond that, after ``what``; the hint that
     ``n`` is in rev/s is given where it is 10 times the limit or more, a slip of units.
@@ -121,8 +123,6 @@ def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
     if nmax is None:
         return n
     size = np.abs(n)
-    if not np.any(size > nmax):
-        return n
     if np.any(size > nmax * (1.0 + SHAFT_SPEED_SLACK)):
         bad = float(np.ravel(n)[np.argmax(np.ravel(size))])
         hint = ("n is in rev/s, not rpm" if abs(bad) >= 10.0 * nmax
@@ -130,7 +130,7 @@ def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
         raise error(
             f"{what} {bad!r} rev/s ({rev_per_s_to_rpm(bad)!r} rpm) exceeds "
             f"max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); {hint}")
-    return np.clip(n, -nmax, nmax) if np.ndim(n) else float(min(max(n, -nmax), nmax))
+    return n
 
 
 #: Seconds per minute: the one place the rpm <-> rev/s factor lives.
@@ -415,7 +415,7 @@ class Propeller:
         ------
         DomainError
             If ``|n|`` exceeds :attr:`max_shaft_speed` by more than
-            :data:`SHAFT_SPEED_SLACK` of it (within that, ``n`` is taken as the limit).
+            :data:`SHAFT_SPEED_SLACK` of it (within that, ``n`` is taken as given).
         """
         return self._forces(u, n)[0]
 
@@ -492,7 +492,7 @@ class Propeller:
         DomainError
             If no shaft speed of that sign gives the thrust (only possible for a
             ``K_T`` of degree >= 2), or if the one found exceeds
-            :attr:`max_shaft_speed` by more than :data:`SHAFT_SPEED_SLACK` of it.
+            :attr:`max_shaft_speed`.
 
         Notes
         -----
@@ -532,9 +532,8 @@ class Propeller:
                 )
         nmax = self.max_shaft_speed
         if nmax is not None:
-            # a thrust made at +-nmax (an optimiser's, a hair beyond) may invert beyond it
-            n = np.where(np.abs(n) <= nmax * (1.0 + SHAFT_SPEED_SLACK), np.clip(n, -nmax, nmax),
-                         n)
+            # a thrust made at exactly +-nmax may invert to a hair beyond it
+            n = np.where(np.abs(n) <= nmax * (1.0 + 1e-12), np.clip(n, -nmax, nmax), n)
         if nmax is not None and np.any(np.abs(n) > nmax):
             k = np.unravel_index(int(np.argmax(np.abs(n) > nmax)), n.shape) if n.ndim else ()
             raise DomainError(

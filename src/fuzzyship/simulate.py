@@ -1135,7 +1135,9 @@ def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) 
         reasons.append(current)
     proved = res[1:, :, engine.RESULT_FIELDS.index("proved")]
     if drive.python is not None or drive.kind == engine.FORCE_NJIT:
-        reason = "user callable: the engine cannot see inside it"
+        reason = ("user callable: the engine cannot see inside it"
+                  if not drive.label.startswith("SpeedFeedback") else
+                  f"{drive.label}: a Python callable, whose margin is the error estimate")
         if declared and limited:
             reason += (" (breakpoints and max_step declared: no step crosses a declared "
                        "jump or is longer than max_step, but the margin is an estimate)")
