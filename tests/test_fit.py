@@ -556,3 +556,29 @@ def test_a_log_s_own_names_for_time_and_speed_get_a_hint(tmp_path, header, hint)
     with pytest.raises(RecordError) as error:
         read_trial(path)
     assert str(error.value).endswith(hint)
+
+
+@pytest.mark.parametrize("factor", [0.5, 2.0])
+def test_a_wrong_given_mass_is_not_a_success(factor):
+    # a hostile review: a mass given twice too large fitted an exponent inside its
+    # bounds with a residual 18 times the noise, and the fit said success
+    import fuzzyship.fit as fit_module
+
+    runs = boat_runs()
+    noise = fit_module.sample_noise(runs)
+    assert noise == pytest.approx(NOISE, rel=0.25)  # what the samples show
+    fit = fit_trial(runs, mass=factor * BOAT_MASS, u0="fit")
+    assert fit.residual > fit_module.MAX_NOISE_RATIO * noise
+    assert not fit.success
+    assert "times the noise the samples show" in fit.message
+    assert "the model does not follow these data (check a given mass" in fit.message
+
+
+def test_samples_at_rest_do_not_make_a_good_fit_fail():
+    # a hostile review: a log started 20 minutes before the engine put the 10th
+    # percentile of the speeds at noise about 0, where R (a fraction of a newton) is
+    # not determined, and a good fit was refused
+    specs = [("rest, then 800 N", 0.0, ([0.0, 30.0, 32.0], [0.0, 0.0, 800.0]), 70.0)]
+    fit = fit_trial(boat_runs(specs=specs), law="polynomial", degree=2, u0="fit")
+    assert fit.success, fit.message
+    assert "do not determine" not in fit.message

@@ -966,8 +966,9 @@ def cmd_fit(args) -> int:
                   for label, r, rms in zip(labels, runs, fit.run_residuals, strict=True)],
                  ["run", "samples", "time [s]", "input", f"RMS residual [{sn}]"]))
     if not fit.success:
+        advice = ("check --mass" if args.mass is not None else "give --mass")
         raise FuzzyshipError(f"the fit did not succeed ({fit.message}); nothing was "
-                             "written. Add runs that cross the speed range, or give --mass")
+                             f"written. Add runs that cross the speed range, or {advice}")
     rigid = fit.mass - model.added_mass
     print(f"verdict: success ({fit.message}); RMS residual {fit.residual / s:.4g} {sn}, "
           f"{fit.degrees_of_freedom} degrees of freedom; mass written "

@@ -53,6 +53,8 @@ __all__ = [
     "LAWS",
     "MIN_EXTRA_SAMPLES",
     "MAX_RELATIVE_ERROR",
+    "MAX_NOISE_RATIO",
+    "sample_noise",
     "TrialRun",
     "TrialFit",
     "fit_trial",
@@ -336,8 +338,10 @@ class TrialFit:
         True if the optimiser converged, the Jacobian has full rank and the data
         determine the ship: the fitted mass, and the resistance at the 10th, 50th and
         90th percentiles of the recorded speeds, each have a standard error of at most
-        :data:`MAX_RELATIVE_ERROR` (50 %) of their value, and a power law's exponent is
-        not on a bound (0.5 or 6). :attr:`message` names what fails.
+        :data:`MAX_RELATIVE_ERROR` (50 %) of their value, a power law's exponent is
+        not on a bound (0.5 or 6), and the RMS residual is at most
+        :data:`MAX_NOISE_RATIO` (5) times the noise the samples show
+        (:func:`sample_noise`). :attr:`message` names what fails.
     message : str
         The optimiser's message, and a note on any parameter not identified.
     nfev : int
@@ -999,17 +1003,40 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
 MAX_RELATIVE_ERROR = 0.5
 
 
+#: Largest RMS residual [-, times the noise the samples show] for a fit to count as a
+#: success: a model that cannot follow the data (a mass given twice too large) left
+#: 11-52 times the noise, with an exponent inside its bounds.
+MAX_NOISE_RATIO = 5.0
+
+
+def sample_noise(runs) -> float:
+    """The speed noise [m/s] the samples themselves show: from each run's second
+    differences, whose scatter a smooth speed barely adds to (``sd(d2) = sqrt(6) sigma``
+    for white noise; a median absolute deviation, so that a step or a spike does not
+    count). The largest over the runs; 0 for noise-free samples."""
+    noise = 0.0
+    for r in runs:
+        d2 = np.diff(np.asarray(r.speed, dtype=float), 2)
+        if d2.size >= 3:
+            mad = float(np.median(np.abs(d2 - np.median(d2))))
+            noise = max(noise, 1.4826 * mad / math.sqrt(6.0))
+    return noise
+
+
 def _poorly_determined(problem: _Problem, x, cov_x) -> list[str]:
     """What the data leave undetermined: the fitted mass, or the resistance at the 10th,
-    50th or 90th percentile of the recorded speeds, with a standard error above
-    :data:`MAX_RELATIVE_ERROR` of its value (from the internal covariance ``cov_x``)."""
+    50th or 90th percentile of the recorded speeds under way (above a tenth of the
+    largest), with a standard error above :data:`MAX_RELATIVE_ERROR` of its value (from
+    the internal covariance ``cov_x``)."""
     loose = []
     if problem.i_mass is not None:  # x holds ln(m / m_start): its error is relative
         rel = math.sqrt(max(cov_x[problem.i_mass, problem.i_mass], 0.0))
         if rel > MAX_RELATIVE_ERROR:
             loose.append(f"the mass ({rel:.0%})")
     speeds = np.abs(np.concatenate([r.speed for r in problem.runs]))
-    speeds = speeds[speeds > 0.0]
+    # under way: samples at rest (a log started before the engine) are noise about 0,
+    # where R is a fraction of a newton that no data determine and no one needs
+    speeds = speeds[speeds > 0.1 * float(np.max(speeds, initial=0.0))]
     nc = problem.n_curve
     for u in (np.unique(np.percentile(speeds, [10.0, 50.0, 90.0])) if speeds.size else []):
         r, _, grads = problem.curve_terms(x, float(u))
@@ -1076,6 +1103,15 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         chunk = res[row:row + n]
         per_run.append(float(np.sqrt(np.mean(chunk**2))))
         row += n
+    # a model that cannot follow the data leaves residuals far above their noise
+    noise = sample_noise(problem.runs)
+    rms = math.sqrt(ssr / n_res)
+    misfit = noise > 0.0 and rms > MAX_NOISE_RATIO * noise
+    if misfit:
+        message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
+                    f"the samples show ({noise:.2g} m/s, from their second differences): "
+                    "the model does not follow these data (check a given mass, the law, the "
+                    "units of the columns, or the propeller)")
     return TrialFit(
         curve=problem.curve(x),
         mass=float(problem.mass(x)),
@@ -1091,7 +1127,8 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         run_residuals=tuple(per_run),
         degrees_of_freedom=int(dof),
         initial_speeds=tuple(float(v) for v in problem.initial_speeds(x)),
-        success=bool(sol.success) and full_rank and not loose and not exponent_bound,
+        success=(bool(sol.success) and full_rank and not loose and not exponent_bound
+                 and not misfit),
         message=message,
         nfev=int(sol.nfev),
         runs=tuple(problem.runs),
