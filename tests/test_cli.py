@@ -87,6 +87,9 @@ def test_a_misspelt_option_gets_its_commands_usage_and_the_closest_option(capsys
                                  "120 (did you mean '--rpm'?)")
     _, _, err = run(capsys, "simulate", str(PAPER), "--bogus")
     assert err.rstrip().endswith("unrecognized arguments: --bogus")  # nothing close
+    _, _, err = run(capsys, "simulate", str(PAPER), "--thrust", "1", "--dur", "5")
+    assert err.rstrip().endswith("--dur 5 (did you mean '--duration'? options are not "
+                                 "abbreviated)")
     # one given before the command is the top level's (a maintainer's review)
     _, _, err = run(capsys, "--vresion", "simulate", str(PAPER))
     assert err.startswith("usage: fuzzyship [-h]")

@@ -237,3 +237,17 @@ def test_callable_limits_with_low_above_high_are_refused(u0):
         with pytest.raises(ParameterError, match=r"thrust_limits\(3.0 m/s\) gave low = "
                            r"1000000.0 N above high = 0.0 N"):
             ship.simulate(law, np.linspace(0.0, 100.0, 11), u0)
+
+
+def test_pi_gains_refuses_a_sampled_model():
+    # a control engineer's review: local_models(dt=...) then pi_gains gave a k_p 11.7
+    # times too large, without a word
+    import fuzzyship as fs
+    from fuzzyship.controllers import pi_gains
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    continuous = pi_gains(ship.jacobian(10.0), 0.05)
+    with pytest.raises(ParameterError, match=r"local_model is sampled \(dt = 1.0 s\); "
+                                             r"pi_gains places the poles of the continuous"):
+        pi_gains(ship.jacobian(10.0, dt=1.0), 0.05)
+    assert pi_gains(ship.local_models()[3], 0.05) != continuous  # another rule, no error

@@ -1240,8 +1240,14 @@ def main(argv=None) -> int:
             head = given[:given.index(args.command)] if args.command in given else []
             where = parser if unknown[0] in head else parser.commands[args.command]
             first = next((u for u in unknown if u.startswith("--")), None)
-            hint = "" if first is None else did_you_mean(first.split("=")[0],
-                                                         where.option_names, cutoff=0.7)
+            hint = ""
+            if first is not None:
+                typed = first.split("=")[0]
+                # an abbreviation (--dur) is not taken, but points to its option
+                longer = [o for o in where.option_names if o.startswith(typed)]
+                hint = (f" (did you mean {longer[0]!r}? options are not abbreviated)"
+                        if len(longer) == 1 else did_you_mean(typed, where.option_names,
+                                                              cutoff=0.7))
             where.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
         if args.command in _COMPILING and _engine_is_cold():
             print("fuzzyship: compiling the simulation engine, once per installation "

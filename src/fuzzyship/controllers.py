@@ -65,7 +65,8 @@ def pi_gains(local_model, natural_frequency: float, damping: float = 1.0) -> tup
     Parameters
     ----------
     local_model : LocalModel or control.StateSpace
-        ``du/dt = A u + B T`` with 1x1 ``A`` [1/s] and ``B`` [1/kg].
+        ``du/dt = A u + B T`` with 1x1 ``A`` [1/s] and ``B`` [1/kg], continuous (a
+        sampled model, ``dt`` set, is refused).
     natural_frequency : float
         Closed-loop natural frequency ``w`` [rad/s], > 0.
     damping : float
@@ -84,6 +85,14 @@ def pi_gains(local_model, natural_frequency: float, damping: float = 1.0) -> tup
     """
     w = check_positive("natural_frequency", natural_frequency)
     zeta = check_positive("damping", damping)
+    dt = getattr(local_model, "dt", None)
+    if dt not in (None, 0) and dt is not False:
+        # the formula is the continuous loop's; a sampled A = exp(A_c dt) gave a k_p 11.7
+        # times too large, without a word
+        raise ParameterError(
+            f"local_model is sampled (dt = {dt!r} s); pi_gains places the poles of the "
+            "continuous loop: give the continuous model (model.jacobian(u) or "
+            "model.local_models() without dt, or control's state space before c2d)")
     A = np.asarray(local_model.A, dtype=float)
     B = np.asarray(local_model.B, dtype=float)
     if A.shape != (1, 1) or B.shape[0] != 1 or B.shape[1] < 1 or B[0, 0] == 0.0:

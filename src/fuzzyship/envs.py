@@ -480,8 +480,9 @@ class _Setup:
                 f"wide, wider than speed_range {[lo, hi]} m/s: no start speed keeps the "
                 "speed through the water in the range under every current, so no episode "
                 "can start; narrow the current interval or widen the range")
-        if u0 is None:  # at rest, or the nearest speed every line holds
-            self.u0 = ("const", min(max(0.0, self.start_range[0]), self.start_range[1]))
+        if u0 is None:  # at rest, or the nearest speed every line holds, in the range
+            first, last = max(lo, self.start_range[0]), min(hi, self.start_range[1])
+            self.u0 = ("const", min(max(0.0, first), last))
         self.check_start("u0", self.u0)
         self.observation_space = spaces.Box(lo_s, hi_s, dtype=np.float64)
         a_lo, a_hi = self.bounds
@@ -530,8 +531,10 @@ class _Setup:
         low, high = self.start_range
         if low == self.speed_range[0] and high == self.speed_range[1]:
             return  # no current interval: the speed range itself was checked
+        # lo + c_hi written by hand may differ from the sum here in its last bit
+        slack = 1e-12 * max(1.0, abs(low), abs(high))
         for k, v in enumerate(values):
-            if not low <= v <= high:
+            if not low - slack <= v <= high + slack:
                 where = "" if kind == "const" else f"[{k}]"
                 raise ParameterError(
                     f"{name}{where} = {float(v)!r} m/s is outside [{low!r}, {high!r}] m/s, "
@@ -636,11 +639,11 @@ _SHARED_DOC = """
         default, adds no cap of its own. The default exit penalty then still counts the
         steps left against 1000: give ``exit_penalty`` for another horizon.
     u0 : float or (low, high), optional
-        Initial speed [m/s] of every line, or a range drawn per episode. Under a current
-        interval ``(c_lo, c_hi)`` of the model's uncertainty it must lie in
-        ``[lo + c_hi, hi + c_lo]``, where every current keeps the speed through the water
-        in ``speed_range = (lo, hi)``. Default: 0, or the end of that interval nearest to
-        0 if 0 is outside it.
+        Initial speed [m/s] of every line, or a range drawn per episode, in
+        ``speed_range = (lo, hi)``. Under a current interval ``(c_lo, c_hi)`` of the
+        model's uncertainty it must also lie in ``[lo + c_hi, hi + c_lo]``, where every
+        current keeps the speed through the water in the range. Default: 0, or the end
+        of those intervals nearest to 0 if 0 is outside them.
     action_bounds : (float, float), optional
         The action box [N or rev/s]; default :func:`default_action_bounds`. Actions
         are clipped to it. Shaft-speed bounds must lie within the propeller's

@@ -211,13 +211,17 @@ class SimulationResult:
         return _stored(self, "nominal") is not None
 
     def __repr__(self):
-        # one value per scenario in final; a hand-built result may have trajectories only
+        # one value per scenario in final; a hand-built result may have trajectories only,
+        # or neither
+        stored = _stored(self, "nominal")
         per_scenario = (self.final.nominal if self.final is not None
-                        else np.asarray(_stored(self, "nominal"))[..., -1])
-        n = int(np.size(per_scenario))
-        t = np.asarray(self.t)
-        return (f"SimulationResult(outputs={self.outputs!r}, scenarios={n}, times={t.size} "
-                f"over [{float(t[0]):g}, {float(t[-1]):g}] s, ok={self.ok}, "
+                        else None if stored is None or np.size(stored) == 0
+                        else np.asarray(stored)[..., -1])
+        n = "?" if per_scenario is None else int(np.size(per_scenario))
+        t = np.ravel(np.asarray(self.t, dtype=float))
+        span = f" over [{t[0]:g}, {t[-1]:g}] s" if t.size else ""
+        return (f"SimulationResult(outputs={self.outputs!r}, scenarios={n}, times={t.size}"
+                f"{span}, ok={self.ok}, "
                 f"rigorous={self.rigorous}, exits={len(self.exits)})")
 
     @property
