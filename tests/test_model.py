@@ -1159,3 +1159,36 @@ def test_a_model_that_has_stepped_pickles_and_copies(ship):
     speed = ship.step(6.0, 1e5, 1.0)
     for other in (pickle.loads(pickle.dumps(ship)), copy.deepcopy(ship), copy.copy(ship)):
         assert other.step(6.0, 1e5, 1.0) == speed
+
+
+def test_a_shaft_speed_step_runs_each_line_as_simulate_does():
+    # a control engineer's review: model.step takes a thrust, and holding the step's
+    # start thrust for a shaft-speed plant gave 7.68 against 7.56 m/s over 20 s
+    ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    prop = ship.propeller
+    n = 2.0  # 120 rpm
+    one = ship.simulate(shaft_speed=n, t=[0.0, 20.0], u0=6.0)
+    assert ship.step_shaft_speed(6.0, n, 20.0) == one.nominal[-1]
+    # each bound from its own previous value, 40 steps: the exact ship stays inside
+    speeds = np.array([6.0, 6.0, 6.0])
+    lines = ["nominal", "lower_bound", "upper_bound"]
+    exact = 6.0
+    for _ in range(40):
+        speeds = ship.step_shaft_speed(speeds, n, 20.0, line=lines)
+        exact = solve_ivp(lambda t, y: [(float(prop.net_thrust(y[0], n))
+                                         - float(ship.curve(y[0]))) / ship.total_mass],
+                          (0.0, 20.0), [exact], method="DOP853", rtol=1e-11,
+                          atol=1e-12).y[0, -1]
+        assert speeds[1] - 1e-8 <= exact <= speeds[2] + 1e-8
+    assert speeds[2] - speeds[1] > 1e-3  # a band, not a point
+    with pytest.raises(DomainError, match="step left the model's speed_range .* from u = "
+                                          "0.5 m/s at shaft speed -2.0 rev/s"):
+        ship.step_shaft_speed(0.5, -2.0, 100.0)
+    assert ship.step_shaft_speed(0.5, -2.0, 100.0, on_exit="clip") == 0.0
+    with pytest.warns(DomainWarning):
+        ship.step_shaft_speed(0.5, -2.0, 100.0, on_exit="warn")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ship.step_shaft_speed(0.5, -2.0, 100.0, on_exit="clip")  # silent
+    with pytest.raises(DomainError, match="n is in rev/s, not rpm"):
+        ship.step_shaft_speed(6.0, 120.0, 1.0)

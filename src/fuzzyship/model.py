@@ -1228,6 +1228,100 @@ class SurgeModel:
             return lo if speed < lo else hi if speed > hi else speed
         return self._step_array(u, thrust, dt, line, on_exit, disturbance, current)
 
+    def step_shaft_speed(self, u, shaft_speed, dt: float, line="nominal", *,
+                         on_exit: str = "raise"):
+        """Advance speed ``u`` [m/s] by ``dt`` [s] under a constant ``shaft_speed``.
+
+        The shaft-speed counterpart of :meth:`step`: the propeller's net thrust
+        ``propeller.net_thrust(u, n)`` acts at the line's own speed all through the step,
+        inside the engine, as :func:`~fuzzyship.simulate.simulate` runs it (holding the
+        thrust of the step's start instead gave 7.68 against 7.56 m/s over 20 s). So a
+        bound stepped from its own previous value, ``line='lower_bound'`` or
+        ``'upper_bound'``, keeps enclosing the true ship at that shaft speed
+        (comparison principle), up to the integrator's tolerance.
+
+        Parameters
+        ----------
+        u : float or array_like
+            Speed at the start [m/s], inside the speed range.
+        shaft_speed : float or array_like
+            Shaft speed [rev/s], constant over the step, within the propeller's
+            ``max_shaft_speed``.
+        dt : float
+            Step length [s], finite and > 0.
+        line : str or array_like of str
+            ``'nominal'``, ``'lower_bound'`` or ``'upper_bound'``, broadcast like ``u``
+            and ``shaft_speed`` (:meth:`step`).
+        on_exit : {'raise', 'clip', 'warn'}
+            As for :meth:`step`: a speed that leaves the range within the step raises a
+            :class:`~fuzzyship.errors.DomainError`, or is held at the end it crossed
+            (``'warn'`` with a :class:`~fuzzyship.errors.DomainWarning`).
+
+        Returns
+        -------
+        float or ndarray
+            The speed [m/s] after ``dt``, of the broadcast shape (a float for scalars).
+
+        Raises
+        ------
+        ParameterError
+            No propeller, bad ``dt``, ``line`` or ``on_exit``, non-finite inputs.
+        DomainError
+            ``u`` outside the range, a shaft speed beyond ``max_shaft_speed``, or (with
+            ``on_exit='raise'``) a speed that leaves the range within the step.
+        """
+        from .programme import as_drive
+        from .simulate import run_lines
+
+        if self.propeller is None:
+            raise ParameterError(f"model {self.name!r} has no propeller, so it cannot take a "
+                                 "shaft speed; step it with a thrust (step)")
+        if type(on_exit) is not str or on_exit not in _EXIT_MODES:
+            raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
+        dt = float(check_finite("dt", dt))
+        if not dt > 0.0:
+            raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
+        scalar = all(np.ndim(x) == 0 for x in (u, shaft_speed, line))
+        speeds = self.check_speed(u, "u")
+        n = check_finite("shaft_speed", shaft_speed)
+        lines = np.vectorize(blend.line_index, otypes=[int])(np.asarray(line, dtype=object))
+        speeds, n, lines = np.broadcast_arrays(speeds, n, lines)
+        flat_u, flat_n, flat_k = (np.ravel(a) for a in (speeds, n, lines))
+        out = np.empty(flat_u.size)
+        t = np.array([0.0, dt])
+        lo, hi = self.speed_range
+        for k in np.unique(flat_k):
+            members = np.flatnonzero(flat_k == k)
+            column = flat_n[members].reshape(-1, 1)  # one constant per scenario
+            drive = as_drive(self, None, column, t, members.size)
+            # the model itself, as step steps it: its uncertainty is for simulate
+            _, _, res = run_lines(self, drive, t, np.ascontiguousarray(flat_u[members]),
+                                  (int(k),), mode=engine.OUT_FINAL, rows=line_rows(self))
+            status = res[0, :, engine.RESULT_FIELDS.index("status")]
+            if np.any(status != 0):
+                j = int(np.argmax(status != 0))
+                raise ParameterError(self._unfinished(
+                    dt, int(status[j]), int(k),
+                    float(res[0, j, engine.RESULT_FIELDS.index("fail_speed")])))
+            final = res[0, :, 0]
+            left = np.isfinite(res[0, :, engine.RESULT_FIELDS.index("exit_time")])
+            if np.any(left) and on_exit != "clip":
+                j = int(np.argmax(left))
+                i = members[j]
+                message = (
+                    f"step left the model's speed_range [{lo!r}, {hi!r}] m/s: from u = "
+                    f"{float(flat_u[i])!r} m/s at shaft speed {float(flat_n[i])!r} rev/s "
+                    f"(line {LINES[int(k)]!r}), at t = "
+                    f"{float(res[0, j, engine.RESULT_FIELDS.index('exit_time')]):.9g} s into "
+                    f"the step of dt = {dt!r} s; beyond the range no line bounds R. Pass "
+                    "on_exit='clip' to hold the speed at the range's end")
+                if on_exit == "raise":
+                    raise DomainError(message)
+                warnings.warn(message, DomainWarning, stacklevel=2)
+            out[members] = np.clip(final, lo, hi)
+        out = out.reshape(speeds.shape)
+        return float(out) if scalar else out
+
     def _unfinished(self, dt, status: int, line: int, water_speed: float) -> str:
         """Why a step did not finish: a jump of the line where it stopped (a membership
         ramp of zero width), or the engine's status."""
