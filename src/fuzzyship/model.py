@@ -1249,7 +1249,7 @@ class SurgeModel:
             ``max_shaft_speed``.
         dt : float
             Step length [s], finite and > 0.
-        line : str or array_like of str
+        line : str or sequence of str
             ``'nominal'``, ``'lower_bound'`` or ``'upper_bound'``, broadcast like ``u``
             and ``shaft_speed`` (:meth:`step`).
         on_exit : {'raise', 'clip', 'warn'}

@@ -1271,7 +1271,8 @@ def plot_trial_run(fit, run: int = 0, ax=None, *, residual_ax=None, num: int = 4
         Output times of the fitted line, equally spaced over the run (the sample times
         are added, so the line passes where the residuals are taken).
     speed_unit : None, str or (str, float)
-        Unit of the speeds and residuals (see :func:`unit_spec`); default m/s.
+        Unit of the speeds and residuals (see :func:`unit_spec`): a unit name, or a
+        ``(name, factor)`` pair with the factor in [m/s per display unit]; default m/s.
 
     Returns
     -------
@@ -1341,7 +1342,8 @@ def trial_fit_figure(fit, *, columns: int | None = None, width: float = 5.2,
         Points of each fitted line.
     speed_unit, mass_unit : None, str or (str, float)
         Units of the speeds and of the mass in the title (see :func:`unit_spec`; a
-        file's units); default SI. The law's coefficients stay SI.
+        file's units): a unit name, or a ``(name, factor)`` pair with the factor in [SI
+        unit per display unit]; default SI. The law's coefficients stay SI.
 
     Returns
     -------
