@@ -1048,8 +1048,8 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     code, _, err = run(capsys, "check", write(tmp_path, data))
     assert code == EXIT_OK
     assert re.search(r"note: the time constant m/R'\(u\) at the top speed is 9.\d+e\+05 s "
-                     r"\(2\d\d h\), outside the 0.01-36000 s of ships and models: is mass "
-                     r"given in tonnes, the file's mass unit\?", err), err
+                     r"\(2\d\d h\), outside the 0.01-36000 s of ships and models: kg given "
+                     r"under units: \{mass: tonnes\}\?", err), err
     _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
     assert "note:" not in err
 

@@ -251,3 +251,17 @@ def test_pi_gains_refuses_a_sampled_model():
                                              r"pi_gains places the poles of the continuous"):
         pi_gains(ship.jacobian(10.0, dt=1.0), 0.05)
     assert pi_gains(ship.local_models()[3], 0.05) != continuous  # another rule, no error
+
+
+def test_pi_gains_names_a_to_statesp_tuple():
+    import fuzzyship as fs
+    from fuzzyship.controllers import pi_gains
+
+    pytest.importorskip("control")
+    from fuzzyship.control import to_statesp
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    with pytest.raises(ParameterError, match=r"to_statesp returns \(system, operating "
+                                             r"point\): give the system"):
+        pi_gains(to_statesp(ship, 10.0), 0.05)
+    assert pi_gains(to_statesp(ship, 10.0)[0], 0.05) == pi_gains(ship.jacobian(10.0), 0.05)

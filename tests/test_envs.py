@@ -641,3 +641,14 @@ def test_an_action_ten_times_beyond_the_box_is_warned_of_once(container):
     vector.reset(seed=0)
     with pytest.warns(UserWarning, match=r"action -150.0 rev/s is more than 10 times"):
         vector.step(np.array([1.0, -150.0]))
+
+
+def test_step_speeds_and_an_astern_action_say_what_is_wrong(container):
+    # a final new-user pass: 1-D speeds ended in an IndexError deep in step_speeds, and
+    # "divide by 60" was the hint for -100 rev/s in a box with no astern part
+    with pytest.raises(ParameterError, match=r"speeds must have shape \(3, n\)"):
+        envs.step_speeds(container, (10.0, 10.0, 10.0), 2.0, 20.0, action="shaft_speed")
+    env = envs.SurgeSpeedEnv(container, action="shaft_speed", dt=1.0)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="the box has no astern part"):
+        env.step(np.array([-100.0]))

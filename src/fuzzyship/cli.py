@@ -219,10 +219,13 @@ def cmd_check(args) -> int:
         tau = model.total_mass / slope
         if not _TIME_CONSTANTS[0] <= tau <= _TIME_CONSTANTS[1]:
             mass_unit = loaded.units.get("mass", "kg")
+            slip = ("kg given under units: {mass: " + mass_unit + "}?"
+                    if mass_unit != "kg" and tau > _TIME_CONSTANTS[1] else
+                    "tonnes given as kg?" if mass_unit == "kg" and tau < _TIME_CONSTANTS[0]
+                    else f"is mass given in {mass_unit}, the file's mass unit?")
             print(f"note: the time constant m/R'(u) at the top speed is {tau:.3g} s "
                   f"({tau / 3600:.3g} h), outside the {_TIME_CONSTANTS[0]:g}-"
-                  f"{_TIME_CONSTANTS[1]:g} s of ships and models: is mass given in "
-                  f"{mass_unit}, the file's mass unit?", file=sys.stderr)
+                  f"{_TIME_CONSTANTS[1]:g} s of ships and models: {slip}", file=sys.stderr)
     for line in _law_lines(model.curve, units):
         print(line)
     # R(u) at a few speeds, in both units: a coefficient converted by hand shows here
@@ -854,6 +857,11 @@ def _check_output_file(option: str, path: Path, force: bool):
         raise FuzzyshipError(f"{option} {path}: the folder {path.parent} does not exist")
 
 
+#: A fitted mass this many times the file's, or less, is noted: a plausible correction
+#: within it, a units slip in a column's name (knots as m/s) more likely beyond.
+_MASS_NOTE = 1.5
+
+
 def _check_fitted_mass(fitted: float, model, units) -> None:
     """Refuse a fitted total mass [kg] beyond ``MASS_SLIP`` times the file's, a unit slip
     in the runs' columns, before anything is written."""
@@ -945,6 +953,11 @@ def cmd_fit(args) -> int:
 
     if fit.success and mass is None:
         _check_fitted_mass(fit.mass, model, units)
+        ratio = fit.mass / model.total_mass
+        if not 1.0 / _MASS_NOTE <= ratio <= _MASS_NOTE:  # knots as m/s gave 1.99
+            print(f"note: the fitted total mass is {ratio:.3g} times the file's: check the "
+                  "units in the runs' column names (knots as m/s makes about 2)",
+                  file=sys.stderr)
     # the files first, so that a closed stdout (`| head`) cannot lose them
     written = []
     if fit.success:
@@ -967,8 +980,11 @@ def cmd_fit(args) -> int:
                  ["run", "samples", "time [s]", "input", f"RMS residual [{sn}]"]))
     if not fit.success:
         advice = ("check --mass" if args.mass is not None else "give --mass")
-        raise FuzzyshipError(f"the fit did not succeed ({fit.message}); nothing was "
-                             f"written. Add runs that cross the speed range, or {advice}")
+        si = "" if units.si("speed") and units.si("force") and units.si("mass") else (
+            " (the message's numbers are in SI: m/s, N, kg)")
+        raise FuzzyshipError(f"the fit did not succeed ({fit.message}){si}; nothing was "
+                             f"written. Check the units in the runs' column names, add runs "
+                             f"that cross the speed range, or {advice}")
     rigid = fit.mass - model.added_mass
     print(f"verdict: success ({fit.message}); RMS residual {fit.residual / s:.4g} {sn}, "
           f"{fit.degrees_of_freedom} degrees of freedom; mass written "

@@ -85,12 +85,17 @@ def pi_gains(local_model, natural_frequency: float, damping: float = 1.0) -> tup
     """
     w = check_positive("natural_frequency", natural_frequency)
     zeta = check_positive("damping", damping)
+    if isinstance(local_model, tuple):  # control.to_statesp's (system, operating point)
+        raise ParameterError(
+            "local_model is a tuple; fuzzyship.control.to_statesp returns (system, "
+            "operating point): give the system, to_statesp(model, u)[0]")
     dt = getattr(local_model, "dt", None)
     if dt not in (None, 0) and dt is not False:
         # the formula is the continuous loop's; a sampled A = exp(A_c dt) gave a k_p 11.7
         # times too large, without a word
+        period = "unspecified" if dt is True else f"{dt!r} s"
         raise ParameterError(
-            f"local_model is sampled (dt = {dt!r} s); pi_gains places the poles of the "
+            f"local_model is sampled (dt = {period}); pi_gains places the poles of the "
             "continuous loop: give the continuous model (model.jacobian(u) or "
             "model.local_models() without dt, or control's state space before c2d)")
     A = np.asarray(local_model.A, dtype=float)

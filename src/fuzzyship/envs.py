@@ -239,6 +239,11 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     if _check_action(action) == "rpm":
         command = rpm_to_rev_per_s(command)
     speeds = check_real("speeds", speeds)
+    if speeds.ndim != 2 or speeds.shape[0] != 3:
+        raise ParameterError(
+            f"speeds must have shape (3, n): the nominal speed, lower and upper bound of n "
+            f"scenarios [m/s], got shape {speeds.shape} (one scenario is np.reshape(x, "
+            "(3, 1)))")
     command = check_real("command", command)
     lo, hi = model.speed_range
     new = np.empty_like(speeds)
@@ -553,6 +558,8 @@ class _Setup:
             worst = float(actions[np.argmax(np.abs(actions))])
             hint = ("rpm given as rev/s? divide by 60" if self.action == "shaft_speed"
                     else "is it in another unit?")
+            if worst < a_lo and a_lo >= 0.0:  # no astern part: no unit makes it fit
+                hint = "the box has no astern part"
             warnings.warn(
                 f"action {worst!r} {unit} is more than 10 times the action box [{a_lo!r}, "
                 f"{a_hi!r}] {unit}, and is clipped to it: {hint} (said once per "

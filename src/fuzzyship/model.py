@@ -1238,7 +1238,10 @@ class SurgeModel:
         thrust of the step's start instead gave 7.68 against 7.56 m/s over 20 s). So a
         bound stepped from its own previous value, ``line='lower_bound'`` or
         ``'upper_bound'``, keeps enclosing the true ship at that shaft speed
-        (comparison principle), up to the integrator's tolerance.
+        (comparison principle), up to the integrator's tolerance. Like :meth:`step` it
+        steps the model itself: :attr:`uncertainty` is left out (its family's bounds,
+        each at its worst case, come from :meth:`simulate` or
+        :func:`fuzzyship.envs.step_speeds`).
 
         Parameters
         ----------

@@ -89,7 +89,7 @@ _DOMAINS = {
 # -- the result -------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class MonteCarloResult:
     """Per-scenario outcomes of :func:`monte_carlo`; every array has ``n`` columns.
 
@@ -173,6 +173,11 @@ class MonteCarloResult:
             raise ParameterError(f"{what} needs the computed result: call result.compute() "
                                  "first (the inputs were dask arrays)")
         return self
+
+    def __repr__(self):
+        ok = "lazy" if _is_dask(self.ok) else f"{int(np.count_nonzero(self.ok))} ok"
+        return (f"MonteCarloResult(outputs={self.outputs!r}, scenarios={self.n}, {ok}, "
+                f"model={getattr(self.model, 'name', '?')!r})")
 
     def compute(self, **kwargs) -> MonteCarloResult:
         """The result with numpy arrays: every dask array computed in one pass (each chunk

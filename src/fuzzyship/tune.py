@@ -913,6 +913,8 @@ def tune(
     arguments = dict(locals())  # the parameters alone, for the call under a bar
     if objective not in OBJECTIVES:
         raise ParameterError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    if not isinstance(progress, (bool, np.bool_)):
+        raise ParameterError(f"progress must be True or False, got {progress!r}")
     if isinstance(maxiter, bool) or not isinstance(maxiter, int) or maxiter < 1:
         raise ParameterError(f"maxiter must be an integer >= 1, got {maxiter!r}")
     if max_evaluations is not None and (
