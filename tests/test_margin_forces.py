@@ -447,7 +447,10 @@ def test_callable_limits_or_reference_are_not_claimed(quadratic):
     t = np.linspace(0.0, 20.0, 11)
     law = SpeedFeedback(quadratic, lambda tt: 5.0 + 0.0 * np.asarray(tt), 400.0)
     res = quadratic.simulate(law, t, 2.0)
-    assert not res.rigorous and "cannot see inside" in res.rigour
+    assert not res.rigorous
+    assert res.rigour == ("SpeedFeedback with a callable reference (a constant or a "
+                          "Programme runs compiled, with a proved margin): a Python "
+                          "callable, whose margin is the error estimate")
 
 
 def test_the_force_kinds_are_declared_proved():
