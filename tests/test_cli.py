@@ -91,6 +91,9 @@ def test_a_misspelt_option_gets_its_commands_usage_and_the_closest_option(capsys
     assert err.rstrip().endswith("--dur 5 (did you mean '--duration'? options are not "
                                  "abbreviated)")
     # one given before the command is the top level's (a maintainer's review)
+    _, _, err = run(capsys, "--rmp", "simulate", str(PAPER))
+    assert err.rstrip().endswith("--rmp (did you mean '--rpm', an option of simulate? it "
+                                 "goes after the command)")
     _, _, err = run(capsys, "--vresion", "simulate", str(PAPER))
     assert err.startswith("usage: fuzzyship [-h]")
     assert err.rstrip().endswith("fuzzyship: error: unrecognized arguments: --vresion (did "

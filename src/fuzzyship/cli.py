@@ -1264,6 +1264,12 @@ def main(argv=None) -> int:
                 hint = (f" (did you mean {longer[0]!r}? options are not abbreviated)"
                         if len(longer) == 1 else did_you_mean(typed, where.option_names,
                                                               cutoff=0.7))
+                if not hint and where is parser:  # the command's option, put before it
+                    close = did_you_mean(typed, parser.commands[args.command].option_names,
+                                         cutoff=0.7, style="{!r}")
+                    if close:
+                        hint = (f" (did you mean {close}, an option of {args.command}? it "
+                                "goes after the command)")
             where.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
         if args.command in _COMPILING and _engine_is_cold():
             print("fuzzyship: compiling the simulation engine, once per installation "
