@@ -582,3 +582,16 @@ def test_samples_at_rest_do_not_make_a_good_fit_fail():
     fit = fit_trial(boat_runs(specs=specs), law="polynomial", degree=2, u0="fit")
     assert fit.success, fit.message
     assert "do not determine" not in fit.message
+
+
+def test_noise_free_runs_that_settle_are_a_success(monkeypatch):
+    # a maintainer's review: their second differences showed only rounding (1e-13 m/s),
+    # and the fit's own integration error was 488,448 times that
+    import test_fit as this
+
+    monkeypatch.setattr(this, "NOISE", 0.0)
+    specs = [("a", 0.0, ([0.0, 2.0], [0.0, 800.0]), 400.0),
+             ("b", 1.0, ([0.0, 2.0], [0.0, 300.0]), 400.0)]
+    fit = fit_trial(boat_runs(specs=specs), u0="fit")
+    assert fit.success, fit.message
+    assert fit.residual < 1e-6

@@ -445,3 +445,16 @@ def test_an_optimisers_round_off_at_the_shaft_speed_limit_is_the_limit():
     # the units hint only where the value looks like rpm
     with pytest.raises(DomainError, match=r"; n is in rev/s, not rpm$"):
         ship.simulate(t=t, u0=5.0, shaft_speed=120.0)
+
+
+def test_a_thrust_a_hair_beyond_the_limits_inverts_as_the_shaft_speed_is_accepted():
+    # a maintainer's review: shaft_speed_for refused the thrust of an accepted shaft
+    # speed a hair beyond the limit
+    from fuzzyship.propulsion import SHAFT_SPEED_SLACK
+
+    prop = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml").propeller
+    n = prop.max_shaft_speed * (1.0 + 0.5 * SHAFT_SPEED_SLACK)
+    assert prop.shaft_speed_for(6.0, prop.net_thrust(6.0, n)) == pytest.approx(n, rel=1e-12)
+    far = prop.net_thrust(6.0, prop.max_shaft_speed) * 1.01
+    with pytest.raises(DomainError, match="beyond max_shaft_speed"):
+        prop.shaft_speed_for(6.0, far)

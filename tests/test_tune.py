@@ -680,3 +680,15 @@ def test_progress_shows_a_bar_and_still_calls_the_callback(capsys):
     with pytest.raises(ParameterError, match="objective must be one of"):
         fs.tune(ship, "sped", progress=True)
     assert capsys.readouterr().err == ""
+
+
+def test_progress_passes_every_argument_on():
+    # a maintainer's review: the first progress path passed its arguments by hand, and
+    # one added later would have been dropped; tune_nodes must reach the search
+    import fuzzyship as fs
+
+    ship = fs.load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    plain = fs.tune(ship, maxiter=2, tune_nodes=True, min_gain=0.5)[1]
+    shown = fs.tune(ship, maxiter=2, tune_nodes=True, min_gain=0.5, progress=True)[1]
+    assert shown.after == plain.after and shown.evaluations == plain.evaluations
+    assert shown.nodes_after == plain.nodes_after and shown.helpful == plain.helpful

@@ -337,7 +337,8 @@ class TrialFit:
     success : bool
         True if the optimiser converged, the Jacobian has full rank and the data
         determine the ship: the fitted mass, and the resistance at the 10th, 50th and
-        90th percentiles of the recorded speeds, each have a standard error of at most
+        90th percentiles of the recorded speeds under way (above a tenth of the
+        largest), each have a standard error of at most
         :data:`MAX_RELATIVE_ERROR` (50 %) of their value, a power law's exponent is
         not on a bound (0.5 or 6), and the RMS residual is at most
         :data:`MAX_NOISE_RATIO` (5) times the noise the samples show
@@ -1004,9 +1005,15 @@ MAX_RELATIVE_ERROR = 0.5
 
 
 #: Largest RMS residual [-, times the noise the samples show] for a fit to count as a
-#: success: a model that cannot follow the data (a mass given twice too large) left
-#: 11-52 times the noise, with an exponent inside its bounds.
+#: success: a model that cannot follow the data (a mass given 0.7-2 times the true one)
+#: left 10-16 times the noise on the boat's trials and 50 on the container ship's, with
+#: an exponent inside its bounds.
 MAX_NOISE_RATIO = 5.0
+
+#: The smallest noise [-, relative to the largest recorded speed] the ratio is taken
+#: against: noise-free samples that settle show only rounding in their second
+#: differences (1e-13 m/s), below the fit's own integration error.
+NOISE_FLOOR = 1e-6
 
 
 def sample_noise(runs) -> float:
@@ -1104,14 +1111,16 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         per_run.append(float(np.sqrt(np.mean(chunk**2))))
         row += n
     # a model that cannot follow the data leaves residuals far above their noise
-    noise = sample_noise(problem.runs)
+    top = max(float(np.max(np.abs(r.speed), initial=0.0)) for r in problem.runs)
+    noise = max(sample_noise(problem.runs), NOISE_FLOOR * max(1.0, top))
     rms = math.sqrt(ssr / n_res)
-    misfit = noise > 0.0 and rms > MAX_NOISE_RATIO * noise
+    misfit = rms > MAX_NOISE_RATIO * noise
     if misfit:
         message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
                     f"the samples show ({noise:.2g} m/s, from their second differences): "
                     "the model does not follow these data (check a given mass, the law, the "
-                    "units of the columns, or the propeller)")
+                    "units of the columns, or the propeller), or their noise is correlated "
+                    "(waves, a filtered log), which second differences do not see")
     return TrialFit(
         curve=problem.curve(x),
         mass=float(problem.mass(x)),

@@ -1241,7 +1241,8 @@ class SurgeModel:
         (comparison principle), up to the integrator's tolerance. Like :meth:`step` it
         steps the model itself: :attr:`uncertainty` is left out (its family's bounds,
         each at its worst case, come from :meth:`simulate` or
-        :func:`fuzzyship.envs.step_speeds`).
+        :func:`fuzzyship.envs.step_speeds`). It runs the engine's general path, about
+        0.2-0.3 ms a call against about 1 us for :meth:`step`.
 
         Parameters
         ----------

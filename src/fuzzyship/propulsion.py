@@ -492,7 +492,7 @@ class Propeller:
         DomainError
             If no shaft speed of that sign gives the thrust (only possible for a
             ``K_T`` of degree >= 2), or if the one found exceeds
-            :attr:`max_shaft_speed`.
+            :attr:`max_shaft_speed` by more than :data:`SHAFT_SPEED_SLACK` of it.
 
         Notes
         -----
@@ -531,11 +531,11 @@ class Propeller:
                     float(s[idx]), float(a[idx]), float(tau[idx]), float(u[idx]), float(net[idx])
                 )
         nmax = self.max_shaft_speed
-        if nmax is not None:
-            # a thrust made at exactly +-nmax may invert to a hair beyond it
-            n = np.where(np.abs(n) <= nmax * (1.0 + 1e-12), np.clip(n, -nmax, nmax), n)
-        if nmax is not None and np.any(np.abs(n) > nmax):
-            k = np.unravel_index(int(np.argmax(np.abs(n) > nmax)), n.shape) if n.ndim else ()
+        # as within_max_shaft_speed: a hair beyond the limit (a thrust made at it, an
+        # optimiser's round-off) is returned as it is
+        beyond = None if nmax is None else np.abs(n) > nmax * (1.0 + SHAFT_SPEED_SLACK)
+        if nmax is not None and np.any(beyond):
+            k = np.unravel_index(int(np.argmax(beyond)), n.shape) if n.ndim else ()
             raise DomainError(
                 f"net thrust {float(net[k])!r} N at u = {float(u[k])!r} m/s needs shaft speed "
                 f"{float(n[k])!r} rev/s ({rev_per_s_to_rpm(float(n[k]))!r} rpm), beyond "
