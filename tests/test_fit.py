@@ -595,3 +595,25 @@ def test_noise_free_runs_that_settle_are_a_success(monkeypatch):
     fit = fit_trial(boat_runs(specs=specs), u0="fit")
     assert fit.success, fit.message
     assert fit.residual < 1e-6
+
+
+def test_a_coefficient_in_other_units_carries_the_exponents_share():
+    # a maintainer's review: the CLI's table and the YAML's rounding used different
+    # errors for a power law's coefficient in knots; both now come from here
+    from fuzzyship.fit import parameter_in_units
+
+    fit = fit_trial(boat_runs(), u0="fit")
+    knot = 1852.0 / 3600.0
+    value, error = parameter_in_units(fit, "coefficient", knot, 1000.0)
+    assert value == pytest.approx(fit.parameters["coefficient"]
+                                  * knot ** fit.parameters["exponent"] / 1000.0)
+    # by sampling the covariance: the error of c s^l / f with c and l correlated
+    names = list(fit.parameter_names)
+    i, j = names.index("coefficient"), names.index("exponent")
+    cov = np.asarray(fit.covariance)[np.ix_([i, j], [i, j])]
+    draws = np.random.default_rng(0).multivariate_normal(
+        [fit.parameters["coefficient"], fit.parameters["exponent"]], cov, 200_000)
+    sampled = np.std(draws[:, 0] * knot ** draws[:, 1] / 1000.0)
+    assert error == pytest.approx(sampled, rel=0.02)
+    assert parameter_in_units(fit, "mass", mass=1000.0) == pytest.approx(
+        (fit.mass / 1000.0, fit.standard_errors["mass"] / 1000.0))

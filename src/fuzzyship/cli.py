@@ -803,28 +803,11 @@ def _parameter_unit(name: str, law: str, units: _Units | None = None) -> str:
 
 
 def _in_units(fit, name: str, units: _Units) -> tuple[float, float]:
-    """``(value, standard error)`` of a fitted parameter in the file's units (a power
-    law's coefficient, whose unit holds the fitted exponent, has an error with the
-    exponent's share in it, by the covariance)."""
-    s, f, mf = units.factor["speed"], units.factor["force"], units.factor["mass"]
-    value, se = fit.parameters[name], fit.standard_errors[name]
-    if name == "mass":
-        scale = 1.0 / mf
-    elif name.startswith("u0["):
-        scale = 1.0 / s
-    elif name == "exponent":
-        scale = 1.0
-    elif name == "coefficient":
-        scale = s ** fit.parameters.get("exponent", 2.0) / f
-        if "exponent" in fit.parameters and math.isfinite(se) and s != 1.0:
-            i, j = fit.parameter_names.index("coefficient"), fit.parameter_names.index("exponent")
-            cov = fit.covariance
-            g = np.array([scale, value * scale * math.log(s)])  # d c_file / d (c, l)
-            block = np.array([[cov[i, i], cov[i, j]], [cov[j, i], cov[j, j]]])
-            return value * scale, float(np.sqrt(max(float(g @ block @ g), 0.0)))
-    else:  # c_k of a polynomial
-        scale = s ** int(name[1:]) / f
-    return value * scale, se * abs(scale)
+    """``(value, standard error)`` of a fitted parameter in the file's units."""
+    from .fit import parameter_in_units
+
+    return parameter_in_units(fit, name, *(units.factor[q] for q in ("speed", "force",
+                                                                     "mass")))
 
 
 def _fit_rows(fit, labels, units: _Units):

@@ -1367,7 +1367,12 @@ def write_fitted(source, output, fit) -> Path:
     if isinstance(curve, PowerLaw):
         ell = _to_error(curve.exponent, errors.get("exponent"))
         scale = s**curve.exponent / f  # [N (s/m)^l] -> the file's units
-        coef = _to_error(curve.coefficient * scale, errors.get("coefficient", 0.0) * scale)
+        coef_error = errors.get("coefficient", 0.0) * scale
+        if "coefficient" in errors and hasattr(fit, "covariance"):
+            from .fit import parameter_in_units  # the table's error, the exponent's share in
+
+            coef_error = parameter_in_units(fit, "coefficient", s, f, m)[1]
+        coef = _to_error(curve.coefficient * scale, coef_error)
         law = "power"
         values = {"coefficient": coef, "exponent": ell}
         written_curve = PowerLaw(float(coef) * f / s ** float(ell), float(ell))

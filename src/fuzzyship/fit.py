@@ -54,6 +54,8 @@ __all__ = [
     "MIN_EXTRA_SAMPLES",
     "MAX_RELATIVE_ERROR",
     "MAX_NOISE_RATIO",
+    "NOISE_FLOOR",
+    "parameter_in_units",
     "sample_noise",
     "TrialRun",
     "TrialFit",
@@ -1014,6 +1016,45 @@ MAX_NOISE_RATIO = 5.0
 #: against: noise-free samples that settle show only rounding in their second
 #: differences (1e-13 m/s), below the fit's own integration error.
 NOISE_FLOOR = 1e-6
+
+
+def parameter_in_units(fit, name: str, speed: float = 1.0, force: float = 1.0,
+                       mass: float = 1.0) -> tuple[float, float]:
+    """A fitted parameter and its standard error in other units.
+
+    Parameters
+    ----------
+    fit : TrialFit
+    name : str
+        One of ``fit.parameter_names``.
+    speed, force, mass : float
+        The units' sizes [m/s, N, kg per unit], e.g. a knot's 0.514444 m/s.
+
+    Returns
+    -------
+    (value, standard error) : tuple of float
+        In those units. A power law's coefficient has the unit ``force/speed^l`` of the
+        fitted exponent, so its error carries the exponent's share, by the covariance.
+    """
+    value, se = fit.parameters[name], fit.standard_errors[name]
+    if name == "mass":
+        scale = 1.0 / mass
+    elif name.startswith("u0["):
+        scale = 1.0 / speed
+    elif name == "exponent":
+        scale = 1.0
+    elif name == "coefficient":
+        scale = speed ** fit.parameters.get("exponent", 2.0) / force
+        if "exponent" in fit.parameters and math.isfinite(se) and speed != 1.0:
+            names = fit.parameter_names
+            i, j = names.index("coefficient"), names.index("exponent")
+            cov = np.asarray(fit.covariance)
+            g = np.array([scale, value * scale * math.log(speed)])  # d c_file / d (c, l)
+            block = np.array([[cov[i, i], cov[i, j]], [cov[j, i], cov[j, j]]])
+            return value * scale, float(np.sqrt(max(float(g @ block @ g), 0.0)))
+    else:  # c_k of a polynomial
+        scale = speed ** int(name[1:]) / force
+    return value * scale, se * abs(scale)
 
 
 def sample_noise(runs) -> float:
