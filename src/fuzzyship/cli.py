@@ -30,7 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .errors import DomainWarning, FuzzyshipError, ReferenceFailure, did_you_mean
+from .errors import (
+    DomainWarning,
+    FuzzyshipError,
+    ReferenceFailure,
+    did_you_mean,
+    exits_message,
+)
 
 EXIT_OK, EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -455,19 +461,6 @@ def _valid_stats(res):
     return width, error, enclosed, until
 
 
-def _exits_text(exits, speed_range, speed_unit: str, factor: float) -> str:
-    """The range exits of a simulation, as :func:`fuzzyship.simulate` warns of them, in
-    the file's speed unit (``factor`` [m/s per unit])."""
-    text = "; ".join(
-        f"{e.trajectory} speed of scenario {e.scenario} left the speed range at t = "
-        f"{e.time:.6g} s (through its end u = {e.speed / factor:.6g} {speed_unit})"
-        for e in exits[:3]) + (f"; and {len(exits) - 3} more" if len(exits) > 3 else "")
-    lo, hi = speed_range
-    return (f"{text}. Speeds outside speed_range [{lo / factor:.6g}, {hi / factor:.6g}] "
-            f"{speed_unit} are not bounded: each trajectory is held at the end it crossed "
-            "while its force points outward (bounds_valid is 0 in the CSV from then on)")
-
-
 def cmd_simulate(args) -> int:
     """``fuzzyship simulate``: run manoeuvres or a programme; table, CSV and figure."""
     from .manoeuvres import standard_manoeuvres
@@ -518,10 +511,11 @@ def cmd_simulate(args) -> int:
         for w in caught:
             if issubclass(w.category, DomainWarning):
                 text = str(w.message)
-                if " (see result.exits" in text:
+                if res.exits and text == exits_message(res.exits, model.speed_range):
                     # the exits in the file's units; the API's pointers (result.exits,
                     # on_exit=) mean nothing here
-                    text = _exits_text(res.exits, model.speed_range, sn, s)
+                    text = exits_message(res.exits, model.speed_range, (sn, s),
+                                         " (bounds_valid is 0 in the CSV from then on)")
                 print(f"warning: {m.name}: {text}", file=sys.stderr)
         broken |= not res.ok
         thrust, shaft = m.drive(res.t, res.nominal, model.propeller)

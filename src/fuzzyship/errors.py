@@ -28,6 +28,7 @@ __all__ = [
     "DomainError",
     "DomainWarning",
     "DomainExit",
+    "exits_message",
     "DeprecatedSpellingWarning",
     "warn_deprecated",
     "check_real",
@@ -194,10 +195,48 @@ class DomainExit:
     speed: float
 
     def __str__(self):
+        return self.describe()
+
+    def describe(self, speed_unit: tuple[str, float] = ("m/s", 1.0)) -> str:
+        """The exit in words.
+
+        Parameters
+        ----------
+        speed_unit : (str, float)
+            The unit of its speed, ``(name, factor)`` with the factor in [m/s per unit]
+            (a file's units; default SI).
+        """
+        name, factor = speed_unit
         return (
             f"{self.trajectory} speed of scenario {self.scenario} left the speed range at "
-            f"t = {self.time:.6g} s (through its end u = {self.speed:.6g} m/s)"
+            f"t = {self.time:.6g} s (through its end u = {self.speed / factor:.6g} {name})"
         )
+
+
+def exits_message(exits, speed_range, speed_unit: tuple[str, float] = ("m/s", 1.0),
+                  pointer: str = " (see result.exits and result.valid; on_exit='clip' "
+                                 "holds without warning)") -> str:
+    """What :func:`fuzzyship.simulate.simulate` says of its range exits.
+
+    Parameters
+    ----------
+    exits : sequence of DomainExit
+    speed_range : (float, float)
+        The model's speed range [m/s].
+    speed_unit : (str, float)
+        The unit of the speeds shown, ``(name, factor)`` with the factor in [m/s per
+        unit]; default SI.
+    pointer : str
+        What ends the message (where to look next).
+    """
+    name, factor = speed_unit
+    text = "; ".join(e.describe(speed_unit) for e in exits[:3]) + (
+        f"; and {len(exits) - 3} more" if len(exits) > 3 else "")
+    lo, hi = speed_range
+    shown = [lo, hi] if factor == 1.0 else f"[{lo / factor:.6g}, {hi / factor:.6g}]"
+    return (f"{text}. Speeds outside speed_range {shown} {name} are not bounded: each "
+            f"trajectory is held at the end it crossed while its force points outward"
+            f"{pointer}")
 
 
 

@@ -54,6 +54,7 @@ from .errors import (
     check_finite,
     check_increasing,
     check_real,
+    exits_message,
 )
 from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, current_interval_reason, line_rows
@@ -1012,14 +1013,7 @@ def simulate(
     exits = _exits(res, TRAJECTORIES, model.speed_range, rows[:, :, engine.U_SHIFT])
     if exits:
         bound_exits = [e for e in exits if e.trajectory != "nominal"]
-        message = "; ".join(str(e) for e in exits[:3]) + (
-            f"; and {len(exits) - 3} more" if len(exits) > 3 else ""
-        )
-        message += (
-            f". Speeds outside speed_range {list(model.speed_range)} m/s are not bounded: "
-            "each trajectory is held at the end it crossed while its force points outward "
-            "(see result.exits and result.valid; on_exit='clip' holds without warning)"
-        )
+        message = exits_message(exits, model.speed_range)
         if on_exit == "raise" and bound_exits:
             raise DomainError(message)
         if on_exit != "clip":
