@@ -149,6 +149,12 @@ def _slope_text(si_value: float, factor: float, unit: str) -> str:
     return f"{si_value / factor:.4g} {unit} (= {si_value:.4g} N s/m)"
 
 
+def _per_speed(force_unit: str, speed_unit: str, power: str) -> str:
+    """A file's unit of force per speed to ``power``: ``kN/knots``, ``kN/(km/h)^2``."""
+    speed = f"({speed_unit})" if "/" in speed_unit else speed_unit
+    return f"{force_unit}/{speed}" if power == "1" else f"{force_unit}/{speed}^{power}"
+
+
 def _law_lines(curve, units: _Units) -> list[str]:
     """The resistance law with its numbers in the file's units and in SI, so that a
     hand-converted coefficient can be checked."""
@@ -162,8 +168,7 @@ def _law_lines(curve, units: _Units) -> list[str]:
         si_unit = "N s/m" if power == 1 else f"N s^{power:g}/m^{power:g}"
         if si:
             return f"{c_si:.6g} {si_unit}"
-        speed = f"({sn})" if "/" in sn else sn  # kN/(km/h)^2, not kN/km/h^2
-        file_unit = f"{fn}/{speed}" if power == 1 else f"{fn}/{speed}^{power:g}"
+        file_unit = _per_speed(fn, sn, f"{power:g}")
         return f"{c_file:.6g} {file_unit} (= {c_si:.6g} {si_unit})"
 
     if isinstance(curve, PowerLaw):
@@ -775,15 +780,13 @@ def cmd_montecarlo(args) -> int:
 def _parameter_unit(name: str, law: str, units: _Units | None = None) -> str:
     """A fitted parameter's unit, for the table's brackets: SI, or the file's."""
     si = units is None or (units.si("speed") and units.si("force"))
-    fn = "N" if units is None else units.name["force"]
     sn = "m/s" if units is None else units.name["speed"]
-    speed = f"({sn})" if "/" in sn else sn
 
     def per(power: str) -> str:  # force per speed to a power
         if si:
             return "N s/m" if power == "1" else (
                 "N (s/m)^l" if power == "l" else f"N s^{power}/m^{power}")
-        return f"{fn}/{speed}" if power == "1" else f"{fn}/{speed}^{power}"
+        return _per_speed(units.name["force"], sn, power)
 
     if name == "coefficient":
         return per("2" if law == "quadratic" else "l")

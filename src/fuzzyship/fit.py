@@ -1142,9 +1142,9 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
     if loose:
         message += (f"; the data do not determine {join(loose, 'and', quote=False)} "
                     f"(standard errors above {MAX_RELATIVE_ERROR:.0%} of the value): runs "
-                    "that accelerate or "
-                    "decelerate across the speeds of interest, with the thrust or shaft "
-                    "speed recorded, pin them down (check the data's columns and units)")
+                    "that accelerate or decelerate across the speeds of interest, with the "
+                    "thrust or shaft speed recorded, pin them down (check the data's "
+                    "columns and units)")
     per_run, row = [], 0
     for r, first in zip(problem.runs, problem.first, strict=True):
         n = r.time.size - first
@@ -1173,7 +1173,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         confidence=float(confidence),
         covariance=cov,
         parameter_names=tuple(names),
-        residual=float(np.sqrt(ssr / n_res)),
+        residual=rms,
         run_residuals=tuple(per_run),
         degrees_of_freedom=int(dof),
         initial_speeds=tuple(float(v) for v in problem.initial_speeds(x)),

@@ -1241,8 +1241,8 @@ class SurgeModel:
         (comparison principle), up to the integrator's tolerance. Like :meth:`step` it
         steps the model itself: :attr:`uncertainty` is left out (its family's bounds,
         each at its worst case, come from :meth:`simulate` or
-        :func:`fuzzyship.envs.step_speeds`). It runs the engine's general path, about
-        0.2-0.3 ms a call against about 1 us for :meth:`step`.
+        :func:`fuzzyship.envs.step_speeds`). It runs the engine's general path: 0.16-0.33 ms a
+        scalar call (measured on the 2-core EPYC) against about 1 us for :meth:`step`.
 
         Parameters
         ----------
@@ -1282,14 +1282,17 @@ class SurgeModel:
                                  "shaft speed; step it with a thrust (step)")
         if type(on_exit) is not str or on_exit not in _EXIT_MODES:
             raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
-        dt = float(check_finite("dt", dt))
-        if not dt > 0.0:
-            raise ParameterError(f"dt must be finite and > 0, got {dt!r}")
+        dt = check_positive("dt", dt)
         scalar = all(np.ndim(x) == 0 for x in (u, shaft_speed, line))
         speeds = self.check_speed(u, "u")
         n = check_finite("shaft_speed", shaft_speed)
-        lines = np.vectorize(blend.line_index, otypes=[int])(np.asarray(line, dtype=object))
-        speeds, n, lines = np.broadcast_arrays(speeds, n, lines)
+        lines = blend.line_indices(line)
+        try:
+            speeds, n, lines = np.broadcast_arrays(speeds, n, lines)
+        except ValueError:
+            raise ParameterError(
+                f"u, shaft_speed and line must broadcast together, got shapes "
+                f"{np.shape(speeds)}, {np.shape(n)} and {np.shape(lines)}") from None
         flat_u, flat_n, flat_k = (np.ravel(a) for a in (speeds, n, lines))
         out = np.empty(flat_u.size)
         t = np.array([0.0, dt])
@@ -1300,7 +1303,7 @@ class SurgeModel:
             drive = as_drive(self, None, column, t, members.size)
             # the model itself, as step steps it: its uncertainty is for simulate
             _, _, res = run_lines(self, drive, t, np.ascontiguousarray(flat_u[members]),
-                                  (int(k),), mode=engine.OUT_FINAL, rows=line_rows(self))
+                                  (int(k),), mode=engine.OUT_FINAL, rows=self._own_table)
             status = res[0, :, engine.RESULT_FIELDS.index("status")]
             if np.any(status != 0):
                 j = int(np.argmax(status != 0))

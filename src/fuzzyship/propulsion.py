@@ -113,15 +113,15 @@ SHAFT_SPEED_SLACK = 1e-7
 
 
 def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
-                           error=DomainError):
-    """Shaft speeds ``n`` [rev/s], unchanged, checked against ``±nmax`` [rev/s] with
-    :data:`SHAFT_SPEED_SLACK`.
+                           error=DomainError) -> None:
+    """Check shaft speeds ``n`` [rev/s] against ``±nmax`` [rev/s], with
+    :data:`SHAFT_SPEED_SLACK` (nothing is changed: a value within it stands as given).
 
     Raises ``error`` naming the largest beyond that, after ``what``; the hint that
     ``n`` is in rev/s is given where it is 10 times the limit or more, a slip of units.
     """
     if nmax is None:
-        return n
+        return
     size = np.abs(n)
     if np.any(size > nmax * (1.0 + SHAFT_SPEED_SLACK)):
         bad = float(np.ravel(n)[np.argmax(np.ravel(size))])
@@ -130,7 +130,6 @@ def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
         raise error(
             f"{what} {bad!r} rev/s ({rev_per_s_to_rpm(bad)!r} rpm) exceeds "
             f"max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm); {hint}")
-    return n
 
 
 #: Seconds per minute: the one place the rpm <-> rev/s factor lives.
@@ -366,7 +365,8 @@ class Propeller:
     def _inputs(self, u, n):
         u = check_finite("u", u)
         n = check_finite("n", n)
-        return u, within_max_shaft_speed(n, self.max_shaft_speed)
+        within_max_shaft_speed(n, self.max_shaft_speed)
+        return u, n
 
     def _forces(self, u, n):
         u, n = self._inputs(u, n)
@@ -629,8 +629,8 @@ class PropellerThrust:
             )
         if not math.isfinite(n):
             raise ParameterError(f"n_of_t must be finite, got {n!r}")
-        n = within_max_shaft_speed(float(n), self.propeller.max_shaft_speed,
-                                   "constant shaft speed n_of_t =", ParameterError)
+        within_max_shaft_speed(float(n), self.propeller.max_shaft_speed,
+                               "constant shaft speed n_of_t =", ParameterError)
         object.__setattr__(self, "shaft_speed", float(n))
 
     def shaft_speed_at(self, t):
