@@ -546,6 +546,33 @@ def test_step_of_the_bounding_lines(model, line):
                               abs=1e-6 * (hi - lo))
 
 
+def test_stepped_bounds_of_a_linear_resistance_enclose_its_closed_form():
+    # R = a u is its own secant and tangent: every line is R, so the bounds meet the
+    # true ship and only their margin keeps the integrator's error on the outer side
+    # (unwidened: up to 9e-10 m/s inside over these 200 steps)
+    a = 2.0
+    ship = SurgeModel(mass=3.0, added_mass=0.0, curve=PolynomialResistance((a,)),
+                      speed_range=(0.0, 5.0), tolerance=0.05,
+                      regimes=two_regimes(0.0, 5.0, 2.0, 3.0))
+    m = ship.total_mass
+    lines = ["nominal", "lower_bound", "upper_bound"]
+    for thrust in (1.0, 3.3, 7.77, 9.1):
+        for u0 in (0.1, 2.5, 4.9):
+            for dt in (0.05, 0.3, 1.7, 10.0):
+                both = np.full(3, u0)  # the array path
+                low = up = u0  # the scalar path
+                for k in range(1, 201):
+                    both = ship.step(both, thrust, dt, line=lines)
+                    low = ship.step(low, thrust, dt, line="lower_bound")
+                    up = ship.step(up, thrust, dt, line="upper_bound")
+                    exact = thrust / a + (u0 - thrust / a) * math.exp(-a * k * dt / m)
+                    assert both[1] <= exact <= both[2], (thrust, u0, dt, k)
+                    assert low <= exact <= up, (thrust, u0, dt, k)
+                # and the margins stay small (measured: at most 8e-9 m/s, for dt = 10 s,
+                # six time constants, where each step takes many integration steps)
+                assert both[2] - both[1] < 1e-7
+
+
 def test_step_is_side_effect_free(model):
     before = {f.name: getattr(model, f.name) for f in dataclasses.fields(model)}
     u = np.linspace(*model.speed_range, 5)
@@ -1179,7 +1206,7 @@ def test_a_shaft_speed_step_runs_each_line_as_simulate_does():
                                          - float(ship.curve(y[0]))) / ship.total_mass],
                           (0.0, 20.0), [exact], method="DOP853", rtol=1e-11,
                           atol=1e-12).y[0, -1]
-        assert speeds[1] - 1e-8 <= exact <= speeds[2] + 1e-8
+        assert speeds[1] - 1e-10 <= exact <= speeds[2] + 1e-10  # the reference's error
     assert speeds[2] - speeds[1] > 1e-3  # a band, not a point
     with pytest.raises(DomainError, match="step left the model's speed_range .* from u = "
                                           "0.5 m/s at shaft speed -2.0 rev/s"):

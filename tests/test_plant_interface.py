@@ -195,7 +195,13 @@ def test_step_with_disturbance_and_current_matches_solve_ivp(ship, boat, line):
         lo, hi = model.speed_range
         ref = _solve(_line_ode(model, line, T, d, c), dt, u0)[0, -1]
         got = model.step(u0, T, dt, line, disturbance=d, current=c)
-        assert got == pytest.approx(ref, abs=1e-8 * (hi - lo)), (model.name, u0)
+        direction = blend.WIDENING[LINES.index(line)]
+        if direction:
+            # a bound comes back widened by its margin, outward: 1.5e-6 m/s at most
+            # here, for the 300 s step (many integration steps' error estimates)
+            assert 0.0 <= direction * (got - ref) <= 1e-7 * (hi - lo), (model.name, u0)
+        else:
+            assert got == pytest.approx(ref, abs=1e-8 * (hi - lo)), (model.name, u0)
         arr = model.step(np.array([u0, u0]), T, dt, line, disturbance=np.array([d, 0.0]),
                          current=np.array([c, 0.0]))
         assert arr[0] == got  # per element, the same kernel as the scalar path

@@ -46,7 +46,7 @@ import numpy as np
 from .errors import ParameterError, check_finite, check_positive, check_real, join, warn_deprecated
 from .membership import Membership, membership_eval
 
-__all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "BlendTable",
+__all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "WIDENING", "BlendTable",
            "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index", "line_jump",
            "jump_note",
            "line_indices", "line_name"]
@@ -58,6 +58,9 @@ NOMINAL, LOWER, UPPER = 0, 1, 2
 LINE_NAMES = ("nominal", "lower_bound", "upper_bound")
 #: The speed each line drives, in index order, as results name it.
 TRAJECTORIES = ("nominal", "lower", "upper")
+#: The direction in which each line's speed is widened by its numerical margin, in
+#: index order [-]: the nominal not at all, the lower bound down, the upper bound up.
+WIDENING = (0.0, -1.0, 1.0)
 
 _LINE_INDEX = {name: i for i, name in enumerate(LINE_NAMES)}
 # the deprecated resistance-line names: (the line, what it gives) -> canonical name

@@ -54,7 +54,7 @@ import numba
 import numba.extending
 import numpy as np
 
-from .blend import blend_value
+from .blend import WIDENING, blend_value
 from .propulsion import open_water_kernel
 
 __all__ = [
@@ -1997,7 +1997,8 @@ def one_step(data, index, line, unc, thrust, dt, h0, rtol, atol, u0, user):
     (``tests/test_engine.py``), without the trajectory's set-up: about 0.5 us of
     compiled time instead of 1.0 us (EPYC, container ship, ``dt = 1 s``). Anything
     else (a rejection, a kink that would cut the step, a speed that leaves the range
-    or is not finite) gives NaN: then call :func:`step_one`. Kept apart from it, so
+    or is not finite) gives NaN: then call :func:`step_one`. A bound's speed is widened
+    as :func:`step_one` widens it. Kept apart from it, so
     that its callers do not compile the trajectory once more.
     """
     if not 0.0 < dt <= h0:  # step_one's first step would be shorter than dt
@@ -2020,9 +2021,14 @@ def one_step(data, index, line, unc, thrust, dt, h0, rtol, atol, u0, user):
                        + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
     if not (np.isfinite(u_new) and np.isfinite(ks[6]) and lo - tol <= u_new <= hi + tol):
         return np.nan
-    ratio = _error(dt, ks) / (atol + rtol * max(abs(u0), abs(u_new)))
+    err = _error(dt, ks)
+    ratio = err / (atol + rtol * max(abs(u0), abs(u_new)))
     kinks = data[index[2]:index[2] + index[1]]
     if ratio <= 1.0 and _kink_fraction(kinks, u0 - shift, u_new - shift) >= 1.0:
+        w = WIDENING[line]
+        if w != 0.0 and err > 0.0:
+            # a bound, moved outward by its margin as step_one moves it
+            return _outward(u_new + w * (MARGIN_SAFETY * err), w)
         return u_new
     return np.nan
 
@@ -2036,7 +2042,7 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     ``unc`` is the line's parameter row (:data:`U_FIELDS`): its ``U_FORCE`` is an extra
     force [N] and its ``U_SHIFT`` a current [m/s], so the range the line holds on is
     ``[lo, hi] + U_SHIFT``. Returns ``(speed, status, exit_time, exit_speed)``: the
-    unwidened final speed, the status code (:data:`STATUS`), and the first exit from
+    final speed, the status code (:data:`STATUS`), and the first exit from
     that range (the time [s] from the start of the step, interpolated within the
     integration step that crossed, and the speed [m/s] at that step's end; ``inf`` and
     0 if none). Past an exit the blend is extrapolated, so the speed is not bounded
@@ -2051,6 +2057,14 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     and status 0: past the exit the line is extrapolated, and by monotonicity the
     speed stays beyond the end it crossed. The speed returned is then where the steps
     ran out, not at ``dt``: callers clip it to that end, as all of them do.
+
+    **Bounds are widened.** A bound's line (``line`` 1 or 2, :data:`blend.WIDENING
+    <fuzzyship.blend.WIDENING>`) returns its final speed moved outward by its margin:
+    :data:`MARGIN_SAFETY` times the accumulated error estimates (plus, at a settled
+    equilibrium, the distance the settled speed moved), rounded outward (:func:`outward`),
+    so that a bound stepped from its own previous value keeps enclosing the true ship
+    where the line meets R; the exit is that of the unwidened speed. The nominal is not
+    widened.
 
     :func:`one_step` gives the same speed at half the cost whenever one integration
     step covers ``dt``: try it first."""
@@ -2073,7 +2087,7 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
         cap = min(max_steps, SETTLE_STEPS) if attempt == 0 else max_steps
         _trajectory(data, index, line, unc, kind, times, values, zero, times, user,
                     times[:0], t_out, u0, h0, np.inf, rtol, atol, cap, np.int64(OUT_FINAL),
-                    0.0, 0.0, dummy, dummy, zero, zero, dummy, res)
+                    0.0, MARGIN_SAFETY, dummy, dummy, zero, zero, dummy, res)
         if res[6] != 1.0 or res[4] < np.inf:
             break
         # too many steps: settled at an equilibrium? (autonomous: then it stays there)
@@ -2099,7 +2113,11 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
                     b = mid
                 else:
                     a = b = mid
-            res[0] = 0.5 * (a + b)
+            # the line's own speed at dt lies between the equilibrium and the speed
+            # reached, which is within the margin: the margin covers both
+            settled = 0.5 * (a + b)
+            res[1] += abs(u - settled)
+            res[0] = settled
             res[6] = 0.0
             break
         if cap >= max_steps:
@@ -2109,7 +2127,11 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
         # out of steps past an exit: what the line does beyond the range is an
         # extrapolation, and the solution is monotone, so the exit is the result
         status = 0
-    return res[0], status, res[4], res[5]
+    speed = res[0]
+    w = WIDENING[line]
+    if w != 0.0 and res[1] > 0.0:
+        speed = _outward(speed + w * res[1], w)
+    return speed, status, res[4], res[5]
 
 
 @numba.njit(cache=True)

@@ -19,8 +19,10 @@ the nominal Takagi-Sugeno line; the lower speed bound follows the line
 ``'lower_bound'`` (the *upper* resistance line) and the upper speed bound the line
 ``'upper_bound'`` (the *lower* one). Because every bound restarts from its
 own previous value, the pair encloses the speed of the true ship
-``m du/dt = T_k - R(u)`` driven by the same actions (comparison principle), up to the
-integrator's tolerance (rtol 1e-9). A model with interval parameters
+``m du/dt = T_k - R(u)`` driven by the same actions (comparison principle); each step
+moves a bound outward by its numerical margin (:meth:`SurgeModel.step
+<fuzzyship.model.SurgeModel.step>`), so that the integrator's error (rtol 1e-9) cannot
+put it on the wrong side where a line meets R. A model with interval parameters
 (:attr:`SurgeModel.uncertainty <fuzzyship.model.SurgeModel.uncertainty>`) has each
 bound at its worst case and the nominal at the mid-parameter ship, as in
 :func:`fuzzyship.simulate.simulate`: the pair encloses every member of the family (with
@@ -281,6 +283,8 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
         u = res[0, :, 0]
         shift = rows[:, k, engine.U_SHIFT]  # a current interval's, per line
         left[k] = (u < lo + shift) | (u > hi + shift)
+        if blend.WIDENING[k]:  # a bound: moved outward by its margin, as model.step does
+            u = engine.outward(u + blend.WIDENING[k] * res[0, :, 1], blend.WIDENING[k])
         new[k] = np.clip(u, lo + shift, hi + shift)
     if prop is None:
         return new, left, command.copy()

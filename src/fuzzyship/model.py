@@ -1142,7 +1142,13 @@ class SurgeModel:
             The speed [m/s] after ``dt``: a float for real scalar inputs (numpy's
             too), else of the broadcast shape. It always satisfies
             ``lo <= speed - current <= hi``: a final speed within the engine's tolerance
-            (1e-12 of the range) of an end is returned at that end.
+            (1e-12 of the range) of an end is returned at that end. A bound's line
+            (``'lower_bound'``, ``'upper_bound'``) comes back moved outward by its
+            numerical margin, :data:`fuzzyship.engine.MARGIN_SAFETY` times the step's
+            error estimates (1e-15 to 2e-13 m/s a step at ``dt = 1 s`` for the
+            container ship), so that a bound stepped from its own previous value keeps
+            enclosing the true ship where the line meets R (unwidened, a linear R's
+            bounds were up to 9e-10 m/s on the wrong side over 200 steps).
 
         Raises
         ------
@@ -1238,7 +1244,8 @@ class SurgeModel:
         thrust of the step's start instead gave 7.68 against 7.56 m/s over 20 s). So a
         bound stepped from its own previous value, ``line='lower_bound'`` or
         ``'upper_bound'``, keeps enclosing the true ship at that shaft speed
-        (comparison principle), up to the integrator's tolerance. Like :meth:`step` it
+        (comparison principle; the bound is widened by its margin, as :meth:`step`
+        widens it). Like :meth:`step` it
         steps the model itself: :attr:`uncertainty` is left out (its family's bounds,
         each at its worst case, come from :meth:`simulate` or
         :func:`fuzzyship.envs.step_speeds`). It runs the engine's general path: 0.16-0.33 ms a
@@ -1311,6 +1318,9 @@ class SurgeModel:
                     dt, int(status[j]), int(k),
                     float(res[0, j, engine.RESULT_FIELDS.index("fail_speed")])))
             final = res[0, :, 0]
+            direction = blend.WIDENING[int(k)]
+            if direction:  # a bound: moved outward by its margin, as step moves it
+                final = engine.outward(final + direction * res[0, :, 1], direction)
             left = np.isfinite(res[0, :, engine.RESULT_FIELDS.index("exit_time")])
             if np.any(left) and on_exit != "clip":
                 j = int(np.argmax(left))

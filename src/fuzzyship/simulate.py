@@ -572,7 +572,7 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
             f"{u0.size}"
         )
     lines = np.asarray(lines, dtype=np.int64)
-    widens = np.array([{0: 0.0, 1: -1.0, 2: 1.0}[int(k)] for k in lines])
+    widens = np.array([blend.WIDENING[int(k)] for k in lines])
     ops = np.zeros(lines.size, dtype=np.int64)
     first = True
     for i, k in enumerate(lines):
