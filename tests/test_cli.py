@@ -94,6 +94,18 @@ def test_a_misspelt_option_gets_its_commands_usage_and_the_closest_option(capsys
     _, _, err = run(capsys, "--rmp", "simulate", str(PAPER))
     assert err.rstrip().endswith("--rmp (did you mean '--rpm', an option of simulate? it "
                                  "goes after the command)")
+    # and with its value, argparse takes the value for the command
+    _, _, err = run(capsys, "--rmp", "120", "simulate", str(PAPER))
+    assert err.rstrip().endswith("invalid choice: '120' (choose from 'simulate', 'tune', "
+                                 "'check', 'paper', 'montecarlo', 'fit') ('--rmp' comes "
+                                 "before the command 'simulate'; options go after it: "
+                                 "fuzzyship simulate ... --rpm 120)")
+    _, _, err = run(capsys, "--steps", "9", "check", str(PAPER))
+    assert err.rstrip().endswith("('--steps' comes before the command 'check', and check "
+                                 "has no such option: 'fuzzyship check --help' lists its "
+                                 "options)")
+    _, _, err = run(capsys, "simulat", str(PAPER))
+    assert err.rstrip().endswith("(did you mean 'simulate'?)")
     _, _, err = run(capsys, "--vresion", "simulate", str(PAPER))
     assert err.startswith("usage: fuzzyship [-h]")
     assert err.rstrip().endswith("fuzzyship: error: unrecognized arguments: --vresion (did "

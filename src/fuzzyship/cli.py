@@ -997,6 +997,41 @@ class _Parser(argparse.ArgumentParser):
         self.option_names.extend(action.option_strings)
         return action
 
+    def error(self, message):
+        # argparse's "invalid choice" for a command names neither the command meant
+        # nor, for an option put before it (fuzzyship --rpm 120 simulate), the option
+        choice = re.match(r"argument COMMAND: invalid choice: '(.*?)'", message)
+        commands = getattr(self, "commands", None)
+        if choice and commands:
+            message += _command_hint(choice.group(1), commands,
+                                     getattr(self, "given", None) or sys.argv[1:])
+        super().error(message)
+
+
+def _command_hint(word: str, commands: dict, given: list) -> str:
+    """Why ``word`` stands where a command should: a misspelt command, or the value of
+    an option given before the command (the options follow it)."""
+    close = did_you_mean(word, commands, cutoff=0.6)
+    if close:
+        return close
+    given = [str(a) for a in given]
+    at = given.index(word) if word in given else -1
+    option = given[at - 1] if at > 0 and given[at - 1].startswith("-") else None
+    if option is None:
+        return ""
+    command = next((a for a in given[at:] if a in commands), None)
+    if command is None:
+        return f" ({option!r} comes before a command; options go after the command)"
+    typed = option.split("=")[0]
+    names = commands[command].option_names
+    meant = typed if typed in names else did_you_mean(typed, names, cutoff=0.7,
+                                                      style="{}")
+    if not meant:
+        return (f" ({option!r} comes before the command {command!r}, and {command} has no "
+                f"such option: 'fuzzyship {command} --help' lists its options)")
+    return (f" ({option!r} comes before the command {command!r}; options go after it: "
+            f"fuzzyship {command} ... {meant} {word})")
+
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``fuzzyship`` argument parser with every sub-command."""
@@ -1230,6 +1265,7 @@ def main(argv=None) -> int:
     code instead of exiting, so that it can be called from Python and tests."""
     parser = build_parser()
     try:
+        parser.given = list(sys.argv[1:] if argv is None else argv)
         args, unknown = parser.parse_known_args(argv)
         if unknown:  # in the usage of the parser it was given to, with the closest option
             given = [str(a) for a in (sys.argv[1:] if argv is None else argv)]
