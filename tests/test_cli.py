@@ -654,6 +654,26 @@ def test_fit_thrust_runs_do_not_need_a_propeller(capsys, tmp_path):
     assert "verdict: success" in out
 
 
+def test_fit_takes_the_log_s_noise_in_the_files_speed_unit(capsys, tmp_path):
+    # for correlated noise, which the samples' second differences do not see
+    source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
+    records = thrust_records(tmp_path)  # 0.01 m/s (0.019 knots) of white noise
+    target = tmp_path / "fitted.yaml"
+    code, out, err = run(capsys, "fit", *records, "--config", source, "-o", target,
+                         "--noise", "0.02")
+    assert code == EXIT_OK, err
+    # a twentieth of it (0.001 knots, 0.00051 m/s) leaves 19 times the given noise
+    code, _, err = run(capsys, "fit", *records, "--config", source, "-o", target,
+                       "--noise", "0.001", "--force")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "times the noise given (0.00051 m/s)", "nothing was written")
+    code, _, err = run(capsys, "fit", *records, "--config", source, "-o", target,
+                       "--noise", "-1", "--force")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "--noise must be finite and > 0 (in the file's speed unit), "
+                               "got -1.0")
+
+
 def test_fit_that_does_not_identify_the_mass_writes_nothing(capsys, tmp_path):
     source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
     coast = thrust_records(tmp_path)[1]  # a coast-down alone fixes only R/m

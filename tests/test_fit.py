@@ -10,6 +10,7 @@ rounded samples linearly. Tolerances: coefficient 2 % (relative, a force), expon
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -617,3 +618,29 @@ def test_a_coefficient_in_other_units_carries_the_exponents_share():
     assert error == pytest.approx(sampled, rel=0.02)
     assert parameter_in_units(fit, "mass", mass=1000.0) == pytest.approx(
         (fit.mass / 1000.0, fit.standard_errors["mass"] / 1000.0))
+
+
+def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
+    # a hostile review: 8 s waves of 0.05 m/s on the speed (correlated, which second
+    # differences do not see) left 6 times the estimated noise, and there was no way to
+    # say what the log's noise is. Here over a white noise of 0.002 m/s.
+    import test_fit as this
+
+    monkeypatch.setattr(this, "NOISE", 0.002)
+    runs = []
+    for r in boat_runs():
+        waves = 0.05 * np.sin(2.0 * np.pi * r.time / 8.0 + len(runs))
+        runs.append(TrialRun(r.time, r.speed + waves, thrust=r.thrust, name=r.name))
+    estimated = fit_trial(runs, u0="fit")
+    assert not estimated.success
+    assert "give the log's noise (noise=...)" in estimated.message
+    # the waves' and the white noise's standard deviation together
+    given = fit_trial(runs, u0="fit", noise=math.hypot(0.05 / math.sqrt(2.0), this.NOISE))
+    assert given.success, given.message
+    assert_recovers(given, BOAT.coefficient, BOAT.exponent, BOAT_MASS, cover=False)
+    # a noise given too small still shows a model that does not follow the data
+    tight = fit_trial(runs, u0="fit", noise=this.NOISE)
+    assert not tight.success
+    assert "times the noise given (0.002 m/s)" in tight.message
+    with pytest.raises(ParameterError, match="noise must be"):
+        fit_trial(runs, noise=-0.1)

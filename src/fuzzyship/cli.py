@@ -892,6 +892,9 @@ def cmd_fit(args) -> int:
     if args.mass is not None and not 0 < args.mass < math.inf:
         raise FuzzyshipError(f"--mass must be finite and > 0 (in the file's mass unit), got "
                              f"{args.mass}")
+    if args.noise is not None and not 0 < args.noise < math.inf:
+        raise FuzzyshipError(f"--noise must be finite and > 0 (in the file's speed unit), "
+                             f"got {args.noise}")
     output = Path(args.output)
     _check_output_file("-o", output, args.force)
     figure = None
@@ -925,7 +928,8 @@ def cmd_fit(args) -> int:
     progress = Progress(MAX_NFEV, "fitting", enabled=args.progress)
     try:
         fit = fit_trial(runs, propeller=model.propeller, law=args.law, degree=args.degree,
-                        mass=mass, u0="fit", callback=progress.update)
+                        mass=mass, u0="fit", callback=progress.update,
+                        noise=None if args.noise is None else args.noise * s)
     except FuzzyshipError as exc:  # name the files: the fit sees only runs
         raise FuzzyshipError(f"fitting {', '.join(labels)}: {exc}") from None
     finally:
@@ -962,7 +966,8 @@ def cmd_fit(args) -> int:
         advice = ("check --mass" if args.mass is not None else "give --mass")
         si = "" if units.si("speed") and units.si("force") and units.si("mass") else (
             " (the message's numbers are in SI: m/s, N, kg)")
-        raise FuzzyshipError(f"the fit did not succeed ({fit.message}){si}; nothing was "
+        message = fit.message.replace("(noise=...)", "(--noise, in the file's speed unit)")
+        raise FuzzyshipError(f"the fit did not succeed ({message}){si}; nothing was "
                              f"written. Check the units in the runs' column names, add runs "
                              f"that cross the speed range, or {advice}")
     rigid = fit.mass - model.added_mass
@@ -1205,6 +1210,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="total mass, added mass included, held fixed, in the file's mass "
                         "unit (kg unless its units: say otherwise); within a factor of 10 "
                         "of the file's (default: fitted)")
+    p.add_argument("--noise", type=float, default=None, metavar="SIGMA",
+                   help="the speed log's noise, its standard deviation, in the file's speed "
+                        "unit: a fit whose RMS residual is more than 5 times it fails; give "
+                        "it for correlated noise (waves, a filtered log) (default: estimated "
+                        "from the samples' second differences)")
     p.add_argument("--plot", default=None, metavar="FIG.png",
                    help="also write measured against fitted speed per run, with residuals "
                         "(default: no figure)")

@@ -844,6 +844,7 @@ def _starting_point(runs, law, degree, mass, propeller):
 def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
               propeller: Propeller | None = None, law: str = "power", degree: int | None = None,
               mass: float | None = None, u0="fit", confidence: float = 0.95,
+              noise: float | None = None,
               callback: Callable[[], object] | None = None) -> TrialFit:
     """Fit a resistance curve (and the mass) to speed-trial runs by output error.
 
@@ -891,6 +892,13 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         intervals come out too narrow (docs/fit.md): it is there for a clean record.
     confidence : float
         Level [-] of the confidence intervals, in (0, 1); 0.95 by default.
+    noise : float, optional
+        The speed log's noise [m/s], its standard deviation about the true speed, if
+        known (the log's specification, or the scatter of a run at steady speed). A
+        fit whose RMS residual exceeds :data:`MAX_NOISE_RATIO` times the noise is not a
+        success. By default the noise is estimated from the samples' second
+        differences (:func:`sample_noise`), which do not see correlated noise (waves,
+        a filtered log): such data fail the test unless their noise is given here.
     callback : callable, optional
         Called without arguments after each iteration of the least-squares solver (at
         most 200), e.g. to move a progress bar.
@@ -935,6 +943,8 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         raise ParameterError(f"confidence must be a number in (0, 1), such as 0.95, got "
                              f"{confidence!r}")
     u0 = _check_u0(u0, len(runs))
+    if noise is not None:
+        noise = check_positive("noise", noise)
     if any(r.uses_propeller for r in runs):
         if propeller is None:
             raise ParameterError(
@@ -997,7 +1007,7 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         jac=lambda x: problem.evaluate(x)[1], bounds=(lower, upper), method="trf",
         x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=MAX_NFEV, **extra,
     )
-    return _result(problem, sol, law, confidence)
+    return _result(problem, sol, law, confidence, noise)
 
 
 #: Largest standard error [-, relative to the value] of the mass, and of the fitted
@@ -1095,7 +1105,8 @@ def _poorly_determined(problem: _Problem, x, cov_x) -> list[str]:
     return loose
 
 
-def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
+def _result(problem: _Problem, sol, law: str, confidence: float,
+            given_noise: float | None) -> TrialFit:
     x = sol.x
     res, jac = problem.evaluate(x)
     n_res, n_par = jac.shape
@@ -1153,15 +1164,23 @@ def _result(problem: _Problem, sol, law: str, confidence: float) -> TrialFit:
         row += n
     # a model that cannot follow the data leaves residuals far above their noise
     top = max(float(np.max(np.abs(r.speed), initial=0.0)) for r in problem.runs)
-    noise = max(sample_noise(problem.runs), NOISE_FLOOR * max(1.0, top))
+    if given_noise is None:
+        noise = max(sample_noise(problem.runs), NOISE_FLOOR * max(1.0, top))
+    else:
+        noise = given_noise
     rms = math.sqrt(ssr / n_res)
     misfit = rms > MAX_NOISE_RATIO * noise
-    if misfit:
+    if misfit and given_noise is None:
         message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
                     f"the samples show ({noise:.2g} m/s, from their second differences): "
                     "the model does not follow these data (check a given mass, the law, the "
                     "units of the columns, or the propeller), or their noise is correlated "
-                    "(waves, a filtered log), which second differences do not see")
+                    "(waves, a filtered log), which second differences do not see: then "
+                    "give the log's noise (noise=...)")
+    elif misfit:
+        message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
+                    f"given ({noise:.2g} m/s): the model does not follow these data (check "
+                    "a given mass, the law, the units of the columns, or the propeller)")
     return TrialFit(
         curve=problem.curve(x),
         mass=float(problem.mass(x)),
