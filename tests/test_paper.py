@@ -201,6 +201,21 @@ def test_exact_solution_lies_between_the_bounds():
         assert np.all(res.lower <= yd + 1e-12) and np.all(yd <= res.upper + 1e-12)
 
 
+def test_after_a_switch_only_the_bounds_bound_the_error():
+    # a referee: eq. (1.17) assumes both bounds start from one speed at t0; after the
+    # switch at 0.269766 s they do not, and the estimate's band misses the exact speed
+    t = np.linspace(0.27, 0.65, 39)
+    sub = paper.subinterval_result(t)
+    yd = paper.exact_solution(t)
+    outside = np.abs(yd - sub.estimate) > sub.band / 2
+    assert np.all(outside)  # the printed band bounds nothing here
+    # by far near the switch: 0.0009 % printed at 0.27 s against 3.9 %
+    assert abs(yd[0] - sub.estimate[0]) / sub.estimate[0] > 1000 * sub.beta_percent[0] / 100
+    # while the bounds hold, and their difference bounds the error
+    assert np.all(sub.lower <= yd) and np.all(yd <= sub.upper)
+    assert np.all(yd - sub.lower <= sub.difference)
+
+
 # -- API, docs, CLI -------------------------------------------------------------------
 
 
