@@ -168,6 +168,48 @@ def test_feedback_bounds_enclose_the_true_ship_and_shrink(ship):
     assert abs(closed.reference[-1] - 12.0) < closed.width[-1]
 
 
+def test_feedback_with_propeller_limits_runs_compiled_and_its_bounds_hold(ship):
+    # it ran as a Python callable, 37 times slower (6.2 against 0.17 s for 1,000
+    # scenarios over 600 s); the limits move with the speed, so its margin is the
+    # error estimate, not proved
+    from scipy.integrate import solve_ivp
+
+    from fuzzyship import engine
+    from fuzzyship.programme import Programme, as_drive
+
+    limits = PropellerLimits(ship.propeller)
+    reference = Programme([0.0, 300.0, 300.0, 600.0], [12.0, 12.0, 3.0, 3.0])
+    fb = SpeedFeedback(ship, reference, 3e6, thrust_limits=limits)  # saturates both ways
+    t = np.linspace(0.0, 600.0, 601)
+    assert as_drive(ship, fb, None, t, 1).kind == engine.FORCE_FEEDBACK
+    u0 = np.array([0.0, 4.0, 12.0, 16.5])
+    res = ship.simulate(fb, t, u0)
+    assert res.ok and not res.rigorous
+    assert "SpeedFeedback with PropellerLimits: limits that move with the speed" in res.rigour
+    m = ship.total_mass
+    top, bottom = [], []
+    for i, start in enumerate(u0):
+        # the nominal line under the same law, restarted at the reference's jump
+        # (measured: 1.8e-7 m/s from it; 1.2e-6 as a Python callable)
+        def nominal(s, y):
+            return [float(ship.derivative(s, y[0], float(fb(s, y[0]))))]
+
+        first = solve_ivp(nominal, (0.0, 300.0), [start], method="DOP853", rtol=1e-12,
+                          atol=1e-13, t_eval=t[:301], max_step=0.5).y[0]
+        second = solve_ivp(nominal, (300.0, 600.0), [first[-1]], method="DOP853", rtol=1e-12,
+                           atol=1e-13, t_eval=t[300:], max_step=0.5).y[0]
+        np.testing.assert_allclose(res.nominal[i], np.r_[first, second[1:]], rtol=0, atol=5e-7)
+        exact = solve_ivp(lambda s, y: [(float(fb(s, y[0])) - float(ship.curve(y[0]))) / m],
+                          (0.0, 600.0), [start], method="DOP853", rtol=1e-11, atol=1e-12,
+                          t_eval=t, first_step=1e-3, max_step=1.0).y[0]
+        assert np.all(res.lower[i] <= exact) and np.all(exact <= res.upper[i]), i
+        thrust = fb(t, exact)
+        high, low = limits(exact)
+        top.append(np.any(thrust == high))
+        bottom.append(np.any(thrust == low))
+    assert any(top) and any(bottom)  # both limits bind somewhere
+
+
 # -- PDC by LMIs ---------------------------------------------------------------------
 
 

@@ -55,7 +55,7 @@ import numba.extending
 import numpy as np
 
 from .blend import WIDENING, blend_value
-from .propulsion import open_water_kernel
+from .propulsion import net_thrust_kernel, open_water_kernel
 
 __all__ = [
     "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
@@ -331,7 +331,23 @@ def _feedback(data, index, params, r, u, ff):
     if ff != ff:
         ff = blend_value(data, index, 0, r, np.int64(0))[0]
     f = ff + params[0] * (r - u)
-    return min(max(f, params[1]), params[2])
+    low, high = _feedback_limits(params, u)
+    if not low <= high:  # a propeller's limits crossed: a non-finite force, reported
+        return np.nan
+    return min(max(f, low), high)
+
+
+@numba.njit(cache=True, inline="always")
+def _feedback_limits(params, u):
+    """The built-in speed feedback's thrust limits ``(low, high)`` [N] at speed ``u``:
+    ``params[1:3]`` for constant ones; for a propeller's
+    (:class:`~fuzzyship.controllers.PropellerLimits`, ``params = (gain, -inf, inf,
+    n_max, *kernel_params)``) its net thrust at ``-n_max`` and ``+n_max``."""
+    if params.size > 3:
+        prop = params[4:]
+        return (net_thrust_kernel(prop, u, -params[3]),
+                net_thrust_kernel(prop, u, params[3]))
+    return params[1], params[2]
 
 
 @numba.njit(cache=True)
@@ -360,9 +376,9 @@ def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0,
     r1 = _programme(times, values, row, seg, t1)
     # the reference is linear on the step: the fraction at which it reaches a kink
     theta = _kink_fraction(data[index[2]:index[2] + index[1]], r0, r1)
-    low = params[1]
-    high = params[2]
-    if not (np.isfinite(low) or np.isfinite(high)):
+    low0, high0 = _feedback_limits(params, u0)
+    low1, high1 = _feedback_limits(params, u1)
+    if not (np.isfinite(low0) or np.isfinite(high0)):
         return theta
     if ff == ff:  # a constant reference: r0 = r1, its feedforward found already
         d0 = ff + params[0] * (r0 - u0)
@@ -370,10 +386,15 @@ def _saturation_fraction(kind, times, values, row, seg, params, data, index, t0,
     else:
         d0 = blend_value(data, index, 0, r0, np.int64(0))[0] + params[0] * (r0 - u0)
         d1 = blend_value(data, index, 0, r1, np.int64(0))[0] + params[0] * (r1 - u1)
-    for limit in (low, high):
-        if np.isfinite(limit) and (d0 - limit) * (d1 - limit) < 0.0:
-            x = (d0 - limit) / (d0 - d1)
-            if x < 0.99 and abs(d0 - limit) > 1e-12 * max(1.0, abs(limit)):
+    # the demand's distance to each limit at the step's ends (a propeller's limits move
+    # with the speed): where it changes sign, linearly between them
+    for limit0, limit1 in ((low0, low1), (high0, high1)):
+        g0 = d0 - limit0
+        g1 = d1 - limit1
+        if np.isfinite(limit0) and g0 * g1 < 0.0:
+            # (d0 - d1) first: for a constant limit, the same bits as (d0 - limit)/(d0 - d1)
+            x = g0 / ((d0 - d1) - (limit0 - limit1))
+            if x < 0.99 and abs(g0) > 1e-12 * max(1.0, abs(limit0)):
                 theta = min(theta, x)
     return theta
 
@@ -1006,7 +1027,8 @@ _WK_SIZE = _WK_CUTS + 2 * MAX_CUTS
 def _provable(kind, params):
     """Whether the proved margin applies to a force kind (docs/margin.md §7): a thrust
     programme; a propeller whose K_T has degree <= 2 (its thrust is then a polynomial in
-    the shaft speed and the inflow, §8); the built-in speed feedback with a gain >= 0."""
+    the shaft speed and the inflow, §8); the built-in speed feedback with a gain >= 0 and
+    constant limits."""
     if kind == FORCE_PROGRAMME:
         return True
     if kind == FORCE_PROPELLER:
@@ -1014,8 +1036,8 @@ def _provable(kind, params):
             if params[j] != 0.0:
                 return False
         return True
-    if kind == FORCE_FEEDBACK:
-        return params[0] >= 0.0
+    if kind == FORCE_FEEDBACK:  # constant limits: a propeller's are not covered yet
+        return params[0] >= 0.0 and params.size == 3
     return False
 
 
@@ -2129,7 +2151,7 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
         status = 0
     speed = res[0]
     w = WIDENING[line]
-    if w != 0.0 and res[1] > 0.0:
+    if w != 0.0 and res[1] > 0.0 and status == 0:  # a failure's speed is where it stopped
         speed = _outward(speed + w * res[1], w)
     return speed, status, res[4], res[5]
 

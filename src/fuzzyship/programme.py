@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .controllers import ScheduledPI, SpeedFeedback
+from .controllers import PropellerLimits, ScheduledPI, SpeedFeedback
 from .engine import (
     FORCE_FEEDBACK,
     FORCE_NJIT,
@@ -185,12 +185,15 @@ class Drive:
         The programme's corner times [s] ``(P,)`` and values ``(1 or n, P)``.
     params : ndarray
         Propeller (:attr:`~fuzzyship.propulsion.Propeller.kernel_params`) or feedback
-        ``(gain, low, high)`` parameters.
+        ``(gain, low, high)`` parameters; with
+        :class:`~fuzzyship.controllers.PropellerLimits`, ``(gain, -inf, inf, n_max,
+        *kernel_params)`` of its propeller.
     user : numba cfunc or dispatcher
         The engine's handle on the user's law for ``FORCE_NJIT`` (see
         :func:`first_class_law`).
-    law : numba dispatcher or None
-        The user's ``numba.njit`` law itself, for calls from Python (checks, references).
+    law : numba dispatcher, SpeedFeedback or None
+        The user's ``numba.njit`` law or the built-in feedback itself, for calls from
+        Python (checks, references).
     python : callable or None
         A Python callable ``f(t, u)`` [N]; then the engine's lockstep driver is used.
     scalar : bool
@@ -408,13 +411,20 @@ def first_class_law(law):
 
 def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
     lo, hi = -math.inf, math.inf
-    if law.thrust_limits is not None:
-        if callable(law.thrust_limits):
+    limits = law.thrust_limits
+    params = None
+    if type(limits) is PropellerLimits:
+        # compiled: the propeller's net thrust at -n_max and +n_max at each speed
+        prop = limits.propeller
+        params = np.array([law.gain, lo, hi, prop.max_shaft_speed, *prop.kernel_params])
+    elif limits is not None:
+        if callable(limits):
             return python_drive(law, n, "SpeedFeedback with thrust_limits a function of "
-                                        "speed (constant limits run compiled, with a proved "
-                                        "margin)")
-        lo, hi = law.thrust_limits
-    params = np.array([law.gain, lo, hi])
+                                        "speed (constant limits and PropellerLimits run "
+                                        "compiled, constant ones with a proved margin)")
+        lo, hi = limits
+    if params is None:
+        params = np.array([law.gain, lo, hi])
     ref = law.reference
     if isinstance(ref, Programme):
         model.check_speed(ref.values, "SpeedFeedback reference")
@@ -425,7 +435,7 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
     else:
         base = _constant(ref, "SpeedFeedback reference")
     return Drive(FORCE_FEEDBACK, base.times, base.values, params, stops=base.stops,
-                 label="SpeedFeedback")
+                 law=law, label="SpeedFeedback")
 
 
 def python_drive(f, n, label, name_of=None) -> Drive:
@@ -605,5 +615,7 @@ def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None 
     if drive.kind == FORCE_PROPELLER:
         prop = model.propeller if propeller is None else propeller
         return prop.net_thrust(u - current, p)
-    gain, lo, hi = drive.params
+    gain, lo, hi = drive.params[:3]
+    if drive.params.size > 3:  # PropellerLimits, in numpy: the propeller's own
+        lo, hi = drive.law.thrust_limits(u)
     return np.clip(model.thrust_for_speed(p) + gain * (p - u), lo, hi)

@@ -1149,6 +1149,10 @@ def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) 
                        "that is not a polynomial in the shaft speed (terms a^j/|n|^(j-2)); "
                        "the proved margin covers degree <= 2, so the margin is the error "
                        "estimate")
+    elif drive.kind == engine.FORCE_FEEDBACK and np.asarray(drive.params).size > 3:
+        reasons.append(f"{drive.label} with PropellerLimits: limits that move with the "
+                       "speed; the proved margin covers constant limits, so the margin is "
+                       "the error estimate")
     elif drive.kind == engine.FORCE_FEEDBACK and float(drive.params[0]) < 0.0:
         reasons.append(f"{drive.label}: a negative gain makes the thrust grow with speed; "
                        "the proved margin covers gains >= 0, so the margin is the error "
