@@ -9,9 +9,12 @@ References
        International Shipbuilding Progress 31(363), 1984, pp. 272-276; numerical example
        (p. 275): a 50 m twin-screw ship at 25-35 kn.
 
-The printed digits were read from the papers as reproduced, with the same digits, in
-public implementations that test against them (sirehna/xdyn,
-``HoltropMennenForceModelTest.cpp``; enzoprt/gronflad, ``test_holtrop_mennen_1982.py``).
+The printed digits were read from the papers as reproduced in public implementations
+that test against them (sirehna/xdyn, ``HoltropMennenForceModelTest.cpp``;
+enzoprt/gronflad, ``test_holtrop_mennen_1982.py``; ydeos/ydeos_hydrodynamics,
+``tests/test_holtrop_mennen.py``, whose comments give the printed m2, Fn_i, Fn_T and the
+sign of c15). Where a fixture holds the computed value and notes the print (c15 and R_A
+in xdyn and ydeos_hydrodynamics), the noted print is the one used here.
 Where printed number and formula disagree, the formula is tested and the difference is
 asserted and explained in ``docs/holtrop.md`` ("Printed numbers the formulas do not
 reproduce"), the way ``tests/test_paper.py`` treats the Mielewczyk tables.
@@ -62,7 +65,7 @@ HM82_PRINTED = {
     "c2": (0.7595, 5e-5),
     "c5": (0.9592, 5e-5),
     "m1": (-2.1274, 5e-5),
-    "c15": (-1.69385, 5e-6),
+    "c15": (1.69385, 5e-6),  # printed with a + sign
     "lambda_": (0.6513, 5e-5),
     "P_B": (0.6261, 5e-5),
     "C_A": (0.000352, 5e-7),
@@ -79,13 +82,16 @@ HM82_PRINTED = {
 }
 
 #: Printed numbers the formulas do not reproduce to their digits (docs/holtrop.md):
-#: quantity -> (computed, formula variant, reason). Asserted below.
+#: quantity -> (computed, what explains the print, reason). Asserted below: "sign" is
+#: the print with the wrong sign, "hull+appendages" is C_A on S + S_APP reproducing it,
+#: "near" is a gap below 7e-4 relative, its reason what is known of it.
 HM82_DISAGREE = {
-    "R_F": (869.6396, "either", "input rounding: +1.1e-5 relative (speed in knots or nu)"),
-    "R_APP": (8.83607, "either", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
-    "R_W": (556.9525, "either", "the paper's rounded c1 = 1.398 (1.39773): -2.9e-4"),
-    "R_A": (220.5722, "hull", "printed R_A is C_A on S + S_APP (222.07), not on S"),
-    "R_total": (1792.0997, "hull", "follows R_W and R_A"),
+    "c15": (-1.69385, "sign", "sign typo: L^3/V = 229.7 < 512 gives -1.69385"),
+    "R_F": (869.6396, "near", "input rounding: +1.1e-5 relative (speed in knots or nu)"),
+    "R_APP": (8.83607, "near", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
+    "R_W": (556.9525, "near", "the paper's rounded c1 = 1.398 (1.39773): -2.9e-4"),
+    "R_A": (220.5722, "hull+appendages", "printed R_A is C_A on S + S_APP (222.07), not S"),
+    "R_total": (1792.0997, "hull+appendages", "follows R_W and R_A"),
 }
 
 
@@ -113,10 +119,12 @@ def test_hm82_example_component_by_component(quantity):
     if quantity not in HM82_DISAGREE:
         assert hull == pytest.approx(printed, abs=tol * (1 + 1e-9)), quantity
         return
-    computed, variant, reason = HM82_DISAGREE[quantity]
+    computed, explained, reason = HM82_DISAGREE[quantity]
     assert abs(hull - printed) > tol, f"{quantity} now reproduces: drop it from the list"
     assert hull == pytest.approx(computed, rel=1e-6), reason
-    if variant == "hull":  # C_A on S + S_APP reproduces the printed figure to 4e-4
+    if explained == "sign":  # the digits agree, the sign does not
+        assert -hull == pytest.approx(printed, abs=tol * (1 + 1e-9)), reason
+    elif explained == "hull+appendages":  # reproduces the printed figure to 4e-4
         both = hm82_values(hm82(correlation_surface="hull+appendages"))[quantity]
         assert both == pytest.approx(printed, rel=4e-4), reason
     else:
