@@ -27,6 +27,7 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy import optimize
 from scipy.integrate import solve_ivp
 
 import fuzzyship as fs
@@ -66,8 +67,11 @@ HM82_PRINTED = {
     "c5": (0.9592, 5e-5),
     "m1": (-2.1274, 5e-5),
     "c15": (1.69385, 5e-6),  # printed with a + sign
+    "m2": (-0.17087, 5e-6),
     "lambda_": (0.6513, 5e-5),
     "P_B": (0.6261, 5e-5),
+    "Fn_i": (1.5084, 5e-5),
+    "Fn_T": (5.433, 5e-4),
     "C_A": (0.000352, 5e-7),
     "S": (7381.45, 5e-3),  # [m^2]
     "1+k1": (1.156, 5e-4),
@@ -87,6 +91,8 @@ HM82_PRINTED = {
 #: "near" is a gap below 7e-4 relative, its reason what is known of it.
 HM82_DISAGREE = {
     "c15": (-1.69385, "sign", "sign typo: L^3/V = 229.7 < 512 gives -1.69385"),
+    "m2": (-0.1709378, "near", "g = 9.81 or the printed C_P and Fn give -0.17087"),
+    "Fn_i": (1.508517, "near", "not explained: 1.508347 with g = 9.81"),
     "R_F": (869.6396, "near", "input rounding: +1.1e-5 relative (speed in knots or nu)"),
     "R_APP": (8.83607, "near", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
     "R_W": (556.9525, "near", "the paper's rounded c1 = 1.398 (1.39773): -2.9e-4"),
@@ -107,7 +113,17 @@ def hm82_values(curve: HoltropMennen) -> dict:
     out.update(froude=float(c.froude), C_F=float(c.friction_coefficient),
                R_F=float(c.frictional) / 1e3, R_APP=float(c.appendage) / 1e3,
                R_W=float(c.wave) / 1e3, R_B=float(c.bulb) / 1e3, R_TR=float(c.transom) / 1e3,
-               R_A=float(c.correlation) / 1e3, R_total=float(c.total) / 1e3)
+               R_A=float(c.correlation) / 1e3, R_total=float(c.total) / 1e3,
+               Fn_T=HM82_SPEED / coef["transom_speed"])
+    # the code keeps m2 and Fn_i internal: recover the ones its R_W and R_B used
+    fn, rho_g = out["froude"], curve.water_density * curve.gravity
+    scale = coef["c1"] * coef["c2"] * coef["c5"] * curve.displacement * rho_g
+    out["m2"] = ((math.log(float(c.wave) / scale) - coef["m1"] * fn ** coef["d"])
+                 / math.cos(coef["lambda_"] * fn ** -2))
+    bulb = float(c.bulb) / (0.11 * math.exp(-3 * coef["P_B"] ** -2)
+                            * curve.bulb_area ** 1.5 * rho_g)  # Fn_i^3/(1 + Fn_i^2)
+    out["Fn_i"] = optimize.brentq(lambda x: x**3 / (1 + x**2) - bulb, 0.0, 10.0,
+                                  xtol=1e-15)
     return out
 
 
@@ -145,6 +161,19 @@ def test_hm82_wave_resistance_with_the_printed_rounded_coefficients():
     rw = 1.398 * 0.7595 * 0.9592 * 37500 * 1025 * g * math.exp(-2.1274 * fn**-0.9
                                                                 + m2 * math.cos(lam * fn**-2))
     assert rw / 1e3 == pytest.approx(557.11, abs=0.03)
+
+
+def test_hm82_which_gravity():
+    """The printed m2, Fn_i and Fn_T do not agree on g (docs/holtrop.md)."""
+    std, g981 = hm82_values(hm82()), hm82_values(hm82(gravity=9.81))
+    assert g981["m2"] == pytest.approx(-0.17087, abs=5e-6)  # 9.81 fits m2
+    assert std["Fn_T"] == pytest.approx(5.433, abs=5e-4)  # 9.80665 fits Fn_T
+    assert g981["Fn_T"] == pytest.approx(5.43204, abs=5e-6)  # 9.81 does not
+    assert std["Fn_i"] == pytest.approx(1.508517, abs=5e-7)  # neither fits Fn_i 1.5084
+    assert g981["Fn_i"] == pytest.approx(1.508347, abs=5e-7)
+    # m2 also fits the printed, rounded C_P and Fn, whatever g
+    assert -1.69385 * 0.5833**2 * math.exp(-0.1 * 0.2868**-2) == pytest.approx(
+        -0.17087, abs=5e-6)
 
 
 def test_hm82_example_with_the_1984_revision():
