@@ -93,7 +93,7 @@ HM82_DISAGREE = {
     "c15": (-1.69385, "sign", "sign typo: L^3/V = 229.7 < 512 gives -1.69385"),
     "m2": (-0.1709378, "near", "g = 9.81 or the printed C_P and Fn give -0.17087"),
     "Fn_i": (1.508517, "near", "not explained: 1.508347 with g = 9.81"),
-    "R_F": (869.6396, "near", "input rounding: +1.1e-5 relative (speed in knots or nu)"),
+    "R_F": (869.6396, "near", "input rounding: nu = 1.1882e-6 or u = 12.861 m/s gives 869.63"),
     "R_APP": (8.83607, "near", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
     "R_W": (556.9525, "near", "the paper's rounded c1 = 1.398 (1.39773): -2.9e-4"),
     "R_A": (220.5722, "hull+appendages", "printed R_A is C_A on S + S_APP (222.07), not S"),
