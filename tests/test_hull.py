@@ -95,7 +95,7 @@ HM82_DISAGREE = {
     "Fn_i": (1.508517, "near", "not explained: 1.508347 with g = 9.81"),
     "R_F": (869.6396, "near", "input rounding: nu = 1.1882e-6 or u = 12.861 m/s gives 869.63"),
     "R_APP": (8.83607, "near", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
-    "R_W": (556.9525, "near", "the paper's rounded c1 = 1.398 (1.39773): -2.9e-4"),
+    "R_W": (556.9525, "near", "the paper's rounded coefficients? see the test below"),
     "R_A": (220.5722, "hull+appendages", "printed R_A is C_A on S + S_APP (222.07), not S"),
     "R_total": (1792.0997, "hull+appendages", "follows R_W and R_A"),
 }
@@ -153,14 +153,29 @@ def test_hm82_printed_total_is_the_sum_of_the_printed_components():
     assert total == pytest.approx(p["R_total"], abs=0.01)
 
 
+def hm82_wave(c1, c2, c5, m1, m2, lam, fn, g=9.80665):
+    """[HM82] R_W [kN] of the example ship, written out from its coefficients."""
+    return (c1 * c2 * c5 * 37500 * 1025 * g
+            * math.exp(m1 * fn**-0.9 + m2 * math.cos(lam * fn**-2)) / 1e3)
+
+
 def test_hm82_wave_resistance_with_the_printed_rounded_coefficients():
-    """The 0.03 % R_W gap is the paper's rounding of c1, c2, c5 and m1 (docs/holtrop.md)."""
-    g, fn = 9.80665, HM82_SPEED / math.sqrt(9.80665 * 205.0)
-    cp, lam = 0.583313, 0.651277
-    m2 = -1.69385 * cp**2 * math.exp(-0.1 * fn**-2)
-    rw = 1.398 * 0.7595 * 0.9592 * 37500 * 1025 * g * math.exp(-2.1274 * fn**-0.9
-                                                                + m2 * math.cos(lam * fn**-2))
-    assert rw / 1e3 == pytest.approx(557.11, abs=0.03)
+    """R_W is the formula; the paper's rounded coefficients are a hypothesis for its
+    557.11 kN: rounding c1, c2, c5, m1 closes 91 % of the gap, rounding m2 and lambda
+    as well closes it (docs/holtrop.md)."""
+    hull = hm82()
+    coef, fn = hull.coefficients, hm82_values(hull)["froude"]
+    m2 = coef["c15"] * coef["C_P"] ** 2 * math.exp(-0.1 * fn**-2)
+    exact = hm82_wave(coef["c1"], coef["c2"], coef["c5"], coef["m1"], m2, coef["lambda_"],
+                      fn)
+    assert hm82_values(hull)["R_W"] == pytest.approx(exact, rel=1e-13)
+    four = hm82_wave(1.398, 0.7595, 0.9592, -2.1274, m2, coef["lambda_"], fn)
+    assert four == pytest.approx(557.09569, abs=5e-6)  # 0.014 kN short of the print
+    six = hm82_wave(1.398, 0.7595, 0.9592, -2.1274, -0.17087, 0.6513, fn)
+    assert six == pytest.approx(557.11356, abs=5e-6)  # rounds to the printed 557.11
+    # Fn unrounded: the printed 0.2868 moves R_W by -0.25 kN
+    assert hm82_wave(1.398, 0.7595, 0.9592, -2.1274, -0.17087, 0.6513, 0.2868) \
+        == pytest.approx(556.85947, abs=5e-6)
 
 
 def test_hm82_which_gravity():
