@@ -25,9 +25,21 @@ from fuzzyship.propulsion import (
 # R = -(rho/2) L^2 X'_uu u^2 with L = 175 m, X'_uu = -0.0004226.
 CONTAINER_RESISTANCE = PowerLaw(6632.8, 2.0)  # [N]
 
-# Steady surge speeds quoted for the container ship [rpm -> m/s]. The quoted figures
-# have two decimals, so they are compared to +-0.01 m/s (absolute: a speed).
-CONTAINER_STEADY_SPEEDS = {70.0: 7.33, 120.0: 12.57, 160.0: 16.75}
+CONTAINER_RPM = (70.0, 120.0, 160.0)
+
+
+def container_steady_speed(rpm):
+    """Steady speed [m/s] of MSS container.m's propeller against R = 6632.8 u|u|.
+
+    No published steady speed is known, so it is solved here from the model's inputs
+    (D = 6.533 m, K_T = 0.527 - 0.455 J, w = 0.184, t = 0.175, rho = 1025): with
+    J = u (1 - w)/(n D), (1 - t) rho D^4 K_T n^2 = C u^2 is C u^2 - b u - a = 0.
+    """
+    D, w, t, rho, k0, k1, C = 6.533, 0.184, 0.175, 1025.0, 0.527, -0.455, 6632.8
+    n = rpm / 60.0
+    a = (1 - t) * rho * D**4 * k0 * n**2
+    b = (1 - t) * rho * D**3 * k1 * (1 - w) * n  # < 0
+    return 2 * a / (np.sqrt(b**2 + 4 * C * a) - b)  # the positive root, no cancellation
 
 
 @pytest.fixture
@@ -45,20 +57,16 @@ def direct_thrust(prop, u, n):
 # -- (a) container ship steady speeds ----------------------------------------------
 
 
-@pytest.mark.parametrize("rpm", sorted(CONTAINER_STEADY_SPEEDS))
+@pytest.mark.parametrize("rpm", CONTAINER_RPM)
 def test_container_ship_steady_speed(ship, rpm):
     n = rpm_to_rev_per_s(rpm)
 
     def surplus(u):
         return float(ship.net_thrust(u, n) - CONTAINER_RESISTANCE(u))
 
-    u_steady = optimize.brentq(surplus, 0.0, 40.0, xtol=1e-12)
+    u_steady = optimize.brentq(surplus, 0.0, 40.0, xtol=1e-13)
     np.testing.assert_allclose(
-        u_steady,
-        CONTAINER_STEADY_SPEEDS[rpm],
-        atol=0.01,
-        rtol=0,
-        err_msg=f"steady speed at {rpm} rpm",
+        u_steady, container_steady_speed(rpm), rtol=1e-12, err_msg=f"steady speed at {rpm} rpm"
     )
 
 
@@ -239,9 +247,10 @@ def test_shaft_speed_for_round_trip_speed(ship):
 
 def test_shaft_speed_for_steady_speed(ship):
     # the shaft speed that holds the container ship at u is the inverse of (a)
-    for rpm, u in CONTAINER_STEADY_SPEEDS.items():
+    for rpm in CONTAINER_RPM:
+        u = container_steady_speed(rpm)
         n = ship.shaft_speed_for(u, CONTAINER_RESISTANCE(u))
-        assert rev_per_s_to_rpm(float(n)) == pytest.approx(rpm, abs=0.2)
+        assert rev_per_s_to_rpm(float(n)) == pytest.approx(rpm, rel=1e-12)
 
 
 def test_shaft_speed_for_zero_thrust(ship):
