@@ -9,9 +9,12 @@ References
        International Shipbuilding Progress 31(363), 1984, pp. 272-276; numerical example
        (p. 275): a 50 m twin-screw ship at 25-35 kn.
 
-The printed digits were read from the papers as reproduced, with the same digits, in
-public implementations that test against them (sirehna/xdyn,
-``HoltropMennenForceModelTest.cpp``; enzoprt/gronflad, ``test_holtrop_mennen_1982.py``).
+The printed digits were read from the papers as reproduced in public implementations
+that test against them (sirehna/xdyn, ``HoltropMennenForceModelTest.cpp``;
+enzoprt/gronflad, ``test_holtrop_mennen_1982.py``; ydeos/ydeos_hydrodynamics,
+``tests/test_holtrop_mennen.py``, whose comments give the printed m2, Fn_i, Fn_T and the
+sign of c15). Where a fixture holds the computed value and notes the print (c15 and R_A
+in xdyn and ydeos_hydrodynamics), the noted print is the one used here.
 Where printed number and formula disagree, the formula is tested and the difference is
 asserted and explained in ``docs/holtrop.md`` ("Printed numbers the formulas do not
 reproduce"), the way ``tests/test_paper.py`` treats the Mielewczyk tables.
@@ -24,6 +27,7 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy import optimize
 from scipy.integrate import solve_ivp
 
 import fuzzyship as fs
@@ -62,9 +66,12 @@ HM82_PRINTED = {
     "c2": (0.7595, 5e-5),
     "c5": (0.9592, 5e-5),
     "m1": (-2.1274, 5e-5),
-    "c15": (-1.69385, 5e-6),
+    "c15": (1.69385, 5e-6),  # printed with a + sign
+    "m2": (-0.17087, 5e-6),
     "lambda_": (0.6513, 5e-5),
     "P_B": (0.6261, 5e-5),
+    "Fn_i": (1.5084, 5e-5),
+    "Fn_T": (5.433, 5e-4),
     "C_A": (0.000352, 5e-7),
     "S": (7381.45, 5e-3),  # [m^2]
     "1+k1": (1.156, 5e-4),
@@ -79,13 +86,18 @@ HM82_PRINTED = {
 }
 
 #: Printed numbers the formulas do not reproduce to their digits (docs/holtrop.md):
-#: quantity -> (computed, formula variant, reason). Asserted below.
+#: quantity -> (computed, what explains the print, reason). Asserted below: "sign" is
+#: the print with the wrong sign, "hull+appendages" is C_A on S + S_APP reproducing it,
+#: "near" is a gap below 7e-4 relative, its reason what is known of it.
 HM82_DISAGREE = {
-    "R_F": (869.6396, "either", "input rounding: +1.1e-5 relative (speed in knots or nu)"),
-    "R_APP": (8.83607, "either", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
-    "R_W": (556.9525, "either", "the paper's rounded c1 = 1.398 (1.39773): -2.9e-4"),
-    "R_A": (220.5722, "hull", "printed R_A is C_A on S + S_APP (222.07), not on S"),
-    "R_total": (1792.0997, "hull", "follows R_W and R_A"),
+    "c15": (-1.69385, "sign", "sign typo: L^3/V = 229.7 < 512 gives -1.69385"),
+    "m2": (-0.1709378, "near", "g = 9.81 or the printed C_P and Fn give -0.17087"),
+    "Fn_i": (1.508517, "near", "not explained: 1.508347 with g = 9.81"),
+    "R_F": (869.6396, "near", "input rounding: nu = 1.1882e-6 or u = 12.861 m/s gives 869.63"),
+    "R_APP": (8.83607, "near", "printed 8.83 for 8.836 (truncated?): -6.8e-4 relative"),
+    "R_W": (556.9525, "near", "the paper's rounded coefficients? see the test below"),
+    "R_A": (220.5722, "hull+appendages", "printed R_A is C_A on S + S_APP (222.07), not S"),
+    "R_total": (1792.0997, "hull+appendages", "follows R_W and R_A"),
 }
 
 
@@ -101,7 +113,17 @@ def hm82_values(curve: HoltropMennen) -> dict:
     out.update(froude=float(c.froude), C_F=float(c.friction_coefficient),
                R_F=float(c.frictional) / 1e3, R_APP=float(c.appendage) / 1e3,
                R_W=float(c.wave) / 1e3, R_B=float(c.bulb) / 1e3, R_TR=float(c.transom) / 1e3,
-               R_A=float(c.correlation) / 1e3, R_total=float(c.total) / 1e3)
+               R_A=float(c.correlation) / 1e3, R_total=float(c.total) / 1e3,
+               Fn_T=HM82_SPEED / coef["transom_speed"])
+    # the code keeps m2 and Fn_i internal: recover the ones its R_W and R_B used
+    fn, rho_g = out["froude"], curve.water_density * curve.gravity
+    scale = coef["c1"] * coef["c2"] * coef["c5"] * curve.displacement * rho_g
+    out["m2"] = ((math.log(float(c.wave) / scale) - coef["m1"] * fn ** coef["d"])
+                 / math.cos(coef["lambda_"] * fn ** -2))
+    bulb = float(c.bulb) / (0.11 * math.exp(-3 * coef["P_B"] ** -2)
+                            * curve.bulb_area ** 1.5 * rho_g)  # Fn_i^3/(1 + Fn_i^2)
+    out["Fn_i"] = optimize.brentq(lambda x: x**3 / (1 + x**2) - bulb, 0.0, 10.0,
+                                  xtol=1e-15)
     return out
 
 
@@ -113,10 +135,12 @@ def test_hm82_example_component_by_component(quantity):
     if quantity not in HM82_DISAGREE:
         assert hull == pytest.approx(printed, abs=tol * (1 + 1e-9)), quantity
         return
-    computed, variant, reason = HM82_DISAGREE[quantity]
+    computed, explained, reason = HM82_DISAGREE[quantity]
     assert abs(hull - printed) > tol, f"{quantity} now reproduces: drop it from the list"
     assert hull == pytest.approx(computed, rel=1e-6), reason
-    if variant == "hull":  # C_A on S + S_APP reproduces the printed figure to 4e-4
+    if explained == "sign":  # the digits agree, the sign does not
+        assert -hull == pytest.approx(printed, abs=tol * (1 + 1e-9)), reason
+    elif explained == "hull+appendages":  # reproduces the printed figure to 4e-4
         both = hm82_values(hm82(correlation_surface="hull+appendages"))[quantity]
         assert both == pytest.approx(printed, rel=4e-4), reason
     else:
@@ -129,14 +153,42 @@ def test_hm82_printed_total_is_the_sum_of_the_printed_components():
     assert total == pytest.approx(p["R_total"], abs=0.01)
 
 
+def hm82_wave(c1, c2, c5, m1, m2, lam, fn, g=9.80665):
+    """[HM82] R_W [kN] of the example ship, written out from its coefficients."""
+    return (c1 * c2 * c5 * 37500 * 1025 * g
+            * math.exp(m1 * fn**-0.9 + m2 * math.cos(lam * fn**-2)) / 1e3)
+
+
 def test_hm82_wave_resistance_with_the_printed_rounded_coefficients():
-    """The 0.03 % R_W gap is the paper's rounding of c1, c2, c5 and m1 (docs/holtrop.md)."""
-    g, fn = 9.80665, HM82_SPEED / math.sqrt(9.80665 * 205.0)
-    cp, lam = 0.583313, 0.651277
-    m2 = -1.69385 * cp**2 * math.exp(-0.1 * fn**-2)
-    rw = 1.398 * 0.7595 * 0.9592 * 37500 * 1025 * g * math.exp(-2.1274 * fn**-0.9
-                                                                + m2 * math.cos(lam * fn**-2))
-    assert rw / 1e3 == pytest.approx(557.11, abs=0.03)
+    """R_W is the formula; the paper's rounded coefficients are a hypothesis for its
+    557.11 kN: rounding c1, c2, c5, m1 closes 91 % of the gap, rounding m2 and lambda
+    as well closes it (docs/holtrop.md)."""
+    hull = hm82()
+    coef, fn = hull.coefficients, hm82_values(hull)["froude"]
+    m2 = coef["c15"] * coef["C_P"] ** 2 * math.exp(-0.1 * fn**-2)
+    exact = hm82_wave(coef["c1"], coef["c2"], coef["c5"], coef["m1"], m2, coef["lambda_"],
+                      fn)
+    assert hm82_values(hull)["R_W"] == pytest.approx(exact, rel=1e-13)
+    four = hm82_wave(1.398, 0.7595, 0.9592, -2.1274, m2, coef["lambda_"], fn)
+    assert four == pytest.approx(557.09569, abs=5e-6)  # 0.014 kN short of the print
+    six = hm82_wave(1.398, 0.7595, 0.9592, -2.1274, -0.17087, 0.6513, fn)
+    assert six == pytest.approx(557.11356, abs=5e-6)  # rounds to the printed 557.11
+    # Fn unrounded: the printed 0.2868 moves R_W by -0.25 kN
+    assert hm82_wave(1.398, 0.7595, 0.9592, -2.1274, -0.17087, 0.6513, 0.2868) \
+        == pytest.approx(556.85947, abs=5e-6)
+
+
+def test_hm82_which_gravity():
+    """The printed m2, Fn_i and Fn_T do not agree on g (docs/holtrop.md)."""
+    std, g981 = hm82_values(hm82()), hm82_values(hm82(gravity=9.81))
+    assert g981["m2"] == pytest.approx(-0.17087, abs=5e-6)  # 9.81 fits m2
+    assert std["Fn_T"] == pytest.approx(5.433, abs=5e-4)  # 9.80665 fits Fn_T
+    assert g981["Fn_T"] == pytest.approx(5.43204, abs=5e-6)  # 9.81 does not
+    assert std["Fn_i"] == pytest.approx(1.508517, abs=5e-7)  # neither fits Fn_i 1.5084
+    assert g981["Fn_i"] == pytest.approx(1.508347, abs=5e-7)
+    # m2 also fits the printed, rounded C_P and Fn, whatever g
+    assert -1.69385 * 0.5833**2 * math.exp(-0.1 * 0.2868**-2) == pytest.approx(
+        -0.17087, abs=5e-6)
 
 
 def test_hm82_example_with_the_1984_revision():
