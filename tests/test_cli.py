@@ -453,7 +453,7 @@ def test_simulate_without_the_figure_function_still_writes_the_csv(capsys, tmp_p
 MC_COLUMNS = ["scenario", "u0_m_s", "thrust_N", "final_nominal_m_s", "final_lower_m_s",
               "final_upper_m_s", "min_nominal_m_s", "min_lower_m_s", "min_upper_m_s",
               "max_nominal_m_s", "max_lower_m_s", "max_upper_m_s", "numerical_margin_m_s",
-              "ok"]
+              "ok", "rigorous"]
 
 
 def test_montecarlo_help_shows_the_defaults(capsys):
@@ -486,7 +486,8 @@ def test_montecarlo_writes_one_row_per_scenario_and_a_histogram(capsys, tmp_path
         assert float(r["final_lower_m_s"]) <= float(r["final_nominal_m_s"]) \
             <= float(r["final_upper_m_s"])
         assert float(r["min_lower_m_s"]) <= float(r["max_upper_m_s"])
-        assert r["ok"] == "1"
+        assert r["ok"] == "1" and r["rigorous"] == "1"
+    assert "note: the bounds' numerical margin" not in out  # constant thrusts: proved
     assert (out_dir / "montecarlo.png").stat().st_size > 1000
     # the same seed draws the same scenarios; --u0 fixes the start and keeps the thrusts
     code, _, err = run(capsys, "montecarlo", path, "-n", "40", "-o", out_dir, "--seed", "3",
@@ -542,8 +543,16 @@ def test_montecarlo_exits_1_when_bounds_leave_the_range(capsys, tmp_path, monkey
     assert code == EXIT_GUARANTEE, err
     assert "10 scenarios whose bounds left the speed range" in out
     with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
-        ok = [r["ok"] for r in csv.DictReader(fh)]
+        rows = list(csv.DictReader(fh))
+    ok = [r["ok"] for r in rows]
     assert ok == ["0" if i % 3 == 0 else "1" for i in range(30)]
+    # the statistics are the valid scenarios' (a user's review: the held ones, at the
+    # range's end with a band of 1e-7, were counted with them)
+    assert "final speed [m/s] (over the 20 scenarios whose bounds stayed in the range)" in out
+    valid = [float(r["final_upper_m_s"]) for r in rows if r["ok"] == "1"]
+    upper = next(line for line in out.splitlines() if line.startswith("upper "))
+    assert float(upper.split()[-1]) == pytest.approx(max(valid), abs=1e-4)
+    assert max(valid) < max(float(r["final_upper_m_s"]) for r in rows)
 
 
 def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):

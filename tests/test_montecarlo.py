@@ -408,7 +408,7 @@ def test_table_columns_and_plot(boat, tmp_path):
                      params={"mass": rng.uniform(1000, 1200, 200)})
     cols = mc.table()
     assert list(cols)[:4] == ["scenario", "u0_m_s", "thrust_N", "mass_kg"]
-    assert list(cols)[-2:] == ["numerical_margin_m_s", "ok"]
+    assert list(cols)[-3:] == ["numerical_margin_m_s", "ok", "rigorous"]
     assert "max_upper_m_s" in cols and all(len(v) == 200 for v in cols.values())
     fig, ax = plot.new_figure()
     art = mc.plot(ax=ax, bins=20)
@@ -424,3 +424,57 @@ def test_table_columns_and_plot(boat, tmp_path):
     knots = mc.plot(ax=ax, bins=20, speed_unit="knots")
     np.testing.assert_allclose(knots["edges"], art["edges"] / (1852.0 / 3600.0), rtol=1e-12)
     assert ax.get_xlabel().endswith("[knots]")
+
+
+def test_a_callable_s_jumps_are_declared_and_its_rigour_is_reported(ship):
+    # a user's review: a pulse between the outputs missed the exact speed while every
+    # scenario said ok, monte_carlo took no breakpoints, and its result had no rigour
+    import numba
+    from scipy.integrate import solve_ivp
+
+    hold = float(ship.curve(8.0))
+
+    @numba.njit
+    def pulse(t, u):
+        return hold + (2e7 if 300.0 <= t < 301.0 else 0.0)
+
+    bare = monte_carlo(ship, [0.0, 1000.0], u0=np.full(4, 8.0), thrust=pulse)
+    assert not np.any(bare.rigorous) and bare.rigour.startswith("user callable")
+    assert "0 rigorous" in repr(bare)
+    mc = monte_carlo(ship, [0.0, 1000.0], u0=np.full(4, 8.0), thrust=pulse,
+                     breakpoints=[300.0, 301.0], chunk_size=3)
+    m = ship.total_mass
+    exact = 8.0
+    peak = 0.0
+    for a, b in ((0.0, 300.0), (300.0, 301.0), (301.0, 1000.0)):
+        sol = solve_ivp(lambda s, y: [(pulse(a + 1e-9 if s == a else s, y[0])
+                                       - float(ship.curve(y[0]))) / m],
+                        (a, b), [exact], method="DOP853", rtol=1e-11, atol=1e-12)
+        exact = sol.y[0, -1]
+        peak = max(peak, sol.y[0].max())
+    assert np.all(mc.ok)
+    assert np.all(mc.final.lower <= exact) and np.all(exact <= mc.final.upper)
+    assert np.all(mc.maximum.upper >= peak)
+    # simulate's own answer, for one call over all scenarios
+    one = ship.simulate(pulse, [0.0, 1000.0], np.full(4, 8.0), breakpoints=[300.0, 301.0],
+                        outputs="summary")
+    np.testing.assert_array_equal(mc.final.upper, one.final.upper)
+    assert mc.rigour == one.rigour
+
+
+def test_chunk_messages_number_scenarios_over_the_whole_run():
+    assert montecarlo._renumbered("the lower bound of scenario 3 took a step", 200) == \
+        "the lower bound of scenario 203 took a step"
+    assert montecarlo._renumbered("scenario 3", 0) == "scenario 3"
+    assert montecarlo._joined_reasons(["", "a", "a", "b"]) == "a; b"
+
+
+def test_a_closed_client_is_refused_by_name(ship):
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                       dashboard_address=":0")
+    client = distributed.Client(cluster)
+    client.close()
+    cluster.close()
+    with pytest.raises(ParameterError, match="is closed: pass an open"):
+        monte_carlo(ship, [0.0, 10.0], u0=np.full(2, 5.0), thrust=4e5, client=client)

@@ -743,7 +743,7 @@ def cmd_montecarlo(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "montecarlo.csv"
     cols = _in_file_units(res.table(), units)
-    fmt = ["%d" if k in ("scenario", "ok") else "%.10g" for k in cols]
+    fmt = ["%d" if k in ("scenario", "ok", "rigorous") else "%.10g" for k in cols]
     data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()])
     np.savetxt(csv, data, fmt=fmt, delimiter=",", header=",".join(cols), comments="")
     written = [csv]
@@ -758,12 +758,27 @@ def cmd_montecarlo(args) -> int:
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
           f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
-    rows = [(name, *(f"{q / s:.4f}" for q in np.quantile(line, [0.0, 0.05, 0.5, 0.95, 1.0])))
-            for name, line in zip(("nominal", "lower", "upper"), res.final, strict=True)]
-    print(_table(rows, [f"final speed [{speed_unit}]", "min", "5 %", "median", "95 %", "max"]))
-    widest = float(np.max(res.final.upper - res.final.lower))
-    print(f"widest final band {widest / s:.4g} {speed_unit}; "
-          f"{bad:,} scenarios whose bounds left the speed range")
+    # the statistics of the scenarios whose enclosure holds: a bound that left the range
+    # is held at its end with the others, a narrow band that bounds nothing
+    good = np.asarray(res.ok)
+    if np.any(good):
+        rows = [(name, *(f"{q / s:.4f}" for q in
+                         np.quantile(line[good], [0.0, 0.05, 0.5, 0.95, 1.0])))
+                for name, line in zip(("nominal", "lower", "upper"), res.final, strict=True)]
+        over = (f" (over the {int(np.count_nonzero(good)):,} scenarios whose bounds stayed "
+                "in the range)") if bad else ""
+        print(_table(rows, [f"final speed [{speed_unit}]{over}", "min", "5 %", "median",
+                            "95 %", "max"]))
+        widest = float(np.max((res.final.upper - res.final.lower)[good]))
+        print(f"widest final band {widest / s:.4g} {speed_unit}; "
+              f"{bad:,} scenarios whose bounds left the speed range")
+    else:
+        print("every scenario's bounds left the speed range: no statistics (the CSV has "
+              "them, with ok = 0)")
+    if not np.all(res.rigorous):
+        unproved = int(np.count_nonzero(~np.asarray(res.rigorous)))
+        print(f"note: the bounds' numerical margin is an estimate, not proved, in "
+              f"{unproved:,} scenarios: {res.rigour}")
     unc = model.uncertainty
     if unc is not None and unc.current is not None:
         lo, hi = model.speed_range

@@ -42,6 +42,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import math
+import re
 import sys
 import threading
 import warnings
@@ -69,8 +70,8 @@ OUTPUTS = ("summary", "final")
 
 # rows of the float block that one chunk returns, one column per scenario
 _FINAL, _MIN, _MAX, _EXIT_T, _EXIT_U = 0, 3, 6, 9, 12
-_MARGIN, _OK, _STEPS = 15, 16, 17
-_NROWS = 20
+_MARGIN, _OK, _STEPS, _RIGOROUS = 15, 16, 17, 20
+_NROWS = 21
 
 # one simulate at a time per process: the engine already uses every core, and numba's
 # workqueue threading layer must not be entered from two threads at once (dask's
@@ -121,6 +122,15 @@ class MonteCarloResult:
         True where neither bound left the speed range: that scenario's enclosure holds.
     steps : ndarray of int, shape (3, n)
         Integration steps per line and scenario.
+    rigorous : ndarray of bool, shape (n,)
+        True where the bounds' numerical margin is proved (``simulate``'s
+        ``rigorous`` for the scenario's chunk): with ``ok``, the enclosure is a proof.
+    rigour : str
+        Why some scenarios' bounds are not a proof (``simulate``'s ``rigour`` of each
+        such chunk, scenarios numbered over the whole run), or "" when all are (for a
+        lazy result, the chunks' delayed reasons until :meth:`compute`). A
+        callable thrust with jumps between the outputs needs ``breakpoints=``
+        (:func:`monte_carlo`); its margin is then still an estimate.
     inputs : dict
         The per-scenario inputs, ``(n,)`` each: ``u0`` [m/s], ``thrust`` [N] or
         ``shaft_speed`` [rev/s] when given one per scenario, and each ``params`` key (a point) or
@@ -139,6 +149,8 @@ class MonteCarloResult:
     ok: object
     steps: object
     inputs: dict
+    rigorous: object = None
+    rigour: object = ""
 
     @property
     def n(self) -> int:
@@ -175,7 +187,12 @@ class MonteCarloResult:
         return self
 
     def __repr__(self):
-        ok = "lazy" if _is_dask(self.ok) else f"{int(np.count_nonzero(self.ok))} ok"
+        if _is_dask(self.ok):
+            ok = "lazy"
+        else:
+            proved = int(np.count_nonzero(self.rigorous))
+            ok = (f"{int(np.count_nonzero(self.ok))} ok, "
+                  + ("rigorous" if proved == self.n else f"{proved} rigorous"))
         return (f"MonteCarloResult(outputs={self.outputs!r}, scenarios={self.n}, {ok}, "
                 f"model={getattr(self.model, 'name', '?')!r})")
 
@@ -187,9 +204,13 @@ class MonteCarloResult:
             return self
         dask = _require("dask")
         names = ("final", "minimum", "maximum", "exit_time", "exit_speed",
-                 "numerical_margin", "ok", "steps", "inputs")
+                 "numerical_margin", "ok", "steps", "inputs", "rigorous", "rigour")
+        # unoptimised: the arrays' optimisation would otherwise rename the chunk tasks
+        # that the delayed rigour reasons share with them, and run every chunk twice
+        kwargs.setdefault("optimize_graph", False)
         values = dask.compute(*(getattr(self, k) for k in names), **kwargs)
         done = dict(zip(names, values, strict=True))
+        done["rigour"] = _joined_reasons(done["rigour"])
         for k in ("final", "minimum", "maximum"):
             if done[k] is not None:
                 done[k] = Lines(*done[k])
@@ -200,8 +221,8 @@ class MonteCarloResult:
         names with their SI units: ``u0_m_s``, ``thrust_N``, ``mass_kg``,
         ``current_low_m_s``; factors bare, ``resistance_factor``), final, minimum and
         maximum of each line (``final_nominal_m_s``, ..., ``max_upper_m_s``),
-        ``numerical_margin_m_s`` and ``ok``. Values are the arrays themselves (dask
-        arrays for a lazy result)."""
+        ``numerical_margin_m_s``, ``ok`` and ``rigorous``. Values are the arrays
+        themselves (dask arrays for a lazy result)."""
         units = {"u0": "u0_m_s", "thrust": "thrust_N", "shaft_speed": "shaft_speed_rev_s"}
         cols = {"scenario": np.arange(self.n)}
         for key, value in self.inputs.items():
@@ -218,6 +239,7 @@ class MonteCarloResult:
                 cols[f"{short}_{name}_m_s"] = value
         cols["numerical_margin_m_s"] = self.numerical_margin
         cols["ok"] = self.ok
+        cols["rigorous"] = self.rigorous
         return cols
 
     def plot(self, ax=None, **kwargs):
@@ -505,8 +527,30 @@ def _check_structure(model, intervals: dict, u0) -> None:
 # -- one chunk ---------------------------------------------------------------------------
 
 
-def _run_chunk(model, t, outputs, start, total, u0, thrust, shaft_speed, intervals, params):
-    """Scenarios ``[start, start + len(u0))`` as one simulate call: ``(_NROWS, m)`` floats.
+def _renumbered(message: str, start: int) -> str:
+    """A chunk's message with its scenarios numbered over the whole run: simulate
+    numbers a chunk's scenarios from 0."""
+    if not start:
+        return message
+    return re.sub(r"\bscenario (\d+)\b", lambda m: f"scenario {start + int(m.group(1))}",
+                  message)
+
+
+def _joined_reasons(reasons) -> str:
+    """The chunks' distinct rigour reasons as one text ("" when every chunk is proved)."""
+    distinct = []
+    for reason in reasons:
+        if reason and reason not in distinct:
+            distinct.append(reason)
+    if len(distinct) > 3:
+        distinct = distinct[:3] + [f"and {len(distinct) - 3} more chunks' reasons"]
+    return "; ".join(distinct)
+
+
+def _run_chunk(model, t, outputs, start, total, u0, thrust, shaft_speed, intervals, params,
+               breakpoints=None, max_step=None):
+    """Scenarios ``[start, start + len(u0))`` as one simulate call: ``(_NROWS, m)`` floats
+    and the run's rigour reason ("" when its margin is proved).
 
     ``intervals`` are the chunk's Uncertainty intervals; ``params`` the chunk's own part
     of them as ``{key: (low, high, is_point)}``, checked here (again, for lazy inputs).
@@ -515,7 +559,7 @@ def _run_chunk(model, t, outputs, start, total, u0, thrust, shaft_speed, interva
     m = u0.size
     out = np.full((_NROWS, m), np.nan)
     if m == 0:
-        return out
+        return out, ""
     try:
         params = {k: (np.asarray(lo, dtype=float), np.asarray(hi, dtype=float), point)
                   for k, (lo, hi, point) in params.items()}
@@ -528,11 +572,12 @@ def _run_chunk(model, t, outputs, start, total, u0, thrust, shaft_speed, interva
             # exits are returned per scenario; monte_carlo warns once for the whole run
             warnings.simplefilter("ignore", DomainWarning)
             res = simulate(model, thrust, t, u0, shaft_speed=shaft_speed, outputs=outputs,
-                           uncertainty=unc)
+                           uncertainty=unc, breakpoints=breakpoints, max_step=max_step)
     except FuzzyshipError as exc:
         if m == total:
             raise
-        raise type(exc)(f"in scenarios {start} to {start + m - 1}: {exc}") from exc
+        raise type(exc)(f"in scenarios {start} to {start + m - 1}: "
+                        f"{_renumbered(str(exc), start)}") from exc
     out[_FINAL:_FINAL + 3] = res.final
     if res.minimum is not None:
         out[_MIN:_MIN + 3] = res.minimum
@@ -548,10 +593,11 @@ def _run_chunk(model, t, outputs, start, total, u0, thrust, shaft_speed, interva
     out[_MARGIN] = res.numerical_margin
     out[_OK] = ok
     out[_STEPS:_STEPS + 3] = res.steps
-    return out
+    out[_RIGOROUS] = 1.0 if res.rigorous else 0.0
+    return out, _renumbered(res.rigour, start)
 
 
-def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
+def _unpack(model, t, outputs, block, inputs, rigour) -> MonteCarloResult:
     summary = outputs == "summary"
 
     def lines(row):
@@ -562,7 +608,8 @@ def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
         minimum=lines(_MIN) if summary else None, maximum=lines(_MAX) if summary else None,
         exit_time=block[_EXIT_T:_EXIT_T + 3], exit_speed=block[_EXIT_U:_EXIT_U + 3],
         numerical_margin=block[_MARGIN], ok=block[_OK] > 0.5,
-        steps=block[_STEPS:_STEPS + 3].astype(np.int64), inputs=inputs)
+        steps=block[_STEPS:_STEPS + 3].astype(np.int64), inputs=inputs,
+        rigorous=block[_RIGOROUS] > 0.5, rigour=rigour)
 
 
 # -- the entry point -------------------------------------------------------------------
@@ -570,7 +617,7 @@ def _unpack(model, t, outputs, block, inputs) -> MonteCarloResult:
 
 def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
                 outputs="summary", chunk_size=None, client=None, progress=False,
-                rpm=None) -> MonteCarloResult:
+                rpm=None, breakpoints=None, max_step=None) -> MonteCarloResult:
     """Run ``n`` scenarios of ``model``, each with its own inputs and guaranteed bounds.
 
     Parameters
@@ -612,6 +659,10 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
         diagnostics).
     rpm : like thrust, optional
         Deprecated: the shaft speed [rev/min]; pass ``shaft_speed=rpm/60`` instead.
+    breakpoints, max_step : optional
+        As for :func:`~fuzzyship.simulate.simulate`: the times [s] where a callable
+        thrust jumps, and the longest integration step [s], so that no step crosses a
+        jump or a pulse of it unseen.
 
     Returns
     -------
@@ -674,7 +725,8 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
             inputs[f"{key}_high"] = high if np.ndim(high) else np.full(n, float(high))
     lazy = any(_is_dask(x) for _, x in sized)
     if lazy:
-        return _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs)
+        return _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs,
+                     breakpoints, max_step)
     # everything is in memory: check it all before the first chunk runs
     model.check_speed(u0, "u0")
     _check_values(model, par, 0)
@@ -684,20 +736,29 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     def args(a, b):
         return (a, n, u0[a:b], _at(*kinds["thrust"], a, b), _at(*kinds["shaft_speed"], a, b),
                 {k: (_slice(lo, a, b), _slice(hi, a, b)) for k, (lo, hi) in intervals.items()},
-                {k: (_slice(lo, a, b), _slice(hi, a, b), p) for k, (lo, hi, p) in par.items()})
+                {k: (_slice(lo, a, b), _slice(hi, a, b), p) for k, (lo, hi, p) in par.items()},
+                breakpoints, max_step)
 
-    block = np.empty((_NROWS, n))
+    try:
+        block = np.empty((_NROWS, n))
+    except MemoryError:
+        raise ParameterError(
+            f"{n:,} scenarios need {_NROWS * 8 * n / 2**30:.3g} GiB for their results in "
+            "memory, more than this machine has: run fewer at once, or give u0 as a "
+            "dask array for a lazy result") from None
+    reasons = []
     bar = _bar(progress, n)
     try:
         if client is None:
             for a, b in bounds:
-                block[:, a:b] = _run_chunk(model, t, outputs, *args(a, b))
+                block[:, a:b], reason = _run_chunk(model, t, outputs, *args(a, b))
+                reasons.append(reason)
                 bar.update(b - a)
         else:
-            _distributed(client, model, t, outputs, bounds, args, block, bar)
+            reasons = _distributed(client, model, t, outputs, bounds, args, block, bar)
     finally:
         bar.close()
-    result = _unpack(model, t, outputs, block, inputs)
+    result = _unpack(model, t, outputs, block, inputs, _joined_reasons(reasons))
     if n and not np.all(result.ok):
         bad = int(np.count_nonzero(~result.ok))
         warnings.warn(
@@ -708,26 +769,35 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     return result
 
 
-def _distributed(client, model, t, outputs, bounds, args, block, bar) -> None:
+def _distributed(client, model, t, outputs, bounds, args, block, bar) -> list[str]:
+    """Run the chunks on ``client``'s workers into ``block``; return their rigour reasons
+    in chunk order."""
     distributed = _require("distributed")
     if not isinstance(client, distributed.Client):
         raise ParameterError(f"client must be a dask.distributed.Client, got {client!r}")
+    if client.status in ("closing", "closed"):
+        raise ParameterError(f"client {client!r} is {client.status}: pass an open "
+                             "dask.distributed.Client (or none, to run in this process)")
     # the model travels to every worker once; each chunk's task refers to it
     remote = client.scatter(model, broadcast=True, hash=False)
     futures = [client.submit(_run_chunk, remote, t, outputs, *args(a, b), pure=False)
                for a, b in bounds]
-    where = {f.key: bounds[i] for i, f in enumerate(futures)}
+    where = {f.key: i for i, f in enumerate(futures)}
+    reasons = [""] * len(bounds)
     try:
         for future in distributed.as_completed(futures):
-            a, b = where[future.key]
-            block[:, a:b] = future.result()
+            i = where[future.key]
+            a, b = bounds[i]
+            block[:, a:b], reasons[i] = future.result()
             bar.update(b - a)
     except BaseException:
         client.cancel(futures)
         raise
+    return reasons
 
 
-def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs):
+def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, breakpoints,
+          max_step):
     dask = _require("dask")
     da = _require("dask.array")
     bounds = [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
@@ -754,13 +824,16 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs):
     own = {k: (blocks(lo), blocks(hi), p) for k, (lo, hi, p) in par.items()}
     run = dask.delayed(_run_chunk, pure=False)
     pieces = []
+    reasons = []  # each chunk's rigour reason, computed with the arrays
     for i, (u0_i, (a, b)) in enumerate(zip(blocks(u0), bounds, strict=True)):
         task = run(remote, t, outputs, a, n, u0_i, thrusts[i], shafts[i],
                    {k: (lo[i], hi[i]) for k, (lo, hi) in ends.items()},
-                   {k: (lo[i], hi[i], p) for k, (lo, hi, p) in own.items()})
-        pieces.append(da.from_delayed(task, shape=(_NROWS, b - a), dtype=float))
+                   {k: (lo[i], hi[i], p) for k, (lo, hi, p) in own.items()},
+                   breakpoints, max_step)
+        pieces.append(da.from_delayed(task[0], shape=(_NROWS, b - a), dtype=float))
+        reasons.append(task[1])
     block = da.concatenate(pieces, axis=1) if pieces else da.zeros((_NROWS, 0))
-    return _unpack(model, t, outputs, block, inputs)
+    return _unpack(model, t, outputs, block, inputs, tuple(reasons))
 
 
 # -- drawing scenarios -------------------------------------------------------------------
