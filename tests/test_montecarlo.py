@@ -446,9 +446,10 @@ def test_a_callable_s_jumps_are_declared_and_its_rigour_is_reported(ship):
     m = ship.total_mass
     exact = 8.0
     peak = 0.0
+    # each piece with its own constant thrust: no stage sees the other side of a jump
     for a, b in ((0.0, 300.0), (300.0, 301.0), (301.0, 1000.0)):
-        sol = solve_ivp(lambda s, y: [(pulse(a + 1e-9 if s == a else s, y[0])
-                                       - float(ship.curve(y[0]))) / m],
+        force = pulse(0.5 * (a + b), 0.0)
+        sol = solve_ivp(lambda s, y, force=force: [(force - float(ship.curve(y[0]))) / m],
                         (a, b), [exact], method="DOP853", rtol=1e-11, atol=1e-12)
         exact = sol.y[0, -1]
         peak = max(peak, sol.y[0].max())
