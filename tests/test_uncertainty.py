@@ -333,3 +333,11 @@ def test_a_model_with_a_current_interval_builds_on_any_curve(tmp_path):
     assert model.uncertainty.current is not None
     res = model.simulate(5e5, np.linspace(0.0, 60.0, 7), 5.0)
     assert not res.rigorous and "current interval" in res.rigour
+
+
+def test_a_resistance_factor_in_percent_is_refused():
+    # a user's review: (85, 115) was taken as a factor of 85 to 115 on R, with ok=True
+    with pytest.raises(ParameterError, match=r"resistance_factor = \[85.0, 115.0\] exceeds "
+                                             r"10: it is a factor on R, not a percentage"):
+        Uncertainty(resistance_factor=(85.0, 115.0))
+    Uncertainty(resistance_factor=(0.85, 1.15))  # the factor itself

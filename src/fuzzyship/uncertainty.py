@@ -42,7 +42,8 @@ from . import engine
 from .errors import ParameterError, check_real, did_you_mean, join
 
 __all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys",
-           "current_interval_reason", "KEYS", "QUANTITIES", "MASS_SLIP"]
+           "current_interval_reason", "KEYS", "QUANTITIES", "MASS_SLIP",
+           "RESISTANCE_FACTOR_SLIP"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
 KEYS = {
@@ -147,6 +148,13 @@ class Uncertainty:
                     f"uncertainty {name} = {_show(self._given(name))} must be {what} "
                     f"({KEYS[name]})"
                 )
+        factor = self.resistance_factor
+        if factor is not None and np.any(factor[1] > RESISTANCE_FACTOR_SLIP):
+            # a percentage (85, 115) would be a ship a hundred times as draggy, unseen
+            raise ParameterError(
+                f"uncertainty resistance_factor = {_show(self._given('resistance_factor'))} "
+                f"exceeds {RESISTANCE_FACTOR_SLIP:g}: it is a factor on R, not a "
+                "percentage (85 % to 115 % is (0.85, 1.15))")
         for name in ("wake_fraction", "thrust_deduction"):
             iv = getattr(self, name)
             if iv is not None and (np.any(iv[0] < 0.0) or np.any(iv[1] >= 1.0)):
@@ -332,6 +340,10 @@ class Uncertainty:
 #: ``fuzzyship fit --mass``) may lie wholly from its total mass, as a factor: beyond it, a
 #: slip of units is far likelier than a ship.
 MASS_SLIP = 10.0
+
+#: Largest resistance factor [-] an interval may reach: a fouled or loaded hull is some
+#: tens of per cent off its curve, and 85 to 115 given for 0.85 to 1.15 a slip.
+RESISTANCE_FACTOR_SLIP = 10.0
 
 
 def current_interval_reason(model, uncertainty: Uncertainty) -> str:
