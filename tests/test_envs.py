@@ -618,10 +618,10 @@ def test_starts_are_refused_where_a_current_would_end_the_episode_at_once(contai
         envs.SurgeSpeedVectorEnv(family, 3, dt=1.0, u0=starts)
     # a maintainer's review: a current wider than the range gave 'u0 = -1.0 m/s is
     # outside [0.0, -1.0] m/s' to a user who never gave u0
-    wide = dataclasses.replace(container, uncertainty={"current": (-18.0, 0.0)})
-    with pytest.raises(ParameterError, match="current interval is 18.0 m/s wide, wider than "
-                                             "speed_range"):
-        envs.SurgeSpeedEnv(wide)
+    # (now refused with the model itself, for every use: Uncertainty.check)
+    with pytest.raises(ParameterError, match=r"current = \[-18.0, 0.0\] m/s is 18 m/s wide, "
+                                             r"wider than the speed_range"):
+        dataclasses.replace(container, uncertainty={"current": (-18.0, 0.0)})
 
 
 def test_an_action_ten_times_beyond_the_box_is_warned_of_once(container):

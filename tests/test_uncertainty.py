@@ -341,3 +341,13 @@ def test_a_resistance_factor_in_percent_is_refused():
                                              r"10: it is a factor on R, not a percentage"):
         Uncertainty(resistance_factor=(85.0, 115.0))
     Uncertainty(resistance_factor=(0.85, 1.15))  # the factor itself
+
+
+def test_a_current_wider_than_the_range_is_refused_up_front():
+    # a user's review: check printed a band wider than the range, and simulate warned of
+    # an exit at t = 0 "through its end u = -3 m/s", an end of no range it had printed
+    ship = fs.load_model(Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml")
+    wide = Uncertainty(current=(-20.0, 0.0))
+    with pytest.raises(ParameterError, match=r"is 20 m/s wide, wider than the "
+                                             r"speed_range \[0.0, 17.0\] m/s of model"):
+        ship.simulate(4e5, [0.0, 10.0], 3.0, uncertainty=wide)

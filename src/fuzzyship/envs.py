@@ -482,13 +482,8 @@ class _Setup:
         hi_s = np.array([hi + max(0.0, float(shifts.max())), hi])
         # an episode starts where every line holds: a start beyond one line's shifted
         # range would end the episode at its first step with an exit
+        # (never empty: Uncertainty.check refuses a current wider than the range)
         self.start_range = (lo + float(shifts.max()), hi + float(shifts.min()))
-        if self.start_range[0] > self.start_range[1]:
-            raise ParameterError(
-                f"the model's current interval is {float(shifts.max() - shifts.min())!r} m/s "
-                f"wide, wider than speed_range {[lo, hi]} m/s: no start speed keeps the "
-                "speed through the water in the range under every current, so no episode "
-                "can start; narrow the current interval or widen the range")
         if u0 is None:  # at rest, or the nearest speed every line holds, in the range
             first, last = max(lo, self.start_range[0]), min(hi, self.start_range[1])
             self.u0 = ("const", min(max(0.0, first), last))

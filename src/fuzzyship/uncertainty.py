@@ -266,7 +266,9 @@ class Uncertainty:
         ParameterError
             A propeller key on a model without a propeller; a wake-fraction or current
             interval with a propeller whose ``K_T`` is not linear (its thrust is then
-            not monotone in the inflow); a current on a model without an astern range
+            not monotone in the inflow); a current interval wider than the speed range
+            (no speed keeps every member's speed through the water inside it); a
+            current on a model without an astern range
             that makes ``u - u_c`` negative; a current interval with a resistance curve
             not known to increase that samples show to decrease where the members'
             speeds through the water reach (:func:`current_interval_reason`). A point
@@ -311,8 +313,16 @@ class Uncertainty:
                 f"degree {prop.degree}"
             )
         if self.current is not None:
-            lo, _ = model.speed_range
+            lo, hi = model.speed_range
             c_lo, c_hi = self.current
+            wide = np.asarray(c_hi - c_lo, dtype=float)
+            if np.any(wide > hi - lo):
+                raise ParameterError(
+                    f"uncertainty current = {_show(self._given('current'))} m/s is "
+                    f"{float(np.max(wide)):.6g} m/s wide, wider than the speed_range "
+                    f"[{lo!r}, {hi!r}] m/s of model {model.name!r}: no speed keeps the speed "
+                    "through the water u - u_c in the range under every current of it, so "
+                    "no bound could start; narrow the current interval or widen the range")
             starts_below = (u0 is None or np.any(np.asarray(u0, dtype=float) - c_hi < lo))
             if lo >= 0.0 and np.any(c_hi > 0.0) and starts_below:
                 raise ParameterError(
