@@ -144,6 +144,18 @@ def test_exits_keep_their_scenario_numbers_and_warn_once(ship):
     assert sorted({e.scenario for e in mc.exits}) == [3, 100, 197, 294, 391, 488]
     assert not mc.all_ok and int(np.count_nonzero(~mc.ok)) == 6
     np.testing.assert_array_equal(np.isfinite(mc.exit_time[1]), ~mc.ok)
+    # a lazy run warns when it is computed (a user's review: it never did), and says
+    # that a progress bar is dask's
+    da = pytest.importorskip("dask.array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # nothing while building the graph, but:
+        with pytest.warns(UserWarning, match="progress=True shows nothing for a lazy"):
+            lazy = monte_carlo(ship, t, u0=da.from_array(u0, chunks=100), thrust=thrust,
+                               chunk_size=100, progress=True)
+    with pytest.warns(DomainWarning, match="in 6 of 500 scenarios a bound left") as caught:
+        done = lazy.compute(scheduler="threads")
+    assert len(caught) == 1 and caught[0].filename == __file__
+    assert_identical(done, ref)
 
 
 def test_lazy_dask_arrays_compute_nothing_until_asked(ship, scenarios, monkeypatch):

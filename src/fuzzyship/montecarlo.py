@@ -214,7 +214,9 @@ class MonteCarloResult:
         for k in ("final", "minimum", "maximum"):
             if done[k] is not None:
                 done[k] = Lines(*done[k])
-        return dataclasses.replace(self, **done)
+        result = dataclasses.replace(self, **done)
+        _warn_of_exits(result, stacklevel=3)  # as an in-process run warns
+        return result
 
     def table(self) -> dict:
         """The per-scenario columns, in order: ``scenario``, the :attr:`inputs` (their
@@ -680,8 +682,11 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     Warns
     -----
     DomainWarning
-        Once, for an in-process or distributed run in which some bound left the range
-        (``result.ok`` is False for those scenarios).
+        Once, for a run in which some bound left the range (``result.ok`` is False for
+        those scenarios): when it returns, or for a lazy result when
+        :meth:`MonteCarloResult.compute` computes it.
+    UserWarning
+        For ``progress=True`` with a lazy result, which dask computes.
     """
     if outputs not in OUTPUTS:
         raise ParameterError(
@@ -725,6 +730,10 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
             inputs[f"{key}_high"] = high if np.ndim(high) else np.full(n, float(high))
     lazy = any(_is_dask(x) for _, x in sized)
     if lazy:
+        if progress:
+            warnings.warn("progress=True shows nothing for a lazy result: dask computes it; "
+                          "use dask's own diagnostics (dask.diagnostics.ProgressBar, or the "
+                          "distributed dashboard)", UserWarning, stacklevel=2)
         return _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs,
                      breakpoints, max_step)
     # everything is in memory: check it all before the first chunk runs
@@ -759,14 +768,20 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     finally:
         bar.close()
     result = _unpack(model, t, outputs, block, inputs, _joined_reasons(reasons))
+    _warn_of_exits(result, stacklevel=3)
+    return result
+
+
+def _warn_of_exits(result: MonteCarloResult, stacklevel: int) -> None:
+    """One DomainWarning for a computed run in which some bound left the range."""
+    n = result.n
     if n and not np.all(result.ok):
         bad = int(np.count_nonzero(~result.ok))
         warnings.warn(
             f"in {bad} of {n} scenarios a bound left the speed range "
-            f"{list(model.speed_range)} m/s, so their enclosure is not guaranteed "
+            f"{list(result.model.speed_range)} m/s, so their enclosure is not guaranteed "
             "(result.ok is False there; result.exits lists them)",
-            DomainWarning, stacklevel=2)
-    return result
+            DomainWarning, stacklevel=stacklevel)
 
 
 def _distributed(client, model, t, outputs, bounds, args, block, bar) -> list[str]:
