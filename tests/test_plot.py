@@ -264,6 +264,22 @@ def narrow_run():
                          reference=True)
 
 
+def test_under_intervals_the_reference_is_named_as_the_one_member_it_is():
+    # a user's review: the mid-parameter ship was labelled "exact (non-linear)"
+    from fuzzyship.config import load_model
+    from fuzzyship.uncertainty import Uncertainty
+
+    ship = load_model(ROOT / "configs" / "container_ship.yaml")
+    family = Uncertainty(resistance_factor=(0.95, 1.05))
+    res = ship.simulate(4e5, np.linspace(0.0, 600.0, 121), 5.0, uncertainty=family,
+                        reference=True)
+    plt.figure()
+    art = plot.plot_simulation(res, deviation=True)
+    assert art["reference"].get_label() == "exact, mid-parameter ship (one member)"
+    assert plt.gca().get_ylabel() == "speed minus the mid-parameter ship [m/s]"
+    plt.close("all")
+
+
 def test_result_plot_shows_the_band_in_a_deviation_panel_by_default(narrow_run):
     """Issue 12, item 6: ``res.plot()`` drew a 0.05 m/s band on an 11 m/s curve, where it
     is invisible, and its legend still said "guaranteed band"."""

@@ -471,6 +471,19 @@ def _simulation_axes(ax, deviation):
     return [(axes[0], False), (axes[1], True)]
 
 
+def _one_ship(result) -> bool:
+    """Whether the result's reference is the one exact ship (no interval parameters)."""
+    unc = getattr(result, "uncertainty", None)
+    return unc is None or unc.empty
+
+
+def _reference_label(result) -> str:
+    """The legend of the exact reference: the ship, or under interval parameters the one
+    member it is, the ship at their midpoints."""
+    return ("exact (non-linear)" if _one_ship(result)
+            else "exact, mid-parameter ship (one member)")
+
+
 def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exits, unit,
                       twin):
     """One panel of :func:`plot_simulation`; ``twin``: a deviation panel is drawn too."""
@@ -518,7 +531,7 @@ def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exit
     }
     if reference is not None:
         art["reference"] = ax.plot(t, (reference - base) / factor, color="k", linestyle="--",
-                                   linewidth=1.2, label="exact (non-linear)", zorder=4)[0]
+                                   linewidth=1.2, label=_reference_label(result), zorder=4)[0]
     art["regimes"] = []
     if shade_regimes:
         seen = set()
@@ -547,7 +560,8 @@ def _simulation_panel(result, ax, index, pick, *, deviation, shade_regimes, exit
     ax.set_xlim(t[0], t[-1])
     ax.set_xlabel("time t [s]")
     if deviation:
-        what = "mid-band" if reference is None else "exact"
+        what = ("mid-band" if reference is None else "exact" if _one_ship(result)
+                else "the mid-parameter ship")
         ax.set_ylabel(f"speed minus {what} [{name}]")
     else:
         ax.set_ylabel(f"speed u [{name}]")
