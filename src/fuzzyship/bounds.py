@@ -1219,16 +1219,6 @@ class BoundsResult:
         ``Y - y`` [m/s], the actual gap. It equals ``band`` for a single interval from a
         common t0; after switching the two bounds no longer share a t0 and it differs.
 
-    Notes
-    -----
-    Only ``lower`` and ``upper`` are guaranteed: the true speed lies between them, and
-    its distance to either is at most ``difference``. Eq. (1.17) assumes that both
-    bounds start from one speed at ``t0``; after a switch of sub-interval they do not, so
-    ``band``, ``estimate`` and ``beta_percent`` are then the paper's printed columns, not
-    error bounds. On the paper's problem (Tables 2.3 and 2.4) the true speed lies
-    outside ``estimate ± band/2`` from the first switch on: at t = 0.30 s β is 0.12 %
-    and the true speed is 3.7 % from the estimate (docs/paper.md, "The band after a
-    switch").
     breakpoints : ndarray
         The partition [m/s]; sub-interval k is ``[breakpoints[k], breakpoints[k+1]]``.
     linearizations : tuple of Linearization
@@ -1256,6 +1246,15 @@ class BoundsResult:
     -----
     ``lower_exits`` and ``upper_exits`` (the exit times [s] of each bound) are
     deprecated: use ``[e.time for e in result.exits if e.trajectory == "lower"]``.
+
+    Only ``lower`` and ``upper`` are guaranteed: the true speed lies between them, and
+    its distance to either is at most ``difference``. Eq. (1.17) assumes that both
+    bounds start from one speed at ``t0``; after a switch of sub-interval they do not, so
+    ``band``, ``estimate`` and ``beta_percent`` are then the paper's printed columns, not
+    error bounds. On the paper's problem (Tables 2.3 and 2.4) the true speed lies
+    outside ``estimate ± band/2`` from the first switch on: at t = 0.30 s β is 0.12 %
+    and the true speed is 3.7 % from the estimate (docs/paper.md, "The band after a
+    switch").
     """
 
     t: np.ndarray
