@@ -69,7 +69,7 @@ from .errors import ParameterError, check_finite, check_real, join, warn_depreca
 from .model import SurgeModel
 from .programme import as_drive
 from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
-from .simulate import run_lines
+from .simulate import step_line
 from .uncertainty import line_rows
 
 try:
@@ -269,22 +269,11 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     # mid-parameter ship, as in simulate
     rows = line_rows(model, model.uncertainty) if _rows is None else _rows
     for k in range(3):
-        _, _, res = run_lines(model, drive, t, np.ascontiguousarray(speeds[k]), (k,),
-                              mode=engine.OUT_FINAL, rows=rows)
-        status = res[0, :, engine.RESULT_FIELDS.index("status")]
-        if np.any(status != 0):
-            i = int(np.argmax(status != 0))
-            stopped = res[0, i, engine.RESULT_FIELDS.index("fail_speed")]
-            shift = rows[0 if rows.shape[0] == 1 else i, k, engine.U_SHIFT]
-            note = blend.jump_note(model.table, k, float(stopped - shift))
-            why = (f": {note}" if note else
-                   f" ({engine.STATUS[int(status[i])]}); check dt and the mass")
-            raise ParameterError(f"step of dt = {dt!r} s did not finish for scenario {i}{why}")
-        u = res[0, :, 0]
+        # a bound comes back widened by its margin, as model.step widens it
+        u, res = step_line(model, drive, dt, speeds[k], k, rows)
+        raw = res[:, 0]
         shift = rows[:, k, engine.U_SHIFT]  # a current interval's, per line
-        left[k] = (u < lo + shift) | (u > hi + shift)
-        if blend.WIDENING[k]:  # a bound: moved outward by its margin, as model.step does
-            u = engine.outward(u + blend.WIDENING[k] * res[0, :, 1], blend.WIDENING[k])
+        left[k] = (raw < lo + shift) | (raw > hi + shift)
         new[k] = np.clip(u, lo + shift, hi + shift)
     if prop is None:
         return new, left, command.copy()

@@ -1282,7 +1282,7 @@ class SurgeModel:
             ``on_exit='raise'``) a speed that leaves the range within the step.
         """
         from .programme import as_drive
-        from .simulate import run_lines
+        from .simulate import step_line
 
         if self.propeller is None:
             raise ParameterError(f"model {self.name!r} has no propeller, so it cannot take a "
@@ -1308,20 +1308,11 @@ class SurgeModel:
             members = np.flatnonzero(flat_k == k)
             column = flat_n[members].reshape(-1, 1)  # one constant per scenario
             drive = as_drive(self, None, column, t, members.size)
-            # the model itself, as step steps it: its uncertainty is for simulate
-            _, _, res = run_lines(self, drive, t, np.ascontiguousarray(flat_u[members]),
-                                  (int(k),), mode=engine.OUT_FINAL, rows=self._own_table)
-            status = res[0, :, engine.RESULT_FIELDS.index("status")]
-            if np.any(status != 0):
-                j = int(np.argmax(status != 0))
-                raise ParameterError(self._unfinished(
-                    dt, int(status[j]), int(k),
-                    float(res[0, j, engine.RESULT_FIELDS.index("fail_speed")])))
-            final = res[0, :, 0]
-            direction = blend.WIDENING[int(k)]
-            if direction:  # a bound: moved outward by its margin, as step moves it
-                final = engine.outward(final + direction * res[0, :, 1], direction)
-            left = np.isfinite(res[0, :, engine.RESULT_FIELDS.index("exit_time")])
+            # the model itself, as step steps it: its uncertainty is for simulate; a
+            # bound comes back widened by its margin, as step widens it
+            final, res = step_line(self, drive, dt, flat_u[members], int(k),
+                                   self._own_table)
+            left = np.isfinite(res[:, engine.RESULT_FIELDS.index("exit_time")])
             if np.any(left) and on_exit != "clip":
                 j = int(np.argmax(left))
                 i = members[j]
@@ -1329,7 +1320,7 @@ class SurgeModel:
                     f"step left the model's speed_range [{lo!r}, {hi!r}] m/s: from u = "
                     f"{float(flat_u[i])!r} m/s at shaft speed {float(flat_n[i])!r} rev/s "
                     f"(line {LINES[int(k)]!r}), at t = "
-                    f"{float(res[0, j, engine.RESULT_FIELDS.index('exit_time')]):.9g} s into "
+                    f"{float(res[j, engine.RESULT_FIELDS.index('exit_time')]):.9g} s into "
                     f"the step of dt = {dt!r} s; beyond the range no line bounds R. Pass "
                     "on_exit='clip' to hold the speed at the range's end")
                 if on_exit == "raise":

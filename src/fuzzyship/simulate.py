@@ -60,7 +60,8 @@ from .programme import Drive, as_drive, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, current_interval_reason, line_rows
 
 __all__ = ["simulate", "SimulationResult", "TrajectoriesNotKept", "DomainExit", "Lines",
-           "reference_speed", "nominal_only", "run_lines", "checked_force", "raised_error",
+           "reference_speed", "nominal_only", "run_lines", "step_line", "checked_force",
+           "raised_error",
            "STEP_RATE", "RTOL", "ATOL", "MARGIN_SAFETY", "MAX_STEPS", "OUTPUTS", "check_times"]
 
 # the integrator's settings live with it, in fuzzyship.engine
@@ -615,6 +616,30 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     elif not ops.any():
         margin = np.zeros((n, nt))
     return out, margin, res
+
+
+def step_line(model, drive: Drive, dt: float, u0, line: int, rows) -> tuple:
+    """One line of every scenario from ``u0`` [m/s] over ``[0, dt]`` [s] under ``drive``,
+    as a step of a plant: the home of :meth:`SurgeModel.step_shaft_speed
+    <fuzzyship.model.SurgeModel.step_shaft_speed>` and
+    :func:`fuzzyship.envs.step_speeds`.
+
+    Returns ``(speed, res)``: the final speeds ``(n,)``, a bound's moved outward by its
+    margin for the run (:data:`fuzzyship.blend.WIDENING`), so that a bound stepped from
+    its own previous value stays one, and not clipped to the range; and the run's
+    per-trajectory fields ``(n, len(engine.RESULT_FIELDS))`` (the exit, the unwidened
+    final speed), for the caller's messages. A run that did not finish raises, as
+    :func:`run_lines` does.
+    """
+    t = np.array([0.0, float(dt)])
+    _, _, res = run_lines(model, drive, t, np.ascontiguousarray(u0, dtype=float), (line,),
+                          mode=engine.OUT_FINAL, rows=rows)
+    res = res[0]
+    speed = res[:, 0]
+    direction = blend.WIDENING[line]
+    if direction:
+        speed = engine.outward(speed + direction * res[:, 1], direction)
+    return speed, res
 
 
 def _raise_on_status(model, res, drive, lines, rows) -> None:
