@@ -491,3 +491,19 @@ def test_a_closed_client_is_refused_by_name(ship):
     cluster.close()
     with pytest.raises(ParameterError, match="is closed: pass an open"):
         monte_carlo(ship, [0.0, 10.0], u0=np.full(2, 5.0), thrust=4e5, client=client)
+
+
+def test_interval_arrays_of_an_ambiguous_or_wrong_shape_are_refused(ship):
+    # a user's review: with n == 2, (2, 2) was silently read as rows (low, high)
+    u0 = np.full(2, 5.0)
+    with pytest.raises(ParameterError, match=r"shape \(2, 2\) is ambiguous.*give a tuple"):
+        monte_carlo(ship, [0.0, 10.0], u0=u0, thrust=4e5,
+                    params={"resistance_factor": [[0.90, 0.95], [1.05, 1.10]]})
+    ok = monte_carlo(ship, [0.0, 10.0], u0=u0, thrust=4e5,
+                     params={"resistance_factor": (np.array([0.90, 0.95]),
+                                                   np.array([1.05, 1.10]))})
+    assert ok.inputs["resistance_factor_low"].tolist() == [0.90, 0.95]
+    with pytest.raises(ParameterError, match=r"rows \(low, high\) of shape \(2, n\), or a "
+                                             r"tuple \(low, high\); got shape \(3, 2\)"):
+        monte_carlo(ship, [0.0, 10.0], u0=np.full(3, 5.0), thrust=4e5,
+                    params={"resistance_factor": np.array([[0.9, 1.1]] * 3)})

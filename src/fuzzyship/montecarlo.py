@@ -337,9 +337,20 @@ def _params(params) -> dict:
             out[key] = (low, high, False)
             continue
         if not _is_dask(value) and np.ndim(value) == 2 and np.shape(value)[0] == 2:
+            if np.shape(value)[1] == 2:
+                # (low, high) rows of two scenarios, or one (low, high) row per scenario?
+                raise ParameterError(
+                    f"{label} of shape (2, 2) is ambiguous: rows (low, high) of two "
+                    "scenarios, or one (low, high) per scenario; give a tuple (low, high) "
+                    "of arrays (one value per scenario each)")
             both = check_real(label, value)  # rows (low, high)
             out[key] = (both[0], both[1], False)
             continue
+        if not _is_dask(value) and np.ndim(value) == 2:
+            raise ParameterError(
+                f"{label} must be a number, one value per scenario (shape (n,)), rows "
+                f"(low, high) of shape (2, n), or a tuple (low, high); got shape "
+                f"{np.shape(value)} (one (low, high) per row is np.transpose of (2, n))")
         point = _array(label, value)
         out[key] = (point, point, True)
     return out
