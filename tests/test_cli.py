@@ -555,6 +555,21 @@ def test_montecarlo_exits_1_when_bounds_leave_the_range(capsys, tmp_path, monkey
     assert max(valid) < max(float(r["final_upper_m_s"]) for r in rows)
 
 
+def test_montecarlo_too_large_for_memory_is_an_input_error(capsys, tmp_path, monkeypatch):
+    # a user's review: -n 1000000000 was an "internal error: MemoryError ... report this"
+    from fuzzyship import montecarlo
+
+    def no_memory(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(montecarlo, "draw_scenarios", no_memory)
+    code, _, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "1000000000",
+                       "-o", tmp_path / "mc")
+    assert code == EXIT_INPUT
+    assert_one_line_error(err, "--scenarios 1,000,000,000 needs more memory than this "
+                               "machine has")
+
+
 def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
     path = CONFIGS / "container_ship_uncertain.yaml"
     model = load_model(path)

@@ -682,6 +682,12 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
     return out
 
 
+def _too_many(scenarios: int) -> str:
+    return (f"--scenarios {scenarios:,} needs more memory than this machine has (some 300 "
+            "bytes per scenario for its inputs, results and CSV); run fewer, in several runs "
+            "with different --seed")
+
+
 def cmd_montecarlo(args) -> int:
     """``fuzzyship montecarlo``: many members of an uncertain family, with a summary."""
     from .montecarlo import SCALE_EXTRA, draw_scenarios, monte_carlo
@@ -710,7 +716,10 @@ def cmd_montecarlo(args) -> int:
         if not lo <= u0 <= hi:  # said in the unit it was given in
             raise FuzzyshipError(f"--u0 {args.u0:g} {speed_unit} is outside the model's "
                                  f"speed_range [{lo / s:g}, {hi / s:g}] {speed_unit}")
-    drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
+    try:
+        drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
+    except MemoryError:
+        raise FuzzyshipError(_too_many(args.scenarios)) from None
     t = np.array([0.0, args.duration])
     progress = args.progress
     if progress is None:
@@ -734,6 +743,8 @@ def cmd_montecarlo(args) -> int:
             warnings.simplefilter("ignore", DomainWarning)
             res = monte_carlo(model, t, **drawn, outputs="summary", chunk_size=args.chunk_size,
                               client=client, progress=progress)
+    except MemoryError:  # the CSV's table, say: the library refuses its own arrays
+        raise FuzzyshipError(_too_many(args.scenarios)) from None
     finally:
         if client is not None:
             client.close()
