@@ -18,7 +18,9 @@ case is one scenario of a random :class:`~fuzzyship.model.SurgeModel`:
   output times ("programme"); fixed ``numba.njit`` laws ``f(t, u)`` on models scaled to
   a range ending at 1 m/s with R(1 m/s) = 1 N, smoothly saturated ("njit") or clipped
   ("njit-clip"); :class:`~fuzzyship.controllers.SpeedFeedback` with constant limits that
-  may bind and a constant or per-scenario Programme reference ("feedback"); and
+  may bind and a constant or per-scenario Programme reference ("feedback"), or with
+  the propeller's limits, ``PropellerLimits``, which move with the speed
+  ("feedback-propeller"); and
   ``outputs="summary"`` / ``"final"`` runs over two output times, checked against the
   exact final value, minimum and maximum, for held programmes (steps, jumps, pulses:
   "summary") and for programmes with ramps ("summary-ramp");
@@ -104,7 +106,7 @@ import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from fuzzyship.controllers import SpeedFeedback
+from fuzzyship.controllers import PropellerLimits, SpeedFeedback
 from fuzzyship.curves import (
     CallableResistance,
     PolynomialResistance,
@@ -122,7 +124,8 @@ from fuzzyship.uncertainty import Uncertainty
 REF_RTOL = 1e-10
 SLACK = 1e-9
 PROGRAMMES = ("constant", "touch", "samples", "time", "controller", "rpm", "programme",
-              "njit", "njit-clip", "feedback", "summary", "summary-ramp", "uncertain",
+              "njit", "njit-clip", "feedback", "feedback-propeller", "summary", "summary-ramp",
+              "uncertain",
               "uncertain-feedback", "jump", "jump-bare", "pulse", "pulse-bare", "fast",
               "fast-bare", "narrow", "narrow-bare", "flat-table", "near-linear")
 #: Classes run on a unit model (range ending at 1 m/s, R(1 m/s) = 1 N): the fixed njit laws.
@@ -130,7 +133,9 @@ UNIT = ("njit", "njit-clip")
 SUMMARY = ("summary", "summary-ramp")
 #: Classes with interval parameters: their thrusts, and the members checked per scenario.
 UNCERTAIN = {"uncertain": ("constant", "samples", "time", "controller", "rpm", "programme"),
-             "uncertain-feedback": ("feedback",)}
+             "uncertain-feedback": ("feedback", "feedback-propeller")}
+#: The built-in feedback law's classes: constant limits, or the propeller's (PropellerLimits).
+FEEDBACK = ("feedback", "feedback-propeller")
 #: The edge classes of issue 13: callables between outputs (jumps, pulses, fast periodic
 #: thrust) with their ``breakpoints=`` / ``max_step=`` declared or not ("-bare"), a
 #: CallableResistance with a narrow feature with ``derivative_bound=`` or not, tables with
@@ -453,10 +458,17 @@ class Programme:
                                          flat=kind == "summary")
         elif kind in UNIT:
             self.law = LAWS[kind]
-        elif kind == "feedback":
+        elif kind in FEEDBACK:
             # constant limits between R at two speeds of the range: the true speed stays in
-            # the range, and the saturation may bind
-            self.limits = tuple(float(x) for x in np.sort(curve(speeds(2))))
+            # the range, and the saturation may bind; or the propeller's own, at -n_max
+            # and +n_max, which move with the speed (compiled, an estimated margin)
+            if kind == "feedback":
+                self.limits = tuple(float(x) for x in np.sort(curve(speeds(2))))
+            else:
+                # full ahead and astern near the ~R(hi) bollard pull of 2 rev/s
+                top = float(rng.uniform(1.5, 2.5))
+                self.limits = PropellerLimits(dataclasses.replace(model.propeller,
+                                                                  max_shaft_speed=top))
             # a constant reference shared by all, or one Programme row per scenario
             self.ref = float(speeds(1)[0]) if rng.random() < 0.4 else corner_programme(
                 rng, t, n, speeds)
@@ -528,7 +540,7 @@ class Programme:
             return {"thrust": lambda tt, u: self._python_edge(tt, u, tt), **self.declared}
         if self.kind in ("programme", *SUMMARY, *CURVED):
             return {"thrust": self.prog}
-        if self.kind in (*UNIT, "feedback"):
+        if self.kind in (*UNIT, *FEEDBACK):
             return {"thrust": self.law}
         if self.kind in ("constant", "touch", "samples"):
             return {"thrust": self.values}
@@ -546,8 +558,8 @@ class Programme:
             times = np.unique(self.edges)
             return times[(times > self.t[0]) & (times < self.t[-1])]
         if self.kind in ("programme", *SUMMARY, *CURVED) or (
-                self.kind == "feedback" and isinstance(self.ref, Corners)):
-            times = np.unique((self.prog if self.kind != "feedback" else self.ref).times)
+                self.kind in FEEDBACK and isinstance(self.ref, Corners)):
+            times = np.unique((self.prog if self.kind not in FEEDBACK else self.ref).times)
             return times[(times > self.t[0]) & (times < self.t[-1])]
         if self.kind not in ("samples", "rpm"):
             return np.empty(0)
@@ -574,12 +586,13 @@ class Programme:
             return np.broadcast_to(sided(self.prog.times, values, tt, mid), u.shape)
         if self.kind in UNIT:
             return np.array([self.law(float(tt), float(x)) for x in u])
-        if self.kind == "feedback":
+        if self.kind in FEEDBACK:
             r = self.ref
             if isinstance(r, Corners):
                 r = sided(r.times, np.asarray(r.values, dtype=float), tt, mid)
             demand = self.model.thrust_for_speed(r) + self.gain * (r - u)
-            return np.clip(demand, *self.limits)
+            low, high = self.limits(u) if callable(self.limits) else self.limits
+            return np.clip(demand, low, high)
         if self.kind in ("constant", "touch"):
             return self.values
         if self.kind == "samples":
