@@ -210,6 +210,69 @@ def test_feedback_with_propeller_limits_runs_compiled_and_its_bounds_hold(ship):
     assert any(top) and any(bottom)  # both limits bind somewhere
 
 
+def test_propeller_limits_of_a_propeller_of_its_own_run_its_own_thrust(ship):
+    # a hostile review: a Propeller subclass that derates its thrust was compiled as the
+    # plain propeller, 1.9 m/s off the true ship with ok=True, and a duck-typed one
+    # crashed on its missing kernel_params
+    import dataclasses
+
+    from scipy.integrate import solve_ivp
+
+    import fuzzyship as fs
+
+    @dataclasses.dataclass(frozen=True)
+    class Derated(fs.Propeller):  # delivers 60 % of the open-water thrust
+        def net_thrust(self, u, n):
+            return 0.6 * super().net_thrust(u, n)
+
+    class Duck:
+        max_shaft_speed = ship.propeller.max_shaft_speed
+
+        def net_thrust(self, u, n):
+            return 0.6 * ship.propeller.net_thrust(u, n)
+
+    m = ship.total_mass
+    for prop in (Derated(**dataclasses.asdict(ship.propeller)), Duck()):
+        law = SpeedFeedback(ship, 16.5, 1e7, thrust_limits=PropellerLimits(prop))
+        res = ship.simulate(law, [0.0, 1500.0], 5.0)
+        def rate(t, y, law=law):
+            return [(float(law(t, y[0])) - float(ship.curve(y[0]))) / m]
+
+        exact = solve_ivp(rate, (0.0, 1500.0), [5.0], method="DOP853", rtol=1e-11,
+                          atol=1e-12).y[0, -1]
+        assert res.lower[-1] <= exact <= res.upper[-1]
+        assert exact < 15.0  # derated: it cannot reach 16.5 m/s
+        assert "Python callable" in res.rigour
+    # and the model's own propeller of its own is not taken for the plain one either
+    derated = dataclasses.replace(ship, propeller=Derated(**dataclasses.asdict(ship.propeller)))
+    with pytest.raises(ParameterError, match=r"propeller is a Derated, not a plain "
+                                             r"fuzzyship.Propeller.*thrust=lambda t, u"):
+        derated.simulate(shaft_speed=2.0, t=[0.0, 100.0], u0=5.0)
+    with pytest.raises(ParameterError, match="not a plain fuzzyship.Propeller"):
+        derated.step_shaft_speed(5.0, 2.0, 1.0)
+
+
+def test_propeller_limits_that_cross_within_the_range_are_refused(ship):
+    # K_T's even terms negative enough that full astern out-pushes full ahead within the
+    # range: the law itself refuses such limits there, and so does the compiled drive;
+    # beyond the range (a trial stage far out) the engine carries on (a hostile review:
+    # a NaN there stopped a legitimate run, blaming the law at 0 m/s)
+    import dataclasses
+
+    from fuzzyship.programme import Programme
+
+    steep = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -2.0))
+    law = SpeedFeedback(ship, 8.0, 1e6, thrust_limits=PropellerLimits(steep))
+    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = .* m/s the propeller's "
+                                             r"full astern thrust .* exceeds its full ahead"):
+        ship.simulate(law, [0.0, 100.0], 0.0)
+    mild = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -0.2))  # crosses at 20 m/s+
+    ramp = SpeedFeedback(ship, Programme([0.0, 100.0, 100.0, 600.0], [0.0, 0.0, 8.0, 8.0]),
+                         1e7, thrust_limits=PropellerLimits(mild))
+    res = ship.simulate(ramp, [0.0, 600.0], 0.0)
+    assert abs(res.nominal[-1] - 8.0) < 1e-6
+
+
 # -- PDC by LMIs ---------------------------------------------------------------------
 
 

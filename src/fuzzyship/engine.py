@@ -332,8 +332,10 @@ def _feedback(data, index, params, r, u, ff):
         ff = blend_value(data, index, 0, r, np.int64(0))[0]
     f = ff + params[0] * (r - u)
     low, high = _feedback_limits(params, u)
-    if not low <= high:  # a propeller's limits crossed: a non-finite force, reported
-        return np.nan
+    if high < low:
+        # a propeller's limits cross only beyond the speeds the law sees (refused there
+        # by programme.as_drive): a trial stage far out, whose step is not kept
+        low, high = high, low
     return min(max(f, low), high)
 
 

@@ -95,6 +95,7 @@ __all__ = [
     "RPM_INPUT_DEPRECATED",
     "SHAFT_SPEED_SLACK",
     "Propeller",
+    "compiled_thrust_is_its_own",
     "PropellerThrust",
     "container_ship_propeller",
     "net_thrust_kernel",
@@ -277,6 +278,21 @@ def net_thrust_kernel(params, u, n):
     ``u`` [m/s], ``n`` [1/s].
     """
     return params[2] * open_water_kernel(params, params[1] * u / params[0], n)
+
+
+#: The methods and properties that make a propeller's thrust: the engine computes them
+#: from :attr:`Propeller.kernel_params`, so a subclass that overrides one is not compiled.
+_THRUST_MEMBERS = ("kernel_params", "kt_at", "_inputs", "_forces", "thrust", "net_thrust")
+
+
+def compiled_thrust_is_its_own(propeller) -> bool:
+    """Whether the engine's compiled thrust (:func:`net_thrust_kernel` on
+    :attr:`Propeller.kernel_params`) is ``propeller``'s own: a :class:`Propeller` whose
+    subclass, if any, overrides none of the members that make its thrust. Otherwise
+    (a derated subclass, a duck-typed object) only its own Python methods know it."""
+    kind = type(propeller)
+    return isinstance(propeller, Propeller) and all(
+        getattr(kind, name) is getattr(Propeller, name) for name in _THRUST_MEMBERS)
 
 
 @dataclass(frozen=True)
