@@ -686,6 +686,8 @@ def test_fit_takes_the_log_s_noise_in_the_files_speed_unit(capsys, tmp_path):
     code, out, err = run(capsys, "fit", *records, "--config", source, "-o", target,
                          "--noise", "0.02")
     assert code == EXIT_OK, err
+    assert "accepted against the noise given (0.01 m/s)" in out  # 0.02 knots
+    assert "(the message's speeds are in m/s)" in out
     # a twentieth of it (0.001 knots, 0.00051 m/s) leaves 19 times the given noise
     code, _, err = run(capsys, "fit", *records, "--config", source, "-o", target,
                        "--noise", "0.001", "--force")

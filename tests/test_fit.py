@@ -637,6 +637,12 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
     # the waves' and the white noise's standard deviation together
     given = fit_trial(runs, u0="fit", noise=math.hypot(0.05 / math.sqrt(2.0), this.NOISE))
     assert given.success, given.message
+    # and it says that its acceptance rests on the noise given (a hostile review: a
+    # success with a given noise did not say so)
+    assert given.noise_given and given.noise == math.hypot(0.05 / math.sqrt(2.0), this.NOISE)
+    assert "is accepted against the noise given (0.035 m/s)" in given.message
+    assert "times the noise the samples show" in given.message
+    assert not estimated.noise_given and estimated.noise < 0.01
     assert_recovers(given, BOAT.coefficient, BOAT.exponent, BOAT_MASS, cover=False)
     # a noise given too small still shows a model that does not follow the data
     tight = fit_trial(runs, u0="fit", noise=this.NOISE)

@@ -997,7 +997,9 @@ def cmd_fit(args) -> int:
                              f"written. Check the units in the runs' column names, add runs "
                              f"that cross the speed range, or {advice}")
     rigid = fit.mass - model.added_mass
-    print(f"verdict: success ({fit.message}); RMS residual {fit.residual / s:.4g} {sn}, "
+    si_note = "" if units.si("speed") or not fit.noise_given else (
+        " (the message's speeds are in m/s)")
+    print(f"verdict: success ({fit.message}){si_note}; RMS residual {fit.residual / s:.4g} {sn}, "
           f"{fit.degrees_of_freedom} degrees of freedom; mass written "
           f"{units.value('mass', rigid)} = total {units.value('mass', fit.mass)} - "
           f"added_mass {units.value('mass', model.added_mass)}")
@@ -1237,10 +1239,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "unit (kg unless its units: say otherwise); within a factor of 10 "
                         "of the file's (default: fitted)")
     p.add_argument("--noise", type=float, default=None, metavar="SIGMA",
-                   help="the speed log's noise, its standard deviation, in the file's speed "
-                        "unit: a fit whose RMS residual is more than 5 times it fails; give "
-                        "it for correlated noise (waves, a filtered log) (default: estimated "
-                        "from the samples' second differences)")
+                   help="the speed log's noise, its standard deviation, in the config's "
+                        "speed unit (its units: section, not the runs' column names): a fit "
+                        "whose RMS residual is more than 5 times it fails, and a success says "
+                        "how it compares with the samples' own; give it for correlated noise "
+                        "(waves, a filtered log) (default: estimated from the samples' second "
+                        "differences)")
     p.add_argument("--plot", default=None, metavar="FIG.png",
                    help="also write measured against fitted speed per run, with residuals "
                         "(default: no figure)")

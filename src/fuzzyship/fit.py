@@ -343,10 +343,17 @@ class TrialFit:
         largest), each have a standard error of at most
         :data:`MAX_RELATIVE_ERROR` (50 %) of their value, a power law's exponent is
         not on a bound (0.5 or 6), and the RMS residual is at most
-        :data:`MAX_NOISE_RATIO` (5) times the noise the samples show
-        (:func:`sample_noise`). :attr:`message` names what fails.
+        :data:`MAX_NOISE_RATIO` (5) times :attr:`noise`. :attr:`message` names what
+        fails.
     message : str
-        The optimiser's message, and a note on any parameter not identified.
+        The optimiser's message, and a note on any parameter not identified; when the
+        noise was given, how it compares with what the samples show.
+    noise : float
+        The speed noise [m/s] the misfit test used: the one given (``noise=``), or
+        the samples' own (:func:`sample_noise`, at least :data:`NOISE_FLOOR` of the
+        top speed).
+    noise_given : bool
+        Whether :attr:`noise` was given rather than estimated.
     nfev : int
         Simulations of all runs the optimiser needed.
     runs : tuple of TrialRun
@@ -372,6 +379,8 @@ class TrialFit:
     nfev: int
     runs: tuple[TrialRun, ...] = field(repr=False)
     propeller: Propeller | None = field(default=None, repr=False)
+    noise: float = math.nan
+    noise_given: bool = False
 
     def simulate(self, times=None) -> tuple[np.ndarray, ...]:
         """The fitted model's speed [m/s] on every run, for plotting against the data.
@@ -1164,10 +1173,8 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         row += n
     # a model that cannot follow the data leaves residuals far above their noise
     top = max(float(np.max(np.abs(r.speed), initial=0.0)) for r in problem.runs)
-    if given_noise is None:
-        noise = max(sample_noise(problem.runs), NOISE_FLOOR * max(1.0, top))
-    else:
-        noise = given_noise
+    shown = max(sample_noise(problem.runs), NOISE_FLOOR * max(1.0, top))
+    noise = shown if given_noise is None else given_noise
     rms = math.sqrt(ssr / n_res)
     misfit = rms > MAX_NOISE_RATIO * noise
     if misfit and given_noise is None:
@@ -1181,6 +1188,11 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
                     f"given ({noise:.2g} m/s): the model does not follow these data (check "
                     "a given mass, the law, the units of the columns, or the propeller)")
+    elif given_noise is not None:
+        # the acceptance rests on the user's word: say against what, beside the samples'
+        message += (f"; the RMS residual {rms:.3g} m/s is accepted against the noise given "
+                    f"({noise:.2g} m/s), {rms / shown:.3g} times the noise the samples show "
+                    f"({shown:.2g} m/s, from their second differences)")
     return TrialFit(
         curve=problem.curve(x),
         mass=float(problem.mass(x)),
@@ -1202,4 +1214,6 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         nfev=int(sol.nfev),
         runs=tuple(problem.runs),
         propeller=problem.propeller,
+        noise=float(noise),
+        noise_given=given_noise is not None,
     )
