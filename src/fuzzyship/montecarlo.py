@@ -123,8 +123,10 @@ class MonteCarloResult:
     steps : ndarray of int, shape (3, n)
         Integration steps per line and scenario.
     rigorous : ndarray of bool, shape (n,)
-        True where the bounds' numerical margin is proved (``simulate``'s
-        ``rigorous`` for the scenario's chunk): with ``ok``, the enclosure is a proof.
+        True where the bounds' numerical margin is proved: ``simulate``'s
+        ``rigorous`` for the scenario's chunk, so a reason in one scenario marks its whole
+        chunk (on the safe side; a smaller ``chunk_size`` tells them apart). With
+        ``ok``, the enclosure is a proof.
     rigour : str
         Why some scenarios' bounds are not a proof (``simulate``'s ``rigour`` of each
         such chunk, scenarios numbered over the whole run), or "" when all are (for a
