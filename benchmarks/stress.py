@@ -124,16 +124,20 @@ from fuzzyship.uncertainty import Uncertainty
 REF_RTOL = 1e-10
 SLACK = 1e-9
 PROGRAMMES = ("constant", "touch", "samples", "time", "controller", "rpm", "programme",
-              "njit", "njit-clip", "feedback", "feedback-propeller", "summary", "summary-ramp",
-              "uncertain",
+              "njit", "njit-clip", "feedback", "summary", "summary-ramp", "uncertain",
               "uncertain-feedback", "jump", "jump-bare", "pulse", "pulse-bare", "fast",
               "fast-bare", "narrow", "narrow-bare", "flat-table", "near-linear")
+#: Every class the command line draws from. Classes added later come after
+#: :data:`PROGRAMMES`, which :func:`run_batch` draws from by default, so that a seed of
+#: the tests and of the docs still gives its batch.
+ALL_CLASSES = PROGRAMMES + ("feedback-propeller", "uncertain-feedback-propeller")
 #: Classes run on a unit model (range ending at 1 m/s, R(1 m/s) = 1 N): the fixed njit laws.
 UNIT = ("njit", "njit-clip")
 SUMMARY = ("summary", "summary-ramp")
 #: Classes with interval parameters: their thrusts, and the members checked per scenario.
 UNCERTAIN = {"uncertain": ("constant", "samples", "time", "controller", "rpm", "programme"),
-             "uncertain-feedback": ("feedback", "feedback-propeller")}
+             "uncertain-feedback": ("feedback",),
+             "uncertain-feedback-propeller": ("feedback-propeller",)}
 #: The built-in feedback law's classes: constant limits, or the propeller's (PropellerLimits).
 FEEDBACK = ("feedback", "feedback-propeller")
 #: The edge classes of issue 13: callables between outputs (jumps, pulses, fast periodic
@@ -990,12 +994,12 @@ def main(argv=None):
     parser.add_argument("--batch", type=int, default=20, help="scenarios per random model")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--seed", type=int, default=20130275)
-    parser.add_argument("--only", default=",".join(PROGRAMMES),
+    parser.add_argument("--only", default=",".join(ALL_CLASSES),
                         help="comma-separated input classes to draw from")
     args = parser.parse_args(argv)
     kinds = tuple(args.only.split(","))
-    if not set(kinds) <= set(PROGRAMMES):
-        parser.error(f"--only: unknown classes {sorted(set(kinds) - set(PROGRAMMES))}")
+    if not set(kinds) <= set(ALL_CLASSES):
+        parser.error(f"--only: unknown classes {sorted(set(kinds) - set(ALL_CLASSES))}")
     sizes = [args.batch] * (args.cases // args.batch)
     if args.cases % args.batch:
         sizes.append(args.cases % args.batch)
