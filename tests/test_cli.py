@@ -696,7 +696,7 @@ def test_fit_takes_the_log_s_noise_in_the_files_speed_unit(capsys, tmp_path):
     code, _, err = run(capsys, "fit", *records, "--config", source, "-o", target,
                        "--noise", "-1", "--force")
     assert code == EXIT_INPUT
-    assert_one_line_error(err, "--noise must be finite and > 0 (in the file's speed unit), "
+    assert_one_line_error(err, "--noise must be finite and > 0 (in the config's speed unit), "
                                "got -1.0")
 
 

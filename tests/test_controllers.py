@@ -260,13 +260,25 @@ def test_propeller_limits_that_cross_within_the_range_are_refused(ship):
     import dataclasses
 
     from fuzzyship.programme import Programme
+    from fuzzyship.uncertainty import Uncertainty
 
     steep = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -2.0))
     law = SpeedFeedback(ship, 8.0, 1e6, thrust_limits=PropellerLimits(steep))
     with pytest.raises(ParameterError, match=r"PropellerLimits: at u = .* m/s the propeller's "
                                              r"full astern thrust .* exceeds its full ahead"):
         ship.simulate(law, [0.0, 100.0], 0.0)
-    mild = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -0.2))  # crosses at 20 m/s+
+    # crossing at 17.5 m/s: past the range, but not past it shifted by a current the
+    # law sees (a maintainer's review: given as uncertainty= it was not checked)
+    near = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -0.67))
+    low, high = PropellerLimits(near)(np.array([17.0, 18.0]))
+    assert low[0] < high[0] and low[1] > high[1]
+    edge = SpeedFeedback(ship, 8.0, 1e6, thrust_limits=PropellerLimits(near))
+    assert ship.simulate(edge, [0.0, 100.0], 5.0).ok
+    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 17.5"):
+        ship.simulate(edge, [0.0, 100.0], 5.0, uncertainty=Uncertainty(current=(-1.0, 1.0)))
+    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 17.5"):
+        ship.simulate(edge, [0.0, 100.0], 5.0, current=1.0)
+    mild = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -0.2))  # crosses at 32 m/s
     ramp = SpeedFeedback(ship, Programme([0.0, 100.0, 100.0, 600.0], [0.0, 0.0, 8.0, 8.0]),
                          1e7, thrust_limits=PropellerLimits(mild))
     res = ship.simulate(ramp, [0.0, 600.0], 0.0)

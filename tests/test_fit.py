@@ -633,7 +633,7 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
         runs.append(TrialRun(r.time, r.speed + waves, thrust=r.thrust, name=r.name))
     estimated = fit_trial(runs, u0="fit")
     assert not estimated.success
-    assert "give the log's noise (noise=...)" in estimated.message
+    assert estimated.message.endswith("then give the log's noise") and estimated.misfit
     # the waves' and the white noise's standard deviation together
     given = fit_trial(runs, u0="fit", noise=math.hypot(0.05 / math.sqrt(2.0), this.NOISE))
     assert given.success, given.message
@@ -650,3 +650,20 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
     assert "times the noise given (0.002 m/s)" in tight.message
     with pytest.raises(ParameterError, match="noise must be"):
         fit_trial(runs, noise=-0.1)
+
+
+def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container, container_runs):
+    # a maintainer's review: the fit's simulation computed a derated subclass's thrust
+    # as the plain propeller's, while its starting point used the subclass's own
+    import dataclasses
+
+    @dataclasses.dataclass(frozen=True)
+    class Derated(fs.Propeller):
+        def net_thrust(self, u, n):
+            return 0.6 * super().net_thrust(u, n)
+
+    derated = Derated(**dataclasses.asdict(container.propeller))
+    with pytest.raises(ParameterError, match="propeller is a Derated, not a plain Propeller"):
+        fit_trial(container_runs, propeller=derated)
+    with pytest.raises(ParameterError, match="records shaft speed, so propeller is a Derated"):
+        simulate_run(container_runs[0], fs.PowerLaw(6632.8, 2.0), 2.2e7, propeller=derated)

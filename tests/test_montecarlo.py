@@ -507,3 +507,34 @@ def test_interval_arrays_of_an_ambiguous_or_wrong_shape_are_refused(ship):
                                              r"tuple \(low, high\); got shape \(3, 2\)"):
         monte_carlo(ship, [0.0, 10.0], u0=np.full(3, 5.0), thrust=4e5,
                     params={"resistance_factor": np.array([[0.9, 1.1]] * 3)})
+
+
+def test_a_lazy_run_s_rigour_is_computed_with_its_arrays_once(ship, monkeypatch):
+    # a maintainer's review: the chunks' delayed reasons, beside the arrays, made an
+    # optimised compute run every chunk twice
+    dask = pytest.importorskip("dask")
+    da = pytest.importorskip("dask.array")
+    runs = []
+    real = montecarlo._run_chunk
+
+    def counted(*args):
+        runs.append(args[3])
+        return real(*args)
+
+    monkeypatch.setattr(montecarlo, "_run_chunk", counted)
+
+    @numba.njit
+    def thrust(t, u):
+        return 4e5
+
+    u0 = np.linspace(2.0, 8.0, 40)
+    lazy = monte_carlo(ship, [0.0, 100.0], u0=da.from_array(u0, chunks=20), thrust=thrust,
+                       chunk_size=20)
+    done = lazy.compute(scheduler="threads")
+    assert sorted(runs) == [0, 20]
+    runs.clear()
+    dask.compute(lazy.final, lazy.rigour, scheduler="threads")
+    assert sorted(runs) == [0, 20]
+    eager = monte_carlo(ship, [0.0, 100.0], u0=u0, thrust=thrust, chunk_size=20)
+    assert done.rigour == eager.rigour and done.rigour.startswith("user callable")
+    assert not np.any(done.rigorous) and not np.any(eager.rigorous)

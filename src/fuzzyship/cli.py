@@ -919,7 +919,7 @@ def cmd_fit(args) -> int:
         raise FuzzyshipError(f"--mass must be finite and > 0 (in the file's mass unit), got "
                              f"{args.mass}")
     if args.noise is not None and not 0 < args.noise < math.inf:
-        raise FuzzyshipError(f"--noise must be finite and > 0 (in the file's speed unit), "
+        raise FuzzyshipError(f"--noise must be finite and > 0 (in the config's speed unit), "
                              f"got {args.noise}")
     output = Path(args.output)
     _check_output_file("-o", output, args.force)
@@ -992,7 +992,9 @@ def cmd_fit(args) -> int:
         advice = ("check --mass" if args.mass is not None else "give --mass")
         si = "" if units.si("speed") and units.si("force") and units.si("mass") else (
             " (the message's numbers are in SI: m/s, N, kg)")
-        message = fit.message.replace("(noise=...)", "(--noise, in the file's speed unit)")
+        message = fit.message
+        if fit.misfit and not fit.noise_given:  # the library's advice, in this command's terms
+            message += " (--noise, in the config's speed unit)"
         raise FuzzyshipError(f"the fit did not succeed ({message}){si}; nothing was "
                              f"written. Check the units in the runs' column names, add runs "
                              f"that cross the speed range, or {advice}")

@@ -114,7 +114,12 @@ class PropellerLimits:
     """Thrust limits ``(lowest, highest)`` [N] of a propeller at full astern/ahead.
 
     Calling it with speeds ``u`` [m/s] returns the net thrust at ``-max_shaft_speed``
-    and ``+max_shaft_speed``; use it as ``thrust_limits`` of a controller.
+    and ``+max_shaft_speed``; use it as ``thrust_limits`` of a controller. A
+    :class:`SpeedFeedback` with these limits runs inside the compiled engine when the
+    propeller is a plain :class:`~fuzzyship.propulsion.Propeller`
+    (:func:`~fuzzyship.propulsion.engine_computes_its_thrust`), with an estimated margin,
+    and is refused where the limits cross at speeds the law sees (:meth:`check_apart`);
+    any other propeller runs its own Python ``net_thrust``.
     """
 
     propeller: object
@@ -130,6 +135,23 @@ class PropellerLimits:
         """``(lowest, highest)`` net thrust [N] the propeller can give at speeds ``u`` [m/s]."""
         n = self.propeller.max_shaft_speed
         return self.propeller.net_thrust(u, -n), self.propeller.net_thrust(u, n)
+
+    def check_apart(self, lo: float, hi: float) -> None:
+        """Refuse a propeller whose full astern thrust exceeds its full ahead one at a
+        speed in ``[lo, hi]`` [m/s], the speeds a law sees (the law itself refuses such
+        limits where it meets them). Their difference over 2 is ``(1 - t) rho D^4 n^2
+        (k_0 + k_2 J^2 + ...)``, the even terms of ``K_T``; it is checked on a fine grid.
+        """
+        speeds = np.linspace(lo, hi, 2001)
+        low, high = self(speeds)
+        crossed = np.flatnonzero(~(np.asarray(low) <= np.asarray(high)))
+        if crossed.size:
+            i = int(crossed[0])
+            raise ParameterError(
+                f"PropellerLimits: at u = {float(speeds[i]):.6g} m/s the propeller's full "
+                f"astern thrust {float(low[i]):.6g} N exceeds its full ahead thrust "
+                f"{float(high[i]):.6g} N (its K_T's even terms are negative there), so they "
+                f"are no limits within the speeds [{lo:.6g}, {hi:.6g}] m/s the law sees")
 
 
 def _check_limits(limits):

@@ -23,7 +23,8 @@ that check it, and the trial fit, use ``solve_ivp``.)
   one step at a time (each still on its own clock) and calls it once per stage and
   line for all scenarios.
 * **Margins.** Under a thrust programme, a propeller at a shaft-speed programme (``K_T``
-  of degree <= 2) or the built-in speed feedback, each bound's margin is *proved*
+  of degree <= 2) or the built-in speed feedback with constant limits, each bound's
+  margin is *proved*
   (``docs/margin.md``): the defect of the continuous extension is bounded over every
   step by exact polynomial algebra on the blend's rational pieces and accumulated as a
   sub-/super-solution (:func:`_step_defect`). Otherwise, and for the nominal, the
@@ -62,7 +63,8 @@ __all__ = [
     "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
     "RTOL", "ATOL", "STEP_RATE", "first_trial_step", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
-    "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "CHATTER_STEPS", "SETTLE_STEPS",
+    "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "FEEDBACK_PARAMS",
+    "CHATTER_STEPS", "SETTLE_STEPS",
     "outward", "MAX_CUTS", "LAW_SIGNATURE", "PROOF_RETRIES", "compiled_for",
 ]
 
@@ -106,9 +108,13 @@ FORCE_PROGRAMME, FORCE_PROPELLER, FORCE_FEEDBACK, FORCE_NJIT = 0, 1, 2, 3
 FORCE_KINDS = ("programme", "propeller", "feedback", "njit")
 
 #: Force kinds whose bounds' numerical margin is proved (docs/margin.md): a programme, a
-#: propeller whose K_T has degree <= 2 and the feedback law with a gain >= 0
-#: (:func:`_provable`); for the others it is the error estimate.
+#: propeller whose K_T has degree <= 2 and the feedback law with a gain >= 0 and
+#: constant limits (:func:`_provable`); for the others it is the error estimate.
 PROVED_FORCES = (FORCE_PROGRAMME, FORCE_PROPELLER, FORCE_FEEDBACK)
+
+#: Length of the built-in feedback's parameters ``(gain, low, high)`` with constant
+#: limits; longer, they carry a propeller's (``n_max`` and its kernel parameters).
+FEEDBACK_PARAMS = 3
 
 #: Fields of a line's parameter row (``unc[..., line, :]``), the worst case of the
 #: uncertainty for that line (``docs/uncertainty.md``): the current shifting the speed
@@ -332,10 +338,6 @@ def _feedback(data, index, params, r, u, ff):
         ff = blend_value(data, index, 0, r, np.int64(0))[0]
     f = ff + params[0] * (r - u)
     low, high = _feedback_limits(params, u)
-    if high < low:
-        # a propeller's limits cross only beyond the speeds the law sees (refused there
-        # by programme.as_drive): a trial stage far out, whose step is not kept
-        low, high = high, low
     return min(max(f, low), high)
 
 
@@ -344,11 +346,15 @@ def _feedback_limits(params, u):
     """The built-in speed feedback's thrust limits ``(low, high)`` [N] at speed ``u``:
     ``params[1:3]`` for constant ones; for a propeller's
     (:class:`~fuzzyship.controllers.PropellerLimits`, ``params = (gain, -inf, inf,
-    n_max, *kernel_params)``) its net thrust at ``-n_max`` and ``+n_max``."""
-    if params.size > 3:
-        prop = params[4:]
-        return (net_thrust_kernel(prop, u, -params[3]),
-                net_thrust_kernel(prop, u, params[3]))
+    n_max, *kernel_params)``, longer than :data:`FEEDBACK_PARAMS`) its net thrust at
+    ``-n_max`` and ``+n_max``, ordered."""
+    if params.size > FEEDBACK_PARAMS:
+        prop = params[FEEDBACK_PARAMS + 1:]
+        low = net_thrust_kernel(prop, u, -params[FEEDBACK_PARAMS])
+        high = net_thrust_kernel(prop, u, params[FEEDBACK_PARAMS])
+        # they cross only beyond the speeds the law sees (refused there by
+        # simulate.run_lines): a trial stage far out, whose step is not kept
+        return min(low, high), max(low, high)
     return params[1], params[2]
 
 
@@ -1039,7 +1045,7 @@ def _provable(kind, params):
                 return False
         return True
     if kind == FORCE_FEEDBACK:  # constant limits: a propeller's are not covered yet
-        return params[0] >= 0.0 and params.size == 3
+        return params[0] >= 0.0 and params.size == FEEDBACK_PARAMS
     return False
 
 

@@ -20,8 +20,10 @@ the nominal Takagi-Sugeno line; the lower speed bound follows the line
 ``'upper_bound'`` (the *lower* one). Because every bound restarts from its
 own previous value, the pair encloses the speed of the true ship
 ``m du/dt = T_k - R(u)`` driven by the same actions (comparison principle); each step
-moves a bound outward by its numerical margin (:meth:`SurgeModel.step
-<fuzzyship.model.SurgeModel.step>`), so that the integrator's error (rtol 1e-9) cannot
+moves a bound outward by its numerical margin (for a thrust, the error estimates of
+:meth:`SurgeModel.step <fuzzyship.model.SurgeModel.step>`; for a shaft speed or a
+family, the run's margin of :func:`fuzzyship.simulate.step_line`, proved for a
+propeller whose K_T has degree <= 2), so that the integrator's error (rtol 1e-9) cannot
 put it on the wrong side where a line meets R. A model with interval parameters
 (:attr:`SurgeModel.uncertainty <fuzzyship.model.SurgeModel.uncertainty>`) has each
 bound at its worst case and the nominal at the mid-parameter ship, as in
@@ -270,10 +272,8 @@ def step_speeds(model: SurgeModel, speeds, command, dt: float, action: str = "th
     rows = line_rows(model, model.uncertainty) if _rows is None else _rows
     for k in range(3):
         # a bound comes back widened by its margin, as model.step widens it
-        u, res = step_line(model, drive, dt, speeds[k], k, rows)
-        raw = res[:, 0]
+        u, left[k], _ = step_line(model, drive, dt, speeds[k], k, rows)
         shift = rows[:, k, engine.U_SHIFT]  # a current interval's, per line
-        left[k] = (raw < lo + shift) | (raw > hi + shift)
         new[k] = np.clip(u, lo + shift, hi + shift)
     if prop is None:
         return new, left, command.copy()

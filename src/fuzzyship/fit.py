@@ -44,6 +44,7 @@ from .errors import ParameterError, check_positive, check_real, did_you_mean, jo
 from .propulsion import (
     RPM_DEPRECATED,
     Propeller,
+    engine_computes_its_thrust,
     net_thrust_kernel,
     rpm_to_rev_per_s,
     within_max_shaft_speed,
@@ -223,6 +224,19 @@ def _input_at(t: float, times: np.ndarray, values: np.ndarray) -> float:
     return float(np.interp(t, times, values))
 
 
+def _check_fit_propeller(propeller, why: str) -> None:
+    """A plain :class:`Propeller`: the fit computes its thrust from its parameters
+    (:func:`~fuzzyship.propulsion.net_thrust_kernel`), as the engine does."""
+    if not isinstance(propeller, Propeller):
+        raise ParameterError(f"{why}propeller must be a Propeller, got {propeller!r}")
+    if not engine_computes_its_thrust(propeller):
+        raise ParameterError(
+            f"{why}propeller is a {type(propeller).__name__}, not a plain Propeller: the "
+            "fit computes a shaft speed's thrust from a Propeller's parameters (diameter, "
+            "K_T, wake fraction, thrust deduction), so it would not run this one's own "
+            "net_thrust; record the thrust it gives instead (thrust=)")
+
+
 def simulate_run(run: TrialRun, curve: ResistanceCurve, mass: float, *, u0=None,
                  propeller: Propeller | None = None, times=None) -> np.ndarray:
     """Speed [m/s] of ``m du/dt = T(t, u) - R(u)`` driven by a run's recorded input.
@@ -257,11 +271,8 @@ def simulate_run(run: TrialRun, curve: ResistanceCurve, mass: float, *, u0=None,
     if not isinstance(run, TrialRun):
         raise ParameterError(f"run must be a TrialRun, got {run!r}")
     mass = check_positive("mass", mass)
-    if run.uses_propeller and not isinstance(propeller, Propeller):
-        raise ParameterError(
-            f"run {run.name!r} records shaft speed, so propeller must be a Propeller, got "
-            f"{propeller!r}"
-        )
+    if run.uses_propeller:
+        _check_fit_propeller(propeller, f"run {run.name!r} records shaft speed, so ")
     t_out = run.time if times is None else _finite_series("times", times)
     if np.any(np.diff(t_out) <= 0) or t_out[0] < run.time[0] or t_out[-1] > run.time[-1]:
         raise ParameterError(
@@ -354,6 +365,9 @@ class TrialFit:
         top speed).
     noise_given : bool
         Whether :attr:`noise` was given rather than estimated.
+    misfit : bool
+        Whether the RMS residual is more than :data:`MAX_NOISE_RATIO` times
+        :attr:`noise` (then not a success).
     nfev : int
         Simulations of all runs the optimiser needed.
     runs : tuple of TrialRun
@@ -381,6 +395,7 @@ class TrialFit:
     propeller: Propeller | None = field(default=None, repr=False)
     noise: float = math.nan
     noise_given: bool = False
+    misfit: bool = False
 
     def simulate(self, times=None) -> tuple[np.ndarray, ...]:
         """The fitted model's speed [m/s] on every run, for plotting against the data.
@@ -960,8 +975,7 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
                 "a shaft speed (shaft_speed) needs propeller=Propeller(...) to turn it "
                 "into thrust; give the propeller, or thrust [N] instead"
             )
-        if not isinstance(propeller, Propeller):
-            raise ParameterError(f"propeller must be a Propeller, got {propeller!r}")
+        _check_fit_propeller(propeller, "")
         nmax = propeller.max_shaft_speed
         for i, r in enumerate(runs):
             if r.uses_propeller:
@@ -1183,7 +1197,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
                     "the model does not follow these data (check a given mass, the law, the "
                     "units of the columns, or the propeller), or their noise is correlated "
                     "(waves, a filtered log), which second differences do not see: then "
-                    "give the log's noise (noise=...)")
+                    "give the log's noise")
     elif misfit:
         message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
                     f"given ({noise:.2g} m/s): the model does not follow these data (check "
@@ -1192,7 +1206,8 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         # the acceptance rests on the user's word: say against what, beside the samples'
         message += (f"; the RMS residual {rms:.3g} m/s is accepted against the noise given "
                     f"({noise:.2g} m/s), {rms / shown:.3g} times the noise the samples show "
-                    f"({shown:.2g} m/s, from their second differences)")
+                    f"({shown:.2g} m/s, from their second differences); the intervals "
+                    "assume independent noise, and correlated noise makes them too narrow")
     return TrialFit(
         curve=problem.curve(x),
         mass=float(problem.mass(x)),
@@ -1216,4 +1231,5 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         propeller=problem.propeller,
         noise=float(noise),
         noise_given=given_noise is not None,
+        misfit=bool(misfit),
     )

@@ -1310,9 +1310,8 @@ class SurgeModel:
             drive = as_drive(self, None, column, t, members.size)
             # the model itself, as step steps it: its uncertainty is for simulate; a
             # bound comes back widened by its margin, as step widens it
-            final, res = step_line(self, drive, dt, flat_u[members], int(k),
-                                   self._own_table)
-            left = np.isfinite(res[:, engine.RESULT_FIELDS.index("exit_time")])
+            final, left, res = step_line(self, drive, dt, flat_u[members], int(k),
+                                         self._own_table)
             if np.any(left) and on_exit != "clip":
                 j = int(np.argmax(left))
                 i = members[j]

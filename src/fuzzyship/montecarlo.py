@@ -129,8 +129,9 @@ class MonteCarloResult:
         ``ok``, the enclosure is a proof.
     rigour : str
         Why some scenarios' bounds are not a proof (``simulate``'s ``rigour`` of each
-        such chunk, scenarios numbered over the whole run), or "" when all are (for a
-        lazy result, the chunks' delayed reasons until :meth:`compute`). A
+        such chunk, scenarios numbered over the whole run), or "" when all are. For a
+        lazy result, a dask array of the chunks' reasons until :meth:`compute` joins
+        them. A
         callable thrust with jumps between the outputs needs ``breakpoints=``
         (:func:`monte_carlo`); its margin is then still an estimate.
     inputs : dict
@@ -151,7 +152,7 @@ class MonteCarloResult:
     ok: object
     steps: object
     inputs: dict
-    rigorous: object = None
+    rigorous: object
     rigour: object = ""
 
     @property
@@ -207,12 +208,9 @@ class MonteCarloResult:
         dask = _require("dask")
         names = ("final", "minimum", "maximum", "exit_time", "exit_speed",
                  "numerical_margin", "ok", "steps", "inputs", "rigorous", "rigour")
-        # unoptimised: the arrays' optimisation would otherwise rename the chunk tasks
-        # that the delayed rigour reasons share with them, and run every chunk twice
-        kwargs.setdefault("optimize_graph", False)
         values = dask.compute(*(getattr(self, k) for k in names), **kwargs)
         done = dict(zip(names, values, strict=True))
-        done["rigour"] = _joined_reasons(done["rigour"])
+        done["rigour"] = _joined_reasons(np.ravel(done["rigour"]).tolist())
         for k in ("final", "minimum", "maximum"):
             if done[k] is not None:
                 done[k] = Lines(*done[k])
@@ -824,6 +822,11 @@ def _distributed(client, model, t, outputs, bounds, args, block, bar) -> list[st
     return reasons
 
 
+def _as_array(reason: str) -> np.ndarray:
+    """A chunk's rigour reason as a one-element array, a block of a lazy result's."""
+    return np.array([reason], dtype=object)
+
+
 def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, breakpoints,
           max_step):
     dask = _require("dask")
@@ -859,9 +862,12 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
                    {k: (lo[i], hi[i], p) for k, (lo, hi, p) in own.items()},
                    breakpoints, max_step)
         pieces.append(da.from_delayed(task[0], shape=(_NROWS, b - a), dtype=float))
-        reasons.append(task[1])
+        # an array too, so that one optimisation of the arrays keeps the task shared
+        reasons.append(da.from_delayed(dask.delayed(_as_array)(task[1]), shape=(1,),
+                                       dtype=object))
     block = da.concatenate(pieces, axis=1) if pieces else da.zeros((_NROWS, 0))
-    return _unpack(model, t, outputs, block, inputs, tuple(reasons))
+    rigour = da.concatenate(reasons) if reasons else ""
+    return _unpack(model, t, outputs, block, inputs, rigour)
 
 
 # -- drawing scenarios -------------------------------------------------------------------

@@ -40,6 +40,7 @@ import numpy as np
 
 from .controllers import PropellerLimits, ScheduledPI, SpeedFeedback
 from .engine import (
+    FEEDBACK_PARAMS,
     FORCE_FEEDBACK,
     FORCE_NJIT,
     FORCE_PROGRAMME,
@@ -50,7 +51,7 @@ from .engine import (
 from .errors import ParameterError, check_finite, check_real, warn_deprecated
 from .propulsion import (
     RPM_DEPRECATED,
-    compiled_thrust_is_its_own,
+    engine_computes_its_thrust,
     rev_per_s_to_rpm,
     rpm_to_rev_per_s,
     within_max_shaft_speed,
@@ -410,37 +411,14 @@ def first_class_law(law):
     return callback
 
 
-def _check_limits_apart(model, prop) -> None:
-    """Refuse a propeller whose full astern thrust exceeds its full ahead one at a speed
-    the law can see (the range, widened by a current interval), as the law itself would
-    there: (1 - t) rho D^4 n^2 (k_0 + k_2 J^2 + ...) >= 0 is their difference over 2, so
-    for K_T of degree <= 3 the ends of the range decide, and a fine grid for more."""
-    lo, hi = model.speed_range
-    unc = model.uncertainty
-    if unc is not None and unc.current is not None:
-        lo += float(np.min(unc.current[0]))
-        hi += float(np.max(unc.current[1]))
-    speeds = np.linspace(lo, hi, 2001)
-    n_max = prop.max_shaft_speed
-    low, high = prop.net_thrust(speeds, -n_max), prop.net_thrust(speeds, n_max)
-    crossed = np.flatnonzero(~(low <= high))
-    if crossed.size:
-        u = float(speeds[crossed[0]])
-        raise ParameterError(
-            f"PropellerLimits: at u = {u:.6g} m/s the propeller's full astern thrust "
-            f"{float(low[crossed[0]]):.6g} N exceeds its full ahead thrust "
-            f"{float(high[crossed[0]]):.6g} N (its K_T's even terms are negative there), "
-            f"so they are no limits within the speeds [{lo:.6g}, {hi:.6g}] m/s the law sees")
-
-
 def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
     lo, hi = -math.inf, math.inf
     limits = law.thrust_limits
     params = None
-    if type(limits) is PropellerLimits and compiled_thrust_is_its_own(limits.propeller):
+    if type(limits) is PropellerLimits and engine_computes_its_thrust(limits.propeller):
         # compiled: the propeller's net thrust at -n_max and +n_max at each speed
+        # (simulate.run_lines refuses limits that cross at the speeds the law sees)
         prop = limits.propeller
-        _check_limits_apart(model, prop)
         params = np.array([law.gain, lo, hi, prop.max_shaft_speed, *prop.kernel_params])
     elif limits is not None:
         if callable(limits):
@@ -565,15 +543,17 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
                 f"model {model.name!r} has no propeller, so it cannot take a shaft speed "
                 "(shaft_speed)"
             )
-        if not compiled_thrust_is_its_own(prop):
+        if not engine_computes_its_thrust(prop):
             # the engine would run the plain open-water formula, not this object's thrust
             raise ParameterError(
                 f"model {model.name!r}'s propeller is a {type(prop).__name__}, not a plain "
                 "fuzzyship.Propeller: the engine computes a shaft speed's thrust from a "
                 "Propeller's parameters (diameter, K_T, wake fraction, thrust deduction), "
-                "so it would not run this one's own net_thrust. Give the thrust as a "
-                "callable instead, thrust=lambda t, u: propeller.net_thrust(u, n(t)), "
-                "which runs its code (with an estimated margin)")
+                "so it would not run this one's own net_thrust. Use a plain Propeller "
+                "with the parameters that give its thrust, or, in simulate and "
+                "monte_carlo, give the thrust as a callable, thrust=lambda t, u: "
+                "propeller.net_thrust(u, n(t)), which runs its code (with an estimated "
+                "margin)")
         if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
             return python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable")
         if isinstance(shaft_speed, Programme):
@@ -649,7 +629,9 @@ def evaluate(drive: Drive, model, t: float, u: np.ndarray, within: float | None 
     if drive.kind == FORCE_PROPELLER:
         prop = model.propeller if propeller is None else propeller
         return prop.net_thrust(u - current, p)
-    gain, lo, hi = drive.params[:3]
-    if drive.params.size > 3:  # PropellerLimits, in numpy: the propeller's own
-        lo, hi = drive.law.thrust_limits(u)
+    gain, lo, hi = drive.params[:FEEDBACK_PARAMS]
+    if drive.params.size > FEEDBACK_PARAMS:  # PropellerLimits, in numpy: its own
+        low, high = drive.law.thrust_limits(u)
+        # ordered as the engine orders them (crossed only beyond the speeds checked)
+        lo, hi = np.minimum(low, high), np.maximum(low, high)
     return np.clip(model.thrust_for_speed(p) + gain * (p - u), lo, hi)

@@ -95,7 +95,7 @@ __all__ = [
     "RPM_INPUT_DEPRECATED",
     "SHAFT_SPEED_SLACK",
     "Propeller",
-    "compiled_thrust_is_its_own",
+    "engine_computes_its_thrust",
     "PropellerThrust",
     "container_ship_propeller",
     "net_thrust_kernel",
@@ -285,7 +285,7 @@ def net_thrust_kernel(params, u, n):
 _THRUST_MEMBERS = ("kernel_params", "kt_at", "_inputs", "_forces", "thrust", "net_thrust")
 
 
-def compiled_thrust_is_its_own(propeller) -> bool:
+def engine_computes_its_thrust(propeller) -> bool:
     """Whether the engine's compiled thrust (:func:`net_thrust_kernel` on
     :attr:`Propeller.kernel_params`) is ``propeller``'s own: a :class:`Propeller` whose
     subclass, if any, overrides none of the members that make its thrust. Otherwise

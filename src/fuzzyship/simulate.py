@@ -567,6 +567,13 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     if rows is None:
         rows = line_rows(model, model.uncertainty)
     rows = np.array(rows, dtype=float, order="C")
+    if drive.kind == engine.FORCE_FEEDBACK and drive.params.size > engine.FEEDBACK_PARAMS:
+        # PropellerLimits: they must not cross at a speed the law sees, the range
+        # shifted by every line's current
+        shifts = rows[..., engine.U_SHIFT]
+        lo, hi = model.speed_range
+        drive.law.thrust_limits.check_apart(lo + min(0.0, float(shifts.min())),
+                                            hi + max(0.0, float(shifts.max())))
     if rows.shape[0] not in (1, u0.size):
         raise ParameterError(
             f"uncertainty intervals are given for {rows.shape[0]} scenarios, but u0 has "
@@ -624,22 +631,30 @@ def step_line(model, drive: Drive, dt: float, u0, line: int, rows) -> tuple:
     <fuzzyship.model.SurgeModel.step_shaft_speed>` and
     :func:`fuzzyship.envs.step_speeds`.
 
-    Returns ``(speed, res)``: the final speeds ``(n,)``, a bound's moved outward by its
-    margin for the run (:data:`fuzzyship.blend.WIDENING`), so that a bound stepped from
-    its own previous value stays one, and not clipped to the range; and the run's
-    per-trajectory fields ``(n, len(engine.RESULT_FIELDS))`` (the exit, the unwidened
-    final speed), for the caller's messages. A run that did not finish raises, as
-    :func:`run_lines` does.
+    Returns ``(speed, left, res)``: the final speeds ``(n,)``, a bound's moved outward
+    by its margin for the run (:data:`fuzzyship.blend.WIDENING`; a zero margin moves
+    nothing), so that a bound stepped from its own previous value stays one, and not
+    clipped to the range; whether each unwidened final speed is outside the line's
+    range (the range shifted by the line's current: under a held drive the speed is
+    monotone, so it left the range in the step); and the run's per-trajectory fields
+    ``(n, len(engine.RESULT_FIELDS))``, for the caller's messages. A run that did not
+    finish raises, as :func:`run_lines` does.
     """
     t = np.array([0.0, float(dt)])
     _, _, res = run_lines(model, drive, t, np.ascontiguousarray(u0, dtype=float), (line,),
                           mode=engine.OUT_FINAL, rows=rows)
     res = res[0]
-    speed = res[:, 0]
+    raw = res[:, 0]
+    speed = raw
     direction = blend.WIDENING[line]
     if direction:
-        speed = engine.outward(speed + direction * res[:, 1], direction)
-    return speed, res
+        margin = res[:, 1]
+        speed = np.where(margin > 0.0, engine.outward(raw + direction * margin, direction),
+                         raw)
+    lo, hi = model.speed_range
+    shift = np.asarray(rows, dtype=float)[:, line, engine.U_SHIFT]
+    left = (raw < lo + shift) | (raw > hi + shift)
+    return speed, left, res
 
 
 def _raise_on_status(model, res, drive, lines, rows) -> None:
@@ -1174,7 +1189,7 @@ def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) 
                        "that is not a polynomial in the shaft speed (terms a^j/|n|^(j-2)); "
                        "the proved margin covers degree <= 2, so the margin is the error "
                        "estimate")
-    elif drive.kind == engine.FORCE_FEEDBACK and np.asarray(drive.params).size > 3:
+    elif drive.kind == engine.FORCE_FEEDBACK and drive.params.size > engine.FEEDBACK_PARAMS:
         reasons.append(f"{drive.label} with PropellerLimits: limits that move with the "
                        "speed; the proved margin covers constant limits, so the margin is "
                        "the error estimate")
