@@ -316,7 +316,9 @@ def test_statesp_outside_range(ship):
 )
 def test_missing_extra_says_how_to_install(ship, monkeypatch, call):
     monkeypatch.setitem(sys.modules, "control", None)  # makes `import control` fail
-    with pytest.raises(ImportError, match=r"pip install fuzzyship\[control\]"):
+    with pytest.raises(ImportError, match=r"pip install \"fuzzyship\[control\]\" \(from a "
+                                          r"clone of the repository: pip install "
+                                          r"\"\.\[control\]\"\)"):
         call(ship)
 
 
@@ -324,7 +326,8 @@ def test_too_old_control_says_how_to_upgrade(ship, monkeypatch):
     old = types.ModuleType("control")
     old.__version__ = "0.9.4"  # before nlsys
     monkeypatch.setitem(sys.modules, "control", old)
-    with pytest.raises(ImportError, match=r"found 0\.9\.4.*pip install -U fuzzyship\[control\]"):
+    with pytest.raises(ImportError,
+                       match=r"found 0\.9\.4.*pip install -U \"fuzzyship\[control\]\""):
         fc.to_nlsys(ship)
 
 

@@ -335,7 +335,7 @@ def test_pdc_infeasible_decay_rate(ship):
 
 def test_pdc_without_cvxpy(ship, monkeypatch):
     monkeypatch.setitem(sys.modules, "cvxpy", None)
-    with pytest.raises(ImportError, match=r"pip install fuzzyship\[lmi\]"):
+    with pytest.raises(ImportError, match=r"pip install \"fuzzyship\[lmi\]\""):
         pdc_gains(ship, decay_rate=0.01, initial_error=1.0)
 
 

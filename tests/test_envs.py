@@ -378,7 +378,7 @@ def test_bad_vector_arguments(container):
 def test_missing_gymnasium_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "gymnasium", None)
     monkeypatch.delitem(sys.modules, "fuzzyship.envs")
-    with pytest.raises(ImportError, match=r"pip install fuzzyship\[rl\]"):
+    with pytest.raises(ImportError, match=r"pip install \"fuzzyship\[rl\]\" \(from a clone"):
         importlib.import_module("fuzzyship.envs")
 
 

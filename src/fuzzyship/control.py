@@ -1,6 +1,6 @@
 """Adapter to python-control: the surge model as an ``nlsys`` or ``ss`` plant.
 
-python-control is an optional dependency (``pip install fuzzyship[control]``); it is
+python-control is an optional dependency (``pip install "fuzzyship[control]"``); it is
 imported only when one of these functions is called, so the rest of fuzzyship works
 without it.
 
@@ -49,6 +49,7 @@ from .errors import (
     DomainExit,
     ParameterError,
     check_finite,
+    install_hint,
     join,
     warn_deprecated,
 )
@@ -99,13 +100,13 @@ def _import_control():
     except ImportError as exc:
         raise ImportError(
             "fuzzyship.control needs python-control >= 0.10.1, which is not installed; "
-            "install it with: pip install fuzzyship[control]"
+            f"install it with: {install_hint('control')}"
         ) from exc
     if not hasattr(control, "nlsys"):
         raise ImportError(
             f"fuzzyship.control needs python-control >= 0.10.1 (for control.nlsys), found "
             f"{getattr(control, '__version__', 'unknown')}; upgrade with: "
-            "pip install -U fuzzyship[control]"
+            f"{install_hint('control', upgrade=True)}"
         )
     return control
 
@@ -168,7 +169,7 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     Raises
     ------
     ImportError
-        If python-control is missing (``pip install fuzzyship[control]``).
+        If python-control is missing (``pip install "fuzzyship[control]"``).
     ParameterError
         For an unknown ``which`` or ``input``, or ``input='shaft_speed'`` without a
         propeller.

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ParameterError, check_finite, check_positive, check_real
+from .errors import ParameterError, check_finite, check_positive, check_real, install_hint
 
 __all__ = [
     "pi_gains",
@@ -504,7 +504,7 @@ def pdc_gains(
     Raises
     ------
     ImportError
-        Without cvxpy (``pip install fuzzyship[lmi]``).
+        Without cvxpy (``pip install "fuzzyship[lmi]"``).
     ParameterError
         If the LMIs are infeasible for this decay rate.
 
@@ -536,7 +536,7 @@ def pdc_gains(
     except ImportError as exc:
         raise ImportError(
             "pdc_gains needs cvxpy, which is not installed; install it with: "
-            "pip install fuzzyship[lmi]"
+            f"{install_hint('lmi')}"
         ) from exc
     alpha = check_positive("decay_rate", decay_rate)
     e0 = float(check_finite("initial_error", initial_error))

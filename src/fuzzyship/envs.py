@@ -1,6 +1,6 @@
 """Gymnasium environments: speed tracking on the surge model, with guaranteed bounds.
 
-gymnasium is an optional dependency (``pip install fuzzyship[rl]``) and this is the
+gymnasium is an optional dependency (``pip install "fuzzyship[rl]"``) and this is the
 only module that imports it. Importing the module registers
 ``fuzzyship/SurgeSpeed-v0`` (both entry points: the single environment and the
 vectorised one).
@@ -67,7 +67,14 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import blend, engine
-from .errors import ParameterError, check_finite, check_real, join, warn_deprecated
+from .errors import (
+    ParameterError,
+    check_finite,
+    check_real,
+    install_hint,
+    join,
+    warn_deprecated,
+)
 from .model import SurgeModel
 from .programme import as_drive
 from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
@@ -82,14 +89,14 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised with gymnasium hidden
     raise ImportError(
         "fuzzyship.envs needs gymnasium >= 1.1, which is not installed; install it with: "
-        "pip install fuzzyship[rl]"
+        + install_hint("rl")
     ) from exc
 
 AutoresetMode = getattr(gymnasium.vector, "AutoresetMode", None)
 if AutoresetMode is None:  # pragma: no cover - gymnasium 1.0
     raise ImportError(
         f"fuzzyship.envs needs gymnasium >= 1.1 (for gymnasium.vector.AutoresetMode), found "
-        f"{gymnasium.__version__}; upgrade with: pip install -U fuzzyship[rl]"
+        f"{gymnasium.__version__}; upgrade with: {install_hint('rl', upgrade=True)}"
     )
 
 __all__ = [

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "install_hint",
     "FuzzyshipError",
     "ParameterError",
     "ReferenceFailure",
@@ -362,3 +363,11 @@ def did_you_mean(value, choices, *, cutoff=0.5, style=" (did you mean {!r}?)") -
     """A hint naming the closest allowed choice to a misspelt ``value``, or ''."""
     close = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=cutoff)
     return style.format(close[0]) if close else ""
+
+
+def install_hint(extra: str, *, upgrade: bool = False) -> str:
+    """How to install an optional extra, from the package index or from a clone (quoted:
+    brackets are a pattern to zsh)."""
+    flag = "-U " if upgrade else ""
+    return (f'pip install {flag}"fuzzyship[{extra}]" (from a clone of the repository: '
+            f'pip install {flag}".[{extra}]")')

@@ -53,7 +53,15 @@ import numpy as np
 
 from .blend import TRAJECTORIES
 from .controllers import SpeedFeedback
-from .errors import DomainExit, DomainWarning, FuzzyshipError, ParameterError, check_real, join
+from .errors import (
+    DomainExit,
+    DomainWarning,
+    FuzzyshipError,
+    ParameterError,
+    check_real,
+    install_hint,
+    join,
+)
 from .programme import Programme, kept_corners, shaft_speed_argument
 from .progress import progress_bar
 from .simulate import Lines, check_times, simulate
@@ -63,7 +71,7 @@ __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "
            "CHUNK_SIZE"]
 
 #: How to install what the lazy and distributed paths need.
-SCALE_EXTRA = 'pip install "fuzzyship[scale]"'
+SCALE_EXTRA = install_hint("scale")
 
 #: The outputs a Monte Carlo run may keep (never every output time).
 OUTPUTS = ("summary", "final")

@@ -1,6 +1,6 @@
 """Adapter to CasADi: the surge model as symbolic functions for MPC and optimisation.
 
-CasADi is an optional dependency (``pip install fuzzyship[mpc]``, which also brings
+CasADi is an optional dependency (``pip install "fuzzyship[mpc]"``, which also brings
 do-mpc); it is imported only when a function here is called.
 
 * :func:`to_casadi` gives ``casadi.Function`` ``f(u, thrust) -> du/dt`` [m/s^2] of one
@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from . import blend
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from .errors import ParameterError, join, warn_deprecated
+from .errors import ParameterError, install_hint, join, warn_deprecated
 from .propulsion import RPM_INPUT_DEPRECATED, rev_per_s_to_rpm
 
 __all__ = ["to_casadi", "casadi_resistance"]
@@ -56,8 +56,8 @@ def _import_casadi():
         import casadi
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(
-            "fuzzyship.mpc needs CasADi; install it with `pip install fuzzyship[mpc]` "
-            "(or `pip install casadi`)"
+            f"fuzzyship.mpc needs CasADi; install it with {install_hint('mpc')} "
+            "(or pip install casadi)"
         ) from exc
     return casadi
 
@@ -296,7 +296,7 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
     Raises
     ------
     ImportError
-        If CasADi is missing (``pip install fuzzyship[mpc]``).
+        If CasADi is missing (``pip install "fuzzyship[mpc]"``).
     ParameterError
         For an unknown ``line``, ``input`` or ``symbol``, ``input='shaft_speed'`` on a
         model without a propeller, or ``line='exact'`` with a black-box curve.
