@@ -204,7 +204,7 @@ def test_feedback_with_propeller_limits_runs_compiled_and_its_bounds_hold(ship):
                           t_eval=t, first_step=1e-3, max_step=1.0).y[0]
         assert np.all(res.lower[i] <= exact) and np.all(exact <= res.upper[i]), i
         thrust = fb(t, exact)
-        high, low = limits(exact)
+        low, high = limits(exact)
         top.append(np.any(thrust == high))
         bottom.append(np.any(thrust == low))
     assert any(top) and any(bottom)  # both limits bind somewhere
@@ -241,7 +241,7 @@ def test_propeller_limits_of_a_propeller_of_its_own_run_its_own_thrust(ship):
         exact = solve_ivp(rate, (0.0, 1500.0), [5.0], method="DOP853", rtol=1e-11,
                           atol=1e-12).y[0, -1]
         assert res.lower[-1] <= exact <= res.upper[-1]
-        assert exact < 15.0  # derated: it cannot reach 16.5 m/s
+        assert res.upper[-1] < 15.0  # derated: the bounds know it cannot reach 16.5 m/s
         assert "Python callable" in res.rigour
     # and the model's own propeller of its own is not taken for the plain one either
     derated = dataclasses.replace(ship, propeller=Derated(**dataclasses.asdict(ship.propeller)))

@@ -11,8 +11,8 @@ References
 
 The printed digits were read from the papers as reproduced in public implementations
 that test against them (sirehna/xdyn, ``HoltropMennenForceModelTest.cpp``;
-enzoprt/gronflad, ``test_holtrop_mennen_1982.py``; ydeos/ydeos_hydrodynamics,
-``tests/test_holtrop_mennen.py``, whose comments give the printed m2, Fn_i, Fn_T and the
+enzoprt/gronflad, ``test_holtrop_mennen_1982.py``; ydeos/ydeos_hydrodynamics, its
+own ``tests/test_holtrop_mennen.py``, whose comments give the printed m2, Fn_i, Fn_T and the
 sign of c15). Where a fixture holds the computed value and notes the print (c15 and R_A
 in xdyn and ydeos_hydrodynamics), the noted print is the one used here.
 Where printed number and formula disagree, the formula is tested and the difference is

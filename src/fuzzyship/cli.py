@@ -682,10 +682,9 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
     return out
 
 
-def _too_many(scenarios: int) -> str:
-    return (f"--scenarios {scenarios:,} needs more memory than this machine has (some 300 "
-            "bytes per scenario for its inputs, results and CSV); run fewer, in several runs "
-            "with different --seed")
+def _scenarios_exceed_memory(scenarios: int) -> str:
+    return (f"--scenarios {scenarios:,} needs more memory than this machine has for their "
+            "inputs, results and CSV; run fewer, in several runs with different --seed")
 
 
 def cmd_montecarlo(args) -> int:
@@ -719,7 +718,7 @@ def cmd_montecarlo(args) -> int:
     try:
         drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
     except MemoryError:
-        raise FuzzyshipError(_too_many(args.scenarios)) from None
+        raise FuzzyshipError(_scenarios_exceed_memory(args.scenarios)) from None
     t = np.array([0.0, args.duration])
     progress = args.progress
     if progress is None:
@@ -744,7 +743,7 @@ def cmd_montecarlo(args) -> int:
             res = monte_carlo(model, t, **drawn, outputs="summary", chunk_size=args.chunk_size,
                               client=client, progress=progress)
     except MemoryError:  # the CSV's table, say: the library refuses its own arrays
-        raise FuzzyshipError(_too_many(args.scenarios)) from None
+        raise FuzzyshipError(_scenarios_exceed_memory(args.scenarios)) from None
     finally:
         if client is not None:
             client.close()
@@ -763,8 +762,10 @@ def cmd_montecarlo(args) -> int:
     except ImportError as exc:  # plotting is optional: the numbers are what matter
         print(f"warning: no figure written ({exc})", file=sys.stderr)
     else:
+        # the figure shows what the statistics count: the scenarios whose bounds held
         written.append(save_montecarlo_figure(res, out / "montecarlo.png",
-                                              speed_unit=units.spec("speed")))
+                                              speed_unit=units.spec("speed"),
+                                              ok_only=bool(np.any(~np.asarray(res.ok)))))
     bad = int(np.count_nonzero(~res.ok))
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "

@@ -68,7 +68,7 @@ from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
 __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS",
-           "CHUNK_SIZE"]
+           "CHUNK_SIZE", "RESULT_BYTES"]
 
 #: How to install what the lazy and distributed paths need.
 SCALE_EXTRA = install_hint("scale")
@@ -80,6 +80,10 @@ OUTPUTS = ("summary", "final")
 _FINAL, _MIN, _MAX, _EXIT_T, _EXIT_U = 0, 3, 6, 9, 12
 _MARGIN, _OK, _STEPS, _RIGOROUS = 15, 16, 17, 20
 _NROWS = 21
+
+#: Bytes a result keeps per scenario (``_NROWS`` floats); a chunk being run needs about
+#: 1 kB per scenario more, while it runs.
+RESULT_BYTES = 8 * _NROWS
 
 # one simulate at a time per process: the engine already uses every core, and numba's
 # workqueue threading layer must not be entered from two threads at once (dask's
@@ -349,8 +353,8 @@ def _params(params) -> dict:
                 # (low, high) rows of two scenarios, or one (low, high) row per scenario?
                 raise ParameterError(
                     f"{label} of shape (2, 2) is ambiguous: rows (low, high) of two "
-                    "scenarios, or one (low, high) per scenario; give a tuple (low, high) "
-                    "of arrays (one value per scenario each)")
+                    "scenarios, or a (low, high) row for each of two; give a tuple (low, "
+                    "high) of arrays (one value per scenario each)")
             both = check_real(label, value)  # rows (low, high)
             out[key] = (both[0], both[1], False)
             continue
@@ -671,7 +675,8 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     chunk_size : int, optional
         Scenarios per :func:`~fuzzyship.simulate.simulate` call (and per dask task);
         default :data:`CHUNK_SIZE`. A chunk needs about 1 kB per scenario while it runs;
-        the result keeps 160 bytes per scenario. The progress bar moves once per chunk.
+        the result keeps :data:`RESULT_BYTES` (168) bytes per scenario. The progress bar
+        moves once per chunk.
     client : dask.distributed.Client, optional
         Run the chunks on its workers.
     progress : bool
@@ -771,7 +776,7 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
         block = np.empty((_NROWS, n))
     except MemoryError:
         raise ParameterError(
-            f"{n:,} scenarios need {_NROWS * 8 * n / 2**30:.3g} GiB for their results in "
+            f"{n:,} scenarios need {RESULT_BYTES * n / 2**30:.3g} GiB for their results in "
             "memory, more than this machine has: run fewer at once, or give u0 as a "
             "dask array for a lazy result") from None
     reasons = []
