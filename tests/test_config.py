@@ -570,7 +570,7 @@ ERRORS = [
      "regimes[0].nodes", "above tolerance 0.5 m/s; move or add nodes"),
     # units
     ("bad speed unit", _set(["units"], {"speed": "furlongs"}), "units.speed",
-     "unknown unit 'furlongs'; allowed: m/s, knots, kn, knot, kt, km/h, mph"),
+     "unknown unit 'furlongs'; allowed: m/s, knots, kn, knot, kt, kts, km/h, mph"),
     ("unit typo", _set(["units"], {"speed": "knts"}), "units.speed", "did you mean 'knots'"),
     ("bad force unit", _set(["units"], {"force": "lbf"}), "units.force", "allowed: N, kN, MN"),
     ("unknown unit quantity", _set(["units"], {"length": "m"}), "units.length",

@@ -540,12 +540,13 @@ def test_an_exponent_on_its_bound_is_not_a_success():
 
 
 @pytest.mark.parametrize("header, hint", [
-    ("time,speed_kn,thrust_kN", "(is 'time' the time? name it t if it is in s, else "
-                                "t_<unit>)"),
+    ("time,speed_kn,thrust_kN", "(is 'time' the time? name it t, in s; other units are "
+                                "not read: convert the column first)"),
     ("t,speed_kn,thrust_kN", "(is 'speed_kn' the surge speed through the water? name it "
                              "u_kn)"),
     ("t,STW,thrust", "(is 'STW' the surge speed through the water? name it u if it is in "
-                     "m/s, else u_<unit>)"),
+                     "m/s, else u_<unit>: 'u_knots', 'u_kn', 'u_knot', 'u_kt', 'u_kts', "
+                     "'u_km/h' or 'u_mph')"),
 ])
 def test_a_log_s_own_names_for_time_and_speed_get_a_hint(tmp_path, header, hint):
     # a units review: 'time,speed_kn,thrust_kN' got "missing column 't'", then 'u',

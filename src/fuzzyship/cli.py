@@ -97,7 +97,7 @@ def _count(n: int, word: str) -> str:
 
 #: Column-name tags of the speed units (``nominal_kn``), as :mod:`fuzzyship.records`
 #: reads them back; force units are their own tag (``net_thrust_kN``).
-_SPEED_TAG = {"m/s": "m_s", "knots": "kn", "knot": "kn", "kt": "kn", "kn": "kn",
+_SPEED_TAG = {"m/s": "m_s", "knots": "kn", "knot": "kn", "kt": "kn", "kts": "kn", "kn": "kn",
               "km/h": "km_h", "mph": "mph"}
 _SI_NAME = {"speed": "m/s", "force": "N", "mass": "kg"}
 

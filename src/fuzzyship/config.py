@@ -13,7 +13,7 @@ Schema (units in brackets are the defaults; see ``units`` to change them)::
     name: Container ship (Son & Nomoto)   # optional label
     source: Fossen MSS container.m        # optional citation
     units:                                # optional; SI if absent
-      speed: m/s                          # or knots (kn, knot, kt), km/h, mph
+      speed: m/s                          # or knots (kn, knot, kt, kts), km/h, mph
       mass: kg                            # or tonnes (tonne, t)
       force: N                            # or kN, MN
     mass: 21753716.0                      # [kg] rigid-body mass, > 0 (1.5e5 is a number)
@@ -118,7 +118,7 @@ KNOT = 1852.0 / 3600.0
 
 #: Accepted units and their factor to SI, by quantity (the first is the default).
 UNITS = {
-    "speed": {"m/s": 1.0, "knots": KNOT, "kn": KNOT, "knot": KNOT, "kt": KNOT,
+    "speed": {"m/s": 1.0, "knots": KNOT, "kn": KNOT, "knot": KNOT, "kt": KNOT, "kts": KNOT,
               "km/h": 1.0 / 3.6, "mph": 0.44704},
     "mass": {"kg": 1.0, "tonnes": 1000.0, "tonne": 1000.0, "t": 1000.0},
     "force": {"N": 1.0, "kN": 1000.0, "MN": 1.0e6},

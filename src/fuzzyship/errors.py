@@ -360,8 +360,13 @@ def join(items: Iterable[str], word: str = "or", *, quote: bool = True) -> str:
 
 
 def did_you_mean(value, choices, *, cutoff=0.5, style=" (did you mean {!r}?)") -> str:
-    """A hint naming the closest allowed choice to a misspelt ``value``, or ''."""
-    close = difflib.get_close_matches(str(value), list(choices), n=1, cutoff=cutoff)
+    """A hint naming the closest allowed choice to a misspelt ``value``, or ''; one that
+    differs only in case first ('KN' is 'kN', not 'N')."""
+    choices = list(choices)
+    same = [c for c in choices if str(c).lower() == str(value).lower()]
+    if same:
+        return style.format(same[0])
+    close = difflib.get_close_matches(str(value), choices, n=1, cutoff=cutoff)
     return style.format(close[0]) if close else ""
 
 

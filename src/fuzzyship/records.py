@@ -29,7 +29,7 @@ quantity   bare name means         suffixes
 =========  ======================  ==================================================
 ``t``      s                       ``t_s``
 ``u``      m/s                     ``u_m/s``, ``u_knots`` (``u_kn``, ``u_knot``,
-                                   ``u_kt``), ``u_km/h``, ``u_mph``
+                                   ``u_kt``, ``u_kts``), ``u_km/h``, ``u_mph``
 ``thrust`` N                       ``thrust_N``, ``thrust_kN``, ``thrust_MN``
 ``rpm``    rev/min                 none: the name is the unit
 =========  ======================  ==================================================
@@ -149,8 +149,12 @@ def _synonym_hint(base: str, names) -> str:
             what = _MEANING[base].split(" [")[0]
             if sep and unit in COLUMN_UNITS[base]:
                 return f" (is {name!r} the {what}? name it {base}_{unit})"
+            units = list(COLUMN_UNITS[base])
+            if len(units) == 1:  # one unit (the time's): say it, not "else <unit>"
+                return (f" (is {name!r} the {what}? name it {base}, in {si}; other units "
+                        "are not read: convert the column first)")
             return (f" (is {name!r} the {what}? name it {base} if it is in {si}, else "
-                    f"{base}_<unit>)")
+                    f"{base}_<unit>: {join(f'{base}_{u}' for u in units[1:])})")
     return ""
 
 
