@@ -869,6 +869,13 @@ def test_simulate_rpm_programme_writes_rpm_and_net_thrust(capsys, tmp_path):
     u = np.array([float(r["nominal_m_s"]) for r in rows])
     np.testing.assert_allclose([float(r["net_thrust_N"]) for r in rows],
                                model.propeller.net_thrust(u, rpm / 60.0), rtol=1e-8)
+    assert "note: --rpm is in rev/min" not in err
+    # rev/s given for rpm (a new user: 2.0 ran at 2 rpm without a word)
+    code, _, err = run(capsys, "simulate", CONFIGS / "container_ship.yaml", "-o",
+                       tmp_path / "d", "--rpm", "2.0", "--duration", "20", "--steps", "3")
+    assert code == EXIT_OK, err
+    assert ("note: --rpm is in rev/min: 2 rpm is 0.0333 rev/s; a shaft speed of 2 rev/s is "
+            "--rpm 120") in err
 
 
 @pytest.mark.parametrize("command", ["simulate", "paper", "tune"])

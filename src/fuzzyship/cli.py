@@ -434,6 +434,12 @@ def _command_line_run(args, units: _Units, model, default_duration: float) -> _R
                 f"--rpm {worst:.10g} exceeds propeller.max_rpm = {top * 60.0:.10g} rpm of "
                 f"{args.config}; give shaft speeds within +-{top * 60.0:.10g} rpm"
             )
+        largest = max(abs(v) for v in values)
+        if top is not None and 0.0 < largest <= top:
+            # every value within max_shaft_speed in rev/s: rev/s given for rpm, likely
+            print(f"note: --rpm is in rev/min: {largest:g} rpm is {largest / 60.0:.3g} rev/s; "
+                  f"a shaft speed of {largest:g} rev/s is --rpm {largest * 60.0:g}",
+                  file=sys.stderr)
         kind, programme = "shaft_speed", rpm_as_shaft_speed(programme)
     start = 0.0 if args.u0 is None else args.u0
     if not math.isfinite(start):
