@@ -700,6 +700,18 @@ def test_fit_takes_the_log_s_noise_in_the_files_speed_unit(capsys, tmp_path):
                                "got -1.0")
 
 
+def test_fit_beside_a_mass_interval_says_that_the_interval_rules(capsys, tmp_path):
+    # a new user: the fitted mass was written, with no word that the file's
+    # uncertainty mass interval replaces it in every simulation
+    trials = sorted((CONFIGS.parent / "data" / "trials").glob("*.csv"))
+    code, out, err = run(capsys, "fit", *trials, "--config",
+                         CONFIGS / "container_ship_uncertain.yaml", "-o", tmp_path / "f.yaml")
+    assert code == EXIT_OK, err
+    assert ("has an uncertainty mass interval [2.1287e+07 kg, 2.35278e+07 kg], which "
+            "replaces the mass in its simulations; the fitted total mass") in err
+    assert "is inside it, and the interval is written unchanged: update it by hand" in err
+
+
 def test_fit_that_does_not_identify_the_mass_writes_nothing(capsys, tmp_path):
     source = write(tmp_path, SMALL_KNOTS, "knots.yaml")
     coast = thrust_records(tmp_path)[1]  # a coast-down alone fixes only R/m

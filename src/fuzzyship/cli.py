@@ -968,6 +968,16 @@ def cmd_fit(args) -> int:
     finally:
         progress.close()
 
+    unc = model.uncertainty
+    if fit.success and mass is None and unc is not None and unc.mass is not None:
+        # the interval replaces the mass wherever it applies: the fitted one is unused
+        low, high = (float(np.min(unc.mass[0])), float(np.max(unc.mass[1])))
+        where = "inside" if low <= fit.mass <= high else "outside"
+        print(f"note: {args.config} has an uncertainty mass interval "
+              f"[{units.value('mass', low)}, {units.value('mass', high)}], which replaces "
+              f"the mass in its simulations; the fitted total mass "
+              f"{units.value('mass', fit.mass)} is {where} it, and the interval is written "
+              "unchanged: update it by hand", file=sys.stderr)
     if fit.success and mass is None:
         _check_fitted_mass(fit.mass, model, units)
         ratio = fit.mass / model.total_mass
