@@ -158,8 +158,9 @@ def test_exits_keep_their_scenario_numbers_and_warn_once(ship):
     assert_identical(done, ref)
 
 
-def test_lazy_dask_arrays_compute_nothing_until_asked(ship, scenarios, monkeypatch):
-    da = pytest.importorskip("dask.array")
+@pytest.fixture
+def chunk_runs(monkeypatch):
+    """The first scenario of every chunk that runs, in the order they run."""
     runs = []
     real = montecarlo._run_chunk
 
@@ -168,6 +169,12 @@ def test_lazy_dask_arrays_compute_nothing_until_asked(ship, scenarios, monkeypat
         return real(*args)
 
     monkeypatch.setattr(montecarlo, "_run_chunk", counted)
+    return runs
+
+
+def test_lazy_dask_arrays_compute_nothing_until_asked(ship, scenarios, chunk_runs):
+    da = pytest.importorskip("dask.array")
+    runs = chunk_runs
     params = dict(scenarios["params"])
     params["mass"] = da.from_array(params["mass"], chunks=333)  # rechunked to chunk_size
     mc = monte_carlo(ship, T_SUMMARY, u0=da.from_array(scenarios["u0"], chunks=250),
@@ -509,19 +516,12 @@ def test_interval_arrays_of_an_ambiguous_or_wrong_shape_are_refused(ship):
                     params={"resistance_factor": np.array([[0.9, 1.1]] * 3)})
 
 
-def test_a_lazy_run_s_rigour_is_computed_with_its_arrays_once(ship, monkeypatch):
+def test_a_lazy_run_s_rigour_is_computed_with_its_arrays_once(ship, chunk_runs):
     # a maintainer's review: the chunks' delayed reasons, beside the arrays, made an
     # optimised compute run every chunk twice
     dask = pytest.importorskip("dask")
     da = pytest.importorskip("dask.array")
-    runs = []
-    real = montecarlo._run_chunk
-
-    def counted(*args):
-        runs.append(args[3])
-        return real(*args)
-
-    monkeypatch.setattr(montecarlo, "_run_chunk", counted)
+    runs = chunk_runs
 
     @numba.njit
     def thrust(t, u):
