@@ -297,6 +297,26 @@ def test_shaft_speed_needs_a_propeller(bare_ship):
 
 
 @needs_control
+def test_statesp_refuses_a_propeller_with_a_thrust_of_its_own(ship):
+    # a hostile review: the operating point was the plain propeller's closed form, off
+    # the equilibrium of to_nlsys, which runs the propeller's own net_thrust
+    import dataclasses
+
+    import fuzzyship as fs
+
+    @dataclasses.dataclass(frozen=True)
+    class Derated(fs.Propeller):
+        def net_thrust(self, u, n):
+            return 0.8 * super().net_thrust(u, n)
+
+    derated = dataclasses.replace(ship, propeller=Derated(**dataclasses.asdict(ship.propeller)))
+    with pytest.raises(ParameterError, match="thrust of its own.*the linearization"):
+        fc.to_statesp(derated, 8.0, input="shaft_speed")
+    _, op = fc.to_statesp(derated, 8.0)  # in thrust: its shaft speed is not guessed
+    assert op.shaft_speed is None
+
+
+@needs_control
 def test_statesp_outside_range(ship):
     with pytest.raises(DomainError, match="outside the model's speed_range"):
         fc.to_statesp(ship, 18.0)

@@ -17,6 +17,7 @@ from fuzzyship.controllers import (
     pi_gains,
 )
 from fuzzyship.errors import DomainError, ParameterError
+from fuzzyship.programme import Programme
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml"
 
@@ -245,11 +246,56 @@ def test_propeller_limits_of_a_propeller_of_its_own_run_its_own_thrust(ship):
         assert "Python callable" in res.rigour
     # and the model's own propeller of its own is not taken for the plain one either
     derated = dataclasses.replace(ship, propeller=Derated(**dataclasses.asdict(ship.propeller)))
-    with pytest.raises(ParameterError, match=r"propeller is a Derated, not a plain "
-                                             r"fuzzyship.Propeller.*thrust=lambda t, u"):
+    with pytest.raises(ParameterError, match=r"propeller is a Derated with a thrust of its "
+                                             r"own, not a plain fuzzyship.Propeller.*"
+                                             r"thrust=lambda t, u"):
         derated.simulate(shaft_speed=2.0, t=[0.0, 100.0], u0=5.0)
     with pytest.raises(ParameterError, match="not a plain fuzzyship.Propeller"):
         derated.step_shaft_speed(5.0, 2.0, 1.0)
+
+
+def test_a_law_designed_on_another_model_keeps_its_own_feedforward(ship):
+    # a hostile review: a controller designed on the clean hull and run on a fouled one
+    # took the fouled model's R_nom as its feedforward when compiled, 0.52 m/s above
+    # the true ship with rigorous=True
+    from scipy.integrate import solve_ivp
+
+    import fuzzyship as fs
+
+    fouled = fs.SurgeModel(mass=ship.mass, added_mass=ship.added_mass,
+                           curve=fs.PowerLaw(1.3 * 6632.8, 2.0), speed_range=ship.speed_range,
+                           tolerance=ship.tolerance, regimes=ship.regimes)
+    m = fouled.total_mass
+    for reference in (10.0, Programme([0.0, 1000.0, 1000.0, 2000.0], [10.0, 10.0, 8.0, 8.0])):
+        law = SpeedFeedback(ship, reference, 2e5)
+        res = fouled.simulate(law, np.linspace(0.0, 2000.0, 201), 5.0)
+        assert not res.rigorous and "designed on another model" in res.rigour
+        exact = 5.0
+        for a, b in ((0.0, 1000.0), (1000.0, 2000.0)):
+            def rate(t, y, mid=0.5 * (a + b), law=law):
+                return [(float(law(mid, y[0])) - float(fouled.curve(y[0]))) / m]
+
+            exact = solve_ivp(rate, (a, b), [exact], method="DOP853", rtol=1e-11,
+                              atol=1e-12).y[0, -1]
+        assert res.lower[-1] <= exact <= res.upper[-1]
+        assert exact < 9.5  # the law's own feedforward does not reach its reference here
+    # a law on the very model it runs on stays compiled and proved
+    assert ship.simulate(SpeedFeedback(ship, 10.0, 2e5), [0.0, 500.0], 5.0).rigorous
+
+
+def test_a_propeller_with_a_thrust_of_its_own_per_instance_is_refused(ship):
+    # a hostile review: an instance attribute net_thrust got the plain thrust
+    import dataclasses
+
+    from fuzzyship.propulsion import Propeller, engine_computes_its_thrust
+
+    own = dataclasses.replace(ship.propeller)
+    object.__setattr__(own, "net_thrust", lambda u, n: 0.5 * Propeller.net_thrust(own, u, n))
+    assert not engine_computes_its_thrust(own)
+    assert engine_computes_its_thrust(ship.propeller)
+    with pytest.raises(ParameterError, match="with a thrust of its own"):
+        dataclasses.replace(ship, propeller=own).simulate(shaft_speed=2.0, t=[0.0, 60.0],
+                                                          u0=8.0)
 
 
 def test_propeller_limits_that_cross_within_the_range_are_refused(ship):
@@ -274,10 +320,26 @@ def test_propeller_limits_that_cross_within_the_range_are_refused(ship):
     assert low[0] < high[0] and low[1] > high[1]
     edge = SpeedFeedback(ship, 8.0, 1e6, thrust_limits=PropellerLimits(near))
     assert ship.simulate(edge, [0.0, 100.0], 5.0).ok
-    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 17.5"):
+    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 17\.(49|50)"):
         ship.simulate(edge, [0.0, 100.0], 5.0, uncertainty=Uncertainty(current=(-1.0, 1.0)))
-    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 17.5"):
+    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 17\.(49|50)"):
         ship.simulate(edge, [0.0, 100.0], 5.0, current=1.0)
+    # a known head current shifts what the law sees below the range's top: not refused
+    # for the range itself (a hostile review)
+    edge_ok = ship.simulate(edge, [0.0, 100.0], 5.0, current=-0.5)
+    assert edge_ok.ok
+    # a dip of K_T's even part between grid points (0.006 m/s wide at 10 m/s) is found
+    p0 = ship.propeller
+    per_speed = (1.0 - p0.wake_fraction) / (p0.max_shaft_speed * p0.diameter)
+    j1, j2 = per_speed * 9.997, per_speed * 10.003
+    k4 = 0.527 / (j1**2 * j2**2)
+    dip = dataclasses.replace(p0, kt=(0.527, -0.455, -k4 * (j1**2 + j2**2), 0.0, k4))
+    grid = np.linspace(0.0, 17.0, 2001)
+    low, high = PropellerLimits(dip)(grid)
+    assert np.all(low <= high)  # the grid alone does not see it
+    dipped = SpeedFeedback(ship, 12.0, 1e7, thrust_limits=PropellerLimits(dip))
+    with pytest.raises(ParameterError, match=r"PropellerLimits: at u = 10 m/s"):
+        dataclasses.replace(ship, propeller=dip).simulate(dipped, [0.0, 60.0], 9.0)
     mild = dataclasses.replace(ship.propeller, kt=(0.45, -0.25, -0.2))  # crosses at 32 m/s
     ramp = SpeedFeedback(ship, Programme([0.0, 100.0, 100.0, 600.0], [0.0, 0.0, 8.0, 8.0]),
                          1e7, thrust_limits=PropellerLimits(mild))

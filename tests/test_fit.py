@@ -649,8 +649,19 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
     tight = fit_trial(runs, u0="fit", noise=this.NOISE)
     assert not tight.success
     assert "times the noise given (0.002 m/s)" in tight.message
+    assert "or the noise given is too small" not in tight.message  # the samples agree
+    # white noise of 0.002 m/s, said to be 0.0002: the samples show the noise given is
+    # what is wrong (a hostile review: the verdict blamed the model only)
+    white = fit_trial(boat_runs(), u0="fit", noise=0.1 * this.NOISE)
+    assert not white.success
+    assert "or the noise given is too small: the residual is 0.8" in white.message
     with pytest.raises(ParameterError, match="noise must be"):
         fit_trial(runs, noise=-0.1)
+    # a noise as large as the speeds' changes would accept any model (a hostile review:
+    # 100 m/s passed a 0.4 m/s misfit)
+    with pytest.raises(ParameterError, match=r"noise = 100.0 m/s is not below half the "
+                                             r"span of the recorded speeds"):
+        fit_trial(runs, noise=100.0)
 
 
 def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container, container_runs):
@@ -664,7 +675,7 @@ def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container
             return 0.6 * super().net_thrust(u, n)
 
     derated = Derated(**dataclasses.asdict(container.propeller))
-    with pytest.raises(ParameterError, match="propeller is a Derated, not a plain Propeller"):
+    with pytest.raises(ParameterError, match="propeller is a Derated with a thrust of its own"):
         fit_trial(container_runs, propeller=derated)
-    with pytest.raises(ParameterError, match="records shaft speed, so propeller is a Derated"):
+    with pytest.raises(ParameterError, match="records shaft speed, so the fit computes"):
         simulate_run(container_runs[0], fs.PowerLaw(6632.8, 2.0), 2.2e7, propeller=derated)

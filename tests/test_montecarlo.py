@@ -538,3 +538,10 @@ def test_a_lazy_run_s_rigour_is_computed_with_its_arrays_once(ship, chunk_runs):
     eager = monte_carlo(ship, [0.0, 100.0], u0=u0, thrust=thrust, chunk_size=20)
     assert done.rigour == eager.rigour and done.rigour.startswith("user callable")
     assert not np.any(done.rigorous) and not np.any(eager.rigorous)
+
+
+def test_a_lazy_run_of_no_scenarios_is_empty(ship):
+    # a hostile review: a dask u0 of length 0 crashed in zip()
+    da = pytest.importorskip("dask.array")
+    done = monte_carlo(ship, [0.0, 10.0], u0=da.zeros(0, chunks=5), thrust=4e5).compute()
+    assert done.n == 0 and done.final.nominal.shape == (0,) and done.rigour == ""

@@ -108,6 +108,21 @@ def test_shaft_speed_input_uses_the_propeller(ship):
     ref = (net - blend.evaluate(ship.table, u, blend.LOWER)) / ship.total_mass
     assert_allclose(np.array(f(u, n)).ravel(), ref, rtol=1e-12, atol=1e-12)
     assert f.name_in() == ["u", "shaft_speed"]
+    # a propeller with a thrust of its own is not written as the plain one's expression
+    # (a hostile review: 1,846,451 N against its own 1,477,160 N)
+    import dataclasses
+
+    import fuzzyship as fs
+
+    @dataclasses.dataclass(frozen=True)
+    class Derated(fs.Propeller):
+        def net_thrust(self, u, n):
+            return 0.8 * super().net_thrust(u, n)
+
+    derated = dataclasses.replace(ship, propeller=Derated(**dataclasses.asdict(prop)))
+    with pytest.raises(ParameterError, match="thrust of its own.*the CasADi expression"):
+        to_casadi(derated, "lower_bound", input="shaft_speed")
+    to_casadi(derated, "lower_bound", input="thrust")  # its propeller plays no part
 
 
 def test_disturbance_and_current_inputs(boat):

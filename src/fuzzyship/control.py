@@ -53,7 +53,13 @@ from .errors import (
     join,
     warn_deprecated,
 )
-from .propulsion import RPM_INPUT_DEPRECATED, rev_per_s_to_rpm, rpm_to_rev_per_s
+from .propulsion import (
+    RPM_INPUT_DEPRECATED,
+    engine_computes_its_thrust,
+    require_plain_propeller,
+    rev_per_s_to_rpm,
+    rpm_to_rev_per_s,
+)
 
 __all__ = ["to_nlsys", "to_statesp", "local_statesp", "controller_nlsys", "OperatingPoint",
            "range_exits"]
@@ -78,7 +84,7 @@ class OperatingPoint(NamedTuple):
     shaft_speed : float or None
         Shaft speed [rev/s] that gives ``T0`` at ``u0``; None without a propeller, or,
         for a thrust input, where that shaft speed is beyond the propeller's
-        ``max_rpm``.
+        ``max_rpm`` or the propeller's thrust is its own (not a plain Propeller's).
     """
 
     speed: float
@@ -382,7 +388,10 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
     """
     _check_input(input)
     if input != "thrust":
-        _propeller(model, input)
+        # its operating point and derivatives are the plain propeller's closed forms
+        require_plain_propeller(_propeller(model, input), "the linearization",
+                                "Linearize in thrust (input='thrust'), or use a plain "
+                                "Propeller; to_nlsys runs its own net_thrust")
     u0 = float(check_finite("u0", u0))
     ct = _import_control()
     local = model.jacobian(u0)
@@ -390,7 +399,7 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
     A = np.array(local.A, dtype=float)  # (1, 1) dynamics matrix [1/s]
     B = np.array(local.B, dtype=float)  # (1, 1) input matrix [1/kg]
     n0 = None
-    if model.propeller is not None:
+    if model.propeller is not None and engine_computes_its_thrust(model.propeller):
         try:
             n0 = float(model.propeller.shaft_speed_for(u0, thrust0))
         except DomainError:

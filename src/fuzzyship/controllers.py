@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, check_finite, check_positive, check_real, install_hint
+from .propulsion import engine_computes_its_thrust
 
 __all__ = [
     "pi_gains",
@@ -140,17 +141,34 @@ class PropellerLimits:
         """Refuse a propeller whose full astern thrust exceeds its full ahead one at a
         speed in ``[lo, hi]`` [m/s], the speeds a law sees (the law itself refuses such
         limits where it meets them). Their difference over 2 is ``(1 - t) rho D^4 n^2
-        (k_0 + k_2 J^2 + ...)``, the even terms of ``K_T``; it is checked on a fine grid.
+        (k_0 + k_2 J^2 + ...)``, the even terms of ``K_T``: for a plain
+        :class:`~fuzzyship.propulsion.Propeller` it is checked at the ends and at every
+        turning point of that polynomial inside (exactly), and for any propeller on a
+        fine grid of 2001 speeds.
         """
         speeds = np.linspace(lo, hi, 2001)
+        prop = self.propeller
+        if engine_computes_its_thrust(prop):
+            # exactly: the even part P(J) = sum of k_j J^j, j even, is the sign of
+            # ahead - astern; its least value on [J(lo), J(hi)] is at an end or at a root
+            # of P' inside (a narrow dip between grid points is not missed)
+            even = np.array([k if j % 2 == 0 else 0.0 for j, k in enumerate(prop.kt)])
+            scale = (1.0 - prop.wake_fraction) / (prop.diameter * prop.max_shaft_speed)
+            j_lo, j_hi = sorted((lo * scale, hi * scale))
+            turns = np.polynomial.polynomial.polyroots(
+                np.polynomial.polynomial.polyder(even)) if even.size > 2 else []
+            inside = [float(r.real) for r in np.atleast_1d(turns)
+                      if abs(r.imag) < 1e-12 and j_lo < r.real < j_hi]
+            candidates = np.array([j_lo, j_hi, *inside]) / scale
+            speeds = np.union1d(speeds, candidates)
         low, high = self(speeds)
         crossed = np.flatnonzero(~(np.asarray(low) <= np.asarray(high)))
         if crossed.size:
             i = int(crossed[0])
             raise ParameterError(
                 f"PropellerLimits: at u = {float(speeds[i]):.6g} m/s the propeller's full "
-                f"astern thrust {float(low[i]):.6g} N exceeds its full ahead thrust "
-                f"{float(high[i]):.6g} N (its K_T's even terms are negative there), so they "
+                f"astern thrust {float(low[i]):.9g} N exceeds its full ahead thrust "
+                f"{float(high[i]):.9g} N (its K_T's even terms are negative there), so they "
                 f"are no limits within the speeds [{lo:.6g}, {hi:.6g}] m/s the law sees")
 
 

@@ -44,8 +44,8 @@ from .errors import ParameterError, check_positive, check_real, did_you_mean, jo
 from .propulsion import (
     RPM_DEPRECATED,
     Propeller,
-    engine_computes_its_thrust,
     net_thrust_kernel,
+    require_plain_propeller,
     rpm_to_rev_per_s,
     within_max_shaft_speed,
 )
@@ -229,12 +229,8 @@ def _check_fit_propeller(propeller, why: str) -> None:
     (:func:`~fuzzyship.propulsion.net_thrust_kernel`), as the engine does."""
     if not isinstance(propeller, Propeller):
         raise ParameterError(f"{why}propeller must be a Propeller, got {propeller!r}")
-    if not engine_computes_its_thrust(propeller):
-        raise ParameterError(
-            f"{why}propeller is a {type(propeller).__name__}, not a plain Propeller: the "
-            "fit computes a shaft speed's thrust from a Propeller's parameters (diameter, "
-            "K_T, wake fraction, thrust deduction), so it would not run this one's own "
-            "net_thrust; record the thrust it gives instead (thrust=)")
+    require_plain_propeller(propeller, f"{why}the fit",
+                            "Record the thrust it gives instead (thrust=)")
 
 
 def simulate_run(run: TrialRun, curve: ResistanceCurve, mass: float, *, u0=None,
@@ -969,6 +965,15 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     u0 = _check_u0(u0, len(runs))
     if noise is not None:
         noise = check_positive("noise", noise)
+        recorded = np.concatenate([r.speed for r in runs])
+        span = float(np.max(recorded) - np.min(recorded))
+        if not noise < 0.5 * span:
+            # noise as large as the speeds' own changes would accept any model at all
+            raise ParameterError(
+                f"noise = {noise!r} m/s is not below half the span of the recorded speeds "
+                f"({span:.6g} m/s): a log that noisy determines nothing; give the speed "
+                "log's noise, its standard deviation [m/s] (in the CLI, in the config's "
+                "speed unit)")
     if any(r.uses_propeller for r in runs):
         if propeller is None:
             raise ParameterError(
@@ -1199,10 +1204,15 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
                     "(waves, a filtered log), which second differences do not see: then "
                     "give the log's noise")
     elif misfit:
+        small = (f"; or the noise given is too small: the residual is {rms / shown:.3g} "
+                 f"times the noise the samples show ({shown:.2g} m/s)"
+                 if rms <= MAX_NOISE_RATIO * shown else "")
         message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
                     f"given ({noise:.2g} m/s): the model does not follow these data (check "
-                    "a given mass, the law, the units of the columns, or the propeller)")
-    elif given_noise is not None:
+                    "a given mass, the law, the units of the columns, or the propeller)"
+                    + small)
+    elif (given_noise is not None and sol.success and full_rank and not loose
+          and not exponent_bound):
         # the acceptance rests on the user's word: say against what, beside the samples'
         message += (f"; the RMS residual {rms:.3g} m/s is accepted against the noise given "
                     f"({noise:.2g} m/s), {rms / shown:.3g} times the noise the samples show "

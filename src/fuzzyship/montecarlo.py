@@ -708,7 +708,8 @@ def monte_carlo(model, t, *, u0, thrust=None, shaft_speed=None, params=None,
     DomainWarning
         Once, for a run in which some bound left the range (``result.ok`` is False for
         those scenarios): when it returns, or for a lazy result when
-        :meth:`MonteCarloResult.compute` computes it.
+        :meth:`MonteCarloResult.compute` computes it (not when its arrays are computed
+        one by one, with ``dask.compute``: then check ``ok``).
     UserWarning
         For ``progress=True`` with a lazy result, which dask computes.
     """
@@ -862,6 +863,8 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
         shared = None if what is None else dask.delayed(what, pure=False, traverse=False)
         return [shared] * len(bounds)
 
+    if not bounds:  # no scenarios: nothing to run (a dask array of length 0 has a chunk)
+        return _unpack(model, t, outputs, da.zeros((_NROWS, 0)), inputs, "")
     remote = dask.delayed(model, pure=False, traverse=False)
     thrusts, shafts = drive("thrust"), drive("shaft_speed")
     ends = {k: (blocks(lo), blocks(hi)) for k, (lo, hi) in intervals.items()}
@@ -879,7 +882,7 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
         reasons.append(da.from_delayed(dask.delayed(_as_array)(task[1]), shape=(1,),
                                        dtype=object))
     block = da.concatenate(pieces, axis=1) if pieces else da.zeros((_NROWS, 0))
-    rigour = da.concatenate(reasons) if reasons else ""
+    rigour = da.concatenate(reasons)
     return _unpack(model, t, outputs, block, inputs, rigour)
 
 

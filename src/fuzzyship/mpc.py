@@ -44,7 +44,7 @@ from __future__ import annotations
 from . import blend
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
 from .errors import ParameterError, install_hint, join, warn_deprecated
-from .propulsion import RPM_INPUT_DEPRECATED, rev_per_s_to_rpm
+from .propulsion import RPM_INPUT_DEPRECATED, require_plain_propeller, rev_per_s_to_rpm
 
 __all__ = ["to_casadi", "casadi_resistance"]
 
@@ -318,6 +318,9 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
             f"model {model.name!r} has no propeller, so it cannot take input={input!r}; "
             "use input='thrust' or give the model a propeller"
         )
+    if input != "thrust":
+        require_plain_propeller(model.propeller, "the CasADi expression",
+                                "Use input='thrust' with that thrust, or a plain Propeller")
     sym = _symbol(ca, symbol)
     u = sym.sym("u")
     command = sym.sym(input)

@@ -31,6 +31,7 @@ The deprecated ``rpm=`` [rev/min] is turned into the same ``shaft_speed=`` [rev/
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -52,6 +53,7 @@ from .errors import ParameterError, check_finite, check_real, warn_deprecated
 from .propulsion import (
     RPM_DEPRECATED,
     engine_computes_its_thrust,
+    require_plain_propeller,
     rev_per_s_to_rpm,
     rpm_to_rev_per_s,
     within_max_shaft_speed,
@@ -411,7 +413,25 @@ def first_class_law(law):
     return callback
 
 
+def _same_blend(a, b) -> bool:
+    """Whether two models blend the same nominal line (the feedforward's ``R_nom``)."""
+    if a is b:
+        return True
+    ta, tb = a.table, b.table
+    return (ta.data.shape == tb.data.shape and np.array_equal(ta.data, tb.data)
+            and np.array_equal(ta.index, tb.index))
+
+
 def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
+    if not _same_blend(law.model, model):
+        # the engine's feedforward is the simulated model's R_nom; the law's is its own
+        # model's (a law designed on the clean hull, run on a fouled one): its own code
+        stops = law.reference.times if isinstance(law.reference, Programme) else None
+        drive = python_drive(law, n, f"SpeedFeedback designed on another model "
+                                     f"({law.model.name!r}, whose R_nom is its feedforward)")
+        if stops is not None:  # its reference's corners and jumps: steps end there
+            drive = dataclasses.replace(drive, stops=np.unique(np.asarray(stops, float)))
+        return drive
     lo, hi = -math.inf, math.inf
     limits = law.thrust_limits
     params = None
@@ -543,17 +563,12 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
                 f"model {model.name!r} has no propeller, so it cannot take a shaft speed "
                 "(shaft_speed)"
             )
-        if not engine_computes_its_thrust(prop):
-            # the engine would run the plain open-water formula, not this object's thrust
-            raise ParameterError(
-                f"model {model.name!r}'s propeller is a {type(prop).__name__}, not a plain "
-                "fuzzyship.Propeller: the engine computes a shaft speed's thrust from a "
-                "Propeller's parameters (diameter, K_T, wake fraction, thrust deduction), "
-                "so it would not run this one's own net_thrust. Use a plain Propeller "
-                "with the parameters that give its thrust, or, in simulate and "
-                "monte_carlo, give the thrust as a callable, thrust=lambda t, u: "
-                "propeller.net_thrust(u, n(t)), which runs its code (with an estimated "
-                "margin)")
+        # the engine would run the plain open-water formula, not this object's thrust
+        require_plain_propeller(
+            prop, "the engine", "Use a plain Propeller with the parameters that give its "
+            "thrust, or, in simulate and monte_carlo, give the thrust as a callable, "
+            "thrust=lambda t, u: propeller.net_thrust(u, n(t)), which runs its code (with "
+            "an estimated margin)")
         if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
             return python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable")
         if isinstance(shaft_speed, Programme):

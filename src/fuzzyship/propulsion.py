@@ -96,6 +96,7 @@ __all__ = [
     "SHAFT_SPEED_SLACK",
     "Propeller",
     "engine_computes_its_thrust",
+    "require_plain_propeller",
     "PropellerThrust",
     "container_ship_propeller",
     "net_thrust_kernel",
@@ -288,11 +289,26 @@ _THRUST_MEMBERS = ("kernel_params", "kt_at", "_inputs", "_forces", "thrust", "ne
 def engine_computes_its_thrust(propeller) -> bool:
     """Whether the engine's compiled thrust (:func:`net_thrust_kernel` on
     :attr:`Propeller.kernel_params`) is ``propeller``'s own: a :class:`Propeller` whose
-    subclass, if any, overrides none of the members that make its thrust. Otherwise
-    (a derated subclass, a duck-typed object) only its own Python methods know it."""
+    subclass, if any, overrides none of the members that make its thrust, and whose
+    instance sets none of them. Otherwise (a derated subclass, a duck-typed object)
+    only its own Python methods know it."""
     kind = type(propeller)
+    own = getattr(propeller, "__dict__", {})
     return isinstance(propeller, Propeller) and all(
-        getattr(kind, name) is getattr(Propeller, name) for name in _THRUST_MEMBERS)
+        getattr(kind, name) is getattr(Propeller, name) and name not in own
+        for name in _THRUST_MEMBERS)
+
+
+def require_plain_propeller(propeller, who: str, instead: str) -> None:
+    """Refuse a propeller whose thrust is its own (:func:`engine_computes_its_thrust`)
+    where ``who`` (a sentence's subject: "the engine") would compute a plain one from
+    its parameters; ``instead`` says what to do."""
+    if not engine_computes_its_thrust(propeller):
+        raise ParameterError(
+            f"the propeller is a {type(propeller).__name__} with a thrust of its own, not a "
+            f"plain fuzzyship.Propeller: {who} computes a shaft speed's thrust from a "
+            "Propeller's parameters (diameter, K_T, wake fraction, thrust deduction), so "
+            f"it would not run this one's net_thrust. {instead}")
 
 
 @dataclass(frozen=True)

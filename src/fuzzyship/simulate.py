@@ -569,11 +569,11 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     rows = np.array(rows, dtype=float, order="C")
     if drive.kind == engine.FORCE_FEEDBACK and drive.params.size > engine.FEEDBACK_PARAMS:
         # PropellerLimits: they must not cross at a speed the law sees, the range
-        # shifted by every line's current
-        shifts = rows[..., engine.U_SHIFT]
+        # shifted by the current of each line run
+        shifts = rows[:, np.asarray(lines, dtype=np.int64), engine.U_SHIFT]
         lo, hi = model.speed_range
-        drive.law.thrust_limits.check_apart(lo + min(0.0, float(shifts.min())),
-                                            hi + max(0.0, float(shifts.max())))
+        drive.law.thrust_limits.check_apart(lo + float(shifts.min()),
+                                            hi + float(shifts.max()))
     if rows.shape[0] not in (1, u0.size):
         raise ParameterError(
             f"uncertainty intervals are given for {rows.shape[0]} scenarios, but u0 has "
