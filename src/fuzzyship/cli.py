@@ -763,6 +763,7 @@ def cmd_montecarlo(args) -> int:
     data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()])
     np.savetxt(csv, data, fmt=fmt, delimiter=",", header=",".join(cols), comments="")
     written = [csv]
+    bad = int(np.count_nonzero(~res.ok))
     try:
         from .plot import save_montecarlo_figure
     except ImportError as exc:  # plotting is optional: the numbers are what matter
@@ -771,14 +772,13 @@ def cmd_montecarlo(args) -> int:
         # the figure shows what the statistics count: the scenarios whose bounds held
         written.append(save_montecarlo_figure(res, out / "montecarlo.png",
                                               speed_unit=units.spec("speed"),
-                                              ok_only=bool(np.any(~np.asarray(res.ok)))))
-    bad = int(np.count_nonzero(~res.ok))
+                                              ok_only=bad > 0))
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
           f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
     # the statistics of the scenarios whose enclosure holds: a bound that left the range
     # is held at its end with the others, a narrow band that bounds nothing
-    good = np.asarray(res.ok)
+    good = res.ok
     if np.any(good):
         rows = [(name, *(f"{q / s:.4f}" for q in
                          np.quantile(line[good], [0.0, 0.05, 0.5, 0.95, 1.0])))
@@ -794,7 +794,7 @@ def cmd_montecarlo(args) -> int:
         print("every scenario's bounds left the speed range: no statistics (the CSV has "
               "them, with ok = 0)")
     if not np.all(res.rigorous):
-        unproved = int(np.count_nonzero(~np.asarray(res.rigorous)))
+        unproved = int(np.count_nonzero(~res.rigorous))
         print(f"note: the bounds' numerical margin is an estimate, not proved, in "
               f"{unproved:,} scenarios: {res.rigour}")
     unc = model.uncertainty

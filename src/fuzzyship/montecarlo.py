@@ -78,7 +78,7 @@ OUTPUTS = ("summary", "final")
 
 # rows of the float block that one chunk returns, one column per scenario
 _FINAL, _MIN, _MAX, _EXIT_T, _EXIT_U = 0, 3, 6, 9, 12
-_MARGIN, _OK, _STEPS, _RIGOROUS = 15, 16, 17, 20
+_MARGIN, _OK, _STEPS, _RIGOROUS = 15, 16, 17, 20  # the steps take rows 17 to 19
 _NROWS = 21
 
 #: Bytes a result keeps per scenario (``_NROWS`` floats); a chunk being run needs about
@@ -143,8 +143,7 @@ class MonteCarloResult:
         Why some scenarios' bounds are not a proof (``simulate``'s ``rigour`` of each
         such chunk, scenarios numbered over the whole run), or "" when all are. For a
         lazy result, a dask array of the chunks' reasons until :meth:`compute` joins
-        them. A
-        callable thrust with jumps between the outputs needs ``breakpoints=``
+        them. A callable thrust with jumps between the outputs needs ``breakpoints=``
         (:func:`monte_carlo`); its margin is then still an estimate.
     inputs : dict
         The per-scenario inputs, ``(n,)`` each: ``u0`` [m/s], ``thrust`` [N] or

@@ -426,11 +426,11 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
     if not _same_blend(law.model, model):
         # the engine's feedforward is the simulated model's R_nom; the law's is its own
         # model's (a law designed on the clean hull, run on a fouled one): its own code
-        stops = law.reference.times if isinstance(law.reference, Programme) else None
         drive = python_drive(law, n, f"SpeedFeedback designed on another model "
                                      f"({law.model.name!r}, whose R_nom is its feedforward)")
-        if stops is not None:  # its reference's corners and jumps: steps end there
-            drive = dataclasses.replace(drive, stops=np.unique(np.asarray(stops, float)))
+        if isinstance(law.reference, Programme):  # steps end at its corners and jumps
+            corners = _from_programme(law.reference, n, "SpeedFeedback reference").stops
+            drive = dataclasses.replace(drive, stops=corners)
         return drive
     lo, hi = -math.inf, math.inf
     limits = law.thrust_limits
