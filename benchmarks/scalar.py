@@ -8,6 +8,8 @@ Baselines in the same process:
   ``PolynomialResistance.coefficients``; ``math``, no numpy) and the same number of
   sub-steps fuzzyship takes for ``dt`` (``ceil(dt a_max / (0.1 m))``, ``a_max`` the
   steepest rule slope) — what a user would write instead of calling the library;
+* ``model.step_shaft_speed`` beside it: the nominal's one compiled step, and a bound's
+  general path;
 * scikit-fuzzy's ``trapmf`` on a 1-element array (what a naive plant would call per
   membership), and the model's own vectorised path on 0-d arrays.
 
@@ -126,6 +128,11 @@ def main():
         ("model.step, 0-d arrays (vector path)",
          None, lambda _: model.step(u0, np.array(1e5), dt)),
         (f"model.step(float, float, {dt!r})", None, lambda _: model.step(6.0, 1e5, dt)),
+        # a shaft-speed plant (2 rev/s): one compiled step, and the general path of a bound
+        (f"model.step_shaft_speed(float, float, {dt!r})",
+         None, lambda _: model.step_shaft_speed(6.0, 2.0, dt)),
+        (f"model.step_shaft_speed(..., {dt!r}, 'upper_bound')",
+         None, lambda _: model.step_shaft_speed(6.0, 2.0, dt, "upper_bound")),
     ]
     t_step = None
     for name, make, call in rows:

@@ -1162,7 +1162,8 @@ def test_write_fitted_edits_the_numbers_in_place_to_their_standard_errors(tmp_pa
     text = write_fitted(source, tmp_path / "fitted.yaml", fit).read_text()
     lines = text.splitlines()
     # to a hundredth of each standard error, in the file's units; comments kept
-    assert "  coefficient: 0.81235 # [kN/kn^2]" in lines
+    # its unit in brackets follows the fitted exponent (the user's comment said kn^2)
+    assert "  coefficient: 0.81235 # [kN/knots^2.100012]" in lines
     assert "  exponent: 2.100012" in lines
     assert "mass: 1612.35        # [t] rigid body, YAML 1.2 reads this as a number" in lines
     assert "  law: power       # to be fitted" in lines
@@ -1173,6 +1174,13 @@ def test_write_fitted_edits_the_numbers_in_place_to_their_standard_errors(tmp_pa
     # fitted again, the note is replaced, not stacked
     again = write_fitted(tmp_path / "fitted.yaml", tmp_path / "again.yaml", fit).read_text()
     assert again == text
+    # the file's own exponent fitted: the user's unit comment stands as it was
+    square = types.SimpleNamespace(curve=PowerLaw(curve.coefficient * s**0.1000123, 2.0),
+                                   mass=fit.mass, residual=0.02, runs=(None,),
+                                   standard_errors={})
+    kept = write_fitted(source, tmp_path / "square.yaml", square).read_text().splitlines()
+    assert any(line.startswith("  coefficient: ") and line.endswith(" # [kN/kn^2]")
+               for line in kept), kept
     # another law replaces the block (its comments were about the old law)
     poly = types.SimpleNamespace(curve=PolynomialResistance([10.0, 50.0]), mass=fit.mass,
                                  residual=0.02, runs=(None,), standard_errors={})

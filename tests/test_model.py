@@ -21,14 +21,14 @@ from numpy.testing import assert_allclose, assert_array_equal
 from scipy import optimize
 from scipy.integrate import solve_ivp
 
-from fuzzyship import blend
+from fuzzyship import blend, engine
 from fuzzyship.config import load_model
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
 from fuzzyship.errors import DomainError, DomainWarning, ParameterError
 from fuzzyship.membership import Membership
 from fuzzyship.model import LINES, Regime, SurgeModel
 from fuzzyship.propulsion import rpm_to_rev_per_s
-from fuzzyship.uncertainty import Uncertainty
+from fuzzyship.uncertainty import Uncertainty, line_rows
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -1219,3 +1219,53 @@ def test_a_shaft_speed_step_runs_each_line_as_simulate_does():
         ship.step_shaft_speed(0.5, -2.0, 100.0, on_exit="clip")  # silent
     with pytest.raises(DomainError, match="n is in rev/s, not rpm"):
         ship.step_shaft_speed(6.0, 120.0, 1.0)
+
+
+def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit():
+    """model.step_shaft_speed on plain numbers takes one compiled step where one covers
+    dt (engine.one_shaft_step): the same speed, to the bit, as the engine's general path
+    (an array of one) and as simulate; every other case (steps longer than the first
+    trial step, kinks, exits, bounds, bad input) goes the general path, which says why."""
+    ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    prop = ship.propeller
+    lo, hi = ship.speed_range
+    data, index = ship.table.data, ship.table.index
+    row = np.array(line_rows(ship)[0][0])
+    params = np.array(prop.kernel_params)
+    rng = np.random.default_rng(11)
+    taken = handed_on = 0
+    for _ in range(300):
+        u = float(rng.uniform(lo, hi))
+        n = float(rng.uniform(-0.5, 1.0) * prop.max_shaft_speed)
+        dt = float(ship.first_step * 10.0 ** rng.uniform(-3, 0.5))
+        alone = engine.one_shaft_step(data, index, row, params, n, dt, ship.first_step,
+                                      engine.RTOL, ship.atol, u, engine.no_user_force)
+        try:
+            general = ship.step_shaft_speed(np.array([u]), n, dt, on_exit="clip")[0]
+        except ParameterError:
+            continue
+        scalar = ship.step_shaft_speed(u, n, dt, on_exit="clip")
+        assert np.float64(scalar).tobytes() == np.float64(general).tobytes(), (u, n, dt)
+        if alone == alone:
+            taken += 1
+            assert scalar == min(max(alone, lo), hi)
+            assert scalar == ship.simulate(shaft_speed=n, t=[0.0, dt], u0=u).nominal[-1]
+        else:
+            handed_on += 1
+    assert taken > 100 and handed_on > 50, (taken, handed_on)
+    # bounds keep their proved margin: the general path, not the one unproved step
+    for name in ("lower_bound", "upper_bound"):
+        assert ship.step_shaft_speed(6.0, 2.0, 0.5, name) == ship.step_shaft_speed(
+            np.array([6.0]), 2.0, 0.5, name)[0]
+    # bad input is refused by the general path, with its message
+    with pytest.raises(DomainError, match="n is in rev/s, not rpm"):
+        ship.step_shaft_speed(6.0, 120.0, 0.5)
+    with pytest.raises(ParameterError, match="shaft_speed"):
+        ship.step_shaft_speed(6.0, math.nan, 0.5)
+    with pytest.raises(DomainError):
+        ship.step_shaft_speed(hi + 1.0, 1.0, 0.5)
+    with pytest.raises(ParameterError, match="dt"):
+        ship.step_shaft_speed(6.0, 1.0, math.inf)
+    with pytest.raises(ParameterError, match="no propeller"):
+        load_model(Path(__file__).parents[1] / "configs" / "paper_example.yaml").step_shaft_speed(
+            1.0, 1.0, 0.5)

@@ -1401,6 +1401,8 @@ def write_fitted(source, output, fit) -> Path:
     root = _compose(text)
     res_key, res_node = _mapping_get(root, "resistance")
     edits = _value_edits(res_node, law, values)
+    if edits is not None and law == "power":
+        edits += _stale_unit_edits(text, res_node, ell, original.units)
     if edits is not None:
         # the same law: its numbers replaced where they stand, every comment kept, and
         # the note on a line of its own above the section (replacing an earlier note)
@@ -1465,6 +1467,31 @@ def write_fitted(source, output, fit) -> Path:
                                                 "fitted curve and mass; nothing was written")
 
     return _write_checked(output, _apply(text, edits), check)
+
+
+def _stale_unit_edits(text, res_node, exponent: str, units) -> list:
+    """The edit that rewrites the unit in brackets of the power law's coefficient
+    comment (``coefficient: 0.5  # [kN/kn^2]``) for a fitted ``exponent`` (as written)
+    other than the file's, so the comment does not keep the old exponent's unit; none
+    when the exponent is the same or the comment names no unit."""
+    _, exp_node = _mapping_get(res_node, "exponent")
+    _, coef_node = _mapping_get(res_node, "coefficient")
+    try:
+        same = float(exp_node.value) == float(exponent)
+    except (AttributeError, TypeError, ValueError):
+        same = False
+    if same or not isinstance(coef_node, ScalarNode):
+        return []
+    start = coef_node.end_mark.index
+    end = _line_end(text, start)
+    hash_at = text.find("#", start, end)
+    found = re.search(r"\[[^\]\n]*\]", text[hash_at:end]) if hash_at >= 0 else None
+    if found is None:
+        return []
+    speed = units["speed"]
+    speed = f"({speed})" if "/" in speed else speed
+    unit = f"[{units['force']}/{speed}^{exponent}]"
+    return [(hash_at + found.start(), hash_at + found.end(), unit)]
 
 
 def _line_end(text: str, index: int) -> int:

@@ -62,8 +62,9 @@ __all__ = [
     "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
     "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
     "RTOL", "ATOL", "STEP_RATE", "first_trial_step", "MARGIN_SAFETY", "MAX_STEPS",
-    "integrate_batch", "integrate_lockstep", "step_one", "step_many", "step_many_parallel",
-    "PARALLEL_STEP_MIN", "no_user_force", "PROVED_FORCES", "FEEDBACK_PARAMS",
+    "integrate_batch", "integrate_lockstep", "step_one", "one_step", "one_shaft_step",
+    "step_many", "step_many_parallel", "PARALLEL_STEP_MIN", "no_user_force",
+    "PROVED_FORCES", "FEEDBACK_PARAMS",
     "CHATTER_STEPS", "SETTLE_STEPS",
     "outward", "MAX_CUTS", "LAW_SIGNATURE", "PROOF_RETRIES", "compiled_for",
 ]
@@ -2031,21 +2032,45 @@ def one_step(data, index, line, unc, thrust, dt, h0, rtol, atol, u0, user):
     as :func:`step_one` widens it. Kept apart from it, so
     that its callers do not compile the trajectory once more.
     """
+    # a constant programme's value on its one segment is the thrust itself
+    return _one_step(data, index, line, unc, np.int64(FORCE_PROGRAMME), thrust, data, dt,
+                     h0, rtol, atol, u0, user)
+
+
+@numba.njit(cache=True)
+def one_shaft_step(data, index, unc, params, shaft_speed, dt, h0, rtol, atol, u0, user):
+    """The nominal line's speed [m/s] after ``dt`` [s] at a constant ``shaft_speed``
+    [rev/s] of the propeller whose :attr:`~fuzzyship.propulsion.Propeller.kernel_params`
+    are ``params``, when one integration step covers ``dt``, else NaN: :func:`one_step`
+    for the propeller's force, the first step of :func:`_trajectory` under a constant
+    shaft-speed programme to the bit (``tests/test_engine.py``).
+
+    The nominal line only: a bound's margin under a shaft speed is the trajectory's
+    proved one (docs/margin.md), which a single unproved step does not give, so the
+    bounds take the general path (:func:`integrate_batch`).
+    """
+    return _one_step(data, index, np.int64(0), unc, np.int64(FORCE_PROPELLER), shaft_speed,
+                     params, dt, h0, rtol, atol, u0, user)
+
+
+@numba.njit(cache=True, inline="always")
+def _one_step(data, index, line, unc, kind, p, params, dt, h0, rtol, atol, u0, user):
+    """One accepted Dormand-Prince step over ``dt`` under the force ``kind`` with the
+    constant programme value ``p`` and ``params`` (:func:`_rate`), or NaN: the one body
+    of :func:`one_step` and :func:`one_shaft_step`."""
     if not 0.0 < dt <= h0:  # step_one's first step would be shorter than dt
         return np.nan
-    kind = np.int64(FORCE_PROGRAMME)
     shift = unc[U_SHIFT]
     lo = data[0] + shift
     hi = data[1] + shift
     tol = 1e-12 * max(1.0, abs(lo), abs(hi))
     ks = np.empty(7)
     piece = np.int64(0)
-    # a constant programme's value on its one segment is the thrust itself
-    ks[0], piece = _rate(kind, thrust, np.nan, data, user, data, index, line, unc, 0.0,
-                         u0, piece)
+    ks[0], piece = _rate(kind, p, np.nan, params, user, data, index, line, unc, 0.0, u0,
+                         piece)
     for s in range(1, 7):
         v = _stage_speed(u0, dt, ks, s)
-        ks[s], piece = _rate(kind, thrust, np.nan, data, user, data, index, line, unc,
+        ks[s], piece = _rate(kind, p, np.nan, params, user, data, index, line, unc,
                              _C[s] * dt, v, piece)
     u_new = u0 + dt * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                        + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
