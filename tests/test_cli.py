@@ -573,8 +573,8 @@ def test_montecarlo_too_large_for_memory_is_an_input_error(capsys, tmp_path, mon
 def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
     path = CONFIGS / "container_ship_uncertain.yaml"
     model = load_model(path)
-    code, _, err = run(capsys, "montecarlo", path, "-n", "60", "-o", tmp_path / "mc",
-                       "--duration", "100")
+    code, out, err = run(capsys, "montecarlo", path, "-n", "60", "-o", tmp_path / "mc",
+                         "--duration", "100")
     assert code == EXIT_OK, err
     with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
         rows = list(csv.DictReader(fh))
@@ -584,6 +584,11 @@ def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
         values = [float(r[column]) for r in rows]
         assert all(low <= v <= high for v in values), key
         assert len(set(values)) == 60  # one member per scenario
+    # the propeller's intervals change nothing for a net thrust: not drawn, and said so
+    assert model.uncertainty.wake_fraction is not None
+    assert not {k for k in rows[0] if k.startswith(("wake_fraction", "thrust_deduction"))}
+    assert ("note: the wake fraction and thrust deduction intervals act only on a thrust "
+            "from a shaft speed") in out
 
 
 # --- fit (the container-ship records are in tests/test_trials.py) --------------------------

@@ -27,6 +27,7 @@ from scipy.integrate import solve_ivp
 
 import fuzzyship as fs
 from fuzzyship import montecarlo
+from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.errors import DomainError, DomainWarning, ParameterError
 from fuzzyship.montecarlo import MonteCarloResult, draw_scenarios, monte_carlo
@@ -340,6 +341,13 @@ def test_draw_scenarios_inside_the_range_and_the_family(boat):
     assert np.all(again["u0"] == 2.0)
     mc = monte_carlo(family, [0.0, 30.0], **draw_scenarios(family, 50, seed=2))
     assert mc.n == 50
+    # a propeller's intervals are drawn (the stream stays) but left out: a net thrust
+    # is the input, on which they have no effect
+    ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship_uncertain.yaml")
+    assert ship.uncertainty.wake_fraction is not None
+    assert ship.uncertainty.thrust_deduction is not None
+    other = draw_scenarios(ship, 20, seed=1)["params"]
+    assert other and not set(other) & {"wake_fraction", "thrust_deduction"}
     with pytest.raises(ParameterError, match="positive integer"):
         draw_scenarios(family, 0)
 

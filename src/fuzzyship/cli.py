@@ -695,7 +695,7 @@ def _scenarios_exceed_memory(scenarios: int) -> str:
 
 def cmd_montecarlo(args) -> int:
     """``fuzzyship montecarlo``: many members of an uncertain family, with a summary."""
-    from .montecarlo import SCALE_EXTRA, draw_scenarios, monte_carlo
+    from .montecarlo import SCALE_EXTRA, THRUST_ONLY_OMITS, draw_scenarios, monte_carlo
 
     for name, value in (("--scenarios", args.scenarios), ("--chunk-size", args.chunk_size)):
         if value < 1:
@@ -776,6 +776,13 @@ def cmd_montecarlo(args) -> int:
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
           f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
+    idle = [key for key in THRUST_ONLY_OMITS
+            if model.uncertainty is not None and getattr(model.uncertainty, key) is not None]
+    if idle:
+        print(f"note: the {' and '.join(k.replace('_', ' ') for k in idle)} interval"
+              f"{'s act' if len(idle) > 1 else ' acts'} only on a thrust from a shaft speed; "
+              "these scenarios draw the net thrust, so "
+              f"{'they are' if len(idle) > 1 else 'it is'} not drawn")
     # the statistics of the scenarios whose enclosure holds: a bound that left the range
     # is held at its end with the others, a narrow band that bounds nothing
     good = res.ok

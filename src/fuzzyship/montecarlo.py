@@ -68,7 +68,7 @@ from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
 __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS",
-           "CHUNK_SIZE", "RESULT_BYTES"]
+           "CHUNK_SIZE", "RESULT_BYTES", "THRUST_ONLY_OMITS"]
 
 #: How to install what the lazy and distributed paths need.
 SCALE_EXTRA = install_hint("scale")
@@ -888,6 +888,11 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
 # -- drawing scenarios -------------------------------------------------------------------
 
 
+#: The intervals :func:`draw_scenarios` leaves out: with a net thrust as the input
+#: they change nothing (they act on a propeller's thrust from a shaft speed).
+THRUST_ONLY_OMITS = ("wake_fraction", "thrust_deduction")
+
+
 def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
     """Random scenarios for :func:`monte_carlo`, as its keyword arguments.
 
@@ -895,7 +900,11 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
     * ``thrust``: uniform on ``[0, R(0.9 hi)]`` [N], with ``R`` the model's exact
       resistance curve and ``hi`` the top of its speed range: steady speeds up to 90 %
       of the range (or the given value);
-    * ``params``: each interval of ``model.uncertainty`` uniformly (none without one).
+    * ``params``: each interval of ``model.uncertainty`` uniformly (none without one),
+      but for :data:`THRUST_ONLY_OMITS`: the wake fraction and the thrust deduction act
+      only on a propeller's thrust from a shaft speed, and these scenarios' input is the
+      net thrust, so they would have no effect (their draws are still made, so fixing
+      or dropping one interval leaves the others' numbers as they were).
 
     Parameters
     ----------
@@ -930,4 +939,6 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
             iv = getattr(unc, key)
             if iv is not None:
                 params[key] = rng.uniform(iv[0], iv[1], n)
+    for key in THRUST_ONLY_OMITS:
+        params.pop(key, None)
     return {"u0": start, "thrust": force, "params": params}
