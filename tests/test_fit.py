@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import integrate
+from scipy import integrate, stats
 
 import fuzzyship as fs
 from fuzzyship.errors import ConfigError, ParameterError
@@ -662,6 +662,57 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
     with pytest.raises(ParameterError, match=r"noise = 100.0 m/s is not below half the "
                                              r"span of the recorded speeds"):
         fit_trial(runs, noise=100.0)
+
+
+def ar1_runs(seed, correlation, sd):
+    """The boat's runs with AR(1) speed noise of standard deviation ``sd`` [m/s] and
+    lag-1 ``correlation`` per sample (waves, a filtered log), over a white 1e-4 m/s."""
+    rng = np.random.default_rng(100 + seed)
+    runs = []
+    for r in boat_runs(seed=seed):
+        e = np.empty(r.time.size)
+        e[0] = rng.normal(0.0, sd)
+        kick = rng.normal(0.0, sd * math.sqrt(1.0 - correlation**2), r.time.size)
+        for i in range(1, e.size):
+            e[i] = correlation * e[i - 1] + kick[i]
+        runs.append(TrialRun(r.time, r.speed + e, thrust=r.thrust, name=r.name))
+    return runs
+
+
+def test_correlated_noise_widens_the_intervals_until_they_cover(monkeypatch):
+    # a new user's review: AR(1) waves (coefficient 0.97 per sample) put the truth outside
+    # the 95 % intervals; measured here, 17 of 20 fits missed the coefficient before the
+    # intervals took the residuals' correlation into account
+    import test_fit as this
+
+    monkeypatch.setattr(this, "NOISE", 1e-4)
+    truth = {"coefficient": BOAT.coefficient, "exponent": BOAT.exponent, "mass": BOAT_MASS}
+    misses = dict.fromkeys(truth, 0)
+    for seed in range(10):
+        fit = fit_trial(ar1_runs(seed, 0.97, 0.02), u0="fit", noise=0.02)
+        n = sum(r.time.size for r in fit.runs)
+        rho = fit.noise_correlation
+        assert 0.8 < rho < 0.99, rho
+        assert fit.effective_samples == pytest.approx(n * (1 - rho) / (1 + rho), rel=1e-12)
+        assert "the residuals are correlated (lag-1 autocorrelation" in fit.message
+        for name, value in truth.items():
+            low, high = fit.confidence_intervals[name]
+            misses[name] += not low <= value <= high
+    # at 95 %, 4 misses in 10 has a chance of 1e-3; the uncorrected intervals missed 8
+    assert max(misses.values()) <= 3, misses
+    # at 0.99 the samples may be worth fewer independent ones than the free parameters:
+    # the t-quantile of one degree of freedom then, and the message says why
+    few = fit_trial(ar1_runs(0, 0.99, 0.02), u0="fit", noise=0.02)
+    assert few.effective_samples < len(few.parameter_names)
+    low, high = few.confidence_intervals["mass"]
+    t1 = stats.t.ppf(0.975, 1.0)
+    assert high - low == pytest.approx(2.0 * t1 * few.standard_errors["mass"], rel=1e-12)
+    assert low <= BOAT_MASS <= high
+    assert "the t-quantile of one degree of freedom (12.7)" in few.message
+    # white noise: no correlation to speak of, and the intervals of independent noise
+    white = fit_trial(boat_runs(), u0="fit")
+    assert white.noise_correlation < 0.1
+    assert "correlated" not in white.message
 
 
 def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container, container_runs):

@@ -190,8 +190,12 @@ def test_fit_command_writes_a_config_that_matches_the_fit(cli_run, fit):
     for comment in ("# Son & Nomoto container ship (L = 175 m)", "# [kg] rigid-body mass",
                     "# [kg] surge added mass", "# K_T(J) = 0.527 - 0.455 J",
                     "# [m/s] largest speed band a rule may carry",
-                    "# [N s^2/m^2] = 0.5 rho L^2 |X'uu|"):
+                    " = 0.5 rho L^2 |X'uu|"):
         assert comment in text
+    # the coefficient's unit follows the fitted exponent, as written (it was N s^2/m^2)
+    exponent = next(line.split(":")[1].split("#")[0].strip() for line in text.splitlines()
+                    if line.strip().startswith("exponent:"))
+    assert f"# [N/(m/s)^{exponent}] = 0.5 rho L^2 |X'uu|" in text
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and figure.stat().st_size > 10_000
 
 

@@ -56,6 +56,8 @@ __all__ = [
     "MAX_RELATIVE_ERROR",
     "MAX_NOISE_RATIO",
     "NOISE_FLOOR",
+    "MAX_CORRELATION",
+    "CORRELATION_NOTE",
     "parameter_in_units",
     "sample_noise",
     "TrialRun",
@@ -364,6 +366,15 @@ class TrialFit:
     misfit : bool
         Whether the RMS residual is more than :data:`MAX_NOISE_RATIO` times
         :attr:`noise` (then not a success).
+    noise_correlation : float
+        The residuals' lag-1 autocorrelation ``rho`` [-], pooled over the runs,
+        corrected for its bias and clipped to ``[0, 0.999]``: about 0 for white noise,
+        near 1 for waves or a filtered log.
+    effective_samples : float
+        The fitted samples' worth in independent ones, ``N_eff = N (1 - rho)/(1 + rho)``:
+        the covariance is ``(1 + rho)/(1 - rho)`` times the independent-noise one, and
+        the intervals' t-quantile has ``N_eff`` less the free parameters as its degrees
+        of freedom, at least one (docs/fit.md, "Correlated noise").
     nfev : int
         Simulations of all runs the optimiser needed.
     runs : tuple of TrialRun
@@ -392,6 +403,8 @@ class TrialFit:
     noise: float = math.nan
     noise_given: bool = False
     misfit: bool = False
+    noise_correlation: float = 0.0
+    effective_samples: float = math.nan
 
     def simulate(self, times=None) -> tuple[np.ndarray, ...]:
         """The fitted model's speed [m/s] on every run, for plotting against the data.
@@ -942,9 +955,14 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     The input is joined linearly between samples (a first-order hold): a recorded
     thrust or shaft speed is a sampled continuous signal, and a linear join keeps the
     right-hand side continuous, which an adaptive integrator needs for its accuracy.
-    The covariance is ``s^2 (J^T J)^-1`` with ``s^2 = SSR / (N - p)``, mapped to the
-    SI parameters by the chain rule; the intervals are ``value ± t_{N-p} se``, the
-    linearised asymptotic intervals of non-linear least squares (docs/fit.md).
+    The covariance is ``k s^2 (J^T J)^-1`` with ``s^2 = SSR / (N - p)``, mapped to the
+    SI parameters by the chain rule; the intervals are ``value ± t_{N/k - p} se`` (at
+    least one degree of freedom), the linearised asymptotic intervals of non-linear
+    least squares (docs/fit.md). ``k = (1 + rho)/(1 - rho)``, with ``rho`` the
+    residuals' lag-1 autocorrelation (0 and below give 1), is the variance inflation
+    of AR(1) noise on slowly varying sensitivities: with waves or a filtered log the
+    samples are not independent, and the intervals of independent noise missed the
+    truth in 16 to 17 of 20 fits (docs/fit.md).
 
     Examples
     --------
@@ -1055,6 +1073,14 @@ MAX_NOISE_RATIO = 5.0
 #: differences (1e-13 m/s), below the fit's own integration error.
 NOISE_FLOOR = 1e-6
 
+#: The largest lag-1 autocorrelation of the residuals taken as it is: 0.999 already
+#: counts 2,000 samples as one.
+MAX_CORRELATION = 0.999
+
+#: The variance inflation ``(1 + rho)/(1 - rho)`` from which :attr:`TrialFit.message`
+#: notes the residuals' correlation (2: ``rho`` of 1/3, standard errors 1.4 times wider).
+CORRELATION_NOTE = 2.0
+
 
 def parameter_in_units(fit, name: str, speed: float = 1.0, force: float = 1.0,
                        mass: float = 1.0) -> tuple[float, float]:
@@ -1148,8 +1174,16 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     tol = sv[0] * 10.0 * _RTOL if sv.size else 0.0
     full_rank = bool(sv.size == n_par and np.all(sv > tol))
     names, values, g = problem.natural(x)
+    # correlated noise (waves, a filtered log) carries fewer independent samples than
+    # it has: the covariance is scaled by the AR(1) variance inflation (docs/fit.md)
+    sizes = [r.time.size - first for r, first in zip(problem.runs, problem.first, strict=True)]
+    correlation = _residual_correlation(res, sizes)
+    inflation = (1.0 + correlation) / (1.0 - correlation)
+    effective = n_res / inflation
+    # the t-quantile's degrees of freedom: of the effective samples, at least one
+    dof_eff = max(effective - n_par, 1.0)
     if full_rank:
-        cov_x = s2 * (vt.T / sv**2) @ vt
+        cov_x = s2 * inflation * (vt.T / sv**2) @ vt
         cov = g @ cov_x @ g.T
         se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     else:
@@ -1159,8 +1193,17 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         # name the parameters that move together in the unidentified direction
         unidentified = [names[j] for j in np.flatnonzero(np.abs(weak) > 0.1)]
     cov.flags.writeable = False
-    q = float(stats.t.ppf(0.5 + confidence / 2.0, dof))
+    q = float(stats.t.ppf(0.5 + confidence / 2.0, dof_eff))
     message = str(sol.message).rstrip(".")
+    if inflation >= CORRELATION_NOTE:
+        message += (f"; the residuals are correlated (lag-1 autocorrelation {correlation:.3g}), "
+                    f"so the {n_res} samples count as {effective:.3g} independent ones: the "
+                    f"standard errors are widened {math.sqrt(inflation):.3g} times"
+                    + ("" if effective > n_par + 1.0 else
+                       f", and the intervals take the t-quantile of one degree of freedom "
+                       f"({q:.3g}), as {n_par} free parameters leave no more: record longer "
+                       "runs, each several times the noise's correlation time, or more of "
+                       "them"))
     if not full_rank:
         message += (f"; the Jacobian is rank-deficient: the data do not identify "
                     f"{join(unidentified)} (standard errors are inf)")
@@ -1216,8 +1259,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         # the acceptance rests on the user's word: say against what, beside the samples'
         message += (f"; the RMS residual {rms:.3g} m/s is accepted against the noise given "
                     f"({noise:.2g} m/s), {rms / shown:.3g} times the noise the samples show "
-                    f"({shown:.2g} m/s, from their second differences); the intervals "
-                    "assume independent noise, and correlated noise makes them too narrow")
+                    f"({shown:.2g} m/s, from their second differences)")
     return TrialFit(
         curve=problem.curve(x),
         mass=float(problem.mass(x)),
@@ -1242,4 +1284,27 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         noise=float(noise),
         noise_given=given_noise is not None,
         misfit=bool(misfit),
+        noise_correlation=float(correlation),
+        effective_samples=float(effective),
     )
+
+
+def _residual_correlation(res, sizes) -> float:
+    """The residuals' lag-1 autocorrelation [-], pooled over the runs (each run's
+    samples in time order, ``sizes`` of them), corrected for its bias and clipped to
+    ``[0, MAX_CORRELATION]``: a negative one (noise that alternates) narrows no
+    interval here."""
+    num = den = 0.0
+    row = 0
+    for n in sizes:
+        chunk = res[row:row + n]
+        row += n
+        num += float(chunk[1:] @ chunk[:-1])
+        den += float(chunk @ chunk)
+    if not den > 0.0:
+        return 0.0
+    rho = num / den
+    # the sample autocorrelation of a run of n is biased low by about (1 + 3 rho)/n
+    # (Kendall's correction; docs/fit.md): pooled, by the runs' count over the samples
+    rho += len(sizes) * (1.0 + 3.0 * rho) / max(sum(sizes), 1)
+    return min(max(rho, 0.0), MAX_CORRELATION)
