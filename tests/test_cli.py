@@ -1137,6 +1137,23 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
                      r"under units: \{mass: tonnes\}\?", err), err
     _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
     assert "note:" not in err
+    # tonnes written as kg on a full-size ship: its time constant (99 s) becomes 0.1 s,
+    # inside the span, but its drag at the top speed 8.7 times its weight
+    text = (CONFIGS / "container_ship.yaml").read_text()
+    assert "mass: 21753716.0" in text
+    slip = tmp_path / "slip.yaml"
+    slip.write_text(text.replace("mass: 21753716.0", "mass: 21753.716").replace(
+        "added_mass: 653697.0", "added_mass: 653.697"))
+    code, _, err = run(capsys, "check", slip)
+    assert code == EXIT_OK
+    assert "time constant" not in err
+    assert re.search(r"note: the resistance at the top speed, 1\.917e\+06 N, is 8\.\d+ times "
+                     r"the weight m g \(2\.197e\+05 N\); no hull's drag comes near its weight "
+                     r".*is a mass in tonnes given as kg, or a force in kN as N\?", err), err
+    # the shipped configs, the paper's toy example among them (1.6 weights), say nothing
+    for name in ("container_ship", "cybership2", "paper_example", "holtrop_example"):
+        _, _, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
+        assert "note:" not in err, (name, err)
 
 
 def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path):

@@ -205,6 +205,10 @@ def _operating_speeds(model):
 #: about the mass's unit: a VLCC's is about 600 s, a model boat's a few seconds.
 _TIME_CONSTANTS = (0.01, 36_000.0)
 
+#: Resistance at the top speed, in weights ``m g``, beyond which ``check`` asks about the
+#: units: planing hulls at full speed reach about 0.2, the paper's toy example 1.6.
+_DRAG_TO_WEIGHT = 2.0
+
 
 def cmd_check(args) -> int:
     """``fuzzyship check``: validate a config and print its law, rules and bands."""
@@ -237,6 +241,18 @@ def cmd_check(args) -> int:
             print(f"note: the time constant m/R'(u) at the top speed is {tau:.3g} s "
                   f"({tau / 3600:.3g} h), outside the {_TIME_CONSTANTS[0]:g}-"
                   f"{_TIME_CONSTANTS[1]:g} s of ships and models: {slip}", file=sys.stderr)
+    # a tonnes-for-kg slip on a full-size ship keeps its time constant within that
+    # span (the container ship's 99 s becomes 0.1 s), but not its drag below its weight
+    from .hull import GRAVITY
+
+    weight = model.total_mass * GRAVITY
+    drag = float(model.curve(hi)) if hi > 0 else 0.0
+    if drag > _DRAG_TO_WEIGHT * weight:
+        print(f"note: the resistance at the top speed, {units.value('force', drag, '.4g')}, "
+              f"is {drag / weight:.3g} times the weight m g "
+              f"({units.value('force', weight, '.4g')}); no hull's drag comes near its "
+              "weight (planing hulls reach about a fifth): is a mass in tonnes given as kg, "
+              "or a force in kN as N?", file=sys.stderr)
     for line in _law_lines(model.curve, units):
         print(line)
     # R(u) at a few speeds, in both units: a coefficient converted by hand shows here
