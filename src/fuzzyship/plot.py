@@ -1183,8 +1183,10 @@ def plot_tuning(report, ax=None, *, num: int = 801):
         From :func:`fuzzyship.tune.tune`.
     ax : None, Axes or pair of Axes
         Two Axes: memberships on the first, the error ``R_nom(u) - R(u)`` [N] on the
-        second. One Axes: the error goes on a twin y-axis. None: the current pyplot
-        figure gets two stacked panels.
+        second. One Axes: the error goes on a twin y-axis, whose label sits right of
+        the Axes (a figure without a layout engine clips it: make it with
+        ``layout="constrained"`` or save it with ``bbox_inches="tight"``). None: the
+        current pyplot figure gets two stacked panels.
     num : int
         Samples over the speed range.
 
