@@ -371,7 +371,8 @@ class TrialFit:
         corrected for its bias and clipped to ``[0, 0.999]``: about 0 for white noise,
         near 1 for waves or a filtered log.
     effective_samples : float
-        The fitted samples' worth in independent ones, ``N_eff = N (1 - rho)/(1 + rho)``:
+        The fitted samples' worth in independent ones [-],
+        ``N_eff = N (1 - rho)/(1 + rho)``:
         the covariance is ``(1 + rho)/(1 - rho)`` times the independent-noise one, and
         the intervals' t-quantile has ``N_eff`` less the free parameters as its degrees
         of freedom, at least one (docs/fit.md, "Correlated noise").
