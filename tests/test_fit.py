@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import integrate, stats
+from scipy import integrate
 
 import fuzzyship as fs
 from fuzzyship.errors import ConfigError, ParameterError
@@ -664,9 +664,10 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
         fit_trial(runs, noise=100.0)
 
 
-def ar1_runs(seed, correlation, sd):
+def ar1_runs(seed, correlation, sd, white=0.0):
     """The boat's runs with AR(1) speed noise of standard deviation ``sd`` [m/s] and
-    lag-1 ``correlation`` per sample (waves, a filtered log), over a white 1e-4 m/s."""
+    lag-1 ``correlation`` per sample (waves, a filtered log), plus white noise of
+    ``white`` [m/s], over the runs' own white 1e-4 m/s."""
     rng = np.random.default_rng(100 + seed)
     runs = []
     for r in boat_runs(seed=seed):
@@ -675,44 +676,63 @@ def ar1_runs(seed, correlation, sd):
         kick = rng.normal(0.0, sd * math.sqrt(1.0 - correlation**2), r.time.size)
         for i in range(1, e.size):
             e[i] = correlation * e[i - 1] + kick[i]
+        e += rng.normal(0.0, white, e.size) if white else 0.0
         runs.append(TrialRun(r.time, r.speed + e, thrust=r.thrust, name=r.name))
     return runs
 
 
+TRUTH = {"coefficient": BOAT.coefficient, "exponent": BOAT.exponent, "mass": BOAT_MASS}
+
+
+def coverage_and_calibration(fits):
+    """Misses of the truth by each 95 % interval, and each parameter's spread over the
+    fits against its median standard error (1 when the errors are right)."""
+    misses = {name: sum(not f.confidence_intervals[name][0] <= value
+                        <= f.confidence_intervals[name][1] for f in fits)
+              for name, value in TRUTH.items()}
+    spread = {name: float(np.std([f.parameters[name] for f in fits])
+                          / np.median([f.standard_errors[name] for f in fits]))
+              for name in TRUTH}
+    return misses, spread
+
+
 def test_correlated_noise_widens_the_intervals_until_they_cover(monkeypatch):
     # a new user's review: AR(1) waves (coefficient 0.97 per sample) put the truth outside
-    # the 95 % intervals; measured here, 17 of 20 fits missed the coefficient before the
+    # the 95 % intervals; measured, 17 of 20 fits missed the coefficient before the
     # intervals took the residuals' correlation into account
     import test_fit as this
 
     monkeypatch.setattr(this, "NOISE", 1e-4)
-    truth = {"coefficient": BOAT.coefficient, "exponent": BOAT.exponent, "mass": BOAT_MASS}
-    misses = dict.fromkeys(truth, 0)
-    for seed in range(10):
-        fit = fit_trial(ar1_runs(seed, 0.97, 0.02), u0="fit", noise=0.02)
-        n = sum(r.time.size for r in fit.runs)
-        rho = fit.noise_correlation
-        assert 0.8 < rho < 0.99, rho
-        assert fit.effective_samples == pytest.approx(n * (1 - rho) / (1 + rho), rel=1e-12)
-        assert "the residuals are correlated (lag-1 autocorrelation" in fit.message
-        for name, value in truth.items():
-            low, high = fit.confidence_intervals[name]
-            misses[name] += not low <= value <= high
-    # at 95 %, 4 misses in 10 has a chance of 1e-3; the uncorrected intervals missed 8
+    fits = [fit_trial(ar1_runs(seed, 0.97, 0.02), u0="fit", noise=0.02) for seed in range(12)]
+    misses, spread = coverage_and_calibration(fits)
+    # at 95 %, 4 misses in 12 has a chance of 2e-3; the uncorrected intervals missed 10
     assert max(misses.values()) <= 3, misses
-    # at 0.99 the samples may be worth fewer independent ones than the free parameters:
-    # the t-quantile of one degree of freedom then, and the message says why
-    few = fit_trial(ar1_runs(0, 0.99, 0.02), u0="fit", noise=0.02)
-    assert few.effective_samples < len(few.parameter_names)
-    low, high = few.confidence_intervals["mass"]
-    t1 = stats.t.ppf(0.975, 1.0)
-    assert high - low == pytest.approx(2.0 * t1 * few.standard_errors["mass"], rel=1e-12)
-    assert low <= BOAT_MASS <= high
-    assert "the t-quantile of one degree of freedom (12.7)" in few.message
-    # white noise: no correlation to speak of, and the intervals of independent noise
+    # and not by being far too wide: the errors match the estimates' own spread
+    for name in ("coefficient", "exponent"):
+        assert 0.6 < spread[name] < 1.6, spread
+    for fit in fits:
+        n = sum(r.time.size for r in fit.runs)
+        assert 1.0 <= n / fit.effective_samples <= n
+        assert 0.8 < fit.noise_correlation < 0.99, fit.noise_correlation
+        assert "the residuals are correlated (lag-1 autocorrelation" in fit.message
+    # white noise of 0.02 m/s: the intervals of independent noise, within a few percent
     white = fit_trial(boat_runs(), u0="fit")
-    assert white.noise_correlation < 0.1
+    n = sum(r.time.size for r in white.runs)
+    assert white.noise_order == 0 and white.effective_samples >= 0.9 * n
     assert "correlated" not in white.message
+
+
+@pytest.mark.xfail(strict=True, reason="white noise over a slow AR(1) part hides the slow "
+                   "part from the residuals' correlation: the intervals stay too narrow "
+                   "(docs/fit.md, 'Correlated noise')")
+def test_white_noise_over_a_slow_correlated_part_is_covered(monkeypatch):
+    import test_fit as this
+
+    monkeypatch.setattr(this, "NOISE", 1e-4)
+    fits = [fit_trial(ar1_runs(seed, 0.97, 0.01, white=0.02), u0="fit", noise=0.022)
+            for seed in range(10)]
+    misses, _ = coverage_and_calibration(fits)
+    assert max(misses.values()) <= 2, misses
 
 
 def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container, container_runs):

@@ -56,6 +56,7 @@ __all__ = [
     "MAX_RELATIVE_ERROR",
     "MAX_NOISE_RATIO",
     "NOISE_FLOOR",
+    "MAX_NOISE_ORDER",
     "MAX_CORRELATION",
     "CORRELATION_NOTE",
     "parameter_in_units",
@@ -334,7 +335,8 @@ class TrialFit:
         Level [-] of the intervals (0.95 by default).
     covariance : numpy.ndarray
         Covariance of the free parameters, in the order of :attr:`parameter_names`,
-        ``s^2 (J^T J)^-1`` mapped to SI parameters (read-only); entry ``(i, j)`` is in
+        ``k s^2 (J^T J)^-1`` mapped to SI parameters (read-only; ``k`` as for
+        :attr:`effective_samples`, 1 for white noise); entry ``(i, j)`` is in
         [unit_i unit_j], the product of the two parameters' SI units.
     parameter_names : tuple of str
     residual : float
@@ -367,15 +369,15 @@ class TrialFit:
         Whether the RMS residual is more than :data:`MAX_NOISE_RATIO` times
         :attr:`noise` (then not a success).
     noise_correlation : float
-        The residuals' lag-1 autocorrelation ``rho`` [-], pooled over the runs,
-        corrected for its bias and clipped to ``[0, 0.999]``: about 0 for white noise,
-        near 1 for waves or a filtered log.
+        The residuals' lag-1 autocorrelation [-], pooled over the runs: about 0 for
+        white noise, near 1 for waves or a filtered log.
     effective_samples : float
-        The fitted samples' worth in independent ones [-],
-        ``N_eff = N (1 - rho)/(1 + rho)``:
-        the covariance is ``(1 + rho)/(1 - rho)`` times the independent-noise one, and
-        the intervals' t-quantile has ``N_eff`` less the free parameters as its degrees
-        of freedom, at least one (docs/fit.md, "Correlated noise").
+        The fitted samples' worth in independent ones [-], ``N_eff = N / k``, with
+        ``k >= 1`` the residuals' long-run variance over their variance, from an
+        autoregressive model of them: the covariance is ``k`` times the
+        independent-noise one (docs/fit.md, "Correlated noise").
+    noise_order : int
+        The order of that autoregressive model (0: white).
     nfev : int
         Simulations of all runs the optimiser needed.
     runs : tuple of TrialRun
@@ -406,6 +408,7 @@ class TrialFit:
     misfit: bool = False
     noise_correlation: float = 0.0
     effective_samples: float = math.nan
+    noise_order: int = 0
 
     def simulate(self, times=None) -> tuple[np.ndarray, ...]:
         """The fitted model's speed [m/s] on every run, for plotting against the data.
@@ -957,13 +960,12 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     thrust or shaft speed is a sampled continuous signal, and a linear join keeps the
     right-hand side continuous, which an adaptive integrator needs for its accuracy.
     The covariance is ``k s^2 (J^T J)^-1`` with ``s^2 = SSR / (N - p)``, mapped to the
-    SI parameters by the chain rule; the intervals are ``value ± t_{N/k - p} se`` (at
-    least one degree of freedom), the linearised asymptotic intervals of non-linear
-    least squares (docs/fit.md). ``k = (1 + rho)/(1 - rho)``, with ``rho`` the
-    residuals' lag-1 autocorrelation (0 and below give 1), is the variance inflation
-    of AR(1) noise on slowly varying sensitivities: with waves or a filtered log the
-    samples are not independent, and the intervals of independent noise missed the
-    truth in 16 to 17 of 20 fits (docs/fit.md).
+    SI parameters by the chain rule; the intervals are ``value ± t_{N-p} se``, the
+    linearised asymptotic intervals of non-linear least squares (docs/fit.md). ``k >=
+    1`` is the residuals' long-run variance over their variance, from an
+    autoregressive model fitted to them (Burg's method, its order by AIC): with waves
+    or a filtered log the samples are not independent, and the intervals of
+    independent noise missed the truth in 16 to 17 of 20 fits (docs/fit.md).
 
     Examples
     --------
@@ -1074,12 +1076,16 @@ MAX_NOISE_RATIO = 5.0
 #: differences (1e-13 m/s), below the fit's own integration error.
 NOISE_FLOOR = 1e-6
 
-#: The largest lag-1 autocorrelation of the residuals taken as it is: 0.999 already
+#: The highest order of the autoregressive model of the residuals (their long-run
+#: variance, for correlated noise): 40 samples of memory, beside the runs' own quarter.
+MAX_NOISE_ORDER = 40
+
+#: The largest lag-1 autocorrelation the AR(1) inflation takes as it is: 0.999 already
 #: counts 2,000 samples as one.
 MAX_CORRELATION = 0.999
 
-#: The variance inflation ``(1 + rho)/(1 - rho)`` from which :attr:`TrialFit.message`
-#: notes the residuals' correlation (2: ``rho`` of 1/3, standard errors 1.4 times wider).
+#: The variance inflation ``k`` from which :attr:`TrialFit.message` notes the
+#: residuals' correlation (2: standard errors 1.4 times wider).
 CORRELATION_NOTE = 2.0
 
 
@@ -1176,15 +1182,13 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     full_rank = bool(sv.size == n_par and np.all(sv > tol))
     names, values, g = problem.natural(x)
     # correlated noise (waves, a filtered log) carries fewer independent samples than
-    # it has: the covariance is scaled by the AR(1) variance inflation (docs/fit.md)
+    # it has: the covariance is scaled by its long-run variance inflation (docs/fit.md)
     sizes = [r.time.size - first for r, first in zip(problem.runs, problem.first, strict=True)]
-    correlation = _residual_correlation(res, sizes)
-    inflation = (1.0 + correlation) / (1.0 - correlation)
+    inflation, noise_order, correlation = _noise_inflation(res, sizes)
     effective = n_res / inflation
-    # the t-quantile's degrees of freedom: of the effective samples, at least one
-    dof_eff = max(effective - n_par, 1.0)
     if full_rank:
-        cov_x = s2 * inflation * (vt.T / sv**2) @ vt
+        independent = s2 * (vt.T / sv**2) @ vt
+        cov_x = inflation * independent
         cov = g @ cov_x @ g.T
         se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     else:
@@ -1194,17 +1198,14 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         # name the parameters that move together in the unidentified direction
         unidentified = [names[j] for j in np.flatnonzero(np.abs(weak) > 0.1)]
     cov.flags.writeable = False
-    q = float(stats.t.ppf(0.5 + confidence / 2.0, dof_eff))
+    q = float(stats.t.ppf(0.5 + confidence / 2.0, dof))
     message = str(sol.message).rstrip(".")
     if inflation >= CORRELATION_NOTE:
-        message += (f"; the residuals are correlated (lag-1 autocorrelation {correlation:.3g}), "
-                    f"so the {n_res} samples count as {effective:.3g} independent ones: the "
-                    f"standard errors are widened {math.sqrt(inflation):.3g} times"
-                    + ("" if effective > n_par + 1.0 else
-                       f", and the intervals take the t-quantile of one degree of freedom "
-                       f"({q:.3g}), as {n_par} free parameters leave no more: record longer "
-                       "runs, each several times the noise's correlation time, or more of "
-                       "them"))
+        message += (f"; the residuals are correlated (lag-1 autocorrelation {correlation:.3g}, "
+                    f"an AR({noise_order}) noise), so the {n_res} samples count as "
+                    f"{effective:.3g} independent ones: the standard errors are widened "
+                    f"{math.sqrt(inflation):.3g} times (correlated noise, or a model that "
+                    "does not follow the data)")
     if not full_rank:
         message += (f"; the Jacobian is rank-deficient: the data do not identify "
                     f"{join(unidentified)} (standard errors are inf)")
@@ -1221,7 +1222,10 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     if problem.stiff_points:
         message += (f"; {problem.stiff_points} trial point(s) made a run's ODE too stiff to "
                     "follow and counted as misfits (check the mass's units, or the data)")
-    loose = _poorly_determined(problem, x, cov_x) if full_rank else []
+    # what the data determine is judged on the errors of independent noise: the
+    # inflation is a cautious estimate (wide for smooth noise) that would refuse fits
+    # whose estimates are good (8 s waves: within 2 %, refused at 55 %)
+    loose = _poorly_determined(problem, x, independent) if full_rank else []
     if loose:
         message += (f"; the data do not determine {join(loose, 'and', quote=False)} "
                     f"(standard errors above {MAX_RELATIVE_ERROR:.0%} of the value): runs "
@@ -1287,25 +1291,63 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         misfit=bool(misfit),
         noise_correlation=float(correlation),
         effective_samples=float(effective),
+        noise_order=int(noise_order),
     )
 
 
-def _residual_correlation(res, sizes) -> float:
-    """The residuals' lag-1 autocorrelation [-], pooled over the runs (each run's
-    samples in time order, ``sizes`` of them), corrected for its bias and clipped to
-    ``[0, MAX_CORRELATION]``: a negative one (noise that alternates) narrows no
-    interval here."""
-    num = den = 0.0
+def _noise_inflation(res, sizes) -> tuple[float, int, float]:
+    """``(k, order, rho1)``: the variance inflation of the residuals' long-run variance
+    over their variance, ``k = S(0) / gamma_0`` (``S(0)`` their spectral density at
+    zero frequency, in the units where white noise has ``k = 1``), from an
+    autoregressive model fitted by Burg's method to every run at once (each run's
+    samples in time order, ``sizes`` of them), its order the one of least AIC up to
+    :data:`MAX_NOISE_ORDER` (and a quarter of the shortest run); ``k`` is kept within
+    ``[1, N]``. ``rho1`` is the lag-1 autocorrelation (docs/fit.md, "Correlated
+    noise")."""
+    runs = []
     row = 0
     for n in sizes:
-        chunk = res[row:row + n]
+        runs.append(np.array(res[row:row + n], dtype=float))
         row += n
-        num += float(chunk[1:] @ chunk[:-1])
-        den += float(chunk @ chunk)
-    if not den > 0.0:
-        return 0.0
-    rho = num / den
-    # the sample autocorrelation of a run of n is biased low by about (1 + 3 rho)/n
-    # (Kendall's correction; docs/fit.md): pooled, by the runs' count over the samples
-    rho += len(sizes) * (1.0 + 3.0 * rho) / max(sum(sizes), 1)
-    return min(max(rho, 0.0), MAX_CORRELATION)
+    total = sum(sizes)
+    gamma0 = sum(float(r @ r) for r in runs) / total
+    if not gamma0 > 0.0 or total < 2:
+        return 1.0, 0, 0.0
+    rho1 = sum(float(r[1:] @ r[:-1]) for r in runs) / (gamma0 * total)
+    top = min(MAX_NOISE_ORDER, min(sizes) // 4)
+    forward = [r.copy() for r in runs]
+    backward = [r.copy() for r in runs]
+    coefs = np.zeros(0)
+    power = gamma0  # the innovations' variance of the order reached
+    best = (total * math.log(power), 0, coefs, power)
+    for m in range(1, top + 1):
+        num = den = 0.0
+        for f, b in zip(forward, backward, strict=True):
+            num += float(f[m:] @ b[m - 1:-1])
+            den += float(f[m:] @ f[m:] + b[m - 1:-1] @ b[m - 1:-1])
+        if not den > 0.0:
+            break
+        k = 2.0 * num / den  # the reflection coefficient, |k| <= 1
+        if not abs(k) < 1.0:
+            break
+        coefs = np.concatenate([coefs - k * coefs[::-1], [k]])
+        for i, (f, b) in enumerate(zip(forward, backward, strict=True)):
+            new_f = f.copy()
+            new_f[m:] = f[m:] - k * b[m - 1:-1]
+            new_b = b.copy()
+            new_b[m:] = b[m - 1:-1] - k * f[m:]
+            forward[i], backward[i] = new_f, new_b
+        power *= 1.0 - k * k
+        aic = total * math.log(power) + 2.0 * m
+        if aic < best[0]:
+            best = (aic, m, coefs.copy(), power)
+    _, order, best_coefs, best_power = best
+    gain = 1.0 - float(best_coefs.sum())
+    k = best_power / (gamma0 * gain * gain) if gain > 0.0 else math.inf
+    # the AR(1) inflation of the lag-1 autocorrelation, Kendall-corrected for its bias
+    # (low by about (1 + 3 rho)/n on a run of n): the residuals of a fit lose some of
+    # their slow noise to the parameters, and the model above then comes out short
+    rho = min(rho1 + len(sizes) * (1.0 + 3.0 * rho1) / total, MAX_CORRELATION)
+    if rho > 0.0:
+        k = max(k, (1.0 + rho) / (1.0 - rho))
+    return min(max(k, 1.0), float(total)), order, float(rho1)
