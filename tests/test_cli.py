@@ -588,7 +588,8 @@ def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
     assert model.uncertainty.wake_fraction is not None
     assert not {k for k in rows[0] if k.startswith(("wake_fraction", "thrust_deduction"))}
     assert ("note: the wake fraction and thrust deduction intervals act only on a thrust "
-            "from a shaft speed") in out
+            "from a shaft speed; the input here is the net thrust, so they are not "
+            "sampled") in out
 
 
 # --- fit (the container-ship records are in tests/test_trials.py) --------------------------

@@ -1174,6 +1174,18 @@ def test_write_fitted_edits_the_numbers_in_place_to_their_standard_errors(tmp_pa
     # fitted again, the note is replaced, not stacked
     again = write_fitted(tmp_path / "fitted.yaml", tmp_path / "again.yaml", fit).read_text()
     assert again == text
+    # only a bracket that reads as the law's unit is rewritten (a hostile review: a
+    # citation in brackets was taken for it)
+    cited = write_text(tmp_path, KNOTS_TONNES_FILE.replace(
+        "coefficient: 0.5 # [kN/kn^2]", "coefficient: 0.5 # Holtrop [3], unit [kN/kn^2]"),
+        "cited.yaml")
+    lines = write_fitted(cited, tmp_path / "cited_fit.yaml", fit).read_text().splitlines()
+    assert "  coefficient: 0.81235 # Holtrop [3], unit [kN/knots^2.100012]" in lines
+    for comment in ("# [TODO check]", "# R in [kN]"):
+        other = write_text(tmp_path, KNOTS_TONNES_FILE.replace("# [kN/kn^2]", comment),
+                           "other.yaml")
+        lines = write_fitted(other, tmp_path / "other_fit.yaml", fit).read_text().splitlines()
+        assert f"  coefficient: 0.81235 {comment}" in lines, comment
     # the file's own exponent fitted: the user's unit comment stands as it was
     square = types.SimpleNamespace(curve=PowerLaw(curve.coefficient * s**0.1000123, 2.0),
                                    mass=fit.mass, residual=0.02, runs=(None,),
@@ -1186,6 +1198,24 @@ def test_write_fitted_edits_the_numbers_in_place_to_their_standard_errors(tmp_pa
                                  residual=0.02, runs=(None,), standard_errors={})
     text = write_fitted(source, tmp_path / "poly.yaml", poly).read_text()
     assert "law: polynomial  # fitted by fuzzyship fit" in text and "to be fitted" not in text
+
+
+def test_a_flow_style_resistance_is_refitted(tmp_path):
+    # a hostile review: a flow mapping written by one fit (a law it changed) could not be
+    # fitted again: the note's edit overlapped the numbers' and the file was refused
+    flow = KNOTS_TONNES_FILE.replace(
+        "resistance:\n  law: power       # to be fitted\n  coefficient: 0.5 # [kN/kn^2]\n"
+        "  exponent: 2.0\n", "resistance: {law: polynomial, coefficients: [0.0, 0.5]}\n")
+    assert "{law: polynomial" in flow
+    source = write_text(tmp_path, flow, "flow.yaml")
+    fit = types.SimpleNamespace(curve=PowerLaw(0.8 * 1000.0 / KNOT**2.1, 2.1),
+                                mass=1.6e6 + load_model(source).added_mass, residual=0.02,
+                                runs=(None,), standard_errors={})
+    once = write_fitted(source, tmp_path / "once.yaml", fit).read_text()
+    assert "resistance: {law: power, coefficient: 0.8, exponent: 2.1}  # fitted by" in once
+    twice = write_fitted(tmp_path / "once.yaml", tmp_path / "twice.yaml", fit).read_text()
+    assert twice == once
+    assert load_model(tmp_path / "twice.yaml").curve.exponent == 2.1
 
 
 def test_all_problems_of_a_file_are_reported_at_once(tmp_path):

@@ -1268,4 +1268,17 @@ def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit():
         ship.step_shaft_speed(6.0, 1.0, math.inf)
     with pytest.raises(ParameterError, match="no propeller"):
         load_model(Path(__file__).parents[1] / "configs" / "paper_example.yaml").step_shaft_speed(
-            1.0, 1.0, 0.5)
+            1.0, 1.0, 0.5, on_exit="bad")  # the missing propeller first, as before
+    # a hostile review: within the rounding slack past an end the shortcut clipped
+    # silently, where the general path reports the exit
+    with pytest.raises(DomainError, match="step left the model's speed_range"):
+        ship.step_shaft_speed(0.0, -0.5, 1e-10)
+    # the general path's shaft-speed slack is the shortcut's too (a solver at its bound)
+    n_top = prop.max_shaft_speed * (1.0 + 0.5e-7)
+    assert ship.step_shaft_speed(6.0, n_top, 0.5) == ship.step_shaft_speed(
+        np.array([6.0]), n_top, 0.5)[0]
+    # and a model that has taken a shortcut step still pickles (process pools, dask)
+    import pickle
+
+    again = pickle.loads(pickle.dumps(ship))
+    assert again.step_shaft_speed(6.0, 2.0, 0.5) == ship.step_shaft_speed(6.0, 2.0, 0.5)

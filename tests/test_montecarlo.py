@@ -341,13 +341,11 @@ def test_draw_scenarios_inside_the_range_and_the_family(boat):
     assert np.all(again["u0"] == 2.0)
     mc = monte_carlo(family, [0.0, 30.0], **draw_scenarios(family, 50, seed=2))
     assert mc.n == 50
-    # a propeller's intervals are drawn (the stream stays) but left out: a net thrust
-    # is the input, on which they have no effect
+    # a propeller's intervals are drawn too: one member each for a shaft-speed run (a
+    # hostile review: leaving them out made every scenario carry the whole interval)
     ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship_uncertain.yaml")
-    assert ship.uncertainty.wake_fraction is not None
-    assert ship.uncertainty.thrust_deduction is not None
     other = draw_scenarios(ship, 20, seed=1)["params"]
-    assert other and not set(other) & {"wake_fraction", "thrust_deduction"}
+    assert {"wake_fraction", "thrust_deduction"} <= set(other)
     with pytest.raises(ParameterError, match="positive integer"):
         draw_scenarios(family, 0)
 

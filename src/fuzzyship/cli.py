@@ -741,6 +741,8 @@ def cmd_montecarlo(args) -> int:
         drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
     except MemoryError:
         raise FuzzyshipError(_scenarios_exceed_memory(args.scenarios)) from None
+    # the scenarios' input is the net thrust: a propeller's intervals change nothing
+    idle = [key for key in THRUST_ONLY_OMITS if drawn["params"].pop(key, None) is not None]
     t = np.array([0.0, args.duration])
     progress = args.progress
     if progress is None:
@@ -792,13 +794,11 @@ def cmd_montecarlo(args) -> int:
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
           f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
-    idle = [key for key in THRUST_ONLY_OMITS
-            if model.uncertainty is not None and getattr(model.uncertainty, key) is not None]
     if idle:
         print(f"note: the {' and '.join(k.replace('_', ' ') for k in idle)} interval"
               f"{'s act' if len(idle) > 1 else ' acts'} only on a thrust from a shaft speed; "
-              "these scenarios draw the net thrust, so "
-              f"{'they are' if len(idle) > 1 else 'it is'} not drawn")
+              f"the input here is the net thrust, so {'they are' if len(idle) > 1 else 'it is'}"
+              " not sampled")
     # the statistics of the scenarios whose enclosure holds: a bound that left the range
     # is held at its end with the others, a narrow band that bounds nothing
     good = res.ok

@@ -1410,7 +1410,9 @@ def write_fitted(source, output, fit) -> Path:
         above = text.rfind("\n", 0, max(line_start - 1, 0)) + 1
         pad = " " * res_key.start_mark.column
         _, law_node = _mapping_get(res_node, "law")
-        law_end = law_node.end_mark.index
+        # an earlier note stands after the law's value, or after a flow mapping's "}"
+        # (the law's line is then the mapping's, its numbers edited above)
+        law_end = res_node.end_mark.index if res_node.flow_style else law_node.end_mark.index
         if "# fitted by fuzzyship" in text[law_end:_line_end(text, law_end)]:
             # an earlier fit's note after the law (a law it changed): replaced there
             edits.append((law_end, _line_end(text, law_end), f"  # {note}"))
@@ -1473,7 +1475,8 @@ def _stale_unit_edits(text, res_node, exponent: str, units) -> list:
     """The edit that rewrites the unit in brackets of the power law's coefficient
     comment (``coefficient: 0.5  # [kN/kn^2]``) for a fitted ``exponent`` (as written)
     other than the file's, so the comment does not keep the old exponent's unit; none
-    when the exponent is the same or the comment names no unit."""
+    when the exponent is the same or no bracket of the comment reads as a unit of the
+    law (a slash and the file's force unit in it)."""
     _, exp_node = _mapping_get(res_node, "exponent")
     _, coef_node = _mapping_get(res_node, "coefficient")
     try:
@@ -1485,7 +1488,13 @@ def _stale_unit_edits(text, res_node, exponent: str, units) -> list:
     start = coef_node.end_mark.index
     end = _line_end(text, start)
     hash_at = text.find("#", start, end)
-    found = re.search(r"\[[^\]\n]*\]", text[hash_at:end]) if hash_at >= 0 else None
+    if hash_at < 0:
+        return []
+    # a unit of this law: a bracket with a slash and the file's force unit in it
+    # ("[kN/kn^2]", "[N s^2/m^2]"), not a citation, a note or another quantity's unit
+    force = re.compile(rf"(?<![A-Za-z]){re.escape(units['force'])}(?![A-Za-z])")
+    found = next((m for m in re.finditer(r"\[([^\]\n]*)\]", text[hash_at:end])
+                  if "/" in m.group(1) and force.search(m.group(1))), None)
     if found is None:
         return []
     speed = units["speed"]

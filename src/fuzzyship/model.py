@@ -56,7 +56,7 @@ from .errors import (
 from .linearize import Linearization, exponential_band, linearize
 from .membership import Membership
 from .partition import MIN_CELL_FRACTION, min_cell_width, rule_nodes
-from .propulsion import engine_computes_its_thrust
+from .propulsion import SHAFT_SPEED_SLACK, engine_computes_its_thrust
 from .uncertainty import Uncertainty, known_forcing_rows, line_rows
 
 __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
@@ -1223,8 +1223,10 @@ class SurgeModel:
             # one integration step covers most control-loop steps (engine.one_step)
             speed = one_step(data, index, li, row, force, dt, first, _RTOL, atol, start,
                              _NO_FORCE)
-            if speed == speed:
-                return lo if speed < lo else hi if speed > hi else speed
+            # within the range (not within its rounding slack past an end, which the
+            # general path reports as an exit, as on_exit says)
+            if lo <= speed <= hi:
+                return speed
             speed, status, t_exit, _ = engine.step_one(
                 data, index, li, row, force, dt, first if first < dt else dt,
                 _RTOL, atol, _MAX_STEPS, start, _NO_FORCE)
@@ -1285,6 +1287,9 @@ class SurgeModel:
             ``u`` outside the range, a shaft speed beyond ``max_shaft_speed``, or (with
             ``on_exit='raise'``) a speed that leaves the range within the step.
         """
+        if self.propeller is None:
+            raise ParameterError(f"model {self.name!r} has no propeller, so it cannot take a "
+                                 "shaft speed; step it with a thrust (step)")
         if type(on_exit) is not str or on_exit not in _EXIT_MODES:
             raise ParameterError(f"on_exit must be one of {_EXIT_MODES}, got {on_exit!r}")
         scalars = _SCALARS
@@ -1304,8 +1309,10 @@ class SurgeModel:
                     if lo <= start <= hi and -n_max <= n <= n_max and 0.0 < dt_ < _INF:
                         speed = one_shaft_step(data, index, row, params, n, dt_, first,
                                                _RTOL, atol, start, _NO_FORCE)
-                        if speed == speed:
-                            return lo if speed < lo else hi if speed > hi else speed
+                        # within the range (not within its rounding slack past an end,
+                        # which the general path reports as an exit)
+                        if lo <= speed <= hi:
+                            return speed
         return self._step_shaft_speed(u, shaft_speed, dt, line, on_exit)
 
     @functools.cached_property
@@ -1314,7 +1321,9 @@ class SurgeModel:
         :func:`fuzzyship.engine.one_shaft_step` for the nominal line, with the compiled
         function for their types (:func:`fuzzyship.engine.compiled_for`) and the
         propeller's largest shaft speed; None without a propeller whose thrust the
-        engine computes (then the general path refuses it, saying why)."""
+        engine computes (then the general path refuses it, saying why). Read once: the
+        model and its propeller are frozen (one changed by ``object.__setattr__``
+        keeps the values read here)."""
         prop = self.propeller
         if prop is None or not engine_computes_its_thrust(prop):
             return None
@@ -1325,7 +1334,9 @@ class SurgeModel:
         args = (table.data, table.index, row, params, 0.0, 1.0, self.first_step, _RTOL,
                 self.atol, float(lo), _NO_FORCE)
         one_shaft_step = engine.compiled_for(engine.one_shaft_step, args)
-        n_max = _INF if prop.max_shaft_speed is None else float(prop.max_shaft_speed)
+        # the general path's limit, its slack included (propulsion.within_max_shaft_speed)
+        n_max = (_INF if prop.max_shaft_speed is None
+                 else float(prop.max_shaft_speed) * (1.0 + SHAFT_SPEED_SLACK))
         return (table.data, table.index, row, params, self.first_step, self.atol,
                 float(lo), float(hi), n_max, one_shaft_step)
 
@@ -1334,9 +1345,6 @@ class SurgeModel:
         from .programme import as_drive
         from .simulate import step_line
 
-        if self.propeller is None:
-            raise ParameterError(f"model {self.name!r} has no propeller, so it cannot take a "
-                                 "shaft speed; step it with a thrust (step)")
         dt = check_positive("dt", dt)
         scalar = all(np.ndim(x) == 0 for x in (u, shaft_speed, line))
         speeds = self.check_speed(u, "u")
@@ -1533,10 +1541,12 @@ class SurgeModel:
         return tuple(np.array(r, dtype=np.float64, order="C") for r in rows)
 
     def __getstate__(self) -> dict:
-        """The state to pickle, without :attr:`_scalar_kernel_args`: its compiled
-        function does not pickle, and a model rebuilds it on its first step."""
+        """The state to pickle, without :attr:`_scalar_kernel_args` and
+        :attr:`_shaft_kernel_args`: their compiled functions do not pickle, and a model
+        rebuilds them on its first step."""
         state = dict(self.__dict__)
         state.pop("_scalar_kernel_args", None)
+        state.pop("_shaft_kernel_args", None)
         return state
 
     @functools.cached_property

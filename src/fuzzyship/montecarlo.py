@@ -888,8 +888,8 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
 # -- drawing scenarios -------------------------------------------------------------------
 
 
-#: The intervals :func:`draw_scenarios` leaves out: with a net thrust as the input
-#: they change nothing (they act on a propeller's thrust from a shaft speed).
+#: The intervals that change nothing when the input is a net thrust: they act on a
+#: propeller's thrust from a shaft speed.
 THRUST_ONLY_OMITS = ("wake_fraction", "thrust_deduction")
 
 
@@ -900,11 +900,11 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
     * ``thrust``: uniform on ``[0, R(0.9 hi)]`` [N], with ``R`` the model's exact
       resistance curve and ``hi`` the top of its speed range: steady speeds up to 90 %
       of the range (or the given value);
-    * ``params``: each interval of ``model.uncertainty`` uniformly (none without one),
-      but for :data:`THRUST_ONLY_OMITS`: the wake fraction and the thrust deduction act
-      only on a propeller's thrust from a shaft speed, and these scenarios' input is the
-      net thrust, so they would have no effect (their draws are still made, so fixing
-      or dropping one interval leaves the others' numbers as they were).
+    * ``params``: each interval of ``model.uncertainty`` uniformly (none without one).
+      The wake fraction and the thrust deduction (:data:`THRUST_ONLY_OMITS`) act only
+      on a propeller's thrust from a shaft speed: with the net thrust drawn here they
+      have no effect (``fuzzyship montecarlo`` leaves them out), and with a
+      ``shaft_speed`` instead each scenario is one member of them.
 
     Parameters
     ----------
@@ -939,6 +939,4 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
             iv = getattr(unc, key)
             if iv is not None:
                 params[key] = rng.uniform(iv[0], iv[1], n)
-    for key in THRUST_ONLY_OMITS:
-        params.pop(key, None)
     return {"u0": start, "thrust": force, "params": params}
