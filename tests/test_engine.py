@@ -322,16 +322,49 @@ def test_the_parallel_lockstep_gives_the_serial_bits(ship, monkeypatch):
 def test_no_recompilation_for_new_inputs(ship, small):
     """Read-only, integer and differently shaped inputs reuse one compiled kernel."""
     t = np.linspace(0.0, 100.0, 11)
+    many = np.linspace(1.0, 8.0, engine.PARALLEL_BATCH_MIN)  # the parallel kernel
     ship.simulate(1e6, t, 5.0)
-    before = len(engine.integrate_batch.signatures)
+    ship.simulate(1e6, t, many)
+
+    def signatures():
+        return len(engine.integrate_batch.signatures) + len(engine.integrate_serial.signatures)
+
+    before = signatures()
     frozen = np.linspace(0.0, 100.0, 11)
     frozen.flags.writeable = False
-    ship.simulate(np.full(11, 1e6), frozen, 5.0)
-    ship.simulate(Programme([0, 50, 50], [1e6, 1e6, 2e5]), t, [1, 2, 3])
-    small.simulate(800, [0, 1, 2], 3)
-    small.simulate(SpeedFeedback(small, 4.0, 500.0, thrust_limits=(0, 2000)), t, 1.0)
-    ship.simulate(t=t, u0=5.0, shaft_speed=np.linspace(1.0, 2.0, 11))
-    assert len(engine.integrate_batch.signatures) == before
+    for u0 in (5.0, many):
+        ship.simulate(np.full(11, 1e6) if np.ndim(u0) == 0 else np.full((1, 11), 1e6),
+                      frozen, u0)
+        ship.simulate(Programme([0, 50, 50], [1e6, 1e6, 2e5]), t, np.round(u0))
+        small.simulate(800, [0, 1, 2], np.round(u0))
+        small.simulate(SpeedFeedback(small, 4.0, 500.0, thrust_limits=(0, 2000)), t, u0 / 8)
+        n = np.linspace(1.0, 2.0, 11)
+        ship.simulate(t=t, u0=u0, shaft_speed=n if np.ndim(u0) == 0 else n[None, :])
+    assert signatures() == before
+
+
+def test_the_serial_and_parallel_batch_kernels_give_the_same_bits(ship):
+    """A run of PARALLEL_BATCH_MIN scenarios or more integrates them in parallel, fewer on
+    one thread: each scenario's lines, margins and summaries are the same bits."""
+    t = np.linspace(0.0, 400.0, 41)
+    rng = np.random.default_rng(3)
+    n = engine.PARALLEL_BATCH_MIN + 3
+    u0 = rng.uniform(0.0, 12.0, n)
+    thrust = Programme([0.0, 200.0, 200.0], np.column_stack(
+        [rng.uniform(-2e5, 2e6, n), rng.uniform(-2e5, 2e6, n), rng.uniform(-2e5, 2e6, n)]))
+    for mode in ("all", "summary"):
+        batch = ship.simulate(thrust, t, u0, outputs=mode, on_exit="clip")
+        for i in (0, 5, n - 1):
+            alone = ship.simulate(Programme(thrust.times, thrust.values[i:i + 1]), t,
+                                  u0[i:i + 1], outputs=mode, on_exit="clip")
+            if mode == "all":
+                for name in ("nominal", "lower", "upper", "numerical_margin"):
+                    assert_array_equal(getattr(batch, name)[i], getattr(alone, name)[0], name)
+            else:
+                for field in ("final", "minimum", "maximum"):
+                    for line in ("nominal", "lower", "upper"):
+                        assert getattr(getattr(batch, field), line)[i] == \
+                            getattr(getattr(alone, field), line)[0], (field, line)
 
 
 # -- programmes: corners and true jumps ----------------------------------------------------

@@ -25,13 +25,23 @@ def _feedback(gain):
     return law
 
 
+def compiled_batch_signatures():
+    """Signatures of the engine's batch kernels, serial and parallel."""
+    return len(engine.integrate_batch.signatures) + len(engine.integrate_serial.signatures)
+
+
 def test_a_new_law_does_not_recompile_the_engine(ship):
-    ship.simulate(_feedback(2e6), T, 5.0)
-    before = len(engine.integrate_batch.signatures)
+    many = np.linspace(4.0, 8.0, engine.PARALLEL_BATCH_MIN)  # the parallel kernel too
+    for u0 in (5.0, many):
+        ship.simulate(_feedback(2e6), T, u0)
+    before = compiled_batch_signatures()
+    assert len(engine.integrate_serial.signatures) and len(engine.integrate_batch.signatures)
     for gain in (1e6, 3e6):
-        res = ship.simulate(_feedback(gain), T, 5.0)
-        assert res.ok and np.all(res.lower <= res.nominal) and np.all(res.nominal <= res.upper)
-    assert len(engine.integrate_batch.signatures) == before
+        for u0 in (5.0, many):
+            res = ship.simulate(_feedback(gain), T, u0)
+            assert res.ok and np.all(res.lower <= res.nominal)
+            assert np.all(res.nominal <= res.upper)
+    assert compiled_batch_signatures() == before
 
 
 def test_the_callback_gives_the_same_speeds_as_the_python_law(ship):

@@ -1336,7 +1336,8 @@ def _engine_is_cold(enabled: bool | None = None) -> bool:
     from . import engine
 
     try:  # numba's cache layout: a missing piece means no verdict, not an error
-        index = Path(engine.integrate_batch._cache._cache_file._index_path)
+        # the kernel a first, small run compiles
+        index = Path(engine.integrate_serial._cache._cache_file._index_path)
         return not index.exists() or index.stat().st_mtime < Path(engine.__file__).stat().st_mtime
     except (AttributeError, OSError):
         return False

@@ -62,7 +62,8 @@ __all__ = [
     "FORCE_KINDS", "FORCE_PROGRAMME", "FORCE_PROPELLER", "FORCE_FEEDBACK", "FORCE_NJIT",
     "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
     "RTOL", "ATOL", "STEP_RATE", "first_trial_step", "MARGIN_SAFETY", "MAX_STEPS",
-    "integrate_batch", "integrate_lockstep", "step_one", "one_step", "one_shaft_step",
+    "integrate_batch", "integrate_serial", "PARALLEL_BATCH_MIN", "integrate_lockstep",
+    "step_one", "one_step", "one_shaft_step",
     "step_many", "step_many_parallel", "PARALLEL_STEP_MIN", "no_user_force",
     "PROVED_FORCES", "FEEDBACK_PARAMS",
     "CHATTER_STEPS", "SETTLE_STEPS",
@@ -100,6 +101,11 @@ SETTLE_STEPS = 2_000
 #: trajectories from which each of :func:`integrate_lockstep`'s kernel calls runs in
 #: parallel (both: where two threads pay for starting them).
 PARALLEL_STEP_MIN = 256
+
+#: Scenarios from which a run integrates them in parallel (:func:`integrate_batch`),
+#: below which on one thread (:func:`integrate_serial`): a trajectory of three lines
+#: takes about 0.1 ms, so 16 of them cost under 2 ms on one thread.
+PARALLEL_BATCH_MIN = 16
 
 # -- what drives a trajectory -------------------------------------------------------
 
@@ -1911,8 +1917,24 @@ def integrate_batch(data, index, unc, lines, widens, margin_ops, kind, times, va
     ``hold`` (int64) 1 holds
     a trajectory that leaves its range at the end it crossed while its rate points out
     (:func:`_trajectory`), 0 lets it carry on along the blend's extension.
+    Below :data:`PARALLEL_BATCH_MIN` scenarios call :func:`integrate_serial`: the same
+    scenarios, one after the other.
     """
     for i in numba.prange(u0.size):
+        _scenario(np.int64(i), data, index, unc, lines, widens, margin_ops, kind,
+                  times, values, params, user, stops, t_out, u0, h0, max_step, rtol, atol,
+                  max_steps, mode, safety, hold, slopes, out, margin, res)
+
+
+@numba.njit(cache=True)
+def integrate_serial(data, index, unc, lines, widens, margin_ops, kind, times, values,
+                     params, user, stops, t_out, u0, h0, max_step, rtol, atol, max_steps,
+                     mode, safety, hold, slopes, out, margin, res):
+    """:func:`integrate_batch` on one thread, the same :func:`_scenario` for each: the
+    same bits. A few scenarios gain little from a second thread, and numba's parallel
+    loop costs about 4 s more to compile (EPYC, cold cache): a first small run does
+    not pay it."""
+    for i in range(u0.size):
         _scenario(np.int64(i), data, index, unc, lines, widens, margin_ops, kind,
                   times, values, params, user, stops, t_out, u0, h0, max_step, rtol, atol,
                   max_steps, mode, safety, hold, slopes, out, margin, res)

@@ -603,7 +603,10 @@ def run_lines(model, drive: Drive, t, u0, lines=(0, 1, 2), *, rtol=RTOL, mode=en
     if drive.python is None:
         res = np.empty((k, n, len(engine.RESULT_FIELDS)))
         if n:
-            engine.integrate_batch(
+            # a few scenarios on one thread: the parallel kernel compiles when needed
+            kernel = (engine.integrate_batch if n >= engine.PARALLEL_BATCH_MIN
+                      else engine.integrate_serial)
+            kernel(
                 table.data, table.index, rows, lines, widens, ops,
                 drive.kind, drive.times, drive.values, drive.params, drive.user, drive.stops, t,
                 u0, h0, max_step, rtol, atol, MAX_STEPS, mode, MARGIN_SAFETY, hold,
