@@ -18,7 +18,6 @@ sampling rate, scaled to 0.02 m/s).
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import warnings
 from pathlib import Path
@@ -30,30 +29,25 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import test_fit  # noqa: E402  (the test file's synthetic trials)
 from fuzzyship.fit import TrialRun, fit_trial  # noqa: E402
 
-TRUTH = {"coefficient": test_fit.BOAT.coefficient, "exponent": test_fit.BOAT.exponent,
-         "mass": test_fit.BOAT_MASS}
 
-
-def noise(kind: str, n: int, rng) -> np.ndarray:
-    """``n`` samples of speed noise [m/s] of ``kind``."""
-    def ar1(rho, sd):
-        e = np.empty(n)
-        e[0] = rng.normal(0.0, sd)
-        kick = rng.normal(0.0, sd * math.sqrt(1.0 - rho**2), n)
-        for i in range(1, n):
-            e[i] = rho * e[i - 1] + kick[i]
-        return e
-
+def runs_with_noise(kind: str, seed: int):
+    """The boat's runs of ``seed`` with speed noise of ``kind`` (the test file's
+    ``ar1_runs`` for white, AR(1) and the mixture: the same draws as its tests)."""
     if kind == "white":
-        return rng.normal(0.0, 0.02, n)
+        return test_fit.ar1_runs(seed, 0.0, 0.02)
     if kind.startswith("ar"):
-        return ar1(float(kind[2:]), 0.02)
+        return test_fit.ar1_runs(seed, float(kind[2:]), 0.02)
     if kind.startswith("mix"):
-        return rng.normal(0.0, 0.02, n) + ar1(float(kind[3:]), 0.01)
+        return test_fit.ar1_runs(seed, float(kind[3:]), 0.01, white=0.02)
     if kind == "butter":
+        rng = np.random.default_rng(100 + seed)
         b, a = signal.butter(2, 0.02)
-        e = signal.lfilter(b, a, rng.normal(0.0, 1.0, n + 500))[500:]
-        return e * (0.02 / e.std())
+        runs = []
+        for r in test_fit.boat_runs(seed=seed):
+            e = signal.lfilter(b, a, rng.normal(0.0, 1.0, r.time.size + 500))[500:]
+            runs.append(TrialRun(r.time, r.speed + e * (0.02 / e.std()), thrust=r.thrust,
+                                 name=r.name))
+        return runs
     raise SystemExit(f"unknown kind {kind!r}: white, arRHO, mixRHO or butter")
 
 
@@ -62,28 +56,23 @@ def main():
     ap.add_argument("kinds", nargs="+")
     ap.add_argument("--seeds", type=int, default=100)
     args = ap.parse_args()
-    test_fit.NOISE = 1e-4  # the runs' own white noise, beneath the kind's
+    # the runs' own white noise beneath the kind's (this script's process only)
+    test_fit.NOISE = 1e-4
     warnings.simplefilter("ignore")
+    truth = test_fit.TRUTH
     for kind in args.kinds:
         fits = []
         for seed in range(args.seeds):
-            rng = np.random.default_rng(100 + seed)
-            runs, added = [], []
-            for r in test_fit.boat_runs(seed=seed):
-                e = noise(kind, r.time.size, rng)
-                added.append(e)
-                runs.append(TrialRun(r.time, r.speed + e, thrust=r.thrust, name=r.name))
-            fits.append(fit_trial(runs, u0="fit", noise=float(np.std(np.concatenate(added)))))
-        cover = {k: 100.0 * np.mean([f.confidence_intervals[k][0] <= v
-                                     <= f.confidence_intervals[k][1] for f in fits])
-                 for k, v in TRUTH.items()}
-        spread = {k: np.std([f.parameters[k] for f in fits])
-                  / np.median([f.standard_errors[k] for f in fits]) for k in TRUTH}
+            runs = runs_with_noise(kind, seed)
+            clean = test_fit.boat_runs(seed=seed)
+            added = np.concatenate([r.speed - c.speed for r, c in zip(runs, clean, strict=True)])
+            fits.append(fit_trial(runs, u0="fit", noise=float(np.std(added))))
+        misses, spread = test_fit.coverage_and_calibration(fits)
         n = sum(r.time.size for r in fits[0].runs)
         k_med = float(np.median([n / f.effective_samples for f in fits]))
         print(f"{kind:>8s} ({args.seeds} seeds): coverage "
-              + " / ".join(f"{cover[k]:.0f}" for k in TRUTH) + " %; spread/error "
-              + " / ".join(f"{spread[k]:.2f}" for k in TRUTH)
+              + " / ".join(f"{100.0 * (1 - misses[k] / len(fits)):.0f}" for k in truth)
+              + " %; spread/error " + " / ".join(f"{spread[k]:.2f}" for k in truth)
               + f"; median k {k_med:.3g}; not a success {sum(not f.success for f in fits)}")
 
 

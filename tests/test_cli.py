@@ -114,7 +114,7 @@ def test_a_misspelt_option_gets_its_commands_usage_and_the_closest_option(capsys
 
 def test_a_first_run_says_that_it_compiles_the_engine(capsys, monkeypatch, tmp_path):
     # a new user's review: a fresh install's first simulate was silent for 24 s
-    monkeypatch.setattr(cli, "_engine_is_cold", lambda: True)
+    monkeypatch.setattr(cli, "_engine_is_cold", lambda **_: True)
     _, _, err = run(capsys, "simulate", str(PAPER), "-o", str(tmp_path / "out"), "-m", "x")
     assert err.startswith("fuzzyship: compiling the simulation engine, once per "
                           "installation (15-30 s; later runs load it from numba's cache)\n")
@@ -123,6 +123,15 @@ def test_a_first_run_says_that_it_compiles_the_engine(capsys, monkeypatch, tmp_p
     monkeypatch.undo()
     assert cli._engine_is_cold(enabled=False) is False  # not a terminal: nothing shown
     assert isinstance(cli._engine_is_cold(enabled=True), bool)
+    # a warm cache: both kernels are in it once each has run (16 scenarios: the parallel)
+    import numpy as np
+
+    from fuzzyship import engine
+
+    small = load_model(PAPER)
+    small.simulate(1.0, [0.0, 1.0], 2.0)
+    small.simulate(1.0, [0.0, 1.0], np.full(engine.PARALLEL_BATCH_MIN, 2.0))
+    assert cli._engine_is_cold(enabled=True, parallel=True) is False
 
 
 # --- check ------------------------------------------------------------------------------------
@@ -1139,7 +1148,7 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
     assert "note:" not in err
     # tonnes written as kg on a full-size ship: its time constant (99 s) becomes 0.1 s,
-    # inside the span, but its drag at the top speed 8.7 times its weight
+    # inside the span, but its drag at the top speed 9 times its weight
     text = (CONFIGS / "container_ship.yaml").read_text()
     assert "mass: 21753716.0" in text
     slip = tmp_path / "slip.yaml"
@@ -1148,13 +1157,14 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     code, _, err = run(capsys, "check", slip)
     assert code == EXIT_OK
     assert "time constant" not in err
-    assert re.search(r"note: the resistance at the top speed, 1\.917e\+06 N, is 8\.\d+ times "
-                     r"the weight m g \(2\.197e\+05 N\); no hull's drag comes near its weight "
-                     r".*is a mass in tonnes given as kg, or a force in kN as N\?", err), err
+    assert re.search(r"note: the resistance at the top speed, 1\.917e\+06 N, is 8\.99 times "
+                     r"the ship's weight \(2\.133e\+05 N, the rigid-body mass times g\); no "
+                     r"hull's drag comes near its weight .*is a mass in tonnes given as kg, or a "
+                     r"force in N under units: \{force: kN\}\?", err), err
     # the shipped configs, the paper's toy example among them (1.6 weights), say nothing
     for name in ("container_ship", "cybership2", "paper_example", "holtrop_example"):
-        _, _, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
-        assert "note:" not in err, (name, err)
+        code, _, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
+        assert code == EXIT_OK and "note:" not in err, (name, err)
 
 
 def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path):

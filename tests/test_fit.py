@@ -696,7 +696,7 @@ def coverage_and_calibration(fits):
     return misses, spread
 
 
-def test_correlated_noise_widens_the_intervals_until_they_cover(monkeypatch):
+def test_correlated_noise_widens_the_intervals_until_they_cover(boat_fit, monkeypatch):
     # a new user's review: AR(1) waves (coefficient 0.97 per sample) put the truth outside
     # the 95 % intervals; measured, 17 of 20 fits missed the coefficient before the
     # intervals took the residuals' correlation into account
@@ -715,11 +715,12 @@ def test_correlated_noise_widens_the_intervals_until_they_cover(monkeypatch):
         assert 1.0 <= n / fit.effective_samples <= n
         assert 0.8 < fit.noise_correlation < 0.99, fit.noise_correlation
         assert "the residuals are correlated (lag-1 autocorrelation" in fit.message
-    # white noise of 0.02 m/s: the intervals of independent noise, within a few percent
-    white = fit_trial(boat_runs(), u0="fit")
-    n = sum(r.time.size for r in white.runs)
-    assert white.noise_order == 0 and white.effective_samples >= 0.9 * n
-    assert "correlated" not in white.message
+    # white noise of 0.02 m/s (the fixture's, made before NOISE was patched): the
+    # intervals of independent noise, within a few percent
+    n = sum(r.time.size for r in boat_fit.runs)
+    assert np.std(boat_fit.runs[0].speed - boat_runs(seed=BOAT_SEED)[0].speed) > 0.015
+    assert boat_fit.noise_order == 0 and boat_fit.effective_samples >= 0.9 * n
+    assert "correlated" not in boat_fit.message
 
 
 @pytest.mark.xfail(strict=True, reason="white noise over a slow AR(1) part hides the slow "

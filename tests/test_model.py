@@ -1221,7 +1221,7 @@ def test_a_shaft_speed_step_runs_each_line_as_simulate_does():
         ship.step_shaft_speed(6.0, 120.0, 1.0)
 
 
-def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit():
+def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit(monkeypatch):
     """model.step_shaft_speed on plain numbers takes one compiled step where one covers
     dt (engine.one_shaft_step): the same speed, to the bit, as the engine's general path
     (an array of one) and as simulate; every other case (steps longer than the first
@@ -1244,7 +1244,11 @@ def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit():
             general = ship.step_shaft_speed(np.array([u]), n, dt, on_exit="clip")[0]
         except ParameterError:
             continue
-        scalar = ship.step_shaft_speed(u, n, dt, on_exit="clip")
+        with monkeypatch.context() as patch:
+            if alone == alone:  # the shortcut's case: the general path must not run
+                patch.setattr(SurgeModel, "_step_shaft_speed",
+                              lambda *a: pytest.fail("the general path ran"))
+            scalar = ship.step_shaft_speed(u, n, dt, on_exit="clip")
         assert np.float64(scalar).tobytes() == np.float64(general).tobytes(), (u, n, dt)
         if alone == alone:
             taken += 1

@@ -205,8 +205,9 @@ def _operating_speeds(model):
 #: about the mass's unit: a VLCC's is about 600 s, a model boat's a few seconds.
 _TIME_CONSTANTS = (0.01, 36_000.0)
 
-#: Resistance at the top speed, in weights ``m g``, beyond which ``check`` asks about the
-#: units: planing hulls at full speed reach about 0.2, the paper's toy example 1.6.
+#: Resistance at the top speed, in rigid-body weights ``m g`` [-], beyond which ``check``
+#: asks about the units: planing hulls at full speed reach about 0.2, the paper's toy
+#: example 1.6.
 _DRAG_TO_WEIGHT = 2.0
 
 
@@ -245,14 +246,15 @@ def cmd_check(args) -> int:
     # span (the container ship's 99 s becomes 0.1 s), but not its drag below its weight
     from .hull import GRAVITY
 
-    weight = model.total_mass * GRAVITY
+    weight = model.mass * GRAVITY  # the rigid body's, without the added mass
     drag = float(model.curve(hi)) if hi > 0 else 0.0
     if drag > _DRAG_TO_WEIGHT * weight:
         print(f"note: the resistance at the top speed, {units.value('force', drag, '.4g')}, "
-              f"is {drag / weight:.3g} times the weight m g "
-              f"({units.value('force', weight, '.4g')}); no hull's drag comes near its "
-              "weight (planing hulls reach about a fifth): is a mass in tonnes given as kg, "
-              "or a force in kN as N?", file=sys.stderr)
+              f"is {drag / weight:.3g} times the ship's weight "
+              f"({units.value('force', weight, '.4g')}, the rigid-body mass times g); no "
+              "hull's drag comes near its weight (planing hulls reach about a fifth): is a "
+              "mass in tonnes given as kg, or a force in N under units: {force: kN}?",
+              file=sys.stderr)
     for line in _law_lines(model.curve, units):
         print(line)
     # R(u) at a few speeds, in both units: a coefficient converted by hand shows here
@@ -711,7 +713,8 @@ def _scenarios_exceed_memory(scenarios: int) -> str:
 
 def cmd_montecarlo(args) -> int:
     """``fuzzyship montecarlo``: many members of an uncertain family, with a summary."""
-    from .montecarlo import SCALE_EXTRA, THRUST_ONLY_OMITS, draw_scenarios, monte_carlo
+    from .montecarlo import SCALE_EXTRA, draw_scenarios, monte_carlo
+    from .uncertainty import PROPELLER_KEYS
 
     for name, value in (("--scenarios", args.scenarios), ("--chunk-size", args.chunk_size)):
         if value < 1:
@@ -742,7 +745,7 @@ def cmd_montecarlo(args) -> int:
     except MemoryError:
         raise FuzzyshipError(_scenarios_exceed_memory(args.scenarios)) from None
     # the scenarios' input is the net thrust: a propeller's intervals change nothing
-    idle = [key for key in THRUST_ONLY_OMITS if drawn["params"].pop(key, None) is not None]
+    idle = [key for key in PROPELLER_KEYS if drawn["params"].pop(key, None) is not None]
     t = np.array([0.0, args.duration])
     progress = args.progress
     if progress is None:
@@ -1325,9 +1328,11 @@ def _one_line_warnings(command: str):
 _COMPILING = ("simulate", "tune", "montecarlo")
 
 
-def _engine_is_cold(enabled: bool | None = None) -> bool:
+def _engine_is_cold(enabled: bool | None = None, *, parallel: bool = False) -> bool:
     """Whether numba's cache holds no compiled engine (its index is missing or older
-    than ``engine.py``), shown only when stderr is a terminal unless ``enabled``."""
+    than ``engine.py``), shown only when stderr is a terminal unless ``enabled``: the
+    serial batch kernel a small run compiles, and with ``parallel`` the parallel one of
+    a run of many scenarios too."""
     if enabled is None:
         isatty = getattr(sys.stderr, "isatty", None)
         enabled = bool(isatty and isatty())
@@ -1336,9 +1341,13 @@ def _engine_is_cold(enabled: bool | None = None) -> bool:
     from . import engine
 
     try:  # numba's cache layout: a missing piece means no verdict, not an error
-        # the kernel a first, small run compiles
-        index = Path(engine.integrate_serial._cache._cache_file._index_path)
-        return not index.exists() or index.stat().st_mtime < Path(engine.__file__).stat().st_mtime
+        kernels = (engine.integrate_serial, engine.integrate_batch)[:2 if parallel else 1]
+        built = Path(engine.__file__).stat().st_mtime
+        for kernel in kernels:
+            index = Path(kernel._cache._cache_file._index_path)
+            if not index.exists() or index.stat().st_mtime < built:
+                return True
+        return False
     except (AttributeError, OSError):
         return False
 
@@ -1370,7 +1379,9 @@ def main(argv=None) -> int:
                         hint = (f" (did you mean {close}, an option of {args.command}? it "
                                 "goes after the command)")
             where.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
-        if args.command in _COMPILING and _engine_is_cold():
+        # a Monte Carlo runs chunks of many scenarios: the parallel kernel too
+        if args.command in _COMPILING and _engine_is_cold(
+                parallel=args.command == "montecarlo"):
             print("fuzzyship: compiling the simulation engine, once per installation "
                   "(15-30 s; later runs load it from numba's cache)", file=sys.stderr)
     except SystemExit as exc:  # --help, --version and usage errors (exit 2)

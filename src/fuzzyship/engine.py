@@ -102,7 +102,7 @@ SETTLE_STEPS = 2_000
 #: parallel (both: where two threads pay for starting them).
 PARALLEL_STEP_MIN = 256
 
-#: Scenarios from which a run integrates them in parallel (:func:`integrate_batch`),
+#: Scenarios [-] from which a run integrates them in parallel (:func:`integrate_batch`),
 #: below which on one thread (:func:`integrate_serial`): a trajectory of three lines
 #: takes about 0.1 ms, so 16 of them cost under 2 ms on one thread.
 PARALLEL_BATCH_MIN = 16
@@ -2049,8 +2049,9 @@ def one_step(data, index, line, unc, thrust, dt, h0, rtol, atol, u0, user):
     in the same order, so the speed is :func:`step_one`'s to the bit
     (``tests/test_engine.py``), without the trajectory's set-up: about 0.5 us of
     compiled time instead of 1.0 us (EPYC, container ship, ``dt = 1 s``). Anything
-    else (a rejection, a kink that would cut the step, a speed that leaves the range
-    or is not finite) gives NaN: then call :func:`step_one`. A bound's speed is widened
+    else (a rejection, a kink that would cut the step, a speed that ends outside the
+    range, even within rounding of an end, or is not finite) gives NaN: then call
+    :func:`step_one`. A bound's speed is widened
     as :func:`step_one` widens it. Kept apart from it, so
     that its callers do not compile the trajectory once more.
     """
@@ -2065,7 +2066,7 @@ def one_shaft_step(data, index, unc, params, shaft_speed, dt, h0, rtol, atol, u0
     [rev/s] of the propeller whose :attr:`~fuzzyship.propulsion.Propeller.kernel_params`
     are ``params``, when one integration step covers ``dt``, else NaN: :func:`one_step`
     for the propeller's force, the first step of :func:`_trajectory` under a constant
-    shaft-speed programme to the bit (``tests/test_engine.py``).
+    shaft-speed programme to the bit (``tests/test_model.py``).
 
     The nominal line only: a bound's margin under a shaft speed is the trajectory's
     proved one (docs/margin.md), which a single unproved step does not give, so the
@@ -2085,7 +2086,6 @@ def _one_step(data, index, line, unc, kind, p, params, dt, h0, rtol, atol, u0, u
     shift = unc[U_SHIFT]
     lo = data[0] + shift
     hi = data[1] + shift
-    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
     ks = np.empty(7)
     piece = np.int64(0)
     ks[0], piece = _rate(kind, p, np.nan, params, user, data, index, line, unc, 0.0, u0,
@@ -2096,7 +2096,9 @@ def _one_step(data, index, line, unc, kind, p, params, dt, h0, rtol, atol, u0, u
                              _C[s] * dt, v, piece)
     u_new = u0 + dt * (_A[6, 0] * ks[0] + _A[6, 2] * ks[2] + _A[6, 3] * ks[3]
                        + _A[6, 4] * ks[4] + _A[6, 5] * ks[5])
-    if not (np.isfinite(u_new) and np.isfinite(ks[6]) and lo - tol <= u_new <= hi + tol):
+    # in the range itself: a speed past an end, even within the trajectory's rounding
+    # slack, is its caller's to report (step_one and the general paths)
+    if not (np.isfinite(u_new) and np.isfinite(ks[6]) and lo <= u_new <= hi):
         return np.nan
     err = _error(dt, ks)
     ratio = err / (atol + rtol * max(abs(u0), abs(u_new)))

@@ -373,11 +373,13 @@ class TrialFit:
         white noise, near 1 for waves or a filtered log.
     effective_samples : float
         The fitted samples' worth in independent ones [-], ``N_eff = N / k``, with
-        ``k >= 1`` the residuals' long-run variance over their variance, from an
-        autoregressive model of them: the covariance is ``k`` times the
-        independent-noise one (docs/fit.md, "Correlated noise").
+        ``k >= 1`` the residuals' long-run variance over their variance: the larger of
+        an autoregressive model's and the AR(1) one of their lag-1 autocorrelation. The
+        covariance is ``k`` times the independent-noise one (docs/fit.md, "Correlated
+        noise").
     noise_order : int
-        The order of that autoregressive model (0: white).
+        The order of that autoregressive model [-] (0: none found beside white noise;
+        ``k`` may still come from the lag-1 estimate).
     nfev : int
         Simulations of all runs the optimiser needed.
     runs : tuple of TrialRun
@@ -605,7 +607,9 @@ class _Problem:
                          tuple(float(r.speed[0]) for r in runs) if u0 is None else u0)
         # residuals: with u0 the first sample, that sample's residual is 0 by construction
         self.first = [1 if u0 is None else 0 for _ in runs]
-        self.n_res = sum(r.time.size - k for r, k in zip(runs, self.first, strict=True))
+        # each run's fitted samples, in the residuals' order
+        self.run_sizes = [r.time.size - k for r, k in zip(runs, self.first, strict=True)]
+        self.n_res = sum(self.run_sizes)
         self._cache = (None, None, None)
         self.stiff_points = 0  # trial points whose ODE was too stiff to follow
 
@@ -962,10 +966,11 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     The covariance is ``k s^2 (J^T J)^-1`` with ``s^2 = SSR / (N - p)``, mapped to the
     SI parameters by the chain rule; the intervals are ``value ± t_{N-p} se``, the
     linearised asymptotic intervals of non-linear least squares (docs/fit.md). ``k >=
-    1`` is the residuals' long-run variance over their variance, from an
-    autoregressive model fitted to them (Burg's method, its order by AIC): with waves
-    or a filtered log the samples are not independent, and the intervals of
-    independent noise missed the truth in 16 to 17 of 20 fits (docs/fit.md).
+    1`` is the residuals' long-run variance over their variance (the larger of an
+    autoregressive model's, by Burg's method with its order by AIC, and the AR(1) one
+    of their Kendall-corrected lag-1 autocorrelation): with waves or a filtered log the
+    samples are not independent, and the intervals of independent noise missed the
+    truth in 16 to 17 of 20 fits (docs/fit.md).
 
     Examples
     --------
@@ -1076,15 +1081,15 @@ MAX_NOISE_RATIO = 5.0
 #: differences (1e-13 m/s), below the fit's own integration error.
 NOISE_FLOOR = 1e-6
 
-#: The highest order of the autoregressive model of the residuals (their long-run
-#: variance, for correlated noise): 40 samples of memory, beside the runs' own quarter.
+#: The highest order [samples] of the autoregressive model of the residuals (their
+#: long-run variance, for correlated noise), beside a quarter of the longest run.
 MAX_NOISE_ORDER = 40
 
-#: The largest lag-1 autocorrelation the AR(1) inflation takes as it is: 0.999 already
-#: counts 2,000 samples as one.
+#: The largest lag-1 autocorrelation [-] the AR(1) inflation takes as it is: 0.999
+#: already counts 2,000 samples as one.
 MAX_CORRELATION = 0.999
 
-#: The variance inflation ``k`` from which :attr:`TrialFit.message` notes the
+#: The variance inflation ``k`` [-] from which :attr:`TrialFit.message` notes the
 #: residuals' correlation (2: standard errors 1.4 times wider).
 CORRELATION_NOTE = 2.0
 
@@ -1183,8 +1188,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     names, values, g = problem.natural(x)
     # correlated noise (waves, a filtered log) carries fewer independent samples than
     # it has: the covariance is scaled by its long-run variance inflation (docs/fit.md)
-    sizes = [r.time.size - first for r, first in zip(problem.runs, problem.first, strict=True)]
-    inflation, noise_order, correlation = _noise_inflation(res, sizes)
+    inflation, noise_order, correlation = _noise_inflation(res, problem.run_sizes)
     effective = n_res / inflation
     if full_rank:
         independent = s2 * (vt.T / sv**2) @ vt
@@ -1201,11 +1205,10 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     q = float(stats.t.ppf(0.5 + confidence / 2.0, dof))
     message = str(sol.message).rstrip(".")
     if inflation >= CORRELATION_NOTE:
-        message += (f"; the residuals are correlated (lag-1 autocorrelation {correlation:.3g}, "
-                    f"an AR({noise_order}) noise), so the {n_res} samples count as "
-                    f"{effective:.3g} independent ones: the standard errors are widened "
-                    f"{math.sqrt(inflation):.3g} times (correlated noise, or a model that "
-                    "does not follow the data)")
+        message += (f"; the residuals are correlated (lag-1 autocorrelation {correlation:.3g}), "
+                    f"so the {n_res} samples count as {effective:.3g} independent ones: the "
+                    f"standard errors are widened {math.sqrt(inflation):.3g} times (correlated "
+                    "noise, or a model that does not follow the data)")
     if not full_rank:
         message += (f"; the Jacobian is rank-deficient: the data do not identify "
                     f"{join(unidentified)} (standard errors are inf)")
@@ -1233,8 +1236,7 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
                     "thrust or shaft speed recorded, pin them down (check the data's "
                     "columns and units)")
     per_run, row = [], 0
-    for r, first in zip(problem.runs, problem.first, strict=True):
-        n = r.time.size - first
+    for n in problem.run_sizes:
         chunk = res[row:row + n]
         per_run.append(float(np.sqrt(np.mean(chunk**2))))
         row += n
@@ -1296,25 +1298,30 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
 
 
 def _noise_inflation(res, sizes) -> tuple[float, int, float]:
-    """``(k, order, rho1)``: the variance inflation of the residuals' long-run variance
-    over their variance, ``k = S(0) / gamma_0`` (``S(0)`` their spectral density at
-    zero frequency, in the units where white noise has ``k = 1``), from an
-    autoregressive model fitted by Burg's method to every run at once (each run's
-    samples in time order, ``sizes`` of them), its order the one of least AIC up to
-    :data:`MAX_NOISE_ORDER` (and a quarter of the shortest run); ``k`` is kept within
-    ``[1, N]``. ``rho1`` is the lag-1 autocorrelation (docs/fit.md, "Correlated
-    noise")."""
+    """``(k, order, rho1)`` for the residuals ``res``, each run's samples in time order
+    (``sizes`` of them): ``k`` [-], their long-run variance (spectral density at zero
+    frequency) over their variance, 1 for white noise; the order of the
+    autoregressive model behind one of its two estimates; and the lag-1
+    autocorrelation ``rho1`` [-] behind the other (docs/fit.md, "Correlated noise").
+
+    ``k`` is the larger of (a) the long-run variance of an autoregressive model fitted
+    to every run at once by Burg's method, its order the one of least AIC up to
+    :data:`MAX_NOISE_ORDER` and a quarter of the longest run, and (b) the AR(1)
+    inflation ``(1 + rho)/(1 - rho)`` of ``rho1`` with Kendall's bias correction,
+    ``rho`` at most :data:`MAX_CORRELATION`; kept within ``[1, N]``."""
+    total = sum(sizes)
+    if total < 2:
+        return 1.0, 0, 0.0
     runs = []
     row = 0
     for n in sizes:
         runs.append(np.array(res[row:row + n], dtype=float))
         row += n
-    total = sum(sizes)
     gamma0 = sum(float(r @ r) for r in runs) / total
-    if not gamma0 > 0.0 or total < 2:
+    if not gamma0 > 0.0:
         return 1.0, 0, 0.0
     rho1 = sum(float(r[1:] @ r[:-1]) for r in runs) / (gamma0 * total)
-    top = min(MAX_NOISE_ORDER, min(sizes) // 4)
+    top = min(MAX_NOISE_ORDER, max(sizes) // 4)
     forward = [r.copy() for r in runs]
     backward = [r.copy() for r in runs]
     coefs = np.zeros(0)
@@ -1327,26 +1334,26 @@ def _noise_inflation(res, sizes) -> tuple[float, int, float]:
             den += float(f[m:] @ f[m:] + b[m - 1:-1] @ b[m - 1:-1])
         if not den > 0.0:
             break
-        k = 2.0 * num / den  # the reflection coefficient, |k| <= 1
-        if not abs(k) < 1.0:
+        reflection = 2.0 * num / den  # |reflection| <= 1 by Cauchy-Schwarz
+        if not abs(reflection) < 1.0:
             break
-        coefs = np.concatenate([coefs - k * coefs[::-1], [k]])
+        coefs = np.concatenate([coefs - reflection * coefs[::-1], [reflection]])
         for i, (f, b) in enumerate(zip(forward, backward, strict=True)):
             new_f = f.copy()
-            new_f[m:] = f[m:] - k * b[m - 1:-1]
+            new_f[m:] = f[m:] - reflection * b[m - 1:-1]
             new_b = b.copy()
-            new_b[m:] = b[m - 1:-1] - k * f[m:]
+            new_b[m:] = b[m - 1:-1] - reflection * f[m:]
             forward[i], backward[i] = new_f, new_b
-        power *= 1.0 - k * k
+        power *= 1.0 - reflection * reflection
         aic = total * math.log(power) + 2.0 * m
         if aic < best[0]:
             best = (aic, m, coefs.copy(), power)
     _, order, best_coefs, best_power = best
     gain = 1.0 - float(best_coefs.sum())
     k = best_power / (gamma0 * gain * gain) if gain > 0.0 else math.inf
-    # the AR(1) inflation of the lag-1 autocorrelation, Kendall-corrected for its bias
-    # (low by about (1 + 3 rho)/n on a run of n): the residuals of a fit lose some of
-    # their slow noise to the parameters, and the model above then comes out short
+    # a fit's residuals lose part of their slowest noise to its parameters, and the model
+    # above then comes out short (37.7 for AR(1) noise at 0.97, whose k is 65.7): the
+    # lag-1 estimate, Kendall-corrected (low by about (1 + 3 rho)/n on a run of n)
     rho = min(rho1 + len(sizes) * (1.0 + 3.0 * rho1) / total, MAX_CORRELATION)
     if rho > 0.0:
         k = max(k, (1.0 + rho) / (1.0 - rho))

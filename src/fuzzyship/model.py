@@ -56,7 +56,7 @@ from .errors import (
 from .linearize import Linearization, exponential_band, linearize
 from .membership import Membership
 from .partition import MIN_CELL_FRACTION, min_cell_width, rule_nodes
-from .propulsion import SHAFT_SPEED_SLACK, engine_computes_its_thrust
+from .propulsion import engine_computes_its_thrust, shaft_speed_limit
 from .uncertainty import Uncertainty, known_forcing_rows, line_rows
 
 __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
@@ -1223,9 +1223,7 @@ class SurgeModel:
             # one integration step covers most control-loop steps (engine.one_step)
             speed = one_step(data, index, li, row, force, dt, first, _RTOL, atol, start,
                              _NO_FORCE)
-            # within the range (not within its rounding slack past an end, which the
-            # general path reports as an exit, as on_exit says)
-            if lo <= speed <= hi:
+            if speed == speed:  # one step, in the range
                 return speed
             speed, status, t_exit, _ = engine.step_one(
                 data, index, li, row, force, dt, first if first < dt else dt,
@@ -1309,9 +1307,7 @@ class SurgeModel:
                     if lo <= start <= hi and -n_max <= n <= n_max and 0.0 < dt_ < _INF:
                         speed = one_shaft_step(data, index, row, params, n, dt_, first,
                                                _RTOL, atol, start, _NO_FORCE)
-                        # within the range (not within its rounding slack past an end,
-                        # which the general path reports as an exit)
-                        if lo <= speed <= hi:
+                        if speed == speed:  # one step, in the range
                             return speed
         return self._step_shaft_speed(u, shaft_speed, dt, line, on_exit)
 
@@ -1334,9 +1330,7 @@ class SurgeModel:
         args = (table.data, table.index, row, params, 0.0, 1.0, self.first_step, _RTOL,
                 self.atol, float(lo), _NO_FORCE)
         one_shaft_step = engine.compiled_for(engine.one_shaft_step, args)
-        # the general path's limit, its slack included (propulsion.within_max_shaft_speed)
-        n_max = (_INF if prop.max_shaft_speed is None
-                 else float(prop.max_shaft_speed) * (1.0 + SHAFT_SPEED_SLACK))
+        n_max = shaft_speed_limit(prop.max_shaft_speed)  # the general path's, slack in
         return (table.data, table.index, row, params, self.first_step, self.atol,
                 float(lo), float(hi), n_max, one_shaft_step)
 

@@ -68,7 +68,7 @@ from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
 __all__ = ["monte_carlo", "MonteCarloResult", "draw_scenarios", "SCALE_EXTRA", "OUTPUTS",
-           "CHUNK_SIZE", "RESULT_BYTES", "THRUST_ONLY_OMITS"]
+           "CHUNK_SIZE", "RESULT_BYTES"]
 
 #: How to install what the lazy and distributed paths need.
 SCALE_EXTRA = install_hint("scale")
@@ -888,11 +888,6 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
 # -- drawing scenarios -------------------------------------------------------------------
 
 
-#: The intervals that change nothing when the input is a net thrust: they act on a
-#: propeller's thrust from a shaft speed.
-THRUST_ONLY_OMITS = ("wake_fraction", "thrust_deduction")
-
-
 def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
     """Random scenarios for :func:`monte_carlo`, as its keyword arguments.
 
@@ -901,7 +896,8 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
       resistance curve and ``hi`` the top of its speed range: steady speeds up to 90 %
       of the range (or the given value);
     * ``params``: each interval of ``model.uncertainty`` uniformly (none without one).
-      The wake fraction and the thrust deduction (:data:`THRUST_ONLY_OMITS`) act only
+      The wake fraction and the thrust deduction
+      (:data:`~fuzzyship.uncertainty.PROPELLER_KEYS`) act only
       on a propeller's thrust from a shaft speed: with the net thrust drawn here they
       have no effect (``fuzzyship montecarlo`` leaves them out), and with a
       ``shaft_speed`` instead each scenario is one member of them.

@@ -94,6 +94,7 @@ __all__ = [
     "RPM_DEPRECATED",
     "RPM_INPUT_DEPRECATED",
     "SHAFT_SPEED_SLACK",
+    "shaft_speed_limit",
     "Propeller",
     "engine_computes_its_thrust",
     "require_plain_propeller",
@@ -114,6 +115,12 @@ __all__ = [
 SHAFT_SPEED_SLACK = 1e-7
 
 
+def shaft_speed_limit(nmax) -> float:
+    """The largest ``|n|`` [rev/s] taken for ``max_shaft_speed = nmax`` [rev/s]: ``nmax``
+    with :data:`SHAFT_SPEED_SLACK`, or ``inf`` for None."""
+    return math.inf if nmax is None else float(nmax) * (1.0 + SHAFT_SPEED_SLACK)
+
+
 def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
                            error=DomainError) -> None:
     """Check shaft speeds ``n`` [rev/s] against ``±nmax`` [rev/s], with
@@ -125,7 +132,7 @@ def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
     if nmax is None:
         return
     size = np.abs(n)
-    if np.any(size > nmax * (1.0 + SHAFT_SPEED_SLACK)):
+    if np.any(size > shaft_speed_limit(nmax)):
         bad = float(np.ravel(n)[np.argmax(np.ravel(size))])
         hint = ("n is in rev/s, not rpm" if abs(bad) >= 10.0 * nmax
                 else "saturate the command first")

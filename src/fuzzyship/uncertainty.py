@@ -42,7 +42,7 @@ from . import engine
 from .errors import ParameterError, check_real, did_you_mean, join
 
 __all__ = ["Uncertainty", "line_rows", "parameter_rows", "known_forcing_rows", "check_keys",
-           "current_interval_reason", "KEYS", "QUANTITIES", "MASS_SLIP",
+           "current_interval_reason", "KEYS", "QUANTITIES", "PROPELLER_KEYS", "MASS_SLIP",
            "RESISTANCE_FACTOR_SLIP"]
 
 #: The keys of an ``uncertainty:`` section, and of :class:`Uncertainty`, with units.
@@ -54,6 +54,10 @@ KEYS = {
     "wake_fraction": "[-], in [0, 1): with a propeller",
     "thrust_deduction": "[-], in [0, 1): with a propeller",
 }
+
+#: The intervals that act on a propeller's thrust from a shaft speed only (a net thrust
+#: given as the input is not changed by them).
+PROPELLER_KEYS = ("wake_fraction", "thrust_deduction")
 
 #: What each interval of :data:`KEYS` measures, by the names of
 #: :data:`fuzzyship.config.UNITS` (a file's units apply to it), or None for a factor.
@@ -155,7 +159,7 @@ class Uncertainty:
                 f"uncertainty resistance_factor = {_show(self._given('resistance_factor'))} "
                 f"exceeds {RESISTANCE_FACTOR_SLIP:g}: it is a factor on R, not a "
                 "percentage (85 % to 115 % is (0.85, 1.15))")
-        for name in ("wake_fraction", "thrust_deduction"):
+        for name in PROPELLER_KEYS:
             iv = getattr(self, name)
             if iv is not None and (np.any(iv[0] < 0.0) or np.any(iv[1] >= 1.0)):
                 raise ParameterError(
@@ -298,7 +302,7 @@ class Uncertainty:
                 error.key = "uncertainty.mass"
                 raise error
         prop = model.propeller
-        for name in ("wake_fraction", "thrust_deduction"):
+        for name in PROPELLER_KEYS:
             if getattr(self, name) is not None and prop is None:
                 raise ParameterError(
                     f"uncertainty {name} needs a propeller, but model {model.name!r} has none"
@@ -483,7 +487,7 @@ def parameter_rows(mass: float, propeller=None,
     (k_lo, k_hi, m_lo, m_hi, d_lo, d_hi, c_lo, c_hi, w_lo, w_hi, t_lo, t_hi) = (
         np.broadcast_to(p, (n,)) for p in parts)
     spread = any(getattr(unc, f.name) is not None for f in fields(unc)
-                 if f.name in ("wake_fraction", "thrust_deduction", "current"))
+                 if f.name in (*PROPELLER_KEYS, "current"))
     sel = 1.0 if spread else 0.0
     rows = np.zeros((n, 3, engine.U_FIELDS))
     mid = [0.5 * (a + b) for a, b in ((k_lo, k_hi), (m_lo, m_hi), (d_lo, d_hi),
