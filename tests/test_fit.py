@@ -715,6 +715,17 @@ def test_correlated_noise_widens_the_intervals_until_they_cover(boat_fit, monkey
         assert 1.0 <= n / fit.effective_samples <= n
         assert 0.8 < fit.noise_correlation < 0.99, fit.noise_correlation
         assert "the residuals are correlated (lag-1 autocorrelation" in fit.message
+    # sampled every 0.2 s for 4 s, then every 1 s: a correlation per sample is not one
+    # per second, and the message says so (a referee measured coverage of 63-87 % there)
+    uneven = []
+    for r in ar1_runs(0, 0.97, 0.02):
+        keep = (r.time <= 4.0) | (np.round(r.time / 0.2) % 5 == 0)
+        uneven.append(TrialRun(r.time[keep], r.speed[keep], thrust=r.thrust[keep],
+                               name=r.name))
+    mixed = fit_trial(uneven, u0="fit", noise=0.02)
+    assert "counted per sample, while the sampling interval of 'accelerate 800 N'" in \
+        mixed.message
+    assert "counted per sample" not in fits[0].message
     # white noise of 0.02 m/s (the fixture's, made before NOISE was patched): the
     # intervals of independent noise, within a few percent
     n = sum(r.time.size for r in boat_fit.runs)

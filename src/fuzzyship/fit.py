@@ -59,6 +59,7 @@ __all__ = [
     "MAX_NOISE_ORDER",
     "MAX_CORRELATION",
     "CORRELATION_NOTE",
+    "UNEVEN_SAMPLING",
     "parameter_in_units",
     "sample_noise",
     "TrialRun",
@@ -1089,6 +1090,10 @@ MAX_NOISE_ORDER = 40
 #: already counts 2,000 samples as one.
 MAX_CORRELATION = 0.999
 
+#: The ratio [-] of a run's largest sampling interval to its smallest beyond which the
+#: message on correlated noise says that it counts the correlation per sample.
+UNEVEN_SAMPLING = 1.5
+
 #: The variance inflation ``k`` [-] from which :attr:`TrialFit.message` notes the
 #: residuals' correlation (2: standard errors 1.4 times wider).
 CORRELATION_NOTE = 2.0
@@ -1209,6 +1214,11 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
                     f"so the {n_res} samples count as {effective:.3g} independent ones: the "
                     f"standard errors are widened {math.sqrt(inflation):.3g} times (correlated "
                     "noise, or a model that does not follow the data)")
+        uneven = _uneven_sampling(problem.runs)
+        if uneven:
+            message += (f" - counted per sample, while the sampling interval of {uneven} "
+                        "varies by more than half, so read the widening with care "
+                        "(docs/fit.md)")
     if not full_rank:
         message += (f"; the Jacobian is rank-deficient: the data do not identify "
                     f"{join(unidentified)} (standard errors are inf)")
@@ -1295,6 +1305,18 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
         effective_samples=float(effective),
         noise_order=int(noise_order),
     )
+
+
+def _uneven_sampling(runs) -> str:
+    """The runs (named, or by number) whose largest sampling interval exceeds 1.5 times
+    their smallest, as a phrase, or ``""``: there a correlation counted per sample is
+    not one per second."""
+    uneven = []
+    for i, r in enumerate(runs):
+        steps = np.diff(r.time)
+        if steps.size and float(steps.max()) > UNEVEN_SAMPLING * float(steps.min()):
+            uneven.append(repr(r.name) if r.name else f"run {i}")
+    return join(uneven, "and", quote=False) if uneven else ""
 
 
 def _noise_inflation(res, sizes) -> tuple[float, int, float]:
