@@ -742,9 +742,10 @@ def test_white_noise_over_a_slow_correlated_part_is_covered(monkeypatch):
 
     monkeypatch.setattr(this, "NOISE", 1e-4)
     fits = [fit_trial(ar1_runs(seed, 0.97, 0.01, white=0.02), u0="fit", noise=0.022)
-            for seed in range(10)]
+            for seed in range(6)]
     misses, _ = coverage_and_calibration(fits)
-    assert max(misses.values()) <= 2, misses
+    # 2 misses in 6 at 95 % has a chance of 3 %; today's intervals miss 3
+    assert max(misses.values()) <= 1, misses
 
 
 def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container, container_runs):
