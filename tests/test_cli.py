@@ -707,7 +707,8 @@ def test_fit_takes_the_log_s_noise_in_the_files_speed_unit(capsys, tmp_path):
     code, _, err = run(capsys, "fit", *records, "--config", source, "-o", target,
                        "--noise", "0.001", "--force")
     assert code == EXIT_INPUT
-    assert_one_line_error(err, "times the noise given (0.00051 m/s)", "nothing was written")
+    assert_one_line_error(err, "times the noise given (0.00051 m/s; at most 5 is accepted)",
+                          "nothing was written")
     code, _, err = run(capsys, "fit", *records, "--config", source, "-o", target,
                        "--noise", "-1", "--force")
     assert code == EXIT_INPUT
@@ -1154,8 +1155,10 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     slip = tmp_path / "slip.yaml"
     slip.write_text(text.replace("mass: 21753716.0", "mass: 21753.716").replace(
         "added_mass: 653697.0", "added_mass: 653.697"))
-    code, _, err = run(capsys, "check", slip)
+    code, out, err = run(capsys, "check", slip)
     assert code == EXIT_OK
+    # the headline says there is a question (a new user missed the note among the tables)
+    assert out.startswith(f"{slip}: OK; 1 question about its units, on stderr - ")
     assert "time constant" not in err
     assert re.search(r"note: the resistance at the top speed, 1\.917e\+06 N, is 8\.99 times "
                      r"the ship's weight \(2\.133e\+05 N, the rigid-body mass times g\); no "
@@ -1163,8 +1166,9 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
                      r"force in N under units: \{force: kN\}\?", err), err
     # the shipped configs, the paper's toy example among them (1.6 weights), say nothing
     for name in ("container_ship", "cybership2", "paper_example", "holtrop_example"):
-        code, _, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
+        code, out, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
         assert code == EXIT_OK and "note:" not in err, (name, err)
+        assert out.startswith(f"{CONFIGS / f'{name}.yaml'}: OK - "), out
 
 
 def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path):

@@ -634,7 +634,9 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
         runs.append(TrialRun(r.time, r.speed + waves, thrust=r.thrust, name=r.name))
     estimated = fit_trial(runs, u0="fit")
     assert not estimated.success
-    assert estimated.message.endswith("then give the log's noise") and estimated.misfit
+    assert estimated.misfit and "then give the log's noise, its standard deviation about " \
+        "the true speed (the RMS residual, 0.035 m/s, is that if the model is right)" in \
+        estimated.message
     # the waves' and the white noise's standard deviation together
     given = fit_trial(runs, u0="fit", noise=math.hypot(0.05 / math.sqrt(2.0), this.NOISE))
     assert given.success, given.message
@@ -648,7 +650,7 @@ def test_correlated_noise_fails_unless_the_log_s_noise_is_given(monkeypatch):
     # a noise given too small still shows a model that does not follow the data
     tight = fit_trial(runs, u0="fit", noise=this.NOISE)
     assert not tight.success
-    assert "times the noise given (0.002 m/s)" in tight.message
+    assert "times the noise given (0.002 m/s; at most 5 is accepted)" in tight.message
     assert "or the noise given is too small" not in tight.message  # the samples agree
     # white noise of 0.002 m/s, said to be 0.0002: the samples show the noise given is
     # what is wrong (a hostile review: the verdict blamed the model only)

@@ -211,25 +211,15 @@ _TIME_CONSTANTS = (0.01, 36_000.0)
 _DRAG_TO_WEIGHT = 2.0
 
 
-def cmd_check(args) -> int:
-    """``fuzzyship check``: validate a config and print its law, rules and bands."""
-    from .membership import params_in_unit
+def _unit_questions(model, loaded, units) -> list[str]:
+    """What ``check`` asks about a config's units: a time constant ``m/R'(u)`` at the
+    top speed outside :data:`_TIME_CONSTANTS`, or a resistance there above
+    :data:`_DRAG_TO_WEIGHT` rigid-body weights (a mass or force in the wrong unit loads
+    without a word)."""
+    from .hull import GRAVITY
 
-    loaded = _load(args.config)
-    model = loaded.model
-    units = _Units(loaded.units)
-    (sn, s), (fn, f) = units.spec("speed"), units.spec("force")
-    declared = ", ".join(f"{q} [{u}]" for q, u in loaded.units.items())
-    print(f"{args.config}: OK - {model.name}, {_count(len(model.regimes), 'regime')}, "
-          f"{_count(len(model.rules), 'rule')} (file units: {declared})")
-    lo, hi = model.speed_range
-    if units.si("speed"):
-        range_text = f"[{lo:.6g}, {hi:.6g}] m/s"
-    else:
-        range_text = f"[{lo / s:.6g}, {hi / s:.6g}] {sn} (= [{lo:.6g}, {hi:.6g}] m/s)"
-    print(f"total mass {units.value('mass', model.total_mass)}, speed range {range_text}, "
-          f"tolerance {units.value('speed', model.tolerance, 'g')}")
-    # a mass in kg under 'units: {mass: tonnes}' (or the reverse) loads without a word
+    questions = []
+    hi = model.speed_range[1]
     slope = float(model.resistance_derivative(hi)) if hi > 0 else 0.0
     if slope > 0:
         tau = model.total_mass / slope
@@ -239,22 +229,48 @@ def cmd_check(args) -> int:
                     if mass_unit != "kg" and tau > _TIME_CONSTANTS[1] else
                     "tonnes given as kg?" if mass_unit == "kg" and tau < _TIME_CONSTANTS[0]
                     else f"is mass given in {mass_unit}, the file's mass unit?")
-            print(f"note: the time constant m/R'(u) at the top speed is {tau:.3g} s "
-                  f"({tau / 3600:.3g} h), outside the {_TIME_CONSTANTS[0]:g}-"
-                  f"{_TIME_CONSTANTS[1]:g} s of ships and models: {slip}", file=sys.stderr)
+            questions.append(
+                f"the time constant m/R'(u) at the top speed is {tau:.3g} s "
+                f"({tau / 3600:.3g} h), outside the {_TIME_CONSTANTS[0]:g}-"
+                f"{_TIME_CONSTANTS[1]:g} s of ships and models: {slip}")
     # a tonnes-for-kg slip on a full-size ship keeps its time constant within that
     # span (the container ship's 99 s becomes 0.1 s), but not its drag below its weight
-    from .hull import GRAVITY
-
     weight = model.mass * GRAVITY  # the rigid body's, without the added mass
     drag = float(model.curve(hi)) if hi > 0 else 0.0
     if drag > _DRAG_TO_WEIGHT * weight:
-        print(f"note: the resistance at the top speed, {units.value('force', drag, '.4g')}, "
-              f"is {drag / weight:.3g} times the ship's weight "
-              f"({units.value('force', weight, '.4g')}, the rigid-body mass times g); no "
-              "hull's drag comes near its weight (planing hulls reach about a fifth): is a "
-              "mass in tonnes given as kg, or a force in N under units: {force: kN}?",
-              file=sys.stderr)
+        questions.append(
+            f"the resistance at the top speed, {units.value('force', drag, '.4g')}, is "
+            f"{drag / weight:.3g} times the ship's weight "
+            f"({units.value('force', weight, '.4g')}, the rigid-body mass times g); no "
+            "hull's drag comes near its weight (planing hulls reach about a fifth): is a "
+            "mass in tonnes given as kg, or a force in N under units: {force: kN}?")
+    return questions
+
+
+def cmd_check(args) -> int:
+    """``fuzzyship check``: validate a config and print its law, rules and bands."""
+    from .membership import params_in_unit
+
+    loaded = _load(args.config)
+    model = loaded.model
+    units = _Units(loaded.units)
+    (sn, s), (fn, f) = units.spec("speed"), units.spec("force")
+    declared = ", ".join(f"{q} [{u}]" for q, u in loaded.units.items())
+    questions = _unit_questions(model, loaded, units)
+    asked = (f"; {_count(len(questions), 'question')} about its units, on stderr"
+             if questions else "")
+    print(f"{args.config}: OK{asked} - {model.name}, "
+          f"{_count(len(model.regimes), 'regime')}, "
+          f"{_count(len(model.rules), 'rule')} (file units: {declared})")
+    for question in questions:
+        print(f"note: {question}", file=sys.stderr)
+    lo, hi = model.speed_range
+    if units.si("speed"):
+        range_text = f"[{lo:.6g}, {hi:.6g}] m/s"
+    else:
+        range_text = f"[{lo / s:.6g}, {hi / s:.6g}] {sn} (= [{lo:.6g}, {hi:.6g}] m/s)"
+    print(f"total mass {units.value('mass', model.total_mass)}, speed range {range_text}, "
+          f"tolerance {units.value('speed', model.tolerance, 'g')}")
     for line in _law_lines(model.curve, units):
         print(line)
     # R(u) at a few speeds, in both units: a coefficient converted by hand shows here

@@ -1257,18 +1257,21 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     rms = math.sqrt(ssr / n_res)
     misfit = rms > MAX_NOISE_RATIO * noise
     if misfit and given_noise is None:
-        message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
-                    f"the samples show ({noise:.2g} m/s, from their second differences): "
-                    "the model does not follow these data (check a given mass, the law, the "
-                    "units of the columns, or the propeller), or their noise is correlated "
-                    "(waves, a filtered log), which second differences do not see: then "
-                    "give the log's noise")
+        message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.3g} times the noise "
+                    f"the samples show ({noise:.2g} m/s, from their second differences; at "
+                    f"most {MAX_NOISE_RATIO:g} is accepted): the model does not follow these "
+                    "data (check a given mass, the law, the units of the columns, or the "
+                    "propeller), or their noise is correlated (waves, a filtered log), which "
+                    "second differences do not see: then give the log's noise, its standard "
+                    f"deviation about the true speed (the RMS residual, {rms:.2g} m/s, is "
+                    "that if the model is right)")
     elif misfit:
         small = (f"; or the noise given is too small: the residual is {rms / shown:.3g} "
                  f"times the noise the samples show ({shown:.2g} m/s)"
                  if rms <= MAX_NOISE_RATIO * shown else "")
-        message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.0f} times the noise "
-                    f"given ({noise:.2g} m/s): the model does not follow these data (check "
+        message += (f"; the RMS residual {rms:.3g} m/s is {rms / noise:.3g} times the noise "
+                    f"given ({noise:.2g} m/s; at most {MAX_NOISE_RATIO:g} is accepted): the "
+                    "model does not follow these data (check "
                     "a given mass, the law, the units of the columns, or the propeller)"
                     + small)
     elif (given_noise is not None and sol.success and full_rank and not loose
