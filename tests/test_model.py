@@ -1223,9 +1223,10 @@ def test_a_shaft_speed_step_runs_each_line_as_simulate_does():
 
 def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit(monkeypatch):
     """model.step_shaft_speed on plain numbers takes one compiled step where one covers
-    dt (engine.one_shaft_step): the same speed, to the bit, as the engine's general path
-    (an array of one) and as simulate; every other case (steps longer than the first
-    trial step, kinks, exits, bounds, bad input) goes the general path, which says why."""
+    dt (engine.one_shaft_step), else the compiled trajectory alone
+    (engine.step_shaft_one): the same speed, to the bit, as the engine's general path
+    (an array of one) and as simulate; exits, failures, bounds and bad input go the
+    general path, which says why."""
     ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
     prop = ship.propeller
     lo, hi = ship.speed_range
@@ -1233,21 +1234,27 @@ def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit(monkeypatch):
     row = np.array(line_rows(ship)[0][0])
     params = np.array(prop.kernel_params)
     rng = np.random.default_rng(11)
-    taken = handed_on = 0
+    taken = handed_on = longer = 0
     for _ in range(300):
         u = float(rng.uniform(lo, hi))
         n = float(rng.uniform(-0.5, 1.0) * prop.max_shaft_speed)
-        dt = float(ship.first_step * 10.0 ** rng.uniform(-3, 0.5))
+        dt = float(ship.first_step * 10.0 ** rng.uniform(-3, 1.5))
         alone = engine.one_shaft_step(data, index, row, params, n, dt, ship.first_step,
                                       engine.RTOL, ship.atol, u, engine.no_user_force)
+        whole = engine.step_shaft_one(data, index, row, params, n, dt,
+                                      min(ship.first_step, dt), engine.RTOL, ship.atol,
+                                      engine.MAX_STEPS, u, engine.no_user_force)
         try:
             general = ship.step_shaft_speed(np.array([u]), n, dt, on_exit="clip")[0]
         except ParameterError:
             continue
         with monkeypatch.context() as patch:
-            if alone == alone:  # the shortcut's case: the general path must not run
+            if alone == alone or (whole[1:3] == (0, np.inf) and lo <= whole[0] <= hi):
+                # a shortcut's case (one step, or the trajectory alone with no exit):
+                # the general path must not run
                 patch.setattr(SurgeModel, "_step_shaft_speed",
                               lambda *a: pytest.fail("the general path ran"))
+                longer += alone != alone
             scalar = ship.step_shaft_speed(u, n, dt, on_exit="clip")
         assert np.float64(scalar).tobytes() == np.float64(general).tobytes(), (u, n, dt)
         if alone == alone:
@@ -1256,7 +1263,7 @@ def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit(monkeypatch):
             assert scalar == ship.simulate(shaft_speed=n, t=[0.0, dt], u0=u).nominal[-1]
         else:
             handed_on += 1
-    assert taken > 100 and handed_on > 50, (taken, handed_on)
+    assert taken > 50 and handed_on > 50 and longer > 50, (taken, handed_on, longer)
     # bounds keep their proved margin: the general path, not the one unproved step
     for name in ("lower_bound", "upper_bound"):
         assert ship.step_shaft_speed(6.0, 2.0, 0.5, name) == ship.step_shaft_speed(

@@ -63,7 +63,7 @@ __all__ = [
     "OUT_ALL", "OUT_SUMMARY", "OUT_FINAL", "STATUS", "RESULT_FIELDS",
     "RTOL", "ATOL", "STEP_RATE", "first_trial_step", "MARGIN_SAFETY", "MAX_STEPS",
     "integrate_batch", "integrate_serial", "PARALLEL_BATCH_MIN", "integrate_lockstep",
-    "step_one", "one_step", "one_shaft_step",
+    "step_one", "step_shaft_one", "one_step", "one_shaft_step",
     "step_many", "step_many_parallel", "PARALLEL_STEP_MIN", "no_user_force",
     "PROVED_FORCES", "FEEDBACK_PARAMS",
     "CHATTER_STEPS", "SETTLE_STEPS",
@@ -2147,13 +2147,36 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
 
     :func:`one_step` gives the same speed at half the cost whenever one integration
     step covers ``dt``: try it first."""
+    return _step_one(data, index, line, unc, np.int64(FORCE_PROGRAMME), thrust, np.empty(0),
+                     dt, h0, rtol, atol, max_steps, u0, user)
+
+
+@numba.njit(cache=True)
+def step_shaft_one(data, index, unc, params, shaft_speed, dt, h0, rtol, atol, max_steps,
+                   u0, user):
+    """:func:`step_one` for the nominal line under a constant ``shaft_speed`` [rev/s] of
+    the propeller whose :attr:`~fuzzyship.propulsion.Propeller.kernel_params` are
+    ``params`` (a writable copy: the same compiled trajectory as :func:`step_one`), for
+    :meth:`SurgeModel.step_shaft_speed <fuzzyship.model.SurgeModel.step_shaft_speed>`
+    where one step does not cover ``dt`` (:func:`one_shaft_step`). The nominal only, as
+    there: a bound's margin under a shaft speed is the general path's proved one."""
+    return _step_one(data, index, np.int64(0), unc, np.int64(FORCE_PROPELLER), shaft_speed,
+                     params, dt, h0, rtol, atol, max_steps, u0, user)
+
+
+@numba.njit(cache=True, inline="always")
+def _step_one(data, index, line, unc, kind, p, params, dt, h0, rtol, atol, max_steps, u0,
+              user):
+    """The one body of :func:`step_one` and :func:`step_shaft_one`: the force ``kind``
+    at the constant programme value ``p`` (a thrust, or a shaft speed with the
+    propeller's ``params``)."""
     # one allocation carved into the kernel's arrays: at a microsecond a call, each
     # allocation counts
     buf = np.empty(5 + _NRES)
     times = buf[0:1]
     times[0] = 0.0
     values = buf[1:2].reshape((1, 1))
-    values[0, 0] = thrust
+    values[0, 0] = p
     t_out = buf[2:4]
     t_out[0] = 0.0
     t_out[1] = dt
@@ -2161,10 +2184,11 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
     res = buf[5:]
     # typed, not literal, integers: the same compiled _trajectory as integrate_batch
     zero = np.int64(0)
-    kind = np.int64(FORCE_PROGRAMME)
+    # a thrust programme's parameters are its times (unused); a propeller's its own
+    prm = times if kind == FORCE_PROGRAMME else params
     for attempt in range(2):
         cap = min(max_steps, SETTLE_STEPS) if attempt == 0 else max_steps
-        _trajectory(data, index, line, unc, kind, times, values, zero, times, user,
+        _trajectory(data, index, line, unc, kind, times, values, zero, prm, user,
                     times[:0], t_out, u0, h0, np.inf, rtol, atol, cap, np.int64(OUT_FINAL),
                     0.0, MARGIN_SAFETY, dummy, dummy, zero, zero, dummy, res)
         if res[6] != 1.0 or res[4] < np.inf:
@@ -2174,9 +2198,9 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
         d = 10.0 * (atol + rtol * abs(u))
         a = u - d
         b = u + d
-        below, _ = _rate(kind, thrust, np.nan, times, user, data, index, line, unc, 0.0, a,
+        below, _ = _rate(kind, p, np.nan, prm, user, data, index, line, unc, 0.0, a,
                          zero)
-        above, _ = _rate(kind, thrust, np.nan, times, user, data, index, line, unc, 0.0, b,
+        above, _ = _rate(kind, p, np.nan, prm, user, data, index, line, unc, 0.0, b,
                          zero)
         if below >= 0.0 and above <= 0.0:
             # [a, b] is invariant; the solution tends to the equilibrium in it: bisect
@@ -2184,7 +2208,7 @@ def step_one(data, index, line, unc, thrust, dt, h0, rtol, atol, max_steps, u0,
                 mid = 0.5 * (a + b)
                 if mid <= a or mid >= b:
                     break
-                r, _ = _rate(kind, thrust, np.nan, times, user, data, index, line, unc, 0.0,
+                r, _ = _rate(kind, p, np.nan, prm, user, data, index, line, unc, 0.0,
                              mid, zero)
                 if r > 0.0:
                     a = mid

@@ -1252,8 +1252,9 @@ class SurgeModel:
         :func:`fuzzyship.envs.step_speeds`). The nominal on plain numbers takes one
         compiled step where one covers ``dt`` (:func:`fuzzyship.engine.one_shaft_step`,
         the same speed to the bit): 1.3 us a call against :meth:`step`'s 1.0 us
-        (container ship, ``dt = 1 s``, 2-core EPYC). Bounds, arrays and longer steps run
-        the engine's general path, about 70 us a scalar call there.
+        (container ship, ``dt = 1 s``, 2-core EPYC); a longer step runs the compiled
+        trajectory alone (:func:`fuzzyship.engine.step_shaft_one`). Bounds, arrays,
+        exits and failures run the engine's general path, about 70 us a scalar call.
 
         Parameters
         ----------
@@ -1308,6 +1309,15 @@ class SurgeModel:
                         speed = one_shaft_step(data, index, row, params, n, dt_, first,
                                                _RTOL, atol, start, _NO_FORCE)
                         if speed == speed:  # one step, in the range
+                            return speed
+                        # more steps, on the compiled trajectory alone: unless it fails or
+                        # leaves the range, which the general path reports as on_exit says
+                        speed, status, t_exit, _ = engine.step_shaft_one(
+                            data, index, row, params, n, dt_, first if first < dt_ else dt_,
+                            _RTOL, atol, _MAX_STEPS, start, _NO_FORCE)
+                        # (in the range itself: the general path reports a final
+                        # speed past an end, within rounding or not, as an exit)
+                        if not status and t_exit == _INF and lo <= speed <= hi:
                             return speed
         return self._step_shaft_speed(u, shaft_speed, dt, line, on_exit)
 
