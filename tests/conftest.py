@@ -2,12 +2,30 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 import fuzzyship as fs
 from fuzzyship.config import load_model
+
+
+def pytest_configure(config):
+    """Under pytest-xdist, each worker runs numba on one thread.
+
+    Numba's parallel loops would start a thread per core in each worker, and idle ones
+    spin while they wait (docs/engine.md): 44 s against 51 s for four of the engine's
+    test files on the 2-core machine. The controller sets it before it starts the
+    workers, which inherit it, as do the notebooks' and CLI's subprocesses (numba reads
+    it once, at import, and a worker has imported numba before any hook of its own).
+    The parallel kernels still run, on one thread; ``tests/test_engine.py::
+    test_the_parallel_kernels_on_two_threads`` runs their tests again on two."""
+    workers = getattr(config.option, "numprocesses", None)
+    if (workers and not hasattr(config, "workerinput")
+            and "NUMBA_NUM_THREADS" not in os.environ):
+        os.environ["NUMBA_NUM_THREADS"] = "1"
+
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 

@@ -8,6 +8,7 @@ with a slack of ``SLACK * max(1, |u|)`` for the reference's own error, and nothi
 
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 
@@ -317,6 +318,28 @@ def test_the_parallel_lockstep_gives_the_serial_bits(ship, monkeypatch):
                     assert getattr(getattr(batch[mode], name), line)[i] == \
                         getattr(getattr(alone, name), line), (mode, name, line)
     assert calls["parallel"] == before  # three trajectories: the serial kernels
+
+
+def test_the_parallel_kernels_on_two_threads():
+    """The workers of pytest-xdist run numba on one thread (tests/conftest.py): the tests
+    of the parallel kernels against the serial ones, bit for bit, run again here in a
+    process of two threads, as a user's machine runs them."""
+    import subprocess
+    import sys
+
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        pytest.skip("this process runs numba on two threads or more: the tests ran here")
+    root = Path(__file__).resolve().parents[1]
+    tests = ["tests/test_engine.py::test_the_parallel_lockstep_gives_the_serial_bits",
+             "tests/test_engine.py::"
+             "test_the_serial_and_parallel_batch_kernels_give_the_same_bits",
+             "tests/test_plant_interface.py::test_parallel_step_equals_the_serial_one"]
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    env.pop("PYTEST_XDIST_WORKER", None)
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:xdist", "-p",
+                          "no:cacheprovider", "-o", "addopts=", *tests], cwd=root, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0 and "3 passed" in run.stdout, run.stdout[-2000:] + run.stderr
 
 
 def test_no_recompilation_for_new_inputs(ship, small):
