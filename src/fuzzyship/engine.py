@@ -2070,7 +2070,7 @@ def one_shaft_step(data, index, unc, params, shaft_speed, dt, h0, rtol, atol, u0
 
     The nominal line only: a bound's margin under a shaft speed is the trajectory's
     proved one (docs/margin.md), which a single unproved step does not give, so the
-    bounds take the general path (:func:`integrate_batch`).
+    bounds take the general path (:func:`fuzzyship.simulate.step_line`).
     """
     return _one_step(data, index, np.int64(0), unc, np.int64(FORCE_PROPELLER), shaft_speed,
                      params, dt, h0, rtol, atol, u0, user)
@@ -2170,8 +2170,8 @@ def _step_one(data, index, line, unc, kind, p, params, dt, h0, rtol, atol, max_s
     """The one body of :func:`step_one` and :func:`step_shaft_one`: the force ``kind``
     at the constant programme value ``p`` (a thrust, or a shaft speed with the
     propeller's ``params``)."""
-    # one allocation carved into the kernel's arrays: at a microsecond a call, each
-    # allocation counts
+    # one allocation carved into the kernel's arrays (beside step_one's empty stand-in
+    # for a propeller's parameters): at a microsecond a call, each allocation counts
     buf = np.empty(5 + _NRES)
     times = buf[0:1]
     times[0] = 0.0

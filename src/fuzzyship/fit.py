@@ -971,7 +971,7 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
     autoregressive model's, by Burg's method with its order by AIC, and the AR(1) one
     of their Kendall-corrected lag-1 autocorrelation): with waves or a filtered log the
     samples are not independent, and the intervals of independent noise missed the
-    truth in 16 to 17 of 20 fits (docs/fit.md).
+    truth in 13 to 17 of 20 fits (docs/fit.md).
 
     Examples
     --------

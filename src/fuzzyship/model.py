@@ -1295,7 +1295,8 @@ class SurgeModel:
         if (type(u) in scalars and type(shaft_speed) in scalars and type(dt) in scalars
                 and (line is _NOMINAL or type(line) is str and line == "nominal")):
             # the nominal on plain numbers, as a control loop steps it: one compiled
-            # step when it covers dt (engine.one_shaft_step), else the general path
+            # step when it covers dt (engine.one_shaft_step), else the compiled
+            # trajectory alone (engine.step_shaft_one), else the general path
             args = self._shaft_kernel_args
             if args is not None:
                 data, index, row, params, first, atol, lo, hi, n_max, one_shaft_step = args
