@@ -1137,13 +1137,14 @@ def test_a_programme_without_duration_runs_as_long_as_the_longest_manoeuvre(caps
         assert float(list(csv.DictReader(fh))[-1]["t_s"]) == 30.0
 
 
+@pytest.mark.filterwarnings("default::fuzzyship.errors.UnitsWarning")  # the CLI shows it
 def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     # a new user's review: the container ship's mass in kg under units: {mass: tonnes}
     # loaded as 2.2e10 kg without a word
     data = {**SMALL, "units": {"mass": "tonnes"}, "mass": 1e6}  # 1e6 kg meant, 1e9 kg read
     code, _, err = run(capsys, "check", write(tmp_path, data))
     assert code == EXIT_OK
-    assert re.search(r"note: the time constant m/R'\(u\) at the top speed is 9.\d+e\+05 s "
+    assert re.search(r"note: mass: the time constant m/R'\(u\) at the top speed is 9.\d+e\+05 s "
                      r"\(2\d\d h\), outside the 0.01-36000 s of ships and models: kg given "
                      r"under units: \{mass: tonnes\}\?", err), err
     _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
@@ -1160,7 +1161,7 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     # the headline says there is a question (a new user missed the note among the tables)
     assert out.startswith(f"{slip}: OK; 1 question about its units, on stderr - ")
     assert "time constant" not in err
-    assert re.search(r"note: the resistance at the top speed, 1\.917e\+06 N, is 8\.99 times "
+    assert re.search(r"note: resistance: R\(u\) at the top speed, 1\.917e\+06 N, is 8\.99 times "
                      r"the ship's weight \(2\.133e\+05 N, the rigid-body mass times g\); no "
                      r"hull's drag comes near its weight .*is a mass in tonnes given as kg, or a "
                      r"force in N under units: \{force: kN\}\?", err), err
@@ -1169,6 +1170,17 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
         code, out, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
         assert code == EXIT_OK and "note:" not in err, (name, err)
         assert out.startswith(f"{CONFIGS / f'{name}.yaml'}: OK - "), out
+    # check asks once, in its notes; a command that runs the ship warns once, in one
+    # line naming the file (a review: simulate ran the slipped ship without a word)
+    code, _, err = run(capsys, "check", slip)
+    assert err.count("times the ship's weight") == 1 and "warning:" not in err
+    code, _, err = run(capsys, "simulate", slip, "--thrust", "1e5", "--duration", "20",
+                       "-o", tmp_path / "out")
+    assert code == EXIT_OK
+    warned = [line for line in err.splitlines() if "times the ship's weight" in line]
+    assert warned == [next(line for line in warned
+                           if line.startswith(f"fuzzyship simulate: warning: {slip}: "
+                                              "resistance: R(u) at the top speed"))], err
 
 
 def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path):

@@ -7,6 +7,7 @@ import dataclasses
 import math
 import re
 import types
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ import pytest
 import yaml
 from numpy.testing import assert_allclose
 
-from fuzzyship import ConfigError, ParameterError
+from fuzzyship import ConfigError, ParameterError, UnitsWarning
 from fuzzyship.config import (
     KNOT,
     PARAM_KIND,
@@ -24,6 +25,7 @@ from fuzzyship.config import (
     model_from_dict,
     model_to_dict,
     save_model,
+    unit_questions,
     write_fitted,
     write_tuned,
 )
@@ -34,6 +36,9 @@ from fuzzyship.uncertainty import KEYS as UNCERTAINTY_KEYS
 from fuzzyship.uncertainty import Uncertainty
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+# tests of unit conversion on ships whose numbers are only easy to check, not physical:
+# their drag is several times their weight, which load_model asks about
+MADE_UP_SHIP = pytest.mark.filterwarnings("ignore::fuzzyship.errors.UnitsWarning")
 CONFIG_FILES = sorted(CONFIGS.glob("*.yaml"))
 
 # A small valid config in SI units: two overlapping regimes on [0, 10] m/s.
@@ -121,6 +126,41 @@ def test_shipped_configs_load(path):
     exact = model.curve(u)
     scale = np.max(np.abs(exact))
     assert np.all(r_lo <= exact + 1e-9 * scale) and np.all(exact <= r_hi + 1e-9 * scale)
+
+
+def test_shipped_configs_ask_nothing_about_their_units():
+    for path in CONFIG_FILES:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UnitsWarning)
+            assert load(path).unit_questions == (), path.name
+
+
+def test_a_unit_slip_loads_with_a_warning_naming_the_file_and_the_question(tmp_path):
+    # a review: a mass in tonnes written as kg built a 1000-times-light ship without a
+    # word outside `fuzzyship check`; load_model now asks, at the user's own line
+    text = (CONFIGS / "container_ship.yaml").read_text()
+    slip = tmp_path / "slip.yaml"
+    slip.write_text(text.replace("mass: 21753716.0", "mass: 21753.716").replace(
+        "added_mass: 653697.0", "added_mass: 653.697"))
+    with pytest.warns(UnitsWarning) as caught:
+        model = load_model(slip)
+    assert len(caught) == 1 and caught[0].filename == __file__
+    message = str(caught[0].message)
+    assert message.startswith(f"{slip}: resistance: R(u) at the top speed, 1.917e+06 N, is "
+                              "8.99 times the ship's weight (2.133e+05 N"), message
+    # the same question from the function, and from a mapping (no file to name)
+    assert unit_questions(model) == (message.removeprefix(f"{slip}: "),)
+    data = load_config(slip)
+    with pytest.warns(UnitsWarning, match=r"^resistance: R\(u\) at the top speed"):
+        assert model_from_dict(data).unit_questions == unit_questions(model)
+    # the question is asked in the file's units: the force in kN, SI beside it
+    assert "1917 kN (= 1.917e+06 N)" in unit_questions(model, {"force": "kN"})[0]
+    # a mass in kg under units: {mass: tonnes} gives a time constant of days
+    heavy = load_config(CONFIGS / "container_ship.yaml")
+    heavy["units"] = {"mass": "tonnes"}
+    with pytest.warns(UnitsWarning, match=r"mass: the time constant m/R'\(u\) at the top "
+                      r"speed is 9\.\d+e\+04 s .*kg given under units: \{mass: tonnes\}\?"):
+        model_from_dict(heavy)
 
 
 def test_shipped_configs_are_the_expected_set():
@@ -237,6 +277,7 @@ def test_load_save_load_is_identity(tmp_path, index):
     assert path2.read_text() == path.read_text()
 
 
+@MADE_UP_SHIP
 def test_uncertainty_section_in_the_file_units(tmp_path):
     data = copy.deepcopy(BASE)
     data["units"] = {"speed": "knots", "mass": "tonnes", "force": "kN"}
@@ -301,6 +342,7 @@ def test_model_to_dict_refuses_a_plain_callable():
 # --- units ---------------------------------------------------------------------------------
 
 
+@MADE_UP_SHIP
 def test_knots_tonnes_kn_power_law(tmp_path):
     data = copy.deepcopy(BASE)
     data["units"] = {"speed": "knots", "mass": "tonnes", "force": "kN"}
@@ -334,6 +376,7 @@ def test_knots_tonnes_kn_power_law(tmp_path):
     assert loaded.units == {"speed": "knots", "mass": "tonnes", "force": "kN"}
 
 
+@MADE_UP_SHIP
 def test_knots_table_and_polynomial(tmp_path):
     data = copy.deepcopy(BASE)
     data["units"] = {"speed": "kn", "force": "kN"}
@@ -1070,6 +1113,7 @@ def test_law_holtrop_is_the_hull_curve_with_its_masses(tmp_path):
     assert again.curve == model.curve and again.added_mass == model.added_mass
 
 
+@MADE_UP_SHIP
 def test_law_ittc57(tmp_path):
     from fuzzyship.hull import Ittc57
 

@@ -44,6 +44,7 @@ from .errors import (
     ParameterError,
     PerformanceWarning,
     ReferenceFailure,
+    UnitsWarning,
 )
 from .fit import TrialFit, TrialRun, fit_trial
 from .hull import HoltropMennen, Ittc57, surge_added_mass
@@ -109,6 +110,7 @@ __all__ = [
     "TrialRun",
     "TuneReport",
     "Uncertainty",
+    "UnitsWarning",
     "as_curve",
     "bounding_solutions",
     "casadi_resistance",

@@ -34,6 +34,7 @@ from .errors import (
     DomainWarning,
     FuzzyshipError,
     ReferenceFailure,
+    UnitsWarning,
     did_you_mean,
     exits_message,
 )
@@ -125,10 +126,9 @@ class _Units:
 
     def value(self, quantity: str, si_value: float, fmt: str = ".6g") -> str:
         """``'8.262 kn (= 4.25 m/s)'``; ``'4.25 m/s'`` for an SI unit."""
-        shown = f"{si_value / self.factor[quantity]:{fmt}} {self.name[quantity]}"
-        if self.si(quantity):
-            return shown
-        return f"{shown} (= {si_value:{fmt}} {_SI_NAME[quantity]})"
+        from .config import shown_in
+
+        return shown_in(self.name, quantity, si_value, fmt)
 
     def cell(self, si_value: float, factor: float, fmt: str = ".6g") -> str:
         """A table cell in the file's unit with the SI value beside it."""
@@ -201,62 +201,19 @@ def _operating_speeds(model):
     return speeds, shares
 
 
-#: Time constants ``m / R'(u)`` [s] at a model's top speed, beyond which ``check`` asks
-#: about the mass's unit: a VLCC's is about 600 s, a model boat's a few seconds.
-_TIME_CONSTANTS = (0.01, 36_000.0)
-
-#: Resistance at the top speed, in rigid-body weights ``m g`` [-], beyond which ``check``
-#: asks about the units: planing hulls at full speed reach about 0.2, the paper's toy
-#: example 1.6.
-_DRAG_TO_WEIGHT = 2.0
-
-
-def _unit_questions(model, loaded, units) -> list[str]:
-    """What ``check`` asks about a config's units: a time constant ``m/R'(u)`` at the
-    top speed outside :data:`_TIME_CONSTANTS`, or a resistance there above
-    :data:`_DRAG_TO_WEIGHT` rigid-body weights (a mass or force in the wrong unit loads
-    without a word)."""
-    from .hull import GRAVITY
-
-    questions = []
-    hi = model.speed_range[1]
-    slope = float(model.resistance_derivative(hi)) if hi > 0 else 0.0
-    if slope > 0:
-        tau = model.total_mass / slope
-        if not _TIME_CONSTANTS[0] <= tau <= _TIME_CONSTANTS[1]:
-            mass_unit = loaded.units.get("mass", "kg")
-            slip = ("kg given under units: {mass: " + mass_unit + "}?"
-                    if mass_unit != "kg" and tau > _TIME_CONSTANTS[1] else
-                    "tonnes given as kg?" if mass_unit == "kg" and tau < _TIME_CONSTANTS[0]
-                    else f"is mass given in {mass_unit}, the file's mass unit?")
-            questions.append(
-                f"the time constant m/R'(u) at the top speed is {tau:.3g} s "
-                f"({tau / 3600:.3g} h), outside the {_TIME_CONSTANTS[0]:g}-"
-                f"{_TIME_CONSTANTS[1]:g} s of ships and models: {slip}")
-    # a tonnes-for-kg slip on a full-size ship keeps its time constant within that
-    # span (the container ship's 99 s becomes 0.1 s), but not its drag below its weight
-    weight = model.mass * GRAVITY  # the rigid body's, without the added mass
-    drag = float(model.curve(hi)) if hi > 0 else 0.0
-    if drag > _DRAG_TO_WEIGHT * weight:
-        questions.append(
-            f"the resistance at the top speed, {units.value('force', drag, '.4g')}, is "
-            f"{drag / weight:.3g} times the ship's weight "
-            f"({units.value('force', weight, '.4g')}, the rigid-body mass times g); no "
-            "hull's drag comes near its weight (planing hulls reach about a fifth): is a "
-            "mass in tonnes given as kg, or a force in N under units: {force: kN}?")
-    return questions
-
-
 def cmd_check(args) -> int:
     """``fuzzyship check``: validate a config and print its law, rules and bands."""
     from .membership import params_in_unit
 
-    loaded = _load(args.config)
+    with warnings.catch_warnings():
+        # check prints its questions itself, as notes after its headline
+        warnings.simplefilter("ignore", UnitsWarning)
+        loaded = _load(args.config)
     model = loaded.model
     units = _Units(loaded.units)
     (sn, s), (fn, f) = units.spec("speed"), units.spec("force")
     declared = ", ".join(f"{q} [{u}]" for q, u in loaded.units.items())
-    questions = _unit_questions(model, loaded, units)
+    questions = loaded.unit_questions
     asked = (f"; {_count(len(questions), 'question')} about its units, on stderr"
              if questions else "")
     print(f"{args.config}: OK{asked} - {model.name}, "
@@ -720,6 +677,28 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
         value = np.asarray(value, dtype=float) / units.factor[quantity]
         out[f"{base}_{units.tag(quantity)}"] = value
     return out
+
+
+#: Seconds of the Monte Carlo's warm-up run beyond which its summary says the engine
+#: compiled: loading it from numba's cache takes about 1 s, compiling it about 20 s.
+WARMUP_NOTE = 5.0
+
+
+def _warm_up(monte_carlo, model, drawn: dict, chunk: int, duration: float) -> float:
+    """Seconds [s] to run the first ``min(chunk, PARALLEL_BATCH_MIN)`` of the drawn
+    scenarios over ``duration`` [s]: the run of as many scenarios per chunk as the real
+    one compiles (or loads) the same kernel, serial or parallel."""
+    from .engine import PARALLEL_BATCH_MIN
+
+    k = min(chunk, PARALLEL_BATCH_MIN)
+    few = {"u0": drawn["u0"][:k], "thrust": drawn["thrust"][:k],
+           "params": {key: value[:k] for key, value in drawn["params"].items()}}
+    tic = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainWarning)
+        monte_carlo(model, np.array([0.0, duration]), **few, outputs="summary",
+                    chunk_size=k, progress=False)
+    return time.perf_counter() - tic
 
 
 def _scenarios_exceed_memory(scenarios: int) -> str:

@@ -86,8 +86,16 @@ from ruamel.yaml.error import YAMLError
 from ruamel.yaml.nodes import MappingNode, ScalarNode, SequenceNode
 
 from .curves import PolynomialResistance, PowerLaw, TabulatedResistance
-from .errors import ConfigError, FuzzyshipError, ParameterError, did_you_mean, join
-from .hull import HoltropMennen, Ittc57, surge_added_mass
+from .errors import (
+    ConfigError,
+    FuzzyshipError,
+    ParameterError,
+    UnitsWarning,
+    did_you_mean,
+    join,
+    warn_at_caller,
+)
+from .hull import GRAVITY, HoltropMennen, Ittc57, surge_added_mass
 from .manoeuvres import Manoeuvre
 from .membership import PARAM_ROLES, SHAPES, Membership
 from .model import Regime, SurgeModel, check_coverage
@@ -103,6 +111,10 @@ __all__ = [
     "load_config",
     "model_from_dict",
     "model_to_dict",
+    "unit_questions",
+    "shown_in",
+    "TIME_CONSTANT_SPAN",
+    "DRAG_TO_WEIGHT",
     "write_tuned",
     "write_fitted",
     "LoadedConfig",
@@ -184,6 +196,9 @@ class LoadedConfig:
     units : dict
         The unit names the file declared, e.g. ``{'speed': 'knots', ...}``.
     file : str or None
+    unit_questions : tuple of str
+        What :func:`unit_questions` asks about the file's numbers (empty if nothing looks
+        like a unit slip); each was also a :class:`~fuzzyship.errors.UnitsWarning`.
     """
 
     model: SurgeModel
@@ -192,6 +207,7 @@ class LoadedConfig:
     source: str | None = None
     units: dict = field(default_factory=lambda: {q: next(iter(t)) for q, t in UNITS.items()})
     file: str | None = None
+    unit_questions: tuple[str, ...] = ()
 
 
 class _Context:
@@ -1010,7 +1026,99 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
     except FuzzyshipError as exc:
         key = _yaml_key(getattr(exc, "key", None)) or "regimes"
         raise ctx.error(key, str(exc) + ctx.si_note) from None
-    return LoadedConfig(model, tuple(specs), manoeuvres, source, dict(ctx.units), ctx.file)
+    questions = unit_questions(model, ctx.units)
+    where = f"{ctx.file}: " if ctx.file else ""
+    for question in questions:
+        warn_at_caller(where + question, UnitsWarning)
+    return LoadedConfig(model, tuple(specs), manoeuvres, source, dict(ctx.units), ctx.file,
+                        questions)
+
+
+#: Time constants ``m / R'(u)`` [s] at a model's top speed outside which
+#: :func:`unit_questions` asks about the mass's unit: a VLCC's is about 600 s, a model
+#: boat's a few seconds.
+TIME_CONSTANT_SPAN = (0.01, 36_000.0)
+
+#: Resistance at the top speed, in rigid-body weights ``m g`` [-], above which
+#: :func:`unit_questions` asks about the units: planing hulls at full speed reach about
+#: 0.2, the paper's toy example 1.6.
+DRAG_TO_WEIGHT = 2.0
+
+
+def shown_in(units, quantity: str, si_value: float, fmt: str = ".6g") -> str:
+    """A value in a file's unit with the SI value beside it: ``'8.262 knots (= 4.25
+    m/s)'``, or ``'4.25 m/s'`` when the file's unit is SI.
+
+    Parameters
+    ----------
+    units : mapping
+        Unit names by quantity, as :attr:`LoadedConfig.units` (missing ones are SI).
+    quantity : {'speed', 'mass', 'force'}
+    si_value : float
+        In m/s, kg or N.
+    fmt : str
+        The format of both numbers.
+    """
+    table = UNITS[quantity]
+    si_name = next(iter(table))
+    name = units.get(quantity, si_name)
+    factor = float(table[name])
+    shown = f"{si_value / factor:{fmt}} {name}"
+    return shown if factor == 1.0 else f"{shown} (= {si_value:{fmt}} {si_name})"
+
+
+def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
+    """What a model's numbers ask about the units they were given in.
+
+    No check can see a number's unit, so a mass in tonnes written as kg, or a force in N
+    under ``units: {force: kN}``, builds a model without a word. Two physical checks
+    catch the usual slips: the time constant ``m/R'(u)`` at the top speed outside
+    :data:`TIME_CONSTANT_SPAN`, and a resistance there above :data:`DRAG_TO_WEIGHT`
+    times the rigid-body weight. :func:`model_from_dict` (and so :func:`load_model`)
+    warns with each (:class:`~fuzzyship.errors.UnitsWarning`); ``fuzzyship check``
+    prints them.
+
+    Parameters
+    ----------
+    model : SurgeModel
+    units : mapping, optional
+        The unit names the numbers were given in, as :attr:`LoadedConfig.units`
+        (default SI): the questions name them.
+
+    Returns
+    -------
+    tuple of str
+        One sentence per question, empty when nothing looks wrong.
+    """
+    units = {} if units is None else dict(units)
+    questions = []
+    hi = model.speed_range[1]
+    slope = float(model.resistance_derivative(hi)) if hi > 0 else 0.0
+    if slope > 0:
+        tau = model.total_mass / slope
+        low, high = TIME_CONSTANT_SPAN
+        if not low <= tau <= high:
+            mass_unit = units.get("mass", "kg")
+            slip = ("kg given under units: {mass: " + mass_unit + "}?"
+                    if mass_unit != "kg" and tau > high else
+                    "tonnes given as kg?" if mass_unit == "kg" and tau < low
+                    else f"is mass given in {mass_unit}, the file's mass unit?")
+            questions.append(
+                f"mass: the time constant m/R'(u) at the top speed is {tau:.3g} s "
+                f"({tau / 3600:.3g} h), outside the {low:g}-{high:g} s of ships and "
+                f"models: {slip}")
+    # a tonnes-for-kg slip on a full-size ship keeps its time constant within that
+    # span (the container ship's 99 s becomes 0.1 s), but not its drag below its weight
+    weight = model.mass * GRAVITY  # the rigid body's, without the added mass
+    drag = float(model.curve(hi)) if hi > 0 else 0.0
+    if drag > DRAG_TO_WEIGHT * weight:
+        questions.append(
+            f"resistance: R(u) at the top speed, {shown_in(units, 'force', drag, '.4g')}, "
+            f"is {drag / weight:.3g} times the ship's weight "
+            f"({shown_in(units, 'force', weight, '.4g')}, the rigid-body mass times g); no "
+            "hull's drag comes near its weight (planing hulls reach about a fifth): is a "
+            "mass in tonnes given as kg, or a force in N under units: {force: kN}?")
+    return tuple(questions)
 
 
 def load(path) -> LoadedConfig:

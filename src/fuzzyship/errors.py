@@ -31,7 +31,9 @@ __all__ = [
     "DomainExit",
     "exits_message",
     "DeprecatedSpellingWarning",
+    "UnitsWarning",
     "warn_deprecated",
+    "warn_at_caller",
     "check_real",
     "check_finite",
     "check_positive",
@@ -143,24 +145,47 @@ class DeprecatedSpellingWarning(FutureWarning):
     """
 
 
+class UnitsWarning(UserWarning):
+    """A config loads, but its numbers look like a unit slip: a mass in tonnes given as
+    kg, a force in N under ``units: {force: kN}`` (:func:`fuzzyship.config.unit_questions`).
+
+    Nothing checks a number's unit, so the model would be wrong without a word; the
+    message names the file and asks the question. Silence it with
+    ``warnings.filterwarnings("ignore", category=UnitsWarning)`` for a hull that really
+    is that unusual.
+    """
+
+
 _PACKAGE = os.path.dirname(os.path.abspath(__file__)) + os.sep
 
 
-def warn_deprecated(message: str) -> None:
-    """Emit a :class:`DeprecatedSpellingWarning` attributed to the caller's own code.
+def warn_at_caller(message: str, category: type[Warning]) -> None:
+    """Emit a warning attributed to the caller's own code.
 
     The warning points at the first frame outside the fuzzyship package, however deep
-    inside it the old spelling was noticed, so the user sees the line to change.
+    inside it the problem was noticed, so the user sees their own line.
+
+    Parameters
+    ----------
+    message : str
+    category : Warning subclass
+    """
+    frame, level = sys._getframe(1), 2
+    while frame is not None and _inside(frame.f_code):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)
+
+
+def warn_deprecated(message: str) -> None:
+    """Emit a :class:`DeprecatedSpellingWarning` attributed to the caller's own code
+    (:func:`warn_at_caller`), so the user sees the line to change.
 
     Parameters
     ----------
     message : str
         What was written and what to write instead.
     """
-    frame, level = sys._getframe(1), 2
-    while frame is not None and _inside(frame.f_code):
-        frame, level = frame.f_back, level + 1
-    warnings.warn(message, DeprecatedSpellingWarning, stacklevel=level)
+    warn_at_caller(message, DeprecatedSpellingWarning)
 
 
 def _inside(code) -> bool:
