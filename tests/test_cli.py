@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import re
 import shutil
 import subprocess
@@ -506,6 +507,32 @@ def test_montecarlo_writes_one_row_per_scenario_and_a_histogram(capsys, tmp_path
         again = list(csv.DictReader(fh))
     assert [float(r["thrust_N"]) for r in again] == thrust
     assert {r["u0_m_s"] for r in again} == {"2.5"}
+
+
+def test_montecarlo_rate_leaves_out_the_engine_s_compile(capsys, tmp_path, monkeypatch):
+    # a review: the first run's scenarios/s counted the engine's 20 s compile; a short
+    # warm-up run of the same kernel now takes it, and the summary says when it compiled
+    timed = []
+    real = cli._warm_up
+
+    def warm_up(*args):
+        timed.append(args[3:])  # (scenarios, duration)
+        return real(*args)
+
+    monkeypatch.setattr(cli, "_warm_up", warm_up)
+    monkeypatch.setattr(cli, "WARMUP_NOTE", -1.0)  # as if it took long: the note shows
+    code, out, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "40", "-o",
+                         tmp_path / "mc", "--duration", "30", "--chunk-size", "16")
+    assert code == EXIT_OK, err
+    assert timed == [(16, 1.0)]  # a chunk's worth: the parallel kernel, as the run's
+    assert re.search(r"small ship: 40 scenarios over 30 s in \d+\.\d\d s in this process "
+                     r"\([\d,]+ scenarios/s\), after \d+\.\d s compiling the engine \(once "
+                     r"per installation\), seed 0", out), out
+    monkeypatch.setattr(cli, "WARMUP_NOTE", math.inf)
+    code, out, _ = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "5", "-o",
+                       tmp_path / "mc", "--duration", "0.5", "--force")
+    assert code == EXIT_OK and "compiling" not in out
+    assert timed[-1] == (5, 0.5)
 
 
 def test_montecarlo_refuses_an_existing_folder_without_force(capsys, tmp_path):

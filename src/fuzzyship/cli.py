@@ -757,6 +757,12 @@ def cmd_montecarlo(args) -> int:
         except (OSError, ValueError) as exc:
             raise FuzzyshipError(f"cannot reach the dask scheduler at {args.scheduler!r}: "
                                  f"{exc}") from None
+    warmup = 0.0
+    if client is None:
+        # a few scenarios first, over a short time: the engine compiles (or loads from
+        # numba's cache) once, so that the rate printed is the run's own
+        warmup = _warm_up(monte_carlo, model, drawn, min(args.scenarios, args.chunk_size),
+                          min(args.duration, 1.0))
     tic = time.perf_counter()
     try:
         with warnings.catch_warnings():
@@ -790,8 +796,12 @@ def cmd_montecarlo(args) -> int:
                                               speed_unit=units.spec("speed"),
                                               ok_only=bad > 0))
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
+    # a first run on a machine compiles the engine, about 20 s (README, "The engine
+    # against its targets"); a cached one loads in about 1 s
+    compiled = (f", after {warmup:.1f} s compiling the engine (once per installation)"
+                if warmup > WARMUP_NOTE else "")
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
-          f"{where} ({res.n / seconds:,.0f} scenarios/s), seed {args.seed}")
+          f"{where} ({res.n / seconds:,.0f} scenarios/s){compiled}, seed {args.seed}")
     if idle:
         print(f"note: the {' and '.join(k.replace('_', ' ') for k in idle)} interval"
               f"{'s act' if len(idle) > 1 else ' acts'} only on a thrust from a shaft speed; "
