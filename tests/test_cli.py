@@ -628,6 +628,49 @@ def test_montecarlo_draws_the_configs_intervals(capsys, tmp_path):
             "sampled") in out
 
 
+def test_montecarlo_rpm_draws_shaft_speeds_and_the_propeller_s_intervals(capsys, tmp_path):
+    # a review: the propeller's intervals of container_ship_uncertain.yaml could never be
+    # sampled from the command line, which drew only net thrusts
+    import numpy as np
+
+    from fuzzyship.montecarlo import draw_scenarios, monte_carlo
+
+    path = CONFIGS / "container_ship_uncertain.yaml"
+    model = load_model(path)
+    code, out, err = run(capsys, "montecarlo", path, "-n", "40", "-o", tmp_path / "mc",
+                         "--duration", "200", "--rpm", "80", "140", "--seed", "4")
+    assert code == EXIT_OK, err
+    assert "not sampled" not in out
+    with (tmp_path / "mc" / "montecarlo.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert "thrust_N" not in rows[0] and "shaft_speed_rev_s" not in rows[0]
+    rpm = np.array([float(r["rpm"]) for r in rows])
+    assert np.all((80.0 <= rpm) & (rpm <= 140.0)) and np.unique(rpm).size == 40
+    for key in ("wake_fraction", "thrust_deduction"):
+        low, high = getattr(model.uncertainty, key)
+        values = np.array([float(r[key]) for r in rows])
+        assert np.all((low <= values) & (values <= high)) and np.unique(values).size == 40
+    # the rows are the API's run of the same draws, to the CSV's ten digits
+    drawn = draw_scenarios(model, 40, seed=4, shaft_speed=(80.0 / 60.0, 140.0 / 60.0))
+    np.testing.assert_allclose(rpm, 60.0 * drawn["shaft_speed"], rtol=1e-9)
+    api = monte_carlo(model, [0.0, 200.0], **drawn, outputs="summary")
+    for line in ("nominal", "lower", "upper"):
+        np.testing.assert_allclose([float(r[f"final_{line}_m_s"]) for r in rows],
+                        getattr(api.final, line), rtol=1e-9)
+    # refused in the unit it was given in, before anything runs
+    for argv, message in (
+            (["--rpm", "170"], "--rpm 170 exceeds propeller.max_rpm = 160 rpm of"),
+            (["--rpm", "120", "90"], "--rpm takes one shaft speed, or LOW HIGH with LOW <= "
+                                     "HIGH [rev/min], finite; got 120.0 90.0"),
+            (["--rpm", "1", "2", "3"], "--rpm takes one shaft speed")):
+        code, _, err = run(capsys, "montecarlo", path, "-n", "4", "-o", tmp_path / "x",
+                           *argv)
+        assert code == EXIT_INPUT and message in err, err
+    code, _, err = run(capsys, "montecarlo", CONFIGS / "cybership2.yaml", "-n", "4", "-o",
+                       tmp_path / "x", "--rpm", "100")
+    assert code == EXIT_INPUT and "--rpm needs a propeller: section in" in err
+
+
 # --- fit (the container-ship records are in tests/test_trials.py) --------------------------
 
 KNOT = 1852.0 / 3600.0

@@ -350,6 +350,45 @@ def test_draw_scenarios_inside_the_range_and_the_family(boat):
         draw_scenarios(family, 0)
 
 
+def test_drawn_shaft_speeds_are_members_of_the_propeller_s_intervals_and_enclosed():
+    # `fuzzyship montecarlo --rpm`: a shaft speed per scenario instead of a thrust, and
+    # the wake and thrust-deduction intervals drawn with the others
+    ship = load_model(CONFIGS / "container_ship_uncertain.yaml")
+    drawn = draw_scenarios(ship, 30, seed=5, shaft_speed=(1.2, 2.4))
+    assert "thrust" not in drawn and set(drawn) == {"u0", "shaft_speed", "params"}
+    assert np.all((drawn["shaft_speed"] >= 1.2) & (drawn["shaft_speed"] <= 2.4))
+    as_thrust = draw_scenarios(ship, 30, seed=5)  # the other draws as they were
+    np.testing.assert_array_equal(as_thrust["u0"], drawn["u0"])
+    for key, value in as_thrust["params"].items():
+        np.testing.assert_array_equal(drawn["params"][key], value, err_msg=key)
+    fixed = draw_scenarios(ship, 3, seed=5, shaft_speed=2.0)["shaft_speed"]
+    np.testing.assert_array_equal(fixed, [2.0, 2.0, 2.0])
+    # each member's bounds enclose its exact speed (solve_ivp, rtol 1e-11)
+    mc = monte_carlo(ship, [0.0, 300.0], **drawn, outputs="summary")
+    assert mc.all_ok and np.all(mc.rigorous)
+    p = drawn["params"]
+    for i in range(0, 30, 6):
+        prop = dataclasses.replace(ship.propeller, wake_fraction=p["wake_fraction"][i],
+                                   thrust_deduction=p["thrust_deduction"][i])
+        k, m, c, n = (p["resistance_factor"][i], p["mass"][i], p["current"][i],
+                      drawn["shaft_speed"][i])
+
+        def rhs(_, y, prop=prop, k=k, m=m, c=c, n=n):
+            return [(float(prop.net_thrust(y[0] - c, n)) - k * float(ship.curve(y[0] - c))) / m]
+
+        exact = solve_ivp(rhs, (0.0, 300.0), [drawn["u0"][i]], method="DOP853", rtol=1e-11,
+                          atol=1e-12).y[0, -1]
+        assert mc.final.lower[i] - SLACK <= exact <= mc.final.upper[i] + SLACK, i
+    for kwargs, match in (({"shaft_speed": (2.0, 1.0)}, "low <= high"),
+                          ({"shaft_speed": (1.0, 3.0)}, "exceeds max_shaft_speed"),
+                          ({"shaft_speed": 1.0, "thrust": 1e5}, "not both"),
+                          ({"shaft_speed": (1.0, 2.0, 3.0)}, "one value or")):
+        with pytest.raises(ParameterError, match=match):
+            draw_scenarios(ship, 3, **kwargs)
+    with pytest.raises(ParameterError, match="needs a propeller"):
+        draw_scenarios(load_model(CONFIGS / "cybership2.yaml"), 3, shaft_speed=1.0)
+
+
 # -- what is refused ----------------------------------------------------------------------
 
 

@@ -377,6 +377,25 @@ class _Run:
         return np.asarray(propeller.net_thrust(nominal, values)), values
 
 
+def _check_rpm(values, model, config) -> None:
+    """Refuse ``--rpm`` values [rev/min] beyond the propeller's ``max_rpm`` (the model has
+    a propeller), and note when all of them look like rev/s given for rpm."""
+    top = model.propeller.max_shaft_speed
+    # compared in rev/s, as the API does (rpm -> rev/s -> rpm need not round-trip)
+    if top is not None and max(abs(v) / 60.0 for v in values) > top:
+        worst = max(values, key=abs)
+        raise FuzzyshipError(
+            f"--rpm {worst:.10g} exceeds propeller.max_rpm = {top * 60.0:.10g} rpm of "
+            f"{config}; give shaft speeds within +-{top * 60.0:.10g} rpm"
+        )
+    largest = max(abs(v) for v in values)
+    if top is not None and 0.0 < largest <= top:
+        # every value within max_shaft_speed in rev/s: rev/s given for rpm, likely
+        print(f"note: --rpm is in rev/min: {largest:g} rpm is {largest / 60.0:.3g} rev/s; "
+              f"a shaft speed of {largest:g} rev/s is --rpm {largest * 60.0:g}",
+              file=sys.stderr)
+
+
 def _command_line_run(args, units: _Units, model, default_duration: float) -> _Run:
     """The programme given by --thrust/--rpm, --times, --u0 and --duration, checked
     against ``model`` in the file's units (the API would say it in SI); without
@@ -417,20 +436,7 @@ def _command_line_run(args, units: _Units, model, default_duration: float) -> _R
     except FuzzyshipError as exc:
         raise FuzzyshipError(f"--times/--{kind}: {exc}") from None
     if kind == "rpm":  # the Python API takes rev/s
-        top = model.propeller.max_shaft_speed  # a propeller there: refused above if not
-        # compared in rev/s, as the API does (rpm -> rev/s -> rpm need not round-trip)
-        if top is not None and max(abs(v) / 60.0 for v in values) > top:
-            worst = max(values, key=abs)
-            raise FuzzyshipError(
-                f"--rpm {worst:.10g} exceeds propeller.max_rpm = {top * 60.0:.10g} rpm of "
-                f"{args.config}; give shaft speeds within +-{top * 60.0:.10g} rpm"
-            )
-        largest = max(abs(v) for v in values)
-        if top is not None and 0.0 < largest <= top:
-            # every value within max_shaft_speed in rev/s: rev/s given for rpm, likely
-            print(f"note: --rpm is in rev/min: {largest:g} rpm is {largest / 60.0:.3g} rev/s; "
-                  f"a shaft speed of {largest:g} rev/s is --rpm {largest * 60.0:g}",
-                  file=sys.stderr)
+        _check_rpm(values, model, args.config)
         kind, programme = "shaft_speed", rpm_as_shaft_speed(programme)
     start = 0.0 if args.u0 is None else args.u0
     if not math.isfinite(start):
@@ -691,8 +697,8 @@ def _warm_up(monte_carlo, model, drawn: dict, chunk: int, duration: float) -> fl
     from .engine import PARALLEL_BATCH_MIN
 
     k = min(chunk, PARALLEL_BATCH_MIN)
-    few = {"u0": drawn["u0"][:k], "thrust": drawn["thrust"][:k],
-           "params": {key: value[:k] for key, value in drawn["params"].items()}}
+    few = {key: ({name: v[:k] for name, v in value.items()} if key == "params" else value[:k])
+           for key, value in drawn.items()}
     tic = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainWarning)
@@ -709,6 +715,7 @@ def _scenarios_exceed_memory(scenarios: int) -> str:
 def cmd_montecarlo(args) -> int:
     """``fuzzyship montecarlo``: many members of an uncertain family, with a summary."""
     from .montecarlo import SCALE_EXTRA, draw_scenarios, monte_carlo
+    from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
     from .uncertainty import PROPELLER_KEYS
 
     for name, value in (("--scenarios", args.scenarios), ("--chunk-size", args.chunk_size)):
@@ -735,12 +742,25 @@ def cmd_montecarlo(args) -> int:
         if not lo <= u0 <= hi:  # said in the unit it was given in
             raise FuzzyshipError(f"--u0 {args.u0:g} {speed_unit} is outside the model's "
                                  f"speed_range [{lo / s:g}, {hi / s:g}] {speed_unit}")
+    shaft = None
+    if args.rpm is not None:
+        if model.propeller is None:
+            raise FuzzyshipError(f"--rpm needs a propeller: section in {args.config}; "
+                                 "without it the scenarios draw a net thrust")
+        if len(args.rpm) > 2 or not all(math.isfinite(v) for v in args.rpm) \
+                or args.rpm[0] > args.rpm[-1]:
+            raise FuzzyshipError("--rpm takes one shaft speed, or LOW HIGH with LOW <= HIGH "
+                                 f"[rev/min], finite; got {' '.join(map(str, args.rpm))}")
+        _check_rpm(args.rpm, model, args.config)
+        shaft = tuple(rpm_to_rev_per_s(v) for v in args.rpm)
     try:
-        drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0)
+        drawn = draw_scenarios(model, args.scenarios, seed=args.seed, u0=u0, shaft_speed=shaft)
     except MemoryError:
         raise FuzzyshipError(_scenarios_exceed_memory(args.scenarios)) from None
-    # the scenarios' input is the net thrust: a propeller's intervals change nothing
-    idle = [key for key in PROPELLER_KEYS if drawn["params"].pop(key, None) is not None]
+    # with a net thrust drawn, a propeller's intervals change nothing; with --rpm each
+    # scenario is one member of them
+    idle = [] if shaft is not None else \
+        [key for key in PROPELLER_KEYS if drawn["params"].pop(key, None) is not None]
     t = np.array([0.0, args.duration])
     progress = args.progress
     if progress is None:
@@ -781,6 +801,10 @@ def cmd_montecarlo(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     csv = out / "montecarlo.csv"
     cols = _in_file_units(res.table(), units)
+    if "shaft_speed_rev_s" in cols:  # in the unit --rpm took, as simulate's CSV has it
+        cols = {("rpm" if k == "shaft_speed_rev_s" else k):
+                (rev_per_s_to_rpm(np.asarray(v, dtype=float)) if k == "shaft_speed_rev_s" else v)
+                for k, v in cols.items()}
     fmt = ["%d" if k in ("scenario", "ok", "rigorous") else "%.10g" for k in cols]
     data = np.column_stack([np.asarray(v, dtype=float) for v in cols.values()])
     np.savetxt(csv, data, fmt=fmt, delimiter=",", header=",".join(cols), comments="")
@@ -1226,8 +1250,9 @@ def build_parser() -> argparse.ArgumentParser:
         "montecarlo", help="many random scenarios with their bounds: CSV and histograms",
         description="Draw N scenarios and simulate each with its guaranteed bounds: start "
                     "speed uniform on the lower half of the speed range (or --u0), a "
-                    "constant thrust uniform on [0, R(0.9 x top speed)], and every "
-                    "interval of the model's uncertainty uniformly. Writes OUT/montecarlo.csv "
+                    "constant thrust uniform on [0, R(0.9 x top speed)] (or a shaft speed "
+                    "with --rpm), and every interval of the model's uncertainty uniformly. "
+                    "Writes OUT/montecarlo.csv "
                     "(one row per scenario: inputs, final/minimum/maximum of each line, ok; "
                     "in the file's units, each named in its column) "
                     "and OUT/montecarlo.png (histograms of the final speeds). With "
@@ -1245,6 +1270,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--u0", type=float, default=None,
                    help="start every scenario at this speed [config speed unit] (default: "
                         "uniform on the lower half of the speed range)")
+    p.add_argument("--rpm", type=float, nargs="+", metavar=("LOW", "HIGH"),
+                   help="a constant shaft speed per scenario instead of a thrust, uniform "
+                        "on [LOW, HIGH] [rev/min] (one value: the same for all), through the "
+                        "config's propeller; its wake and thrust-deduction intervals are "
+                        "then drawn too (default: a net thrust)")
     p.add_argument("--duration", type=float, default=1000.0,
                    help="simulated time [s] (default: %(default)s)")
     p.add_argument("--chunk-size", type=int, default=CHUNK_SIZE,

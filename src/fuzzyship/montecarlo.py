@@ -58,12 +58,14 @@ from .errors import (
     DomainWarning,
     FuzzyshipError,
     ParameterError,
+    check_finite,
     check_real,
     install_hint,
     join,
 )
 from .programme import Programme, kept_corners, shaft_speed_argument
 from .progress import progress_bar
+from .propulsion import within_max_shaft_speed
 from .simulate import Lines, check_times, simulate
 from .uncertainty import KEYS, QUANTITIES, Uncertainty, check_keys
 
@@ -888,7 +890,8 @@ def _lazy(model, t, outputs, n, chunk_size, u0, kinds, intervals, par, inputs, b
 # -- drawing scenarios -------------------------------------------------------------------
 
 
-def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
+def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None,
+                   shaft_speed=None) -> dict:
     """Random scenarios for :func:`monte_carlo`, as its keyword arguments.
 
     * ``u0``: uniform on the lower half of ``model.speed_range`` (or the given value);
@@ -901,6 +904,12 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
       on a propeller's thrust from a shaft speed: with the net thrust drawn here they
       have no effect (``fuzzyship montecarlo`` leaves them out), and with a
       ``shaft_speed`` instead each scenario is one member of them.
+    * ``shaft_speed``, when given instead of a thrust: a constant shaft speed per
+      scenario, uniform on ``(low, high)`` [rev/s] (or the given value), through the
+      model's propeller.
+
+    The draws come in that order and each is always made, so fixing one input, or
+    drawing shaft speeds, leaves the others' draws as they were.
 
     Parameters
     ----------
@@ -910,14 +919,27 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
     seed : int or numpy.random.Generator, optional
     u0, thrust : float, optional
         Use this start speed [m/s] or thrust [N] for every scenario instead.
+    shaft_speed : float or (float, float), optional
+        A shaft speed [rev/s] for every scenario, or the interval ``(low, high)`` [rev/s]
+        to draw each one from, instead of a thrust; needs ``model.propeller``, and at
+        most its ``max_shaft_speed``.
 
     Returns
     -------
     dict
-        ``u0`` ``(n,)``, ``thrust`` ``(n,)`` and ``params`` (a dict of ``(n,)`` arrays).
+        ``u0`` ``(n,)``, ``thrust`` ``(n,)`` (or ``shaft_speed`` ``(n,)``) and ``params``
+        (a dict of ``(n,)`` arrays).
+
+    Raises
+    ------
+    ParameterError
+        ``n`` is not a positive integer; ``shaft_speed`` is given with ``thrust``, without
+        a propeller, not finite, ``low > high``, or beyond the propeller's
+        ``max_shaft_speed``.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ParameterError(f"the number of scenarios must be a positive integer, got {n!r}")
+    shaft = None if shaft_speed is None else _shaft_interval(model, shaft_speed, thrust)
     rng = np.random.default_rng(seed)
     lo, hi = model.speed_range
     # always drawn in this order, so that fixing one input leaves the others' draws as
@@ -935,4 +957,27 @@ def draw_scenarios(model, n: int, *, seed=None, u0=None, thrust=None) -> dict:
             iv = getattr(unc, key)
             if iv is not None:
                 params[key] = rng.uniform(iv[0], iv[1], n)
-    return {"u0": start, "thrust": force, "params": params}
+    if shaft is None:
+        return {"u0": start, "thrust": force, "params": params}
+    return {"u0": start, "shaft_speed": rng.uniform(shaft[0], shaft[1], n), "params": params}
+
+
+def _shaft_interval(model, shaft_speed, thrust) -> tuple[float, float]:
+    """``(low, high)`` [rev/s] of :func:`draw_scenarios`' ``shaft_speed``, checked."""
+    if thrust is not None:
+        raise ParameterError("give thrust or shaft_speed, not both")
+    prop = model.propeller
+    if prop is None:
+        raise ParameterError("shaft_speed needs a propeller: the model has none (a "
+                             "config's propeller: section)")
+    pair = np.atleast_1d(np.asarray(check_finite("shaft_speed", shaft_speed), dtype=float))
+    if pair.shape not in ((1,), (2,)):
+        raise ParameterError(f"shaft_speed must be one value or (low, high) [rev/s], got "
+                             f"{shaft_speed!r}")
+    low, high = float(pair[0]), float(pair[-1])
+    if low > high:
+        raise ParameterError(f"shaft_speed (low, high) must have low <= high, got "
+                             f"({low!r}, {high!r}) rev/s")
+    within_max_shaft_speed(np.array([low, high]), prop.max_shaft_speed, "shaft_speed =",
+                           error=ParameterError)
+    return low, high
