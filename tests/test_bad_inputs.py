@@ -493,6 +493,8 @@ def test_bad_config_is_refused_naming_file_key_and_value(tmp_path, text, key, fr
     assert isinstance(info.value, ValueError)
 
 
+# BASE's numbers are easy to check, not a hull's: its drag at 10 m/s is its weight
+@pytest.mark.filterwarnings("ignore::fuzzyship.errors.UnitsWarning")
 def test_base_config_is_valid(tmp_path):
     """Every config case is BASE with one thing broken, so BASE itself must load."""
     path = tmp_path / "ship.yaml"

@@ -516,7 +516,7 @@ def test_montecarlo_rate_leaves_out_the_engine_s_compile(capsys, tmp_path, monke
     real = cli._warm_up
 
     def warm_up(*args):
-        timed.append(args[3:])  # (scenarios, duration)
+        timed.append(args[3:])  # (scenarios of each run, duration)
         return real(*args)
 
     monkeypatch.setattr(cli, "_warm_up", warm_up)
@@ -524,7 +524,12 @@ def test_montecarlo_rate_leaves_out_the_engine_s_compile(capsys, tmp_path, monke
     code, out, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "40", "-o",
                          tmp_path / "mc", "--duration", "30", "--chunk-size", "16")
     assert code == EXIT_OK, err
-    assert timed == [(16, 1.0)]  # a chunk's worth: the parallel kernel, as the run's
+    # chunks of 16, 16 and 8: the parallel kernel and the serial one (a review: the
+    # serial one compiled inside the timed run)
+    assert timed == [((16, 1), 1.0)]
+    assert [cli._warm_up_sizes(n, chunk) for n, chunk in
+            ((48, 16), (40, 16), (5, 10_000), (30, 1), (10_000, 10_000), (10_007, 10_000))] \
+        == [(16,), (16, 1), (1,), (1,), (16,), (16, 1)]
     assert re.search(r"small ship: 40 scenarios over 30 s in \d+\.\d\d s in this process "
                      r"\([\d,]+ scenarios/s\), after \d+\.\d s compiling the engine \(once "
                      r"per installation\), seed 0", out), out
@@ -532,7 +537,7 @@ def test_montecarlo_rate_leaves_out_the_engine_s_compile(capsys, tmp_path, monke
     code, out, _ = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "5", "-o",
                        tmp_path / "mc", "--duration", "0.5", "--force")
     assert code == EXIT_OK and "compiling" not in out
-    assert timed[-1] == (5, 0.5)
+    assert timed[-1] == ((1,), 0.5)
 
 
 def test_montecarlo_refuses_an_existing_folder_without_force(capsys, tmp_path):
@@ -950,6 +955,14 @@ def test_simulate_accepts_negative_values_and_u0_defaults_to_zero(capsys, tmp_pa
                        tmp_path / "b", "--thrust", "1e5", "--duration", "50", "--steps", "11")
     assert code == EXIT_OK, err
     assert float(read_csv(tmp_path / "b" / "simulation.csv")[0]["nominal_m_s"]) == 0.0
+    # at rest under astern thrust the bounds leave the range at once: no statistics over
+    # the start alone (a new user's review: "enclosed yes" over no sample at all)
+    code, out, _ = run(capsys, "simulate", CONFIGS / "container_ship.yaml", "-o",
+                       tmp_path / "c", "--thrust", "-50e3", "--duration", "50")
+    assert code == EXIT_GUARANTEE
+    row = next(line for line in out.splitlines() if line.startswith("command line"))
+    assert row.split()[2:5] == ["-", "-", "-"], row
+    assert "'-' where no sample after the start had both bounds in the range" in out
 
 
 def test_simulate_rpm_programme_writes_rpm_and_net_thrust(capsys, tmp_path):
@@ -1214,13 +1227,14 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     data = {**SMALL, "units": {"mass": "tonnes"}, "mass": 1e6}  # 1e6 kg meant, 1e9 kg read
     code, _, err = run(capsys, "check", write(tmp_path, data))
     assert code == EXIT_OK
-    assert re.search(r"note: mass: the time constant m/R'\(u\) at the top speed is 9.\d+e\+05 s "
-                     r"\(2\d\d h\), outside the 0.01-36000 s of ships and models: kg given "
-                     r"under units: \{mass: tonnes\}\?", err), err
+    assert re.search(r"note: mass: the coasting length m u\^2/R\(u\) at u = 10 m/s is "
+                     r"2e\+07 m, outside the 0.05 m to 100 km of model boats and ships .*: is "
+                     r"a mass in kg given under units: \{mass: tonnes\} or the resistance in "
+                     r"kN given as N\?", err), err
     _, _, err = run(capsys, "check", write(tmp_path, SMALL, "right.yaml"))
     assert "note:" not in err
-    # tonnes written as kg on a full-size ship: its time constant (99 s) becomes 0.1 s,
-    # inside the span, but its drag at the top speed 9 times its weight
+    # tonnes written as kg on a full-size ship: it coasts 3.4 m, not 3.4 km, and its
+    # drag at the top speed is 9 times its weight
     text = (CONFIGS / "container_ship.yaml").read_text()
     assert "mass: 21753716.0" in text
     slip = tmp_path / "slip.yaml"
@@ -1228,13 +1242,15 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
         "added_mass: 653697.0", "added_mass: 653.697"))
     code, out, err = run(capsys, "check", slip)
     assert code == EXIT_OK
-    # the headline says there is a question (a new user missed the note among the tables)
-    assert out.startswith(f"{slip}: OK; 1 question about its units, on stderr - ")
-    assert "time constant" not in err
-    assert re.search(r"note: resistance: R\(u\) at the top speed, 1\.917e\+06 N, is 8\.99 times "
+    # the headline says there are questions (a new user missed the note among the tables)
+    assert out.startswith(f"{slip}: OK; 2 questions about its units, on stderr - ")
+    assert re.search(r"note: mass: the coasting length m u\^2/R\(u\) at u = 17 m/s is 3\.38 "
+                     r"m, short for a vessel of 2\.175e\+04 kg .*: is a mass in tonnes given "
+                     r"as kg\?", err), err
+    assert re.search(r"note: resistance: R\(u\) at u = 17 m/s is 1\.917e\+06 N, 8\.99 times "
                      r"the ship's weight \(2\.133e\+05 N, the rigid-body mass times g\); no "
-                     r"hull's drag comes near its weight .*is a mass in tonnes given as kg, or a "
-                     r"force in N under units: \{force: kN\}\?", err), err
+                     r"hull's drag comes near its weight .*: is a mass in tonnes given as kg\?",
+                     err), err
     # the shipped configs, the paper's toy example among them (1.6 weights), say nothing
     for name in ("container_ship", "cybership2", "paper_example", "holtrop_example"):
         code, out, err = run(capsys, "check", CONFIGS / f"{name}.yaml")
@@ -1244,13 +1260,16 @@ def test_check_asks_about_a_mass_in_the_wrong_unit(capsys, tmp_path):
     # line naming the file (a review: simulate ran the slipped ship without a word)
     code, _, err = run(capsys, "check", slip)
     assert err.count("times the ship's weight") == 1 and "warning:" not in err
+    # tune asks once, about the file it read, not again about the one it wrote
+    code, _, err = run(capsys, "tune", slip, "-o", tmp_path / "tuned.yaml", "--maxiter", "1")
+    assert err.count("times the ship's weight") == 1, err
     code, _, err = run(capsys, "simulate", slip, "--thrust", "1e5", "--duration", "20",
                        "-o", tmp_path / "out")
     assert code == EXIT_OK
     warned = [line for line in err.splitlines() if "times the ship's weight" in line]
     assert warned == [next(line for line in warned
                            if line.startswith(f"fuzzyship simulate: warning: {slip}: "
-                                              "resistance: R(u) at the top speed"))], err
+                                              "resistance: R(u) at u = 17 m/s"))], err
 
 
 def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path):

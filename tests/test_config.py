@@ -144,24 +144,51 @@ def test_a_unit_slip_loads_with_a_warning_naming_the_file_and_the_question(tmp_p
         "added_mass: 653697.0", "added_mass: 653.697"))
     with pytest.warns(UnitsWarning) as caught:
         model = load_model(slip)
-    assert len(caught) == 1 and caught[0].filename == __file__
-    message = str(caught[0].message)
-    assert message.startswith(f"{slip}: resistance: R(u) at the top speed, 1.917e+06 N, is "
-                              "8.99 times the ship's weight (2.133e+05 N"), message
-    # the same question from the function, and from a mapping (no file to name)
-    assert unit_questions(model) == (message.removeprefix(f"{slip}: "),)
+    assert [w.filename for w in caught] == [__file__, __file__]
+    messages = [str(w.message) for w in caught]
+    assert messages[0].startswith(f"{slip}: mass: the coasting length m u^2/R(u) at u = 17 "
+                                  "m/s is 3.38 m, short for a vessel of 2.175e+04 kg")
+    assert messages[1].startswith(f"{slip}: resistance: R(u) at u = 17 m/s is 1.917e+06 N, "
+                                  "8.99 times the ship's weight (2.133e+05 N")
+    # the same questions from the function, and from a mapping (no file to name)
+    assert unit_questions(model) == tuple(m.removeprefix(f"{slip}: ") for m in messages)
     data = load_config(slip)
-    with pytest.warns(UnitsWarning, match=r"^resistance: R\(u\) at the top speed"):
+    with pytest.warns(UnitsWarning) as caught:
         assert model_from_dict(data).unit_questions == unit_questions(model)
-    # the question is asked in the file's units: the force in kN, SI beside it
-    assert "1917 kN (= 1.917e+06 N)" in unit_questions(model, {"force": "kN"})[0]
-    # a mass in kg under units: {mass: tonnes} gives a time constant of days
+    assert [str(w.message) for w in caught] == list(unit_questions(model))
+    # asked in the file's units, SI beside them, with the slips those units allow
+    in_kn = unit_questions(model, {"force": "kN"})[1]
+    assert "1917 kN (= 1.917e+06 N)" in in_kn
+    assert in_kn.endswith("is a mass in tonnes given as kg or the resistance in N given "
+                          "under units: {force: kN}?")
+    # a mass in kg under units: {mass: tonnes}: a coasting length of thousands of km
     heavy = load_config(CONFIGS / "container_ship.yaml")
     heavy["units"] = {"mass": "tonnes"}
-    with pytest.warns(UnitsWarning, match=r"mass: the time constant m/R'\(u\) at the top "
-                      r"speed is 9\.\d+e\+04 s .*kg given under units: \{mass: tonnes\}\?"):
+    with pytest.warns(UnitsWarning, match=r"mass: the coasting length m u\^2/R\(u\) at u = "
+                      r"17 m/s is 3\.38e\+06 m, outside .* is a mass in kg given under "
+                      r"units: \{mass: tonnes\} or the resistance in kN given as N\?"):
         model_from_dict(heavy)
 
+
+def test_unit_questions_on_real_hulls_and_their_slips():
+    # a hostile review's hulls: a tanker (also at berthing speeds), a tug, a planing
+    # boat, a model boat and an astern-only range; each silent as it is, and asked about
+    # with a factor 1000 in its mass or its force
+    def hull(mass, coefficient, speeds):
+        lo, hi = speeds
+        return SurgeModel(mass=mass, curve=PowerLaw(coefficient, 2.0), speed_range=speeds,
+                          tolerance=0.05 * max(abs(lo), abs(hi)),
+                          regimes=[Regime("all", Membership("trapmf", (lo, lo, hi, hi)))])
+
+    hulls = {"tanker": (3.2e8, 23437.0, (0.0, 8.0)), "berthing": (3.2e8, 23437.0, (0.0, 0.15)),
+             "tug": (5e5, 2449.0, (0.0, 7.0)), "planing": (5e3, 25.0, (0.0, 20.0)),
+             "model boat": (23.8, 7.9, (0.0, 1.0)), "astern": (2.2e7, 6632.8, (-6.0, 0.0))}
+    for name, (mass, k, speeds) in hulls.items():
+        assert unit_questions(hull(mass, k, speeds)) == (), name
+        if name != "model boat":  # made 1000 times heavier, it looks like a ship
+            assert unit_questions(hull(mass * 1000.0, k, speeds)), name  # kg under tonnes
+            assert unit_questions(hull(mass, k / 1000.0, speeds)), name  # kN given as N
+        assert unit_questions(hull(mass / 1000.0, k, speeds)), name  # tonnes as kg
 
 def test_shipped_configs_are_the_expected_set():
     assert {p.stem for p in CONFIG_FILES} >= {"container_ship", "cybership2", "paper_example",
@@ -424,6 +451,7 @@ def test_every_shape_converts_from_knots(tmp_path, shape):
     assert len(PARAM_KIND[shape]) == len(SHAPES[shape].param_names)
 
 
+@MADE_UP_SHIP
 def test_sigmf_slope_is_inverse_speed(tmp_path):
     data = copy.deepcopy(BASE)
     data["units"] = {"speed": "knots"}

@@ -29,7 +29,7 @@ import pytest
 from fuzzyship import engine
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PowerLaw
-from fuzzyship.errors import ParameterError
+from fuzzyship.errors import ParameterError, PerformanceWarning
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
@@ -368,3 +368,79 @@ def test_zero_scenarios_on_every_input_path(ship, outputs):
         if outputs == "all":
             assert res.lower.shape == (0, t.size)
     assert ship.step(np.zeros(0), 1e5, 1.0).shape == (0,)
+
+
+# -- callables with state, and shaft-speed feedback laws ----------------------------------
+
+
+def _integrating_pi(mass, limit=1.2e6):
+    """The first PI a new user wrote: a closure that integrates the speed error itself
+    (a review: it ran with ok=True and a final speed of 6.65 against the 10 m/s a PI
+    stepped by hand reaches)."""
+    state = {"integral": 0.0, "t": 0.0}
+
+    def pi(t, u):
+        dt = t - state["t"]
+        state["t"] = t
+        state["integral"] = state["integral"] + (10.0 - u) * dt
+        return np.clip(0.1 * mass * (10.0 - u) + 0.0025 * mass * state["integral"], 0.0, limit)
+
+    return pi
+
+
+@pytest.mark.parametrize("u0", [0.0, np.zeros(3), np.linspace(0.0, 8.0, 20)],
+                         ids=["scalar", "three", "twenty"])
+def test_a_thrust_law_with_state_is_refused(ship, u0):
+    t = np.linspace(0.0, 600.0, 61)
+    pi = _integrating_pi(ship.total_mass)
+    with pytest.raises(ParameterError, match=r"thrust callable 'pi' is not a function of "
+                       r"\(t, u\) alone: .* must keep no state between calls .* model\.step"):
+        ship.simulate(pi, t, u0)
+    rng = np.random.default_rng(3)
+    with pytest.raises(ParameterError, match=r"not a function of \(t, u\) alone.*random"):
+        ship.simulate(lambda tt, u: 5e5 + 1e4 * rng.standard_normal(np.shape(u)), t, u0)
+    calls = []
+
+    def counting(tt, u):  # a law of (t, u) that also logs its calls: stateless
+        calls.append(1)
+        return np.minimum(2e6 * (10.0 - np.asarray(u)), 1.5e6)
+
+    res = ship.simulate(counting, t, u0)
+    assert res.ok and len(calls) > 6
+    # a law that needs one time at a time is probed the same way, with floats
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PerformanceWarning)  # called one by one: slow
+        res = ship.simulate(lambda tt, u: 9e5 if tt < 300.0 else 4e5, t, u0)
+        assert res.ok
+        with pytest.raises(ParameterError, match=r"'<lambda>' is not a function of \(t, u\)"):
+            scalar_pi = _integrating_pi(ship.total_mass)
+            ship.simulate(lambda tt, u: float(scalar_pi(float(tt), float(u))), t, u0)
+
+
+def test_a_shaft_speed_feedback_law_is_enclosed(ship):
+    # a new user's review: shaft_speed=f(t, u) failed with an error naming
+    # 'PropellerThrust'; a law of (t, u) now drives the propeller, as thrust=f(t, u)
+    prop = ship.propeller
+    top = prop.max_shaft_speed
+
+    def governor(tt, u):  # [rev/s]
+        return np.clip(0.5 * (10.0 - np.asarray(u)) + 1.8, 0.0, top)
+
+    t = np.linspace(0.0, 900.0, 91)
+    res = ship.simulate(shaft_speed=governor, t=t, u0=2.0)
+    assert res.ok and not res.rigorous  # a user's callable: an estimated margin
+    exact = restarted_solution(
+        lambda tt, u, mid: (float(prop.net_thrust(u, governor(tt, u))) - float(ship.curve(u)))
+        / ship.total_mass, t, 2.0, rtol=1e-11, atol=1e-13)
+    assert np.all(res.lower - SLACK <= exact) and np.all(exact <= res.upper + SLACK)
+    same = ship.simulate(lambda tt, u: prop.net_thrust(u, governor(tt, u)), t, 2.0)
+    np.testing.assert_array_equal(res.nominal, same.nominal)
+    # a programme of time alone is still one; the user's function is named in errors
+    assert ship.simulate(shaft_speed=lambda tt: 2.0 + 0.0 * np.asarray(tt), t=t, u0=2.0).ok
+
+    def broken(tt, u):
+        raise RuntimeError("sensor offline")
+
+    with pytest.raises(ParameterError, match=r"shaft-speed callable 'broken' raised "
+                       r"RuntimeError: sensor offline"):
+        ship.simulate(shaft_speed=broken, t=t, u0=2.0)

@@ -572,6 +572,6 @@ def test_sliding_on_a_jump_of_the_lines_names_the_jump():
     steep = SurgeModel(mass=1e4, curve=PolynomialResistance([2e4, 50.0]),
                        speed_range=(-2.0, 2.0), tolerance=0.05,
                        regimes=[Regime("all", Membership("trapmf", (-2.0, -2.0, 2.0, 2.0)))])
-    with pytest.raises(ParameterError, match=r"chatters: its force switches sign .* "
-                       r"discontinuous \(bang-bang\) law"):
+    with pytest.raises(ParameterError, match=r"chatters: it jumps at u = .* the net force "
+                       r"T - R switches sign .* discontinuous \(bang-bang\) law"):
         steep.simulate(lambda t, u: -5e3 * np.sign(u), np.linspace(0.0, 100.0, 11), 1.0)

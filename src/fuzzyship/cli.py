@@ -458,8 +458,8 @@ def _valid_stats(res):
     valid = np.asarray(res.valid, dtype=bool)
     exits = [e.time for e in res.exits if e.trajectory in ("lower", "upper")]
     until = min(exits) if exits else None
-    if not valid.any():
-        return None, None, False, until
+    if not valid[1:].any():  # the start alone, where every line is u0, shows nothing
+        return None, None, None, until
     width = float(np.max(res.width[valid]))
     if res.reference is None:  # the exact reference failed (a warning said so)
         return width, None, None, until
@@ -590,8 +590,11 @@ def cmd_simulate(args) -> int:
     print(_table(rows, ["manoeuvre", f"worst band [{sn}]", f"worst |nominal - exact| [{sn}]",
                         "enclosed", "bounds hold", "time in regime [s]"]))
     if broken:
+        empty = any(row[1] == "-" for row in rows)
         print("a bound left the speed range: the worst band and error are taken only over "
-              "the samples before it (bounds_valid = 1 in the CSV)")
+              "the samples before it (bounds_valid = 1 in the CSV)"
+              + ("; '-' where no sample after the start had both bounds in the range"
+                 if empty else ""))
     print("wrote " + " and ".join(str(p) for p in written))
     return EXIT_GUARANTEE if broken else EXIT_OK
 
@@ -690,20 +693,30 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
 WARMUP_NOTE = 5.0
 
 
-def _warm_up(monte_carlo, model, drawn: dict, chunk: int, duration: float) -> float:
-    """Seconds [s] to run the first ``min(chunk, PARALLEL_BATCH_MIN)`` of the drawn
-    scenarios over ``duration`` [s]: the run of as many scenarios per chunk as the real
-    one compiles (or loads) the same kernel, serial or parallel."""
+def _warm_up_sizes(n: int, chunk: int) -> tuple[int, ...]:
+    """Scenarios of the warm-up runs for ``n`` scenarios in chunks of ``chunk``: one run
+    per kernel the chunks take, :data:`~fuzzyship.engine.PARALLEL_BATCH_MIN` for the
+    parallel one (a chunk of at least that many) and 1 for the serial one (a smaller
+    chunk, the last one included)."""
     from .engine import PARALLEL_BATCH_MIN
 
-    k = min(chunk, PARALLEL_BATCH_MIN)
-    few = {key: ({name: v[:k] for name, v in value.items()} if key == "params" else value[:k])
-           for key, value in drawn.items()}
+    sizes = {min(chunk, n)} | ({n % chunk} if n % chunk else set())
+    return tuple(sorted({PARALLEL_BATCH_MIN if size >= PARALLEL_BATCH_MIN else 1
+                         for size in sizes}, reverse=True))
+
+
+def _warm_up(monte_carlo, model, drawn: dict, sizes, duration: float) -> float:
+    """Seconds [s] to run the first ``k`` drawn scenarios over ``duration`` [s], for each
+    ``k`` in ``sizes`` (:func:`_warm_up_sizes`): each compiles (or loads from numba's
+    cache) a kernel the run takes, so that the run's own time leaves it out."""
     tic = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DomainWarning)
-        monte_carlo(model, np.array([0.0, duration]), **few, outputs="summary",
-                    chunk_size=k, progress=False)
+    for k in sizes:
+        few = {key: ({name: v[:k] for name, v in value.items()} if key == "params"
+                     else value[:k]) for key, value in drawn.items()}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DomainWarning)
+            monte_carlo(model, np.array([0.0, duration]), **few, outputs="summary",
+                        chunk_size=k, progress=False)
     return time.perf_counter() - tic
 
 
@@ -781,7 +794,8 @@ def cmd_montecarlo(args) -> int:
     if client is None:
         # a few scenarios first, over a short time: the engine compiles (or loads from
         # numba's cache) once, so that the rate printed is the run's own
-        warmup = _warm_up(monte_carlo, model, drawn, min(args.scenarios, args.chunk_size),
+        warmup = _warm_up(monte_carlo, model, drawn,
+                          _warm_up_sizes(args.scenarios, args.chunk_size),
                           min(args.duration, 1.0))
     tic = time.perf_counter()
     try:
@@ -1253,7 +1267,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "constant thrust uniform on [0, R(0.9 x top speed)] (or a shaft speed "
                     "with --rpm), and every interval of the model's uncertainty uniformly. "
                     "Writes OUT/montecarlo.csv "
-                    "(one row per scenario: inputs, final/minimum/maximum of each line, ok; "
+                    "(one row per scenario: inputs, mass being the total mass with the "
+                    "added mass, final/minimum/maximum of each line, ok; "
                     "in the file's units, each named in its column) "
                     "and OUT/montecarlo.png (histograms of the final speeds). With "
                     "--scheduler the chunks run on a dask.distributed cluster "

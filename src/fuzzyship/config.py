@@ -76,6 +76,7 @@ import io
 import math
 import os
 import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -113,8 +114,11 @@ __all__ = [
     "model_to_dict",
     "unit_questions",
     "shown_in",
-    "TIME_CONSTANT_SPAN",
+    "COASTING_LENGTH_SPAN",
+    "VESSEL_MASS",
+    "VESSEL_COASTING_LENGTH",
     "DRAG_TO_WEIGHT",
+    "HULL_MASS",
     "write_tuned",
     "write_fitted",
     "LoadedConfig",
@@ -1034,15 +1038,27 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
                         questions)
 
 
-#: Time constants ``m / R'(u)`` [s] at a model's top speed outside which
-#: :func:`unit_questions` asks about the mass's unit: a VLCC's is about 600 s, a model
-#: boat's a few seconds.
-TIME_CONSTANT_SPAN = (0.01, 36_000.0)
+#: Coasting lengths ``L = m u^2 / R(u)`` [m] outside which :func:`unit_questions` asks
+#: about the units: about 3 m for a model boat (CyberShip II), 3.4 km for the container
+#: ship and 17 km for the largest tanker ever built; the paper's unit-mass example has
+#: 1 m. A slip of a factor 1000 in the mass or the force moves L by that factor.
+COASTING_LENGTH_SPAN = (0.05, 100_000.0)
+
+#: A mass [kg] from which a model is a vessel, not a model boat or a mathematical
+#: example, and the shortest coasting length [m] such a vessel has: a 10 t boat coasts
+#: about 100 m, a ship kilometres, and tonnes written as kg leave it a few metres.
+VESSEL_MASS = 1.0e4
+VESSEL_COASTING_LENGTH = 20.0
 
 #: Resistance at the top speed, in rigid-body weights ``m g`` [-], above which
-#: :func:`unit_questions` asks about the units: planing hulls at full speed reach about
-#: 0.2, the paper's toy example 1.6.
-DRAG_TO_WEIGHT = 2.0
+#: :func:`unit_questions` asks about the units, for a hull of at least
+#: :data:`HULL_MASS`: planing hulls reach about 0.25 at their hump, ships 0.005 to 0.03;
+#: tonnes written as kg make a ship's 5 to 30.
+DRAG_TO_WEIGHT = 1.0
+
+#: The mass [kg] below which the drag is not compared with the weight: the paper's
+#: unit-mass example (1 kg, 1.6 weights) is a mathematical one, not a hull.
+HULL_MASS = 5.0
 
 
 def shown_in(units, quantity: str, si_value: float, fmt: str = ".6g") -> str:
@@ -1071,19 +1087,32 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
     """What a model's numbers ask about the units they were given in.
 
     No check can see a number's unit, so a mass in tonnes written as kg, or a force in N
-    under ``units: {force: kN}``, builds a model without a word. Two physical checks
-    catch the usual slips: the time constant ``m/R'(u)`` at the top speed outside
-    :data:`TIME_CONSTANT_SPAN`, and a resistance there above :data:`DRAG_TO_WEIGHT`
-    times the rigid-body weight. :func:`model_from_dict` (and so :func:`load_model`)
-    warns with each (:class:`~fuzzyship.errors.UnitsWarning`); ``fuzzyship check``
-    prints them.
+    under ``units: {force: kN}``, builds a model without a word. Such a slip moves the
+    ratio of mass to resistance by a factor of 1000, and three physical checks look for
+    that, at the speed of the range farthest from rest, ``u`` (the top speed, or the
+    astern end of a range below zero):
+
+    * the coasting length ``L = m u^2 / |R(u)|``, the distance over which a coasting
+      hull with quadratic resistance loses a factor e of its speed, outside
+      :data:`COASTING_LENGTH_SPAN`;
+    * a vessel of at least :data:`VESSEL_MASS` with ``L`` below
+      :data:`VESSEL_COASTING_LENGTH`;
+    * a hull of at least :data:`HULL_MASS` with ``|R(u)|`` above :data:`DRAG_TO_WEIGHT`
+      times its rigid-body weight.
+
+    They use the resistance curve itself, not the blend, and catch a factor 1000 on
+    every ship we tried (tankers at berthing speeds, tugs, planing boats, the shipped
+    configs) but not every slip: a model boat made 1000 times heavier (its mass in kg
+    read as tonnes, or its resistance in kN read as N) looks like a ship.
+    :func:`model_from_dict` (and so :func:`load_model`) warns with each
+    (:class:`~fuzzyship.errors.UnitsWarning`); ``fuzzyship check`` prints them.
 
     Parameters
     ----------
     model : SurgeModel
     units : mapping, optional
         The unit names the numbers were given in, as :attr:`LoadedConfig.units`
-        (default SI): the questions name them.
+        (default SI): the questions are asked in them.
 
     Returns
     -------
@@ -1091,34 +1120,63 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
         One sentence per question, empty when nothing looks wrong.
     """
     units = {} if units is None else dict(units)
+    lo, hi = model.speed_range
+    u = hi if abs(hi) >= abs(lo) else lo
+    drag = abs(float(model.curve(u))) if u != 0 else 0.0
+    if not drag > 0 or not math.isfinite(drag):
+        return ()
+    mass, total = float(model.mass), float(model.total_mass)
+    length = total * u * u / drag
+    at = f"at u = {shown_in(units, 'speed', u, '.4g')}"
+    heavy = _slip_hint(units, heavy=True)
+    light = _slip_hint(units, heavy=False)
     questions = []
-    hi = model.speed_range[1]
-    slope = float(model.resistance_derivative(hi)) if hi > 0 else 0.0
-    if slope > 0:
-        tau = model.total_mass / slope
-        low, high = TIME_CONSTANT_SPAN
-        if not low <= tau <= high:
-            mass_unit = units.get("mass", "kg")
-            slip = ("kg given under units: {mass: " + mass_unit + "}?"
-                    if mass_unit != "kg" and tau > high else
-                    "tonnes given as kg?" if mass_unit == "kg" and tau < low
-                    else f"is mass given in {mass_unit}, the file's mass unit?")
-            questions.append(
-                f"mass: the time constant m/R'(u) at the top speed is {tau:.3g} s "
-                f"({tau / 3600:.3g} h), outside the {low:g}-{high:g} s of ships and "
-                f"models: {slip}")
-    # a tonnes-for-kg slip on a full-size ship keeps its time constant within that
-    # span (the container ship's 99 s becomes 0.1 s), but not its drag below its weight
-    weight = model.mass * GRAVITY  # the rigid body's, without the added mass
-    drag = float(model.curve(hi)) if hi > 0 else 0.0
-    if drag > DRAG_TO_WEIGHT * weight:
+    shortest, longest = COASTING_LENGTH_SPAN
+    if length > longest or length < shortest:
         questions.append(
-            f"resistance: R(u) at the top speed, {shown_in(units, 'force', drag, '.4g')}, "
-            f"is {drag / weight:.3g} times the ship's weight "
-            f"({shown_in(units, 'force', weight, '.4g')}, the rigid-body mass times g); no "
-            "hull's drag comes near its weight (planing hulls reach about a fifth): is a "
-            "mass in tonnes given as kg, or a force in N under units: {force: kN}?")
+            f"mass: the coasting length m u^2/R(u) {at} is {length:.3g} m, outside the "
+            f"{shortest:g} m to {longest / 1000:g} km of model boats and ships (a ship's is "
+            f"kilometres): {heavy if length > longest else light}")
+    elif mass >= VESSEL_MASS and length < VESSEL_COASTING_LENGTH:
+        questions.append(
+            f"mass: the coasting length m u^2/R(u) {at} is {length:.3g} m, short for a "
+            f"vessel of {shown_in(units, 'mass', mass, '.4g')} (a 10 t boat's is about "
+            f"100 m, a ship's kilometres): {light}")
+    weight = mass * GRAVITY  # the rigid body's, without the added mass
+    if mass >= HULL_MASS and drag > DRAG_TO_WEIGHT * weight:
+        questions.append(
+            f"resistance: R(u) {at} is {shown_in(units, 'force', drag, '.4g')}, "
+            f"{drag / weight:.3g} times the ship's weight "
+            f"({shown_in(units, 'force', weight, '.4g')}, the rigid-body mass times g); "
+            f"no hull's drag comes near its weight (planing hulls reach about a quarter "
+            f"of it, ships a few hundredths): {light}")
     return tuple(questions)
+
+
+def _slip_hint(units, heavy: bool) -> str:
+    """The slips, in the file's declared units, that make a ship look ``heavy`` for its
+    resistance (or light)."""
+    mass_unit, force_unit = units.get("mass", "kg"), units.get("force", "N")
+    if heavy:
+        slips = ([f"a mass in kg given under units: {{mass: {mass_unit}}}"]
+                 if mass_unit != "kg" else [])
+        slips += ["the resistance in kN given as N"] if force_unit == "N" else []
+    else:
+        slips = ["a mass in tonnes given as kg"] if mass_unit == "kg" else []
+        slips += ([f"the resistance in N given under units: {{force: {force_unit}}}"]
+                  if force_unit != "N" else [])
+    if not slips:
+        return "check the units of the mass and of the resistance"
+    return "is " + " or ".join(slips) + "?"
+
+
+def _reloaded(data: dict, *, file=None) -> LoadedConfig:
+    """:func:`model_from_dict` for a file the writers read back or copy from: its unit
+    questions were asked when the user loaded it, and the written file is the same
+    ship, so they are not asked again."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UnitsWarning)
+        return model_from_dict(data, file=file)
 
 
 def load(path) -> LoadedConfig:
@@ -1359,7 +1417,7 @@ def _write_checked(output, text, check) -> Path:
     """Write ``text`` to ``output`` once it loads back and ``check(model, ctx)`` passes."""
     output = Path(output)
     ctx = _Context(output)
-    written = model_from_dict(_parse(text, ctx), file=output).model
+    written = _reloaded(_parse(text, ctx), file=output).model
     check(written, ctx)
     output.write_text(text, encoding="utf-8")
     return output
@@ -1381,7 +1439,7 @@ def write_tuned(source, output, tuned: SurgeModel) -> Path:
     """
     ctx = _Context(source)
     text = _read_text(source, ctx)
-    original = model_from_dict(load_config(source), file=source)
+    original = _reloaded(load_config(source), file=source)
     s = UNITS["speed"][original.units["speed"]]
     root = _compose(text)
     _, regimes_node = _mapping_get(root, "regimes")
@@ -1467,7 +1525,7 @@ def write_fitted(source, output, fit) -> Path:
     """
     ctx = _Context(source)
     text = _read_text(source, ctx)
-    original = model_from_dict(load_config(source), file=source)
+    original = _reloaded(load_config(source), file=source)
     model = original.model
     s, f, m = (UNITS[q][original.units[q]] for q in ("speed", "force", "mass"))
     curve = fit.curve

@@ -233,8 +233,9 @@ class MonteCarloResult:
 
     def table(self) -> dict:
         """The per-scenario columns, in order: ``scenario``, the :attr:`inputs` (their
-        names with their SI units: ``u0_m_s``, ``thrust_N``, ``mass_kg``,
-        ``current_low_m_s``; factors bare, ``resistance_factor``), final, minimum and
+        names with their SI units: ``u0_m_s``, ``thrust_N``, ``mass_kg`` (the total
+        mass, added mass included, as :class:`~fuzzyship.uncertainty.Uncertainty`'s
+        ``mass``), ``current_low_m_s``; factors bare, ``resistance_factor``), final, minimum and
         maximum of each line (``final_nominal_m_s``, ..., ``max_upper_m_s``),
         ``numerical_margin_m_s``, ``ok`` and ``rigorous``. Values are the arrays
         themselves (dask arrays for a lazy result)."""

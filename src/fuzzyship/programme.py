@@ -59,8 +59,8 @@ from .propulsion import (
     within_max_shaft_speed,
 )
 
-__all__ = ["Programme", "Drive", "as_drive", "python_drive", "callable_name", "kept_corners",
-           "shaft_speed_argument", "rpm_as_shaft_speed"]
+__all__ = ["Programme", "Drive", "as_drive", "python_drive", "check_stateless",
+           "callable_name", "kept_corners", "shaft_speed_argument", "rpm_as_shaft_speed"]
 
 
 @dataclass(frozen=True)
@@ -474,6 +474,90 @@ def python_drive(f, n, label, name_of=None) -> Drive:
                  name=callable_name(f if name_of is None else name_of))
 
 
+def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None:
+    """Refuse a Python callable whose force at one ``(t, u)`` changes with the calls
+    made in between: a closure that integrates the speed error, counts its calls or
+    draws random numbers.
+
+    The engine calls a callable at every stage of every step, for the three lines, and
+    not in time order (a rejected step is retried from its start), so a callable with
+    state gives a plausible, wrong speed, and bounds that bound nothing. The probe makes
+    three calls, at the start speeds and at speeds across the range, at the run's
+    start, middle and end, as the engine would (arrays of one value per scenario, or
+    floats for a scalar run or a law that refuses arrays); then the same three calls
+    again, and compares the forces. A saturated law can hide its state from one speed,
+    not from every speed of the range. An exception or a value that is not a number
+    ends the probe: the run reports it with its context.
+
+    Parameters
+    ----------
+    drive : Drive
+        With ``drive.python`` the callable (nothing is checked for other drives).
+    t0, t1 : float
+        The run's first and last times [s].
+    u0 : ndarray
+        The scenarios' start speeds [m/s].
+    speed_range : (float, float)
+        The model's range [m/s], where the other calls' speeds lie.
+
+    Raises
+    ------
+    ParameterError
+        Naming the callable, the two forces and the call, and what to do instead.
+    """
+    f = drive.python
+    if f is None or not np.size(u0):
+        return
+    lo, hi = (float(x) for x in speed_range)
+    u_a = np.asarray(u0, dtype=float).ravel()
+    spread = np.linspace(lo, hi, u_a.size) if u_a.size > 1 else np.array([0.5 * (lo + hi)])
+    times = (t0, 0.5 * (t0 + t1), t1)
+    forces = None
+    if not drive.scalar:
+        calls = list(zip(times, (u_a, spread, spread[::-1]), strict=True)) * 2
+        forces = _probe(f, [(np.full(u_a.size, tt), uu) for tt, uu in calls], u_a.shape)
+    if forces is None:  # scalar runs, and laws that take one time at a time
+        calls = list(zip(times, (float(u_a[0]), 0.5 * (lo + hi), lo + 0.9 * (hi - lo)),
+                         strict=True)) * 2
+        forces = _probe(f, calls, ())
+    if forces is None:
+        return
+    for j in range(3):
+        first, again = np.ravel(forces[j]), np.ravel(forces[j + 3])
+        differs = ~((first == again) | (np.isnan(first) & np.isnan(again)))
+        if np.any(differs):
+            k = int(np.flatnonzero(differs)[0])
+            tt, uu = calls[j][0], float(np.ravel(calls[j][1])[k])
+            break
+    else:
+        return
+    raise ParameterError(
+        f"{drive.label} {drive.name} is not a function of (t, u) alone: it returned "
+        f"{float(first[k])!r} N at t = {tt!r} s, u = {uu!r} m/s, and {float(again[k])!r} N "
+        "at the same t and u three calls later. simulate calls a thrust law at every stage "
+        "of every integration step, for the nominal and both bounds, and not in time order, "
+        "so it must keep no state between calls (no integrator, no call counter, no random "
+        "draws). Give a random force as samples over t; run a controller with state (a "
+        "PI's integrator) in your own loop over model.step, which carries the state, or "
+        "close it with python-control (fuzzyship.control.controller_nlsys)")
+
+
+def _probe(f, calls, shape):
+    """The forces of ``f`` at ``calls`` as float arrays of ``shape``, or None when one
+    raises or returns something else (then the run reports it)."""
+    out = []
+    with np.errstate(all="ignore"):
+        for tt, uu in calls:
+            try:
+                value = np.array(f(tt, uu), dtype=float)  # a copy: a reused buffer stays
+            except Exception:  # the user's code: the run reports it in context
+                return None
+            if value.shape != shape and value.size != 1:
+                return None
+            out.append(np.broadcast_to(value.reshape(()), shape) if value.size == 1 else value)
+    return out
+
+
 def rpm_as_shaft_speed(rpm):
     """A shaft-speed input given in rev/min, as the same input in rev/s.
 
@@ -495,10 +579,11 @@ def rpm_as_shaft_speed(rpm):
     if isinstance(rpm, Programme):
         return Programme(rpm.times, rpm_to_rev_per_s(rpm.values))
     if callable(rpm):
-        def shaft_speed(t, rpm=rpm):
-            return rpm_to_rev_per_s(np.asarray(rpm(t)))
+        def shaft_speed(*args):  # t, or (t, u) for a feedback law
+            return rpm_to_rev_per_s(np.asarray(rpm(*args)))
 
         shaft_speed.__name__ = getattr(rpm, "__name__", type(rpm).__name__)
+        shaft_speed.__wrapped__ = rpm  # its signature, for propulsion.takes_speed
         return shaft_speed
     if hasattr(rpm, "__dask_graph__"):  # a lazy array stays lazy
         return rpm / rev_per_s_to_rpm(1.0)
@@ -570,7 +655,8 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
             "thrust=lambda t, u: propeller.net_thrust(u, n(t)), which runs its code (with "
             "an estimated margin)")
         if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
-            return python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable")
+            return python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable",
+                                name_of=shaft_speed)
         if isinstance(shaft_speed, Programme):
             base = _from_programme(shaft_speed, n, "shaft_speed")
         else:

@@ -80,9 +80,10 @@ References
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -99,6 +100,7 @@ __all__ = [
     "engine_computes_its_thrust",
     "require_plain_propeller",
     "PropellerThrust",
+    "takes_speed",
     "container_ship_propeller",
     "net_thrust_kernel",
     "open_water_kernel",
@@ -612,13 +614,15 @@ class Propeller:
         Parameters
         ----------
         n_of_t : float or callable
-            Shaft speed [1/s] (rev/s): a constant, or a function ``t -> n`` of time
-            [s]. Use :func:`rpm_to_rev_per_s` for rpm.
+            Shaft speed [1/s] (rev/s): a constant, a function ``t -> n`` of time [s], or
+            a feedback law ``(t, u) -> n`` of time and speed [m/s] (a callable with two
+            required positional arguments). Use :func:`rpm_to_rev_per_s` for rpm.
 
         Returns
         -------
         PropellerThrust
-            ``f(t, u) = net_thrust(u, n(t))`` [N]. This is the state-feedback thrust
+            ``f(t, u) = net_thrust(u, n(t))`` [N] (``n(t, u)`` for a law). This is the
+            state-feedback thrust
             callable a surge model's ``simulate`` accepts: the thrust depends on the
             speed, so it is not a function of time alone.
 
@@ -650,17 +654,22 @@ class PropellerThrust:
     propeller : Propeller
         The propeller.
     shaft_speed : float or callable
-        Constant shaft speed [1/s] (rev/s), or a callable ``t -> n``.
+        Constant shaft speed [1/s] (rev/s), a callable ``t -> n``, or a feedback law
+        ``(t, u) -> n`` (two required positional arguments).
+    feedback : bool
+        Whether ``shaft_speed`` is a law of time and speed (found from its signature).
     """
 
     propeller: Propeller
     shaft_speed: float | Callable
+    feedback: bool = field(init=False, default=False)
 
     def __post_init__(self):
         if not isinstance(self.propeller, Propeller):
             raise ParameterError(f"propeller must be a Propeller, got {self.propeller!r}")
         n = self.shaft_speed
         if callable(n):
+            object.__setattr__(self, "feedback", takes_speed(n))
             return
         if isinstance(n, bool) or not isinstance(n, (int, float, np.integer, np.floating)):
             raise ParameterError(
@@ -672,12 +681,13 @@ class PropellerThrust:
                                "constant shaft speed n_of_t =", ParameterError)
         object.__setattr__(self, "shaft_speed", float(n))
 
-    def shaft_speed_at(self, t):
-        """Shaft speed [1/s] at time ``t`` [s], saturated to ``±max_shaft_speed``."""
+    def shaft_speed_at(self, t, u=None):
+        """Shaft speed [1/s] at time ``t`` [s] (and speed ``u`` [m/s], for a feedback
+        law), saturated to ``±max_shaft_speed``."""
         n = self.shaft_speed
         if not callable(n):
             return n
-        value = n(t)
+        value = n(t, u) if self.feedback else n(t)
         try:
             arr = check_real("its value", value)
         except ParameterError as exc:
@@ -693,7 +703,20 @@ class PropellerThrust:
 
     def __call__(self, t, u):
         """Net thrust [N] at time ``t`` [s] and surge speed ``u`` [m/s]."""
-        return self.propeller.net_thrust(u, self.shaft_speed_at(t))
+        return self.propeller.net_thrust(u, self.shaft_speed_at(t, u))
+
+
+def takes_speed(f) -> bool:
+    """Whether a shaft-speed callable is a feedback law ``(t, u) -> n``: it has two
+    required positional arguments (a callable whose signature cannot be read, or that
+    takes ``*args``, is a programme ``t -> n``)."""
+    try:
+        params = inspect.signature(f).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    positional = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return sum(1 for p in params
+               if p.kind in positional and p.default is inspect.Parameter.empty) >= 2
 
 
 def container_ship_propeller() -> Propeller:

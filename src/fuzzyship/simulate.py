@@ -56,7 +56,7 @@ from .errors import (
     check_real,
     exits_message,
 )
-from .programme import Drive, as_drive, evaluate, shaft_speed_argument
+from .programme import Drive, as_drive, check_stateless, evaluate, shaft_speed_argument
 from .uncertainty import Uncertainty, current_interval_reason, line_rows
 
 __all__ = ["simulate", "SimulationResult", "TrajectoriesNotKept", "DomainExit", "Lines",
@@ -684,8 +684,9 @@ def _raise_on_status(model, res, drive, lines, rows) -> None:
                 "there")
     if code == 3:
         raise ParameterError(
-            f"{what} chatters: its force switches sign around u = {speed:.6g} m/s (at t = "
-            f"{when:.9g} s, {where}), so the speed slides along that switching speed and "
+            f"{what} chatters: it jumps at u = {speed:.6g} m/s (at t = {when:.9g} s, "
+            f"{where}) across the resistance there, so the net force T - R switches sign "
+            "at that speed, the speed slides along it, and "
             f"each integration step would have to straddle the switch ({engine.CHATTER_STEPS} "
             "steps did). This is a discontinuous (bang-bang) law, not fast dynamics. "
             "Add hysteresis (switch on at one speed, off at a higher one), smooth the law "
@@ -935,7 +936,10 @@ def simulate(
         integration stage and line (nominal, lower, upper) for all scenarios, with
         ``t`` and ``u`` arrays of shape ``(n,)`` (one time per scenario: each
         trajectory keeps its own clock), and returns a number or an array of that
-        shape; a scalar run calls it with floats.
+        shape; a scalar run calls it with floats. It must be a function of ``(t, u)``
+        alone, keeping no state between calls (no integrator, no call counter, no
+        random draws): a probe (:func:`~fuzzyship.programme.check_stateless`) refuses
+        one whose force at one ``(t, u)`` changes with the calls in between.
     t : array_like
         Output times [s], strictly increasing.
     u0 : float or array_like
@@ -943,7 +947,8 @@ def simulate(
         scenarios at once.
     shaft_speed : float, array_like, Programme or callable, optional
         Shaft speed [rev/s] instead of ``thrust``, in any of ``thrust``'s forms but
-        :class:`~fuzzyship.controllers.SpeedFeedback` (a callable is ``t -> n``); needs
+        :class:`~fuzzyship.controllers.SpeedFeedback` (a callable is ``t -> n``, or a
+        feedback law ``(t, u) -> n`` with two required arguments); needs
         ``model.propeller``, which turns it into net thrust at each line's own speed.
         Use :func:`~fuzzyship.propulsion.rpm_to_rev_per_s` for a shaft speed in rpm.
         Beyond the propeller's ``max_rpm``, a constant, samples or a Programme are
@@ -1048,6 +1053,7 @@ def simulate(
     rows = line_rows(model, uncertainty)
     if drive.kind == engine.FORCE_NJIT and u_start.size:
         _check_njit_value(drive, float(t[0]), float(u_start[0]))
+    check_stateless(drive, float(t[0]), float(t[-1]), u_start, model.speed_range)
     speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
                                     mode=mode, rows=rows, hold=True, max_step=max_step)
     rigour = _rigour(model, drive, declared is not None, max_step is not None, res,
