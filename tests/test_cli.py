@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import math
 import re
 import shutil
 import subprocess
@@ -13,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from fuzzyship import cli
+from fuzzyship import cli, engine
 from fuzzyship.cli import EXIT_GUARANTEE, EXIT_INPUT, EXIT_INTERNAL, EXIT_OK
 from fuzzyship.config import load_model
 from helpers import assert_one_line_error, run
@@ -126,8 +125,6 @@ def test_a_first_run_says_that_it_compiles_the_engine(capsys, monkeypatch, tmp_p
     assert isinstance(cli._engine_is_cold(enabled=True), bool)
     # a warm cache: both kernels are in it once each has run (16 scenarios: the parallel)
     import numpy as np
-
-    from fuzzyship import engine
 
     small = load_model(PAPER)
     small.simulate(1.0, [0.0, 1.0], 2.0)
@@ -520,20 +517,21 @@ def test_montecarlo_rate_leaves_out_the_engine_s_compile(capsys, tmp_path, monke
         return real(*args)
 
     monkeypatch.setattr(cli, "_warm_up", warm_up)
-    monkeypatch.setattr(cli, "WARMUP_NOTE", -1.0)  # as if it took long: the note shows
+    monkeypatch.setattr(cli, "_engine_is_cold", lambda *a, **k: True)  # the note shows
     code, out, err = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "40", "-o",
                          tmp_path / "mc", "--duration", "30", "--chunk-size", "16")
     assert code == EXIT_OK, err
     # chunks of 16, 16 and 8: the parallel kernel and the serial one (a review: the
     # serial one compiled inside the timed run)
-    assert timed == [((16, 1), 1.0)]
+    big = engine.PARALLEL_BATCH_MIN  # 16: the smallest run of the parallel kernel
+    assert timed == [((big, 1), 1.0)]
     assert [cli._warm_up_sizes(n, chunk) for n, chunk in
-            ((48, 16), (40, 16), (5, 10_000), (30, 1), (10_000, 10_000), (10_007, 10_000))] \
-        == [(16,), (16, 1), (1,), (1,), (16,), (16, 1)]
+            ((3 * big, big), (40, big), (5, 10_000), (30, 1), (10_000, 10_000),
+             (10_007, 10_000))] == [(big,), (big, 1), (1,), (1,), (big,), (big, 1)]
     assert re.search(r"small ship: 40 scenarios over 30 s in \d+\.\d\d s in this process "
                      r"\([\d,]+ scenarios/s\), after \d+\.\d s compiling the engine \(once "
                      r"per installation\), seed 0", out), out
-    monkeypatch.setattr(cli, "WARMUP_NOTE", math.inf)
+    monkeypatch.setattr(cli, "_engine_is_cold", lambda *a, **k: False)
     code, out, _ = run(capsys, "montecarlo", write(tmp_path, SMALL), "-n", "5", "-o",
                        tmp_path / "mc", "--duration", "0.5", "--force")
     assert code == EXIT_OK and "compiling" not in out

@@ -30,6 +30,7 @@ from fuzzyship.config import (
     write_tuned,
 )
 from fuzzyship.curves import PolynomialResistance, PowerLaw, TabulatedResistance
+from fuzzyship.hull import GRAVITY
 from fuzzyship.membership import SHAPES, Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.uncertainty import KEYS as UNCERTAINTY_KEYS
@@ -146,10 +147,16 @@ def test_a_unit_slip_loads_with_a_warning_naming_the_file_and_the_question(tmp_p
         model = load_model(slip)
     assert [w.filename for w in caught] == [__file__, __file__]
     messages = [str(w.message) for w in caught]
+    # the figures of the questions, from their definitions: L = m u^2 / R(u) and R / (m g)
+    drag = float(model.curve(17.0))
+    length, weight = model.total_mass * 17.0**2 / drag, model.mass * GRAVITY
+    assert f"{length:.3g}" == "3.38" and f"{drag / weight:.3g}" == "8.99"  # 3.4 km and 0.009
     assert messages[0].startswith(f"{slip}: mass: the coasting length m u^2/R(u) at u = 17 "
-                                  "m/s is 3.38 m, short for a vessel of 2.175e+04 kg")
-    assert messages[1].startswith(f"{slip}: resistance: R(u) at u = 17 m/s is 1.917e+06 N, "
-                                  "8.99 times the ship's weight (2.133e+05 N")
+                                  f"m/s is {length:.3g} m, short for a vessel of "
+                                  f"{model.mass:.4g} kg")
+    assert messages[1].startswith(f"{slip}: resistance: R(u) at u = 17 m/s is {drag:.4g} N, "
+                                  f"{drag / weight:.3g} times the ship's weight "
+                                  f"({weight:.4g} N")
     # the same questions from the function, and from a mapping (no file to name)
     assert unit_questions(model) == tuple(m.removeprefix(f"{slip}: ") for m in messages)
     data = load_config(slip)

@@ -34,7 +34,7 @@ from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.programme import Programme
 from fuzzyship.propulsion import rpm_to_rev_per_s
-from fuzzyship.simulate import _rigour
+from fuzzyship.simulate import _rigour, nominal_only
 from helpers import restarted_solution
 
 SLACK = 1e-11
@@ -407,6 +407,10 @@ def test_a_thrust_law_with_state_is_refused(ship, u0):
 
     res = ship.simulate(counting, t, u0)
     assert res.ok and len(calls) > 6
+    # nominal_only, the tuner's inner loop, refuses it too (a maintainer's review: it
+    # ran into "more than 200000 steps")
+    with pytest.raises(ParameterError, match=r"not a function of \(t, u\) alone"):
+        nominal_only(ship, _integrating_pi(ship.total_mass), t, u0)
     # a law that needs one time at a time is probed the same way, with floats
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PerformanceWarning)  # called one by one: slow
@@ -444,3 +448,9 @@ def test_a_shaft_speed_feedback_law_is_enclosed(ship):
     with pytest.raises(ParameterError, match=r"shaft-speed callable 'broken' raised "
                        r"RuntimeError: sensor offline"):
         ship.simulate(shaft_speed=broken, t=t, u0=2.0)
+    # the propeller's thrust function of a law needs the speed
+    thrust = prop.thrust_function(governor)
+    assert thrust.feedback and float(thrust(10.0, 3.0)) == float(
+        prop.net_thrust(3.0, governor(10.0, 3.0)))
+    with pytest.raises(ParameterError, match=r"a feedback law n\(t, u\): give the speed"):
+        thrust.shaft_speed_at(10.0)

@@ -688,11 +688,6 @@ def _in_file_units(cols: dict, units: _Units) -> dict:
     return out
 
 
-#: Seconds of the Monte Carlo's warm-up run beyond which its summary says the engine
-#: compiled: loading it from numba's cache takes about 1 s, compiling it about 20 s.
-WARMUP_NOTE = 5.0
-
-
 def _warm_up_sizes(n: int, chunk: int) -> tuple[int, ...]:
     """Scenarios of the warm-up runs for ``n`` scenarios in chunks of ``chunk``: one run
     per kernel the chunks take, :data:`~fuzzyship.engine.PARALLEL_BATCH_MIN` for the
@@ -790,13 +785,15 @@ def cmd_montecarlo(args) -> int:
         except (OSError, ValueError) as exc:
             raise FuzzyshipError(f"cannot reach the dask scheduler at {args.scheduler!r}: "
                                  f"{exc}") from None
-    warmup = 0.0
+    warmup, cold = 0.0, False
     if client is None:
         # a few scenarios first, over a short time: the engine compiles (or loads from
         # numba's cache) once, so that the rate printed is the run's own
-        warmup = _warm_up(monte_carlo, model, drawn,
-                          _warm_up_sizes(args.scenarios, args.chunk_size),
-                          min(args.duration, 1.0))
+        from .engine import PARALLEL_BATCH_MIN
+
+        sizes = _warm_up_sizes(args.scenarios, args.chunk_size)
+        cold = _engine_is_cold(True, parallel=PARALLEL_BATCH_MIN in sizes)
+        warmup = _warm_up(monte_carlo, model, drawn, sizes, min(args.duration, 1.0))
     tic = time.perf_counter()
     try:
         with warnings.catch_warnings():
@@ -834,17 +831,15 @@ def cmd_montecarlo(args) -> int:
                                               speed_unit=units.spec("speed"),
                                               ok_only=bad > 0))
     where = f"on {args.scheduler}" if args.scheduler else "in this process"
-    # a first run on a machine compiles the engine, about 20 s (README, "The engine
-    # against its targets"); a cached one loads in about 1 s
     compiled = (f", after {warmup:.1f} s compiling the engine (once per installation)"
-                if warmup > WARMUP_NOTE else "")
+                if cold else "")
     print(f"{model.name}: {res.n:,} scenarios over {args.duration:g} s in {seconds:.2f} s "
           f"{where} ({res.n / seconds:,.0f} scenarios/s){compiled}, seed {args.seed}")
     if idle:
         print(f"note: the {' and '.join(k.replace('_', ' ') for k in idle)} interval"
               f"{'s act' if len(idle) > 1 else ' acts'} only on a thrust from a shaft speed; "
               f"the input here is the net thrust, so {'they are' if len(idle) > 1 else 'it is'}"
-              " not sampled")
+              " not sampled; --rpm LOW HIGH samples shaft speeds and them")
     # the statistics of the scenarios whose enclosure holds: a bound that left the range
     # is held at its end with the others, a narrow band that bounds nothing
     good = res.ok
@@ -1285,9 +1280,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--u0", type=float, default=None,
                    help="start every scenario at this speed [config speed unit] (default: "
                         "uniform on the lower half of the speed range)")
-    p.add_argument("--rpm", type=float, nargs="+", metavar=("LOW", "HIGH"),
-                   help="a constant shaft speed per scenario instead of a thrust, uniform "
-                        "on [LOW, HIGH] [rev/min] (one value: the same for all), through the "
+    p.add_argument("--rpm", type=float, nargs="+", metavar="RPM",
+                   help="LOW [HIGH]: a constant shaft speed per scenario instead of a "
+                        "thrust, uniform on [LOW, HIGH] [rev/min] (one value: the same for "
+                        "all), through the "
                         "config's propeller; its wake and thrust-deduction intervals are "
                         "then drawn too (default: a net thrust)")
     p.add_argument("--duration", type=float, default=1000.0,

@@ -963,6 +963,12 @@ def model_from_dict(data: dict, *, file=None) -> LoadedConfig:
     ------
     ConfigError
         For every problem, naming the file, the key path, the value and what is allowed.
+
+    Warns
+    -----
+    UnitsWarning
+        For each of :func:`unit_questions`, naming the file: numbers that look like a
+        slip of units.
     """
     ctx = _Context(file)
     _check_keys(ctx, None, data, _TOP_KEYS, (), collect=True)
@@ -1071,13 +1077,22 @@ def shown_in(units, quantity: str, si_value: float, fmt: str = ".6g") -> str:
         Unit names by quantity, as :attr:`LoadedConfig.units` (missing ones are SI).
     quantity : {'speed', 'mass', 'force'}
     si_value : float
-        In m/s, kg or N.
+        The value in SI: [m/s], [kg] or [N].
     fmt : str
         The format of both numbers.
+
+    Raises
+    ------
+    ParameterError
+        An unknown quantity, or a unit name :data:`UNITS` does not list for it.
     """
+    if quantity not in UNITS:
+        raise ParameterError(f"quantity must be one of {join(UNITS)}, got {quantity!r}")
     table = UNITS[quantity]
     si_name = next(iter(table))
     name = units.get(quantity, si_name)
+    if name not in table:
+        raise ParameterError(f"units[{quantity!r}] must be one of {join(table)}, got {name!r}")
     factor = float(table[name])
     shown = f"{si_value / factor:{fmt}} {name}"
     return shown if factor == 1.0 else f"{shown} (= {si_value:{fmt}} {si_name})"
@@ -1118,8 +1133,18 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
     -------
     tuple of str
         One sentence per question, empty when nothing looks wrong.
+
+    Raises
+    ------
+    ParameterError
+        ``model`` is not a :class:`~fuzzyship.model.SurgeModel`, or ``units`` names a
+        unit :data:`UNITS` does not list.
     """
+    if not isinstance(model, SurgeModel):
+        raise ParameterError(f"model must be a SurgeModel, got {type(model).__name__}")
     units = {} if units is None else dict(units)
+    for quantity in units:  # refused here, not in the middle of a sentence
+        shown_in(units, quantity, 1.0)
     lo, hi = model.speed_range
     u = hi if abs(hi) >= abs(lo) else lo
     drag = abs(float(model.curve(u))) if u != 0 else 0.0
@@ -1170,7 +1195,7 @@ def _slip_hint(units, heavy: bool) -> str:
     return "is " + " or ".join(slips) + "?"
 
 
-def _reloaded(data: dict, *, file=None) -> LoadedConfig:
+def _load_without_unit_questions(data: dict, *, file=None) -> LoadedConfig:
     """:func:`model_from_dict` for a file the writers read back or copy from: its unit
     questions were asked when the user loaded it, and the written file is the same
     ship, so they are not asked again."""
@@ -1180,7 +1205,9 @@ def _reloaded(data: dict, *, file=None) -> LoadedConfig:
 
 
 def load(path) -> LoadedConfig:
-    """Load and validate a YAML config: the model, its tune specs and manoeuvres."""
+    """Load and validate a YAML config: the model, its tune specs and manoeuvres (a
+    :class:`LoadedConfig`), with a :class:`~fuzzyship.errors.UnitsWarning` for each of
+    :func:`unit_questions`."""
     return model_from_dict(load_config(path), file=path)
 
 
@@ -1205,6 +1232,11 @@ def load_model(path) -> SurgeModel:
         Naming the file, the key path, the value and what is allowed.
     ParameterError
         ``path`` is not a str or path-like (a mapping: use :func:`model_from_dict`).
+
+    Warns
+    -----
+    UnitsWarning
+        For each of :func:`unit_questions`: numbers that look like a slip of units.
     """
     return load(path).model
 
@@ -1417,7 +1449,7 @@ def _write_checked(output, text, check) -> Path:
     """Write ``text`` to ``output`` once it loads back and ``check(model, ctx)`` passes."""
     output = Path(output)
     ctx = _Context(output)
-    written = _reloaded(_parse(text, ctx), file=output).model
+    written = _load_without_unit_questions(_parse(text, ctx), file=output).model
     check(written, ctx)
     output.write_text(text, encoding="utf-8")
     return output
@@ -1439,7 +1471,7 @@ def write_tuned(source, output, tuned: SurgeModel) -> Path:
     """
     ctx = _Context(source)
     text = _read_text(source, ctx)
-    original = _reloaded(load_config(source), file=source)
+    original = _load_without_unit_questions(load_config(source), file=source)
     s = UNITS["speed"][original.units["speed"]]
     root = _compose(text)
     _, regimes_node = _mapping_get(root, "regimes")
@@ -1525,7 +1557,7 @@ def write_fitted(source, output, fit) -> Path:
     """
     ctx = _Context(source)
     text = _read_text(source, ctx)
-    original = _reloaded(load_config(source), file=source)
+    original = _load_without_unit_questions(load_config(source), file=source)
     model = original.model
     s, f, m = (UNITS[q][original.units[q]] for q in ("speed", "force", "mass"))
     curve = fit.curve

@@ -1757,7 +1757,8 @@ class SurgeModel:
         Parameters
         ----------
         shaft_speed : float or callable
-            Shaft speed n [rev/s]: a constant, or a callable ``t -> n`` of time [s].
+            Shaft speed n [rev/s]: a constant, a callable ``t -> n`` of time [s], or a
+            feedback law ``(t, u) -> n`` of time and speed [m/s].
         """
         if self.propeller is None:
             raise ParameterError(

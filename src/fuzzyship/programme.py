@@ -509,16 +509,17 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
     if f is None or not np.size(u0):
         return
     lo, hi = (float(x) for x in speed_range)
-    u_a = np.asarray(u0, dtype=float).ravel()
-    spread = np.linspace(lo, hi, u_a.size) if u_a.size > 1 else np.array([0.5 * (lo + hi)])
+    start_speeds = np.asarray(u0, dtype=float).ravel()
+    n = start_speeds.size
+    spread = np.linspace(lo, hi, n) if n > 1 else np.array([0.5 * (lo + hi)])
     times = (t0, 0.5 * (t0 + t1), t1)
     forces = None
     if not drive.scalar:
-        calls = list(zip(times, (u_a, spread, spread[::-1]), strict=True)) * 2
-        forces = _probe(f, [(np.full(u_a.size, tt), uu) for tt, uu in calls], u_a.shape)
+        calls = list(zip(times, (start_speeds, spread, spread[::-1]), strict=True)) * 2
+        forces = _probe(f, [(np.full(n, tt), uu) for tt, uu in calls], (n,))
     if forces is None:  # scalar runs, and laws that take one time at a time
-        calls = list(zip(times, (float(u_a[0]), 0.5 * (lo + hi), lo + 0.9 * (hi - lo)),
-                         strict=True)) * 2
+        calls = list(zip(times, (float(start_speeds[0]), 0.5 * (lo + hi),
+                                 lo + 0.9 * (hi - lo)), strict=True)) * 2
         forces = _probe(f, calls, ())
     if forces is None:
         return
@@ -565,7 +566,8 @@ def rpm_as_shaft_speed(rpm):
     ----------
     rpm : float, array_like, Programme or callable
         Shaft speed [rev/min] in any form ``shaft_speed=`` takes: a number, one per
-        scenario, samples over ``t``, a :class:`Programme`, a callable ``t -> rpm`` or
+        scenario, samples over ``t``, a :class:`Programme`, a callable ``t -> rpm`` (or
+        ``(t, u) -> rpm``) or
         a ``dask.array``.
 
     Returns

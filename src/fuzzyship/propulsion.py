@@ -673,7 +673,8 @@ class PropellerThrust:
             return
         if isinstance(n, bool) or not isinstance(n, (int, float, np.integer, np.floating)):
             raise ParameterError(
-                f"n_of_t must be a shaft speed [rev/s] or a callable t -> n, got {n!r}"
+                f"n_of_t must be a shaft speed [rev/s], a callable t -> n or a feedback law "
+                f"(t, u) -> n, got {n!r}"
             )
         if not math.isfinite(n):
             raise ParameterError(f"n_of_t must be finite, got {n!r}")
@@ -687,17 +688,17 @@ class PropellerThrust:
         n = self.shaft_speed
         if not callable(n):
             return n
+        if self.feedback and u is None:
+            raise ParameterError("the shaft speed is a feedback law n(t, u): give the speed "
+                                 "u [m/s] too")
         value = n(t, u) if self.feedback else n(t)
+        what = "shaft-speed law" if self.feedback else "shaft-speed programme"
         try:
             arr = check_real("its value", value)
         except ParameterError as exc:
-            raise ParameterError(
-                f"shaft-speed programme returned {value!r} at t = {t!r} s, not a number: {exc}"
-            ) from None
+            raise ParameterError(f"{what} returned {value!r}, not a number: {exc}") from None
         if not np.all(np.isfinite(arr)):
-            raise ParameterError(
-                f"shaft-speed programme returned a non-finite value {value!r} at t = {t!r} s"
-            )
+            raise ParameterError(f"{what} returned a non-finite value {value!r}")
         nmax = self.propeller.max_shaft_speed
         return arr if nmax is None else np.clip(arr, -nmax, nmax)
 

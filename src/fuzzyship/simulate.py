@@ -873,6 +873,8 @@ def _prepare(model, thrust, t, u0, shaft_speed, current=None):
                 "range has no astern part (a following current needs a speed_range that "
                 "starts below 0, with an astern regime)") from None
     drive = as_drive(model, thrust, shaft_speed, t, n)
+    # simulate and nominal_only: a callable with state describes no ODE
+    check_stateless(drive, float(t[0]), float(t[-1]), np.atleast_1d(u0), model.speed_range)
     return t, u0, n, drive
 
 
@@ -1053,7 +1055,6 @@ def simulate(
     rows = line_rows(model, uncertainty)
     if drive.kind == engine.FORCE_NJIT and u_start.size:
         _check_njit_value(drive, float(t[0]), float(u_start[0]))
-    check_stateless(drive, float(t[0]), float(t[-1]), u_start, model.speed_range)
     speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
                                     mode=mode, rows=rows, hold=True, max_step=max_step)
     rigour = _rigour(model, drive, declared is not None, max_step is not None, res,
