@@ -18,26 +18,31 @@ the reference by ``SLACK * max(1, |u|)`` for the reference's own error, and noth
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import types
 import warnings
+from pathlib import Path
 
 import numba
 import numpy as np
 import pytest
 
 from fuzzyship import engine
+from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PowerLaw
 from fuzzyship.errors import ParameterError, PerformanceWarning
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
+from fuzzyship.montecarlo import monte_carlo
 from fuzzyship.programme import Programme
 from fuzzyship.propulsion import rpm_to_rev_per_s
 from fuzzyship.simulate import _rigour, nominal_only
 from helpers import restarted_solution
 
 SLACK = 1e-11
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 def boat(exponent=2.0, coefficient=20.0, tolerance=0.2):
@@ -407,6 +412,44 @@ def test_a_thrust_law_with_state_is_refused(ship, u0):
 
     res = ship.simulate(counting, t, u0)
     assert res.ok and len(calls) > 6
+    # a hostile review's laws: one that resets itself at t = 0, one that raises above
+    # 15 m/s, both with an integrator, are refused; one pure up to its last bits (an
+    # iteration warm-started from its last value) runs; one that clips its argument in
+    # place leaves the start speeds as they were
+    pi = _integrating_pi(ship.total_mass)
+
+    def resets(tt, u):
+        if np.all(np.asarray(tt) == 0.0):
+            pi.__closure__[0].cell_contents.update(integral=0.0, t=0.0)
+        return pi(tt, u)
+
+    def partial_table(tt, u):
+        if np.any(np.asarray(u) > 15.0):
+            raise ValueError("beyond the table")
+        return pi(tt, u)
+
+    for law in (resets, partial_table):
+        with pytest.raises(ParameterError, match="is not a function of"):
+            ship.simulate(law, t, u0)
+    last = {"value": 1.0}
+
+    def warm_started(tt, u):
+        last["value"] = float(np.nextafter(last["value"], 2.0))  # the last bits move
+        return (1e6 - 4e3 * np.asarray(u) ** 2) * last["value"] / last["value"]
+
+    assert ship.simulate(warm_started, t, u0).ok
+    start = np.minimum(np.array(np.atleast_1d(u0), dtype=float) + 12.0, 16.0)
+
+    def in_place(tt, u):
+        u = np.asarray(u)
+        if u.ndim:
+            np.minimum(u, 10.0, out=u)
+        return 8e5 + 0.0 * u
+
+    # (the engine's own arrays it changes too: only the start is the probe's)
+    ran = ship.simulate(in_place, t, start if np.ndim(u0) else float(start[0]),
+                        on_exit="clip")
+    np.testing.assert_array_equal(np.atleast_2d(ran.nominal)[:, 0], start)
     # nominal_only, the tuner's inner loop, refuses it too (a maintainer's review: it
     # ran into "more than 200000 steps")
     with pytest.raises(ParameterError, match=r"not a function of \(t, u\) alone"):
@@ -454,3 +497,39 @@ def test_a_shaft_speed_feedback_law_is_enclosed(ship):
         prop.net_thrust(3.0, governor(10.0, 3.0)))
     with pytest.raises(ParameterError, match=r"a feedback law n\(t, u\): give the speed"):
         thrust.shaft_speed_at(10.0)
+
+
+def test_a_shaft_speed_callable_is_refused_where_the_propeller_s_intervals_act(ship):
+    # a hostile review: a callable shaft speed ran the propeller in Python, without the
+    # wake and thrust-deduction intervals or the current's inflow, and its bounds missed
+    # the member with w = 0.15, t = 0.20 by 0.33 m/s with ok=True
+    uncertain = load_model(CONFIGS / "container_ship_uncertain.yaml")
+    t = np.linspace(0.0, 1500.0, 151)
+
+    def law(tt, u):
+        return 2.0 + 0.0 * np.asarray(u)
+
+    match = r"shaft-speed callable 'law': with a .* bounds would miss members of the family"
+    for call in (lambda: uncertain.simulate(shaft_speed=law, t=t, u0=0.0),
+                 lambda: nominal_only(uncertain, shaft_speed=law, t=t, u0=0.0),
+                 lambda: ship.simulate(shaft_speed=law, t=t, u0=1.0, current=-0.5),
+                 lambda: monte_carlo(ship, [0.0, 1500.0], u0=np.zeros(3), shaft_speed=law,
+                                     params={"wake_fraction": [0.10, 0.184, 0.30]})):
+        with pytest.raises(ParameterError, match=match):
+            call()
+    # the same shaft speed as a constant is compiled, with the intervals, and enclosed
+    res = uncertain.simulate(shaft_speed=2.0, t=t, u0=0.0)
+    prop = uncertain.propeller
+    for w, ded in ((0.15, 0.20), (0.22, 0.15)):
+        member = dataclasses.replace(prop, wake_fraction=w, thrust_deduction=ded)
+        for k, m, c in ((0.9, 0.97, 0.0), (1.1, 1.03, -0.5)):
+            iv, mass = uncertain.uncertainty, m * uncertain.total_mass
+            assert iv.resistance_factor[0] <= k <= iv.resistance_factor[1]  # members
+            assert iv.current[0] <= c <= iv.current[1] and iv.mass[0] <= mass <= iv.mass[1]
+            exact = restarted_solution(
+                lambda tt, u, mid, member=member, k=k, mass=mass, c=c:
+                (float(member.net_thrust(u - c, 2.0)) - k * float(uncertain.curve(u - c)))
+                / mass, t, 0.0, rtol=1e-11, atol=1e-13)
+            assert np.all(res.lower - SLACK <= exact) and np.all(exact <= res.upper + SLACK)
+    # and without any of them, the callable runs (a plain ship, no current)
+    assert ship.simulate(shaft_speed=law, t=t, u0=1.0).ok

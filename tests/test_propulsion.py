@@ -408,7 +408,8 @@ def test_rpm_helper_validation():
         (70.0, r"constant shaft speed n_of_t = 70\.0 rev/s \(4200\.0 rpm\) exceeds max_shaft"),
         (-3.0, r"constant shaft speed n_of_t = -3\.0 rev/s .* exceeds max_shaft_speed"),
         (float("nan"), r"n_of_t must be finite, got nan"),
-        ("fast", r"n_of_t must be a shaft speed \[rev/s\] or a callable t -> n, got 'fast'"),
+        ("fast", r"n_of_t must be a shaft speed \[rev/s\], a callable t -> n or a feedback "
+                 r"law \(t, u\) -> n, got 'fast'"),
         (True, r"n_of_t must be a shaft speed .* got True"),
         (None, r"n_of_t must be a shaft speed .* got None"),
     ],
@@ -419,7 +420,7 @@ def test_thrust_function_validation(ship, programme, match):
 
 
 def test_thrust_function_bad_programme_output(ship):
-    with pytest.raises(ParameterError, match=r"non-finite value nan at t = 2\.0 s"):
+    with pytest.raises(ParameterError, match=r"non-finite value nan \[rev/s\] at t = 2\.0 s"):
         ship.thrust_function(lambda t: float("nan"))(2.0, 5.0)
     with pytest.raises(ParameterError, match=r"returned 'x' at t = 1\.0 s, not a number"):
         ship.thrust_function(lambda t: "x")(1.0, 5.0)

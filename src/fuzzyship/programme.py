@@ -60,6 +60,7 @@ from .propulsion import (
 )
 
 __all__ = ["Programme", "Drive", "as_drive", "python_drive", "check_stateless",
+           "SHAFT_SPEED_CALLABLE", "PROBE_SPEEDS", "check_callable_shaft_speed",
            "callable_name", "kept_corners", "shaft_speed_argument", "rpm_as_shaft_speed"]
 
 
@@ -474,6 +475,44 @@ def python_drive(f, n, label, name_of=None) -> Drive:
                  name=callable_name(f if name_of is None else name_of))
 
 
+#: The label of the drive of a shaft-speed callable: the propeller runs in Python.
+SHAFT_SPEED_CALLABLE = "shaft-speed callable"
+
+
+def check_callable_shaft_speed(drive: Drive, uncertainty) -> None:
+    """Refuse a shaft-speed callable under wake-fraction, thrust-deduction or current
+    intervals (the model's or the run's, a known current among them).
+
+    The callable's propeller thrust is computed in Python from the line's speed, where
+    the engine's worst cases of these intervals, and the current's inflow ``u - c``, do
+    not reach: its bounds would miss members of the family (a review found the exact
+    speed of the wake 0.15, deduction 0.20 member 0.33 m/s below the lower bound).
+
+    Raises
+    ------
+    ParameterError
+        Saying which intervals and what to give instead.
+    """
+    if drive.label != SHAFT_SPEED_CALLABLE or uncertainty is None:
+        return
+    acting = [name.replace("_", " ") for name in ("wake_fraction", "thrust_deduction", "current")
+              if getattr(uncertainty, name) is not None]
+    if acting:
+        raise ParameterError(
+            f"{drive.label} {drive.name}: with a {' and a '.join(acting)} (the model's "
+            "uncertainty, params= or current=), a shaft speed given as a callable runs the "
+            "propeller in Python, where the engine's worst cases of them do not reach, so "
+            "its bounds would miss members of the family. Give the shaft speed as a "
+            "constant, samples over t or a Programme (compiled, with these intervals), or "
+            "give thrust=f(t, u) that accounts for them itself")
+
+
+#: Speeds of the probe of :func:`check_stateless` in floats, across the range [-]: a
+#: law of high gain leaves its saturation only near its reference, which some of them
+#: must reach.
+PROBE_SPEEDS = 48
+
+
 def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None:
     """Refuse a Python callable whose force at one ``(t, u)`` changes with the calls
     made in between: a closure that integrates the speed error, counts its calls or
@@ -481,13 +520,26 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
 
     The engine calls a callable at every stage of every step, for the three lines, and
     not in time order (a rejected step is retried from its start), so a callable with
-    state gives a plausible, wrong speed, and bounds that bound nothing. The probe makes
-    three calls, at the start speeds and at speeds across the range, at the run's
-    start, middle and end, as the engine would (arrays of one value per scenario, or
-    floats for a scalar run or a law that refuses arrays); then the same three calls
-    again, and compares the forces. A saturated law can hide its state from one speed,
-    not from every speed of the range. An exception or a value that is not a number
-    ends the probe: the run reports it with its context.
+    state gives a plausible, wrong speed, and bounds that bound nothing. The probe calls
+    it in a sequence, then in the same sequence again, and compares the forces to a
+    relative 1e-9 (a law that solves for its value iteratively differs in its last
+    bits). The calls are made as the engine makes them, with floats in a scalar run
+    (or for a law that refuses arrays) and with arrays of one value per scenario in a
+    batch run:
+
+    * for a batch run, three calls: the start speeds, then speeds across the range,
+      then the same reversed;
+    * the first start speed and :data:`PROBE_SPEEDS` speeds across the range, in a
+      scrambled order, each call at one speed (a law of high gain is saturated away
+      from its reference, and hides its state there).
+
+    Their times lie just after the run's start (not at it, where a law may reset
+    itself; close together, so that an integrator's state stays small) and go forward,
+    then back. A call that raises, or returns no number, leaves its pair out: the run
+    reports it in context.
+
+    It is a check, not a proof: a state that moves no force it samples (a controller
+    that holds its output for some milliseconds of wall time) passes.
 
     Parameters
     ----------
@@ -496,7 +548,7 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
     t0, t1 : float
         The run's first and last times [s].
     u0 : ndarray
-        The scenarios' start speeds [m/s].
+        The scenarios' start speeds [m/s] (not changed: the callable gets copies).
     speed_range : (float, float)
         The model's range [m/s], where the other calls' speeds lie.
 
@@ -509,53 +561,91 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
     if f is None or not np.size(u0):
         return
     lo, hi = (float(x) for x in speed_range)
-    start_speeds = np.asarray(u0, dtype=float).ravel()
+    start_speeds = np.array(u0, dtype=float).ravel()
     n = start_speeds.size
-    spread = np.linspace(lo, hi, n) if n > 1 else np.array([0.5 * (lo + hi)])
-    times = (t0, 0.5 * (t0 + t1), t1)
-    forces = None
-    if not drive.scalar:
-        calls = list(zip(times, (start_speeds, spread, spread[::-1]), strict=True)) * 2
-        forces = _probe(f, [(np.full(n, tt), uu) for tt, uu in calls], (n,))
-    if forces is None:  # scalar runs, and laws that take one time at a time
-        calls = list(zip(times, (float(start_speeds[0]), 0.5 * (lo + hi),
-                                 lo + 0.9 * (hi - lo)), strict=True)) * 2
-        forces = _probe(f, calls, ())
-    if forces is None:
-        return
-    for j in range(3):
-        first, again = np.ravel(forces[j]), np.ravel(forces[j + 3])
-        differs = ~((first == again) | (np.isnan(first) & np.isnan(again)))
-        if np.any(differs):
-            k = int(np.flatnonzero(differs)[0])
-            tt, uu = calls[j][0], float(np.ravel(calls[j][1])[k])
+    step = 1e-3 * (t1 - t0)
+    golden = np.mod(np.arange(1, PROBE_SPEEDS + 1) * 0.6180339887498949, 1.0)
+    speeds = [float(start_speeds[0]), *(lo + (hi - lo) * golden)]
+    times = t0 + step * (1.0 + np.arange(len(speeds)) / len(speeds))
+    floats = [(float(tt), uu) for tt, uu in zip(times, speeds, strict=True)]
+    if drive.scalar:
+        sequences = [(floats, False)]
+    else:  # arrays of one value per scenario, as the engine calls a batch law
+        spread = np.linspace(lo, hi, n) if n > 1 else np.array([lo + 0.6 * (hi - lo)])
+        # unequal steps and speeds: an integrator's change over the closed cycle of
+        # times, sum (r - u_j) dt_j, must not cancel
+        three = [(np.full(n, t0 + 2.0 * step), start_speeds),
+                 (np.full(n, t0 + 3.5 * step), spread),
+                 (np.full(n, t0 + step), spread[::-1].copy())]
+        sequences = [(three, True), ([(np.full(n, tt), np.full(n, uu)) for tt, uu in floats],
+                                     True)]
+    while sequences:
+        calls, arrays = sequences.pop(0)
+        forces = _probe(f, calls * 2, arrays)
+        if forces is None:  # a law of one time at a time: called with floats, so probed
+            sequences = [(floats, False)]
+            continue
+        found = _first_change(forces, len(calls))
+        if found is not None:
+            j, k = found
+            given = np.ravel(calls[j][1])  # one speed per element, or one for all
+            tt, uu = float(np.ravel(calls[j][0])[0]), float(given[k % given.size])
+            before = float(np.ravel(forces[j])[k])
+            after = float(np.ravel(forces[j + len(calls)])[k])
             break
     else:
         return
+    shaft = drive.label == SHAFT_SPEED_CALLABLE
+    loop = "model.step_shaft_speed" if shaft else "model.step"
     raise ParameterError(
-        f"{drive.label} {drive.name} is not a function of (t, u) alone: it returned "
-        f"{float(first[k])!r} N at t = {tt!r} s, u = {uu!r} m/s, and {float(again[k])!r} N "
-        "at the same t and u three calls later. simulate calls a thrust law at every stage "
-        "of every integration step, for the nominal and both bounds, and not in time order, "
-        "so it must keep no state between calls (no integrator, no call counter, no random "
-        "draws). Give a random force as samples over t; run a controller with state (a "
-        "PI's integrator) in your own loop over model.step, which carries the state, or "
-        "close it with python-control (fuzzyship.control.controller_nlsys)")
+        f"{drive.label} {drive.name} is not a function of (t, u) alone: it gave "
+        f"{before!r} N{' of net thrust' if shaft else ''} at t = {tt!r} s, u = {uu!r} "
+        f"m/s, and {after!r} N at the same t and u {len(calls)} calls later. The engine "
+        "calls a law at every stage of every integration step, for the nominal and both "
+        "bounds, and not in time order, so it must keep no state between calls (no "
+        "integrator, no call counter, no random draws). Give a random force as samples "
+        "over t; run a controller with state (a PI's integrator) in your own loop over "
+        f"{loop}, which carries the state, or close it with python-control "
+        "(fuzzyship.control.controller_nlsys)")
 
 
-def _probe(f, calls, shape):
-    """The forces of ``f`` at ``calls`` as float arrays of ``shape``, or None when one
-    raises or returns something else (then the run reports it)."""
+def _first_change(forces, m):
+    """``(call, element)`` of the first force of the second pass of ``m`` calls that
+    differs from the first pass's (to a relative 1e-9), or None."""
+    scale = max((float(np.max(np.abs(v))) for v in forces if v is not None and v.size),
+                default=0.0)
+    for j in range(m):
+        first, again = forces[j], forces[j + m]
+        if first is None or again is None:
+            continue
+        first, again = np.ravel(first), np.ravel(again)
+        if first.shape != again.shape:  # a state that changed the shape of its value
+            return j, 0
+        same = np.isclose(first, again, rtol=1e-9, atol=1e-12 * scale, equal_nan=True)
+        if not np.all(same):
+            return j, int(np.flatnonzero(~same)[0])
+    return None
+
+
+def _probe(f, calls, arrays: bool):
+    """The forces of ``f`` at ``calls`` as float arrays (None for a call that raised or
+    returned no number), or None for all when ``arrays`` and the first call raises a
+    TypeError or ValueError (a law of one time at a time)."""
     out = []
     with np.errstate(all="ignore"):
-        for tt, uu in calls:
+        for i, (tt, uu) in enumerate(calls):
+            args = (tt.copy(), uu.copy()) if arrays else (tt, uu)
             try:
-                value = np.array(f(tt, uu), dtype=float)  # a copy: a reused buffer stays
+                value = np.array(f(*args), dtype=float)  # a copy: a reused buffer stays
+            except (TypeError, ValueError):
+                if arrays and i == 0:
+                    return None
+                out.append(None)
+                continue
             except Exception:  # the user's code: the run reports it in context
-                return None
-            if value.shape != shape and value.size != 1:
-                return None
-            out.append(np.broadcast_to(value.reshape(()), shape) if value.size == 1 else value)
+                out.append(None)
+                continue
+            out.append(value)
     return out
 
 
@@ -657,7 +747,7 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
             "thrust=lambda t, u: propeller.net_thrust(u, n(t)), which runs its code (with "
             "an estimated margin)")
         if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
-            return python_drive(prop.thrust_function(shaft_speed), n, "shaft-speed callable",
+            return python_drive(prop.thrust_function(shaft_speed), n, SHAFT_SPEED_CALLABLE,
                                 name_of=shaft_speed)
         if isinstance(shaft_speed, Programme):
             base = _from_programme(shaft_speed, n, "shaft_speed")

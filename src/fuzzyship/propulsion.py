@@ -693,12 +693,16 @@ class PropellerThrust:
                                  "u [m/s] too")
         value = n(t, u) if self.feedback else n(t)
         what = "shaft-speed law" if self.feedback else "shaft-speed programme"
+        when = float(np.ravel(t)[0]) if np.size(t) else t  # the first of a batch's times
         try:
             arr = check_real("its value", value)
         except ParameterError as exc:
-            raise ParameterError(f"{what} returned {value!r}, not a number: {exc}") from None
+            raise ParameterError(f"{what} returned {value!r} at t = {when!r} s, not a number: "
+                                 f"{exc}") from None
         if not np.all(np.isfinite(arr)):
-            raise ParameterError(f"{what} returned a non-finite value {value!r}")
+            bad = np.ravel(arr)[~np.isfinite(np.ravel(arr))]
+            raise ParameterError(f"{what} returned a non-finite value {float(bad[0])!r} "
+                                 f"[rev/s] at t = {when!r} s")
         nmax = self.propeller.max_shaft_speed
         return arr if nmax is None else np.clip(arr, -nmax, nmax)
 
@@ -709,8 +713,11 @@ class PropellerThrust:
 
 def takes_speed(f) -> bool:
     """Whether a shaft-speed callable is a feedback law ``(t, u) -> n``: it has two
-    required positional arguments (a callable whose signature cannot be read, or that
-    takes ``*args``, is a programme ``t -> n``)."""
+    required positional arguments. A second argument with a default is not the speed
+    (the ``lambda t, k=k: ...`` of a loop binds one), and a callable whose signature
+    cannot be read, or that takes ``*args``, is a programme ``t -> n`` (an
+    ``np.vectorize`` is judged by the function it wraps)."""
+    f = getattr(f, "pyfunc", f) if isinstance(f, np.vectorize) else f
     try:
         params = inspect.signature(f).parameters.values()
     except (TypeError, ValueError):

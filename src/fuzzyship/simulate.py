@@ -56,7 +56,14 @@ from .errors import (
     check_real,
     exits_message,
 )
-from .programme import Drive, as_drive, check_stateless, evaluate, shaft_speed_argument
+from .programme import (
+    Drive,
+    as_drive,
+    check_callable_shaft_speed,
+    check_stateless,
+    evaluate,
+    shaft_speed_argument,
+)
 from .uncertainty import Uncertainty, current_interval_reason, line_rows
 
 __all__ = ["simulate", "SimulationResult", "TrajectoriesNotKept", "DomainExit", "Lines",
@@ -388,6 +395,11 @@ def raised_error(exc, label: str, name: str, t, u=None) -> ParameterError:
     """The error for a user's callable ``name`` (what the user gave: ``label``) that
     raised ``exc`` at time ``t`` [s] (and speed ``u`` [m/s]; first entries)."""
     at = f"t = {_first(t)!r} s" + ("" if u is None else f", u = {_first(u)!r} m/s")
+    if isinstance(exc, ParameterError) and " at t = " in str(exc):
+        # a check of our own around the user's code (the propeller's thrust function)
+        # that names the time already
+        return ParameterError(f"{label} {name}: {exc}, u = {_first(u)!r} m/s"
+                              if u is not None else f"{label} {name}: {exc}")
     return ParameterError(f"{label} {name} raised {type(exc).__name__}: {exc} at {at}")
 
 
@@ -1052,6 +1064,7 @@ def simulate(
             None if current is None else _per_scenario("current", current, n, t.size))
     if uncertainty is not None:
         uncertainty.check(model, u_start)
+    check_callable_shaft_speed(drive, uncertainty)
     rows = line_rows(model, uncertainty)
     if drive.kind == engine.FORCE_NJIT and u_start.size:
         _check_njit_value(drive, float(t[0]), float(u_start[0]))
@@ -1256,6 +1269,8 @@ def nominal_only(model, thrust=None, t=None, u0=None, *, shaft_speed=None,
     """
     shaft_speed = shaft_speed_argument(shaft_speed, rpm)
     t, u0, n, drive = _prepare(model, thrust, t, u0, shaft_speed)
+    # the mid-parameter nominal of the model's intervals is the engine's, not Python's
+    check_callable_shaft_speed(drive, model.uncertainty)
     speeds, _, _ = run_lines(model, drive, t, np.atleast_1d(u0).astype(float), (0,))
     return speeds[0, 0] if n is None else speeds[0]
 
