@@ -1442,7 +1442,9 @@ def test_model_errors_name_every_unit_the_file_changes(tmp_path):
     data.pop("added_mass", None)
     data["uncertainty"] = {"mass": [0.95 * data["mass"] * 1000.0, 1.05 * data["mass"] * 1000.0]}
     message = expect_error(write(tmp_path, data), "uncertainty.mass", "times larger")
-    assert "kg given as tonnes, in a file whose mass unit is tonnes?" in message
+    assert ("check the units of the interval and of the mass itself (the mass in tonnes "
+            "given as kg, or the interval in kg under a file's units: {mass: tonnes}?)"
+            ) in message
     assert "(speeds and masses in this message are in m/s and kg; the file uses knots and " \
            "tonnes)" in message
 

@@ -32,7 +32,7 @@ from fuzzyship import engine
 from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PowerLaw
-from fuzzyship.errors import ParameterError, PerformanceWarning
+from fuzzyship.errors import ParameterError, PerformanceWarning, UnitsWarning
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.montecarlo import monte_carlo
@@ -533,3 +533,47 @@ def test_a_shaft_speed_callable_is_refused_where_the_propeller_s_intervals_act(s
             assert np.all(res.lower - SLACK <= exact) and np.all(exact <= res.upper + SLACK)
     # and without any of them, the callable runs (a plain ship, no current)
     assert ship.simulate(shaft_speed=law, t=t, u0=1.0).ok
+
+
+def _sampled_pi(period):
+    """A digital PI, sampled once per ``period`` [s] and held in between: the usual way
+    to write one, and a law of state (a control engineer's review: it ran with ok=True
+    and its lower bound ended above its upper one)."""
+    state = {"k": -1, "integral": 0.0, "thrust": 0.0}
+
+    def pi(t, u):
+        k = int(t // period)
+        if k > state["k"]:
+            error = 10.0 - u
+            state.update(k=k, integral=state["integral"] + error * period)
+            state["thrust"] = min(max(2e6 * error + 2e4 * state["integral"], 0.0), 1.5e6)
+        return state["thrust"]
+
+    return pi
+
+
+@pytest.mark.parametrize("outputs", ["all", "final"])
+def test_a_sampled_controller_is_refused_by_the_probe_or_by_its_crossed_bounds(ship, outputs,
+                                                                                monkeypatch):
+    t = np.linspace(0.0, 1500.0, 1501)
+    with pytest.raises(ParameterError, match="is not a function of"):
+        ship.simulate(_sampled_pi(1.0), t, 0.0, outputs=outputs)
+    # where the probe does not see it (here: switched off), the crossed bounds do
+    import fuzzyship.simulate as simulate_module
+
+    monkeypatch.setattr(simulate_module, "check_stateless", lambda *args: None)
+    with pytest.raises(ParameterError, match=r"the lower bound \(.* m/s\) ended above the "
+                       r"upper bound .* no function of \(t, u\) can do"):
+        ship.simulate(_sampled_pi(50.0), t, 0.0, outputs=outputs)
+    # a pure law is untouched by the check
+    assert ship.simulate(lambda tt, u: np.clip(2e6 * (10.0 - u), 0.0, 1.5e6), t, 0.0,
+                         outputs=outputs).ok
+
+
+def test_a_callable_shaft_speed_in_rpm_is_held_at_the_limit_with_a_question(ship):
+    t = np.linspace(0.0, 100.0, 11)
+    with pytest.warns(UnitsWarning, match=r"returned 120\.0 rev/s .* 10 or more times "
+                      r"max_shaft_speed .* if it is in rpm, convert it with rpm_to_rev_per_s"):
+        res = ship.simulate(t=t, u0=0.0, shaft_speed=lambda tt: 120.0 + 0.0 * tt)
+    held = ship.simulate(t=t, u0=0.0, shaft_speed=ship.propeller.max_shaft_speed)
+    np.testing.assert_allclose(res.nominal, held.nominal, rtol=1e-9)

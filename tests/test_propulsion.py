@@ -314,8 +314,13 @@ def test_thrust_function_programme_saturates(ship):
     f = ship.thrust_function(lambda t: 0.05 * t)  # ramp [rev/s]
     assert f(20.0, 5.0) == ship.net_thrust(5.0, 1.0)
     nmax = ship.max_shaft_speed
-    assert f(1000.0, 5.0) == ship.net_thrust(5.0, nmax)
-    assert f.shaft_speed_at(-1000.0) == -nmax
+    assert f(100.0, 5.0) == ship.net_thrust(5.0, nmax)  # 5 rev/s: held, without a word
+    # 50 rev/s is 18 times the limit: held too, with a question (rpm given for rev/s?)
+    with pytest.warns(fs.UnitsWarning, match=r"returned 50\.0 rev/s at t = 1000\.0 s, 10 or "
+                      r"more times max_shaft_speed .* if it is in rpm"):
+        assert f(1000.0, 5.0) == ship.net_thrust(5.0, nmax)
+    with pytest.warns(fs.UnitsWarning):
+        assert f.shaft_speed_at(-1000.0) == -nmax
     unlimited = Propeller(6.533, (0.527, -0.455)).thrust_function(lambda t: 0.05 * t)
     assert unlimited.shaft_speed_at(1000.0) == 50.0
 

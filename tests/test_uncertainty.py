@@ -284,8 +284,9 @@ def test_which_curves_increase_by_construction():
                                      derivative_bound=10.0).increasing
 
 
-@pytest.mark.parametrize("mass, slip", [((2.2e4, 2.4e4), r"smaller .*tonnes given as kg\?"),
-                                        ((2.3e8, 2.4e9), r"larger .*kg given as tonnes")])
+@pytest.mark.parametrize("mass, slip", [
+    ((2.2e4, 2.4e4), r"smaller .*the interval in tonnes given as kg, or the mass in kg under"),
+    ((2.3e8, 2.4e9), r"larger .*the mass in tonnes given as kg, or the interval in kg under")])
 def test_a_mass_interval_an_order_of_magnitude_off_is_a_slip_of_units(ship, mass, slip):
     # a new user's report: tonnes given as kg made a ship 1,000 times lighter, silently
     # (the interval replaces the model's mass); the hint follows the direction

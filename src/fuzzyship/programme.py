@@ -503,8 +503,10 @@ def check_callable_shaft_speed(drive: Drive, uncertainty) -> None:
             "uncertainty, params= or current=), a shaft speed given as a callable runs the "
             "propeller in Python, where the engine's worst cases of them do not reach, so "
             "its bounds would miss members of the family. Give the shaft speed as a "
-            "constant, samples over t or a Programme (compiled, with these intervals), or "
-            "give thrust=f(t, u) that accounts for them itself")
+            "constant, samples over t or a Programme (compiled, with these intervals); for "
+            "shaft-speed feedback on the family, step it in your own loop with "
+            "fuzzyship.envs.step_speeds(model, speeds, shaft_speed, dt, "
+            "action='shaft_speed'), which holds each command over dt with the intervals")
 
 
 #: Speeds of the probe of :func:`check_stateless` in floats, across the range [-]: a
@@ -533,9 +535,12 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
       scrambled order, each call at one speed (a law of high gain is saturated away
       from its reference, and hides its state there).
 
-    Their times lie just after the run's start (not at it, where a law may reset
-    itself; close together, so that an integrator's state stays small) and go forward,
-    then back. A call that raises, or returns no number, leaves its pair out: the run
+    * the same number of speeds at times across the whole run, in a scrambled order (a
+      controller sampled once per period holds its value between samples).
+
+    The first sequences' times lie just after the run's start (not at it, where a law
+    may reset itself; close together, so that an integrator's state stays small) and go
+    forward, then back. A call that raises, or returns no number, leaves its pair out: the run
     reports it in context.
 
     It is a check, not a proof: a state that moves no force it samples (a controller
@@ -567,9 +572,15 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
     golden = np.mod(np.arange(1, PROBE_SPEEDS + 1) * 0.6180339887498949, 1.0)
     speeds = [float(start_speeds[0]), *(lo + (hi - lo) * golden)]
     times = t0 + step * (1.0 + np.arange(len(speeds)) / len(speeds))
+    # and across the whole run: a controller sampled once per period holds its value
+    # between samples, and only a call of a later period changes what it gives earlier
+    wide = t0 + (t1 - t0) * golden
+    across = np.mod(np.arange(1, PROBE_SPEEDS + 1) * 0.4142135623730950, 1.0)
     floats = [(float(tt), uu) for tt, uu in zip(times, speeds, strict=True)]
+    spread_in_time = [(float(tt), float(lo + (hi - lo) * a))
+                      for tt, a in zip(wide, across, strict=True)]
     if drive.scalar:
-        sequences = [(floats, False)]
+        sequences = [(floats, False), (spread_in_time, False)]
     else:  # arrays of one value per scenario, as the engine calls a batch law
         spread = np.linspace(lo, hi, n) if n > 1 else np.array([lo + 0.6 * (hi - lo)])
         # unequal steps and speeds: an integrator's change over the closed cycle of
@@ -577,13 +588,13 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
         three = [(np.full(n, t0 + 2.0 * step), start_speeds),
                  (np.full(n, t0 + 3.5 * step), spread),
                  (np.full(n, t0 + step), spread[::-1].copy())]
-        sequences = [(three, True), ([(np.full(n, tt), np.full(n, uu)) for tt, uu in floats],
-                                     True)]
+        sequences = [(three, True)] + [([(np.full(n, tt), np.full(n, uu)) for tt, uu in seq],
+                                        True) for seq in (floats, spread_in_time)]
     while sequences:
         calls, arrays = sequences.pop(0)
         forces = _probe(f, calls * 2, arrays)
         if forces is None:  # a law of one time at a time: called with floats, so probed
-            sequences = [(floats, False)]
+            sequences = [(floats, False), (spread_in_time, False)]
             continue
         found = _first_change(forces, len(calls))
         if found is not None:
@@ -597,15 +608,17 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
         return
     shaft = drive.label == SHAFT_SPEED_CALLABLE
     loop = "model.step_shaft_speed" if shaft else "model.step"
+    what = "net thrust through the propeller, from its shaft speed" if shaft else "thrust"
     raise ParameterError(
-        f"{drive.label} {drive.name} is not a function of (t, u) alone: it gave "
-        f"{before!r} N{' of net thrust' if shaft else ''} at t = {tt!r} s, u = {uu!r} "
-        f"m/s, and {after!r} N at the same t and u {len(calls)} calls later. The engine "
+        f"{drive.label} {drive.name} is not a function of (t, u) alone: it gave a "
+        f"{what} of {before!r} N at t = {tt!r} s, u = {uu!r} m/s, and {after!r} N at the "
+        f"same t and u {len(calls)} calls later. The engine "
         "calls a law at every stage of every integration step, for the nominal and both "
         "bounds, and not in time order, so it must keep no state between calls (no "
         "integrator, no call counter, no random draws). Give a random force as samples "
-        "over t; run a controller with state (a PI's integrator) in your own loop over "
-        f"{loop}, which carries the state, or close it with python-control "
+        "over t; run a controller with state (a PI's integrator, a sampled controller) "
+        f"in your own loop over {loop}, keeping the state in the loop, or close it with "
+        "python-control "
         "(fuzzyship.control.controller_nlsys)")
 
 

@@ -82,6 +82,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -89,7 +90,14 @@ import numba
 import numpy as np
 from scipy import optimize
 
-from .errors import DomainError, ParameterError, check_finite, check_positive, check_real
+from .errors import (
+    DomainError,
+    ParameterError,
+    UnitsWarning,
+    check_finite,
+    check_positive,
+    check_real,
+)
 
 __all__ = [
     "RPM_DEPRECATED",
@@ -101,6 +109,7 @@ __all__ = [
     "require_plain_propeller",
     "PropellerThrust",
     "takes_speed",
+    "RPM_SLIP",
     "container_ship_propeller",
     "net_thrust_kernel",
     "open_water_kernel",
@@ -123,6 +132,13 @@ def shaft_speed_limit(nmax) -> float:
     return math.inf if nmax is None else float(nmax) * (1.0 + SHAFT_SPEED_SLACK)
 
 
+#: A callable shaft speed this many times ``max_shaft_speed`` or more [-] is held at the
+#: limit (as MSS ``container.m`` saturates a command) with a
+#: :class:`~fuzzyship.errors.UnitsWarning`: rpm given for rev/s, likely. A constant or a
+#: programme is refused beyond the limit; this is also the hint's threshold there.
+RPM_SLIP = 10.0
+
+
 def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
                            error=DomainError) -> None:
     """Check shaft speeds ``n`` [rev/s] against ``±nmax`` [rev/s], with
@@ -136,7 +152,7 @@ def within_max_shaft_speed(n, nmax, what: str = "shaft speed n =",
     size = np.abs(n)
     if np.any(size > shaft_speed_limit(nmax)):
         bad = float(np.ravel(n)[np.argmax(np.ravel(size))])
-        hint = ("n is in rev/s, not rpm" if abs(bad) >= 10.0 * nmax
+        hint = ("n is in rev/s, not rpm" if abs(bad) >= RPM_SLIP * nmax
                 else "saturate the command first")
         raise error(
             f"{what} {bad!r} rev/s ({rev_per_s_to_rpm(bad)!r} rpm) exceeds "
@@ -704,7 +720,16 @@ class PropellerThrust:
             raise ParameterError(f"{what} returned a non-finite value {float(bad[0])!r} "
                                  f"[rev/s] at t = {when!r} s")
         nmax = self.propeller.max_shaft_speed
-        return arr if nmax is None else np.clip(arr, -nmax, nmax)
+        if nmax is None:
+            return arr
+        if np.any(np.abs(arr) >= RPM_SLIP * nmax):  # held at the limit, it runs on
+            bad = float(np.ravel(arr)[np.argmax(np.abs(np.ravel(arr)))])
+            warnings.warn(
+                f"{what} returned {bad!r} rev/s at t = {when!r} s, {RPM_SLIP:g} or more "
+                f"times max_shaft_speed = {nmax!r} rev/s ({rev_per_s_to_rpm(nmax)!r} rpm), "
+                "and is held at the limit: if it is in rpm, convert it with "
+                "rpm_to_rev_per_s (n is in rev/s)", UnitsWarning, stacklevel=2)
+        return np.clip(arr, -nmax, nmax)
 
     def __call__(self, t, u):
         """Net thrust [N] at time ``t`` [s] and surge speed ``u`` [m/s]."""

@@ -398,7 +398,7 @@ def raised_error(exc, label: str, name: str, t, u=None) -> ParameterError:
     if isinstance(exc, ParameterError) and " at t = " in str(exc):
         # a check of our own around the user's code (the propeller's thrust function)
         # that names the time already
-        return ParameterError(f"{label} {name}: {exc}, u = {_first(u)!r} m/s"
+        return ParameterError(f"{label} {name} (at u = {_first(u)!r} m/s): {exc}"
                               if u is not None else f"{label} {name}: {exc}")
     return ParameterError(f"{label} {name} raised {type(exc).__name__}: {exc} at {at}")
 
@@ -1070,6 +1070,8 @@ def simulate(
         _check_njit_value(drive, float(t[0]), float(u_start[0]))
     speeds, margin, res = run_lines(model, drive, t, u_start, (0, 1, 2), rtol=_check_rtol(rtol),
                                     mode=mode, rows=rows, hold=True, max_step=max_step)
+    if drive.python is not None or drive.kind == engine.FORCE_NJIT:
+        _refuse_crossed_bounds(drive, speeds, res, t)
     rigour = _rigour(model, drive, declared is not None, max_step is not None, res,
                      uncertainty)
     ref = reference_speed(model, drive, t, u_start, rows[:, 0]) if reference else None
@@ -1166,6 +1168,40 @@ def _check_max_step(max_step):
     if not (0.0 < value < math.inf):
         raise ParameterError(f"max_step must be finite and > 0 [s], got {max_step!r}")
     return value
+
+
+#: How far [m/s, per max(1, |u|)] a user law's lower bound may end above its upper one
+#: before :func:`simulate` refuses the run: the estimated margins are of 1e-9.
+CROSSING_SLACK = 1e-7
+
+
+def _refuse_crossed_bounds(drive, speeds, res, t) -> None:
+    """Refuse the run of a user's law whose lower bound lies above its upper bound while
+    both are in the range: no function of ``(t, u)`` drives the line of more resistance
+    faster, so the law kept a state the probe before the run did not see (a controller
+    sampled once per period that saturated there), and the result bounds nothing."""
+    fields = engine.RESULT_FIELDS
+    until = np.minimum(res[1, :, fields.index("exit_time")],
+                       res[2, :, fields.index("exit_time")])  # (n,): both bounds hold
+    if speeds is not None:
+        low, high = speeds[1], speeds[2]  # (n, nt)
+        held = np.asarray(t)[None, :] <= until[:, None]
+    else:  # final or summary outputs: the ends
+        low, high = res[1, :, fields.index("final")][:, None], \
+            res[2, :, fields.index("final")][:, None]
+        held = (np.asarray(t)[-1] <= until)[:, None]
+    crossed = held & (low - high > CROSSING_SLACK * np.maximum(1.0, np.abs(high)))
+    if not np.any(crossed):
+        return
+    i, j = (int(x[0]) for x in np.nonzero(crossed))
+    when = float(np.asarray(t)[j]) if speeds is not None else float(np.asarray(t)[-1])
+    raise ParameterError(
+        f"{drive.label} {drive.name}: the lower bound ({float(low[i, j])!r} m/s) ended above "
+        f"the upper bound ({float(high[i, j])!r} m/s) at t = {when!r} s in scenario {i}, "
+        "which no function of (t, u) can do: the law keeps a state between calls (a "
+        "controller sampled once per period, say) that the probe before the run did not "
+        "see, and the result bounds nothing. Run a controller with state in your own loop "
+        "over model.step, keeping the state in the loop")
 
 
 def _check_njit_value(drive, t0: float, u0: float) -> None:

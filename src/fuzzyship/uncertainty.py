@@ -294,9 +294,11 @@ class Uncertainty:
                     f"{worst if worst > 1 else 1 / worst:.0f} times "
                     f"{'larger' if worst > 1 else 'smaller'} than the total mass of model "
                     f"{model.name!r}, {own:.6g} kg (mass + added_mass), which it replaces: "
-                    "check its units ("
-                    + ("tonnes given as kg?" if worst < 1 else "kg given as tonnes, in a file "
-                       "whose mass unit is tonnes?")
+                    "check the units of the interval and of the mass itself ("
+                    + ("the interval in tonnes given as kg, or the mass in kg under a "
+                       "file's units: {mass: tonnes}?" if worst < 1 else
+                       "the mass in tonnes given as kg, or the interval in kg under a file's "
+                       "units: {mass: tonnes}?")
                     + f"); it must reach within a factor of {MASS_SLIP:g} of that mass"
                 )
                 error.key = "uncertainty.mass"
