@@ -575,3 +575,24 @@ def test_sliding_on_a_jump_of_the_lines_names_the_jump():
     with pytest.raises(ParameterError, match=r"chatters: it jumps at u = .* the net force "
                        r"T - R switches sign .* discontinuous \(bang-bang\) law"):
         steep.simulate(lambda t, u: -5e3 * np.sign(u), np.linspace(0.0, 100.0, 11), 1.0)
+
+
+def test_a_slide_the_step_count_ran_into_is_named_as_chattering():
+    # a control engineer's review: np.where(u < 10, 1.5e6, 6.6e5) N on the container ship
+    # (braking only 3 kN above 10 m/s) ran out of steps and was called too fast
+    # dynamics; at the stop, a jump of the net force across the speed is a bang-bang
+    # slide, a steep smooth law is not (its change shrinks as the speeds close in)
+    from fuzzyship.config import load_model
+    from fuzzyship.programme import as_drive
+    from fuzzyship.simulate import _switches_across
+
+    ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    t = np.linspace(0.0, 600.0, 601)
+    r10 = float(ship.curve(10.0))
+    bang_bang = as_drive(ship, lambda tt, u: np.where(u < 10.0, 1.5e6, 6.6e5), None, t, None)
+    steep = as_drive(ship, lambda tt, u: r10 + 2e9 * (10.0 - u), None, t, None)
+    mild = as_drive(ship, lambda tt, u: r10 + 2e5 * (10.0 - u), None, t, None)
+    assert _switches_across(ship, bang_bang, 215.4, 10.0000009)  # where the run stopped
+    assert not _switches_across(ship, steep, 215.4, 10.0)
+    assert not _switches_across(ship, mild, 215.4, 10.0)
+    assert not _switches_across(ship, as_drive(ship, 5e5, None, t, None), 215.4, 10.0)

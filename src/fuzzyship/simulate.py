@@ -672,6 +672,34 @@ def step_line(model, drive: Drive, dt: float, u0, line: int, rows) -> tuple:
     return speed, left, res
 
 
+def _switches_across(model, drive, when: float, speed: float) -> bool:
+    """Whether a user's law, at the time ``when`` [s] a run stopped for want of steps,
+    jumps at the speed ``speed`` [m/s] from accelerating the ship to braking it (or
+    back): the slide of a bang-bang law, which the kernel's count of sign flips misses
+    when the force on one side is weak (long steps there reset it)."""
+    law = drive.python if drive.python is not None else (
+        drive.law if drive.kind == engine.FORCE_NJIT else None)
+    if law is None:
+        return False
+    lo, hi = model.speed_range
+
+    def net_change(step):  # the net force just below and just above the speed [N]
+        below, above = max(speed - step, lo), min(speed + step, hi)
+        net = [float(np.ravel(law(when, u))[0]) - float(model.curve(u))
+               for u in (below, above)]
+        return net[0] * net[1] < 0.0, abs(net[1] - net[0])
+
+    # (wider than where the slide stopped the run, a few steps' motion from the switch)
+    step = 1e-4 * max(1.0, abs(speed))
+    try:
+        with np.errstate(all="ignore"):
+            (flips, wide), (flips_near, near) = net_change(step), net_change(0.1 * step)
+    except Exception:  # the law's own errors belong to the run, not to this diagnosis
+        return False
+    # a jump keeps its size as the two speeds close in; a steep smooth law's shrinks
+    return flips and flips_near and near > 0.5 * wide
+
+
 def _raise_on_status(model, res, drive, lines, rows) -> None:
     status = res[..., 6]
     if not np.any(status):
@@ -694,6 +722,8 @@ def _raise_on_status(model, res, drive, lines, rows) -> None:
                 f"between its two sides, so each integration step would have to straddle "
                 f"the jump ({steps} steps did). Give the memberships ramps of some width "
                 "there")
+    if code == 1 and _switches_across(model, drive, when, speed):
+        code = 3  # a slide the kernel's count missed (a weak force on one side)
     if code == 3:
         raise ParameterError(
             f"{what} chatters: it jumps at u = {speed:.6g} m/s (at t = {when:.9g} s, "
