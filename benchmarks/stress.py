@@ -53,7 +53,10 @@ case is one scenario of a random :class:`~fuzzyship.model.SurgeModel`:
   ``trapmf``/``trimf`` regimes, so their results may claim rigour. Every class but the
   "-bare" ones expects 0 violations; in a "-bare" class a violation is reported, and it
   is a failure only when the result claims rigour (``result.rigorous``: never for a
-  callable, docs/margin.md §7). The report adds, per class, the largest excess [m/s] of
+  callable, docs/margin.md §7). A "-bare" batch that ``simulate`` refuses (its bounds
+  crossed: an undeclared pulse seen by one bound's steps and not the other's) is
+  reported too: the run said it bounds nothing. A refused batch of any other class is a
+  failure. The report adds, per class, the largest excess [m/s] of
   the exact speed outside the bounds and the results that claim rigour.
 
 Scenarios of one model run as one vectorised ``simulate`` call (``u0`` of shape
@@ -945,7 +948,8 @@ def fails(r):
     the undeclared classes), a nominal outside bounds that are sure to hold it, a false
     claim of rigour, a certified narrow-bare model, or a refused ``simulate`` call."""
     return bool((r["kind"] not in BARE and r["violations"]) or nominal_fails(r)
-                or r["false_claims"] or not r["uncertified_ok"] or "error" in r)
+                or r["false_claims"] or not r["uncertified_ok"]
+                or ("error" in r and r["kind"] not in BARE))
 
 
 def _excess(below, above, valid):
@@ -1066,10 +1070,17 @@ def main(argv=None):
     others = sorted({w for r in results for w in r["other_warnings"]})
     print(f"other warnings   {len(others)} distinct" + "".join(f"\n                 {w}"
                                                             for w in others[:10]))
-    errors = [r for r in results if "error" in r]
+    errors = [r for r in results if "error" in r and r["kind"] not in BARE]
     print(f"simulate errors  {len(errors)} edge-class batches refused by simulate"
           + "".join(f"\n                 seed {r['seed']} ({r['kind']}): {r['error'][:160]}"
                     for r in errors[:10]))
+    # an undeclared class's run that simulate refuses (its bounds crossed) said it
+    # could not bound: the honest outcome, reported
+    refused = [r for r in results if "error" in r and r["kind"] in BARE]
+    print(f"bare refused     {len(refused)} undeclared-class batches refused by simulate "
+          "(reported, not failures: the run said it bounds nothing)"
+          + "".join(f"\n                 seed {r['seed']} ({r['kind']}): {r['error'][:160]}"
+                    for r in refused[:10]))
     failing = [r for r in results if fails(r)]
     print(f"failing models   {len(failing)} (violations, or nominal outside bounds that must "
           "hold it; rerun one with run_batch(seed, n))" + "".join(

@@ -563,7 +563,7 @@ def test_a_sampled_controller_is_refused_by_the_probe_or_by_its_crossed_bounds(s
 
     monkeypatch.setattr(simulate_module, "check_stateless", lambda *args: None)
     with pytest.raises(ParameterError, match=r"the lower bound \(.* m/s\) ended above the "
-                       r"upper bound .* no function of \(t, u\) can do"):
+                       r"upper bound .* bounds nothing. .* keeps a state between calls"):
         ship.simulate(_sampled_pi(50.0), t, 0.0, outputs=outputs)
     # a pure law is untouched by the check
     assert ship.simulate(lambda tt, u: np.clip(2e6 * (10.0 - u), 0.0, 1.5e6), t, 0.0,

@@ -1207,9 +1207,11 @@ CROSSING_SLACK = 1e-7
 
 def _refuse_crossed_bounds(drive, speeds, res, t) -> None:
     """Refuse the run of a user's law whose lower bound lies above its upper bound while
-    both are in the range: no function of ``(t, u)`` drives the line of more resistance
-    faster, so the law kept a state the probe before the run did not see (a controller
-    sampled once per period that saturated there), and the result bounds nothing."""
+    both are in the range. The line of more resistance is never faster under one
+    function of ``(t, u)``, so either the law kept a state the probe before the run did
+    not see (a controller sampled once per period that saturated there), or it jumps or
+    pulses between the integration steps, and the two bounds' steps saw it differently
+    (an undeclared pulse). Either way the result bounds nothing."""
     fields = engine.RESULT_FIELDS
     until = np.minimum(res[1, :, fields.index("exit_time")],
                        res[2, :, fields.index("exit_time")])  # (n,): both bounds hold
@@ -1228,10 +1230,12 @@ def _refuse_crossed_bounds(drive, speeds, res, t) -> None:
     raise ParameterError(
         f"{drive.label} {drive.name}: the lower bound ({float(low[i, j])!r} m/s) ended above "
         f"the upper bound ({float(high[i, j])!r} m/s) at t = {when!r} s in scenario {i}, "
-        "which no function of (t, u) can do: the law keeps a state between calls (a "
-        "controller sampled once per period, say) that the probe before the run did not "
-        "see, and the result bounds nothing. Run a controller with state in your own loop "
-        "over model.step, keeping the state in the loop")
+        "and the result bounds nothing. Under one function of (t, u) the line of more "
+        "resistance is never faster, so either the law keeps a state between calls (a "
+        "controller sampled once per period, say), which belongs in your own loop over "
+        "model.step, or it jumps or pulses between integration steps that the two bounds "
+        "saw differently: declare its jump times with breakpoints= and its shortest "
+        "feature with max_step=")
 
 
 def _check_njit_value(drive, t0: float, u0: float) -> None:
