@@ -235,7 +235,10 @@ class SimulationResult:
 
     @property
     def ok(self) -> bool:
-        """True when no bound left the speed range: the enclosure is guaranteed."""
+        """True when no bound left the speed range. Then the bounds enclose the exact
+        speed, with a proved numerical margin where :attr:`rigorous` is True, and with
+        the integrator's error estimate where it is not (a user's callable:
+        :attr:`rigour` says why)."""
         return not any(e.trajectory in ("lower", "upper") for e in self.exits)
 
     @property
