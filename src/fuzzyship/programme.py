@@ -533,15 +533,14 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
       then the same reversed;
     * the first start speed and :data:`PROBE_SPEEDS` speeds across the range, in a
       scrambled order, each call at one speed (a law of high gain is saturated away
-      from its reference, and hides its state there).
+      from its reference, and hides its state there);
+    * as many speeds at times across the whole run, in a scrambled order (a controller
+      sampled once per period holds its value between samples).
 
-    * the same number of speeds at times across the whole run, in a scrambled order (a
-      controller sampled once per period holds its value between samples).
-
-    The first sequences' times lie just after the run's start (not at it, where a law
-    may reset itself; close together, so that an integrator's state stays small) and go
-    forward, then back. A call that raises, or returns no number, leaves its pair out: the run
-    reports it in context.
+    The first two sequences' times lie just after the run's start (not at it, where a
+    law may reset itself; close together, so that an integrator's state stays small)
+    and go forward, then back. A call that raises, or returns no number, leaves its
+    pair out: the run reports it in context.
 
     It is a check, not a proof: a state that moves no force it samples (a controller
     that holds its output for some milliseconds of wall time) passes.
@@ -618,8 +617,7 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
         "integrator, no call counter, no random draws). Give a random force as samples "
         "over t; run a controller with state (a PI's integrator, a sampled controller) "
         f"in your own loop over {loop}, keeping the state in the loop, or close it with "
-        "python-control "
-        "(fuzzyship.control.controller_nlsys)")
+        "python-control (fuzzyship.control.controller_nlsys)")
 
 
 def _first_change(forces, m):
