@@ -656,6 +656,30 @@ def test_numerical_bounds_name_the_callable_and_max_step_in_their_errors():
     assert far(2.0) == pytest.approx(1e16 * math.exp(-4.0), rel=1e-9)
 
 
+def test_a_thrust_of_time_with_state_is_refused_as_in_simulate():
+    # a maintainer's note: simulate probed a callable for state, these bounds did not; a
+    # call counter gave a plausible, wrong solution (the engine retries rejected steps)
+    calls = {"n": 0}
+
+    def counter(s):
+        calls["n"] += 1
+        return 10.0 + calls["n"] % 7
+
+    rng = np.random.default_rng(0)
+    lin = linearize(SQUARE, 1.0, 4.0)
+    match = r"thrust callable '(counter|<lambda>)' is not a function of t alone: it gave"
+    for run in (lambda: bounding_solutions(lin, counter, [0.5, 5.0], u0=2.0),
+                lambda: subinterval_bounds(SQUARE, [1, 2, 4], counter, [5.0], 2.0),
+                lambda: linear_solution(counter, 2.0, -1.0, 0.0, 2.0, t_end=5.0),
+                lambda: bounding_solutions(lin, lambda s: 10.0 + rng.normal(), [5.0], 2.0)):
+        with pytest.raises(ParameterError, match=match):
+            run()
+    # a pure thrust runs, and a polynomial's closed forms call nothing
+    pure = bounding_solutions(lin, lambda s: 10.0 + math.sin(s), [0.5, 5.0], u0=2.0)
+    assert np.all(pure.lower <= pure.upper)
+    assert bounding_solutions(lin, Polynomial([1, 0, 1]), [0.5], u0=4.0).rigour == ""
+
+
 def test_run_lines_stops_a_python_callables_trajectory_at_its_first_exit():
     from types import SimpleNamespace
 

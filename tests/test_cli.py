@@ -130,6 +130,17 @@ def test_a_first_run_says_that_it_compiles_the_engine(capsys, monkeypatch, tmp_p
     small.simulate(1.0, [0.0, 1.0], 2.0)
     small.simulate(1.0, [0.0, 1.0], np.full(engine.PARALLEL_BATCH_MIN, 2.0))
     assert cli._engine_is_cold(enabled=True, parallel=True) is False
+    # the note asks about the parallel kernel only for a Monte Carlo whose chunks take it
+    parser = cli.build_parser()
+    big = engine.PARALLEL_BATCH_MIN
+    out = ["-o", str(tmp_path / "mc.csv")]
+    for argv, parallel in ((["montecarlo", str(PAPER), "-n", str(big)], True),
+                           (["montecarlo", str(PAPER), "-n", str(big - 1)], False),
+                           (["montecarlo", str(PAPER), "-n", "1000", "--chunk-size", "8"],
+                            False),
+                           (["montecarlo", str(PAPER), "-n", "-5"], False)):
+        assert cli._runs_parallel(parser.parse_args(argv + out)) is parallel, argv
+    assert cli._runs_parallel(parser.parse_args(["simulate", str(PAPER)])) is False
 
 
 # --- check ------------------------------------------------------------------------------------

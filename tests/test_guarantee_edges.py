@@ -32,7 +32,7 @@ from fuzzyship import engine
 from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
 from fuzzyship.curves import PowerLaw
-from fuzzyship.errors import ParameterError, PerformanceWarning, UnitsWarning
+from fuzzyship.errors import LawValueError, ParameterError, PerformanceWarning, UnitsWarning
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
 from fuzzyship.montecarlo import monte_carlo
@@ -505,8 +505,10 @@ def test_a_shaft_speed_callable_is_refused_where_the_propeller_s_intervals_act(s
     # the member with w = 0.15, t = 0.20 by 0.33 m/s with ok=True
     uncertain = load_model(CONFIGS / "container_ship_uncertain.yaml")
     t = np.linspace(0.0, 1500.0, 151)
+    calls = []
 
     def law(tt, u):
+        calls.append(tt)
         return 2.0 + 0.0 * np.asarray(u)
 
     match = r"shaft-speed callable 'law': with a .* bounds would miss members of the family"
@@ -517,6 +519,8 @@ def test_a_shaft_speed_callable_is_refused_where_the_propeller_s_intervals_act(s
                                      params={"wake_fraction": [0.10, 0.184, 0.30]})):
         with pytest.raises(ParameterError, match=match):
             call()
+    # refused before the statelessness probe calls a user's law some 200 times
+    assert calls == []
     # the same shaft speed as a constant is compiled, with the intervals, and enclosed
     res = uncertain.simulate(shaft_speed=2.0, t=t, u0=0.0)
     prop = uncertain.propeller
@@ -577,3 +581,17 @@ def test_a_callable_shaft_speed_in_rpm_is_held_at_the_limit_with_a_question(ship
         res = ship.simulate(t=t, u0=0.0, shaft_speed=lambda tt: 120.0 + 0.0 * tt)
     held = ship.simulate(t=t, u0=0.0, shaft_speed=ship.propeller.max_shaft_speed)
     np.testing.assert_allclose(res.nominal, held.nominal, rtol=1e-9)
+
+
+def test_a_shaft_speed_law_s_bad_value_names_the_time_once(ship):
+    # our own check inside the propeller names the time; the engine's context adds the
+    # speed only (a typed error, errors.LawValueError, not the message's text, says so)
+    t = np.linspace(0.0, 100.0, 11)
+    for law, what in ((lambda tt, u: np.nan * u, "a non-finite value nan"),
+                      (lambda tt, u: "x", "'x' at t")):
+        with pytest.raises(LawValueError) as info:
+            ship.simulate(shaft_speed=law, t=t, u0=np.array([1.0, 2.0]))
+        message = str(info.value)
+        assert message.startswith("shaft-speed callable '<lambda>' (at u = 1.0 m/s): "
+                                  "shaft-speed law returned "), message
+        assert what in message and message.count("t = ") == 1, message

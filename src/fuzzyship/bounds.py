@@ -78,7 +78,7 @@ from .errors import (
     join,
 )
 from .linearize import Linearization, linearize
-from .programme import callable_name, python_drive
+from .programme import callable_name, check_stateless, python_drive
 from .simulate import checked_force, raised_error, run_lines
 from .uncertainty import parameter_rows
 
@@ -879,6 +879,7 @@ def linear_solution(
         raise ParameterError(f"t_end must be >= t0 = {t0!r}, got {t_end!r}")
     rtol, atol, max_step = _check_tolerances(rtol, atol, max_step)
     stops = _check_time_breakpoints(time_breakpoints, t0, t_end)
+    _check_time_law(f, t0, t_end, u0, (u0 - 1.0, u0 + 1.0))
     return _numerical(f, a, c, m, t0, u0, t_end, [], rtol, atol, max_step, stops)[0]
 
 
@@ -912,6 +913,15 @@ def _thrust_and_method(thrust, method):
     if method == "numerical" and is_poly:
         return (lambda t, p=f: float(p(t))), False
     return f, is_poly
+
+
+def _check_time_law(thrust, t0: float, t_end: float, u0: float, speed_range) -> None:
+    """Refuse a callable ``T(t)`` whose force at one time changes with the calls made in
+    between (a call counter, random draws), as :func:`~fuzzyship.simulate.simulate`
+    does: the engine calls it at every stage, and retries rejected steps, so such a
+    thrust would give a plausible, wrong solution."""
+    drive = python_drive(lambda t, u: thrust(t), None, "thrust callable", name_of=thrust)
+    check_stateless(drive, t0, t_end, np.array([u0]), speed_range, of_time=True)
 
 
 def _check_tolerances(rtol, atol, max_step):
@@ -1471,6 +1481,8 @@ def track_bounds(
     t_end = float(np.max(t))
     opts = {"rtol": rtol, "atol": atol, "max_step": max_step, "scan": int(scan), "t": t,
             "stops": _check_time_breakpoints(time_breakpoints, t0, t_end)}
+    if not closed:
+        _check_time_law(thrust, t0, t_end, y0, (float(p[0]), float(p[-1])))
 
     tracked = {}
     records: list[DomainExit] = []

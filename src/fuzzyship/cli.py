@@ -1398,6 +1398,19 @@ def _engine_is_cold(enabled: bool | None = None, *, parallel: bool = False) -> b
         return False
 
 
+def _runs_parallel(args) -> bool:
+    """Whether the command's runs take the engine's parallel kernel: a Monte Carlo with
+    a chunk of at least :data:`~fuzzyship.engine.PARALLEL_BATCH_MIN` scenarios (the
+    warm-up's sizes, :func:`_warm_up_sizes`); an invalid count is reported later."""
+    if args.command != "montecarlo":
+        return False
+    from .engine import PARALLEL_BATCH_MIN
+
+    scenarios, chunk = getattr(args, "scenarios", 0), getattr(args, "chunk_size", 0)
+    return (isinstance(scenarios, int) and isinstance(chunk, int) and scenarios > 0
+            and chunk > 0 and PARALLEL_BATCH_MIN in _warm_up_sizes(scenarios, chunk))
+
+
 def main(argv=None) -> int:
     """Run the console script with ``argv`` (default ``sys.argv[1:]``); return the exit
     code instead of exiting, so that it can be called from Python and tests."""
@@ -1425,9 +1438,7 @@ def main(argv=None) -> int:
                         hint = (f" (did you mean {close}, an option of {args.command}? it "
                                 "goes after the command)")
             where.error(f"unrecognized arguments: {' '.join(unknown)}{hint}")
-        # a Monte Carlo runs chunks of many scenarios: the parallel kernel too
-        if args.command in _COMPILING and _engine_is_cold(
-                parallel=args.command == "montecarlo"):
+        if args.command in _COMPILING and _engine_is_cold(parallel=_runs_parallel(args)):
             print("fuzzyship: compiling the simulation engine, once per installation "
                   "(15-30 s; later runs load it from numba's cache)", file=sys.stderr)
     except SystemExit as exc:  # --help, --version and usage errors (exit 2)

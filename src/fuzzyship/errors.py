@@ -24,6 +24,7 @@ __all__ = [
     "FuzzyshipError",
     "ParameterError",
     "ReferenceFailure",
+    "LawValueError",
     "ConfigError",
     "PerformanceWarning",
     "DomainError",
@@ -75,6 +76,12 @@ class ReferenceFailure(ParameterError):
     def __init__(self, message: str, reason: str | None = None):
         super().__init__(message)
         self.reason = message if reason is None else reason
+
+
+class LawValueError(ParameterError):
+    """A user's law returned a value fuzzyship cannot use (not a number, not finite),
+    found by a check of fuzzyship's own around it; the message names the time already,
+    so a caller that adds context adds the speed alone."""
 
 
 class ConfigError(FuzzyshipError):

@@ -209,6 +209,9 @@ class Drive:
         What the user gave, for messages (``"thrust callable"``, ``"shaft speed"``, ...).
     name : str
         The callable's name, for messages.
+    shaft_law : bool
+        ``python`` is a shaft-speed callable's thrust, through the propeller in Python
+        (outside the engine's wake, thrust-deduction and current intervals).
     """
 
     kind: int
@@ -222,6 +225,7 @@ class Drive:
     stops: np.ndarray = field(default_factory=lambda: np.zeros(0))
     label: str = "thrust"
     name: str = ""
+    shaft_law: bool = False
 
     def __post_init__(self):
         # fresh C-contiguous float arrays: the kernels are compiled for one array type
@@ -462,17 +466,19 @@ def _feedback_drive(model, law: SpeedFeedback, t, n) -> Drive:
                  law=law, label="SpeedFeedback")
 
 
-def python_drive(f, n, label, name_of=None) -> Drive:
+def python_drive(f, n, label, name_of=None, shaft_law=False) -> Drive:
     """The drive of a Python callable ``f(t [s], u [m/s]) -> force [N]``.
 
     ``n`` is the number of scenarios, or None for a scalar run: ``f`` is then called
     with one float time and speed at a time. ``label`` names what the user gave in
     messages (``"thrust callable"``); messages name the callable ``name_of`` (default
-    ``f``; give the user's own when ``f`` wraps it).
+    ``f``; give the user's own when ``f`` wraps it). ``shaft_law`` marks ``f`` as a
+    shaft-speed callable's propeller thrust (:attr:`Drive.shaft_law`).
     """
     return Drive(FORCE_PROGRAMME, np.zeros(1), np.zeros((1, 1)), python=f,
                  scalar=n is None, label=label,
-                 name=callable_name(f if name_of is None else name_of))
+                 name=callable_name(f if name_of is None else name_of),
+                 shaft_law=shaft_law)
 
 
 #: The label of the drive of a shaft-speed callable: the propeller runs in Python.
@@ -493,7 +499,7 @@ def check_callable_shaft_speed(drive: Drive, uncertainty) -> None:
     ParameterError
         Saying which intervals and what to give instead.
     """
-    if drive.label != SHAFT_SPEED_CALLABLE or uncertainty is None:
+    if not drive.shaft_law or uncertainty is None:
         return
     acting = [name.replace("_", " ") for name in ("wake_fraction", "thrust_deduction", "current")
               if getattr(uncertainty, name) is not None]
@@ -515,7 +521,8 @@ def check_callable_shaft_speed(drive: Drive, uncertainty) -> None:
 PROBE_SPEEDS = 48
 
 
-def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None:
+def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range,
+                    of_time: bool = False) -> None:
     """Refuse a Python callable whose force at one ``(t, u)`` changes with the calls
     made in between: a closure that integrates the speed error, counts its calls or
     draws random numbers.
@@ -555,6 +562,9 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
         The scenarios' start speeds [m/s] (not changed: the callable gets copies).
     speed_range : (float, float)
         The model's range [m/s], where the other calls' speeds lie.
+    of_time : bool
+        ``drive.python`` wraps a thrust ``T(t)`` of time alone (the bounds of
+        :mod:`fuzzyship.bounds`): the message speaks of ``t``, not ``(t, u)``.
 
     Raises
     ------
@@ -605,7 +615,15 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
             break
     else:
         return
-    shaft = drive.label == SHAFT_SPEED_CALLABLE
+    if of_time:
+        raise ParameterError(
+            f"{drive.label} {drive.name} is not a function of t alone: it gave "
+            f"{before!r} N at t = {tt!r} s, and {after!r} N at the same t {len(calls)} "
+            "calls later. The engine calls the thrust at every stage of every integration "
+            "step, and retries a rejected step from its start, so it must keep no state "
+            "between calls (no call counter, no random draws). Give a random force as a "
+            "function of its samples, e.g. lambda t: np.interp(t, times, samples)")
+    shaft = drive.shaft_law
     loop = "model.step_shaft_speed" if shaft else "model.step"
     what = "net thrust through the propeller, from its shaft speed" if shaft else "thrust"
     raise ParameterError(
@@ -623,8 +641,9 @@ def check_stateless(drive: Drive, t0: float, t1: float, u0, speed_range) -> None
 def _first_change(forces, m):
     """``(call, element)`` of the first force of the second pass of ``m`` calls that
     differs from the first pass's (to a relative 1e-9), or None."""
-    scale = max((float(np.max(np.abs(v))) for v in forces if v is not None and v.size),
-                default=0.0)
+    # a law's NaN or inf at one probe speed is the run's to report, not the scale's
+    finite = [np.abs(v[np.isfinite(v)]) for v in forces if v is not None]
+    scale = max((float(np.max(a)) for a in finite if a.size), default=0.0)
     for j in range(m):
         first, again = forces[j], forces[j + m]
         if first is None or again is None:
@@ -759,7 +778,7 @@ def as_drive(model, thrust, shaft_speed, t, n) -> Drive:
             "an estimated margin)")
         if callable(shaft_speed) and not isinstance(shaft_speed, Programme):
             return python_drive(prop.thrust_function(shaft_speed), n, SHAFT_SPEED_CALLABLE,
-                                name_of=shaft_speed)
+                                name_of=shaft_speed, shaft_law=True)
         if isinstance(shaft_speed, Programme):
             base = _from_programme(shaft_speed, n, "shaft_speed")
         else:

@@ -92,6 +92,7 @@ from scipy import optimize
 
 from .errors import (
     DomainError,
+    LawValueError,
     ParameterError,
     UnitsWarning,
     check_finite,
@@ -713,12 +714,12 @@ class PropellerThrust:
         try:
             arr = check_real("its value", value)
         except ParameterError as exc:
-            raise ParameterError(f"{what} returned {value!r} at t = {when!r} s, not a number: "
-                                 f"{exc}") from None
+            raise LawValueError(f"{what} returned {value!r} at t = {when!r} s, not a number: "
+                                f"{exc}") from None
         if not np.all(np.isfinite(arr)):
             bad = np.ravel(arr)[~np.isfinite(np.ravel(arr))]
-            raise ParameterError(f"{what} returned a non-finite value {float(bad[0])!r} "
-                                 f"[rev/s] at t = {when!r} s")
+            raise LawValueError(f"{what} returned a non-finite value {float(bad[0])!r} "
+                                f"[rev/s] at t = {when!r} s")
         nmax = self.propeller.max_shaft_speed
         if nmax is None:
             return arr

@@ -47,6 +47,7 @@ from .errors import (
     DomainExit,
     DomainWarning,
     FuzzyshipError,
+    LawValueError,
     ParameterError,
     PerformanceWarning,
     ReferenceFailure,
@@ -398,11 +399,10 @@ def raised_error(exc, label: str, name: str, t, u=None) -> ParameterError:
     """The error for a user's callable ``name`` (what the user gave: ``label``) that
     raised ``exc`` at time ``t`` [s] (and speed ``u`` [m/s]; first entries)."""
     at = f"t = {_first(t)!r} s" + ("" if u is None else f", u = {_first(u)!r} m/s")
-    if isinstance(exc, ParameterError) and " at t = " in str(exc):
-        # a check of our own around the user's code (the propeller's thrust function)
-        # that names the time already
-        return ParameterError(f"{label} {name} (at u = {_first(u)!r} m/s): {exc}"
-                              if u is not None else f"{label} {name}: {exc}")
+    if isinstance(exc, LawValueError):  # our own check around the user's code: it
+        # names the time already
+        return LawValueError(f"{label} {name} (at u = {_first(u)!r} m/s): {exc}"
+                             if u is not None else f"{label} {name}: {exc}")
     return ParameterError(f"{label} {name} raised {type(exc).__name__}: {exc} at {at}")
 
 
@@ -917,10 +917,7 @@ def _prepare(model, thrust, t, u0, shaft_speed, current=None):
                 f"{exc}: the speed through the water u - current is negative there, and the "
                 "range has no astern part (a following current needs a speed_range that "
                 "starts below 0, with an astern regime)") from None
-    drive = as_drive(model, thrust, shaft_speed, t, n)
-    # simulate and nominal_only: a callable with state describes no ODE
-    check_stateless(drive, float(t[0]), float(t[-1]), np.atleast_1d(u0), model.speed_range)
-    return t, u0, n, drive
+    return t, u0, n, as_drive(model, thrust, shaft_speed, t, n)
 
 
 def _per_scenario(name: str, value, n, nt=None) -> np.ndarray:
@@ -1098,6 +1095,9 @@ def simulate(
     if uncertainty is not None:
         uncertainty.check(model, u_start)
     check_callable_shaft_speed(drive, uncertainty)
+    # a callable with state describes no ODE; probed after the cheap refusals, as the
+    # probe calls the user's law some 200 times
+    check_stateless(drive, float(t[0]), float(t[-1]), u_start, model.speed_range)
     rows = line_rows(model, uncertainty)
     if drive.kind == engine.FORCE_NJIT and u_start.size:
         _check_njit_value(drive, float(t[0]), float(u_start[0]))
@@ -1344,6 +1344,7 @@ def nominal_only(model, thrust=None, t=None, u0=None, *, shaft_speed=None,
     t, u0, n, drive = _prepare(model, thrust, t, u0, shaft_speed)
     # the mid-parameter nominal of the model's intervals is the engine's, not Python's
     check_callable_shaft_speed(drive, model.uncertainty)
+    check_stateless(drive, float(t[0]), float(t[-1]), np.atleast_1d(u0), model.speed_range)
     speeds, _, _ = run_lines(model, drive, t, np.atleast_1d(u0).astype(float), (0,))
     return speeds[0, 0] if n is None else speeds[0]
 
