@@ -18,6 +18,7 @@ from fuzzyship.controllers import (
 )
 from fuzzyship.errors import DomainError, ParameterError
 from fuzzyship.programme import Programme
+from helpers import restarted_solution
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml"
 
@@ -173,8 +174,6 @@ def test_feedback_with_propeller_limits_runs_compiled_and_its_bounds_hold(ship):
     # it ran as a Python callable, 37 times slower (6.2 against 0.17 s for 1,000
     # scenarios over 600 s); the limits move with the speed, so its margin is the
     # error estimate, not proved
-    from scipy.integrate import solve_ivp
-
     from fuzzyship import engine
     from fuzzyship.programme import Programme, as_drive
 
@@ -188,21 +187,24 @@ def test_feedback_with_propeller_limits_runs_compiled_and_its_bounds_hold(ship):
     assert res.ok and not res.rigorous
     assert "SpeedFeedback with PropellerLimits: limits that move with the speed" in res.rigour
     m = ship.total_mass
+
+    def law(s, y, mid):  # the reference on the side of its jump that the piece is on
+        return float(fb(min(s, np.nextafter(300.0, 0.0)) if mid < 300.0 else s, y))
+
     top, bottom = [], []
     for i, start in enumerate(u0):
         # the nominal line under the same law, restarted at the reference's jump
-        # (measured: 1.8e-7 m/s from it; 1.2e-6 as a Python callable)
-        def nominal(s, y):
-            return [float(ship.derivative(s, y[0], float(fb(s, y[0]))))]
-
-        first = solve_ivp(nominal, (0.0, 300.0), [start], method="DOP853", rtol=1e-12,
-                          atol=1e-13, t_eval=t[:301], max_step=0.5).y[0]
-        second = solve_ivp(nominal, (300.0, 600.0), [first[-1]], method="DOP853", rtol=1e-12,
-                           atol=1e-13, t_eval=t[300:], max_step=0.5).y[0]
-        np.testing.assert_allclose(res.nominal[i], np.r_[first, second[1:]], rtol=0, atol=5e-7)
-        exact = solve_ivp(lambda s, y: [(float(fb(s, y[0])) - float(ship.curve(y[0]))) / m],
-                          (0.0, 600.0), [start], method="DOP853", rtol=1e-11, atol=1e-12,
-                          t_eval=t, first_step=1e-3, max_step=1.0).y[0]
+        # (measured: 1.8e-7 m/s from it; 1.2e-6 as a Python callable). The law's
+        # saturation kinks are left to the error control: a max_step of 0.5 s changed
+        # the distance by 1e-9 m/s and took three times as long (the law costs 90 us
+        # a call in Python)
+        nominal = restarted_solution(
+            lambda s, y, mid: float(ship.derivative(s, y, law(s, y, mid))), t, start, (300.0,),
+            rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(res.nominal[i], nominal, rtol=0, atol=5e-7)
+        exact = restarted_solution(
+            lambda s, y, mid: (law(s, y, mid) - float(ship.curve(y))) / m, t, start, (300.0,),
+            rtol=1e-11, atol=1e-12)
         assert np.all(res.lower[i] <= exact) and np.all(exact <= res.upper[i]), i
         thrust = fb(t, exact)
         low, high = limits(exact)
