@@ -11,6 +11,7 @@ slack of ``SLACK * max(1, |u|)`` = 100 times that, and nothing wider.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from pathlib import Path
 
@@ -575,6 +576,25 @@ def test_sliding_on_a_jump_of_the_lines_names_the_jump():
     with pytest.raises(ParameterError, match=r"chatters: it jumps at u = .* the net force "
                        r"T - R switches sign .* discontinuous \(bang-bang\) law"):
         steep.simulate(lambda t, u: -5e3 * np.sign(u), np.linspace(0.0, 100.0, 11), 1.0)
+
+
+@pytest.mark.parametrize("u0", [5.0, np.array([5.0, 6.0])], ids=["scalar", "batch"])
+def test_a_bang_bang_law_with_a_weak_side_stops_where_it_starts_to_slide(u0):
+    # np.where(u < 10, 1.5e6, 6.6e5) N brakes the container ship by 3 kN above 10 m/s:
+    # steps grew long on that side and reset the kernel's count of sign flips, so the
+    # run went on to its step budget (18.5 s, stopped at t = 137.9 s) before the slide
+    # was named; counted in time, it stops where the speed first reaches 10 m/s
+    from fuzzyship.config import load_model
+
+    ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    t = np.linspace(0.0, 600.0, 6001)
+    reach = ship.simulate(1.5e6, t, 5.0).nominal
+    first = float(t[np.argmax(reach >= 10.0)])  # 102.4 s
+    with pytest.raises(ParameterError, match=r"chatters: it jumps at u = 10 m/s \(at t = "
+                       r"([0-9.]+) s") as info:
+        ship.simulate(lambda tt, u: np.where(u < 10.0, 1.5e6, 6.6e5), t[::10], u0)
+    stopped = float(re.search(r"at t = ([0-9.]+) s", str(info.value)).group(1))
+    assert first - 0.1 <= stopped <= first + 1.0, (stopped, first)
 
 
 def test_a_slide_the_step_count_ran_into_is_named_as_chattering():

@@ -140,9 +140,12 @@ OUT_ALL, OUT_SUMMARY, OUT_FINAL = 0, 1, 2
 #: Kernel status codes.
 STATUS = {0: "ok", 1: "too many steps", 2: "non-finite force or speed", 3: "chattering"}
 
-#: Steps whose stages see the force flip sign, while every step is shorter than the
-#: horizon over :data:`MAX_STEPS`, after which a trajectory is stopped as chattering
-#: (a force that switches on a speed threshold: the solution slides along it).
+#: Steps shorter than the horizon over :data:`MAX_STEPS` whose stages see the force
+#: flip sign, after which a trajectory is stopped as chattering (a force that switches
+#: on a speed threshold: the solution slides along it), when they come within as many
+#: times that step of time (a pace at which the run could not finish anyway). Longer
+#: steps between them do not restart the count: on a bang-bang law's weak side, steps
+#: grow long between its slides (measured: 18 s to the step budget before).
 CHATTER_STEPS = 500
 
 #: A stage rate counts towards a flip when its size exceeds this fraction of the
@@ -1600,9 +1603,10 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     one-sided at a stop: a stage at a step's end that is a stop just before it, the
     first stage of a step that starts at one just after it, so a jump declared there is
     never seen from the wrong side. A run whose stages see the force flip sign in
-    :data:`CHATTER_STEPS` steps while every step stays shorter than the horizon over
-    ``max_steps`` (a pace at which the run could not finish anyway) stops with status 3
-    (chattering); any failure leaves its time and speed in ``res[8:10]``.
+    :data:`CHATTER_STEPS` steps shorter than the horizon over ``max_steps``, within as
+    many times that step of time (a pace at which the run could not finish anyway),
+    stops with status 3 (chattering); any failure leaves its time and speed in
+    ``res[8:10]``.
 
     **The proved margin.** For a bound (``widen`` != 0) under a force of
     :data:`PROVED_FORCES` (:func:`_provable`), with
@@ -1652,10 +1656,12 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
     acc = 0.0
     steps = 0
     istop = _count_at_most(stops, t)
-    # chattering: stage rates of both signs, each above thr, in consecutive short steps
+    # chattering: stage rates of both signs, each above thr, in short steps, counted
+    # from t_flips on (_count_flip)
     thr = CHATTER_RATE * data[8] * max(1.0, abs(lo), abs(hi)) / unc[U_MPOS]
     h_floor = (t_end - t) / max_steps
     flips = 0
+    t_flips = t
     # the proved margin (docs/margin.md): zacc, accumulated; est 1 adds the estimate
     prove = (widen != 0.0 and index[3] > 0 and slopes.size > 1 and _provable(kind, params))
     zacc = 0.0
@@ -1775,9 +1781,10 @@ def _trajectory(data, index, line, unc, kind, times, values, row, params, user, 
         if not np.isfinite(u_new) or not np.isfinite(ks[6]):
             res[6] = 2.0
             break
-        if h >= h_floor:
-            flips = 0
-        elif _flips(ks, thr):
+        if h < h_floor and _flips(ks, thr):
+            if flips == 0 or t - t_flips > CHATTER_STEPS * h_floor:
+                flips = 0
+                t_flips = t
             flips += 1
             if flips >= CHATTER_STEPS:
                 res[6] = 3.0
@@ -2399,7 +2406,7 @@ def _lockstep_accept_kernel(parallel):
     def lockstep_accept(data, index, unc_of, active, t, u, h, h_free, ks, stops, istop, t_out,
                         jnext, acc, rtol, atol, safety, widens, margin_ops, mode, out, first,
                         margin, res, rows, t_end, hit, target, steps, max_steps, hold, held,
-                        hh, hh_min, flips, h_floor, max_step, coefs):
+                        hh, hh_min, flips, t_flips, h_floor, max_step, coefs):
         """Accept or reject each active trajectory's step; return those still running
         free, and those that have just left their range and are to be held at its end
         (``hold`` 1; ``held`` is then +1 or -1 for them, and ``hh``, ``hh_min`` their
@@ -2428,9 +2435,10 @@ def _lockstep_accept_kernel(parallel):
                 failed = 1.0
             if failed == 0.0:
                 thr = CHATTER_RATE * data[8] * max(1.0, abs(lo), abs(hi)) / unc_of[e, U_MPOS]
-                if h[e] >= h_floor:
-                    flips[e] = 0
-                elif _flips(ke, thr):
+                if h[e] < h_floor and _flips(ke, thr):  # counted as in _trajectory
+                    if flips[e] == 0 or t[e] - t_flips[e] > CHATTER_STEPS * h_floor:
+                        flips[e] = 0
+                        t_flips[e] = t[e]
                     flips[e] += 1
                     if flips[e] >= CHATTER_STEPS:
                         failed = 3.0
@@ -2639,6 +2647,7 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
     h = np.full(size, min(h0, t_end - t_out[0], max_step))
     h_free = h.copy()  # the step size the error control wants, before a stop or kink cut it
     flips = np.zeros(size, dtype=np.int64)
+    t_flips = np.zeros(size)
     h_floor = (t_end - float(t_out[0])) / max_steps
     ks = np.zeros((size, 7))  # one contiguous row of stage derivatives per trajectory
     hints = np.zeros(size, dtype=np.int64)
@@ -2745,7 +2754,8 @@ def integrate_lockstep(data, index, unc, lines, widens, margin_ops, force, stops
             active, grabbed = accept(
                 data, index, unc_of, active, t, u, h, h_free, ks, stops, istop, t_out, jnext, acc,
                 rtol, atol, safety, widen_of, op_of, mode, out, first, margin, res, rows, t_end,
-                hit, target, steps, max_steps, hold, held, hh, hh_min, flips, h_floor, max_step,
+                hit, target, steps, max_steps, hold, held, hh, hh_min, flips, t_flips, h_floor,
+                max_step,
                 coefs)
             fresh = active[hit[active]]
             if grabbed.size and stop_at_exit:
