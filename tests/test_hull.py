@@ -302,7 +302,8 @@ def test_froude_limit_warnings(ship):
 
 
 @pytest.mark.parametrize("change, pattern", [
-    (dict(displacement=56000.0), r"prismatic coefficient C_P = 0\.8\d+ .*\[0\.55, 0\.85\]"),
+    (dict(displacement=56000.0, waterplane_coefficient=0.9),
+     r"prismatic coefficient C_P = 0\.8\d+ .*\[0\.55, 0\.85\]"),
     (dict(length=330.0, displacement=60000.0),
      r"length-beam ratio L/B = 10\.3\d* .*\[3\.9, 9\.5\]"),
     (dict(draught_fore=7.0, draught_aft=7.0, displacement=26250.0),
@@ -311,6 +312,43 @@ def test_froude_limit_warnings(ship):
 def test_particulars_outside_the_range_warn(change, pattern):
     with pytest.warns(HullParticularsWarning, match=pattern):
         HoltropMennen(**{**HM82_SHIP, **change})
+
+
+def test_unit_slips_and_impossible_particulars_are_named():
+    # a naval architect's review: draughts in mm gave only "C_P must be in (0.25, 1)",
+    # a stern coefficient of 1000 and a waterplane smaller than the block passed
+    for change in (dict(draught_fore=10000.0, draught_aft=10000.0), dict(length=205000.0),
+                   dict(beam=32000.0)):
+        with pytest.raises(ParameterError, match=r"C_B = 0\.000571646; check displacement "
+                           r"\[m\^3\], the dimensions and C_M \(.*a dimension in mm makes C_B "
+                           r"about 1000 times too small"):
+            HoltropMennen(**{**HM82_SHIP, **change})
+    with pytest.raises(ParameterError, match=r"displacement in kg about 1000 times too large"):
+        HoltropMennen(**{**HM82_SHIP, "displacement": 37500.0 * 1025})
+    with pytest.raises(ParameterError, match=r"stern_coefficient C_stern \[-\] must be in "
+                       r"\[-25, 10\] .* got 1000\.0"):
+        HoltropMennen(**{**HM82_SHIP, "stern_coefficient": 1000})
+    with pytest.warns(HullParticularsWarning, match=r"C_WP = 0\.5 is below the block "
+                      r"coefficient C_B = 0\.571646"):
+        HoltropMennen(**{**HM82_SHIP, "waterplane_coefficient": 0.5})
+    # Söding's added mass: 7.2 % of rho V for the example hull, refused for a
+    # displacement in kg (7.3 times rho V) or a length in mm (7e-8 times)
+    assert surge_added_mass(37500.0, 205.0) == pytest.approx(2.767e6, rel=1e-3)
+    for args, share in (((37500.0 * 1025, 205.0), "7.32 times"),
+                        ((37500.0, 205000.0), "7.2e-08 times")):
+        with pytest.raises(ParameterError, match=rf"m_A = .* kg, {share} rho V, outside "
+                           r"\[0\.001, 1\] .* check that displacement"):
+            surge_added_mass(*args)
+
+
+def test_the_froude_warning_is_shown_once_per_hull_not_per_length():
+    # its text named L alone, so a second hull of the same length was silent
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default", HullParticularsWarning)
+        for beam in (32.0, 30.0):
+            HoltropMennen(**{**HM82_SHIP, "beam": beam})(np.array([5.0, 22.0]))
+    froude = [w for w in caught if "Froude number" in str(w.message)]
+    assert len(froude) == 2, [str(w.message) for w in caught]
 
 
 def test_inside_the_range_no_warning():

@@ -46,6 +46,7 @@ __all__ = [
     "SEA_WATER_VISCOSITY",
     "ITTC57_MIN_REYNOLDS",
     "VALIDITY_RANGES",
+    "SURGE_ADDED_MASS_SHARE",
     "HullParticularsWarning",
     "ittc57_friction_coefficient",
     "HoltropMennenComponents",
@@ -298,6 +299,10 @@ class HoltropMennen(ResistanceCurve):
         for name in ("midship_coefficient", "waterplane_coefficient"):
             if v[name] is not None and not 0 < v[name] <= 1:
                 problems.append(f"{name} [-] must be in (0, 1], got {v[name]!r}")
+        if v["stern_coefficient"] is not None and not -25 <= v["stern_coefficient"] <= 10:
+            problems.append(f"stern_coefficient C_stern [-] must be in [-25, 10] (-25 pram "
+                            "with gondola, -10 V-shaped sections, 0 normal, +10 U-shaped "
+                            f"with Hogner stern), got {v['stern_coefficient']!r}")
         if v["appendage_factor"] is not None and v["appendage_factor"] < 1:
             problems.append(f"appendage_factor 1+k2 [-] must be >= 1, got "
                             f"{v['appendage_factor']!r}")
@@ -344,12 +349,28 @@ class HoltropMennen(ResistanceCurve):
         C_B = V / (L * B * T)
         C_P = C_B / C_M
         c.update(C_B=C_B, C_P=C_P)
+        # a dimension in mm or a displacement in kg moves C_B by about 1000: name them
+        units = (" (length, beam and draughts in m, displacement in m^3: a dimension in mm "
+                 "makes C_B about 1000 times too small, a displacement in kg about 1000 "
+                 "times too large)")
         if not 0 < C_B <= 1:
             problems.append(f"block coefficient C_B = displacement/(L B T) = {C_B:.6g} must "
-                            f"be in (0, 1]; check displacement [m^3] and the dimensions")
-        if not 0.25 < C_P < 1:
+                            f"be in (0, 1]; check displacement [m^3] and the dimensions"
+                            + units)
+        elif not 0.25 < C_P < 1:
             problems.append(f"prismatic coefficient C_P = C_B/C_M = {C_P:.6g} must be in "
-                            "(0.25, 1) for the length of run L_R")
+                            f"(0.25, 1) for the length of run L_R, with C_B = {C_B:.6g}; "
+                            "check displacement [m^3], the dimensions and C_M"
+                            + (units if C_P <= 0.25 else ""))
+        if C_WP is not None and 0 < C_B <= 1 and 0 < C_WP < C_B:
+            # possible only for sections wider below the waterline than at it: more
+            # likely a C_WP left over from another displacement
+            warnings.warn(
+                f"HoltropMennen: waterplane_coefficient C_WP = {C_WP!r} is below the block "
+                f"coefficient C_B = {C_B:.6g}, so the hull's volume does not fit in its "
+                "waterplane times its draught (C_B/C_WP > 1: sections wider below the "
+                "waterline than at it); check C_WP, which Holtrop's wetted-surface estimate "
+                "uses", HullParticularsWarning, stacklevel=4)
         if self.revision == "1982" and not C_P < 0.95:
             problems.append(f"prismatic coefficient C_P = {C_P:.6g} must be < 0.95 for the "
                             "1982 form factor (0.95 - C_P)**-0.521448")
@@ -601,9 +622,11 @@ class HoltropMennen(ResistanceCurve):
         if with_value:
             _outside("Froude number", "Fn", fn_max, low, high, "HoltropMennen")
         else:  # constant text: Python's default filter shows it once per hull
-            warnings.warn(
+            warnings.warn(  # the hull's particulars in the text: once per hull, not per L
                 f"HoltropMennen: speeds above {self.max_valid_speed:.6g} m/s (Froude number "
-                f"Fn > {high:g} for L = {self.length:g} m) are outside the method's range of "
+                f"Fn > {high:g} for L = {self.length:g} m; the hull of B = {self.beam:g} m, "
+                f"T = {0.5 * (self.draught_fore + self.draught_aft):g} m, displacement "
+                f"{self.displacement:g} m^3) are outside the method's range of "
                 f"validity [{low:g}, {high:g}]; the regression is extrapolated",
                 HullParticularsWarning, stacklevel=3,
             )
@@ -805,4 +828,20 @@ def surge_added_mass(displacement, length, water_density=SEA_WATER_DENSITY) -> f
         if x is not None and x <= 0:
             problems.append(f"{name} [{_unit(name)}] must be > 0, got {x!r}")
     _raise(problems, "surge_added_mass")
-    return 2.7 * r * v ** (5.0 / 3.0) / n ** 2
+    added = 2.7 * r * v ** (5.0 / 3.0) / n ** 2
+    # 2.7 (V^(1/3)/L)^2 of rho V: a few percent for a ship; a displacement in kg makes it
+    # about 100 times that, a length in mm a millionth
+    share = added / (r * v)
+    if not SURGE_ADDED_MASS_SHARE[0] <= share <= SURGE_ADDED_MASS_SHARE[1]:
+        problems.append(
+            f"Söding's formula gives m_A = {added:.4g} kg, {share:.3g} times rho V, outside "
+            f"[{SURGE_ADDED_MASS_SHARE[0]:g}, {SURGE_ADDED_MASS_SHARE[1]:g}] for any hull "
+            f"(slenderness L/V^(1/3) = {n / v ** (1.0 / 3.0):.4g}): check that displacement "
+            f"= {v!r} is in m^3 (not kg or t) and length = {n!r} in m (not mm)")
+    _raise(problems, "surge_added_mass")
+    return added
+
+
+#: The range of ``m_A / (rho V)`` [-] that :func:`surge_added_mass` accepts: a
+#: slenderness ``L / V^(1/3)`` from about 1.6 (a box) to about 52 (far beyond any ship).
+SURGE_ADDED_MASS_SHARE = (1e-3, 1.0)
