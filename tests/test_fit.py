@@ -514,6 +514,9 @@ def test_data_that_determine_nothing_are_not_a_success():
     assert not fit.success
     assert "the data do not determine the mass (" in fit.message
     assert "standard errors above 50%" in fit.message
+    with pytest.raises(ParameterError, match=r"the fit did not succeed \(.*\), so its "
+                       "intervals bound nothing"):
+        fit.uncertainty()
 
 
 def test_a_column_with_a_unit_keeps_it_whatever_units_says(tmp_path):
@@ -765,3 +768,40 @@ def test_a_propeller_of_its_own_is_refused_not_fitted_as_the_plain_one(container
         fit_trial(container_runs, propeller=derated)
     with pytest.raises(ParameterError, match="records shaft speed, so the fit computes"):
         simulate_run(container_runs[0], fs.PowerLaw(6632.8, 2.0), 2.2e7, propeller=derated)
+
+
+def test_the_fit_s_region_as_an_uncertainty_bounds_the_true_ship():
+    # a naval architect's review: a model on the fitted curve and mass bounds that
+    # curve, not the ship; the true speed lay above the upper bound at 13 % of the times.
+    # TrialFit.uncertainty carries the fit's region into the model's family
+    t = np.linspace(0.0, 40.0, 201)
+    exact = integrate.solve_ivp(lambda tt, y: [(600.0 - BOAT(y[0])) / BOAT_MASS], (0.0, 40.0),
+                                [0.5], t_eval=t, method="DOP853", rtol=1e-11, atol=1e-12).y[0]
+    plain_misses = 0
+    for seed in (1, 2, 5, 6):
+        fit = fit_trial(boat_runs(seed=seed), u0="fit")
+        assert fit.speed_span[0] < 0.5 and fit.speed_span[1] > 4.5  # the runs' speeds
+        family = fit.uncertainty()
+        low, high = family.resistance_factor
+        assert 0.97 < low < 1.0 < high < 1.03, (low, high)  # a fit of 0.2 % errors
+        assert family.mass[0] < fit.mass < family.mass[1]
+        model = fs.SurgeModel(mass=fit.mass, curve=fit.curve, speed_range=(0.0, 6.0),
+                              tolerance=0.05, regimes=[fs.Regime(
+                                  "all", fs.Membership("trapmf", [0.0, 0.0, 6.0, 6.0]))])
+        plain = model.simulate(600.0, t, 0.5)
+        plain_misses += bool(np.any((exact < plain.lower) | (exact > plain.upper)))
+        wide = model.simulate(600.0, t, 0.5, uncertainty=family)
+        assert wide.ok and np.all(wide.lower <= exact) and np.all(exact <= wide.upper), seed
+        # a higher level widens the region (Scheffé's q grows)
+        wider = fit.uncertainty(confidence=0.999).resistance_factor
+        assert wider[0] < low and wider[1] > high
+    assert plain_misses >= 2  # measured: 3 of these 4 seeds
+    # the speeds where the factor must hold, and what is refused
+    fit = fit_trial(boat_runs(), u0="fit")
+    near_rest = fit.uncertainty(speeds=[0.01, 4.0]).resistance_factor
+    assert near_rest[1] > fit.uncertainty().resistance_factor[1]  # ln u: the exponent's share
+    for bad, match in (({"speeds": [0.0, 1.0]}, "speeds must be finite speeds > 0"),
+                       ({"speeds": []}, "speeds must be finite speeds > 0"),
+                       ({"confidence": 1.0}, r"confidence must be a number in \(0, 1\)")):
+        with pytest.raises(ParameterError, match=match):
+            fit.uncertainty(**bad)

@@ -177,7 +177,19 @@ def cli_run(tmp_path_factory):
 def test_fit_command_writes_a_config_that_matches_the_fit(cli_run, fit):
     code, out, err, source, output, figure = cli_run
     assert code == EXIT_OK, err
-    assert err == ""
+    # one note: the family of the fit's region, outward-rounded, to paste (the runs
+    # reach the ends of the speed range, so no extrapolation note)
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(
+        "note: the model's bounds are those of the fitted curve and mass. For bounds on "
+        "every ship the fit's 95 % region allows"), err
+    from ruamel.yaml import YAML
+
+    pasted = YAML(typ="safe").load(lines[0].split("add to the config, in its mass unit: ")[1])
+    family = fit.uncertainty()
+    for key in ("resistance_factor", "mass"):
+        (lo, hi), (low, high) = pasted["uncertainty"][key], getattr(family, key)
+        assert lo <= float(low) < float(high) <= hi and hi - lo < 1.001 * (high - low), key
     written = load(output).model
     # each number written to a hundredth of its standard error: within half of that
     errors = fit.standard_errors
@@ -339,3 +351,26 @@ def test_missing_files_exit_2(capsys, tmp_path):
                        tmp_path / "no" / "f.yaml")
     assert code == EXIT_INPUT
     assert_one_line_error(err, "does not exist")
+
+
+def test_fit_command_notes_where_the_curve_is_extrapolated(capsys, tmp_path):
+    # a naval architect's review: a run cut at 200 s (speeds to 6.7 m/s) fitted as a
+    # success against the 0-17 m/s range, and the written curve was 13-22 % low at the
+    # top, without a word
+    from fuzzyship.fit import TrialRun
+    from fuzzyship.records import write_trial
+
+    whole = read_trial(TRIALS / "accelerate_120rpm.csv")
+    keep = whole.time <= 200.0
+    cut = TrialRun(whole.time[keep], whole.speed[keep], shaft_speed=whole.shaft_speed[keep],
+                   name="cut")
+    path = write_trial(cut, tmp_path / "cut.csv")
+    code, _, err = run(capsys, "fit", path, "--config", SHIP, "-o", tmp_path / "f.yaml")
+    assert code == EXIT_OK, err
+    top = float(np.max(cut.speed))
+    assert (f"note: the runs recorded speeds from {float(np.min(cut.speed)):.6g} m/s to "
+            f"{top:.6g} m/s; from {top:.6g} m/s to 17 m/s of the speed range the fitted "
+            "curve is extrapolated, and the model's bounds hold for that curve") in err, err
+    # and the YAML records the speeds the curve was fitted at
+    assert f"over 1 run(s) at {float(np.min(cut.speed)):.3g} to {top:.3g} m/s" in \
+        (tmp_path / "f.yaml").read_text()

@@ -971,6 +971,56 @@ def _given_mass(value, model, units) -> float:
     return given
 
 
+#: The share [-] of the model's speed range beyond the trials' speeds above which
+#: ``fuzzyship fit`` notes the extrapolation.
+EXTRAPOLATION_NOTE = 0.05
+
+
+def _note_extrapolation(fit, model, units: _Units) -> None:
+    """Note where the config's speed range reaches beyond the recorded speeds: there the
+    fitted curve is extrapolated, and the model's bounds are the extrapolation's."""
+    low, high = fit.speed_span
+    lo, hi = model.speed_range
+    beyond = [(a, b) for a, b in ((lo, min(low, hi)), (max(high, lo), hi))
+              if b - a > EXTRAPOLATION_NOTE * (hi - lo)]
+    if beyond:
+        parts = " and ".join(f"{units.value('speed', a)} to {units.value('speed', b)}"
+                             for a, b in beyond)
+        print(f"note: the runs recorded speeds from {units.value('speed', low)} to "
+              f"{units.value('speed', high)}; from {parts} of the speed range the fitted "
+              "curve is extrapolated, and the model's bounds hold for that curve, not "
+              "for the ship (add runs there, or narrow speed_range)", file=sys.stderr)
+    try:
+        family = fit.uncertainty()
+    except FuzzyshipError as exc:
+        print(f"note: the model's bounds are those of the fitted curve and mass; the fit's "
+              f"region gives no family ({exc})", file=sys.stderr)
+        return
+    pairs = [("resistance_factor", family.resistance_factor, 1.0)]
+    if family.mass is not None:
+        pairs.append(("mass", family.mass, units.spec("mass")[1]))
+    items = ", ".join(f"{key}: [{_rounded(float(lo) / scale, -1)}, "
+                      f"{_rounded(float(hi) / scale, 1)}]" for key, (lo, hi), scale in pairs)
+    level = f"{fit.confidence:.0%}".replace("%", " %")
+    print(f"note: the model's bounds are those of the fitted curve and mass. For bounds on "
+          f"every ship the fit's {level} region allows (docs/fit.md, 'From a fit to bounds "
+          f"on the ship'), add to the config, in its mass unit: uncertainty: {{{items}}}",
+          file=sys.stderr)
+
+
+def _rounded(value: float, direction: int, digits: int = 7) -> str:
+    """``value`` to ``digits`` significant digits, rounded down (``direction`` -1) or up
+    (+1), so that an interval written from it holds the one computed."""
+    import decimal
+
+    exact = decimal.Decimal(value)
+    if exact == 0:
+        return "0"
+    quantum = decimal.Decimal(1).scaleb(exact.adjusted() - digits + 1)
+    mode = decimal.ROUND_FLOOR if direction < 0 else decimal.ROUND_CEILING
+    return f"{float(exact.quantize(quantum, rounding=mode)):.{digits}g}"
+
+
 def cmd_fit(args) -> int:
     """``fuzzyship fit``: fit resistance and mass to trial records; write the config."""
     from .fit import LAWS, MAX_NFEV, fit_trial
@@ -1049,6 +1099,8 @@ def cmd_fit(args) -> int:
             print(f"note: the fitted total mass is {ratio:.3g} times the file's: check the "
                   "units in the runs' column names (knots as m/s makes about 2)",
                   file=sys.stderr)
+    if fit.success:
+        _note_extrapolation(fit, model, units)
     # the files first, so that a closed stdout (`| head`) cannot lose them
     written = []
     if fit.success:

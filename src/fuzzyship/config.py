@@ -1591,9 +1591,12 @@ def write_fitted(source, output, fit) -> Path:
                                 f"above the file's added_mass ({model.added_mass / m:.6g} "
                                 f"{unit}); check the units in the runs' column names")
     mass_text = _to_error(rigid / m, errors.get("mass", 0.0) / m)
+    span = getattr(fit, "speed_span", None)  # the speeds the curve was fitted at
     note = (f"fitted by fuzzyship fit: RMS residual {fit.residual / s:.3g} "
             f"{original.units['speed']} over "
             f"{len(fit.runs)} run(s)"
+            + ("" if span is None else f" at {span[0] / s:.3g} to {span[1] / s:.3g} "
+                                       f"{original.units['speed']}")
             + (", numbers to a hundredth of their standard errors" if any(
                 math.isfinite(e) and e > 0 for e in errors.values()) else ""))
     root = _compose(text)

@@ -413,6 +413,108 @@ class TrialFit:
     effective_samples: float = math.nan
     noise_order: int = 0
 
+    @property
+    def speed_span(self) -> tuple[float, float]:
+        """The lowest and highest recorded speeds [m/s] over the runs: where the data
+        determine the curve. Outside it the fitted curve is extrapolated, and a model
+        built on it bounds the extrapolation, not the ship."""
+        speeds = np.concatenate([r.speed for r in self.runs])
+        return float(np.min(speeds)), float(np.max(speeds))
+
+    def uncertainty(self, speeds=None, confidence=None):
+        """The fit's confidence region as an :class:`~fuzzyship.uncertainty.Uncertainty`
+        (``resistance_factor`` and, when the mass was fitted, ``mass``), for a model on
+        :attr:`curve` and :attr:`mass`: its bounds then hold every ship the region
+        allows, not the fitted one alone (docs/fit.md, "From a fit to bounds on the
+        ship").
+
+        The region is the linearised one of :attr:`covariance` (correlated noise taken
+        in), projected by Scheffé's method: ``q = sqrt(p F_{p, dof}(confidence))`` for
+        the ``p`` curve parameters and the mass, so that the curve at every speed and
+        the mass hold at once. A power law's ``ln R(u)`` is linear in ``ln c`` and the
+        exponent, so the factor is ``exp(±q se(ln R(u)))``; a polynomial's ``R(u)`` is
+        linear in its coefficients, and the factor is ``1 ± q se(R(u))/R(u)``; each at
+        its widest over ``speeds``.
+
+        Parameters
+        ----------
+        speeds : array_like, optional
+            Speeds [m/s], > 0, where the factor must hold (default: 201 across
+            :attr:`speed_span`, from at least a tenth of its top, where a power law's
+            ``se(ln R)`` would grow without end as ``u -> 0``). Below and above them
+            the factor is extrapolated like the curve.
+        confidence : float, optional
+            Level [-] of the region, in (0, 1) (default: :attr:`confidence`).
+
+        Returns
+        -------
+        Uncertainty
+
+        Raises
+        ------
+        ParameterError
+            For a fit that did not succeed, bad speeds or level, or a region that
+            allows a resistance or mass of zero (the data do not determine the ship).
+        """
+        from .uncertainty import Uncertainty
+
+        if not self.success:
+            raise ParameterError(f"the fit did not succeed ({self.message}), so its "
+                                 "intervals bound nothing")
+        level = self.confidence if confidence is None else confidence
+        if isinstance(level, bool) or not isinstance(level, (int, float)) or not (
+                0.0 < level < 1.0):
+            raise ParameterError(f"confidence must be a number in (0, 1), such as 0.95, "
+                                 f"got {level!r}")
+        low, high = self.speed_span
+        if speeds is None:
+            start = max(low, 0.1 * high)
+            speeds = np.linspace(start, high, 201) if high > 0 else np.zeros(0)
+        u = np.atleast_1d(check_real("speeds", speeds)).astype(float).ravel()
+        if not u.size or not np.all(np.isfinite(u) & (u > 0)):
+            raise ParameterError(f"speeds must be finite speeds > 0 [m/s], got "
+                                 f"{speeds!r}")
+        names = self.parameter_names
+        power = isinstance(self.curve, PowerLaw)
+        free = [n for n in names if n in ("coefficient", "exponent")
+                or (n[:1] == "c" and n[1:].isdigit())]
+        joint = len(free) + ("mass" in names)
+        q = math.sqrt(joint * float(stats.f.ppf(level, joint, max(self.degrees_of_freedom, 1))))
+        cov = np.asarray(self.covariance)
+        at = [names.index(n) for n in free]
+        block = cov[np.ix_(at, at)]
+        # each parameter's sensitivity of ln R(u) (power law) or R(u)/R(u) (polynomial)
+        rows = []
+        for n in free:
+            if n == "coefficient":
+                rows.append(np.full(u.size, 1.0 / self.parameters["coefficient"]))
+            elif n == "exponent":
+                rows.append(np.log(u))
+            else:
+                rows.append(u ** int(n[1:]) / np.asarray(self.curve(u), dtype=float))
+        g = np.array(rows)
+        relative = float(np.sqrt(np.max(np.einsum("iu,ij,ju->u", g, block, g)))) * q
+        if not math.isfinite(relative):
+            raise ParameterError("the fit's covariance is not finite: the data do not "
+                                 "determine the curve")
+        if power:
+            factor = (math.exp(-relative), math.exp(relative))
+        elif relative < 1.0:
+            factor = (1.0 - relative, 1.0 + relative)
+        else:
+            raise ParameterError(
+                f"the fit's region allows a resistance of zero at some of the speeds (a "
+                f"relative error of {relative / q:.3g}, times {q:.3g} at this level): the "
+                "data do not determine the curve there")
+        mass = None
+        if "mass" in names:
+            se = math.sqrt(max(float(cov[names.index("mass"), names.index("mass")]), 0.0))
+            mass = (self.mass - q * se, self.mass + q * se)
+            if not mass[0] > 0.0:
+                raise ParameterError(f"the fit's region allows a mass of {mass[0]:.4g} kg, "
+                                     "not > 0: the data do not determine the mass")
+        return Uncertainty(resistance_factor=factor, mass=mass)
+
     def simulate(self, times=None) -> tuple[np.ndarray, ...]:
         """The fitted model's speed [m/s] on every run, for plotting against the data.
 
