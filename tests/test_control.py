@@ -479,3 +479,27 @@ def test_range_exits_takes_a_current_from_inside_an_interconnection(ship):
     # a standalone plant's response, with its name given all the same
     alone = _respond(fc.to_nlsys(ship, name="ship"), t, np.full_like(t, 3e6), [16.0])
     assert fc.range_exits(ship, alone, plant="ship")[0].speed == 17.0
+
+
+@needs_control
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # its inf*0
+def test_a_config_path_is_a_plant_and_a_nan_input_is_refused(ship):
+    # a control engineer's review: to_nlsys(path) failed on 'str' has no 'total_mass'
+    # (the envs took a path), and a NaN thrust gave NaN rates, on which
+    # input_output_response hung for minutes
+    for which in ("nominal", "bounds"):
+        from_path = fc.to_nlsys(CONFIG, which=which)
+        assert from_path.state_labels == fc.to_nlsys(ship, which=which).state_labels
+    a_path, a_model = fc.to_statesp(CONFIG, 8.0)[0], fc.to_statesp(ship, 8.0)[0]
+    assert np.array_equal(a_path.A, a_model.A)
+    with pytest.raises(ParameterError, match=r"model must be a fuzzyship.SurgeModel or the "
+                                             r"path of a YAML config, got 3"):
+        fc.to_nlsys(3)
+    t = np.linspace(0.0, 10.0, 11)
+    for inputs, name in ((np.full(11, np.nan), "thrust"),
+                         (np.vstack([np.full(11, 1e6), np.full(11, np.inf), np.zeros(11)]),
+                          "disturbance")):
+        plant = fc.to_nlsys(ship, disturbance=name != "thrust")
+        with pytest.raises(ParameterError, match=rf"input '{name}' must be finite, got "
+                                                 r"(nan|inf) at t = 0\.0 s"):
+            _respond(plant, t, inputs, [5.0])

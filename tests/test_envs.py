@@ -226,6 +226,25 @@ def test_leaving_the_top_terminates(container):
         env.step(top)
 
 
+def test_leaving_never_pays_without_a_horizon(container):
+    # a control engineer's review: with max_episode_steps=None the default penalty was
+    # one step's worst tracking (289 m^2/s^2), so full thrust out of the range in 11
+    # steps (-2631 in all) beat tracking (-7641 after 50 steps): an agent learns to leave
+    rewards = {}
+    for horizon in (None, 1000):
+        env = envs.SurgeSpeedEnv(container, max_episode_steps=horizon, u0=16.0,
+                                 reference=2.0, action_bounds=(0.0, 4e6))
+        env.reset(seed=0)
+        total, terminated, steps = 0.0, False, 0
+        while not terminated:
+            _, reward, terminated, _, _ = env.step(env.action_space.high)
+            total, steps = total + reward, steps + 1
+        rewards[horizon] = total
+        # what leaving costs: at least the worst tracking over the steps left of 1000
+        assert total < -(17.0**2) * (1000 - steps), (horizon, steps, total)
+    assert rewards[None] == rewards[1000]
+
+
 def test_leaving_the_bottom_terminates(container):
     env = envs.SurgeSpeedEnv(container, u0=0.0, reference=5.0, exit_penalty=0.0,
                              action_bounds=(-1e3, 1e6))

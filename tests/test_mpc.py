@@ -148,6 +148,36 @@ def test_embeds_in_an_integrator_that_matches_the_engine(ship):
     assert end == pytest.approx(ship.step(4.0, 6e5, 60.0), abs=1e-7)
 
 
+def test_the_range_ends_keep_the_slope_and_a_nan_speed_stays_nan(ship):
+    # a control engineer's review: fmin(fmax(u, lo), hi) has a derivative of 1/2 at a
+    # tie, so at u = 0 and 17 m/s (where an MPC's speed bound is active, and at rest)
+    # the Jacobian was half the model's; and it turned a NaN speed into lo
+    x = ca.SX.sym("u")
+    lo, hi = ship.speed_range
+    for line in LINES:
+        f = to_casadi(ship, line)
+        slope = ca.Function("s", [x], [ca.jacobian(f(x, 1e6), x)])
+        for end, inside in ((lo, lo + 1e-9), (hi, hi - 1e-9)):
+            expected = float(ship.jacobian(end, line).A[0, 0])
+            assert float(slope(end)) == pytest.approx(expected, rel=1e-12, abs=1e-16), (line, end)
+            assert float(slope(end)) == pytest.approx(float(slope(inside)), rel=1e-6, abs=1e-10)
+        assert np.isnan(float(f(np.nan, 1e6))), line
+        assert np.isnan(float(casadi_resistance(ship, line)(np.nan))), line
+
+
+def test_a_config_path_is_a_plant():
+    # as the envs take one (a review: 'str' object has no attribute 'table')
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "container_ship.yaml"
+    ship = fs.load_model(path)
+    assert float(to_casadi(path)(8.0, 1e6)) == float(to_casadi(ship)(8.0, 1e6))
+    assert float(casadi_resistance(str(path))(8.0)) == float(casadi_resistance(ship)(8.0))
+    with pytest.raises(ParameterError, match="model must be a fuzzyship.SurgeModel or the "
+                                             "path of a YAML config"):
+        to_casadi(None)
+
+
 def test_bad_arguments_are_named(ship, boat):
     with pytest.raises(ParameterError, match="line must be one of"):
         to_casadi(ship, "middle")

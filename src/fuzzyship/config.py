@@ -108,6 +108,7 @@ from .uncertainty import Uncertainty
 __all__ = [
     "load",
     "load_model",
+    "as_model",
     "save_model",
     "load_config",
     "model_from_dict",
@@ -1209,6 +1210,23 @@ def load(path) -> LoadedConfig:
     :class:`LoadedConfig`), with a :class:`~fuzzyship.errors.UnitsWarning` for each of
     :func:`unit_questions`."""
     return model_from_dict(load_config(path), file=path)
+
+
+def as_model(model, name: str = "model") -> SurgeModel:
+    """``model`` itself, or the model of the YAML config at that path (:func:`load_model`):
+    what the plant exports (``to_casadi``, ``to_nlsys``, the envs) take.
+
+    Raises
+    ------
+    ParameterError
+        For anything else, naming ``name``.
+    """
+    if isinstance(model, SurgeModel):
+        return model
+    if isinstance(model, (str, os.PathLike)):
+        return load_model(model)
+    raise ParameterError(
+        f"{name} must be a fuzzyship.SurgeModel or the path of a YAML config, got {model!r}")
 
 
 def load_model(path) -> SurgeModel:

@@ -146,7 +146,7 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
 
     Parameters
     ----------
-    model : SurgeModel
+    model : SurgeModel or path
         The plant.
     which : {'nominal', 'bounds', 'exact'}
         * ``'nominal'``: one state ``u``, ``m du/dt = T - R_nom(u)`` (the TS blend);
@@ -200,6 +200,9 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     :class:`~fuzzyship.errors.DomainError` from inside the simulation, as in
     :func:`fuzzyship.simulate.simulate`; saturate the command first.
     """
+    from .config import as_model
+
+    model = as_model(model)
     _check_choice("which", which, _WHICH)
     _check_input(input)
     prop = _propeller(model, input) if input != "thrust" else None
@@ -236,9 +239,16 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
         def resistance(x):
             return np.asarray(curve(x), dtype=float)
 
+    names = [input, "disturbance", "current"] if disturbance else [input]
+
     def update(t, x, inputs, params):
         x = np.asarray(x, dtype=float)
         inputs = np.atleast_1d(inputs)
+        if not np.all(np.isfinite(inputs)):
+            # a NaN thrust gave NaN rates, on which python-control's solver hung
+            bad = int(np.flatnonzero(~np.isfinite(inputs.astype(float)))[0])
+            raise ParameterError(f"input {names[bad]!r} must be finite, got "
+                                 f"{float(inputs[bad])!r} at t = {float(t)!r} s")
         if disturbance:
             water = x - inputs[2]  # the speed through the water [m/s]
             return (force(water, inputs) + inputs[1] - resistance(water)) / m
@@ -247,7 +257,6 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     def output(t, x, inputs, params):
         return np.asarray(x, dtype=float)
 
-    names = [input, "disturbance", "current"] if disturbance else [input]
     return ct.nlsys(
         update, output, inputs=names, states=states, outputs=list(states), name=name
     )
@@ -360,7 +369,7 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
 
     Parameters
     ----------
-    model : SurgeModel
+    model : SurgeModel or path
         The plant.
     u0 : float
         Operating speed [m/s], inside ``model.speed_range``.
@@ -386,6 +395,9 @@ def to_statesp(model, u0: float, *, input: str = "thrust", name: str | None = No
     its own speed dependence: ``A = (dT/du - R_nom'(u0))/m`` and ``B = (dT/dn)/m``
     per rev/s, at the ``n0`` with ``T(u0, n0) = R_nom(u0)``.
     """
+    from .config import as_model
+
+    model = as_model(model)
     _check_input(input)
     if input != "thrust":
         # its operating point and derivatives are the plain propeller's closed forms

@@ -60,7 +60,6 @@ vectorization_mode="vector_entry_point", model=...)`` builds
 from __future__ import annotations
 
 import math
-import os
 import warnings
 from collections.abc import Callable, Sequence
 
@@ -328,17 +327,6 @@ def _propeller(model, action):
     return model.propeller
 
 
-def _as_model(model) -> SurgeModel:
-    if isinstance(model, SurgeModel):
-        return model
-    if isinstance(model, (str, os.PathLike)):
-        from .config import load_model
-
-        return load_model(model)
-    raise ParameterError(
-        f"model must be a fuzzyship.SurgeModel or the path of a YAML config, got {model!r}"
-    )
-
 
 def _in_range(model, name, value, what="") -> float:
     v = float(check_finite(name, value))
@@ -415,7 +403,9 @@ class _Setup:
 
     def __init__(self, model, dt, action, reference, reward, max_episode_steps, u0,
                  action_bounds, action_penalty, exit_penalty, n=None):
-        self.model = _as_model(model)
+        from .config import as_model
+
+        self.model = as_model(model)
         self.dt = _check_dt(dt)
         _check_action(action)
         self.action = action
@@ -588,9 +578,12 @@ class _Setup:
         r = -(u - u_ref) ** 2 - self.action_penalty * a**2
         if self.exit_penalty is None:
             lo, hi = self.speed_range
-            left_steps = (0 if self.max_episode_steps is None
-                          else np.maximum(self.max_episode_steps - steps, 0))
-            penalty = (hi - lo) ** 2 * (left_steps + 1.0)
+            # without a horizon of its own (None, or gymnasium's TimeLimit holding one),
+            # the steps left are counted against 1000: with none counted, leaving cost
+            # one step's worst tracking, and an agent learnt to leave
+            horizon = (_DEFAULT_STEPS if self.max_episode_steps is None
+                       else self.max_episode_steps)
+            penalty = (hi - lo) ** 2 * (np.maximum(horizon - steps, 0) + 1.0)
         else:
             penalty = self.exit_penalty
         return r - np.where(left, penalty, 0.0)
@@ -638,8 +631,9 @@ _SHARED_DOC = """
         none. Through ``gymnasium.make`` the horizon is gymnasium's ``TimeLimit``
         wrapper (the registered 1000 steps, or the ``max_episode_steps`` given to
         ``make``, which ``make`` keeps to itself), and the environment, left at this
-        default, adds no cap of its own. The default exit penalty then still counts the
-        steps left against 1000: give ``exit_penalty`` for another horizon.
+        default, adds no cap of its own. The default exit penalty then, and with None,
+        counts the steps left against 1000: give ``exit_penalty`` for a longer
+        horizon, or none, where leaving after step 1000 would pay.
     u0 : float or (low, high), optional
         Initial speed [m/s] of every line, or a range drawn per episode, in
         ``speed_range = (lo, hi)``. Under a current interval ``(c_lo, c_hi)`` of the

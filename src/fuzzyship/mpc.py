@@ -186,7 +186,10 @@ def _cell_value(ca, cells, line, u):
 def _resistance_expression(ca, table, line, u):
     """``R_line(u)`` [N] of ``table`` as a CasADi expression of the symbol ``u``."""
     lo, hi = table.speed_range
-    uc = ca.fmin(ca.fmax(u, lo), hi)
+    # not fmin(fmax(u, lo), hi): its derivative at a tie is 1/2, which halved the slope
+    # at the range's ends, and it turned a NaN speed into lo; a comparison with NaN is
+    # false, so this passes it on
+    uc = ca.if_else(u < lo, lo, ca.if_else(u > hi, hi, u))
     num = 0.0
     den = 0.0
     for cells in table.cells:
@@ -225,7 +228,7 @@ def casadi_resistance(model, line: str = "nominal", *, symbol: str = "SX"):
 
     Parameters
     ----------
-    model : SurgeModel
+    model : SurgeModel or path
     line : {'nominal', 'lower_bound', 'upper_bound', 'exact'}
         Which blended line, by the speed bound it gives: 'lower_bound' is the upper
         resistance line (more resistance). 'exact' is the hull curve ``model.curve``
@@ -239,6 +242,9 @@ def casadi_resistance(model, line: str = "nominal", *, symbol: str = "SX"):
     casadi.Function
         ``R(u) -> R`` with input ``u`` [m/s] and output ``R`` [N].
     """
+    from .config import as_model
+
+    model = as_model(model)
     ca = _import_casadi()
     li, line = _check_line(line)
     sym = _symbol(ca, symbol)
@@ -258,7 +264,7 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
 
     Parameters
     ----------
-    model : SurgeModel
+    model : SurgeModel or path
         The plant; ``m`` is its :attr:`~fuzzyship.model.SurgeModel.total_mass` [kg].
     line : {'nominal', 'lower_bound', 'upper_bound', 'exact'}
         Which blended line, as in :meth:`SurgeModel.derivative`, by the speed bound it
@@ -273,7 +279,9 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
         The control input ``F``: the net thrust ``thrust`` [N], or the shaft speed
         ``shaft_speed`` [rev/s], turned into net thrust by ``model.propeller`` at the
         speed through the water (as in :func:`fuzzyship.control.to_nlsys`). The
-        deprecated ``'rpm'`` is a shaft speed in rev/min.
+        deprecated ``'rpm'`` is a shaft speed in rev/min. A symbolic function cannot
+        refuse a shaft speed beyond the propeller's ``max_shaft_speed``, as
+        ``to_nlsys`` does: bound it in the optimiser.
     disturbance : bool
         Add two inputs: ``disturbance`` ``d`` [N], an extra force on the hull, and
         ``current`` ``u_c`` [m/s], the water's speed along the ship, on which R and the
@@ -307,6 +315,9 @@ def to_casadi(model, line: str = "nominal", *, input: str = "thrust",
     >>> f = fs.to_casadi(fs.load_model("configs/container_ship.yaml"))  # doctest: +SKIP
     >>> float(f(8.0, 5e5))  # du/dt [m/s^2] at 8 m/s under 500 kN   # doctest: +SKIP
     """
+    from .config import as_model
+
+    model = as_model(model)
     ca = _import_casadi()
     li, line = _check_line(line)
     if input == "rpm":
