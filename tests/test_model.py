@@ -1293,3 +1293,25 @@ def test_a_scalar_shaft_speed_step_is_the_general_paths_to_the_bit(monkeypatch):
 
     again = pickle.loads(pickle.dumps(ship))
     assert again.step_shaft_speed(6.0, 2.0, 0.5) == ship.step_shaft_speed(6.0, 2.0, 0.5)
+
+
+def test_a_linearization_where_the_blend_dips_warns():
+    # a control engineer's review: just past the rule node at 0.1 m/s the container
+    # ship's nominal line decreases, and to_statesp(ship, 0.1001) had an unstable pole
+    # without a word (docs/ts_model.md §6)
+    import warnings
+
+    from fuzzyship.errors import LinearizationWarning
+
+    ship = load_model(Path(__file__).parents[1] / "configs" / "container_ship.yaml")
+    slope = blend.evaluate(ship.table, 0.1001, blend.NOMINAL, slope=True)[1]
+    assert slope < 0.0 < float(ship.curve(0.1001)) and ship.jacobian(8.0).A[0, 0] < 0
+    with pytest.warns(LinearizationWarning, match=r"the nominal line of the blend "
+                      r"decreases at u0 = 0\.1001 m/s \(dR/du = -1[0-9.]+ N s/m\).* unstable "
+                      r"pole A = [0-9.e-]+ 1/s"):
+        local = ship.jacobian(0.1001)
+    assert local.A[0, 0] > 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LinearizationWarning)
+        for u0 in (0.099, 0.2, 5.0, 8.0, 16.9):
+            ship.jacobian(u0)

@@ -33,6 +33,7 @@ __all__ = [
     "exits_message",
     "DeprecatedSpellingWarning",
     "UnitsWarning",
+    "LinearizationWarning",
     "warn_deprecated",
     "warn_at_caller",
     "check_real",
@@ -150,6 +151,12 @@ class DeprecatedSpellingWarning(FutureWarning):
     The old spelling still works, with its old meaning, until it is removed (README,
     "Deprecated spellings"). A :class:`FutureWarning`, so it is shown by default.
     """
+
+
+class LinearizationWarning(UserWarning):
+    """A linearization of a blended line where it decreases with speed (a local dip of
+    the blend between rule nodes, docs/ts_model.md): its pole is unstable where the
+    ship's is not."""
 
 
 class UnitsWarning(UserWarning):

@@ -47,11 +47,13 @@ from .errors import (
     DomainError,
     DomainWarning,
     FuzzyshipError,
+    LinearizationWarning,
     ParameterError,
     brief_repr,
     check_finite,
     check_positive,
     check_real,
+    warn_at_caller,
 )
 from .linearize import Linearization, exponential_band, linearize
 from .membership import Membership
@@ -59,8 +61,8 @@ from .partition import MIN_CELL_FRACTION, min_cell_width, rule_nodes
 from .propulsion import engine_computes_its_thrust, shaft_speed_limit
 from .uncertainty import Uncertainty, known_forcing_rows, line_rows
 
-__all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
-           "check_coverage"]
+__all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "DIP_SLOPE_SHARE",
+           "zoh_factor", "check_coverage"]
 
 #: The names of the three blended lines, by the speed bound each gives: the nominal
 #: line (each rule's line through R at its node), ``'lower_bound'`` (the upper
@@ -70,6 +72,11 @@ __all__ = ["Regime", "Rule", "LocalModel", "SurgeModel", "LINES", "zoh_factor",
 #: and ``'lower'`` (the resistance lines) are deprecated
 #: (:func:`fuzzyship.blend.line_index`).
 LINES = blend.LINE_NAMES
+
+#: The share [-] of the blend's largest rule slope by which a line must decrease at a
+#: speed before :meth:`SurgeModel.jacobian` warns of its unstable pole
+#: (:class:`~fuzzyship.errors.LinearizationWarning`, docs/ts_model.md §6).
+DIP_SLOPE_SHARE = 1e-4
 _LINE_INDEX = {name: i for i, name in enumerate(LINES)}
 _NOMINAL = LINES[0]  # the default of step's line, the same object
 
@@ -1669,6 +1676,17 @@ class SurgeModel:
         m = self.total_mass
         r0 = float(blend.evaluate(self.table, u0, li))
         dr = float(blend.evaluate(self.table, u0, li, slope=True)[1])
+        # a hull's resistance grows with speed, astern too; a dip far below the largest
+        # slope (1e-7 of it at rest on a steep power law) moves no pole that matters
+        if dr < -DIP_SLOPE_SHARE * self.table.max_slope:
+            warn_at_caller(
+                f"the {blend.LINE_NAMES[li]} line of the blend decreases at u0 = {u0!r} "
+                f"m/s (dR/du = {dr:.4g} N s/m): a local dip of the blend between rule "
+                f"nodes, so this linearization has an unstable pole A = {-dr / m:.3g} 1/s "
+                "that the ship does not have (at a rule node the slope is the one above "
+                "it); linearize away from the dip, which starts at a node "
+                "(model.regime_nodes; docs/ts_model.md, 'Local dips')",
+                LinearizationWarning)
         affine = (-r0 + dr * u0) / m
         local = LocalModel(
             regime=self.dominant_regime(u0),
