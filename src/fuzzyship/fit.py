@@ -1164,7 +1164,7 @@ def fit_trial(t, u=None, *, thrust=None, shaft_speed=None, rpm=None,
         jac=lambda x: problem.evaluate(x)[1], bounds=(lower, upper), method="trf",
         x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=MAX_NFEV, **extra,
     )
-    return _result(problem, sol, law, confidence, noise)
+    return _result(problem, sol, law, confidence, noise, (lower, upper))
 
 
 #: Largest standard error [-, relative to the value] of the mass, and of the fitted
@@ -1279,7 +1279,7 @@ def _poorly_determined(problem: _Problem, x, cov_x) -> list[str]:
 
 
 def _result(problem: _Problem, sol, law: str, confidence: float,
-            given_noise: float | None) -> TrialFit:
+            given_noise: float | None, bounds) -> TrialFit:
     x = sol.x
     res, jac = problem.evaluate(x)
     n_res, n_par = jac.shape
@@ -1324,7 +1324,14 @@ def _result(problem: _Problem, sol, law: str, confidence: float,
     if not full_rank:
         message += (f"; the Jacobian is rank-deficient: the data do not identify "
                     f"{join(unidentified)} (standard errors are inf)")
-    active = [names[j] for j in np.flatnonzero(sol.active_mask)]
+    # trf ends strictly inside its bounds, and whether it flags the bound as active
+    # varies between scipy versions (1.17 left an exponent at 0.5 + 2e-11 unflagged)
+    on_bound = sol.active_mask != 0
+    for bound in (np.asarray(b, dtype=float) for b in bounds):
+        finite = np.isfinite(bound)
+        on_bound[finite] |= (np.abs(x[finite] - bound[finite])
+                             <= 1e-8 * np.maximum(1.0, np.abs(bound[finite])))
+    active = [names[j] for j in np.flatnonzero(on_bound)]
     if active:
         message += (f"; {join(active)} ended on a bound, where the linearised interval "
                     "does not hold")
