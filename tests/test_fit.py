@@ -355,7 +355,7 @@ CSV_CASES = [
     ("units-comment", "# units: u=knots\nt,u,thrust\n0,0,1\n1,1,1\n2,2,1\n", None,
      ["line 1", "declares units in a comment", "'u_kn'"]),
     ("rpm-suffix", "t,u,rpm_min\n0,0,1\n1,1,1\n2,2,1\n", None,
-     ["column 'rpm_min'", "takes no unit suffix"]),
+     ["column 'rpm_min'", "takes no unit (name it rpm)"]),
     ("empty-file", "# nothing\n", None, ["no header line"]),
     ("units-key", "t,u,thrust\n0,0,1\n1,1,1\n2,2,1\n", {"speed": "knots"},
      ["unknown column 'speed'", "allowed"]),
@@ -543,8 +543,9 @@ def test_an_exponent_on_its_bound_is_not_a_success():
 
 
 @pytest.mark.parametrize("header, hint", [
-    ("time,speed_kn,thrust_kN", "(is 'time' the time? name it t, in s; other units are "
-                                "not read: convert the column first)"),
+    ("time,speed_kn,thrust_kN", "(is 'time' the time? name it t if it is in s, else "
+                                "t_<unit>: 't_ms', 't_min' or 't_h')"),
+    ("time_ms,u,thrust", "(is 'time_ms' the time? name it t_ms)"),
     ("t,speed_kn,thrust_kN", "(is 'speed_kn' the surge speed through the water? name it "
                              "u_kn)"),
     ("t,STW,thrust", "(is 'STW' the surge speed through the water? name it u if it is in "
@@ -805,3 +806,70 @@ def test_the_fit_s_region_as_an_uncertainty_bounds_the_true_ship():
                        ({"confidence": 1.0}, r"confidence must be a number in \(0, 1\)")):
         with pytest.raises(ParameterError, match=match):
             fit.uncertainty(**bad)
+
+
+def test_csv_times_in_other_units_and_units_in_brackets(tmp_path):
+    # loggers write milliseconds and spreadsheets label 'u [kn]' (a naval architect's
+    # review: both were refused, the brackets with no hint that they were the unit)
+    path = tmp_path / "trial.csv"
+    path.write_text("t_ms,u [kn],thrust (kN),heading [deg]\n0,0,1,90\n500,2,1,91\n"
+                    "1000,4,1.5,92\n")
+    run = read_trial(path)
+    np.testing.assert_allclose(run.time, [0.0, 0.5, 1.0])
+    np.testing.assert_allclose(run.speed, [0.0, 2 * 1852 / 3600, 4 * 1852 / 3600])
+    np.testing.assert_allclose(run.thrust, [1000.0, 1000.0, 1500.0])
+    minutes = tmp_path / "minutes.csv"
+    write_trial(run, minutes, units={"t": "min", "u": "kn"})
+    assert minutes.read_text().splitlines()[0] == "t_min,u_kn,thrust"
+    np.testing.assert_allclose(read_trial(minutes).time, run.time, rtol=1e-15)
+    path.write_text("t [s],u [furlongs],thrust\n0,0,1\n1,1,1\n2,2,1\n")
+    with pytest.raises(RecordError, match=r"column 'u \[furlongs\]'.*unknown unit "
+                                          r"'furlongs'"):
+        read_trial(path)
+
+
+def test_csv_reports_every_bad_cell_of_a_file_at_once(tmp_path):
+    path = tmp_path / "trial.csv"
+    path.write_text("t,u,thrust\n0,0,1\n1,fast,1\n2,2,\n1.5,3,1\n4,4,1\n")
+    with pytest.raises(RecordError) as info:
+        read_trial(path)
+    error = info.value
+    assert [(e.column, e.line) for e in error.problems] == [("u", 3), ("thrust", 4), ("t", 5)]
+    lines = str(error).splitlines()
+    assert lines[0] == f"file {str(path)!r}: 3 problems:"
+    assert "'fast' is not a number" in lines[1] and "empty" in lines[2]
+    assert "time 1.5 s does not increase on 2.0 s at line 4" in lines[3]
+    assert error.file == str(path)
+
+
+def test_read_trials_reports_every_bad_file_at_once(tmp_path):
+    good, bad, worse = (tmp_path / n for n in ("good.csv", "bad.csv", "worse.csv"))
+    good.write_text("t,u,thrust\n0,0,1\n1,1,1\n2,2,1\n")
+    bad.write_text("t,speed,thrust\n0,0,1\n1,1,1\n2,2,1\n")
+    worse.write_text("t,u,thrust\n0,0,1\n1,x,1\n2,2,1\n3,y,1\n")
+    with pytest.raises(RecordError) as info:
+        read_trials([bad, good, worse])
+    error = info.value
+    assert [e.file for e in error.problems] == [str(bad), str(worse), str(worse)]
+    assert str(error).startswith("3 problems in 2 files:\n") and error.file is None
+    assert "missing column 'u'" in str(error) and "'y' is not a number" in str(error)
+    assert len(read_trials([good, good])) == 2
+
+
+def test_times_in_milliseconds_warn():
+    # a naval architect's review: a run's times in ms fitted without a word, the mass a
+    # thousand times the ship's (the CLI caught it against the config's mass)
+    from fuzzyship.errors import UnitsWarning
+    from fuzzyship.fit import COARSE_SAMPLING, LONG_RUN
+
+    runs = boat_runs()
+    for run in runs:  # as recorded (0.2 s apart, at most a minute): no question
+        assert run.time[-1] < LONG_RUN
+    run = runs[0]
+    with pytest.warns(UnitsWarning, match=r"run 'accelerate 800 N': time spans 4e\+04 s "
+                      r"\(11.1 h\) with a sample every 200 s .*milliseconds"):
+        TrialRun(run.time * 1000, run.speed, thrust=run.thrust, name=run.name)
+    hours = np.arange(0.0, 2 * LONG_RUN, 1.0)  # a long log sampled every second: fine
+    TrialRun(hours, np.ones_like(hours), thrust=1.0)
+    coarse = np.arange(0.0, LONG_RUN, 2 * COARSE_SAMPLING)  # coarse but short: fine
+    TrialRun(coarse, np.ones_like(coarse), thrust=1.0)

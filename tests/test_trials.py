@@ -374,3 +374,27 @@ def test_fit_command_notes_where_the_curve_is_extrapolated(capsys, tmp_path):
     # and the YAML records the speeds the curve was fitted at
     assert f"over 1 run(s) at {float(np.min(cut.speed)):.3g} to {top:.3g} m/s" in \
         (tmp_path / "f.yaml").read_text()
+
+
+def test_every_bad_record_is_named_at_once(capsys, tmp_path):
+    # a naval architect's review: with two bad files, fit named only the first
+    a = _record(tmp_path, "a.csv", "t,speed,rpm\n" + GOOD_ROWS)
+    b = _record(tmp_path, "b.csv", "t,u,rpm\n0,0,0\n2,x,4\n4,0.2,8\n6,y,9\n")
+    code, out, err = run(capsys, "fit", a, b, "--config", SHIP, "-o", tmp_path / "f.yaml")
+    assert code == EXIT_INPUT and out == ""
+    lines = err.strip().splitlines()
+    assert lines[0] == "fuzzyship fit: error: 3 problems in 2 files:", err
+    assert "a.csv" in lines[1] and "missing column 'u'" in lines[1]
+    assert [("b.csv" in x, "line" in x) for x in lines[2:]] == [(True, True)] * 2
+    assert not (tmp_path / "f.yaml").exists()
+
+
+def test_a_record_in_milliseconds_is_questioned(capsys, tmp_path):
+    t = 2000.0 * np.arange(30)  # every 2 s, written in ms
+    text = "t,u,rpm\n" + "".join(f"{x:g},{0.05 * k},{min(4 * k, 120)}\n"
+                                  for k, x in enumerate(t))
+    bare = _record(tmp_path, "bare.csv", text)
+    with pytest.warns(fs.UnitsWarning, match=r"bare.csv'?: time spans 5\.8e\+04 s.*t_ms"):
+        read_trial(bare)
+    named = _record(tmp_path, "named.csv", text.replace("t,", "t_ms,", 1))
+    np.testing.assert_allclose(read_trial(named).time, t / 1000)

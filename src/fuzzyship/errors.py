@@ -109,28 +109,43 @@ class ConfigError(FuzzyshipError):
 
     @classmethod
     def several(cls, problems) -> ConfigError:
-        """One error reporting all ``problems`` of a file at once.
+        """One error reporting all ``problems`` at once: a file's, or several files'.
 
         Parameters
         ----------
         problems : iterable of ConfigError
-            The problems found, at least one; the first is returned as itself when
-            there is only one.
+            The problems found, at least one (an error that :meth:`several` built
+            counts as its problems); the first is returned as itself when there is
+            only one.
 
         Returns
         -------
         ConfigError
-            With ``key`` the first problem's and ``problems`` all of them.
+            With ``key`` the first problem's and ``problems`` all of them; its message
+            lists at most :data:`MAX_LISTED`, one per line, each naming its file
+            unless all are in one.
         """
-        problems = tuple(problems)
+        problems = tuple(q for p in problems for q in p.problems)
         if len(problems) == 1:
             return problems[0]
         first = problems[0]
-        lines = "\n".join(f"  - {str(p).removeprefix(f'file {p.file!r}, ')}" for p in problems)
-        error = cls(f"{len(problems)} problems:\n{lines}", file=first.file)
+        files = list(dict.fromkeys(p.file for p in problems))
+        one_file = files[0] if len(files) == 1 else None
+        lines = "\n".join(
+            f"  - {str(p).removeprefix(f'file {p.file!r}, ') if one_file else p}"
+            for p in problems[:MAX_LISTED])
+        if len(problems) > MAX_LISTED:
+            lines += f"\n  ... and {len(problems) - MAX_LISTED} more"
+        count = (f"{len(problems)} problems" if one_file
+                 else f"{len(problems)} problems in {len(files)} files")
+        error = cls(f"{count}:\n{lines}", file=one_file)
         error.key = first.key
         error.problems = problems
         return error
+
+
+#: The problems a :meth:`ConfigError.several` message lists (``problems`` holds all).
+MAX_LISTED = 20
 
 
 class DomainError(FuzzyshipError):

@@ -40,7 +40,16 @@ import numpy as np
 from scipy import integrate, optimize, stats
 
 from .curves import PolynomialResistance, PowerLaw, ResistanceCurve
-from .errors import ParameterError, check_positive, check_real, did_you_mean, join, warn_deprecated
+from .errors import (
+    ParameterError,
+    UnitsWarning,
+    check_positive,
+    check_real,
+    did_you_mean,
+    join,
+    warn_at_caller,
+    warn_deprecated,
+)
 from .propulsion import (
     RPM_DEPRECATED,
     Propeller,
@@ -53,6 +62,8 @@ from .propulsion import (
 __all__ = [
     "LAWS",
     "MIN_EXTRA_SAMPLES",
+    "LONG_RUN",
+    "COARSE_SAMPLING",
     "MAX_RELATIVE_ERROR",
     "MAX_NOISE_RATIO",
     "NOISE_FLOOR",
@@ -76,6 +87,14 @@ MIN_EXTRA_SAMPLES = 10
 
 #: Fewest samples in one run (two intervals).
 MIN_RUN_SAMPLES = 3
+
+#: A run longer than this [s], sampled more coarsely than :data:`COARSE_SAMPLING` [s]
+#: (the median interval), warns that its times may be in milliseconds
+#: (:class:`~fuzzyship.errors.UnitsWarning`): a trial run lasts minutes and its log
+#: samples every second or so, and times a thousand times too long leave a fit whose
+#: mass is a thousand times the ship's, with the same residual.
+LONG_RUN = 3.0 * 3600.0
+COARSE_SAMPLING = 30.0
 
 # Bounds of the power-law exponent while fitting [-]: wide enough for any hull, and
 # they keep a wild trial step from overflowing the integrator.
@@ -190,6 +209,14 @@ class TrialRun:
                 f"{label}time must be strictly increasing, but time[{k}] = {float(t[k])!r} s "
                 f"follows time[{k - 1}] = {float(t[k - 1])!r} s"
             )
+        duration, interval = float(t[-1] - t[0]), float(np.median(steps))
+        if duration > LONG_RUN and interval > COARSE_SAMPLING:
+            warn_at_caller(
+                f"{label}time spans {duration:.4g} s ({duration / 3600:.3g} h) with a "
+                f"sample every {interval:.3g} s (median): a trial run lasts minutes and a "
+                "log samples every second or so; if the times are in milliseconds, divide "
+                "them by 1000 (in a CSV, name the column t_ms), or the fitted mass comes "
+                "out a thousand times the ship's", UnitsWarning)
         u = _samples(f"{label}speed", self.speed, t.size, "time")
         if (self.thrust is None) == (self.shaft_speed is None):
             given = "both" if self.thrust is not None else "neither"

@@ -27,7 +27,7 @@ and factors of the YAML configs (:data:`fuzzyship.config.UNITS`):
 =========  ======================  ==================================================
 quantity   bare name means         suffixes
 =========  ======================  ==================================================
-``t``      s                       ``t_s``
+``t``      s                       ``t_s``, ``t_ms``, ``t_min``, ``t_h``
 ``u``      m/s                     ``u_m/s``, ``u_knots`` (``u_kn``, ``u_knot``,
                                    ``u_kt``, ``u_kts``), ``u_km/h``, ``u_mph``
 ``thrust`` N                       ``thrust_N``, ``thrust_kN``, ``thrust_MN``
@@ -37,7 +37,8 @@ quantity   bare name means         suffixes
 A bare name means the unit in the table's second column, unless ``units=`` (a mapping
 such as ``{"u": "knots"}``) declares another: ``units=`` is for bare names only, and a
 name with a unit keeps its own (``fuzzyship fit`` beside a config in other units refuses
-bare names, ``named=``). Unit
+bare names, ``named=``). A unit in brackets, as spreadsheets label columns, is the same
+unit: ``u [kn]`` and ``u (kn)`` mean ``u_kn``. Unit
 names are case-sensitive (``kn`` is knots, ``kN`` kilonewtons). A column named like a
 quantity with an unknown suffix (``u_fps``) is refused; any other column (``heading``,
 ``wind_speed``) is ignored. A comment line declaring units (``# units: ...``) is
@@ -50,6 +51,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -63,10 +65,11 @@ from .propulsion import rev_per_s_to_rpm, rpm_to_rev_per_s
 __all__ = ["RecordError", "COLUMN_UNITS", "read_trial", "read_trials", "write_trial"]
 
 #: Unit tables of the CSV columns: name -> {unit: factor to SI}. Speed and force are
-#: the YAML configs' tables; times are in seconds and shaft speeds in rev/min, as in
-#: the configs, whatever the other units are.
+#: the YAML configs' tables; times may be in seconds (bare ``t``), milliseconds (loggers
+#: often write them), minutes or hours, and shaft speeds are in rev/min, as in the
+#: configs, whatever the other units are.
 COLUMN_UNITS = {
-    "t": {"s": 1.0},
+    "t": {"s": 1.0, "ms": 1.0e-3, "min": 60.0, "h": 3600.0},
     "u": UNITS["speed"],
     "thrust": UNITS["force"],
     "rpm": {"rpm": 1.0},
@@ -90,6 +93,10 @@ class RecordError(ConfigError):
         The column name as the file spells it.
     line : int or None
         1-based line number in the file.
+    problems : tuple of RecordError
+        Every problem found, each with its own file, column and line: a file's bad
+        cells, or several files' problems (:func:`read_trials`), are reported at once
+        (:meth:`~fuzzyship.errors.ConfigError.several`).
     """
 
     def __init__(self, message: str, *, file=None, column: str | None = None,
@@ -97,6 +104,7 @@ class RecordError(ConfigError):
         self.file = None if file is None else str(file)
         self.column = self.key = column
         self.line = line
+        self.problems = (self,)
         where = ", ".join(p for p in (self.file and f"file {self.file!r}",
                                       column and f"column {column!r}",
                                       line and f"line {line}") if p)
@@ -135,6 +143,9 @@ def _check_units_argument(units) -> dict:
 
 
 #: Other names a log may give the time and the speed.
+#: A column name with its unit in brackets: ``u [kn]``, ``thrust (kN)``.
+_BRACKETED = re.compile(r"(?P<base>\w+?)\s*[\[(]\s*(?P<unit>[^\]()]+?)\s*[\])]$")
+
 _SYNONYMS = {"t": ("time", "seconds", "sec"), "u": ("speed", "stw", "sog", "v", "vel",
                                                      "velocity")}
 
@@ -150,9 +161,6 @@ def _synonym_hint(base: str, names) -> str:
             if sep and unit in COLUMN_UNITS[base]:
                 return f" (is {name!r} the {what}? name it {base}_{unit})"
             units = list(COLUMN_UNITS[base])
-            if len(units) == 1:  # one unit (the time's): say it, not "else <unit>"
-                return (f" (is {name!r} the {what}? name it {base}, in {si}; other units "
-                        "are not read: convert the column first)")
             return (f" (is {name!r} the {what}? name it {base} if it is in {si}, else "
                     f"{base}_<unit>: {join(f'{base}_{u}' for u in units[1:])})")
     return ""
@@ -163,14 +171,18 @@ def _parse_header(cells, path, line, units, named=None):
     ``named`` (quantity -> the unit a reader might assume) must carry its unit."""
     found = {}
     for i, raw in enumerate(cells):
-        name = raw.strip()
+        name = spelled = raw.strip()
         base, unit = name, None
+        bracketed = _BRACKETED.match(name)
+        if bracketed and bracketed["base"] in COLUMN_UNITS:
+            # 'u [kn]' and 'u (kn)', as spreadsheets label columns, mean 'u_kn'
+            name = f"{bracketed['base']}_{bracketed['unit']}"
         if named and name in named and name not in units:
             si = next(iter(COLUMN_UNITS[name]))
             raise RecordError(
                 f"has no unit in its name, and the config's unit is {named[name]}, not "
                 f"{si}: name it {name}_{named[name]} if it is in {named[name]}, or "
-                f"{name}_{si} if in {si}", file=path, column=name, line=line)
+                f"{name}_{si} if in {si}", file=path, column=spelled, line=line)
         if name not in COLUMN_UNITS:
             base, sep, unit = name.partition("_")
             if not sep or base not in COLUMN_UNITS:
@@ -178,19 +190,19 @@ def _parse_header(cells, path, line, units, named=None):
             table = COLUMN_UNITS[base]
             if base == "rpm":
                 raise RecordError("the shaft-speed column 'rpm' is in rev/min and takes no "
-                                  "unit suffix", file=path, column=name, line=line)
+                                  "unit (name it rpm)", file=path, column=spelled, line=line)
             if unit not in table:
                 raise RecordError(
                     f"unknown unit {unit!r} for {_MEANING[base]}{did_you_mean(unit, table)}; "
                     f"allowed suffixes: {join(f'{base}_{u}' for u in table)} (rename the "
                     f"column if it is not the {_MEANING[base]})",
-                    file=path, column=name, line=line)
+                    file=path, column=spelled, line=line)
         if base in found:
             raise RecordError(f"is a second {base!r} column ({_MEANING[base]}; the first is "
-                              f"{found[base][1]!r}); keep one", file=path, column=name,
+                              f"{found[base][1]!r}); keep one", file=path, column=spelled,
                               line=line)
         unit = unit or units.get(base) or next(iter(COLUMN_UNITS[base]))
-        found[base] = (i, name, COLUMN_UNITS[base][unit])
+        found[base] = (i, spelled, COLUMN_UNITS[base][unit])
     names = [c.strip() for c in cells]
     for base in ("t", "u"):
         if base not in found:
@@ -274,33 +286,42 @@ def read_trial(path, units: Mapping[str, str] | None = None, *,
         raise RecordError(f"has {len(rows)} data row(s); a run needs at least "
                           f"{MIN_RUN_SAMPLES}", file=path)
     data = {base: np.empty(len(rows)) for base in columns}
+    problems = []
     for k, (number, cells) in enumerate(rows):
         if len(cells) != len(header_cells):
-            raise RecordError(f"has {len(cells)} cells but the header (line {header_line}) "
-                              f"has {len(header_cells)} columns", file=path, line=number)
+            problems.append(RecordError(
+                f"has {len(cells)} cells but the header (line {header_line}) has "
+                f"{len(header_cells)} columns", file=path, line=number))
+            continue
         for base, (i, name, _) in columns.items():
             cell = cells[i].strip()
+            value = math.nan
             if not cell:
-                raise RecordError("is empty; every sample needs a number", file=path,
-                                  column=name, line=number)
-            try:
-                value = float(cell)
-            except ValueError:
-                raise RecordError(f"{cell!r} is not a number", file=path, column=name,
-                                  line=number) from None
-            if not math.isfinite(value):
-                raise RecordError(f"{cell!r} is not a finite number", file=path, column=name,
-                                  line=number)
+                problems.append(RecordError("is empty; every sample needs a number",
+                                            file=path, column=name, line=number))
+            else:
+                try:
+                    value = float(cell)
+                except ValueError:
+                    problems.append(RecordError(f"{cell!r} is not a number", file=path,
+                                                column=name, line=number))
+                else:
+                    if not math.isfinite(value):
+                        problems.append(RecordError(f"{cell!r} is not a finite number",
+                                                    file=path, column=name, line=number))
             data[base][k] = value
-    t_name = columns["t"][1]
-    steps = np.diff(data["t"])
-    if np.any(steps <= 0):
-        k = int(np.argmax(steps <= 0)) + 1
-        raise RecordError(
-            f"time {float(data['t'][k])!r} s does not increase on {float(data['t'][k - 1])!r} s "
-            f"at line "
-            f"{rows[k - 1][0]}; times must increase strictly", file=path, column=t_name,
-            line=rows[k][0])
+    t_name, t_factor = columns["t"][1:]
+    t_unit = next(u for u, f in COLUMN_UNITS["t"].items() if f == t_factor)
+    times = data["t"]
+    for k in range(1, times.size):  # NaN (a bad cell, reported above) compares False
+        if times[k] <= times[k - 1]:
+            problems.append(RecordError(
+                f"time {float(times[k])!r} {t_unit} does not increase on "
+                f"{float(times[k - 1])!r} {t_unit} at "
+                f"line {rows[k - 1][0]}; times must increase strictly", file=path,
+                column=t_name, line=rows[k][0]))
+    if problems:
+        raise RecordError.several(problems)
     si = {base: data[base] * factor for base, (_, _, factor) in columns.items()}
     try:
         if "rpm" in si:
@@ -335,7 +356,16 @@ def read_trials(paths: Sequence, units: Mapping[str, str] | None = None, *,
                           "for one file")
     if len(paths) == 0:
         raise RecordError("paths is empty; give at least one CSV file")
-    return tuple(read_trial(p, units, named=named) for p in paths)
+    units = _check_units_argument(units)
+    runs, problems = [], []
+    for path in paths:  # every file is read, so all their problems show at once
+        try:
+            runs.append(read_trial(path, units, named=named))
+        except RecordError as exc:
+            problems.append(exc)
+    if problems:
+        raise RecordError.several(problems)
+    return tuple(runs)
 
 
 def write_trial(run: TrialRun, path, units: Mapping[str, str] | None = None,
