@@ -1164,9 +1164,16 @@ def test_law_ittc57(tmp_path):
 
 @pytest.mark.parametrize(("changes", "key", "match"), [
     ({"resistance": {"law": "holtrop", **HOLTROP_1982, "midship_coefficient": 1.2}},
-     "resistance", r"midship_coefficient.*1\.2"),
-    ({"resistance": {"law": "holtrop", **HOLTROP_1982, "beam": -32.0}}, "resistance",
+     "resistance.midship_coefficient", r"midship_coefficient.*1\.2"),
+    ({"resistance": {"law": "holtrop", **HOLTROP_1982, "beam": -32.0}}, "resistance.beam",
      r"beam.*-32\.0"),
+    ({"resistance": {"law": "holtrop", **HOLTROP_1982, "revision": "1999"}},
+     "resistance.revision", r"revision must be '1982' or '1984', got '1999'"),
+    # a relation between several particulars is the section's
+    ({"resistance": {"law": "holtrop", **HOLTROP_1982, "length": 205000.0}}, "resistance",
+     r"prismatic coefficient C_P.*a dimension in mm"),
+    ({"resistance": {"law": "ittc57", "length": -40.0, "wetted_surface": 500.0}},
+     "resistance.length", r"length \[m\] must be > 0, got -40\.0"),
     ({"resistance": {"law": "holtrop", **HOLTROP_1982, "draught": 10.0}}, "resistance.draught",
      "unknown key 'draught'; did you mean 'draught_aft'"),
     ({"resistance": {"law": "holtrop", **HOLTROP_1982, "length": "205 m"}},
@@ -1426,6 +1433,14 @@ def test_a_broken_holtrop_section_brings_no_follow_on_errors(tmp_path):
     with pytest.raises(ConfigError) as info:
         load_model(write_text(tmp_path, text, "h.yaml"))
     assert [p.key for p in info.value.problems] == ["resistance.beam"]
+    # a naval architect's review: every bad particular at its own key, all at once
+    text = re.sub(r"stern_coefficient: 10.0", "stern_coefficient: 100.0", text)
+    text = re.sub(r"bulb_area: 20.0", "bulb_area: -20.0", text)
+    with pytest.raises(ConfigError) as info:
+        load_model(write_text(tmp_path, text, "h.yaml"))
+    assert [p.key for p in info.value.problems] == [
+        "resistance.beam", "resistance.bulb_area", "resistance.stern_coefficient"]
+    assert "got 'wide'" in str(info.value) and "must be >= 0, got -20.0" in str(info.value)
     data = copy.deepcopy(BASE)
     data["units"] = {"speed": "knots"}
     data["resistance"] = {"law": "power", "coefficient": 1.0, "exponent": 1200}

@@ -381,6 +381,13 @@ def test_bad_inputs_reported_together():
     assert "appendage_factor 1+k2 [-] must be >= 1, got 0.5" in text
     assert "revision must be '1982' or '1984', got '1999'" in text
     assert "beam [m] must be a real number, got 'wide'" in text
+    # each is about one argument, so that a config can name its key
+    assert [name for name, _ in err.value.arguments] == [
+        "beam", "length", "bulb_area", "midship_coefficient", "waterplane_coefficient",
+        "appendage_factor", "revision"]
+    with pytest.raises(ParameterError) as err:  # a relation names no one argument
+        HoltropMennen(**{**HM82_SHIP, "length": 205000.0})
+    assert [name for name, _ in err.value.arguments] == [None]
 
 
 @pytest.mark.parametrize("change, pattern", [

@@ -514,11 +514,30 @@ def _resistance(ctx, raw):
     allowed, required = _LAWS[law]
     _check_keys(ctx, key, raw, allowed, required)
     if law in ("holtrop", "ittc57"):
-        # hull particulars are lengths, areas and volumes: SI whatever 'units' says
-        kwargs = {k: (v if k in _HOLTROP_TEXT else _number(ctx, f"{key}.{k}", v))
-                  for k, v in raw.items() if k != "law"}
-        with ctx.at(key):
-            return (HoltropMennen if law == "holtrop" else Ittc57)(**kwargs)
+        # hull particulars are lengths, areas and volumes: SI whatever 'units' says;
+        # each bad one is named at its own key, all at once
+        problems, kwargs = [], {}
+        for k, v in raw.items():
+            if k == "law":
+                continue
+            try:
+                kwargs[k] = v if k in _HOLTROP_TEXT else _number(ctx, f"{key}.{k}", v)
+            except ConfigError as exc:
+                problems.append(exc)
+                kwargs[k] = v  # the hull refuses it too, and that is not said twice
+        try:
+            curve = (HoltropMennen if law == "holtrop" else Ittc57)(**kwargs)
+        except ConfigError:
+            raise
+        except FuzzyshipError as exc:
+            said = {p.key for p in problems}
+            found = [ctx.error(f"{key}.{name}" if name else key, text)
+                     for name, text in getattr(exc, "arguments", ())]
+            problems += [p for p in found if p.key not in said] if found else [
+                ctx.error(key, str(exc))]
+        if problems:
+            raise ConfigError.several(problems)
+        return curve
     s, f = ctx.factor["speed"], ctx.factor["force"]
     if law == "power":
         exponent = _number(ctx, f"{key}.exponent", raw["exponent"], positive=True)

@@ -51,7 +51,17 @@ class FuzzyshipError(ValueError):
 
 
 class ParameterError(FuzzyshipError):
-    """An argument of the public API has a bad value."""
+    """An argument of the public API has a bad value.
+
+    Attributes
+    ----------
+    arguments : tuple of (str or None, str)
+        Each problem found, as the argument it is about (None for a relation between
+        several) and what is wrong, where the raiser lists several at once (hull
+        particulars); empty otherwise. A config names each at its own key from them.
+    """
+
+    arguments: tuple[tuple[str | None, str], ...] = ()
 
 
 class ReferenceFailure(ParameterError):

@@ -31,8 +31,9 @@ References
 from __future__ import annotations
 
 import math
+import re
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 
 import numpy as np
@@ -134,10 +135,28 @@ def _number(problems, name, value, unit, *, required=False):
     return v
 
 
-def _raise(problems, what):
+def _raise(problems, what, arguments=()):
+    """Raise every problem at once; each that starts with one of ``arguments`` (the
+    names of the inputs) is about that argument (``ParameterError.arguments``)."""
     if problems:
         lines = "\n".join(f"  - {p}" for p in problems)
-        raise ParameterError(f"{what}: {len(problems)} invalid input(s):\n{lines}")
+        error = ParameterError(f"{what}: {len(problems)} invalid input(s):\n{lines}")
+        error.arguments = tuple((_argument_of(p, arguments), p) for p in problems)
+        raise error
+
+
+def _argument_of(problem: str, arguments) -> str | None:
+    """The argument a problem is about: ``'beam [m] must be > 0'``, ``'bulb_centre h_B
+    [m] ...'`` and ``'revision must be ...'`` name theirs; ``'length of run L_R ...'``
+    and ``'block coefficient C_B ...'`` relate several."""
+    head, _, rest = problem.partition(" ")
+    if head in arguments and re.match(r"(\S+ )?\[|must ", rest):
+        return head
+    return None
+
+
+def _init_names(obj) -> tuple[str, ...]:
+    return tuple(f.name for f in fields(obj) if f.init)
 
 
 @dataclass(frozen=True)
@@ -318,7 +337,7 @@ class HoltropMennen(ResistanceCurve):
                             f"{self.correlation_surface!r}")
         if (v["bulb_area"] or 0) > 0 and self.bulb_centre is None:
             problems.append("bulb_centre h_B [m] is required when bulb_area > 0")
-        _raise(problems, what)
+        _raise(problems, what, _init_names(self))
         for name in ("bulb_area", "transom_area", "appendage_area", "stern_coefficient"):
             object.__setattr__(self, name, float(v[name]))
         for name in (*_REQUIRED, "water_density", "kinematic_viscosity", "gravity"):
@@ -328,7 +347,7 @@ class HoltropMennen(ResistanceCurve):
             if v[name] is not None:
                 object.__setattr__(self, name, float(v[name]))
         c = self._derive(problems)
-        _raise(problems, what)
+        _raise(problems, what, _init_names(self))
         object.__setattr__(self, "_c", MappingProxyType(c))
         for symbol, value in (("C_P", c["C_P"]), ("L/B", c["L/B"]), ("B/T", c["B/T"])):
             low, high = VALIDITY_RANGES[symbol]
@@ -777,7 +796,7 @@ class Ittc57(ResistanceCurve):
                                 f"{bound:g}, got {x!r}")
                 continue
             object.__setattr__(self, name, x)
-        _raise(problems, "Ittc57")
+        _raise(problems, "Ittc57", _init_names(self))
 
     def friction_coefficient(self, u):
         """C_F [-] at speeds ``u`` [m/s]."""
