@@ -427,7 +427,14 @@ def test_gymnasium_make_sets_the_horizon(container):
     env.reset(seed=0)
     hold = [float(container.thrust_for_speed(5.0))]
     for step in range(1, 1501):
-        _, _, terminated, truncated, _ = env.step(hold)
+        if step == 1001:  # the default exit penalty's count ends at 1000: said, once
+            with pytest.warns(UserWarning, match=r"past step 1000 with the default exit "
+                              r"penalty.* exit_penalty=\(high - low\)\*\*2 \* \(horizon"):
+                _, _, terminated, truncated, _ = env.step(hold)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                _, _, terminated, truncated, _ = env.step(hold)
         assert not terminated and truncated == (step == 1500), step
     assert env.unwrapped.max_episode_steps is None  # gymnasium's TimeLimit holds it
     assert env.spec.max_episode_steps == 1500

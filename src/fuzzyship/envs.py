@@ -432,6 +432,7 @@ class _Setup:
         self.max_episode_steps = max_episode_steps
         self.bounds = self._action_bounds(action_bounds)
         self.warned_units = False  # an action far outside the box, said once
+        self.warned_horizon = False  # an episode past the default penalty's 1000 steps
         if reward is not None and not callable(reward):
             raise ParameterError(
                 f"reward must be None (the squared tracking error) or a callable "
@@ -584,6 +585,18 @@ class _Setup:
             horizon = (_DEFAULT_STEPS if self.max_episode_steps is None
                        else self.max_episode_steps)
             penalty = (hi - lo) ** 2 * (np.maximum(horizon - steps, 0) + 1.0)
+            if (self.max_episode_steps is None and not self.warned_horizon
+                    and np.any(np.asarray(steps) > horizon)):
+                self.warned_horizon = True
+                warnings.warn(
+                    f"an episode has run past step {horizon} with the default exit "
+                    "penalty and no horizon this environment knows (gymnasium.make's "
+                    "TimeLimit keeps its max_episode_steps to itself, or None was "
+                    "given): the penalty counts the steps left against "
+                    f"{horizon}, so from here leaving the speed range costs one step's "
+                    "worst tracking; give exit_penalty=(high - low)**2 * (horizon + 1) "
+                    f"for a longer horizon, {(hi - lo) ** 2:.6g} * (horizon + 1) here "
+                    "(said once per environment)", UserWarning, stacklevel=3)
         else:
             penalty = self.exit_penalty
         return r - np.where(left, penalty, 0.0)
@@ -633,7 +646,8 @@ _SHARED_DOC = """
         ``make``, which ``make`` keeps to itself), and the environment, left at this
         default, adds no cap of its own. The default exit penalty then, and with None,
         counts the steps left against 1000: give ``exit_penalty`` for a longer
-        horizon, or none, where leaving after step 1000 would pay.
+        horizon, or none, where leaving after step 1000 would pay (an episode that
+        runs past step 1000 so warns, once per environment).
     u0 : float or (low, high), optional
         Initial speed [m/s] of every line, or a range drawn per episode, in
         ``speed_range = (lo, hi)``. Under a current interval ``(c_lo, c_hi)`` of the
@@ -738,8 +752,9 @@ class SurgeSpeedEnv(gymnasium.Env):  # noqa: D101 - the docstring is built below
             if registered is not None and registered.max_episode_steps is not None:
                 # made by gymnasium.make of a registration with a horizon: its TimeLimit
                 # holds it (that one, or the caller's max_episode_steps, which make
-                # keeps to itself), so a cap of our own would cut a longer one short
-                self.max_episode_steps = None
+                # keeps to itself), so a cap of our own would cut a longer one short,
+                # and the default exit penalty counts against 1000 without it
+                self.max_episode_steps = s.max_episode_steps = None
         ref = s.draw(s.reference, self.np_random)
         u0 = s.draw(s.u0, self.np_random)
         if options:
