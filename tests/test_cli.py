@@ -1294,9 +1294,13 @@ def test_fit_refuses_bare_columns_beside_a_file_in_other_units(capsys, tmp_path)
         bare[-1].write_text(path.read_text().replace("u_kn", "u"))
     code, _, err = run(capsys, "fit", *bare, "--config", source, "-o", tmp_path / "f.yaml")
     assert code == EXIT_INPUT and not (tmp_path / "f.yaml").exists()
-    assert_one_line_error(err, "bare_push.csv", "column 'u'", "has no unit in its name, and "
-                          "the config's unit is knots, not m/s: name it u_knots if it is in "
-                          "knots, or u_m/s if in m/s")
+    head, *lines = err.strip().splitlines()  # each file's problem, all at once
+    assert head == f"fuzzyship fit: error: {len(bare)} problems in {len(bare)} files:", err
+    assert [p.name in line for p, line in zip(bare, lines, strict=True)] == [True] * len(bare)
+    for line in lines:
+        assert ("column 'u'" in line and "has no unit in its name, and the config's unit is "
+                "knots, not m/s: name it u_knots if it is in knots, or u_m/s if in m/s"
+                in line), line
     # kN written under N by their names: the mass comes out 1000 times off, refused
     for path in runs:
         slipped = tmp_path / f"slip_{path.name}"
