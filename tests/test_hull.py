@@ -518,3 +518,76 @@ def test_simulated_bounds_enclose_the_exact_speed(surge_model):
         assert np.all(exact <= res.upper[k] + 1e-7), np.min(res.upper[k] - exact)
         assert abs(exact[-1] - 12.6) < 0.05
         assert np.max(res.upper[k] - res.lower[k]) <= res.band[-1] + 1e-6
+
+
+# -- certified lines: the closed-form bound on |dR/du| (docs/holtrop.md) ----------------
+
+def _largest_quotient(curve, u_a, u_b, n=200_001):
+    """max |R(u') - R(u)|/(u' - u) over neighbouring speeds: by the mean value theorem
+    no larger than sup |R'| on [u_a, u_b], so any true bound L must exceed it."""
+    u = np.linspace(u_a, u_b, n)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HullParticularsWarning)
+        r = curve(u)
+    return float(np.max(np.abs(np.diff(r)) / np.diff(u)))
+
+
+HULLS = {
+    "HM82 ship, 1984": lambda: HoltropMennen(**HM82_SHIP),
+    "HM82 ship, 1982": lambda: hm82(),
+    "HM82 ship, bare hull": lambda: HoltropMennen(**{
+        **HM82_SHIP, "bulb_area": 0.0, "bulb_centre": None, "transom_area": 0.0,
+        "appendage_area": 0.0, "appendage_factor": None}),
+    "H84 ship (Fn to 0.8)": lambda: HoltropMennen(**H84_SHIP),
+    "H84 ship, 1982": lambda: HoltropMennen(**H84_SHIP, revision="1982"),
+}
+
+
+@pytest.mark.parametrize("hull", list(HULLS))
+def test_the_slope_bound_holds_and_is_not_vacuous(hull):
+    curve = HULLS[hull]()
+    root = math.sqrt(curve.gravity * curve.length)
+    kinks = [k for k in curve.kink_speeds if k < 0.9 * root]
+    intervals = [(0.0, 0.65 * root), (0.0, 1e-3), (0.0, 0.05 * root), (-3.0, 2.0),
+                 (0.3 * root, 0.45 * root), (0.38 * root, 0.6 * root),
+                 (0.5 * root, 0.9 * root)]
+    intervals += [(0.9 * k, 1.1 * k) for k in kinks]  # across every kink
+    for u_a, u_b in intervals:
+        bound = curve.slope_bound(u_a, u_b)
+        quotient = _largest_quotient(curve, u_a, u_b)
+        assert bound >= quotient, (hull, u_a, u_b, bound, quotient)
+        # a bound many times the slope would certify nothing within the search's budget
+        assert bound <= 10.0 * quotient, (hull, u_a, u_b, bound, quotient)
+
+
+def test_ittc57_slope_bound_and_monotonicity():
+    curve = Ittc57(length=100.0, wetted_surface=2000.0, form_factor=1.2,
+                   residuary_coefficient=5e-4, correlation_allowance=2e-4)
+    assert curve.certified and curve.increasing
+    for u_a, u_b in [(0.0, 12.0), (-4.0, 1.0), (0.0, 1e-4), (5.0, 6.0)]:
+        bound = curve.slope_bound(u_a, u_b)
+        quotient = _largest_quotient(curve, u_a, u_b)
+        assert quotient <= bound <= 2.5 * quotient, (u_a, u_b, bound, quotient)
+    assert np.all(np.diff(curve(np.linspace(-12.0, 12.0, 20001))) > 0.0)
+
+
+def test_hull_models_are_certified_and_their_results_rigorous():
+    model = fs.load_model("configs/holtrop_example.yaml")
+    assert model.certified
+    thrust = float(model.curve(12.6))
+    t = np.linspace(0.0, 3000.0, 301)
+    res = model.simulate(thrust, t, np.array([0.0, 13.0]), reference=True)
+    assert res.ok and res.rigorous, res.rigour
+    # the reference is solve_ivp at rtol 1e-10: its own error is the only slack
+    assert np.all(res.lower <= res.reference + 1e-8), np.min(res.reference - res.lower)
+    assert np.all(res.reference <= res.upper + 1e-8), np.min(res.upper - res.reference)
+
+
+def test_a_wrong_hull_bound_would_be_caught_by_the_certificate():
+    """certified_extrema refuses a bound that two samples disprove: the hull's bound is
+    checked on every interval the partitioner tries, not trusted."""
+    from fuzzyship.curves import certified_extrema
+    curve = HoltropMennen(**HM82_SHIP)
+    with pytest.raises(ParameterError, match="is not a bound on"):
+        certified_extrema(curve, 5.0, 13.0, 0.0, 0.5 * _largest_quotient(curve, 5.0, 13.0),
+                          np.linspace(5.0, 13.0, 2049))

@@ -196,6 +196,8 @@ _CERTIFY_FLOOR = 1e-12
 # ... or until this many extra evaluations of R have been spent (then the margin is
 # wider, never wrong)
 _CERTIFY_BUDGET = 60_000
+# cells a loose cell is cut into per round
+_CERTIFY_SPLIT = 8
 
 
 def _envelope(g, h, p, q, upper):
@@ -288,9 +290,12 @@ def certified_extrema(curve, u_a: float, u_b: float, slope: float, bound: float,
             target = _CERTIFY_RTOL * max(band, _CERTIFY_FLOOR * scale)
             loose = (env > best + target) if upper else (env < best - target)
             cells = np.flatnonzero(loose & (h > 4e-16 * np.maximum(1.0, np.abs(u[:-1]))))
-            if cells.size == 0 or spent + cells.size > _CERTIFY_BUDGET:
+            if cells.size == 0 or spent + cells.size * (_CERTIFY_SPLIT - 1) > _CERTIFY_BUDGET:
                 break
-            mid = u[cells] + 0.5 * h[cells]
+            # each loose cell into _CERTIFY_SPLIT: fewer rounds of calls to R, whose
+            # fixed cost per call (a hull's formula) outweighs a few more points
+            parts = np.arange(1, _CERTIFY_SPLIT) / _CERTIFY_SPLIT
+            mid = (u[cells, None] + h[cells, None] * parts).ravel()
             spent += mid.size
             r_mid = np.asarray(curve(mid), dtype=float)
             order = np.argsort(np.concatenate([u, mid]), kind="stable")

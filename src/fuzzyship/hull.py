@@ -119,6 +119,77 @@ def ittc57_friction_coefficient(reynolds):
     return 0.075 / (np.log10(re) - 2.0) ** 2
 
 
+# -- derivative bounds (docs/holtrop.md, "Certified lines") ------------------------------
+
+# relative safety factor on every derivative bound: it covers the rounding of the
+# bound's own evaluation, many orders of magnitude above it
+_BOUND_SAFETY = 1.0 + 1e-6
+# geometric pieces of the Froude-number interval per e-fold, for the wave term's bound
+_WAVE_PIECES_PER_EFOLD = 500
+_WAVE_MAX_PIECES = 4000
+# below this Froude number the wave term's bound is one monotone piece down to Fn = 0
+_WAVE_SMALL_FROUDE = 0.05
+
+
+def _speed_span(u_a: float, u_b: float) -> tuple[float, float]:
+    """The range of ``|u|`` [m/s] on ``[u_a, u_b]``: the curves are odd, so
+    ``|R'(u)| = |R'(|u|)|``."""
+    top = max(abs(u_a), abs(u_b))
+    return (0.0 if u_a <= 0.0 <= u_b else min(abs(u_a), abs(u_b))), top
+
+
+def _friction_slope(scale: float, low: float, high: float, length: float,
+                    viscosity: float) -> float:
+    """Bound on ``d/du [scale u**2 C_F(u L/nu)]`` [N s/m] for ``low <= u <= high``.
+
+    The derivative ``scale (2 u C_F + u**2 C_F')`` lies in ``[0, 2 scale u C_F]``:
+    ``C_F' <= 0``, and ``u |C_F'| = 0.15/(x**3 ln 10) < 2 C_F = 0.15/x**2`` for
+    ``x = log10 Re - 2 >= 3``. ``u C_F`` increases with u (its derivative is
+    ``C_F (1 - 2/(x ln 10)) > 0``), so its largest value is at ``high``.
+    """
+    cf = float(ittc57_friction_coefficient(high * length / viscosity))
+    return 2.0 * abs(scale) * high * cf
+
+
+def _exponential_wave_slope(coefficient, m, d, hump, alpha, beta, lam, f1, f2) -> float:
+    """Bound on ``|dR/dFn|`` for ``R = coefficient exp(E(Fn))`` on ``[f1, f2]``,
+    ``E = m Fn**d + H(Fn) cos(lam Fn**-2)``, ``H = hump exp(-alpha Fn**-beta)``.
+
+    Each factor of ``R |E'|`` is monotone in Fn, so on a piece ``[p, q]`` its sup is
+    bounded by the factors' values at the piece's ends; the interval is cut into
+    geometric pieces. Below :data:`_WAVE_SMALL_FROUDE` (and where ``R |E'|`` with
+    ``H <= |hump|`` is increasing, ``m < 0``) one piece reaches down to Fn = 0, bounded
+    by its value at the piece's top (docs/holtrop.md).
+    """
+    coefficient, hump, lam = abs(coefficient), abs(hump), abs(lam)
+    if f2 <= 0.0 or coefficient == 0.0:
+        return 0.0
+    powers = (1.0 - d, beta + 1.0, 3.0)  # the f**-p of the three terms of |E'|
+    weights = (abs(m * d), hump * alpha * beta, 2.0 * lam * hump)
+    out = 0.0
+    start = f1
+    if f1 < _WAVE_SMALL_FROUDE:
+        if not (m < 0.0 and d < 0.0):
+            return math.inf  # no bound down to Fn = 0: E' is not damped there
+        # exp(m f**d) f**-p increases with f below (|m d|/p)**(1/-d)
+        top = min(f2, _WAVE_SMALL_FROUDE,
+                  min((abs(m * d) / p) ** (1.0 / -d) for p in powers))
+        damp = math.exp(m * top ** d + hump)
+        out = coefficient * damp * sum(w * top ** -p for w, p in zip(weights, powers, strict=True))
+        start = top
+    if f2 > start:
+        n = int(min(_WAVE_MAX_PIECES,
+                    max(1, math.ceil(_WAVE_PIECES_PER_EFOLD * math.log(f2 / start)))))
+        ends = np.geomspace(start, f2, n + 1)
+        p, q = ends[:-1], ends[1:]
+        h_top = hump * np.exp(-alpha * q ** -beta)  # |H| is largest at the piece's top
+        e_top = np.maximum(m * p ** d, m * q ** d) + h_top
+        de = (weights[0] * p ** -powers[0] + alpha * beta * h_top * p ** -powers[1]
+              + 2.0 * lam * h_top * p ** -powers[2])
+        out = max(out, float(np.max(coefficient * np.exp(e_top) * de)))
+    return out
+
+
 def _number(problems, name, value, unit, *, required=False):
     """Append a problem unless ``value`` is a finite real number; return it or None."""
     if value is None:
@@ -675,6 +746,77 @@ class HoltropMennen(ResistanceCurve):
             self._warn_froude(math.inf, with_value=False)
         return out["total"]
 
+    @property
+    def certified(self) -> bool:
+        """True: :meth:`slope_bound` bounds ``|dR/du|`` in closed form, so the line
+        search is certified between its samples (``docs/holtrop.md``, "Certified
+        lines")."""
+        return True
+
+    def slope_bound(self, u_a: float, u_b: float) -> float | None:
+        """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``, in closed form (None if
+        the particulars give none: a wave term not damped at Fn = 0).
+
+        The sum of a bound for each component: the friction-like terms from
+        ``0 <= d/du (u**2 C_F) <= 2 u C_F``, increasing in u; the correlation, transom
+        and bulb terms from their derivatives' largest values; the wave term from the
+        monotone factors of ``R_W |E'|`` on geometric pieces of the Froude-number interval
+        (exact slope on the 1984 interpolation, ``0.4 < Fn < 0.55``).
+        ``docs/holtrop.md``, "Certified lines", derives each.
+
+        Parameters
+        ----------
+        u_a, u_b : float
+            Interval ends [m/s], ``u_a < u_b``; astern speeds are allowed (R is odd).
+        """
+        c = self._c
+        low, high = _speed_span(float(u_a), float(u_b))
+        rho, g = self.water_density, self.gravity
+        length, nu = self.length, self.kinematic_viscosity
+        bound = _friction_slope(0.5 * rho * c["S"] * c["1+k1"], low, high, length, nu)
+        appendages = 0.5 * rho * self.appendage_area * (self.appendage_factor or 1.0)
+        bound += _friction_slope(appendages, low, high, length, nu)
+        area = c["S"] + (self.appendage_area if self.correlation_surface != "hull" else 0.0)
+        bound += rho * high * area * abs(c["C_A"])  # d/du (1/2 rho u^2 S C_A)
+        if self.transom_area > 0 and low < 5.0 * c["transom_speed"]:
+            # 1/2 rho u^2 A_T 0.2 (1 - 0.2 u/u_T): 0.1 rho A_T |2 u - 0.6 u^2/u_T|
+            top = min(high, 5.0 * c["transom_speed"])
+            bound += 0.1 * rho * self.transom_area * max(2.0 * top,
+                                                         0.6 * top ** 2 / c["transom_speed"])
+        if self.bulb_area > 0:
+            # K fn_i^3/(1 + fn_i^2): its slope in fn_i is <= 3 fn_i^2, and
+            # d fn_i/du = g h/(g h + 0.15 u^2)^1.5 <= (g h)^-1/2
+            A = self.bulb_area
+            gh = g * (self.draught_fore - self.bulb_centre - 0.25 * math.sqrt(A))
+            fn_i = high / math.sqrt(gh + 0.15 * high ** 2)
+            bound += (0.11 * math.exp(-3 * c["P_B"] ** -2) * A ** 1.5 * rho * g
+                      * 3.0 * fn_i ** 2 / math.sqrt(gh))
+        root = math.sqrt(g * length)
+        bound += self._wave_slope(low / root, high / root) / root
+        bound *= _BOUND_SAFETY
+        return bound if math.isfinite(bound) else None
+
+    def _wave_slope(self, f1: float, f2: float) -> float:
+        """Bound on ``|dR_W/dFn|`` [N] for ``f1 <= Fn <= f2``."""
+        c = self._c
+        scale = c["c2"] * c["c5"] * self.displacement * self.water_density * self.gravity
+        if self.revision == "1982":
+            return _exponential_wave_slope(c["c1"] * scale, c["m1"], c["d"],
+                                           c["c15"] * c["C_P"] ** 2, 0.1, 2.0, c["lambda_"],
+                                           f1, f2)
+        hump = (0.4 * c["c15"], 0.034, 3.29, c["lambda_"])
+        out = 0.0
+        if f1 < 0.4:
+            out = _exponential_wave_slope(c["c1"] * scale, c["m1"], c["d"], *hump,
+                                          f1, min(f2, 0.4))
+        if f1 < 0.55 and f2 > 0.4:
+            ra, rb = self._wave(np.array([0.4, 0.55]))
+            out = max(out, abs(float(rb - ra)) / 0.15)
+        if f2 > 0.55:
+            out = max(out, _exponential_wave_slope(c["c17"] * scale, c["m3"], c["d"], *hump,
+                                                   max(f1, 0.55), f2))
+        return out
+
     def line_extrema(self, u_a, u_b, slope):
         """Max and min of ``R(u) - slope*u`` on ``[u_a, u_b]``.
 
@@ -797,6 +939,33 @@ class Ittc57(ResistanceCurve):
                 continue
             object.__setattr__(self, name, x)
         _raise(problems, "Ittc57", _init_names(self))
+
+    @property
+    def certified(self) -> bool:
+        """True: :meth:`slope_bound` bounds ``|dR/du|`` in closed form."""
+        return True
+
+    @property
+    def increasing(self) -> bool:
+        """True: ``u**2 C_F(u)`` increases with u, and C_R, C_A >= 0."""
+        return True
+
+    def slope_bound(self, u_a: float, u_b: float) -> float:
+        """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``:
+        ``rho S u ((1+k) C_F + C_R + C_A)`` at the largest ``|u|``
+        (``docs/holtrop.md``, "Certified lines").
+
+        Parameters
+        ----------
+        u_a, u_b : float
+            Interval ends [m/s], ``u_a < u_b``.
+        """
+        low, high = _speed_span(float(u_a), float(u_b))
+        scale = 0.5 * self.water_density * self.wetted_surface
+        bound = _friction_slope(scale * self.form_factor, low, high, self.length,
+                                self.kinematic_viscosity)
+        bound += 2.0 * scale * high * (self.residuary_coefficient + self.correlation_allowance)
+        return bound * _BOUND_SAFETY
 
     def friction_coefficient(self, u):
         """C_F [-] at speeds ``u`` [m/s]."""

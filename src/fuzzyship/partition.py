@@ -110,8 +110,10 @@ def reach(curve, start: float, upper: float, tolerance: float) -> float:
             message += (
                 f"; the curve's derivative bound ({bound:.6g} N s/m on [{start!r}, "
                 f"{upper!r}] m/s) widens every line by up to half that slope times the "
-                "spacing of its samples (docs/ts_model.md §4): give derivative_bound as a callable "
-                "(u_a, u_b) -> L, tight on each interval, or a larger tolerance")
+                "spacing of its samples (docs/ts_model.md §4): "
+                + ("give derivative_bound as a callable (u_a, u_b) -> L, tight on each "
+                   "interval, or a larger tolerance" if hasattr(curve, "derivative_bound")
+                   else "give a larger tolerance"))
         raise ParameterError(message)
     return good
 
