@@ -10,7 +10,6 @@ bottom (``docs/run_notebooks.py``), which is checked too.
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 
 import pytest
@@ -24,10 +23,10 @@ pytestmark = pytest.mark.slow
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 KERNEL = "python3"
-CELL_TIMEOUT = 300  # [s] per cell
-# Each notebook is meant to run in well under 60 s; twice that (kernel start included)
-# catches a notebook that has become slow without failing on a busy CI machine.
-RUN_BUDGET = 120.0  # [s]
+# [s] per cell: a hung kernel fails instead of stalling CI. Speed is not asserted here
+# (a timed test fails on a busy machine, not on a slow notebook); each notebook is
+# meant to run in well under 60 s, and `pytest --durations` shows what each took.
+CELL_TIMEOUT = 300
 
 
 def _kernel_available() -> None:
@@ -53,13 +52,10 @@ def test_notebook_runs(path):
         resources={"metadata": {"path": str(path.parent)}},  # the kernel's working folder
     )
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    start = time.perf_counter()
     client.execute(env=env)  # raises CellExecutionError naming the cell that failed
-    elapsed = time.perf_counter() - start
     errors = [out for cell in nb.cells if cell.cell_type == "code"
               for out in cell.get("outputs", []) if out.get("output_type") == "error"]
     assert not errors, f"{path.name}: {errors[0]['ename']}: {errors[0]['evalue']}"
-    assert elapsed < RUN_BUDGET, f"{path.name} took {elapsed:.1f} s (budget {RUN_BUDGET} s)"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
