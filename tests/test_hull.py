@@ -591,3 +591,23 @@ def test_a_wrong_hull_bound_would_be_caught_by_the_certificate():
     with pytest.raises(ParameterError, match="is not a bound on"):
         certified_extrema(curve, 5.0, 13.0, 0.0, 0.5 * _largest_quotient(curve, 5.0, 13.0),
                           np.linspace(5.0, 13.0, 2049))
+
+
+def test_the_slope_bound_is_finite_at_the_tiniest_speeds():
+    # a hostile review: f**-p overflowed a Python float below u = 1e-71 m/s
+    for curve in (HoltropMennen(**HM82_SHIP), hm82()):
+        for top in (1e-80, 1e-200, 1e-300):
+            bound = curve.slope_bound(0.0, top)
+            assert math.isfinite(bound) and bound >= _largest_quotient(curve, 0.0, top, 1001)
+
+
+def test_a_waterplane_coefficient_of_one_asks_for_the_entrance_angle():
+    # C_WP = 1 makes Holtrop's i_E estimate exactly 90 deg, and c1 divides by 90 - i_E
+    ship = dict(length=127.8, beam=56.29, draught_fore=10.66, draught_aft=10.07,
+                displacement=59133.2, lcb=0.28, midship_coefficient=0.9224,
+                waterplane_coefficient=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HullParticularsWarning)
+        with pytest.raises(ParameterError, match=r"i_E = 90 deg.*give half_entrance_angle"):
+            HoltropMennen(**ship)
+        assert HoltropMennen(**ship, half_entrance_angle=30.0).slope_bound(0.0, 5.0) > 0

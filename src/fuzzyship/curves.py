@@ -256,8 +256,9 @@ def certified_extrema(curve, u_a: float, u_b: float, slope: float, bound: float,
     :func:`_envelope` exceeds ``max(g_i, g_{i+1})`` by at most ``(h/2)(L + |slope|)``,
     and by exactly ``(g_{i+1} - g_i + (L + slope) h)(L - slope)/(2L)`` above ``g_i``.
     Cells whose envelope could beat the best sample by more than ``_CERTIFY_RTOL`` of
-    the force band are bisected (one vectorised evaluation of R per round) until none
-    is left or ``_CERTIFY_BUDGET`` evaluations are spent; the bound is the largest
+    the force band are cut into ``_CERTIFY_SPLIT`` (8; one vectorised evaluation of R
+    per round) until none is left or the next round would pass ``_CERTIFY_BUDGET``
+    evaluations; the bound is the largest
     envelope left, widened by a rounding term of ``16 eps`` times the largest
     ``|R| + |slope u|`` seen. ``docs/ts_model.md`` §4 derives this.
     """

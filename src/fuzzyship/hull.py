@@ -174,8 +174,12 @@ def _exponential_wave_slope(coefficient, m, d, hump, alpha, beta, lam, f1, f2) -
         # exp(m f**d) f**-p increases with f below (|m d|/p)**(1/-d)
         top = min(f2, _WAVE_SMALL_FROUDE,
                   min((abs(m * d) / p) ** (1.0 / -d) for p in powers))
-        damp = math.exp(m * top ** d + hump)
-        out = coefficient * damp * sum(w * top ** -p for w, p in zip(weights, powers, strict=True))
+        if not top > 0.0:
+            return math.inf
+        # in logarithms: at tiny Fn, f**-p overflows long before exp(m f**d) underflows
+        exponent = m * top ** d + hump + math.log(coefficient)
+        out = sum(math.exp(exponent + math.log(w) - p * math.log(top))
+                  for w, p in zip(weights, powers, strict=True) if w > 0.0)
         start = top
     if f2 > start:
         n = int(min(_WAVE_MAX_PIECES,
@@ -535,6 +539,11 @@ class HoltropMennen(ResistanceCurve):
                 -(L / B) ** 0.80856 * (1 - C_WP) ** 0.30484 * run ** 0.6367
                 * (L_R / B) ** 0.34574 * (100 * V / L ** 3) ** 0.16302
             )
+            if not i_E < 90:  # C_WP = 1: c1 has (90 - i_E)**-1.37565
+                problems.append(f"Holtrop's entrance angle estimate i_E = {i_E:.6g} deg is "
+                                f"not below 90 (waterplane_coefficient C_WP = {C_WP!r}); "
+                                "give half_entrance_angle")
+                return c
         else:
             i_E = self.half_entrance_angle
         c["i_E"] = i_E
