@@ -25,6 +25,24 @@ def pytest_configure(config):
     if (workers and not hasattr(config, "workerinput")
             and "NUMBA_NUM_THREADS" not in os.environ):
         os.environ["NUMBA_NUM_THREADS"] = "1"
+    if workers and not hasattr(config, "workerinput"):
+        _warm_numba_cache()
+
+
+def _warm_numba_cache():
+    """Compile the engine into numba's cache once, in two processes side by side, before
+    the workers start (``tests/warm_engine.py``): on a cold cache each worker and each
+    subprocess compiled it for itself (the suite took 271 s instead of 161 s). On a warm
+    cache this costs 2-3 s. A failure here is left to the tests to report."""
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parent / "warm_engine.py"
+    runs = [subprocess.Popen([sys.executable, str(script), part], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+            for part in ("plain", "callable")]
+    for run in runs:
+        run.wait()
 
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
