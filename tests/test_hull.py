@@ -611,3 +611,28 @@ def test_a_waterplane_coefficient_of_one_asks_for_the_entrance_angle():
         with pytest.raises(ParameterError, match=r"i_E = 90 deg.*give half_entrance_angle"):
             HoltropMennen(**ship)
         assert HoltropMennen(**ship, half_entrance_angle=30.0).slope_bound(0.0, 5.0) > 0
+
+
+def test_ittc57_under_a_current_interval_is_proved_and_encloses_its_members():
+    # Ittc57 increases by construction, so the worst case at the current's ends is
+    # proved (docs/uncertainty.md), not seen at samples
+    curve = Ittc57(length=100.0, wetted_surface=2000.0, form_factor=1.2,
+                   residuary_coefficient=5e-4, correlation_allowance=2e-4)
+    mass = 5e6
+    model = fs.SurgeModel(
+        mass=mass, curve=curve, speed_range=(-2.0, 10.0), tolerance=0.1,
+        regimes=[fs.Regime("all", fs.Membership("trapmf", (-2.0, -2.0, 10.0, 10.0)))],
+        uncertainty=fs.Uncertainty(current=(-0.3, 0.3)))
+    thrust = float(curve(6.0))
+    t = np.linspace(0.0, 600.0, 61)
+    u0 = np.array([2.0, 7.0])
+    res = model.simulate(thrust, t, u0)
+    assert res.ok and res.rigorous, res.rigour
+    for current in (lambda s: -0.3, lambda s: 0.3, lambda s: 0.3 * math.sin(s / 20.0)):
+        for k, start in enumerate(u0):
+            exact = solve_ivp(lambda s, y, c=current: [(thrust - float(curve(y[0] - c(s))))
+                                                       / mass],
+                              (0.0, 600.0), [start], method="DOP853", rtol=1e-11,
+                              atol=1e-12, t_eval=t, max_step=2.0).y[0]
+            assert np.all(res.lower[k] <= exact + 1e-9), np.min(exact - res.lower[k])
+            assert np.all(exact <= res.upper[k] + 1e-9), np.min(res.upper[k] - exact)
