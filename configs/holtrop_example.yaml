@@ -7,7 +7,7 @@
 # rho 1025 kg/m^3, nu 1.1883e-6 m^2/s, g 9.80665 m/s^2), so the rules' lines bound the
 # formula, not a table of it (docs/holtrop.md). The hull particulars are SI whatever
 # `units:` says. The mass defaults to rho * displacement = 1025 * 37500 = 38437500 kg.
-name: Holtrop-Mennen (1982) example ship
+name: Holtrop-Mennen (1982) example ship, 1984 revision
 source: Holtrop & Mennen (1982), numerical example; fuzzyship.hull.HoltropMennen
 added_mass: estimate   # Soding (1982): 2.7 rho V^(5/3) / L^2 = 2766720.9 kg (fuzzyship.hull.surge_added_mass)
 resistance:

@@ -636,3 +636,42 @@ def test_ittc57_under_a_current_interval_is_proved_and_encloses_its_members():
                               atol=1e-12, t_eval=t, max_step=2.0).y[0]
             assert np.all(res.lower[k] <= exact + 1e-9), np.min(exact - res.lower[k])
             assert np.all(exact <= res.upper[k] + 1e-9), np.min(res.upper[k] - exact)
+
+
+def _holtrop_yaml(tmp_path, **changes):
+    particulars = {**{k: v for k, v in HM82_SHIP.items()}, **changes}
+    lines = ["name: a hull", "resistance:", "  law: holtrop"]
+    lines += [f"  {k}: {v}" for k, v in particulars.items()]
+    lines += ["speed_range: [0.0, 13.0]", "tolerance: 0.1", "regimes:", "  - name: all",
+              "    membership: {shape: trapmf, params: [0.0, 0.0, 13.0, 13.0]}"]
+    path = tmp_path / "hull.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_a_yaml_revision_may_be_a_number_and_a_unit_hint_says_particulars_are_si(tmp_path):
+    # a new user's review: `revision: 1982` (YAML reads an int) was refused as "must be
+    # '1982' or '1984', got 1982"; "32 m" was told to declare the unit under units:
+    model = fs.load_model(_holtrop_yaml(tmp_path, revision=1982))
+    assert model.curve.revision == "1982" and model.curve == hm82()
+    with pytest.raises(fs.ConfigError, match=r"key 'resistance.beam'.*hull particulars are SI "
+                       r"whatever 'units:' says: write 32"):
+        fs.load_model(_holtrop_yaml(tmp_path, beam='"32 m"', revision='"1982"'))
+
+
+def test_a_nan_speed_is_refused_not_returned_as_a_nan_force():
+    for curve in (HoltropMennen(**HM82_SHIP), Ittc57(length=100.0, wetted_surface=2000.0)):
+        with pytest.raises(ParameterError, match="u must be finite"):
+            curve(np.array([1.0, np.nan]))
+
+
+def test_the_froude_warning_is_shown_once_while_a_model_is_built():
+    # a new user's review: building a model past Fn = 0.45 showed it six times, once per
+    # line of the library that evaluates R
+    hull = HoltropMennen(**HM82_SHIP)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default", HullParticularsWarning)
+        fs.SurgeModel(mass=hull.mass, curve=hull, speed_range=(0.0, 22.0), tolerance=0.2,
+                      regimes=[fs.Regime("all", fs.Membership("trapmf", (0, 0, 22, 22)))])
+        hull(np.array([21.0]))
+    assert len([w for w in caught if "speeds above" in str(w.message)]) == 1

@@ -406,8 +406,10 @@ _NUMBER_LIKE = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 _WITH_UNIT = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/][\w/^]*)$")
 
 
-def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
-    """A finite float from YAML; ``positive`` (> 0) or ``nonneg`` (>= 0) if asked."""
+def _number(ctx, key, value, *, positive=False, nonneg=False, si_only=False) -> float:
+    """A finite float from YAML; ``positive`` (> 0) or ``nonneg`` (>= 0) if asked.
+    ``si_only``: the key ignores ``units:`` (hull particulars), and the hint for a
+    number written with a unit says so."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         hint = ""
         if isinstance(value, str) and _NUMBER_LIKE.match(value.strip()):
@@ -423,6 +425,12 @@ def _number(ctx, key, value, *, positive=False, nonneg=False) -> float:
             number = value.strip()[:-1]
             hint = (f"; it ends in an exponent without digits: write {number}, or for "
                     f"example {number}e3 for {float(number) * 1e3:g}")
+        elif isinstance(value, str) and _WITH_UNIT.match(value.strip()) and si_only:
+            number, unit = _WITH_UNIT.match(value.strip()).groups()
+            hint = (f"; numbers carry no unit in the file, and hull particulars are SI "
+                    f"whatever 'units:' says: write {number} if {unit} is the SI unit of "
+                    "this particular (m, m^2, m^3, kg/m^3, m^2/s, m/s^2; docs/holtrop.md), "
+                    "else the value in it")
         elif isinstance(value, str) and _WITH_UNIT.match(value.strip()):
             number, unit = _WITH_UNIT.match(value.strip()).groups()
             quantity = next((q for q, table in UNITS.items() if unit in table), None)
@@ -521,7 +529,10 @@ def _resistance(ctx, raw):
             if k == "law":
                 continue
             try:
-                kwargs[k] = v if k in _HOLTROP_TEXT else _number(ctx, f"{key}.{k}", v)
+                if k == "revision" and type(v) is int:  # YAML reads `revision: 1984`
+                    v = str(v)  # as a number: the year names the revision either way
+                kwargs[k] = v if k in _HOLTROP_TEXT else _number(ctx, f"{key}.{k}", v,
+                                                                 si_only=True)
             except ConfigError as exc:
                 problems.append(exc)
                 kwargs[k] = v  # the hull refuses it too, and that is not said twice

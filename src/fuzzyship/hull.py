@@ -39,7 +39,7 @@ from types import MappingProxyType
 import numpy as np
 
 from .curves import LineExtrema, ResistanceCurve, TabulatedResistance
-from .errors import ParameterError, check_real
+from .errors import ParameterError, check_finite, check_real
 
 __all__ = [
     "GRAVITY",
@@ -681,7 +681,7 @@ class HoltropMennen(ResistanceCurve):
     def _evaluate(self, u):
         """Every component at speeds ``u`` [m/s], odd in u."""
         c = self._c
-        u = check_real("u", u)
+        u = check_finite("u", u)  # a NaN speed would give a NaN force, silently
         a = np.abs(u)
         sign = np.sign(u)
         g, rho = self.gravity, self.water_density
@@ -720,14 +720,18 @@ class HoltropMennen(ResistanceCurve):
             return
         if with_value:
             _outside("Froude number", "Fn", fn_max, low, high, "HoltropMennen")
-        else:  # constant text: Python's default filter shows it once per hull
-            warnings.warn(  # the hull's particulars in the text: once per hull, not per L
+        else:
+            # once per hull under Python's default filter: the hull keeps its own
+            # registry and one location, so the model's build, which evaluates R from
+            # half a dozen places, warns once, not once per calling line
+            warnings.warn_explicit(
                 f"HoltropMennen: speeds above {self.max_valid_speed:.6g} m/s (Froude number "
                 f"Fn > {high:g} for L = {self.length:g} m; the hull of B = {self.beam:g} m, "
                 f"T = {0.5 * (self.draught_fore + self.draught_aft):g} m, displacement "
                 f"{self.displacement:g} m^3) are outside the method's range of "
                 f"validity [{low:g}, {high:g}]; the regression is extrapolated",
-                HullParticularsWarning, stacklevel=3,
+                HullParticularsWarning, __file__, 0, module=__name__,
+                registry=self.__dict__.setdefault("_warnings_shown", {}),
             )
 
     def components(self, u) -> HoltropMennenComponents:
@@ -988,7 +992,7 @@ class Ittc57(ResistanceCurve):
 
     def __call__(self, u):
         """Resistance R [N] at speeds ``u`` [m/s] (odd in u)."""
-        u = check_real("u", u)
+        u = check_finite("u", u)
         return 0.5 * self.water_density * self.wetted_surface * u * np.abs(u) \
             * self.total_coefficient(u)
 
