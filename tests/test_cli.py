@@ -284,6 +284,30 @@ def test_simulate_prints_summary_and_writes_csv_and_png(capsys, tmp_path):
     assert f"wrote {out_dir / 'simulation.csv'} and {png}" in out
 
 
+def test_simulate_says_whether_each_margin_is_proved(capsys, tmp_path):
+    # a new user's review: gaussmf bounds printed "enclosed yes" like proved ones, and
+    # only the API's result.rigour said that the margin was not proved
+    code, out, err = run(capsys, "simulate", PAPER, "-o", tmp_path / "a", "--steps", "101")
+    assert code == EXIT_OK, err
+    rows = [line for line in out.splitlines() if line.startswith(("acceleration", "slow"))]
+    assert "margin proved" in out and all(" yes " in row for row in rows)
+    assert "margin not proved" not in out
+    cfg = tmp_path / "gauss.yaml"
+    cfg.write_text(
+        "name: g\nresistance: {law: power, coefficient: 20.0, exponent: 2.0}\n"
+        "mass: 1000.0\nspeed_range: [0.0, 10.0]\ntolerance: 0.2\nregimes:\n"
+        "  - {name: slow, membership: {shape: gaussmf, params: [0.0, 3.0]}}\n"
+        "  - {name: fast, membership: {shape: gaussmf, params: [10.0, 3.0]}}\n"
+        "manoeuvres:\n"
+        "  - {name: a, thrust: [500.0], times: [0.0], u0: 0.0, duration: 100.0}\n"
+        "  - {name: b, thrust: [800.0], times: [0.0], u0: 2.0, duration: 100.0}\n")
+    code, out, err = run(capsys, "simulate", cfg, "-o", tmp_path / "b", "--steps", "51")
+    assert code == EXIT_OK, err
+    row = next(line for line in out.splitlines() if line.startswith("a "))
+    assert " no " in row
+    assert ("margin not proved for a, b: memberships other than trimf/trapmf" in out), out
+
+
 def test_simulate_without_an_exact_speed_warns_and_reports_the_bounds(capsys, tmp_path,
                                                                       monkeypatch):
     # a new user's review: a reference that cannot finish hung the command; now it

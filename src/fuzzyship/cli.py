@@ -576,6 +576,7 @@ def cmd_simulate(args) -> int:
             # over the samples where both bounds hold; "bounds hold" says until when
             "-" if width is None or enclosed is None else "yes" if enclosed else "NO",
             "throughout" if until is None else f"until t = {until:.4g} s",
+            "yes" if np.all(res.rigorous) else "no",
             ", ".join(f"{k} {v:.4g}" for k, v in times.items()),
         ))
     lo, hi = model.speed_range
@@ -588,7 +589,16 @@ def cmd_simulate(args) -> int:
              if model.uncertainty is not None and not model.uncertainty.empty else "")
           + "(fuzzyship check lists more)")
     print(_table(rows, ["manoeuvre", f"worst band [{sn}]", f"worst |nominal - exact| [{sn}]",
-                        "enclosed", "bounds hold", "time in regime [s]"]))
+                        "enclosed", "bounds hold", "margin proved", "time in regime [s]"]))
+    # why a margin is not proved: the same reason for every manoeuvre, said once
+    reasons: dict[str, list[str]] = {}
+    for m, res, _, _ in results:
+        if not np.all(res.rigorous):
+            reasons.setdefault(res.rigour, []).append(m.name)
+    for reason, names in reasons.items():
+        print(f"margin not proved for {', '.join(names)}: {reason}; the bounds are widened "
+              "by 10 times the integrator's error estimate instead, checked in the tests but "
+              "not proved (README, 'How the guarantee works')")
     if broken:
         empty = any(row[1] == "-" for row in rows)
         print("a bound left the speed range: the worst band and error are taken only over "

@@ -189,6 +189,14 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
     trial). A speed outside ``model.speed_range`` is not bounded: check the response
     with :func:`range_exits` before trusting the bounds.
 
+    The bounds' *exact* solutions enclose the true speed; a solver's error is not
+    covered. python-control's ``input_output_response`` integrates with scipy's default
+    ``rtol=1e-3``, and at that tolerance a review found the true speed 2.1e-3 m/s above
+    ``u_upper`` (the container ship at 400 kN over 1500 s). Give
+    ``solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-10)`` (no violation in the same run), or
+    use :meth:`SurgeModel.simulate <fuzzyship.model.SurgeModel.simulate>`, whose bounds
+    carry a margin for its own integration error (``result.numerical_margin``).
+
     The bounds enclose the true speed for an *exogenous* thrust input. With feedback,
     each bound must see the thrust evaluated at its own speed (comparison principle):
     ``input='shaft_speed'`` does this for the propeller, and
