@@ -675,3 +675,29 @@ def test_the_froude_warning_is_shown_once_while_a_model_is_built():
                       regimes=[fs.Regime("all", fs.Membership("trapmf", (0, 0, 22, 22)))])
         hull(np.array([21.0]))
     assert len([w for w in caught if "speeds above" in str(w.message)]) == 1
+
+
+def test_a_mass_far_from_the_hulls_displacement_is_asked_about(tmp_path):
+    # a new user's review: with law: holtrop a mass in tonnes written as kg (1000 times
+    # below rho V) got only hints about the mass and resistance in general, and an ITTC
+    # coefficient off by 1000 was blamed on the mass
+    from fuzzyship.config import unit_questions
+
+    hull = HoltropMennen(**HM82_SHIP)
+    regimes = [fs.Regime("all", fs.Membership("trapmf", (0.0, 0.0, 13.0, 13.0)))]
+
+    def questions(curve, mass):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = fs.SurgeModel(mass=mass, curve=curve, speed_range=(0.0, 13.0),
+                                  tolerance=0.2, regimes=regimes)
+        return " | ".join(unit_questions(model))
+
+    assert questions(hull, hull.mass) == ""
+    assert questions(hull, 1.1 * hull.mass) == ""
+    text = questions(hull, hull.mass / 1000)
+    assert "0.001 times the hull's displacement mass rho V" in text
+    assert "a mass in tonnes given as kg" in text
+    assert "2 times the hull's displacement mass" in questions(hull, 2 * hull.mass)
+    slow = Ittc57(length=100.0, wetted_surface=2000.0, residuary_coefficient=0.8)
+    assert "a hull particular in the wrong unit" in questions(slow, 5e6)

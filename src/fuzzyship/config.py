@@ -120,6 +120,7 @@ __all__ = [
     "VESSEL_COASTING_LENGTH",
     "DRAG_TO_WEIGHT",
     "HULL_MASS",
+    "DISPLACEMENT_MASS_SPAN",
     "write_tuned",
     "write_fitted",
     "LoadedConfig",
@@ -1097,6 +1098,11 @@ DRAG_TO_WEIGHT = 1.0
 #: unit-mass example (1 kg, 1.6 weights) is a mathematical one, not a hull.
 HULL_MASS = 5.0
 
+#: The span [-] of mass over a Holtrop-Mennen hull's displacement mass ``rho V`` inside
+#: which :func:`unit_questions` asks nothing: by Archimedes the two are equal, and a
+#: mass given apart from the displacement may differ by a loading condition.
+DISPLACEMENT_MASS_SPAN = (0.8, 1.25)
+
 
 def shown_in(units, quantity: str, si_value: float, fmt: str = ".6g") -> str:
     """A value in a file's unit with the SI value beside it: ``'8.262 knots (= 4.25
@@ -1144,7 +1150,11 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
     * a vessel of at least :data:`VESSEL_MASS` with ``L`` below
       :data:`VESSEL_COASTING_LENGTH`;
     * a hull of at least :data:`HULL_MASS` with ``|R(u)|`` above :data:`DRAG_TO_WEIGHT`
-      times its rigid-body weight.
+      times its rigid-body weight;
+    * for a :class:`~fuzzyship.hull.HoltropMennen` curve, a mass outside
+      :data:`DISPLACEMENT_MASS_SPAN` times its displacement mass ``rho V`` (a floating
+      hull's mass is what it displaces); with a hull curve the questions also name the
+      hull's particulars, and when the mass matches ``rho V`` they point at them alone.
 
     They use the resistance curve itself, not the blend, and catch a factor 1000 on
     every ship we tried (tankers at berthing speeds, tugs, planing boats, the shipped
@@ -1187,6 +1197,27 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
     heavy = _slip_hint(units, heavy=True)
     light = _slip_hint(units, heavy=False)
     questions = []
+    if isinstance(model.curve, (HoltropMennen, Ittc57)):
+        # the resistance comes from particulars, always SI: a slip there looks the same
+        particulars = "a hull particular in the wrong unit (they are SI: docs/holtrop.md)"
+        displaced = float(model.curve.mass) if isinstance(model.curve, HoltropMennen) else None
+        low, high = DISPLACEMENT_MASS_SPAN
+        if displaced is not None and not low <= mass / displaced <= high:
+            slip = ("a mass in tonnes given as kg" if mass < displaced and
+                    units.get("mass", "kg") == "kg" else "the mass in the wrong unit")
+            questions.append(
+                f"mass: {shown_in(units, 'mass', mass, '.4g')} is {mass / displaced:.3g} "
+                f"times the hull's displacement mass rho V = "
+                f"{shown_in(units, 'mass', displaced, '.4g')} (resistance.displacement "
+                f"times its water_density), and a floating hull's mass is what it "
+                f"displaces: is it {slip}, or is the displacement off?")
+            heavy, light = (f"{hint[:-1]}, or {particulars}?" if hint.endswith("?") else
+                            f"{hint}, or look for {particulars}" for hint in (heavy, light))
+        elif displaced is not None:  # the mass is the hull's: the particulars are the slip
+            heavy = light = f"is it {particulars}?"
+        else:
+            heavy, light = (f"{hint[:-1]}, or {particulars}?" if hint.endswith("?") else
+                            f"{hint}, or look for {particulars}" for hint in (heavy, light))
     shortest, longest = COASTING_LENGTH_SPAN
     if length > longest or length < shortest:
         questions.append(
