@@ -25,24 +25,42 @@ def pytest_configure(config):
     if (workers and not hasattr(config, "workerinput")
             and "NUMBA_NUM_THREADS" not in os.environ):
         os.environ["NUMBA_NUM_THREADS"] = "1"
-    if workers and not hasattr(config, "workerinput"):
+    if (workers and not hasattr(config, "workerinput") and not config.option.collectonly
+            and not config.option.help):
         _warm_numba_cache()
+
+
+# [s] for the warm-up: a cold cache takes about a minute on the 2-core machine
+WARM_UP_TIMEOUT = 600
 
 
 def _warm_numba_cache():
     """Compile the engine into numba's cache once, in two processes side by side, before
     the workers start (``tests/warm_engine.py``): on a cold cache each worker and each
-    subprocess compiled it for itself (the suite took 271 s instead of 161 s). On a warm
-    cache this costs 2-3 s. A failure here is left to the tests to report."""
+    subprocess compiled it for itself. A whole suite on a cold cache took 4m36 before,
+    4m14 with it, on the 2-core machine (2026-12-24); on a warm cache it costs 2-3 s. A
+    failure is reported and left to the tests; a hung part is stopped."""
     import subprocess
     import sys
 
     script = Path(__file__).resolve().parent / "warm_engine.py"
-    runs = [subprocess.Popen([sys.executable, str(script), part], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)
-            for part in ("plain", "callable")]
-    for run in runs:
-        run.wait()
+    runs = {part: subprocess.Popen([sys.executable, str(script), part],
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                   text=True)
+            for part in ("plain", "callable")}
+    for part, run in runs.items():
+        try:
+            _, err = run.communicate(timeout=WARM_UP_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            run.kill()
+            run.communicate()
+            print(f"tests/warm_engine.py {part}: stopped after {WARM_UP_TIMEOUT} s; the "
+                  "tests compile what they need themselves", file=sys.stderr)
+            continue
+        if run.returncode != 0:
+            tail = err.strip().splitlines()[-1] if err.strip() else ""
+            print(f"tests/warm_engine.py {part} failed (exit {run.returncode}): {tail}; the "
+                  "tests compile what they need themselves", file=sys.stderr)
 
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"

@@ -284,14 +284,23 @@ def test_simulate_prints_summary_and_writes_csv_and_png(capsys, tmp_path):
     assert f"wrote {out_dir / 'simulation.csv'} and {png}" in out
 
 
-def test_simulate_says_whether_each_margin_is_proved(capsys, tmp_path):
+def test_simulate_says_whether_each_result_is_proved(capsys, tmp_path):
     # a new user's review: gaussmf bounds printed "enclosed yes" like proved ones, and
     # only the API's result.rigour said that the margin was not proved
+    def proved_column(out):
+        lines = out.splitlines()
+        at = next(i for i, line in enumerate(lines) if line.startswith("manoeuvre"))
+        start = lines[at].index("proved")
+        rows = lines[at + 2:]
+        rows = rows[:next((i for i, r in enumerate(rows) if not r.strip()
+                           or r.startswith(("not proved", "wrote", "a bound"))), len(rows))]
+        return {row.split("  ")[0]: row[start:start + 6].strip() for row in rows}
+
     code, out, err = run(capsys, "simulate", PAPER, "-o", tmp_path / "a", "--steps", "101")
     assert code == EXIT_OK, err
-    rows = [line for line in out.splitlines() if line.startswith(("acceleration", "slow"))]
-    assert "margin proved" in out and all(" yes " in row for row in rows)
-    assert "margin not proved" not in out
+    assert proved_column(out) == {"acceleration": "yes", "regime steps": "yes",
+                                  "slow down": "yes"}
+    assert "not proved" not in out
     cfg = tmp_path / "gauss.yaml"
     cfg.write_text(
         "name: g\nresistance: {law: power, coefficient: 20.0, exponent: 2.0}\n"
@@ -303,9 +312,8 @@ def test_simulate_says_whether_each_margin_is_proved(capsys, tmp_path):
         "  - {name: b, thrust: [800.0], times: [0.0], u0: 2.0, duration: 100.0}\n")
     code, out, err = run(capsys, "simulate", cfg, "-o", tmp_path / "b", "--steps", "51")
     assert code == EXIT_OK, err
-    row = next(line for line in out.splitlines() if line.startswith("a "))
-    assert " no " in row
-    assert ("margin not proved for a, b: memberships other than trimf/trapmf" in out), out
+    assert proved_column(out) == {"a": "no", "b": "no"}
+    assert "not proved for a, b: memberships other than trimf/trapmf" in out, out
 
 
 def test_simulate_without_an_exact_speed_warns_and_reports_the_bounds(capsys, tmp_path,

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from fuzzyship import blend
 from fuzzyship import control as fc
@@ -135,6 +136,22 @@ def test_bounds_nlsys_matches_simulate(ship):
     np.testing.assert_allclose(upper, ref.upper - margin, rtol=0, atol=SPEED_ATOL,
                                err_msg="u_upper [m/s]")
     assert np.all(lower <= nominal) and np.all(nominal <= upper)
+
+
+@needs_control
+def test_bounds_nlsys_at_the_documented_tolerance_enclose_the_exact_speed(ship):
+    # to_nlsys's docstring: at python-control's default rtol 1e-3 the exact speed left
+    # the bounds by 2.7e-4 m/s from 2 m/s at 400 kN; the tolerance it gives holds
+    t = np.linspace(0.0, 1500.0, 301)
+    exact = solve_ivp(lambda s, y: [(4e5 - float(ship.curve(y[0]))) / ship.total_mass],
+                      (0.0, 1500.0), [2.0], t_eval=t, rtol=1e-11, atol=1e-12,
+                      method="DOP853").y[0]
+    resp = ct.input_output_response(fc.to_nlsys(ship, which="bounds"), t,
+                                    np.full_like(t, 4e5), initial_state=[2.0] * 3,
+                                    solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-10))
+    _, lower, upper = resp.outputs
+    assert np.all(lower <= exact) and np.all(exact <= upper), (
+        float(np.max(lower - exact)), float(np.max(exact - upper)))
 
 
 @needs_control

@@ -342,6 +342,21 @@ def test_the_parallel_kernels_on_two_threads():
     assert run.returncode == 0 and "3 passed" in run.stdout, run.stdout[-2000:] + run.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("part", ["plain", "callable"])
+def test_the_cache_warm_up_runs(part):
+    """tests/conftest.py runs tests/warm_engine.py before the workers start and only
+    reports a failure: this keeps the script in step with the API (2-3 s on a warm
+    cache)."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    run = subprocess.run([sys.executable, str(root / "tests" / "warm_engine.py"), part],
+                         cwd=root, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+
+
 def test_no_recompilation_for_new_inputs(ship, small):
     """Read-only, integer and differently shaped inputs reuse one compiled kernel."""
     t = np.linspace(0.0, 100.0, 11)

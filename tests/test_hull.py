@@ -583,22 +583,33 @@ def test_hull_models_are_certified_and_their_results_rigorous():
     assert np.all(res.reference <= res.upper + 1e-8), np.min(res.upper - res.reference)
 
 
-def test_a_wrong_hull_bound_would_be_caught_by_the_certificate():
-    """certified_extrema refuses a bound that two samples disprove: the hull's bound is
-    checked on every interval the partitioner tries, not trusted."""
-    from fuzzyship.curves import certified_extrema
-    curve = HoltropMennen(**HM82_SHIP)
+def test_a_wrong_hull_bound_would_be_caught_while_the_model_is_built(monkeypatch):
+    """The line search refuses a bound that two of its samples disprove, so a hull's
+    bound too small by half is caught when a model is built on it (a bound wrong by
+    less than the samples can show would not be)."""
+    halved = HoltropMennen.slope_bound
+    monkeypatch.setattr(HoltropMennen, "slope_bound",
+                        lambda self, u_a, u_b: 0.5 * halved(self, u_a, u_b))
+    hull = HoltropMennen(**HM82_SHIP)
     with pytest.raises(ParameterError, match="is not a bound on"):
-        certified_extrema(curve, 5.0, 13.0, 0.0, 0.5 * _largest_quotient(curve, 5.0, 13.0),
-                          np.linspace(5.0, 13.0, 2049))
+        fs.SurgeModel(mass=hull.mass, curve=hull, speed_range=(0.0, 13.0), tolerance=0.1,
+                      regimes=REGIMES)
 
 
 def test_the_slope_bound_is_finite_at_the_tiniest_speeds():
     # a hostile review: f**-p overflowed a Python float below u = 1e-71 m/s
     for curve in (HoltropMennen(**HM82_SHIP), hm82()):
-        for top in (1e-80, 1e-200, 1e-300):
+        c, rho = curve.coefficients, curve.water_density
+        cf = float(ittc57_friction_coefficient(0.0))  # held at Re = 1e5
+        # near rest the wave and bulb terms vanish; the friction-like terms give
+        # L/u -> rho (S (1+k1) + S_APP (1+k2)) C_F + rho S |C_A|, the transom 0.2 rho A_T
+        limit = rho * ((c["S"] * c["1+k1"] + curve.appendage_area * curve.appendage_factor)
+                       * cf + c["correlation_area"] * abs(c["C_A"])
+                       + 0.2 * curve.transom_area)
+        for top in (1e-5, 1e-80, 1e-200, 1e-300):  # below Re = 1e5
             bound = curve.slope_bound(0.0, top)
-            assert math.isfinite(bound) and bound >= _largest_quotient(curve, 0.0, top, 1001)
+            assert bound / top == pytest.approx(limit, rel=1e-3), (top, bound / top, limit)
+        assert curve.slope_bound(0.0, 1e-3) >= _largest_quotient(curve, 0.0, 1e-3, 1001)
 
 
 def test_a_waterplane_coefficient_of_one_asks_for_the_entrance_angle():
@@ -649,14 +660,21 @@ def _holtrop_yaml(tmp_path, **changes):
     return path
 
 
-def test_a_yaml_revision_may_be_a_number_and_a_unit_hint_says_particulars_are_si(tmp_path):
+def test_a_yaml_revision_may_be_a_number_and_a_unit_hint_names_the_particular_s_unit(tmp_path):
     # a new user's review: `revision: 1982` (YAML reads an int) was refused as "must be
     # '1982' or '1984', got 1982"; "32 m" was told to declare the unit under units:
     model = fs.load_model(_holtrop_yaml(tmp_path, revision=1982))
     assert model.curve.revision == "1982" and model.curve == hm82()
-    with pytest.raises(fs.ConfigError, match=r"key 'resistance.beam'.*hull particulars are SI "
-                       r"whatever 'units:' says: write 32"):
+    with pytest.raises(fs.ConfigError, match=r"key 'resistance.beam'.*this hull particular "
+                       r"is in m whatever 'units:' says: write 32"):
         fs.load_model(_holtrop_yaml(tmp_path, beam='"32 m"', revision='"1982"'))
+    with pytest.raises(fs.ConfigError, match=r"key 'resistance.half_entrance_angle'.*is in "
+                       r"deg whatever 'units:' says: write 25"):
+        fs.load_model(_holtrop_yaml(tmp_path, half_entrance_angle='"25 deg"'))
+    with pytest.raises(fs.ConfigError, match=r"key 'resistance.length'.*is in m whatever "
+                       r"'units:' says: write its value in m"):
+        fs.load_model(_holtrop_yaml(tmp_path, length='"672 ft"'))
+    assert fs.load_model(_holtrop_yaml(tmp_path, revision=1984.0)).curve.revision == "1984"
 
 
 def test_a_nan_speed_is_refused_not_returned_as_a_nan_force():
@@ -673,8 +691,15 @@ def test_the_froude_warning_is_shown_once_while_a_model_is_built():
         warnings.simplefilter("default", HullParticularsWarning)
         fs.SurgeModel(mass=hull.mass, curve=hull, speed_range=(0.0, 22.0), tolerance=0.2,
                       regimes=[fs.Regime("all", fs.Membership("trapmf", (0, 0, 22, 22)))])
-        hull(np.array([21.0]))
-    assert len([w for w in caught if "speeds above" in str(w.message)]) == 1
+    shown = [w for w in caught if "speeds above" in str(w.message)]
+    assert len(shown) == 1
+    # it names the user's line, not the library's, so filters by module still work
+    assert shown[0].filename == __file__
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default", HullParticularsWarning)
+        warnings.filterwarnings("ignore", category=HullParticularsWarning, module=__name__)
+        HoltropMennen(**HM82_SHIP)(np.array([21.0]))
+    assert not [w for w in caught if "speeds above" in str(w.message)]
 
 
 def test_a_mass_far_from_the_hulls_displacement_is_asked_about(tmp_path):
@@ -694,7 +719,13 @@ def test_a_mass_far_from_the_hulls_displacement_is_asked_about(tmp_path):
         return " | ".join(unit_questions(model))
 
     assert questions(hull, hull.mass) == ""
-    assert questions(hull, 1.1 * hull.mass) == ""
+    assert questions(hull, 0.81 * hull.mass) == questions(hull, 1.24 * hull.mass) == ""
+    assert "displacement mass" in questions(hull, 0.79 * hull.mass)
+    assert "displacement mass" in questions(hull, 1.26 * hull.mass)
+    # the mass is the hull's, the resistance absurd: only the particulars are asked about
+    heavy = HoltropMennen(**{**HM82_SHIP, "wetted_surface": 7.4e6})  # S in dm^2
+    text = questions(heavy, heavy.mass)
+    assert "is it a hull particular in the wrong unit" in text and "tonnes" not in text
     text = questions(hull, hull.mass / 1000)
     assert "0.001 times the hull's displacement mass rho V" in text
     assert "a mass in tonnes given as kg" in text

@@ -589,16 +589,15 @@ def cmd_simulate(args) -> int:
              if model.uncertainty is not None and not model.uncertainty.empty else "")
           + "(fuzzyship check lists more)")
     print(_table(rows, ["manoeuvre", f"worst band [{sn}]", f"worst |nominal - exact| [{sn}]",
-                        "enclosed", "bounds hold", "margin proved", "time in regime [s]"]))
-    # why a margin is not proved: the same reason for every manoeuvre, said once
+                        "enclosed", "bounds hold", "proved", "time in regime [s]"]))
+    # why a result is not proved (result.rigour): each reason once, with its manoeuvres
     reasons: dict[str, list[str]] = {}
     for m, res, _, _ in results:
         if not np.all(res.rigorous):
             reasons.setdefault(res.rigour, []).append(m.name)
     for reason, names in reasons.items():
-        print(f"margin not proved for {', '.join(names)}: {reason}; the bounds are widened "
-              "by 10 times the integrator's error estimate instead, checked in the tests but "
-              "not proved (README, 'How the guarantee works')")
+        print(f"not proved for {', '.join(names)}: {reason} (README, 'How the guarantee "
+              "works, and where it stops')")
     if broken:
         empty = any(row[1] == "-" for row in rows)
         print("a bound left the speed range: the worst band and error are taken only over "

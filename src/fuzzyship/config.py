@@ -96,7 +96,7 @@ from .errors import (
     join,
     warn_at_caller,
 )
-from .hull import GRAVITY, HoltropMennen, Ittc57, surge_added_mass
+from .hull import GRAVITY, PARTICULAR_UNITS, HoltropMennen, Ittc57, surge_added_mass
 from .manoeuvres import Manoeuvre
 from .membership import PARAM_ROLES, SHAPES, Membership
 from .model import Regime, SurgeModel, check_coverage
@@ -407,10 +407,10 @@ _NUMBER_LIKE = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 _WITH_UNIT = re.compile(r"^([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/][\w/^]*)$")
 
 
-def _number(ctx, key, value, *, positive=False, nonneg=False, si_only=False) -> float:
+def _number(ctx, key, value, *, positive=False, nonneg=False, fixed_unit=None) -> float:
     """A finite float from YAML; ``positive`` (> 0) or ``nonneg`` (>= 0) if asked.
-    ``si_only``: the key ignores ``units:`` (hull particulars), and the hint for a
-    number written with a unit says so."""
+    ``fixed_unit``: the key's unit whatever ``units:`` says (a hull particular's), for
+    the hint to a number written with a unit."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         hint = ""
         if isinstance(value, str) and _NUMBER_LIKE.match(value.strip()):
@@ -426,12 +426,12 @@ def _number(ctx, key, value, *, positive=False, nonneg=False, si_only=False) -> 
             number = value.strip()[:-1]
             hint = (f"; it ends in an exponent without digits: write {number}, or for "
                     f"example {number}e3 for {float(number) * 1e3:g}")
-        elif isinstance(value, str) and _WITH_UNIT.match(value.strip()) and si_only:
+        elif isinstance(value, str) and _WITH_UNIT.match(value.strip()) and fixed_unit:
             number, unit = _WITH_UNIT.match(value.strip()).groups()
-            hint = (f"; numbers carry no unit in the file, and hull particulars are SI "
-                    f"whatever 'units:' says: write {number} if {unit} is the SI unit of "
-                    "this particular (m, m^2, m^3, kg/m^3, m^2/s, m/s^2; docs/holtrop.md), "
-                    "else the value in it")
+            hint = (f"; numbers carry no unit in the file, and this hull particular is in "
+                    f"{fixed_unit} whatever 'units:' says: "
+                    + (f"write {number}" if unit == fixed_unit else
+                       f"write its value in {fixed_unit}"))
         elif isinstance(value, str) and _WITH_UNIT.match(value.strip()):
             number, unit = _WITH_UNIT.match(value.strip()).groups()
             quantity = next((q for q, table in UNITS.items() if unit in table), None)
@@ -523,17 +523,18 @@ def _resistance(ctx, raw):
     allowed, required = _LAWS[law]
     _check_keys(ctx, key, raw, allowed, required)
     if law in ("holtrop", "ittc57"):
-        # hull particulars are lengths, areas and volumes: SI whatever 'units' says;
-        # each bad one is named at its own key, all at once
+        # hull particulars are in their own units (hull.PARTICULAR_UNITS), whatever
+        # 'units' says; each bad one is named at its own key, all at once
         problems, kwargs = [], {}
         for k, v in raw.items():
             if k == "law":
                 continue
             try:
-                if k == "revision" and type(v) is int:  # YAML reads `revision: 1984`
-                    v = str(v)  # as a number: the year names the revision either way
-                kwargs[k] = v if k in _HOLTROP_TEXT else _number(ctx, f"{key}.{k}", v,
-                                                                 si_only=True)
+                if k == "revision" and isinstance(v, (int, float)) and not isinstance(
+                        v, bool) and float(v).is_integer():  # YAML reads `revision: 1984`
+                    v = str(int(v))  # as a number: the year names the revision either way
+                kwargs[k] = v if k in _HOLTROP_TEXT else _number(
+                    ctx, f"{key}.{k}", v, fixed_unit=PARTICULAR_UNITS.get(k))
             except ConfigError as exc:
                 problems.append(exc)
                 kwargs[k] = v  # the hull refuses it too, and that is not said twice
@@ -1140,7 +1141,7 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
 
     No check can see a number's unit, so a mass in tonnes written as kg, or a force in N
     under ``units: {force: kN}``, builds a model without a word. Such a slip moves the
-    ratio of mass to resistance by a factor of 1000, and three physical checks look for
+    ratio of mass to resistance by a factor of 1000, and physical checks look for
     that, at the speed of the range farthest from rest, ``u`` (the top speed, or the
     astern end of a range below zero):
 
@@ -1194,23 +1195,36 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
     mass, total = float(model.mass), float(model.total_mass)
     length = total * u * u / drag
     at = f"at u = {shown_in(units, 'speed', u, '.4g')}"
-    heavy = _slip_hint(units, heavy=True)
-    light = _slip_hint(units, heavy=False)
+    hull = isinstance(model.curve, (HoltropMennen, Ittc57))
+    heavy = _slip_hint(units, heavy=True, resistance_in_file=not hull)
+    light = _slip_hint(units, heavy=False, resistance_in_file=not hull)
     questions = []
-    if isinstance(model.curve, (HoltropMennen, Ittc57)):
-        # the resistance comes from particulars, always SI: a slip there looks the same
-        particulars = "a hull particular in the wrong unit (they are SI: docs/holtrop.md)"
+    if hull:
+        # the resistance comes from particulars in fixed units: a slip there looks the same
+        particulars = ("a hull particular in the wrong unit (each has a fixed unit: "
+                       "fuzzyship.hull.PARTICULAR_UNITS)")
         displaced = float(model.curve.mass) if isinstance(model.curve, HoltropMennen) else None
         low, high = DISPLACEMENT_MASS_SPAN
-        if displaced is not None and not low <= mass / displaced <= high:
-            slip = ("a mass in tonnes given as kg" if mass < displaced and
-                    units.get("mass", "kg") == "kg" else "the mass in the wrong unit")
+        ratio = mass / displaced if displaced is not None else 1.0
+        if not low <= ratio <= high:
+            # a factor 1000 is a unit; anything else, a wrong number
+            if low <= ratio * 1e3 <= high:
+                slip = ("is it a mass in tonnes given as kg, or is the displacement off?"
+                        if units.get("mass", "kg") == "kg" else
+                        "is the mass's unit or the displacement off?")
+            elif low <= ratio / 1e3 <= high:
+                slip = ("is it a mass in kg given under units: {mass: "
+                        f"{units['mass']}}}, or is the displacement off?"
+                        if units.get("mass", "kg") != "kg" else
+                        "is the mass's unit or the displacement off?")
+            else:
+                slip = "is the mass or the displacement off?"
             questions.append(
-                f"mass: {shown_in(units, 'mass', mass, '.4g')} is {mass / displaced:.3g} "
+                f"mass: {shown_in(units, 'mass', mass, '.4g')} is {ratio:.3g} "
                 f"times the hull's displacement mass rho V = "
                 f"{shown_in(units, 'mass', displaced, '.4g')} (resistance.displacement "
                 f"times its water_density), and a floating hull's mass is what it "
-                f"displaces: is it {slip}, or is the displacement off?")
+                f"displaces: {slip}")
             heavy, light = (f"{hint[:-1]}, or {particulars}?" if hint.endswith("?") else
                             f"{hint}, or look for {particulars}" for hint in (heavy, light))
         elif displaced is not None:  # the mass is the hull's: the particulars are the slip
@@ -1240,10 +1254,12 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
     return tuple(questions)
 
 
-def _slip_hint(units, heavy: bool) -> str:
+def _slip_hint(units, heavy: bool, resistance_in_file: bool = True) -> str:
     """The slips, in the file's declared units, that make a ship look ``heavy`` for its
-    resistance (or light)."""
-    mass_unit, force_unit = units.get("mass", "kg"), units.get("force", "N")
+    resistance (or light); a hull law's resistance has no number in the file, so no
+    force unit to slip (``resistance_in_file`` False)."""
+    mass_unit = units.get("mass", "kg")
+    force_unit = units.get("force", "N") if resistance_in_file else None
     if heavy:
         slips = ([f"a mass in kg given under units: {{mass: {mass_unit}}}"]
                  if mass_unit != "kg" else [])
@@ -1251,9 +1267,10 @@ def _slip_hint(units, heavy: bool) -> str:
     else:
         slips = ["a mass in tonnes given as kg"] if mass_unit == "kg" else []
         slips += ([f"the resistance in N given under units: {{force: {force_unit}}}"]
-                  if force_unit != "N" else [])
+                  if force_unit not in ("N", None) else [])
     if not slips:
-        return "check the units of the mass and of the resistance"
+        return ("check the units of the mass and of the resistance" if resistance_in_file
+                else "check the unit of the mass")
     return "is " + " or ".join(slips) + "?"
 
 

@@ -191,9 +191,10 @@ def to_nlsys(model, *, which: str = "nominal", input: str = "thrust",
 
     The bounds' *exact* solutions enclose the true speed; a solver's error is not
     covered. python-control's ``input_output_response`` integrates with scipy's default
-    ``rtol=1e-3``, and at that tolerance a review found the true speed 2.1e-3 m/s above
-    ``u_upper`` (the container ship at 400 kN over 1500 s). Give
-    ``solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-10)`` (no violation in the same run), or
+    ``rtol=1e-3``, and at that tolerance the true speed of the container ship from 2 m/s
+    at 400 kN came 2.7e-4 m/s above ``u_upper`` (python-control 0.10.2). Give
+    ``solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-10)`` (no violation in the same run,
+    ``tests/test_control.py``), or
     use :meth:`SurgeModel.simulate <fuzzyship.model.SurgeModel.simulate>`, whose bounds
     carry a margin for its own integration error (``result.numerical_margin``).
 

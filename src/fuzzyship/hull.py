@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 import warnings
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
@@ -47,6 +48,7 @@ __all__ = [
     "SEA_WATER_VISCOSITY",
     "ITTC57_MIN_REYNOLDS",
     "VALIDITY_RANGES",
+    "PARTICULAR_UNITS",
     "SURGE_ADDED_MASS_SHARE",
     "HullParticularsWarning",
     "ittc57_friction_coefficient",
@@ -77,11 +79,20 @@ VALIDITY_RANGES = MappingProxyType({
 
 _REVISIONS = ("1982", "1984")
 _CORRELATION_SURFACES = ("hull", "hull+appendages")
-_REQUIRED = {  # name -> unit, in signature order
+#: The unit of every argument of :class:`HoltropMennen` and :class:`Ittc57` that is a
+#: number: they are these units always, in a config too, whatever its ``units:`` says.
+PARTICULAR_UNITS = MappingProxyType({
     "length": "m", "beam": "m", "draught_fore": "m", "draught_aft": "m",
     "displacement": "m^3", "lcb": "% of L", "midship_coefficient": "-",
-    "waterplane_coefficient": "-",
-}
+    "waterplane_coefficient": "-", "bulb_area": "m^2", "bulb_centre": "m",
+    "transom_area": "m^2", "appendage_area": "m^2", "appendage_factor": "-",
+    "stern_coefficient": "-", "wetted_surface": "m^2", "half_entrance_angle": "deg",
+    "water_density": "kg/m^3", "kinematic_viscosity": "m^2/s", "gravity": "m/s^2",
+    "form_factor": "-", "residuary_coefficient": "-", "correlation_allowance": "-",
+})
+_REQUIRED = {name: PARTICULAR_UNITS[name] for name in (  # in signature order
+    "length", "beam", "draught_fore", "draught_aft", "displacement", "lcb",
+    "midship_coefficient", "waterplane_coefficient")}
 
 
 class HullParticularsWarning(UserWarning):
@@ -119,6 +130,14 @@ def ittc57_friction_coefficient(reynolds):
     return 0.075 / (np.log10(re) - 2.0) ** 2
 
 
+#: The hump term of R_W, ``H = c15 * share * exp(-alpha Fn**-beta)``: ``(share, alpha,
+#: beta)`` of [H84] (m4, share 0.4) and of [HM82] (m2, share C_P**2, marked None).
+_HUMP_1984 = (0.4, 0.034, 3.29)
+_HUMP_1982 = (None, 0.1, 2.0)
+#: The Froude numbers [-] that bound [H84]'s low-speed formula R_W-A from above and its
+#: high-speed one R_W-B from below; R_W is interpolated linearly between them.
+_LOW_FROUDE_TOP, _HIGH_FROUDE_BOTTOM = 0.4, 0.55
+
 # -- derivative bounds (docs/holtrop.md, "Certified lines") ------------------------------
 
 # relative safety factor on every derivative bound: it covers the rounding of the
@@ -131,9 +150,12 @@ _WAVE_MAX_PIECES = 4000
 _WAVE_SMALL_FROUDE = 0.05
 
 
-def _speed_span(u_a: float, u_b: float) -> tuple[float, float]:
+def _speed_span(u_a, u_b) -> tuple[float, float]:
     """The range of ``|u|`` [m/s] on ``[u_a, u_b]``: the curves are odd, so
-    ``|R'(u)| = |R'(|u|)|``."""
+    ``|R'(u)| = |R'(|u|)|``. A ParameterError unless the ends are finite and in order."""
+    u_a, u_b = (float(check_finite(name, x)) for name, x in (("u_a", u_a), ("u_b", u_b)))
+    if not u_a <= u_b:
+        raise ParameterError(f"interval [{u_a!r}, {u_b!r}] m/s must have u_a <= u_b")
     top = max(abs(u_a), abs(u_b))
     return (0.0 if u_a <= 0.0 <= u_b else min(abs(u_a), abs(u_b))), top
 
@@ -374,12 +396,10 @@ class HoltropMennen(ResistanceCurve):
         problems: list[str] = []
         v = {name: _number(problems, name, getattr(self, name), unit, required=True)
              for name, unit in _REQUIRED.items()}
-        optional = {
-            "bulb_area": "m^2", "bulb_centre": "m", "transom_area": "m^2",
-            "appendage_area": "m^2", "appendage_factor": "-", "stern_coefficient": "-",
-            "wetted_surface": "m^2", "half_entrance_angle": "deg",
-            "water_density": "kg/m^3", "kinematic_viscosity": "m^2/s", "gravity": "m/s^2",
-        }
+        optional = {name: PARTICULAR_UNITS[name] for name in (
+            "bulb_area", "bulb_centre", "transom_area", "appendage_area", "appendage_factor",
+            "stern_coefficient", "wetted_surface", "half_entrance_angle", "water_density",
+            "kinematic_viscosity", "gravity")}
         for name, unit in optional.items():
             v[name] = _number(problems, name, getattr(self, name), unit)
         positive = ("length", "beam", "draught_fore", "draught_aft", "displacement",
@@ -579,6 +599,13 @@ class HoltropMennen(ResistanceCurve):
             c["m3"] = -7.2035 * BL ** 0.326869 * (T / B) ** 0.605375
         # bulb, transom and correlation allowance [HM82]
         c["P_B"] = 0.56 * math.sqrt(A_BT) / (T_F - 1.5 * h_B) if A_BT > 0 else 0.0
+        # the bulb's immersion in Fn_i = u/sqrt(g (T_F - h_B - 0.25 sqrt(A_BT)) + 0.15 u^2)
+        c["bulb_depth"] = T_F - h_B - 0.25 * math.sqrt(A_BT) if A_BT > 0 else 0.0
+        # R_W = c1 (or c17) * wave_scale * exp(...)
+        c["wave_scale"] = c2 * c5 * V * self.water_density * self.gravity
+        # where C_A acts: S, or S + S_APP (correlation_surface)
+        c["correlation_area"] = S + (self.appendage_area
+                                     if self.correlation_surface != "hull" else 0.0)
         c["transom_speed"] = (math.sqrt(2 * self.gravity * A_T / (B + B * C_WP))
                               if A_T > 0 else 0.0)  # u / Fn_T [m/s]
         c4 = T_F / L if T_F / L <= 0.04 else 0.04
@@ -626,7 +653,7 @@ class HoltropMennen(ResistanceCurve):
         root = math.sqrt(self.gravity * self.length)
         kinks = [ITTC57_MIN_REYNOLDS * self.kinematic_viscosity / self.length]
         if self.revision == "1984":
-            kinks += [0.4 * root, 0.55 * root]
+            kinks += [_LOW_FROUDE_TOP * root, _HIGH_FROUDE_BOTTOM * root]
         if self.transom_area > 0:
             kinks.append(5.0 * self._c["transom_speed"])
         return tuple(sorted(kinks))
@@ -641,25 +668,32 @@ class HoltropMennen(ResistanceCurve):
         """``m Fn**d + m_2,4 cos(lambda Fn**-2)`` for Fn > 0 (eqs. of R_W)."""
         c = self._c
         with np.errstate(over="ignore", divide="ignore"):
-            if self.revision == "1982":
-                hump = c["c15"] * c["C_P"] ** 2 * np.exp(-0.1 * fn ** -2.0)  # m2
-            else:
-                hump = c["c15"] * 0.4 * np.exp(-0.034 * fn ** -3.29)  # m4
+            share, alpha, beta = self._hump()
+            hump = share * np.exp(-alpha * fn ** -beta)  # m2 (1982) or m4 (1984)
             # hump underflows to exactly 0 long before lambda/Fn**2 overflows
             wave = np.where(hump == 0.0, 0.0, hump * np.cos(c["lambda_"] * np.minimum(
                 fn ** -2.0, 1e300)))
         return m * fn ** c["d"] + wave
 
+    def _hump(self) -> tuple[float, float, float]:
+        """``(c15 share, alpha, beta)`` of the hump term ``H = c15 share exp(-alpha
+        Fn**-beta)`` of this revision."""
+        share, alpha, beta = _HUMP_1982 if self.revision == "1982" else _HUMP_1984
+        c = self._c
+        return c["c15"] * (c["C_P"] ** 2 if share is None else share), alpha, beta
+
     def _wave(self, fn):
         """R_W [N] at Froude numbers ``fn`` >= 0."""
         c = self._c
-        scale = c["c2"] * c["c5"] * self.displacement * self.water_density * self.gravity
+        scale = c["wave_scale"]
         out = np.zeros_like(fn)
         pos = fn > 0
         f = fn[pos]
         if self.revision == "1982":
             out[pos] = c["c1"] * scale * np.exp(self._exponent(f, c["m1"]))
             return out
+
+        lo, hi = _LOW_FROUDE_TOP, _HIGH_FROUDE_BOTTOM
 
         def low(x):  # R_W-A, Fn <= 0.4
             return c["c1"] * scale * np.exp(self._exponent(x, c["m1"]))
@@ -668,12 +702,13 @@ class HoltropMennen(ResistanceCurve):
             return c["c17"] * scale * np.exp(self._exponent(x, c["m3"]))
 
         r = np.empty_like(f)
-        a, b = f <= 0.4, f >= 0.55
+        a, b = f <= lo, f >= hi
         mid = ~(a | b)
         r[a] = low(f[a])
         r[b] = high(f[b])
         if np.any(mid):
-            ra, rb = low(np.array([0.4])), high(np.array([0.55]))
+            ra, rb = low(np.array([lo])), high(np.array([hi]))
+            # [H84] as printed: (10 Fn - 4)/1.5 = (Fn - 0.4)/(0.55 - 0.4)
             r[mid] = ra + (10 * f[mid] - 4) * (rb - ra) / 1.5
         out[pos] = r
         return out
@@ -693,8 +728,8 @@ class HoltropMennen(ResistanceCurve):
         r_app = q * self.appendage_area * (self.appendage_factor or 1.0) * cf
         r_w = self._wave(fn.ravel()).reshape(fn.shape)
         if self.bulb_area > 0:
-            A, T_F, h_B = self.bulb_area, self.draught_fore, self.bulb_centre
-            fn_i = a / np.sqrt(g * (T_F - h_B - 0.25 * math.sqrt(A)) + 0.15 * a ** 2)
+            A = self.bulb_area
+            fn_i = a / np.sqrt(g * c["bulb_depth"] + 0.15 * a ** 2)
             r_b = 0.11 * math.exp(-3 * c["P_B"] ** -2) * fn_i ** 3 * A ** 1.5 * rho * g \
                 / (1 + fn_i ** 2)
         else:
@@ -705,8 +740,7 @@ class HoltropMennen(ResistanceCurve):
             r_tr = q * self.transom_area * c6
         else:
             r_tr = np.zeros_like(a)
-        area = c["S"] + (self.appendage_area if self.correlation_surface != "hull" else 0.0)
-        r_a = q * area * c["C_A"]
+        r_a = q * c["correlation_area"] * c["C_A"]
         total = c["1+k1"] * r_f + r_app + r_w + r_b + r_tr + r_a
         return dict(speed=u, froude=fn, reynolds=re, friction_coefficient=cf,
                     form_factor=c["1+k1"], wetted_surface=c["S"],
@@ -721,17 +755,24 @@ class HoltropMennen(ResistanceCurve):
         if with_value:
             _outside("Froude number", "Fn", fn_max, low, high, "HoltropMennen")
         else:
-            # once per hull under Python's default filter: the hull keeps its own
-            # registry and one location, so the model's build, which evaluates R from
-            # half a dozen places, warns once, not once per calling line
+            # once per hull and line of the user's code under Python's default filter:
+            # the hull keeps its own registry and the warning names the first caller
+            # outside fuzzyship, so a model's build, which evaluates R from half a
+            # dozen places in the library, warns once
+            frame = sys._getframe(1)
+            while frame.f_back is not None and str(
+                    frame.f_globals.get("__name__", "")).split(".")[0] == "fuzzyship":
+                frame = frame.f_back
             warnings.warn_explicit(
                 f"HoltropMennen: speeds above {self.max_valid_speed:.6g} m/s (Froude number "
                 f"Fn > {high:g} for L = {self.length:g} m; the hull of B = {self.beam:g} m, "
                 f"T = {0.5 * (self.draught_fore + self.draught_aft):g} m, displacement "
                 f"{self.displacement:g} m^3) are outside the method's range of "
                 f"validity [{low:g}, {high:g}]; the regression is extrapolated",
-                HullParticularsWarning, __file__, 0, module=__name__,
+                HullParticularsWarning, frame.f_code.co_filename, frame.f_lineno,
+                module=str(frame.f_globals.get("__name__", "")),
                 registry=self.__dict__.setdefault("_warnings_shown", {}),
+                module_globals=frame.f_globals,
             )
 
     def components(self, u) -> HoltropMennenComponents:
@@ -766,9 +807,8 @@ class HoltropMennen(ResistanceCurve):
         lines")."""
         return True
 
-    def slope_bound(self, u_a: float, u_b: float) -> float | None:
-        """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``, in closed form (None if
-        the particulars give none: a wave term not damped at Fn = 0).
+    def slope_bound(self, u_a: float, u_b: float) -> float:
+        """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``, in closed form.
 
         The sum of a bound for each component: the friction-like terms from
         ``0 <= d/du (u**2 C_F) <= 2 u C_F``, increasing in u; the correlation, transom
@@ -780,17 +820,22 @@ class HoltropMennen(ResistanceCurve):
         Parameters
         ----------
         u_a, u_b : float
-            Interval ends [m/s], ``u_a < u_b``; astern speeds are allowed (R is odd).
+            Interval ends [m/s], finite, ``u_a <= u_b``; astern speeds are allowed (R is
+            odd).
+
+        Raises
+        ------
+        ParameterError
+            For ends that are not finite or not in order.
         """
         c = self._c
-        low, high = _speed_span(float(u_a), float(u_b))
+        low, high = _speed_span(u_a, u_b)
         rho, g = self.water_density, self.gravity
         length, nu = self.length, self.kinematic_viscosity
         bound = _friction_slope(0.5 * rho * c["S"] * c["1+k1"], low, high, length, nu)
         appendages = 0.5 * rho * self.appendage_area * (self.appendage_factor or 1.0)
         bound += _friction_slope(appendages, low, high, length, nu)
-        area = c["S"] + (self.appendage_area if self.correlation_surface != "hull" else 0.0)
-        bound += rho * high * area * abs(c["C_A"])  # d/du (1/2 rho u^2 S C_A)
+        bound += rho * high * c["correlation_area"] * abs(c["C_A"])  # d/du (q S C_A)
         if self.transom_area > 0 and low < 5.0 * c["transom_speed"]:
             # 1/2 rho u^2 A_T 0.2 (1 - 0.2 u/u_T): 0.1 rho A_T |2 u - 0.6 u^2/u_T|
             top = min(high, 5.0 * c["transom_speed"])
@@ -800,34 +845,36 @@ class HoltropMennen(ResistanceCurve):
             # K fn_i^3/(1 + fn_i^2): its slope in fn_i is <= 3 fn_i^2, and
             # d fn_i/du = g h/(g h + 0.15 u^2)^1.5 <= (g h)^-1/2
             A = self.bulb_area
-            gh = g * (self.draught_fore - self.bulb_centre - 0.25 * math.sqrt(A))
+            gh = g * c["bulb_depth"]
             fn_i = high / math.sqrt(gh + 0.15 * high ** 2)
             bound += (0.11 * math.exp(-3 * c["P_B"] ** -2) * A ** 1.5 * rho * g
                       * 3.0 * fn_i ** 2 / math.sqrt(gh))
         root = math.sqrt(g * length)
         bound += self._wave_slope(low / root, high / root) / root
         bound *= _BOUND_SAFETY
-        return bound if math.isfinite(bound) else None
+        if not math.isfinite(bound):  # m1 < 0 and m3 < 0 keep the wave term damped
+            raise ParameterError(f"HoltropMennen: no finite bound on |dR/du| on "
+                                 f"[{u_a!r}, {u_b!r}] m/s (m1 = {c['m1']!r})")
+        return bound
 
     def _wave_slope(self, f1: float, f2: float) -> float:
         """Bound on ``|dR_W/dFn|`` [N] for ``f1 <= Fn <= f2``."""
         c = self._c
-        scale = c["c2"] * c["c5"] * self.displacement * self.water_density * self.gravity
+        scale = c["wave_scale"]
+        hump = (*self._hump(), c["lambda_"])
         if self.revision == "1982":
-            return _exponential_wave_slope(c["c1"] * scale, c["m1"], c["d"],
-                                           c["c15"] * c["C_P"] ** 2, 0.1, 2.0, c["lambda_"],
-                                           f1, f2)
-        hump = (0.4 * c["c15"], 0.034, 3.29, c["lambda_"])
+            return _exponential_wave_slope(c["c1"] * scale, c["m1"], c["d"], *hump, f1, f2)
+        lo, hi = _LOW_FROUDE_TOP, _HIGH_FROUDE_BOTTOM
         out = 0.0
-        if f1 < 0.4:
+        if f1 < lo:
             out = _exponential_wave_slope(c["c1"] * scale, c["m1"], c["d"], *hump,
-                                          f1, min(f2, 0.4))
-        if f1 < 0.55 and f2 > 0.4:
-            ra, rb = self._wave(np.array([0.4, 0.55]))
-            out = max(out, abs(float(rb - ra)) / 0.15)
-        if f2 > 0.55:
+                                          f1, min(f2, lo))
+        if f1 < hi and f2 > lo:  # the interpolation's exact slope
+            ra, rb = self._wave(np.array([lo, hi]))
+            out = max(out, abs(float(rb - ra)) / (hi - lo))
+        if f2 > hi:
             out = max(out, _exponential_wave_slope(c["c17"] * scale, c["m3"], c["d"], *hump,
-                                                   max(f1, 0.55), f2))
+                                                   max(f1, hi), f2))
         return out
 
     def line_extrema(self, u_a, u_b, slope):
@@ -893,11 +940,7 @@ class HoltropMennen(ResistanceCurve):
 
 
 def _unit(name: str) -> str:
-    return {"length": "m", "beam": "m", "draught_fore": "m", "draught_aft": "m",
-            "displacement": "m^3", "bulb_area": "m^2", "bulb_centre": "m",
-            "transom_area": "m^2", "appendage_area": "m^2", "wetted_surface": "m^2",
-            "water_density": "kg/m^3", "kinematic_viscosity": "m^2/s",
-            "gravity": "m/s^2"}.get(name, "-")
+    return PARTICULAR_UNITS.get(name, "-")
 
 
 @dataclass(frozen=True)
@@ -936,13 +979,14 @@ class Ittc57(ResistanceCurve):
 
     def __post_init__(self):
         problems: list[str] = []
-        spec = {"length": ("m", True, 0.0, False), "wetted_surface": ("m^2", True, 0.0, False),
-                "form_factor": ("-", False, 1.0, True),
-                "residuary_coefficient": ("-", False, 0.0, True),
-                "correlation_allowance": ("-", False, 0.0, True),
-                "water_density": ("kg/m^3", False, 0.0, False),
-                "kinematic_viscosity": ("m^2/s", False, 0.0, False)}
-        for name, (unit, required, bound, inclusive) in spec.items():
+        spec = {"length": (True, 0.0, False), "wetted_surface": (True, 0.0, False),
+                "form_factor": (False, 1.0, True),
+                "residuary_coefficient": (False, 0.0, True),
+                "correlation_allowance": (False, 0.0, True),
+                "water_density": (False, 0.0, False),
+                "kinematic_viscosity": (False, 0.0, False)}
+        for name, (required, bound, inclusive) in spec.items():
+            unit = PARTICULAR_UNITS[name]
             x = _number(problems, name, getattr(self, name), unit, required=required)
             if x is None:
                 continue
@@ -971,9 +1015,9 @@ class Ittc57(ResistanceCurve):
         Parameters
         ----------
         u_a, u_b : float
-            Interval ends [m/s], ``u_a < u_b``.
+            Interval ends [m/s], finite, ``u_a <= u_b``.
         """
-        low, high = _speed_span(float(u_a), float(u_b))
+        low, high = _speed_span(u_a, u_b)
         scale = 0.5 * self.water_density * self.wetted_surface
         bound = _friction_slope(scale * self.form_factor, low, high, self.length,
                                 self.kinematic_viscosity)
