@@ -732,3 +732,15 @@ def test_a_mass_far_from_the_hulls_displacement_is_asked_about(tmp_path):
     assert "2 times the hull's displacement mass" in questions(hull, 2 * hull.mass)
     slow = Ittc57(length=100.0, wetted_surface=2000.0, residuary_coefficient=0.8)
     assert "a hull particular in the wrong unit" in questions(slow, 5e6)
+
+
+def test_ittc57_takes_the_negative_correlation_allowance_of_large_ships():
+    # a new user's review: C_A < 0, usual for large ships, was refused as "must be >= 0"
+    curve = Ittc57(length=300.0, wetted_surface=20000.0, correlation_allowance=-2e-4)
+    assert curve.certified and not curve.increasing  # C_F falls, so R turns at some Re
+    for u_a, u_b in [(0.0, 12.0), (-4.0, 1.0), (5.0, 6.0)]:
+        bound = curve.slope_bound(u_a, u_b)
+        assert _largest_quotient(curve, u_a, u_b) <= bound, (u_a, u_b)
+    assert np.all(np.diff(curve(np.linspace(0.0, 15.0, 1501))) > 0.0)  # at ship speeds
+    with pytest.raises(ParameterError, match=r"total coefficient .* <= 0 at Re = 1e\+10"):
+        Ittc57(length=300.0, wetted_surface=20000.0, correlation_allowance=-0.01)

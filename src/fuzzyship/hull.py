@@ -67,6 +67,9 @@ SEA_WATER_VISCOSITY = 1.1883e-6
 #: Below this Reynolds number [-] the ITTC-1957 line is evaluated at it, see
 #: :func:`ittc57_friction_coefficient`.
 ITTC57_MIN_REYNOLDS = 1.0e5
+# Ittc57: a negative C_A must leave the total coefficient > 0 up to this Reynolds number
+# [-], beyond any ship's (400 m at 25 m/s: 8.4e9)
+_ITTC57_TOP_REYNOLDS = 1.0e10
 
 #: Range of validity of the Holtrop-Mennen method: the envelope of the per-ship-type
 #: limits commonly quoted with [HM82] (``docs/holtrop.md``), ``(low, high)``.
@@ -962,7 +965,8 @@ class Ittc57(ResistanceCurve):
     residuary_coefficient : float, optional
         C_R [-], >= 0 (default 0), taken constant.
     correlation_allowance : float, optional
-        C_A [-], >= 0 (default 0).
+        C_A [-] (default 0); negative for large ships, as far as the total coefficient
+        ``(1+k) C_F + C_R + C_A`` stays > 0 up to ``Re = 1e10`` (any ship's speed).
     water_density : float, optional
         rho [kg/m^3], default 1025.
     kinematic_viscosity : float, optional
@@ -982,7 +986,7 @@ class Ittc57(ResistanceCurve):
         spec = {"length": (True, 0.0, False), "wetted_surface": (True, 0.0, False),
                 "form_factor": (False, 1.0, True),
                 "residuary_coefficient": (False, 0.0, True),
-                "correlation_allowance": (False, 0.0, True),
+                "correlation_allowance": (False, -math.inf, False),
                 "water_density": (False, 0.0, False),
                 "kinematic_viscosity": (False, 0.0, False)}
         for name, (required, bound, inclusive) in spec.items():
@@ -995,6 +999,15 @@ class Ittc57(ResistanceCurve):
                                 f"{bound:g}, got {x!r}")
                 continue
             object.__setattr__(self, name, x)
+        if not problems:
+            top = (self.form_factor * float(ittc57_friction_coefficient(_ITTC57_TOP_REYNOLDS))
+                   + self.residuary_coefficient + self.correlation_allowance)
+            if not top > 0:
+                problems.append(
+                    f"correlation_allowance [-] = {self.correlation_allowance!r} makes the "
+                    f"total coefficient (1+k) C_F + C_R + C_A = {top:.6g} <= 0 at Re = "
+                    f"{_ITTC57_TOP_REYNOLDS:g}: the resistance would push the ship; C_A of "
+                    "large ships is a few 1e-4 below 0 at most")
         _raise(problems, "Ittc57", _init_names(self))
 
     @property
@@ -1004,8 +1017,10 @@ class Ittc57(ResistanceCurve):
 
     @property
     def increasing(self) -> bool:
-        """True: ``u**2 C_F(u)`` increases with u, and C_R, C_A >= 0."""
-        return True
+        """Whether R increases with speed by construction: when ``C_R + C_A >= 0``, as
+        ``u**2 C_F(u)`` increases with u. A negative sum gives way to the falling C_F at
+        some Reynolds number, so it is not claimed then."""
+        return self.residuary_coefficient + self.correlation_allowance >= 0
 
     def slope_bound(self, u_a: float, u_b: float) -> float:
         """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``:
@@ -1021,7 +1036,9 @@ class Ittc57(ResistanceCurve):
         scale = 0.5 * self.water_density * self.wetted_surface
         bound = _friction_slope(scale * self.form_factor, low, high, self.length,
                                 self.kinematic_viscosity)
-        bound += 2.0 * scale * high * (self.residuary_coefficient + self.correlation_allowance)
+        # d/du (u^2 C) = 2 u C, of either sign for a negative C_A
+        bound += 2.0 * scale * high * abs(self.residuary_coefficient
+                                          + self.correlation_allowance)
         return bound * _BOUND_SAFETY
 
     def friction_coefficient(self, u):
