@@ -744,3 +744,13 @@ def test_ittc57_takes_the_negative_correlation_allowance_of_large_ships():
     assert np.all(np.diff(curve(np.linspace(0.0, 15.0, 1501))) > 0.0)  # at ship speeds
     with pytest.raises(ParameterError, match=r"total coefficient .* <= 0 at Re = 1e\+10"):
         Ittc57(length=300.0, wetted_surface=20000.0, correlation_allowance=-0.01)
+
+
+def test_absurd_intervals_get_a_parameter_error_not_nan_or_an_overflow():
+    # a hostile review: (-1e308, 1e308) gave nan for Ittc57 and OverflowError here
+    for curve in (HoltropMennen(**HM82_SHIP), hm82(),
+                  Ittc57(length=100.0, wetted_surface=2000.0, correlation_allowance=-1e-4)):
+        for u_a, u_b in [(-1e308, 1e308), (1e300, 1e301), (math.nan, 1.0), (5.0, 1.0),
+                         (0.0, math.inf)]:
+            with pytest.raises(ParameterError):
+                curve.slope_bound(u_a, u_b)

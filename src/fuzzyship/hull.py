@@ -172,8 +172,10 @@ def _friction_slope(scale: float, low: float, high: float, length: float,
     ``x = log10 Re - 2 >= 3``. ``u C_F`` increases with u (its derivative is
     ``C_F (1 - 2/(x ln 10)) > 0``), so its largest value is at ``high``.
     """
-    cf = float(ittc57_friction_coefficient(high * length / viscosity))
-    return 2.0 * abs(scale) * high * cf
+    reynolds = high * length / viscosity
+    if not math.isfinite(reynolds):  # C_F would read 0 at an overflowed Re
+        return math.inf
+    return 2.0 * abs(scale) * high * float(ittc57_friction_coefficient(reynolds))
 
 
 def _exponential_wave_slope(coefficient, m, d, hump, alpha, beta, lam, f1, f2) -> float:
@@ -829,10 +831,23 @@ class HoltropMennen(ResistanceCurve):
         Raises
         ------
         ParameterError
-            For ends that are not finite or not in order.
+            For ends that are not finite or not in order, or speeds so large (near
+            1e300 m/s) that no finite bound is left.
         """
-        c = self._c
         low, high = _speed_span(u_a, u_b)
+        try:
+            bound = self._slope_sum(low, high) * _BOUND_SAFETY
+        except OverflowError:  # speeds near 1e300 m/s, where R itself is inf
+            bound = math.inf
+        if not math.isfinite(bound):  # m1, m3 < 0 keep R_W damped: only absurd speeds
+            raise ParameterError(f"HoltropMennen: no finite bound on |dR/du| on "
+                                 f"[{u_a!r}, {u_b!r}] m/s")
+        return bound
+
+    def _slope_sum(self, low: float, high: float) -> float:
+        """The sum of the components' derivative bounds [N s/m] for ``low <= |u| <=
+        high`` (:meth:`slope_bound`)."""
+        c = self._c
         rho, g = self.water_density, self.gravity
         length, nu = self.length, self.kinematic_viscosity
         bound = _friction_slope(0.5 * rho * c["S"] * c["1+k1"], low, high, length, nu)
@@ -853,12 +868,7 @@ class HoltropMennen(ResistanceCurve):
             bound += (0.11 * math.exp(-3 * c["P_B"] ** -2) * A ** 1.5 * rho * g
                       * 3.0 * fn_i ** 2 / math.sqrt(gh))
         root = math.sqrt(g * length)
-        bound += self._wave_slope(low / root, high / root) / root
-        bound *= _BOUND_SAFETY
-        if not math.isfinite(bound):  # m1 < 0 and m3 < 0 keep the wave term damped
-            raise ParameterError(f"HoltropMennen: no finite bound on |dR/du| on "
-                                 f"[{u_a!r}, {u_b!r}] m/s (m1 = {c['m1']!r})")
-        return bound
+        return bound + self._wave_slope(low / root, high / root) / root
 
     def _wave_slope(self, f1: float, f2: float) -> float:
         """Bound on ``|dR_W/dFn|`` [N] for ``f1 <= Fn <= f2``."""
@@ -966,7 +976,9 @@ class Ittc57(ResistanceCurve):
         C_R [-], >= 0 (default 0), taken constant.
     correlation_allowance : float, optional
         C_A [-] (default 0); negative for large ships, as far as the total coefficient
-        ``(1+k) C_F + C_R + C_A`` stays > 0 up to ``Re = 1e10`` (any ship's speed).
+        ``(1+k) C_F + C_R + C_A`` stays > 0 up to ``Re = 1e10`` (a 400 m ship at 25 m/s
+        in sea water has 8.4e9). Beyond that Reynolds number a negative C_A can make R
+        change sign.
     water_density : float, optional
         rho [kg/m^3], default 1025.
     kinematic_viscosity : float, optional
@@ -1024,13 +1036,19 @@ class Ittc57(ResistanceCurve):
 
     def slope_bound(self, u_a: float, u_b: float) -> float:
         """A bound ``L >= |dR/du|`` [N s/m] on ``[u_a, u_b]``:
-        ``rho S u ((1+k) C_F + C_R + C_A)`` at the largest ``|u|``
+        ``rho S u ((1+k) C_F + |C_R + C_A|)`` at the largest ``|u|``
         (``docs/holtrop.md``, "Certified lines").
 
         Parameters
         ----------
         u_a, u_b : float
             Interval ends [m/s], finite, ``u_a <= u_b``.
+
+        Raises
+        ------
+        ParameterError
+            For ends that are not finite or not in order, or speeds so large that the
+            Reynolds number overflows.
         """
         low, high = _speed_span(u_a, u_b)
         scale = 0.5 * self.water_density * self.wetted_surface
@@ -1039,6 +1057,9 @@ class Ittc57(ResistanceCurve):
         # d/du (u^2 C) = 2 u C, of either sign for a negative C_A
         bound += 2.0 * scale * high * abs(self.residuary_coefficient
                                           + self.correlation_allowance)
+        if not math.isfinite(bound):  # Re overflows for |u| near 1e308 m/s
+            raise ParameterError(f"Ittc57: no finite bound on |dR/du| on [{u_a!r}, {u_b!r}] "
+                                 "m/s")
         return bound * _BOUND_SAFETY
 
     def friction_coefficient(self, u):
