@@ -284,6 +284,22 @@ def test_simulate_prints_summary_and_writes_csv_and_png(capsys, tmp_path):
     assert f"wrote {out_dir / 'simulation.csv'} and {png}" in out
 
 
+def test_check_says_whether_the_model_s_results_can_be_proved(capsys, tmp_path):
+    code, out, err = run(capsys, "check", CONFIGS / "holtrop_example.yaml")
+    assert code == EXIT_OK, err
+    assert "proof: the curve is certified and the memberships piecewise linear" in out
+    cfg = tmp_path / "gauss.yaml"
+    cfg.write_text(
+        "name: g\nresistance: {law: power, coefficient: 20.0, exponent: 2.0}\n"
+        "mass: 1000.0\nspeed_range: [0.0, 10.0]\ntolerance: 0.2\nregimes:\n"
+        "  - {name: slow, membership: {shape: gaussmf, params: [0.0, 3.0]}}\n"
+        "  - {name: fast, membership: {shape: gaussmf, params: [10.0, 3.0]}}\n")
+    code, out, err = run(capsys, "check", cfg)
+    assert code == EXIT_OK, err
+    assert ("proof: no result of this model is proved (result.rigorous is False): "
+            "memberships other than trimf/trapmf") in out
+
+
 def test_simulate_says_whether_each_result_is_proved(capsys, tmp_path):
     # a new user's review: gaussmf bounds printed "enclosed yes" like proved ones, and
     # only the API's result.rigour said that the margin was not proved

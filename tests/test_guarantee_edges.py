@@ -31,7 +31,7 @@ import pytest
 from fuzzyship import engine
 from fuzzyship.config import load_model
 from fuzzyship.controllers import SpeedFeedback
-from fuzzyship.curves import PowerLaw
+from fuzzyship.curves import CallableResistance, PowerLaw
 from fuzzyship.errors import LawValueError, ParameterError, PerformanceWarning, UnitsWarning
 from fuzzyship.membership import Membership
 from fuzzyship.model import Regime, SurgeModel
@@ -271,12 +271,18 @@ def test_shaft_speed_and_feedback_are_enclosed_and_proved(ship):
 
 
 def test_an_uncertified_curve_is_not_rigorous(linear):
-    fake = types.SimpleNamespace(curve=types.SimpleNamespace(certified=False),
-                                 regimes=linear.regimes)
+    black_box = dataclasses.replace(linear, curve=CallableResistance(linear.curve))
+    assert not black_box.certified
+    assert black_box.proof_gaps and "not certified" in black_box.proof_gaps[0]
+    assert linear.proof_gaps == ()
     drive = types.SimpleNamespace(python=None, kind=engine.FORCE_PROGRAMME, label="thrust")
     res = np.ones((3, 1, len(engine.RESULT_FIELDS)))
-    assert "not certified" in _rigour(fake, drive, False, False, res)
+    assert "not certified" in _rigour(black_box, drive, False, False, res)
     assert _rigour(linear, drive, False, False, res) == ""
+    # and a whole run says so
+    t = np.linspace(0.0, 10.0, 11)
+    assert not black_box.simulate(100.0, t, 1.0).rigorous
+    assert linear.simulate(100.0, t, 1.0).rigorous
 
 
 # -- 4: chattering, huge dt, complex inputs, bad callables, zero scenarios -------------------

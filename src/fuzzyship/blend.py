@@ -46,7 +46,8 @@ import numpy as np
 from .errors import ParameterError, check_finite, check_positive, check_real, join, warn_deprecated
 from .membership import Membership, membership_eval
 
-__all__ = ["LINE_NAMES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER", "WIDENING", "BlendTable",
+__all__ = ["LINE_NAMES", "LINEAR_SHAPES", "TRAJECTORIES", "NOMINAL", "LOWER", "UPPER",
+           "WIDENING", "BlendTable",
            "RegimeCells", "blend_eval", "blend_value", "evaluate", "line_index", "line_jump",
            "jump_note",
            "line_indices", "line_name"]
@@ -177,8 +178,9 @@ _HEADER = 10
 _FIRST_REGIME = 8
 _REGIME = 5
 _PIECE = 14  # per piece: 3 lines x 4 numerator coefficients, then 2 denominator ones
-# shapes whose memberships are piecewise linear, so the blend is a cubic over a line
-_LINEAR_SHAPES = ("trimf", "trapmf")
+#: Membership shapes that are piecewise linear, so the blend is a cubic over a line on
+#: each piece, with known kinks and slopes: the shapes whose margins can be proved.
+LINEAR_SHAPES = ("trimf", "trapmf")
 # largest lookup table from speed to piece; beyond it the pieces are bisected
 _MAX_LUT = 200_000
 
@@ -421,7 +423,7 @@ class BlendTable:
             index += [membership.code, cells, offset, offset + 4, offset + 4 + nodes.size]
             chunks += [membership.param_array, nodes, coef.ravel()]
             offset += 4 + nodes.size + coef.size
-        if all(m.shape in _LINEAR_SHAPES for m, _, _ in regimes):
+        if all(m.shape in LINEAR_SHAPES for m, _, _ in regimes):
             edges, coef = _pieces((lo, hi), kinks, regimes, all_nodes, coefs)
             index[3:6] = [edges.size - 1, offset, offset + edges.size]
             chunks += [edges, coef.ravel()]

@@ -230,6 +230,12 @@ def cmd_check(args) -> int:
           f"tolerance {units.value('speed', model.tolerance, 'g')}")
     for line in _law_lines(model.curve, units):
         print(line)
+    # what a simulation of this model can prove, before any input is chosen
+    gaps = model.proof_gaps
+    print("proof: the curve is certified and the memberships piecewise linear, so "
+          "programmes, shaft speed and SpeedFeedback get proved bounds (docs/margin.md)"
+          if not gaps else "proof: no result of this model is proved (result.rigorous is "
+          "False): " + "; ".join(gaps))
     # R(u) at a few speeds, in both units: a coefficient converted by hand shows here
     speeds, shares = _operating_speeds(model)
     at = [*speeds, hi]

@@ -718,12 +718,30 @@ class SurgeModel:
         """Whether ``R_lo <= R <= R_hi`` is proven on the whole range, not only at the
         samples of a line search: the curve's :attr:`~fuzzyship.curves.ResistanceCurve.certified`.
 
-        True for power laws, polynomials and tables, and for a
+        True for power laws, polynomials and tables, for the hull-particular curves
+        (:class:`~fuzzyship.hull.HoltropMennen`, :class:`~fuzzyship.hull.Ittc57`, which
+        bound their own ``|dR/du|``) and for a
         :class:`~fuzzyship.curves.CallableResistance` given a ``derivative_bound``;
-        False for a plain callable (and for hull-particular curves, which have no
-        derivative bound yet), whose lines were checked only where it was sampled.
+        False for a plain callable, whose lines were checked only where it was sampled.
         """
         return bool(self.curve.certified)
+
+    @property
+    def proof_gaps(self) -> tuple[str, ...]:
+        """Why no result of this model can have a proved margin, whatever its inputs:
+        empty when the curve is :attr:`certified` and every membership is trimf or
+        trapmf (the blend's kinks and slopes are then known). A result's own
+        :attr:`~fuzzyship.simulate.SimulationResult.rigour` adds what its inputs,
+        parameters and steps allow (``docs/margin.md``)."""
+        gaps = []
+        if not self.certified:
+            gaps.append("resistance curve not certified: its supporting lines are checked "
+                        "at samples only (wrap it as CallableResistance(curve, domain=..., "
+                        "derivative_bound=L) with a bound L [N s/m] on |dR/du|)")
+        if not {r.membership.shape for r in self.regimes} <= set(blend.LINEAR_SHAPES):
+            gaps.append("memberships other than trimf/trapmf: no proved derivative bounds "
+                        "of the blend")
+        return tuple(gaps)
 
     @property
     def worst_band(self) -> float:

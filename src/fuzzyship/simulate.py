@@ -1293,15 +1293,8 @@ def _rigour(model, drive, declared: bool, limited: bool, res, uncertainty=None) 
         reasons.append(f"{drive.label}: a negative gain makes the thrust grow with speed; "
                        "the proved margin covers gains >= 0, so the margin is the error "
                        "estimate")
-    if not getattr(model.curve, "certified", True):
-        reasons.append("resistance curve not certified: its supporting lines are checked at "
-                       "samples only (wrap it as CallableResistance(curve, domain=..., "
-                       "derivative_bound=L) with a bound L [N s/m] on |dR/du|)")
-    shapes = {getattr(r.membership, "shape", None) for r in model.regimes}
-    if not shapes <= {"trimf", "trapmf"}:
-        reasons.append("memberships other than trimf/trapmf: no proved derivative bounds of "
-                       "the blend")
-    elif not reasons and proved.size and not np.all(proved == 1.0):
+    reasons += model.proof_gaps  # what no input of this model can be proved with
+    if not reasons and proved.size and not np.all(proved == 1.0):
         k, i = (int(x[0]) for x in np.nonzero(proved != 1.0))
         reasons.append(
             f"the {('lower', 'upper')[k]} bound of scenario {i} took a step the proof does "
