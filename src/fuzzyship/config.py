@@ -1204,31 +1204,10 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
         particulars = ("a hull particular in the wrong unit (each has a fixed unit: "
                        "fuzzyship.hull.PARTICULAR_UNITS)")
         displaced = float(model.curve.mass) if isinstance(model.curve, HoltropMennen) else None
+        questions += _displacement_questions(units, mass, displaced)
         low, high = DISPLACEMENT_MASS_SPAN
-        ratio = mass / displaced if displaced is not None else 1.0
-        if not low <= ratio <= high:
-            # a factor 1000 is a unit; anything else, a wrong number
-            if low <= ratio * 1e3 <= high:
-                slip = ("is it a mass in tonnes given as kg, or is the displacement off?"
-                        if units.get("mass", "kg") == "kg" else
-                        "is the mass's unit or the displacement off?")
-            elif low <= ratio / 1e3 <= high:
-                slip = ("is it a mass in kg given under units: {mass: "
-                        f"{units['mass']}}}, or is the displacement off?"
-                        if units.get("mass", "kg") != "kg" else
-                        "is the mass's unit or the displacement off?")
-            else:
-                slip = "is the mass or the displacement off?"
-            questions.append(
-                f"mass: {shown_in(units, 'mass', mass, '.4g')} is {ratio:.3g} "
-                f"times the hull's displacement mass rho V = "
-                f"{shown_in(units, 'mass', displaced, '.4g')} (resistance.displacement "
-                f"times its water_density), and a floating hull's mass is what it "
-                f"displaces: {slip}")
-            heavy, light = (f"{hint[:-1]}, or {particulars}?" if hint.endswith("?") else
-                            f"{hint}, or look for {particulars}" for hint in (heavy, light))
-        elif displaced is not None:  # the mass is the hull's: the particulars are the slip
-            heavy = light = f"is it {particulars}?"
+        if displaced is not None and low <= mass / displaced <= high:
+            heavy = light = f"is it {particulars}?"  # the mass is the hull's
         else:
             heavy, light = (f"{hint[:-1]}, or {particulars}?" if hint.endswith("?") else
                             f"{hint}, or look for {particulars}" for hint in (heavy, light))
@@ -1252,6 +1231,30 @@ def unit_questions(model: SurgeModel, units=None) -> tuple[str, ...]:
             f"no hull's drag comes near its weight (planing hulls reach about a quarter "
             f"of it, ships a few hundredths): {light}")
     return tuple(questions)
+
+
+def _displacement_questions(units, mass: float, displaced: float | None) -> list[str]:
+    """The question about a ``mass`` [kg] outside :data:`DISPLACEMENT_MASS_SPAN` times a
+    hull's displacement mass ``displaced`` [kg] (none without one)."""
+    low, high = DISPLACEMENT_MASS_SPAN
+    if displaced is None or low <= mass / displaced <= high:
+        return []
+    ratio = mass / displaced
+    mass_unit = units.get("mass", "kg")
+    # a factor 1000 is a unit; anything else, a wrong number
+    if low <= ratio * 1e3 <= high and mass_unit == "kg":
+        slip = "is it a mass in tonnes given as kg, or is the displacement off?"
+    elif low <= ratio / 1e3 <= high and mass_unit != "kg":
+        slip = (f"is it a mass in kg given under units: {{mass: {mass_unit}}}, or is the "
+                "displacement off?")
+    elif low <= ratio * 1e3 <= high or low <= ratio / 1e3 <= high:
+        slip = "is the mass's unit or the displacement off?"
+    else:
+        slip = "is the mass or the displacement off?"
+    return [f"mass: {shown_in(units, 'mass', mass, '.4g')} is {ratio:.3g} times the hull's "
+            f"displacement mass rho V = {shown_in(units, 'mass', displaced, '.4g')} "
+            "(resistance.displacement times its water_density), and a floating hull's "
+            f"mass is what it displaces: {slip}"]
 
 
 def _slip_hint(units, heavy: bool, resistance_in_file: bool = True) -> str:
